@@ -20,6 +20,7 @@ nav:
       - The cpptp command: cli.md
       - Results and options: results.md
       - Errors: errors.md
+  - Benchmarks: benchmarks.md
   - API reference: api.md
 markdown_extensions:
   - tables

@@ -15,13 +15,14 @@ seconds, the rows as ``summary.json`` and ``comparison.csv``, figures with
 Subcommands on saved trajectories and shipped robots:
 
     cpptp robots [--json]
-    cpptp audit TRAJECTORY --robot NAME|URDF [--tool-frame F] [--dt S] [--json]
+    cpptp audit TRAJECTORY --robot NAME|URDF [--tool-frame F] [--dt S] [--json]   (default: at the file's samples)
     cpptp replay TRAJECTORY --robot NAME|URDF [--dt S] [--torque-hold] [--json]
     cpptp show TRAJECTORY --robot NAME|URDF --output FIGURE.png
 
 Exit codes: 0 success, 1 a limit is exceeded or a problem is infeasible or not
 solved (the message says where and why), 2 bad input (the message names the
-flag or key and the value).
+flag or key and the value); 141 when the reader of stdout closes it early
+(``cpptp robots | head``), as for a command stopped by SIGPIPE.
 
 argparse (standard library) parses the arguments: the command needs
 subcommands, typed flags and usage errors with exit code 2, which it does
@@ -33,6 +34,7 @@ from __future__ import annotations
 import argparse
 import json
 import math
+import os
 import sys
 from pathlib import Path
 
@@ -42,6 +44,8 @@ from .errors import CpptpError, CpptpValueError
 
 #: Exit codes of every subcommand.
 EXIT_OK, EXIT_FAILED, EXIT_BAD_INPUT = 0, 1, 2
+#: The shell's code for a writer stopped by SIGPIPE (128 + 13).
+EXIT_BROKEN_PIPE = 141
 
 
 class CliInputError(CpptpValueError):
@@ -146,14 +150,17 @@ def _cmd_audit(args) -> int:
     audit = trajectory.audit(robot, dt=args.dt, tolerance=args.tolerance)
     worst = audit.worst()
     summary = {
-        "ok": audit.ok, "worst_ratio": audit.worst_ratio, "dt": audit.dt,
+        "ok": audit.ok, "worst_ratio": audit.worst_ratio, "dt": None if args.dt is None else audit.dt,
+        "samples": int(trajectory.t.size),
         "tolerance": audit.tolerance, "torque_mismatch": audit.torque_mismatch,
         "duration": trajectory.duration,
         "checks": [{"limit": c.limit, "joint": c.joint, "ratio": c.ratio, "time": c.time,
                     "value": c.value, "bound": c.bound} for c in audit.checks],
     }
     verdict = "every limit holds" if audit.ok else "LIMIT EXCEEDED"
-    lines = [f"{args.trajectory}: {verdict} (dt = {audit.dt:g} s, tolerance {audit.tolerance:g})",
+    where = (f"at the file's {trajectory.t.size} samples" if args.dt is None
+             else f"dt = {audit.dt:g} s, linear interpolation between the file's samples")
+    lines = [f"{args.trajectory}: {verdict} ({where}, tolerance {audit.tolerance:g})",
              f"  worst ratio {audit.worst_ratio:.6f}: {worst.limit}, joint {worst.joint + 1}, "
              f"t = {worst.time:.4f} s, value {worst.value:.6g} against {worst.bound:.6g}",
              f"  torque mismatch {audit.torque_mismatch:.3g} (relative to max torque)"]
@@ -414,7 +421,9 @@ def _parser() -> argparse.ArgumentParser:
     p = sub.add_parser("audit", parents=[common, robot],
                        help="check a saved trajectory against a robot's limits at a fine time step")
     p.add_argument("trajectory", metavar="TRAJECTORY", help=".csv, .json or .npz file")
-    p.add_argument("--dt", type=_positive_float("--dt"), default=1e-3, help="sampling period, s")
+    p.add_argument("--dt", type=_positive_float("--dt"), default=None,
+                   help="sampling period, s (default: the file's own samples; between them a "
+                        "file is interpolated linearly, which is not the motion the solver made)")
     p.add_argument("--tolerance", type=_positive_float("--tolerance"), default=1e-6,
                    help="relative tolerance on each limit")
     p.set_defaults(run=_cmd_audit)
@@ -439,13 +448,21 @@ def main(argv: list[str] | None = None) -> int:
     """Run the command; returns the exit code (see the module docstring)."""
     args = _parser().parse_args(argv)
     try:
-        return args.run(args)
+        code = args.run(args)
+        sys.stdout.flush()   # a closed stdout then fails here, not at interpreter exit
+        return code
     except CpptpValueError as exc:
         print(f"cpptp {args.command}: error: {exc}", file=sys.stderr)
         return EXIT_BAD_INPUT
     except CpptpError as exc:
         print(f"cpptp {args.command}: failed: {exc}", file=sys.stderr)
         return EXIT_FAILED
+    except BrokenPipeError:
+        # The reader of stdout went away (`cpptp robots | head`): stop quietly, as a
+        # command killed by SIGPIPE does, and keep Python from a second error at exit.
+        devnull = os.open(os.devnull, os.O_WRONLY)
+        os.dup2(devnull, sys.stdout.fileno())
+        return EXIT_BROKEN_PIPE
 
 
 if __name__ == "__main__":  # pragma: no cover

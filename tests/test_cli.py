@@ -227,3 +227,35 @@ def test_bad_mpc_section_exits_2_naming_the_key(tmp_path, old, new, needle):
     out = run("mpc", _bad_task(tmp_path, old, new))
     assert out.returncode == 2, (out.stdout, out.stderr)
     assert needle in out.stderr
+
+
+def test_audit_defaults_to_the_files_own_samples(tmp_path):
+    """A motion saved at a controller period passes the audit at its samples; --dt interpolates."""
+    res = solve(Planar2DoF(), JointPath([[-5.0, -4.0], [math.pi / 2, 0.0]]), options=DPOptions(grid=400))
+    path = tmp_path / "period.npz"
+    res.trajectory.resample(4e-3).to_npz(path)
+    out = run("audit", path, "--robot", "planar2dof", "--json")
+    assert out.returncode == 0, out.stdout + out.stderr
+    summary = json.loads(out.stdout)
+    assert summary["ok"] and summary["dt"] is None
+    assert summary["samples"] == res.trajectory.resample(4e-3).t.size
+    assert summary["worst_ratio"] <= 1.0 + 1e-9
+    text = run("audit", path, "--robot", "planar2dof")
+    assert "at the file's" in text.stdout
+    fine = run("audit", path, "--robot", "planar2dof", "--dt", "1e-3")
+    assert "linear interpolation" in fine.stdout
+
+
+def test_closed_stdout_stops_quietly():
+    """``cpptp robots | head``: the reader has gone, so exit 141 without a traceback."""
+    import os
+
+    read_end, write_end = os.pipe()
+    os.close(read_end)
+    try:
+        out = subprocess.run([sys.executable, "-m", "cpptp", "robots"], stdout=write_end,
+                             stderr=subprocess.PIPE, text=True, timeout=300)
+    finally:
+        os.close(write_end)
+    assert out.returncode == 141, out.stderr
+    assert "Traceback" not in out.stderr and "BrokenPipeError" not in out.stderr

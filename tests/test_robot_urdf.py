@@ -116,6 +116,23 @@ def test_results_are_copies_not_views(ur5):
         np.testing.assert_array_equal(before, after)
 
 
+def test_pickle_and_deepcopy_give_an_equal_robot_with_its_own_workspace(rng):
+    """A process pool or a deepcopy gets the same robot (friction, gears, limits) and its own Data."""
+    import copy
+    import pickle
+
+    robot = load("ur5", gear_ratio=[101.0] * 6, rotor_inertia=[1e-5] * 6)
+    for twin in (pickle.loads(pickle.dumps(robot)), copy.deepcopy(robot)):
+        assert type(twin) is PinocchioRobot and twin.data is not robot.data
+        assert twin.name == robot.name and twin.tool_frame == robot.tool_frame
+        np.testing.assert_array_equal(twin.armature, robot.armature)
+        np.testing.assert_array_equal(twin.limits.max_torque, robot.limits.max_torque)
+        np.testing.assert_array_equal(twin.friction.coulomb, robot.friction.coulomb)
+        q, v, a = rng.normal(size=(3, 6))
+        np.testing.assert_array_equal(twin.rnea(q, v, a), robot.rnea(q, v, a))
+        np.testing.assert_array_equal(twin.forward_kinematics(q)[0], robot.forward_kinematics(q)[0])
+
+
 def test_ur5_energy_conserved_short(ur5_rigid):
     q0 = np.array([0.3, -1.0, 1.2, -0.5, 0.8, 0.1])
     v0 = np.array([2.0, -1.5, 2.5, 3.0, -2.5, 3.0])

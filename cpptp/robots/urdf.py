@@ -117,6 +117,13 @@ class PinocchioRobot(Robot):
         self._pin_mod = pin
         self._lwa = pin.ReferenceFrame.LOCAL_WORLD_ALIGNED
 
+    def __reduce__(self):
+        # The Pinocchio module and workspace (``Data``) do not pickle; the model, tool
+        # frame, limits, friction and name are the whole robot and the constructor
+        # rebuilds the rest, so a copy (pickle, deepcopy, a process pool) gets its own
+        # workspace and can run in another thread.
+        return (_rebuild, (type(self), self.model, self.tool_frame, self.limits, self.friction, self.name))
+
     # -- helpers -------------------------------------------------------------------
     def _vec(self, name: str, x) -> np.ndarray:
         return np.ascontiguousarray(state(name, x, self.model.nv, self.joint_names))
@@ -192,6 +199,11 @@ class PinocchioRobot(Robot):
 
 
 # -- construction helpers ------------------------------------------------------------
+
+def _rebuild(cls, model, tool_frame, limits, friction, name):
+    """The robot ``PinocchioRobot.__reduce__`` describes."""
+    return cls(model, tool_frame, limits=limits, friction=friction, name=name)
+
 
 def _check_supported_joints(model) -> None:
     if model.njoints < 2:

@@ -238,9 +238,9 @@ def _load_task(args):
         raise CliInputError(f"TASK {args.task!r}: no such task file")
     task = load_task(args.task)
     changes = {}
-    if args.grid is not None:
+    if getattr(args, "grid", None) is not None:
         changes["final_grid"] = args.grid
-    if args.search_grid is not None:
+    if getattr(args, "search_grid", None) is not None:
         changes["grid"] = args.search_grid
     return dataclasses.replace(task, **changes) if changes else task
 
@@ -249,10 +249,21 @@ def _clean(value):
     return None if isinstance(value, float) and not math.isfinite(value) else value
 
 
+def _out_dir(args) -> Path:
+    """The ``--out`` folder, made if missing; a path that is a file (or cannot be made) is bad input."""
+    out = Path(args.out)
+    if out.exists() and not out.is_dir():
+        raise CliInputError(f"--out {args.out!r} is a file, not a folder")
+    try:
+        out.mkdir(parents=True, exist_ok=True)
+    except OSError as exc:
+        raise CliInputError(f"--out {args.out!r}: cannot make the folder: {exc.strerror}") from None
+    return out
+
+
 def _write_outputs(args, comparison) -> list[str]:
     """Trajectories, rows and figures under ``--out``; returns the files written."""
-    out = Path(args.out)
-    out.mkdir(parents=True, exist_ok=True)
+    out = _out_dir(args)
     written = []
     comparison.to_json(out / "summary.json")
     comparison.to_csv(out / "comparison.csv")
@@ -318,6 +329,7 @@ def _cmd_task(args) -> int:
 def _cmd_mpc(args) -> int:
     from . import mpc
     from .tasks import MPCSolver
+    from .trajectory import _atomic_write
 
     task = _load_task(args)
     settings = task.mpc
@@ -326,7 +338,7 @@ def _cmd_mpc(args) -> int:
               MPCSolver.REAL_TIME_ITERATION: mpc.RealTimeIteration}[settings["solver"]]()
     controller = mpc.NMPC(model, horizon=settings["horizon"], intervals=settings["intervals"],
                           target=task.goal_q(model), solver=solver, speed_margin=settings["speed_margin"])
-    progress = not args.quiet and sys.stderr.isatty()
+    progress = not (args.quiet or args.json) and sys.stderr.isatty()
     run = mpc.simulate_closed_loop(controller, plant, task.start_q(model), duration=settings["duration"],
                                    period=settings["period"], noise_std=settings["noise_std"],
                                    seed=settings["seed"], progress=progress)
@@ -345,8 +357,7 @@ def _cmd_mpc(args) -> int:
                "fallbacks": fallbacks, "audit_ok": bool(audit.ok), "audit_worst": float(audit.worst_ratio),
                "energy": float(trajectory.energy()), "files": []}
     if args.out is not None:
-        out = Path(args.out)
-        out.mkdir(parents=True, exist_ok=True)
+        out = _out_dir(args)
         sampled = trajectory.resample(args.period)
         stem = out / f"{task.name}_mpc"
         for suffix, write in (("csv", sampled.to_csv), ("json", sampled.to_json), ("npz", sampled.to_npz)):
@@ -354,8 +365,9 @@ def _cmd_mpc(args) -> int:
             summary["files"].append(str(stem.with_suffix(f".{suffix}")))
         if args.plot:
             summary["files"] += _plot_motions(plant, {"mpc": trajectory}, out, task.name)
-        (out / "summary.json").write_text(json.dumps(summary, indent=2))
         summary["files"].append(str(out / "summary.json"))
+        text = json.dumps({k: _clean(v) for k, v in summary.items()}, indent=2, allow_nan=False)
+        _atomic_write(out / "summary.json", lambda f: f.write(text.encode()))
     lines = [f"{task.name}: closed loop {summary['status']} ({run.message})",
              f"  {summary['steps']} steps of {settings['period']:g} s with {settings['solver'].value}, "
              f"{fallbacks} fallbacks; solve time median {1e3 * summary['median_solve_time']:.2f} ms, "
@@ -389,29 +401,33 @@ def _parser() -> argparse.ArgumentParser:
     parser.add_argument("--version", action="version", version=f"cpptp {__version__}")
     sub = parser.add_subparsers(dest="command", required=True, metavar="COMMAND")
 
-    task = argparse.ArgumentParser(add_help=False)
-    task.add_argument("task", metavar="TASK", help="task file (TOML), e.g. examples/tasks/seed_arm.toml")
-    task.add_argument("--out", default=None, metavar="DIR",
-                      help="write trajectories (CSV/JSON/NPZ), summary.json and comparison.csv here")
-    task.add_argument("--period", type=_positive_float("--period"), default=1e-3,
-                      help="sampling period of the written trajectories, s (a controller's period)")
-    task.add_argument("--plot", action="store_true", help="also write figures under --out")
-    task.add_argument("--grid", type=_grid("--grid"), default=None,
-                      help="DP grid intervals of the motion handed out (task's dp.final_grid)")
-    task.add_argument("--search-grid", type=_grid("--search-grid"), default=None,
-                      help="DP grid intervals of the PtP search (task's dp.grid)")
+    def task_parser(written: str) -> argparse.ArgumentParser:
+        task = argparse.ArgumentParser(add_help=False)
+        task.add_argument("task", metavar="TASK", help="task file (TOML), e.g. examples/tasks/seed_arm.toml")
+        task.add_argument("--out", default=None, metavar="DIR", help=f"write {written} here")
+        task.add_argument("--period", type=_positive_float("--period"), default=1e-3,
+                          help="sampling period of the written trajectories, s (a controller's period)")
+        task.add_argument("--plot", action="store_true", help="also write figures under --out")
+        return task
 
+    methods = task_parser("the trajectories (CSV/JSON/NPZ), summary.json and comparison.csv")
+    methods.add_argument("--grid", type=_grid("--grid"), default=None,
+                         help="DP grid intervals of the motion handed out (task's dp.final_grid)")
+    methods.add_argument("--search-grid", type=_grid("--search-grid"), default=None,
+                         help="DP grid intervals of the PtP search (task's dp.grid)")
     for name, text in (("solve", "time-optimal DP along the task's initial path"),
                        ("ptp", "point to point by moving intermediate points (BOBYQA)"),
                        ("ocp", "direct optimal control, minimum time (CasADi + IPOPT)"),
                        ("compare", "every method of the task, as one table (seed 002, Table II)")):
-        p = sub.add_parser(name, parents=[common, task], help=text)
+        p = sub.add_parser(name, parents=[common, methods], help=text)
         if name == "ptp":
             p.add_argument("--multistart", action="store_true", help="several starts (task's ptp.starts)")
         if name == "ocp":
             p.add_argument("--hybrid", action="store_true", help="start from the PtP motion")
         p.set_defaults(run=_cmd_task)
-    p = sub.add_parser("mpc", parents=[common, task],
+    # The closed loop has no DP grid: --grid and --search-grid would be accepted and ignored.
+    p = sub.add_parser("mpc", parents=[common, task_parser("the closed-loop trajectory (CSV/JSON/NPZ) "
+                                                            "and summary.json")],
                        help="closed-loop NMPC from the task's start to its goal (seed 001, section 4)")
     p.set_defaults(run=_cmd_mpc)
 

@@ -191,6 +191,8 @@ def test_bad_task_file_exits_2_naming_the_key(tmp_path, old, new, needle):
     (("solve", SEED_TASK, "--grid", "many"), "--grid"),
     (("solve", SEED_TASK, "--period", "0"), "--period"),
     (("ocp", SEED_TASK, "--multistart"), "--multistart"),
+    (("mpc", SEED_TASK, "--grid", "7"), "--grid"),            # no DP grid in the closed loop
+    (("mpc", SEED_TASK, "--search-grid", "9"), "--search-grid"),
 ])
 def test_bad_task_flags_exit_2(args, needle):
     out = run(*args)
@@ -259,3 +261,13 @@ def test_closed_stdout_stops_quietly():
         os.close(write_end)
     assert out.returncode == 141, out.stderr
     assert "Traceback" not in out.stderr and "BrokenPipeError" not in out.stderr
+
+
+@pytest.mark.parametrize("command", ["solve", "mpc"])
+def test_out_that_is_a_file_exits_2_naming_it(tmp_path, command):
+    target = tmp_path / "taken"
+    target.write_text("not a folder")
+    out = run(command, SEED_TASK, "--out", target)
+    assert out.returncode == 2, (out.stdout, out.stderr)
+    assert "--out" in out.stderr and "taken" in out.stderr and "Traceback" not in out.stderr
+    assert target.read_text() == "not a folder"

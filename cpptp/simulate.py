@@ -70,6 +70,12 @@ def simulate(robot, trajectory, dt: float = 1e-4, torque_hold: bool = False) -> 
         If True, hold the torque of the step's start over the step (zero-order
         hold, as a digital controller does) instead of sampling stage times.
 
+    Returns
+    -------
+    SimulationResult
+        The simulated states at the step times, shape ``(K, n)``, and the
+        end and largest position errors against the trajectory (rad, rad/s).
+
     Raises
     ------
     cpptp.errors.CpptpValueError

@@ -233,6 +233,33 @@ class Trajectory:
         limits there are checked too.  ``ok`` also needs the trajectory's own
         torques to match the recomputed ones within ``torque_tolerance``
         (relative to ``max_torque``).
+
+        Parameters
+        ----------
+        robot : Robot
+            Whose limits (torque, joint speed, acceleration, position) and
+            inverse dynamics are checked; its joint count must match.
+        dt : float or None, default 1e-3
+            Sampling period, s: the trajectory is evaluated by its own sampler
+            (exact for solver results; linear interpolation of the samples for a
+            loaded file).  None: at the stored samples only.
+        tolerance : float, default 1e-6
+            Relative excess allowed over every limit: ``ok`` needs
+            ``worst_ratio <= 1 + tolerance``.
+        torque_tolerance : float, default 1e-6
+            Largest ``|tau − rnea(q, qd, qdd)|`` allowed, relative to ``max_torque``.
+
+        Returns
+        -------
+        Audit
+            ``ok``, the worst ratio and one :class:`LimitCheck` per limit and joint
+            (where and when it is closest to its bound).
+
+        Raises
+        ------
+        cpptp.errors.CpptpValueError
+            A robot with another joint count, a non-positive ``dt``, negative
+            tolerances, or a ``dt`` whose samples cannot fit in memory.
         """
         check.robot("robot", robot)
         if robot.n_dof != self.n_dof:

@@ -31,6 +31,8 @@ validation:
   absolute_links: warn
   unrecognized_links: warn
   anchors: warn
+hooks:
+  - tools/mkdocs_hooks.py
 plugins:
   - search
   - mkdocstrings:

@@ -9,19 +9,19 @@ the same way whatever produced the motion, so methods compare on equal terms.
 
 from __future__ import annotations
 
-import json
 import os
-import zipfile
 from dataclasses import dataclass, field
-from pathlib import Path as FsPath
 from typing import Protocol
 
 import numpy as np
 
 from . import _validation as check
+from . import trajectory_files as files
 from ._validation import finite_array
-from .integration import STEP_COUNT_SLACK
+from .continuity import POSITION_JUMP_TOLERANCE, SPEED_JUMP_TOLERANCE, JumpCheck, jump_checks
 from .errors import CpptpValueError, TrajectoryFileError
+from .integration import STEP_COUNT_SLACK
+from .trajectory_files import _atomic_write  # noqa: F401 (cli.py and compare.py write through it)
 
 #: Peak memory per time sample of ``resample`` followed by ``audit``, per joint, bytes:
 #: the samples, the sampler's path evaluation, rnea_batch's temporaries, the ratios;
@@ -98,7 +98,8 @@ class Audit:
     Attributes
     ----------
     ok : bool
-        ``worst_ratio <= 1 + tolerance`` and ``torque_mismatch <= torque_tolerance``.
+        ``worst_ratio <= 1 + tolerance``, ``torque_mismatch <= torque_tolerance``
+        and ``continuous``.
     worst_ratio : float
         Largest ratio over all limits and joints.
     checks : list of LimitCheck
@@ -111,6 +112,17 @@ class Audit:
         Largest ``|tau_trajectory − rnea(q, qd, qdd)| / max_torque``: how far the
         trajectory's own torques are from the robot's inverse dynamics (at
         samples where a joint rests this includes the static-friction choice).
+    jumps : list of JumpCheck
+        One entry per quantity (``"position"``, ``"speed"``) and joint: the
+        largest jump between consecutive samples beyond what a continuous
+        motion with the sampled peak acceleration can do (see
+        :mod:`cpptp.continuity`), rad or rad/s.
+    continuous : bool
+        Every jump within its tolerance (``JumpCheck.tolerance``); ``ok`` needs it.
+    position_jump_tolerance : float
+        Largest position jump accepted, rad (m for a prismatic joint).
+    speed_jump_tolerance : float
+        Largest speed jump accepted, as a fraction of each joint's ``max_joint_speed``.
     """
 
     ok: bool
@@ -119,6 +131,10 @@ class Audit:
     dt: float
     tolerance: float
     torque_mismatch: float
+    jumps: list[JumpCheck] = field(default_factory=list)
+    continuous: bool = True
+    position_jump_tolerance: float = POSITION_JUMP_TOLERANCE
+    speed_jump_tolerance: float = SPEED_JUMP_TOLERANCE
 
     def worst(self, limit: str | None = None) -> LimitCheck:
         """The check with the largest ratio, optionally for one kind of limit."""
@@ -127,10 +143,23 @@ class Audit:
             raise CpptpValueError(f"audit has no check for limit {limit!r}")
         return max(pool, key=lambda c: c.ratio)
 
+    def worst_jump(self, quantity: str | None = None) -> JumpCheck:
+        """The largest jump relative to its tolerance, optionally of ``"position"`` or ``"speed"``."""
+        pool = [j for j in self.jumps if quantity is None or j.quantity == quantity]
+        if not pool:
+            raise CpptpValueError(f"audit has no continuity check for quantity {quantity!r}")
+        return max(pool, key=lambda j: j.jump / j.tolerance if j.tolerance > 0 else (np.inf if j.jump > 0 else 0.0))
+
     def __str__(self) -> str:
         w = self.worst()
-        return (f"Audit(ok={self.ok}, worst_ratio={self.worst_ratio:.6f}: {w.limit} joint {w.joint} "
-                f"at t={w.time:.4f} s, dt={self.dt:g} s)")
+        text = (f"Audit(ok={self.ok}, worst_ratio={self.worst_ratio:.6f}: {w.limit} joint {w.joint} "
+                f"at t={w.time:.4f} s, dt={self.dt:g} s")
+        if not self.continuous:
+            j = self.worst_jump()
+            unit = "rad" if j.quantity == "position" else "rad/s"
+            text += (f"; not continuous: {j.quantity} of joint {j.joint} jumps by {j.jump:.3g} {unit} "
+                     f"between t={j.time:.6g} s and {j.time + j.step:.6g} s")
+        return text + ")"
 
 
 @dataclass(frozen=True, eq=False)
@@ -189,8 +218,19 @@ class Trajectory:
         return float(self.t[-1] - self.t[0])
 
     def resample(self, dt: float) -> "Trajectory":
-        """Samples every ``dt`` seconds (the end time included), from the exact sampler."""
+        """Samples every ``dt`` seconds (the end time included), from the exact sampler.
+
+        Raises
+        ------
+        cpptp.errors.CpptpValueError
+            A non-positive ``dt``, one longer than the motion (it would keep
+            only the two ends), or one whose samples cannot fit in memory.
+        """
         dt = check.positive("dt", dt, unit="s")
+        if dt > self.duration:
+            raise CpptpValueError(
+                f"dt = {dt!r} s is longer than the {self.duration:.6g} s motion: sampling every dt would keep only "
+                f"its two ends; use dt <= {self.duration:.6g} s")
         samples = self.duration / dt
         check.memory_guard("dt", dt, samples, SAMPLE_BYTES + SAMPLE_BYTES_PER_JOINT * self.n_dof,
                            f"time samples over the {self.duration:.6g} s motion")
@@ -225,14 +265,20 @@ class Trajectory:
 
     # -- audit ---------------------------------------------------------------------
     def audit(self, robot, dt: float | None = 1e-3, tolerance: float = 1e-6,
-              torque_tolerance: float = 1e-6) -> Audit:
+              torque_tolerance: float = 1e-6, position_jump_tolerance: float = POSITION_JUMP_TOLERANCE,
+              speed_jump_tolerance: float = SPEED_JUMP_TOLERANCE) -> Audit:
         """Check every limit of ``robot`` at a sampling period ``dt`` (``None``: stored samples).
 
         Torques are recomputed with ``robot.rnea`` from ``q, qd, qdd``.  If the
         sampler has ``breakpoints`` (where the solver's input jumps), the left
         limits there are checked too.  ``ok`` also needs the trajectory's own
         torques to match the recomputed ones within ``torque_tolerance``
-        (relative to ``max_torque``).
+        (relative to ``max_torque``), and the motion to be continuous: between
+        consecutive samples ``q`` must follow the trapezoid of ``qd`` and ``qd``
+        that of ``qdd`` within what the sampled peak acceleration allows
+        (:mod:`cpptp.continuity`), up to the jump tolerances.  For a trajectory
+        without an exact sampler (a loaded file) that check uses the stored
+        samples, since interpolating them adds nothing.
 
         Parameters
         ----------
@@ -248,12 +294,19 @@ class Trajectory:
             ``worst_ratio <= 1 + tolerance``.
         torque_tolerance : float, default 1e-6
             Largest ``|tau − rnea(q, qd, qdd)|`` allowed, relative to ``max_torque``.
+        position_jump_tolerance : float, default 1e-3
+            Largest jump of a joint position allowed, rad (m for a prismatic
+            joint; ``cpptp.continuity.POSITION_JUMP_TOLERANCE``).
+        speed_jump_tolerance : float, default 0.02
+            Largest jump of a joint speed allowed, as a fraction of that
+            joint's ``max_joint_speed`` (``cpptp.continuity.SPEED_JUMP_TOLERANCE``).
 
         Returns
         -------
         Audit
             ``ok``, the worst ratio and one :class:`LimitCheck` per limit and joint
-            (where and when it is closest to its bound).
+            (where and when it is closest to its bound), and one
+            :class:`cpptp.continuity.JumpCheck` per quantity and joint.
 
         Raises
         ------
@@ -267,6 +320,8 @@ class Trajectory:
         dt = check.positive("dt", dt, allow_none=True, unit="s")
         tolerance = check.nonnegative("tolerance", tolerance)
         torque_tolerance = check.nonnegative("torque_tolerance", torque_tolerance)
+        position_jump_tolerance = check.nonnegative("position_jump_tolerance", position_jump_tolerance, unit="rad")
+        speed_jump_tolerance = check.nonnegative("speed_jump_tolerance", speed_jump_tolerance)
         tr = self._fine(dt)
         t = tr.t
         q, qd, qdd, tau_claimed = tr.q, tr.qd, tr.qdd, tr.tau
@@ -309,9 +364,30 @@ class Trajectory:
             half = 0.5 * (lim.upper_position - lim.lower_position)
             add("position", q - mid, half)
         worst = max(c.ratio for c in checks)
-        ok = worst <= 1.0 + tolerance and mismatch <= torque_tolerance
-        return Audit(bool(ok), float(worst), checks,
-                     float(dt) if dt is not None else float("nan"), float(tolerance), mismatch)
+        jumps = self._jumps(t, q, qd, qdd, breaks, position_jump_tolerance,
+                            speed_jump_tolerance * lim.max_joint_speed)
+        continuous = all(j.jump <= j.tolerance for j in jumps)
+        ok = worst <= 1.0 + tolerance and mismatch <= torque_tolerance and continuous
+        return Audit(ok=bool(ok), worst_ratio=float(worst), checks=checks,
+                     dt=float(dt) if dt is not None else float("nan"), tolerance=float(tolerance),
+                     torque_mismatch=mismatch, jumps=jumps, continuous=bool(continuous),
+                     position_jump_tolerance=float(position_jump_tolerance),
+                     speed_jump_tolerance=float(speed_jump_tolerance))
+
+    def _jumps(self, t, q, qd, qdd, breaks, position_tolerance, speed_tolerance) -> list[JumpCheck]:
+        """The continuity checks of :meth:`audit` on its samples ``t, q, qd, qdd`` (any order)."""
+        if isinstance(self.sampler, LinearSampler):
+            # interpolating the stored samples adds nothing: check those
+            return jump_checks(self.t, self.q, self.qd, self.qdd, position_tolerance, speed_tolerance)
+        if breaks is not None and np.size(breaks) > 1:
+            # The right limits at the breakpoints too: each jump of the motion then lies
+            # alone in a one-ulp step between the two sides, and is measured exactly.
+            right = np.clip(np.asarray(breaks, dtype=float)[:-1], 0.0, self.t[-1])
+            rq, rqd, rqdd, _ = self.sampler.sample(right)
+            t = np.concatenate([t, right])
+            q, qd, qdd = np.vstack([q, rq]), np.vstack([qd, rqd]), np.vstack([qdd, rqdd])
+        order = np.argsort(t, kind="stable")
+        return jump_checks(t[order], q[order], qd[order], qdd[order], position_tolerance, speed_tolerance)
 
     # -- export --------------------------------------------------------------------
     def _columns(self):
@@ -322,21 +398,25 @@ class Trajectory:
         return names, data
 
     def to_csv(self, path) -> None:
-        """Write the samples as CSV (header ``t,q0..,qd0..,qdd0..,tau0..``), exact round trip."""
+        """Write the samples as CSV, exact round trip (source included).
+
+        Line 1 is the header ``t,q0..,qd0..,qdd0..,tau0..``, then one row per
+        sample with 17 digits, then ``# source = "<source>"`` (JSON-quoted; pass
+        ``comment="#"`` to pandas or NumPy readers).
+        The name must end in ``.csv`` (what :meth:`load` reads as CSV).
+        """
         names, data = self._columns()
-        _atomic_write(path, lambda f: np.savetxt(f, data, delimiter=",", header=",".join(names),
-                                                 comments="", fmt="%.17g"))
+        files.write_csv(path, self.source, names, data)
 
     def to_json(self, path) -> None:
-        """Write the samples as JSON (lists of floats, full precision)."""
-        doc = {"source": self.source, "t": self.t.tolist(), "q": self.q.tolist(),
-               "qd": self.qd.tolist(), "qdd": self.qdd.tolist(), "tau": self.tau.tolist()}
-        _atomic_write(path, lambda f: f.write(json.dumps(doc).encode()))
+        """Write the samples as JSON (lists of floats, full precision); the name must end in ``.json``."""
+        files.write_json(path, {"source": self.source, "t": self.t.tolist(), "q": self.q.tolist(),
+                                "qd": self.qd.tolist(), "qdd": self.qdd.tolist(), "tau": self.tau.tolist()})
 
     def to_npz(self, path) -> None:
-        """Write the samples as a NumPy ``.npz`` archive."""
-        _atomic_write(path, lambda f: np.savez(f, t=self.t, q=self.q, qd=self.qd, qdd=self.qdd,
-                                               tau=self.tau, source=np.array(self.source)))
+        """Write the samples as a NumPy ``.npz`` archive; the name must end in ``.npz``."""
+        files.write_npz(path, {"t": self.t, "q": self.q, "qd": self.qd, "qdd": self.qdd,
+                               "tau": self.tau, "source": np.array(self.source)})
 
     @classmethod
     def load(cls, path) -> "Trajectory":
@@ -349,107 +429,16 @@ class Trajectory:
             written by cpptp; the message names the file and what is wrong.
         """
         name = check.file_path("path", path, error=TrajectoryFileError)
-        suffix = FsPath(name).suffix.lower()
-        readers = {".npz": _read_npz, ".json": _read_json, ".csv": _read_csv}
-        if suffix not in readers:
-            raise TrajectoryFileError(
-                f"unknown trajectory file type {suffix!r} of {name!r}: use .csv, .json or .npz")
+        read = files.reader(name)
         if not os.path.isfile(name):
             raise TrajectoryFileError(f"trajectory file {name!r} not found")
         try:
-            arrays, source = readers[suffix](name)
+            arrays, source = read(name)
             return cls(*arrays, source=source)
         except TrajectoryFileError:
             raise
         except CpptpValueError as exc:
             raise TrajectoryFileError(f"trajectory file {name!r}: {exc}") from None
-        except (OSError, ValueError, KeyError, IndexError, TypeError, EOFError,
-                zipfile.BadZipFile) as exc:
+        except files.READ_ERRORS as exc:
             raise TrajectoryFileError(
                 f"trajectory file {name!r} is truncated or corrupted: {type(exc).__name__}: {exc}") from None
-
-
-_KEYS = ("t", "q", "qd", "qdd", "tau")
-
-
-def _file_error(name: str, what: str) -> TrajectoryFileError:
-    return TrajectoryFileError(f"trajectory file {name!r}: {what}")
-
-
-def _read_npz(name: str):
-    # The file is opened here, not by np.load, so that it is closed when the archive is bad.
-    with open(name, "rb") as f, np.load(f, allow_pickle=False) as z:
-        missing = [k for k in _KEYS if k not in z.files]
-        if missing:
-            raise _file_error(name, f"missing arrays {missing} (has {sorted(z.files)})")
-        arrays = [np.array(z[k]) for k in _KEYS]
-        source = str(z["source"]) if "source" in z.files else "file"
-    return arrays, source
-
-
-def _read_json(name: str):
-    with open(name, encoding="utf-8") as f:
-        try:
-            doc = json.load(f)
-        except json.JSONDecodeError as exc:
-            raise _file_error(name, f"not valid JSON ({exc})") from None
-    if not isinstance(doc, dict):
-        raise _file_error(name, f"expected a JSON object with keys {list(_KEYS)}, got a {type(doc).__name__}")
-    missing = [k for k in _KEYS if k not in doc]
-    if missing:
-        raise _file_error(name, f"missing keys {missing} (has {sorted(doc)})")
-    arrays = [finite_array(k, doc[k]) for k in _KEYS]
-    source = doc.get("source", "file")
-    return arrays, source if isinstance(source, str) else "file"
-
-
-def _read_csv(name: str):
-    with open(name, encoding="utf-8") as f:
-        header = f.readline().strip().split(",")
-        body = f.read()
-    if len(header) < 5 or (len(header) - 1) % 4:
-        raise _file_error(name, f"header has {len(header)} columns {header[:6]}...; expected "
-                                f"1 + 4 n: t, q0.., qd0.., qdd0.., tau0..")
-    n = (len(header) - 1) // 4
-    expected = ["t"] + [f"{key}{k}" for key in ("q", "qd", "qdd", "tau") for k in range(n)]
-    if header != expected:
-        wrong = next(i for i, (h, e) in enumerate(zip(header, expected)) if h != e)
-        raise _file_error(name, f"header column {wrong} is {header[wrong]!r}, expected {expected[wrong]!r} "
-                                f"(header must be {','.join(expected)})")
-    rows = [line for line in body.splitlines() if line.strip()]
-    data = np.empty((len(rows), len(header)))
-    for i, line in enumerate(rows):
-        cells = line.split(",")
-        if len(cells) != len(header):
-            raise _file_error(name, f"line {i + 2} has {len(cells)} values, the header {len(header)}")
-        try:
-            data[i] = [float(c) for c in cells]
-        except ValueError:
-            raise _file_error(name, f"line {i + 2} is not numeric: {line[:60]!r}") from None
-    blocks = [data[:, 1 + i * n:1 + (i + 1) * n] for i in range(4)]
-    return [data[:, 0], *blocks], "file"
-
-
-def _atomic_write(path, writer) -> None:
-    """Write to a temporary file next to ``path`` and rename: nothing half-written."""
-    import tempfile
-
-    target = FsPath(check.file_path("path", path, error=TrajectoryFileError))
-    if not target.parent.is_dir():
-        raise TrajectoryFileError(f"path {str(target)!r}: folder {str(target.parent)!r} does not exist")
-    if target.is_dir():
-        raise TrajectoryFileError(f"path {str(target)!r} is a folder, not a file name")
-    try:
-        fd, tmp = tempfile.mkstemp(dir=target.parent, prefix=f".{target.name}.", suffix=target.suffix)
-    except OSError as exc:
-        raise TrajectoryFileError(f"path {str(target)!r}: cannot write in its folder: {exc}") from None
-    try:
-        with os.fdopen(fd, "wb") as f:
-            writer(f)
-        os.replace(tmp, target)
-    except BaseException as exc:
-        if os.path.exists(tmp):
-            os.unlink(tmp)
-        if isinstance(exc, OSError):
-            raise TrajectoryFileError(f"path {str(target)!r}: cannot write: {exc}") from None
-        raise

@@ -161,6 +161,40 @@ def make_grid(grid) -> np.ndarray:
     return s
 
 
+#: Lowest continuity order ``k`` (``q ∈ C^k``) the projection accepts: ``q'`` and ``q''``
+#: enter ``a``, ``b`` and ``q̈ = q' s̈ + q'' ṡ²``, so where either jumps inside an
+#: interval the DP's limits, held between grid points for smooth coefficients, break
+#: (a corner of a degree-1 path makes the joint speed jump; degree 2 makes ``q̈`` jump).
+MIN_PATH_CONTINUITY = 2
+
+
+def check_path_continuity(name: str, path) -> None:
+    """Refuse a path whose ``q'`` or ``q''`` jumps (``path.continuity_order < 2``).
+
+    Raises
+    ------
+    cpptp.errors.CpptpValueError
+        Naming the path's class, its degree, its interior knots and the remedy.
+    """
+    order = path.continuity_order
+    if order >= MIN_PATH_CONTINUITY:
+        return
+    knots = np.asarray(path.interior_knots, dtype=float)
+    degree = getattr(path, "degree", None)
+    jumps = "q' jumps at its knots, so would the joint speeds" if order < 1 else \
+        "q'' jumps at its knots, so would the joint accelerations"
+    what = f"a degree-{degree} {type(path).__name__}" if degree is not None else f"a {type(path).__name__}"
+    where = (f" with {knots.size} interior knot{'s' if knots.size != 1 else ''} "
+             f"(s = {np.array2string(knots[:5], precision=4, separator=', ')}{' ...' if knots.size > 5 else ''})"
+             if knots.size else "")
+    remedy = (f"use degree >= {MIN_PATH_CONTINUITY + 1} (e.g. the default 4), or at most degree + 1 points "
+              f"(one polynomial piece)" if degree is not None else
+              f"use a path whose continuity_order is >= {MIN_PATH_CONTINUITY}")
+    raise CpptpValueError(
+        f"{name} is {what}{where}: only C^{order} ({jumps}); the DP needs q' and q'' continuous "
+        f"(C^{MIN_PATH_CONTINUITY}): {remedy}")
+
+
 def project(robot, path, grid=1000) -> PathDynamics:
     """Project ``robot``'s dynamics onto ``path`` on ``grid`` (count or array of s).
 
@@ -168,16 +202,23 @@ def project(robot, path, grid=1000) -> PathDynamics:
     ----------
     robot : cpptp.robots.Robot
     path : cpptp.paths.Path
-        Must have the robot's number of joints.
+        Must have the robot's number of joints and ``q'``, ``q''`` continuous
+        (``path.continuity_order >= 2``: a spline of degree >= 3, or one piece).
     grid : int or array_like
         ``N`` uniform intervals, or the grid points themselves (0 … 1).
 
     Returns
     -------
     PathDynamics
+
+    Raises
+    ------
+    cpptp.errors.CpptpValueError
+        Bad arguments; a path below ``C²`` (see :func:`check_path_continuity`).
     """
     check.robot("robot", robot)
     check.path("path", path)
+    check_path_continuity("path", path)
     if path.n_dof != robot.n_dof:
         raise CpptpValueError(f"path has {path.n_dof} joints, robot {robot.name!r} has {robot.n_dof}")
     check.grid_guard(grid, robot.n_dof)

@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import math
 from abc import ABC, abstractmethod
 
 import numpy as np
@@ -86,6 +87,28 @@ class Path(ABC):
         """
         q, dq, ddq = self._eval(s, (0, 1, 2))
         return q, dq, ddq
+
+    @property
+    def continuity_order(self) -> float:
+        """Highest ``k`` with ``d^k q / ds^k`` continuous on ``[0, 1]`` (``math.inf``: smooth).
+
+        A path built on a B-spline (an ``InterpolatingSpline`` in its ``spline``
+        attribute, as :class:`JointPath` and :class:`TaskPath` are) is as smooth
+        as that spline: degree ``d`` with simple interior knots is ``C^(d−1)``,
+        one polynomial piece (no interior knot) is smooth.  A TaskPath's ``q(s)``
+        follows its task spline through inverse kinematics, a smooth map away
+        from singularities, so it has the spline's order too.  Other paths are
+        taken as smooth unless their class overrides this property.  The DP
+        (:func:`cpptp.cp.project`) needs at least 2.
+        """
+        spline = getattr(self, "spline", None)
+        return spline.continuity_order if hasattr(spline, "continuity_order") else math.inf
+
+    @property
+    def interior_knots(self) -> np.ndarray:
+        """Parameters ``s`` in ``(0, 1)`` where the path's pieces meet, shape ``(J,)`` (empty: one piece)."""
+        spline = getattr(self, "spline", None)
+        return spline.interior_knots if hasattr(spline, "interior_knots") else np.empty(0)
 
     def __repr__(self) -> str:
         return f"{type(self).__name__}(n_dof={self.n_dof})"

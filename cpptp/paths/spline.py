@@ -8,6 +8,8 @@ that every evaluation is one vectorised SciPy call per derivative.
 
 from __future__ import annotations
 
+import math
+
 import numpy as np
 from scipy.interpolate import BSpline, make_interp_spline
 
@@ -150,6 +152,25 @@ class InterpolatingSpline:
                 f"{name}[{j}, {k}] = {describe(points[j, k])} is missed by {miss[j, k]:.3g} by the "
                 f"degree-{d} spline: its chords, from {np.diff(s).min():.3g} to {np.diff(s).max():.3g} of "
                 f"the path, are too uneven; use more evenly spaced points or a lower degree")
+
+    @property
+    def interior_knots(self) -> np.ndarray:
+        """Distinct knots strictly inside ``(0, 1)``, shape ``(J,)``: where the pieces meet."""
+        t = self._splines[0].t
+        return np.unique(t[(t > 0.0) & (t < 1.0)])
+
+    @property
+    def continuity_order(self) -> float:
+        """Highest ``k`` with ``z^(k)`` continuous: ``d − (largest interior knot multiplicity)``.
+
+        ``math.inf`` for a single polynomial piece (no interior knot).
+        """
+        t = self._splines[0].t
+        inner = t[(t > 0.0) & (t < 1.0)]
+        if inner.size == 0:
+            return math.inf
+        _, multiplicity = np.unique(inner, return_counts=True)
+        return self.degree - int(multiplicity.max())
 
     @property
     def bspline(self) -> BSpline:

@@ -9,10 +9,10 @@ from __future__ import annotations
 
 from .errors import CpptpError, CpptpValueError
 from .result import Result, Timing
-from .simulate import SimulationResult, simulate
+from .simulate import SimulationResult, SimulationStatus, simulate
 from .trajectory import Audit, LimitCheck, Trajectory
 
 __version__ = "0.1.0"
 
 __all__ = ["CpptpError", "CpptpValueError", "Trajectory", "Audit", "LimitCheck",
-           "simulate", "SimulationResult", "Result", "Timing", "__version__"]
+           "simulate", "SimulationResult", "SimulationStatus", "Result", "Timing", "__version__"]

@@ -3,6 +3,7 @@ through the robot's forward dynamics."""
 
 from __future__ import annotations
 
+import enum
 from dataclasses import dataclass
 
 import numpy as np
@@ -23,6 +24,29 @@ STEP_BYTES = 12 * 8
 #: Fewest steps of ``dt`` a replay may have: with fewer, one RK4 step (or one held
 #: torque) spans more than a tenth of the motion, far above its time scale.
 MIN_REPLAY_STEPS = 10
+#: Stability limit of classical RK4 on the negative real axis, ``|h λ| <= 2.785``:
+#: a viscous mode ``λ`` (an eigenvalue of ``M⁻¹ D``) decays under RK4 only there.
+RK4_REAL_STABILITY = 2.785
+#: Fraction of that limit a suggested step uses: Coulomb friction and the
+#: configuration's change of ``M`` along the motion move the eigenvalues.
+STABLE_STEP_SAFETY = 0.5
+#: Most trajectory samples at which ``M(q)`` is evaluated for the suggested step.
+STIFFNESS_SAMPLES = 50
+#: What a non-finite state raises inside a step: the robot refuses it as input
+#: (CpptpValueError), or the arithmetic overflows.
+DIVERGENCE_ERRORS = (CpptpValueError, FloatingPointError, OverflowError, np.linalg.LinAlgError)
+
+
+class SimulationStatus(enum.Enum):
+    """Outcome of a replay."""
+
+    OK = "ok"
+    #: The state became non-finite (RK4 unstable at this step for a stiff robot).
+    DIVERGED = "diverged"
+
+    @property
+    def ok(self) -> bool:
+        return self is SimulationStatus.OK
 
 
 @dataclass(frozen=True)
@@ -41,6 +65,14 @@ class SimulationResult:
         ``max_k |qd_sim,k(t_e) − qd_ref,k(t_e)|``, rad/s.
     max_position_error : float
         Largest ``|q_sim − q_ref|`` over the whole run, rad.
+    status : SimulationStatus
+        ``OK``, or ``DIVERGED``: the state became non-finite; then ``t, q, qd``
+        end at the last finite state and the three errors are ``inf`` (the
+        run never reached ``t_e``).
+    message : str
+        For ``DIVERGED``: the step and time where it happened and a step to try.
+    suggested_dt : float
+        For ``DIVERGED``: a step to try, s (see :func:`stable_step`); NaN otherwise.
     """
 
     t: np.ndarray
@@ -49,6 +81,44 @@ class SimulationResult:
     final_position_error: float
     final_speed_error: float
     max_position_error: float
+    status: SimulationStatus = SimulationStatus.OK
+    message: str = ""
+    suggested_dt: float = float("nan")
+
+    @property
+    def ok(self) -> bool:
+        """The replay reached ``t_e`` with a finite state."""
+        return self.status.ok
+
+
+def stable_step(robot, q_samples) -> tuple[float, int, float]:
+    """The largest RK4 step that keeps the robot's stiffest viscous mode stable, with a margin.
+
+    ``λ`` is the largest eigenvalue of ``M(q)⁻¹ D`` (``D = diag(viscous)``) over
+    ``q_samples``; the step is ``STABLE_STEP_SAFETY · RK4_REAL_STABILITY / λ``.
+
+    Returns
+    -------
+    step : float
+        s; ``inf`` without viscous friction.
+    joint : int
+        The joint moving most in that mode (-1 without viscous friction).
+    rate : float
+        ``λ``, 1/s (0 without viscous friction).
+    """
+    from scipy.linalg import eigh
+
+    damping = np.diag(robot.friction.viscous)
+    if not damping.any():
+        return float("inf"), -1, 0.0
+    q_samples = np.asarray(q_samples, dtype=float)
+    pick = np.unique(np.linspace(0, len(q_samples) - 1, min(len(q_samples), STIFFNESS_SAMPLES)).astype(int))
+    rate, joint = 0.0, -1
+    for q in q_samples[pick]:
+        values, vectors = eigh(damping, robot.mass_matrix(q))
+        if values[-1] > rate:
+            rate, joint = float(values[-1]), int(np.argmax(np.abs(vectors[:, -1])))
+    return STABLE_STEP_SAFETY * RK4_REAL_STABILITY / rate, joint, rate
 
 
 def simulate(robot, trajectory, dt: float = 1e-4, torque_hold: bool = False) -> SimulationResult:
@@ -75,6 +145,11 @@ def simulate(robot, trajectory, dt: float = 1e-4, torque_hold: bool = False) -> 
     SimulationResult
         The simulated states at the step times, shape ``(K, n)``, and the
         end and largest position errors against the trajectory (rad, rad/s).
+        A replay whose state becomes non-finite (RK4 unstable at ``dt`` for a
+        stiff robot, such as the shipped UR5's light wrist under viscous
+        friction) is a result with status ``DIVERGED``, not an exception: its
+        arrays stop at the last finite state, its errors are ``inf`` and its
+        message names the step and suggests a ``dt``.
 
     Raises
     ------
@@ -132,16 +207,50 @@ def simulate(robot, trajectory, dt: float = 1e-4, torque_hold: bool = False) -> 
         q, v = x[:n], x[n:]
         return np.concatenate([v, robot.forward_dynamics(q, v, tau)])
 
+    if not np.all(np.isfinite(tau_all)):
+        raise CpptpValueError("trajectory's sampler gives non-finite torques: it cannot be replayed")
+
     x = np.concatenate([trajectory.q[0], trajectory.qd[0]])
     out = np.empty((steps + 1, 2 * n))
     out[0] = x
-    for i in range(steps):
-        h = times[i + 1] - times[i]
-        t0, tm, t1 = tau_all[i]
-        x = rk4_step(f, x, h, t0, tm, t1)
-        out[i + 1] = x
+    failed = None
+    with np.errstate(all="ignore"):     # a diverging state is detected below, not warned about
+        for i in range(steps):
+            h = times[i + 1] - times[i]
+            t0, tm, t1 = tau_all[i]
+            try:
+                x = rk4_step(f, x, h, t0, tm, t1)
+            except DIVERGENCE_ERRORS:
+                failed = i
+                break
+            if not np.all(np.isfinite(x)):
+                failed = i
+                break
+            out[i + 1] = x
+    if failed is not None:
+        return _diverged(robot, trajectory, times, out, failed, dt)
     q_ref = np.vstack([q_ref_all.reshape(steps, 3, n)[:, 0], q_ref_all.reshape(steps, 3, n)[-1:, 2]])
     qd_end = qd_ref_all.reshape(steps, 3, n)[-1, 2]
     err = np.abs(out[:, :n] - q_ref)
     return SimulationResult(times, out[:, :n], out[:, n:], float(err[-1].max()),
                             float(np.abs(out[-1, n:] - qd_end).max()), float(err.max()))
+
+
+def _diverged(robot, trajectory, times, out, failed: int, dt: float) -> SimulationResult:
+    """The DIVERGED result: the states before step ``failed`` (0-based) and a step to try."""
+    n = robot.n_dof
+    step, joint, rate = stable_step(robot, trajectory.q)
+    h = float(times[failed + 1] - times[failed])
+    # The stability bound where dt was above it; else the divergence has another cause
+    # (Coulomb switching, a stiff configuration between the samples): a quarter of dt.
+    suggested = step if step < dt else dt / 4.0
+    why = (f"RK4 is stable for the robot's stiffest viscous mode (joint {joint}, rate {rate:.4g} 1/s, "
+           f"an eigenvalue of M(q)^-1 diag(viscous)) only for steps <= {RK4_REAL_STABILITY / rate:.3g} s"
+           if joint >= 0 else "the robot has no viscous friction: the torques or the dynamics make it stiff")
+    message = (f"the replay diverged in step {failed + 1} of {times.size - 1} (t = {times[failed]:.6g} to "
+               f"{times[failed + 1]:.6g} s, step {h:.3g} s): the state is not finite after it; {why}; "
+               f"replay with dt <= {suggested:.3g} s")
+    inf = float("inf")
+    return SimulationResult(times[:failed + 1].copy(), out[:failed + 1, :n].copy(), out[:failed + 1, n:].copy(),
+                            inf, inf, inf, status=SimulationStatus.DIVERGED, message=message,
+                            suggested_dt=float(suggested))

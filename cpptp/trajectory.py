@@ -18,6 +18,7 @@ import numpy as np
 from . import _validation as check
 from . import trajectory_files as files
 from ._validation import finite_array
+from .audit import Audit, LimitCheck  # noqa: F401 (their home before cpptp.audit)
 from .continuity import POSITION_JUMP_TOLERANCE, SPEED_JUMP_TOLERANCE, JumpCheck, jump_checks
 from .errors import CpptpValueError, TrajectoryFileError
 from .integration import STEP_COUNT_SLACK
@@ -56,110 +57,6 @@ class LinearSampler:
             return np.stack([np.interp(t, self.t, y[:, k]) for k in range(y.shape[1])], axis=1)
 
         return interp(self.q), interp(self.qd), interp(self.qdd), interp(self.tau)
-
-
-@dataclass(frozen=True)
-class LimitCheck:
-    """The worst use of one limit on one joint.
-
-    Attributes
-    ----------
-    limit : str
-        ``"torque"``, ``"speed"``, ``"acceleration"``, ``"position"``.
-    joint : int
-        Joint index.
-    ratio : float
-        Largest ``|value| / limit`` (for positions: 1 at a bound, > 1 beyond).
-    time : float
-        Time of the worst sample, s.
-    value : float
-        The value there (Nm, rad/s, rad/s² or rad).
-    bound : float
-        The limit it is compared with.
-    """
-
-    limit: str
-    joint: int
-    ratio: float
-    time: float
-    value: float
-    bound: float
-
-
-@dataclass(frozen=True)
-class Audit:
-    """Independent check of a trajectory against a robot's limits.
-
-    Torques are recomputed from the kinematic samples by the robot's own
-    inverse dynamics (friction included), not taken from the solver.  Where a
-    joint is exactly at rest its Coulomb friction is static (anywhere in
-    ``[−r, r]``) and the audit takes the value that loads the motor least.
-
-    Attributes
-    ----------
-    ok : bool
-        ``worst_ratio <= 1 + tolerance``, ``torque_mismatch <= torque_tolerance``
-        and ``continuous``.
-    worst_ratio : float
-        Largest ratio over all limits and joints.
-    checks : list of LimitCheck
-        One entry per limit and joint.
-    dt : float
-        Sampling period used, s.
-    tolerance : float
-        Relative tolerance used for ``ok``.
-    torque_mismatch : float
-        Largest ``|tau_trajectory − rnea(q, qd, qdd)| / max_torque``: how far the
-        trajectory's own torques are from the robot's inverse dynamics (at
-        samples where a joint rests this includes the static-friction choice).
-    jumps : list of JumpCheck
-        One entry per quantity (``"position"``, ``"speed"``) and joint: the
-        largest jump between consecutive samples beyond what a continuous
-        motion with the sampled peak acceleration can do (see
-        :mod:`cpptp.continuity`), rad or rad/s.
-    continuous : bool
-        Every jump within its tolerance (``JumpCheck.tolerance``); ``ok`` needs it.
-    position_jump_tolerance : float
-        Largest position jump accepted, rad (m for a prismatic joint).
-    speed_jump_tolerance : float
-        Largest speed jump accepted, as a fraction of each joint's ``max_joint_speed``.
-    """
-
-    ok: bool
-    worst_ratio: float
-    checks: list[LimitCheck]
-    dt: float
-    tolerance: float
-    torque_mismatch: float
-    jumps: list[JumpCheck] = field(default_factory=list)
-    continuous: bool = True
-    position_jump_tolerance: float = POSITION_JUMP_TOLERANCE
-    speed_jump_tolerance: float = SPEED_JUMP_TOLERANCE
-
-    def worst(self, limit: str | None = None) -> LimitCheck:
-        """The check with the largest ratio, optionally for one kind of limit."""
-        pool = [c for c in self.checks if limit is None or c.limit == limit]
-        if not pool:
-            raise CpptpValueError(f"audit has no check for limit {limit!r}")
-        return max(pool, key=lambda c: c.ratio)
-
-    def worst_jump(self, quantity: str | None = None) -> JumpCheck:
-        """The largest jump relative to its tolerance, optionally of ``"position"`` or ``"speed"``."""
-        pool = [j for j in self.jumps if quantity is None or j.quantity == quantity]
-        if not pool:
-            raise CpptpValueError(f"audit has no continuity check for quantity {quantity!r}")
-        return max(pool, key=lambda j: j.jump / j.tolerance if j.tolerance > 0 else (np.inf if j.jump > 0 else 0.0))
-
-    def __str__(self) -> str:
-        w = self.worst()
-        text = (f"Audit(ok={self.ok}, worst_ratio={self.worst_ratio:.6f}: {w.limit} joint {w.joint} "
-                f"at t={w.time:.4f} s, dt={self.dt:g} s")
-        if not self.continuous:
-            j = self.worst_jump()
-            unit = "rad" if j.quantity == "position" else "rad/s"
-            text += (f"; not continuous: {j.quantity} of joint {j.joint} jumps by {j.jump:.3g} {unit} "
-                     f"between t={j.time:.6g} s and {j.time + j.step:.6g} s")
-        return text + ")"
 
 
 @dataclass(frozen=True, eq=False)

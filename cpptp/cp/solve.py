@@ -210,14 +210,12 @@ def _run_dp(pd: PathDynamics, lo, hi, xcap, levels, energy_weight, x_start, x_en
     if levels:
         value, evaluations = value_kernels.value_function(A, B, C, D, lo, hi, pd.max_torque, n_torque,
                                                           s, k_lo, k_hi, levels, energy_weight, tolerance)
-        x, code, fail_i, ev = value_kernels.forward_pass(A, B, C, D, lo, hi, pd.max_torque, n_torque, s,
-                                                         k_lo, k_hi, value, levels, energy_weight, x_start,
-                                                         tolerance)
-        evaluations += ev
     else:
-        # its own kernel, so that a time-optimal solve does not compile the value-function code
-        x, code, fail_i, evaluations = kernels.time_optimal_forward_pass(A, B, C, D, lo, hi, s, k_lo, k_hi,
-                                                                         x_start)
+        # value=None: the time-optimal specialisation, which does not compile the value-function code
+        value, evaluations = None, 0
+    x, code, fail_i, ev = value_kernels.forward_pass(A, B, C, D, lo, hi, pd.max_torque, n_torque, s, k_lo,
+                                                     k_hi, value, levels, energy_weight, x_start, tolerance)
+    evaluations += ev
     if code != kernels.OK:
         return _Profile(CPStatus(code), f"forward pass found no admissible step at s = {s[fail_i]:.6g} "
                         f"(grid point {fail_i}) inside the controllable set; refine the grid",

@@ -1,9 +1,10 @@
-"""Numba kernels of the time–energy DP: value function and its forward pass (MATH.md §4).
+"""Numba kernels of the DP's value function and of its forward pass (MATH.md §4).
 
-The rows, the transition interval and the stepping of the forward pass are
-those of :mod:`cpptp.cp.kernels`; here is what only ``energy_weight > 0``
-(or ``levels > 0``) needs, in a module of its own: a time-optimal solve
-never compiles it.  Arrays and scalars only.
+The rows and the transition interval are those of :mod:`cpptp.cp.kernels`.
+The value function is what only ``energy_weight > 0`` (or ``levels > 0``)
+needs; :func:`forward_pass` serves both problems, and its time-optimal
+specialisation (``value=None``) compiles none of the value-function code.
+Arrays and scalars only.
 """
 
 from __future__ import annotations
@@ -13,7 +14,8 @@ import math
 import numpy as np
 from numba import njit
 
-from .kernels import _INF, _MAX_PIECES, NUMERICAL_FAILURE, OK, _entry, _take_step, transition_interval
+from .kernels import (_BISECTION_RTOL, _BISECTION_STEPS, _INF, _MAX_PIECES, NUMERICAL_FAILURE, OK, _entry,
+                      transition_interval)
 
 _SIXTH = 1.0 / 6.0
 #: Floor of ``w = sqrt(y)`` in the golden-section stop test: a bracket at w -> 0
@@ -221,11 +223,21 @@ def forward_pass(A, B, C, D, lo, hi, tau_max, n_torque, s, k_lo, k_hi, value, n_
                  energy_weight, x_start, tol):
     """Forward pass from ``x_start`` repeating the minimisation at the actual x (MATH.md §4).
 
-    With ``n_levels == 0`` no value function is used (only valid for
-    ``energy_weight == 0``, where the minimiser is the upper end; see
-    :func:`time_optimal_forward_pass`).  A chosen ``x_{i+1}`` that cannot make
-    the following step (possible where a controllable set is not an interval)
-    is lowered to the highest one that can.
+    ``value=None`` is the time-optimal pass (``energy_weight == 0``): stage
+    time and time-to-go both fall as ``x_{i+1}`` rises, so the Bellman
+    minimiser is the top of the reachable interval and no value function is
+    needed.  ``value is None`` is decided from the argument's type when Numba
+    compiles (its dead-branch pruning), so that specialisation does not
+    compile the value-function code: a time-optimal first solve is mostly
+    compilation (docs/cp.md, "First run").
+
+    A chosen ``x_{i+1} = y`` that cannot make the following step (possible
+    where a controllable set is not an interval, with strong viscous
+    friction: its hull then contains states that cannot go on) is lowered to
+    the highest one in ``[y0, y]`` that can: a scan of 64 points even in
+    ``sqrt(x)`` down from ``y``, then a bisection.  Written out here rather
+    than in a helper: a helper that calls :func:`transition_interval` is one
+    more module for LLVM to optimise with all of it linked in.
     Returns ``(x (N+1,), status, fail_index, evaluations)``.
     """
     n_grid = A.shape[0]
@@ -236,25 +248,56 @@ def forward_pass(A, B, C, D, lo, hi, tau_max, n_torque, s, k_lo, k_hi, value, n_
     y0 = 1.0
     y1 = 0.0
     for i in range(n_grid - 1):
-        x = xs[i]
         if i == 0:
+            # inside the loop, so that i is not a literal (a literal compiles its own specialisation)
             y0, y1 = transition_interval(A, B, C, D, lo, hi, s, i, x_start, k_lo[1], k_hi[1], work)
         if y0 > y1:
             return xs, NUMERICAL_FAILURE, i, evals
-        if n_levels == 0:
+        if value is None:
             y = y1
             evals += 1
         else:
             nw_lo = math.sqrt(k_lo[i + 1])
             nw_hi = math.sqrt(k_hi[i + 1])
             m_next = n_levels if nw_hi > nw_lo else 1
-            y, cost, ev = _best_next(A, B, C, D, tau_max, n_torque, s, i, x, y0, y1, value[i + 1],
+            y, cost, ev = _best_next(A, B, C, D, tau_max, n_torque, s, i, xs[i], y0, y1, value[i + 1],
                                      nw_lo, nw_hi, m_next, energy_weight, tol)
             evals += ev
             if not cost < _INF:
                 y = y1
-        y, y0, y1 = _take_step(A, B, C, D, lo, hi, s, i, y0, y, k_lo, k_hi, work)
-        if y < 0.0:
-            return xs, NUMERICAL_FAILURE, i + 1, evals
         xs[i + 1] = y
+        if i + 2 >= n_grid:
+            break
+        # the interval reachable from y; lower y where it is empty
+        n_lo = k_lo[i + 2]
+        n_hi = k_hi[i + 2]
+        lowest = y0
+        y0, y1 = transition_interval(A, B, C, D, lo, hi, s, i + 1, y, n_lo, n_hi, work)
+        if y0 <= y1:
+            continue
+        w_lo = math.sqrt(lowest)
+        w_hi = math.sqrt(y)
+        above = y
+        for j in range(1, 65):
+            w = w_hi - (w_hi - w_lo) * j / 64.0
+            z = max(w * w, lowest)
+            y0, y1 = transition_interval(A, B, C, D, lo, hi, s, i + 1, z, n_lo, n_hi, work)
+            if y0 <= y1:
+                lower = z
+                upper = above
+                for _ in range(_BISECTION_STEPS):
+                    if upper - lower <= _BISECTION_RTOL * upper:
+                        break
+                    mid = 0.5 * (lower + upper)
+                    y0, y1 = transition_interval(A, B, C, D, lo, hi, s, i + 1, mid, n_lo, n_hi, work)
+                    if y0 <= y1:
+                        lower = mid
+                    else:
+                        upper = mid
+                y0, y1 = transition_interval(A, B, C, D, lo, hi, s, i + 1, lower, n_lo, n_hi, work)
+                xs[i + 1] = lower
+                break
+            above = z
+        else:
+            return xs, NUMERICAL_FAILURE, i + 1, evals
     return xs, OK, -1, evals

@@ -1,8 +1,8 @@
 """Warm speed of the time-optimal DP kernels against another checkout's, side by side.
 
-Loads ``cpptp/cp/kernels.py`` of this tree and of ``--baseline DIR`` (e.g. a
-``git worktree add /tmp/old HEAD~3`` of the code before a change) into one
-process and times MVC, controllable sets and forward pass of each on the same
+Loads the kernel modules (``cpptp/cp/kernels.py``, ``value_kernels.py``) of
+this tree and of ``--baseline DIR`` (e.g. a ``git worktree add /tmp/old HEAD~3``
+of the code before a change) into one process and times MVC, controllable sets and forward pass of each on the same
 arrays, alternating between the two, best of ``--repeat`` after a warm-up
 (seed arm and UR5 path of ``_cases.py``, N = 1000 and 5000, bounds at the grid
 points).  Prints milliseconds and the ratio this/baseline, and checks that both
@@ -14,8 +14,10 @@ give the same profile bit for bit.  Run:
 from __future__ import annotations
 
 import argparse
-import importlib.util
+import importlib
+import sys
 import time
+import types
 from pathlib import Path
 
 import numpy as np
@@ -24,22 +26,46 @@ from _cases import seed_case, ur5_case
 from cpptp.cp import project
 
 
-def load_kernels(root: Path, name: str):
-    spec = importlib.util.spec_from_file_location(name, root / "cpptp" / "cp" / "kernels.py")
-    module = importlib.util.module_from_spec(spec)
-    spec.loader.exec_module(module)
-    return module
+def load_kernels(root: Path, alias: str):
+    """The kernel modules ``cp.kernels`` and ``cp.value_kernels`` of the tree at ``root``, as package ``alias``."""
+    for name, folder in ((alias, root / "cpptp"), (alias + ".cp", root / "cpptp" / "cp")):
+        package = types.ModuleType(name)
+        package.__path__ = [str(folder)]
+        sys.modules[name] = package
+    kernels = importlib.import_module(alias + ".cp.kernels")
+    try:
+        value_kernels = importlib.import_module(alias + ".cp.value_kernels")
+    except ModuleNotFoundError:   # a tree from before the time-energy kernels had a module of their own
+        value_kernels = None
+    return kernels, value_kernels
 
 
-def time_optimal(k, A, B, C, D, lo, hi, s, xcap):
-    """The three kernels of a time-optimal DP round; returns (x, seconds of each)."""
+def time_optimal(modules, A, B, C, D, lo, hi, s, xcap):
+    """The three kernels of a time-optimal DP round; returns (x, seconds of each).
+
+    Kernels that write into arrays passed in (``WORK_SHAPE`` defined) and those
+    of older trees that allocate and return them are both called.
+    """
+    k, v = modules
+    writes = hasattr(k, "WORK_SHAPE")
     t0 = time.perf_counter()
-    mvc = k.maximum_velocity_curve(A, B, C, D, lo, hi, xcap)
+    if writes:
+        mvc = np.empty(s.size)
+        k.maximum_velocity_curve(A, B, C, D, lo, hi, xcap, mvc)
+    else:
+        mvc = k.maximum_velocity_curve(A, B, C, D, lo, hi, xcap)
     t1 = time.perf_counter()
-    k_lo, k_hi, _ = k.controllable_sets(A, B, C, D, lo, hi, s, mvc, 0.0, np.zeros(0), np.zeros(0),
-                                        np.zeros(0, dtype=np.bool_))
+    none = (np.zeros(0), np.zeros(0), np.zeros(0, dtype=np.bool_))
+    if writes:
+        k_lo, k_hi, work = np.empty(s.size), np.empty(s.size), np.empty(k.WORK_SHAPE)
+        k.controllable_sets(A, B, C, D, lo, hi, s, mvc, 0.0, *none, k_lo, k_hi, work)
+    else:
+        k_lo, k_hi, _ = k.controllable_sets(A, B, C, D, lo, hi, s, mvc, 0.0, *none)
     t2 = time.perf_counter()
-    if hasattr(k, "time_optimal_forward_pass"):
+    if writes:
+        x = np.empty(s.size)
+        v.forward_pass(A, B, C, D, lo, hi, np.ones(1), 0, s, k_lo, k_hi, None, 0, 0.0, 0.0, 1e-8, x, work)
+    elif hasattr(k, "time_optimal_forward_pass"):
         x = k.time_optimal_forward_pass(A, B, C, D, lo, hi, s, k_lo, k_hi, 0.0)[0]
     else:
         x = k.forward_pass(A, B, C, D, lo, hi, np.ones(1), 0, s, k_lo, k_hi, np.zeros((s.size, 1)), 0,
@@ -68,8 +94,8 @@ def main() -> None:
             assert np.array_equal(x_mine, x_base), "the two kernels give different profiles"
             best = {id(mine): np.full(3, np.inf), id(base): np.full(3, np.inf)}
             for _ in range(args.repeat):
-                for k in (mine, base):
-                    best[id(k)] = np.minimum(best[id(k)], time_optimal(k, *args_)[1])
+                for modules in (mine, base):
+                    best[id(modules)] = np.minimum(best[id(modules)], time_optimal(modules, *args_)[1])
             stages = ("MVC", "controllable", "forward", "total")
             b_mine = np.append(best[id(mine)], best[id(mine)].sum()) * 1e3
             b_base = np.append(best[id(base)], best[id(base)].sum()) * 1e3

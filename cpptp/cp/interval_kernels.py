@@ -11,9 +11,10 @@ import math
 
 from numba import njit
 
-#: As in :mod:`cpptp.cp.kernels`: no CPython or C wrapper where only Numba calls (compile time).
-_helper = njit(cache=True, no_cpython_wrapper=True, no_cfunc_wrapper=True)
-_entry = njit(cache=True, no_cfunc_wrapper=True)
+#: As in :mod:`cpptp.cp.kernels`: no CPython or C wrapper where only Numba calls, NumPy's
+#: error model (no zero-division checks: the divisors are validated positive limits or guarded).
+_helper = njit(cache=True, no_cpython_wrapper=True, no_cfunc_wrapper=True, error_model="numpy")
+_entry = njit(cache=True, no_cfunc_wrapper=True, error_model="numpy")
 
 
 @_helper
@@ -98,8 +99,8 @@ def check_intervals(A, B, Cs, D, coul, mA, mB, mCs, mD, mcoul, lo, hi, scale, dq
                 margin_lo[i, r] = max(margin_lo[i, r], extra + (true0 - dn0) + (r0 - r_bottom))
                 margin_lo[i + 1, r] = max(margin_lo[i + 1, r], extra + (true1 - dn1) + (r1 - r_bottom))
         for k in range(n_dof):
-            f_top, f_bulge = _parabola_max(x0 * dq[i, k] ** 2, xm * dqm[i, k] ** 2,
-                                           x1 * dq[i + 1, k] ** 2, check_safety)
+            f_top, f_bulge = _parabola_max(x0 * (dq[i, k] * dq[i, k]), xm * (dqm[i, k] * dqm[i, k]),
+                                           x1 * (dq[i + 1, k] * dq[i + 1, k]), check_safety)
             worst = max(worst, math.sqrt(max(f_top, 0.0) / vmax2[k]))
             if f_top > vmax2[k] * (1.0 + rtol):
                 failed += 1

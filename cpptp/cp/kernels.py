@@ -55,9 +55,17 @@ _BISECTION_STEPS = 200
 #: wrapper that unboxes a dozen arrays is larger than most of these kernels,
 #: and every caller links it in and optimises it again, so a cold first solve
 #: spent most of its time compiling them (benchmarks/cold_start.py, docs/cp.md).
-_helper = njit(cache=True, no_cpython_wrapper=True, no_cfunc_wrapper=True)
-#: The kernels that Python calls.
-_entry = njit(cache=True, no_cfunc_wrapper=True)
+#: NumPy's error model: no zero-division checks (and the code raising from
+#: them) around every division; every division here is guarded or by a
+#: validated positive limit, so the results are the same, with less to compile.
+_helper = njit(cache=True, no_cpython_wrapper=True, no_cfunc_wrapper=True, error_model="numpy")
+#: The kernels that Python calls.  They write into arrays the caller allocates
+#: (``mvc``, ``k_lo``, ``work``, ...): ``np.empty`` inside a kernel compiles an
+#: implementation of its own for each rank on a first run.
+_entry = njit(cache=True, no_cfunc_wrapper=True, error_model="numpy")
+
+#: Shape of the scratch array ``work`` of :func:`transition_interval` (allocate with ``np.empty``).
+WORK_SHAPE = (6, _MAX_PIECES)
 
 
 @_helper
@@ -244,8 +252,8 @@ def transition_interval(A, B, C, D, lo, hi, s, i, x, y_min, y_max, work):
 
 
 @_entry
-def maximum_velocity_curve(A, B, C, D, lo, hi, xcap):
-    """MVC: largest ``x`` with an admissible ``u`` and within ``xcap``, shape (N+1,).
+def maximum_velocity_curve(A, B, C, D, lo, hi, xcap, mvc):
+    """MVC into ``mvc`` (N+1,): the largest ``x`` with an admissible ``u`` and within ``xcap``.
 
     -1 where no ``x`` at all is admissible.  Per grid point: ``xcap`` itself,
     else a halving scan down to the first feasible x and a bisection between
@@ -254,7 +262,6 @@ def maximum_velocity_curve(A, B, C, D, lo, hi, xcap):
     kernel level costs compile time of its own on a first run).
     """
     n_grid = A.shape[0]
-    mvc = np.empty(n_grid)
     for i in range(n_grid):
         x_cap = xcap[i]
         ulo, uhi = _left_u_interval(A, B, C, D, lo, hi, i, x_cap)
@@ -289,19 +296,19 @@ def maximum_velocity_curve(A, B, C, D, lo, hi, xcap):
             else:
                 upper = mid
         mvc[i] = lower
-    return mvc
 
 
 @_entry
-def controllable_sets(A, B, C, D, lo, hi, s, mvc, x_end, prev_lo, prev_hi, unchanged):
-    """Backward sweep: ``K_i = [k_lo[i], k_hi[i]]``, the x that can still reach ``x_end``.
+def controllable_sets(A, B, C, D, lo, hi, s, mvc, x_end, prev_lo, prev_hi, unchanged, k_lo, k_hi, work):
+    """Backward sweep into ``k_lo, k_hi`` (N+1,): ``K_i = [k_lo[i], k_hi[i]]``, the x that can reach ``x_end``.
 
     ``prev_lo, prev_hi`` (N+1,) are the sets of an earlier sweep on the same rows
     and ``unchanged`` (N+1,) flags the grid points whose bounds and MVC are the
     same as then: ``K_i`` depends only on those at ``i, i+1`` and on ``K_{i+1}``,
     so where all of them are unchanged the earlier ``K_i`` is reused exactly.
-    Pass empty arrays for a sweep from scratch.  Returns ``(k_lo, k_hi, fail)``
-    with ``fail = -1`` on success, else the first (largest) index whose set is empty.
+    Pass empty arrays for a sweep from scratch.  ``work``: scratch of
+    :data:`WORK_SHAPE`.  Returns ``fail = -1`` on success, else the first
+    (largest) index whose set is empty (-1 in ``k_lo, k_hi`` from there down).
 
     The top of ``K_i``: the MVC if it can enter ``K_{i+1}``; else candidates
     that run the right-end rows backwards from points of ``K_{i+1}``
@@ -312,19 +319,16 @@ def controllable_sets(A, B, C, D, lo, hi, s, mvc, x_end, prev_lo, prev_hi, uncha
     between 0 and the top.
     """
     n_grid = A.shape[0]
-    k_lo = np.empty(n_grid)
-    k_hi = np.empty(n_grid)
     for i in range(n_grid):
         # not np.full: that would compile an implementation of its own on a first run
         k_lo[i] = -1.0
         k_hi[i] = -1.0
-    work = np.empty((6, _MAX_PIECES))
     k_lo[n_grid - 1] = x_end
     k_hi[n_grid - 1] = x_end
     reuse = prev_lo.size == n_grid
     for i in range(n_grid - 2, -1, -1):
         if mvc[i] < 0.0:
-            return k_lo, k_hi, i
+            return i
         if reuse and unchanged[i] and unchanged[i + 1] and k_lo[i + 1] == prev_lo[i + 1] \
                 and k_hi[i + 1] == prev_hi[i + 1]:
             k_lo[i] = prev_lo[i]
@@ -374,7 +378,7 @@ def controllable_sets(A, B, C, D, lo, hi, s, mvc, x_end, prev_lo, prev_hi, uncha
                     if x == 0.0:
                         break
                 if found < 0.0:
-                    return k_lo, k_hi, i
+                    return i
             top = found
             for _ in range(_BISECTION_STEPS):
                 if upper - top <= _BISECTION_RTOL * upper:
@@ -403,4 +407,4 @@ def controllable_sets(A, B, C, D, lo, hi, s, mvc, x_end, prev_lo, prev_hi, uncha
             else:
                 lower = mid
         k_lo[i] = upper
-    return k_lo, k_hi, -1
+    return -1

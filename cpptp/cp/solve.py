@@ -161,7 +161,8 @@ def _run_dp(pd: PathDynamics, lo, hi, xcap, levels, energy_weight, x_start, x_en
     A, B, C, D, _, _ = pd.constraint_rows()
     n_torque = pd.n_dof
     xcap = np.minimum(xcap, X_CAP)
-    mvc = kernels.maximum_velocity_curve(A, B, C, D, lo, hi, xcap)
+    mvc = np.empty(s.size)
+    kernels.maximum_velocity_curve(A, B, C, D, lo, hi, xcap, mvc)
     k_lo = np.full(s.size, -1.0)
     k_hi = np.full(s.size, -1.0)
     x = np.full(s.size, np.nan)
@@ -194,8 +195,9 @@ def _run_dp(pd: PathDynamics, lo, hi, xcap, levels, energy_weight, x_start, x_en
     else:
         unchanged = np.zeros(0, dtype=np.bool_)
         prev_lo = prev_hi = np.zeros(0)
-    k_lo, k_hi, fail_i = kernels.controllable_sets(A, B, C, D, lo, hi, s, mvc, x_end,
-                                                   prev_lo, prev_hi, unchanged)
+    k_lo, k_hi, work = np.empty(s.size), np.empty(s.size), np.empty(kernels.WORK_SHAPE)
+    fail_i = kernels.controllable_sets(A, B, C, D, lo, hi, s, mvc, x_end, prev_lo, prev_hi, unchanged,
+                                       k_lo, k_hi, work)
     if fail_i >= 0:
         return infeasible(CPStatus.INFEASIBLE_END,
                           f"no admissible motion from s = {s[fail_i]:.6g} (grid point {fail_i}) reaches "
@@ -213,8 +215,9 @@ def _run_dp(pd: PathDynamics, lo, hi, xcap, levels, energy_weight, x_start, x_en
     else:
         # value=None: the time-optimal specialisation, which does not compile the value-function code
         value, evaluations = None, 0
-    x, code, fail_i, ev = value_kernels.forward_pass(A, B, C, D, lo, hi, pd.max_torque, n_torque, s, k_lo,
-                                                     k_hi, value, levels, energy_weight, x_start, tolerance)
+    x = np.empty(s.size)
+    code, fail_i, ev = value_kernels.forward_pass(A, B, C, D, lo, hi, pd.max_torque, n_torque, s, k_lo, k_hi,
+                                                  value, levels, energy_weight, x_start, tolerance, x, work)
     evaluations += ev
     if code != kernels.OK:
         return _Profile(CPStatus(code), f"forward pass found no admissible step at s = {s[fail_i]:.6g} "

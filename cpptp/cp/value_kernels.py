@@ -220,7 +220,7 @@ def value_function(A, B, C, D, lo, hi, tau_max, n_torque, s, k_lo, k_hi, n_level
 
 @_entry
 def forward_pass(A, B, C, D, lo, hi, tau_max, n_torque, s, k_lo, k_hi, value, n_levels,
-                 energy_weight, x_start, tol):
+                 energy_weight, x_start, tol, xs, work):
     """Forward pass from ``x_start`` repeating the minimisation at the actual x (MATH.md §4).
 
     ``value=None`` is the time-optimal pass (``energy_weight == 0``): stage
@@ -238,12 +238,11 @@ def forward_pass(A, B, C, D, lo, hi, tau_max, n_torque, s, k_lo, k_hi, value, n_
     ``sqrt(x)`` down from ``y``, then a bisection.  Written out here rather
     than in a helper: a helper that calls :func:`transition_interval` is one
     more module for LLVM to optimise with all of it linked in.
-    Returns ``(x (N+1,), status, fail_index, evaluations)``.
+    The profile goes into ``xs`` (N+1,); ``work``: scratch of
+    :data:`~cpptp.cp.kernels.WORK_SHAPE`.  Returns ``(status, fail_index, evaluations)``.
     """
     n_grid = A.shape[0]
-    xs = np.empty(n_grid)
     xs[0] = x_start
-    work = np.empty((6, _MAX_PIECES))
     evals = 0
     y0 = 1.0
     y1 = 0.0
@@ -252,7 +251,7 @@ def forward_pass(A, B, C, D, lo, hi, tau_max, n_torque, s, k_lo, k_hi, value, n_
             # inside the loop, so that i is not a literal (a literal compiles its own specialisation)
             y0, y1 = transition_interval(A, B, C, D, lo, hi, s, i, x_start, k_lo[1], k_hi[1], work)
         if y0 > y1:
-            return xs, NUMERICAL_FAILURE, i, evals
+            return NUMERICAL_FAILURE, i, evals
         if value is None:
             y = y1
             evals += 1
@@ -299,5 +298,5 @@ def forward_pass(A, B, C, D, lo, hi, tau_max, n_torque, s, k_lo, k_hi, value, n_
                 break
             above = z
         else:
-            return xs, NUMERICAL_FAILURE, i + 1, evals
-    return xs, OK, -1, evals
+            return NUMERICAL_FAILURE, i + 1, evals
+    return OK, -1, evals

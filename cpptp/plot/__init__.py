@@ -27,7 +27,9 @@ def torque_limit_curve(dynamics) -> np.ndarray:
     cap = np.full(dynamics.n_grid, 1e12)
     rows = [np.ascontiguousarray(m[:, :n]) for m in (A, B, C, D)]
     bounds = [np.ascontiguousarray(np.broadcast_to(b[:n], (dynamics.n_grid, n))) for b in (lo, hi)]
-    return kernels.maximum_velocity_curve(*rows, *bounds, cap)
+    mvc = np.empty(dynamics.n_grid)
+    kernels.maximum_velocity_curve(*rows, *bounds, cap, mvc)
+    return mvc
 
 
 def phase_plane(result, ax=None, title: str | None = None):

@@ -32,6 +32,15 @@ def _parabola_max(v0, vm, v1, inflate):
     return top, bulge
 
 
+@_helper
+def _viscous_sides(p, d, w_high, w_low):
+    """``p + d sqrt(x)`` with ``sqrt(x)`` replaced by its upper (``w_high``) or lower (``w_low``)
+    bound, whichever makes the value larger, and then smaller: returns ``(upper, lower)``."""
+    if d >= 0.0:
+        return p + d * w_high, p + d * w_low
+    return p + d * w_low, p + d * w_high
+
+
 @_entry
 def check_intervals(A, B, Cs, D, coul, mA, mB, mCs, mD, mcoul, lo, hi, scale, dq, dqm, vmax2,
                     x, u, check_safety, tighten_safety, rtol, margin_lo, margin_hi, margin_speed):
@@ -71,12 +80,9 @@ def check_intervals(A, B, Cs, D, coul, mA, mB, mCs, mD, mcoul, lo, hi, scale, dq
             dm = mD[i, r]
             true0 = p0 + d0 * w0
             true1 = p1 + d1 * w1
-            up0 = p0 + d0 * (tan0 if d0 >= 0.0 else w0)
-            up1 = p1 + d1 * (tan1 if d1 >= 0.0 else w1)
-            upm = pm + dm * (wm if dm >= 0.0 else chord_m)
-            dn0 = p0 + d0 * (w0 if d0 >= 0.0 else tan0)
-            dn1 = p1 + d1 * (w1 if d1 >= 0.0 else tan1)
-            dnm = pm + dm * (chord_m if dm >= 0.0 else wm)
+            up0, dn0 = _viscous_sides(p0, d0, tan0, w0)
+            up1, dn1 = _viscous_sides(p1, d1, tan1, w1)
+            upm, dnm = _viscous_sides(pm, dm, wm, chord_m)
             r0 = coul[i, r]
             r1 = coul[i + 1, r]
             rm = mcoul[i, r]

@@ -64,8 +64,11 @@ _helper = njit(cache=True, no_cpython_wrapper=True, no_cfunc_wrapper=True, error
 #: implementation of its own for each rank on a first run.
 _entry = njit(cache=True, no_cfunc_wrapper=True, error_model="numpy")
 
-#: Shape of the scratch array ``work`` of :func:`transition_interval` (allocate with ``np.empty``).
+#: Shape of the scratch array ``work`` of :func:`transition_interval` (allocate with ``np.empty``):
+#: the pieces (lower and upper ends) of the admissible set so far, of the current row, and of their
+#: intersection, in these rows.
 WORK_SHAPE = (6, _MAX_PIECES)
+_CUR_LO, _CUR_HI, _ROW_LO, _ROW_HI, _TMP_LO, _TMP_HI = range(6)
 
 
 @_helper
@@ -125,8 +128,8 @@ def _root_in(alpha, beta, gamma, level, w0, w1):
 
 
 @_helper
-def _monotone_piece(alpha, beta, gamma, lo, hi, w0, w1, out_lo, out_hi, count):
-    """Append ``{w in [w0, w1] : lo <= p(w) <= hi}`` (p monotone there) to the piece list.
+def _monotone_piece(alpha, beta, gamma, lo, hi, w0, w1, work, count):
+    """Append ``{w in [w0, w1] : lo <= p(w) <= hi}`` (p monotone there) to the row's pieces in ``work``.
 
     ``p(w) = (α w + β) w + γ``, written out rather than called: every call is
     compiled code of its own.
@@ -162,9 +165,9 @@ def _monotone_piece(alpha, beta, gamma, lo, hi, w0, w1, out_lo, out_hi, count):
     pb = (alpha * b + beta) * b + gamma
     if a > b or pa < lo or pa > hi or pb < lo or pb > hi:
         return count
-    if count < out_lo.size:
-        out_lo[count] = a
-        out_hi[count] = b
+    if count < _MAX_PIECES:
+        work[_ROW_LO, count] = a
+        work[_ROW_HI, count] = b
         count += 1
     return count
 
@@ -187,15 +190,11 @@ def transition_interval(A, B, C, D, lo, hi, s, i, x, y_min, y_max, work):
     y_hi = min(x + 2.0 * ds * uhi, y_max)
     if y_lo > y_hi:
         return 1.0, 0.0
-    cur_lo = work[0]
-    cur_hi = work[1]
-    row_lo = work[2]
-    row_hi = work[3]
-    tmp_lo = work[4]
-    tmp_hi = work[5]
+    # rows of work indexed in place, not taken as views: a view is an array (with its reference
+    # counting) for Numba to type, lower and optimise
     n_cur = 1
-    cur_lo[0] = math.sqrt(y_lo)
-    cur_hi[0] = math.sqrt(y_hi)
+    work[_CUR_LO, 0] = math.sqrt(y_lo)
+    work[_CUR_HI, 0] = math.sqrt(y_hi)
     j = i + 1
     k = 1.0 / (2.0 * ds)
     for r in range(A.shape[1]):
@@ -206,43 +205,43 @@ def transition_interval(A, B, C, D, lo, hi, s, i, x, y_min, y_max, work):
         gamma = C[j, r] - A[j, r] * k * x
         r_lo = lo[j, r]
         r_hi = hi[j, r]
-        w0 = cur_lo[0]
-        w1 = cur_hi[n_cur - 1]
+        w0 = work[_CUR_LO, 0]
+        w1 = work[_CUR_HI, n_cur - 1]
         n_row = np.int64(0)   # not a literal 0, which would compile _monotone_piece twice
         if alpha == 0.0 and beta == 0.0:
             if r_lo <= gamma <= r_hi:
-                row_lo[0] = w0
-                row_hi[0] = w1
+                work[_ROW_LO, 0] = w0
+                work[_ROW_HI, 0] = w1
                 n_row = 1
         else:
             wv = -beta / (2.0 * alpha) if alpha != 0.0 else w0
             if alpha != 0.0 and w0 < wv < w1:
-                n_row = _monotone_piece(alpha, beta, gamma, r_lo, r_hi, w0, wv, row_lo, row_hi, n_row)
-                n_row = _monotone_piece(alpha, beta, gamma, r_lo, r_hi, wv, w1, row_lo, row_hi, n_row)
-                if n_row == 2 and row_hi[0] >= row_lo[1]:
-                    row_hi[0] = row_hi[1]
+                n_row = _monotone_piece(alpha, beta, gamma, r_lo, r_hi, w0, wv, work, n_row)
+                n_row = _monotone_piece(alpha, beta, gamma, r_lo, r_hi, wv, w1, work, n_row)
+                if n_row == 2 and work[_ROW_HI, 0] >= work[_ROW_LO, 1]:
+                    work[_ROW_HI, 0] = work[_ROW_HI, 1]
                     n_row = 1
             else:
-                n_row = _monotone_piece(alpha, beta, gamma, r_lo, r_hi, w0, w1, row_lo, row_hi, n_row)
+                n_row = _monotone_piece(alpha, beta, gamma, r_lo, r_hi, w0, w1, work, n_row)
         # intersect the current pieces with the row's pieces
         n_new = 0
         for p in range(n_cur):
             for q in range(n_row):
-                a = max(cur_lo[p], row_lo[q])
-                b = min(cur_hi[p], row_hi[q])
+                a = max(work[_CUR_LO, p], work[_ROW_LO, q])
+                b = min(work[_CUR_HI, p], work[_ROW_HI, q])
                 if a <= b and n_new < _MAX_PIECES:
-                    tmp_lo[n_new] = a
-                    tmp_hi[n_new] = b
+                    work[_TMP_LO, n_new] = a
+                    work[_TMP_HI, n_new] = b
                     n_new += 1
         if n_new == 0:
             return 1.0, 0.0
         for p in range(n_new):
-            cur_lo[p] = tmp_lo[p]
-            cur_hi[p] = tmp_hi[p]
+            work[_CUR_LO, p] = work[_TMP_LO, p]
+            work[_CUR_HI, p] = work[_TMP_HI, p]
         n_cur = n_new
     # pieces stay sorted; keep the top one
-    w_lo = cur_lo[n_cur - 1]
-    w_hi = cur_hi[n_cur - 1]
+    w_lo = work[_CUR_LO, n_cur - 1]
+    w_hi = work[_CUR_HI, n_cur - 1]
     y_a = max(w_lo * w_lo, y_lo)
     y_b = min(w_hi * w_hi, y_hi)
     if y_a > y_b:

@@ -43,28 +43,32 @@ def load_kernels(root: Path, alias: str):
 def time_optimal(modules, A, B, C, D, lo, hi, s, xcap):
     """The three kernels of a time-optimal DP round; returns (x, seconds of each).
 
-    Kernels that write into arrays passed in (``WORK_SHAPE`` defined) and those
-    of older trees that allocate and return them are both called.
+    Kernels that write into arrays passed in (``WORK_SHAPE`` defined) or take
+    the rows stacked (``stack_rows``) and those of older trees are all called.
     """
     k, v = modules
     writes = hasattr(k, "WORK_SHAPE")
+    if hasattr(k, "stack_rows"):   # kernels that take the rows stacked
+        rows = k.stack_rows(A, B, C, D, lo, hi)
+    else:
+        rows = (A, B, C, D, lo, hi)
     t0 = time.perf_counter()
     if writes:
         mvc = np.empty(s.size)
-        k.maximum_velocity_curve(A, B, C, D, lo, hi, xcap, mvc)
+        k.maximum_velocity_curve(*rows, xcap, mvc)
     else:
         mvc = k.maximum_velocity_curve(A, B, C, D, lo, hi, xcap)
     t1 = time.perf_counter()
     none = (np.zeros(0), np.zeros(0), np.zeros(0, dtype=np.bool_))
     if writes:
         k_lo, k_hi, work = np.empty(s.size), np.empty(s.size), np.empty(k.WORK_SHAPE)
-        k.controllable_sets(A, B, C, D, lo, hi, s, mvc, 0.0, *none, k_lo, k_hi, work)
+        k.controllable_sets(*rows, s, mvc, 0.0, *none, k_lo, k_hi, work)
     else:
         k_lo, k_hi, _ = k.controllable_sets(A, B, C, D, lo, hi, s, mvc, 0.0, *none)
     t2 = time.perf_counter()
     if writes:
         x = np.empty(s.size)
-        v.forward_pass(A, B, C, D, lo, hi, np.ones(1), 0, s, k_lo, k_hi, None, 0, 0.0, 0.0, 1e-8, x, work)
+        v.forward_pass(*rows, np.ones(1), 0, s, k_lo, k_hi, None, 0, 0.0, 0.0, 1e-8, x, work)
     elif hasattr(k, "time_optimal_forward_pass"):
         x = k.time_optimal_forward_pass(A, B, C, D, lo, hi, s, k_lo, k_hi, 0.0)[0]
     else:

@@ -5,8 +5,13 @@ Only arrays and scalars cross this boundary.  Constraints are rows
     lo[i, r] <= A[i, r] u + B[i, r] x + C[i, r] + D[i, r] sqrt(x) <= hi[i, r]
 
 at grid point ``i`` (bounds per grid point, so that a margin can tighten them
-where a limit would be exceeded between grid points) (torques with viscous friction in ``D``, accelerations with
-``D = 0``), plus an upper bound ``xcap[i]`` on ``x`` from the joint speeds.
+where a limit would be exceeded between grid points) (torques with viscous
+friction in ``D``, accelerations with ``D = 0``), plus an upper bound
+``xcap[i]`` on ``x`` from the joint speeds.  The kernels take them stacked:
+``rows`` (4, N+1, R) with the planes ``ROW_A … ROW_D`` and ``bounds``
+(2, N+1, R) with ``LOWER``, ``UPPER`` (:func:`stack_rows`): every array
+argument is unboxed by a kernel's CPython wrapper and passed on at every call
+of a helper, which a first run pays for in compile time.
 
 A transition ``x_i -> x_{i+1}`` over interval ``i`` uses the constant
 ``u = (x_{i+1} − x_i) / (2 Δs_i)`` and must satisfy every row at *both* ends:
@@ -64,6 +69,17 @@ _helper = njit(cache=True, no_cpython_wrapper=True, no_cfunc_wrapper=True, error
 #: implementation of its own for each rank on a first run.
 _entry = njit(cache=True, no_cfunc_wrapper=True, error_model="numpy")
 
+#: Planes of ``rows``: the coefficients A, B, C, D of every constraint row.
+ROW_A, ROW_B, ROW_C, ROW_D = 0, 1, 2, 3
+#: Planes of ``bounds``: each row's lower and upper bound at each grid point.
+LOWER, UPPER = 0, 1
+
+
+def stack_rows(A, B, C, D, lo, hi):
+    """``rows`` (4, N+1, R) and ``bounds`` (2, N+1, R), C-contiguous, from the rows' arrays (N+1, R)."""
+    return np.ascontiguousarray(np.stack([A, B, C, D])), np.ascontiguousarray(np.stack([lo, hi]))
+
+
 #: Shape of the scratch array ``work`` of :func:`transition_interval` (allocate with ``np.empty``):
 #: the pieces (lower and upper ends) of the admissible set so far, of the current row, and of their
 #: intersection, in these rows.
@@ -72,29 +88,29 @@ _CUR_LO, _CUR_HI, _ROW_LO, _ROW_HI, _TMP_LO, _TMP_HI = range(6)
 
 
 @_helper
-def _left_u_interval(A, B, C, D, lo, hi, i, x):
+def _left_u_interval(rows, bounds, i, x):
     """Admissible ``u`` at ``(s_i, x)``: returns ``(u_lo, u_hi)``; empty if ``u_lo > u_hi``."""
     sx = math.sqrt(x)
     ulo = -_INF
     uhi = _INF
-    for r in range(A.shape[1]):
-        a = A[i, r]
-        rest = B[i, r] * x + C[i, r] + D[i, r] * sx
+    for r in range(rows.shape[2]):
+        a = rows[ROW_A, i, r]
+        rest = rows[ROW_B, i, r] * x + rows[ROW_C, i, r] + rows[ROW_D, i, r] * sx
         if a == 0.0:
-            if rest < lo[i, r] or rest > hi[i, r]:
+            if rest < bounds[LOWER, i, r] or rest > bounds[UPPER, i, r]:
                 return 1.0, 0.0
         elif a > 0.0:
-            v = (lo[i, r] - rest) / a
+            v = (bounds[LOWER, i, r] - rest) / a
             if v > ulo:
                 ulo = v
-            v = (hi[i, r] - rest) / a
+            v = (bounds[UPPER, i, r] - rest) / a
             if v < uhi:
                 uhi = v
         else:
-            v = (hi[i, r] - rest) / a
+            v = (bounds[UPPER, i, r] - rest) / a
             if v > ulo:
                 ulo = v
-            v = (lo[i, r] - rest) / a
+            v = (bounds[LOWER, i, r] - rest) / a
             if v < uhi:
                 uhi = v
     return ulo, uhi
@@ -173,17 +189,17 @@ def _monotone_piece(alpha, beta, gamma, lo, hi, w0, w1, work, count):
 
 
 @_helper
-def transition_interval(A, B, C, D, lo, hi, s, i, x, y_min, y_max, work):
+def transition_interval(rows, bounds, s, i, x, y_min, y_max, work):
     """Interval ``[y_lo, y_hi]`` of admissible ``x_{i+1}`` reached from ``x_i = x``.
 
     Intersected with ``[y_min, y_max]`` (the next controllable set).  Returns
     ``(y_lo, y_hi)``; the interval is empty when ``y_lo > y_hi``.  If the
     admissible set has several components, the one reaching highest is kept
-    (a subset of the admissible set, never more).  ``work`` is a float array
-    of shape (6, 8) used as scratch.
+    (a subset of the admissible set, never more).  ``work``: scratch of
+    :data:`WORK_SHAPE`.
     """
     ds = s[i + 1] - s[i]
-    ulo, uhi = _left_u_interval(A, B, C, D, lo, hi, i, x)
+    ulo, uhi = _left_u_interval(rows, bounds, i, x)
     if ulo > uhi:
         return 1.0, 0.0
     y_lo = max(x + 2.0 * ds * ulo, y_min, 0.0)
@@ -197,14 +213,14 @@ def transition_interval(A, B, C, D, lo, hi, s, i, x, y_min, y_max, work):
     work[_CUR_HI, 0] = math.sqrt(y_hi)
     j = i + 1
     k = 1.0 / (2.0 * ds)
-    for r in range(A.shape[1]):
+    for r in range(rows.shape[2]):
         # the row at the right end is the quadratic (αw + β)w + γ in w = sqrt(x_{i+1}) on
         # [w0, w1]; its admissible set is up to two intervals, one per monotone piece
-        alpha = A[j, r] * k + B[j, r]
-        beta = D[j, r]
-        gamma = C[j, r] - A[j, r] * k * x
-        r_lo = lo[j, r]
-        r_hi = hi[j, r]
+        alpha = rows[ROW_A, j, r] * k + rows[ROW_B, j, r]
+        beta = rows[ROW_D, j, r]
+        gamma = rows[ROW_C, j, r] - rows[ROW_A, j, r] * k * x
+        r_lo = bounds[LOWER, j, r]
+        r_hi = bounds[UPPER, j, r]
         w0 = work[_CUR_LO, 0]
         w1 = work[_CUR_HI, n_cur - 1]
         n_row = np.int64(0)   # not a literal 0, which would compile _monotone_piece twice
@@ -251,7 +267,7 @@ def transition_interval(A, B, C, D, lo, hi, s, i, x, y_min, y_max, work):
 
 
 @_entry
-def maximum_velocity_curve(A, B, C, D, lo, hi, xcap, mvc):
+def maximum_velocity_curve(rows, bounds, xcap, mvc):
     """MVC into ``mvc`` (N+1,): the largest ``x`` with an admissible ``u`` and within ``xcap``.
 
     -1 where no ``x`` at all is admissible.  Per grid point: ``xcap`` itself,
@@ -260,10 +276,10 @@ def maximum_velocity_curve(A, B, C, D, lo, hi, xcap, mvc):
     :func:`controllable_sets` are written out in one kernel each: every
     kernel level costs compile time of its own on a first run).
     """
-    n_grid = A.shape[0]
+    n_grid = rows.shape[1]
     for i in range(n_grid):
         x_cap = xcap[i]
-        ulo, uhi = _left_u_interval(A, B, C, D, lo, hi, i, x_cap)
+        ulo, uhi = _left_u_interval(rows, bounds, i, x_cap)
         if ulo <= uhi:
             mvc[i] = x_cap
             continue
@@ -274,7 +290,7 @@ def maximum_velocity_curve(A, B, C, D, lo, hi, xcap, mvc):
             x = x * 0.5 if x > _TINY_X else 0.0
             if x < _ZERO_X_RTOL * x_cap:
                 x = 0.0
-            ulo, uhi = _left_u_interval(A, B, C, D, lo, hi, i, x)
+            ulo, uhi = _left_u_interval(rows, bounds, i, x)
             if ulo <= uhi:
                 found = x
                 break
@@ -289,7 +305,7 @@ def maximum_velocity_curve(A, B, C, D, lo, hi, xcap, mvc):
             if upper - lower <= _BISECTION_RTOL * upper:
                 break
             mid = 0.5 * (lower + upper)
-            ulo, uhi = _left_u_interval(A, B, C, D, lo, hi, i, mid)
+            ulo, uhi = _left_u_interval(rows, bounds, i, mid)
             if ulo <= uhi:
                 lower = mid
             else:
@@ -298,7 +314,7 @@ def maximum_velocity_curve(A, B, C, D, lo, hi, xcap, mvc):
 
 
 @_entry
-def controllable_sets(A, B, C, D, lo, hi, s, mvc, x_end, prev_lo, prev_hi, unchanged, k_lo, k_hi, work):
+def controllable_sets(rows, bounds, s, mvc, x_end, prev_lo, prev_hi, unchanged, k_lo, k_hi, work):
     """Backward sweep into ``k_lo, k_hi`` (N+1,): ``K_i = [k_lo[i], k_hi[i]]``, the x that can reach ``x_end``.
 
     ``prev_lo, prev_hi`` (N+1,) are the sets of an earlier sweep on the same rows
@@ -317,7 +333,7 @@ def controllable_sets(A, B, C, D, lo, hi, s, mvc, x_end, prev_lo, prev_hi, uncha
     then a bisection.  The bottom: 0 if it can enter, else a bisection
     between 0 and the top.
     """
-    n_grid = A.shape[0]
+    n_grid = rows.shape[1]
     for i in range(n_grid):
         # not np.full: that would compile an implementation of its own on a first run
         k_lo[i] = -1.0
@@ -337,7 +353,7 @@ def controllable_sets(A, B, C, D, lo, hi, s, mvc, x_end, prev_lo, prev_hi, uncha
         n_hi = k_hi[i + 1]
         x_cap = mvc[i]
         # top
-        y0, y1 = transition_interval(A, B, C, D, lo, hi, s, i, x_cap, n_lo, n_hi, work)
+        y0, y1 = transition_interval(rows, bounds, s, i, x_cap, n_lo, n_hi, work)
         if y0 <= y1:
             top = x_cap
         else:
@@ -350,7 +366,7 @@ def controllable_sets(A, B, C, D, lo, hi, s, mvc, x_end, prev_lo, prev_hi, uncha
                 # from the top of the next set down, so later (lower) candidates are rarely tested
                 w = w_hi - (w_hi - w_lo) * j / 4.0
                 y = min(max(w * w, n_lo), n_hi)
-                ulo, uhi = _left_u_interval(A, B, C, D, lo, hi, i + 1, y)
+                ulo, uhi = _left_u_interval(rows, bounds, i + 1, y)
                 if ulo > uhi:
                     continue
                 for c in range(3):
@@ -360,7 +376,7 @@ def controllable_sets(A, B, C, D, lo, hi, s, mvc, x_end, prev_lo, prev_hi, uncha
                     x = y - 2.0 * ds * u
                     if x < 0.0 or x > x_cap or not x > found:
                         continue
-                    y0, y1 = transition_interval(A, B, C, D, lo, hi, s, i, x, n_lo, n_hi, work)
+                    y0, y1 = transition_interval(rows, bounds, s, i, x, n_lo, n_hi, work)
                     if y0 <= y1:
                         found = x
             if found < 0.0:
@@ -369,7 +385,7 @@ def controllable_sets(A, B, C, D, lo, hi, s, mvc, x_end, prev_lo, prev_hi, uncha
                     x = x * 0.5 if x > _TINY_X else 0.0
                     if x < _ZERO_X_RTOL * x_cap:
                         x = 0.0
-                    y0, y1 = transition_interval(A, B, C, D, lo, hi, s, i, x, n_lo, n_hi, work)
+                    y0, y1 = transition_interval(rows, bounds, s, i, x, n_lo, n_hi, work)
                     if y0 <= y1:
                         found = x
                         break
@@ -383,14 +399,14 @@ def controllable_sets(A, B, C, D, lo, hi, s, mvc, x_end, prev_lo, prev_hi, uncha
                 if upper - top <= _BISECTION_RTOL * upper:
                     break
                 mid = 0.5 * (top + upper)
-                y0, y1 = transition_interval(A, B, C, D, lo, hi, s, i, mid, n_lo, n_hi, work)
+                y0, y1 = transition_interval(rows, bounds, s, i, mid, n_lo, n_hi, work)
                 if y0 <= y1:
                     top = mid
                 else:
                     upper = mid
         k_hi[i] = top
         # bottom
-        y0, y1 = transition_interval(A, B, C, D, lo, hi, s, i, 0.0, n_lo, n_hi, work)
+        y0, y1 = transition_interval(rows, bounds, s, i, 0.0, n_lo, n_hi, work)
         if y0 <= y1:
             k_lo[i] = 0.0
             continue
@@ -400,7 +416,7 @@ def controllable_sets(A, B, C, D, lo, hi, s, mvc, x_end, prev_lo, prev_hi, uncha
             if upper - lower <= _BISECTION_RTOL * upper:
                 break
             mid = 0.5 * (lower + upper)
-            y0, y1 = transition_interval(A, B, C, D, lo, hi, s, i, mid, n_lo, n_hi, work)
+            y0, y1 = transition_interval(rows, bounds, s, i, mid, n_lo, n_hi, work)
             if y0 <= y1:
                 upper = mid
             else:

@@ -159,10 +159,11 @@ def _run_dp(pd: PathDynamics, lo, hi, xcap, levels, energy_weight, x_start, x_en
     """
     s = pd.s
     A, B, C, D, _, _ = pd.constraint_rows()
+    rows, bounds = kernels.stack_rows(A, B, C, D, lo, hi)
     n_torque = pd.n_dof
     xcap = np.minimum(xcap, X_CAP)
     mvc = np.empty(s.size)
-    kernels.maximum_velocity_curve(A, B, C, D, lo, hi, xcap, mvc)
+    kernels.maximum_velocity_curve(rows, bounds, xcap, mvc)
     k_lo = np.full(s.size, -1.0)
     k_hi = np.full(s.size, -1.0)
     x = np.full(s.size, np.nan)
@@ -196,7 +197,7 @@ def _run_dp(pd: PathDynamics, lo, hi, xcap, levels, energy_weight, x_start, x_en
         unchanged = np.zeros(0, dtype=np.bool_)
         prev_lo = prev_hi = np.zeros(0)
     k_lo, k_hi, work = np.empty(s.size), np.empty(s.size), np.empty(kernels.WORK_SHAPE)
-    fail_i = kernels.controllable_sets(A, B, C, D, lo, hi, s, mvc, x_end, prev_lo, prev_hi, unchanged,
+    fail_i = kernels.controllable_sets(rows, bounds, s, mvc, x_end, prev_lo, prev_hi, unchanged,
                                        k_lo, k_hi, work)
     if fail_i >= 0:
         return infeasible(CPStatus.INFEASIBLE_END,
@@ -210,13 +211,13 @@ def _run_dp(pd: PathDynamics, lo, hi, xcap, levels, energy_weight, x_start, x_en
                           f"completed from it within the limits", 0.0)
     x_start = min(max(x_start, k_lo[0]), k_hi[0])
     if levels:
-        value, evaluations = value_kernels.value_function(A, B, C, D, lo, hi, pd.max_torque, n_torque,
+        value, evaluations = value_kernels.value_function(rows, bounds, pd.max_torque, n_torque,
                                                           s, k_lo, k_hi, levels, energy_weight, tolerance)
     else:
         # value=None: the time-optimal specialisation, which does not compile the value-function code
         value, evaluations = None, 0
     x = np.empty(s.size)
-    code, fail_i, ev = value_kernels.forward_pass(A, B, C, D, lo, hi, pd.max_torque, n_torque, s, k_lo, k_hi,
+    code, fail_i, ev = value_kernels.forward_pass(rows, bounds, pd.max_torque, n_torque, s, k_lo, k_hi,
                                                   value, levels, energy_weight, x_start, tolerance, x, work)
     evaluations += ev
     if code != kernels.OK:

@@ -14,8 +14,8 @@ import math
 import numpy as np
 from numba import njit
 
-from .kernels import (_BISECTION_RTOL, _BISECTION_STEPS, _INF, _MAX_PIECES, NUMERICAL_FAILURE, OK, _entry,
-                      transition_interval)
+from .kernels import (_BISECTION_RTOL, _BISECTION_STEPS, _INF, _MAX_PIECES, NUMERICAL_FAILURE, OK, ROW_A,
+                      ROW_B, ROW_C, ROW_D, _entry, transition_interval)
 
 _SIXTH = 1.0 / 6.0
 #: Floor of ``w = sqrt(y)`` in the golden-section stop test: a bracket at w -> 0
@@ -26,7 +26,7 @@ _GOLDEN_STEPS = 300
 
 
 @njit(cache=True)
-def _stage_cost(A, B, C, D, tau_max, n_torque, s, i, x, y, energy_weight):
+def _stage_cost(rows, tau_max, n_torque, s, i, x, y, energy_weight):
     """``Δt (1 + k_E e)``, e the mean over both ends of ``Σ (tau_k / tau_max,k)²``."""
     ds = s[i + 1] - s[i]
     sx = math.sqrt(x)
@@ -40,8 +40,9 @@ def _stage_cost(A, B, C, D, tau_max, n_torque, s, i, x, y, energy_weight):
     u = (y - x) / (2.0 * ds)
     e = 0.0
     for k in range(n_torque):
-        t0 = A[i, k] * u + B[i, k] * x + C[i, k] + D[i, k] * sx
-        t1 = A[i + 1, k] * u + B[i + 1, k] * y + C[i + 1, k] + D[i + 1, k] * sy
+        j = i + 1
+        t0 = rows[ROW_A, i, k] * u + rows[ROW_B, i, k] * x + rows[ROW_C, i, k] + rows[ROW_D, i, k] * sx
+        t1 = rows[ROW_A, j, k] * u + rows[ROW_B, j, k] * y + rows[ROW_C, j, k] + rows[ROW_D, j, k] * sy
         e += 0.5 * ((t0 / tau_max[k]) ** 2 + (t1 / tau_max[k]) ** 2)
     return dt * (1.0 + energy_weight * e)
 
@@ -121,7 +122,7 @@ def _interp_value(value, w_lo, w_hi, n_levels, w, cubic):
 
 
 @njit(cache=True)
-def _best_next(A, B, C, D, tau_max, n_torque, s, i, x, y_lo, y_hi, value_next, w_lo, w_hi,
+def _best_next(rows, tau_max, n_torque, s, i, x, y_lo, y_hi, value_next, w_lo, w_hi,
                n_levels, energy_weight, tol):
     """Minimise stage cost + interpolated value over ``y ∈ [y_lo, y_hi]``.
 
@@ -134,12 +135,12 @@ def _best_next(A, B, C, D, tau_max, n_torque, s, i, x, y_lo, y_hi, value_next, w
     cubic = energy_weight > 0.0
     evals = 0
     best_y = y_hi
-    best = _stage_cost(A, B, C, D, tau_max, n_torque, s, i, x, y_hi, energy_weight) + \
+    best = _stage_cost(rows, tau_max, n_torque, s, i, x, y_hi, energy_weight) + \
         _interp_value(value_next, w_lo, w_hi, n_levels, b, cubic)
     evals += 1
     if b - a <= tol * max(b, _W_FLOOR):
         return best_y, best, evals
-    c_lo = _stage_cost(A, B, C, D, tau_max, n_torque, s, i, x, y_lo, energy_weight) + \
+    c_lo = _stage_cost(rows, tau_max, n_torque, s, i, x, y_lo, energy_weight) + \
         _interp_value(value_next, w_lo, w_hi, n_levels, a, cubic)
     evals += 1
     if c_lo < best:
@@ -151,9 +152,9 @@ def _best_next(A, B, C, D, tau_max, n_torque, s, i, x, y_lo, y_hi, value_next, w
     invphi = 0.6180339887498949
     c = b - invphi * (b - a)
     d = a + invphi * (b - a)
-    fc = _stage_cost(A, B, C, D, tau_max, n_torque, s, i, x, c * c, energy_weight) + \
+    fc = _stage_cost(rows, tau_max, n_torque, s, i, x, c * c, energy_weight) + \
         _interp_value(value_next, w_lo, w_hi, n_levels, c, cubic)
-    fd = _stage_cost(A, B, C, D, tau_max, n_torque, s, i, x, d * d, energy_weight) + \
+    fd = _stage_cost(rows, tau_max, n_torque, s, i, x, d * d, energy_weight) + \
         _interp_value(value_next, w_lo, w_hi, n_levels, d, cubic)
     evals += 2
     for _ in range(_GOLDEN_STEPS):
@@ -164,14 +165,14 @@ def _best_next(A, B, C, D, tau_max, n_torque, s, i, x, y_lo, y_hi, value_next, w
             d = c
             fd = fc
             c = b - invphi * (b - a)
-            fc = _stage_cost(A, B, C, D, tau_max, n_torque, s, i, x, c * c, energy_weight) + \
+            fc = _stage_cost(rows, tau_max, n_torque, s, i, x, c * c, energy_weight) + \
                 _interp_value(value_next, w_lo, w_hi, n_levels, c, cubic)
         else:
             a = c
             c = d
             fc = fd
             d = a + invphi * (b - a)
-            fd = _stage_cost(A, B, C, D, tau_max, n_torque, s, i, x, d * d, energy_weight) + \
+            fd = _stage_cost(rows, tau_max, n_torque, s, i, x, d * d, energy_weight) + \
                 _interp_value(value_next, w_lo, w_hi, n_levels, d, cubic)
         evals += 1
     if fc < best:
@@ -184,7 +185,7 @@ def _best_next(A, B, C, D, tau_max, n_torque, s, i, x, y_lo, y_hi, value_next, w
 
 
 @njit(cache=True)
-def value_function(A, B, C, D, lo, hi, tau_max, n_torque, s, k_lo, k_hi, n_levels,
+def value_function(rows, bounds, tau_max, n_torque, s, k_lo, k_hi, n_levels,
                    energy_weight, tol):
     """Backward Bellman recursion (eq. 7) on ``n_levels`` levels per stage.
 
@@ -192,7 +193,7 @@ def value_function(A, B, C, D, lo, hi, tau_max, n_torque, s, k_lo, k_hi, n_level
     ``x = _level_w(w_lo, w_hi, M, j)²`` with ``w = sqrt(k)``: levels in
     ``sqrt(x)``, dense at both ends of the controllable set.
     """
-    n_grid = A.shape[0]
+    n_grid = rows.shape[1]
     value = np.full((n_grid, n_levels), _INF)
     value[n_grid - 1, :] = 0.0
     work = np.empty((6, _MAX_PIECES))
@@ -206,10 +207,10 @@ def value_function(A, B, C, D, lo, hi, tau_max, n_torque, s, k_lo, k_hi, n_level
         for j in range(n_levels):
             w = _level_w(w_lo, w_hi, n_levels, j) if n_levels > 1 else w_hi
             x = min(max(w * w, k_lo[i]), k_hi[i])
-            y0, y1 = transition_interval(A, B, C, D, lo, hi, s, i, x, k_lo[i + 1], k_hi[i + 1], work)
+            y0, y1 = transition_interval(rows, bounds, s, i, x, k_lo[i + 1], k_hi[i + 1], work)
             if y0 > y1:
                 continue
-            y, cost, ev = _best_next(A, B, C, D, tau_max, n_torque, s, i, x, y0, y1, value[i + 1],
+            y, cost, ev = _best_next(rows, tau_max, n_torque, s, i, x, y0, y1, value[i + 1],
                                      nw_lo, nw_hi, m_next, energy_weight, tol)
             evals += ev
             value[i, j] = cost
@@ -219,7 +220,7 @@ def value_function(A, B, C, D, lo, hi, tau_max, n_torque, s, k_lo, k_hi, n_level
 
 
 @_entry
-def forward_pass(A, B, C, D, lo, hi, tau_max, n_torque, s, k_lo, k_hi, value, n_levels,
+def forward_pass(rows, bounds, tau_max, n_torque, s, k_lo, k_hi, value, n_levels,
                  energy_weight, x_start, tol, xs, work):
     """Forward pass from ``x_start`` repeating the minimisation at the actual x (MATH.md §4).
 
@@ -241,7 +242,7 @@ def forward_pass(A, B, C, D, lo, hi, tau_max, n_torque, s, k_lo, k_hi, value, n_
     The profile goes into ``xs`` (N+1,); ``work``: scratch of
     :data:`~cpptp.cp.kernels.WORK_SHAPE`.  Returns ``(status, fail_index, evaluations)``.
     """
-    n_grid = A.shape[0]
+    n_grid = rows.shape[1]
     xs[0] = x_start
     evals = 0
     y0 = 1.0
@@ -249,7 +250,7 @@ def forward_pass(A, B, C, D, lo, hi, tau_max, n_torque, s, k_lo, k_hi, value, n_
     for i in range(n_grid - 1):
         if i == 0:
             # inside the loop, so that i is not a literal (a literal compiles its own specialisation)
-            y0, y1 = transition_interval(A, B, C, D, lo, hi, s, i, x_start, k_lo[1], k_hi[1], work)
+            y0, y1 = transition_interval(rows, bounds, s, i, x_start, k_lo[1], k_hi[1], work)
         if y0 > y1:
             return NUMERICAL_FAILURE, i, evals
         if value is None:
@@ -259,7 +260,7 @@ def forward_pass(A, B, C, D, lo, hi, tau_max, n_torque, s, k_lo, k_hi, value, n_
             nw_lo = math.sqrt(k_lo[i + 1])
             nw_hi = math.sqrt(k_hi[i + 1])
             m_next = n_levels if nw_hi > nw_lo else 1
-            y, cost, ev = _best_next(A, B, C, D, tau_max, n_torque, s, i, xs[i], y0, y1, value[i + 1],
+            y, cost, ev = _best_next(rows, tau_max, n_torque, s, i, xs[i], y0, y1, value[i + 1],
                                      nw_lo, nw_hi, m_next, energy_weight, tol)
             evals += ev
             if not cost < _INF:
@@ -271,7 +272,7 @@ def forward_pass(A, B, C, D, lo, hi, tau_max, n_torque, s, k_lo, k_hi, value, n_
         n_lo = k_lo[i + 2]
         n_hi = k_hi[i + 2]
         lowest = y0
-        y0, y1 = transition_interval(A, B, C, D, lo, hi, s, i + 1, y, n_lo, n_hi, work)
+        y0, y1 = transition_interval(rows, bounds, s, i + 1, y, n_lo, n_hi, work)
         if y0 <= y1:
             continue
         w_lo = math.sqrt(lowest)
@@ -280,7 +281,7 @@ def forward_pass(A, B, C, D, lo, hi, tau_max, n_torque, s, k_lo, k_hi, value, n_
         for j in range(1, 65):
             w = w_hi - (w_hi - w_lo) * j / 64.0
             z = max(w * w, lowest)
-            y0, y1 = transition_interval(A, B, C, D, lo, hi, s, i + 1, z, n_lo, n_hi, work)
+            y0, y1 = transition_interval(rows, bounds, s, i + 1, z, n_lo, n_hi, work)
             if y0 <= y1:
                 lower = z
                 upper = above
@@ -288,12 +289,12 @@ def forward_pass(A, B, C, D, lo, hi, tau_max, n_torque, s, k_lo, k_hi, value, n_
                     if upper - lower <= _BISECTION_RTOL * upper:
                         break
                     mid = 0.5 * (lower + upper)
-                    y0, y1 = transition_interval(A, B, C, D, lo, hi, s, i + 1, mid, n_lo, n_hi, work)
+                    y0, y1 = transition_interval(rows, bounds, s, i + 1, mid, n_lo, n_hi, work)
                     if y0 <= y1:
                         lower = mid
                     else:
                         upper = mid
-                y0, y1 = transition_interval(A, B, C, D, lo, hi, s, i + 1, lower, n_lo, n_hi, work)
+                y0, y1 = transition_interval(rows, bounds, s, i + 1, lower, n_lo, n_hi, work)
                 xs[i + 1] = lower
                 break
             above = z

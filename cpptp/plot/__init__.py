@@ -28,7 +28,7 @@ def torque_limit_curve(dynamics) -> np.ndarray:
     rows = [np.ascontiguousarray(m[:, :n]) for m in (A, B, C, D)]
     bounds = [np.ascontiguousarray(np.broadcast_to(b[:n], (dynamics.n_grid, n))) for b in (lo, hi)]
     mvc = np.empty(dynamics.n_grid)
-    kernels.maximum_velocity_curve(*rows, *bounds, cap, mvc)
+    kernels.maximum_velocity_curve(*kernels.stack_rows(*rows, *bounds), cap, mvc)
     return mvc
 
 

@@ -44,6 +44,9 @@ from .errors import CpptpError, CpptpValueError
 
 #: Exit codes of every subcommand.
 EXIT_OK, EXIT_FAILED, EXIT_BAD_INPUT = 0, 1, 2
+#: ``Trajectory.audit``'s default ``torque_tolerance``: above it the file's torques are not
+#: the robot's inverse dynamics, which the audit text says.
+TORQUE_MISMATCH_TOLERANCE = 1e-6
 #: The shell's code for a writer stopped by SIGPIPE (128 + 13).
 EXIT_BROKEN_PIPE = 141
 
@@ -93,6 +96,24 @@ def _robot(spec: str, tool_frame: str | None):
                             "nor a .urdf file")
     kwargs = {} if tool_frame is None or spec.lower() == "planar2dof" else {"tool_frame": tool_frame}
     return robots.load(spec, **kwargs)
+
+
+def _joint(robot, k: int) -> str:
+    """Joint ``k`` as the error messages name it: 0-based index and name."""
+    return f"{k} ({robot.joint_names[k]})"
+
+
+def _robot_of(args):
+    """The robot of ``--robot`` (a name or URDF) or of ``--task`` (the task's, with its options)."""
+    if args.task is None:
+        return _robot(args.robot, args.tool_frame)
+    from .tasks import load_task
+
+    if args.tool_frame is not None:
+        raise CliInputError("--tool-frame goes with --robot URDF; a --task names its own robot")
+    if not Path(args.task).is_file():
+        raise CliInputError(f"--task {args.task!r}: no such task file")
+    return load_task(args.task).build_robot()
 
 
 def _trajectory(path: str):
@@ -145,7 +166,7 @@ def _cmd_robots(args) -> int:
 
 
 def _cmd_audit(args) -> int:
-    robot = _robot(args.robot, args.tool_frame)
+    robot = _robot_of(args)
     trajectory = _trajectory(args.trajectory)
     audit = trajectory.audit(robot, dt=args.dt, tolerance=args.tolerance)
     worst = audit.worst()
@@ -161,9 +182,13 @@ def _cmd_audit(args) -> int:
     where = (f"at the file's {trajectory.t.size} samples" if args.dt is None
              else f"dt = {audit.dt:g} s, linear interpolation between the file's samples")
     lines = [f"{args.trajectory}: {verdict} ({where}, tolerance {audit.tolerance:g})",
-             f"  worst ratio {audit.worst_ratio:.6f}: {worst.limit}, joint {worst.joint + 1}, "
+             f"  worst ratio {audit.worst_ratio:.6f}: {worst.limit}, joint {_joint(robot, worst.joint)}, "
              f"t = {worst.time:.4f} s, value {worst.value:.6g} against {worst.bound:.6g}",
              f"  torque mismatch {audit.torque_mismatch:.3g} (relative to max torque)"]
+    if audit.torque_mismatch > TORQUE_MISMATCH_TOLERANCE:
+        lines.append(f"  the file's torques are not {robot.name}'s inverse dynamics (mismatch above "
+                     f"{TORQUE_MISMATCH_TOLERANCE:g}): is this the robot that planned it? --task TASK "
+                     "audits with the task's robot, gears and rotor inertia included")
     _emit(args, summary, lines)
     return EXIT_OK if audit.ok else EXIT_FAILED
 
@@ -171,7 +196,7 @@ def _cmd_audit(args) -> int:
 def _cmd_replay(args) -> int:
     from .simulate import simulate
 
-    robot = _robot(args.robot, args.tool_frame)
+    robot = _robot_of(args)
     trajectory = _trajectory(args.trajectory)
     sim = simulate(robot, trajectory, dt=args.dt, torque_hold=args.torque_hold)
     summary = {"final_position_error": sim.final_position_error,
@@ -194,7 +219,7 @@ def _cmd_show(args) -> int:
 
     from .plot import normalised_motion
 
-    robot = _robot(args.robot, args.tool_frame)
+    robot = _robot_of(args)
     trajectory = _trajectory(args.trajectory)
     out = Path(args.output)
     if out.suffix.lower() not in (".png", ".pdf", ".svg"):
@@ -204,7 +229,7 @@ def _cmd_show(args) -> int:
     fig, axes = plt.subplots(3, 1, sharex=True, figsize=(7, 7))
     fine = trajectory.resample(args.dt)
     for k in range(trajectory.n_dof):
-        axes[0].plot(fine.t, fine.q[:, k], label=f"joint {k + 1}")
+        axes[0].plot(fine.t, fine.q[:, k], label=robot.joint_names[k])
     axes[0].set_ylabel("q [rad]")
     axes[0].legend(fontsize=7, ncol=3)
     normalised_motion(trajectory, robot, dt=args.dt, axes=axes[1:])
@@ -249,6 +274,17 @@ def _clean(value):
     return None if isinstance(value, float) and not math.isfinite(value) else value
 
 
+def _check_out(args) -> None:
+    """Refuse a ``--out`` that cannot become a folder before any work is done."""
+    if args.out is None:
+        return
+    path = Path(args.out)
+    while not path.exists() and path != path.parent:
+        path = path.parent
+    if path.exists() and not path.is_dir():
+        raise CliInputError(f"--out {args.out!r}: {str(path)!r} is a file, not a folder")
+
+
 def _out_dir(args) -> Path:
     """The ``--out`` folder, made if missing; a path that is a file (or cannot be made) is bad input."""
     out = Path(args.out)
@@ -262,12 +298,13 @@ def _out_dir(args) -> Path:
 
 
 def _write_outputs(args, comparison) -> list[str]:
-    """Trajectories, rows and figures under ``--out``; returns the files written."""
+    """Trajectories, rows and figures under ``--out``; returns the files written.
+
+    Every file is sampled and its name checked before the first is written, so
+    that a bad name or period stops the command with nothing written.
+    """
     out = _out_dir(args)
-    written = []
-    comparison.to_json(out / "summary.json")
-    comparison.to_csv(out / "comparison.csv")
-    written += [str(out / "summary.json"), str(out / "comparison.csv")]
+    files = [(out / "summary.json", comparison.to_json), (out / "comparison.csv", comparison.to_csv)]
     motions = {}
     for method, result in comparison.results.items():
         trajectory = getattr(result, "trajectory", None) if result is not None else None
@@ -278,12 +315,22 @@ def _write_outputs(args, comparison) -> list[str]:
         motions[method] = trajectory
         sampled = trajectory.resample(args.period)
         stem = out / f"{comparison.task}_{method}"
-        for suffix, write in (("csv", sampled.to_csv), ("json", sampled.to_json), ("npz", sampled.to_npz)):
-            write(stem.with_suffix(f".{suffix}"))
-            written.append(str(stem.with_suffix(f".{suffix}")))
+        files += [(stem.with_suffix(".csv"), sampled.to_csv), (stem.with_suffix(".json"), sampled.to_json),
+                  (stem.with_suffix(".npz"), sampled.to_npz)]
+    _check_targets([path for path, _ in files])
+    for path, write in files:
+        write(path)
+    written = [str(path) for path, _ in files]
     if args.plot and motions:
         written += _plot_motions(comparison.robot, motions, out, comparison.task)
     return written
+
+
+def _check_targets(paths) -> None:
+    """Refuse, before anything is written, a target name taken by something that is not a file."""
+    for path in paths:
+        if path.exists() and not path.is_file():
+            raise CliInputError(f"--out: {str(path)!r} exists and is not a file; nothing was written")
 
 
 def _plot_motions(robot, motions: dict, out: Path, task: str) -> list[str]:
@@ -311,6 +358,7 @@ def _cmd_task(args) -> int:
     from .compare import compare
 
     task = _load_task(args)
+    _check_out(args)
     # tqdm bars on stderr, only where a person watches it
     progress = not (args.quiet or args.json) and sys.stderr.isatty()
     comparison = compare(task, methods=_task_methods(args), progress=progress)
@@ -332,6 +380,7 @@ def _cmd_mpc(args) -> int:
     from .trajectory import _atomic_write
 
     task = _load_task(args)
+    _check_out(args)
     settings = task.mpc
     model, plant = task.build_robot(), task.build_plant()
     solver = {MPCSolver.IPOPT: mpc.Ipopt, MPCSolver.SQP: mpc.SQP,
@@ -349,7 +398,8 @@ def _cmd_mpc(args) -> int:
         return EXIT_FAILED
     audit = trajectory.audit(plant, dt=1e-3)
     fallbacks = int(run.fallbacks)
-    summary = {"task": task.name, "ok": bool(run.ok), "status": run.status.name.lower(),
+    ok = bool(run.ok and audit.ok)
+    summary = {"task": task.name, "ok": ok, "status": run.status.name.lower(),
                "message": run.message, "solver": settings["solver"].value, "steps": int(run.u.shape[0]),
                "final_error": run.final_error(),
                "max_error_last_second": float(run.max_error_after(max(settings["duration"] - 1.0, 0.0))),
@@ -360,9 +410,12 @@ def _cmd_mpc(args) -> int:
         out = _out_dir(args)
         sampled = trajectory.resample(args.period)
         stem = out / f"{task.name}_mpc"
-        for suffix, write in (("csv", sampled.to_csv), ("json", sampled.to_json), ("npz", sampled.to_npz)):
-            write(stem.with_suffix(f".{suffix}"))
-            summary["files"].append(str(stem.with_suffix(f".{suffix}")))
+        files = [(stem.with_suffix(".csv"), sampled.to_csv), (stem.with_suffix(".json"), sampled.to_json),
+                 (stem.with_suffix(".npz"), sampled.to_npz)]
+        _check_targets([path for path, _ in files] + [out / "summary.json"])
+        for path, write in files:
+            write(path)
+            summary["files"].append(str(path))
         if args.plot:
             summary["files"] += _plot_motions(plant, {"mpc": trajectory}, out, task.name)
         summary["files"].append(str(out / "summary.json"))
@@ -375,13 +428,17 @@ def _cmd_mpc(args) -> int:
              f"  end error {summary['final_error']:.3e} (largest |x − target| over the states), "
              f"over the last second {summary['max_error_last_second']:.3e}",
              f"  audit at 1 ms: " + ("every limit holds" if audit.ok else
-                                     f"LIMIT EXCEEDED, {audit.worst().limit} of joint {audit.worst().joint + 1} "
-                                     f"by {100 * (audit.worst_ratio - 1):.2f} %")
+                                     f"LIMIT EXCEEDED, {audit.worst().limit} of joint "
+                                     f"{_joint(plant, audit.worst().joint)} by {100 * (audit.worst_ratio - 1):.2f} %")
              + f"; energy {summary['energy']:.1f} J"]
     _emit(args, summary, lines)
     if not run.ok:
         print(f"cpptp mpc: the closed loop did not succeed ({summary['status']}): {run.message}", file=sys.stderr)
-    return EXIT_OK if run.ok else EXIT_FAILED
+    elif not audit.ok:
+        worst = audit.worst()
+        print(f"cpptp mpc: the plant's motion exceeds a limit: {worst.limit} of joint {_joint(plant, worst.joint)} "
+              f"reaches {worst.ratio:.6g} x its bound at t = {worst.time:.4f} s", file=sys.stderr)
+    return EXIT_OK if ok else EXIT_FAILED
 
 
 # -- parser ------------------------------------------------------------------------
@@ -391,8 +448,10 @@ def _parser() -> argparse.ArgumentParser:
     common.add_argument("--quiet", action="store_true", help="print nothing but errors")
 
     robot = argparse.ArgumentParser(add_help=False)
-    robot.add_argument("--robot", required=True, metavar="NAME|URDF",
-                       help="a shipped robot (see `cpptp robots`) or a URDF file")
+    which = robot.add_mutually_exclusive_group(required=True)
+    which.add_argument("--robot", metavar="NAME|URDF", help="a shipped robot (see `cpptp robots`) or a URDF file")
+    which.add_argument("--task", metavar="TASK",
+                       help="the robot of a task file, with its options (gears, rotor inertia, friction)")
     robot.add_argument("--tool-frame", default=None, help="tool frame of a URDF robot")
 
     parser = argparse.ArgumentParser(prog="cpptp", description=__doc__.split("\n\n")[0])

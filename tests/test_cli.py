@@ -271,3 +271,42 @@ def test_out_that_is_a_file_exits_2_naming_it(tmp_path, command):
     assert out.returncode == 2, (out.stdout, out.stderr)
     assert "--out" in out.stderr and "taken" in out.stderr and "Traceback" not in out.stderr
     assert target.read_text() == "not a folder"
+
+
+def test_mpc_exits_1_when_the_plants_motion_exceeds_a_limit(tmp_path):
+    """Measurement noise of 0.05 pushes the plant past its speed limit between samples."""
+    text = SEED_TASK.read_text().replace("noise_std = 0.0", "noise_std = 0.05").replace(
+        "duration = 5.0", "duration = 1.5")
+    task = tmp_path / "noisy.toml"
+    task.write_text(text)
+    out = run("mpc", task, "--json")
+    summary = json.loads(out.stdout)
+    assert not summary["audit_ok"] and summary["audit_worst"] > 1.0
+    assert out.returncode == 1 and summary["ok"] is False
+    assert "exceeds a limit" in out.stderr and "joint1" in out.stderr
+
+
+def test_audit_and_replay_take_the_robot_of_a_task(saved):
+    _, files = saved
+    by_name = json.loads(run("audit", files["npz"], "--robot", "planar2dof", "--json").stdout)
+    by_task = run("audit", files["npz"], "--task", SEED_TASK, "--json")
+    assert by_task.returncode == (0 if by_name["ok"] else 1), by_task.stderr
+    assert json.loads(by_task.stdout)["worst_ratio"] == by_name["worst_ratio"]
+    replay = run("replay", files["npz"], "--task", SEED_TASK, "--json")
+    assert replay.returncode == 0, replay.stderr
+    both = run("audit", files["npz"], "--task", SEED_TASK, "--robot", "planar2dof")
+    assert both.returncode == 2 and "--robot" in both.stderr
+
+
+def test_audit_names_a_torque_mismatch(saved, tmp_path):
+    """A file audited with another robot model: the text says the torques are not its dynamics."""
+    _, files = saved
+    from cpptp import Trajectory
+
+    tr = Trajectory.load(files["npz"])
+    other = Trajectory(tr.t, tr.q, tr.qd, tr.qdd, 0.5 * tr.tau, "halved torques")
+    path = tmp_path / "halved.npz"
+    other.to_npz(path)
+    out = run("audit", path, "--robot", "planar2dof")
+    assert out.returncode == 1
+    assert "not planar2dof's inverse dynamics" in out.stdout

@@ -7,6 +7,7 @@ from concurrent.futures import ProcessPoolExecutor, ThreadPoolExecutor
 import numpy as np
 import pytest
 
+import cpptp
 from cpptp import CpptpValueError, ptp
 from cpptp.ptp import (JointSpaceVariables, MultiStartStatus, TaskSpaceVariables, multistart,
                        start_points)
@@ -76,6 +77,15 @@ def test_best_is_the_best_run_and_no_worse_than_a_single_start(arm, variables, s
     assert serial.best.final_grid == 200 and serial.best.cp.s.size == 201
     assert serial.best.trajectory.audit(arm, dt=1e-3).worst_ratio <= 1 + 1e-3
     assert serial.timing.total >= serial.run_timing.runs > 0
+
+
+def test_each_run_carries_its_own_timing_and_the_old_name_warns(serial):
+    for run in serial.runs:
+        assert isinstance(run.timing, cpptp.Timing)
+        assert run.timing.total >= run.timing.setup + run.timing.solve - 1e-9 and run.timing.solve > 0.0
+        with pytest.warns(DeprecationWarning, match=r"StartRun\.wall_time.*StartRun\.timing\.total"):
+            assert run.wall_time == run.timing.total
+    assert serial.run_timing.run_sum == pytest.approx(sum(r.timing.total for r in serial.runs), rel=1e-12)
 
 
 def test_process_pool_equals_serial(arm, variables, serial):

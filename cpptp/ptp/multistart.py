@@ -12,7 +12,6 @@ the variables and the options, serialised once; the start ``theta``), so any
 from __future__ import annotations
 
 import enum
-import io
 import pickle
 import time
 from dataclasses import dataclass, field
@@ -22,8 +21,10 @@ import numpy as np
 from .. import _validation as check
 from ..cp import DPOptions
 from ..errors import CpptpValueError
-from ..result import BestOfStarts, Timing, warn_deprecated
-from .optimise import Algorithm, PtPProblem, search_options, solve
+from ..result import BestOfStarts, Timing, deprecated_property, warn_deprecated
+from ._nlopt_search import Algorithm, SearchSettings, checked_settings
+from ._pickling import dumps
+from .optimise import PtPProblem, search_options, solve
 from .result import FINAL_GRID, PtPResult, PtPStatus, finish
 from .variables import PathVariables
 
@@ -61,8 +62,12 @@ class StartRun:
         Objective (eq. 6) and ``t_e`` of its best path on the search grid, s.
     evaluations : int
         DP solves.
-    wall_time : float
-        s, measured inside the worker.
+    timing : cpptp.Timing
+        The run's own times, measured inside the worker: those of its search's
+        :class:`PtPResult` (``setup`` the initial path, ``solve`` BOBYQA,
+        ``total`` the call), s.  Named and typed as every result's ``timing``
+        (:mod:`cpptp.result`), so that one reader serves runs and results;
+        ``wall_time`` (deprecated) is ``timing.total``.
     history : ndarray
         Objective of each evaluation.
     """
@@ -75,8 +80,10 @@ class StartRun:
     search_cost: float
     search_duration: float
     evaluations: int
-    wall_time: float
+    timing: Timing
     history: np.ndarray = field(repr=False)
+
+    wall_time = deprecated_property("timing.total", "wall_time")
 
     @property
     def ok(self) -> bool:
@@ -163,33 +170,6 @@ class MultiStartResult(BestOfStarts):
         return self.status.ok
 
 
-# -- serialisation ---------------------------------------------------------------------
-
-def _rebuild_pinocchio_robot(model, tool_frame, limits, friction, name):
-    from ..robots.urdf import PinocchioRobot
-
-    return PinocchioRobot(model, tool_frame, limits=limits, friction=friction, name=name)
-
-
-class _Pickler(pickle.Pickler):
-    """Pickles a :class:`PinocchioRobot` by its model and settings (it holds a module and a
-    Pinocchio workspace, which do not pickle); everything else as usual."""
-
-    def reducer_override(self, obj):
-        from ..robots.urdf import PinocchioRobot
-
-        if type(obj) is PinocchioRobot:
-            return _rebuild_pinocchio_robot, (obj.model, obj.tool_frame, obj.limits, obj.friction, obj.name)
-        return NotImplemented
-
-
-def dumps(obj) -> bytes:
-    """``pickle.dumps`` that also handles cpptp's Pinocchio robots."""
-    buf = io.BytesIO()
-    _Pickler(buf, protocol=pickle.HIGHEST_PROTOCOL).dump(obj)
-    return buf.getvalue()
-
-
 def run_start(payload: bytes, index: int, start: np.ndarray) -> StartRun:
     """One BOBYQA run from ``start``: the unit of work an executor runs.
 
@@ -203,7 +183,7 @@ def run_start(payload: bytes, index: int, start: np.ndarray) -> StartRun:
     return StartRun(index=index, start=np.array(start, dtype=float), theta=np.array(res.theta),
                     status=res.status, message=res.message, search_cost=res.search_cost,
                     search_duration=res.search_duration, evaluations=res.evaluations,
-                    wall_time=res.timing.total, history=np.array(res.history))
+                    timing=res.timing, history=np.array(res.history))
 
 
 def start_points(variables: PathVariables, starts: int, seed: int, include_initial: bool = True) -> np.ndarray:
@@ -220,20 +200,17 @@ def start_points(variables: PathVariables, starts: int, seed: int, include_initi
     return np.array(rows, dtype=float).reshape(len(rows), variables.size)
 
 
-def _group(runs, rtol):
-    optima = []
+def _group(runs, rtol) -> list:
+    """The distinct optima of the ok runs, best first: a run within ``rtol`` of a group's best joins it."""
+    groups = []
     for run in sorted((r for r in runs if r.ok), key=lambda r: (r.search_cost, r.index)):
-        head = optima[-1] if optima else None
-        if head is not None and abs(run.search_cost - head["cost"]) <= rtol * abs(head["cost"]):
-            head["runs"].append(run.index)
+        head = groups[-1][0] if groups else None
+        if head is not None and abs(run.search_cost - head.search_cost) <= rtol * abs(head.search_cost):
+            groups[-1].append(run)
         else:
-            optima.append({"cost": run.search_cost, "duration": run.search_duration, "theta": run.theta,
-                           "runs": [run.index]})
-    return [PtPOptimum(o["cost"], o["duration"], o["theta"], tuple(o["runs"])) for o in optima]
-
-
-def _count(name, value, minimum):
-    return check.integer(name, value, lower=minimum)
+            groups.append([run])
+    return [PtPOptimum(search_cost=g[0].search_cost, search_duration=g[0].search_duration, theta=g[0].theta,
+                       runs=tuple(r.index for r in g)) for g in groups]
 
 
 def multistart(robot, variables: PathVariables, starts: int = 8, seed: int = 0, executor=None, *,
@@ -278,21 +255,55 @@ safety_distance
         (no run is made); ``FAILED`` if no run ended ok.
     """
     t0 = time.perf_counter()
-    if "optimum_rtol" in deprecated:
-        warn_deprecated("cpptp.ptp.multistart(optimum_rtol=...)",
-                        "cpptp.ptp.multistart(optimum_relative_tolerance=...)")
-        optimum_relative_tolerance = deprecated.pop("optimum_rtol")
+    optimum_relative_tolerance = _renamed_optimum_tolerance(deprecated, optimum_relative_tolerance)
     options = search_options("cpptp.ptp.multistart", options, deprecated)
     check.robot("robot", robot)
-    starts = _count("starts", starts, 0)
-    seed = _count("seed", seed, 0)
+    plan = _checked_plan(variables=variables, starts=starts, seed=seed, include_initial=include_initial,
+                         algorithm=algorithm, max_evaluations=max_evaluations, relative_tolerance=relative_tolerance,
+                         initial_step=initial_step, final_grid=final_grid, progress=progress, executor=executor,
+                         optimum_relative_tolerance=optimum_relative_tolerance)
+    settings = plan.settings
+    run_options = dict(options=options, algorithm=settings.algorithm, max_evaluations=settings.max_evaluations,
+                       relative_tolerance=settings.relative_tolerance, initial_step=settings.initial_step,
+                       obstacles=tuple(obstacles), safety_distance=safety_distance)
+    problem = PtPProblem(robot, variables, options, obstacles, safety_distance)
+    if not problem.initial.feasible:
+        return _infeasible_initial(robot, problem, t0)
+    thetas = start_points(variables, plan.starts, plan.seed, plan.include_initial)
+    payload = dumps((robot, variables, run_options))
+    t_runs = time.perf_counter()
+    runs = _run_starts(payload, thetas, 0 if plan.include_initial else 1, plan.executor, settings.progress)
+    return _best_of(robot, problem, runs, plan, _Clock(start=t0, runs=t_runs, final=time.perf_counter()))
+
+
+def _renamed_optimum_tolerance(deprecated: dict, optimum_relative_tolerance: float) -> float:
+    """``optimum_relative_tolerance``, or the deprecated ``optimum_rtol`` (popped from ``deprecated``, warns)."""
+    if "optimum_rtol" not in deprecated:
+        return optimum_relative_tolerance
+    warn_deprecated("cpptp.ptp.multistart(optimum_rtol=...)", "cpptp.ptp.multistart(optimum_relative_tolerance=...)",
+                    stacklevel=4)
+    return deprecated.pop("optimum_rtol")
+
+
+@dataclass(frozen=True, eq=False)
+class _Plan:
+    """The checked arguments of :func:`multistart`: which runs, where they run, how they are grouped."""
+
+    starts: int
+    seed: int
+    include_initial: bool
+    executor: object
+    optimum_relative_tolerance: float
+    settings: SearchSettings
+
+
+def _checked_plan(*, variables, starts, seed, include_initial, algorithm, max_evaluations, relative_tolerance,
+                  initial_step, final_grid, progress, executor, optimum_relative_tolerance) -> _Plan:
+    """The :class:`_Plan` of :func:`multistart`'s arguments, each checked (raises naming the argument)."""
+    starts = check.integer("starts", starts, lower=0)
+    seed = check.integer("seed", seed, lower=0)
     include_initial = check.boolean("include_initial", include_initial)
-    check.member("algorithm", algorithm, Algorithm)
-    check.integer("max_evaluations", max_evaluations, lower=1)
-    check.real("relative_tolerance", relative_tolerance, lower=0.0, upper=1.0, lower_open=True, upper_open=True)
-    check.positive("initial_step", initial_step, allow_none=True)
-    check.integer("final_grid", final_grid, lower=1, allow_none=True)
-    progress = check.boolean("progress", progress)
+    settings = checked_settings(algorithm, max_evaluations, relative_tolerance, initial_step, final_grid, progress)
     if starts == 0 and not include_initial:
         raise CpptpValueError("multistart needs starts >= 1 or include_initial=True")
     if not isinstance(variables, PathVariables):
@@ -300,62 +311,71 @@ safety_distance
     if executor is not None and not callable(getattr(executor, "submit", None)):
         raise CpptpValueError(f"executor = {executor!r} must be a concurrent.futures.Executor (has submit)")
     check.real("optimum_relative_tolerance", optimum_relative_tolerance, lower=0.0, upper=1.0, upper_open=True)
-    run_options = dict(options=options, algorithm=algorithm, max_evaluations=max_evaluations,
-                       relative_tolerance=relative_tolerance, initial_step=initial_step,
-                       obstacles=tuple(obstacles), safety_distance=safety_distance)
-    problem = PtPProblem(robot, variables, options, obstacles, safety_distance)
-    if not problem.initial.feasible:
-        best = finish(robot, problem, PtPStatus.INFEASIBLE_INITIAL, f"initial path: {problem.initial.reason}",
-                      variables.initial, problem.initial, None, 1, [], t0, time.perf_counter() - t0)
-        elapsed = time.perf_counter() - t0
-        return MultiStartResult(status=MultiStartStatus.INFEASIBLE_INITIAL, message=best.message, best=best,
-                                runs=[], optima=[], timing=Timing(setup=elapsed, total=elapsed),
-                                run_timing=MultiStartTiming(setup=elapsed, runs=0.0, final=0.0, total=elapsed,
-                                                            run_sum=0.0))
-    thetas = start_points(variables, starts, seed, include_initial)
-    first = 0 if include_initial else 1
-    payload = dumps((robot, variables, run_options))
-    t_runs = time.perf_counter()
+    return _Plan(starts=starts, seed=seed, include_initial=include_initial, executor=executor,
+                 optimum_relative_tolerance=optimum_relative_tolerance, settings=settings)
+
+
+def _infeasible_initial(robot, problem: PtPProblem, started: float) -> MultiStartResult:
+    """The result when the initial path has no feasible profile: no run is made."""
+    best = finish(robot, problem, status=PtPStatus.INFEASIBLE_INITIAL, message=f"initial path: {problem.initial.reason}",
+                  theta=problem.variables.initial, chosen=problem.initial, final_grid=None, evaluations=1,
+                  history=[], started=started, setup=time.perf_counter() - started)
+    elapsed = time.perf_counter() - started
+    return MultiStartResult(status=MultiStartStatus.INFEASIBLE_INITIAL, message=best.message, best=best,
+                            runs=[], optima=[], timing=Timing(setup=elapsed, total=elapsed),
+                            run_timing=MultiStartTiming(setup=elapsed, runs=0.0, final=0.0, total=elapsed,
+                                                        run_sum=0.0))
+
+
+def _run_starts(payload: bytes, thetas: np.ndarray, first_index: int, executor, progress: bool) -> list:
+    """Every run's :class:`StartRun`, in start order, here or on ``executor`` (a tqdm bar where asked)."""
+    if executor is None:
+        pending = (run_start(payload, first_index + k, th) for k, th in enumerate(thetas))
+    else:
+        futures = [executor.submit(run_start, payload, first_index + k, th) for k, th in enumerate(thetas)]
+        pending = (f.result() for f in futures)   # start order, so that any executor gives the serial result
     bar = None
     if progress:
         from tqdm import tqdm
 
         bar = tqdm(total=len(thetas), desc="multi-start", unit="run", leave=False)
+    runs = []
     try:
-        if executor is None:
-            runs = []
-            for k, th in enumerate(thetas):
-                runs.append(run_start(payload, first + k, th))
-                if bar is not None:
-                    bar.update(1)
-        else:
-            futures = [executor.submit(run_start, payload, first + k, th) for k, th in enumerate(thetas)]
-            runs = []
-            for f in futures:   # start order, so that any executor gives the serial result
-                runs.append(f.result())
-                if bar is not None:
-                    bar.update(1)
+        for run in pending:
+            runs.append(run)
+            if bar is not None:
+                bar.update(1)
     finally:
         if bar is not None:
             bar.close()
-    t_final = time.perf_counter()
-    optima = _group(runs, optimum_relative_tolerance)
+    return runs
+
+
+@dataclass(frozen=True)
+class _Clock:
+    """``time.perf_counter()`` where the call began, the runs began and the runs ended, s."""
+
+    start: float
+    runs: float
+    final: float
+
+
+def _best_of(robot, problem: PtPProblem, runs: list, plan: _Plan, clock: _Clock) -> MultiStartResult:
+    """The result: the best ok run (else run 0) rebuilt and re-solved on the final grid, the optima grouped."""
+    optima = _group(runs, plan.optimum_relative_tolerance)
     ok_runs = [r for r in runs if r.ok]
-    if ok_runs:
-        chosen_run = min(ok_runs, key=lambda r: (r.search_cost, r.index))
-        status = MultiStartStatus.OK
-    else:
-        chosen_run = runs[0]
-        status = MultiStartStatus.FAILED
+    chosen_run = min(ok_runs, key=lambda r: (r.search_cost, r.index)) if ok_runs else runs[0]
     # the best path rebuilt here (runs are deterministic: the same path and DP result)
     chosen = problem.evaluate(chosen_run.theta)
-    best = finish(robot, problem, chosen_run.status, chosen_run.message, chosen_run.theta, chosen,
-                  final_grid, chosen_run.evaluations, chosen_run.history, t_final - chosen_run.wall_time)
+    best = finish(robot, problem, status=chosen_run.status, message=chosen_run.message, theta=chosen_run.theta,
+                  chosen=chosen, final_grid=plan.settings.final_grid, evaluations=chosen_run.evaluations,
+                  history=chosen_run.history, started=clock.final - chosen_run.timing.total)
     t_end = time.perf_counter()
     message = (f"best of {len(runs)} runs ({len(ok_runs)} ok): run {chosen_run.index}, "
                f"t_e {chosen_run.search_duration:.6g} s on the search grid, {len(optima)} distinct optima")
-    run_timing = MultiStartTiming(setup=t_runs - t0, runs=t_final - t_runs, final=t_end - t_final,
-                                  total=t_end - t0, run_sum=float(sum(r.wall_time for r in runs)))
-    timing = Timing(build=0.0, setup=t_runs - t0, solve=t_end - t_runs, total=t_end - t0)
-    return MultiStartResult(status=status, message=message, best=best, runs=runs, optima=optima, timing=timing,
-                            run_timing=run_timing)
+    run_timing = MultiStartTiming(setup=clock.runs - clock.start, runs=clock.final - clock.runs,
+                                  final=t_end - clock.final, total=t_end - clock.start,
+                                  run_sum=float(sum(r.timing.total for r in runs)))
+    timing = Timing(build=0.0, setup=clock.runs - clock.start, solve=t_end - clock.runs, total=t_end - clock.start)
+    return MultiStartResult(status=MultiStartStatus.OK if ok_runs else MultiStartStatus.FAILED, message=message,
+                            best=best, runs=runs, optima=optima, timing=timing, run_timing=run_timing)

@@ -9,7 +9,6 @@ augmented Lagrangian around BOBYQA, or by COBYLA.
 
 from __future__ import annotations
 
-import enum
 import time
 from dataclasses import dataclass, field
 
@@ -22,17 +21,13 @@ from ..cp import solve as cp_solve
 from ..cp.options import options_from_legacy
 from ..errors import CpptpValueError
 from ..result import deprecated_function
+from ._nlopt_search import Algorithm, Search, checked_settings, initial_step_of, run_nlopt, verdict_of
 from .result import FINAL_GRID, SEARCH_GRID, PtPResult, PtPStatus, finish
 from .variables import PathVariables
 
-
-class Algorithm(enum.Enum):
-    """The NLopt method."""
-
-    BOBYQA = "LN_BOBYQA"
-    COBYLA = "LN_COBYLA"
-    #: Augmented Lagrangian (``AUGLAG``) with BOBYQA inside: bounds and obstacles.
-    AUGLAG_BOBYQA = "AUGLAG"
+#: Penalty of a path that cannot be built (IK, singularity, coinciding points), in units of
+#: ``penalty_base``: as bad as the worst graded infeasible path (``1 + grade`` with grade <= 2).
+UNBUILDABLE_PENALTY = 3.0
 
 
 @dataclass(frozen=True)
@@ -62,6 +57,7 @@ class SphereObstacle:
 
 
 def _tool_positions(robot, path, samples: int) -> np.ndarray:
+    """Tool point at ``samples`` values of ``s`` from 0 to 1, shape (samples, min(task_dim, 3)), m."""
     s = np.linspace(0.0, 1.0, samples)
     if hasattr(path, "pose"):
         return np.asarray(path.pose(s))[:, :min(robot.task_dim, 3)]
@@ -150,8 +146,9 @@ class PtPProblem:
         self._cache: dict[bytes, Evaluation] = {}
         path0 = variables.path_for_grid(variables.initial, options.grid)
         cp0 = cp_solve(robot, path0, options)
-        self.initial = Evaluation(cp0.cost if cp0.ok else np.inf, cp0.ok, self.clearance(path0), path0,
-                                  cp0, "" if cp0.ok else cp0.message)
+        self.initial = Evaluation(cost=cp0.cost if cp0.ok else np.inf, feasible=cp0.ok,
+                                  clearance=self.clearance(path0), path=path0, cp=cp0,
+                                  reason="" if cp0.ok else cp0.message)
         self.penalty_base = self.penalty_factor * cp0.cost if cp0.ok else np.inf
         self._cache[np.clip(variables.initial, variables.lower, variables.upper).tobytes()] = self.initial
 
@@ -172,15 +169,15 @@ class PtPProblem:
         try:
             path = self.variables.path_for_grid(theta, self.options.grid)
         except CpptpValueError as exc:   # PathError, or points that coincide at a bound
-            out = Evaluation(3.0 * self.penalty_base, False, -np.inf, None, None, str(exc))
+            out = Evaluation(cost=UNBUILDABLE_PENALTY * self.penalty_base, feasible=False, clearance=-np.inf,
+                             path=None, cp=None, reason=str(exc))
         else:
             res = cp_solve(self.robot, path, self.options)
             if res.ok:
-                out = Evaluation(res.cost, True, self.clearance(path), path, res)
+                out = Evaluation(cost=res.cost, feasible=True, clearance=self.clearance(path), path=path, cp=res)
             else:
-                grade = _infeasibility_grade(res)
-                out = Evaluation(self.penalty_base * (1.0 + grade), False, self.clearance(path), path,
-                                 res, res.message)
+                out = Evaluation(cost=self.penalty_base * (1.0 + _infeasibility_grade(res)), feasible=False,
+                                 clearance=self.clearance(path), path=path, cp=res, reason=res.message)
         self._cache[key] = out
         self.history.append(out.cost)
         return out
@@ -249,103 +246,28 @@ def solve(robot, variables: PathVariables, options: DPOptions | None = None, *,
     PtPResult
         ``INFEASIBLE_INITIAL`` if the initial path has no feasible profile.
     """
-    import nlopt
-
     t0 = time.perf_counter()
     options = search_options("cpptp.ptp.solve", options, deprecated)
     check.robot("robot", robot)
     check.instance("variables", variables, PathVariables,
                    "a cpptp.ptp PathVariables (JointSpaceVariables or TaskSpaceVariables)")
-    algorithm = check.member("algorithm", algorithm, Algorithm)
-    max_evaluations = check.integer("max_evaluations", max_evaluations, lower=1)
-    relative_tolerance = check.real("relative_tolerance", relative_tolerance, lower=0.0, upper=1.0,
-                                    lower_open=True, upper_open=True)
-    initial_step = check.positive("initial_step", initial_step, allow_none=True)
-    final_grid = check.integer("final_grid", final_grid, lower=1, allow_none=True)
+    settings = checked_settings(algorithm, max_evaluations, relative_tolerance, initial_step, final_grid, progress)
     theta0 = variables.initial if start is None else variables.check(start)
-    progress = check.boolean("progress", progress)
     problem = PtPProblem(robot, variables, options, obstacles, safety_distance, clearance_samples,
                          penalty_factor)
     setup = time.perf_counter() - t0
-    if problem.obstacles and algorithm is Algorithm.BOBYQA:
-        algorithm = Algorithm.AUGLAG_BOBYQA
     first = problem.initial
     if not first.feasible:
-        return finish(robot, problem, PtPStatus.INFEASIBLE_INITIAL, f"initial path: {first.reason}",
-                      variables.initial, first, None, 1, [], t0, setup)
-    best = {"eval": first if first.clearance >= 0 else None, "theta": variables.initial}
-    bar = None
-    if progress:
-        from tqdm import tqdm
-
-        bar = tqdm(total=int(max_evaluations), desc="PtP search", unit="solve", leave=False)
-
-    def evaluate(theta):
-        out = problem.evaluate(theta)
-        if out.feasible and out.clearance >= 0 and (best["eval"] is None or out.cost < best["eval"].cost):
-            best.update(eval=out, theta=np.clip(np.array(theta, dtype=float), variables.lower,
-                                                variables.upper))
-        if bar is not None:
-            bar.update(1)
-            if best["eval"] is not None:
-                bar.set_postfix(best=f"{best['eval'].cost:.6g}", refresh=False)
-        return out
-
-    def objective(theta, grad):
-        return float(evaluate(theta).cost)
-
-    def constraint(theta, grad):
-        clear = evaluate(theta).clearance
-        # an unbuildable path has -inf clearance: a large finite violation for NLopt
-        return float(-clear) if np.isfinite(clear) else 1e3
-
-    if algorithm is Algorithm.AUGLAG_BOBYQA:
-        opt = nlopt.opt(nlopt.AUGLAG, variables.size)
-        local = nlopt.opt(nlopt.LN_BOBYQA, variables.size)
-        local.set_ftol_rel(relative_tolerance)
-        local.set_xtol_rel(relative_tolerance)
-        opt.set_local_optimizer(local)
-    else:
-        opt = nlopt.opt(getattr(nlopt, algorithm.value), variables.size)
-    opt.set_lower_bounds(variables.lower)
-    opt.set_upper_bounds(variables.upper)
-    opt.set_min_objective(objective)
-    if problem.obstacles:
-        opt.add_inequality_constraint(constraint, 1e-6)
-    opt.set_maxeval(int(max_evaluations))
-    opt.set_ftol_rel(relative_tolerance)
-    opt.set_xtol_rel(relative_tolerance)
-    width = variables.upper - variables.lower
-    if not np.any(width > 0):
-        raise CpptpValueError("every bound has zero width (lower == upper): nothing to optimise")
-    step = initial_step if initial_step is not None else 0.25 * float(width[width > 0].min())
-    opt.set_initial_step(step)
-    try:
-        opt.optimize(theta0)
-        code = opt.last_optimize_result()
-    except (nlopt.RoundoffLimited, RuntimeError, ValueError) as exc:
-        code = None
-        nlopt_message = f"NLopt stopped: {type(exc).__name__}: {exc}"
-    else:
-        nlopt_message = f"NLopt result {code}"
-    finally:
-        if bar is not None:
-            bar.close()
-    if best["eval"] is None:
-        status = PtPStatus.CONSTRAINT_VIOLATED
-        message = f"{nlopt_message}; no evaluated path kept the safety distance"
-        chosen = first
-    else:
-        chosen = best["eval"]
-        if code == nlopt.MAXEVAL_REACHED:
-            status, message = PtPStatus.MAX_EVALUATIONS, f"{nlopt_message} (evaluation budget spent)"
-        elif code is not None and code > 0:
-            status, message = PtPStatus.CONVERGED, f"{nlopt_message} (tolerance reached)"
-        else:
-            status, message = PtPStatus.FAILED, nlopt_message
-    theta = best["theta"] if best["eval"] is not None else variables.initial
-    return finish(robot, problem, status, message, theta, chosen, final_grid, len(problem.history) + 1,
-                  problem.history, t0, setup)
+        return finish(robot, problem, status=PtPStatus.INFEASIBLE_INITIAL, message=f"initial path: {first.reason}",
+                      theta=variables.initial, chosen=first, final_grid=None, evaluations=1, history=[],
+                      started=t0, setup=setup)
+    step = initial_step_of(variables, settings.initial_step)
+    search = Search(problem)
+    outcome = run_nlopt(problem, settings, theta0, step, search)
+    verdict = verdict_of(outcome, search)
+    return finish(robot, problem, status=verdict.status, message=verdict.message, theta=verdict.theta,
+                  chosen=verdict.chosen, final_grid=settings.final_grid, evaluations=len(problem.history) + 1,
+                  history=problem.history, started=t0, setup=setup)
 
 
 #: Deprecated name of :func:`solve` (kept for one release).

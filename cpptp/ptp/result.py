@@ -115,7 +115,7 @@ class PtPResult:
         return self.cp.trajectory
 
 
-def finish(robot, problem, status: PtPStatus, message: str, theta, chosen, final_grid, evaluations: int,
+def finish(robot, problem, *, status: PtPStatus, message: str, theta, chosen, final_grid, evaluations: int,
            history, started: float, setup: float = 0.0) -> PtPResult:
     """The :class:`PtPResult` of the path ``chosen`` (an ``Evaluation`` of ``problem``).
 
@@ -147,10 +147,11 @@ def finish(robot, problem, status: PtPStatus, message: str, theta, chosen, final
         cost=number(final_cp, "cost"), search_cost=number(search_cp, "cost"),
         initial_cost=number(first.cp, "cost"), min_clearance=float(chosen.clearance),
         evaluations=int(evaluations), timing=_timing(started, setup), final_time=final_time,
-        final_grid=None if final_grid is None else final_grid, history=np.asarray(history, dtype=float),
+        final_grid=final_grid, history=np.asarray(history, dtype=float),
         options=problem.options)
 
 
 def _timing(started: float, setup: float) -> Timing:
+    """The search's :class:`Timing` from its start ``started`` (``perf_counter``) to now, ``setup`` s of it set-up."""
     total = time.perf_counter() - started
     return Timing(build=0.0, setup=setup, solve=max(total - setup, 0.0), total=total)

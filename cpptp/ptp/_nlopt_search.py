@@ -1,0 +1,193 @@
+"""Driving NLopt over a :class:`cpptp.ptp.PtPProblem`: the optimiser, its callbacks and its verdict.
+
+:func:`cpptp.ptp.solve` checks the arguments and builds the problem; this
+module runs the search and says how it ended.
+"""
+
+from __future__ import annotations
+
+import enum
+from dataclasses import dataclass
+from typing import TYPE_CHECKING
+
+import numpy as np
+
+from .. import _validation as check
+from ..errors import CpptpValueError
+from .result import PtPStatus
+
+if TYPE_CHECKING:   # named in annotations only: optimise.py imports this module
+    from .optimise import Evaluation, PtPProblem
+    from .variables import PathVariables
+
+#: NLopt's tolerance on the clearance constraint, m: a micrometre, far below any safety distance.
+CLEARANCE_CONSTRAINT_TOLERANCE = 1e-6
+#: Constraint value of a path that cannot be built (its clearance is -inf), m: NLopt needs a
+#: finite number, and 1 km is a violation no robot's path comes near.
+UNBUILDABLE_VIOLATION = 1e3
+#: Default initial step of NLopt as a share of the narrowest bound width: a quarter lets the
+#: first simplex span a good part of the box without starting at its corners.
+INITIAL_STEP_SHARE = 0.25
+
+
+class Algorithm(enum.Enum):
+    """The NLopt method."""
+
+    BOBYQA = "LN_BOBYQA"
+    COBYLA = "LN_COBYLA"
+    #: Augmented Lagrangian (``AUGLAG``) with BOBYQA inside: bounds and obstacles.
+    AUGLAG_BOBYQA = "AUGLAG"
+
+
+@dataclass(frozen=True)
+class SearchSettings:
+    """The checked NLopt arguments of ``ptp.solve`` and ``ptp.multistart``."""
+
+    algorithm: Algorithm
+    max_evaluations: int
+    relative_tolerance: float
+    initial_step: float | None
+    final_grid: int | None
+    progress: bool
+
+
+def checked_settings(algorithm, max_evaluations, relative_tolerance, initial_step, final_grid,
+                     progress) -> SearchSettings:
+    """The :class:`SearchSettings` of these arguments, each checked (raises naming the argument)."""
+    algorithm = check.member("algorithm", algorithm, Algorithm)
+    max_evaluations = check.integer("max_evaluations", max_evaluations, lower=1)
+    relative_tolerance = check.real("relative_tolerance", relative_tolerance, lower=0.0, upper=1.0,
+                                    lower_open=True, upper_open=True)
+    initial_step = check.positive("initial_step", initial_step, allow_none=True)
+    final_grid = check.integer("final_grid", final_grid, lower=1, allow_none=True)
+    return SearchSettings(algorithm=algorithm, max_evaluations=max_evaluations,
+                          relative_tolerance=relative_tolerance, initial_step=initial_step, final_grid=final_grid,
+                          progress=check.boolean("progress", progress))
+
+
+def initial_step_of(variables: PathVariables, initial_step: float | None) -> float:
+    """NLopt's initial step: ``initial_step``, or a share of the narrowest bound that has a width."""
+    width = variables.upper - variables.lower
+    if not np.any(width > 0):
+        raise CpptpValueError("every bound has zero width (lower == upper): nothing to optimise")
+    return initial_step if initial_step is not None else INITIAL_STEP_SHARE * float(width[width > 0].min())
+
+
+class Search:
+    """NLopt's objective and constraint on a :class:`PtPProblem`, keeping the best path that keeps clear."""
+
+    def __init__(self, problem: PtPProblem):
+        self.problem = problem
+        first = problem.initial
+        #: The cheapest feasible evaluation with clearance >= 0 so far (None: none yet).
+        self.best: Evaluation | None = first if first.clearance >= 0 else None
+        #: Its ``theta``, clipped onto the bounds.
+        self.best_theta = problem.variables.initial
+        #: The tqdm bar of the DP solves while NLopt runs (None: no progress shown).
+        self.bar = None
+
+    def evaluate(self, theta) -> Evaluation:
+        """The problem's evaluation of ``theta``; keeps it as the best where it is."""
+        out = self.problem.evaluate(theta)
+        if out.feasible and out.clearance >= 0 and (self.best is None or out.cost < self.best.cost):
+            variables = self.problem.variables
+            self.best = out
+            self.best_theta = np.clip(np.array(theta, dtype=float), variables.lower, variables.upper)
+        if self.bar is not None:
+            self.bar.update(1)
+            if self.best is not None:
+                self.bar.set_postfix(best=f"{self.best.cost:.6g}", refresh=False)
+        return out
+
+    def objective(self, theta, grad) -> float:
+        """NLopt's objective (derivative-free: ``grad`` is empty): the cost of ``theta``."""
+        return float(self.evaluate(theta).cost)
+
+    def constraint(self, theta, grad) -> float:
+        """NLopt's inequality constraint ``d_safe − dist <= 0``, m (finite for a path that cannot be built)."""
+        clear = self.evaluate(theta).clearance
+        return float(-clear) if np.isfinite(clear) else UNBUILDABLE_VIOLATION
+
+
+def optimizer(problem: PtPProblem, settings: SearchSettings, step: float, search: Search):
+    """The ``nlopt.opt`` of the search: algorithm, bounds, objective, constraint, budget, tolerances, step."""
+    import nlopt
+
+    variables = problem.variables
+    algorithm = settings.algorithm
+    if problem.obstacles and algorithm is Algorithm.BOBYQA:
+        algorithm = Algorithm.AUGLAG_BOBYQA
+    if algorithm is Algorithm.AUGLAG_BOBYQA:
+        opt = nlopt.opt(nlopt.AUGLAG, variables.size)
+        local = nlopt.opt(nlopt.LN_BOBYQA, variables.size)
+        local.set_ftol_rel(settings.relative_tolerance)
+        local.set_xtol_rel(settings.relative_tolerance)
+        opt.set_local_optimizer(local)
+    else:
+        opt = nlopt.opt(getattr(nlopt, algorithm.value), variables.size)
+    opt.set_lower_bounds(variables.lower)
+    opt.set_upper_bounds(variables.upper)
+    opt.set_min_objective(search.objective)
+    if problem.obstacles:
+        opt.add_inequality_constraint(search.constraint, CLEARANCE_CONSTRAINT_TOLERANCE)
+    opt.set_maxeval(int(settings.max_evaluations))
+    opt.set_ftol_rel(settings.relative_tolerance)
+    opt.set_xtol_rel(settings.relative_tolerance)
+    opt.set_initial_step(step)
+    return opt
+
+
+@dataclass(frozen=True)
+class NLoptOutcome:
+    """How NLopt ended: its result code (None where it raised) and that in words."""
+
+    code: int | None
+    message: str
+
+
+def run_nlopt(problem: PtPProblem, settings: SearchSettings, start: np.ndarray, step: float,
+              search: Search) -> NLoptOutcome:
+    """Run NLopt from ``theta = start`` (with a tqdm bar where asked); ``search`` keeps the best path."""
+    import nlopt
+
+    opt = optimizer(problem, settings, step, search)
+    if settings.progress:
+        from tqdm import tqdm
+
+        search.bar = tqdm(total=int(settings.max_evaluations), desc="PtP search", unit="solve", leave=False)
+    try:
+        opt.optimize(start)
+        code = opt.last_optimize_result()
+    except (nlopt.RoundoffLimited, RuntimeError, ValueError) as exc:
+        return NLoptOutcome(code=None, message=f"NLopt stopped: {type(exc).__name__}: {exc}")
+    finally:
+        if search.bar is not None:
+            search.bar.close()
+    return NLoptOutcome(code=code, message=f"NLopt result {code}")
+
+
+@dataclass(frozen=True, eq=False)
+class Verdict:
+    """The status and message of a search, with the evaluation and ``theta`` it hands out."""
+
+    status: PtPStatus
+    message: str
+    chosen: Evaluation
+    theta: np.ndarray
+
+
+def verdict_of(outcome: NLoptOutcome, search: Search) -> Verdict:
+    """The :class:`Verdict` of NLopt's ``outcome``: the initial path if no path kept the safety distance."""
+    import nlopt
+
+    if search.best is None:
+        return Verdict(status=PtPStatus.CONSTRAINT_VIOLATED,
+                       message=f"{outcome.message}; no evaluated path kept the safety distance",
+                       chosen=search.problem.initial, theta=search.problem.variables.initial)
+    if outcome.code == nlopt.MAXEVAL_REACHED:
+        status, message = PtPStatus.MAX_EVALUATIONS, f"{outcome.message} (evaluation budget spent)"
+    elif outcome.code is not None and outcome.code > 0:
+        status, message = PtPStatus.CONVERGED, f"{outcome.message} (tolerance reached)"
+    else:
+        status, message = PtPStatus.FAILED, outcome.message
+    return Verdict(status=status, message=message, chosen=search.best, theta=search.best_theta)

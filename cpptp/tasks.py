@@ -42,50 +42,23 @@ Every key is checked: an unknown key, a wrong type or a bad value raises
 
 from __future__ import annotations
 
-import enum
 import math
 import sys
-from dataclasses import dataclass, field
 from pathlib import Path as FsPath
+from typing import NamedTuple
 
 import numpy as np
 
-from .errors import CpptpValueError
+from ._task_model import (DEFAULT_METHODS, MPC_DEFAULTS, Method, MPCSolver, PathSpace, Task, TaskFileError,
+                          Transcription)
 
 if sys.version_info >= (3, 11):
     import tomllib
 else:   # pragma: no cover - the conditional dependency of pyproject.toml
     import tomli as tomllib
 
-
-class TaskFileError(CpptpValueError):
-    """A task file (or mapping) has an unknown key, a wrong type or a bad value."""
-
-
-class PathSpace(enum.Enum):
-    JOINT = "joint"
-    TASK = "task"
-
-
-class Method(enum.Enum):
-    """The methods a comparison runs, one table row each."""
-
-    DP_STRAIGHT = "dp_straight"            # DP on the initial (straight) path
-    PTP = "ptp"                            # PtP from the initial path
-    PTP_MULTISTART = "ptp_multistart"      # PtP from the initial path and random starts
-    OCP = "ocp"                            # OCP minimum time from its default guess
-    OCP_HYBRID = "ocp_hybrid"              # OCP minimum time from the best PtP motion
-    PTP_TIME_ENERGY = "ptp_time_energy"    # PtP on eq. 6 with k_E = energy_weight
-    OCP_TIME_ENERGY = "ocp_time_energy"    # OCP TimeEnergy(k_T=1, k_E) from that PtP motion
-
-
-class Transcription(enum.Enum):
-    COLLOCATION = "collocation"
-    HERMITE_SIMPSON = "hermite_simpson"
-    MULTIPLE_SHOOTING = "multiple_shooting"
-
-
-DEFAULT_METHODS = (Method.DP_STRAIGHT, Method.PTP, Method.PTP_MULTISTART, Method.OCP, Method.OCP_HYBRID)
+__all__ = ["Task", "TaskFileError", "PathSpace", "Method", "Transcription", "MPCSolver", "DEFAULT_METHODS",
+           "MPC_DEFAULTS", "parse_task", "load_task"]
 
 _KEYS = {
     "": {"name", "description", "robot", "start", "goal", "path", "dp", "ptp", "ocp", "methods", "mpc"},
@@ -101,212 +74,54 @@ _KEYS = {
 }
 
 
-class MPCSolver(enum.Enum):
-    """The NMPC solver modes a task file names (``mpc.solver``)."""
+class _Scalar(NamedTuple):
+    """One scalar key of a task file: where it is, its type, its default and its smallest value."""
 
-    IPOPT = "ipopt"
-    SQP = "sqp"
-    REAL_TIME_ITERATION = "rti"
-
-
-#: Defaults of the ``[mpc]`` section: seed 001's horizon, intervals and period.
-MPC_DEFAULTS = {"horizon": 1.0, "intervals": 50, "period": 0.02, "duration": 5.0, "noise_std": 0.0,
-                "seed": 0, "solver": MPCSolver.REAL_TIME_ITERATION, "plant": {}, "speed_margin": 0.0}
+    section: str
+    key: str
+    kind: type
+    default: object
+    minimum: object
 
 
-@dataclass(frozen=True, eq=False)
-class Task:
-    """A point-to-point task (see the module docstring for the file format).
-
-    Attributes
-    ----------
-    name, description : str
-    source : str
-        File it came from (or ``"<mapping>"``).
-    robot_name : str or None
-        A name for :func:`cpptp.robots.load`; or ``urdf`` a file path.
-    urdf : pathlib.Path or None
-    tool_frame : str or None
-    robot_options : dict
-        Keyword arguments of ``load`` / ``from_urdf`` (``friction = "none"``: no friction).
-    start, goal : dict
-        ``{"q": ...}`` or ``{"pose": ..., "q_guess": ...}`` as in the file (lists).
-    space : PathSpace
-    points : int
-        Points of the straight initial path, ends included (if ``via`` is not given).
-    via : ndarray or None
-        Explicit intermediate points (joint vectors or poses), shape (m−1, dim).
-    bounds : dict
-        ``lower``/``upper`` (joint, rad) or ``normal``/``binormal``/``angles`` (task, m and rad).
-    path_options : dict
-        Extra keyword arguments of ``TaskPath``.
-    grid, final_grid : int
-    levels : int or None
-    max_evaluations, starts, seed : int
-    relative_tolerance : float
-    transcription : Transcription
-    ocp_intervals : int
-    ocp_settings : dict
-        ``degree``, ``scheme``, ``integrator``, ``effort`` where given.
-    ocp_options : dict
-        Keyword arguments of ``cpptp.ocp.SolverOptions``.
-    methods : tuple of Method
-    energy_weight : float or None
-        ``k_E`` of the time–energy rows.
-    mpc : dict
-        The closed-loop settings of ``cpptp mpc``: ``horizon``, ``period``,
-        ``duration`` (s), ``intervals``, ``noise_std`` (rad, rad/s), ``seed``,
-        ``solver`` (:class:`MPCSolver`), ``speed_margin`` (share of the speed
-        limits the controller keeps free, see :class:`cpptp.mpc.NMPC`) and ``plant`` (keyword arguments of the
-        plant's ``load``, e.g. ``{b1 = 180, b2 = 45}``: model error).
-    """
-
-    name: str
-    description: str
-    source: str
-    robot_name: str | None
-    urdf: FsPath | None
-    tool_frame: str | None
-    robot_options: dict
-    start: dict
-    goal: dict
-    space: PathSpace
-    points: int
-    via: np.ndarray | None
-    bounds: dict
-    path_options: dict
-    grid: int
-    final_grid: int
-    levels: int | None
-    max_evaluations: int
-    relative_tolerance: float
-    starts: int
-    seed: int
-    transcription: Transcription
-    ocp_intervals: int
-    ocp_settings: dict = field(default_factory=dict)
-    ocp_options: dict = field(default_factory=dict)
-    methods: tuple = DEFAULT_METHODS
-    energy_weight: float | None = None
-    mpc: dict = field(default_factory=lambda: dict(MPC_DEFAULTS))
-
-    # -- building the pieces -------------------------------------------------------
-    def build_robot(self):
-        """The robot, from ``robot.name`` or ``robot.urdf`` with ``robot.options``."""
-        from .robots import from_urdf, load
-
-        opts = dict(self.robot_options)
-        if opts.get("friction") == "none":
-            opts["friction"] = None
-        try:
-            if self.urdf is not None:
-                return from_urdf(self.urdf, self.tool_frame, **opts)
-            if self.tool_frame is not None:
-                opts["tool_frame"] = self.tool_frame
-            return load(self.robot_name, **opts)
-        except CpptpValueError as exc:
-            raise TaskFileError(f"{self.source}: [robot] {exc}") from exc
-
-    def build_plant(self):
-        """The robot the closed loop of ``cpptp mpc`` runs on: the task's robot with the
-        ``[mpc.plant]`` overrides (model error), or the task's robot itself without them."""
-        import dataclasses
-
-        if not self.mpc.get("plant"):
-            return self.build_robot()
-        options = dict(self.robot_options, **self.mpc["plant"])
-        try:
-            return dataclasses.replace(self, robot_options=options).build_robot()
-        except TaskFileError as exc:
-            raise TaskFileError(f"{exc} (with mpc.plant = {self.mpc['plant']!r})") from exc
-
-    def _config(self, robot, which: str) -> np.ndarray:
-        from .paths import inverse_kinematics
-
-        spec = self.start if which == "start" else self.goal
-        try:
-            if "q" in spec:
-                return robot.check_state(f"{which}.q", spec["q"])
-            return inverse_kinematics(robot, spec["pose"], spec["q_guess"])
-        except CpptpValueError as exc:
-            raise TaskFileError(f"{self.source}: {which}: {exc}") from exc
-
-    def start_q(self, robot) -> np.ndarray:
-        """Joint angles at the start, rad (by IK from ``q_guess`` if given as a pose)."""
-        return self._config(robot, "start")
-
-    def goal_q(self, robot) -> np.ndarray:
-        """Joint angles at the goal, rad.  For a task-space path the motion ends where the
-        IK continuation of the path ends, which may be another IK solution of the same pose:
-        :func:`cpptp.compare.compare` gives the OCP the path's end instead."""
-        return self._config(robot, "goal")
-
-    def _pose(self, robot, which: str) -> np.ndarray:
-        spec = self.start if which == "start" else self.goal
-        if "pose" in spec:
-            return np.array(spec["pose"], dtype=float)
-        return robot.pose(self._config(robot, which))
-
-    def variables(self, robot):
-        """The :class:`cpptp.ptp.PathVariables` of the initial path."""
-        from .ptp import JointSpaceVariables, TaskSpaceVariables
-
-        try:
-            if self.space is PathSpace.JOINT:
-                a, b = self.start_q(robot), self.goal_q(robot)
-                pts = _line(a, b, self.points, self.via)
-                return JointSpaceVariables(pts, lower=self.bounds.get("lower", -0.5),
-                                           upper=self.bounds.get("upper", 0.5))
-            a, b = self._pose(robot, "start"), self._pose(robot, "goal")
-            poses = _line(a, b, self.points, self.via)
-            kwargs = {k: tuple(v) for k, v in self.bounds.items() if k in ("normal", "binormal", "angles")}
-            return TaskSpaceVariables(poses, robot, self.start_q(robot), path_options=self.path_options, **kwargs)
-        except TaskFileError:
-            raise
-        except CpptpValueError as exc:
-            raise TaskFileError(f"{self.source}: [path] {exc}") from exc
-
-    def ocp_method(self):
-        """The ``cpptp.ocp`` transcription object."""
-        from . import ocp
-
-        s = self.ocp_settings
-        try:
-            if self.transcription is Transcription.COLLOCATION:
-                kw = {k: s[k] for k in ("degree", "scheme") if k in s}
-                return ocp.Collocation(self.ocp_intervals, **kw)
-            if self.transcription is Transcription.HERMITE_SIMPSON:
-                return ocp.HermiteSimpson(self.ocp_intervals)
-            kw = {"integrator": s["integrator"]} if "integrator" in s else {}
-            return ocp.MultipleShooting(self.ocp_intervals, **kw)
-        except CpptpValueError as exc:
-            raise TaskFileError(f"{self.source}: [ocp] {exc}") from exc
-
-    def ocp_solver_options(self):
-        from . import ocp
-
-        try:
-            return ocp.SolverOptions(**self.ocp_options)
-        except (CpptpValueError, TypeError) as exc:
-            raise TaskFileError(f"{self.source}: ocp.options = {self.ocp_options!r}: {exc}") from exc
-
-
-def _line(a, b, points, via):
-    if via is not None:
-        return np.vstack([a, via, b])
-    return np.array([a + (b - a) * f for f in np.linspace(0.0, 1.0, points)])
+#: Task fields that are one scalar key each, with the file's defaults.  The grids are
+#: ``ptp.SEARCH_GRID`` and ``ptp.FINAL_GRID``, written out so that reading a task loads no solver;
+#: the budget of 150 DP solves is the one of docs/ptp.md's example.
+_SCALAR_FIELDS = {
+    # the ends and at least one point between them to move
+    "points": _Scalar("path", "points", int, 4, 3),
+    "grid": _Scalar("dp", "grid", int, 300, 2),
+    "final_grid": _Scalar("dp", "final_grid", int, 1000, 2),
+    "levels": _Scalar("dp", "levels", int, None, 2),
+    "max_evaluations": _Scalar("ptp", "max_evaluations", int, 150, 1),
+    # a relative tolerance must be > 0; 1e-12 is a floor far below what NLopt can resolve in a DP cost
+    "relative_tolerance": _Scalar("ptp", "relative_tolerance", float, 1e-4, 1e-12),
+    "starts": _Scalar("ptp", "starts", int, 8, 0),
+    "seed": _Scalar("ptp", "seed", int, 0, 0),
+    "ocp_intervals": _Scalar("ocp", "N", int, 100, 1),
+}
+#: Smallest accepted horizon, period and duration, s: they must be > 0 and TOML has no open bound.
+_SHORTEST_TIME = 1e-9
+#: The scalar keys of ``[mpc]`` (key, type, smallest value); the defaults are :data:`MPC_DEFAULTS`.
+_MPC_SCALARS = (("horizon", float, _SHORTEST_TIME), ("period", float, _SHORTEST_TIME),
+                ("duration", float, _SHORTEST_TIME), ("noise_std", float, 0.0), ("intervals", int, 1),
+                ("seed", int, 0), ("speed_margin", float, 0.0))
 
 
 # -- parsing ------------------------------------------------------------------------------
 
 class _Reader:
+    """Checked reads from the mapping of a task file; every failure names the file, the key and the value."""
+
     def __init__(self, data, source):
         self.data, self.source = data, source
 
     def fail(self, key, value, why):
+        """Raise the :class:`TaskFileError` of ``key = value``, saying ``why`` it is refused."""
         raise TaskFileError(f"{self.source}: {key} = {value!r} {why}")
 
     def table(self, key):
+        """The table ``[key]`` (``""``: the top level), empty where absent, after refusing unknown keys."""
         value = self.data.get(key, {}) if key else self.data
         if not isinstance(value, dict):
             self.fail(key, value, "must be a table")
@@ -318,6 +133,7 @@ class _Reader:
         return value
 
     def get(self, section, key, kind, default=None, required=False, minimum=None):
+        """``section.key`` checked as ``kind`` (int, float, str, dict, "vector", "bound"), else ``default``."""
         table = self.table(section)
         full = f"{section}.{key}" if section else key
         if key not in table:
@@ -348,7 +164,12 @@ class _Reader:
             self.fail(full, value, f"must be >= {minimum}")
         return value
 
+    def scalar(self, spec: _Scalar):
+        """The value of the scalar key ``spec`` describes, its default where absent."""
+        return self.get(spec.section, spec.key, spec.kind, spec.default, minimum=spec.minimum)
+
     def vector(self, key, value, rows=False):
+        """``value`` as a finite float array: a list of numbers, or with ``rows`` a list of equal rows."""
         ok = isinstance(value, list) and value and all(
             (isinstance(v, list) and v and all(_is_number(x) for x in v)) if rows else _is_number(v)
             for v in value)
@@ -362,20 +183,25 @@ class _Reader:
         return arr
 
     def enum(self, section, key, cls, default):
+        """The member of ``cls`` that ``section.key`` names, else ``default``."""
         raw = self.get(section, key, str, None)
-        if raw is None:
-            return default
+        return default if raw is None else self.member(f"{section}.{key}", raw, cls)
+
+    def member(self, key, raw, cls):
+        """The member of ``cls`` whose value is ``raw``; ``key`` names it in the message."""
         try:
             return cls(raw)
         except ValueError:
-            self.fail(f"{section}.{key}", raw, f"is not one of {[m.value for m in cls]}")
+            self.fail(key, raw, f"is not one of {[m.value for m in cls]}")
 
 
 def _is_number(x) -> bool:
+    """A TOML integer or float (not a bool)."""
     return isinstance(x, (int, float)) and not isinstance(x, bool)
 
 
 def _endpoint(r: _Reader, which: str) -> dict:
+    """``[start]`` or ``[goal]`` (``which``): ``{"q": ...}`` or ``{"pose": ..., "q_guess": ...}``, as lists."""
     table = r.table(which)
     if "q" in table:
         if set(table) - {"q"}:
@@ -388,28 +214,42 @@ def _endpoint(r: _Reader, which: str) -> dict:
 
 
 def parse_task(data: dict, source: str = "<mapping>") -> Task:
-    """A :class:`Task` from the mapping a TOML file parses to."""
+    """A :class:`Task` from the mapping a TOML file parses to (``source``: the file, for the messages)."""
     r = _Reader(data, source)
     r.table("")
+    return Task(name=r.get("", "name", str, required=True), description=r.get("", "description", str, ""),
+                source=source, **_robot_fields(r), start=_endpoint(r, "start"), goal=_endpoint(r, "goal"),
+                **_path_fields(r), **{name: r.scalar(spec) for name, spec in _SCALAR_FIELDS.items()},
+                **_method_fields(r), **_ocp_fields(r), mpc=_mpc_settings(r))
+
+
+def _robot_fields(r: _Reader) -> dict:
+    """The Task fields of ``[robot]``: a shipped name or a URDF (relative to the task file) with its tool frame."""
     robot = r.table("robot")
     name = r.get("robot", "name", str)
     urdf = r.get("robot", "urdf", str)
     if (name is None) == (urdf is None):
-        raise TaskFileError(f"{source}: [robot] needs exactly one of name or urdf, got {sorted(robot)}")
+        raise TaskFileError(f"{r.source}: [robot] needs exactly one of name or urdf, got {sorted(robot)}")
+    tool_frame = r.get("robot", "tool_frame", str)
+    urdf_path = None
     if urdf is not None:
         urdf_path = FsPath(urdf)
-        if not urdf_path.is_absolute() and source != "<mapping>":
-            urdf_path = FsPath(source).parent / urdf_path
-        if r.get("robot", "tool_frame", str) is None:
-            raise TaskFileError(f"{source}: robot.tool_frame is required with robot.urdf = {urdf!r}")
-    else:
-        urdf_path = None
+        if not urdf_path.is_absolute() and r.source != "<mapping>":
+            urdf_path = FsPath(r.source).parent / urdf_path
+        if tool_frame is None:
+            raise TaskFileError(f"{r.source}: robot.tool_frame is required with robot.urdf = {urdf!r}")
+    return dict(robot_name=name, urdf=urdf_path, tool_frame=tool_frame,
+                robot_options=dict(r.get("robot", "options", dict, {})))
+
+
+def _path_fields(r: _Reader) -> dict:
+    """The Task fields of ``[path]`` but ``points``: its space, explicit points, bounds and TaskPath options."""
     space = r.enum("path", "space", PathSpace, PathSpace.JOINT)
     path = r.table("path")
     joint_keys, task_keys = {"lower", "upper"}, {"normal", "binormal", "angles", "options"}
     wrong = sorted(set(path) & (task_keys if space is PathSpace.JOINT else joint_keys))
     if wrong:
-        raise TaskFileError(f"{source}: path.{wrong[0]} = {path[wrong[0]]!r} does not apply to "
+        raise TaskFileError(f"{r.source}: path.{wrong[0]} = {path[wrong[0]]!r} does not apply to "
                             f"path.space = {space.value!r}")
     bounds = {}
     for key in ("lower", "upper", "normal", "binormal", "angles"):
@@ -418,38 +258,42 @@ def parse_task(data: dict, source: str = "<mapping>") -> Task:
             if key in task_keys and np.size(value) != 2:
                 r.fail(f"path.{key}", path[key], "must be [low, high]")
             bounds[key] = value if np.ndim(value) == 0 else np.asarray(value).tolist()
-    via = None
-    if "via" in path:
-        via = r.vector("path.via", path["via"], rows=True)
-    points = r.get("path", "points", int, 4, minimum=3)
-    methods_raw = r.table("methods").get("run")
-    if methods_raw is None:
+    via = r.vector("path.via", path["via"], rows=True) if "via" in path else None
+    return dict(space=space, via=via, bounds=bounds, path_options=dict(r.get("path", "options", dict, {})))
+
+
+def _method_fields(r: _Reader) -> dict:
+    """The Task fields of ``[methods]``: the methods to run and ``k_E`` (required by the time–energy rows)."""
+    names = r.table("methods").get("run")
+    if names is None:
         methods = DEFAULT_METHODS
     else:
-        if not isinstance(methods_raw, list) or not methods_raw or not all(isinstance(m, str) for m in methods_raw):
-            r.fail("methods.run", methods_raw, "must be a list of method names")
-        methods = []
-        for m in methods_raw:
-            try:
-                methods.append(Method(m))
-            except ValueError:
-                r.fail("methods.run", m, f"is not one of {[x.value for x in Method]}")
-        methods = tuple(methods)
+        if not isinstance(names, list) or not names or not all(isinstance(m, str) for m in names):
+            r.fail("methods.run", names, "must be a list of method names")
+        methods = tuple(r.member("methods.run", m, Method) for m in names)
     energy_weight = r.get("methods", "energy_weight", float, None, minimum=0.0)
-    te = {Method.PTP_TIME_ENERGY, Method.OCP_TIME_ENERGY} & set(methods)
-    if te and energy_weight is None:
-        raise TaskFileError(f"{source}: methods.run asks for {sorted(m.value for m in te)}: "
+    time_energy = {Method.PTP_TIME_ENERGY, Method.OCP_TIME_ENERGY} & set(methods)
+    if time_energy and energy_weight is None:
+        raise TaskFileError(f"{r.source}: methods.run asks for {sorted(m.value for m in time_energy)}: "
                             "methods.energy_weight (k_E) is required")
-    ocp = r.table("ocp")
+    return dict(methods=methods, energy_weight=energy_weight)
+
+
+def _ocp_fields(r: _Reader) -> dict:
+    """The Task fields of ``[ocp]`` but ``N``: the transcription, its settings and IPOPT's options."""
     settings = {}
     for key, kind in (("degree", int), ("scheme", str), ("integrator", str), ("effort", float)):
         value = r.get("ocp", key, kind)
         if value is not None:
             settings[key] = value
+    return dict(transcription=r.enum("ocp", "transcription", Transcription, Transcription.COLLOCATION),
+                ocp_settings=settings, ocp_options=dict(r.get("ocp", "options", dict, {})))
+
+
+def _mpc_settings(r: _Reader) -> dict:
+    """The ``[mpc]`` settings, :data:`MPC_DEFAULTS` where the file gives none."""
     mpc = dict(MPC_DEFAULTS)
-    for key, kind, minimum in (("horizon", float, 1e-9), ("period", float, 1e-9), ("duration", float, 1e-9),
-                               ("noise_std", float, 0.0), ("intervals", int, 1), ("seed", int, 0),
-                               ("speed_margin", float, 0.0)):
+    for key, kind, minimum in _MPC_SCALARS:
         value = r.get("mpc", key, kind, None, minimum=minimum)
         if value is not None:
             mpc[key] = value
@@ -457,21 +301,7 @@ def parse_task(data: dict, source: str = "<mapping>") -> Task:
     mpc["plant"] = dict(r.get("mpc", "plant", dict, {}))
     if mpc["period"] > mpc["horizon"]:
         r.fail("mpc.period", mpc["period"], f"must not exceed mpc.horizon = {mpc['horizon']!r}")
-    return Task(
-        mpc=mpc,
-        name=r.get("", "name", str, required=True), description=r.get("", "description", str, ""),
-        source=source, robot_name=name, urdf=urdf_path, tool_frame=r.get("robot", "tool_frame", str),
-        robot_options=dict(r.get("robot", "options", dict, {})),
-        start=_endpoint(r, "start"), goal=_endpoint(r, "goal"), space=space, points=points, via=via,
-        bounds=bounds, path_options=dict(r.get("path", "options", dict, {})),
-        grid=r.get("dp", "grid", int, 300, minimum=2), final_grid=r.get("dp", "final_grid", int, 1000, minimum=2),
-        levels=r.get("dp", "levels", int, None, minimum=2),
-        max_evaluations=r.get("ptp", "max_evaluations", int, 150, minimum=1),
-        relative_tolerance=r.get("ptp", "relative_tolerance", float, 1e-4, minimum=1e-12),
-        starts=r.get("ptp", "starts", int, 8, minimum=0), seed=r.get("ptp", "seed", int, 0, minimum=0),
-        transcription=r.enum("ocp", "transcription", Transcription, Transcription.COLLOCATION),
-        ocp_intervals=r.get("ocp", "N", int, 100, minimum=1), ocp_settings=settings,
-        ocp_options=dict(r.get("ocp", "options", dict, {})), methods=methods, energy_weight=energy_weight)
+    return mpc
 
 
 def load_task(path) -> Task:

@@ -26,6 +26,9 @@ SAMPLE_TIME_ATOL = 1e-12
 #: Relative slack of the V_N decrease test: IPOPT's ``tol`` is on the scaled KKT
 #: conditions, so V_N is only known to about this fraction of itself.
 VALUE_DECREASE_RTOL = 1e-6
+#: Absolute slack of the V_N decrease test, in V_N's units: where V_N itself nears 0 at the
+#: target, the relative slack vanishes while IPOPT's round-off does not.
+VALUE_DECREASE_ATOL = 1e-9
 
 
 class ClosedLoopStatus(Enum):
@@ -181,7 +184,7 @@ class ClosedLoopResult:
         tau = np.vstack([u, u[-1:]])
         return Trajectory(t, x[:, :n], x[:, n:], qdd, tau, "nmpc", sampler)
 
-    def value_decrease(self, atol: float = 1e-9) -> ValueDecrease:
+    def value_decrease(self, atol: float = VALUE_DECREASE_ATOL) -> ValueDecrease:
         """The Lyapunov decrease ``V_N(x_{k+1}) − V_N(x_k) ≤ −l(x_k, u_k)`` of MATH.md section 8."""
         v, l = self.value, self.stage_cost
         excess = v[1:] - v[:-1] + l[:-1]
@@ -192,7 +195,8 @@ class ClosedLoopResult:
         return ValueDecrease(excess, tol, bool(valid.any() and np.all(gap <= 0)), worst)
 
 
-def _advance(plant, x, u, period, substep):
+def _advance(plant, x, u, period, substep) -> np.ndarray:
+    """The plant's state one period after ``x`` under the held torque ``u`` (RK4, steps <= ``substep``)."""
     from ..ocp.sampler import HeldControlSampler
 
     sampler = HeldControlSampler(plant, np.array([0.0, period]), np.vstack([x, x]), u[None, :], max_step=substep)
@@ -235,11 +239,48 @@ def simulate_closed_loop(controller, plant, x0, duration: float, period: float =
         Always; a solver failure is a FALLBACK step, a diverging plant stops
         the run with status DIVERGED.
     """
+    t_start = time.perf_counter()
+    loop = _checked_loop(controller, plant, x0, duration, period, noise_std, substep)
+    record = _Record(loop.steps, plant.n_dof, loop.x0, loop.period)
+    controller.reset()
+    t_prepare = time.perf_counter()
+    if prepare and hasattr(controller, "prepare"):
+        controller.prepare(loop.x0.copy(), t=0.0)
+    prepare_time = time.perf_counter() - t_prepare
+    show = loop.steps >= LONG_LOOP_STEPS if progress is None else bool(progress)
+    done = _run(controller, plant, loop, record, np.random.default_rng(seed), show)
+    record.reference[done] = controller.reference_state(record.t[done])
+    status, message = _outcome(record, done, loop)
+    cut = slice(0, done)
+    timing = Timing(build=0.0, setup=prepare_time, solve=float(np.sum(record.solve_time[cut])),
+                    total=time.perf_counter() - t_start)
+    return ClosedLoopResult(status=status, message=message, t=record.t[:done + 1], x=record.x[:done + 1],
+                            x_measured=record.x_measured[cut], u=record.u[cut], reference=record.reference[:done + 1],
+                            solve_time=record.solve_time[cut], step_time=record.step_time[cut],
+                            iterations=record.iterations[cut], step_status=record.step_status,
+                            value=record.value[cut], stage_cost=record.stage_cost[cut], plant=plant,
+                            period=loop.period, noise_std=loop.noise_std, substep=loop.substep, seed=seed,
+                            solve_cpu_time=record.solve_cpu_time[cut], timing=timing)
+
+
+@dataclass(frozen=True, eq=False)
+class _Loop:
+    """The checked arguments of :func:`simulate_closed_loop`: start state, times and noise."""
+
+    x0: np.ndarray
+    period: float
+    noise_std: float
+    substep: float
+    #: ``round(duration / period)``, at least 1.
+    steps: int
+
+
+def _checked_loop(controller, plant, x0, duration, period, noise_std, substep) -> _Loop:
+    """The :class:`_Loop` of these arguments, each checked (raises :class:`MPCValueError` naming it)."""
     if not hasattr(plant, "forward_dynamics"):
         raise MPCValueError(f"plant = {plant!r} must be a cpptp Robot")
     if not (hasattr(controller, "step") and hasattr(controller, "reset")):
         raise MPCValueError(f"controller = {controller!r} must have step() and reset() (NMPC, FeedForward)")
-    t_start = time.perf_counter()
     n = plant.n_dof
     if getattr(controller, "model", plant).n_dof != n:
         raise MPCValueError(f"plant has {n} joints, the controller's model has {controller.model.n_dof}")
@@ -253,65 +294,67 @@ def simulate_closed_loop(controller, plant, x0, duration: float, period: float =
         raise MPCValueError(f"period = {period!r} s is larger than duration = {duration!r} s")
     noise_std = nonnegative_number("noise_std", noise_std)
     substep = positive_number("substep", substep)
-    steps = max(int(round(duration / period)), 1)
-    rng = np.random.default_rng(seed)
+    return _Loop(x0=x, period=period, noise_std=noise_std, substep=substep,
+                 steps=max(int(round(duration / period)), 1))
 
-    t = period * np.arange(steps + 1)
-    xs = np.full((steps + 1, 2 * n), np.nan)
-    xs[0] = x
-    meas = np.full((steps, 2 * n), np.nan)
-    us = np.full((steps, n), np.nan)
-    ref = np.full((steps + 1, 2 * n), np.nan)
-    solve_t, step_t, cpu_t = np.zeros(steps), np.zeros(steps), np.zeros(steps)
-    iters = np.zeros(steps, dtype=int)
-    value, stage = np.full(steps, np.nan), np.full(steps, np.nan)
-    statuses = []
-    controller.reset()
-    t_prepare = time.perf_counter()
-    if prepare and hasattr(controller, "prepare"):
-        controller.prepare(x.copy(), t=0.0)
-    prepare_time = time.perf_counter() - t_prepare
-    show = steps >= LONG_LOOP_STEPS if progress is None else bool(progress)
-    loop = range(steps)
+
+class _Record:
+    """What a run records at each step, allocated for the whole run (NaN where it stopped early)."""
+
+    def __init__(self, steps: int, n: int, x0: np.ndarray, period: float):
+        self.t = period * np.arange(steps + 1)
+        self.x = np.full((steps + 1, 2 * n), np.nan)
+        self.x[0] = x0
+        self.x_measured = np.full((steps, 2 * n), np.nan)
+        self.u = np.full((steps, n), np.nan)
+        self.reference = np.full((steps + 1, 2 * n), np.nan)
+        self.solve_time, self.step_time, self.solve_cpu_time = np.zeros(steps), np.zeros(steps), np.zeros(steps)
+        self.iterations = np.zeros(steps, dtype=int)
+        self.value, self.stage_cost = np.full(steps, np.nan), np.full(steps, np.nan)
+        self.step_status = []
+
+    def store(self, k: int, x_hat: np.ndarray, reference: np.ndarray, u: np.ndarray, info) -> None:
+        """Step ``k``: what the controller saw, its reference, the torque and its ``last_step`` record."""
+        self.x_measured[k] = x_hat
+        self.reference[k] = reference
+        self.u[k] = u
+        self.step_status.append(info.status)
+        self.solve_time[k], self.step_time[k], self.iterations[k] = info.solve_time, info.step_time, info.iterations
+        self.solve_cpu_time[k] = info.solve_cpu_time
+        self.value[k], self.stage_cost[k] = info.value, info.stage_cost
+
+
+def _run(controller, plant, loop: _Loop, record: _Record, rng, show: bool) -> int:
+    """Step the loop into ``record``; the steps done (fewer than ``loop.steps`` where the plant diverged)."""
+    n = plant.n_dof
+    x = loop.x0
+    steps = range(loop.steps)
     if show:
         from tqdm import tqdm
 
-        loop = tqdm(loop, desc="closed loop", unit="step")
-    done = steps
-    for k in loop:
-        x_hat = x + noise_std * rng.standard_normal(2 * n) if noise_std > 0 else x.copy()
-        meas[k] = x_hat
-        ref[k] = controller.reference_state(t[k])
-        u = np.asarray(controller.step(x_hat, t=t[k]), dtype=float)
-        info = controller.last_step
-        us[k] = u
-        statuses.append(info.status)
-        solve_t[k], step_t[k], iters[k] = info.solve_time, info.step_time, info.iterations
-        cpu_t[k] = info.solve_cpu_time
-        value[k], stage[k] = info.value, info.stage_cost
-        x = _advance(plant, x, u, period, substep)
-        xs[k + 1] = x
+        steps = tqdm(steps, desc="closed loop", unit="step")
+    for k in steps:
+        x_hat = x + loop.noise_std * rng.standard_normal(2 * n) if loop.noise_std > 0 else x.copy()
+        reference = controller.reference_state(record.t[k])
+        u = np.asarray(controller.step(x_hat, t=record.t[k]), dtype=float)
+        record.store(k, x_hat, reference, u, controller.last_step)
+        x = _advance(plant, x, u, loop.period, loop.substep)
+        record.x[k + 1] = x
         if not np.all(np.isfinite(x)):
-            done = k + 1
-            break
-    ref[done] = controller.reference_state(t[done])
-    cut = slice(0, done)
+            return k + 1
+    return loop.steps
+
+
+def _outcome(record: _Record, done: int, loop: _Loop) -> tuple[ClosedLoopStatus, str]:
+    """``(status, message)`` of a run that made ``done`` of ``loop.steps`` steps."""
+    statuses = record.step_status
     fallbacks = sum(s is StepStatus.FALLBACK for s in statuses)
-    if done < steps:
-        status = ClosedLoopStatus.DIVERGED
-        message = f"the plant state became non-finite at t = {t[done]:.4g} s after {done} steps"
-    elif fallbacks:
+    if done < loop.steps:
+        return (ClosedLoopStatus.DIVERGED,
+                f"the plant state became non-finite at t = {record.t[done]:.4g} s after {done} steps")
+    if fallbacks:
         first = next(i for i, s in enumerate(statuses) if s is StepStatus.FALLBACK)
-        status = ClosedLoopStatus.FALLBACKS
-        message = (f"{fallbacks} of {steps} steps applied the shifted previous plan (solver failure), "
-                   f"the first at t = {t[first]:.4g} s")
-    else:
-        status = ClosedLoopStatus.OK
-        message = f"{steps} steps of {period:g} s, every control from its own solve"
-    timing = Timing(build=0.0, setup=prepare_time, solve=float(np.sum(solve_t[cut])),
-                    total=time.perf_counter() - t_start)
-    return ClosedLoopResult(status=status, message=message, t=t[:done + 1], x=xs[:done + 1], x_measured=meas[cut],
-                            u=us[cut], reference=ref[:done + 1], solve_time=solve_t[cut], step_time=step_t[cut],
-                            iterations=iters[cut], step_status=statuses, value=value[cut], stage_cost=stage[cut],
-                            plant=plant, period=period, noise_std=noise_std, substep=substep, seed=seed,
-                            solve_cpu_time=cpu_t[cut], timing=timing)
+        return (ClosedLoopStatus.FALLBACKS,
+                f"{fallbacks} of {loop.steps} steps applied the shifted previous plan (solver failure), "
+                f"the first at t = {record.t[first]:.4g} s")
+    return ClosedLoopStatus.OK, f"{loop.steps} steps of {loop.period:g} s, every control from its own solve"

@@ -115,7 +115,7 @@ class PtPProblem:
     the initial path times ``penalty_factor``.  An infeasible path costs
     ``penalty_base × (1 + g)`` with the grade ``g`` in [0, 2]
     (:func:`_infeasibility_grade`); a path that cannot be built (IK,
-    singularity, coinciding points) costs ``penalty_base × 3``.
+    singularity, coinciding points) costs ``penalty_base ×`` :data:`UNBUILDABLE_PENALTY` (3).
     """
 
     def __init__(self, robot, variables: PathVariables, options: DPOptions | None = None, obstacles=(),
@@ -127,14 +127,7 @@ class PtPProblem:
                        "a cpptp.ptp PathVariables (JointSpaceVariables or TaskSpaceVariables)")
         safety_distance = check.nonnegative("safety_distance", safety_distance, unit="m")
         penalty_factor = check.real("penalty_factor", penalty_factor, lower=1.0, lower_open=True)
-        self.obstacles = tuple(obstacles)
-        dim = min(robot.task_dim, 3)
-        for k, ob in enumerate(self.obstacles):
-            if not isinstance(ob, SphereObstacle):
-                raise CpptpValueError(f"obstacles[{k}] must be a SphereObstacle, got {ob!r}")
-            if ob.center.size != dim:
-                raise CpptpValueError(f"obstacles[{k}].center has {ob.center.size} coordinates, the "
-                                      f"robot's tool moves in {dim}")
+        self.obstacles = _checked_obstacles(obstacles, min(robot.task_dim, 3))
         clearance_samples = check.integer("clearance_samples", clearance_samples, lower=2)
         self.robot, self.variables = robot, variables
         #: The DP options of every evaluation.
@@ -181,6 +174,18 @@ class PtPProblem:
         self._cache[key] = out
         self.history.append(out.cost)
         return out
+
+
+def _checked_obstacles(obstacles, dim: int) -> tuple:
+    """``obstacles`` as a tuple, each a :class:`SphereObstacle` in the tool's ``dim`` coordinates."""
+    obstacles = tuple(obstacles)
+    for k, ob in enumerate(obstacles):
+        if not isinstance(ob, SphereObstacle):
+            raise CpptpValueError(f"obstacles[{k}] must be a SphereObstacle, got {ob!r}")
+        if ob.center.size != dim:
+            raise CpptpValueError(f"obstacles[{k}].center has {ob.center.size} coordinates, the "
+                                  f"robot's tool moves in {dim}")
+    return obstacles
 
 
 def search_options(function: str, options: DPOptions | None, deprecated: dict) -> DPOptions:

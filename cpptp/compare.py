@@ -31,6 +31,13 @@ AUDIT_DT = 1e-3
 #: at 1 ms and 3.2e-13 rad at 0.1 ms (0.8 s against 6.7 s of replay); the task files' UR5
 #: carries rotor inertia, so its fastest joint's time constant is ~0.2 s, not 0.3 ms.
 REPLAY_DT = 1e-3
+#: Grid of the warm-up solve: coarse, since it only has to load the DP kernels.
+_WARM_UP_GRID = 20
+#: DP solves of a single PtP search beyond its evaluations: the re-solve on the final grid.
+_PTP_EXTRA_SOLVES = 1
+#: DP solves of a multi-start beyond its runs' evaluations: its own initial path, the best
+#: path rebuilt, and the re-solve on the final grid.
+_MULTISTART_EXTRA_SOLVES = 3
 
 
 # -- measuring one motion ---------------------------------------------------------------
@@ -116,15 +123,6 @@ def _ocp_row(setup: _Setup, method: Method, res, guess_time: float) -> Compariso
                 trajectory=res.trajectory, t_e=res.duration, cost=res.cost,
                 setup_time=(res.timing.build + res.timing.setup), solve=res.timing.solve, guess=guess_time,
                 iterations=res.iterations, message=res.message)
-
-
-#: Grid of the warm-up solve: the smallest that runs every DP kernel once.
-_WARM_UP_GRID = 20
-#: DP solves of a single PtP search beyond its evaluations: the re-solve on the final grid.
-_PTP_EXTRA_SOLVES = 1
-#: DP solves of a multi-start beyond its runs' evaluations: its own initial path, the best
-#: path rebuilt, and the re-solve on the final grid.
-_MULTISTART_EXTRA_SOLVES = 3
 
 
 def _warm_up(robot, variables) -> None:

@@ -86,6 +86,7 @@ _HEADER = ("method", "status", "t_e [s]", "t_e search [s]", "energy [J]", "contr
 
 
 def _fmt(value, spec: str) -> str:
+    """``value`` formatted by ``spec``, or a dash where it is a non-finite float."""
     if isinstance(value, float) and not np.isfinite(value):
         return "—"
     return format(value, spec)
@@ -111,6 +112,7 @@ class Comparison:
     robot: object = dataclasses.field(default=None, repr=False)
 
     def row(self, method) -> ComparisonRow:
+        """The row of ``method`` (a :class:`Method` or its value); raises if the table has none."""
         key = method.value if isinstance(method, Method) else str(method)
         for r in self.rows:
             if r.method == key:
@@ -118,6 +120,7 @@ class Comparison:
         raise CpptpValueError(f"no row for method {key!r}; rows: {[r.method for r in self.rows]}")
 
     def to_markdown(self) -> str:
+        """The table as Markdown, one line per row, non-finite numbers as a dash."""
         lines = ["| " + " | ".join(_HEADER) + " |", "|" + "---|" * len(_HEADER)]
         for r in self.rows:
             cells = [r.method, r.status, _fmt(r.t_e, ".5f"), _fmt(r.t_e_search, ".5f"), _fmt(r.energy, ".1f"),
@@ -131,6 +134,7 @@ class Comparison:
         return f"{self.task}\n\n{self.to_markdown()}"
 
     def to_dicts(self) -> list:
+        """One ``{column: value}`` dict per row."""
         return [dataclasses.asdict(r) for r in self.rows]
 
     def to_csv(self, path) -> None:

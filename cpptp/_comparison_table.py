@@ -153,6 +153,7 @@ class Comparison:
         from .trajectory import _atomic_write
 
         def clean(v):
+            """``v``, or None for a non-finite float (JSON has no nan)."""
             return None if isinstance(v, float) and not np.isfinite(v) else v
 
         doc = {"task": self.task, "rows": [{k: clean(v) for k, v in d.items()} for d in self.to_dicts()]}

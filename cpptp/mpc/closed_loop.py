@@ -40,6 +40,7 @@ class ClosedLoopStatus(Enum):
 
     @property
     def ok(self) -> bool:
+        """Whether the outcome is a success."""
         return self is ClosedLoopStatus.OK
 
 
@@ -128,6 +129,7 @@ class ClosedLoopResult:
 
     @property
     def ok(self) -> bool:
+        """Whether the outcome is a success."""
         return self.status.ok
 
     @property

@@ -18,6 +18,7 @@ class _Pickler(pickle.Pickler):
     Pinocchio workspace, which do not pickle); everything else as usual."""
 
     def reducer_override(self, obj):
+        """The rebuild recipe of a :class:`PinocchioRobot`; ``NotImplemented`` (pickle as usual) otherwise."""
         from ..robots.urdf import PinocchioRobot
 
         if type(obj) is PinocchioRobot:

@@ -41,6 +41,7 @@ class MultiStartStatus(enum.Enum):
 
     @property
     def ok(self) -> bool:
+        """Whether the outcome is a success."""
         return self is MultiStartStatus.OK
 
 
@@ -87,6 +88,7 @@ class StartRun:
 
     @property
     def ok(self) -> bool:
+        """Whether the outcome is a success."""
         return self.status.ok
 
 
@@ -167,6 +169,7 @@ class MultiStartResult(BestOfStarts):
 
     @property
     def ok(self) -> bool:
+        """Whether the outcome is a success."""
         return self.status.ok
 
 

@@ -31,6 +31,7 @@ class PtPStatus(enum.Enum):
 
     @property
     def ok(self) -> bool:
+        """Whether the outcome is a success."""
         return self in (PtPStatus.CONVERGED, PtPStatus.MAX_EVALUATIONS)
 
 
@@ -108,10 +109,12 @@ class PtPResult:
 
     @property
     def ok(self) -> bool:
+        """Whether the outcome is a success."""
         return self.status.ok
 
     @property
     def trajectory(self):
+        """The motion handed out: ``cp.trajectory``."""
         return self.cp.trajectory
 
 
@@ -137,6 +140,7 @@ def finish(robot, problem, *, status: PtPStatus, message: str, theta, chosen, fi
                       f"the search-grid motion is returned"
 
     def number(cp, attr):
+        """``cp.attr`` as a float, nan where ``cp`` is missing or not ok."""
         return float(getattr(cp, attr)) if cp is not None and cp.ok else float("nan")
 
     return PtPResult(

@@ -25,7 +25,7 @@ from ..result import BestOfStarts, Timing, deprecated_property, warn_deprecated
 from ._nlopt_search import Algorithm, SearchSettings, checked_settings
 from ._pickling import dumps
 from .optimise import PtPProblem, search_options, solve
-from .result import FINAL_GRID, PtPResult, PtPStatus, finish
+from .result import FINAL_GRID, PtPResult, PtPStatus, finish, infeasible_initial
 from .variables import PathVariables
 
 #: Relative difference of search cost below which two runs count as one optimum.
@@ -320,9 +320,7 @@ def _checked_plan(*, variables, starts, seed, include_initial, algorithm, max_ev
 
 def _infeasible_initial(robot, problem: PtPProblem, started: float) -> MultiStartResult:
     """The result when the initial path has no feasible profile: no run is made."""
-    best = finish(robot, problem, status=PtPStatus.INFEASIBLE_INITIAL, message=f"initial path: {problem.initial.reason}",
-                  theta=problem.variables.initial, chosen=problem.initial, final_grid=None, evaluations=1,
-                  history=[], started=started, setup=time.perf_counter() - started)
+    best = infeasible_initial(robot, problem, started, time.perf_counter() - started)
     elapsed = time.perf_counter() - started
     return MultiStartResult(status=MultiStartStatus.INFEASIBLE_INITIAL, message=best.message, best=best,
                             runs=[], optima=[], timing=Timing(setup=elapsed, total=elapsed),

@@ -22,7 +22,7 @@ from ..cp.options import options_from_legacy
 from ..errors import CpptpValueError
 from ..result import deprecated_function
 from ._nlopt_search import Algorithm, Search, checked_settings, initial_step_of, run_nlopt, verdict_of
-from .result import FINAL_GRID, SEARCH_GRID, PtPResult, PtPStatus, finish
+from .result import FINAL_GRID, SEARCH_GRID, PtPResult, finish, infeasible_initial
 from .variables import PathVariables
 
 #: Penalty of a path that cannot be built (IK, singularity, coinciding points), in units of
@@ -261,11 +261,8 @@ def solve(robot, variables: PathVariables, options: DPOptions | None = None, *,
     problem = PtPProblem(robot, variables, options, obstacles, safety_distance, clearance_samples,
                          penalty_factor)
     setup = time.perf_counter() - t0
-    first = problem.initial
-    if not first.feasible:
-        return finish(robot, problem, status=PtPStatus.INFEASIBLE_INITIAL, message=f"initial path: {first.reason}",
-                      theta=variables.initial, chosen=first, final_grid=None, evaluations=1, history=[],
-                      started=t0, setup=setup)
+    if not problem.initial.feasible:
+        return infeasible_initial(robot, problem, t0, setup)
     step = initial_step_of(variables, settings.initial_step)
     search = Search(problem)
     outcome = run_nlopt(problem, settings, theta0, step, search)

@@ -155,6 +155,13 @@ def finish(robot, problem, *, status: PtPStatus, message: str, theta, chosen, fi
         options=problem.options)
 
 
+def infeasible_initial(robot, problem, started: float, setup: float) -> PtPResult:
+    """The ``INFEASIBLE_INITIAL`` result of ``problem``, whose initial path has no feasible profile."""
+    return finish(robot, problem, status=PtPStatus.INFEASIBLE_INITIAL, message=f"initial path: {problem.initial.reason}",
+                  theta=problem.variables.initial, chosen=problem.initial, final_grid=None, evaluations=1,
+                  history=[], started=started, setup=setup)
+
+
 def _timing(started: float, setup: float) -> Timing:
     """The search's :class:`Timing` from its start ``started`` (``perf_counter``) to now, ``setup`` s of it set-up."""
     total = time.perf_counter() - started

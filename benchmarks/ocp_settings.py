@@ -115,11 +115,11 @@ def ur5_tasks():
               f"(DP {dp.duration:.5f})  {res.iterations} it  set-up {(res.timing.build + res.timing.setup):.1f} s  solve {res.timing.solve:.1f} s",
               flush=True)
 
-    run("tol 1e-7", robot, near, tol=1e-7)
-    run("default (tol 1e-6 with L-BFGS)", robot, near)
+    run("tolerance 1e-7", robot, near, tolerance=1e-7)
+    run("default (tolerance 1e-6 with L-BFGS)", robot, near)
     run("exact Hessian", robot, near, hessian="exact", max_iter=300)
     run("exact Hessian, DP guess", robot, near, guess="dp", hessian="exact")
-    run("20 L-BFGS pairs, tol 1e-7", robot, near, tol=1e-7, ipopt={"limited_memory_max_history": 20})
+    run("20 L-BFGS pairs, tolerance 1e-7", robot, near, tolerance=1e-7, ipopt={"limited_memory_max_history": 20})
     warm = {"mu_init": 1e-3, "bound_push": 1e-5, "bound_frac": 1e-5}
     for task in tasks.TASKS:
         run("DP guess, warm-start options", robot, task, guess="dp", ipopt=warm)

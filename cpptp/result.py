@@ -126,3 +126,56 @@ def deprecated_property(new: str, old: str):
 
     getter.__doc__ = f"Deprecated: use ``{new}``."
     return property(getter)
+
+
+def _fold_renamed(owner: str, renames: dict, kwargs: dict) -> None:
+    """Move each deprecated keyword of ``kwargs`` to its new name (``renames``: old -> new), warning."""
+    for old, new in renames.items():
+        if old not in kwargs:
+            continue
+        if new in kwargs:
+            raise CpptpValueError(
+                f"{owner}: {old} = {kwargs[old]!r} and {new} = {kwargs[new]!r} are both given; {old} is the "
+                f"deprecated name of {new}: pass {new} only")
+        # stacklevel 4: warn_deprecated, this function, the wrapper, the caller
+        warn_deprecated(f"{owner}({old}=...)", f"{owner}({new}=...)", stacklevel=4)
+        kwargs[new] = kwargs.pop(old)
+
+
+def renamed_keywords(owner: str, **renames: str):
+    """Decorator: the function also takes the deprecated keywords ``renames`` (``old=\"new\"``), with a warning.
+
+    ``owner`` names the function in the warning (``"cpptp.paths.newton_ik"``).
+    An old keyword together with its new name is a :class:`CpptpValueError`
+    naming both.  ``inspect.signature`` still shows the new names only.
+    """
+
+    def decorate(function):
+        @functools.wraps(function)
+        def wrapper(*args, **kwargs):
+            if kwargs and not renames.keys().isdisjoint(kwargs):
+                _fold_renamed(owner, renames, kwargs)
+            return function(*args, **kwargs)
+
+        return wrapper
+
+    return decorate
+
+
+def renamed_fields(owner: str, **renames: str):
+    """Class decorator (above ``@dataclass``): fields renamed ``old=\"new\"``, old names kept for one release.
+
+    The constructor takes each old keyword with a warning (:func:`renamed_keywords`)
+    and each old attribute reads the new one with a warning
+    (:func:`deprecated_property`).  The fields themselves carry only the new
+    names, so equality, ``repr``, pickling and :func:`dataclasses.replace`
+    (with the new names) are those of the plain dataclass.
+    """
+
+    def decorate(cls):
+        cls.__init__ = renamed_keywords(owner, **renames)(cls.__init__)
+        for old, new in renames.items():
+            setattr(cls, old, deprecated_property(new, old))
+        return cls
+
+    return decorate

@@ -170,7 +170,7 @@ CASES = [
      ["max_joint_step", "'0.1'"]),
     ("task path through singularity",
      lambda c: TaskPath([[0.3, 0.0], [-0.17, 0.0]], c.arm, c.arm.inverse_kinematics([0.3, 0.0]),
-                        singular_tol=1e-12), PathError, ["singular Jacobian", "s = 0.6382978"]),
+                        singular_tolerance=1e-12), PathError, ["singular Jacobian", "s = 0.6382978"]),
     # -- cp ------------------------------------------------------------------------------
     ("solve path list", lambda c: cp.solve(c.arm, [[0, 0], [1, 1]]), CpptpValueError, ["path", "[[0, 0], [1, 1]]"]),
     ("solve robot name", lambda c: cp.solve("ur5", c.path), CpptpValueError, ["robot", "'ur5'"]),
@@ -258,10 +258,12 @@ CASES = [
      CpptpValueError, ["robot", "'ur5'"]),
     ("ocp start shape", lambda c: ocp.solve(c.arm, ocp.MinimumEnergy(start=[0.0, 0.0, 0.0], goal=[1.0, 1.0]),
                                             ocp.MultipleShooting(N=10)), CpptpValueError, ["start", "(3,)"]),
-    ("solver tol zero", lambda c: ocp.SolverOptions(tol=0.0), CpptpValueError, ["tol", "0.0"]),
+    ("solver tolerance zero", lambda c: ocp.SolverOptions(tolerance=0.0), CpptpValueError,
+     ["tolerance", "0.0"]),
     ("solver max_iter", lambda c: ocp.SolverOptions(max_iter=-1), CpptpValueError, ["max_iter", "-1"]),
     ("solver hessian", lambda c: ocp.SolverOptions(hessian="bogus"), CpptpValueError, ["hessian", "'bogus'"]),
-    ("solver tol string", lambda c: ocp.SolverOptions(tol="1e-8"), CpptpValueError, ["tol", "'1e-8'"]),
+    ("solver tolerance string", lambda c: ocp.SolverOptions(tolerance="1e-8"), CpptpValueError,
+     ["tolerance", "'1e-8'"]),
     # -- trajectory ----------------------------------------------------------------------
     ("trajectory t not increasing", lambda c: cpptp.Trajectory([0.0, 0.0, 1.0], *[np.zeros((3, 2))] * 4),
      CpptpValueError, ["t[0]", "t[1]", "increase"]),

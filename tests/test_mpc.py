@@ -50,7 +50,7 @@ def test_solver_modes_agree_on_one_step(model):
     ip = NMPC(model, target=GOAL, solver=Ipopt())
     u_ip = ip.step(x0, t=0.0)
     assert ip.last_step.status is StepStatus.SOLVED
-    sqp = NMPC(model, target=GOAL, solver=SQP(tol=1e-9))
+    sqp = NMPC(model, target=GOAL, solver=SQP(tolerance=1e-9))
     u_sqp = sqp.step(x0, t=0.0)
     assert sqp.last_step.status is StepStatus.SOLVED
     # repeated Gauss-Newton steps from the cold guess converge to the same optimum

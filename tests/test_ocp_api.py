@@ -42,7 +42,7 @@ def arm():
     (lambda: ocp.MinimumTime(START, GOAL, min_duration=2.0, max_duration=1.0), "min_duration"),
     (lambda: ocp.TimeEnergy(START, GOAL, k_T=0.0), "k_T = 0.0"),
     (lambda: ocp.Compromise(START, GOAL, duration=None), "time_weight"),
-    (lambda: ocp.SolverOptions(tol=0.0), "tol = 0.0"),
+    (lambda: ocp.SolverOptions(tolerance=0.0), "SolverOptions.tolerance = 0.0"),
     (lambda: ocp.SolverOptions(max_iter=-1), "max_iter = -1"),
     (lambda: ocp.SolverOptions(hessian="bfgs"), "hessian = 'bfgs'"),
     (lambda: ocp.SolverOptions(mu_strategy="fast"), "mu_strategy = 'fast'"),

@@ -369,7 +369,7 @@ class _SixDofPlanar(Planar2DoF):
     (dict(q_start=[0.1, 0.2, 0.3]), ["q_start", "shape"]),
     (dict(q_start=[0.1, float("inf")]), ["q_start[1]", "inf"]),
     (dict(length_scale=-1.0), ["length_scale", "-1.0"]),
-    (dict(singular_tol=0.0), ["singular_tol"]),
+    (dict(singular_tolerance=0.0), ["singular_tolerance", "0.0"]),
     (dict(grid_points=1), ["grid_points"]),
     (dict(robot=_SixDofPlanar()), ["n_dof", "task_dim"]),
     (dict(robot="ur5"), ["robot"]),

@@ -25,6 +25,7 @@ from enum import Enum
 import casadi as ca
 import numpy as np
 
+from ..result import renamed_fields
 from ._checks import MPCValueError, count, positive_number
 
 
@@ -32,6 +33,9 @@ from ._checks import MPCValueError, count, positive_number
 PREPARE_MAX_ITERATIONS = 100
 #: ``max |dz|`` (scaled torques, rad, rad/s) below which the prepared iterate counts as converged.
 PREPARE_STEP_TOL = 1e-9
+#: Floor of IPOPT's ``acceptable_tol`` in :class:`Ipopt` (``max(tolerance, this)``): a sample
+#: whose iterate stalls just above a tight ``tolerance`` is still used, marked ACCEPTABLE.
+ACCEPTABLE_TOL_FLOOR = 1e-6
 
 
 class StepStatus(Enum):
@@ -87,14 +91,16 @@ def _usable(z, value) -> bool:
     return bool(np.all(np.isfinite(z)) and np.isfinite(value))
 
 
+@renamed_fields("cpptp.mpc.Ipopt", tol="tolerance")
 @dataclass(frozen=True)
 class Ipopt:
     """IPOPT to convergence each sample (cpptp.ocp's settings, exact Hessian).
 
     Attributes
     ----------
-    tol : float
-        IPOPT's ``tol``.
+    tolerance : float
+        IPOPT's ``tol``; its ``acceptable_tol`` is ``max(tolerance,``
+        :data:`ACCEPTABLE_TOL_FLOOR` ``)``.  Deprecated name: ``tol``.
     max_iter : int
         Iteration limit per sample (a run past it is a failure: fallback).
     warm_start_duals : bool
@@ -104,13 +110,13 @@ class Ipopt:
         Further raw IPOPT options, applied last.
     """
 
-    tol: float = 1e-8
+    tolerance: float = 1e-8
     max_iter: int = 200
     warm_start_duals: bool = True
     ipopt: dict = field(default_factory=dict)
 
     def __post_init__(self):
-        positive_number("Ipopt.tol", self.tol)
+        positive_number("Ipopt.tolerance", self.tolerance)
         count("Ipopt.max_iter", self.max_iter, 1)
         if not isinstance(self.ipopt, dict):
             raise MPCValueError(f"Ipopt.ipopt = {self.ipopt!r} must be a dict")
@@ -125,8 +131,9 @@ class _IpoptBackend:
     def __init__(self, spec: Ipopt, nlp, robot):
         from ..ocp.solver import Hessian, SolverOptions
 
-        base = SolverOptions(tol=spec.tol, acceptable_tol=max(spec.tol, 1e-6), max_iter=spec.max_iter,
-                             hessian=Hessian.EXACT, ipopt=dict(spec.ipopt))
+        base = SolverOptions(tolerance=spec.tolerance,
+                             acceptable_tolerance=max(spec.tolerance, ACCEPTABLE_TOL_FLOOR),
+                             max_iter=spec.max_iter, hessian=Hessian.EXACT, ipopt=dict(spec.ipopt))
         problem = {"x": nlp.z, "p": nlp.p, "f": nlp.objective, "g": nlp.constraints}
         cold = base.casadi_options(robot)
         self.cold = ca.nlpsol("nmpc_ipopt", "ipopt", problem, cold)
@@ -164,23 +171,25 @@ class _IpoptBackend:
                             value, step, message, int(stats.get("iter_count", 0)), elapsed, cpu)
 
 
+@renamed_fields("cpptp.mpc.SQP", tol="tolerance")
 @dataclass(frozen=True)
 class SQP:
     """CasADi ``sqpmethod`` with ``qrqp`` and a Gauss–Newton Hessian, to convergence.
 
     Attributes
     ----------
-    tol : float
-        Primal and dual infeasibility tolerance (``tol_pr``, ``tol_du``).
+    tolerance : float
+        Primal and dual infeasibility tolerance (``sqpmethod``'s ``tol_pr``
+        and ``tol_du``).  Deprecated name: ``tol``.
     max_iter : int
         SQP iterations per sample (a run past it is a failure: fallback).
     """
 
-    tol: float = 1e-6
+    tolerance: float = 1e-6
     max_iter: int = 50
 
     def __post_init__(self):
-        positive_number("SQP.tol", self.tol)
+        positive_number("SQP.tolerance", self.tolerance)
         count("SQP.max_iter", self.max_iter, 1)
 
     label = "sqp-qrqp-gn"
@@ -202,7 +211,8 @@ class _SQPBackend:
                                ["x", "p", "lam_f", "lam_g"], ["triu_hess_gamma_x_x"])
         problem = {"x": nlp.z, "p": nlp.p, "f": nlp.objective, "g": nlp.constraints}
         opts = {"qpsol": "qrqp", "qpsol_options": dict(_QRQP_QUIET), "hess_lag": hess_lag,
-                "max_iter": int(spec.max_iter), "tol_pr": float(spec.tol), "tol_du": float(spec.tol),
+                "max_iter": int(spec.max_iter), "tol_pr": float(spec.tolerance),
+                "tol_du": float(spec.tolerance),
                 "print_header": False, "print_iteration": False, "print_status": False,
                 "print_time": False, "error_on_fail": False}
         self.solver = ca.nlpsol("nmpc_sqp", "sqpmethod", problem, opts)
@@ -261,9 +271,9 @@ class _RTIBackend:
         self.nlp = nlp
 
     def solve(self, z0, lam_g0, lam_z0, p, warm: bool, iterations: int | None = None,
-              step_tol: float | None = None) -> SolveOutcome:
+              step_tolerance: float | None = None) -> SolveOutcome:
         """``iterations`` full Gauss–Newton steps (default: the spec's), stopping early once
-        ``max |dz| <= step_tol`` (None: never early)."""
+        ``max |dz| <= step_tolerance`` (None: never early)."""
         nlp = self.nlp
         z = np.asarray(z0, float).copy()
         lam_g, lam_z = np.asarray(lam_g0, float).copy(), np.asarray(lam_z0, float).copy()
@@ -287,7 +297,7 @@ class _RTIBackend:
             # the cost is quadratic in z: its value after the step is exact from f, ∇f and H
             value = float(f0) + float(np.asarray(grad, float).ravel() @ dz) + 0.5 * float(dz @ self._hessian_np @ dz)
             done += 1
-            if step_tol is not None and np.abs(dz).max() <= step_tol:
+            if step_tolerance is not None and np.abs(dz).max() <= step_tolerance:
                 break
         elapsed, cpu = time.perf_counter() - t0, time.thread_time() - c0
         status = StepStatus.REAL_TIME_ITERATION if ok and _usable(z, value) else StepStatus.FALLBACK

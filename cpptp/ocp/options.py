@@ -10,12 +10,13 @@ import numpy as np
 
 from .. import _validation as check
 from ..errors import CpptpValueError
+from ..result import deprecated_function, renamed_fields
 from .dynamics import DEFAULT_COULOMB_EPSILON
 
 #: IPOPT's ``tol`` with the exact Hessian (Newton steps converge fast enough to reach it).
 EXACT_HESSIAN_TOL = 1e-7
 #: IPOPT's ``tol`` with L-BFGS: on the UR5 tasks its dual infeasibility stalls near
-#: 3e-7 while ``t_e`` agrees with the tol = 1e-7 iterate to 1e-5 (docs/ocp.md).
+#: 3e-7 while ``t_e`` agrees with the tolerance = 1e-7 iterate to 1e-5 (docs/ocp.md).
 LIMITED_MEMORY_TOL = 1e-6
 
 
@@ -42,6 +43,7 @@ class MuStrategy(Enum):
     MONOTONE = "monotone"
 
 
+@renamed_fields("cpptp.ocp.SolverOptions", tol="tolerance", acceptable_tol="acceptable_tolerance")
 @dataclass(frozen=True)
 class SolverOptions:
     """IPOPT and output settings for :func:`solve`.
@@ -53,13 +55,17 @@ class SolverOptions:
 
     Attributes
     ----------
-    tol : float or None
-        IPOPT's ``tol``.  None (default): ``1e-7`` with the exact Hessian and
-        :data:`LIMITED_MEMORY_TOL` (``1e-6``) with L-BFGS, whose dual
-        infeasibility stalls near ``3e-7`` on the UR5 tasks while the objective
-        no longer moves (docs/ocp.md, "UR5 tasks").
-    acceptable_tol : float
-        IPOPT's ``acceptable_tol``.
+    tolerance : float or None
+        IPOPT's ``tol`` (its convergence tolerance on the scaled KKT error).
+        None (default): :data:`EXACT_HESSIAN_TOL` (``1e-7``) with the exact
+        Hessian and :data:`LIMITED_MEMORY_TOL` (``1e-6``) with L-BFGS, whose
+        dual infeasibility stalls near ``3e-7`` on the UR5 tasks while the
+        objective no longer moves (docs/ocp.md, "UR5 tasks").  Deprecated
+        name: ``tol``.
+    acceptable_tolerance : float
+        IPOPT's ``acceptable_tol``: the looser tolerance at which it stops
+        after ``acceptable_iter`` (15) iterations in a row meet it (status
+        ACCEPTABLE).  Deprecated name: ``acceptable_tol``.
     max_iter : int
         Iteration limit.
     max_wall_time : float or None
@@ -111,13 +117,13 @@ class SolverOptions:
         174 iterations instead of 208, 98 and 337.  With the exact Hessian and
         the adaptive barrier it sent Hermite–Simpson from a PtP path on the
         seed arm into the worse optimum (docs/ocp.md).  Costs a second IPOPT
-        object (built on first use, counted in ``setup_time``).
+        object (built on first use, counted in ``OCPResult.timing.build``).
     ipopt : dict
         Further raw IPOPT options (``{"bound_push": 1e-6}``), applied last.
     """
 
-    tol: float | None = None
-    acceptable_tol: float = 1e-5
+    tolerance: float | None = None
+    acceptable_tolerance: float = 1e-5
     max_iter: int = 1000
     max_wall_time: float | None = None
     hessian: Hessian = Hessian.AUTO
@@ -134,8 +140,8 @@ class SolverOptions:
     ipopt: dict = field(default_factory=dict)
 
     def __post_init__(self):
-        for name in ("tol", "acceptable_tol", "coulomb_epsilon", "replay_step", "limit_tolerance"):
-            check.positive(f"SolverOptions.{name}", getattr(self, name), allow_none=name == "tol")
+        for name in ("tolerance", "acceptable_tolerance", "coulomb_epsilon", "replay_step", "limit_tolerance"):
+            check.positive(f"SolverOptions.{name}", getattr(self, name), allow_none=name == "tolerance")
         check.positive("SolverOptions.coulomb_homotopy", self.coulomb_homotopy, allow_none=True)
         check.positive("SolverOptions.max_wall_time", self.max_wall_time, allow_none=True, unit="s")
         for name, lo in (("max_iter", 0), ("print_level", 0), ("samples_per_interval", 0),
@@ -169,19 +175,22 @@ class SolverOptions:
             return self.warm_start_guess
         return self.resolved(robot)[0] is Hessian.LIMITED_MEMORY
 
-    def resolved_tol(self, robot) -> float:
-        """IPOPT's ``tol`` used for ``robot`` (None resolved by the Hessian)."""
-        if self.tol is not None:
-            return float(self.tol)
+    def resolved_tolerance(self, robot) -> float:
+        """IPOPT's ``tol`` used for ``robot`` (a ``tolerance`` of None resolved by the Hessian)."""
+        if self.tolerance is not None:
+            return float(self.tolerance)
         hess, _ = self.resolved(robot)
         return EXACT_HESSIAN_TOL if hess is Hessian.EXACT else LIMITED_MEMORY_TOL
+
+    resolved_tol = deprecated_function(resolved_tolerance, "SolverOptions.resolved_tol",
+                                       "SolverOptions.resolved_tolerance")
 
     def casadi_options(self, robot) -> dict:
         hess, mu = self.resolved(robot)
         opts = {
             "ipopt.linear_solver": "mumps",
-            "ipopt.tol": self.resolved_tol(robot),
-            "ipopt.acceptable_tol": self.acceptable_tol,
+            "ipopt.tol": self.resolved_tolerance(robot),
+            "ipopt.acceptable_tol": self.acceptable_tolerance,
             "ipopt.max_iter": int(self.max_iter),
             "ipopt.print_level": int(self.print_level),
             "ipopt.sb": "yes",

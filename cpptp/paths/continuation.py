@@ -58,7 +58,7 @@ class _Step:
 class IKContinuation:
     """IK continuation for a task path (mixed into :class:`~cpptp.paths.TaskPath`).
 
-    Expects of the path: ``robot``, ``q_start``, ``ik_tol``, ``singular_tol``,
+    Expects of the path: ``robot``, ``q_start``, ``ik_tolerance``, ``singular_tolerance``,
     ``max_joint_step``, ``start_tolerance``, ``spline``, ``_kin``,
     ``_path_data(s)`` and ``_joint_rates(s, q, w, wp, jac)``.  Sets
     ``s_grid``, ``q_grid``, ``_dq_grid`` and ``_ddq_grid``.
@@ -68,22 +68,22 @@ class IKContinuation:
         return float(np.linalg.svd(jac, compute_uv=False)[-1])
 
     def _is_singular(self, jac, det):
-        """``σ_min(jac) < singular_tol``, with the SVD only where a cheap bound cannot decide.
+        """``σ_min(jac) < singular_tolerance``, with the SVD only where a cheap bound cannot decide.
 
         ``|det| = Π σ_i <= σ_min σ_max^(n−1)`` and ``σ_max <= |J|_F``, so
-        ``|det| / |J|_F^(n−1) >= singular_tol`` proves ``σ_min >= singular_tol``.
+        ``|det| / |J|_F^(n−1) >= singular_tolerance`` proves ``σ_min >= singular_tolerance``.
         """
         n = jac.shape[0]
-        if abs(det) >= self.singular_tol * float(np.sqrt(np.einsum("ij,ij->", jac, jac))) ** (n - 1):
+        if abs(det) >= self.singular_tolerance * float(np.sqrt(np.einsum("ij,ij->", jac, jac))) ** (n - 1):
             return False
-        return self._sigma_min(jac) < self.singular_tol
+        return self._sigma_min(jac) < self.singular_tolerance
 
     def _fail_pose(self, s):
         return self.spline(np.array([s]), 0)[0].tolist()
 
     def _newton(self, target, q_guess, max_iter=STEP_NEWTON_ITERATIONS):
         position, rotation = target[0], target[1]
-        return newton_ik(self.robot, position, rotation, q_guess, tol=self.ik_tol, max_iter=max_iter,
+        return newton_ik(self.robot, position, rotation, q_guess, tolerance=self.ik_tolerance, max_iter=max_iter,
                          kin=self._kin)
 
     def _continue(self, grid_points):
@@ -114,8 +114,8 @@ class IKContinuation:
 
     def _start_solution(self, data):
         """The IK solution at ``s = 0`` from ``q_start``, which must be near it."""
-        res = newton_ik(self.robot, data[0], data[1], self.q_start, tol=self.ik_tol, kin=self._kin)
-        if not res.converged:
+        res = newton_ik(self.robot, data[0], data[1], self.q_start, tolerance=self.ik_tolerance, kin=self._kin)
+        if not res.ok:
             raise PathError(
                 f"TaskPath: inverse kinematics fails at s = 0: pose {self._fail_pose(0.0)} not reached "
                 f"from q_start {self.q_start.tolist()} (pose error {res.residual:.3g}; unreachable "
@@ -134,7 +134,7 @@ class IKContinuation:
             sig = self._sigma_min(jac)
             raise PathError(
                 f"TaskPath: singular Jacobian at s = {s:.12g}: smallest singular value "
-                f"{sig:.3g} < singular_tol {self.singular_tol:.3g} at pose {self._fail_pose(s)}, "
+                f"{sig:.3g} < singular_tolerance {self.singular_tolerance:.3g} at pose {self._fail_pose(s)}, "
                 f"q = {q.tolist()}")
         dq, ddq = self._joint_rates(s, q, data[2], data[3], jac)
         nodes.s.append(s)
@@ -155,7 +155,7 @@ class IKContinuation:
             res = self._newton(data, q_pred)
             jump = float(np.max(np.abs(res.q - q_cur)))
             crossed = False
-            if res.converged and jump <= self.max_joint_step:
+            if res.ok and jump <= self.max_joint_step:
                 correction = float(np.max(np.abs(res.q - q_pred)))
                 predicted = float(np.max(np.abs(q_pred - q_cur)))
                 det_new = np.linalg.det(res.jacobian)
@@ -169,7 +169,7 @@ class IKContinuation:
     def _step_failure(self, res, s_cur, s_try, q_cur, dh, jump, crossed) -> PathError:
         """Why no step from ``s_cur`` could be accepted: unreachable, a singularity, or a branch jump."""
         sig = self._sigma_min(self._kin.pose_jacobian(q_cur)[2])
-        if not res.converged:
+        if not res.ok:
             return PathError(
                 f"TaskPath: inverse kinematics fails at s = {s_try:.12g}: pose "
                 f"{self._fail_pose(s_try)} is unreachable on the branch of q_start "
@@ -180,7 +180,7 @@ class IKContinuation:
                 f"TaskPath: singular Jacobian between s = {s_cur:.12g} and {s_try:.12g}: "
                 f"det J changes sign there (the path passes through a singularity), pose "
                 f"{self._fail_pose(s_try)}; smallest singular value {sig:.3g} at s = "
-                f"{s_cur:.12g} (singular_tol {self.singular_tol:.3g})")
+                f"{s_cur:.12g} (singular_tolerance {self.singular_tolerance:.3g})")
         return PathError(
             f"TaskPath: branch jump at s = {s_try:.12g}: the IK solution moves "
             f"{jump:.3g} rad over Δs = {dh:.3g} (max_joint_step {self.max_joint_step}) "

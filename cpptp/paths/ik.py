@@ -16,6 +16,7 @@ from dataclasses import dataclass
 import numpy as np
 
 from ..errors import CpptpValueError, PathError
+from ..result import renamed_fields, renamed_keywords
 from .rotations import matrix_from_cardan, rotation_log
 
 #: Default pose tolerance, max-norm of the pose error (m and rad).
@@ -126,6 +127,7 @@ def kinematics(robot) -> Kinematics:
     return Kinematics(robot)
 
 
+@renamed_fields("cpptp.paths.IKResult", converged="ok")
 @dataclass(frozen=True)
 class IKResult:
     """Outcome of :func:`newton_ik`.
@@ -134,8 +136,9 @@ class IKResult:
     ----------
     q : ndarray, shape (n_dof,)
         Last iterate, rad.
-    converged : bool
-        ``residual <= tol``.
+    ok : bool
+        Newton converged: ``residual <= tolerance`` (the success flag every
+        cpptp result calls ``ok``).  Deprecated name: ``converged``.
     residual : float
         Max-norm of the pose error at ``q`` (m and rad).
     iterations : int
@@ -145,7 +148,7 @@ class IKResult:
     """
 
     q: np.ndarray
-    converged: bool
+    ok: bool
     residual: float
     iterations: int
     jacobian: np.ndarray | None = None
@@ -164,15 +167,18 @@ def _solve(jac, rhs):
 LINE_SEARCH_HALVINGS = 20
 
 
-def newton_ik(robot, position, rotation, q_guess, *, tol: float = IK_TOL, max_iter: int = 50,
+@renamed_keywords("cpptp.paths.newton_ik", tol="tolerance")
+def newton_ik(robot, position, rotation, q_guess, *, tolerance: float = IK_TOL, max_iter: int = 50,
               max_step: float = 0.5, kin: Kinematics | None = None) -> IKResult:
     """Newton's method from ``q_guess`` towards the target ``(position, rotation)``.
 
-    Each step is limited to ``max_step`` rad (max-norm) and halved (up to 20
-    times) until the error decreases, so a far guess does not fly off.  Never
-    raises on failure: see ``IKResult.converged``.  ``kin`` (from
-    :func:`kinematics`) saves building one per call; ``q_guess`` is then
-    trusted to be a finite vector of the right size.
+    Stops once the pose error's max-norm is at most ``tolerance`` (m and rad;
+    deprecated name ``tol``) or after ``max_iter`` steps.  Each step is
+    limited to ``max_step`` rad (max-norm) and halved (up to 20 times) until
+    the error decreases, so a far guess does not fly off.  Never raises on
+    failure: see ``IKResult.ok``.  ``kin`` (from :func:`kinematics`) saves
+    building one per call; ``q_guess`` is then trusted to be a finite vector
+    of the right size.
     """
     kin = kinematics(robot) if kin is None else kin
     q = np.array(q_guess, dtype=float)
@@ -180,7 +186,7 @@ def newton_ik(robot, position, rotation, q_guess, *, tol: float = IK_TOL, max_it
     err = kin.error(p, rot, position, rotation)
     res = float(np.abs(err).max())
     it = 0
-    while res > tol and it < max_iter:
+    while res > tolerance and it < max_iter:
         it += 1
         step = _solve(jac, err)
         big = float(np.abs(step).max())
@@ -200,10 +206,11 @@ def newton_ik(robot, position, rotation, q_guess, *, tol: float = IK_TOL, max_it
             # no descent: stuck (singular, or at round-off level); jac stays that of q
             break
         q, err, res, jac = q_new, err_new, res_new, jac_new
-    return IKResult(q=q, converged=res <= tol, residual=res, iterations=it, jacobian=jac)
+    return IKResult(q=q, ok=res <= tolerance, residual=res, iterations=it, jacobian=jac)
 
 
-def inverse_kinematics(robot, pose, q_guess, *, tol: float = IK_TOL, max_iter: int = 50) -> np.ndarray:
+@renamed_keywords("cpptp.paths.inverse_kinematics", tol="tolerance")
+def inverse_kinematics(robot, pose, q_guess, *, tolerance: float = IK_TOL, max_iter: int = 50) -> np.ndarray:
     """Joint angles reaching ``pose`` by Newton's method from ``q_guess``, rad.
 
     Parameters
@@ -215,19 +222,23 @@ def inverse_kinematics(robot, pose, q_guess, *, tol: float = IK_TOL, max_iter: i
     q_guess : array, shape (n_dof,)
         Start of the iteration; the solution found is the one on ``q_guess``'s
         branch when the guess is near.
+    tolerance : float, default 1e-12
+        Largest pose error accepted, max-norm, m and rad (deprecated name: ``tol``).
+    max_iter : int, default 50
+        Newton steps allowed.
 
     Raises
     ------
     PathError
-        If Newton's method does not reach ``tol``.
+        If Newton's method does not reach ``tolerance``.
     """
     from .._validation import finite_array
 
     pose = finite_array("pose", pose, (robot.task_dim,))
     q_guess = robot.check_state("q_guess", q_guess)
     position, rotation = split_pose(robot, pose)
-    res = newton_ik(robot, position, rotation, q_guess, tol=tol, max_iter=max_iter)
-    if not res.converged:
+    res = newton_ik(robot, position, rotation, q_guess, tolerance=tolerance, max_iter=max_iter)
+    if not res.ok:
         raise PathError(
             f"inverse kinematics for pose {pose.tolist()} from q_guess {q_guess.tolist()} did not "
             f"converge: pose error {res.residual:.3g} after {res.iterations} Newton steps "

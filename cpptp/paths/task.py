@@ -19,6 +19,7 @@ import numpy as np
 
 from .. import _validation as check
 from ..errors import CpptpValueError, PathError
+from ..result import renamed_fields
 from .base import Path
 from .continuation import MAX_POINTS, MIN_STEP, IKContinuation  # noqa: F401 (constants: their old home)
 from .ik import IK_TOL, kinematics, task_rows
@@ -60,6 +61,7 @@ def _continuous_cardan(angles) -> np.ndarray:
     return out
 
 
+@renamed_fields("cpptp.paths.TaskPath", singular_tol="singular_tolerance", ik_tol="ik_tolerance")
 class TaskPath(IKContinuation, Path):
     """A tool path through task-space poses, followed in joint space by IK continuation.
 
@@ -96,10 +98,12 @@ class TaskPath(IKContinuation, Path):
     max_joint_step : float, default 0.1
         Largest joint change, rad (max-norm), between neighbouring continuation
         points; a larger one is a branch jump.
-    singular_tol : float, default 1e-6
-        Smallest admissible singular value of the task Jacobian.
-    ik_tol : float, default 1e-12
-        Pose tolerance of every IK solution (max-norm, m and rad).
+    singular_tolerance : float, default 1e-6
+        Smallest admissible singular value of the task Jacobian (deprecated
+        name: ``singular_tol``).
+    ik_tolerance : float, default 1e-12
+        Pose tolerance of every IK solution (max-norm, m and rad; deprecated
+        name: ``ik_tol``).
     start_tolerance : float, default 0.5
         Largest distance (rad, max-norm) between ``q_start`` and the IK
         solution found from it at ``s = 0``; further raises (another branch).
@@ -121,7 +125,7 @@ class TaskPath(IKContinuation, Path):
 
     def __init__(self, poses, robot, q_start, degree: int = 4, length_scale: float = 0.1, *,
                  grid_points: int = 201, max_joint_step: float = 0.1,
-                 singular_tol: float = 1e-6, ik_tol: float = IK_TOL, start_tolerance: float = 0.5):
+                 singular_tolerance: float = 1e-6, ik_tolerance: float = IK_TOL, start_tolerance: float = 0.5):
         for attr in ("task_dim", "n_dof", "jacobian", "drift", "forward_kinematics"):
             if not hasattr(robot, attr):
                 raise CpptpValueError(f"robot must be a cpptp Robot, got {robot!r} (no {attr})")
@@ -135,12 +139,12 @@ class TaskPath(IKContinuation, Path):
                 f"task_dim {dim}: redundant or deficient robots are not supported")
         self.degree = check_degree(degree)
         self.length_scale = _positive("length_scale", length_scale, allow_zero=True)
-        self.singular_tol = _positive("singular_tol", singular_tol)
+        self.singular_tolerance = _positive("singular_tolerance", singular_tolerance)
         self.max_joint_step = _positive("max_joint_step", max_joint_step)
         if self.max_joint_step < MIN_JOINT_STEP:
             raise CpptpValueError(f"max_joint_step = {max_joint_step!r} rad must be >= {MIN_JOINT_STEP} rad "
                                   "(the continuation would need millions of IK points)")
-        self.ik_tol = _positive("ik_tol", ik_tol)
+        self.ik_tolerance = _positive("ik_tolerance", ik_tolerance)
         self.start_tolerance = _positive("start_tolerance", start_tolerance)
         if isinstance(grid_points, bool) or not isinstance(grid_points, (int, np.integer)) or grid_points < 2:
             raise CpptpValueError(f"grid_points must be an integer >= 2, got {grid_points!r}")
@@ -247,7 +251,7 @@ class TaskPath(IKContinuation, Path):
         jac = np.empty((len(s), self.robot.task_dim, self.n_dof))
         for k in range(len(s)):
             res = self._newton((pos[k], None if rot is None else rot[k]), q_pred[k])
-            if not res.converged:
+            if not res.ok:
                 raise PathError(
                     f"TaskPath: inverse kinematics fails at s = {s[k]:.12g}: pose "
                     f"{self._fail_pose(s[k])} (pose error {res.residual:.3g})")
@@ -281,11 +285,11 @@ class TaskPath(IKContinuation, Path):
                 # eqs. (2)-(3), with one batched solve per derivative order
                 w, wp = self._twists(so, top >= 2)
                 sig = np.linalg.svd(jac, compute_uv=False)[:, -1]
-                if sig.min() < self.singular_tol:
+                if sig.min() < self.singular_tolerance:
                     k = int(np.argmin(sig))
                     raise PathError(
                         f"TaskPath: singular Jacobian at s = {so[k]:.12g}: smallest singular value "
-                        f"{sig[k]:.3g} < singular_tol {self.singular_tol:.3g}, q = {q[k].tolist()}")
+                        f"{sig[k]:.3g} < singular_tolerance {self.singular_tolerance:.3g}, q = {q[k].tolist()}")
                 dq = self._batched_solve(so, q, jac, w)
                 result[1][off] = dq
                 if top >= 2:

@@ -86,7 +86,7 @@ def main():
                                    abs(ref.duration / tp.duration - 1.0))
                 t_dp = runs[0][1]
                 print(f"{name:9} {N:5d} {k_e:5.1f} {ref.cost:12.6f} {bracket:12.1e} {cells} "
-                      f"{1e3 * t_dp:8.1f} {1e3 * ref.wall_time:8.1f} {t_dp / ref.wall_time:7.3f}  "
+                      f"{1e3 * t_dp:8.1f} {1e3 * ref.timing.total:8.1f} {t_dp / ref.timing.total:7.3f}  "
                       f"{ref.status.value}", flush=True)
     print()
     for m in args.levels:

@@ -82,7 +82,7 @@ def main():
             if p.frictionless and not p.has_range:
                 ref, t_ref = _timed(lambda: toppra_solve(p.robot, p.path, grid=p.grid,
                                                          scheme=Scheme.INTERPOLATION, **p.speeds))
-                toppra_ok = bool(np.isfinite(ref.duration))
+                toppra_ok = ref.ok
                 toppra_bad += toppra_ok and not toppra_profile_admissible(p, ref)
                 toppra_ok = toppra_ok and toppra_profile_admissible(p, ref)
                 same = res.ok == toppra_ok

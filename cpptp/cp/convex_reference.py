@@ -32,13 +32,16 @@ non-convex and is refused.
 from __future__ import annotations
 
 import enum
+import functools
 import time
-from dataclasses import dataclass
+from dataclasses import dataclass, field
 
 import numpy as np
 
 from .. import _validation as validate
 from ..errors import CpptpValueError
+from ..result import Timing, deprecated_property
+from ..trajectory import Trajectory
 from .profile import interval_accelerations, interval_energy, interval_times
 from .projection import X_CAP, PathDynamics, project  # noqa: F401 (X_CAP: also the reference's cap)
 
@@ -66,13 +69,15 @@ class ConvexStatus(enum.Enum):
         return self is ConvexStatus.OPTIMAL
 
 
-@dataclass(frozen=True)
+@dataclass(frozen=True, eq=False)
 class ConvexResult:
-    """A convex reference solve on the DP's grid.
+    """A convex reference solve on the DP's grid (the result protocol of :mod:`cpptp.result`).
 
     Attributes
     ----------
     status : ConvexStatus
+        ``ok`` only for OPTIMAL; INACCURATE (Clarabel's reduced accuracy)
+        still has ``x``, ``cost`` and ``dual_cost``.
     message : str
     cost : float
         Eq. (6) of the solver's ``x``, recomputed by :func:`profile_cost`, s.
@@ -87,10 +92,17 @@ class ConvexResult:
         ``ṡ²`` on the grid, 1/s².
     u : ndarray, shape (N,)
         ``s̈`` per interval, 1/s².
+    s : ndarray, shape (N+1,)
+        The grid.
     violation : float
         Largest violation of a limit by ``x``, relative to the limit (0: none).
-    wall_time : float
-        Model building and solve, s.
+    timing : cpptp.Timing
+        ``setup``: validation, the projection (unless ``dynamics`` was
+        given), the cvxpy model and cvxpy's reduction of it to Clarabel's
+        conic form; ``solve``: Clarabel's solve and unpacking its solution;
+        ``total``: the whole call; ``build`` is 0 (the model holds this
+        problem's numbers and is not reused).  Building :attr:`trajectory` is
+        not included.
     """
 
     status: ConvexStatus
@@ -101,12 +113,33 @@ class ConvexResult:
     duration: float
     x: np.ndarray
     u: np.ndarray
+    s: np.ndarray
     violation: float
-    wall_time: float
+    timing: Timing
+    #: robot and path of the solve, for :attr:`trajectory` (None without them)
+    _motion: tuple | None = field(default=None, repr=False)
 
     @property
     def ok(self) -> bool:
         return self.status.ok
+
+    @functools.cached_property
+    def trajectory(self) -> Trajectory | None:
+        """The motion of ``x`` (:func:`cpptp.cp.reference.profile_trajectory`), built on first use.
+
+        None when the solve has no ``x`` (infeasible, failed) and when
+        :func:`convex_solve` was given only ``dynamics``: a
+        :class:`PathDynamics` holds the path's derivatives at the grid points
+        only, and the exact motion between them needs the path and the robot.
+        """
+        if self._motion is None or not np.all(np.isfinite(self.x)):
+            return None
+        from .reference import profile_trajectory
+
+        robot, path = self._motion
+        return profile_trajectory(robot, path, self.s, self.x, "convex")
+
+    wall_time = deprecated_property("timing.total", "wall_time")
 
 
 def _rows_without_viscous(pd: PathDynamics):
@@ -175,11 +208,11 @@ def _nonnegative_real(name, value) -> float:
     return validate.nonnegative(name, value)
 
 
-def _failed(status, message, n_intervals, t0) -> ConvexResult:
+def _failed(status, message, s, timing: Timing) -> ConvexResult:
     nan = float("nan")
     return ConvexResult(status=status, message=message, cost=nan, solver_cost=nan, dual_cost=nan,
-                        duration=nan, x=np.full(n_intervals + 1, nan), u=np.full(n_intervals, nan),
-                        violation=nan, wall_time=time.perf_counter() - t0)
+                        duration=nan, x=np.full(s.size, nan), u=np.full(s.size - 1, nan), s=s,
+                        violation=nan, timing=timing)
 
 
 def _build_socp(pd: PathDynamics, energy_weight: float, start_speed: float, end_speed: float):
@@ -231,17 +264,30 @@ def _build_socp(pd: PathDynamics, energy_weight: float, start_speed: float, end_
     return cp.Problem(cp.Minimize(objective), cons), x
 
 
-def _run_clarabel(problem, tolerance: float):
-    """Solve with Clarabel; returns ``(ConvexStatus, solver's status text, dual objective)``."""
+@dataclass(frozen=True)
+class _ClarabelRun:
+    """What :func:`_run_clarabel` found, and when its two steps ended (``time.perf_counter``)."""
+
+    status: ConvexStatus
+    text: str            # cvxpy's status, or the solver error
+    dual_cost: float
+    reduced_at: float    # cvxpy's reduction to Clarabel's conic form done
+    solved_at: float
+
+
+def _run_clarabel(problem, tolerance: float) -> _ClarabelRun:
+    """Solve with Clarabel, keeping its dual objective."""
     import cvxpy as cp
 
     dual_cost = float("nan")
+    reduced_at = None
     try:
         # cvxpy's own three steps instead of problem.solve(), to keep Clarabel's raw
         # solution: its dual objective bounds the optimum from below.
         options = dict(tol_gap_abs=tolerance, tol_gap_rel=tolerance, tol_feas=tolerance,
                        max_iter=MAX_ITERATIONS)
         data, chain, inverse_data = problem.get_problem_data(cp.CLARABEL, solver_opts=options)
+        reduced_at = time.perf_counter()
         raw = chain.solver.solve_via_data(data, False, False, options)
         problem.unpack_results(raw, chain, inverse_data)
         text = problem.status
@@ -249,10 +295,12 @@ def _run_clarabel(problem, tolerance: float):
             dual_cost = float(raw.obj_val_dual + (problem.value - raw.obj_val))
     except cp.error.SolverError as exc:
         text = f"solver error: {exc}"
+    solved_at = time.perf_counter()
     status = {cp.OPTIMAL: ConvexStatus.OPTIMAL, cp.OPTIMAL_INACCURATE: ConvexStatus.INACCURATE,
               cp.INFEASIBLE: ConvexStatus.INFEASIBLE,
               cp.INFEASIBLE_INACCURATE: ConvexStatus.INFEASIBLE}.get(text, ConvexStatus.FAILED)
-    return status, text, dual_cost
+    return _ClarabelRun(status=status, text=text, dual_cost=dual_cost,
+                        reduced_at=solved_at if reduced_at is None else reduced_at, solved_at=solved_at)
 
 
 def convex_solve(robot, path, grid=1000, energy_weight: float = 0.0, start_speed: float = 0.0,
@@ -262,11 +310,12 @@ def convex_solve(robot, path, grid=1000, energy_weight: float = 0.0, start_speed
 
     Parameters
     ----------
-    robot : cpptp.robots.Robot
-        Without viscous friction (Coulomb friction is allowed); ignored when
-        ``dynamics`` is given.
-    path : cpptp.paths.Path
-        Ignored when ``dynamics`` is given.
+    robot : cpptp.robots.Robot or None
+        Without viscous friction (Coulomb friction is allowed).  With
+        ``dynamics`` given, used only for the result's ``trajectory`` (then
+        the robot the dynamics were projected from; None: no trajectory).
+    path : cpptp.paths.Path or None
+        As ``robot``: with ``dynamics`` given, only for the ``trajectory``.
     grid : int or array_like
         As for :func:`cpptp.cp.solve`; ignored when ``dynamics`` is given.
     energy_weight : float
@@ -282,7 +331,9 @@ def convex_solve(robot, path, grid=1000, energy_weight: float = 0.0, start_speed
     Returns
     -------
     ConvexResult
-        An infeasible problem gives ``ConvexStatus.INFEASIBLE``, not an exception.
+        An infeasible problem gives ``ConvexStatus.INFEASIBLE``, not an
+        exception.  Its ``trajectory`` needs ``robot`` and ``path`` (None
+        with ``dynamics`` alone).
     """
     t0 = time.perf_counter()
     energy_weight = _nonnegative_real("energy_weight", energy_weight)
@@ -301,15 +352,21 @@ def convex_solve(robot, path, grid=1000, energy_weight: float = 0.0, start_speed
     cap = _x_upper(pd)
     for name, speed, k in (("start_speed", start_speed, 0), ("end_speed", end_speed, n)):
         if speed ** 2 > cap[k]:
+            elapsed = time.perf_counter() - t0
             return _failed(ConvexStatus.INFEASIBLE, f"{name} = {speed!r} 1/s is above the joint-speed "
-                           f"bound {np.sqrt(cap[k]):.6g} 1/s at s = {pd.s[k]:g}", n, t0)
+                           f"bound {np.sqrt(cap[k]):.6g} 1/s at s = {pd.s[k]:g}", pd.s,
+                           Timing(setup=elapsed, total=elapsed))
     problem, x = _build_socp(pd, energy_weight, start_speed, end_speed)
-    status, text, dual_cost = _run_clarabel(problem, tolerance)
-    if status in (ConvexStatus.INFEASIBLE, ConvexStatus.FAILED) or x.value is None:
-        return _failed(status, f"Clarabel: {text}", n, t0)
+    run = _run_clarabel(problem, tolerance)
+    if run.status in (ConvexStatus.INFEASIBLE, ConvexStatus.FAILED) or x.value is None:
+        return _failed(run.status, f"Clarabel: {run.text}", pd.s,
+                       Timing(setup=run.reduced_at - t0, solve=run.solved_at - run.reduced_at,
+                              total=time.perf_counter() - t0))
     xv = np.maximum(np.asarray(x.value, dtype=float), 0.0)
     cost, duration = profile_cost(pd, xv, energy_weight)
-    return ConvexResult(status=status, message=f"Clarabel: {text}", cost=cost,
-                        solver_cost=float(problem.value), dual_cost=dual_cost, duration=duration, x=xv,
-                        u=interval_accelerations(pd.s, xv), violation=limit_violation(pd, xv),
-                        wall_time=time.perf_counter() - t0)
+    motion = None if robot is None or path is None else (robot, path)
+    return ConvexResult(status=run.status, message=f"Clarabel: {run.text}", cost=cost,
+                        solver_cost=float(problem.value), dual_cost=run.dual_cost, duration=duration, x=xv,
+                        u=interval_accelerations(pd.s, xv), s=pd.s, violation=limit_violation(pd, xv),
+                        timing=Timing(setup=run.reduced_at - t0, solve=run.solved_at - run.reduced_at,
+                                      total=time.perf_counter() - t0), _motion=motion)

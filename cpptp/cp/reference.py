@@ -3,15 +3,24 @@
 toppra's "interpolation" discretisation imposes the constraints at both ends
 of every interval, as cpptp's DP does; its "collocation" scheme imposes them
 at the left end only (and may overshoot between grid points).
+
+:func:`toppra_solve` answers with a :class:`ToppraResult`, which speaks the
+result protocol of :mod:`cpptp.result` (``status``, ``ok``, ``message``,
+``duration``, ``cost``, ``trajectory``, ``timing``).
 """
 
 from __future__ import annotations
 
 import enum
+import functools
 import time
-from dataclasses import dataclass
+from dataclasses import dataclass, field
 
 import numpy as np
+
+from ..result import Timing, deprecated_property
+from ..trajectory import Trajectory
+from .profile import ProfileSampler, interval_accelerations, interval_times
 
 
 class Scheme(enum.Enum):
@@ -21,24 +30,96 @@ class Scheme(enum.Enum):
     COLLOCATION = "collocation"
 
 
-@dataclass(frozen=True)
+class ToppraStatus(enum.Enum):
+    """Outcome of a toppra solve (from toppra's ``ParameterizationReturnCode``)."""
+
+    OK = "ok"                            #: a parameterization from start to end speed
+    UNCONTROLLABLE = "uncontrollable"    #: no admissible profile reaches the end speed from the start speed
+    FAILED = "failed"                    #: toppra's forward pass failed (numerical error)
+
+    @property
+    def ok(self) -> bool:
+        return self is ToppraStatus.OK
+
+
+def profile_trajectory(robot, path, s, x, source: str) -> Trajectory:
+    """The exact motion of the phase-plane profile ``x`` on the grid ``s``.
+
+    ``s̈`` is constant on each interval, ``u_i = (x_{i+1} − x_i) / (2 Δs_i)``,
+    as in the DP (:class:`cpptp.cp.ProfileSampler`); the samples are at the
+    grid times, torques by ``robot.rnea``, friction included.
+
+    Parameters
+    ----------
+    robot, path
+        The robot and path the profile belongs to.
+    s, x : ndarray, shape (N+1,)
+        Grid and ``ṡ²`` on it, 1/s² (no interval with ``ṡ = 0`` at both ends).
+    source : str
+        ``Trajectory.source``.
+    """
+    u = interval_accelerations(s, x)
+    t = np.concatenate([[0.0], np.cumsum(interval_times(s, x))])
+    sampler = ProfileSampler(robot, path, s, x, u, t)
+    return Trajectory(t, *sampler.sample(t), source=source, sampler=sampler)
+
+
+@dataclass(frozen=True, eq=False)
 class ToppraResult:
     """A toppra solve on a cpptp grid.
 
     Attributes
     ----------
+    status : ToppraStatus
+    message : str
+        toppra's return code in words (and ``t_e`` when ok).
     duration : float
         ``Σ 2 Δs / (ṡ_i + ṡ_{i+1})`` from toppra's grid speeds (the same
-        formula as the DP), s; ``nan`` if toppra failed.
+        formula as the DP), s; ``nan`` unless ok.
+    cost : float
+        toppra minimises time: eq. (6) with ``k_E = 0``, i.e. ``duration``, s
+        (``nan`` unless ok).
     x : ndarray, shape (N+1,)
-        toppra's ``ṡ²`` on the grid.
-    wall_time : float
-        Total time of the solve, constraint coefficients included, s.
+        toppra's ``ṡ²`` on the grid, 1/s² (``nan`` where it has none).
+    s : ndarray, shape (N+1,)
+        The grid.
+    timing : cpptp.Timing
+        ``setup``: the grid, toppra's constraint objects and its ``TOPPRA``
+        instance, whose solver wrapper evaluates the constraint coefficients
+        at every grid point; ``solve``: ``compute_parameterization``
+        (controllable sets and forward pass); ``total``: the whole call;
+        ``build`` is 0 (nothing is reused between calls).  Building
+        :attr:`trajectory` is not included.
     """
 
+    status: ToppraStatus
+    message: str
     duration: float
+    cost: float
     x: np.ndarray
-    wall_time: float
+    s: np.ndarray
+    timing: Timing
+    #: robot and path of the solve, for :attr:`trajectory` (None unless ok)
+    _motion: tuple | None = field(default=None, repr=False)
+
+    @property
+    def ok(self) -> bool:
+        return self.status.ok
+
+    @functools.cached_property
+    def trajectory(self) -> Trajectory | None:
+        """toppra's profile as a motion (:func:`profile_trajectory`), built on first use; None unless ok.
+
+        It is cpptp's exact sampling of toppra's grid speeds: between grid
+        points toppra imposes no limit, so an audit may find excesses there
+        (of order ``Δs²``; with :attr:`Scheme.COLLOCATION` at the right ends too).
+        """
+        if self._motion is None:
+            return None
+        robot, path = self._motion
+        return profile_trajectory(robot, path, self.s, self.x, "toppra")
+
+    wall_time = deprecated_property("timing.total", "wall_time")
 
 
 def _toppra_path(path):
@@ -88,19 +169,36 @@ def toppra_constraints(robot, scheme: Scheme = Scheme.INTERPOLATION):
 
 def toppra_solve(robot, path, grid, scheme: Scheme = Scheme.INTERPOLATION,
                  start_speed: float = 0.0, end_speed: float = 0.0) -> ToppraResult:
-    """Solve the time-optimal problem with toppra (seidel solver) on the same grid."""
+    """Solve the time-optimal problem with toppra (seidel solver) on the same grid.
+
+    An uncontrollable instance or a failed forward pass is a result with that
+    status, not an exception.
+    """
     import toppra.algorithm as ta
+    from toppra.algorithm.algorithm import ParameterizationReturnCode as Code
 
     from .projection import make_grid
 
-    s = make_grid(grid)
     t0 = time.perf_counter()
+    s = make_grid(grid)
     inst = ta.TOPPRA(toppra_constraints(robot, scheme), _toppra_path(path), gridpoints=s,
                      solver_wrapper="seidel")
-    sdd, sd, _, _ = inst.compute_parameterization(start_speed, end_speed, return_data=True)
+    t1 = time.perf_counter()
+    _, sd, _, _ = inst.compute_parameterization(start_speed, end_speed, return_data=True)
     t2 = time.perf_counter()
-    if sd is None:
-        return ToppraResult(float("nan"), np.full(s.size, np.nan), t2 - t0)
-    sd = np.asarray(sd, dtype=float)
+    code = inst.problem_data.return_code
+    status = {Code.Ok: ToppraStatus.OK, Code.FailUncontrollable: ToppraStatus.UNCONTROLLABLE}.get(
+        code, ToppraStatus.FAILED)
+    x = np.full(s.size, np.nan) if sd is None else np.asarray(sd, dtype=float) ** 2
+    if status.ok and not np.all(np.isfinite(x)):
+        status = ToppraStatus.FAILED
+    nan = float("nan")
+    if not status.ok:
+        return ToppraResult(status=status, message=f"toppra: {code.value}", duration=nan, cost=nan, x=x, s=s,
+                            timing=Timing(setup=t1 - t0, solve=t2 - t1, total=time.perf_counter() - t0))
+    sd = np.sqrt(x)
     duration = float(np.sum(2.0 * np.diff(s) / (sd[:-1] + sd[1:])))
-    return ToppraResult(duration, sd ** 2, t2 - t0)
+    return ToppraResult(status=status, message=f"toppra: {code.value}: t_e = {duration:.6g} s",
+                        duration=duration, cost=duration, x=x, s=s,
+                        timing=Timing(setup=t1 - t0, solve=t2 - t1, total=time.perf_counter() - t0),
+                        _motion=(robot, path))

@@ -128,8 +128,14 @@ def deprecated_property(new: str, old: str):
     return property(getter)
 
 
-def _fold_renamed(owner: str, renames: dict, kwargs: dict) -> None:
-    """Move each deprecated keyword of ``kwargs`` to its new name (``renames``: old -> new), warning."""
+def fold_renamed_keywords(owner: str, renames: dict, kwargs: dict, stacklevel: int = 4) -> dict:
+    """Move each deprecated keyword of ``kwargs`` (in place) to its new name, warning; returns ``kwargs``.
+
+    ``renames`` maps old to new names; ``owner`` names the function in the
+    warning.  An old keyword together with its new one is a
+    :class:`CpptpValueError` naming both.  ``stacklevel`` counts from
+    :func:`warn_deprecated` (4: this function's caller's caller).
+    """
     for old, new in renames.items():
         if old not in kwargs:
             continue
@@ -137,9 +143,9 @@ def _fold_renamed(owner: str, renames: dict, kwargs: dict) -> None:
             raise CpptpValueError(
                 f"{owner}: {old} = {kwargs[old]!r} and {new} = {kwargs[new]!r} are both given; {old} is the "
                 f"deprecated name of {new}: pass {new} only")
-        # stacklevel 4: warn_deprecated, this function, the wrapper, the caller
-        warn_deprecated(f"{owner}({old}=...)", f"{owner}({new}=...)", stacklevel=4)
+        warn_deprecated(f"{owner}({old}=...)", f"{owner}({new}=...)", stacklevel=stacklevel)
         kwargs[new] = kwargs.pop(old)
+    return kwargs
 
 
 def renamed_keywords(owner: str, **renames: str):
@@ -154,7 +160,8 @@ def renamed_keywords(owner: str, **renames: str):
         @functools.wraps(function)
         def wrapper(*args, **kwargs):
             if kwargs and not renames.keys().isdisjoint(kwargs):
-                _fold_renamed(owner, renames, kwargs)
+                # stacklevel 4: warn_deprecated, fold_renamed_keywords, this wrapper, the caller
+                fold_renamed_keywords(owner, renames, kwargs, stacklevel=4)
             return function(*args, **kwargs)
 
         return wrapper

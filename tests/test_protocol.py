@@ -1,15 +1,20 @@
 """One result protocol: every solver's result on the seed task has the same fields and types.
 
 Seed task: the seed arm from (−5, −4) to (π/2, 0), at rest at both ends.
+The reference solvers (toppra, the convex programme) answer the same way.
 Each deprecated name of the previous release still works and warns, naming
-its replacement.
+its replacement; an old name together with its new one is refused.
 """
 
 from __future__ import annotations
 
+import contextlib
 import dataclasses
 import enum
+import inspect
 import math
+import pickle
+import re
 import warnings
 
 import numpy as np
@@ -125,13 +130,58 @@ def test_mpc_result(arm):
     assert isinstance(run.trajectory, cpptp.Trajectory)
 
 
+def test_toppra_result(arm, seed_path):
+    pytest.importorskip("toppra")
+    from cpptp.cp.reference import ToppraStatus, toppra_solve
+
+    res = toppra_solve(arm, seed_path, grid=300)
+    check_protocol(res, arm)    # the audit at 1 ms also sees between toppra's grid points
+    assert res.status is ToppraStatus.OK and res.cost == res.duration
+    assert res.timing.build == 0.0 and res.timing.setup > 0.0
+    assert res.timing.total >= res.timing.setup + res.timing.solve
+    assert res.trajectory.source == "toppra" and res.trajectory.t.size == 301
+    # the same time-optimal problem, limits at the grid points: the DP's optimum to its search accuracy
+    dp = cp.solve(arm, seed_path, DPOptions(grid=300, enforcement=cp.LimitEnforcement.GRID_POINTS))
+    assert res.duration == pytest.approx(dp.duration, rel=1e-3)
+    with _warns(r"ToppraResult\.wall_time.*ToppraResult\.timing\.total"):
+        assert res.wall_time == res.timing.total
+    weak = toppra_solve(Planar2DoF(max_torque=100.0), seed_path, grid=100)
+    check_protocol(weak, arm)
+    assert weak.status is ToppraStatus.UNCONTROLLABLE and weak.trajectory is None
+    assert math.isnan(weak.cost) and "not controllable" in weak.message
+
+
+def test_convex_reference_result(arm, seed_path):
+    pytest.importorskip("cvxpy")
+    from cpptp.cp.convex_reference import ConvexStatus, convex_solve
+
+    with warnings.catch_warnings():
+        warnings.simplefilter("ignore", UserWarning)   # cvxpy on Clarabel's reduced-accuracy stop
+        res = convex_solve(arm, seed_path, grid=100)
+        bare = convex_solve(None, None, dynamics=cp.project(arm, seed_path, 100))
+    check_protocol(res, arm)
+    assert res.status is ConvexStatus.OPTIMAL, res.message
+    assert res.timing.build == 0.0 and res.timing.setup > 0.0
+    assert res.timing.total >= res.timing.setup + res.timing.solve
+    assert res.trajectory.source == "convex" and res.cost == pytest.approx(res.duration, rel=1e-12)
+    # without the robot and the path there is no exact motion to hand out
+    assert bare.ok and bare.trajectory is None and bare.duration == pytest.approx(res.duration, rel=1e-9)
+    with _warns(r"ConvexResult\.wall_time.*ConvexResult\.timing\.total"):
+        assert res.wall_time == res.timing.total
+    # refused before any solve: a result with its status, and no solver time
+    fast = convex_solve(arm, seed_path, grid=40, end_speed=1e3)
+    assert isinstance(fast, cpptp.Result) and fast.ok is False and math.isnan(fast.cost)
+    assert fast.status is ConvexStatus.INFEASIBLE and "end_speed" in fast.message and fast.trajectory is None
+    assert fast.timing.solve == 0.0 and fast.timing.total >= fast.timing.setup > 0.0
+
+
 def test_results_are_built_from_keywords():
     """No positional construction left: a reordering of fields cannot silently swap values."""
     import ast
     import pathlib
 
     names = {"CPResult", "PtPResult", "MultiStartResult", "OCPResult", "ClosedLoopResult", "Timing",
-             "StartRun", "MultiStartTiming", "CPStatistics"}
+             "StartRun", "MultiStartTiming", "CPStatistics", "ToppraResult", "ConvexResult"}
     root = pathlib.Path(cpptp.__file__).parent
     offenders = []
     for path in root.rglob("*.py"):
@@ -218,3 +268,114 @@ def test_dp_options_validate_and_replace():
                       (dict(grid="100"), "grid"), (dict(levels=0, energy_weight=1.0), "levels = 0")):
         with pytest.raises(cpptp.CpptpValueError, match=name):
             DPOptions(**bad)
+
+
+# -- tolerance names: the full word, qualified by what it bounds ----------------------
+
+@contextlib.contextmanager
+def _quietly():
+    """A context in which the deprecation warnings of old names are not checked."""
+    with warnings.catch_warnings():
+        warnings.simplefilter("ignore", DeprecationWarning)
+        yield
+
+
+@pytest.mark.parametrize("owner, old, new, value", [
+    ("cpptp.ocp.SolverOptions", "tol", "tolerance", 1e-6),
+    ("cpptp.ocp.SolverOptions", "acceptable_tol", "acceptable_tolerance", 1e-4),
+    ("cpptp.mpc.Ipopt", "tol", "tolerance", 1e-7),
+    ("cpptp.mpc.SQP", "tol", "tolerance", 1e-7),
+])
+def test_renamed_option_fields(owner, old, new, value):
+    module, name = owner.rsplit(".", 1)
+    cls = getattr(pytest.importorskip(module), name)
+    options = cls(**{new: value})
+    with _warns(rf"{re.escape(owner)}\({old}=\.\.\.\) is deprecated.*{re.escape(owner)}\({new}=\.\.\.\)"):
+        legacy = cls(**{old: value})
+    # the fields carry the new names only: equality, repr, pickling and replace are the dataclass's
+    assert legacy == options and repr(legacy) == repr(options)
+    assert f"{new}={value!r}" in repr(options) and f"{old}=" not in repr(options)
+    assert pickle.loads(pickle.dumps(options)) == options
+    assert getattr(dataclasses.replace(options, **{new: 2 * value}), new) == 2 * value
+    assert new in inspect.signature(cls).parameters and old not in inspect.signature(cls).parameters
+    with pytest.raises(dataclasses.FrozenInstanceError):
+        setattr(options, new, value)
+    with _warns(rf"{name}\.{old} is deprecated.*{name}\.{new}"):
+        assert getattr(options, old) == value
+    with pytest.raises(cpptp.CpptpValueError, match=rf"{old} = {value!r} and {new} = {value!r} are both given"):
+        cls(**{old: value, new: value})
+    # an old keyword is validated as the new field and named so
+    with pytest.raises(cpptp.CpptpValueError, match=rf"{name}\.{new} = 0\.0"), _quietly():
+        cls(**{old: 0.0})
+
+
+def test_solver_options_pass_the_renamed_tolerances_to_ipopt(arm):
+    ocp = pytest.importorskip("cpptp.ocp")
+    options = ocp.SolverOptions(tolerance=3e-7, acceptable_tolerance=2e-5)
+    casadi = options.casadi_options(arm)
+    assert casadi["ipopt.tol"] == 3e-7 and casadi["ipopt.acceptable_tol"] == 2e-5
+    default = ocp.SolverOptions()
+    assert default.resolved_tolerance(arm) == ocp.options.EXACT_HESSIAN_TOL   # closed form: exact Hessian
+    with _warns(r"SolverOptions\.resolved_tol is deprecated.*resolved_tolerance"):
+        assert default.resolved_tol(arm) == default.resolved_tolerance(arm)
+
+
+def test_inverse_kinematics_tolerance_and_ok(arm):
+    from cpptp.paths import IKResult, inverse_kinematics, newton_ik
+
+    q = np.array([0.3, 1.1])
+    position, guess = arm.pose(q), q + 0.05
+    res = newton_ik(arm, position, None, guess, tolerance=1e-10)
+    assert res.ok is True and res.residual <= 1e-10
+    with _warns(r"newton_ik\(tol=\.\.\.\).*newton_ik\(tolerance=\.\.\.\)"):
+        legacy = newton_ik(arm, position, None, guess, tol=1e-10)
+    assert np.array_equal(legacy.q, res.q) and legacy.iterations == res.iterations
+    with _warns(r"IKResult\.converged is deprecated.*IKResult\.ok"):
+        assert res.converged is True
+    with _warns(r"IKResult\(converged=\.\.\.\)"):
+        assert IKResult(q=q, converged=False, residual=1.0, iterations=0).ok is False
+    with _warns(r"inverse_kinematics\(tol=\.\.\.\).*inverse_kinematics\(tolerance=\.\.\.\)"):
+        q_legacy = inverse_kinematics(arm, position, guess, tol=1e-10)
+    assert np.array_equal(q_legacy, inverse_kinematics(arm, position, guess, tolerance=1e-10))
+    with pytest.raises(cpptp.CpptpValueError, match=r"tol = 1e-10 and tolerance = 1e-09 are both given"):
+        inverse_kinematics(arm, position, guess, tol=1e-10, tolerance=1e-9)
+    # a tolerance the iteration cannot reach: refused with the pose error, not a silent answer
+    with pytest.raises(cpptp.CpptpValueError, match="did not converge"):
+        inverse_kinematics(arm, position, guess, tolerance=1e-30, max_iter=3)
+
+
+def test_task_path_tolerance_names(arm):
+    from cpptp.paths import TaskPath
+
+    q_start = np.array([0.1, 1.0])
+    poses = [arm.pose(q_start), arm.pose([0.6, 0.8])]
+    path = TaskPath(poses, arm, q_start, singular_tolerance=1e-7, ik_tolerance=1e-11)
+    assert path.singular_tolerance == 1e-7 and path.ik_tolerance == 1e-11
+    with _warns(r"TaskPath\(singular_tol=\.\.\.\).*singular_tolerance"), _warns(r"TaskPath\(ik_tol=\.\.\.\).*ik_tolerance"):
+        legacy = TaskPath(poses, arm, q_start, singular_tol=1e-7, ik_tol=1e-11)
+    assert np.array_equal(legacy.q_grid, path.q_grid)
+    with _warns(r"TaskPath\.singular_tol is deprecated.*TaskPath\.singular_tolerance"):
+        assert path.singular_tol == 1e-7
+    with _warns(r"TaskPath\.ik_tol is deprecated.*TaskPath\.ik_tolerance"):
+        assert path.ik_tol == 1e-11
+    with pytest.raises(cpptp.CpptpValueError, match="singular_tol = 1e-07 and singular_tolerance = 1e-06"):
+        TaskPath(poses, arm, q_start, singular_tol=1e-7, singular_tolerance=1e-6)
+
+
+def test_task_file_options_with_old_names_warn_and_still_work():
+    from cpptp.tasks import TaskFileError, parse_task
+
+    data = {"name": "t", "robot": {"name": "planar2dof"}, "start": {"q": [0.1, 1.0]}, "goal": {"q": [0.6, 0.8]},
+            "path": {"space": "task", "points": 3, "normal": [-0.01, 0.01], "options": {"singular_tol": 1e-7}},
+            "ocp": {"options": {"tol": 1e-6, "acceptable_tol": 1e-4}}}
+    task = parse_task(data, "old.toml")
+    pytest.importorskip("cpptp.ocp")
+    with _warns(r"SolverOptions\(tol=\.\.\.\)"), _warns(r"SolverOptions\(acceptable_tol=\.\.\.\)"):
+        options = task.ocp_solver_options()
+    assert options.tolerance == 1e-6 and options.acceptable_tolerance == 1e-4
+    with _warns(r"TaskPath\(singular_tol=\.\.\.\)"):
+        variables = task.variables(task.build_robot())
+    assert variables.path(variables.initial).singular_tolerance == 1e-7
+    both = parse_task(dict(data, ocp={"options": {"tol": 1e-6, "tolerance": 1e-6}}), "both.toml")
+    with pytest.raises(TaskFileError, match=r"both\.toml: ocp\.options = .*tol = 1e-06 and tolerance = 1e-06"):
+        both.ocp_solver_options()

@@ -19,7 +19,7 @@ import numpy as np
 
 from .. import _validation as check
 from ..errors import CpptpValueError, PathError
-from ..result import renamed_fields
+from ..result import fold_renamed_keywords, renamed_fields
 from .base import Path
 from .continuation import MAX_POINTS, MIN_STEP, IKContinuation  # noqa: F401 (constants: their old home)
 from .ik import IK_TOL, kinematics, task_rows
@@ -35,6 +35,8 @@ DDDQ_STEP = 1e-3
 #: IK solve: the Taylor error, ``|q'| NODE_MATCH_TOL`` < 1e-12 rad for ``|q'| < 100`` rad,
 #: is below the IK tolerance (round-off between two ``linspace`` grids is ~1e-16).
 NODE_MATCH_TOL = 1e-14
+#: Deprecated keywords (and attributes) of :class:`TaskPath`, kept for one release, and their new names.
+RENAMED_KEYWORDS = {"singular_tol": "singular_tolerance", "ik_tol": "ik_tolerance"}
 
 
 def _positive(name, value, allow_zero=False):
@@ -61,7 +63,17 @@ def _continuous_cardan(angles) -> np.ndarray:
     return out
 
 
-@renamed_fields("cpptp.paths.TaskPath", singular_tol="singular_tolerance", ik_tol="ik_tolerance")
+def task_path_options(options) -> dict:
+    """A copy of the keyword options ``options`` of :class:`TaskPath`, deprecated names replaced.
+
+    For callers that build many task paths from one set of options (the PtP
+    search): each deprecated name warns once, here, and not at every path.
+    """
+    # stacklevel 4: warn_deprecated, fold_renamed_keywords, this function, its caller
+    return fold_renamed_keywords("cpptp.paths.TaskPath", RENAMED_KEYWORDS, dict(options or {}), stacklevel=4)
+
+
+@renamed_fields("cpptp.paths.TaskPath", **RENAMED_KEYWORDS)
 class TaskPath(IKContinuation, Path):
     """A tool path through task-space poses, followed in joint space by IK continuation.
 

@@ -19,6 +19,7 @@ import numpy as np
 from .._validation import finite_array
 from ..errors import CpptpValueError
 from ..paths import JointPath, TaskPath
+from ..paths.task import task_path_options
 
 
 def _bounds(name, value, shape, sign):
@@ -176,7 +177,7 @@ class TaskSpaceVariables(PathVariables):
         self.robot = robot
         self.q_start = np.asarray(q_start, dtype=float)
         self.degree = degree
-        self.path_options = dict(path_options or {})
+        self.path_options = task_path_options(path_options)   # deprecated names warn once, here
         initial = TaskPath(poses, robot, q_start, degree, **self.path_options)
         self.base = initial.poses.copy()
         m1 = self.base.shape[0] - 2

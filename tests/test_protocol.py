@@ -254,6 +254,10 @@ def test_ocp_old_names_warn(arm):
     with _warns(r"ocp\.multistart\(rtol=\.\.\.\).*relative_tolerance"):
         multi = ocp.multistart(arm, problem, ocp.MultipleShooting(10), starts=0, rtol=0.01)
     assert multi.best.cost == pytest.approx(res.cost, rel=1e-6)
+    prepared = ocp.prepare(arm, problem, ocp.MultipleShooting(10))
+    with _warns(r"PreparedOCP\.setup_time is deprecated.*PreparedOCP\.build_time"):
+        assert prepared.setup_time == prepared.build_time > 0.0
+    assert prepared.solve().timing.build >= prepared.build_time
 
 
 def test_dp_options_validate_and_replace():

@@ -11,7 +11,7 @@ import numpy as np
 from .. import _validation as check
 from ..errors import CpptpValueError
 from ..integration import rk4_step
-from ..result import Timing, warn_deprecated
+from ..result import Timing, deprecated_property, warn_deprecated
 from .dynamics import symbolic_dynamics
 from .guess import GuessEvaluator, LinearGuess
 from .options import (EXACT_HESSIAN_TOL, GUESS_WARM_START, LIMITED_MEMORY_TOL, Hessian,  # noqa: F401
@@ -76,9 +76,12 @@ class PreparedOCP:
 
     Attributes
     ----------
-    setup_time : float
-        Wall time to build the NLP and IPOPT's solver object, s.
+    build_time : float
+        Wall time to build the NLP and IPOPT's solver object, s (each result's
+        ``timing.build`` includes it).  Deprecated name: ``setup_time``.
     """
+
+    setup_time = deprecated_property("build_time", "setup_time")
 
     def __init__(self, robot, problem, method, options):
         import casadi as ca
@@ -103,7 +106,7 @@ class PreparedOCP:
         self.hessian, self.mu_strategy = self.options.resolved(robot)
         self._warm = None
         self._guess_warm = None
-        self.setup_time = time.perf_counter() - t0
+        self.build_time = time.perf_counter() - t0
 
     def guess_solver(self, kind: str):
         """IPOPT object for the first solve from a guess of ``kind``, and the time spent building it now.
@@ -170,7 +173,7 @@ class PreparedOCP:
         nlp = self.nlp
         bounds = dict(lbx=nlp.lbx.copy(), ubx=nlp.ubx.copy(), lbg=nlp.lbg.copy(), ubg=nlp.ubg.copy())
         # the solver objects built on demand later count as build time, like the shared set-up
-        tally = _Tally(self.setup_time, guess_time=time.perf_counter() - t0, started=t0)
+        tally = _Tally(build_time=self.build_time, guess_time=time.perf_counter() - t0, started=t0)
         notes = []
         x0 = self._coulomb_homotopy(x0, bounds, tally, notes)
         chosen, restarts = self._solve_and_refine(x0, bounds, guess_eval.kind, tally, notes)
@@ -204,7 +207,7 @@ class PreparedOCP:
             solver, build_time = self.guess_solver(guess_kind)
         else:
             solver, build_time = self.warm_solver()
-        tally.setup_time += build_time
+        tally.build_time += build_time
         sol, status, message, xv = self._ipopt(solver, tally, x0, self.options.coulomb_epsilon, bounds, lam)
         parts = self.nlp.unpack(xv)
         finite = bool(np.all(np.isfinite(xv))) and parts["T"] > 0
@@ -285,8 +288,8 @@ class PreparedOCP:
             trajectory, gap = _trajectory(robot, t_nodes, x_nodes, u, opts)
             optimum = OptimumSignature.from_solution(u, x_nodes[:, robot.n_dof:], robot.limits.max_torque,
                                                      robot.limits.max_joint_speed)
-        timing = Timing(build=tally.setup_time, setup=tally.guess_time, solve=tally.solve_time,
-                        total=self.setup_time + (time.perf_counter() - tally.started))
+        timing = Timing(build=tally.build_time, setup=tally.guess_time, solve=tally.solve_time,
+                        total=self.build_time + (time.perf_counter() - tally.started))
         return OCPResult(status=attempt.status, message=message, duration=duration, cost=cost,
                          trajectory=trajectory, iterations=tally.iterations, timing=timing, method=self.method,
                          problem=self.problem, t_nodes=t_nodes,
@@ -302,7 +305,8 @@ _CONVERGED = (Status.SOLVED, Status.ACCEPTABLE)
 class _Tally:
     """Wall times (s) and IPOPT iterations of one solve, summed over its IPOPT calls."""
 
-    setup_time: float
+    #: The shared NLP set-up and the IPOPT objects this solve built on demand.
+    build_time: float
     solve_time: float = 0.0
     iterations: int = 0
     #: Evaluating the initial guess onto the nodes, s.
@@ -416,7 +420,7 @@ def multistart(robot, problem, method, starts: int = 8, seed: int = 0, spread: f
             optima[-1] = (o[0], o[1], o[2], o[3] + 1)
         else:
             optima.append((r.cost, r.duration, r.optimum.label if r.optimum else "", 1))
-    build = prepared.setup_time
+    build = prepared.build_time
     timing = Timing(build=build, setup=sum(r.timing.setup for r in results),
                     solve=sum(r.timing.solve for r in results), total=time.perf_counter() - t_start)
     return MultiStartResult(best=best, results=results, optima=optima, timing=timing)

@@ -254,6 +254,8 @@ def test_ocp_old_names_warn(arm):
     with _warns(r"ocp\.multistart\(rtol=\.\.\.\).*relative_tolerance"):
         multi = ocp.multistart(arm, problem, ocp.MultipleShooting(10), starts=0, rtol=0.01)
     assert multi.best.cost == pytest.approx(res.cost, rel=1e-6)
+    with pytest.raises(cpptp.CpptpValueError, match="rtol = 0.01 and relative_tolerance = 0.01 are both given"):
+        ocp.multistart(arm, problem, ocp.MultipleShooting(10), starts=0, rtol=0.01, relative_tolerance=0.01)
     prepared = ocp.prepare(arm, problem, ocp.MultipleShooting(10))
     with _warns(r"PreparedOCP\.setup_time is deprecated.*PreparedOCP\.build_time"):
         assert prepared.setup_time == prepared.build_time > 0.0

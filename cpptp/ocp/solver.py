@@ -11,7 +11,7 @@ import numpy as np
 from .. import _validation as check
 from ..errors import CpptpValueError
 from ..integration import rk4_step
-from ..result import Timing, deprecated_property, warn_deprecated
+from ..result import Timing, deprecated_property, renamed_keywords
 from .dynamics import symbolic_dynamics
 from .guess import GuessEvaluator, LinearGuess
 from .options import (EXACT_HESSIAN_TOL, GUESS_WARM_START, LIMITED_MEMORY_TOL, Hessian,  # noqa: F401
@@ -364,9 +364,10 @@ def _trajectory(robot, t_nodes, x_nodes, u, options):
         return None, float("nan")
 
 
+@renamed_keywords("cpptp.ocp.multistart", rtol="relative_tolerance")
 def multistart(robot, problem, method, starts: int = 8, seed: int = 0, spread: float = 1.0,
                include_default: bool = True, options: SolverOptions | None = None,
-               relative_tolerance: float = 1e-3, **deprecated) -> MultiStartResult:
+               relative_tolerance: float = 1e-3) -> MultiStartResult:
     """Solve from several initial guesses and keep the best.
 
     Guesses: the default linear one (if ``include_default``), then ``starts``
@@ -375,7 +376,8 @@ def multistart(robot, problem, method, starts: int = 8, seed: int = 0, spread: f
     problems, a duration drawn from ``[0.7, 1.5] ×`` the default estimate.
 
     ``relative_tolerance``: results whose costs differ by less than this
-    (relative) are one optimum; ``rtol`` is its deprecated name.
+    (relative) are one optimum; ``rtol`` is its deprecated name (both at once
+    are refused).
 
     Returns
     -------
@@ -383,11 +385,6 @@ def multistart(robot, problem, method, starts: int = 8, seed: int = 0, spread: f
         ``best``, every result, and the distinct optima found.
     """
     t_start = time.perf_counter()
-    if set(deprecated) - {"rtol"}:
-        raise TypeError(f"multistart() got unexpected keyword arguments {sorted(set(deprecated) - {'rtol'})}")
-    if "rtol" in deprecated:
-        warn_deprecated("cpptp.ocp.multistart(rtol=...)", "cpptp.ocp.multistart(relative_tolerance=...)")
-        relative_tolerance = deprecated["rtol"]
     if isinstance(starts, bool) or not isinstance(starts, (int, np.integer)) or starts < 0:
         raise CpptpValueError(f"starts = {starts!r} must be an integer >= 0")
     if isinstance(seed, bool) or not isinstance(seed, (int, np.integer)) or seed < 0:

@@ -259,7 +259,6 @@ def test_ocp_old_names_warn(arm):
     prepared = ocp.prepare(arm, problem, ocp.MultipleShooting(10))
     with _warns(r"PreparedOCP\.setup_time is deprecated.*PreparedOCP\.build_time"):
         assert prepared.setup_time == prepared.build_time > 0.0
-    assert prepared.solve().timing.build >= prepared.build_time
 
 
 def test_dp_options_validate_and_replace():

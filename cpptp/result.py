@@ -149,7 +149,7 @@ def fold_renamed_keywords(owner: str, renames: dict, kwargs: dict, stacklevel: i
 
 
 def renamed_keywords(owner: str, **renames: str):
-    """Decorator: the function also takes the deprecated keywords ``renames`` (``old=\"new\"``), with a warning.
+    """Decorator: the function also takes the deprecated keywords ``renames`` (``old="new"``), with a warning.
 
     ``owner`` names the function in the warning (``"cpptp.paths.newton_ik"``).
     An old keyword together with its new name is a :class:`CpptpValueError`
@@ -170,13 +170,15 @@ def renamed_keywords(owner: str, **renames: str):
 
 
 def renamed_fields(owner: str, **renames: str):
-    """Class decorator (above ``@dataclass``): fields renamed ``old=\"new\"``, old names kept for one release.
+    """Class decorator (above ``@dataclass``): fields renamed ``old="new"``, old names kept for one release.
 
     The constructor takes each old keyword with a warning (:func:`renamed_keywords`)
     and each old attribute reads the new one with a warning
     (:func:`deprecated_property`).  The fields themselves carry only the new
     names, so equality, ``repr``, pickling and :func:`dataclasses.replace`
-    (with the new names) are those of the plain dataclass.
+    are those of the plain dataclass; ``replace`` takes the new names only
+    (an old one meets the new one it copies: refused as both given).  It
+    serves a plain class too, whose ``__init__`` takes and stores the new names.
     """
 
     def decorate(cls):

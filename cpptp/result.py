@@ -126,3 +126,65 @@ def deprecated_property(new: str, old: str):
 
     getter.__doc__ = f"Deprecated: use ``{new}``."
     return property(getter)
+
+
+def fold_renamed_keywords(owner: str, renames: dict, kwargs: dict, stacklevel: int = 4) -> dict:
+    """Move each deprecated keyword of ``kwargs`` (in place) to its new name, warning; returns ``kwargs``.
+
+    ``renames`` maps old to new names; ``owner`` names the function in the
+    warning.  An old keyword together with its new one is a
+    :class:`CpptpValueError` naming both.  ``stacklevel`` counts from
+    :func:`warn_deprecated` (4: this function's caller's caller).
+    """
+    for old, new in renames.items():
+        if old not in kwargs:
+            continue
+        if new in kwargs:
+            raise CpptpValueError(
+                f"{owner}: {old} = {kwargs[old]!r} and {new} = {kwargs[new]!r} are both given; {old} is the "
+                f"deprecated name of {new}: pass {new} only")
+        warn_deprecated(f"{owner}({old}=...)", f"{owner}({new}=...)", stacklevel=stacklevel)
+        kwargs[new] = kwargs.pop(old)
+    return kwargs
+
+
+def renamed_keywords(owner: str, **renames: str):
+    """Decorator: the function also takes the deprecated keywords ``renames`` (``old="new"``), with a warning.
+
+    ``owner`` names the function in the warning (``"cpptp.paths.newton_ik"``).
+    An old keyword together with its new name is a :class:`CpptpValueError`
+    naming both.  ``inspect.signature`` still shows the new names only.
+    """
+
+    def decorate(function):
+        @functools.wraps(function)
+        def wrapper(*args, **kwargs):
+            if kwargs and not renames.keys().isdisjoint(kwargs):
+                # stacklevel 4: warn_deprecated, fold_renamed_keywords, this wrapper, the caller
+                fold_renamed_keywords(owner, renames, kwargs, stacklevel=4)
+            return function(*args, **kwargs)
+
+        return wrapper
+
+    return decorate
+
+
+def renamed_fields(owner: str, **renames: str):
+    """Class decorator (above ``@dataclass``): fields renamed ``old="new"``, old names kept for one release.
+
+    The constructor takes each old keyword with a warning (:func:`renamed_keywords`)
+    and each old attribute reads the new one with a warning
+    (:func:`deprecated_property`).  The fields themselves carry only the new
+    names, so equality, ``repr``, pickling and :func:`dataclasses.replace`
+    are those of the plain dataclass; ``replace`` takes the new names only
+    (an old one meets the new one it copies: refused as both given).  It
+    serves a plain class too, whose ``__init__`` takes and stores the new names.
+    """
+
+    def decorate(cls):
+        cls.__init__ = renamed_keywords(owner, **renames)(cls.__init__)
+        for old, new in renames.items():
+            setattr(cls, old, deprecated_property(new, old))
+        return cls
+
+    return decorate

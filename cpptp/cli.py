@@ -36,6 +36,7 @@ import json
 import math
 import os
 import sys
+import warnings
 from pathlib import Path
 
 import numpy as np
@@ -521,6 +522,10 @@ def _parser() -> argparse.ArgumentParser:
 
 def main(argv: list[str] | None = None) -> int:
     """Run the command; returns the exit code (see the module docstring)."""
+    # Python hides a DeprecationWarning raised outside __main__, and the command's are
+    # raised inside cpptp (an old key in a task file): show cpptp's own, once each.
+    warnings.filterwarnings("default", message=".*is deprecated and will be removed in the next release",
+                            category=DeprecationWarning)
     args = _parser().parse_args(argv)
     try:
         code = args.run(args)

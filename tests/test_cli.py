@@ -310,3 +310,16 @@ def test_audit_names_a_torque_mismatch(saved, tmp_path):
     out = run("audit", path, "--robot", "planar2dof")
     assert out.returncode == 1
     assert "not planar2dof's inverse dynamics" in out.stdout
+
+
+def test_old_task_file_key_warns_on_stderr(tmp_path):
+    """A renamed option key still works and the command shows its DeprecationWarning."""
+    text = (TASKS / "ur5_near_singularity.toml").read_text().replace(
+        'angles = [-0.3, 0.3]       # rad, alpha and beta',
+        'angles = [-0.3, 0.3]\n\n[path.options]\nik_tol = 1e-12')
+    assert "ik_tol" in text
+    task = tmp_path / "old_key.toml"
+    task.write_text(text)
+    out = run("solve", task, "--json", "--grid", "100")
+    assert out.returncode == 0, out.stderr
+    assert "DeprecationWarning" in out.stderr and "ik_tolerance" in out.stderr

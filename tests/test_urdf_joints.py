@@ -336,3 +336,22 @@ def test_ocp_dynamics_accept_continuous_prismatic_and_locked(slider, arm_files):
             np.testing.assert_allclose(np.array(dyn.inverse_dynamics(q, v, a)).ravel(), robot.rnea(q, v, a),
                                        atol=1e-9)
             np.testing.assert_allclose(np.array(dyn.mass_matrix(q)), robot.mass_matrix(q), atol=1e-9)
+
+
+def test_mimic_on_a_fixed_joint_is_ignored(tmp_path):
+    """Talos' grippers carry <mimic> on fixed joints: nothing is coupled, the file loads."""
+    body = SLIDER_PENDULUM.replace(
+        '<origin xyz="0.5 0 0" rpy="0 0 0"/></joint>',
+        '<origin xyz="0.5 0 0" rpy="0 0 0"/><mimic joint="spin" multiplier="1.0"/></joint>')
+    assert "<mimic" in body
+    robot = from_urdf(write(tmp_path, body), "tool")
+    reference = from_urdf(write(tmp_path, SLIDER_PENDULUM, name="plain"), "tool")
+    assert tuple(robot.joint_names) == tuple(reference.joint_names) == ("lift", "spin")
+    q, v, a = np.array([0.1, 0.7]), np.array([0.3, -1.2]), np.array([0.5, 2.0])
+    np.testing.assert_array_equal(robot.rnea(q, v, a), reference.rnea(q, v, a))
+    # on a moving joint the same element is still refused, naming the joint
+    moving = SLIDER_PENDULUM.replace('<axis xyz="0 1 0"/><limit effort="20" velocity="3.0"/></joint>',
+                                     '<axis xyz="0 1 0"/><limit effort="20" velocity="3.0"/>'
+                                     '<mimic joint="lift"/></joint>')
+    with pytest.raises(CpptpValueError, match=r"'spin' mimics joint 'lift'"):
+        from_urdf(write(tmp_path, moving, name="coupled"), "tool")

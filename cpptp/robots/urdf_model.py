@@ -70,7 +70,8 @@ def locked_values(description: UrdfDescription, locked_joints, source: str) -> d
 
 def _check_mimic(description: UrdfDescription, locked: Mapping, source: str) -> None:
     for joint in description.joints.values():
-        if joint.mimic is not None and joint.name not in locked:
+        # A <mimic> on a fixed joint couples nothing (Talos' grippers have one): it is ignored.
+        if joint.mimic is not None and joint.type != "fixed" and joint.name not in locked:
             example = joint.lower if joint.lower is not None else 0.0
             raise CpptpValueError(
                 f"{source}: joint {joint.name!r} mimics joint {joint.mimic!r} (<mimic>); cpptp has no "

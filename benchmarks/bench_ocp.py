@@ -155,7 +155,8 @@ def _ptp_result(robot):
                                    angles=(-0.3, 0.3))
     res = ptp_solve(robot, variables, options=DPOptions(grid=300), max_evaluations=150)
     end = res.path.q(np.array([1.0]))[0]
-    print(f"{'':17} (PtP: {res.status.value}, t_e {res.duration:.5f} s at grid 300, {res.evaluations} DP solves, "
+    print(f"{'':17} (PtP: {res.status.value}, t_e {res.duration:.5f} s re-solved at grid {res.final_grid} after a search at grid 300, "
+          f"{res.evaluations} DP solves, "
           f"{res.timing.total:.1f} s; path ends {np.abs(end - tasks.Q_END).max():.1e} rad from Q_END)")
     return res
 

@@ -32,17 +32,18 @@ def _straight(k):
 
 
 def _single_start_ptp(arm):
-    """Example 03's joint-space search: two free points within ±1 rad (t_e 2.2262 s at grid 300)."""
+    """Example 03's joint-space search: two free points within ±1 rad (t_e 2.2270 s at grid 300, 2.2230 s re-solved at 1000)."""
     return ptp_solve(arm, JointSpaceVariables(_straight(4), lower=-1.0, upper=1.0), options=DPOptions(grid=300), max_evaluations=150)
 
 
 def _multi_start_ptp(arm, starts=12, seed=0):
     """Best of ``starts`` BOBYQA runs from seeded random offsets of three free points (±1.5 rad).
 
-    A stand-in for ``cpptp.ptp.multistart`` (being written on the ptp branch).
-    With 12 starts the best path (2.2146 s at grid 300) leads RK4 shooting to A;
-    the best of the first 8 (2.2170 s) leads it to B: which basin the OCP
-    reaches depends on the path's shape, not on how short its duration is.
+    Written out rather than through ``cpptp.ptp.multistart`` so that the test pins
+    the starts.  With 12 starts the best path (2.2146 s at grid 300, 2.2092 s
+    re-solved at 1000) leads RK4 shooting to A; which basin the OCP reaches
+    depends on the path's shape, not on how short its duration is (docs/ocp.md,
+    "Hybrid", for the best of the first 8).
     """
     rng = np.random.default_rng(seed)
     best = None

@@ -231,7 +231,7 @@ def test_a_start_elsewhere_is_searched_from_there(arm):
 #: The free-motion OCP is a lower bound for any path; both figures carry discretisation
 #: error: Legendre collocation moves 0.02 % from N = 50 to 100 (2.17346 -> 2.17300 s,
 #: docs/ocp.md), and the DP converges from above (2.235864 s at N = 1000, 2.234177 s at
-#: 5000, docs/cp.md) while overshooting limits between grid points by 3e-6 only.
+#: 5000, docs/cp.md) and holds its limits between grid points too.
 #: 0.1 % is five times the larger of these.
 DISCRETISATION_RTOL = 1e-3
 

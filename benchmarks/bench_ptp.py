@@ -153,9 +153,11 @@ def ur5(workers):
 def path_construction():
     from cpptp.cp import solve
     from cpptp.paths import TaskPath
-    from cpptp.cp import DPOptions
     from cpptp.ptp import TaskSpaceVariables
-    from cpptp.ptp import solve as ptp_solve
+    try:
+        from cpptp.ptp import solve as ptp_solve
+    except ImportError:     # before the one verb: ptp.optimise
+        from cpptp.ptp import optimise as ptp_solve
     from cpptp.robots import load
 
     print("\n== UR5 path construction (task of examples/03), CPU time ==")
@@ -163,7 +165,12 @@ def path_construction():
     qa = np.array([-0.6, -1.3, 1.6, -1.8, 0.3, 0.0])
     qb = np.array([0.6, -1.3, 1.6, -1.8, -0.3, 0.0])
     poses = straight(robot.pose(qa), robot.pose(qb), 4)
-    solve(robot, TaskPath(poses, robot, qa), options=DPOptions(grid=300))       # warm-up
+    try:
+        from cpptp.cp import DPOptions
+        grid = {"options": DPOptions(grid=300)}
+    except ImportError:     # a checkout from before DPOptions (30bd8f0) takes the flat keyword
+        grid = {"grid": 300}
+    solve(robot, TaskPath(poses, robot, qa), **grid)       # warm-up
 
     def best(fn, k=5):
         out = []
@@ -176,9 +183,12 @@ def path_construction():
     path = TaskPath(poses, robot, qa)
     s = np.linspace(0.0, 1.0, 301)
     variables = TaskSpaceVariables(poses, robot, qa, normal=(-0.2, 0.2), binormal=(-0.2, 0.2), angles=(-0.3, 0.3))
-    extra = {"final_grid": None}
-    t_opt = best(lambda: ptp_solve(robot, variables, options=DPOptions(grid=300), max_evaluations=150, **extra), k=2)
-    res = ptp_solve(robot, variables, options=DPOptions(grid=300), max_evaluations=150, **extra)
+    import inspect
+
+    # the search alone: no re-solve of the best path (a checkout from before final_grid has none)
+    extra = {"final_grid": None} if "final_grid" in inspect.signature(ptp_solve).parameters else {}
+    t_opt = best(lambda: ptp_solve(robot, variables, max_evaluations=150, **grid, **extra), k=2)
+    res = ptp_solve(robot, variables, max_evaluations=150, **grid, **extra)
     print(f"TaskPath build (201 continuation points) {1e3 * best(lambda: TaskPath(poses, robot, qa)):.1f} ms; "
           f"q, q', q'' at 301 points between them {1e3 * best(lambda: path.evaluate(s)):.1f} ms; "
           f"PtP search {res.evaluations} DP solves {t_opt:.2f} s (best of 2), t_e {res.duration:.6f} s at N = 300")

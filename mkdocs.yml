@@ -20,6 +20,7 @@ nav:
       - The cpptp command: cli.md
       - Results and options: results.md
       - Errors: errors.md
+  - Benchmarks: benchmarks.md
   - API reference: api.md
 markdown_extensions:
   - tables
@@ -30,6 +31,8 @@ validation:
   absolute_links: warn
   unrecognized_links: warn
   anchors: warn
+hooks:
+  - tools/mkdocs_hooks.py
 plugins:
   - search
   - mkdocstrings:

@@ -15,13 +15,14 @@ seconds, the rows as ``summary.json`` and ``comparison.csv``, figures with
 Subcommands on saved trajectories and shipped robots:
 
     cpptp robots [--json]
-    cpptp audit TRAJECTORY --robot NAME|URDF [--tool-frame F] [--dt S] [--json]
+    cpptp audit TRAJECTORY --robot NAME|URDF [--tool-frame F] [--dt S] [--json]   (default: at the file's samples)
     cpptp replay TRAJECTORY --robot NAME|URDF [--dt S] [--torque-hold] [--json]
     cpptp show TRAJECTORY --robot NAME|URDF --output FIGURE.png
 
 Exit codes: 0 success, 1 a limit is exceeded or a problem is infeasible or not
 solved (the message says where and why), 2 bad input (the message names the
-flag or key and the value).
+flag or key and the value); 141 when the reader of stdout closes it early
+(``cpptp robots | head``), as for a command stopped by SIGPIPE.
 
 argparse (standard library) parses the arguments: the command needs
 subcommands, typed flags and usage errors with exit code 2, which it does
@@ -33,7 +34,9 @@ from __future__ import annotations
 import argparse
 import json
 import math
+import os
 import sys
+import warnings
 from pathlib import Path
 
 import numpy as np
@@ -42,6 +45,11 @@ from .errors import CpptpError, CpptpValueError
 
 #: Exit codes of every subcommand.
 EXIT_OK, EXIT_FAILED, EXIT_BAD_INPUT = 0, 1, 2
+#: ``Trajectory.audit``'s default ``torque_tolerance``: above it the file's torques are not
+#: the robot's inverse dynamics, which the audit text says.
+TORQUE_MISMATCH_TOLERANCE = 1e-6
+#: The shell's code for a writer stopped by SIGPIPE (128 + 13).
+EXIT_BROKEN_PIPE = 141
 
 
 class CliInputError(CpptpValueError):
@@ -89,6 +97,24 @@ def _robot(spec: str, tool_frame: str | None):
                             "nor a .urdf file")
     kwargs = {} if tool_frame is None or spec.lower() == "planar2dof" else {"tool_frame": tool_frame}
     return robots.load(spec, **kwargs)
+
+
+def _joint(robot, k: int) -> str:
+    """Joint ``k`` as the error messages name it: 0-based index and name."""
+    return f"{k} ({robot.joint_names[k]})"
+
+
+def _robot_of(args):
+    """The robot of ``--robot`` (a name or URDF) or of ``--task`` (the task's, with its options)."""
+    if args.task is None:
+        return _robot(args.robot, args.tool_frame)
+    from .tasks import load_task
+
+    if args.tool_frame is not None:
+        raise CliInputError("--tool-frame goes with --robot URDF; a --task names its own robot")
+    if not Path(args.task).is_file():
+        raise CliInputError(f"--task {args.task!r}: no such task file")
+    return load_task(args.task).build_robot()
 
 
 def _trajectory(path: str):
@@ -141,22 +167,29 @@ def _cmd_robots(args) -> int:
 
 
 def _cmd_audit(args) -> int:
-    robot = _robot(args.robot, args.tool_frame)
+    robot = _robot_of(args)
     trajectory = _trajectory(args.trajectory)
     audit = trajectory.audit(robot, dt=args.dt, tolerance=args.tolerance)
     worst = audit.worst()
     summary = {
-        "ok": audit.ok, "worst_ratio": audit.worst_ratio, "dt": audit.dt,
+        "ok": audit.ok, "worst_ratio": audit.worst_ratio, "dt": None if args.dt is None else audit.dt,
+        "samples": int(trajectory.t.size),
         "tolerance": audit.tolerance, "torque_mismatch": audit.torque_mismatch,
         "duration": trajectory.duration,
         "checks": [{"limit": c.limit, "joint": c.joint, "ratio": c.ratio, "time": c.time,
                     "value": c.value, "bound": c.bound} for c in audit.checks],
     }
     verdict = "every limit holds" if audit.ok else "LIMIT EXCEEDED"
-    lines = [f"{args.trajectory}: {verdict} (dt = {audit.dt:g} s, tolerance {audit.tolerance:g})",
-             f"  worst ratio {audit.worst_ratio:.6f}: {worst.limit}, joint {worst.joint + 1}, "
+    where = (f"at the file's {trajectory.t.size} samples" if args.dt is None
+             else f"dt = {audit.dt:g} s, linear interpolation between the file's samples")
+    lines = [f"{args.trajectory}: {verdict} ({where}, tolerance {audit.tolerance:g})",
+             f"  worst ratio {audit.worst_ratio:.6f}: {worst.limit}, joint {_joint(robot, worst.joint)}, "
              f"t = {worst.time:.4f} s, value {worst.value:.6g} against {worst.bound:.6g}",
              f"  torque mismatch {audit.torque_mismatch:.3g} (relative to max torque)"]
+    if audit.torque_mismatch > TORQUE_MISMATCH_TOLERANCE:
+        lines.append(f"  the file's torques are not {robot.name}'s inverse dynamics (mismatch above "
+                     f"{TORQUE_MISMATCH_TOLERANCE:g}): is this the robot that planned it? --task TASK "
+                     "audits with the task's robot, gears and rotor inertia included")
     _emit(args, summary, lines)
     return EXIT_OK if audit.ok else EXIT_FAILED
 
@@ -164,7 +197,7 @@ def _cmd_audit(args) -> int:
 def _cmd_replay(args) -> int:
     from .simulate import simulate
 
-    robot = _robot(args.robot, args.tool_frame)
+    robot = _robot_of(args)
     trajectory = _trajectory(args.trajectory)
     sim = simulate(robot, trajectory, dt=args.dt, torque_hold=args.torque_hold)
     summary = {"final_position_error": sim.final_position_error,
@@ -187,7 +220,7 @@ def _cmd_show(args) -> int:
 
     from .plot import normalised_motion
 
-    robot = _robot(args.robot, args.tool_frame)
+    robot = _robot_of(args)
     trajectory = _trajectory(args.trajectory)
     out = Path(args.output)
     if out.suffix.lower() not in (".png", ".pdf", ".svg"):
@@ -197,7 +230,7 @@ def _cmd_show(args) -> int:
     fig, axes = plt.subplots(3, 1, sharex=True, figsize=(7, 7))
     fine = trajectory.resample(args.dt)
     for k in range(trajectory.n_dof):
-        axes[0].plot(fine.t, fine.q[:, k], label=f"joint {k + 1}")
+        axes[0].plot(fine.t, fine.q[:, k], label=robot.joint_names[k])
     axes[0].set_ylabel("q [rad]")
     axes[0].legend(fontsize=7, ncol=3)
     normalised_motion(trajectory, robot, dt=args.dt, axes=axes[1:])
@@ -231,9 +264,9 @@ def _load_task(args):
         raise CliInputError(f"TASK {args.task!r}: no such task file")
     task = load_task(args.task)
     changes = {}
-    if args.grid is not None:
+    if getattr(args, "grid", None) is not None:
         changes["final_grid"] = args.grid
-    if args.search_grid is not None:
+    if getattr(args, "search_grid", None) is not None:
         changes["grid"] = args.search_grid
     return dataclasses.replace(task, **changes) if changes else task
 
@@ -242,14 +275,37 @@ def _clean(value):
     return None if isinstance(value, float) and not math.isfinite(value) else value
 
 
-def _write_outputs(args, comparison) -> list[str]:
-    """Trajectories, rows and figures under ``--out``; returns the files written."""
+def _check_out(args) -> None:
+    """Refuse a ``--out`` that cannot become a folder before any work is done."""
+    if args.out is None:
+        return
+    path = Path(args.out)
+    while not path.exists() and path != path.parent:
+        path = path.parent
+    if path.exists() and not path.is_dir():
+        raise CliInputError(f"--out {args.out!r}: {str(path)!r} is a file, not a folder")
+
+
+def _out_dir(args) -> Path:
+    """The ``--out`` folder, made if missing; a path that is a file (or cannot be made) is bad input."""
     out = Path(args.out)
-    out.mkdir(parents=True, exist_ok=True)
-    written = []
-    comparison.to_json(out / "summary.json")
-    comparison.to_csv(out / "comparison.csv")
-    written += [str(out / "summary.json"), str(out / "comparison.csv")]
+    if out.exists() and not out.is_dir():
+        raise CliInputError(f"--out {args.out!r} is a file, not a folder")
+    try:
+        out.mkdir(parents=True, exist_ok=True)
+    except OSError as exc:
+        raise CliInputError(f"--out {args.out!r}: cannot make the folder: {exc.strerror}") from None
+    return out
+
+
+def _write_outputs(args, comparison) -> list[str]:
+    """Trajectories, rows and figures under ``--out``; returns the files written.
+
+    Every file is sampled and its name checked before the first is written, so
+    that a bad name or period stops the command with nothing written.
+    """
+    out = _out_dir(args)
+    files = [(out / "summary.json", comparison.to_json), (out / "comparison.csv", comparison.to_csv)]
     motions = {}
     for method, result in comparison.results.items():
         trajectory = getattr(result, "trajectory", None) if result is not None else None
@@ -260,12 +316,22 @@ def _write_outputs(args, comparison) -> list[str]:
         motions[method] = trajectory
         sampled = trajectory.resample(args.period)
         stem = out / f"{comparison.task}_{method}"
-        for suffix, write in (("csv", sampled.to_csv), ("json", sampled.to_json), ("npz", sampled.to_npz)):
-            write(stem.with_suffix(f".{suffix}"))
-            written.append(str(stem.with_suffix(f".{suffix}")))
+        files += [(stem.with_suffix(".csv"), sampled.to_csv), (stem.with_suffix(".json"), sampled.to_json),
+                  (stem.with_suffix(".npz"), sampled.to_npz)]
+    _check_targets([path for path, _ in files])
+    for path, write in files:
+        write(path)
+    written = [str(path) for path, _ in files]
     if args.plot and motions:
         written += _plot_motions(comparison.robot, motions, out, comparison.task)
     return written
+
+
+def _check_targets(paths) -> None:
+    """Refuse, before anything is written, a target name taken by something that is not a file."""
+    for path in paths:
+        if path.exists() and not path.is_file():
+            raise CliInputError(f"--out: {str(path)!r} exists and is not a file; nothing was written")
 
 
 def _plot_motions(robot, motions: dict, out: Path, task: str) -> list[str]:
@@ -293,6 +359,7 @@ def _cmd_task(args) -> int:
     from .compare import compare
 
     task = _load_task(args)
+    _check_out(args)
     # tqdm bars on stderr, only where a person watches it
     progress = not (args.quiet or args.json) and sys.stderr.isatty()
     comparison = compare(task, methods=_task_methods(args), progress=progress)
@@ -311,15 +378,17 @@ def _cmd_task(args) -> int:
 def _cmd_mpc(args) -> int:
     from . import mpc
     from .tasks import MPCSolver
+    from .trajectory import _atomic_write
 
     task = _load_task(args)
+    _check_out(args)
     settings = task.mpc
     model, plant = task.build_robot(), task.build_plant()
     solver = {MPCSolver.IPOPT: mpc.Ipopt, MPCSolver.SQP: mpc.SQP,
               MPCSolver.REAL_TIME_ITERATION: mpc.RealTimeIteration}[settings["solver"]]()
     controller = mpc.NMPC(model, horizon=settings["horizon"], intervals=settings["intervals"],
                           target=task.goal_q(model), solver=solver, speed_margin=settings["speed_margin"])
-    progress = not args.quiet and sys.stderr.isatty()
+    progress = not (args.quiet or args.json) and sys.stderr.isatty()
     run = mpc.simulate_closed_loop(controller, plant, task.start_q(model), duration=settings["duration"],
                                    period=settings["period"], noise_std=settings["noise_std"],
                                    seed=settings["seed"], progress=progress)
@@ -330,7 +399,8 @@ def _cmd_mpc(args) -> int:
         return EXIT_FAILED
     audit = trajectory.audit(plant, dt=1e-3)
     fallbacks = int(run.fallbacks)
-    summary = {"task": task.name, "ok": bool(run.ok), "status": run.status.name.lower(),
+    ok = bool(run.ok and audit.ok)
+    summary = {"task": task.name, "ok": ok, "status": run.status.name.lower(),
                "message": run.message, "solver": settings["solver"].value, "steps": int(run.u.shape[0]),
                "final_error": run.final_error(),
                "max_error_last_second": float(run.max_error_after(max(settings["duration"] - 1.0, 0.0))),
@@ -338,17 +408,20 @@ def _cmd_mpc(args) -> int:
                "fallbacks": fallbacks, "audit_ok": bool(audit.ok), "audit_worst": float(audit.worst_ratio),
                "energy": float(trajectory.energy()), "files": []}
     if args.out is not None:
-        out = Path(args.out)
-        out.mkdir(parents=True, exist_ok=True)
+        out = _out_dir(args)
         sampled = trajectory.resample(args.period)
         stem = out / f"{task.name}_mpc"
-        for suffix, write in (("csv", sampled.to_csv), ("json", sampled.to_json), ("npz", sampled.to_npz)):
-            write(stem.with_suffix(f".{suffix}"))
-            summary["files"].append(str(stem.with_suffix(f".{suffix}")))
+        files = [(stem.with_suffix(".csv"), sampled.to_csv), (stem.with_suffix(".json"), sampled.to_json),
+                 (stem.with_suffix(".npz"), sampled.to_npz)]
+        _check_targets([path for path, _ in files] + [out / "summary.json"])
+        for path, write in files:
+            write(path)
+            summary["files"].append(str(path))
         if args.plot:
             summary["files"] += _plot_motions(plant, {"mpc": trajectory}, out, task.name)
-        (out / "summary.json").write_text(json.dumps(summary, indent=2))
         summary["files"].append(str(out / "summary.json"))
+        text = json.dumps({k: _clean(v) for k, v in summary.items()}, indent=2, allow_nan=False)
+        _atomic_write(out / "summary.json", lambda f: f.write(text.encode()))
     lines = [f"{task.name}: closed loop {summary['status']} ({run.message})",
              f"  {summary['steps']} steps of {settings['period']:g} s with {settings['solver'].value}, "
              f"{fallbacks} fallbacks; solve time median {1e3 * summary['median_solve_time']:.2f} ms, "
@@ -356,13 +429,17 @@ def _cmd_mpc(args) -> int:
              f"  end error {summary['final_error']:.3e} (largest |x − target| over the states), "
              f"over the last second {summary['max_error_last_second']:.3e}",
              f"  audit at 1 ms: " + ("every limit holds" if audit.ok else
-                                     f"LIMIT EXCEEDED, {audit.worst().limit} of joint {audit.worst().joint + 1} "
-                                     f"by {100 * (audit.worst_ratio - 1):.2f} %")
+                                     f"LIMIT EXCEEDED, {audit.worst().limit} of joint "
+                                     f"{_joint(plant, audit.worst().joint)} by {100 * (audit.worst_ratio - 1):.2f} %")
              + f"; energy {summary['energy']:.1f} J"]
     _emit(args, summary, lines)
     if not run.ok:
         print(f"cpptp mpc: the closed loop did not succeed ({summary['status']}): {run.message}", file=sys.stderr)
-    return EXIT_OK if run.ok else EXIT_FAILED
+    elif not audit.ok:
+        worst = audit.worst()
+        print(f"cpptp mpc: the plant's motion exceeds a limit: {worst.limit} of joint {_joint(plant, worst.joint)} "
+              f"reaches {worst.ratio:.6g} x its bound at t = {worst.time:.4f} s", file=sys.stderr)
+    return EXIT_OK if ok else EXIT_FAILED
 
 
 # -- parser ------------------------------------------------------------------------
@@ -372,8 +449,10 @@ def _parser() -> argparse.ArgumentParser:
     common.add_argument("--quiet", action="store_true", help="print nothing but errors")
 
     robot = argparse.ArgumentParser(add_help=False)
-    robot.add_argument("--robot", required=True, metavar="NAME|URDF",
-                       help="a shipped robot (see `cpptp robots`) or a URDF file")
+    which = robot.add_mutually_exclusive_group(required=True)
+    which.add_argument("--robot", metavar="NAME|URDF", help="a shipped robot (see `cpptp robots`) or a URDF file")
+    which.add_argument("--task", metavar="TASK",
+                       help="the robot of a task file, with its options (gears, rotor inertia, friction)")
     robot.add_argument("--tool-frame", default=None, help="tool frame of a URDF robot")
 
     parser = argparse.ArgumentParser(prog="cpptp", description=__doc__.split("\n\n")[0])
@@ -382,29 +461,33 @@ def _parser() -> argparse.ArgumentParser:
     parser.add_argument("--version", action="version", version=f"cpptp {__version__}")
     sub = parser.add_subparsers(dest="command", required=True, metavar="COMMAND")
 
-    task = argparse.ArgumentParser(add_help=False)
-    task.add_argument("task", metavar="TASK", help="task file (TOML), e.g. examples/tasks/seed_arm.toml")
-    task.add_argument("--out", default=None, metavar="DIR",
-                      help="write trajectories (CSV/JSON/NPZ), summary.json and comparison.csv here")
-    task.add_argument("--period", type=_positive_float("--period"), default=1e-3,
-                      help="sampling period of the written trajectories, s (a controller's period)")
-    task.add_argument("--plot", action="store_true", help="also write figures under --out")
-    task.add_argument("--grid", type=_grid("--grid"), default=None,
-                      help="DP grid intervals of the motion handed out (task's dp.final_grid)")
-    task.add_argument("--search-grid", type=_grid("--search-grid"), default=None,
-                      help="DP grid intervals of the PtP search (task's dp.grid)")
+    def task_parser(written: str) -> argparse.ArgumentParser:
+        task = argparse.ArgumentParser(add_help=False)
+        task.add_argument("task", metavar="TASK", help="task file (TOML), e.g. examples/tasks/seed_arm.toml")
+        task.add_argument("--out", default=None, metavar="DIR", help=f"write {written} here")
+        task.add_argument("--period", type=_positive_float("--period"), default=1e-3,
+                          help="sampling period of the written trajectories, s (a controller's period)")
+        task.add_argument("--plot", action="store_true", help="also write figures under --out")
+        return task
 
+    methods = task_parser("the trajectories (CSV/JSON/NPZ), summary.json and comparison.csv")
+    methods.add_argument("--grid", type=_grid("--grid"), default=None,
+                         help="DP grid intervals of the motion handed out (task's dp.final_grid)")
+    methods.add_argument("--search-grid", type=_grid("--search-grid"), default=None,
+                         help="DP grid intervals of the PtP search (task's dp.grid)")
     for name, text in (("solve", "time-optimal DP along the task's initial path"),
                        ("ptp", "point to point by moving intermediate points (BOBYQA)"),
                        ("ocp", "direct optimal control, minimum time (CasADi + IPOPT)"),
                        ("compare", "every method of the task, as one table (seed 002, Table II)")):
-        p = sub.add_parser(name, parents=[common, task], help=text)
+        p = sub.add_parser(name, parents=[common, methods], help=text)
         if name == "ptp":
             p.add_argument("--multistart", action="store_true", help="several starts (task's ptp.starts)")
         if name == "ocp":
             p.add_argument("--hybrid", action="store_true", help="start from the PtP motion")
         p.set_defaults(run=_cmd_task)
-    p = sub.add_parser("mpc", parents=[common, task],
+    # The closed loop has no DP grid: --grid and --search-grid would be accepted and ignored.
+    p = sub.add_parser("mpc", parents=[common, task_parser("the closed-loop trajectory (CSV/JSON/NPZ) "
+                                                            "and summary.json")],
                        help="closed-loop NMPC from the task's start to its goal (seed 001, section 4)")
     p.set_defaults(run=_cmd_mpc)
 
@@ -414,7 +497,9 @@ def _parser() -> argparse.ArgumentParser:
     p = sub.add_parser("audit", parents=[common, robot],
                        help="check a saved trajectory against a robot's limits at a fine time step")
     p.add_argument("trajectory", metavar="TRAJECTORY", help=".csv, .json or .npz file")
-    p.add_argument("--dt", type=_positive_float("--dt"), default=1e-3, help="sampling period, s")
+    p.add_argument("--dt", type=_positive_float("--dt"), default=None,
+                   help="sampling period, s (default: the file's own samples; between them a "
+                        "file is interpolated linearly, which is not the motion the solver made)")
     p.add_argument("--tolerance", type=_positive_float("--tolerance"), default=1e-6,
                    help="relative tolerance on each limit")
     p.set_defaults(run=_cmd_audit)
@@ -437,15 +522,27 @@ def _parser() -> argparse.ArgumentParser:
 
 def main(argv: list[str] | None = None) -> int:
     """Run the command; returns the exit code (see the module docstring)."""
+    # Python hides a DeprecationWarning raised outside __main__, and the command's are
+    # raised inside cpptp (an old key in a task file): show cpptp's own, once each.
+    warnings.filterwarnings("default", message=".*is deprecated and will be removed in the next release",
+                            category=DeprecationWarning)
     args = _parser().parse_args(argv)
     try:
-        return args.run(args)
+        code = args.run(args)
+        sys.stdout.flush()   # a closed stdout then fails here, not at interpreter exit
+        return code
     except CpptpValueError as exc:
         print(f"cpptp {args.command}: error: {exc}", file=sys.stderr)
         return EXIT_BAD_INPUT
     except CpptpError as exc:
         print(f"cpptp {args.command}: failed: {exc}", file=sys.stderr)
         return EXIT_FAILED
+    except BrokenPipeError:
+        # The reader of stdout went away (`cpptp robots | head`): stop quietly, as a
+        # command killed by SIGPIPE does, and keep Python from a second error at exit.
+        devnull = os.open(os.devnull, os.O_WRONLY)
+        os.dup2(devnull, sys.stdout.fileno())
+        return EXIT_BROKEN_PIPE
 
 
 if __name__ == "__main__":  # pragma: no cover

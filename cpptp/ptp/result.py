@@ -31,6 +31,7 @@ class PtPStatus(enum.Enum):
 
     @property
     def ok(self) -> bool:
+        """Whether the outcome is a success."""
         return self in (PtPStatus.CONVERGED, PtPStatus.MAX_EVALUATIONS)
 
 
@@ -108,14 +109,16 @@ class PtPResult:
 
     @property
     def ok(self) -> bool:
+        """Whether the outcome is a success."""
         return self.status.ok
 
     @property
     def trajectory(self):
+        """The motion handed out: ``cp.trajectory``."""
         return self.cp.trajectory
 
 
-def finish(robot, problem, status: PtPStatus, message: str, theta, chosen, final_grid, evaluations: int,
+def finish(robot, problem, *, status: PtPStatus, message: str, theta, chosen, final_grid, evaluations: int,
            history, started: float, setup: float = 0.0) -> PtPResult:
     """The :class:`PtPResult` of the path ``chosen`` (an ``Evaluation`` of ``problem``).
 
@@ -137,6 +140,7 @@ def finish(robot, problem, status: PtPStatus, message: str, theta, chosen, final
                       f"the search-grid motion is returned"
 
     def number(cp, attr):
+        """``cp.attr`` as a float, nan where ``cp`` is missing or not ok."""
         return float(getattr(cp, attr)) if cp is not None and cp.ok else float("nan")
 
     return PtPResult(
@@ -147,10 +151,18 @@ def finish(robot, problem, status: PtPStatus, message: str, theta, chosen, final
         cost=number(final_cp, "cost"), search_cost=number(search_cp, "cost"),
         initial_cost=number(first.cp, "cost"), min_clearance=float(chosen.clearance),
         evaluations=int(evaluations), timing=_timing(started, setup), final_time=final_time,
-        final_grid=None if final_grid is None else final_grid, history=np.asarray(history, dtype=float),
+        final_grid=final_grid, history=np.asarray(history, dtype=float),
         options=problem.options)
 
 
+def infeasible_initial(robot, problem, started: float, setup: float) -> PtPResult:
+    """The ``INFEASIBLE_INITIAL`` result of ``problem``, whose initial path has no feasible profile."""
+    return finish(robot, problem, status=PtPStatus.INFEASIBLE_INITIAL, message=f"initial path: {problem.initial.reason}",
+                  theta=problem.variables.initial, chosen=problem.initial, final_grid=None, evaluations=1,
+                  history=[], started=started, setup=setup)
+
+
 def _timing(started: float, setup: float) -> Timing:
+    """The search's :class:`Timing` from its start ``started`` (``perf_counter``) to now, ``setup`` s of it set-up."""
     total = time.perf_counter() - started
     return Timing(build=0.0, setup=setup, solve=max(total - setup, 0.0), total=total)

@@ -77,7 +77,9 @@ def count_tree(code_dir: Path) -> dict:
     with tempfile.TemporaryDirectory() as cache:
         env = dict(os.environ, NUMBA_CACHE_DIR=cache, PYTHONPATH=str(code_dir))
         out = subprocess.run([sys.executable, "-c", CHILD], env=env, capture_output=True, text=True,
-                             check=True, cwd=code_dir)
+                             cwd=code_dir)
+    if out.returncode != 0:
+        raise RuntimeError(f"the cold solve of {code_dir} failed:\n{out.stderr[-3000:]}")
     return json.loads(out.stdout.strip().splitlines()[-1])
 
 

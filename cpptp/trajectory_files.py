@@ -107,10 +107,22 @@ def _new_file_mode(target: FsPath) -> int:
         return stat.S_IMODE(os.stat(target).st_mode)
     except OSError:
         pass
-    # os.umask can only be read by setting it; set it straight back.
+    return NEW_FILE_MODE & ~_umask()
+
+
+def _umask() -> int:
+    """The process's umask: from /proc on Linux (no change), else by setting it and back."""
+    try:
+        with open("/proc/self/status", encoding="ascii") as f:
+            for line in f:
+                if line.startswith("Umask:"):
+                    return int(line.split()[1], 8)
+    except (OSError, ValueError, IndexError):
+        pass
+    # os.umask can only be read by setting it (briefly, for every thread); set it straight back.
     mask = os.umask(0o022)
     os.umask(mask)
-    return NEW_FILE_MODE & ~mask
+    return mask
 
 
 def _atomic_write(path, writer, kind: str | None = None) -> None:

@@ -11,6 +11,7 @@ from cpptp.errors import CpptpValueError
 from cpptp.paths import JointPath, Path, TaskPath
 from cpptp.robots import Planar2DoF
 
+CORNER3 = [[-1.0, -1.0], [0.0, 0.0], [1.0, -1.0]]
 FIVE = [[-2.0, -1.0], [-1.0, 0.5], [0.0, -0.5], [1.0, 1.0], [1.5, 0.0]]
 
 
@@ -86,3 +87,10 @@ def test_ptp_with_degree_one_says_why():
     variables = ptp.JointSpaceVariables([[-1.0, -1.0], [0.0, 0.0], [1.0, -1.0]], degree=1)
     with pytest.raises(CpptpValueError, match=r"degree-1 JointPath .* use degree >= 3"):
         ptp.solve(Planar2DoF(), variables, DPOptions(grid=50))
+
+
+def test_dp_refuses_it_with_a_reused_projection_too():
+    arm = Planar2DoF()
+    smooth = project(arm, JointPath(CORNER3, degree=3), 50)
+    with pytest.raises(CpptpValueError, match="degree-1 JointPath"):
+        solve(arm, JointPath(CORNER3, degree=1), DPOptions(grid=50), dynamics=smooth)

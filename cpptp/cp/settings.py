@@ -9,7 +9,7 @@ import numpy as np
 from .. import _validation as validate
 from ..errors import CpptpValueError
 from .intervals import LimitEnforcement
-from .projection import PathDynamics, make_grid, motion_sign
+from .projection import PathDynamics, check_path_continuity, make_grid, motion_sign
 
 #: Value-function levels per stage where ``energy_weight > 0`` and ``levels`` is not given.
 DEFAULT_LEVELS = 40
@@ -80,6 +80,7 @@ def checked_settings(robot, path, grid, levels, energy_weight, start_speed, end_
     """Validate :func:`solve`'s arguments (naming each bad one) and resolve the default ``levels``."""
     validate.robot("robot", robot)
     validate.path("path", path, robot.n_dof)
+    check_path_continuity("path", path)     # also when solve re-uses a projection (dynamics=)
     start_speed, end_speed = _real("start_speed", start_speed), _real("end_speed", end_speed)
     energy_weight = _real("energy_weight", energy_weight)
     if energy_weight < 0:

@@ -308,6 +308,16 @@ def test_reused_dynamics_must_match(arm, seed_path):
         solve(Planar2DoF(max_torque=2000.0), seed_path, dynamics=pd)
     with pytest.raises(cpptp.CpptpValueError, match="viscous"):
         solve(Planar2DoF(viscous=1.0), seed_path, dynamics=pd)
+    # another path (the motion would end at this projection's end, not the path's)
+    other = JointPath([[-5.0, -4.0], [0.0, 1.0]])
+    with pytest.raises(cpptp.CpptpValueError, match="another path: its q differs"):
+        solve(arm, other, dynamics=pd)
+    # the same limits and friction, other masses
+    with pytest.raises(cpptp.CpptpValueError, match="another robot model: its row"):
+        solve(Planar2DoF(b1=180.0, b2=45.0), seed_path, dynamics=pd)
+    # an equal path built anew is the same path
+    again = JointPath([[-5.0, -4.0], [math.pi / 2, 0.0]])
+    assert solve(arm, again, dynamics=pd).duration == solve(arm, seed_path, dynamics=pd).duration
 
 
 def test_explicit_grid_and_statistics(arm, seed_path):

@@ -30,8 +30,25 @@ def check_speed(name, value):
     return value ** 2
 
 
-def check_dynamics(pd: PathDynamics, robot, grid) -> PathDynamics:
-    """A re-used projection must belong to this robot's limits and friction and this grid."""
+#: How closely a re-used projection must match the path and robot it is used with
+#: (relative, with the same as an absolute floor): round-off of an equal path or model
+#: built anew passes, another path or other masses do not.
+DYNAMICS_MATCH_RTOL = 1e-9
+#: Grid points at which a re-used projection's rows are recomputed from the robot.
+DYNAMICS_SPOT_CHECKS = 3
+
+
+def _same(have, want) -> bool:
+    scale = max(float(np.max(np.abs(want), initial=0.0)), 1.0)
+    return have.shape == want.shape and bool(np.all(np.abs(have - want) <= DYNAMICS_MATCH_RTOL * scale))
+
+
+def check_dynamics(pd: PathDynamics, robot, grid, path=None) -> PathDynamics:
+    """A re-used projection must belong to this path, robot (dynamics, limits, friction) and grid.
+
+    The path is compared at every grid point (``q, q', q''``); the robot's rows
+    ``a, b, c`` are recomputed at :data:`DYNAMICS_SPOT_CHECKS` grid points.
+    """
     if not isinstance(pd, PathDynamics):
         raise CpptpValueError(f"dynamics must be a PathDynamics, got {type(pd).__name__}")
     if grid is not None:
@@ -53,6 +70,23 @@ def check_dynamics(pd: PathDynamics, robot, grid) -> PathDynamics:
         raise CpptpValueError("dynamics was projected with another viscous friction than the robot's")
     if not np.array_equal(pd.coulomb, robot.friction.coulomb * motion_sign(pd.dq)):
         raise CpptpValueError("dynamics was projected with another Coulomb friction than the robot's")
+    if path is not None:
+        q, dq, ddq = path.evaluate(pd.s)
+        for name, have, want in (("q", pd.q, q), ("dq", pd.dq, dq), ("ddq", pd.ddq, ddq)):
+            if not _same(have, want):
+                worst = float(np.max(np.abs(have - want))) if have.shape == want.shape else float("nan")
+                raise CpptpValueError(f"dynamics was projected on another path: its {name} differs from the "
+                                      f"path's at the grid points by up to {worst:.3g}")
+        from .projection import project_at
+
+        picks = np.unique(np.linspace(0, pd.s.size - 1, DYNAMICS_SPOT_CHECKS).round().astype(int))
+        spot = project_at(robot, path, pd.s[picks])
+        for name in ("a", "b", "c"):
+            have, want = getattr(pd, name)[picks], getattr(spot, name)
+            if not _same(have, want):
+                raise CpptpValueError(f"dynamics was projected with another robot model: its row {name} differs "
+                                      f"from {robot.name}'s at s = {pd.s[picks].tolist()} by up to "
+                                      f"{float(np.max(np.abs(have - want))):.3g}")
     return pd
 
 

@@ -274,7 +274,7 @@ def solve(robot, path, options: DPOptions | None = None, *, start_speed: float =
     if dynamics is None:
         pd = project(robot, path, 1000 if grid is None else grid)
     else:
-        pd = check_dynamics(dynamics, robot, grid)
+        pd = check_dynamics(dynamics, robot, grid, path)
     s = pd.s
     position = position_violation(pd, path, robot)
     check = None

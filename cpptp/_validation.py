@@ -449,17 +449,18 @@ GRID_BYTES_PER_JOINT = 600
 GRID_BYTES_PER_LEVEL = 12
 
 
-def grid_guard(grid, n_dof: int, levels: int = 0) -> None:
+def grid_guard(grid, n_dof: int, levels: int = 0, name: str = "grid") -> None:
     """Refuse a ``grid`` count whose projection and DP arrays cannot fit in memory.
 
     Only a count of intervals is checked here (an explicit grid array is
     validated where it is used); the count's own type is checked by the grid
-    builder.
+    builder.  ``name`` is the argument the count came from (``final_grid``
+    for the re-solve of a PtP search).
     """
     if grid is None or _is_bool(grid) or np.ndim(grid) != 0 or not isinstance(grid, numbers.Real):
         return
     points = float(grid) + 1.0
     if not np.isfinite(points):
         return
-    memory_guard("grid", grid, points, GRID_BYTES_PER_JOINT * n_dof + GRID_BYTES_PER_LEVEL * levels,
+    memory_guard(name, grid, points, GRID_BYTES_PER_JOINT * n_dof + GRID_BYTES_PER_LEVEL * levels,
                  "grid points")

@@ -41,7 +41,7 @@ def show(name, robot, res, out):
           f"{res.duration:.4f} s re-solved at N = {res.final_grid}")
     print(f"energy       {res.initial_cp.trajectory.energy():.1f} J -> {res.trajectory.energy():.1f} J (eq. 8)")
     print(f"evaluations  {res.evaluations} DP solves, {res.timing.total:.2f} s "
-          f"({res.final_time:.2f} s of it the re-solve)")
+          f"({res.final_solve_time:.2f} s of it the re-solve)")
     print(f"audit        {res.trajectory.audit(robot, dt=1e-3, tolerance=5e-3)}")
     fig, ax = plt.subplots(figsize=(7, 3.5))
     for label, cp in (("initial", res.initial_cp), ("optimised", res.search_cp)):

@@ -91,7 +91,7 @@ def test_ptp_results(arm, variables):
     single = ptp.solve(arm, variables, **SEARCH)
     check_protocol(single, arm)
     assert single.ok and single.options.grid == 60 and single.cp.s.size == 201
-    assert single.timing.total >= single.final_time > 0.0
+    assert single.timing.total >= single.final_solve_time > 0.0
     multi = ptp.multistart(arm, variables, starts=1, seed=0, **SEARCH)
     check_protocol(multi, arm)
     assert multi.ok and multi.cost <= single.cost * (1 + 1e-9)

@@ -1,9 +1,10 @@
 """Optimal control problems as objects (MATH.md section 7, seed 001 section 3).
 
 Every problem moves the robot from ``start`` to ``goal``.  Each of them is a
-joint vector of shape ``(n,)`` (then the robot is at rest there) or a full
-state ``(q, q̇)`` of shape ``(2n,)``; shapes are checked against the robot
-when the problem is solved.  The torque ``u`` in every cost is the joint
+joint vector of shape ``(n,)`` (then the robot is at rest there), a full
+state ``(q, q̇)`` as one flat array of shape ``(2n,)``, or the pair
+``(q, q̇)`` of two joint vectors (shape ``(2, n)``, kept flat as ``(2n,)``);
+lengths are checked against the robot when the problem is solved.  The torque ``u`` in every cost is the joint
 torque, friction included (what the drive must deliver), and is bounded by the
 robot's ``max_torque``; the joint speeds are bounded by ``max_joint_speed``,
 accelerations by ``max_joint_acceleration`` and positions by the joint range
@@ -27,15 +28,41 @@ from dataclasses import dataclass
 import numpy as np
 
 from .. import _validation as check
-from .._validation import finite_array
+from .._validation import describe, finite_array
 from ..errors import CpptpValueError
 
 
-def _vector(name, value):
-    arr = finite_array(name, value, (None,))
+def state_forms(n="n") -> str:
+    """The shapes a boundary state may have, for messages (``n``: the robot's joints, or the letter)."""
+    flat = "2n" if n == "n" else 2 * n
+    return (f"have shape ({n},) (q alone, at rest there), ({flat},) (the state (q, qd) as one flat array) "
+            f"or (2, {n}) (the pair (q, qd) of two joint vectors)")
+
+
+def _boundary_vector(name, value) -> tuple[np.ndarray, tuple]:
+    """A boundary state as one flat array (a pair ``(q, qd)`` becomes ``[q, qd]``), and the shape given.
+
+    Its length is checked against the robot at solve time (:meth:`_Problem._boundary`).
+    """
+    if isinstance(value, (tuple, list)) and len(value) == 2 and all(
+            isinstance(v, (tuple, list, np.ndarray)) for v in value) and len(value[0]) != len(value[1]):
+        raise CpptpValueError(f"{name} = {describe(value)}: q has {len(value[0])} entries and qd "
+                              f"{len(value[1])}; {name} must {state_forms()}")
+    arr = finite_array(name, value)
+    given = arr.shape
+    if arr.ndim == 2 and arr.shape[0] == 2:
+        arr = arr.reshape(-1)           # rows q and qd, in the flat layout (q, qd)
+    if arr.ndim != 1:
+        raise CpptpValueError(f"{name} must {state_forms()}, got shape {given}")
     if arr.size == 0:
         raise CpptpValueError(f"{name} must not be empty")
-    return arr
+    return arr, given
+
+
+def _weight_entries(name, value):
+    """Check a weight's type and entries now (its shape needs the robot: checked at solve time)."""
+    if value is not None:
+        finite_array(name, value)
 
 
 def _number(name, value, strict: bool):
@@ -75,8 +102,13 @@ class Terms:
     scale: float
 
 
-def _state(robot, name, value):
-    return check.boundary_state(name, value, robot.n_dof)
+def _state(robot, name, value, given):
+    """The boundary state ``(q, q̇)`` (2n,) of ``value`` (flat, given with shape ``given``)."""
+    n = robot.n_dof
+    if value.shape not in ((n,), (2 * n,)):
+        raise CpptpValueError(f"{name} must {state_forms(n)} for a robot with {n} joints, "
+                              f"got shape {given}")
+    return check.boundary_state(name, value, n)
 
 
 def _check_boundary(robot, name, x):
@@ -95,8 +127,17 @@ class _Problem:
     """Shared checks of start, goal and duration bounds."""
 
     def _validate_common(self):
-        object.__setattr__(self, "start", _vector("start", self.start))
-        object.__setattr__(self, "goal", _vector("goal", self.goal))
+        shapes = {}
+        for name in ("start", "goal"):
+            arr, shapes[name] = _boundary_vector(name, getattr(self, name))
+            object.__setattr__(self, name, arr)
+        # the shapes as given, for the message where they do not fit the robot (not a field)
+        object.__setattr__(self, "_given_shapes", shapes)
+        for name in ("R", "Q", "G"):
+            _weight_entries(name, getattr(self, name, None))
+        for name in ("about_goal", "hard_goal"):
+            if hasattr(self, name):
+                object.__setattr__(self, name, check.boolean(name, getattr(self, name)))
         if hasattr(self, "max_duration"):
             object.__setattr__(self, "max_duration", _positive("max_duration", self.max_duration))
             object.__setattr__(self, "min_duration", _positive("min_duration", self.min_duration))
@@ -105,7 +146,9 @@ class _Problem:
                                       f"max_duration = {self.max_duration!r}")
 
     def _boundary(self, robot):
-        x0, xe = _state(robot, "start", self.start), _state(robot, "goal", self.goal)
+        shapes = self._given_shapes
+        x0 = _state(robot, "start", self.start, shapes["start"])
+        xe = _state(robot, "goal", self.goal, shapes["goal"])
         _check_boundary(robot, "start", x0)
         _check_boundary(robot, "goal", xe)
         return x0, xe
@@ -133,7 +176,7 @@ class MinimumEnergy(_Problem):
 
     Attributes
     ----------
-    start, goal : array (n,) or (2n,)
+    start, goal : array (n,), (2n,) or (2, n)
         Boundary states (positions at rest, or ``(q, q̇)``).
     duration : float
         ``t_e``, s (seed: 3).
@@ -164,7 +207,7 @@ class Quadratic(_Problem):
 
     Attributes
     ----------
-    start, goal : array (n,) or (2n,)
+    start, goal : array (n,), (2n,) or (2, n)
     duration : float
         ``t_e``, s.
     Q : array (2n, 2n), (2n,) or scalar, optional
@@ -214,7 +257,7 @@ class MinimumTime(_Problem):
 
     Attributes
     ----------
-    start, goal : array (n,) or (2n,)
+    start, goal : array (n,), (2n,) or (2, n)
     effort : float
         Weight of the normalised torque term, >= 0.
     min_duration, max_duration : float
@@ -251,7 +294,7 @@ class Compromise(_Problem):
 
     Attributes
     ----------
-    start, goal : array (n,) or (2n,)
+    start, goal : array (n,), (2n,) or (2, n)
     duration : float or None
         Fixed ``t_e`` (default 3 s as in the seed), or None for a free ``t_e``;
         a free ``t_e`` needs ``time_weight > 0`` (once at rest at the goal the
@@ -314,7 +357,7 @@ class TimeEnergy(_Problem):
 
     Attributes
     ----------
-    start, goal : array (n,) or (2n,)
+    start, goal : array (n,), (2n,) or (2, n)
     k_T : float
         Time weight, > 0.
     k_E : float

@@ -25,6 +25,8 @@ CLEARANCE_CONSTRAINT_TOLERANCE = 1e-6
 #: Constraint value of a path that cannot be built (its clearance is -inf), m: NLopt needs a
 #: finite number, and 1 km is a violation no robot's path comes near.
 UNBUILDABLE_VIOLATION = 1e3
+#: Fewest intervals of the final re-solve: the DP needs two grid intervals at least (cp.DPOptions).
+MIN_FINAL_GRID = 2
 #: Default initial step of NLopt as a share of the narrowest bound width: a quarter lets the
 #: first simplex span a good part of the box without starting at its corners.
 INITIAL_STEP_SHARE = 0.25
@@ -59,10 +61,17 @@ def checked_settings(algorithm, max_evaluations, relative_tolerance, initial_ste
     relative_tolerance = check.real("relative_tolerance", relative_tolerance, lower=0.0, upper=1.0,
                                     lower_open=True, upper_open=True)
     initial_step = check.positive("initial_step", initial_step, allow_none=True)
-    final_grid = check.integer("final_grid", final_grid, lower=1, allow_none=True)
+    # checked here, before the search, and not by the re-solve after it (which would name ``grid``)
+    final_grid = check.integer("final_grid", final_grid, lower=MIN_FINAL_GRID, allow_none=True)
     return SearchSettings(algorithm=algorithm, max_evaluations=max_evaluations,
                           relative_tolerance=relative_tolerance, initial_step=initial_step, final_grid=final_grid,
                           progress=check.boolean("progress", progress))
+
+
+def final_grid_guard(final_grid: int | None, n_dof: int, levels: int) -> None:
+    """Refuse, before the search, a ``final_grid`` whose re-solve cannot fit in memory."""
+    if final_grid is not None:
+        check.grid_guard(final_grid, n_dof, levels, name="final_grid")
 
 
 def initial_step_of(variables: PathVariables, initial_step: float | None) -> float:

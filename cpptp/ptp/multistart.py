@@ -21,10 +21,10 @@ import numpy as np
 from .. import _validation as check
 from ..cp import DPOptions
 from ..errors import CpptpValueError
-from ..result import BestOfStarts, Timing, deprecated_property, warn_deprecated
-from ._nlopt_search import Algorithm, SearchSettings, checked_settings
+from ..result import BestOfStarts, Timing, deprecated_property, renamed_keywords
+from ._nlopt_search import Algorithm, SearchSettings, checked_settings, final_grid_guard
 from ._pickling import dumps
-from .optimise import PtPProblem, search_options, solve
+from .optimise import PtPProblem, obstacle_tuple, search_options, solve
 from .result import FINAL_GRID, PtPResult, PtPStatus, finish, infeasible_initial
 from .variables import PathVariables
 
@@ -196,6 +196,11 @@ def start_points(variables: PathVariables, starts: int, seed: int, include_initi
     ``starts`` points drawn uniformly within the bounds by
     ``numpy.random.default_rng(seed)``.
     """
+    check.instance("variables", variables, PathVariables,
+                   "a cpptp.ptp PathVariables (JointSpaceVariables or TaskSpaceVariables)")
+    starts = check.integer("starts", starts, lower=0)
+    seed = check.integer("seed", seed, lower=0)
+    include_initial = check.boolean("include_initial", include_initial)
     rng = np.random.default_rng(seed)
     rows = [variables.initial] if include_initial else []
     width = variables.upper - variables.lower
@@ -216,6 +221,7 @@ def _group(runs, rtol) -> list:
                        runs=tuple(r.index for r in g)) for g in groups]
 
 
+@renamed_keywords("cpptp.ptp.multistart", optimum_rtol="optimum_relative_tolerance")
 def multistart(robot, variables: PathVariables, starts: int = 8, seed: int = 0, executor=None, *,
                options: DPOptions | None = None, include_initial: bool = True,
                final_grid: int | None = FINAL_GRID, algorithm: Algorithm = Algorithm.BOBYQA,
@@ -249,7 +255,9 @@ safety_distance
         Show a tqdm bar of the finished runs (on stderr).
     **deprecated
         ``grid``, ``energy_weight``, ``levels`` (build the DPOptions) and
-        ``optimum_rtol`` (now ``optimum_relative_tolerance``), each with a warning.
+        ``optimum_rtol`` (now ``optimum_relative_tolerance``), each with a warning;
+        ``optimum_rtol`` together with ``optimum_relative_tolerance`` is refused
+        (:class:`cpptp.errors.CpptpValueError` naming both).
 
     Returns
     -------
@@ -258,17 +266,19 @@ safety_distance
         (no run is made); ``FAILED`` if no run ended ok.
     """
     t0 = time.perf_counter()
-    optimum_relative_tolerance = _renamed_optimum_tolerance(deprecated, optimum_relative_tolerance)
-    options = search_options("cpptp.ptp.multistart", options, deprecated)
+    # stacklevel 6: one more than ptp.solve's, for the renamed_keywords wrapper
+    options = search_options("cpptp.ptp.multistart", options, deprecated, stacklevel=6)
     check.robot("robot", robot)
     plan = _checked_plan(variables=variables, starts=starts, seed=seed, include_initial=include_initial,
                          algorithm=algorithm, max_evaluations=max_evaluations, relative_tolerance=relative_tolerance,
                          initial_step=initial_step, final_grid=final_grid, progress=progress, executor=executor,
                          optimum_relative_tolerance=optimum_relative_tolerance)
     settings = plan.settings
+    final_grid_guard(settings.final_grid, robot.n_dof, options.resolved_levels)
+    obstacles = obstacle_tuple(obstacles)
     run_options = dict(options=options, algorithm=settings.algorithm, max_evaluations=settings.max_evaluations,
                        relative_tolerance=settings.relative_tolerance, initial_step=settings.initial_step,
-                       obstacles=tuple(obstacles), safety_distance=safety_distance)
+                       obstacles=obstacles, safety_distance=safety_distance)
     problem = PtPProblem(robot, variables, options, obstacles, safety_distance)
     if not problem.initial.feasible:
         return _infeasible_initial(robot, problem, t0)
@@ -277,15 +287,6 @@ safety_distance
     t_runs = time.perf_counter()
     runs = _run_starts(payload, thetas, 0 if plan.include_initial else 1, plan.executor, settings.progress)
     return _best_of(robot, problem, runs, plan, _Clock(start=t0, runs=t_runs, final=time.perf_counter()))
-
-
-def _renamed_optimum_tolerance(deprecated: dict, optimum_relative_tolerance: float) -> float:
-    """``optimum_relative_tolerance``, or the deprecated ``optimum_rtol`` (popped from ``deprecated``, warns)."""
-    if "optimum_rtol" not in deprecated:
-        return optimum_relative_tolerance
-    warn_deprecated("cpptp.ptp.multistart(optimum_rtol=...)", "cpptp.ptp.multistart(optimum_relative_tolerance=...)",
-                    stacklevel=4)
-    return deprecated.pop("optimum_rtol")
 
 
 @dataclass(frozen=True, eq=False)

@@ -21,7 +21,8 @@ from ..cp import solve as cp_solve
 from ..cp.options import options_from_legacy
 from ..errors import CpptpValueError
 from ..result import deprecated_function
-from ._nlopt_search import Algorithm, Search, checked_settings, initial_step_of, run_nlopt, verdict_of
+from ._nlopt_search import (Algorithm, Search, checked_settings, final_grid_guard, initial_step_of, run_nlopt,
+                            verdict_of)
 from .result import FINAL_GRID, SEARCH_GRID, PtPResult, finish, infeasible_initial
 from .variables import PathVariables
 
@@ -176,9 +177,25 @@ class PtPProblem:
         return out
 
 
+def obstacle_tuple(obstacles) -> tuple:
+    """``obstacles`` as a tuple: one :class:`SphereObstacle` or None (no obstacle) is accepted too.
+
+    Anything that is not a sequence of obstacles raises, naming ``obstacles``;
+    the entries themselves are checked by :func:`_checked_obstacles`.
+    """
+    if obstacles is None:
+        return ()
+    if isinstance(obstacles, SphereObstacle):
+        return (obstacles,)
+    if isinstance(obstacles, (str, bytes, dict)) or not hasattr(obstacles, "__iter__"):
+        raise CpptpValueError(f"obstacles = {check.describe(obstacles)} must be a SphereObstacle or a "
+                              f"sequence of them, not a {type(obstacles).__name__}")
+    return tuple(obstacles)
+
+
 def _checked_obstacles(obstacles, dim: int) -> tuple:
     """``obstacles`` as a tuple, each a :class:`SphereObstacle` in the tool's ``dim`` coordinates."""
-    obstacles = tuple(obstacles)
+    obstacles = obstacle_tuple(obstacles)
     for k, ob in enumerate(obstacles):
         if not isinstance(ob, SphereObstacle):
             raise CpptpValueError(f"obstacles[{k}] must be a SphereObstacle, got {ob!r}")
@@ -188,13 +205,17 @@ def _checked_obstacles(obstacles, dim: int) -> tuple:
     return obstacles
 
 
-def search_options(function: str, options: DPOptions | None, deprecated: dict) -> DPOptions:
-    """The DP options of a search: ``options`` (or the deprecated flat keywords), grid None -> SEARCH_GRID."""
+def search_options(function: str, options: DPOptions | None, deprecated: dict, stacklevel: int = 5) -> DPOptions:
+    """The DP options of a search: ``options`` (or the deprecated flat keywords), grid None -> SEARCH_GRID.
+
+    ``stacklevel`` points a deprecation warning at the user's call (5: the
+    caller of the function that calls this one; one more per wrapper around it).
+    """
     unknown = sorted(set(deprecated) - {"grid", "energy_weight", "levels"})
     if unknown:
         raise TypeError(f"{function}() got unexpected keyword arguments {unknown}")
     options = options_from_legacy(function, options, deprecated, default=DPOptions(grid=SEARCH_GRID),
-                                  stacklevel=5)
+                                  stacklevel=stacklevel)
     return options if options.grid is not None else options.replace(grid=SEARCH_GRID)
 
 
@@ -225,7 +246,8 @@ def solve(robot, variables: PathVariables, options: DPOptions | None = None, *,
         NLopt's ``ftol_rel`` and ``xtol_rel``.
     initial_step : float, optional
         NLopt's initial step; default a quarter of the smallest bound width.
-    obstacles : sequence of SphereObstacle
+    obstacles : SphereObstacle or sequence of SphereObstacle
+        One obstacle, several, or none (``()`` or None).
     safety_distance : float
         ``d_safe``, m: the tool keeps ``dist >= d_safe`` from every obstacle,
         checked at ``clearance_samples`` points of ``s``.
@@ -236,7 +258,7 @@ def solve(robot, variables: PathVariables, options: DPOptions | None = None, *,
         ``theta`` BOBYQA starts from (default ``variables.initial``, the
         initial path); the initial path stays the reference of the penalties
         and of ``initial_duration``.
-    final_grid : int or None
+    final_grid : int >= 2 or None
         The best path is re-solved on this many intervals (default 1000) and
         that motion is returned; ``search_duration`` keeps the figure on
         ``options.grid``.  None: no re-solve.
@@ -257,9 +279,10 @@ def solve(robot, variables: PathVariables, options: DPOptions | None = None, *,
     check.instance("variables", variables, PathVariables,
                    "a cpptp.ptp PathVariables (JointSpaceVariables or TaskSpaceVariables)")
     settings = checked_settings(algorithm, max_evaluations, relative_tolerance, initial_step, final_grid, progress)
+    final_grid_guard(settings.final_grid, robot.n_dof, options.resolved_levels)
     theta0 = variables.initial if start is None else variables.check(start)
-    problem = PtPProblem(robot, variables, options, obstacles, safety_distance, clearance_samples,
-                         penalty_factor)
+    problem = PtPProblem(robot, variables, options, obstacle_tuple(obstacles), safety_distance,
+                         clearance_samples, penalty_factor)
     setup = time.perf_counter() - t0
     if not problem.initial.feasible:
         return infeasible_initial(robot, problem, t0, setup)

@@ -9,7 +9,7 @@ from dataclasses import dataclass, field
 import numpy as np
 
 from ..cp import CPResult, solve
-from ..result import Timing, deprecated_property
+from ..result import Timing, deprecated_property, renamed_fields
 
 #: The grid a PtP motion is re-solved on after the search (the search itself runs on a
 #: coarser one): the DP duration converges like 1/N, so N = 1000 is within ~0.2 % of
@@ -35,6 +35,8 @@ class PtPStatus(enum.Enum):
         return self in (PtPStatus.CONVERGED, PtPStatus.MAX_EVALUATIONS)
 
 
+# ``final_time`` read as the motion's end time; it is the re-solve's wall time
+@renamed_fields("cpptp.ptp.PtPResult", final_time="final_solve_time")
 @dataclass(frozen=True, eq=False)
 class PtPResult:
     """Result of :func:`cpptp.ptp.solve`.
@@ -74,8 +76,10 @@ class PtPResult:
     timing : cpptp.Timing
         ``setup``: the initial path's DP; ``solve``: the search and the
         re-solve; ``total``: the whole call, s (``build`` is 0).
-    final_time : float
-        Of ``timing.solve``, the re-solve on ``final_grid``, s.
+    final_solve_time : float
+        Wall time of the re-solve on ``final_grid`` (part of ``timing.solve``), s;
+        0 where there is none.  Not the motion's end time, which is ``duration``.
+        Deprecated name: ``final_time``.
     final_grid : int or None
     history : ndarray, shape (evaluations − 1,)
         Objective value of each evaluation after the initial path (penalties included).
@@ -100,7 +104,7 @@ class PtPResult:
     min_clearance: float
     evaluations: int
     timing: Timing
-    final_time: float
+    final_solve_time: float
     final_grid: int | None
     history: np.ndarray = field(repr=False)
     options: object = None
@@ -128,11 +132,11 @@ def finish(robot, problem, *, status: PtPStatus, message: str, theta, chosen, fi
     """
     first = problem.initial
     search_cp = chosen.cp
-    final_cp, final_time = search_cp, 0.0
+    final_cp, final_solve_time = search_cp, 0.0
     if final_grid is not None and search_cp is not None and search_cp.ok:
         t0 = time.perf_counter()
         fine = solve(robot, chosen.path, problem.options.replace(grid=final_grid))
-        final_time = time.perf_counter() - t0
+        final_solve_time = time.perf_counter() - t0
         if fine.ok:
             final_cp = fine
         else:
@@ -150,7 +154,8 @@ def finish(robot, problem, *, status: PtPStatus, message: str, theta, chosen, fi
         search_duration=number(search_cp, "duration"), initial_duration=number(first.cp, "duration"),
         cost=number(final_cp, "cost"), search_cost=number(search_cp, "cost"),
         initial_cost=number(first.cp, "cost"), min_clearance=float(chosen.clearance),
-        evaluations=int(evaluations), timing=_timing(started, setup), final_time=final_time,
+        evaluations=int(evaluations), timing=_timing(started, setup),
+        final_solve_time=final_solve_time,
         final_grid=final_grid, history=np.asarray(history, dtype=float),
         options=problem.options)
 

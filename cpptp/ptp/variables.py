@@ -13,25 +13,48 @@ Every parameterisation maps a vector ``theta`` (shape ``(size,)``, within
 from __future__ import annotations
 
 from abc import ABC, abstractmethod
+from collections.abc import Mapping
 
 import numpy as np
 
-from .._validation import finite_array
+from .. import _validation as check
+from .._validation import describe, finite_array
 from ..errors import CpptpValueError
 from ..paths import JointPath, TaskPath
 from ..paths.task import task_path_options
 
 
-def _bounds(name, value, shape, sign):
-    """Broadcast a bound onto ``shape``; ``sign`` −1 for a lower bound (must be <= 0)."""
-    arr = np.broadcast_to(finite_array(name, value), shape).astype(float)
-    bad = arr * sign < 0
+#: Bounds of the displacement along the normal and the binormal where none is given, m.
+DEFAULT_OFFSET_BOUNDS = (-0.2, 0.2)
+
+
+def _bounds(name, value, shape, sign, accepted: str, label):
+    """A bound broadcast onto ``shape``; ``sign`` −1 for a lower bound (must be <= 0).
+
+    ``accepted`` names the shapes that broadcast (for the message), ``label(idx)``
+    says which point (and joint) the entry at ``idx`` belongs to.
+    """
+    arr = finite_array(name, value)
+    try:
+        out = np.broadcast_to(arr, shape).astype(float)
+    except ValueError:
+        raise CpptpValueError(f"{name} must be {accepted}, got shape {arr.shape}") from None
+    bad = out * sign < 0
     if bad.any():
         idx = tuple(int(i) for i in np.argwhere(bad)[0])
         want = "<= 0" if sign < 0 else ">= 0"
-        raise CpptpValueError(f"{name}{list(idx)} = {float(arr[idx])!r} must be {want} "
+        raise CpptpValueError(f"{name}{list(idx)} ({label(idx)}) = {float(out[idx])!r} must be {want} "
                               f"so that the initial path (theta = 0) is admissible")
-    return arr
+    return out
+
+
+def _pair(name, value, unit: str):
+    """``value`` as its two bounds ``(lower, upper)``; anything but a pair raises, naming ``name``."""
+    if isinstance(value, (tuple, list)) or (isinstance(value, np.ndarray) and value.ndim >= 1):
+        if len(value) == 2:
+            return value[0], value[1]
+    raise CpptpValueError(f"{name} = {describe(value)} must be a pair (lower, upper) of displacement "
+                          f"bounds, {unit}, e.g. (-0.2, 0.2)")
 
 
 class PathVariables(ABC):
@@ -80,7 +103,8 @@ class JointSpaceVariables(PathVariables):
     points : array, shape (m+1, n)
         Initial interpolation points, rad; rows ``1 … m−1`` are free.
     lower, upper : float or array broadcastable to (m−1, n)
-        Bounds of the displacement of each free point, rad (``lower <= 0 <= upper``).
+        Bounds of the displacement of each free point, rad (``lower <= 0 <= upper``):
+        a number, one per joint ``(n,)`` or one per free point and joint ``(m−1, n)``.
     degree : int
         Spline degree of the path.
     """
@@ -93,8 +117,15 @@ class JointSpaceVariables(PathVariables):
         self.degree = degree
         JointPath(self.base, degree)  # validates the initial path now, not at the first evaluation
         shape = (self.base.shape[0] - 2, self.base.shape[1])
-        self.lower = _bounds("lower", lower, shape, -1).ravel()
-        self.upper = _bounds("upper", upper, shape, +1).ravel()
+        rows = "row 1" if shape[0] == 1 else f"rows 1 to {shape[0]}"
+        accepted = (f"a number, one per joint (shape ({shape[1]},)) or one per free point and joint "
+                    f"(shape {shape}: {rows} of points)")
+
+        def label(idx):
+            return f"points row {idx[0] + 1}, joint {idx[1]}"
+
+        self.lower = _bounds("lower", lower, shape, -1, accepted, label).ravel()
+        self.upper = _bounds("upper", upper, shape, +1, accepted, label).ravel()
 
     def points(self, theta) -> np.ndarray:
         theta = self.check(theta)
@@ -148,6 +179,18 @@ def path_frames(path: TaskPath, s, reference=(0.0, 0.0, 1.0)):
     return t, n, np.cross(t, n)
 
 
+def _angle_indices(value) -> tuple:
+    """Two distinct Cardan angle indices (0: α, 1: β, 2: γ)."""
+    try:
+        indices = tuple(check.integer(f"angle_indices[{k}]", i, lower=0, upper=2) for k, i in enumerate(value))
+    except TypeError:
+        indices = ()
+    if len(indices) != 2 or indices[0] == indices[1]:
+        raise CpptpValueError(f"angle_indices = {describe(value)} must be two different ones of 0 (α), "
+                              f"1 (β), 2 (γ)")
+    return indices
+
+
 class TaskSpaceVariables(PathVariables):
     """Intermediate poses move along the initial path's normal and binormal, and in two angles.
 
@@ -159,11 +202,14 @@ class TaskSpaceVariables(PathVariables):
     q_start : array, shape (n,)
         Joint angles at the first pose (picks the IK branch).
     normal, binormal : (float, float)
-        Bounds of the displacement along ``n`` and ``b``, m (seed 002 Table I:
-        ``(−0.2, 0.4)`` and ``(−0.5, 0.2)``).  A planar path has only ``normal``.
+        Bounds ``(lower, upper)`` of the displacement along ``n`` and ``b``, m
+        (``lower <= 0 <= upper``; each a number or one per intermediate pose;
+        seed 002 Table I: ``(−0.2, 0.4)`` and ``(−0.5, 0.2)``; default
+        ``(−0.2, 0.2)``).  A planar path has only ``normal``: ``binormal`` must
+        be left out (None) there.
     angles : (float, float) or None
         Bounds of the change of each moved Cardan angle, rad; ``None`` keeps
-        the orientation.
+        the orientation (and must be None for a planar robot).
     angle_indices : (int, int)
         Which Cardan angles move (0: α, 1: β, 2: γ).
     degree : int
@@ -172,39 +218,58 @@ class TaskSpaceVariables(PathVariables):
         Extra keyword arguments for :class:`TaskPath`.
     """
 
-    def __init__(self, poses, robot, q_start, normal=(-0.2, 0.2), binormal=(-0.2, 0.2),
+    def __init__(self, poses, robot, q_start, normal=DEFAULT_OFFSET_BOUNDS, binormal=None,
                  angles=None, angle_indices=(0, 1), degree: int = 4, path_options=None):
+        robot = check.robot("robot", robot)
+        planar = robot.task_dim == 2
+        if planar:
+            # a planar path has no binormal and no angles: a given bound would be silently unused
+            for name, value in (("binormal", binormal), ("angles", angles)):
+                if value is not None:
+                    raise CpptpValueError(
+                        f"{name} = {describe(value)} is given for a planar robot (task_dim 2, "
+                        f"{type(robot).__name__}): a planar path moves its intermediate points along "
+                        f"the normal only; leave {name} out")
+        elif binormal is None:
+            binormal = DEFAULT_OFFSET_BOUNDS
+        normal = _pair("normal", normal, "m")
+        binormal = None if planar else _pair("binormal", binormal, "m")
+        if angles is not None:
+            angles = _pair("angles", angles, "rad")
+            angle_indices = _angle_indices(angle_indices)
+        if path_options is not None and not isinstance(path_options, Mapping):
+            raise CpptpValueError(f"path_options = {describe(path_options)} must be a dict of TaskPath "
+                                  f"keyword arguments, not a {type(path_options).__name__}")
         self.robot = robot
-        self.q_start = np.asarray(q_start, dtype=float)
+        self.q_start = check.state("q_start", q_start, robot.n_dof)
         self.degree = degree
         self.path_options = task_path_options(path_options)   # deprecated names warn once, here
-        initial = TaskPath(poses, robot, q_start, degree, **self.path_options)
+        initial = TaskPath(poses, robot, self.q_start, degree, **self.path_options)
         self.base = initial.poses.copy()
         m1 = self.base.shape[0] - 2
         if m1 < 1:
             raise CpptpValueError(f"poses needs at least 3 rows (one intermediate pose), got {m1 + 2}")
-        planar = robot.task_dim == 2
         _, n, b = path_frames(initial, initial.s_points[1:-1])
         self.normals, self.binormals = n[:, :robot.task_dim if planar else 3], b[:, :3]
         lows, highs = [], []
 
-        def add(name, bounds, count):
-            lo, hi = bounds
-            lows.append(_bounds(f"{name}[0]", lo, (count,), -1))
-            highs.append(_bounds(f"{name}[1]", hi, (count,), +1))
+        def add(name, bounds, count, per, where):
+            """Append the lower and upper bounds ``bounds`` of ``count`` variables (``where(j)``: whose)."""
+            accepted = f"a number or one per {per} (shape ({count},))"
+            for k, (bound, sign, out) in enumerate(zip(bounds, (-1, +1), (lows, highs))):
+                side = ("lower", "upper")[k]
+                out.append(_bounds(f"{name}[{k}]", bound, (count,), sign, accepted,
+                                   lambda idx, side=side: f"{side} bound, {where(idx[0])}"))
 
-        add("normal", normal, m1)
+        add("normal", normal, m1, "intermediate pose", lambda j: f"poses row {j + 1}")
         self.planar = planar
+        self.angle_indices = angle_indices if angles is not None else None
         if not planar:
-            add("binormal", binormal, m1)
-            self.angle_indices = tuple(int(i) for i in angle_indices)
+            add("binormal", binormal, m1, "intermediate pose", lambda j: f"poses row {j + 1}")
             if angles is not None:
-                if len(self.angle_indices) != 2 or not all(0 <= i <= 2 for i in self.angle_indices):
-                    raise CpptpValueError(f"angle_indices = {angle_indices!r} must be two of 0, 1, 2")
-                add("angles", angles, 2 * m1)
-            self.moves_angles = angles is not None
-        else:
-            self.moves_angles = False
+                add("angles", angles, 2 * m1, "moved angle of each intermediate pose (2 per pose)",
+                    lambda j: f"poses row {j // 2 + 1}, angle {'αβγ'[angle_indices[j % 2]]}")
+        self.moves_angles = angles is not None
         self.lower = np.concatenate(lows)
         self.upper = np.concatenate(highs)
 

@@ -22,7 +22,7 @@ from cpptp import cp
 from cpptp.errors import (CpptpValueError, ModelFileError, PathError, TrajectoryFileError,
                           UnknownRobotError)
 from cpptp.paths import JointPath, TaskPath
-from cpptp.ptp import Algorithm, JointSpaceVariables, SphereObstacle
+from cpptp.ptp import Algorithm, JointSpaceVariables, SphereObstacle, TaskSpaceVariables, multistart, start_points
 from cpptp.ptp import solve as ptp_solve
 from cpptp.robots import Planar2DoF, from_urdf, load
 
@@ -85,6 +85,10 @@ def _straight6() -> JointPath:
 
 NAN, INF = float("nan"), float("inf")
 ME = dict(start=[0.0, 0.0], goal=[1.0, 1.0])
+#: A planar task path for the seed arm: tool positions, m, and the joint angles at the first.
+POSES = [[0.6, 0.2], [0.3, 0.6], [-0.2, 0.5]]
+Q_POSE = Planar2DoF().inverse_kinematics(POSES[0])
+VIA = [START, [-1.0, -2.0], GOAL]
 
 # (id, call, error type, texts the message must contain)
 CASES = [
@@ -239,7 +243,83 @@ CASES = [
      ["radius", "-1.0"]),
     ("obstacle center", lambda c: SphereObstacle(center=[1.0, 2.0, 3.0, 4.0], radius=1.0), CpptpValueError,
      ["center", "4"]),
+    ("variables lower wrong length", lambda c: JointSpaceVariables(VIA, lower=[-1.0, -1.0, -1.0]),
+     CpptpValueError, ["lower", "shape (3,)", "(2,)", "(1, 2)"]),
+    ("variables lower 3-D", lambda c: JointSpaceVariables(VIA, lower=-np.ones((1, 1, 2))), CpptpValueError,
+     ["lower", "(1, 1, 2)"]),
+    ("variables upper negative names the point", lambda c: JointSpaceVariables(VIA, upper=[0.5, -0.1]),
+     CpptpValueError, ["upper[0, 1]", "points row 1, joint 1", "-0.1"]),
+    ("task variables normal scalar", lambda c: TaskSpaceVariables(POSES, c.arm, Q_POSE, normal=0.2),
+     CpptpValueError, ["normal", "0.2", "pair (lower, upper)"]),
+    ("task variables normal three", lambda c: TaskSpaceVariables(POSES, c.arm, Q_POSE, normal=(-0.1, 0.0, 0.1)),
+     CpptpValueError, ["normal", "(-0.1, 0.0, 0.1)", "pair"]),
+    ("task variables normal None", lambda c: TaskSpaceVariables(POSES, c.arm, Q_POSE, normal=None),
+     CpptpValueError, ["normal", "None", "pair"]),
+    ("task variables normal reversed", lambda c: TaskSpaceVariables(POSES, c.arm, Q_POSE, normal=(0.2, -0.2)),
+     CpptpValueError, ["normal[0]", "lower bound, poses row 1", "0.2"]),
+    ("task variables normal per pose", lambda c: TaskSpaceVariables(POSES, c.arm, Q_POSE, normal=([-1, -1], 1)),
+     CpptpValueError, ["normal[0]", "one per intermediate pose (shape (1,))", "(2,)"]),
+    ("task variables binormal planar", lambda c: TaskSpaceVariables(POSES, c.arm, Q_POSE, binormal=(-0.5, 0.5)),
+     CpptpValueError, ["binormal", "(-0.5, 0.5)", "planar"]),
+    ("task variables angles planar", lambda c: TaskSpaceVariables(POSES, c.arm, Q_POSE, angles=(-0.5, 0.5)),
+     CpptpValueError, ["angles", "(-0.5, 0.5)", "planar"]),
+    ("task variables q_start string", lambda c: TaskSpaceVariables(POSES, c.arm, "ab"), CpptpValueError,
+     ["q_start", "'ab'"]),
+    ("task variables path_options int", lambda c: TaskSpaceVariables(POSES, c.arm, Q_POSE, path_options=3),
+     CpptpValueError, ["path_options", "3", "dict"]),
+    ("task variables angle_indices twice", lambda c: TaskSpaceVariables(np.zeros((3, 6)), c.ur5, np.zeros(6),
+                                                                        angles=(-0.1, 0.1), angle_indices=(1, 1)),
+     CpptpValueError, ["angle_indices", "(1, 1)"]),
+    ("task variables angle_indices out", lambda c: TaskSpaceVariables(np.zeros((3, 6)), c.ur5, np.zeros(6),
+                                                                      angles=(-0.1, 0.1), angle_indices=(0, 3)),
+     CpptpValueError, ["angle_indices[1]", "3"]),
+    ("task variables robot name", lambda c: TaskSpaceVariables(POSES, "planar2dof", Q_POSE), CpptpValueError,
+     ["robot", "'planar2dof'"]),
+    ("final_grid one", lambda c: ptp_solve(c.arm, c.variables, final_grid=1), CpptpValueError,
+     ["final_grid = 1", ">= 2"]),
+    ("final_grid huge", lambda c: ptp_solve(c.arm, c.variables, final_grid=10**11), CpptpValueError,
+     ["final_grid = 100000000000", "B of memory"]),
+    ("start theta shape", lambda c: ptp_solve(c.arm, c.variables, start=[0.0]), CpptpValueError,
+     ["start", "(2,)", "(1,)"]),
+    ("start theta outside", lambda c: ptp_solve(c.arm, c.variables, start=[3.0, 0.0]), CpptpValueError,
+     ["start[0]", "3.0", "-0.5, 0.5"]),
+    ("obstacles string", lambda c: ptp_solve(c.arm, c.variables, obstacles="ab"), CpptpValueError,
+     ["obstacles", "'ab'", "SphereObstacle"]),
+    ("obstacles number", lambda c: ptp_solve(c.arm, c.variables, obstacles=3), CpptpValueError,
+     ["obstacles", "3", "SphereObstacle"]),
+    ("multistart both tolerances", lambda c: multistart(c.arm, c.variables, optimum_rtol=1e-3,
+                                                        optimum_relative_tolerance=1e-2), CpptpValueError,
+     ["optimum_rtol = 0.001", "optimum_relative_tolerance = 0.01", "both"]),
+    ("multistart final_grid one", lambda c: multistart(c.arm, c.variables, final_grid=1), CpptpValueError,
+     ["final_grid = 1"]),
+    ("multistart obstacles dict", lambda c: multistart(c.arm, c.variables, obstacles={"center": 1}),
+     CpptpValueError, ["obstacles", "{'center': 1}"]),
+    ("multistart executor", lambda c: multistart(c.arm, c.variables, executor=3), CpptpValueError,
+     ["executor", "3"]),
+    ("start_points negative", lambda c: start_points(c.variables, -1, 0), CpptpValueError, ["starts", "-1"]),
+    ("start_points seed string", lambda c: start_points(c.variables, 2, "0"), CpptpValueError, ["seed", "'0'"]),
     # -- ocp -----------------------------------------------------------------------------
+    ("minimum time pair ragged", lambda c: ocp.MinimumTime(([0.0, 0.0], [0.0]), GOAL), CpptpValueError,
+     ["start", "q has 2 entries and qd 1", "(2, n)"]),
+    ("minimum time start 3 rows", lambda c: ocp.MinimumTime(np.zeros((3, 2)), GOAL), CpptpValueError,
+     ["start", "(3, 2)", "(2, n)", "(2n,)"]),
+    ("ocp pair for another robot", lambda c: ocp.solve(c.arm, ocp.MinimumTime(np.zeros((2, 3)), GOAL),
+                                                       ocp.MultipleShooting(N=10)), CpptpValueError,
+     ["start", "got shape (2, 3)", "(2, 2)", "(4,)", "2 joints"]),
+    ("quadratic about_goal string", lambda c: ocp.Quadratic(**ME, about_goal="no"), CpptpValueError,
+     ["about_goal", "'no'"]),
+    ("compromise hard_goal int", lambda c: ocp.Compromise(**ME, hard_goal=1), CpptpValueError,
+     ["hard_goal", "1"]),
+    ("energy R string", lambda c: ocp.MinimumEnergy(**ME, R="x"), CpptpValueError, ["R", "'x'"]),
+    ("compromise G nan", lambda c: ocp.Compromise(**ME, G=[1.0, NAN, 1.0, 1.0]), CpptpValueError,
+     ["G[1]", "nan"]),
+    ("time energy k_T zero", lambda c: ocp.TimeEnergy(**ME, k_T=0.0), CpptpValueError, ["k_T", "0.0"]),
+    ("minimum time durations", lambda c: ocp.MinimumTime(**ME, min_duration=2.0, max_duration=1.0),
+     CpptpValueError, ["min_duration = 2.0", "max_duration = 1.0"]),
+    # a goal outside the joint range is malformed for the OCP (docs/errors.md), a status for cp and ptp
+    ("ocp goal outside the joint range",
+     lambda c: ocp.solve(Planar2DoF(lower_position=-1.0, upper_position=1.0), ocp.MinimumTime([0.0, 0.0], [2.0, 0.0]),
+                         ocp.MultipleShooting(N=10)), CpptpValueError, ["goal", "joint 0", "2.0", "[-1.0, 1.0]"]),
     ("shooting N zero", lambda c: ocp.MultipleShooting(N=0), CpptpValueError, ["N", "0"]),
     ("shooting integrator", lambda c: ocp.MultipleShooting(N=10, integrator="rk5"), CpptpValueError,
      ["integrator", "'rk5'"]),
@@ -362,3 +442,33 @@ def test_good_files_still_load(ctx):
     for suffix in ("csv", "json", "npz"):
         back = cpptp.Trajectory.load(ctx.files / f"good.{suffix}")
         np.testing.assert_array_equal(back.tau, ctx.trajectory.tau)
+
+
+# -- forms that are accepted rather than refused ------------------------------------------
+
+
+def test_one_obstacle_or_none_is_accepted_as_obstacles(ctx):
+    from cpptp.ptp import PtPProblem
+
+    ob = SphereObstacle(center=[0.3, 0.5], radius=0.05)
+    one = PtPProblem(ctx.arm, ctx.variables, cp.DPOptions(grid=50), obstacles=ob)
+    listed = PtPProblem(ctx.arm, ctx.variables, cp.DPOptions(grid=50), obstacles=[ob])
+    assert one.obstacles == (ob,) == listed.obstacles
+    assert one.initial.clearance == listed.initial.clearance < math.inf
+    assert PtPProblem(ctx.arm, ctx.variables, cp.DPOptions(grid=50), obstacles=None).obstacles == ()
+
+
+def test_boundary_state_as_a_pair_is_the_flat_state(ctx):
+    qd0 = [0.5, -0.25]
+    pair = ocp.MinimumTime((START, qd0), GOAL)
+    flat = ocp.MinimumTime(START + qd0, GOAL)
+    np.testing.assert_array_equal(pair.start, flat.start)
+    np.testing.assert_array_equal(pair.terms(ctx.arm).x0, [*START, *qd0])
+    np.testing.assert_array_equal(ocp.MinimumTime(np.array([START, qd0]), GOAL).start, flat.start)
+
+
+def test_final_time_is_a_deprecated_alias_of_final_solve_time(ctx):
+    res = ptp_solve(ctx.arm, ctx.variables, cp.DPOptions(grid=50), max_evaluations=3, final_grid=100)
+    assert res.final_solve_time > 0.0
+    with pytest.warns(DeprecationWarning, match=r"PtPResult\.final_time.*final_solve_time"):
+        assert res.final_time == res.final_solve_time

@@ -280,7 +280,7 @@ def solve(robot, variables: PathVariables, options: DPOptions | None = None, *,
                    "a cpptp.ptp PathVariables (JointSpaceVariables or TaskSpaceVariables)")
     settings = checked_settings(algorithm, max_evaluations, relative_tolerance, initial_step, final_grid, progress)
     final_grid_guard(settings.final_grid, robot.n_dof, options.resolved_levels)
-    theta0 = variables.initial if start is None else variables.check(start)
+    theta0 = variables.initial if start is None else variables.check(start, "start")
     problem = PtPProblem(robot, variables, options, obstacle_tuple(obstacles), safety_distance,
                          clearance_samples, penalty_factor)
     setup = time.perf_counter() - t0

@@ -24,6 +24,8 @@ from ..paths import JointPath, TaskPath
 from ..paths.task import task_path_options
 
 
+#: Round-off allowed outside the bounds of ``theta``: NLopt may return a point a few ulps out.
+BOUND_ATOL = 1e-12
 #: Bounds of the displacement along the normal and the binormal where none is given, m.
 DEFAULT_OFFSET_BOUNDS = (-0.2, 0.2)
 
@@ -73,12 +75,13 @@ class PathVariables(ABC):
         """``theta`` of the initial path (all zeros)."""
         return np.zeros(self.size)
 
-    def check(self, theta) -> np.ndarray:
-        theta = finite_array("theta", theta, (self.size,))
-        out = (theta < self.lower - 1e-12) | (theta > self.upper + 1e-12)
+    def check(self, theta, name: str = "theta") -> np.ndarray:
+        """``theta`` as a float array of shape ``(size,)`` within the bounds; ``name`` for messages."""
+        theta = finite_array(name, theta, (self.size,))
+        out = (theta < self.lower - BOUND_ATOL) | (theta > self.upper + BOUND_ATOL)
         if out.any():
             k = int(np.argmax(out))
-            raise CpptpValueError(f"theta[{k}] = {float(theta[k])!r} is outside its bounds "
+            raise CpptpValueError(f"{name}[{k}] = {float(theta[k])!r} is outside its bounds "
                                   f"[{float(self.lower[k])!r}, {float(self.upper[k])!r}]")
         return theta
 

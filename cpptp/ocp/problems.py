@@ -48,10 +48,16 @@ def _boundary_vector(name, value) -> tuple[np.ndarray, tuple]:
             isinstance(v, (tuple, list, np.ndarray)) for v in value) and len(value[0]) != len(value[1]):
         raise CpptpValueError(f"{name} = {describe(value)}: q has {len(value[0])} entries and qd "
                               f"{len(value[1])}; {name} must {state_forms()}")
-    arr = finite_array(name, value)
+    arr = check.numeric_array(name, value)
     given = arr.shape
     if arr.ndim == 2 and arr.shape[0] == 2:
+        bad = np.argwhere(~np.isfinite(arr))
+        if bad.size:
+            row, k = (int(i) for i in bad[0])
+            raise CpptpValueError(f"{name}[{row}][{k}] ({('q', 'qd')[row]} of joint {k}) = "
+                                  f"{describe(arr[row, k])} is not finite")
         arr = arr.reshape(-1)           # rows q and qd, in the flat layout (q, qd)
+    arr = finite_array(name, arr)
     if arr.ndim != 1:
         raise CpptpValueError(f"{name} must {state_forms()}, got shape {given}")
     if arr.size == 0:

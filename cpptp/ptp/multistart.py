@@ -28,6 +28,9 @@ from .optimise import PtPProblem, obstacle_tuple, search_options, solve
 from .result import FINAL_GRID, PtPResult, PtPStatus, finish, infeasible_initial
 from .variables import PathVariables
 
+#: Peak memory per entry of a start point while :func:`start_points` builds them, bytes: a
+#: float64 in the list of rows (with its array header shared by the row) and again in the result.
+START_POINT_BYTES_PER_ENTRY = 16
 #: Relative difference of search cost below which two runs count as one optimum.
 OPTIMUM_RTOL = 1e-3
 
@@ -201,6 +204,9 @@ def start_points(variables: PathVariables, starts: int, seed: int, include_initi
     starts = check.integer("starts", starts, lower=0)
     seed = check.integer("seed", seed, lower=0)
     include_initial = check.boolean("include_initial", include_initial)
+    # refused before a list of that many rows is built (starts = 10**12 ran out of memory)
+    check.memory_guard("starts", starts, float(starts) + 1.0, START_POINT_BYTES_PER_ENTRY * variables.size,
+                       "start points")
     rng = np.random.default_rng(seed)
     rows = [variables.initial] if include_initial else []
     width = variables.upper - variables.lower

@@ -139,6 +139,9 @@ class PtPProblem:
         self.history: list[float] = []
         self._cache: dict[bytes, Evaluation] = {}
         path0 = variables.path_for_grid(variables.initial, options.grid)
+        if path0.n_dof != robot.n_dof:
+            raise CpptpValueError(f"variables move the {path0.n_dof} joints of their path, the robot "
+                                  f"{robot.name!r} has {robot.n_dof}")
         cp0 = cp_solve(robot, path0, options)
         self.initial = Evaluation(cost=cp0.cost if cp0.ok else np.inf, feasible=cp0.ok,
                                   clearance=self.clearance(path0), path=path0, cp=cp0,

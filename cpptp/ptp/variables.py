@@ -81,8 +81,9 @@ class PathVariables(ABC):
         out = (theta < self.lower - BOUND_ATOL) | (theta > self.upper + BOUND_ATOL)
         if out.any():
             k = int(np.argmax(out))
+            whose = "" if name == "theta" else f" (those of theta[{k}]: variables.lower, variables.upper)"
             raise CpptpValueError(f"{name}[{k}] = {float(theta[k])!r} is outside its bounds "
-                                  f"[{float(self.lower[k])!r}, {float(self.upper[k])!r}]")
+                                  f"[{float(self.lower[k])!r}, {float(self.upper[k])!r}]{whose}")
         return theta
 
     @abstractmethod

@@ -5,8 +5,13 @@ Only arrays and scalars cross this boundary.  Constraints are rows
     lo[i, r] <= A[i, r] u + B[i, r] x + C[i, r] + D[i, r] sqrt(x) <= hi[i, r]
 
 at grid point ``i`` (bounds per grid point, so that a margin can tighten them
-where a limit would be exceeded between grid points) (torques with viscous friction in ``D``, accelerations with
-``D = 0``), plus an upper bound ``xcap[i]`` on ``x`` from the joint speeds.
+where a limit would be exceeded between grid points) (torques with viscous
+friction in ``D``, accelerations with ``D = 0``), plus an upper bound
+``xcap[i]`` on ``x`` from the joint speeds.  The kernels take them stacked:
+``rows`` (4, N+1, R) with the planes ``ROW_A … ROW_D`` and ``bounds``
+(2, N+1, R) with ``LOWER``, ``UPPER`` (:func:`stack_rows`): every array
+argument is unboxed by a kernel's CPython wrapper and passed on at every call
+of a helper, which a first run pays for in compile time.
 
 A transition ``x_i -> x_{i+1}`` over interval ``i`` uses the constant
 ``u = (x_{i+1} − x_i) / (2 Δs_i)`` and must satisfy every row at *both* ends:
@@ -55,35 +60,57 @@ _BISECTION_STEPS = 200
 #: wrapper that unboxes a dozen arrays is larger than most of these kernels,
 #: and every caller links it in and optimises it again, so a cold first solve
 #: spent most of its time compiling them (benchmarks/cold_start.py, docs/cp.md).
-_helper = njit(cache=True, no_cpython_wrapper=True, no_cfunc_wrapper=True)
-#: The kernels that Python calls.
-_entry = njit(cache=True, no_cfunc_wrapper=True)
+#: NumPy's error model: no zero-division checks (and the code raising from
+#: them) around every division; every division here is guarded or by a
+#: validated positive limit, so the results are the same, with less to compile.
+_helper = njit(cache=True, no_cpython_wrapper=True, no_cfunc_wrapper=True, error_model="numpy")
+#: The kernels that Python calls.  They write into arrays the caller allocates
+#: (``mvc``, ``k_lo``, ``work``, ...): ``np.empty`` inside a kernel compiles an
+#: implementation of its own for each rank on a first run.
+_entry = njit(cache=True, no_cfunc_wrapper=True, error_model="numpy")
+
+#: Planes of ``rows``: the coefficients A, B, C, D of every constraint row.
+ROW_A, ROW_B, ROW_C, ROW_D = 0, 1, 2, 3
+#: Planes of ``bounds``: each row's lower and upper bound at each grid point.
+LOWER, UPPER = 0, 1
+
+
+def stack_rows(A, B, C, D, lo, hi):
+    """``rows`` (4, N+1, R) and ``bounds`` (2, N+1, R), C-contiguous, from the rows' arrays (N+1, R)."""
+    return np.ascontiguousarray(np.stack([A, B, C, D])), np.ascontiguousarray(np.stack([lo, hi]))
+
+
+#: Shape of the scratch array ``work`` of :func:`transition_interval` (allocate with ``np.empty``):
+#: the pieces (lower and upper ends) of the admissible set so far, of the current row, and of their
+#: intersection, in these rows.
+WORK_SHAPE = (6, _MAX_PIECES)
+_CUR_LO, _CUR_HI, _ROW_LO, _ROW_HI, _TMP_LO, _TMP_HI = range(6)
 
 
 @_helper
-def _left_u_interval(A, B, C, D, lo, hi, i, x):
+def _left_u_interval(rows, bounds, i, x):
     """Admissible ``u`` at ``(s_i, x)``: returns ``(u_lo, u_hi)``; empty if ``u_lo > u_hi``."""
     sx = math.sqrt(x)
     ulo = -_INF
     uhi = _INF
-    for r in range(A.shape[1]):
-        a = A[i, r]
-        rest = B[i, r] * x + C[i, r] + D[i, r] * sx
+    for r in range(rows.shape[2]):
+        a = rows[ROW_A, i, r]
+        rest = rows[ROW_B, i, r] * x + rows[ROW_C, i, r] + rows[ROW_D, i, r] * sx
         if a == 0.0:
-            if rest < lo[i, r] or rest > hi[i, r]:
+            if rest < bounds[LOWER, i, r] or rest > bounds[UPPER, i, r]:
                 return 1.0, 0.0
         elif a > 0.0:
-            v = (lo[i, r] - rest) / a
+            v = (bounds[LOWER, i, r] - rest) / a
             if v > ulo:
                 ulo = v
-            v = (hi[i, r] - rest) / a
+            v = (bounds[UPPER, i, r] - rest) / a
             if v < uhi:
                 uhi = v
         else:
-            v = (hi[i, r] - rest) / a
+            v = (bounds[UPPER, i, r] - rest) / a
             if v > ulo:
                 ulo = v
-            v = (lo[i, r] - rest) / a
+            v = (bounds[LOWER, i, r] - rest) / a
             if v < uhi:
                 uhi = v
     return ulo, uhi
@@ -117,8 +144,8 @@ def _root_in(alpha, beta, gamma, level, w0, w1):
 
 
 @_helper
-def _monotone_piece(alpha, beta, gamma, lo, hi, w0, w1, out_lo, out_hi, count):
-    """Append ``{w in [w0, w1] : lo <= p(w) <= hi}`` (p monotone there) to the piece list.
+def _monotone_piece(alpha, beta, gamma, lo, hi, w0, w1, work, count):
+    """Append ``{w in [w0, w1] : lo <= p(w) <= hi}`` (p monotone there) to the row's pieces in ``work``.
 
     ``p(w) = (α w + β) w + γ``, written out rather than called: every call is
     compiled code of its own.
@@ -154,87 +181,83 @@ def _monotone_piece(alpha, beta, gamma, lo, hi, w0, w1, out_lo, out_hi, count):
     pb = (alpha * b + beta) * b + gamma
     if a > b or pa < lo or pa > hi or pb < lo or pb > hi:
         return count
-    if count < out_lo.size:
-        out_lo[count] = a
-        out_hi[count] = b
+    if count < _MAX_PIECES:
+        work[_ROW_LO, count] = a
+        work[_ROW_HI, count] = b
         count += 1
     return count
 
 
 @_helper
-def transition_interval(A, B, C, D, lo, hi, s, i, x, y_min, y_max, work):
+def transition_interval(rows, bounds, s, i, x, y_min, y_max, work):
     """Interval ``[y_lo, y_hi]`` of admissible ``x_{i+1}`` reached from ``x_i = x``.
 
     Intersected with ``[y_min, y_max]`` (the next controllable set).  Returns
     ``(y_lo, y_hi)``; the interval is empty when ``y_lo > y_hi``.  If the
     admissible set has several components, the one reaching highest is kept
-    (a subset of the admissible set, never more).  ``work`` is a float array
-    of shape (6, 8) used as scratch.
+    (a subset of the admissible set, never more).  ``work``: scratch of
+    :data:`WORK_SHAPE`.
     """
     ds = s[i + 1] - s[i]
-    ulo, uhi = _left_u_interval(A, B, C, D, lo, hi, i, x)
+    ulo, uhi = _left_u_interval(rows, bounds, i, x)
     if ulo > uhi:
         return 1.0, 0.0
     y_lo = max(x + 2.0 * ds * ulo, y_min, 0.0)
     y_hi = min(x + 2.0 * ds * uhi, y_max)
     if y_lo > y_hi:
         return 1.0, 0.0
-    cur_lo = work[0]
-    cur_hi = work[1]
-    row_lo = work[2]
-    row_hi = work[3]
-    tmp_lo = work[4]
-    tmp_hi = work[5]
+    # rows of work indexed in place, not taken as views: a view is an array (with its reference
+    # counting) for Numba to type, lower and optimise
     n_cur = 1
-    cur_lo[0] = math.sqrt(y_lo)
-    cur_hi[0] = math.sqrt(y_hi)
+    work[_CUR_LO, 0] = math.sqrt(y_lo)
+    work[_CUR_HI, 0] = math.sqrt(y_hi)
     j = i + 1
     k = 1.0 / (2.0 * ds)
-    for r in range(A.shape[1]):
+    for r in range(rows.shape[2]):
         # the row at the right end is the quadratic (αw + β)w + γ in w = sqrt(x_{i+1}) on
         # [w0, w1]; its admissible set is up to two intervals, one per monotone piece
-        alpha = A[j, r] * k + B[j, r]
-        beta = D[j, r]
-        gamma = C[j, r] - A[j, r] * k * x
-        r_lo = lo[j, r]
-        r_hi = hi[j, r]
-        w0 = cur_lo[0]
-        w1 = cur_hi[n_cur - 1]
+        alpha = rows[ROW_A, j, r] * k + rows[ROW_B, j, r]
+        beta = rows[ROW_D, j, r]
+        gamma = rows[ROW_C, j, r] - rows[ROW_A, j, r] * k * x
+        r_lo = bounds[LOWER, j, r]
+        r_hi = bounds[UPPER, j, r]
+        w0 = work[_CUR_LO, 0]
+        w1 = work[_CUR_HI, n_cur - 1]
         n_row = np.int64(0)   # not a literal 0, which would compile _monotone_piece twice
         if alpha == 0.0 and beta == 0.0:
             if r_lo <= gamma <= r_hi:
-                row_lo[0] = w0
-                row_hi[0] = w1
+                work[_ROW_LO, 0] = w0
+                work[_ROW_HI, 0] = w1
                 n_row = 1
         else:
             wv = -beta / (2.0 * alpha) if alpha != 0.0 else w0
             if alpha != 0.0 and w0 < wv < w1:
-                n_row = _monotone_piece(alpha, beta, gamma, r_lo, r_hi, w0, wv, row_lo, row_hi, n_row)
-                n_row = _monotone_piece(alpha, beta, gamma, r_lo, r_hi, wv, w1, row_lo, row_hi, n_row)
-                if n_row == 2 and row_hi[0] >= row_lo[1]:
-                    row_hi[0] = row_hi[1]
+                n_row = _monotone_piece(alpha, beta, gamma, r_lo, r_hi, w0, wv, work, n_row)
+                n_row = _monotone_piece(alpha, beta, gamma, r_lo, r_hi, wv, w1, work, n_row)
+                if n_row == 2 and work[_ROW_HI, 0] >= work[_ROW_LO, 1]:
+                    work[_ROW_HI, 0] = work[_ROW_HI, 1]
                     n_row = 1
             else:
-                n_row = _monotone_piece(alpha, beta, gamma, r_lo, r_hi, w0, w1, row_lo, row_hi, n_row)
+                n_row = _monotone_piece(alpha, beta, gamma, r_lo, r_hi, w0, w1, work, n_row)
         # intersect the current pieces with the row's pieces
         n_new = 0
         for p in range(n_cur):
             for q in range(n_row):
-                a = max(cur_lo[p], row_lo[q])
-                b = min(cur_hi[p], row_hi[q])
+                a = max(work[_CUR_LO, p], work[_ROW_LO, q])
+                b = min(work[_CUR_HI, p], work[_ROW_HI, q])
                 if a <= b and n_new < _MAX_PIECES:
-                    tmp_lo[n_new] = a
-                    tmp_hi[n_new] = b
+                    work[_TMP_LO, n_new] = a
+                    work[_TMP_HI, n_new] = b
                     n_new += 1
         if n_new == 0:
             return 1.0, 0.0
         for p in range(n_new):
-            cur_lo[p] = tmp_lo[p]
-            cur_hi[p] = tmp_hi[p]
+            work[_CUR_LO, p] = work[_TMP_LO, p]
+            work[_CUR_HI, p] = work[_TMP_HI, p]
         n_cur = n_new
     # pieces stay sorted; keep the top one
-    w_lo = cur_lo[n_cur - 1]
-    w_hi = cur_hi[n_cur - 1]
+    w_lo = work[_CUR_LO, n_cur - 1]
+    w_hi = work[_CUR_HI, n_cur - 1]
     y_a = max(w_lo * w_lo, y_lo)
     y_b = min(w_hi * w_hi, y_hi)
     if y_a > y_b:
@@ -244,8 +267,8 @@ def transition_interval(A, B, C, D, lo, hi, s, i, x, y_min, y_max, work):
 
 
 @_entry
-def maximum_velocity_curve(A, B, C, D, lo, hi, xcap):
-    """MVC: largest ``x`` with an admissible ``u`` and within ``xcap``, shape (N+1,).
+def maximum_velocity_curve(rows, bounds, xcap, mvc):
+    """MVC into ``mvc`` (N+1,): the largest ``x`` with an admissible ``u`` and within ``xcap``.
 
     -1 where no ``x`` at all is admissible.  Per grid point: ``xcap`` itself,
     else a halving scan down to the first feasible x and a bisection between
@@ -253,11 +276,10 @@ def maximum_velocity_curve(A, B, C, D, lo, hi, xcap):
     :func:`controllable_sets` are written out in one kernel each: every
     kernel level costs compile time of its own on a first run).
     """
-    n_grid = A.shape[0]
-    mvc = np.empty(n_grid)
+    n_grid = rows.shape[1]
     for i in range(n_grid):
         x_cap = xcap[i]
-        ulo, uhi = _left_u_interval(A, B, C, D, lo, hi, i, x_cap)
+        ulo, uhi = _left_u_interval(rows, bounds, i, x_cap)
         if ulo <= uhi:
             mvc[i] = x_cap
             continue
@@ -268,7 +290,7 @@ def maximum_velocity_curve(A, B, C, D, lo, hi, xcap):
             x = x * 0.5 if x > _TINY_X else 0.0
             if x < _ZERO_X_RTOL * x_cap:
                 x = 0.0
-            ulo, uhi = _left_u_interval(A, B, C, D, lo, hi, i, x)
+            ulo, uhi = _left_u_interval(rows, bounds, i, x)
             if ulo <= uhi:
                 found = x
                 break
@@ -283,25 +305,25 @@ def maximum_velocity_curve(A, B, C, D, lo, hi, xcap):
             if upper - lower <= _BISECTION_RTOL * upper:
                 break
             mid = 0.5 * (lower + upper)
-            ulo, uhi = _left_u_interval(A, B, C, D, lo, hi, i, mid)
+            ulo, uhi = _left_u_interval(rows, bounds, i, mid)
             if ulo <= uhi:
                 lower = mid
             else:
                 upper = mid
         mvc[i] = lower
-    return mvc
 
 
 @_entry
-def controllable_sets(A, B, C, D, lo, hi, s, mvc, x_end, prev_lo, prev_hi, unchanged):
-    """Backward sweep: ``K_i = [k_lo[i], k_hi[i]]``, the x that can still reach ``x_end``.
+def controllable_sets(rows, bounds, s, mvc, x_end, prev_lo, prev_hi, unchanged, k_lo, k_hi, work):
+    """Backward sweep into ``k_lo, k_hi`` (N+1,): ``K_i = [k_lo[i], k_hi[i]]``, the x that can reach ``x_end``.
 
     ``prev_lo, prev_hi`` (N+1,) are the sets of an earlier sweep on the same rows
     and ``unchanged`` (N+1,) flags the grid points whose bounds and MVC are the
     same as then: ``K_i`` depends only on those at ``i, i+1`` and on ``K_{i+1}``,
     so where all of them are unchanged the earlier ``K_i`` is reused exactly.
-    Pass empty arrays for a sweep from scratch.  Returns ``(k_lo, k_hi, fail)``
-    with ``fail = -1`` on success, else the first (largest) index whose set is empty.
+    Pass empty arrays for a sweep from scratch.  ``work``: scratch of
+    :data:`WORK_SHAPE`.  Returns ``fail = -1`` on success, else the first
+    (largest) index whose set is empty (-1 in ``k_lo, k_hi`` from there down).
 
     The top of ``K_i``: the MVC if it can enter ``K_{i+1}``; else candidates
     that run the right-end rows backwards from points of ``K_{i+1}``
@@ -311,20 +333,17 @@ def controllable_sets(A, B, C, D, lo, hi, s, mvc, x_end, prev_lo, prev_hi, uncha
     then a bisection.  The bottom: 0 if it can enter, else a bisection
     between 0 and the top.
     """
-    n_grid = A.shape[0]
-    k_lo = np.empty(n_grid)
-    k_hi = np.empty(n_grid)
+    n_grid = rows.shape[1]
     for i in range(n_grid):
         # not np.full: that would compile an implementation of its own on a first run
         k_lo[i] = -1.0
         k_hi[i] = -1.0
-    work = np.empty((6, _MAX_PIECES))
     k_lo[n_grid - 1] = x_end
     k_hi[n_grid - 1] = x_end
     reuse = prev_lo.size == n_grid
     for i in range(n_grid - 2, -1, -1):
         if mvc[i] < 0.0:
-            return k_lo, k_hi, i
+            return i
         if reuse and unchanged[i] and unchanged[i + 1] and k_lo[i + 1] == prev_lo[i + 1] \
                 and k_hi[i + 1] == prev_hi[i + 1]:
             k_lo[i] = prev_lo[i]
@@ -334,7 +353,7 @@ def controllable_sets(A, B, C, D, lo, hi, s, mvc, x_end, prev_lo, prev_hi, uncha
         n_hi = k_hi[i + 1]
         x_cap = mvc[i]
         # top
-        y0, y1 = transition_interval(A, B, C, D, lo, hi, s, i, x_cap, n_lo, n_hi, work)
+        y0, y1 = transition_interval(rows, bounds, s, i, x_cap, n_lo, n_hi, work)
         if y0 <= y1:
             top = x_cap
         else:
@@ -347,7 +366,7 @@ def controllable_sets(A, B, C, D, lo, hi, s, mvc, x_end, prev_lo, prev_hi, uncha
                 # from the top of the next set down, so later (lower) candidates are rarely tested
                 w = w_hi - (w_hi - w_lo) * j / 4.0
                 y = min(max(w * w, n_lo), n_hi)
-                ulo, uhi = _left_u_interval(A, B, C, D, lo, hi, i + 1, y)
+                ulo, uhi = _left_u_interval(rows, bounds, i + 1, y)
                 if ulo > uhi:
                     continue
                 for c in range(3):
@@ -357,7 +376,7 @@ def controllable_sets(A, B, C, D, lo, hi, s, mvc, x_end, prev_lo, prev_hi, uncha
                     x = y - 2.0 * ds * u
                     if x < 0.0 or x > x_cap or not x > found:
                         continue
-                    y0, y1 = transition_interval(A, B, C, D, lo, hi, s, i, x, n_lo, n_hi, work)
+                    y0, y1 = transition_interval(rows, bounds, s, i, x, n_lo, n_hi, work)
                     if y0 <= y1:
                         found = x
             if found < 0.0:
@@ -366,7 +385,7 @@ def controllable_sets(A, B, C, D, lo, hi, s, mvc, x_end, prev_lo, prev_hi, uncha
                     x = x * 0.5 if x > _TINY_X else 0.0
                     if x < _ZERO_X_RTOL * x_cap:
                         x = 0.0
-                    y0, y1 = transition_interval(A, B, C, D, lo, hi, s, i, x, n_lo, n_hi, work)
+                    y0, y1 = transition_interval(rows, bounds, s, i, x, n_lo, n_hi, work)
                     if y0 <= y1:
                         found = x
                         break
@@ -374,20 +393,20 @@ def controllable_sets(A, B, C, D, lo, hi, s, mvc, x_end, prev_lo, prev_hi, uncha
                     if x == 0.0:
                         break
                 if found < 0.0:
-                    return k_lo, k_hi, i
+                    return i
             top = found
             for _ in range(_BISECTION_STEPS):
                 if upper - top <= _BISECTION_RTOL * upper:
                     break
                 mid = 0.5 * (top + upper)
-                y0, y1 = transition_interval(A, B, C, D, lo, hi, s, i, mid, n_lo, n_hi, work)
+                y0, y1 = transition_interval(rows, bounds, s, i, mid, n_lo, n_hi, work)
                 if y0 <= y1:
                     top = mid
                 else:
                     upper = mid
         k_hi[i] = top
         # bottom
-        y0, y1 = transition_interval(A, B, C, D, lo, hi, s, i, 0.0, n_lo, n_hi, work)
+        y0, y1 = transition_interval(rows, bounds, s, i, 0.0, n_lo, n_hi, work)
         if y0 <= y1:
             k_lo[i] = 0.0
             continue
@@ -397,85 +416,10 @@ def controllable_sets(A, B, C, D, lo, hi, s, mvc, x_end, prev_lo, prev_hi, uncha
             if upper - lower <= _BISECTION_RTOL * upper:
                 break
             mid = 0.5 * (lower + upper)
-            y0, y1 = transition_interval(A, B, C, D, lo, hi, s, i, mid, n_lo, n_hi, work)
+            y0, y1 = transition_interval(rows, bounds, s, i, mid, n_lo, n_hi, work)
             if y0 <= y1:
                 upper = mid
             else:
                 lower = mid
         k_lo[i] = upper
-    return k_lo, k_hi, -1
-
-
-@_helper
-def _take_step(A, B, C, D, lo, hi, s, i, y0, y, k_lo, k_hi, work):
-    """Make ``x_{i+1} = y`` (chosen in the reachable ``[y0, ·]``) able to go on; the next interval.
-
-    A ``y`` that cannot make the following step (possible where a controllable
-    set is not an interval, with strong viscous friction: its hull then
-    contains states that cannot go on) is lowered to the highest one in
-    ``[y0, y]`` that can: a scan of 64 points even in ``sqrt(x)`` down from
-    ``y``, then a bisection.  Returns ``(y, n0, n1)`` with ``[n0, n1]`` the
-    interval reachable from it (``y`` is -1 where none can go on; ``n0, n1``
-    unused at the last step).
-    """
-    if i + 2 >= A.shape[0]:
-        return y, 1.0, 0.0
-    n_lo = k_lo[i + 2]
-    n_hi = k_hi[i + 2]
-    n0, n1 = transition_interval(A, B, C, D, lo, hi, s, i + 1, y, n_lo, n_hi, work)
-    if n0 <= n1:
-        return y, n0, n1
-    w_lo = math.sqrt(y0)
-    w_hi = math.sqrt(y)
-    above = y
-    for j in range(1, 65):
-        w = w_hi - (w_hi - w_lo) * j / 64.0
-        z = max(w * w, y0)
-        n0, n1 = transition_interval(A, B, C, D, lo, hi, s, i + 1, z, n_lo, n_hi, work)
-        if n0 <= n1:
-            lower = z
-            upper = above
-            for _ in range(_BISECTION_STEPS):
-                if upper - lower <= _BISECTION_RTOL * upper:
-                    break
-                mid = 0.5 * (lower + upper)
-                n0, n1 = transition_interval(A, B, C, D, lo, hi, s, i + 1, mid, n_lo, n_hi, work)
-                if n0 <= n1:
-                    lower = mid
-                else:
-                    upper = mid
-            n0, n1 = transition_interval(A, B, C, D, lo, hi, s, i + 1, lower, n_lo, n_hi, work)
-            return lower, n0, n1
-        above = z
-    return -1.0, 1.0, 0.0
-
-
-@_entry
-def time_optimal_forward_pass(A, B, C, D, lo, hi, s, k_lo, k_hi, x_start):
-    """Forward pass of the time-optimal problem: always the top of the reachable interval.
-
-    Stage time and time-to-go both fall as ``x_{i+1}`` rises, so the Bellman
-    minimiser is the upper end and no value function is needed; the result is
-    that of :func:`cpptp.cp.value_kernels.forward_pass` with ``n_levels = 0``,
-    without compiling the value-function code (a cold first solve is mostly compilation).
-    Returns ``(x (N+1,), status, fail_index, evaluations)``.
-    """
-    n_grid = A.shape[0]
-    xs = np.empty(n_grid)
-    xs[0] = x_start
-    work = np.empty((6, _MAX_PIECES))
-    evals = 0
-    y0 = 1.0
-    y1 = 0.0
-    for i in range(n_grid - 1):
-        if i == 0:
-            # inside the loop, so that i is not a literal (a literal compiles its own specialisation)
-            y0, y1 = transition_interval(A, B, C, D, lo, hi, s, i, x_start, k_lo[1], k_hi[1], work)
-        if y0 > y1:
-            return xs, NUMERICAL_FAILURE, i, evals
-        evals += 1
-        y, y0, y1 = _take_step(A, B, C, D, lo, hi, s, i, y0, y1, k_lo, k_hi, work)
-        if y < 0.0:
-            return xs, NUMERICAL_FAILURE, i + 1, evals
-        xs[i + 1] = y
-    return xs, OK, -1, evals
+    return -1

@@ -6,9 +6,9 @@ state ``(q, q̇)`` as one flat array of shape ``(2n,)``, or the pair
 ``(q, q̇)`` of two joint vectors (shape ``(2, n)``, kept flat as ``(2n,)``);
 lengths are checked against the robot when the problem is solved.  The torque
 ``u`` in every cost is the joint torque, friction included (what the drive must
-deliver), and is bounded by the robot's ``max_torque``; the joint speeds are bounded by ``max_joint_speed``,
-accelerations by ``max_joint_acceleration`` and positions by the joint range
-where the robot sets them.
+deliver), and is bounded by the robot's ``max_torque``; the joint speeds are
+bounded by ``max_joint_speed``, accelerations by ``max_joint_acceleration`` and
+positions by the joint range where the robot sets them.
 
 ===================  =========================================================  ==========
 problem              cost                                                       ``t_e``

@@ -1,7 +1,8 @@
 """Multi-start path search: BOBYQA from the straight path and from random ``theta``.
 
-BOBYQA stops in the local optimum nearest its start (on the seed arm 2.2262 s
-from the straight path, 2.2075 s from elsewhere), so which motion a user gets
+BOBYQA stops in the local optimum nearest its start (on the seed arm at grid
+300: 2.2270 s from the straight path with two free points, 2.2146 s for the
+best of 12 seeded starts with three, tests/test_ocp_hybrid.py), so which motion a user gets
 depends on where it starts.  :func:`multistart` runs one search per start and
 keeps the best.  Each run is a pure function of picklable inputs (the robot,
 the variables and the options, serialised once; the start ``theta``), so any

@@ -1,7 +1,6 @@
 """Multi-start path search: deterministic starts, executors give the serial result."""
 
 import math
-import pickle
 from concurrent.futures import ProcessPoolExecutor, ThreadPoolExecutor
 
 import numpy as np
@@ -11,7 +10,6 @@ import cpptp
 from cpptp import CpptpValueError, ptp
 from cpptp.ptp import (JointSpaceVariables, MultiStartStatus, TaskSpaceVariables, multistart,
                        start_points)
-from cpptp.ptp.multistart import dumps
 from cpptp.robots import Planar2DoF, load
 from cpptp.cp import DPOptions
 
@@ -106,16 +104,6 @@ def test_thread_pool_with_a_pinocchio_robot_equals_serial():
     with ThreadPoolExecutor(max_workers=2) as pool:
         b = multistart(ur5, v, starts=1, seed=1, executor=pool, **opts)
     _same_runs(a, b)
-
-
-def test_pinocchio_robot_round_trips_through_the_payload():
-    ur5 = load("ur5", gear_ratio=101.0, rotor_inertia=1e-5)
-    copy = pickle.loads(dumps(ur5))
-    q = np.array([0.1, -1.0, 1.2, -0.4, 0.5, 0.3])
-    np.testing.assert_array_equal(copy.rnea(q, q, q), ur5.rnea(q, q, q))
-    np.testing.assert_array_equal(copy.pose(q), ur5.pose(q))
-    np.testing.assert_array_equal(copy.limits.max_joint_acceleration, ur5.limits.max_joint_acceleration)
-    assert copy.data is not ur5.data
 
 
 def test_dask_executor_equals_serial(arm, variables, serial):

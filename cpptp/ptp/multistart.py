@@ -24,7 +24,6 @@ from ..cp import DPOptions
 from ..errors import CpptpValueError
 from ..result import BestOfStarts, Timing, deprecated_property, renamed_keywords
 from ._nlopt_search import Algorithm, SearchSettings, checked_settings, final_grid_guard
-from ._pickling import dumps
 from .optimise import PtPProblem, obstacle_tuple, search_options, solve
 from .result import FINAL_GRID, PtPResult, PtPStatus, finish, infeasible_initial
 from .variables import PathVariables
@@ -180,7 +179,7 @@ class MultiStartResult(BestOfStarts):
 def run_start(payload: bytes, index: int, start: np.ndarray) -> StartRun:
     """One BOBYQA run from ``start``: the unit of work an executor runs.
 
-    ``payload`` is ``dumps((robot, variables, options))`` (``options`` the keyword
+    ``payload`` is ``pickle.dumps((robot, variables, options))`` (``options`` the keyword
     arguments of :func:`cpptp.ptp.solve`); unpickling gives the
     run its own robot (a Pinocchio robot's workspace must not be shared
     between threads).
@@ -290,7 +289,8 @@ safety_distance
     if not problem.initial.feasible:
         return _infeasible_initial(robot, problem, t0)
     thetas = start_points(variables, plan.starts, plan.seed, plan.include_initial)
-    payload = dumps((robot, variables, run_options))
+    # PinocchioRobot pickles by its model and settings and unpickles with its own workspace
+    payload = pickle.dumps((robot, variables, run_options), protocol=pickle.HIGHEST_PROTOCOL)
     t_runs = time.perf_counter()
     runs = _run_starts(payload, thetas, 0 if plan.include_initial else 1, plan.executor, settings.progress)
     return _best_of(robot, problem, runs, plan, _Clock(start=t0, runs=t_runs, final=time.perf_counter()))

@@ -173,7 +173,7 @@ def _cmd_audit(args) -> int:
     worst = audit.worst()
     summary = {
         "ok": audit.ok, "worst_ratio": audit.worst_ratio, "dt": None if args.dt is None else audit.dt,
-        "samples": int(trajectory.t.size),
+        "samples": int(trajectory.t.size), "continuous": audit.continuous,
         "tolerance": audit.tolerance, "torque_mismatch": audit.torque_mismatch,
         "duration": trajectory.duration,
         "checks": [{"limit": c.limit, "joint": c.joint, "ratio": c.ratio, "time": c.time,
@@ -186,6 +186,12 @@ def _cmd_audit(args) -> int:
              f"  worst ratio {audit.worst_ratio:.6f}: {worst.limit}, joint {_joint(robot, worst.joint)}, "
              f"t = {worst.time:.4f} s, value {worst.value:.6g} against {worst.bound:.6g}",
              f"  torque mismatch {audit.torque_mismatch:.3g} (relative to max torque)"]
+    if not audit.continuous:
+        jump = audit.worst_jump()
+        unit = "rad" if jump.quantity == "position" else "rad/s"
+        lines.append(f"  NOT CONTINUOUS: the {jump.quantity} of joint {_joint(robot, jump.joint)} jumps by "
+                     f"{jump.jump:.3g} {unit} between t = {jump.time:.6g} s and {jump.time + jump.step:.6g} s "
+                     f"(a continuous motion stays under {jump.tolerance:.3g} {unit} there)")
     if audit.torque_mismatch > TORQUE_MISMATCH_TOLERANCE:
         lines.append(f"  the file's torques are not {robot.name}'s inverse dynamics (mismatch above "
                      f"{TORQUE_MISMATCH_TOLERANCE:g}): is this the robot that planned it? --task TASK "
@@ -200,7 +206,8 @@ def _cmd_replay(args) -> int:
     robot = _robot_of(args)
     trajectory = _trajectory(args.trajectory)
     sim = simulate(robot, trajectory, dt=args.dt, torque_hold=args.torque_hold)
-    summary = {"final_position_error": sim.final_position_error,
+    summary = {"ok": sim.ok, "status": sim.status.value, "message": sim.message,
+               "final_position_error": sim.final_position_error,
                "final_speed_error": sim.final_speed_error,
                "max_position_error": sim.max_position_error,
                "duration": trajectory.duration, "dt": args.dt, "torque_hold": args.torque_hold}
@@ -208,8 +215,13 @@ def _cmd_replay(args) -> int:
              f"  end position error {sim.final_position_error:.3e} rad, "
              f"end speed error {sim.final_speed_error:.3e} rad/s",
              f"  largest position error {sim.max_position_error:.3e} rad"]
-    _emit(args, summary, lines)
-    return EXIT_OK
+    if not sim.ok:
+        lines = [f"{args.trajectory}: the replay through {robot.name}'s forward dynamics {sim.status.value}: "
+                 f"{sim.message}"]
+    _emit(args, {k: _clean(v) for k, v in summary.items()}, lines)
+    if not sim.ok:
+        print(f"cpptp replay: {sim.message}", file=sys.stderr)
+    return EXIT_OK if sim.ok else EXIT_FAILED
 
 
 def _cmd_show(args) -> int:

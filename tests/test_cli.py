@@ -323,3 +323,39 @@ def test_old_task_file_key_warns_on_stderr(tmp_path):
     out = run("solve", task, "--json", "--grid", "100")
     assert out.returncode == 0, out.stderr
     assert "DeprecationWarning" in out.stderr and "ik_tolerance" in out.stderr
+
+
+def test_audit_says_when_a_file_jumps(saved, tmp_path):
+    """Positions that jump by 0.1 rad mid-motion: the audit exits 1 and says where."""
+    _, files = saved
+    from cpptp import Trajectory
+
+    tr = Trajectory.load(files["npz"])
+    q = tr.q.copy()
+    q[tr.t.size // 2:, 0] += 0.1
+    jumping = Trajectory(tr.t, q, tr.qd, tr.qdd, tr.tau, "jumping")
+    path = tmp_path / "jumping.npz"
+    jumping.to_npz(path)
+    out = run("audit", path, "--robot", "planar2dof")
+    assert out.returncode == 1
+    assert "NOT CONTINUOUS: the position of joint 0 (joint1)" in out.stdout
+    assert json.loads(run("audit", path, "--robot", "planar2dof", "--json").stdout)["continuous"] is False
+
+
+def test_replay_that_diverges_exits_1_with_its_message(tmp_path):
+    """The shipped UR5 (no rotor inertia) is too stiff for a 1 ms RK4 step: DIVERGED, not bad input."""
+    from cpptp.robots import load
+
+    ur5 = load("ur5")
+    res = solve(ur5, JointPath([[0.0, -1.5, 1.5, -1.5, -1.5, 0.0], [0.15, -1.4, 1.35, -1.4, -1.35, 0.2]]),
+                options=DPOptions(grid=300))
+    assert res.ok
+    path = tmp_path / "ur5.npz"
+    res.trajectory.resample(1e-3).to_npz(path)
+    out = run("replay", path, "--robot", "ur5", "--dt", "1e-3", "--json")
+    assert out.returncode == 1, out.stderr
+    summary = json.loads(out.stdout)
+    assert summary["status"] == "diverged" and summary["ok"] is False
+    assert "diverged" in out.stderr.lower() or "non-finite" in out.stderr.lower()
+    fine = run("replay", path, "--robot", "ur5", "--dt", "2e-4", "--json")
+    assert fine.returncode == 0, fine.stderr

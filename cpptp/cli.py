@@ -397,9 +397,9 @@ def _cmd_mpc(args) -> int:
         print(f"cpptp mpc: the closed loop did not succeed ({run.status.name.lower()}): {run.message}",
               file=sys.stderr)
         return EXIT_FAILED
-    audit = trajectory.audit(plant, dt=1e-3)
+    audit = run.audit           # the plant's motion audited at 1 ms: what LIMITS_EXCEEDED says
     fallbacks = int(run.fallbacks)
-    ok = bool(run.ok and audit.ok)
+    ok = bool(run.ok)
     summary = {"task": task.name, "ok": ok, "status": run.status.name.lower(),
                "message": run.message, "solver": settings["solver"].value, "steps": int(run.u.shape[0]),
                "final_error": run.final_error(),
@@ -435,10 +435,6 @@ def _cmd_mpc(args) -> int:
     _emit(args, summary, lines)
     if not run.ok:
         print(f"cpptp mpc: the closed loop did not succeed ({summary['status']}): {run.message}", file=sys.stderr)
-    elif not audit.ok:
-        worst = audit.worst()
-        print(f"cpptp mpc: the plant's motion exceeds a limit: {worst.limit} of joint {_joint(plant, worst.joint)} "
-              f"reaches {worst.ratio:.6g} x its bound at t = {worst.time:.4f} s", file=sys.stderr)
     return EXIT_OK if ok else EXIT_FAILED
 
 

@@ -113,7 +113,7 @@ def stability(model, out):
     print(f"    at 8 c: {bigger.ok} (admissible: {bigger.admissible})")
     run = simulate_closed_loop(nmpc, model, START, DURATION, progress=False)
     dec = run.value_decrease()
-    print(f"    V_N(x_k+1) - V_N(x_k) <= -l(x_k, u_k) at every step: {dec.holds} "
+    print(f"    V_N(x_k+1) - V_N(x_k) <= -l(x_k, u_k) at every step: {dec.ok} "
           f"(worst excess over the tolerance {dec.worst:.2e}); V_N from {run.value[0]:.4g} to {run.value[-1]:.3g}")
     axes = mplot.value_decrease(run)
     axes[0].set_title("(c) V_N along the nominal closed loop")

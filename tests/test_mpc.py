@@ -137,7 +137,7 @@ def test_value_decreases_along_the_nominal_loop(model):
     run = simulate_closed_loop(nmpc, model, START, 5.0, progress=False)
     assert run.ok, run.message
     dec = run.value_decrease()
-    assert dec.holds, dec.worst
+    assert dec.ok, dec.worst
     assert np.all(np.diff(run.value) < 0)
 
 
@@ -285,3 +285,38 @@ def test_prepare_converges_to_the_ipopt_solution_and_warm_starts_the_loop(model,
     # the first step starts from the prepared plan: one QP, and the torque IPOPT would apply
     assert np.allclose(run.u[0], u_ip, atol=1e-2)
     assert run.ok and np.all(run.iterations == 1)
+
+
+# -- status: the plant's motion audited at the end of the run --------------------------------------------
+def test_plant_passing_a_speed_limit_is_limits_exceeded(rti, plant):
+    """Noise 0.05 pushes the mismatched plant past its speed limit between samples (every step solves)."""
+    run = simulate_closed_loop(rti, plant, START, 1.5, noise_std=0.05, seed=0, progress=False)
+    assert run.fallbacks == 0
+    assert run.status is ClosedLoopStatus.LIMITS_EXCEEDED and not run.ok
+    audit = run.trajectory.audit(plant, dt=1e-3)       # the check the status rests on, done again
+    assert not audit.ok and run.audit.worst_ratio == pytest.approx(audit.worst_ratio)
+    worst = audit.worst()
+    assert f"{worst.limit} of joint {worst.joint} ({plant.joint_names[worst.joint]})" in run.message
+    assert f"t = {worst.time:.4f} s" in run.message and "speed_margin" in run.message
+    # without the audit the status promises nothing between samples, and says so
+    unaudited = simulate_closed_loop(rti, plant, START, 1.5, noise_std=0.05, seed=0, progress=False,
+                                     audit_dt=None)
+    assert unaudited.status is ClosedLoopStatus.OK and unaudited.audit is None
+    assert "not audited" in unaudited.message
+
+
+def test_clean_run_keeps_its_audit(rti, plant):
+    run = simulate_closed_loop(rti, plant, START, 0.4, progress=False)
+    assert run.status is ClosedLoopStatus.OK and run.audit.ok and run.audit.dt == pytest.approx(1e-3)
+    with pytest.raises(MPCValueError, match="audit_dt"):
+        simulate_closed_loop(rti, plant, START, 0.4, progress=False, audit_dt=-1.0)
+
+
+def test_value_decrease_renamed_names_warn(rti, model):
+    run = simulate_closed_loop(rti, model, START, 0.2, progress=False)
+    new = run.value_decrease(absolute_tolerance=1e-6)
+    with pytest.warns(DeprecationWarning, match="absolute_tolerance"):
+        old = run.value_decrease(atol=1e-6)
+    assert np.array_equal(old.tolerance, new.tolerance)
+    with pytest.warns(DeprecationWarning, match="ValueDecrease.ok"):
+        assert new.holds is new.ok

@@ -253,7 +253,7 @@ def test_refinement_keeps_the_iterate_with_the_smallest_excess(arm, monkeypatch)
     monkeypatch.setattr(solver_module, "tighten", lambda rows, bounds, ext, tol: True)
     res = ocp.solve(arm, ocp.MinimumEnergy(START, GOAL, duration=3.0), ocp.MultipleShooting(10),
                     options=ocp.SolverOptions(limit_refinements=2))
-    assert res.ok
+    assert res.status is ocp.Status.LIMITS_EXCEEDED and res.solver_status is ocp.Status.SOLVED
     assert res.refinements == 2
     assert res.limit_excess == 1.2
     assert "returned the solution of restart 1 of 2" in res.message

@@ -58,7 +58,8 @@ def rk4_default(arm, min_time):
 @pytest.fixture(scope="module")
 def euler_default(arm, min_time):
     res = ocp.solve(arm, min_time, ocp.MultipleShooting(100, "euler"))
-    assert res.status is ocp.Status.SOLVED
+    # IPOPT solves the NLP, but the replay misses the nodes by 3.3e-3 rad > replay_tolerance
+    assert res.solver_status is ocp.Status.SOLVED and res.status is ocp.Status.INACCURATE, res.message
     return res
 
 
@@ -79,14 +80,27 @@ def _integral(res, integrand, m=8):
     return float(np.sum(f @ w * np.diff(tn) / (3 * m)))
 
 
+def _is_euler(method) -> bool:
+    return getattr(method, "integrator", None) is ocp.Integrator.EULER
+
+
 def _check_solved(arm, res):
-    assert res.ok, res.message
+    """Solved, the audit holds and the motion starts where asked; explicit Euler at N = 100 is INACCURATE.
+
+    Euler's per-interval replay gap (3.3e-3 rad at N = 100) is above the default
+    ``replay_tolerance`` (1e-3 rad), so its status says so while IPOPT's says solved.
+    """
+    if _is_euler(res.method):
+        assert res.status is ocp.Status.INACCURATE and res.solver_status.ok, res.message
+        assert "replay_tolerance" in res.message
+    else:
+        assert res.ok, res.message
     audit = res.trajectory.audit(arm, dt=1e-3)
     assert audit.worst_ratio <= 1 + AUDIT_TOL, str(audit)
     assert audit.torque_mismatch < 1e-9
     # the between-node check saw what the audit sees, and reports no excess it did not fix
     assert res.limit_excess <= 1 + AUDIT_TOL
-    assert "its limit" not in res.message
+    assert "its limit" not in res.message and res.status is not ocp.Status.LIMITS_EXCEEDED
     # the motion starts where asked (where the held controls take it is checked by the replay tests)
     assert np.allclose(res.trajectory.q[0], START) and np.allclose(res.trajectory.qd[0], 0.0)
 
@@ -190,7 +204,7 @@ def test_multistart_finds_the_better_optimum(arm, min_time):
     assert len(ms.optima) >= 2
     assert ms.optima[0][0] == pytest.approx(ms.best.cost)
     assert ms.best.optimum.speed_reversals[1] == 2
-    assert sum(o[3] for o in ms.optima) == sum(r.ok for r in ms.results)
+    assert sum(o[3] for o in ms.optima) == sum(r.solver_status.ok for r in ms.results)
     _check_solved(arm, ms.best)
 
 
@@ -307,11 +321,14 @@ def test_remaining_excess_is_reported():
     arm = Planar2DoF(lower_position=[-2.0, -0.3], upper_position=[0.5, 1.0], max_joint_acceleration=[8.0, 12.0])
     problem = ocp.MinimumTime([-1.5, 0.0], [-0.2, 0.2])
     res = ocp.solve(arm, problem, ocp.MultipleShooting(20), options=ocp.SolverOptions(limit_refinements=0))
-    assert res.ok and res.refinements == 0
+    assert res.refinements == 0
+    # IPOPT solved the NLP; the motion it returns does not keep its limits, and the status says so
+    assert res.solver_status is ocp.Status.SOLVED and res.status is ocp.Status.LIMITS_EXCEEDED and not res.ok
     audit = res.trajectory.audit(arm, dt=1e-4)
     assert audit.worst_ratio > 1 + 1e-4                       # the node-only solution crosses a limit
     assert res.limit_excess == pytest.approx(audit.worst_ratio, rel=1e-4)
     assert "x its limit" in res.message and "joint" in res.message
+    assert "limit_refinements" in res.message and res.message.endswith("[Solve_Succeeded]")
 
 
 def test_diverging_replay_is_not_an_exception():
@@ -320,8 +337,9 @@ def test_diverging_replay_is_not_an_exception():
     arm = Planar2DoF(b1=d.b1 * 1e-4, b2=d.b2 * 1e-4, b3=d.b3 * 1e-4, b4=d.b4 * 1e-4, b5=d.b5 * 1e-4,
                      g1=d.g1 * 1e-4, g2=d.g2 * 1e-4, viscous=(100.0, 100.0), coulomb=(1.0, 1.0))
     res = ocp.solve(arm, ocp.MinimumEnergy(START, GOAL, duration=3.0), ocp.Collocation(30))
-    assert res.ok, res.message                  # IPOPT solves the NLP
+    assert res.solver_status.ok, res.message          # IPOPT solves the NLP
     assert "diverged" in res.message                 # but the replay through the robot does not hold
+    assert res.status is ocp.Status.INACCURATE and not res.ok
     assert np.isnan(res.limit_excess)
     assert res.trajectory is None or np.all(np.isfinite(res.trajectory.q))
 
@@ -351,3 +369,73 @@ def test_dp_and_ocp_on_the_same_cost(arm):
     mt = ocp.solve(arm, ocp.MinimumTime(START, GOAL, effort=0.0), ocp.Collocation(100), guess=fastest.trajectory)
     _check_solved(arm, mt)
     assert mt.duration < fastest.duration
+
+
+# -- statuses: IPOPT converged, but the motion it returns breaks its promise --------------------------
+def test_speed_passed_between_nodes_without_refinements_is_limits_exceeded():
+    """Hermite-Simpson N = 15 with acceleration limits: the node-only solution passes a speed limit by 0.28 %."""
+    arm = Planar2DoF(max_joint_acceleration=[30.0, 30.0])
+    method = ocp.HermiteSimpson(15)
+    res = ocp.solve(arm, ocp.MinimumTime(START, GOAL), method, options=ocp.SolverOptions(limit_refinements=0))
+    assert res.status is ocp.Status.LIMITS_EXCEEDED and not res.ok and res.solver_status is ocp.Status.SOLVED
+    audit = res.trajectory.audit(arm, dt=1e-3)
+    assert not audit.ok and audit.worst().limit == "speed"            # the status says what the audit finds
+    assert res.limit_excess == pytest.approx(audit.worst_ratio, rel=1e-4)
+    worst = audit.worst()
+    interval = int(np.searchsorted(res.t_nodes, worst.time, side="right")) - 1
+    assert f"speed of joint {worst.joint} in interval {interval} reaches" in res.message
+    assert "limit_refinements" in res.message and "N = 15" in res.message
+    # the default refinements fix it, and the status is IPOPT's again
+    fixed = ocp.solve(arm, ocp.MinimumTime(START, GOAL), method)
+    assert fixed.status is ocp.Status.SOLVED and fixed.trajectory.audit(arm, dt=1e-3).ok, fixed.message
+
+
+def test_coarse_euler_is_inaccurate():
+    """Euler N = 10: solved, but each interval's replay misses its next node by up to 0.24 rad."""
+    arm = Planar2DoF()
+    method = ocp.MultipleShooting(10, ocp.Integrator.EULER)
+    res = ocp.solve(arm, ocp.MinimumTime(START, GOAL), method)
+    assert res.status is ocp.Status.INACCURATE and not res.ok and res.solver_status is ocp.Status.SOLVED
+    assert res.replay_gap > 0.1
+    gaps = res.trajectory.sampler.node_gaps()[:, :2]
+    i, k = np.unravel_index(int(np.argmax(gaps)), gaps.shape)
+    assert f"interval {i} " in res.message and f"node {i + 1} at joint {k}" in res.message
+    assert "more intervals" in res.message and "RK4" in res.message
+    # the open-loop replay of the whole motion misses the goal: what the status warns of
+    assert np.abs(cpptp.simulate(arm, res.trajectory, dt=1e-3).q[-1] - GOAL).max() > 0.5
+    # the threshold is the option's: a tolerance above the gap makes the same motion ok
+    loose = ocp.solve(arm, ocp.MinimumTime(START, GOAL), method, options=ocp.SolverOptions(replay_tolerance=1.0))
+    assert loose.status is ocp.Status.SOLVED and loose.replay_gap == pytest.approx(res.replay_gap)
+
+
+@pytest.mark.parametrize("method", [ocp.MultipleShooting(50, "midpoint"), ocp.MultipleShooting(50, "heun"),
+                                    ocp.MultipleShooting(50), ocp.HermiteSimpson(50), ocp.Collocation(50)],
+                         ids=lambda m: m.label)
+def test_defaults_at_n50_are_ok_on_the_seed_arm(arm, min_time, method):
+    """The coarsest defaults measured (midpoint/Heun N = 50: gap 3.8e-4 rad) stay within replay_tolerance."""
+    res = ocp.solve(arm, min_time, method)
+    assert res.status is ocp.Status.SOLVED, res.message
+    assert res.replay_gap <= ocp.SolverOptions().replay_tolerance
+
+
+def test_multistart_prefers_an_ok_start_to_a_cheaper_inaccurate_one(arm, min_time, monkeypatch):
+    """The best start is the cheapest ok one; a cheaper converged start whose motion misses nodes is not."""
+    import dataclasses
+
+    import cpptp.ocp.best_of_starts as multistart_module
+
+    real = ocp.solve(arm, min_time, ocp.MultipleShooting(10, ocp.Integrator.EULER))
+    inaccurate = dataclasses.replace(real, cost=1.0)                       # the cheapest, not ok
+    fine = dataclasses.replace(real, status=ocp.Status.SOLVED, cost=2.0)
+    failed = dataclasses.replace(real, status=ocp.Status.FAILED, solver_status=ocp.Status.FAILED, cost=0.5,
+                                 constraint_violation=1.0)
+    answers = iter([inaccurate, fine, failed])
+    monkeypatch.setattr(multistart_module.PreparedOCP, "solve", lambda self, guess=None: next(answers))
+    ms = ocp.multistart(arm, min_time, ocp.MultipleShooting(10, ocp.Integrator.EULER), starts=2)
+    assert ms.best is fine and ms.ok
+    # the NLP optima count the converged starts, ok or not
+    assert [o[0] for o in ms.optima] == [1.0, 2.0]
+    # with no ok start, the cheapest converged one (its status says what is wrong with it)
+    answers = iter([inaccurate, failed])
+    ms = ocp.multistart(arm, min_time, ocp.MultipleShooting(10, ocp.Integrator.EULER), starts=1)
+    assert ms.best is inaccurate and ms.status is ocp.Status.INACCURATE and not ms.ok

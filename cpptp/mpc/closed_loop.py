@@ -9,13 +9,14 @@ drawn from ``numpy.random.default_rng(seed)``.
 
 from __future__ import annotations
 
+import dataclasses
 import time
 from dataclasses import dataclass, field
 from enum import Enum
 
 import numpy as np
 
-from ..result import Timing
+from ..result import Timing, renamed_fields, renamed_keywords
 from ._checks import MPCValueError, full_state, nonnegative_number, positive_number
 from .solvers import StepStatus
 
@@ -29,14 +30,19 @@ VALUE_DECREASE_RTOL = 1e-6
 #: Absolute slack of the V_N decrease test, in V_N's units: where V_N itself nears 0 at the
 #: target, the relative slack vanishes while IPOPT's round-off does not.
 VALUE_DECREASE_ATOL = 1e-9
+#: Default sampling period of the audit of the plant's motion at the end of a run, s
+#: (``Trajectory.audit``'s own default): the NMPC bounds the speeds at its nodes only.
+AUDIT_DT = 1e-3
 
 
 class ClosedLoopStatus(Enum):
     """Outcome of a closed-loop run."""
 
-    OK = "ok"                          #: every step's control came from its own solve
+    OK = "ok"                          #: every step's control came from its own solve, and the plant's motion holds
     FALLBACKS = "fallbacks"            #: the loop completed, some steps applied the previous plan
     DIVERGED = "diverged"              #: the plant's state became non-finite; the run stops there
+    #: every control from its own solve, but the plant's motion passes a limit between or at samples
+    LIMITS_EXCEEDED = "limits_exceeded"
 
     @property
     def ok(self) -> bool:
@@ -44,6 +50,7 @@ class ClosedLoopStatus(Enum):
         return self is ClosedLoopStatus.OK
 
 
+@renamed_fields("cpptp.mpc.ValueDecrease", holds="ok")
 @dataclass(frozen=True)
 class ValueDecrease:
     """``V_N(x_{k+1}) − V_N(x_k) + l(x_k, u_k)`` along a run (≤ 0 where the Lyapunov decrease holds).
@@ -53,16 +60,17 @@ class ValueDecrease:
     excess : ndarray, shape (K−1,)
         The left-hand side per step pair (NaN where a step fell back).
     tolerance : ndarray, shape (K−1,)
-        ``VALUE_DECREASE_RTOL · V_N(x_k)`` plus ``atol``.
-    holds : bool
-        ``excess <= tolerance`` at every step pair where both steps solved.
+        ``VALUE_DECREASE_RTOL · V_N(x_k)`` plus ``absolute_tolerance``.
+    ok : bool
+        ``excess <= tolerance`` at every step pair where both steps solved
+        (as ``TerminalDecreaseCheck.ok``; ``holds`` is its deprecated name).
     worst : float
         Largest ``excess − tolerance``.
     """
 
     excess: np.ndarray
     tolerance: np.ndarray
-    holds: bool
+    ok: bool
     worst: float
 
 
@@ -100,7 +108,11 @@ class ClosedLoopResult:
     timing : cpptp.Timing
         ``setup``: the controller's preparation at the start state
         (``prepare=True``); ``solve``: the sum of the solver calls; ``total``:
-        the whole run, plant integration included, s (``build`` is 0).
+        the whole run, plant integration and audit included, s (``build`` is 0).
+    audit : cpptp.trajectory.Audit or None
+        ``trajectory.audit(plant, dt=audit_dt)`` of the plant's motion, the
+        check behind ``LIMITS_EXCEEDED`` (None where ``audit_dt`` was None or
+        there is no motion).
 
     ``duration`` is the length of the run, s, and ``cost`` the sum of the
     stage costs ``Σ_k l(x̂_k, u_k)`` (NaN where a step has none).
@@ -126,6 +138,7 @@ class ClosedLoopResult:
     seed: int | None = None
     solve_cpu_time: np.ndarray | None = None
     timing: Timing = field(default_factory=Timing)
+    audit: object = field(default=None, repr=False)
 
     @property
     def ok(self) -> bool:
@@ -186,11 +199,16 @@ class ClosedLoopResult:
         tau = np.vstack([u, u[-1:]])
         return Trajectory(t, x[:, :n], x[:, n:], qdd, tau, "nmpc", sampler)
 
-    def value_decrease(self, atol: float = VALUE_DECREASE_ATOL) -> ValueDecrease:
-        """The Lyapunov decrease ``V_N(x_{k+1}) − V_N(x_k) ≤ −l(x_k, u_k)`` of MATH.md section 8."""
+    @renamed_keywords("cpptp.mpc.ClosedLoopResult.value_decrease", atol="absolute_tolerance")
+    def value_decrease(self, absolute_tolerance: float = VALUE_DECREASE_ATOL) -> ValueDecrease:
+        """The Lyapunov decrease ``V_N(x_{k+1}) − V_N(x_k) ≤ −l(x_k, u_k)`` of MATH.md section 8.
+
+        ``absolute_tolerance`` (in ``V_N``'s units) is added to the relative
+        slack ``VALUE_DECREASE_RTOL · V_N(x_k)``; ``atol`` is its deprecated name.
+        """
         v, l = self.value, self.stage_cost
         excess = v[1:] - v[:-1] + l[:-1]
-        tol = VALUE_DECREASE_RTOL * np.abs(v[:-1]) + atol
+        tol = VALUE_DECREASE_RTOL * np.abs(v[:-1]) + absolute_tolerance
         valid = np.isfinite(excess)
         gap = np.where(valid, excess - tol, -np.inf)
         worst = float(gap.max()) if valid.any() else float("nan")
@@ -207,7 +225,8 @@ def _advance(plant, x, u, period, substep) -> np.ndarray:
 
 def simulate_closed_loop(controller, plant, x0, duration: float, period: float = 0.02,
                          noise_std: float = 0.0, seed: int | None = None, substep: float = 1e-3,
-                         progress: bool | None = None, prepare: bool = False) -> ClosedLoopResult:
+                         progress: bool | None = None, prepare: bool = False,
+                         audit_dt: float | None = AUDIT_DT) -> ClosedLoopResult:
     """Run ``controller`` on ``plant`` from ``x0`` for ``duration`` seconds.
 
     Parameters
@@ -234,6 +253,14 @@ def simulate_closed_loop(controller, plant, x0, duration: float, period: float =
         Before the clock starts, let the controller solve at the (noise-free)
         start state to convergence (:meth:`NMPC.prepare`), so the first step
         is warm-started; its cost is not in the per-step times.
+    audit_dt : float or None
+        After the run, the plant's motion is audited at this sampling period,
+        s (``ClosedLoopResult.audit``); a run whose every step solved but
+        whose motion passes a limit has status LIMITS_EXCEEDED.  The NMPC
+        bounds the speeds at its nodes only, so between samples the plant can
+        pass them (``NMPC(speed_margin=)`` keeps a margin).  The audit costs
+        about as much as a real-time-iteration loop (docs/mpc.md); None skips
+        it, and the message then says that the limits were not audited.
 
     Returns
     -------
@@ -242,7 +269,7 @@ def simulate_closed_loop(controller, plant, x0, duration: float, period: float =
         the run with status DIVERGED.
     """
     t_start = time.perf_counter()
-    loop = _checked_loop(controller, plant, x0, duration, period, noise_std, substep)
+    loop = _checked_loop(controller, plant, x0, duration, period, noise_std, substep, audit_dt)
     record = _Record(loop.steps, plant.n_dof, loop.x0, loop.period)
     controller.reset()
     t_prepare = time.perf_counter()
@@ -254,15 +281,42 @@ def simulate_closed_loop(controller, plant, x0, duration: float, period: float =
     record.reference[done] = controller.reference_state(record.t[done])
     status, message = _outcome(record, done, loop)
     cut = slice(0, done)
-    timing = Timing(build=0.0, setup=prepare_time, solve=float(np.sum(record.solve_time[cut])),
-                    total=time.perf_counter() - t_start)
-    return ClosedLoopResult(status=status, message=message, t=record.t[:done + 1], x=record.x[:done + 1],
+    run = ClosedLoopResult(status=status, message=message, t=record.t[:done + 1], x=record.x[:done + 1],
                             x_measured=record.x_measured[cut], u=record.u[cut], reference=record.reference[:done + 1],
                             solve_time=record.solve_time[cut], step_time=record.step_time[cut],
                             iterations=record.iterations[cut], step_status=record.step_status,
                             value=record.value[cut], stage_cost=record.stage_cost[cut], plant=plant,
                             period=loop.period, noise_std=loop.noise_std, substep=loop.substep, seed=seed,
-                            solve_cpu_time=record.solve_cpu_time[cut], timing=timing)
+                            solve_cpu_time=record.solve_cpu_time[cut])
+    run = _audited(run, loop.audit_dt)
+    timing = Timing(build=0.0, setup=prepare_time, solve=float(np.sum(record.solve_time[cut])),
+                    total=time.perf_counter() - t_start)
+    return dataclasses.replace(run, timing=timing)
+
+
+def _audited(run: ClosedLoopResult, audit_dt: float | None) -> ClosedLoopResult:
+    """``run`` with the audit of its plant's motion, its status and message saying what it found."""
+    if audit_dt is None:
+        return dataclasses.replace(run, message=f"{run.message}; the plant's motion not audited (audit_dt=None)")
+    trajectory = run.trajectory
+    if trajectory is None:
+        return run
+    audit = trajectory.audit(run.plant, dt=audit_dt)
+    if audit.ok:
+        return dataclasses.replace(run, audit=audit)
+    worst = audit.worst()
+    names = getattr(run.plant, "joint_names", None)
+    joint = f"{worst.joint} ({names[worst.joint]})" if names else f"{worst.joint}"
+    if audit.worst_ratio > 1.0 + audit.tolerance:
+        found = (f"the plant's motion exceeds a limit: {worst.limit} of joint {joint} reaches "
+                 f"{worst.ratio:.6g} x its bound {worst.bound:.6g} at t = {worst.time:.4f} s (audit at "
+                 f"{audit_dt:g} s; the NMPC bounds speeds at its nodes only: raise NMPC's speed_margin)")
+    else:
+        found = (f"the plant's torques differ from its inverse dynamics by {audit.torque_mismatch:.3g} x the "
+                 f"torque limit (audit at {audit_dt:g} s)")
+    status = ClosedLoopStatus.LIMITS_EXCEEDED if run.status is ClosedLoopStatus.OK else run.status
+    message = found + "; " + run.message if status is ClosedLoopStatus.LIMITS_EXCEEDED else run.message + "; " + found
+    return dataclasses.replace(run, status=status, message=message, audit=audit)
 
 
 @dataclass(frozen=True, eq=False)
@@ -273,11 +327,13 @@ class _Loop:
     period: float
     noise_std: float
     substep: float
+    #: Sampling period of the final audit, s (None: no audit).
+    audit_dt: float | None
     #: ``round(duration / period)``, at least 1.
     steps: int
 
 
-def _checked_loop(controller, plant, x0, duration, period, noise_std, substep) -> _Loop:
+def _checked_loop(controller, plant, x0, duration, period, noise_std, substep, audit_dt) -> _Loop:
     """The :class:`_Loop` of these arguments, each checked (raises :class:`MPCValueError` naming it)."""
     if not hasattr(plant, "forward_dynamics"):
         raise MPCValueError(f"plant = {plant!r} must be a cpptp Robot")
@@ -296,7 +352,8 @@ def _checked_loop(controller, plant, x0, duration, period, noise_std, substep) -
         raise MPCValueError(f"period = {period!r} s is larger than duration = {duration!r} s")
     noise_std = nonnegative_number("noise_std", noise_std)
     substep = positive_number("substep", substep)
-    return _Loop(x0=x, period=period, noise_std=noise_std, substep=substep,
+    audit_dt = None if audit_dt is None else positive_number("audit_dt", audit_dt)
+    return _Loop(x0=x, period=period, noise_std=noise_std, substep=substep, audit_dt=audit_dt,
                  steps=max(int(round(duration / period)), 1))
 
 

@@ -18,6 +18,17 @@ EXACT_HESSIAN_TOL = 1e-7
 #: IPOPT's ``tol`` with L-BFGS: on the UR5 tasks its dual infeasibility stalls near
 #: 3e-7 while ``t_e`` agrees with the tolerance = 1e-7 iterate to 1e-5 (docs/ocp.md).
 LIMITED_MEMORY_TOL = 1e-6
+#: Default ``SolverOptions.replay_tolerance``, rad: the largest per-interval replay gap of the
+#: defaults measured (UR5 collocation N = 50 with Coulomb friction, 6.1e-4 rad; seed arm
+#: midpoint/Heun N = 50, 3.8e-4; RK4 and collocation below 1e-6) passes, explicit Euler at
+#: N = 100 (3.3e-3) and N = 10 (0.24) does not (docs/ocp.md, "Statuses").
+REPLAY_TOL = 1e-3
+#: Relative excess over a limit below which a result's status stays ok however small
+#: ``limit_tolerance`` is: ``Trajectory.audit``'s default tolerance, the check the status
+#: promises to pass.  The tightening aims 10x below it (``limit_tolerance = 1e-7``) and on the
+#: UR5 tasks with Coulomb friction ends at up to 1.0000001077 (the exact-sign replay
+#: against the NLP's tanh), which the audit passes.
+LIMIT_PROMISE_TOL = 1e-6
 
 
 #: IPOPT options that keep its first iterate near a trajectory guess (see
@@ -107,7 +118,18 @@ class SolverOptions:
         result is the converged iterate with the smallest excess
         (``OCPResult.limit_excess``).
     limit_tolerance : float
-        Relative excess tolerated between nodes (default 1e-7).
+        Relative excess tolerated between nodes before the bounds are
+        tightened (default 1e-7).  A result whose ``limit_excess`` stays above
+        ``1 + max(limit_tolerance, LIMIT_PROMISE_TOL)`` (:data:`LIMIT_PROMISE_TOL`
+        = 1e-6, ``Trajectory.audit``'s default tolerance) has status
+        ``LIMITS_EXCEEDED``.
+    replay_tolerance : float
+        Largest ``|q|`` gap, rad, between the end of an interval replayed
+        through the robot's dynamics under its held torque and the next node
+        (``OCPResult.replay_gap``) for which the result is ok; above it the
+        status is ``INACCURATE``: the returned motion jumps by that much at the
+        node, and the nodes are not where the torques take the robot.
+        Default :data:`REPLAY_TOL` (``1e-3``).
     warm_start_guess : bool or None
         Start IPOPT close to a trajectory guess (:data:`GUESS_WARM_START`:
         a small first barrier parameter and bound push) instead of re-centring
@@ -136,11 +158,13 @@ class SolverOptions:
     expand: bool = True
     limit_refinements: int = 4
     limit_tolerance: float = 1e-7
+    replay_tolerance: float = REPLAY_TOL
     warm_start_guess: bool | None = None
     ipopt: dict = field(default_factory=dict)
 
     def __post_init__(self):
-        for name in ("tolerance", "acceptable_tolerance", "coulomb_epsilon", "replay_step", "limit_tolerance"):
+        for name in ("tolerance", "acceptable_tolerance", "coulomb_epsilon", "replay_step", "limit_tolerance",
+                     "replay_tolerance"):
             check.positive(f"SolverOptions.{name}", getattr(self, name), allow_none=name == "tolerance")
         check.positive("SolverOptions.coulomb_homotopy", self.coulomb_homotopy, allow_none=True)
         check.positive("SolverOptions.max_wall_time", self.max_wall_time, allow_none=True, unit="s")
@@ -157,6 +181,11 @@ class SolverOptions:
             check.boolean("SolverOptions.warm_start_guess", self.warm_start_guess)
         if not isinstance(self.ipopt, dict) or not all(isinstance(k, str) for k in self.ipopt):
             raise CpptpValueError(f"SolverOptions.ipopt = {self.ipopt!r} must be a dict with str keys")
+
+    @property
+    def limit_status_tolerance(self) -> float:
+        """Relative excess between nodes above which the status is ``LIMITS_EXCEEDED``."""
+        return max(float(self.limit_tolerance), LIMIT_PROMISE_TOL)
 
     def resolved(self, robot) -> tuple["Hessian", "MuStrategy"]:
         """The Hessian and barrier strategy used for ``robot`` (AUTO resolved)."""

@@ -11,17 +11,34 @@ from ..result import BestOfStarts, Timing, deprecated_property, warn_deprecated
 
 
 class Status(Enum):
-    """Outcome of one NLP solve."""
+    """Outcome of one solve: IPOPT's verdict, then the check of the motion it returns.
 
-    SOLVED = "solved"            #: IPOPT converged to its tolerance
-    ACCEPTABLE = "acceptable"    #: converged to the acceptable tolerance only
+    The first four are IPOPT's (``OCPResult.solver_status`` is always one of
+    them); the last two say that IPOPT converged (solved or acceptable) but
+    the motion, replayed under the held torques through the robot's
+    dynamics, does not keep the promise the nodes make.
+    """
+
+    SOLVED = "solved"            #: IPOPT converged to its tolerance, and the motion holds
+    ACCEPTABLE = "acceptable"    #: converged to the acceptable tolerance only, and the motion holds
     INFEASIBLE = "infeasible"    #: IPOPT found the constraints locally infeasible
     FAILED = "failed"            #: anything else (iteration limit, restoration failure, ...)
+    #: converged, but between the nodes a limit is passed by more than
+    #: ``SolverOptions.limit_status_tolerance`` (relative)
+    LIMITS_EXCEEDED = "limits_exceeded"
+    #: converged, but an interval's replay misses the next node by more than
+    #: ``replay_tolerance`` (or the replay diverged)
+    INACCURATE = "inaccurate"
 
     @property
     def ok(self) -> bool:
         """True for solved or acceptable (as ``CPStatus.ok`` and ``PtPStatus.ok``)."""
         return self in (Status.SOLVED, Status.ACCEPTABLE)
+
+    @property
+    def converged(self) -> bool:
+        """True where IPOPT converged: solved, acceptable, or a motion check failed after it."""
+        return self is not Status.INFEASIBLE and self is not Status.FAILED
 
 
 #: IPOPT's return status (as CasADi reports it) -> (Status, IPOPT's own EXIT message).
@@ -54,6 +71,65 @@ def classify(return_status: str) -> tuple[Status, str]:
     """Status and message ``"EXIT: <IPOPT's text> [<return status>]"``."""
     status, text = IPOPT_STATUS.get(return_status, (Status.FAILED, "Unknown IPOPT return status."))
     return status, f"EXIT: {text} [{return_status}]"
+
+
+@dataclass(frozen=True)
+class MotionCheck:
+    """What the replay of the held torques found, for :func:`judge_motion` (internal).
+
+    ``limit_excess`` and ``limit_where`` as in :class:`OCPResult` (NaN and
+    "" where the replay between nodes diverged); ``gaps`` the per-interval
+    ``|q|`` gaps ``(N, n)``, rad (None where the trajectory's replay
+    diverged); ``refinements`` the tightening restarts made; ``coulomb``
+    whether the robot has Coulomb friction (the gap then also measures the
+    smoothing).
+    """
+
+    limit_excess: float
+    limit_where: str
+    gaps: np.ndarray | None
+    refinements: int
+    coulomb: bool
+
+
+def judge_motion(solver_status: Status, check: MotionCheck, options, intervals: int) -> tuple[Status, str]:
+    """The result's status and the sentence that explains it ("" where the motion holds).
+
+    IPOPT's non-converged statuses stand as they are.  A converged solve is
+    :attr:`Status.LIMITS_EXCEEDED` where ``limit_excess > 1 +
+    options.limit_status_tolerance``, else :attr:`Status.INACCURATE` where the
+    largest replay gap is above ``options.replay_tolerance`` or a replay
+    diverged, else IPOPT's solved or acceptable.  The sentence names the
+    limit, joint and interval, or the gap, joint and interval, and what to
+    change; where both checks fail it names both.
+    """
+    if not solver_status.ok:
+        return solver_status, ""
+    found = []
+    status = solver_status
+    if check.limit_excess > 1.0 + options.limit_status_tolerance:
+        status = Status.LIMITS_EXCEEDED
+        found.append(f"limits exceeded between the nodes: the {check.limit_where} reaches "
+                     f"{check.limit_excess:.7g} x its limit (tolerance {options.limit_status_tolerance:g}) after "
+                     f"{check.refinements} tightening restart{'s' if check.refinements != 1 else ''}; raise "
+                     f"SolverOptions.limit_refinements (now {options.limit_refinements}) or use more "
+                     f"intervals (N = {intervals} now)")
+    if check.gaps is None or not np.all(np.isfinite(check.gaps)) or not np.isfinite(check.limit_excess):
+        status = Status.LIMITS_EXCEEDED if status is Status.LIMITS_EXCEEDED else Status.INACCURATE
+        found.append("inaccurate: the replay of the held torques through the robot's dynamics diverged, so "
+                     "the motion between the nodes is not checked; lower SolverOptions.replay_step "
+                     f"(now {options.replay_step:g} s) or use more intervals (N = {intervals} now)")
+    else:
+        i, k = np.unravel_index(int(np.argmax(check.gaps)), check.gaps.shape)
+        gap = float(check.gaps[i, k])
+        if not gap <= options.replay_tolerance:
+            status = Status.LIMITS_EXCEEDED if status is Status.LIMITS_EXCEEDED else Status.INACCURATE
+            fix = "a smaller coulomb_epsilon, " if check.coulomb else ""
+            found.append(f"inaccurate: the held torque of interval {i} replayed through the robot's dynamics "
+                         f"ends {gap:.3g} rad from node {i + 1} at joint {k} (replay_tolerance "
+                         f"{options.replay_tolerance:g} rad), so the motion jumps there; use more intervals "
+                         f"(N = {intervals} now), {fix}a higher-order integrator (RK4) or collocation")
+    return status, "; ".join(found)
 
 
 @dataclass(frozen=True)
@@ -122,9 +198,17 @@ class OCPResult:
     Attributes
     ----------
     status : Status
-        solved, acceptable, infeasible or failed.
+        solved, acceptable, infeasible or failed (IPOPT's verdict), or, where
+        IPOPT converged but the motion does not hold, limits_exceeded or
+        inaccurate (see :class:`Status`).  ``ok`` only for solved and
+        acceptable: then the motion meets every limit between the nodes too
+        and its replay stays within ``SolverOptions.replay_tolerance`` of
+        every node.
     message : str
-        IPOPT's own EXIT message and return status.
+        For limits_exceeded and inaccurate, what failed (limit, joint and
+        interval, or gap, joint and interval) and what to change, then
+        ``"solver: "`` and IPOPT's message; otherwise IPOPT's own EXIT
+        message and return status, with notes on the restarts.
     duration : float
         ``t_e`` of the final iterate, s.
     cost : float
@@ -154,7 +238,9 @@ class OCPResult:
         Largest violation of the NLP's constraints and bounds at the iterate.
     replay_gap : float
         Largest ``|q|`` gap between the end of an interval replayed through the
-        robot's dynamics and the next node, rad: the transcription's error.
+        robot's dynamics and the next node, rad: the transcription's error
+        (NaN where that replay diverged).  Above
+        ``SolverOptions.replay_tolerance`` the status is inaccurate.
     optimum : OptimumSignature or None
         Torque-arc structure of the solution, to tell local optima apart.
     guess : str
@@ -169,8 +255,12 @@ class OCPResult:
         Largest ``|value| / limit`` of a joint position (about the middle of
         its range), speed or acceleration between the nodes, by the replay of
         the held torques (NaN if not measured: no converged iterate, or a
-        replay that diverged).  Above ``1 + limit_tolerance`` the
-        ``message`` names the limit, joint and interval.
+        replay that diverged).  Above ``1 +
+        SolverOptions.limit_status_tolerance`` the status is limits_exceeded and the ``message`` names the limit, joint and
+        interval.
+    solver_status : Status
+        IPOPT's own verdict (solved, acceptable, infeasible or failed),
+        whatever the check of the motion found; ``status`` where not given.
     """
 
     status: Status
@@ -191,6 +281,11 @@ class OCPResult:
     guess: str = ""
     refinements: int = 0
     limit_excess: float = float("nan")
+    solver_status: Status | None = None
+
+    def __post_init__(self):
+        if self.solver_status is None:
+            object.__setattr__(self, "solver_status", self.status)
 
     @property
     def ok(self) -> bool:
@@ -210,7 +305,9 @@ class OCPResult:
     def summary(self) -> str:
         label = getattr(self.method, "label", type(self.method).__name__)
         return (f"{type(self.problem).__name__} {label} N={getattr(self.method, 'N', '?')}: "
-                f"{self.status.value}, t_e={self.duration:.5f} s, J={self.cost:.6g}, "
+                f"{self.status.value}"
+                + (f" (solver: {self.solver_status.value})" if self.solver_status is not self.status else "")
+                + f", t_e={self.duration:.5f} s, J={self.cost:.6g}, "
                 f"iter={self.iterations}, build={self.timing.build:.3f} s, setup={self.timing.setup:.3f} s, "
                 f"solve={self.timing.solve:.3f} s"
                 + (f", {self.optimum.label}" if self.optimum else ""))
@@ -223,13 +320,16 @@ class MultiStartResult(BestOfStarts):
     Attributes
     ----------
     best : OCPResult
-        The successful result with the lowest cost (if none succeeded:
-        the one with the smallest constraint violation).
+        The ok result with the lowest cost; if none is ok, the converged one
+        (``solver_status`` solved or acceptable: its motion exceeds a limit or
+        misses a node) with the lowest cost; if none converged, the one with
+        the smallest constraint violation.
     results : list of OCPResult
         Every start, in order (the default guess first when included).
     optima : list of tuple (float, float, str, int)
-        Distinct local optima found: ``(cost, duration, label, count)``,
-        best first; costs within ``relative_tolerance`` are one optimum.
+        Distinct local optima of the NLP found by the converged starts (ok or
+        not): ``(cost, duration, label, count)``, best first; costs within
+        ``relative_tolerance`` are one optimum.
     timing : cpptp.Timing
         ``build``: the NLP, once; ``setup`` and ``solve``: summed over the
         starts; ``total``: the whole call, s.

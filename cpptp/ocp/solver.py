@@ -11,13 +11,13 @@ import numpy as np
 from .. import _validation as check
 from ..errors import CpptpValueError
 from ..integration import rk4_step
-from ..result import Timing, deprecated_property, renamed_keywords
+from ..result import Timing, deprecated_property
 from .dynamics import symbolic_dynamics
-from .guess import GuessEvaluator, LinearGuess
+from .guess import GuessEvaluator
 from .options import (EXACT_HESSIAN_TOL, GUESS_WARM_START, LIMITED_MEMORY_TOL, Hessian,  # noqa: F401
                       MuStrategy, SolverOptions)
 from .problems import check_problem
-from .result import MultiStartResult, OCPResult, OptimumSignature, Status, classify
+from .result import MotionCheck, OCPResult, OptimumSignature, Status, classify, judge_motion
 from .refine import interval_extremes, limit_rows, tighten, worst_excess
 from .sampler import HeldControlSampler
 from .transcription import Collocation, check_method
@@ -267,9 +267,6 @@ class PreparedOCP:
                 f"solution of restart {attempt.restart}" in note for note in notes):
             notes.append(f"returned the solution of restart {attempt.restart} of {restarts}, the one with the "
                          "smallest excess between nodes")
-        if chosen.excess > 1.0 + opts.limit_tolerance:
-            notes.append(f"between nodes the {chosen.where} reaches {chosen.excess:.7g} x its limit "
-                         f"(after {restarts} tightening restart{'s' if restarts != 1 else ''})")
         if notes:
             message += " (" + "; ".join(notes) + ")"
         xv = attempt.x
@@ -283,14 +280,20 @@ class PreparedOCP:
         # violation of the original NLP (not the tightened bounds)
         viol = max(float(np.max(np.maximum(nlp.lbg - gv, gv - nlp.ubg), initial=0.0)),
                    float(np.max(np.maximum(nlp.lbx - xv, xv - nlp.ubx), initial=0.0)))
-        trajectory, gap, optimum = None, float("nan"), None
+        trajectory, gaps, optimum = None, None, None
         if attempt.finite:
-            trajectory, gap = _trajectory(robot, t_nodes, x_nodes, u, opts)
+            trajectory, gaps = _trajectory(robot, t_nodes, x_nodes, u, opts)
             optimum = OptimumSignature.from_solution(u, x_nodes[:, robot.n_dof:], robot.limits.max_torque,
                                                      robot.limits.max_joint_speed)
+        gap = float(gaps.max()) if gaps is not None else float("nan")
+        check = MotionCheck(limit_excess=chosen.excess, limit_where=chosen.where, gaps=gaps,
+                            refinements=restarts, coulomb=self.dyn.has_coulomb)
+        status, verdict = judge_motion(attempt.status, check, opts, self.method.N)
+        if verdict:
+            message = f"{verdict}; solver: {message}"
         timing = Timing(build=tally.build_time, setup=tally.guess_time, solve=tally.solve_time,
                         total=self.build_time + (time.perf_counter() - tally.started))
-        return OCPResult(status=attempt.status, message=message, duration=duration, cost=cost,
+        return OCPResult(status=status, solver_status=attempt.status, message=message, duration=duration, cost=cost,
                          trajectory=trajectory, iterations=tally.iterations, timing=timing, method=self.method,
                          problem=self.problem, t_nodes=t_nodes,
                          x_nodes=x_nodes, u=u, constraint_violation=viol, replay_gap=gap,
@@ -342,7 +345,7 @@ class _Chosen:
 
 
 def _trajectory(robot, t_nodes, x_nodes, u, options):
-    """The result's Trajectory (None if the replay through the robot is not finite) and replay gap."""
+    """The result's Trajectory and per-interval ``|q|`` replay gaps ``(N, n)``, rad (both None if not finite)."""
     from ..trajectory import Trajectory
 
     sampler = HeldControlSampler(robot, t_nodes, x_nodes, u, max_step=options.replay_step)
@@ -355,72 +358,10 @@ def _trajectory(robot, t_nodes, x_nodes, u, options):
     n = robot.n_dof
     try:
         with np.errstate(all="ignore"):
-            gap = float(sampler.node_gaps()[:, :n].max())
+            gaps = sampler.node_gaps()[:, :n]
             q, qd, qdd, tau = sampler.sample(t)
-        return Trajectory(t, q, qd, qdd, tau, source="ocp", sampler=sampler), gap
+        return Trajectory(t, q, qd, qdd, tau, source="ocp", sampler=sampler), gaps
     except (CpptpValueError, FloatingPointError, np.linalg.LinAlgError, OverflowError):
         # the robot's dynamics diverged under these controls (e.g. a stiff model and a
         # replay step too long for RK4: lower SolverOptions.replay_step)
-        return None, float("nan")
-
-
-@renamed_keywords("cpptp.ocp.multistart", rtol="relative_tolerance")
-def multistart(robot, problem, method, starts: int = 8, seed: int = 0, spread: float = 1.0,
-               include_default: bool = True, options: SolverOptions | None = None,
-               relative_tolerance: float = 1e-3) -> MultiStartResult:
-    """Solve from several initial guesses and keep the best.
-
-    Guesses: the default linear one (if ``include_default``), then ``starts``
-    random ones, each a :class:`LinearGuess` through one via point
-    ``(start + goal)/2 + spread · N(0, 1)`` rad per joint and, for free-time
-    problems, a duration drawn from ``[0.7, 1.5] ×`` the default estimate.
-
-    ``relative_tolerance``: results whose costs differ by less than this
-    (relative) are one optimum; ``rtol`` is its deprecated name (both at once
-    are refused).
-
-    Returns
-    -------
-    MultiStartResult
-        ``best``, every result, and the distinct optima found.
-    """
-    t_start = time.perf_counter()
-    if isinstance(starts, bool) or not isinstance(starts, (int, np.integer)) or starts < 0:
-        raise CpptpValueError(f"starts = {starts!r} must be an integer >= 0")
-    if isinstance(seed, bool) or not isinstance(seed, (int, np.integer)) or seed < 0:
-        raise CpptpValueError(f"seed = {seed!r} must be an integer >= 0")
-    for name, val in (("spread", spread), ("relative_tolerance", relative_tolerance)):
-        if isinstance(val, bool) or not isinstance(val, (int, float, np.floating, np.integer)) \
-                or not (np.isfinite(val) and val >= 0):
-            raise CpptpValueError(f"{name} = {val!r} must be a finite number >= 0")
-    if starts == 0 and not include_default:
-        raise CpptpValueError("multistart needs starts >= 1 or include_default=True")
-    prepared = PreparedOCP(robot, problem, method, options)
-    terms = prepared.terms
-    n = robot.n_dof
-    rng = np.random.default_rng(seed)
-    base = GuessEvaluator(robot, terms, LinearGuess()).duration
-    guesses = [LinearGuess()] if include_default else []
-    for _ in range(int(starts)):
-        via = 0.5 * (terms.x0[:n] + terms.xe[:n]) + spread * rng.normal(size=n)
-        dur = base * rng.uniform(0.7, 1.5) if terms.duration is None else None
-        guesses.append(LinearGuess(duration=dur, via=(via,)))
-    results = [prepared.solve(g) for g in guesses]
-    ok = [r for r in results if r.ok]
-    # none converged: the least infeasible one
-    best = min(ok, key=lambda r: r.cost) if ok else min(
-        results, key=lambda r: r.constraint_violation if np.isfinite(r.constraint_violation) else np.inf)
-    optima = []
-    for r in sorted(ok, key=lambda r: r.cost):
-        if optima and abs(r.cost - optima[-1][0]) <= relative_tolerance * abs(optima[-1][0]):
-            o = optima[-1]
-            optima[-1] = (o[0], o[1], o[2], o[3] + 1)
-        else:
-            optima.append((r.cost, r.duration, r.optimum.label if r.optimum else "", 1))
-    build = prepared.build_time
-    timing = Timing(build=build, setup=sum(r.timing.setup for r in results),
-                    solve=sum(r.timing.solve for r in results), total=time.perf_counter() - t_start)
-    return MultiStartResult(best=best, results=results, optima=optima, timing=timing)
-
-
-
+        return None, None

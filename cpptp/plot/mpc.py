@@ -77,7 +77,7 @@ def value_decrease(run, axes=None):
     axes[1].plot(tk, dec.tolerance, "k-", lw=0.8, label="tolerance (solver accuracy)")
     axes[1].set_yscale("symlog", linthresh=1e-9)
     axes[1].set_ylabel("decrease excess (≤ 0: holds)")
-    axes[1].set_title(f"decrease {'holds' if dec.holds else 'fails'}: "
+    axes[1].set_title(f"decrease {'holds' if dec.ok else 'fails'}: "
                       f"largest excess − tolerance {dec.worst:.2e}", fontsize=9)
     axes[-1].set_xlabel("time [s]")
     for ax in axes:

@@ -46,17 +46,23 @@ def goal_miss(arm, res) -> float:
     return float(np.abs(sim.q[-1] - GOAL).max())
 
 
+def has_motion(res) -> bool:
+    """IPOPT converged and there is a motion to measure (ok, or a status that says what it breaks)."""
+    return res.solver_status.ok and res.trajectory is not None
+
+
 def line(name, arm, res) -> str:
-    if not res.ok:
+    if not has_motion(res):
         return f"{name:24} {res.status.value:10} {res.message}"
     audit = res.trajectory.audit(arm, dt=1e-3)
     return (f"{name:24} {res.status.value:10} {res.duration:8.4f} {res.cost:12.6g} "
             f"{res.trajectory.energy():9.1f} {audit.worst_ratio:8.5f} {goal_miss(arm, res):10.2e} "
-            f"{res.iterations:5d} {(res.timing.build + res.timing.setup) + res.timing.solve:7.2f}")
+            f"{res.iterations:5d} {(res.timing.build + res.timing.setup) + res.timing.solve:7.2f}"
+            f"  gap {res.replay_gap:.1e}")
 
 
 HEADER = (f"{'problem / method':24} {'status':10} {'t_e [s]':>8} {'objective':>12} {'energy[J]':>9} "
-          f"{'audit':>8} {'miss[rad]':>10} {'iter':>5} {'wall[s]':>7}")
+          f"{'audit':>8} {'miss[rad]':>10} {'iter':>5} {'wall[s]':>7}  replay gap [rad]")
 
 
 def steps(ax, res, joint, **kw):
@@ -81,7 +87,7 @@ def fixed_time(arm, out):
         print(line(name, arm, res))
     fig, axes = plt.subplots(2, 1, sharex=True, figsize=(7, 5))
     for name, res in results.items():
-        if res.ok:
+        if has_motion(res):
             for k in range(2):
                 steps(axes[k], res, k, label=name)
     for k in range(2):
@@ -98,16 +104,20 @@ def euler_sweep(arm, out):
     print(HEADER)
     problem = ocp.MinimumTime(START, GOAL)
     fig, axes = plt.subplots(2, 1, sharex=True, figsize=(7, 5))
-    failed = []
+    failed, inaccurate = [], []
     for big_n in (50, 60, 70, 80, 100, 125, 150, 175, 200):
         res = ocp.solve(arm, problem, ocp.MultipleShooting(big_n, "euler"))
-        print(line(f"Euler N = {big_n}", arm, res) + (f"  {res.optimum.label}" if res.ok else ""))
-        if not res.ok:
+        print(line(f"Euler N = {big_n}", arm, res) + (f"  {res.optimum.label}" if has_motion(res) else ""))
+        if not has_motion(res):
             failed.append(big_n)
             continue
+        if not res.ok:
+            inaccurate.append(big_n)
         for k in range(2):
             steps(axes[k], res, k, label=f"N = {big_n}", lw=0.8)
-    print(f"failed: {failed if failed else 'none'}")
+    print(f"IPOPT failed: {failed if failed else 'none'}; solved but {ocp.Status.INACCURATE.value} (a replay "
+          f"gap above replay_tolerance = {ocp.SolverOptions().replay_tolerance:g} rad): "
+          f"{inaccurate if inaccurate else 'none'}")
     for k in range(2):
         axes[k].set_ylabel(f"u{k + 1} / 1000 Nm")
     axes[0].legend(fontsize=7, ncol=3)
@@ -137,11 +147,11 @@ def integrators(arm, out):
         results = {}
         for name, method in METHODS.items():
             results[name] = res = ocp.solve(arm, problem, method, guess=guess)
-            print(line(name, arm, res) + (f"  {res.optimum.label}" if res.ok else ""))
+            print(line(name, arm, res) + (f"  {res.optimum.label}" if has_motion(res) else ""))
         if guess is None:
             fig, axes = plt.subplots(2, 1, sharex=True, figsize=(7, 5))
             for name, res in results.items():
-                if res.ok:
+                if has_motion(res):
                     for k in range(2):
                         steps(axes[k], res, k, label=f"{name} ({res.duration:.3f} s)", lw=0.8,
                               ls="--" if name == "Legendre 3" else "-")

@@ -29,6 +29,14 @@ END_TOL = 0.01        # issue 8: each state within 0.01 of the target after 5 s
 NOISE_TOL = 0.05      # issue 8: within 0.05 over the last second with sigma = 0.01
 
 
+def _every_step_solved(run):
+    """No fallback, no divergence; the status is the plant's audit (the seed's controller has no
+    ``speed_margin``, so between samples the plant may pass a speed limit: LIMITS_EXCEEDED)."""
+    assert run.fallbacks == 0 and run.status is not ClosedLoopStatus.DIVERGED, run.message
+    assert run.ok == run.audit.ok, run.message
+    assert run.ok or run.status is ClosedLoopStatus.LIMITS_EXCEEDED, run.message
+
+
 @pytest.fixture(scope="module")
 def model():
     return Planar2DoF()
@@ -69,7 +77,7 @@ def test_solver_modes_agree_on_one_step(model):
 @pytest.mark.slow
 def test_model_error_closed_loop_reaches_target_open_loop_misses(model, plant, rti):
     run = simulate_closed_loop(rti, plant, START, 5.0, progress=False)
-    assert run.status is ClosedLoopStatus.OK, run.message
+    _every_step_solved(run)
     end = np.abs(run.x[-1] - TARGET)
     assert np.all(end <= END_TOL), end
     audit = run.trajectory.audit(plant, dt=1e-3)
@@ -90,7 +98,7 @@ def test_model_error_closed_loop_reaches_target_open_loop_misses(model, plant, r
 def test_ipopt_and_sqp_reach_the_target_with_model_error(model, plant):
     for solver in (Ipopt(), SQP()):
         run = simulate_closed_loop(NMPC(model, target=GOAL, solver=solver), plant, START, 5.0, progress=False)
-        assert run.ok, run.message
+        _every_step_solved(run)
         assert np.all(np.abs(run.x[-1] - TARGET) <= END_TOL)
 
 
@@ -99,7 +107,7 @@ def test_ipopt_and_sqp_reach_the_target_with_model_error(model, plant):
 def test_noise_five_seeds_stays_near_target(plant, rti):
     for seed in range(5):
         run = simulate_closed_loop(rti, plant, START, 5.0, noise_std=0.01, seed=seed, progress=False)
-        assert run.ok, run.message
+        _every_step_solved(run)
         assert run.max_error_after(4.0) <= NOISE_TOL, (seed, run.max_error_after(4.0))
         # the controller saw noise, not the true state
         assert np.std(run.x_measured - run.x[:-1]) == pytest.approx(0.01, rel=0.15)
@@ -135,7 +143,7 @@ def test_terminal_region_collapses_without_the_margin(model):
 def test_value_decreases_along_the_nominal_loop(model):
     nmpc = NMPC(model, target=GOAL, solver=Ipopt())
     run = simulate_closed_loop(nmpc, model, START, 5.0, progress=False)
-    assert run.ok, run.message
+    _every_step_solved(run)
     dec = run.value_decrease()
     assert dec.ok, dec.worst
     assert np.all(np.diff(run.value) < 0)
@@ -284,7 +292,9 @@ def test_prepare_converges_to_the_ipopt_solution_and_warm_starts_the_loop(model,
     run = simulate_closed_loop(rti, plant, START, 1.0, progress=False, prepare=True)
     # the first step starts from the prepared plan: one QP, and the torque IPOPT would apply
     assert np.allclose(run.u[0], u_ip, atol=1e-2)
-    assert run.ok and np.all(run.iterations == 1)
+    assert run.fallbacks == 0 and np.all(run.iterations == 1)
+    # without a speed_margin the mismatched plant may pass a speed limit between samples: the status says
+    assert run.ok == run.audit.ok and (run.ok or run.status is ClosedLoopStatus.LIMITS_EXCEEDED)
 
 
 # -- status: the plant's motion audited at the end of the run --------------------------------------------

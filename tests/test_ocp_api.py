@@ -47,6 +47,7 @@ def arm():
     (lambda: ocp.SolverOptions(hessian="bfgs"), "hessian = 'bfgs'"),
     (lambda: ocp.SolverOptions(mu_strategy="fast"), "mu_strategy = 'fast'"),
     (lambda: ocp.SolverOptions(coulomb_epsilon=-1.0), "coulomb_epsilon = -1.0"),
+    (lambda: ocp.SolverOptions(replay_tolerance=0.0), "SolverOptions.replay_tolerance = 0.0"),
     (lambda: ocp.LinearGuess(duration=0.0), "duration = 0.0"),
     (lambda: ocp.LinearGuess(duration="abc"), "duration = 'abc'"),
     (lambda: ocp.LinearGuess(duration="2"), "duration = '2'"),

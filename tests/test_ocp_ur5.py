@@ -35,6 +35,8 @@ _spec.loader.exec_module(tasks)
 #: Trajectory.audit's default: limits met to 1e-6 relative (the OCP's between-node
 #: tolerance is 1e-7, SolverOptions.limit_tolerance; 1 ms sampling adds the rest).
 AUDIT_TOL = 1e-6
+#: The status's tolerance on the between-node excess for a robot with Coulomb friction.
+COULOMB_STATUS_TOL = ocp.SolverOptions().limit_status_tolerance(coulomb=True)
 #: Largest |q| miss of one interval replayed from its node under its held torque
 #: through the robot's exact (sign) friction, rad: the cost of the NLP's tanh smoothing.
 REPLAY_GAP_TOL = 2e-3     # measured: 6.1e-4 at most (large, default guess)
@@ -71,12 +73,21 @@ def test_ur5_task_solves_from_the_default_and_the_dp_guess(robot, name):
     for guess in (None, dp):
         res = prepared.solve(guess)
         label = f"{name}, guess {res.guess}: {res.summary()}"
-        assert res.status is ocp.Status.SOLVED, (label, res.message)
+        assert res.solver_status is ocp.Status.SOLVED, (label, res.message)
+        # the status is what an audit finer than the default one finds between the nodes: ok from the
+        # default guess; from the DP guess `short` ends 4 restarts at 1.0005 x an acceleration limit
+        # (audit at 0.1 ms: 1.00043), which its status says
+        fine = res.trajectory.audit(robot, dt=1e-4)
+        if guess is None or res.ok:
+            assert res.status is ocp.Status.SOLVED, (label, res.message)
+            assert fine.worst_ratio <= 1 + COULOMB_STATUS_TOL, (label, str(fine))
+        else:
+            assert res.status is ocp.Status.LIMITS_EXCEEDED and not fine.ok, (label, str(fine))
         assert _bang_bang_lower_bound(robot, task) <= res.duration < DP_RATIO_TOL * dp.duration, label
         audit = res.trajectory.audit(robot, dt=1e-3)
         assert audit.worst_ratio <= 1 + AUDIT_TOL, (label, str(audit))
         # the excess the solver reports between nodes is the one a fine audit finds
-        assert res.limit_excess == pytest.approx(res.trajectory.audit(robot, dt=1e-4).worst_ratio, rel=2e-3)
+        assert res.limit_excess == pytest.approx(fine.worst_ratio, rel=2e-3)
         assert res.replay_gap < REPLAY_GAP_TOL, (label, res.replay_gap)
         sim = cpptp.simulate(robot, res.trajectory, dt=1e-4)
         assert np.abs(sim.q[-1] - task.goal).max() < OPEN_LOOP_END_TOL, label

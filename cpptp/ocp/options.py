@@ -23,12 +23,14 @@ LIMITED_MEMORY_TOL = 1e-6
 #: midpoint/Heun N = 50, 3.8e-4; RK4 and collocation below 1e-6) passes, explicit Euler at
 #: N = 100 (3.3e-3) and N = 10 (0.24) does not (docs/ocp.md, "Statuses").
 REPLAY_TOL = 1e-3
-#: Relative excess over a limit below which a result's status stays ok however small
-#: ``limit_tolerance`` is: ``Trajectory.audit``'s default tolerance, the check the status
-#: promises to pass.  The tightening aims 10x below it (``limit_tolerance = 1e-7``) and on the
-#: UR5 tasks with Coulomb friction ends at up to 1.0000001077 (the exact-sign replay
-#: against the NLP's tanh), which the audit passes.
+#: Relative excess over a limit between nodes below which a result's status stays ok however
+#: small ``limit_tolerance`` is: ``Trajectory.audit``'s default tolerance, the check the status
+#: promises to pass (the tightening aims 10x below it, ``limit_tolerance = 1e-7``).
 LIMIT_PROMISE_TOL = 1e-6
+#: The same for robots with Coulomb friction, whose between-node check is an RK4 replay across
+#: the jumps of the exact ``sign(v)``: on the UR5 task ``large`` from the DP guess it finds
+#: 1.0000014 where ``Trajectory.audit`` at 0.1 ms finds 0.99999 (docs/ocp.md, "Statuses").
+COULOMB_LIMIT_PROMISE_TOL = 1e-5
 
 
 #: IPOPT options that keep its first iterate near a trajectory guess (see
@@ -120,9 +122,9 @@ class SolverOptions:
     limit_tolerance : float
         Relative excess tolerated between nodes before the bounds are
         tightened (default 1e-7).  A result whose ``limit_excess`` stays above
-        ``1 + max(limit_tolerance, LIMIT_PROMISE_TOL)`` (:data:`LIMIT_PROMISE_TOL`
-        = 1e-6, ``Trajectory.audit``'s default tolerance) has status
-        ``LIMITS_EXCEEDED``.
+        ``1 +`` :meth:`limit_status_tolerance` (``max(limit_tolerance, 1e-6)``,
+        1e-6 being ``Trajectory.audit``'s default tolerance; ``1e-5`` with
+        Coulomb friction) has status ``LIMITS_EXCEEDED``.
     replay_tolerance : float
         Largest ``|q|`` gap, rad, between the end of an interval replayed
         through the robot's dynamics under its held torque and the next node
@@ -182,10 +184,14 @@ class SolverOptions:
         if not isinstance(self.ipopt, dict) or not all(isinstance(k, str) for k in self.ipopt):
             raise CpptpValueError(f"SolverOptions.ipopt = {self.ipopt!r} must be a dict with str keys")
 
-    @property
-    def limit_status_tolerance(self) -> float:
-        """Relative excess between nodes above which the status is ``LIMITS_EXCEEDED``."""
-        return max(float(self.limit_tolerance), LIMIT_PROMISE_TOL)
+    def limit_status_tolerance(self, coulomb: bool = False) -> float:
+        """Relative excess between nodes above which the status is ``LIMITS_EXCEEDED``.
+
+        ``max(limit_tolerance, LIMIT_PROMISE_TOL)``; for a robot with Coulomb
+        friction (``coulomb=True``) ``max(limit_tolerance, COULOMB_LIMIT_PROMISE_TOL)``.
+        """
+        floor = COULOMB_LIMIT_PROMISE_TOL if coulomb else LIMIT_PROMISE_TOL
+        return max(float(self.limit_tolerance), floor)
 
     def resolved(self, robot) -> tuple["Hessian", "MuStrategy"]:
         """The Hessian and barrier strategy used for ``robot`` (AUTO resolved)."""

@@ -24,7 +24,7 @@ class Status(Enum):
     INFEASIBLE = "infeasible"    #: IPOPT found the constraints locally infeasible
     FAILED = "failed"            #: anything else (iteration limit, restoration failure, ...)
     #: converged, but between the nodes a limit is passed by more than
-    #: ``SolverOptions.limit_status_tolerance`` (relative)
+    #: ``SolverOptions.limit_status_tolerance()`` (relative)
     LIMITS_EXCEEDED = "limits_exceeded"
     #: converged, but an interval's replay misses the next node by more than
     #: ``replay_tolerance`` (or the replay diverged)
@@ -34,11 +34,6 @@ class Status(Enum):
     def ok(self) -> bool:
         """True for solved or acceptable (as ``CPStatus.ok`` and ``PtPStatus.ok``)."""
         return self in (Status.SOLVED, Status.ACCEPTABLE)
-
-    @property
-    def converged(self) -> bool:
-        """True where IPOPT converged: solved, acceptable, or a motion check failed after it."""
-        return self is not Status.INFEASIBLE and self is not Status.FAILED
 
 
 #: IPOPT's return status (as CasADi reports it) -> (Status, IPOPT's own EXIT message).
@@ -97,7 +92,7 @@ def judge_motion(solver_status: Status, check: MotionCheck, options, intervals: 
 
     IPOPT's non-converged statuses stand as they are.  A converged solve is
     :attr:`Status.LIMITS_EXCEEDED` where ``limit_excess > 1 +
-    options.limit_status_tolerance``, else :attr:`Status.INACCURATE` where the
+    options.limit_status_tolerance(check.coulomb)``, else :attr:`Status.INACCURATE` where the
     largest replay gap is above ``options.replay_tolerance`` or a replay
     diverged, else IPOPT's solved or acceptable.  The sentence names the
     limit, joint and interval, or the gap, joint and interval, and what to
@@ -107,10 +102,11 @@ def judge_motion(solver_status: Status, check: MotionCheck, options, intervals: 
         return solver_status, ""
     found = []
     status = solver_status
-    if check.limit_excess > 1.0 + options.limit_status_tolerance:
+    limit_tol = options.limit_status_tolerance(check.coulomb)
+    if check.limit_excess > 1.0 + limit_tol:
         status = Status.LIMITS_EXCEEDED
         found.append(f"limits exceeded between the nodes: the {check.limit_where} reaches "
-                     f"{check.limit_excess:.7g} x its limit (tolerance {options.limit_status_tolerance:g}) after "
+                     f"{check.limit_excess:.7g} x its limit (tolerance {limit_tol:g}) after "
                      f"{check.refinements} tightening restart{'s' if check.refinements != 1 else ''}; raise "
                      f"SolverOptions.limit_refinements (now {options.limit_refinements}) or use more "
                      f"intervals (N = {intervals} now)")
@@ -256,7 +252,8 @@ class OCPResult:
         its range), speed or acceleration between the nodes, by the replay of
         the held torques (NaN if not measured: no converged iterate, or a
         replay that diverged).  Above ``1 +
-        SolverOptions.limit_status_tolerance`` the status is limits_exceeded and the ``message`` names the limit, joint and
+        SolverOptions.limit_status_tolerance()`` the status is
+        limits_exceeded and the ``message`` names the limit, joint and
         interval.
     solver_status : Status
         IPOPT's own verdict (solved, acceptable, infeasible or failed),

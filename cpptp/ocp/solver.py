@@ -267,6 +267,12 @@ class PreparedOCP:
                 f"solution of restart {attempt.restart}" in note for note in notes):
             notes.append(f"returned the solution of restart {attempt.restart} of {restarts}, the one with the "
                          "smallest excess between nodes")
+        limit_status_tol = opts.limit_status_tolerance(self.dyn.has_coulomb)
+        if 1.0 + opts.limit_tolerance < chosen.excess <= 1.0 + limit_status_tol:
+            # above the tightening's target, within the status's promise: said, not a failure
+            notes.append(f"between nodes the {chosen.where} reaches {chosen.excess:.9g} x its limit "
+                         f"(after {restarts} tightening restart{'s' if restarts != 1 else ''}), within "
+                         f"{limit_status_tol:g}")
         if notes:
             message += " (" + "; ".join(notes) + ")"
         xv = attempt.x

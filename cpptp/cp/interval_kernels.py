@@ -11,9 +11,10 @@ import math
 
 from numba import njit
 
-#: As in :mod:`cpptp.cp.kernels`: no CPython or C wrapper where only Numba calls (compile time).
-_helper = njit(cache=True, no_cpython_wrapper=True, no_cfunc_wrapper=True)
-_entry = njit(cache=True, no_cfunc_wrapper=True)
+#: As in :mod:`cpptp.cp.kernels`: no CPython or C wrapper where only Numba calls, NumPy's
+#: error model (no zero-division checks: the divisors are validated positive limits or guarded).
+_helper = njit(cache=True, no_cpython_wrapper=True, no_cfunc_wrapper=True, error_model="numpy")
+_entry = njit(cache=True, no_cfunc_wrapper=True, error_model="numpy")
 
 
 @_helper
@@ -29,6 +30,15 @@ def _parabola_max(v0, vm, v1, inflate):
         if 0.0 < theta < 1.0:
             top = max(top, v0 + slope * slope / (4.0 * curv))
     return top, bulge
+
+
+@_helper
+def _viscous_sides(p, d, w_high, w_low):
+    """``p + d sqrt(x)`` with ``sqrt(x)`` replaced by its upper (``w_high``) or lower (``w_low``)
+    bound, whichever makes the value larger, and then smaller: returns ``(upper, lower)``."""
+    if d >= 0.0:
+        return p + d * w_high, p + d * w_low
+    return p + d * w_low, p + d * w_high
 
 
 @_entry
@@ -70,12 +80,9 @@ def check_intervals(A, B, Cs, D, coul, mA, mB, mCs, mD, mcoul, lo, hi, scale, dq
             dm = mD[i, r]
             true0 = p0 + d0 * w0
             true1 = p1 + d1 * w1
-            up0 = p0 + d0 * (tan0 if d0 >= 0.0 else w0)
-            up1 = p1 + d1 * (tan1 if d1 >= 0.0 else w1)
-            upm = pm + dm * (wm if dm >= 0.0 else chord_m)
-            dn0 = p0 + d0 * (w0 if d0 >= 0.0 else tan0)
-            dn1 = p1 + d1 * (w1 if d1 >= 0.0 else tan1)
-            dnm = pm + dm * (chord_m if dm >= 0.0 else wm)
+            up0, dn0 = _viscous_sides(p0, d0, tan0, w0)
+            up1, dn1 = _viscous_sides(p1, d1, tan1, w1)
+            upm, dnm = _viscous_sides(pm, dm, wm, chord_m)
             r0 = coul[i, r]
             r1 = coul[i + 1, r]
             rm = mcoul[i, r]
@@ -98,8 +105,8 @@ def check_intervals(A, B, Cs, D, coul, mA, mB, mCs, mD, mcoul, lo, hi, scale, dq
                 margin_lo[i, r] = max(margin_lo[i, r], extra + (true0 - dn0) + (r0 - r_bottom))
                 margin_lo[i + 1, r] = max(margin_lo[i + 1, r], extra + (true1 - dn1) + (r1 - r_bottom))
         for k in range(n_dof):
-            f_top, f_bulge = _parabola_max(x0 * dq[i, k] ** 2, xm * dqm[i, k] ** 2,
-                                           x1 * dq[i + 1, k] ** 2, check_safety)
+            f_top, f_bulge = _parabola_max(x0 * (dq[i, k] * dq[i, k]), xm * (dqm[i, k] * dqm[i, k]),
+                                           x1 * (dq[i + 1, k] * dq[i + 1, k]), check_safety)
             worst = max(worst, math.sqrt(max(f_top, 0.0) / vmax2[k]))
             if f_top > vmax2[k] * (1.0 + rtol):
                 failed += 1

@@ -47,6 +47,7 @@ def arm():
     (lambda: ocp.SolverOptions(hessian="bfgs"), "hessian = 'bfgs'"),
     (lambda: ocp.SolverOptions(mu_strategy="fast"), "mu_strategy = 'fast'"),
     (lambda: ocp.SolverOptions(coulomb_epsilon=-1.0), "coulomb_epsilon = -1.0"),
+    (lambda: ocp.SolverOptions(replay_tolerance=0.0), "SolverOptions.replay_tolerance = 0.0"),
     (lambda: ocp.LinearGuess(duration=0.0), "duration = 0.0"),
     (lambda: ocp.LinearGuess(duration="abc"), "duration = 'abc'"),
     (lambda: ocp.LinearGuess(duration="2"), "duration = '2'"),
@@ -253,7 +254,7 @@ def test_refinement_keeps_the_iterate_with_the_smallest_excess(arm, monkeypatch)
     monkeypatch.setattr(solver_module, "tighten", lambda rows, bounds, ext, tol: True)
     res = ocp.solve(arm, ocp.MinimumEnergy(START, GOAL, duration=3.0), ocp.MultipleShooting(10),
                     options=ocp.SolverOptions(limit_refinements=2))
-    assert res.ok
+    assert res.status is ocp.Status.LIMITS_EXCEEDED and res.solver_status is ocp.Status.SOLVED
     assert res.refinements == 2
     assert res.limit_excess == 1.2
     assert "returned the solution of restart 1 of 2" in res.message

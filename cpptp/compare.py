@@ -31,6 +31,8 @@ AUDIT_DT = 1e-3
 #: at 1 ms and 3.2e-13 rad at 0.1 ms (0.8 s against 6.7 s of replay); the task files' UR5
 #: carries rotor inertia, so its fastest joint's time constant is ~0.2 s, not 0.3 ms.
 REPLAY_DT = 1e-3
+#: Smallest step a diverged replay is retried at, s (a stiffer robot is reported as diverged).
+REPLAY_DT_FLOOR = 1e-5
 #: Grid of the warm-up solve: coarse, since it only has to load the DP kernels.
 _WARM_UP_GRID = 20
 #: DP solves of a single PtP search beyond its evaluations: the re-solve on the final grid.
@@ -42,17 +44,40 @@ _MULTISTART_EXTRA_SOLVES = 3
 
 # -- measuring one motion ---------------------------------------------------------------
 
-def _measure(robot, trajectory, replay_dt):
-    """Energy, control energy, audit worst ratio and replay end error of a trajectory (nan without one)."""
+def _replay(robot, trajectory, replay_dt):
+    """The open-loop replay at ``replay_dt``, or at the smaller step a diverged replay suggests.
+
+    A stiff robot (the shipped UR5 without rotor inertia) diverges under RK4 at
+    1 ms; each retry takes the replay's ``suggested_dt``, down to
+    :data:`REPLAY_DT_FLOOR`.  Returns the last replay (``DIVERGED`` if none held).
+    """
     from .simulate import simulate
 
+    sim = simulate(robot, trajectory, dt=replay_dt)
+    while not sim.ok and np.isfinite(sim.suggested_dt) and REPLAY_DT_FLOOR <= sim.suggested_dt < replay_dt:
+        replay_dt = float(sim.suggested_dt)
+        sim = simulate(robot, trajectory, dt=replay_dt)
+    return sim
+
+
+def _measure(robot, trajectory, replay_dt):
+    """Energy, control energy, audit worst ratio and replay end error of a trajectory (nan without one),
+    and a note for the row's message where the audit or the replay did not pass."""
     if trajectory is None:
         return dict(energy=float("nan"), control_energy=float("nan"), audit_worst=float("nan"),
-                    replay_error=float("nan"))
+                    replay_error=float("nan")), ""
     audit = trajectory.audit(robot, dt=AUDIT_DT)
-    sim = simulate(robot, trajectory, dt=replay_dt)
-    return dict(energy=trajectory.energy(dt=AUDIT_DT), control_energy=trajectory.control_energy(dt=AUDIT_DT),
-                audit_worst=float(audit.worst_ratio), replay_error=float(sim.final_position_error))
+    sim = _replay(robot, trajectory, replay_dt)
+    notes = []
+    if not audit.continuous:
+        jump = audit.worst_jump()
+        notes.append(f"audit: the {jump.quantity} of joint {jump.joint} jumps by {jump.jump:.3g} "
+                     f"at t = {jump.time:.6g} s")
+    if not sim.ok:
+        notes.append(f"replay: {sim.message}")
+    figures = dict(energy=trajectory.energy(dt=AUDIT_DT), control_energy=trajectory.control_energy(dt=AUDIT_DT),
+                   audit_worst=float(audit.worst_ratio), replay_error=float(sim.final_position_error))
+    return figures, "; ".join(notes)
 
 
 @dataclass(frozen=True, eq=False)
@@ -89,9 +114,15 @@ class _MethodRun:
 
 
 def _row(setup: _Setup, method: Method, *, status, ok, trajectory, t_e, t_e_search=float("nan"),
-         cost=float("nan"), setup_time=0.0, solve=0.0, guess=0.0, solves=0, iterations=0, message=""):
+         cost=float("nan"), setup_time=0.0, solve=0.0, guess=0.0, solves=0, iterations=0, message="",
+         measured=None):
     """The :class:`ComparisonRow` of a method's motion, measured by :func:`_measure` where ``ok``."""
-    m = _measure(setup.robot, trajectory if ok else None, setup.replay_dt)
+    # measured: ok motions, and converged ones whose own check failed (LIMITS_EXCEEDED,
+    # INACCURATE), so that the row shows by how much; not the iterate of a failed solve
+    m, note = _measure(setup.robot, trajectory if (ok if measured is None else measured) else None,
+                       setup.replay_dt)
+    if note:
+        message = f"{message} ({note})" if message else note
     build = setup.build_time
     return ComparisonRow(task=setup.task.name, method=method.value, status=status, ok=bool(ok), t_e=float(t_e),
                          t_e_search=float(t_e_search), cost=float(cost), build_time=float(build),
@@ -122,7 +153,8 @@ def _ocp_row(setup: _Setup, method: Method, res, guess_time: float) -> Compariso
     return _row(setup, method, status=res.status.value, ok=res.ok and res.trajectory is not None,
                 trajectory=res.trajectory, t_e=res.duration, cost=res.cost,
                 setup_time=(res.timing.build + res.timing.setup), solve=res.timing.solve, guess=guess_time,
-                iterations=res.iterations, message=res.message)
+                iterations=res.iterations, message=res.message,
+                measured=res.trajectory is not None and getattr(res, "solver_status", res.status).ok)
 
 
 def _warm_up(robot, variables) -> None:

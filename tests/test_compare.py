@@ -143,3 +143,19 @@ def test_progress_must_be_a_bool():
     task = load_task(__import__("pathlib").Path(__file__).resolve().parents[1] / "examples/tasks/seed_arm.toml")
     with pytest.raises(CpptpValueError, match="progress"):
         compare(task, methods=[Method.DP_STRAIGHT], progress="yes")
+
+
+def test_a_diverging_replay_is_retried_at_the_suggested_step():
+    """The shipped UR5 without rotor inertia diverges under RK4 at 1 ms; the row's replay retries."""
+    from cpptp.compare import REPLAY_DT, _replay
+    from cpptp.cp import DPOptions, solve
+    from cpptp.paths import JointPath
+    from cpptp.robots import load
+    from cpptp.simulate import simulate
+
+    ur5 = load("ur5")
+    res = solve(ur5, JointPath([[0.0, -1.5, 1.5, -1.5, -1.5, 0.0], [0.15, -1.4, 1.35, -1.4, -1.35, 0.2]]),
+                options=DPOptions(grid=300))
+    assert not simulate(ur5, res.trajectory, dt=REPLAY_DT).ok
+    sim = _replay(ur5, res.trajectory, REPLAY_DT)
+    assert sim.ok and sim.final_position_error < 1e-6

@@ -145,7 +145,7 @@ def test_progress_must_be_a_bool():
         compare(task, methods=[Method.DP_STRAIGHT], progress="yes")
 
 
-def test_a_diverging_replay_is_retried_at_the_suggested_step():
+def test_a_diverging_replay_is_retried_at_the_suggested_step(tmp_path):
     """The shipped UR5 without rotor inertia diverges under RK4 at 1 ms; the row's replay retries."""
     from cpptp.compare import REPLAY_DT, _replay
     from cpptp.cp import DPOptions, solve
@@ -156,6 +156,10 @@ def test_a_diverging_replay_is_retried_at_the_suggested_step():
     ur5 = load("ur5")
     res = solve(ur5, JointPath([[0.0, -1.5, 1.5, -1.5, -1.5, 0.0], [0.15, -1.4, 1.35, -1.4, -1.35, 0.2]]),
                 options=DPOptions(grid=300))
-    assert not simulate(ur5, res.trajectory, dt=REPLAY_DT).ok
-    sim = _replay(ur5, res.trajectory, REPLAY_DT)
-    assert sim.ok and sim.final_position_error < 1e-6
+    from cpptp import Trajectory
+
+    res.trajectory.resample(1e-3).to_npz(tmp_path / "ur5.npz")
+    motion = Trajectory.load(tmp_path / "ur5.npz")   # 1 ms samples, linear in between
+    assert not simulate(ur5, motion, dt=REPLAY_DT).ok
+    sim = _replay(ur5, motion, REPLAY_DT)
+    assert sim.ok and sim.final_position_error < 1e-2

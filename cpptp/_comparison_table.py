@@ -34,7 +34,7 @@ class ComparisonRow:
     cost : float
         The method's objective: DP/PtP eq. 6, OCP its problem's cost.
     energy : float
-        ``∫ Σ |τ_k q̇_k| dt`` (MATH.md eq. 8), J.
+        ``∫ Σ |τ_k q̇_k| dt`` (docs/theory.md eq. 8), J.
     control_energy : float
         ``∫ τᵀ τ dt``, Nm² s.
     build_time : float

@@ -5,7 +5,7 @@
 default guess and from the PtP motion, and the time–energy variants) and
 returns one :class:`ComparisonRow` per method.  Every figure of a row is
 measured on the method's :class:`cpptp.Trajectory` by the same code: energy
-(MATH.md eq. 8) and control energy at 1 ms, the limit audit at 1 ms, and the
+(docs/theory.md eq. 8) and control energy at 1 ms, the limit audit at 1 ms, and the
 open-loop replay of its torques through the robot (:func:`cpptp.simulate`).
 A method that fails is a row with its status and message, never an exception.
 """

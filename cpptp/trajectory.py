@@ -2,7 +2,7 @@
 
 A :class:`Trajectory` holds samples ``t (K,)``, ``q, qd, qdd, tau (K, n)`` and,
 when the solver can provide it, a *sampler* that evaluates the motion exactly
-at any time (the DP's piecewise-constant ``s̈`` kinematics, MATH.md section 5).
+at any time (the DP's piecewise-constant ``s̈`` kinematics, docs/theory.md section 5).
 Metrics (duration, energy) and the limit :meth:`Trajectory.audit` are computed
 the same way whatever produced the motion, so methods compare on equal terms.
 """
@@ -142,7 +142,7 @@ class Trajectory:
         return self if dt is None else self.resample(check.positive("dt", dt, unit="s"))
 
     def energy(self, dt: float | None = 1e-3) -> float:
-        """Mechanical work without recuperation ``∫ Σ_k |tau_k qd_k| dt``, J (MATH.md eq. 8).
+        """Mechanical work without recuperation ``∫ Σ_k |tau_k qd_k| dt``, J (docs/theory.md eq. 8).
 
         Evaluated by the trapezoidal rule on samples every ``dt`` (``None``: the stored samples).
         """

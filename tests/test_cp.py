@@ -61,7 +61,7 @@ def test_matches_toppra_interpolation_scheme(case, N, request):
 
 
 def test_collocation_scheme_is_faster_but_dp_tends_to_it(arm, seed_path):
-    """MATH.md §4: toppra's left-end scheme gives a shorter time; both converge as N grows."""
+    """toppra's left-end (collocation) scheme gives a shorter time; both converge as N grows."""
     gaps = []
     for N in (200, 1000):
         res = solve(arm, seed_path, options=DPOptions(grid=N))

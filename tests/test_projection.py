@@ -1,4 +1,4 @@
-"""The projection of MATH.md section 3 against the robot's own inverse dynamics."""
+"""The projection of docs/theory.md section 3 against the robot's own inverse dynamics."""
 
 import math
 import subprocess

@@ -57,7 +57,7 @@ SLIDER_PENDULUM = f"""
 
 
 def slider_pendulum_closed_form(q, v, a, payload=0.0):
-    """MATH.md eq. 1 by Lagrange for z = x (up), pendulum angle θ about y: (M, τ, tool position).
+    """docs/theory.md eq. 1 by Lagrange for z = x (up), pendulum angle θ about y: (M, τ, tool position).
 
     ``payload``: a point mass (kg) at the tool, rigidly on the pendulum.
     """

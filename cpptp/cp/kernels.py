@@ -1,4 +1,4 @@
-"""Numba kernels of the phase-plane dynamic programme (MATH.md section 4).
+"""Numba kernels of the phase-plane dynamic programme (docs/theory.md section 4).
 
 Only arrays and scalars cross this boundary.  Constraints are rows
 

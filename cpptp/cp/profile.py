@@ -1,4 +1,4 @@
-"""From a phase-plane profile to times, cost and an exactly sampled trajectory (MATH.md §5)."""
+"""From a phase-plane profile to times, cost and an exactly sampled trajectory (docs/theory.md §5)."""
 
 from __future__ import annotations
 

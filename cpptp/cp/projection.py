@@ -1,4 +1,4 @@
-"""Projection of the robot dynamics onto the path parameter (MATH.md section 3).
+"""Projection of the robot dynamics onto the path parameter (docs/theory.md section 3).
 
 Per joint ``k`` and grid point ``i``::
 

@@ -3,7 +3,7 @@
 ``solve(robot, path)`` projects the dynamics onto the path, runs the Numba
 dynamic programme of :mod:`cpptp.cp.kernels` and returns a :class:`CPResult`
 whose :class:`~cpptp.Trajectory` is sampled with the exact piecewise-constant
-``s̈`` kinematics of MATH.md section 5.
+``s̈`` kinematics of docs/theory.md section 5.
 """
 
 from __future__ import annotations

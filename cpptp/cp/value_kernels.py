@@ -1,4 +1,4 @@
-"""Numba kernels of the DP's value function and of its forward pass (MATH.md §4).
+"""Numba kernels of the DP's value function and of its forward pass (docs/theory.md §4).
 
 The rows and the transition interval are those of :mod:`cpptp.cp.kernels`.
 The value function is what only ``energy_weight > 0`` (or ``levels > 0``)
@@ -222,7 +222,7 @@ def value_function(rows, bounds, tau_max, n_torque, s, k_lo, k_hi, n_levels,
 @_entry
 def forward_pass(rows, bounds, tau_max, n_torque, s, k_lo, k_hi, value, n_levels,
                  energy_weight, x_start, tol, xs, work):
-    """Forward pass from ``x_start`` repeating the minimisation at the actual x (MATH.md §4).
+    """Forward pass from ``x_start`` repeating the minimisation at the actual x (docs/theory.md §4).
 
     ``value=None`` is the time-optimal pass (``energy_weight == 0``): stage
     time and time-to-go both fall as ``x_{i+1}`` rises, so the Bellman

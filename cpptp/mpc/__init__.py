@@ -1,4 +1,4 @@
-"""Nonlinear model predictive control and closed-loop simulation (MATH.md section 8, seed 001 sections 4–5).
+"""Nonlinear model predictive control and closed-loop simulation (docs/theory.md section 8, seed 001 sections 4–5).
 
 Importing this package imports CasADi; ``import cpptp`` does not import it.
 

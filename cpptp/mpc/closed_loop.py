@@ -201,7 +201,7 @@ class ClosedLoopResult:
 
     @renamed_keywords("cpptp.mpc.ClosedLoopResult.value_decrease", atol="absolute_tolerance")
     def value_decrease(self, absolute_tolerance: float = VALUE_DECREASE_ATOL) -> ValueDecrease:
-        """The Lyapunov decrease ``V_N(x_{k+1}) − V_N(x_k) ≤ −l(x_k, u_k)`` of MATH.md section 8.
+        """The Lyapunov decrease ``V_N(x_{k+1}) − V_N(x_k) ≤ −l(x_k, u_k)`` of docs/theory.md section 8.
 
         ``absolute_tolerance`` (in ``V_N``'s units) is added to the relative
         slack ``VALUE_DECREASE_RTOL · V_N(x_k)``; ``atol`` is its deprecated name.

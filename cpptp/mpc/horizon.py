@@ -11,7 +11,7 @@ Parameter vector ``p = (x̂, vec X_r, vec W_r)``: the measured state and the
 reference states and scaled torques over the horizon (the target and its
 holding torque for regulation, a sampled trajectory for tracking).
 
-Cost (MATH.md section 8, discretised at the nodes)::
+Cost (docs/theory.md section 8, discretised at the nodes)::
 
     V = Σ_k h [(x_k − x_r,k)ᵀ Q (x_k − x_r,k) + (w_k − w_r,k)ᵀ R (w_k − w_r,k)]
         + (x_N − x_r,N)ᵀ P (x_N − x_r,N)

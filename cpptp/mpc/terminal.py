@@ -1,4 +1,4 @@
-"""Terminal ingredients of the NMPC (seed 001 section 5, MATH.md section 8).
+"""Terminal ingredients of the NMPC (seed 001 section 5, docs/theory.md section 8).
 
 From the linearisation ``x⁺ ≈ x_e + A (x − x_e) + B (w − w_e)`` of the
 model's one-interval map at the target (scaled torques ``w``), the discrete

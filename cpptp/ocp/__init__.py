@@ -1,4 +1,4 @@
-"""Optimal control by direct methods with CasADi + IPOPT (MATH.md section 7).
+"""Optimal control by direct methods with CasADi + IPOPT (docs/theory.md section 7).
 
 Importing this package imports CasADi; ``import cpptp`` does not import it.
 

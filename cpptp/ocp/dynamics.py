@@ -4,7 +4,7 @@ Each robot hands over its own rigid-body terms through
 :meth:`cpptp.robots.Robot.symbolic_rigid_terms`; :func:`symbolic_dynamics`
 adds the smoothed friction and builds the CasADi functions.  Two sources ship:
 
-* :class:`cpptp.robots.Planar2DoF`: the closed form of MATH.md section 1,
+* :class:`cpptp.robots.Planar2DoF`: the closed form of docs/theory.md section 1,
   the very functions of ``planar.py`` evaluated with ``casadi`` as the math
   namespace (its Christoffel Coriolis matrix holds for any ``b2, b4``).
 * Pinocchio robots (``cpptp.robots.load("ur5")``, :func:`pinocchio_rigid_terms`):

@@ -1,4 +1,4 @@
-"""Optimal control problems as objects (MATH.md section 7, seed 001 section 3).
+"""Optimal control problems as objects (docs/theory.md section 7, seed 001 section 3).
 
 Every problem moves the robot from ``start`` to ``goal``.  Each of them is a
 joint vector of shape ``(n,)`` (then the robot is at rest there), a full
@@ -357,7 +357,7 @@ class Compromise(_Problem):
 
 @dataclass(frozen=True)
 class TimeEnergy(_Problem):
-    """Time plus normalised torque, the DP's cost (MATH.md eq. 6), free ``t_e``.
+    """Time plus normalised torque, the DP's cost (docs/theory.md eq. 6), free ``t_e``.
 
     ``J = ∫ (k_T + k_E Σ_k (u_k / τ_max,k)²) dt``.
 

@@ -1,4 +1,4 @@
-"""Geometric paths ``q(s)``, ``s ∈ [0, 1]``, in joint space or task space (MATH.md section 2).
+"""Geometric paths ``q(s)``, ``s ∈ [0, 1]``, in joint space or task space (docs/theory.md section 2).
 
 - :class:`Path`: the interface (``q``, ``dq``, ``ddq``, ``dddq``, ``evaluate``).
 - :class:`JointPath`: a B-spline through joint-space points, chordal parameter.

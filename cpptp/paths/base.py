@@ -82,7 +82,7 @@ class Path(ABC):
     def evaluate(self, s) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
         """``(q, q', q'')`` at once, each of shape ``(n,)`` or ``(K, n)``.
 
-        This is what the projection of the dynamics (MATH.md section 3) calls
+        This is what the projection of the dynamics (docs/theory.md section 3) calls
         on its whole ``s`` grid; it shares the work between the three.
         """
         q, dq, ddq = self._eval(s, (0, 1, 2))

@@ -1,4 +1,4 @@
-"""Joint-space paths: a B-spline through joint-space points (MATH.md section 2)."""
+"""Joint-space paths: a B-spline through joint-space points (docs/theory.md section 2)."""
 
 from __future__ import annotations
 

@@ -1,4 +1,4 @@
-"""Interpolating B-splines on a chordal parameter (MATH.md section 2).
+"""Interpolating B-splines on a chordal parameter (docs/theory.md section 2).
 
 :class:`InterpolatingSpline` is the one spline both path kinds use: a B-spline
 ``z(s) = Σ_i c_i N_{i,d}(s)`` of degree ``d`` through points ``P_j`` at

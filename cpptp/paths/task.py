@@ -1,9 +1,9 @@
-"""Task-space paths: a spline of tool poses, joint path by IK continuation (MATH.md 2).
+"""Task-space paths: a spline of tool poses, joint path by IK continuation (docs/theory.md 2).
 
 The tool pose ``w(s)`` is a B-spline through the given poses (position and
 Cardan angles, or planar ``(x, y)``) on a chordal parameter.  ``q(s)`` follows
 it by inverse kinematics continued along ``s`` from ``q_start``, staying on
-one branch; ``q'`` and ``q''`` come exactly from MATH.md eqs. (2)–(3):
+one branch; ``q'`` and ``q''`` come exactly from docs/theory.md eqs. (2)–(3):
 
     q'  = J⁻¹ w,                 w  = [p'; E(α, β) θ'],
     q'' = J⁻¹ (w' − J̇ q'),       w' = [p''; E'(θ, θ') θ' + E θ''],
@@ -192,7 +192,7 @@ class TaskPath(IKContinuation, Path):
         return z, None
 
     def _twists(self, s, need_second: bool):
-        """``w`` and (if asked) ``w'``, each ``(K, task_dim)``: MATH.md eq. (2)-(3) right sides."""
+        """``w`` and (if asked) ``w'``, each ``(K, task_dim)``: docs/theory.md eq. (2)-(3) right sides."""
         z1 = self.spline(s, 1)
         z2 = self.spline(s, 2) if need_second else None
         if self.robot.task_dim != 6:

@@ -1,6 +1,6 @@
 """Decision variables of the point-to-point search: how intermediate points move.
 
-MATH.md section 6 / seed 002 section 3.  The start and end points stay; the
+docs/theory.md section 6 / seed 002 section 3.  The start and end points stay; the
 intermediate points move.  In joint space each intermediate point moves in
 every joint; in task space each intermediate position moves only along the
 normal ``n`` and binormal ``b`` of the initial path there (two numbers per

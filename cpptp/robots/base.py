@@ -4,7 +4,7 @@ All quantities are SI: joint angles in rad, speeds in rad/s, accelerations in
 rad/s², torques in Nm, lengths in m.  A state is a single configuration
 ``q`` of shape ``(n_dof,)``; methods take and return plain float64 arrays.
 
-Dynamics (MATH.md eq. 1)::
+Dynamics (docs/theory.md eq. 1)::
 
     tau = M(q) a + C(q, v) v + g(q) + tau_f(v),
     tau_f,k = d_k v_k + r_k sign(v_k).
@@ -174,7 +174,7 @@ class Robot(ABC):
         return self.friction.torque(np.asarray(v, dtype=float))
 
     def rnea(self, q, v, a) -> np.ndarray:
-        """Inverse dynamics with friction, MATH.md eq. (1), shape ``(n_dof,)``, Nm."""
+        """Inverse dynamics with friction, docs/theory.md eq. (1), shape ``(n_dof,)``, Nm."""
         return self.rnea_rigid(q, v, a) + self.friction_torque(v)
 
     def rnea_batch(self, q, v, a) -> np.ndarray:

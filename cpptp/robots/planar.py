@@ -1,4 +1,4 @@
-"""The seed's planar 2-DoF arm in closed form (MATH.md section 1).
+"""The seed's planar 2-DoF arm in closed form (docs/theory.md section 1).
 
 Joint 1 turns about the world z axis at the origin, joint 2 at the end of
 link 1; angles are measured from the horizontal x axis, gravity points along
@@ -43,7 +43,7 @@ def coriolis_entries(arm, q2, v1, v2, xp):
     """``(C11, C12, C21)`` of the Christoffel ``C(q, v)`` (``C22 = 0``), kg m²/s.
 
     Christoffel symbols of ``M`` (only M11 and M12 depend on q2); they reduce
-    to MATH.md's ``c1 sin q2 [[v2, v1+v2], [-v1, 0]]`` when ``b2 = 2 b4``.
+    to docs/theory.md's ``c1 sin q2 [[v2, v1+v2], [-v1, 0]]`` when ``b2 = 2 b4``.
     """
     s2 = xp.sin(q2)
     h = 0.5 * arm.b2

@@ -298,12 +298,6 @@ def per_joint(name: str, value, n: int, *, sign: str = "positive", joint_names=N
     return arr
 
 
-def positive_vector(name: str, value, n: int, allow_none: bool = False,
-                    error=CpptpValueError) -> np.ndarray | None:
-    """A per-joint vector of strictly positive limits; a scalar is broadcast."""
-    return per_joint(name, value, n, sign="positive", allow_none=allow_none, error=error)
-
-
 def nonnegative_vector(name: str, value, n: int, error=CpptpValueError) -> np.ndarray:
     """A per-joint vector of values >= 0 (friction coefficients); scalar broadcast."""
     return per_joint(name, value, n, sign="nonnegative", error=error)

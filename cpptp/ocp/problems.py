@@ -159,11 +159,6 @@ class _Problem:
         _check_boundary(robot, "goal", xe)
         return x0, xe
 
-    @property
-    def fixed_duration(self) -> float | None:
-        """``t_e`` if fixed, None if free."""
-        return getattr(self, "duration", None)
-
 
 def _quad(m, z):
     """``zᵀ m z`` for a numeric (numpy) or symbolic (CasADi) column ``z``."""

@@ -99,10 +99,6 @@ class UrdfDescription:
     def moving_joints(self) -> tuple:
         return tuple(j.name for j in self.joints.values() if j.type in _MOVING)
 
-    @property
-    def fixed_joints(self) -> tuple:
-        return tuple(j.name for j in self.joints.values() if j.type == "fixed")
-
 
 def read_urdf(text: str, source: str) -> UrdfDescription:
     """Parse and check URDF text.

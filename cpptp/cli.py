@@ -47,9 +47,6 @@ from .errors import CpptpError, CpptpValueError
 
 #: Exit codes of every subcommand.
 EXIT_OK, EXIT_FAILED, EXIT_BAD_INPUT = 0, 1, 2
-#: ``Trajectory.audit``'s default ``torque_tolerance``: above it the file's torques are not
-#: the robot's inverse dynamics, which the audit text says.
-TORQUE_MISMATCH_TOLERANCE = 1e-6
 #: The shell's code for a writer stopped by SIGPIPE (128 + 13).
 EXIT_BROKEN_PIPE = 141
 
@@ -199,9 +196,11 @@ def _cmd_audit(args) -> int:
         lines.append(f"  NOT CONTINUOUS: the {jump.quantity} of joint {_joint(robot, jump.joint)} jumps by "
                      f"{jump.jump:.3g} {unit} between t = {jump.time:.6g} s and {jump.time + jump.step:.6g} s "
                      f"(a continuous motion stays under {jump.tolerance:.3g} {unit} there)")
-    if audit.torque_mismatch > TORQUE_MISMATCH_TOLERANCE:
+    from .trajectory import TORQUE_TOLERANCE
+
+    if audit.torque_mismatch > TORQUE_TOLERANCE:
         lines.append(f"  the file's torques are not {robot.name}'s inverse dynamics (mismatch above "
-                     f"{TORQUE_MISMATCH_TOLERANCE:g}): is this the robot that planned it? --task TASK "
+                     f"{TORQUE_TOLERANCE:g}): is this the robot that planned it? --task TASK "
                      "audits with the task's robot, gears and rotor inertia included")
     _emit(args, summary, lines)
     return EXIT_OK if audit.ok else EXIT_FAILED

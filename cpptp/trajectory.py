@@ -24,6 +24,10 @@ from .errors import CpptpValueError, TrajectoryFileError
 from .integration import STEP_COUNT_SLACK
 from .trajectory_files import _atomic_write  # noqa: F401 (cli.py and compare.py write through it)
 
+#: ``Trajectory.audit``'s default ``torque_tolerance``: the largest gap between a
+#: trajectory's own torques and its robot's inverse dynamics, relative to ``max_torque``.
+TORQUE_TOLERANCE = 1e-6
+
 #: Peak memory per time sample of ``resample`` followed by ``audit``, per joint, bytes:
 #: the samples, the sampler's path evaluation, rnea_batch's temporaries, the ratios;
 #: measured 137 (seed arm) and 114 (UR5) by benchmarks/memory_estimates.py.
@@ -162,8 +166,8 @@ class Trajectory:
 
     # -- audit ---------------------------------------------------------------------
     def audit(self, robot, dt: float | None = 1e-3, tolerance: float = 1e-6,
-              torque_tolerance: float = 1e-6, position_jump_tolerance: float = POSITION_JUMP_TOLERANCE,
-              speed_jump_tolerance: float = SPEED_JUMP_TOLERANCE) -> Audit:
+              torque_tolerance: float = TORQUE_TOLERANCE,
+              position_jump_tolerance: float = POSITION_JUMP_TOLERANCE, speed_jump_tolerance: float = SPEED_JUMP_TOLERANCE) -> Audit:
         """Check every limit of ``robot`` at a sampling period ``dt`` (``None``: stored samples).
 
         Torques are recomputed with ``robot.rnea`` from ``q, qd, qdd``.  If the

@@ -322,10 +322,8 @@ CASES = [
     ("time energy k_T zero", lambda c: ocp.TimeEnergy(**ME, k_T=0.0), CpptpValueError, ["k_T", "0.0"]),
     ("minimum time durations", lambda c: ocp.MinimumTime(**ME, min_duration=2.0, max_duration=1.0),
      CpptpValueError, ["min_duration = 2.0", "max_duration = 1.0"]),
-    # a goal outside the joint range is malformed for the OCP (docs/errors.md), a status for cp and ptp
-    ("ocp goal outside the joint range",
-     lambda c: ocp.solve(Planar2DoF(lower_position=-1.0, upper_position=1.0), ocp.MinimumTime([0.0, 0.0], [2.0, 0.0]),
-                         ocp.MultipleShooting(N=10)), CpptpValueError, ["goal", "joint 0", "2.0", "[-1.0, 1.0]"]),
+    # a goal outside the joint range is not bad input but an infeasible task: a status for
+    # cp, ptp and ocp alike (tests/test_boundary_status.py, docs/errors.md)
     ("shooting N zero", lambda c: ocp.MultipleShooting(N=0), CpptpValueError, ["N", "0"]),
     ("shooting integrator", lambda c: ocp.MultipleShooting(N=10, integrator="rk5"), CpptpValueError,
      ["integrator", "'rk5'"]),

@@ -185,6 +185,42 @@ def test_bad_task_file_exits_2_naming_the_key(tmp_path, old, new, needle):
     assert needle in out.stderr
 
 
+def _narrow_range_task(tmp_path, methods):
+    """The seed task on an arm whose range is cut to [-6, 1] rad: the goal's joint 0 (pi/2) is outside."""
+    text = SEED_TASK.read_text().replace(
+        'name = "planar2dof"\n',
+        'name = "planar2dof"\noptions = { lower_position = [-6.0, -6.0], upper_position = [1.0, 1.0] }\n')
+    text = text.replace('run = ["dp_straight", "ptp", "ptp_multistart", "ocp", "ocp_hybrid"]',
+                        f"run = {methods!r}".replace("'", '"'))
+    assert "upper_position" in text and f"run = {methods!r}".replace("'", '"') in text
+    path = tmp_path / "narrow.toml"
+    path.write_text(text)
+    return path
+
+
+GOAL_OUTSIDE = ("goal position of joint 0 (joint1) = 1.5707963267948966 rad is outside [-6.0, 1.0] rad, "
+                "beyond its upper_position 1.0")
+
+
+def test_ocp_with_a_goal_outside_the_range_exits_1_with_the_message(tmp_path):
+    out = run("ocp", _narrow_range_task(tmp_path, ["ocp"]), "--json")
+    assert out.returncode == 1, (out.stdout, out.stderr)
+    row, = json.loads(out.stdout)["rows"]
+    assert row["status"] == "infeasible_position" and not row["ok"] and row["t_e"] is None
+    assert row["iterations"] == 0 and GOAL_OUTSIDE in row["message"]
+    assert f"ocp did not succeed (infeasible_position): {GOAL_OUTSIDE}" in out.stderr
+
+
+def test_compare_with_a_goal_outside_the_range_prints_every_row_and_exits_1(tmp_path):
+    """Each method says so by its status; the table is printed (it used to exit 2 without one)."""
+    out = run("compare", _narrow_range_task(tmp_path, ["dp_straight", "ptp", "ocp"]))
+    assert out.returncode == 1, (out.stdout, out.stderr)
+    rows = [line.split(" | ")[:2] for line in out.stdout.splitlines() if line.startswith("| ")][1:]
+    assert rows == [["| dp_straight", "infeasible_position"], ["| ptp", "infeasible_initial"],
+                    ["| ocp", "infeasible_position"]]
+    assert "joint 0 (joint1)" in out.stderr and GOAL_OUTSIDE in out.stderr
+
+
 @pytest.mark.parametrize("args, needle", [
     (("solve", "no_such_task.toml"), "no_such_task.toml"),
     (("solve", SEED_TASK, "--grid", "1"), "--grid"),

@@ -66,7 +66,6 @@ def test_bad_input_is_a_value_error(make, words):
     (ocp.MinimumTime(START, [0.0, 0.0, 0.0]), ocp.MultipleShooting(5), None, "goal must have shape (2,)"),
     (ocp.MinimumEnergy(START, GOAL, R=np.ones((3, 3))), ocp.MultipleShooting(5), None, "R must have shape (2, 2)"),
     (ocp.Quadratic(START, GOAL, Q=-np.eye(4)), ocp.MultipleShooting(5), None, "Q must be positive semidefinite"),
-    (ocp.MinimumTime(START, [0.0, 0.0, 9.0, 0.0]), ocp.MultipleShooting(5), None, "goal speed of joint 0 = 9.0"),
     (ocp.MinimumTime(START, GOAL), "rk4", None, "method = 'rk4'"),
     ("OCP3", ocp.MultipleShooting(5), None, "problem = 'OCP3'"),
     (ocp.MinimumTime(START, GOAL), ocp.MultipleShooting(5), "linear", "guess = 'linear'"),

@@ -117,16 +117,45 @@ def _state(robot, name, value, given):
     return check.boundary_state(name, value, n)
 
 
-def _check_boundary(robot, name, x):
+@dataclass(frozen=True)
+class BoundaryInfeasibility:
+    """Why a start or goal cannot be a boundary of any motion of the robot (internal).
+
+    ``quantity`` is ``"position"`` (outside the joint range) or ``"speed"``
+    (above ``max_joint_speed``); ``message`` names the boundary, the joint
+    (0-based index and name), the value and the range.
+    """
+
+    quantity: str
+    message: str
+
+
+def _joint(robot, k: int) -> str:
+    """Joint ``k`` as the messages name it: 0-based index and name."""
+    names = getattr(robot, "joint_names", ())
+    return f"{k} ({names[k]})" if len(names) == robot.n_dof else str(k)
+
+
+def _boundary_infeasibility(robot, name, x) -> BoundaryInfeasibility | None:
+    """The first joint whose position (then speed) at boundary ``name`` no motion can have, or None."""
     n = robot.n_dof
     lim = robot.limits
+    verb = "start" if name == "start" else "end"
+    if lim.lower_position is not None:
+        for k in range(n):
+            lo, hi = float(lim.lower_position[k]), float(lim.upper_position[k])
+            if not lo <= x[k] <= hi:
+                side, bound = ("upper_position", hi) if x[k] > hi else ("lower_position", lo)
+                return BoundaryInfeasibility("position", (
+                    f"{name} position of joint {_joint(robot, k)} = {float(x[k])!r} rad is outside "
+                    f"[{lo!r}, {hi!r}] rad, beyond its {side} {bound!r}: no motion can {verb} there"))
     for k in range(n):
-        if abs(x[n + k]) > lim.max_joint_speed[k]:
-            raise CpptpValueError(f"{name} speed of joint {k} = {float(x[n + k])!r} exceeds "
-                                  f"max_joint_speed {float(lim.max_joint_speed[k])!r}")
-        if lim.lower_position is not None and not (lim.lower_position[k] <= x[k] <= lim.upper_position[k]):
-            raise CpptpValueError(f"{name} position of joint {k} = {float(x[k])!r} is outside "
-                                  f"[{float(lim.lower_position[k])!r}, {float(lim.upper_position[k])!r}]")
+        vmax = float(lim.max_joint_speed[k])
+        if abs(x[n + k]) > vmax:
+            return BoundaryInfeasibility("speed", (
+                f"{name} speed of joint {_joint(robot, k)} = {float(x[n + k])!r} rad/s exceeds its "
+                f"max_joint_speed {vmax!r} rad/s: no motion can {verb} there"))
+    return None
 
 
 class _Problem:
@@ -152,12 +181,22 @@ class _Problem:
                                       f"max_duration = {self.max_duration!r}")
 
     def _boundary(self, robot):
+        """Start and goal states ``(2n,)`` for ``robot``; a shape that does not fit it raises."""
         shapes = self._given_shapes
         x0 = _state(robot, "start", self.start, shapes["start"])
         xe = _state(robot, "goal", self.goal, shapes["goal"])
-        _check_boundary(robot, "start", x0)
-        _check_boundary(robot, "goal", xe)
         return x0, xe
+
+    def infeasibility(self, robot) -> BoundaryInfeasibility | None:
+        """Why no motion of ``robot`` can start or end where this problem says, or None.
+
+        A start or goal position outside the joint range, or a boundary speed
+        above ``max_joint_speed``: each value is valid on its own, the task
+        they make with the robot has no solution (docs/errors.md), so the
+        solver answers with a status.  Shapes are checked first (they raise).
+        """
+        x0, xe = self._boundary(robot)
+        return _boundary_infeasibility(robot, "start", x0) or _boundary_infeasibility(robot, "goal", xe)
 
 
 def _quad(m, z):

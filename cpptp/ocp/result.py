@@ -13,10 +13,12 @@ from ..result import BestOfStarts, Timing, deprecated_property, warn_deprecated
 class Status(Enum):
     """Outcome of one solve: IPOPT's verdict, then the check of the motion it returns.
 
-    The first four are IPOPT's (``OCPResult.solver_status`` is always one of
-    them); the last two say that IPOPT converged (solved or acceptable) but
-    the motion, replayed under the held torques through the robot's
-    dynamics, does not keep the promise the nodes make.
+    The first four are IPOPT's (``OCPResult.solver_status`` is one of them
+    wherever IPOPT ran); the next two say that IPOPT converged (solved or
+    acceptable) but the motion, replayed under the held torques through the
+    robot's dynamics, does not keep the promise the nodes make.  The last two
+    are found before the NLP is built (IPOPT does not run; ``solver_status``
+    is the same), as ``cp.CPStatus.INFEASIBLE_POSITION`` is before the DP.
     """
 
     SOLVED = "solved"            #: IPOPT converged to its tolerance, and the motion holds
@@ -29,6 +31,10 @@ class Status(Enum):
     #: converged, but an interval's replay misses the next node by more than
     #: ``replay_tolerance`` (or the replay diverged)
     INACCURATE = "inaccurate"
+    #: the start or goal position of a joint is outside its range: no motion starts or ends there
+    INFEASIBLE_POSITION = "infeasible_position"
+    #: the start or goal speed of a joint is above its ``max_joint_speed``
+    INFEASIBLE_SPEED = "infeasible_speed"
 
     @property
     def ok(self) -> bool:
@@ -196,7 +202,8 @@ class OCPResult:
     status : Status
         solved, acceptable, infeasible or failed (IPOPT's verdict), or, where
         IPOPT converged but the motion does not hold, limits_exceeded or
-        inaccurate (see :class:`Status`).  ``ok`` only for solved and
+        inaccurate, or, where no motion can start or end at the problem's
+        boundaries, infeasible_position or infeasible_speed (see :class:`Status`).  ``ok`` only for solved and
         acceptable: then the motion meets every limit between the nodes too
         and its replay stays within ``SolverOptions.replay_tolerance`` of
         every node.
@@ -257,7 +264,8 @@ class OCPResult:
         interval.
     solver_status : Status
         IPOPT's own verdict (solved, acceptable, infeasible or failed),
-        whatever the check of the motion found; ``status`` where not given.
+        whatever the check of the motion found; ``status`` where not given
+        (infeasible_position and infeasible_speed: IPOPT did not run).
     """
 
     status: Status

@@ -56,7 +56,12 @@ def solve(robot, problem, method, guess=None, options: SolverOptions | None = No
     OCPResult
         Always, whatever IPOPT's outcome: an infeasible problem gives
         ``status`` infeasible or failed with IPOPT's message, never an
-        exception.  Bad input raises :class:`cpptp.errors.CpptpValueError`.
+        exception.  A start or goal that no motion can have (a position
+        outside the joint range, a speed above ``max_joint_speed``) gives
+        ``Status.INFEASIBLE_POSITION`` or ``INFEASIBLE_SPEED`` at once,
+        naming the joint, the value and the range, without building the NLP
+        (``duration`` and ``cost`` NaN, ``trajectory`` None).  Bad input
+        (wrong types or shapes, NaN) raises :class:`cpptp.errors.CpptpValueError`.
     """
     return PreparedOCP(robot, problem, method, options).solve(guess)
 
@@ -66,7 +71,10 @@ def prepare(robot, problem, method, options: SolverOptions | None = None) -> "Pr
 
     ``prepare(robot, problem, method).solve(guess)`` is ``solve(robot, problem,
     method, guess)``; the CasADi set-up (seconds for a UR5) is paid once.
-    Each result's ``timing.build`` includes that shared set-up.
+    Each result's ``timing.build`` includes that shared set-up.  Where the
+    start or goal cannot be a boundary of any motion (see :func:`solve`)
+    nothing is built (``infeasibility`` says why, ``build_time`` is 0) and
+    every ``solve`` returns that status.
     """
     return PreparedOCP(robot, problem, method, options)
 
@@ -78,7 +86,11 @@ class PreparedOCP:
     ----------
     build_time : float
         Wall time to build the NLP and IPOPT's solver object, s (each result's
-        ``timing.build`` includes it).  Deprecated name: ``setup_time``.
+        ``timing.build`` includes it; 0 where nothing was built).  Deprecated
+        name: ``setup_time``.
+    infeasibility : BoundaryInfeasibility or None
+        Why no motion can start or end at the problem's boundaries (then
+        the NLP is not built and ``nlp`` and ``solver`` are None), or None.
     """
 
     setup_time = deprecated_property("build_time", "setup_time")
@@ -100,12 +112,18 @@ class PreparedOCP:
         self.robot = robot
         t0 = time.perf_counter()
         self.terms = self.problem.terms(robot)
+        self._warm = None
+        self._guess_warm = None
+        self.infeasibility = self.problem.infeasibility(robot)
+        if self.infeasibility is not None:
+            # an impossible task is a status, answered before the (seconds of) CasADi set-up
+            self.dyn = self.nlp = self.solver = None
+            self.build_time = 0.0
+            return
         self.dyn = symbolic_dynamics(robot, self.options.coulomb_epsilon)
         self.nlp = build(robot, self.dyn, self.terms, self.method)
         self.solver = ca.nlpsol("ocp", "ipopt", self.nlp.nlp, self.options.casadi_options(robot))
         self.hessian, self.mu_strategy = self.options.resolved(robot)
-        self._warm = None
-        self._guess_warm = None
         self.build_time = time.perf_counter() - t0
 
     def guess_solver(self, kind: str):
@@ -168,7 +186,9 @@ class PreparedOCP:
     def solve(self, guess=None) -> OCPResult:
         """Solve from ``guess`` (as for :func:`cpptp.ocp.solve`)."""
         t0 = time.perf_counter()
-        guess_eval = GuessEvaluator(self.robot, self.terms, guess)
+        guess_eval = GuessEvaluator(self.robot, self.terms, guess)     # a bad guess raises here too
+        if self.infeasibility is not None:
+            return self._infeasible_result(guess_eval.kind, t0)
         x0 = self.nlp.initial(guess_eval)
         nlp = self.nlp
         bounds = dict(lbx=nlp.lbx.copy(), ubx=nlp.ubx.copy(), lbg=nlp.lbg.copy(), ubg=nlp.ubg.copy())
@@ -178,6 +198,17 @@ class PreparedOCP:
         x0 = self._coulomb_homotopy(x0, bounds, tally, notes)
         chosen, restarts = self._solve_and_refine(x0, bounds, guess_eval.kind, tally, notes)
         return self._result(chosen, restarts, notes, tally, guess_eval.kind)
+
+    def _infeasible_result(self, guess_kind: str, started: float) -> OCPResult:
+        """The result of a problem whose start or goal no motion can have: its status, no NLP, no motion."""
+        n, nan = self.robot.n_dof, float("nan")
+        status = {"position": Status.INFEASIBLE_POSITION, "speed": Status.INFEASIBLE_SPEED}[
+            self.infeasibility.quantity]
+        elapsed = time.perf_counter() - started
+        return OCPResult(status=status, message=self.infeasibility.message, duration=nan, cost=nan,
+                         trajectory=None, iterations=0, timing=Timing(setup=elapsed, total=elapsed),
+                         method=self.method, problem=self.problem, t_nodes=np.empty(0),
+                         x_nodes=np.empty((0, 2 * n)), u=np.empty((0, n)), guess=guess_kind)
 
     def _ipopt(self, solver, tally: "_Tally", x0, eps, bounds, lam=None):
         """One IPOPT call, its time and iterations added to ``tally``: (sol, status, message, x)."""

@@ -34,7 +34,7 @@ class Method(enum.Enum):
     OCP = "ocp"                            # OCP minimum time from its default guess
     OCP_HYBRID = "ocp_hybrid"              # OCP minimum time from the best PtP motion
     PTP_TIME_ENERGY = "ptp_time_energy"    # PtP on eq. 6 with k_E = energy_weight
-    OCP_TIME_ENERGY = "ocp_time_energy"    # OCP TimeEnergy(k_T=1, k_E) from that PtP motion
+    OCP_TIME_ENERGY = "ocp_time_energy"    # OCP TimeEnergy(time_weight=1, energy_weight) from that PtP motion
 
 
 class Transcription(enum.Enum):

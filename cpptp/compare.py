@@ -314,11 +314,12 @@ class _Methods:
         return self._solve_ocp(method, problem, source)
 
     def _ocp_time_energy(self, method):
-        """OCP ``TimeEnergy(k_T=1, k_E)`` from the time–energy PtP motion where one ran and is ok."""
+        """OCP ``TimeEnergy(time_weight=1, energy_weight)`` from the time–energy PtP motion where it ran and is ok."""
         from . import ocp
 
         s = self.setup
-        problem = ocp.TimeEnergy(start=s.q_start, goal=s.q_end, k_T=1.0, k_E=s.task.energy_weight)
+        problem = ocp.TimeEnergy(start=s.q_start, goal=s.q_end, time_weight=1.0,
+                                 energy_weight=s.task.energy_weight)
         guess = self.time_energy if self.time_energy is not None and self.time_energy.result.ok else None
         return self._solve_ocp(method, problem, guess)
 

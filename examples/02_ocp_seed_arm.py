@@ -187,7 +187,8 @@ def dp_versus_ocp(arm):
     path = JointPath([START, GOAL])
     for k_e in (0.0, 1.0):
         dp = dp_solve(arm, path, options=DPOptions(grid=1000, energy_weight=k_e, levels=40 if k_e else None))
-        problem = ocp.TimeEnergy(START, GOAL, k_T=1.0, k_E=k_e) if k_e else ocp.MinimumTime(START, GOAL, effort=0.0)
+        problem = (ocp.TimeEnergy(START, GOAL, time_weight=1.0, energy_weight=k_e) if k_e
+                   else ocp.MinimumTime(START, GOAL, effort=0.0))
         res = ocp.solve(arm, problem, ocp.Collocation(100), guess=dp.trajectory)
         print(f"k_E = {k_e:g}: DP (N = 1000) cost {dp.cost:.4f}, t_e {dp.duration:.4f} s; "
               f"OCP (Legendre N = 100, from the DP trajectory) cost {res.cost:.4f}, t_e {res.duration:.4f} s")

@@ -319,7 +319,8 @@ CASES = [
     ("energy R string", lambda c: ocp.MinimumEnergy(**ME, R="x"), CpptpValueError, ["R", "'x'"]),
     ("compromise G nan", lambda c: ocp.Compromise(**ME, G=[1.0, NAN, 1.0, 1.0]), CpptpValueError,
      ["G[1]", "nan"]),
-    ("time energy k_T zero", lambda c: ocp.TimeEnergy(**ME, k_T=0.0), CpptpValueError, ["k_T", "0.0"]),
+    ("time energy time_weight zero", lambda c: ocp.TimeEnergy(**ME, time_weight=0.0), CpptpValueError,
+     ["time_weight", "0.0"]),
     ("minimum time durations", lambda c: ocp.MinimumTime(**ME, min_duration=2.0, max_duration=1.0),
      CpptpValueError, ["min_duration = 2.0", "max_duration = 1.0"]),
     # a goal outside the joint range is not bad input but an infeasible task: a status for

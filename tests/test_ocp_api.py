@@ -40,7 +40,7 @@ def arm():
     (lambda: ocp.MinimumEnergy([np.nan, 0.0], GOAL), "start[0] = nan"),
     (lambda: ocp.MinimumTime(START, GOAL, effort=-1e-3), "effort = -0.001"),
     (lambda: ocp.MinimumTime(START, GOAL, min_duration=2.0, max_duration=1.0), "min_duration"),
-    (lambda: ocp.TimeEnergy(START, GOAL, k_T=0.0), "k_T = 0.0"),
+    (lambda: ocp.TimeEnergy(START, GOAL, time_weight=0.0), "time_weight = 0.0"),
     (lambda: ocp.Compromise(START, GOAL, duration=None), "time_weight"),
     (lambda: ocp.SolverOptions(tolerance=0.0), "SolverOptions.tolerance = 0.0"),
     (lambda: ocp.SolverOptions(max_iter=-1), "max_iter = -1"),

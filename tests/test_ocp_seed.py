@@ -258,13 +258,13 @@ def test_fixed_time_problems(arm, fixed_time_results):
 @pytest.mark.slow
 def test_time_energy_between_min_time_and_slow(arm, rk4_default):
     method = ocp.MultipleShooting(100)
-    te = ocp.solve(arm, ocp.TimeEnergy(START, GOAL, k_T=1.0, k_E=1.0), method)
+    te = ocp.solve(arm, ocp.TimeEnergy(START, GOAL, time_weight=1.0, energy_weight=1.0), method)
     _check_solved(arm, te)
     assert te.duration > rk4_default.duration
     # its objective is the DP's eq. 6 evaluated on the trajectory's own samples
     j = _integral(te, lambda t, q, qd, tau: 1.0 + ((tau / arm.limits.max_torque) ** 2).sum(axis=1))
     assert te.cost == pytest.approx(j, rel=1e-9)
-    heavier = ocp.solve(arm, ocp.TimeEnergy(START, GOAL, k_T=1.0, k_E=5.0), method, guess=te)
+    heavier = ocp.solve(arm, ocp.TimeEnergy(START, GOAL, time_weight=1.0, energy_weight=5.0), method, guess=te)
     assert heavier.duration > te.duration
 
 
@@ -360,7 +360,8 @@ def test_dp_and_ocp_on_the_same_cost(arm):
     fine = dp.trajectory.resample(1e-4)
     integrand = 1.0 + ((fine.tau / arm.limits.max_torque) ** 2).sum(axis=1)
     assert dp.cost == pytest.approx(np.trapezoid(integrand, fine.t), rel=1e-3)
-    te = ocp.solve(arm, ocp.TimeEnergy(START, GOAL, k_T=1.0, k_E=1.0), ocp.Collocation(100), guess=dp.trajectory)
+    te = ocp.solve(arm, ocp.TimeEnergy(START, GOAL, time_weight=1.0, energy_weight=1.0), ocp.Collocation(100),
+                   guess=dp.trajectory)
     _check_solved(arm, te)
     assert te.guess == "trajectory"
     assert te.cost < dp.cost

@@ -384,3 +384,33 @@ def test_task_file_options_with_old_names_warn_and_still_work():
     both = parse_task(dict(data, ocp={"options": {"tol": 1e-6, "tolerance": 1e-6}}), "both.toml")
     with pytest.raises(TaskFileError, match=r"both\.toml: ocp\.options = .*tol = 1e-06 and tolerance = 1e-06"):
         both.ocp_solver_options()
+
+
+# -- weight names: energy_weight is k_E everywhere, time_weight k_T -------------------
+
+def test_time_energy_weights_are_named_as_the_dps_and_the_old_symbols_warn(arm):
+    ocp = pytest.importorskip("cpptp.ocp")
+    problem = ocp.TimeEnergy(START, GOAL, time_weight=2.0, energy_weight=0.5)
+    assert (problem.time_weight, problem.energy_weight) == (2.0, 0.5)
+    assert ocp.TimeEnergy(START, GOAL, 2.0, 0.5).energy_weight == 0.5     # positional order unchanged
+    with _warns(r"TimeEnergy\(k_T=\.\.\.\) is deprecated.*TimeEnergy\(time_weight=\.\.\.\)"), \
+            _warns(r"TimeEnergy\(k_E=\.\.\.\) is deprecated.*TimeEnergy\(energy_weight=\.\.\.\)"):
+        legacy = ocp.TimeEnergy(START, GOAL, k_T=2.0, k_E=0.5)
+    assert repr(legacy) == repr(problem) and "k_E" not in repr(problem)
+    with _warns(r"TimeEnergy\.k_E is deprecated.*TimeEnergy\.energy_weight"):
+        assert legacy.k_E == 0.5
+    with _warns(r"TimeEnergy\.k_T is deprecated.*TimeEnergy\.time_weight"):
+        assert legacy.k_T == 2.0
+    assert dataclasses.replace(problem, energy_weight=3.0).energy_weight == 3.0
+    assert pickle.loads(pickle.dumps(problem)).time_weight == 2.0
+    assert "energy_weight" in inspect.signature(ocp.TimeEnergy).parameters
+    assert "k_E" not in inspect.signature(ocp.TimeEnergy).parameters
+    with pytest.raises(cpptp.CpptpValueError, match="k_E = 0.5 and energy_weight = 0.5 are both given"):
+        ocp.TimeEnergy(START, GOAL, k_E=0.5, energy_weight=0.5)
+    # an old keyword is checked as the new field and named so
+    with pytest.raises(cpptp.CpptpValueError, match=r"time_weight = 0\.0 must be"), _quietly():
+        ocp.TimeEnergy(START, GOAL, k_T=0.0)
+    # the same cost as before the rename: eq. 6 at the guess's nodes
+    terms = problem.terms(arm)
+    u = np.array([100.0, -300.0])
+    assert terms.lagrange(None, u) == pytest.approx(2.0 + 0.5 * float(np.sum((u / arm.limits.max_torque) ** 2)))

@@ -30,6 +30,7 @@ import numpy as np
 from .. import _validation as check
 from .._validation import describe, finite_array
 from ..errors import CpptpValueError
+from ..result import renamed_fields
 
 
 def state_forms(n="n") -> str:
@@ -389,37 +390,42 @@ class Compromise(_Problem):
                      lambda x, t: tw * t + _quad(g, x - xe), scale)
 
 
+@renamed_fields("cpptp.ocp.TimeEnergy", k_T="time_weight", k_E="energy_weight")
 @dataclass(frozen=True)
 class TimeEnergy(_Problem):
     """Time plus normalised torque, the DP's cost (docs/theory.md eq. 6), free ``t_e``.
 
-    ``J = ∫ (k_T + k_E Σ_k (u_k / τ_max,k)²) dt``.
+    ``J = ∫ (k_T + k_E Σ_k (u_k / τ_max,k)²) dt`` with ``k_T = time_weight``
+    and ``k_E = energy_weight``: the names :class:`cpptp.cp.DPOptions` gives
+    ``k_E`` (there ``k_T = 1``) and :class:`Compromise` gives the weight of
+    ``t_e``.  ``k_T`` and ``k_E`` are their deprecated names (keywords and
+    attributes, kept for one release).
 
     Attributes
     ----------
     start, goal : array (n,), (2n,) or (2, n)
-    k_T : float
-        Time weight, > 0.
-    k_E : float
-        Normalised torque weight, >= 0.
+    time_weight : float
+        ``k_T``, weight of the time, > 0 (dimensionless: ``J`` is in s).
+    energy_weight : float
+        ``k_E``, weight of the normalised squared torque, >= 0.
     """
 
     start: np.ndarray
     goal: np.ndarray
-    k_T: float = 1.0
-    k_E: float = 1.0
+    time_weight: float = 1.0
+    energy_weight: float = 1.0
     min_duration: float = 1e-2
     max_duration: float = 60.0
 
     def __post_init__(self):
         self._validate_common()
-        object.__setattr__(self, "k_T", _positive("k_T", self.k_T))
-        object.__setattr__(self, "k_E", _nonnegative("k_E", self.k_E))
+        object.__setattr__(self, "time_weight", _positive("time_weight", self.time_weight))
+        object.__setattr__(self, "energy_weight", _nonnegative("energy_weight", self.energy_weight))
 
     def terms(self, robot) -> Terms:
         x0, xe = self._boundary(robot)
         w = np.diag(1.0 / robot.limits.max_torque ** 2)
-        kt, ke = self.k_T, self.k_E
+        kt, ke = self.time_weight, self.energy_weight
         return Terms(x0, xe, None, self.min_duration, self.max_duration, True,
                      lambda x, u: kt + ke * _quad(w, u), lambda x, t: 0.0, kt)
 

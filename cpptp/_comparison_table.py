@@ -14,12 +14,18 @@ from dataclasses import dataclass
 import numpy as np
 
 from .errors import CpptpValueError
+from .result import warn_deprecated
 from .tasks import Method
 
 
 @dataclass(frozen=True)
 class ComparisonRow:
     """One method on one task.  Times in s, energies in J (eq. 8) and Nm² s.
+
+    The build, set-up and solve times are the fields of the method's own
+    :class:`cpptp.Timing` (docs/results.md), so that the table and the
+    protocol say the same; ``robot_time`` and ``guess_time`` are the
+    comparison's own.
 
     Attributes
     ----------
@@ -37,16 +43,26 @@ class ComparisonRow:
         ``∫ Σ |τ_k q̇_k| dt`` (docs/theory.md eq. 8), J.
     control_energy : float
         ``∫ τᵀ τ dt``, Nm² s.
+    robot_time : float
+        Building the task's robot model (the same in every row; 0 where
+        :func:`cpptp.compare.compare` was given the robot).
     build_time : float
-        Robot model construction.
+        ``timing.build``: a reusable model of the problem (OCP: the CasADi NLP
+        and IPOPT's solver objects); 0 for DP and PtP.
     setup_time : float
-        OCP: CasADi graph and IPOPT object; PtP/DP: 0.
+        ``timing.setup``: this solve's preparation (DP: the projection onto
+        the path; PtP: the initial path's DP; OCP: the initial guess).
     solve_time : float
-        DP/PtP: the search and re-solve; OCP: IPOPT (restarts included).
+        ``timing.solve``: DP: the dynamic programme; PtP: the search and the
+        re-solve; OCP: IPOPT with its restarts and the replays between nodes.
     guess_time : float
-        Wall time of the method whose motion is this row's initial guess (hybrid rows).
+        ``timing.total`` of the method whose motion is this row's initial
+        guess (hybrid and time–energy OCP rows), 0 elsewhere.
     total_time : float
-        ``build + setup + solve + guess``: end to end.
+        ``robot_time + timing.total + guess_time``: end to end (``timing.total``
+        also holds the checks of the arguments and the result's assembly, for
+        the OCP the sampling of its trajectory, so it exceeds the sum of the
+        three parts).
     solves : int
         DP solves (PtP: all runs), 0 for the OCP.
     iterations : int
@@ -67,6 +83,7 @@ class ComparisonRow:
     cost: float
     energy: float
     control_energy: float
+    robot_time: float
     build_time: float
     setup_time: float
     solve_time: float
@@ -81,7 +98,7 @@ class ComparisonRow:
 
 COLUMNS = tuple(f.name for f in dataclasses.fields(ComparisonRow))
 _HEADER = ("method", "status", "t_e [s]", "t_e search [s]", "energy [J]", "control energy [Nm²s]",
-           "build [s]", "set-up [s]", "solve [s]", "guess [s]", "total [s]", "DP solves", "IPOPT it",
+           "robot [s]", "build [s]", "set-up [s]", "solve [s]", "guess [s]", "total [s]", "DP solves", "IPOPT it",
            "audit 1 ms", "replay end [rad]")
 
 
@@ -124,7 +141,8 @@ class Comparison:
         lines = ["| " + " | ".join(_HEADER) + " |", "|" + "---|" * len(_HEADER)]
         for r in self.rows:
             cells = [r.method, r.status, _fmt(r.t_e, ".5f"), _fmt(r.t_e_search, ".5f"), _fmt(r.energy, ".1f"),
-                     _fmt(r.control_energy, ".4g"), _fmt(r.build_time, ".3f"), _fmt(r.setup_time, ".3f"),
+                     _fmt(r.control_energy, ".4g"), _fmt(r.robot_time, ".3f"), _fmt(r.build_time, ".3f"),
+                     _fmt(r.setup_time, ".3f"),
                      _fmt(r.solve_time, ".3f"), _fmt(r.guess_time, ".3f"), _fmt(r.total_time, ".3f"),
                      str(r.solves), str(r.iterations), _fmt(r.audit_worst, ".6f"), _fmt(r.replay_error, ".1e")]
             lines.append("| " + " | ".join(cells) + " |")
@@ -161,15 +179,34 @@ class Comparison:
 
     @classmethod
     def load_json(cls, path) -> "Comparison":
-        """The rows written by :meth:`to_json` (without the solver results)."""
+        """The rows written by :meth:`to_json` (without the solver results).
+
+        A file of the previous release (no ``robot_time``: its ``build_time``
+        was the robot's, its ``setup_time`` the OCP's build and set-up
+        together, its DP and PtP ``solve_time`` the whole call) loads with a
+        ``DeprecationWarning``: ``robot_time``, ``guess_time`` and
+        ``total_time`` as written, the three parts NaN, since they cannot be
+        told apart.
+        """
         with open(path, encoding="utf-8") as f:
             doc = json.load(f)
         try:
             types = {f.name: f.type for f in dataclasses.fields(ComparisonRow)}
             rows = []
             for d in doc["rows"]:
+                if "robot_time" not in d:
+                    d = _previous_release_row(d, path)
                 vals = {k: (float("nan") if d[k] is None and types[k] == "float" else d[k]) for k in COLUMNS}
                 rows.append(ComparisonRow(**vals))
         except (KeyError, TypeError) as exc:
             raise CpptpValueError(f"{path}: not a comparison written by Comparison.to_json ({exc!r})") from exc
         return cls(doc["task"], rows)
+
+
+def _previous_release_row(d: dict, path) -> dict:
+    """A row of the previous release's JSON in today's columns (see :meth:`Comparison.load_json`)."""
+    warn_deprecated(f"{path}: a comparison without robot_time (its build_time was the robot's, its "
+                    "setup_time the OCP's build and set-up)",
+                    "a comparison written again by this release; the build, set-up and solve times load as NaN",
+                    stacklevel=4)
+    return dict(d, robot_time=d["build_time"], build_time=None, setup_time=None, solve_time=None)

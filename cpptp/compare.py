@@ -21,6 +21,7 @@ import numpy as np
 from . import _validation as check
 from ._comparison_table import COLUMNS, Comparison, ComparisonRow
 from .errors import CpptpError, CpptpValueError
+from .result import Timing
 from .tasks import Method, Task
 
 __all__ = ["AUDIT_DT", "REPLAY_DT", "COLUMNS", "ComparisonRow", "Comparison", "compare"]
@@ -86,7 +87,8 @@ class _Setup:
 
     task: Task
     robot: object
-    build_time: float
+    #: Building the task's robot model, s (0 where the caller gave the robot).
+    robot_time: float
     variables: object
     q_start: np.ndarray
     #: Where the straight path ends: the OCP rows' goal (for a task-space path, on the start's IK branch).
@@ -99,10 +101,10 @@ class _Setup:
 
 @dataclass(frozen=True, eq=False)
 class _TimedPtP:
-    """A PtP (or multi-start) result with the wall time of the call that made it, s."""
+    """A PtP result (a multi-start's best) with the ``timing.total`` of the call that made it, s."""
 
     result: object
-    wall_time: float
+    total_time: float
 
 
 @dataclass(frozen=True, eq=False)
@@ -113,46 +115,54 @@ class _MethodRun:
     result: object
 
 
-def _row(setup: _Setup, method: Method, *, status, ok, trajectory, t_e, t_e_search=float("nan"),
-         cost=float("nan"), setup_time=0.0, solve=0.0, guess=0.0, solves=0, iterations=0, message="",
-         measured=None):
-    """The :class:`ComparisonRow` of a method's motion, measured by :func:`_measure` where ``ok``."""
+def _row(setup: _Setup, method: Method, *, status, ok, trajectory, t_e, timing: Timing, t_e_search=float("nan"),
+         cost=float("nan"), guess=0.0, solves=0, iterations=0, message="", measured=None):
+    """The :class:`ComparisonRow` of a method's motion, measured by :func:`_measure` where ``ok``.
+
+    ``timing`` is the method's own :class:`cpptp.Timing`: the row's build, set-up
+    and solve times are its fields, and its total is ``robot_time + timing.total
+    + guess`` (``guess``: the total of the method whose motion started this one).
+    """
     # measured: ok motions, and converged ones whose own check failed (LIMITS_EXCEEDED,
     # INACCURATE), so that the row shows by how much; not the iterate of a failed solve
     m, note = _measure(setup.robot, trajectory if (ok if measured is None else measured) else None,
                        setup.replay_dt)
     if note:
         message = f"{message} ({note})" if message else note
-    build = setup.build_time
+    robot = setup.robot_time
     return ComparisonRow(task=setup.task.name, method=method.value, status=status, ok=bool(ok), t_e=float(t_e),
-                         t_e_search=float(t_e_search), cost=float(cost), build_time=float(build),
-                         setup_time=float(setup_time), solve_time=float(solve), guess_time=float(guess),
-                         total_time=float(build + setup_time + solve + guess), solves=int(solves),
-                         iterations=int(iterations), message=message, **m)
+                         t_e_search=float(t_e_search), cost=float(cost), robot_time=float(robot),
+                         build_time=timing.build, setup_time=timing.setup, solve_time=timing.solve,
+                         guess_time=float(guess), total_time=float(robot + timing.total + guess),
+                         solves=int(solves), iterations=int(iterations), message=message, **m)
 
 
 def _failed_row(setup: _Setup, method: Method, exc: Exception) -> ComparisonRow:
-    """The row of a method that raised ``exc``: status ``error``, its message, nan figures."""
+    """The row of a method that raised ``exc``: status ``error``, its message, nan figures and times."""
     nan = float("nan")
     return ComparisonRow(task=setup.task.name, method=method.value, status="error", ok=False, t_e=nan,
                          t_e_search=nan, cost=nan, energy=nan, control_energy=nan,
-                         build_time=float(setup.build_time), setup_time=0.0, solve_time=0.0, guess_time=0.0,
-                         total_time=nan, solves=0, iterations=0, audit_worst=nan, replay_error=nan,
-                         message=f"{type(exc).__name__}: {exc}")
+                         robot_time=float(setup.robot_time), build_time=nan, setup_time=nan, solve_time=nan,
+                         guess_time=nan, total_time=nan, solves=0, iterations=0, audit_worst=nan,
+                         replay_error=nan, message=f"{type(exc).__name__}: {exc}")
 
 
-def _ptp_row(setup: _Setup, method: Method, res, solves: int, wall: float) -> ComparisonRow:
-    """The row of a PtP result ``res`` found in ``wall`` s with ``solves`` DP solves."""
+def _ptp_solves(res) -> int:
+    """DP solves of a PtP search: its evaluations and, where it ran, the re-solve on the final grid."""
+    return res.evaluations + (_PTP_EXTRA_SOLVES if res.final_solve_time > 0 else 0)
+
+
+def _ptp_row(setup: _Setup, method: Method, res, solves: int, timing: Timing) -> ComparisonRow:
+    """The row of a PtP result ``res`` found with ``solves`` DP solves in a call timed by ``timing``."""
     return _row(setup, method, status=res.status.value, ok=res.ok and res.cp.ok, trajectory=res.trajectory,
-                t_e=res.duration, t_e_search=res.search_duration, cost=res.cost, solve=wall, solves=solves,
+                t_e=res.duration, t_e_search=res.search_duration, cost=res.cost, timing=timing, solves=solves,
                 message=res.message)
 
 
 def _ocp_row(setup: _Setup, method: Method, res, guess_time: float) -> ComparisonRow:
-    """The row of an OCP result ``res`` started from a guess that took ``guess_time`` s."""
+    """The row of an OCP result ``res`` started from a guess whose own call took ``guess_time`` s."""
     return _row(setup, method, status=res.status.value, ok=res.ok and res.trajectory is not None,
-                trajectory=res.trajectory, t_e=res.duration, cost=res.cost,
-                setup_time=(res.timing.build + res.timing.setup), solve=res.timing.solve, guess=guess_time,
+                trajectory=res.trajectory, t_e=res.duration, cost=res.cost, timing=res.timing, guess=guess_time,
                 iterations=res.iterations, message=res.message,
                 measured=res.trajectory is not None and getattr(res, "solver_status", res.status).ok)
 
@@ -189,9 +199,9 @@ def _prepare(task: Task, robot, replay_dt: float, progress: bool) -> _Setup:
     if robot is None:
         t0 = time.perf_counter()
         robot = task.build_robot()
-        build = time.perf_counter() - t0
+        robot_time = time.perf_counter() - t0
     else:
-        build = 0.0
+        robot_time = 0.0
     variables = task.variables(robot)
     q_start = task.start_q(robot)
     _warm_up(robot, variables)
@@ -199,7 +209,7 @@ def _prepare(task: Task, robot, replay_dt: float, progress: bool) -> _Setup:
     ptp_options = dict(options=dp, final_grid=task.final_grid, max_evaluations=task.max_evaluations,
                        relative_tolerance=task.relative_tolerance, progress=progress)
     q_end = np.asarray(variables.path(variables.initial).q(1.0), dtype=float)
-    return _Setup(task=task, robot=robot, build_time=build, variables=variables, q_start=q_start, q_end=q_end,
+    return _Setup(task=task, robot=robot, robot_time=robot_time, variables=variables, q_start=q_start, q_end=q_end,
                   dp=dp, ptp_options=ptp_options, replay_dt=replay_dt)
 
 
@@ -234,9 +244,8 @@ class _Methods:
         from .ptp import solve as ptp_solve
 
         if self.single is None:
-            t = time.perf_counter()
             res = ptp_solve(self.setup.robot, self.setup.variables, **self.setup.ptp_options)
-            self.single = _TimedPtP(res, time.perf_counter() - t)
+            self.single = _TimedPtP(res, res.timing.total)
         return self.single
 
     def _dp_straight(self, method):
@@ -244,32 +253,28 @@ class _Methods:
         from .cp import solve
 
         s = self.setup
-        t = time.perf_counter()
         res = solve(s.robot, s.variables.path(s.variables.initial), s.dp.replace(grid=s.task.final_grid))
-        wall = time.perf_counter() - t
         row = _row(s, method, status=res.status.name.lower(), ok=res.ok, trajectory=res.trajectory,
-                   t_e=res.duration, t_e_search=res.duration, cost=res.cost, solve=wall, solves=1,
+                   t_e=res.duration, t_e_search=res.duration, cost=res.cost, timing=res.timing, solves=1,
                    message=res.message)
         return _MethodRun(row, res)
 
     def _ptp(self, method):
         """PtP from the initial path."""
-        single = self._run_single()
-        res = single.result
-        return _MethodRun(_ptp_row(self.setup, method, res, res.evaluations + _PTP_EXTRA_SOLVES,
-                                   single.wall_time), res)
+        res = self._run_single().result
+        return _MethodRun(_ptp_row(self.setup, method, res, _ptp_solves(res), res.timing), res)
 
     def _ptp_multistart(self, method):
         """PtP from the initial path and random starts; the row carries the multi-start's status."""
         from .ptp import multistart
 
         s = self.setup
-        t = time.perf_counter()
         res = multistart(s.robot, s.variables, starts=s.task.starts, seed=s.task.seed, executor=self.executor,
                          **s.ptp_options)
-        self.best_multistart = _TimedPtP(res.best, time.perf_counter() - t)
-        solves = sum(r.evaluations for r in res.runs) + _MULTISTART_EXTRA_SOLVES
-        row = _ptp_row(s, method, res.best, solves, self.best_multistart.wall_time)
+        self.best_multistart = _TimedPtP(res.best, res.timing.total)
+        # without runs (the initial path is infeasible) its own initial path was the only DP solve
+        solves = sum(r.evaluations for r in res.runs) + _MULTISTART_EXTRA_SOLVES if res.runs else 1
+        row = _ptp_row(s, method, res.best, solves, res.timing)
         return _MethodRun(dataclasses.replace(row, status=res.status.value, message=res.message), res)
 
     def _ptp_time_energy(self, method):
@@ -277,12 +282,10 @@ class _Methods:
         from .ptp import solve as ptp_solve
 
         s = self.setup
-        t = time.perf_counter()
         time_energy = dict(s.ptp_options, options=s.dp.replace(energy_weight=s.task.energy_weight))
         res = ptp_solve(s.robot, s.variables, **time_energy)
-        self.time_energy = _TimedPtP(res, time.perf_counter() - t)
-        return _MethodRun(_ptp_row(s, method, res, res.evaluations + _PTP_EXTRA_SOLVES,
-                                   self.time_energy.wall_time), res)
+        self.time_energy = _TimedPtP(res, res.timing.total)
+        return _MethodRun(_ptp_row(s, method, res, _ptp_solves(res), res.timing), res)
 
     def _solve_ocp(self, method, problem, guess: _TimedPtP | None):
         """The OCP ``problem`` from ``guess``'s motion (None: the OCP's default guess)."""
@@ -291,7 +294,7 @@ class _Methods:
         s = self.setup
         res = ocp.solve(s.robot, problem, s.task.ocp_method(), guess=None if guess is None else guess.result.trajectory,
                         options=s.task.ocp_solver_options())
-        return _MethodRun(_ocp_row(s, method, res, 0.0 if guess is None else guess.wall_time), res)
+        return _MethodRun(_ocp_row(s, method, res, 0.0 if guess is None else guess.total_time), res)
 
     def _minimum_time(self):
         """The OCP minimum-time problem of the task (its ``ocp.effort`` where given)."""
@@ -336,7 +339,7 @@ def compare(task: Task, methods=None, executor=None, robot=None, replay_dt: floa
     executor : concurrent.futures.Executor, optional
         For the multi-start runs (default serial).
     robot : Robot, optional
-        Use this robot instead of building it from the task (``build_time`` is then 0).
+        Use this robot instead of building it from the task (``robot_time`` is then 0).
     replay_dt : float
         Largest RK4 step of the open-loop replay, s.
     progress : bool

@@ -49,11 +49,11 @@ def test_every_row_and_column(table, quick_task):
                                        Method.OCP_HYBRID}
     for r in table.rows:
         assert r.ok, (r.method, r.message)
-        for name in ("t_e", "energy", "control_energy", "build_time", "total_time", "audit_worst",
+        for name in ("t_e", "energy", "control_energy", "robot_time", "build_time", "total_time", "audit_worst",
                      "replay_error"):
             assert np.isfinite(getattr(r, name)), (r.method, name)
         assert r.energy > 0 and r.control_energy > 0
-        assert r.total_time == pytest.approx(r.build_time + r.setup_time + r.solve_time + r.guess_time)
+        _assert_times_are_the_protocols(r, table.results[r.method])
         assert r.audit_worst <= 1 + 1e-3, r
         assert r.replay_error < 1e-3, r
     md = table.to_markdown().splitlines()
@@ -62,9 +62,32 @@ def test_every_row_and_column(table, quick_task):
     dp, ptp, multi = (table.row(m) for m in (Method.DP_STRAIGHT, Method.PTP, Method.PTP_MULTISTART))
     assert dp.solves == 1 and dp.iterations == 0
     assert ptp.solves > 1 and table.row(Method.OCP).iterations > 0 and table.row(Method.OCP).solves == 0
-    assert table.row(Method.OCP_HYBRID).guess_time == pytest.approx(multi.solve_time)
+    assert table.row(Method.OCP_HYBRID).guess_time == table.results[Method.PTP_MULTISTART.value].timing.total
+    # the NLP is the OCP's build, not its set-up (the initial guess): it takes far longer here
+    for m in (Method.OCP, Method.OCP_HYBRID):
+        assert table.row(m).build_time > 10 * table.row(m).setup_time > 0.0
     # PtP is never slower than the path it started from (same final grid)
     assert ptp.t_e <= dp.t_e * (1 + 1e-9) and multi.t_e <= ptp.t_e * (1 + 1e-9)
+
+
+def _assert_times_are_the_protocols(row, result):
+    """The row's build, set-up and solve are the result's ``timing``; its total adds the robot and the guess."""
+    timing = result.timing
+    assert (row.build_time, row.setup_time, row.solve_time) == (timing.build, timing.setup, timing.solve)
+    assert row.total_time == row.robot_time + timing.total + row.guess_time
+    assert row.total_time >= row.robot_time + row.build_time + row.setup_time + row.solve_time + row.guess_time
+    assert row.robot_time > 0.0       # the table built the task's robot itself
+    if row.method.startswith(("dp", "ptp")):
+        assert row.build_time == 0.0 and row.guess_time == 0.0 and row.setup_time > 0.0
+
+
+def test_times_are_those_of_each_methods_timing(small_table):
+    for row in small_table.rows:
+        _assert_times_are_the_protocols(row, small_table.results[row.method])
+    robot_times = {row.robot_time for row in small_table.rows}
+    assert len(robot_times) == 1
+    header = small_table.to_markdown().splitlines()[0]
+    assert "| robot [s] | build [s] | set-up [s] | solve [s] | guess [s] | total [s] |" in header
 
 
 def test_rows_are_measured_on_the_motion_not_taken_from_the_solver(small_table, quick_task):
@@ -107,6 +130,25 @@ def test_a_failing_method_is_a_row_with_its_status(quick_task):
     assert math.isnan(bad.energy) and math.isnan(bad.audit_worst)
     assert out.row(Method.DP_STRAIGHT).ok
     assert isinstance(out.results[Method.OCP.value], ocp.OCPResult)
+    # a failed solve still says where its time went, as its result does
+    _assert_times_are_the_protocols(bad, out.results[Method.OCP.value])
+    assert bad.build_time > 0.0 and bad.guess_time == 0.0
+
+
+def test_a_file_of_the_previous_release_loads_with_a_warning(small_table, tmp_path):
+    """Its setup_time held the OCP's build and set-up together: the parts load as NaN, not as guesses."""
+    import json
+
+    small_table.to_json(tmp_path / "new.json")
+    doc = json.loads((tmp_path / "new.json").read_text())
+    for row in doc["rows"]:
+        row["build_time"] = row.pop("robot_time")      # the old columns: no robot_time
+    (tmp_path / "old.json").write_text(json.dumps(doc))
+    with pytest.warns(DeprecationWarning, match=r"old\.json: a comparison without robot_time"):
+        back = Comparison.load_json(tmp_path / "old.json")
+    for a, b in zip(small_table.rows, back.rows):
+        assert (b.robot_time, b.total_time, b.t_e) == (a.robot_time, a.total_time, a.t_e)
+        assert math.isnan(b.build_time) and math.isnan(b.setup_time) and math.isnan(b.solve_time)
 
 
 @pytest.mark.slow
@@ -118,7 +160,7 @@ def test_time_energy_rows(quick_task):
     assert ptp.ok and opt.ok, (ptp.message, opt.message)
     # the OCP's free motion is a lower bound of eq. 6 over all paths, up to discretisation
     assert opt.cost <= ptp.cost * 1.01
-    assert opt.guess_time == pytest.approx(ptp.solve_time)
+    assert opt.guess_time == out.results[Method.PTP_TIME_ENERGY.value].timing.total
 
 
 def test_bad_arguments():

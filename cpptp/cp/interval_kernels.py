@@ -11,6 +11,8 @@ import math
 
 from numba import njit
 
+from .kernels import _larger, _smaller
+
 #: As in :mod:`cpptp.cp.kernels`: no CPython or C wrapper where only Numba calls, NumPy's
 #: error model (no zero-division checks: the divisors are validated positive limits or guarded).
 _helper = njit(cache=True, no_cpython_wrapper=True, no_cfunc_wrapper=True, error_model="numpy")
@@ -24,11 +26,11 @@ def _parabola_max(v0, vm, v1, inflate):
     bulge = vm - 0.5 * (v0 + v1)
     curv = 4.0 * inflate * bulge          # p(θ) = v0 + (Δ + curv) θ − curv θ²
     slope = (v1 - v0) + curv
-    top = max(v0, v1)
+    top = _larger(v0, v1)
     if curv > 0.0:
         theta = slope / (2.0 * curv)
         if 0.0 < theta < 1.0:
-            top = max(top, v0 + slope * slope / (4.0 * curv))
+            top = _larger(top, v0 + slope * slope / (4.0 * curv))
     return top, bulge
 
 
@@ -86,31 +88,31 @@ def check_intervals(A, B, Cs, D, coul, mA, mB, mCs, mD, mcoul, lo, hi, scale, dq
             r0 = coul[i, r]
             r1 = coul[i + 1, r]
             rm = mcoul[i, r]
-            r_top = max(r0, r1, rm)
-            r_bottom = min(r0, r1, rm)
+            r_top = _larger(_larger(r0, r1), rm)
+            r_bottom = _smaller(_smaller(r0, r1), rm)
             top, bulge_up = _parabola_max(up0, upm, up1, check_safety)
             neg_bottom, bulge_dn = _parabola_max(-dn0, -dnm, -dn1, check_safety)
             high = top + r_top
             low = -neg_bottom + r_bottom
-            worst = max(worst, high / scale[r], -low / scale[r])
+            worst = _larger(_larger(worst, high / scale[r]), -low / scale[r])
             slack = rtol * scale[r]
             if high > hi[r] + slack:
                 failed += 1
-                extra = tighten_safety * max(bulge_up, 0.0)
-                margin_hi[i, r] = max(margin_hi[i, r], extra + (up0 - true0) + (r_top - r0))
-                margin_hi[i + 1, r] = max(margin_hi[i + 1, r], extra + (up1 - true1) + (r_top - r1))
+                extra = tighten_safety * _larger(bulge_up, 0.0)
+                margin_hi[i, r] = _larger(margin_hi[i, r], extra + (up0 - true0) + (r_top - r0))
+                margin_hi[i + 1, r] = _larger(margin_hi[i + 1, r], extra + (up1 - true1) + (r_top - r1))
             if low < lo[r] - slack:
                 failed += 1
-                extra = tighten_safety * max(bulge_dn, 0.0)
-                margin_lo[i, r] = max(margin_lo[i, r], extra + (true0 - dn0) + (r0 - r_bottom))
-                margin_lo[i + 1, r] = max(margin_lo[i + 1, r], extra + (true1 - dn1) + (r1 - r_bottom))
+                extra = tighten_safety * _larger(bulge_dn, 0.0)
+                margin_lo[i, r] = _larger(margin_lo[i, r], extra + (true0 - dn0) + (r0 - r_bottom))
+                margin_lo[i + 1, r] = _larger(margin_lo[i + 1, r], extra + (true1 - dn1) + (r1 - r_bottom))
         for k in range(n_dof):
             f_top, f_bulge = _parabola_max(x0 * (dq[i, k] * dq[i, k]), xm * (dqm[i, k] * dqm[i, k]),
                                            x1 * (dq[i + 1, k] * dq[i + 1, k]), check_safety)
-            worst = max(worst, math.sqrt(max(f_top, 0.0) / vmax2[k]))
+            worst = _larger(worst, math.sqrt(_larger(f_top, 0.0) / vmax2[k]))
             if f_top > vmax2[k] * (1.0 + rtol):
                 failed += 1
-                extra = tighten_safety * max(f_bulge, 0.0)
-                margin_speed[i, k] = max(margin_speed[i, k], extra)
-                margin_speed[i + 1, k] = max(margin_speed[i + 1, k], extra)
+                extra = tighten_safety * _larger(f_bulge, 0.0)
+                margin_speed[i, k] = _larger(margin_speed[i, k], extra)
+                margin_speed[i + 1, k] = _larger(margin_speed[i + 1, k], extra)
     return failed, worst

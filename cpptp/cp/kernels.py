@@ -75,6 +75,25 @@ ROW_A, ROW_B, ROW_C, ROW_D = 0, 1, 2, 3
 LOWER, UPPER = 0, 1
 
 
+@_helper
+def _larger(a, b):
+    """``max(a, b)`` of two floats (the same value, NaN-free).
+
+    The builtins ``max`` and ``min`` are typed through an overload that Numba
+    compiles again for each argument count and each kernel that calls it (seven
+    extra compiles on a first run, benchmarks/compile_work.py); one helper per
+    operation compiles once.  Integer arguments would compile a second version:
+    those keep the builtins.
+    """
+    return a if a >= b else b
+
+
+@_helper
+def _smaller(a, b):
+    """``min(a, b)`` of two floats (see :func:`_larger`)."""
+    return a if a <= b else b
+
+
 def stack_rows(A, B, C, D, lo, hi):
     """``rows`` (4, N+1, R) and ``bounds`` (2, N+1, R), C-contiguous, from the rows' arrays (N+1, R)."""
     return np.ascontiguousarray(np.stack([A, B, C, D])), np.ascontiguousarray(np.stack([lo, hi]))
@@ -169,14 +188,14 @@ def _monotone_piece(alpha, beta, gamma, lo, hi, w0, w1, work, count):
             pa = (alpha * a + beta) * a + gamma
             if not ((pa < lo) if increasing else (pa > hi)):
                 break
-            a = min(w1, a + _ROOT_NUDGE_RTOL * max(1.0, abs(a)) + _SMALLEST_STEP)
+            a = _smaller(w1, a + _ROOT_NUDGE_RTOL * _larger(1.0, abs(a)) + _SMALLEST_STEP)
     if (p1 > hi) if increasing else (p1 < lo):
         b = _root_in(alpha, beta, gamma, level_b, w0, w1)
         while b > a:
             pb = (alpha * b + beta) * b + gamma
             if not ((pb > hi) if increasing else (pb < lo)):
                 break
-            b = max(a, b - _ROOT_NUDGE_RTOL * max(1.0, abs(b)) - _SMALLEST_STEP)
+            b = _larger(a, b - _ROOT_NUDGE_RTOL * _larger(1.0, abs(b)) - _SMALLEST_STEP)
     pa = (alpha * a + beta) * a + gamma
     pb = (alpha * b + beta) * b + gamma
     if a > b or pa < lo or pa > hi or pb < lo or pb > hi:
@@ -202,8 +221,8 @@ def transition_interval(rows, bounds, s, i, x, y_min, y_max, work):
     ulo, uhi = _left_u_interval(rows, bounds, i, x)
     if ulo > uhi:
         return 1.0, 0.0
-    y_lo = max(x + 2.0 * ds * ulo, y_min, 0.0)
-    y_hi = min(x + 2.0 * ds * uhi, y_max)
+    y_lo = _larger(_larger(x + 2.0 * ds * ulo, y_min), 0.0)
+    y_hi = _smaller(x + 2.0 * ds * uhi, y_max)
     if y_lo > y_hi:
         return 1.0, 0.0
     # rows of work indexed in place, not taken as views: a view is an array (with its reference
@@ -243,8 +262,8 @@ def transition_interval(rows, bounds, s, i, x, y_min, y_max, work):
         n_new = 0
         for p in range(n_cur):
             for q in range(n_row):
-                a = max(work[_CUR_LO, p], work[_ROW_LO, q])
-                b = min(work[_CUR_HI, p], work[_ROW_HI, q])
+                a = _larger(work[_CUR_LO, p], work[_ROW_LO, q])
+                b = _smaller(work[_CUR_HI, p], work[_ROW_HI, q])
                 if a <= b and n_new < _MAX_PIECES:
                     work[_TMP_LO, n_new] = a
                     work[_TMP_HI, n_new] = b
@@ -258,8 +277,8 @@ def transition_interval(rows, bounds, s, i, x, y_min, y_max, work):
     # pieces stay sorted; keep the top one
     w_lo = work[_CUR_LO, n_cur - 1]
     w_hi = work[_CUR_HI, n_cur - 1]
-    y_a = max(w_lo * w_lo, y_lo)
-    y_b = min(w_hi * w_hi, y_hi)
+    y_a = _larger(w_lo * w_lo, y_lo)
+    y_b = _smaller(w_hi * w_hi, y_hi)
     if y_a > y_b:
         # squaring moved the ends past each other by rounding: a single point
         y_a = y_b
@@ -365,7 +384,7 @@ def controllable_sets(rows, bounds, s, mvc, x_end, prev_lo, prev_hi, unchanged, 
             for j in range(5):
                 # from the top of the next set down, so later (lower) candidates are rarely tested
                 w = w_hi - (w_hi - w_lo) * j / 4.0
-                y = min(max(w * w, n_lo), n_hi)
+                y = _smaller(_larger(w * w, n_lo), n_hi)
                 ulo, uhi = _left_u_interval(rows, bounds, i + 1, y)
                 if ulo > uhi:
                     continue

@@ -15,7 +15,7 @@ import numpy as np
 from numba import njit
 
 from .kernels import (_BISECTION_RTOL, _BISECTION_STEPS, _INF, _MAX_PIECES, NUMERICAL_FAILURE, OK, ROW_A,
-                      ROW_B, ROW_C, ROW_D, _entry, transition_interval)
+                      ROW_B, ROW_C, ROW_D, _entry, _larger, _smaller, transition_interval)
 
 _SIXTH = 1.0 / 6.0
 #: Floor of ``w = sqrt(y)`` in the golden-section stop test: a bracket at w -> 0
@@ -138,7 +138,7 @@ def _best_next(rows, tau_max, n_torque, s, i, x, y_lo, y_hi, value_next, w_lo, w
     best = _stage_cost(rows, tau_max, n_torque, s, i, x, y_hi, energy_weight) + \
         _interp_value(value_next, w_lo, w_hi, n_levels, b, cubic)
     evals += 1
-    if b - a <= tol * max(b, _W_FLOOR):
+    if b - a <= tol * _larger(b, _W_FLOOR):
         return best_y, best, evals
     c_lo = _stage_cost(rows, tau_max, n_torque, s, i, x, y_lo, energy_weight) + \
         _interp_value(value_next, w_lo, w_hi, n_levels, a, cubic)
@@ -158,7 +158,7 @@ def _best_next(rows, tau_max, n_torque, s, i, x, y_lo, y_hi, value_next, w_lo, w
         _interp_value(value_next, w_lo, w_hi, n_levels, d, cubic)
     evals += 2
     for _ in range(_GOLDEN_STEPS):
-        if b - a <= tol * max(b, _W_FLOOR):
+        if b - a <= tol * _larger(b, _W_FLOOR):
             break
         if fc < fd:
             b = d
@@ -181,7 +181,7 @@ def _best_next(rows, tau_max, n_torque, s, i, x, y_lo, y_hi, value_next, w_lo, w
     if fd < best:
         best = fd
         best_y = d * d
-    return min(max(best_y, y_lo), y_hi), best, evals
+    return _smaller(_larger(best_y, y_lo), y_hi), best, evals
 
 
 @njit(cache=True)
@@ -206,7 +206,7 @@ def value_function(rows, bounds, tau_max, n_torque, s, k_lo, k_hi, n_levels,
         m_next = n_levels if nw_hi > nw_lo else 1
         for j in range(n_levels):
             w = _level_w(w_lo, w_hi, n_levels, j) if n_levels > 1 else w_hi
-            x = min(max(w * w, k_lo[i]), k_hi[i])
+            x = _smaller(_larger(w * w, k_lo[i]), k_hi[i])
             y0, y1 = transition_interval(rows, bounds, s, i, x, k_lo[i + 1], k_hi[i + 1], work)
             if y0 > y1:
                 continue
@@ -280,7 +280,7 @@ def forward_pass(rows, bounds, tau_max, n_torque, s, k_lo, k_hi, value, n_levels
         above = y
         for j in range(1, 65):
             w = w_hi - (w_hi - w_lo) * j / 64.0
-            z = max(w * w, lowest)
+            z = _larger(w * w, lowest)
             y0, y1 = transition_interval(rows, bounds, s, i + 1, z, n_lo, n_hi, work)
             if y0 <= y1:
                 lower = z

@@ -5,7 +5,11 @@ it compiles every Numba kernel that a time-optimal solve needs; a warm run
 reuses the cache the cold run wrote.  Each run is a fresh interpreter, so the
 times include Python start-up and imports.  Wall times depend on the load of
 the machine; the CPU time of the child (user + system) much less so, so both
-are printed.  With ``--baseline DIR`` (a checkout of other code, e.g. ``git
+are printed.  Issue 10's figure, the cold first solve including imports, is
+``import`` plus ``1st solve`` of a cold run (column ``cold total``): the
+process time around it adds the interpreter's start-up (about 0.03 s) and its
+exit (0.1-0.3 s once Numba has compiled), which come before and after the
+solve.  The last lines summarise the repeats.  With ``--baseline DIR`` (a checkout of other code, e.g. ``git
 worktree add /tmp/old HEAD~3``) each repeat runs that code's cold start right
 after this one's and prints the ratio, the way to compare on a loaded machine.
 Run:
@@ -68,10 +72,29 @@ def cold_and_warm(code_dir: Path) -> tuple[dict, dict]:
         return run_child(cache, code_dir), run_child(cache, code_dir)
 
 
+#: Issue 10's goal for the cold first solve including imports, s (printed against, not asserted).
+GOAL_SECONDS = 5.0
+
+
+def first_solve_total(d: dict) -> float:
+    """Imports plus the first solve, s: the cold first solve including imports."""
+    return d["import"] + d["first_solve"]
+
+
 def line(label: str, d: dict) -> str:
     return (f"{label:13s} {d['process']:8.2f} {d['process_cpu']:8.2f} {d['import']:8.2f} "
-            f"{d['first_solve']:9.2f} {d['first_solve_cpu']:9.2f} {d['second_solve']:9.4f}   "
-            f"({d['status']}, t_e = {d['duration']:.6f} s)")
+            f"{d['first_solve']:9.2f} {d['first_solve_cpu']:9.2f} {first_solve_total(d):10.2f} "
+            f"{d['second_solve']:9.4f}   ({d['status']}, t_e = {d['duration']:.6f} s)")
+
+
+def summary(label: str, runs: list[dict]) -> str:
+    totals = [first_solve_total(d) for d in runs]
+    cpu = [d["import_cpu"] + d["first_solve_cpu"] for d in runs]
+    process = [d["process"] for d in runs]
+    within = sum(t <= GOAL_SECONDS for t in totals)
+    return (f"{label}: import + 1st solve median {statistics.median(totals):.2f} s, max {max(totals):.2f} s, "
+            f"{within} of {len(totals)} within {GOAL_SECONDS:g} s (cpu median {statistics.median(cpu):.2f} s); "
+            f"process median {statistics.median(process):.2f} s")
 
 
 def main() -> None:
@@ -83,18 +106,24 @@ def main() -> None:
     here = Path(__file__).resolve().parents[1]
     print(f"load average {os.getloadavg()[0]:.2f} on {os.cpu_count()} cores")
     print(f"{'run':13s} {'wall [s]':>8s} {'cpu [s]':>8s} {'import':>8s} {'1st solve':>9s} "
-          f"{'(cpu)':>9s} {'2nd solve':>9s}")
+          f"{'(cpu)':>9s} {'cold total':>10s} {'2nd solve':>9s}")
     ratios_wall, ratios_cpu = [], []
+    colds, base_colds = [], []
     for _ in range(args.repeat):
         cold, warm = cold_and_warm(here)
+        colds.append(cold)
         print(line("cold", cold))
         print(line("warm", warm))
         if args.baseline is not None:
             base_cold, base_warm = cold_and_warm(args.baseline.resolve())
+            base_colds.append(base_cold)
             print(line("baseline cold", base_cold))
             print(line("baseline warm", base_warm))
             ratios_wall.append(cold["process"] / base_cold["process"])
             ratios_cpu.append(cold["process_cpu"] / base_cold["process_cpu"])
+    print(summary("cold", colds))
+    if base_colds:
+        print(summary("baseline cold", base_colds))
     if ratios_wall:
         print(f"cold process time / baseline's, median of {len(ratios_wall)}: wall "
               f"{statistics.median(ratios_wall):.3f}, cpu {statistics.median(ratios_cpu):.3f}")

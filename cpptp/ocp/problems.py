@@ -28,42 +28,10 @@ from dataclasses import dataclass
 import numpy as np
 
 from .. import _validation as check
-from .._validation import describe, finite_array
+from .._validation import finite_array
 from ..errors import CpptpValueError
 from ..result import renamed_fields
-
-
-def state_forms(n="n") -> str:
-    """The shapes a boundary state may have, for messages (``n``: the robot's joints, or the letter)."""
-    flat = "2n" if n == "n" else 2 * n
-    return (f"have shape ({n},) (q alone, at rest there), ({flat},) (the state (q, qd) as one flat array) "
-            f"or (2, {n}) (the pair (q, qd) of two joint vectors)")
-
-
-def _boundary_vector(name, value) -> tuple[np.ndarray, tuple]:
-    """A boundary state as one flat array (a pair ``(q, qd)`` becomes ``[q, qd]``), and the shape given.
-
-    Its length is checked against the robot at solve time (:meth:`_Problem._boundary`).
-    """
-    if isinstance(value, (tuple, list)) and len(value) == 2 and all(
-            isinstance(v, (tuple, list, np.ndarray)) for v in value) and len(value[0]) != len(value[1]):
-        raise CpptpValueError(f"{name} = {describe(value)}: q has {len(value[0])} entries and qd "
-                              f"{len(value[1])}; {name} must {state_forms()}")
-    arr = check.numeric_array(name, value)
-    given = arr.shape
-    if arr.ndim == 2 and arr.shape[0] == 2:
-        bad = np.argwhere(~np.isfinite(arr))
-        if bad.size:
-            row, k = (int(i) for i in bad[0])
-            raise CpptpValueError(f"{name}[{row}][{k}] ({('q', 'qd')[row]} of joint {k}) = "
-                                  f"{describe(arr[row, k])} is not finite")
-        arr = arr.reshape(-1)           # rows q and qd, in the flat layout (q, qd)
-    arr = finite_array(name, arr)
-    if arr.ndim != 1:
-        raise CpptpValueError(f"{name} must {state_forms()}, got shape {given}")
-    if arr.size == 0:
-        raise CpptpValueError(f"{name} must not be empty")
-    return arr, given
+from .boundaries import BoundaryInfeasibility, boundary_infeasibility, boundary_state, boundary_vector
 
 
 def _weight_entries(name, value):
@@ -109,63 +77,13 @@ class Terms:
     scale: float
 
 
-def _state(robot, name, value, given):
-    """The boundary state ``(q, q̇)`` (2n,) of ``value`` (flat, given with shape ``given``)."""
-    n = robot.n_dof
-    if value.shape not in ((n,), (2 * n,)):
-        raise CpptpValueError(f"{name} must {state_forms(n)} for a robot with {n} joints, "
-                              f"got shape {given}")
-    return check.boundary_state(name, value, n)
-
-
-@dataclass(frozen=True)
-class BoundaryInfeasibility:
-    """Why a start or goal cannot be a boundary of any motion of the robot (internal).
-
-    ``quantity`` is ``"position"`` (outside the joint range) or ``"speed"``
-    (above ``max_joint_speed``); ``message`` names the boundary, the joint
-    (0-based index and name), the value and the range.
-    """
-
-    quantity: str
-    message: str
-
-
-def _joint(robot, k: int) -> str:
-    """Joint ``k`` as the messages name it: 0-based index and name."""
-    names = getattr(robot, "joint_names", ())
-    return f"{k} ({names[k]})" if len(names) == robot.n_dof else str(k)
-
-
-def _boundary_infeasibility(robot, name, x) -> BoundaryInfeasibility | None:
-    """The first joint whose position (then speed) at boundary ``name`` no motion can have, or None."""
-    n = robot.n_dof
-    lim = robot.limits
-    verb = "start" if name == "start" else "end"
-    if lim.lower_position is not None:
-        for k in range(n):
-            lo, hi = float(lim.lower_position[k]), float(lim.upper_position[k])
-            if not lo <= x[k] <= hi:
-                side, bound = ("upper_position", hi) if x[k] > hi else ("lower_position", lo)
-                return BoundaryInfeasibility("position", (
-                    f"{name} position of joint {_joint(robot, k)} = {float(x[k])!r} rad is outside "
-                    f"[{lo!r}, {hi!r}] rad, beyond its {side} {bound!r}: no motion can {verb} there"))
-    for k in range(n):
-        vmax = float(lim.max_joint_speed[k])
-        if abs(x[n + k]) > vmax:
-            return BoundaryInfeasibility("speed", (
-                f"{name} speed of joint {_joint(robot, k)} = {float(x[n + k])!r} rad/s exceeds its "
-                f"max_joint_speed {vmax!r} rad/s: no motion can {verb} there"))
-    return None
-
-
 class _Problem:
     """Shared checks of start, goal and duration bounds."""
 
     def _validate_common(self):
         shapes = {}
         for name in ("start", "goal"):
-            arr, shapes[name] = _boundary_vector(name, getattr(self, name))
+            arr, shapes[name] = boundary_vector(name, getattr(self, name))
             object.__setattr__(self, name, arr)
         # the shapes as given, for the message where they do not fit the robot (not a field)
         object.__setattr__(self, "_given_shapes", shapes)
@@ -184,8 +102,8 @@ class _Problem:
     def _boundary(self, robot):
         """Start and goal states ``(2n,)`` for ``robot``; a shape that does not fit it raises."""
         shapes = self._given_shapes
-        x0 = _state(robot, "start", self.start, shapes["start"])
-        xe = _state(robot, "goal", self.goal, shapes["goal"])
+        x0 = boundary_state(robot, "start", self.start, shapes["start"])
+        xe = boundary_state(robot, "goal", self.goal, shapes["goal"])
         return x0, xe
 
     def infeasibility(self, robot) -> BoundaryInfeasibility | None:
@@ -197,7 +115,7 @@ class _Problem:
         solver answers with a status.  Shapes are checked first (they raise).
         """
         x0, xe = self._boundary(robot)
-        return _boundary_infeasibility(robot, "start", x0) or _boundary_infeasibility(robot, "goal", xe)
+        return boundary_infeasibility(robot, "start", x0) or boundary_infeasibility(robot, "goal", xe)
 
 
 def _quad(m, z):

@@ -63,7 +63,8 @@ def test_the_three_solvers_answer_a_goal_outside_the_range_with_a_status(narrow)
      "goal speed of joint 0 (joint1) = 9.0 rad/s exceeds its max_joint_speed 4.71238898038469 rad/s"),
     (ocp.TimeEnergy(([0.0, 0.0], [0.0, -5.0]), [0.5, 0.5]), ocp.Status.INFEASIBLE_SPEED,
      "start speed of joint 1 (joint2) = -5.0 rad/s"),
-    (ocp.Compromise(START, [0.5, 1.5]), ocp.Status.INFEASIBLE_POSITION, "goal position of joint 1 (joint2) = 1.5"),
+    (ocp.Compromise(START, [0.5, 1.5], hard_goal=True), ocp.Status.INFEASIBLE_POSITION,
+     "goal position of joint 1 (joint2) = 1.5"),
 ])
 def test_every_problem_is_refused_by_a_status_before_the_nlp_is_built(narrow, problem, status, words):
     prepared = ocp.prepare(narrow, problem, ocp.Collocation(N=10))
@@ -87,6 +88,15 @@ def test_a_goal_inside_the_range_still_solves(narrow):
     """The check refuses only what is outside: the seed goal moved inside the range solves."""
     res = ocp.solve(narrow, ocp.MinimumTime(START, [1.0, 0.0]), ocp.MultipleShooting(N=20))
     assert res.ok and res.trajectory is not None and res.timing.build > 0.0
+    assert res.trajectory.audit(narrow, dt=1e-3).worst_ratio <= 1.0 + 1e-3
+
+
+def test_a_soft_goal_outside_the_range_is_a_target_not_a_boundary(narrow):
+    """Compromise without hard_goal only weights the distance to its goal: the motion stops at the limit."""
+    res = ocp.solve(narrow, ocp.Compromise(START, [0.5, 1.5]), ocp.Collocation(N=20))
+    assert res.ok, res.message
+    end = res.trajectory.q[-1]
+    assert end[1] == pytest.approx(1.0, abs=1e-3)          # as near to 1.5 as joint 2's range allows
     assert res.trajectory.audit(narrow, dt=1e-3).worst_ratio <= 1.0 + 1e-3
 
 

@@ -112,10 +112,16 @@ class _Problem:
         A start or goal position outside the joint range, or a boundary speed
         above ``max_joint_speed``: each value is valid on its own, the task
         they make with the robot has no solution (docs/errors.md), so the
-        solver answers with a status.  Shapes are checked first (they raise).
+        solver answers with a status.  A soft goal (``Compromise`` without
+        ``hard_goal``) is only a target of the cost, which a motion can
+        approach from inside the range: not checked.  Shapes are checked
+        first (they raise).
         """
         x0, xe = self._boundary(robot)
-        return boundary_infeasibility(robot, "start", x0) or boundary_infeasibility(robot, "goal", xe)
+        found = boundary_infeasibility(robot, "start", x0)
+        if found is None and getattr(self, "hard_goal", True):
+            found = boundary_infeasibility(robot, "goal", xe)
+        return found
 
 
 def _quad(m, z):

@@ -210,13 +210,15 @@ class OCPResult:
     message : str
         For limits_exceeded and inaccurate, what failed (limit, joint and
         interval, or gap, joint and interval) and what to change, then
-        ``"solver: "`` and IPOPT's message; otherwise IPOPT's own EXIT
-        message and return status, with notes on the restarts.
+        ``"solver: "`` and IPOPT's message; for infeasible_position and
+        infeasible_speed the boundary, joint, value and range; otherwise
+        IPOPT's own EXIT message and return status, with notes on the restarts.
     duration : float
-        ``t_e`` of the final iterate, s.
+        ``t_e`` of the final iterate, s (NaN where IPOPT did not run).
     cost : float
         The problem's objective at the final iterate, in its own units (not
-        the internal scaling); ``objective`` is its deprecated name.
+        the internal scaling; NaN where IPOPT did not run); ``objective`` is
+        its deprecated name.
     trajectory : cpptp.Trajectory or None
         Samples at the node times (and ``samples_per_interval`` in between),
         with a :class:`HeldControlSampler`; None only if the iterate was not

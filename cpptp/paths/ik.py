@@ -86,6 +86,36 @@ class Kinematics:
         err[3:] = rotation_log(rotation @ rot.T)
         return err
 
+    def errors_jacobians(self, q, positions, rotations):
+        """Pose errors and task Jacobians at ``K`` joint vectors at once.
+
+        Parameters
+        ----------
+        q : ndarray, shape (K, n)
+            Joint angles, rad (trusted: finite, right size).
+        positions : ndarray, shape (K, 3) or (K, 2)
+            Target positions, m.
+        rotations : ndarray, shape (K, 3, 3), or None for a planar robot
+            Target rotations.
+
+        Returns
+        -------
+        errors : ndarray, shape (K, task_dim)
+            The same numbers as :meth:`error` after :meth:`pose_jacobian`, point by point.
+        jacobians : ndarray, shape (K, task_dim, n)
+        """
+        count = len(q)
+        errors = np.empty((count, positions.shape[1] if self.planar else 6))
+        jacobians = np.empty((count, errors.shape[1], q.shape[1]))
+        for k in range(count):
+            p, rot, jacobians[k] = self.pose_jacobian(q[k])
+            errors[k] = self.error(p, rot, positions[k], None if rotations is None else rotations[k])
+        return errors, jacobians
+
+    def drifts(self, q, v) -> np.ndarray:
+        """:meth:`drift` at ``K`` points: ``q``, ``v`` and the result of shape ``(K, ·)``."""
+        return np.array([self.drift(qk, vk) for qk, vk in zip(q, v)]).reshape(len(q), -1)
+
 
 class PinocchioKinematics(Kinematics):
     """:class:`Kinematics` of a :class:`cpptp.robots.PinocchioRobot` straight from Pinocchio."""
@@ -116,6 +146,32 @@ class PinocchioKinematics(Kinematics):
         err[:3] = position - p
         err[3:] = self._pin.log3(rotation @ rot.T)
         return err
+
+    def errors_jacobians(self, q, positions, rotations):
+        # the loop of the generic version with the Pinocchio calls inlined (same arithmetic):
+        # per point this is what remains of the Python overhead of a Newton step
+        if self.planar:
+            return super().errors_jacobians(q, positions, rotations)
+        pin, model, data, frame, lwa = self._pin, self._model, self._data, self._frame, self._lwa
+        count = len(q)
+        errors = np.empty((count, 6))
+        jacobians = np.empty((count, 6, q.shape[1]))
+        for k in range(count):
+            jacobians[k] = pin.computeFrameJacobian(model, data, q[k], frame, lwa)
+            placement = data.oMf[frame]
+            errors[k, :3] = positions[k] - placement.translation
+            errors[k, 3:] = pin.log3(rotations[k] @ placement.rotation.T)
+        return errors, jacobians
+
+    def drifts(self, q, v) -> np.ndarray:
+        if self.planar:
+            return super().drifts(q, v)
+        pin, model, data, frame, lwa = self._pin, self._model, self._data, self._frame, self._lwa
+        out = np.empty((len(q), 6))
+        for k in range(len(q)):
+            pin.forwardKinematics(model, data, q[k], v[k], self._zero)
+            out[k] = pin.getFrameClassicalAcceleration(model, data, frame, lwa).vector
+        return out
 
 
 def kinematics(robot) -> Kinematics:
@@ -165,6 +221,98 @@ def _solve(jac, rhs):
 
 #: Step halvings of Newton's line search before it declares no descent.
 LINE_SEARCH_HALVINGS = 20
+
+
+def solve_batch(jac, rhs) -> np.ndarray:
+    """:func:`_solve` for ``K`` systems: ``jac`` (K, m, n), ``rhs`` (K, m) -> (K, n).
+
+    One LAPACK call over the stack where every matrix is square and regular
+    (the same ``gesv`` as one by one, so the same numbers), else point by point.
+    """
+    if jac.shape[1] == jac.shape[2]:
+        try:
+            return np.linalg.solve(jac, rhs[..., None])[..., 0]
+        except np.linalg.LinAlgError:
+            pass
+    out = np.empty((len(jac), jac.shape[2]))
+    for k in range(len(jac)):
+        out[k] = _solve(jac[k], rhs[k])
+    return out
+
+
+@dataclass(frozen=True)
+class IKBatchResult:
+    """Outcome of :func:`newton_ik_batch`: the fields of :class:`IKResult`, one row per point.
+
+    Attributes
+    ----------
+    q : ndarray, shape (K, n_dof)
+    ok : ndarray of bool, shape (K,)
+    residual : ndarray, shape (K,)
+    iterations : ndarray of int, shape (K,)
+    jacobian : ndarray, shape (K, task_dim, n_dof)
+    """
+
+    q: np.ndarray
+    ok: np.ndarray
+    residual: np.ndarray
+    iterations: np.ndarray
+    jacobian: np.ndarray
+
+
+def newton_ik_batch(kin: Kinematics, positions, rotations, q_guess, *, tolerance: float = IK_TOL,
+                    max_iter: int = 50, max_step: float = 0.5) -> IKBatchResult:
+    """:func:`newton_ik` for ``K`` targets at once: each point takes the steps it would take alone.
+
+    One loop over the Newton iterations (and the halvings of the line search)
+    for all points still iterating, with the kinematics evaluated point by
+    point (:meth:`Kinematics.errors_jacobians`) and the linear solves
+    stacked; every point gets the numbers :func:`newton_ik` gives it.
+
+    Parameters
+    ----------
+    kin : Kinematics
+    positions : ndarray, shape (K, 3) or (K, 2)
+        Target positions, m.
+    rotations : ndarray, shape (K, 3, 3), or None (planar)
+    q_guess : ndarray, shape (K, n)
+        Starting joint angles, rad (trusted: finite, right size).
+    tolerance, max_iter, max_step
+        As in :func:`newton_ik`.
+    """
+    q = np.array(q_guess, dtype=float)
+    err, jac = kin.errors_jacobians(q, positions, rotations)
+    res = np.abs(err).max(axis=1)
+    iterations = np.zeros(len(q), dtype=int)
+    active = np.flatnonzero(res > tolerance)
+    while active.size and max_iter > 0:
+        iterations[active] += 1
+        step = solve_batch(jac[active], err[active])
+        big = np.abs(step).max(axis=1)
+        finite = np.isfinite(big)
+        active, step, big = active[finite], step[finite], big[finite]
+        long = big > max_step
+        step[long] *= (max_step / big[long])[:, None]
+        pending = np.arange(active.size)        # rows of ``active`` whose line search goes on
+        for _ in range(LINE_SEARCH_HALVINGS):
+            rows = active[pending]
+            q_new = q[rows] + step[pending]
+            sub_rot = None if rotations is None else rotations[rows]
+            err_new, jac_new = kin.errors_jacobians(q_new, positions[rows], sub_rot)
+            res_new = np.abs(err_new).max(axis=1)
+            better = res_new < res[rows]
+            done = rows[better]
+            q[done], err[done], res[done], jac[done] = q_new[better], err_new[better], res_new[better], jac_new[better]
+            pending = pending[~better]
+            if not pending.size:
+                break
+            step[pending] *= 0.5
+        # a point without descent is stuck (singular, or at round-off level) and stops, as alone
+        stuck = np.zeros(active.size, dtype=bool)
+        stuck[pending] = True
+        active = active[~stuck]
+        active = active[(res[active] > tolerance) & (iterations[active] < max_iter)]
+    return IKBatchResult(q=q, ok=res <= tolerance, residual=res, iterations=iterations, jacobian=jac)
 
 
 @renamed_keywords("cpptp.paths.newton_ik", tol="tolerance")

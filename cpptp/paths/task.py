@@ -21,8 +21,8 @@ from .. import _validation as check
 from ..errors import CpptpValueError, PathError
 from ..result import fold_renamed_keywords, renamed_fields
 from .base import Path
-from .continuation import MAX_POINTS, MIN_STEP, IKContinuation  # noqa: F401 (constants: their old home)
-from .ik import IK_TOL, kinematics, task_rows
+from .continuation import MAX_POINTS, MIN_STEP, STEP_NEWTON_ITERATIONS, IKContinuation  # noqa: F401 (constants: their old home)
+from .ik import IK_TOL, kinematics, newton_ik_batch, task_rows
 from .rotations import cardan_rate_matrices, cardan_rate_matrix_derivatives, matrices_from_cardan
 from .spline import InterpolatingSpline, check_degree, check_points, chordal_parameters
 
@@ -259,21 +259,20 @@ class TaskPath(IKContinuation, Path):
         delta = (s - self.s_grid[idx])[:, None]
         q_pred = self.q_grid[idx] + delta * self._dq_grid[idx] + 0.5 * delta ** 2 * self._ddq_grid[idx]
         pos, rot = self._targets(s)
-        out = np.empty_like(q_pred)
-        jac = np.empty((len(s), self.robot.task_dim, self.n_dof))
-        for k in range(len(s)):
-            res = self._newton((pos[k], None if rot is None else rot[k]), q_pred[k])
-            if not res.ok:
+        res = newton_ik_batch(self._kin, pos, rot, q_pred, tolerance=self.ik_tolerance,
+                              max_iter=STEP_NEWTON_ITERATIONS)
+        jumped = np.abs(res.q - self.q_grid[idx]).max(axis=1) > 2.0 * self.max_joint_step
+        bad = np.flatnonzero(~res.ok | jumped)
+        if bad.size:            # the first point in s that fails, as a loop over the points would report it
+            k = bad[0]
+            if not res.ok[k]:
                 raise PathError(
                     f"TaskPath: inverse kinematics fails at s = {s[k]:.12g}: pose "
-                    f"{self._fail_pose(s[k])} (pose error {res.residual:.3g})")
-            if np.max(np.abs(res.q - self.q_grid[idx[k]])) > 2.0 * self.max_joint_step:
-                raise PathError(
-                    f"TaskPath: branch jump at s = {s[k]:.12g}: IK solution {res.q.tolist()} is far "
-                    f"from the continuation point {self.q_grid[idx[k]].tolist()}")
-            out[k] = res.q
-            jac[k] = res.jacobian
-        return out, jac
+                    f"{self._fail_pose(s[k])} (pose error {res.residual[k]:.3g})")
+            raise PathError(
+                f"TaskPath: branch jump at s = {s[k]:.12g}: IK solution {res.q[k].tolist()} is far "
+                f"from the continuation point {self.q_grid[idx[k]].tolist()}")
+        return res.q, res.jacobian
 
     def _derivatives(self, s, orders):
         if len(s) == 0:
@@ -305,7 +304,7 @@ class TaskPath(IKContinuation, Path):
                 dq = self._batched_solve(so, q, jac, w)
                 result[1][off] = dq
                 if top >= 2:
-                    drift = np.array([self._kin.drift(qk, vk) for qk, vk in zip(q, dq)])
+                    drift = self._kin.drifts(q, dq)
                     result[2][off] = self._batched_solve(so, q, jac, wp - drift)
         return [result[k] for k in orders]
 

@@ -17,7 +17,7 @@ from dataclasses import dataclass, field
 import numpy as np
 
 from ..errors import PathError
-from .ik import newton_ik
+from .ik import newton_ik, newton_ik_batch
 
 #: Smallest continuation step in ``s`` before the IK continuation gives up.
 MIN_STEP = 1e-10
@@ -31,6 +31,17 @@ CORRECTION_RATIO = 0.25
 CORRECTION_ATOL = 1e-9
 #: Newton iterations of one continuation step (from a second-order prediction).
 STEP_NEWTON_ITERATIONS = 20
+#: The batched continuation first follows every COARSE_STRIDE-th grid point step by step;
+#: the grid points between them start Newton from a quintic Hermite guess through those
+#: (error ~(COARSE_STRIDE Δs)^6: one Newton step or none).
+COARSE_STRIDE = 4
+#: Largest difference, rad, between the prediction a batched step started Newton from and the
+#: one from the node before it: Newton's result moves by ~1e-5 of a change of its start
+#: (it ends one quadratic step from a prediction ~1e-7 off), so the node is the one a
+#: step-by-step continuation finds, to ~1e-14 rad.
+PREDICTION_MATCH_TOL = 1e-7
+#: Fewest grid points for which the batched continuation is tried.
+MIN_BATCH_POINTS = 4 * COARSE_STRIDE
 
 
 @dataclass
@@ -87,30 +98,67 @@ class IKContinuation:
                          kin=self._kin)
 
     def _continue(self, grid_points):
-        """Follow the branch of ``q_start`` over a uniform grid of ``grid_points``, refined where needed."""
+        """Follow the branch of ``q_start`` over a uniform grid of ``grid_points``, refined where needed.
+
+        The nodes are those of a step-by-step continuation (:meth:`_reach` from
+        grid point to grid point).  Where the grid is long enough, most of them
+        are found at once instead (:class:`_BatchedSteps`): each grid step is
+        accepted by the very tests :meth:`_advance` applies, with the batched
+        solution standing in for the Newton solution from the step's
+        prediction (the same point, to round-off: both converge on the branch
+        to ``ik_tolerance``); from the first grid point where a test fails the
+        continuation goes on step by step, and returns to the batch where it
+        can.
+        """
         grid = np.linspace(0.0, 1.0, grid_points)
         # spline targets and twists for the whole uniform grid in one batched evaluation
-        on_grid = self._path_data(grid)
+        arrays = self._path_arrays(grid)
+        on_grid = self._path_rows(arrays)
         start = self._start_solution(on_grid[0])
         nodes = ContinuationNodes()
         self._accept(nodes, 0.0, start.q, start.jacobian, on_grid[0], np.linalg.det(start.jacobian))
+        batch = _BatchedSteps.build(self, grid, arrays, on_grid, nodes) if grid_points >= MIN_BATCH_POINTS else None
         h = grid[1]
-        for j in range(1, grid_points):
-            s_next = grid[j]
-            while nodes.s[-1] < s_next:
-                step = self._advance(nodes, s_next, on_grid[j], h)
-                h = step.h
-                if len(nodes.s) >= MAX_POINTS:
-                    raise PathError(
-                        f"TaskPath: inverse kinematics continuation needs more than {MAX_POINTS} points "
-                        f"by s = {step.s:.12g} (max_joint_step {self.max_joint_step} rad against joint "
-                        f"speeds |dq/ds| up to {float(np.abs(nodes.dq[-1]).max()):.3g} rad): a larger "
-                        "max_joint_step, or a path that moves the joints less")
-                self._accept(nodes, step.s, step.ik.q, step.ik.jacobian, step.data, step.det)
+        j = 1
+        while j < grid_points:
+            # a batch takes only full grid steps, which is what _advance tries from a grid point
+            # whose last step was at least half the next one
+            if batch is not None and nodes.s[-1] == grid[j - 1] and 2.0 * h >= grid[j] - grid[j - 1]:
+                taken = batch.accept(self, nodes, j)
+                if taken:
+                    j += taken
+                    h = grid[j - 1] - grid[j - 2]
+                    continue
+            h = self._reach(nodes, grid[j], on_grid[j], h)
+            j += 1
         self.s_grid = np.array(nodes.s)
         self.q_grid = np.array(nodes.q)
         self._dq_grid = np.array(nodes.dq)
         self._ddq_grid = np.array(nodes.ddq)
+
+    def _reach(self, nodes: ContinuationNodes, s_next, data_next, h):
+        """Steps of :meth:`_advance` until the last node is ``s_next``; returns the step length to try next."""
+        while nodes.s[-1] < s_next:
+            step = self._advance(nodes, s_next, data_next, h)
+            h = step.h
+            if len(nodes.s) >= MAX_POINTS:
+                raise PathError(
+                    f"TaskPath: inverse kinematics continuation needs more than {MAX_POINTS} points "
+                    f"by s = {step.s:.12g} (max_joint_step {self.max_joint_step} rad against joint "
+                    f"speeds |dq/ds| up to {float(np.abs(nodes.dq[-1]).max()):.3g} rad): a larger "
+                    "max_joint_step, or a path that moves the joints less")
+            self._accept(nodes, step.s, step.ik.q, step.ik.jacobian, step.data, step.det)
+        return h
+
+    def _singular_rows(self, jac, det):
+        """:meth:`_is_singular` for a stack ``jac`` (K, n, n) with determinants ``det`` (K,)."""
+        n = jac.shape[1]
+        bound = self.singular_tolerance * np.sqrt(np.einsum("kij,kij->k", jac, jac)) ** (n - 1)
+        singular = np.zeros(len(jac), dtype=bool)
+        unsure = np.flatnonzero(~(np.abs(det) >= bound))
+        if unsure.size:
+            singular[unsure] = np.linalg.svd(jac[unsure], compute_uv=False)[:, -1] < self.singular_tolerance
+        return singular
 
     def _start_solution(self, data):
         """The IK solution at ``s = 0`` from ``q_start``, which must be near it."""
@@ -187,3 +235,116 @@ class IKContinuation:
             f"or crosses det J = 0 (a singularity between s = {s_cur:.12g} and "
             f"{s_try:.12g}), pose {self._fail_pose(s_try)}; smallest singular value "
             f"{sig:.3g}")
+
+
+def quintic_hermite(s_nodes, q, dq, ddq, s):
+    """The quintic Hermite interpolant of ``q, q', q''`` given at ``s_nodes`` (M,), and its first two
+    derivatives, at ``s`` (K,): three arrays of shape (K, n).  At a node it returns that node's values."""
+    i = np.clip(np.searchsorted(s_nodes, s, side="right") - 1, 0, len(s_nodes) - 2)
+    h = (s_nodes[i + 1] - s_nodes[i])[:, None]
+    t = (s - s_nodes[i])[:, None] / h
+    t2 = t * t
+    t3, t4, t5 = t2 * t, t2 * t2, t2 * t2 * t
+    q0, q1, v0, v1, a0, a1 = q[i], q[i + 1], dq[i], dq[i + 1], ddq[i], ddq[i + 1]
+    value = ((1.0 - 10.0 * t3 + 15.0 * t4 - 6.0 * t5) * q0 + (10.0 * t3 - 15.0 * t4 + 6.0 * t5) * q1
+             + h * ((t - 6.0 * t3 + 8.0 * t4 - 3.0 * t5) * v0 + (-4.0 * t3 + 7.0 * t4 - 3.0 * t5) * v1)
+             + h * h * ((0.5 * t2 - 1.5 * t3 + 1.5 * t4 - 0.5 * t5) * a0 + (0.5 * t3 - t4 + 0.5 * t5) * a1))
+    b = 30.0 * t2 - 60.0 * t3 + 30.0 * t4
+    first = (b * (q1 - q0) / h + (1.0 - 18.0 * t2 + 32.0 * t3 - 15.0 * t4) * v0
+             + (-12.0 * t2 + 28.0 * t3 - 15.0 * t4) * v1
+             + h * ((t - 4.5 * t2 + 6.0 * t3 - 2.5 * t4) * a0 + (1.5 * t2 - 4.0 * t3 + 2.5 * t4) * a1))
+    c = 60.0 * t - 180.0 * t2 + 120.0 * t3
+    second = (c * (q1 - q0) / (h * h) + ((-36.0 * t + 96.0 * t2 - 60.0 * t3) * v0
+                                         + (-24.0 * t + 84.0 * t2 - 60.0 * t3) * v1) / h
+              + (1.0 - 9.0 * t + 18.0 * t2 - 10.0 * t3) * a0 + (3.0 * t - 12.0 * t2 + 10.0 * t3) * a1)
+    return value, first, second
+
+
+@dataclass
+class _BatchedSteps:
+    """The continuation's steps onto every grid point, solved at once (see ``IKContinuation._continue``).
+
+    Row ``k`` is the step onto grid point ``k + 1``: ``prediction`` is the
+    second-order Taylor prediction :meth:`IKContinuation._advance` makes from
+    grid point ``k``, here from the quintic Hermite interpolant through a
+    coarser continuation (its value and derivatives at grid point ``k``),
+    and ``q`` the Newton solution from it, with ``q'``, ``q''`` and ``det J``
+    there.  ``usable`` marks the rows whose Newton solve converged with a
+    regular Jacobian; the others are left to :meth:`IKContinuation._advance`.
+    """
+
+    s: np.ndarray
+    prediction: np.ndarray
+    q: np.ndarray
+    dq: np.ndarray
+    ddq: np.ndarray
+    det: np.ndarray
+    usable: np.ndarray
+
+    @classmethod
+    def build(cls, path, grid, arrays, on_grid, start: ContinuationNodes):
+        """Follow every COARSE_STRIDE-th grid point step by step, then take all steps at once from the
+        interpolant through those; None where the coarse continuation fails (the step-by-step
+        continuation then meets the failure and reports it)."""
+        coarse = ContinuationNodes(*(list(v) for v in (start.s, start.q, start.dq, start.ddq, start.det)))
+        index = np.unique(np.r_[np.arange(0, len(grid), COARSE_STRIDE), len(grid) - 1])
+        h = grid[index[1]]
+        try:
+            for j in index[1:]:
+                h = path._reach(coarse, grid[j], on_grid[j], h)
+        except PathError:
+            return None
+        q, dq, ddq = quintic_hermite(np.array(coarse.s), np.array(coarse.q), np.array(coarse.dq),
+                                     np.array(coarse.ddq), grid[:-1])
+        dh = np.diff(grid)[:, None]
+        prediction = q + dh * dq + 0.5 * dh * dh * ddq
+        pos, rot, w, wp = (None if a is None else a[1:] for a in arrays)
+        ik = newton_ik_batch(path._kin, pos, rot, prediction, tolerance=path.ik_tolerance,
+                             max_iter=STEP_NEWTON_ITERATIONS)
+        det = np.linalg.det(ik.jacobian)
+        usable = ik.ok & np.isfinite(det) & ~path._singular_rows(ik.jacobian, det)
+        dq, ddq = np.full_like(ik.q, np.nan), np.full_like(ik.q, np.nan)
+        rows = np.flatnonzero(usable)
+        rates = path._joint_rates_batch(ik.q[rows], w[rows], wp[rows], ik.jacobian[rows]) if rows.size else None
+        if rates is None:
+            usable[:] = False
+        else:
+            dq[rows], ddq[rows] = rates
+            usable &= np.isfinite(ddq).all(axis=1)
+        return cls(s=grid[1:], prediction=prediction, q=ik.q, dq=dq, ddq=ddq, det=det, usable=usable)
+
+    def accept(self, path, nodes: ContinuationNodes, j: int) -> int:
+        """Append the steps onto grid points ``j, j+1, …`` up to the first that :meth:`_advance` could
+        take otherwise or would refuse; returns how many were appended.
+
+        Each step is tested against the node before it: its Taylor prediction
+        from that node must be the one the batch started Newton from (within
+        :data:`PREDICTION_MATCH_TOL`; Newton then ends on the same point, to
+        round-off), and it must pass :meth:`_advance`'s tests.
+        """
+        rows = slice(j - 1, len(self.s))
+        # the node before each step: the last accepted node, then the steps of this batch
+        before = slice(j - 1, len(self.s) - 1)
+        q_prev, dq_prev, ddq_prev = (np.concatenate([[last], a[before]])
+                                     for last, a in ((nodes.q[-1], self.q), (nodes.dq[-1], self.dq),
+                                                     (nodes.ddq[-1], self.ddq)))
+        det_prev = np.concatenate([[nodes.det[-1]], self.det[before]])
+        s_prev = np.concatenate([[nodes.s[-1]], self.s[before]])
+        q = self.q[rows]
+        dh = (self.s[rows] - s_prev)[:, None]
+        # the prediction and the tests of _advance, in its order of operations
+        q_pred = q_prev + dh * dq_prev + 0.5 * dh * dh * ddq_prev
+        jump = np.abs(q - q_prev).max(axis=1)
+        correction = np.abs(q - q_pred).max(axis=1)
+        predicted = np.abs(q_pred - q_prev).max(axis=1)
+        good = (self.usable[rows] & (np.abs(q_pred - self.prediction[rows]).max(axis=1) <= PREDICTION_MATCH_TOL)
+                & (jump <= path.max_joint_step) & (correction <= CORRECTION_RATIO * predicted + CORRECTION_ATOL)
+                & (self.det[rows] * det_prev > 0.0))
+        taken = int(np.argmin(good)) if not good.all() else len(good)
+        for k in range(j - 1, j - 1 + taken):
+            nodes.s.append(self.s[k])
+            nodes.q.append(self.q[k])
+            nodes.dq.append(self.dq[k])
+            nodes.ddq.append(self.ddq[k])
+            nodes.det.append(self.det[k])
+        return taken

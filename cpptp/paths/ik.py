@@ -261,7 +261,7 @@ class IKBatchResult:
 
 
 def newton_ik_batch(kin: Kinematics, positions, rotations, q_guess, *, tolerance: float = IK_TOL,
-                    max_iter: int = 50, max_step: float = 0.5) -> IKBatchResult:
+                    max_iter: int = 50, max_step: float = 0.5, min_iter: int = 0) -> IKBatchResult:
     """:func:`newton_ik` for ``K`` targets at once: each point takes the steps it would take alone.
 
     One loop over the Newton iterations (and the halvings of the line search)
@@ -279,12 +279,17 @@ def newton_ik_batch(kin: Kinematics, positions, rotations, q_guess, *, tolerance
         Starting joint angles, rad (trusted: finite, right size).
     tolerance, max_iter, max_step
         As in :func:`newton_ik`.
+    min_iter : int, default 0
+        Newton steps every point tries even where its guess is within
+        ``tolerance`` already (a step that does not lower the error is not
+        taken): a guess just inside the tolerance is only that accurate, one
+        step from it is at round-off, as the solution from a coarser guess is.
     """
     q = np.array(q_guess, dtype=float)
     err, jac = kin.errors_jacobians(q, positions, rotations)
     res = np.abs(err).max(axis=1)
     iterations = np.zeros(len(q), dtype=int)
-    active = np.flatnonzero(res > tolerance)
+    active = np.flatnonzero((res > tolerance) | (min_iter > 0))
     while active.size and max_iter > 0:
         iterations[active] += 1
         step = solve_batch(jac[active], err[active])
@@ -311,7 +316,7 @@ def newton_ik_batch(kin: Kinematics, positions, rotations, q_guess, *, tolerance
         stuck = np.zeros(active.size, dtype=bool)
         stuck[pending] = True
         active = active[~stuck]
-        active = active[(res[active] > tolerance) & (iterations[active] < max_iter)]
+        active = active[((res[active] > tolerance) | (iterations[active] < min_iter)) & (iterations[active] < max_iter)]
     return IKBatchResult(q=q, ok=res <= tolerance, residual=res, iterations=iterations, jacobian=jac)
 
 

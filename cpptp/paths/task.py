@@ -235,11 +235,30 @@ class TaskPath(IKContinuation, Path):
                         f"TaskPath: singular Jacobian at s = {s[k]:.12g} (q = {q[k].tolist()})") from None
             raise
 
-    def _path_data(self, s):
-        """Targets and twists at ``s`` (K,): a list of ``(position, rotation, w, w')`` per point."""
+    def _path_arrays(self, s):
+        """Targets and twists at ``s`` (K,): positions, rotations (or None), ``w`` and ``w'``, each of K rows."""
         pos, rot = self._targets(s)
         w, wp = self._twists(s, True)
-        return [(pos[k], None if rot is None else rot[k], w[k], wp[k]) for k in range(len(s))]
+        return pos, rot, w, wp
+
+    @staticmethod
+    def _path_rows(arrays):
+        """The arrays of :meth:`_path_arrays` as one ``(position, rotation, w, w')`` tuple per point."""
+        pos, rot, w, wp = arrays
+        return [(pos[k], None if rot is None else rot[k], w[k], wp[k]) for k in range(len(pos))]
+
+    def _path_data(self, s):
+        """Targets and twists at ``s`` (K,): a list of ``(position, rotation, w, w')`` per point."""
+        return self._path_rows(self._path_arrays(s))
+
+    def _joint_rates_batch(self, q, w, wp, jac):
+        """:meth:`_joint_rates` at K points at once, ``(q', q'')`` each (K, n); None if a Jacobian is singular."""
+        try:
+            dq = np.linalg.solve(jac, w[..., None])[..., 0]
+            ddq = np.linalg.solve(jac, (wp - self._kin.drifts(q, dq))[..., None])[..., 0]
+        except np.linalg.LinAlgError:
+            return None
+        return dq, ddq
 
 
     # -- evaluation ---------------------------------------------------------------------

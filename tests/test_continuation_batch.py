@@ -1,0 +1,111 @@
+"""The batched IK continuation of TaskPath against the step-by-step one (paths/continuation.py).
+
+``MIN_BATCH_POINTS`` beyond any grid switches the batch off, which gives the
+step-by-step continuation every earlier release ran.
+"""
+
+import numpy as np
+import pytest
+
+from cpptp.errors import PathError
+from cpptp.paths import TaskPath, continuation
+from cpptp.paths.continuation import quintic_hermite
+from cpptp.robots import Planar2DoF, load
+
+QA = np.array([-0.6, -1.3, 1.6, -1.8, 0.3, 0.0])
+QB = np.array([0.6, -1.3, 1.6, -1.8, -0.3, 0.0])
+
+
+def build(monkeypatch, batched, *args, **kwargs):
+    with monkeypatch.context() as m:
+        if not batched:
+            m.setattr(continuation, "MIN_BATCH_POINTS", 10 ** 9)
+        calls = []
+        real = continuation._BatchedSteps.accept
+
+        def counted(self, *a):
+            taken = real(self, *a)
+            calls.append(taken)
+            return taken
+
+        m.setattr(continuation._BatchedSteps, "accept", counted)
+        return TaskPath(*args, **kwargs), calls
+
+
+def ur5_poses(offset):
+    ur5 = load("ur5")
+    poses = np.linspace(ur5.pose(QA), ur5.pose(QB), 4)
+    poses[1:3, :3] += offset
+    return ur5, poses
+
+
+@pytest.mark.parametrize("offset, grid_points, batched_share", [(0.0, 301, 0.9), ((0.03, -0.05, 0.04), 301, 0.9),
+                                                                (0.0, 1001, 0.9), ((0.1, 0.1, -0.1), 40, 0.3)])
+def test_batched_continuation_gives_the_step_by_step_nodes(monkeypatch, offset, grid_points, batched_share):
+    ur5, poses = ur5_poses(offset)
+    one, _ = build(monkeypatch, False, poses, ur5, QA, grid_points=grid_points)
+    many, calls = build(monkeypatch, True, poses, ur5, QA, grid_points=grid_points)
+    assert sum(calls) > batched_share * grid_points     # the batch did take (most of) the steps
+    assert np.array_equal(many.s_grid, one.s_grid)
+    assert np.abs(many.q_grid - one.q_grid).max() < 1e-13
+    assert np.abs(many._dq_grid - one._dq_grid).max() < 1e-12 * max(1.0, np.abs(one._dq_grid).max())
+    assert np.abs(many._ddq_grid - one._ddq_grid).max() < 1e-10 * max(1.0, np.abs(one._ddq_grid).max())
+    s = np.linspace(0.0, 1.0, 777)
+    for a, b in zip(many.evaluate(s), one.evaluate(s)):
+        assert np.abs(a - b).max() < 1e-10 * max(1.0, np.abs(b).max())
+
+
+def test_batched_continuation_hands_the_refined_steps_back(monkeypatch):
+    # a coarse grid on a fast path: steps are halved, which only the step-by-step part does
+    planar = Planar2DoF()
+    q0 = np.array([0.3, 1.2])
+    poses = np.array([planar.pose(q0), [0.2, 0.6], [-0.3, 0.5], [-0.5, 0.2], [-0.4, -0.1]])
+    one, _ = build(monkeypatch, False, poses, planar, q0, grid_points=20, max_joint_step=0.05)
+    many, calls = build(monkeypatch, True, poses, planar, q0, grid_points=20, max_joint_step=0.05)
+    assert len(one.s_grid) > 20                     # refined
+    assert np.array_equal(many.s_grid, one.s_grid)
+    assert np.abs(many.q_grid - one.q_grid).max() < 1e-13
+    assert 0 in calls                               # a batch step refused, then taken step by step
+
+
+@pytest.mark.parametrize("case", ["unreachable", "singular_end", "singular_between", "ur5_unreachable"])
+def test_batched_continuation_raises_the_step_by_step_error(monkeypatch, case):
+    planar = Planar2DoF()
+    if case == "unreachable":
+        q0 = np.array([0.3, 1.2])
+        args = (np.array([planar.pose(q0), [1.2, 0.0]]), planar, q0)
+    elif case == "singular_end":
+        args = ([[0.5, 0.0], [1.0, 0.0]], planar, planar.inverse_kinematics([0.5, 0.0]))
+    elif case == "singular_between":
+        args = ([[-0.3, 0.0], [0.3, 0.0]], planar, planar.inverse_kinematics([-0.3, 0.0]))
+    else:
+        ur5 = load("ur5")
+        far = ur5.pose(QA)
+        far[:3] = [2.0, 0.0, 0.3]
+        args = ([ur5.pose(QA), far], ur5, QA)
+    messages = []
+    for batched in (False, True):
+        with pytest.raises(PathError) as exc:
+            build(monkeypatch, batched, *args, grid_points=200)
+        messages.append(str(exc.value))
+    assert messages[0] == messages[1]
+
+
+def test_quintic_hermite_reproduces_a_quintic_and_its_derivatives():
+    rng = np.random.default_rng(0)
+    c = rng.normal(size=(6, 2))
+
+    def poly(s, d):
+        out = np.zeros((len(s), 2))
+        for k in range(d, 6):
+            f = np.prod(np.arange(k - d + 1, k + 1)) if d else 1.0
+            out += f * np.outer(s ** (k - d), c[k])
+        return out
+
+    nodes = np.array([0.0, 0.3, 0.35, 1.0])
+    s = np.linspace(0.0, 1.0, 101)
+    got = quintic_hermite(nodes, poly(nodes, 0), poly(nodes, 1), poly(nodes, 2), s)
+    for d in range(3):
+        assert np.abs(got[d] - poly(s, d)).max() < 1e-11
+    at_nodes = quintic_hermite(nodes, poly(nodes, 0), poly(nodes, 1), poly(nodes, 2), nodes[:-1])
+    assert np.array_equal(at_nodes[0], poly(nodes, 0)[:-1])

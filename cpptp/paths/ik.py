@@ -154,13 +154,19 @@ class PinocchioKinematics(Kinematics):
             return super().errors_jacobians(q, positions, rotations)
         pin, model, data, frame, lwa = self._pin, self._model, self._data, self._frame, self._lwa
         count = len(q)
-        errors = np.empty((count, 6))
         jacobians = np.empty((count, 6, q.shape[1]))
+        placements = np.empty((count, 4, 4))
+        frames = data.oMf
         for k in range(count):
             jacobians[k] = pin.computeFrameJacobian(model, data, q[k], frame, lwa)
-            placement = data.oMf[frame]
-            errors[k, :3] = positions[k] - placement.translation
-            errors[k, 3:] = pin.log3(rotations[k] @ placement.rotation.T)
+            placements[k] = frames[frame].homogeneous      # one copy, not one per part
+        errors = np.empty((count, 6))
+        errors[:, :3] = positions - placements[:, :3, 3]
+        # the stacked product is the same gemm per point as rotation @ rot.T, on contiguous copies
+        mismatch = rotations @ np.ascontiguousarray(placements[:, :3, :3]).transpose(0, 2, 1)
+        log3 = pin.log3
+        for k in range(count):
+            errors[k, 3:] = log3(mismatch[k])
         return errors, jacobians
 
     def drifts(self, q, v) -> np.ndarray:

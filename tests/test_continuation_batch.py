@@ -1,14 +1,10 @@
-"""The batched IK continuation of TaskPath against the step-by-step one (paths/continuation.py).
-
-``MIN_BATCH_POINTS`` beyond any grid switches the batch off, which gives the
-step-by-step continuation every earlier release ran.
-"""
+"""The batched IK continuation of TaskPath against the step-by-step one (paths/continuation.py)."""
 
 import numpy as np
 import pytest
 
-from cpptp.errors import PathError
-from cpptp.paths import TaskPath, continuation
+from cpptp.errors import CpptpValueError, PathError
+from cpptp.paths import ContinuationScheme, TaskPath, continuation
 from cpptp.paths.continuation import quintic_hermite
 from cpptp.robots import Planar2DoF, load
 
@@ -17,9 +13,8 @@ QB = np.array([0.6, -1.3, 1.6, -1.8, -0.3, 0.0])
 
 
 def build(monkeypatch, batched, *args, **kwargs):
+    kwargs["continuation"] = ContinuationScheme.BATCHED if batched else ContinuationScheme.STEP_BY_STEP
     with monkeypatch.context() as m:
-        if not batched:
-            m.setattr(continuation, "MIN_BATCH_POINTS", 10 ** 9)
         calls = []
         real = continuation._BatchedSteps.accept
 
@@ -109,3 +104,17 @@ def test_quintic_hermite_reproduces_a_quintic_and_its_derivatives():
         assert np.abs(got[d] - poly(s, d)).max() < 1e-11
     at_nodes = quintic_hermite(nodes, poly(nodes, 0), poly(nodes, 1), poly(nodes, 2), nodes[:-1])
     assert np.array_equal(at_nodes[0], poly(nodes, 0)[:-1])
+
+
+def test_the_default_is_step_by_step_and_the_search_paths_are_batched(monkeypatch):
+    from cpptp.ptp import TaskSpaceVariables
+
+    ur5, poses = ur5_poses(0.0)
+    assert TaskPath(poses, ur5, QA).continuation is ContinuationScheme.STEP_BY_STEP
+    variables = TaskSpaceVariables(poses, ur5, QA)
+    assert variables.path(variables.initial).continuation is ContinuationScheme.STEP_BY_STEP
+    assert variables.path_for_grid(variables.initial, 300).continuation is ContinuationScheme.BATCHED
+    chosen = TaskSpaceVariables(poses, ur5, QA, path_options={"continuation": ContinuationScheme.STEP_BY_STEP})
+    assert chosen.path_for_grid(chosen.initial, 300).continuation is ContinuationScheme.STEP_BY_STEP
+    with pytest.raises(CpptpValueError, match="continuation = 'batched' must be one of ContinuationScheme"):
+        TaskPath(poses, ur5, QA, continuation="batched")

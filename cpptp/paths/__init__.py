@@ -9,10 +9,11 @@
 from __future__ import annotations
 
 from .base import Path
+from .continuation import ContinuationScheme
 from .ik import IKResult, inverse_kinematics, newton_ik
 from .joint import JointPath
 from .spline import InterpolatingSpline, chordal_parameters
 from .task import TaskPath
 
-__all__ = ["Path", "JointPath", "TaskPath", "InterpolatingSpline", "chordal_parameters",
+__all__ = ["Path", "JointPath", "TaskPath", "ContinuationScheme", "InterpolatingSpline", "chordal_parameters",
            "inverse_kinematics", "newton_ik", "IKResult"]

@@ -12,6 +12,7 @@ a branch jump.
 
 from __future__ import annotations
 
+import enum
 from dataclasses import dataclass, field
 
 import numpy as np
@@ -42,6 +43,21 @@ COARSE_STRIDE = 4
 PREDICTION_MATCH_TOL = 1e-7
 #: Fewest grid points for which the batched continuation is tried.
 MIN_BATCH_POINTS = 4 * COARSE_STRIDE
+
+
+class ContinuationScheme(enum.Enum):
+    """How a :class:`~cpptp.paths.TaskPath` follows its IK branch over the continuation grid.
+
+    ``STEP_BY_STEP``: one Newton solve per step, each predicted from the last
+    accepted point (the scheme of every earlier release, and the default).
+    ``BATCHED``: every ``COARSE_STRIDE``-th grid point step by step, then the
+    steps onto all grid points solved at once and accepted by the same tests
+    (the same nodes to ~1e-14 rad, about twice as fast on a UR5 path of 301
+    points; the PtP search builds its paths so).
+    """
+
+    STEP_BY_STEP = "step_by_step"
+    BATCHED = "batched"
 
 
 @dataclass
@@ -97,12 +113,12 @@ class IKContinuation:
         return newton_ik(self.robot, position, rotation, q_guess, tolerance=self.ik_tolerance, max_iter=max_iter,
                          kin=self._kin)
 
-    def _continue(self, grid_points):
+    def _continue(self, grid_points, scheme: ContinuationScheme = ContinuationScheme.STEP_BY_STEP):
         """Follow the branch of ``q_start`` over a uniform grid of ``grid_points``, refined where needed.
 
         The nodes are those of a step-by-step continuation (:meth:`_reach` from
-        grid point to grid point).  Where the grid is long enough, most of them
-        are found at once instead (:class:`_BatchedSteps`): each grid step is
+        grid point to grid point).  With ``ContinuationScheme.BATCHED``, on a
+        grid long enough, most of them are found at once instead (:class:`_BatchedSteps`): each grid step is
         accepted by the very tests :meth:`_advance` applies, with the batched
         solution standing in for the Newton solution from the step's
         prediction (the same point, to round-off: both converge on the branch
@@ -117,7 +133,8 @@ class IKContinuation:
         start = self._start_solution(on_grid[0])
         nodes = ContinuationNodes()
         self._accept(nodes, 0.0, start.q, start.jacobian, on_grid[0], np.linalg.det(start.jacobian))
-        batch = _BatchedSteps.build(self, grid, arrays, on_grid, nodes) if grid_points >= MIN_BATCH_POINTS else None
+        batched = scheme is ContinuationScheme.BATCHED and grid_points >= MIN_BATCH_POINTS
+        batch = _BatchedSteps.build(self, grid, arrays, on_grid, nodes) if batched else None
         h = grid[1]
         j = 1
         while j < grid_points:

@@ -21,7 +21,7 @@ from .. import _validation as check
 from ..errors import CpptpValueError, PathError
 from ..result import fold_renamed_keywords, renamed_fields
 from .base import Path
-from .continuation import MAX_POINTS, MIN_STEP, STEP_NEWTON_ITERATIONS, IKContinuation  # noqa: F401 (constants: their old home)
+from .continuation import MAX_POINTS, MIN_STEP, STEP_NEWTON_ITERATIONS, ContinuationScheme, IKContinuation  # noqa: F401 (constants: their old home)
 from .ik import IK_TOL, kinematics, newton_ik_batch, task_rows
 from .rotations import cardan_rate_matrices, cardan_rate_matrix_derivatives, matrices_from_cardan
 from .spline import InterpolatingSpline, check_degree, check_points, chordal_parameters
@@ -119,6 +119,10 @@ class TaskPath(IKContinuation, Path):
     start_tolerance : float, default 0.5
         Largest distance (rad, max-norm) between ``q_start`` and the IK
         solution found from it at ``s = 0``; further raises (another branch).
+    continuation : ContinuationScheme, default STEP_BY_STEP
+        ``BATCHED`` solves most continuation steps at once, with the nodes of
+        ``STEP_BY_STEP`` to ~1e-14 rad and its refinements and errors
+        (docs/paths.md); the PtP search builds its paths so.
 
     Raises
     ------
@@ -137,7 +141,8 @@ class TaskPath(IKContinuation, Path):
 
     def __init__(self, poses, robot, q_start, degree: int = 4, length_scale: float = 0.1, *,
                  grid_points: int = 201, max_joint_step: float = 0.1,
-                 singular_tolerance: float = 1e-6, ik_tolerance: float = IK_TOL, start_tolerance: float = 0.5):
+                 singular_tolerance: float = 1e-6, ik_tolerance: float = IK_TOL, start_tolerance: float = 0.5,
+                 continuation: ContinuationScheme = ContinuationScheme.STEP_BY_STEP):
         for attr in ("task_dim", "n_dof", "jacobian", "drift", "forward_kinematics"):
             if not hasattr(robot, attr):
                 raise CpptpValueError(f"robot must be a cpptp Robot, got {robot!r} (no {attr})")
@@ -169,7 +174,8 @@ class TaskPath(IKContinuation, Path):
         self.s_points = chordal_parameters(poses, "poses", weights)
         self.spline = InterpolatingSpline(self.s_points, poses, self.degree)
         self.q_start = robot.check_state("q_start", q_start)
-        self._continue(int(grid_points))
+        self.continuation = check.member("continuation", continuation, ContinuationScheme)
+        self._continue(int(grid_points), self.continuation)
 
     # -- task-space spline ---------------------------------------------------------
     @property
@@ -314,8 +320,11 @@ class TaskPath(IKContinuation, Path):
             if top >= 1:
                 # eqs. (2)-(3), with one batched solve per derivative order
                 w, wp = self._twists(so, top >= 2)
-                sig = np.linalg.svd(jac, compute_uv=False)[:, -1]
-                if sig.min() < self.singular_tolerance:
+                # the SVD only where the determinant bound of _singular_rows cannot decide
+                singular = np.flatnonzero(self._singular_rows(jac, np.linalg.det(jac)))
+                if singular.size:
+                    sig = np.full(len(so), np.inf)
+                    sig[singular] = np.linalg.svd(jac[singular], compute_uv=False)[:, -1]
                     k = int(np.argmin(sig))
                     raise PathError(
                         f"TaskPath: singular Jacobian at s = {so[k]:.12g}: smallest singular value "

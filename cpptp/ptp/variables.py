@@ -20,7 +20,7 @@ import numpy as np
 from .. import _validation as check
 from .._validation import describe, finite_array
 from ..errors import CpptpValueError
-from ..paths import JointPath, TaskPath
+from ..paths import ContinuationScheme, JointPath, TaskPath
 from ..paths.task import task_path_options
 
 
@@ -296,9 +296,12 @@ class TaskSpaceVariables(PathVariables):
     def path_for_grid(self, theta, grid):
         """The IK continuation runs on the DP's uniform grid of ``N`` intervals (unless
         ``path_options`` sets ``grid_points``), so that the projection finds ``q, q', q''``
-        at every grid point already solved instead of solving IK there again."""
-        options = self.path_options
+        at every grid point already solved instead of solving IK there again, and with
+        ``ContinuationScheme.BATCHED`` (unless ``path_options`` sets ``continuation``):
+        the nodes of the step-by-step continuation to ~1e-14 rad, in about half the time."""
+        options = dict(self.path_options)
+        options.setdefault("continuation", ContinuationScheme.BATCHED)
         if isinstance(grid, (int, np.integer)) and not isinstance(grid, bool) and grid >= 1 \
                 and "grid_points" not in options:
-            options = dict(options, grid_points=int(grid) + 1)
+            options["grid_points"] = int(grid) + 1
         return TaskPath(self.points(theta), self.robot, self.q_start, self.degree, **options)

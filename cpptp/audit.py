@@ -23,7 +23,9 @@ class LimitCheck:
     ratio : float
         Largest ``|value| / limit`` (for positions: 1 at a bound, > 1 beyond).
     time : float
-        Time of the worst sample, s.
+        Time of the worst sample, s.  At a breakpoint of the sampler it says
+        the side: the breakpoint itself for the right limit (the start of an
+        interval), one ulp before it for the left limit (the end of the one before).
     value : float
         The value there (Nm, rad/s, rad/s² or rad).
     bound : float

@@ -171,8 +171,11 @@ class Trajectory:
         """Check every limit of ``robot`` at a sampling period ``dt`` (``None``: stored samples).
 
         Torques are recomputed with ``robot.rnea`` from ``q, qd, qdd``.  If the
-        sampler has ``breakpoints`` (where the solver's input jumps), the left
-        limits there are checked too.  ``ok`` also needs the trajectory's own
+        sampler has ``breakpoints`` (where the solver's input jumps), both
+        one-sided limits there are checked too, whatever ``dt``: the right limit
+        (the sample at the breakpoint, where the next interval starts with the
+        input that has just jumped) and the left limit (one ulp earlier: the end
+        of the previous interval under its own input).  ``ok`` also needs the trajectory's own
         torques to match the recomputed ones within ``torque_tolerance``
         (relative to ``max_torque``), and the motion to be continuous: between
         consecutive samples ``q`` must follow the trapezoid of ``qd`` and ``qd``
@@ -226,16 +229,14 @@ class Trajectory:
         tr = self._fine(dt)
         t = tr.t
         q, qd, qdd, tau_claimed = tr.q, tr.qd, tr.qdd, tr.tau
-        breaks = getattr(self.sampler, "breakpoints", None)
-        if breaks is not None:
-            # Where the solver's input jumps, check the left limits too: the end of each
-            # interval with that interval's input, which the samples at the breakpoints
-            # (right limits) do not show.
-            left = np.nextafter(np.asarray(breaks, dtype=float)[1:], -np.inf)
-            lq, lqd, lqdd, ltau = self.sampler.sample(left)
-            t = np.concatenate([t, left])
-            q, qd = np.vstack([q, lq]), np.vstack([qd, lqd])
-            qdd, tau_claimed = np.vstack([qdd, lqdd]), np.vstack([tau_claimed, ltau])
+        sides = self._breakpoint_sides()
+        if sides is not None:
+            # a limit can be passed on one side of a jump only (the start of an interval,
+            # where a held input has just jumped): the grid meets a breakpoint by chance
+            bt, bq, bqd, bqdd, btau = sides
+            t = np.concatenate([t, bt])
+            q, qd = np.vstack([q, bq]), np.vstack([qd, bqd])
+            qdd, tau_claimed = np.vstack([qdd, bqdd]), np.vstack([tau_claimed, btau])
         tau = robot.rnea_batch(q, qd, qdd)
         # At a sample where a joint is exactly at rest its Coulomb friction is static,
         # anywhere in [-r, r] (the rigid-body rnea there has none): take the value that
@@ -265,8 +266,7 @@ class Trajectory:
             half = 0.5 * (lim.upper_position - lim.lower_position)
             add("position", q - mid, half)
         worst = max(c.ratio for c in checks)
-        jumps = self._jumps(t, q, qd, qdd, breaks, position_jump_tolerance,
-                            speed_jump_tolerance * lim.max_joint_speed)
+        jumps = self._jumps(t, q, qd, qdd, position_jump_tolerance, speed_jump_tolerance * lim.max_joint_speed)
         continuous = all(j.jump <= j.tolerance for j in jumps)
         ok = worst <= 1.0 + tolerance and mismatch <= torque_tolerance and continuous
         return Audit(ok=bool(ok), worst_ratio=float(worst), checks=checks,
@@ -275,18 +275,34 @@ class Trajectory:
                      position_jump_tolerance=float(position_jump_tolerance),
                      speed_jump_tolerance=float(speed_jump_tolerance))
 
-    def _jumps(self, t, q, qd, qdd, breaks, position_tolerance, speed_tolerance) -> list[JumpCheck]:
-        """The continuity checks of :meth:`audit` on its samples ``t, q, qd, qdd`` (any order)."""
+    def _breakpoint_sides(self):
+        """Both one-sided limits at the sampler's breakpoints: ``(t, q, qd, qdd, tau)`` stacked, or None.
+
+        For breakpoints ``b_0 < … < b_M`` (the start and end of the motion
+        included): the right limits at ``b_0 … b_{M−1}`` (the samples there,
+        each the start of an interval) and the left limits one ulp before
+        ``b_1 … b_M`` (each the end of an interval under its own input); the
+        times are those of the samples, so a :class:`LimitCheck` there says
+        which side it is.  Each side is sampled once and serves both the limit
+        and the continuity checks.
+        """
+        breaks = getattr(self.sampler, "breakpoints", None)
+        if breaks is None or np.size(breaks) < 2:
+            return None
+        b = np.clip(np.asarray(breaks, dtype=float).ravel(), 0.0, self.t[-1])
+        times = np.concatenate([b[:-1], np.nextafter(b[1:], -np.inf)])
+        q, qd, qdd, tau = self.sampler.sample(times)
+        return times, q, qd, qdd, tau
+
+    def _jumps(self, t, q, qd, qdd, position_tolerance, speed_tolerance) -> list[JumpCheck]:
+        """The continuity checks of :meth:`audit` on its samples ``t, q, qd, qdd`` (any order).
+
+        With the breakpoints' two sides among the samples, each jump of the motion
+        lies alone in a one-ulp step between them and is measured exactly.
+        """
         if isinstance(self.sampler, LinearSampler):
             # interpolating the stored samples adds nothing: check those
             return jump_checks(self.t, self.q, self.qd, self.qdd, position_tolerance, speed_tolerance)
-        if breaks is not None and np.size(breaks) > 1:
-            # The right limits at the breakpoints too: each jump of the motion then lies
-            # alone in a one-ulp step between the two sides, and is measured exactly.
-            right = np.clip(np.asarray(breaks, dtype=float)[:-1], 0.0, self.t[-1])
-            rq, rqd, rqdd, _ = self.sampler.sample(right)
-            t = np.concatenate([t, right])
-            q, qd, qdd = np.vstack([q, rq]), np.vstack([qd, rqd]), np.vstack([qdd, rqdd])
         order = np.argsort(t, kind="stable")
         return jump_checks(t[order], q[order], qd[order], qdd[order], position_tolerance, speed_tolerance)
 

@@ -251,7 +251,7 @@ def test_refinement_keeps_the_iterate_with_the_smallest_excess(arm, monkeypatch)
     excesses = iter([1.5, 1.2, 1.4])
     monkeypatch.setattr(solver_module, "worst_excess",
                         lambda rows, ext: (next(excesses), "speed of joint 1 in interval 3"))
-    monkeypatch.setattr(solver_module, "tighten", lambda rows, bounds, ext, tol: True)
+    monkeypatch.setattr(solver_module, "tighten", lambda rows, bounds, ext, tol, values=None: True)
     res = ocp.solve(arm, ocp.MinimumEnergy(START, GOAL, duration=3.0), ocp.MultipleShooting(10),
                     options=ocp.SolverOptions(limit_refinements=2))
     assert res.status is ocp.Status.LIMITS_EXCEEDED and res.solver_status is ocp.Status.SOLVED

@@ -45,6 +45,8 @@ REPLAY_GAP_TOL = 2e-3     # measured: 6.1e-4 at most (large, default guess)
 #: 0.15-0.24 rad over the 1 s tasks (up to 3.9e-3 on the short one); this bound catches a
 #: replay that diverges, not the drift (docs/ocp.md, "UR5 tasks").
 OPEN_LOOP_END_TOL = 0.3
+#: IPOPT outcomes that count as converged.
+CONVERGED = (ocp.Status.SOLVED, ocp.Status.ACCEPTABLE)
 #: How far the ZOH-torque OCP at N = 50 may be slower than the DP on the straight
 #: joint line (measured: up to 2.3 %, the short task from the default guess; docs/ocp.md).
 DP_RATIO_TOL = 1.05
@@ -73,13 +75,14 @@ def test_ur5_task_solves_from_the_default_and_the_dp_guess(robot, name):
     for guess in (None, dp):
         res = prepared.solve(guess)
         label = f"{name}, guess {res.guess}: {res.summary()}"
-        assert res.solver_status is ocp.Status.SOLVED, (label, res.message)
-        # the status is what an audit finer than the default one finds between the nodes: ok from the
-        # default guess; from the DP guess `short` ends 4 restarts at 1.0005 x an acceleration limit
-        # (audit at 0.1 ms: 1.00043), which its status says
+        # IPOPT's acceptable level counts: `short` from the DP guess ends there after its
+        # tightening restart (docs/ocp.md, "Statuses")
+        assert res.solver_status in CONVERGED, (label, res.message)
+        # the status is what an audit finer than the default one finds between the nodes; where
+        # it still says LIMITS_EXCEEDED, the fine audit must agree
         fine = res.trajectory.audit(robot, dt=1e-4)
         if guess is None or res.ok:
-            assert res.status is ocp.Status.SOLVED, (label, res.message)
+            assert res.status in CONVERGED, (label, res.message)
             assert fine.worst_ratio <= 1 + COULOMB_STATUS_TOL, (label, str(fine))
         else:
             assert res.status is ocp.Status.LIMITS_EXCEEDED and not fine.ok, (label, str(fine))

@@ -74,7 +74,10 @@ def interval_extremes(prep, t_nodes, x_nodes, u):
     -------
     dict or None
         ``{"position" | "speed" | "acceleration": (top, bottom)}``, each
-        ``(N, n)``; None if the replay is not finite (the dynamics diverged).
+        ``(N, n)``, and ``ENDS: (start, end)``, each ``(N, n)``: the replay's
+        ``q̈`` at each interval's start (the node state under the held torque,
+        the sampler's right limit there) and end (its left limit at the next
+        node); None if the replay is not finite (the dynamics diverged).
     """
     n, big_n = prep.robot.n_dof, u.shape[0]
     h = float(t_nodes[1] - t_nodes[0])
@@ -107,7 +110,13 @@ def interval_extremes(prep, t_nodes, x_nodes, u):
         return None
     # the exact sign(v) puts kinks and jumps into q̈, where a parabola overshoots: raw maxima there
     peak = (lambda z: z.max(axis=1)) if prep.dyn.has_coulomb else _peak
-    return {name: (peak(y[k]), -peak(-y[k])) for k, name in enumerate(("position", "speed", "acceleration"))}
+    out = {name: (peak(y[k]), -peak(-y[k])) for k, name in enumerate(("position", "speed", "acceleration"))}
+    out[ENDS] = (y[2, :, 0, :], y[2, :, -1, :])
+    return out
+
+
+#: Key of :func:`interval_extremes`'s replayed accelerations at both ends of each interval.
+ENDS = "acceleration at interval ends"
 
 
 def _peak(y):
@@ -140,9 +149,15 @@ def worst_excess(rows, extremes) -> tuple[float, str]:
     return worst, where
 
 
-def tighten(rows, bounds, extremes, tol: float) -> bool:
-    """Tighten the bounds near every excess over ``1 + tol``; True if any bound changed."""
-    changed = False
+def tighten(rows, bounds, extremes, tol: float, values=None) -> bool:
+    """Tighten the bounds near every excess over ``1 + tol``; True if any bound changed.
+
+    ``values`` (``{"lbx": x, "lbg": g}``, the solution's variables and
+    constraint values) also moves the acceleration bounds at the interval
+    ends by the replay's offset from the NLP there (:func:`_shift_end_bounds`).
+    """
+    shifted = {} if values is None else _shift_end_bounds(rows, bounds, extremes, values, tol)
+    changed = any(idx.size for idx in shifted.values())
     for row in rows:
         lo, hi = bounds[row.lo_key], bounds[row.hi_key]
         for ratio, side in zip(_ratios(row, extremes), (+1, -1)):
@@ -154,9 +169,56 @@ def tighten(rows, bounds, extremes, tol: float) -> bool:
                 near = np.nonzero(ratio[:, k] * row.bound[k] > row.bound[k] - 2.0 * delta)[0]
                 idx = row.index[near, k].ravel()
                 idx = idx[lo[idx] < hi[idx]]               # leave the fixed start and goal alone
+                # a bound shifted to the replay already holds it there: no margin on top
+                idx = idx[~np.isin(idx, shifted.get((row.hi_key if side > 0 else row.lo_key), ()))]
                 if side > 0:
                     hi[idx] = np.maximum(hi[idx] - delta / row.unit[k], lo[idx])
                 else:
                     lo[idx] = np.minimum(lo[idx] + delta / row.unit[k], hi[idx])
                 changed = changed or idx.size > 0
     return changed
+
+
+def _shift_end_bounds(rows, bounds, extremes, values, tol: float) -> bool:
+    """Move the acceleration bounds at both ends of every interval by what the NLP there misses.
+
+    Every transcription bounds ``q̈`` at each interval's start (the node state
+    under the held torque) and end, which is also what the replay computes
+    there, but through the planning model: with Coulomb friction its
+    ``tanh(v/eps)`` differs from the exact ``sign(v)`` of the replay by up to
+    the whole friction torque at speeds near ``eps``, so the NLP's value
+    ``a_nlp`` and the replay's ``a`` differ by ``m = a − a_nlp`` (0.49 rad/s²,
+    1.2 % of the limit, at the start of the last interval of the UR5 ``short``
+    task from the DP guess).  A bound tightened by a multiple of the excess
+    then stays inactive until it has passed ``m``.  Here the bound on ``a_nlp``
+    becomes ``a_max − m`` (less ``tol``) on the side ``m`` points to, where
+    that is tighter than the current one: it holds the replay at its limit as
+    long as ``m`` changes little from one restart to the next (the status is
+    the replay's check either way), and :func:`tighten` adds no margin to a
+    bound moved here.  Ends where ``|m|`` is below ``tol`` times the limit
+    keep their bounds.
+
+    Returns
+    -------
+    dict
+        ``{bound key: indices}`` of the bounds moved (``"ubx"``, ``"lbg"``, ...).
+    """
+    starts, ends = extremes[ENDS]
+    moved = {}
+    for row in rows:
+        if row.name != "acceleration":
+            continue
+        lo, hi = bounds[row.lo_key], bounds[row.hi_key]
+        for j, replay in ((0, starts), (1, ends)):      # index[:, :, 0] starts, [:, :, 1] ends
+            idx = row.index[:, :, j]                     # (N, n)
+            offset = replay - values[row.lo_key][idx] * row.unit
+            # where the two agree to within tol (no Coulomb friction: round-off) nothing moves
+            free = (lo[idx] < hi[idx]) & (np.abs(offset) > tol * row.bound)
+            top = (row.center + row.bound * (1.0 - tol) - offset) / row.unit
+            bottom = (row.center - row.bound * (1.0 - tol) - offset) / row.unit
+            new_hi = np.where(free & (offset > 0), np.maximum(np.minimum(hi[idx], top), lo[idx]), hi[idx])
+            new_lo = np.where(free & (offset < 0), np.minimum(np.maximum(lo[idx], bottom), new_hi), lo[idx])
+            for key, new, old in ((row.hi_key, new_hi, hi[idx]), (row.lo_key, new_lo, lo[idx])):
+                moved[key] = np.union1d(moved.get(key, np.empty(0, dtype=int)), idx[new != old])
+            hi[idx], lo[idx] = new_hi, new_lo
+    return moved

@@ -247,7 +247,8 @@ class PreparedOCP:
             if best is None or not excess >= best.excess:
                 best = _Chosen(attempt, excess, where)
             done = excess <= 1.0 + tol or restarts >= self.options.limit_refinements
-            tightened = False if done else tighten(rows, bounds, extremes, tol)
+            values = {"lbx": attempt.x, "lbg": np.asarray(attempt.sol["g"], dtype=float).ravel()}
+            tightened = False if done else tighten(rows, bounds, extremes, tol, values)
             tally.solve_time += time.perf_counter() - t1
             if not tightened:
                 break

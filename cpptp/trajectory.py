@@ -251,7 +251,9 @@ class Trajectory:
         checks = []
 
         def add(name, values, bound):
+            # a non-finite sample (a replay that diverged between the stored samples) passes no limit
             ratios = np.abs(values) / bound
+            ratios = np.where(np.isnan(ratios), np.inf, ratios)
             for k in range(self.n_dof):
                 i = int(np.argmax(ratios[:, k]))
                 checks.append(LimitCheck(name, k, float(ratios[i, k]), float(t[i]),

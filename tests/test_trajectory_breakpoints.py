@@ -74,3 +74,23 @@ def test_audit_names_the_left_side_of_a_breakpoint_by_its_time(robot):
     worst = motion.trajectory().audit(robot, dt=1e-3).worst()
     assert worst.ratio == pytest.approx(A_PEAK / A_MAX, rel=1e-9)
     assert worst.time == np.nextafter(end, -np.inf)   # the left limit: one ulp before it
+
+
+def test_a_sample_that_is_not_finite_fails_the_audit(robot):
+    # a replay can diverge between the stored samples; NaN must not slip past the max
+    motion = _PiecewiseLinearAcceleration(robot, [0.0, T_JUMP, T_JUMP + SPAN, 0.5],
+                                          [A_HOLD, A_HOLD, A_HOLD], [0.0, 0.0, 0.0])
+    tr = motion.trajectory()
+    assert tr.audit(robot, dt=1e-3).ok
+    sample = motion.sample
+
+    def diverged(t):
+        q, qd, qdd, tau = sample(t)
+        at = np.atleast_1d(t) == T_JUMP
+        qdd[at, 1] = np.nan
+        return q, qd, qdd, tau
+
+    motion.sample = diverged
+    audit = tr.audit(robot, dt=1e-3)
+    assert not audit.ok and audit.worst_ratio == np.inf
+    assert audit.worst().time == T_JUMP       # where it happened (the recomputed torque: every joint)

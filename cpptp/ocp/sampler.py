@@ -3,8 +3,9 @@
 The NLP's controls are held constant on each interval ``[t_i, t_{i+1})``.
 Between the nodes the motion is what the *robot's own* forward dynamics make
 of the held torque, not an interpolation: :class:`HeldControlSampler`
-integrates ``robot.forward_dynamics`` (exact Coulomb ``sign``, no CasADi)
-from the node state at ``t_i`` with RK4 substeps of at most ``max_step``.
+integrates the robot's forward dynamics (exact Coulomb ``sign``, no CasADi)
+from the node state at ``t_i`` with RK4 substeps of at most ``max_step``, all
+intervals side by side through ``robot.forward_dynamics_batch``.
 So ``Trajectory.audit`` checks the limits between the nodes and
 ``cpptp.simulate`` replays what the controls really do.
 
@@ -71,18 +72,46 @@ class HeldControlSampler:
         self._n = n
 
     def _f(self, x, u):
+        """``ẋ = (q̇, q̈)`` of stacked states ``x (L, 2n)`` under torques ``u (L, n)``."""
         n = self._n
-        return np.concatenate([x[n:], self.robot.forward_dynamics(x[:n], x[n:], u)])
+        return np.concatenate([x[:, n:], self.robot.forward_dynamics_batch(x[:, :n], x[:, n:], u)], axis=1)
 
-    def _advance(self, x, u, span):
-        if span <= 0.0:
-            return x
-        m = max(1, math.ceil(span / self.max_step - STEP_COUNT_SLACK))
-        h = span / m
-        f = self._f
-        for _ in range(m):
-            x = rk4_step(f, x, h, u)
-        return x
+    def _replay(self, lane, times):
+        """States at ``times`` (K,), each replayed in interval ``lane[j]`` from that interval's node.
+
+        ``(lane, times)`` must be sorted (by interval, then time).  Within an
+        interval the replay steps from sample to sample, each span cut into
+        the fewest RK4 steps of at most ``max_step``; all intervals take their
+        steps side by side, one batched forward dynamics per RK4 stage.
+        Returns ``(K, 2n)``.
+        """
+        count = times.size
+        out = np.empty((count, 2 * self._n))
+        if count == 0:
+            return out
+        first = np.r_[True, lane[1:] != lane[:-1]]
+        span = times - np.where(first, self.t_nodes[lane], np.r_[0.0, times[:-1]])
+        steps = np.where(span > 0.0, np.maximum(1, np.ceil(span / self.max_step - STEP_COUNT_SLACK)), 0).astype(int)
+        h = span / np.maximum(steps, 1)
+        heads = np.flatnonzero(first)              # each interval's first sample ...
+        ends = np.r_[heads[1:], count]             # ... and one past its last
+        at, left = heads.copy(), steps[heads]      # per interval: the sample it steps toward, steps to go
+        x = self.x_nodes[lane[heads]].copy()
+        u = self.u[lane[heads]]
+        live = np.arange(heads.size)
+        while live.size:
+            arrived = live[left[live] == 0]
+            while arrived.size:                    # record the samples reached, aim at the next
+                out[at[arrived]] = x[arrived]
+                at[arrived] += 1
+                arrived = arrived[at[arrived] < ends[arrived]]
+                left[arrived] = steps[at[arrived]]
+                arrived = arrived[left[arrived] == 0]
+            live = live[at[live] < ends[live]]
+            if live.size:
+                x[live] = rk4_step(self._f, x[live], h[at[live], None], u[live])
+                left[live] -= 1
+        return out
 
     def interval(self, t) -> np.ndarray:
         """Index of the interval holding each time (``t_e`` in the last one)."""
@@ -98,23 +127,50 @@ class HeldControlSampler:
         order = np.argsort(t, kind="stable")
         ts = np.clip(t[order], self.t_nodes[0], self.t_nodes[-1])
         idx = self.interval(ts)
+        x_sorted = self._replay(idx, ts)
+        x_out = np.empty_like(x_sorted)
+        x_out[order] = x_sorted
+        tau = np.empty((t.size, n))
+        tau[order] = self.u[idx]
+        a_out = self.robot.forward_dynamics_batch(x_out[:, :n], x_out[:, n:], tau) if t.size else tau.copy()
+        return x_out[:, :n], x_out[:, n:], a_out, tau
+
+    def interval_ends(self) -> np.ndarray:
+        """State reached at the end of each interval from its start node, ``(N, 2n)``."""
+        return self._replay(np.arange(self.u.shape[0]), self.t_nodes[1:])
+
+    def sample_one_by_one(self, t):
+        """:meth:`sample` with the scalar ``robot.forward_dynamics``, one sample and interval at a time.
+
+        The replay :meth:`sample` vectorised, step for step the same: kept as
+        the reference that tests/test_ocp_sampler.py and
+        benchmarks/bench_audit.py compare it with.
+        """
+        t = np.atleast_1d(np.asarray(t, dtype=float))
+        n = self._n
+        order = np.argsort(t, kind="stable")
+        ts = np.clip(t[order], self.t_nodes[0], self.t_nodes[-1])
+        idx = self.interval(ts)
+
+        def f(x, u):
+            return np.concatenate([x[n:], self.robot.forward_dynamics(x[:n], x[n:], u)])
+
         x_out = np.empty((t.size, 2 * n))
         a_out = np.empty((t.size, n))
         current, x, tc = -1, None, 0.0
         for j, (tt, i) in enumerate(zip(ts, idx)):
             if i != current:
                 current, x, tc = i, self.x_nodes[i].copy(), self.t_nodes[i]
-            x = self._advance(x, self.u[i], tt - tc)
+            span = tt - tc
+            if span > 0.0:
+                m = max(1, math.ceil(span / self.max_step - STEP_COUNT_SLACK))
+                for _ in range(m):
+                    x = rk4_step(f, x, span / m, self.u[i])
             tc = tt
             x_out[order[j]] = x
             a_out[order[j]] = self.robot.forward_dynamics(x[:n], x[n:], self.u[i])
         tau = self.u[self.interval(np.clip(t, self.t_nodes[0], self.t_nodes[-1]))]
         return x_out[:, :n], x_out[:, n:], a_out, tau
-
-    def interval_ends(self) -> np.ndarray:
-        """State reached at the end of each interval from its start node, ``(N, 2n)``."""
-        return np.array([self._advance(self.x_nodes[i].copy(), self.u[i], self.t_nodes[i + 1] - self.t_nodes[i])
-                         for i in range(self.u.shape[0])])
 
     def node_gaps(self) -> np.ndarray:
         """``|interval end − next node|`` per interval, ``(N, 2n)``: the transcription's replay error."""

@@ -194,6 +194,27 @@ class Robot(ABC):
         rhs = self.check_state("tau", tau) - self.nonlinear_effects(q, v)
         return np.linalg.solve(self.mass_matrix(q), rhs)
 
+    def forward_dynamics_batch(self, q, v, tau) -> np.ndarray:
+        """``forward_dynamics`` row by row for stacked states of shape ``(K, n_dof)``; returns ``(K, n_dof)``, rad/s².
+
+        Built on :meth:`rnea_batch`, so vectorised wherever that is: the bias
+        ``rnea(q, v, 0)``, the mass matrix column by column ``M e_j =
+        rnea(q, 0, e_j) − rnea(q, 0, 0)`` (friction is zero at rest), then one
+        stacked solve.  No input checks (callers pass arrays they built).
+        Subclasses with a faster forward dynamics override it.
+        """
+        q, v, tau = (np.asarray(x, dtype=float) for x in (q, v, tau))
+        rows, n = q.shape
+        zero = np.zeros_like(q)
+        bias = self.rnea_batch(q, v, zero)
+        gravity = self.rnea_batch(q, zero, zero)
+        mass = np.empty((rows, n, n))
+        for j in range(n):
+            unit = np.zeros_like(q)
+            unit[:, j] = 1.0
+            mass[:, :, j] = self.rnea_batch(q, zero, unit) - gravity
+        return np.linalg.solve(mass, (tau - bias)[..., None])[..., 0]
+
     def kinetic_energy(self, q, v) -> float:
         """``½ vᵀ M(q) v``, J."""
         v = self.check_state("v", v)

@@ -146,6 +146,15 @@ class Planar2DoF(Robot):
         out[:, 1] = m12 * a[:, 0] + m22 * a[:, 1] + c21 * v1 + g2
         return out + self.friction.torque(v)
 
+    def forward_dynamics_batch(self, q, v, tau) -> np.ndarray:
+        """Vectorised ``forward_dynamics`` for states of shape ``(K, 2)``: the 2×2 ``M`` inverted in closed form, rad/s²."""
+        q, v, tau = (np.asarray(x, dtype=float) for x in (q, v, tau))
+        rhs = tau - self.rnea_batch(q, v, np.zeros_like(q))
+        m11, m12, m22 = mass_entries(self, q[:, 1], np)
+        det = m11 * m22 - m12 * m12
+        return np.column_stack([(m22 * rhs[:, 0] - m12 * rhs[:, 1]) / det,
+                                (m11 * rhs[:, 1] - m12 * rhs[:, 0]) / det])
+
     def symbolic_rigid_terms(self, q, v):
         """The closed form above as CasADi expressions (see :meth:`Robot.symbolic_rigid_terms`)."""
         import casadi as ca

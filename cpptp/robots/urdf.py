@@ -154,6 +154,20 @@ class PinocchioRobot(Robot):
             out[k] = rnea(model, data, q[k], v[k], a[k])
         return out + self.friction.torque(v)
 
+    def forward_dynamics_batch(self, q, v, tau) -> np.ndarray:
+        """``forward_dynamics`` for stacked states of shape ``(K, n_dof)`` by Pinocchio's ABA; returns ``(K, n_dof)``.
+
+        One ``aba`` call per row (armature included, as in ``mass_matrix``), on
+        the torque less friction; no input checks.
+        """
+        q, v = (np.ascontiguousarray(x, dtype=float) for x in (q, v))
+        rhs = np.ascontiguousarray(np.asarray(tau, dtype=float) - self.friction.torque(v))
+        aba, model, data = self._pin_mod.aba, self.model, self.data
+        out = np.empty_like(q)
+        for k in range(q.shape[0]):
+            out[k] = aba(model, data, q[k], v[k], rhs[k])
+        return out
+
     def symbolic_rigid_terms(self, q, v):
         """CasADi RNEA, CRBA and ABA over this robot's Pinocchio model (see :meth:`Robot.symbolic_rigid_terms`)."""
         from ..ocp.dynamics import pinocchio_rigid_terms

@@ -31,6 +31,16 @@ def peak(fn) -> int:
     return top
 
 
+def _held_control(robot, tr, intervals):
+    """``tr``'s states at ``intervals + 1`` nodes under its mid-interval torques, held (cpptp.ocp's sampler)."""
+    from cpptp.ocp.sampler import HeldControlSampler
+
+    t = np.linspace(0.0, tr.duration, intervals + 1)
+    q, qd, _, _ = tr.sampler.sample(t)
+    sampler = HeldControlSampler(robot, t, np.hstack([q, qd]), tr.sampler.sample(0.5 * (t[:-1] + t[1:]))[3])
+    return cpptp.Trajectory(t, q, qd, *sampler.sample(t)[2:], source="held", sampler=sampler)
+
+
 def main() -> None:
     import importlib
 
@@ -55,6 +65,11 @@ def main() -> None:
         dt = tr.duration / 20000
         top = peak(lambda: tr.audit(robot, dt=dt))
         print(f"{label:10s} {'Trajectory.audit':26s} {20001:9d} {top / 20001 / n:17.1f} "
+              f"{trajectory_module.SAMPLE_BYTES_PER_JOINT:7.0f}")
+        # a held-control motion (OCP, NMPC) of 1000 intervals: the vectorised replay's arrays
+        held = _held_control(robot, tr, 1000)
+        top = peak(lambda: held.audit(robot, dt=dt))
+        print(f"{label:10s} {'Trajectory.audit, held':26s} {20001:9d} {top / 20001 / n:17.1f} "
               f"{trajectory_module.SAMPLE_BYTES_PER_JOINT:7.0f}")
         dt = tr.duration / 5000
         top = peak(lambda: cpptp.simulate(robot, tr, dt=dt))

@@ -29,8 +29,9 @@ from .trajectory_files import _atomic_write  # noqa: F401 (cli.py and compare.py
 TORQUE_TOLERANCE = 1e-6
 
 #: Peak memory per time sample of ``resample`` followed by ``audit``, per joint, bytes:
-#: the samples, the sampler's path evaluation, rnea_batch's temporaries, the ratios;
-#: measured 137 (seed arm) and 114 (UR5) by benchmarks/memory_estimates.py.
+#: the samples, the sampler's path evaluation or replay, rnea_batch's temporaries, the ratios;
+#: measured 213 (seed arm) and 189 (UR5) on DP motions, 211 and 186 on held-control
+#: motions of 1000 intervals, by benchmarks/memory_estimates.py.
 SAMPLE_BYTES_PER_JOINT = 30 * 8
 #: The same per sample, for the time column and index arrays, bytes.
 SAMPLE_BYTES = 8 * 8

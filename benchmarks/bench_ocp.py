@@ -19,7 +19,9 @@ trajectory and (near-singularity task) from the PtP result of example 03's
 task-space search.  Prints status, t_e against the DP's, iterations, set-up
 and solve time, the 1 ms audit, the replay gap (largest ``|q|`` miss of one
 interval replayed from its node through the robot's exact-friction dynamics)
-and the end error of the open-loop replay of the whole motion (``simulate``).
+and the end error of the open-loop replay of the whole motion (``simulate``),
+then the tightening restarts, the between-node ``limit_excess`` and the
+audit at 0.1 ms (docs/ocp.md, "Statuses").
 ``--effort`` adds the t_e of ``effort=0`` (default guess); ``--stiff`` the
 near-singularity task on ``load("ur5")`` without rotor inertia (alone, if
 given without ``--ur5``).
@@ -77,7 +79,8 @@ def ur5_tasks(with_effort: bool, with_stiff: bool, with_tasks: bool = True):
     method = ocp.Collocation(50)
     if with_tasks:
         print(f"{'task':17} {'guess':7} {'status':10} {'t_e [s]':>8} {'DP [s]':>8} {'iter':>5} {'setup [s]':>9} "
-              f"{'solve [s]':>9} {'audit 1ms':>10} {'gap [rad]':>9} {'replay end [rad]':>16}")
+              f"{'solve [s]':>9} {'audit 1ms':>10} {'gap [rad]':>9} {'replay end [rad]':>16} {'restarts':>8} "
+              f"{'limit_excess':>12} {'audit 0.1ms':>11}")
     for task in tasks.TASKS if with_tasks else ():
         t0 = time.perf_counter()
         dp = cp.solve(robot, JointPath([task.start, task.goal]), options=DPOptions(grid=1000))
@@ -89,14 +92,15 @@ def ur5_tasks(with_effort: bool, with_stiff: bool, with_tasks: bool = True):
         prepared = ocp.prepare(robot, problem, method)
         for label, guess in guesses:
             res = prepared.solve(guess)
-            audit, end = float("nan"), float("nan")
+            audit, end, fine = float("nan"), float("nan"), float("nan")
             if res.trajectory is not None:
                 audit = res.trajectory.audit(robot, dt=1e-3).worst_ratio
+                fine = res.trajectory.audit(robot, dt=1e-4).worst_ratio
                 sim = cpptp.simulate(robot, res.trajectory, dt=1e-4)
                 end = float(np.abs(sim.q[-1] - task.goal).max())
             print(f"{task.name:17} {label:7} {res.status.value:10} {res.duration:8.5f} {dp.duration:8.5f} "
                   f"{res.iterations:5d} {(res.timing.build + res.timing.setup):9.2f} {res.timing.solve:9.2f} {audit:10.6f} {res.replay_gap:9.1e} "
-                  f"{end:16.2e}",
+                  f"{end:16.2e} {res.refinements:8d} {res.limit_excess:12.7f} {fine:11.7f}",
                   flush=True)
         print(f"{'':17} (DP on the straight joint line, N = 1000: {dp_time:.2f} s)")
         if with_effort:

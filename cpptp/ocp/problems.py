@@ -28,41 +28,10 @@ from dataclasses import dataclass
 import numpy as np
 
 from .. import _validation as check
-from .._validation import describe, finite_array
+from .._validation import finite_array
 from ..errors import CpptpValueError
-
-
-def state_forms(n="n") -> str:
-    """The shapes a boundary state may have, for messages (``n``: the robot's joints, or the letter)."""
-    flat = "2n" if n == "n" else 2 * n
-    return (f"have shape ({n},) (q alone, at rest there), ({flat},) (the state (q, qd) as one flat array) "
-            f"or (2, {n}) (the pair (q, qd) of two joint vectors)")
-
-
-def _boundary_vector(name, value) -> tuple[np.ndarray, tuple]:
-    """A boundary state as one flat array (a pair ``(q, qd)`` becomes ``[q, qd]``), and the shape given.
-
-    Its length is checked against the robot at solve time (:meth:`_Problem._boundary`).
-    """
-    if isinstance(value, (tuple, list)) and len(value) == 2 and all(
-            isinstance(v, (tuple, list, np.ndarray)) for v in value) and len(value[0]) != len(value[1]):
-        raise CpptpValueError(f"{name} = {describe(value)}: q has {len(value[0])} entries and qd "
-                              f"{len(value[1])}; {name} must {state_forms()}")
-    arr = check.numeric_array(name, value)
-    given = arr.shape
-    if arr.ndim == 2 and arr.shape[0] == 2:
-        bad = np.argwhere(~np.isfinite(arr))
-        if bad.size:
-            row, k = (int(i) for i in bad[0])
-            raise CpptpValueError(f"{name}[{row}][{k}] ({('q', 'qd')[row]} of joint {k}) = "
-                                  f"{describe(arr[row, k])} is not finite")
-        arr = arr.reshape(-1)           # rows q and qd, in the flat layout (q, qd)
-    arr = finite_array(name, arr)
-    if arr.ndim != 1:
-        raise CpptpValueError(f"{name} must {state_forms()}, got shape {given}")
-    if arr.size == 0:
-        raise CpptpValueError(f"{name} must not be empty")
-    return arr, given
+from ..result import renamed_fields
+from .boundaries import BoundaryInfeasibility, boundary_infeasibility, boundary_state, boundary_vector
 
 
 def _weight_entries(name, value):
@@ -108,34 +77,13 @@ class Terms:
     scale: float
 
 
-def _state(robot, name, value, given):
-    """The boundary state ``(q, q̇)`` (2n,) of ``value`` (flat, given with shape ``given``)."""
-    n = robot.n_dof
-    if value.shape not in ((n,), (2 * n,)):
-        raise CpptpValueError(f"{name} must {state_forms(n)} for a robot with {n} joints, "
-                              f"got shape {given}")
-    return check.boundary_state(name, value, n)
-
-
-def _check_boundary(robot, name, x):
-    n = robot.n_dof
-    lim = robot.limits
-    for k in range(n):
-        if abs(x[n + k]) > lim.max_joint_speed[k]:
-            raise CpptpValueError(f"{name} speed of joint {k} = {float(x[n + k])!r} exceeds "
-                                  f"max_joint_speed {float(lim.max_joint_speed[k])!r}")
-        if lim.lower_position is not None and not (lim.lower_position[k] <= x[k] <= lim.upper_position[k]):
-            raise CpptpValueError(f"{name} position of joint {k} = {float(x[k])!r} is outside "
-                                  f"[{float(lim.lower_position[k])!r}, {float(lim.upper_position[k])!r}]")
-
-
 class _Problem:
     """Shared checks of start, goal and duration bounds."""
 
     def _validate_common(self):
         shapes = {}
         for name in ("start", "goal"):
-            arr, shapes[name] = _boundary_vector(name, getattr(self, name))
+            arr, shapes[name] = boundary_vector(name, getattr(self, name))
             object.__setattr__(self, name, arr)
         # the shapes as given, for the message where they do not fit the robot (not a field)
         object.__setattr__(self, "_given_shapes", shapes)
@@ -152,12 +100,28 @@ class _Problem:
                                       f"max_duration = {self.max_duration!r}")
 
     def _boundary(self, robot):
+        """Start and goal states ``(2n,)`` for ``robot``; a shape that does not fit it raises."""
         shapes = self._given_shapes
-        x0 = _state(robot, "start", self.start, shapes["start"])
-        xe = _state(robot, "goal", self.goal, shapes["goal"])
-        _check_boundary(robot, "start", x0)
-        _check_boundary(robot, "goal", xe)
+        x0 = boundary_state(robot, "start", self.start, shapes["start"])
+        xe = boundary_state(robot, "goal", self.goal, shapes["goal"])
         return x0, xe
+
+    def infeasibility(self, robot) -> BoundaryInfeasibility | None:
+        """Why no motion of ``robot`` can start or end where this problem says, or None.
+
+        A start or goal position outside the joint range, or a boundary speed
+        above ``max_joint_speed``: each value is valid on its own, the task
+        they make with the robot has no solution (docs/errors.md), so the
+        solver answers with a status.  A soft goal (``Compromise`` without
+        ``hard_goal``) is only a target of the cost, which a motion can
+        approach from inside the range: not checked.  Shapes are checked
+        first (they raise).
+        """
+        x0, xe = self._boundary(robot)
+        found = boundary_infeasibility(robot, "start", x0)
+        if found is None and getattr(self, "hard_goal", True):
+            found = boundary_infeasibility(robot, "goal", xe)
+        return found
 
 
 def _quad(m, z):
@@ -350,37 +314,42 @@ class Compromise(_Problem):
                      lambda x, t: tw * t + _quad(g, x - xe), scale)
 
 
+@renamed_fields("cpptp.ocp.TimeEnergy", k_T="time_weight", k_E="energy_weight")
 @dataclass(frozen=True)
 class TimeEnergy(_Problem):
     """Time plus normalised torque, the DP's cost (docs/theory.md eq. 6), free ``t_e``.
 
-    ``J = ∫ (k_T + k_E Σ_k (u_k / τ_max,k)²) dt``.
+    ``J = ∫ (k_T + k_E Σ_k (u_k / τ_max,k)²) dt`` with ``k_T = time_weight``
+    and ``k_E = energy_weight``: the names :class:`cpptp.cp.DPOptions` gives
+    ``k_E`` (there ``k_T = 1``) and :class:`Compromise` gives the weight of
+    ``t_e``.  ``k_T`` and ``k_E`` are their deprecated names (keywords and
+    attributes, kept for one release).
 
     Attributes
     ----------
     start, goal : array (n,), (2n,) or (2, n)
-    k_T : float
-        Time weight, > 0.
-    k_E : float
-        Normalised torque weight, >= 0.
+    time_weight : float
+        ``k_T``, weight of the time, > 0 (dimensionless: ``J`` is in s).
+    energy_weight : float
+        ``k_E``, weight of the normalised squared torque, >= 0.
     """
 
     start: np.ndarray
     goal: np.ndarray
-    k_T: float = 1.0
-    k_E: float = 1.0
+    time_weight: float = 1.0
+    energy_weight: float = 1.0
     min_duration: float = 1e-2
     max_duration: float = 60.0
 
     def __post_init__(self):
         self._validate_common()
-        object.__setattr__(self, "k_T", _positive("k_T", self.k_T))
-        object.__setattr__(self, "k_E", _nonnegative("k_E", self.k_E))
+        object.__setattr__(self, "time_weight", _positive("time_weight", self.time_weight))
+        object.__setattr__(self, "energy_weight", _nonnegative("energy_weight", self.energy_weight))
 
     def terms(self, robot) -> Terms:
         x0, xe = self._boundary(robot)
         w = np.diag(1.0 / robot.limits.max_torque ** 2)
-        kt, ke = self.k_T, self.k_E
+        kt, ke = self.time_weight, self.energy_weight
         return Terms(x0, xe, None, self.min_duration, self.max_duration, True,
                      lambda x, u: kt + ke * _quad(w, u), lambda x, t: 0.0, kt)
 

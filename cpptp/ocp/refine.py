@@ -5,8 +5,9 @@ between them the held torque can carry a joint position, speed or
 acceleration past its limit.  After a successful solve, :func:`solve`
 replays every interval (:func:`interval_extremes`), measures the worst excess
 (:func:`worst_excess`) and, where it is above ``SolverOptions.limit_tolerance``,
-tightens the bounds of the state variables near it (:func:`tighten`) and
-restarts IPOPT from the solution.
+tightens the bounds of the state variables near it, moves the acceleration
+bounds at the interval ends by what the NLP's model misses there against the
+replay (:func:`tighten`), and restarts IPOPT from the solution.
 """
 
 from __future__ import annotations
@@ -179,7 +180,7 @@ def tighten(rows, bounds, extremes, tol: float, values=None) -> bool:
     return changed
 
 
-def _shift_end_bounds(rows, bounds, extremes, values, tol: float) -> bool:
+def _shift_end_bounds(rows, bounds, extremes, values, tol: float) -> dict:
     """Move the acceleration bounds at both ends of every interval by what the NLP there misses.
 
     Every transcription bounds ``q̈`` at each interval's start (the node state

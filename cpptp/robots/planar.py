@@ -147,7 +147,7 @@ class Planar2DoF(Robot):
         return out + self.friction.torque(v)
 
     def forward_dynamics_batch(self, q, v, tau) -> np.ndarray:
-        """Vectorised ``forward_dynamics`` for states of shape ``(K, 2)``: the 2×2 ``M`` inverted in closed form, rad/s²."""
+        """Vectorised ``forward_dynamics`` for states of shape ``(K, 2)``: ``M`` inverted in closed form, rad/s²."""
         q, v, tau = (np.asarray(x, dtype=float) for x in (q, v, tau))
         rhs = tau - self.rnea_batch(q, v, np.zeros_like(q))
         m11, m12, m22 = mass_entries(self, q[:, 1], np)

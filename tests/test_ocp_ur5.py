@@ -75,8 +75,9 @@ def test_ur5_task_solves_from_the_default_and_the_dp_guess(robot, name):
     for guess in (None, dp):
         res = prepared.solve(guess)
         label = f"{name}, guess {res.guess}: {res.summary()}"
-        # IPOPT's acceptable level counts: `short` from the DP guess ends there after its
-        # tightening restart (docs/ocp.md, "Statuses")
+        # IPOPT's acceptable level counts (Status.ok): `short` from the DP guess has ended its
+        # tightening restart solved (0.12502 s) or acceptable (0.12503 s) with replays that
+        # differ in round-off only
         assert res.solver_status in CONVERGED, (label, res.message)
         # the status is what an audit finer than the default one finds between the nodes; where
         # it still says LIMITS_EXCEEDED, the fine audit must agree

@@ -1,6 +1,6 @@
 """PtP against optimal control: the goals of issue 7, measured side by side in one run.
 
-Usage: python benchmarks/bench_ptp.py [--no-ur5] [--workers 2] [--path-only]
+Usage: python benchmarks/bench_ptp.py [--no-ur5] [--workers 2] [--path-only [--stages] [--baseline DIR [--repeat 2]]]
 
 1. Seed arm: single-start PtP (re-solved at N = 1000) against the OCP optimum
    of the same basin (same joint-speed reversals), multi-start PtP on a
@@ -13,17 +13,29 @@ Usage: python benchmarks/bench_ptp.py [--no-ur5] [--workers 2] [--path-only]
 3. UR5 path construction: TaskPath build, ``q, q', q''`` between continuation
    points, the PtP search of example 03, in CPU time (``time.process_time``,
    less sensitive than wall time to other work on a shared machine).
+   Then the single-start PtP of the UR5 task file as the comparison runs it
+   (search at N = 300 and re-solve at 1000: the ``ptp`` row's own time).
    ``--path-only`` runs this part alone, with only what cpptp had before the
    speed-up, so that the same file measures an older checkout too:
    ``git worktree add /tmp/old 30bd8f0 && cd /tmp/old &&
    PYTHONPATH=$PWD python <this checkout>/benchmarks/bench_ptp.py --path-only``.
+   ``--baseline DIR`` does that itself: each repeat runs this part in a fresh
+   interpreter for this checkout, then for the code in ``DIR`` (e.g. ``git
+   archive main | tar -x -C /tmp/base``), and prints the ratios and how many
+   digits of the results agree.  ``--stages`` adds the CPU time of each stage
+   of the example-03 search (path construction, its step-by-step and batched
+   parts, the IK between continuation points, the projection, the DP).
 Goals are printed with "met" or "MISSED" and the figure.
 """
 
 from __future__ import annotations
 
 import argparse
+import json
 import math
+import os
+import subprocess
+import sys
 import time
 from concurrent.futures import ProcessPoolExecutor
 from pathlib import Path
@@ -150,21 +162,40 @@ def ur5(workers):
               f"({100 * (row.energy / best.energy - 1):+.0f} %)")
 
 
-def path_construction():
-    from cpptp.cp import solve
-    from cpptp.paths import TaskPath
+def _ur5_search_setup():
+    """Example 03's UR5 task: the shipped UR5, the straight tool line through 4 poses, its variables."""
     from cpptp.ptp import TaskSpaceVariables
-    try:
-        from cpptp.ptp import solve as ptp_solve
-    except ImportError:     # before the one verb: ptp.optimise
-        from cpptp.ptp import optimise as ptp_solve
     from cpptp.robots import load
 
-    print("\n== UR5 path construction (task of examples/03), CPU time ==")
     robot = load("ur5")
     qa = np.array([-0.6, -1.3, 1.6, -1.8, 0.3, 0.0])
     qb = np.array([0.6, -1.3, 1.6, -1.8, -0.3, 0.0])
     poses = straight(robot.pose(qa), robot.pose(qb), 4)
+    variables = TaskSpaceVariables(poses, robot, qa, normal=(-0.2, 0.2), binormal=(-0.2, 0.2), angles=(-0.3, 0.3))
+    return robot, qa, poses, variables
+
+
+def _best(fn, k=5):
+    """Least CPU time (``time.process_time``) of ``k`` calls of ``fn``, s."""
+    out = []
+    for _ in range(k):
+        t0 = time.process_time()
+        fn()
+        out.append(time.process_time() - t0)
+    return min(out)
+
+
+def path_construction(quiet=False) -> dict:
+    from cpptp.cp import solve
+    from cpptp.paths import TaskPath
+    try:
+        from cpptp.ptp import solve as ptp_solve
+    except ImportError:     # before the one verb: ptp.optimise
+        from cpptp.ptp import optimise as ptp_solve
+
+    if not quiet:
+        print("\n== UR5 path construction (task of examples/03), CPU time ==")
+    robot, qa, poses, variables = _ur5_search_setup()
     try:
         from cpptp.cp import DPOptions
         grid = {"options": DPOptions(grid=300)}
@@ -172,26 +203,135 @@ def path_construction():
         grid = {"grid": 300}
     solve(robot, TaskPath(poses, robot, qa), **grid)       # warm-up
 
-    def best(fn, k=5):
-        out = []
-        for _ in range(k):
-            t0 = time.process_time()
-            fn()
-            out.append(time.process_time() - t0)
-        return min(out)
-
     path = TaskPath(poses, robot, qa)
     s = np.linspace(0.0, 1.0, 301)
-    variables = TaskSpaceVariables(poses, robot, qa, normal=(-0.2, 0.2), binormal=(-0.2, 0.2), angles=(-0.3, 0.3))
     import inspect
 
     # the search alone: no re-solve of the best path (a checkout from before final_grid has none)
     extra = {"final_grid": None} if "final_grid" in inspect.signature(ptp_solve).parameters else {}
-    t_opt = best(lambda: ptp_solve(robot, variables, max_evaluations=150, **grid, **extra), k=2)
+    t_opt = _best(lambda: ptp_solve(robot, variables, max_evaluations=150, **grid, **extra), k=2)
     res = ptp_solve(robot, variables, max_evaluations=150, **grid, **extra)
-    print(f"TaskPath build (201 continuation points) {1e3 * best(lambda: TaskPath(poses, robot, qa)):.1f} ms; "
-          f"q, q', q'' at 301 points between them {1e3 * best(lambda: path.evaluate(s)):.1f} ms; "
-          f"PtP search {res.evaluations} DP solves {t_opt:.2f} s (best of 2), t_e {res.duration:.6f} s at N = 300")
+    out = {"build_ms": 1e3 * _best(lambda: TaskPath(poses, robot, qa)),
+           "search_build_ms": 1e3 * _best(lambda: variables.path_for_grid(variables.initial, 300)),
+           "evaluate_ms": 1e3 * _best(lambda: path.evaluate(s)), "search_s": t_opt,
+           "search_solves": res.evaluations, "search_t_e": res.duration}
+    if not quiet:
+        print(f"TaskPath build (201 continuation points) {out['build_ms']:.1f} ms, as the search builds it "
+              f"(301 points, path_for_grid) {out['search_build_ms']:.1f} ms; "
+              f"q, q', q'' at 301 points between them {out['evaluate_ms']:.1f} ms; "
+              f"PtP search {res.evaluations} DP solves {t_opt:.2f} s (best of 2), t_e {res.duration:.6f} s at N = 300")
+    if extra:
+        out.update(_task_single_start(ptp_solve, quiet))
+    return out
+
+
+def _task_single_start(ptp_solve, quiet) -> dict:
+    """The ``ptp`` row of the UR5 comparison: the task file's robot and settings, timed twice."""
+    from cpptp.cp import DPOptions
+    from cpptp.tasks import load_task
+
+    task = load_task(TASKS / "ur5_near_singularity.toml")
+    robot = task.build_robot()
+    variables = task.variables(robot)
+    options = dict(options=DPOptions(grid=task.grid, levels=task.levels), final_grid=task.final_grid,
+                   max_evaluations=task.max_evaluations, relative_tolerance=task.relative_tolerance)
+    ptp_solve(robot, variables, options=DPOptions(grid=50), max_evaluations=3)     # warm-up, final grid too
+    runs = []
+    for _ in range(2):
+        c0 = time.process_time()
+        res = ptp_solve(robot, variables, **options)
+        runs.append((res.timing.total, time.process_time() - c0))
+    wall, cpu = min(runs)
+    out = {"task_total_s": wall, "task_cpu_s": cpu, "task_t_e": res.duration, "task_search_t_e": res.search_duration,
+           "task_solves": res.evaluations}
+    if not quiet:
+        print(f"PtP single start of {task.name} (search N = {task.grid}, re-solve N = {task.final_grid}): "
+              f"timing.total {wall:.2f} s ({cpu:.2f} s CPU, best of 2), {res.evaluations} DP solves, "
+              f"t_e {res.duration:.9f} s (search {res.search_duration:.9f} s)")
+    return out
+
+
+def stages():
+    """CPU time of each stage of example 03's search (N = 300), by wrapping the functions that do them."""
+    import importlib
+    from collections import Counter
+
+    from cpptp.cp import DPOptions
+    from cpptp.ptp import solve as ptp_solve
+
+    spent = Counter()
+    labels = []
+
+    def wrap(owner, name, label):
+        labels.append(label)
+        if owner is None or not hasattr(owner, name):
+            return
+        function = getattr(owner, name)
+
+        def timed(*args, **kwargs):
+            t0 = time.process_time()
+            try:
+                return function(*args, **kwargs)
+            finally:
+                spent[label] += time.process_time() - t0
+        setattr(owner, name, timed)
+        return timed
+
+    cont = importlib.import_module("cpptp.paths.continuation")
+    task = importlib.import_module("cpptp.paths.task")
+    projection = importlib.import_module("cpptp.cp.projection")
+    cp_solve_module = importlib.import_module("cpptp.cp.solve")
+    optimise = importlib.import_module("cpptp.ptp.optimise")
+    wrap(task.TaskPath, "__init__", "TaskPath construction")
+    wrap(getattr(cont, "IKContinuation", None), "_advance", "  continuation steps one by one (_advance)")
+    wrap(getattr(cont, "IKContinuation", None), "_accept", "  their q', q'' and checks (_accept)")
+    wrap(getattr(cont, "_BatchedSteps", None), "build", "  batched steps, incl. their coarse pass")
+    optimise.cp_solve = wrap(cp_solve_module, "solve", "cp.solve (projection, DP, interval check)")
+    cp_solve_module.project_at = wrap(projection, "project_at", "  projection at grid points and midpoints")
+    wrap(task.TaskPath, "_derivatives", "    q, q', q'' (path.evaluate)")
+    wrap(task.TaskPath, "_solve_q", "      IK between continuation points")
+    robot, _, _, variables = _ur5_search_setup()
+    ptp_solve(robot, variables, DPOptions(grid=300), max_evaluations=5, final_grid=None)    # warm-up
+    spent.clear()
+    t0 = time.process_time()
+    res = ptp_solve(robot, variables, DPOptions(grid=300), max_evaluations=150, final_grid=None)
+    total = time.process_time() - t0
+    print(f"\n== stages of example 03's search: {total:.3f} s CPU, {res.evaluations} DP solves ==")
+    for label in sorted(spent, key=list(labels).index):
+        print(f"  {label:48s} {spent[label]:6.3f} s {100 * spent[label] / total:5.1f} %")
+
+
+def _digits(a, b):
+    """Significant digits in which ``a`` and ``b`` agree."""
+    return 17 if a == b else max(0, int(-math.log10(abs(a - b) / abs(b))))
+
+
+def baseline_runs(baseline: str, repeat: int):
+    """``--path-only`` for this checkout and for ``baseline`` in turn, ``repeat`` times; ratios."""
+    here = Path(__file__).resolve().parents[1]
+    trees = {"this": here, "baseline": Path(baseline).resolve()}
+    runs = {name: [] for name in trees}
+    for k in range(repeat):
+        for name, tree in trees.items():
+            env = dict(os.environ, PYTHONPATH=str(tree))
+            done = subprocess.run([sys.executable, __file__, "--path-only", "--json"], env=env, cwd=tree,
+                                  capture_output=True, text=True, check=True)
+            runs[name].append(json.loads(done.stdout.strip().splitlines()[-1]))
+            load = os.getloadavg()[0]
+            print(f"repeat {k + 1} {name:8s} (load {load:.1f}): " + ", ".join(
+                f"{key} {value:.6g}" for key, value in runs[name][-1].items()))
+    print("\nbaseline / this (best of the repeats; CPU time but for task_total_s, wall):")
+    for key in runs["this"][0]:
+        if key.endswith(("_ms", "_s")):
+            new = min(r[key] for r in runs["this"])
+            old = min(r[key] for r in runs["baseline"])
+            print(f"  {key:14s} {old:9.4g} -> {new:9.4g}   {old / new:.2f} x")
+        else:
+            new, old = runs["this"][0][key], runs["baseline"][0][key]
+            if isinstance(new, float):
+                print(f"  {key:14s} {old!r} -> {new!r}   ({_digits(new, old)} digits agree)")
+            else:
+                print(f"  {key:14s} {old} -> {new}")
 
 
 def main():
@@ -199,9 +339,20 @@ def main():
     parser.add_argument("--no-ur5", action="store_true", help="skip the UR5 comparison (minutes)")
     parser.add_argument("--workers", type=int, default=2)
     parser.add_argument("--path-only", action="store_true", help="only the path-construction timings")
+    parser.add_argument("--stages", action="store_true", help="with --path-only: the search's time per stage")
+    parser.add_argument("--baseline", metavar="DIR", help="with --path-only: the same for the code in DIR, in turn")
+    parser.add_argument("--repeat", type=int, default=2, help="repeats of --baseline (default 2)")
+    parser.add_argument("--json", action="store_true", help=argparse.SUPPRESS)    # the child of --baseline
     args = parser.parse_args()
     if args.path_only:
-        path_construction()
+        if args.baseline:
+            baseline_runs(args.baseline, args.repeat)
+        elif args.json:
+            print(json.dumps(path_construction(quiet=True)))
+        else:
+            path_construction()
+        if args.stages:
+            stages()
         return
     seed_arm(args.workers)
     path_construction()

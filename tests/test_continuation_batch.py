@@ -42,8 +42,9 @@ def test_batched_continuation_gives_the_step_by_step_nodes(monkeypatch, offset, 
     many, calls = build(monkeypatch, True, poses, ur5, QA, grid_points=grid_points)
     assert sum(calls) > batched_share * grid_points     # the batch did take (most of) the steps
     assert np.array_equal(many.s_grid, one.s_grid)
-    assert np.abs(many.q_grid - one.q_grid).max() < 1e-13
-    assert np.abs(many._dq_grid - one._dq_grid).max() < 1e-12 * max(1.0, np.abs(one._dq_grid).max())
+    # the batched steps start Newton within PREDICTION_MATCH_TOL of the step-by-step start
+    assert np.abs(many.q_grid - one.q_grid).max() < 1e-12
+    assert np.abs(many._dq_grid - one._dq_grid).max() < 1e-11 * max(1.0, np.abs(one._dq_grid).max())
     assert np.abs(many._ddq_grid - one._ddq_grid).max() < 1e-10 * max(1.0, np.abs(one._ddq_grid).max())
     s = np.linspace(0.0, 1.0, 777)
     for a, b in zip(many.evaluate(s), one.evaluate(s)):
@@ -55,12 +56,12 @@ def test_batched_continuation_hands_the_refined_steps_back(monkeypatch):
     planar = Planar2DoF()
     q0 = np.array([0.3, 1.2])
     poses = np.array([planar.pose(q0), [0.2, 0.6], [-0.3, 0.5], [-0.5, 0.2], [-0.4, -0.1]])
-    one, _ = build(monkeypatch, False, poses, planar, q0, grid_points=20, max_joint_step=0.05)
-    many, calls = build(monkeypatch, True, poses, planar, q0, grid_points=20, max_joint_step=0.05)
-    assert len(one.s_grid) > 20                     # refined
+    one, _ = build(monkeypatch, False, poses, planar, q0, grid_points=100, max_joint_step=0.03)
+    many, calls = build(monkeypatch, True, poses, planar, q0, grid_points=100, max_joint_step=0.03)
+    assert len(one.s_grid) > 100                    # refined
     assert np.array_equal(many.s_grid, one.s_grid)
     assert np.abs(many.q_grid - one.q_grid).max() < 1e-13
-    assert 0 in calls                               # a batch step refused, then taken step by step
+    assert 0 in calls and sum(calls) > 0            # batch steps taken, and refused ones taken step by step
 
 
 @pytest.mark.parametrize("case", ["unreachable", "singular_end", "singular_between", "ur5_unreachable"])

@@ -32,15 +32,18 @@ CORRECTION_RATIO = 0.25
 CORRECTION_ATOL = 1e-9
 #: Newton iterations of one continuation step (from a second-order prediction).
 STEP_NEWTON_ITERATIONS = 20
-#: The batched continuation first follows every COARSE_STRIDE-th grid point step by step;
-#: the grid points between them start Newton from a quintic Hermite guess through those
-#: (error ~(COARSE_STRIDE Δs)^6: one Newton step or none).
-COARSE_STRIDE = 4
+#: The batched continuation first follows every COARSE_STRIDE-th grid point step by step
+#: (refined where the joints move fast); the steps onto the grid points between them start
+#: Newton from a prediction off the quintic Hermite interpolant through those nodes (error
+#: ~(COARSE_STRIDE Δs)^6).  8 on the UR5 PtP paths of N = 300: 56 steps one by one per
+#: path, against 82 for 4 and 301 for none (``max_joint_step`` keeps it above ~40).
+COARSE_STRIDE = 8
 #: Largest difference, rad, between the prediction a batched step started Newton from and the
-#: one from the node before it: Newton's result moves by ~1e-5 of a change of its start
-#: (it ends one quadratic step from a prediction ~1e-7 off), so the node is the one a
-#: step-by-step continuation finds, to ~1e-14 rad.
-PREDICTION_MATCH_TOL = 1e-7
+#: one :meth:`IKContinuation._advance` makes from the node before it.  Newton's result moves
+#: by ~1e-5 of a change of its start (it ends one quadratic step from a prediction ~1e-5
+#: off): on the UR5 paths of tests/test_continuation_batch.py the nodes are those of the
+#: step-by-step continuation to 1.4e-13 rad.
+PREDICTION_MATCH_TOL = 1e-6
 #: Fewest grid points for which the batched continuation is tried.
 MIN_BATCH_POINTS = 4 * COARSE_STRIDE
 

@@ -44,6 +44,8 @@ COARSE_STRIDE = 8
 #: off): on the UR5 paths of tests/test_continuation_batch.py the nodes are those of the
 #: step-by-step continuation to 1.4e-13 rad.
 PREDICTION_MATCH_TOL = 1e-6
+#: A trial point of the coarse pass this close (in s) to a grid point is moved onto it.
+SNAP_TOL = 1e-12
 #: Fewest grid points for which the batched continuation is tried.
 MIN_BATCH_POINTS = 4 * COARSE_STRIDE
 
@@ -156,10 +158,10 @@ class IKContinuation:
         self._dq_grid = np.array(nodes.dq)
         self._ddq_grid = np.array(nodes.ddq)
 
-    def _reach(self, nodes: ContinuationNodes, s_next, data_next, h):
+    def _reach(self, nodes: ContinuationNodes, s_next, data_next, h, snap=None):
         """Steps of :meth:`_advance` until the last node is ``s_next``; returns the step length to try next."""
         while nodes.s[-1] < s_next:
-            step = self._advance(nodes, s_next, data_next, h)
+            step = self._advance(nodes, s_next, data_next, h, snap)
             h = step.h
             if len(nodes.s) >= MAX_POINTS:
                 raise PathError(
@@ -211,13 +213,22 @@ class IKContinuation:
         nodes.ddq.append(ddq)
         nodes.det.append(det)
 
-    def _advance(self, nodes: ContinuationNodes, s_next, data_next, h) -> _Step:
-        """One step from the last node towards ``s_next``: the doubled step, halved until accepted."""
+    def _advance(self, nodes: ContinuationNodes, s_next, data_next, h, snap=None) -> _Step:
+        """One step from the last node towards ``s_next``: the doubled step, halved until accepted.
+
+        ``snap`` (the coarse pass of the batched continuation only): ``s_try -> (s, data)``, a
+        trial point moved onto a finer grid whose path data are known already.
+        """
         s_cur, q_cur, det_cur = nodes.s[-1], nodes.q[-1], nodes.det[-1]
         h = min(2.0 * h, s_next - s_cur)
         while True:
             s_try = s_next if s_cur + h >= s_next - GRID_SNAP else s_cur + h
-            data = data_next if s_try == s_next else self._path_data(np.array([s_try]))[0]
+            if s_try == s_next:
+                data = data_next
+            elif snap is not None:
+                s_try, data = snap(s_try)
+            else:
+                data = self._path_data(np.array([s_try]))[0]
             dh = s_try - s_cur
             q_pred = q_cur + dh * nodes.dq[-1] + 0.5 * dh * dh * nodes.ddq[-1]
             res = self._newton(data, q_pred)
@@ -309,9 +320,19 @@ class _BatchedSteps:
         coarse = ContinuationNodes(*(list(v) for v in (start.s, start.q, start.dq, start.ddq, start.det)))
         index = np.unique(np.r_[np.arange(0, len(grid), COARSE_STRIDE), len(grid) - 1])
         h = grid[index[1]]
+        last = len(grid) - 1
+
+        def snap(s):
+            """A halved coarse step lands on a grid point (COARSE_STRIDE is a power of 2), up to
+            round-off: take that point and its data (the coarse nodes only make guesses)."""
+            m = int(round(s * last))
+            if abs(grid[m] - s) <= SNAP_TOL:
+                return grid[m], on_grid[m]
+            return s, path._path_data(np.array([s]))[0]
+
         try:
             for j in index[1:]:
-                h = path._reach(coarse, grid[j], on_grid[j], h)
+                h = path._reach(coarse, grid[j], on_grid[j], h, snap)
         except PathError:
             return None
         q, dq, ddq = quintic_hermite(np.array(coarse.s), np.array(coarse.q), np.array(coarse.dq),

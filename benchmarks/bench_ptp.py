@@ -136,8 +136,15 @@ def ur5(workers):
     from cpptp.compare import compare
     from cpptp.tasks import Method, load_task
 
+    from cpptp.cp import DPOptions
+    from cpptp.ptp import solve as ptp_solve
+
     print("\n== UR5 near the wrist singularity (examples/tasks/ur5_near_singularity.toml) ==")
     task = load_task(TASKS / "ur5_near_singularity.toml")
+    # warm up (Numba kernels of every grid, Pinocchio) before the pool forks its workers, which
+    # inherit them: as the comparison's own warm-up keeps that out of the serial rows' times
+    robot = task.build_robot()
+    ptp_solve(robot, task.variables(robot), options=DPOptions(grid=50), max_evaluations=3)
     with ProcessPoolExecutor(max_workers=workers) as pool:
         list(pool.map(abs, range(workers)))
         table = compare(task, executor=pool)

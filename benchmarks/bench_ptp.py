@@ -292,7 +292,11 @@ def stages():
     wrap(task.TaskPath, "__init__", "TaskPath construction")
     wrap(getattr(cont, "IKContinuation", None), "_advance", "  continuation steps one by one (_advance)")
     wrap(getattr(cont, "IKContinuation", None), "_accept", "  their q', q'' and checks (_accept)")
-    wrap(getattr(cont, "_BatchedSteps", None), "build", "  batched steps, incl. their coarse pass")
+    try:
+        batched = importlib.import_module("cpptp.paths.batched_continuation").BatchedSteps
+    except ImportError:     # a checkout from before the batched continuation
+        batched = None
+    wrap(batched, "build", "  batched steps, incl. their coarse pass")
     optimise.cp_solve = wrap(cp_solve_module, "solve", "cp.solve (projection, DP, interval check)")
     cp_solve_module.project_at = wrap(projection, "project_at", "  projection at grid points and midpoints")
     wrap(task.TaskPath, "_derivatives", "    q, q', q'' (path.evaluate)")

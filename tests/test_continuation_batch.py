@@ -4,8 +4,8 @@ import numpy as np
 import pytest
 
 from cpptp.errors import CpptpValueError, PathError
-from cpptp.paths import ContinuationScheme, TaskPath, continuation
-from cpptp.paths.continuation import quintic_hermite
+from cpptp.paths import ContinuationScheme, TaskPath, batched_continuation
+from cpptp.paths.batched_continuation import quintic_hermite
 from cpptp.robots import Planar2DoF, load
 
 QA = np.array([-0.6, -1.3, 1.6, -1.8, 0.3, 0.0])
@@ -16,14 +16,14 @@ def build(monkeypatch, batched, *args, **kwargs):
     kwargs["continuation"] = ContinuationScheme.BATCHED if batched else ContinuationScheme.STEP_BY_STEP
     with monkeypatch.context() as m:
         calls = []
-        real = continuation._BatchedSteps.accept
+        real = batched_continuation.BatchedSteps.accept
 
         def counted(self, *a):
             taken = real(self, *a)
             calls.append(taken)
             return taken
 
-        m.setattr(continuation._BatchedSteps, "accept", counted)
+        m.setattr(batched_continuation.BatchedSteps, "accept", counted)
         return TaskPath(*args, **kwargs), calls
 
 

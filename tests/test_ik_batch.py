@@ -1,9 +1,10 @@
-"""Batched Newton IK (`paths.ik.newton_ik_batch`) against `newton_ik` point by point."""
+"""Batched Newton IK (`paths.ik_batch.newton_ik_batch`) against `newton_ik` point by point."""
 
 import numpy as np
 import pytest
 
-from cpptp.paths.ik import kinematics, newton_ik, newton_ik_batch
+from cpptp.paths.ik import kinematics, newton_ik
+from cpptp.paths.ik_batch import newton_ik_batch
 from cpptp.paths.rotations import matrices_from_cardan
 from cpptp.robots import Planar2DoF, load
 

@@ -2,7 +2,8 @@
 
 - :class:`Path`: the interface (``q``, ``dq``, ``ddq``, ``dddq``, ``evaluate``).
 - :class:`JointPath`: a B-spline through joint-space points, chordal parameter.
-- :class:`TaskPath`: a B-spline through tool poses, joint path by IK continuation.
+- :class:`TaskPath`: a B-spline through tool poses, joint path by IK continuation
+  (:class:`ContinuationScheme`: step by step, or mostly batched).
 - :func:`inverse_kinematics`: Newton IK on the pose error.
 """
 

@@ -22,7 +22,8 @@ from ..errors import CpptpValueError, PathError
 from ..result import fold_renamed_keywords, renamed_fields
 from .base import Path
 from .continuation import MAX_POINTS, MIN_STEP, STEP_NEWTON_ITERATIONS, ContinuationScheme, IKContinuation  # noqa: F401 (constants: their old home)
-from .ik import IK_TOL, kinematics, newton_ik_batch, task_rows
+from .ik import IK_TOL, kinematics, task_rows
+from .ik_batch import newton_ik_batch
 from .rotations import cardan_rate_matrices, cardan_rate_matrix_derivatives, matrices_from_cardan
 from .spline import InterpolatingSpline, check_degree, check_points, chordal_parameters
 

@@ -219,7 +219,9 @@ class TaskSpaceVariables(PathVariables):
     degree : int
         Spline degree.
     path_options : dict
-        Extra keyword arguments for :class:`TaskPath`.
+        Extra keyword arguments for :class:`TaskPath`.  The paths the search
+        evaluates (:meth:`path_for_grid`) take ``grid_points = N + 1`` and
+        ``continuation = ContinuationScheme.BATCHED`` unless these say otherwise.
     """
 
     def __init__(self, poses, robot, q_start, normal=DEFAULT_OFFSET_BOUNDS, binormal=None,

@@ -11,8 +11,9 @@ one process, the best of R runs each; prints both times, the ratio and the
 largest difference of the two audits' worst ratios.  Cases:
 
 - NMPC: docs/mpc.md's example (seed arm, RTI, model error, noise 0.01, seed 0,
-  5 s at 20 ms: 250 intervals), with the closed loop's own wall time
-  (``audit_dt=None``) for scale;
+  5 s at 20 ms: 250 intervals), with the closed loop's own wall time without
+  its audit (``audit_dt=None``) and with it (``audit_dt=1e-3``, the default),
+  alternating, best of R each;
 - OCP, seed arm: minimum time, Legendre collocation N = 50;
 - UR5: the ``short`` task's DP motion (benchmarks/_ur5_tasks.py) held at 50
   node states with its torques at the interval midpoints: a held-control
@@ -32,6 +33,7 @@ import numpy as np
 
 from cpptp import Trajectory, cp, ocp
 from cpptp.mpc import NMPC, RealTimeIteration, simulate_closed_loop
+from cpptp.mpc.closed_loop import AUDIT_DT
 from cpptp.ocp import HeldControlSampler
 from cpptp.paths import JointPath
 from cpptp.robots import Planar2DoF
@@ -80,12 +82,21 @@ def main():
 
     model, plant = Planar2DoF(), Planar2DoF(b1=180, b2=45)
     rti = NMPC(model, horizon=1.0, intervals=50, target=[math.pi / 2, 0], solver=RealTimeIteration())
-    t0 = time.perf_counter()
-    run = simulate_closed_loop(rti, plant, [-5, -4], duration=5.0, period=0.02, noise_std=0.01, seed=0,
-                               progress=False, audit_dt=None)
-    loop = time.perf_counter() - t0
+
+    def closed_loop(audit_dt):
+        return simulate_closed_loop(rti, plant, [-5, -4], duration=5.0, period=0.02, noise_std=0.01,
+                                    seed=0, progress=False, audit_dt=audit_dt)
+
+    # the closed loop without and with its audit (the default audit_dt), alternating, best of R each
+    loops = {None: [], "default": []}
+    for _ in range(args.repeat):
+        for key in loops:
+            t0 = time.perf_counter()
+            run = closed_loop(None) if key is None else closed_loop(AUDIT_DT)
+            loops[key].append(time.perf_counter() - t0)
+    loop, audited = min(loops[None]), min(loops["default"])
     _compare("NMPC RTI, seed arm, 5 s", plant, run.trajectory, args.repeat,
-             f"(the RTI closed loop itself: {loop * 1e3:.0f} ms)")
+             f"(the closed loop: {loop * 1e3:.0f} ms without its audit, {audited * 1e3:.0f} ms with it)")
 
     arm = Planar2DoF()
     res = ocp.solve(arm, ocp.MinimumTime([-5.0, -4.0], [math.pi / 2, 0.0]), ocp.Collocation(50))

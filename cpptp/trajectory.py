@@ -168,7 +168,8 @@ class Trajectory:
     # -- audit ---------------------------------------------------------------------
     def audit(self, robot, dt: float | None = 1e-3, tolerance: float = 1e-6,
               torque_tolerance: float = TORQUE_TOLERANCE,
-              position_jump_tolerance: float = POSITION_JUMP_TOLERANCE, speed_jump_tolerance: float = SPEED_JUMP_TOLERANCE) -> Audit:
+              position_jump_tolerance: float = POSITION_JUMP_TOLERANCE,
+              speed_jump_tolerance: float = SPEED_JUMP_TOLERANCE) -> Audit:
         """Check every limit of ``robot`` at a sampling period ``dt`` (``None``: stored samples).
 
         Torques are recomputed with ``robot.rnea`` from ``q, qd, qdd``.  If the

@@ -84,11 +84,24 @@ def test_multistart_returns_the_status_of_every_start(narrow):
     assert "goal position of joint 0 (joint1)" in res.message
 
 
-def test_a_goal_inside_the_range_still_solves(narrow):
-    """The check refuses only what is outside: the seed goal moved inside the range solves."""
-    res = ocp.solve(narrow, ocp.MinimumTime(START, [1.0, 0.0]), ocp.MultipleShooting(N=20))
+@pytest.mark.parametrize("past", [0.0, 1e-10])
+def test_a_goal_inside_the_range_still_solves(narrow, past):
+    """The check refuses only what is outside: the seed goal moved to the range's end solves, and so
+    does one a round-off past it, within the DP's allowance (cp.positions.POSITION_ATOL)."""
+    goal = [1.0 + past, 0.0]
+    res = ocp.solve(narrow, ocp.MinimumTime(START, goal), ocp.MultipleShooting(N=20))
     assert res.ok and res.trajectory is not None and res.timing.build > 0.0
-    assert res.trajectory.audit(narrow, dt=1e-3).worst_ratio <= 1.0 + 1e-3
+    assert res.trajectory.audit(narrow, dt=1e-3).ok
+    dp = cp.solve(narrow, JointPath([START, goal]), cp.DPOptions(grid=100))
+    assert dp.ok, dp.message
+
+
+def test_a_goal_beyond_the_allowance_is_refused_by_the_dp_and_the_ocp_alike(narrow):
+    goal = [1.0 + 2e-9, 0.0]
+    _assert_no_motion(ocp.solve(narrow, ocp.MinimumTime(START, goal), ocp.MultipleShooting(N=20)),
+                      ocp.Status.INFEASIBLE_POSITION)
+    assert cp.solve(narrow, JointPath([START, goal]), cp.DPOptions(grid=100)).status is \
+        cp.CPStatus.INFEASIBLE_POSITION
 
 
 def test_a_soft_goal_outside_the_range_is_a_target_not_a_boundary(narrow):
@@ -97,7 +110,7 @@ def test_a_soft_goal_outside_the_range_is_a_target_not_a_boundary(narrow):
     assert res.ok, res.message
     end = res.trajectory.q[-1]
     assert end[1] == pytest.approx(1.0, abs=1e-3)          # as near to 1.5 as joint 2's range allows
-    assert res.trajectory.audit(narrow, dt=1e-3).worst_ratio <= 1.0 + 1e-3
+    assert res.trajectory.audit(narrow, dt=1e-3).ok
 
 
 @pytest.mark.parametrize("make, words", [

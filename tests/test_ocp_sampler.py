@@ -88,3 +88,24 @@ def test_forward_dynamics_batch_equals_forward_dynamics(name):
     np.testing.assert_allclose(robot.forward_dynamics_batch(q, v, tau), expected, rtol=1e-10, atol=1e-9)
     # the base class's version, from rnea_batch alone, for robots without their own
     np.testing.assert_allclose(Robot.forward_dynamics_batch(robot, q, v, tau), expected, rtol=1e-10, atol=1e-9)
+
+
+class _Disturbed(Planar2DoF):
+    """A plant whose extra torque on joint 0 is given through forward_dynamics alone."""
+
+    def forward_dynamics(self, q, v, tau):
+        return super().forward_dynamics(q, v, np.asarray(tau) + np.array([50.0, 0.0]))
+
+
+def test_a_subclass_overriding_only_forward_dynamics_is_replayed_through_it():
+    """The batch of a base class is not the subclass's dynamics: the replay goes row by row then."""
+    x = np.array([0.1, 0.2, 0.0, 0.0])
+    u = np.array([[10.0, 5.0], [-4.0, 2.0]])
+    t_nodes, x_nodes = np.array([0.0, 0.02, 0.04]), np.vstack([x, x, x])
+    times = np.linspace(0.0, 0.04, 9)
+    disturbed = HeldControlSampler(_Disturbed(), t_nodes, x_nodes, u, max_step=1e-3)
+    for got, want in zip(disturbed.sample(times), disturbed.sample_one_by_one(times)):
+        np.testing.assert_array_equal(got, want)
+    plain = HeldControlSampler(Planar2DoF(), t_nodes, x_nodes, u, max_step=1e-3)
+    # the disturbance is in the replay: 50 Nm for 15 ms moves the joint speeds visibly
+    assert np.abs(disturbed.sample([0.015])[1] - plain.sample([0.015])[1]).max() > 1e-3

@@ -77,7 +77,8 @@ LOWER, UPPER = 0, 1
 
 @_helper
 def _larger(a, b):
-    """``max(a, b)`` of two floats (the same value, NaN-free).
+    """``max(a, b)`` of two floats that are not NaN (with a NaN the two differ; the kernels'
+    inputs are validated finite).
 
     The builtins ``max`` and ``min`` are typed through an overload that Numba
     compiles again for each argument count and each kernel that calls it (seven

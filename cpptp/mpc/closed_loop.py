@@ -220,7 +220,9 @@ def _advance(plant, x, u, period, substep) -> np.ndarray:
     from ..ocp.sampler import HeldControlSampler
 
     sampler = HeldControlSampler(plant, np.array([0.0, period]), np.vstack([x, x]), u[None, :], max_step=substep)
-    return sampler.interval_ends()[0]
+    # one interval: the scalar replay, as fast here as the batched one is over many (benchmarks/bench_audit.py)
+    q, qd, _, _ = sampler.sample_one_by_one(np.array([period]))
+    return np.concatenate([q[0], qd[0]])
 
 
 def simulate_closed_loop(controller, plant, x0, duration: float, period: float = 0.02,

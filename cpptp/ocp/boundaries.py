@@ -17,7 +17,9 @@ import numpy as np
 
 from .. import _validation as check
 from .._validation import describe, finite_array
+from ..cp.positions import POSITION_ATOL
 from ..errors import CpptpValueError
+from .result import Status
 
 
 def state_forms(n="n") -> str:
@@ -66,12 +68,13 @@ def boundary_state(robot, name, value, given):
 class BoundaryInfeasibility:
     """Why a start or goal cannot be a boundary of any motion of the robot (internal).
 
-    ``quantity`` is ``"position"`` (outside the joint range) or ``"speed"``
-    (above ``max_joint_speed``); ``message`` names the boundary, the joint
-    (0-based index and name), the value and the range.
+    ``status`` is :attr:`Status.INFEASIBLE_POSITION` (outside the joint
+    range) or :attr:`Status.INFEASIBLE_SPEED` (above ``max_joint_speed``), the
+    solve's answer; ``message`` names the boundary, the joint (0-based index
+    and name), the value and the range.
     """
 
-    quantity: str
+    status: Status
     message: str
 
 
@@ -89,15 +92,16 @@ def boundary_infeasibility(robot, name, x) -> BoundaryInfeasibility | None:
     if lim.lower_position is not None:
         for k in range(n):
             lo, hi = float(lim.lower_position[k]), float(lim.upper_position[k])
-            if not lo <= x[k] <= hi:
+            # the same allowance as the DP's position check, so that both answer one task alike
+            if not lo - POSITION_ATOL <= x[k] <= hi + POSITION_ATOL:
                 side, bound = ("upper_position", hi) if x[k] > hi else ("lower_position", lo)
-                return BoundaryInfeasibility("position", (
+                return BoundaryInfeasibility(Status.INFEASIBLE_POSITION, (
                     f"{name} position of joint {_joint(robot, k)} = {float(x[k])!r} rad is outside "
                     f"[{lo!r}, {hi!r}] rad, beyond its {side} {bound!r}: no motion can {verb} there"))
     for k in range(n):
         vmax = float(lim.max_joint_speed[k])
         if abs(x[n + k]) > vmax:
-            return BoundaryInfeasibility("speed", (
+            return BoundaryInfeasibility(Status.INFEASIBLE_SPEED, (
                 f"{name} speed of joint {_joint(robot, k)} = {float(x[n + k])!r} rad/s exceeds its "
                 f"max_joint_speed {vmax!r} rad/s: no motion can {verb} there"))
     return None

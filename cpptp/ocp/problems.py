@@ -201,7 +201,8 @@ class Quadratic(_Problem):
         q = _weight("Q", self.Q, 2 * n, np.r_[np.ones(n), 0.01 * np.ones(n)])
         r = _weight("R", self.R, n, 1e-5)
         ref = xe if self.about_goal else np.zeros(2 * n)
-        scale = self.duration * max(float(_quad(q, x0 - ref)), float(np.sum(np.diag(r) * robot.limits.max_torque ** 2)), 1e-12)
+        torque_scale = float(np.sum(np.diag(r) * robot.limits.max_torque ** 2))
+        scale = self.duration * max(float(_quad(q, x0 - ref)), torque_scale, 1e-12)
         return Terms(x0, xe, self.duration, self.duration, self.duration, True,
                      lambda x, u: _quad(q, x - ref) + _quad(r, u), lambda x, t: 0.0, scale)
 

@@ -5,7 +5,9 @@ Between the nodes the motion is what the *robot's own* forward dynamics make
 of the held torque, not an interpolation: :class:`HeldControlSampler`
 integrates the robot's forward dynamics (exact Coulomb ``sign``, no CasADi)
 from the node state at ``t_i`` with RK4 substeps of at most ``max_step``, all
-intervals side by side through ``robot.forward_dynamics_batch``.
+intervals side by side through ``robot.forward_dynamics_batch``
+(:func:`cpptp.robots.base.forward_dynamics_rows`: row by row through
+``forward_dynamics`` where a subclass overrides only that).
 So ``Trajectory.audit`` checks the limits between the nodes and
 ``cpptp.simulate`` replays what the controls really do.
 
@@ -25,6 +27,7 @@ import numpy as np
 
 from ..errors import CpptpValueError
 from ..integration import STEP_COUNT_SLACK, rk4_step
+from ..robots.base import forward_dynamics_rows
 
 
 class HeldControlSampler:
@@ -74,7 +77,7 @@ class HeldControlSampler:
     def _f(self, x, u):
         """``ẋ = (q̇, q̈)`` of stacked states ``x (L, 2n)`` under torques ``u (L, n)``."""
         n = self._n
-        return np.concatenate([x[:, n:], self.robot.forward_dynamics_batch(x[:, :n], x[:, n:], u)], axis=1)
+        return np.concatenate([x[:, n:], forward_dynamics_rows(self.robot, x[:, :n], x[:, n:], u)], axis=1)
 
     def _replay(self, lane, times):
         """States at ``times`` (K,), each replayed in interval ``lane[j]`` from that interval's node.
@@ -132,7 +135,7 @@ class HeldControlSampler:
         x_out[order] = x_sorted
         tau = np.empty((t.size, n))
         tau[order] = self.u[idx]
-        a_out = self.robot.forward_dynamics_batch(x_out[:, :n], x_out[:, n:], tau) if t.size else tau.copy()
+        a_out = forward_dynamics_rows(self.robot, x_out[:, :n], x_out[:, n:], tau) if t.size else tau.copy()
         return x_out[:, :n], x_out[:, n:], a_out, tau
 
     def interval_ends(self) -> np.ndarray:
@@ -142,9 +145,10 @@ class HeldControlSampler:
     def sample_one_by_one(self, t):
         """:meth:`sample` with the scalar ``robot.forward_dynamics``, one sample and interval at a time.
 
-        The replay :meth:`sample` vectorised, step for step the same: kept as
-        the reference that tests/test_ocp_sampler.py and
-        benchmarks/bench_audit.py compare it with.
+        The replay :meth:`sample` vectorised, step for step the same: the
+        reference that tests/test_ocp_sampler.py and benchmarks/bench_audit.py
+        compare it with, and the faster one for a single interval and sample
+        (the closed loop's plant step, :mod:`cpptp.mpc.closed_loop`).
         """
         t = np.atleast_1d(np.asarray(t, dtype=float))
         n = self._n

@@ -202,8 +202,7 @@ class PreparedOCP:
     def _infeasible_result(self, guess_kind: str, started: float) -> OCPResult:
         """The result of a problem whose start or goal no motion can have: its status, no NLP, no motion."""
         n, nan = self.robot.n_dof, float("nan")
-        status = {"position": Status.INFEASIBLE_POSITION, "speed": Status.INFEASIBLE_SPEED}[
-            self.infeasibility.quantity]
+        status = self.infeasibility.status
         elapsed = time.perf_counter() - started
         return OCPResult(status=status, message=self.infeasibility.message, duration=nan, cost=nan,
                          trajectory=None, iterations=0, timing=Timing(setup=elapsed, total=elapsed),

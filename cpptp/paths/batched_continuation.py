@@ -34,8 +34,6 @@ SNAP_TOL = 1e-12
 MIN_BATCH_POINTS = 4 * COARSE_STRIDE
 
 
-
-
 def quintic_hermite(s_nodes, q, dq, ddq, s):
     """The quintic Hermite interpolant of ``q, q', q''`` given at ``s_nodes`` (M,), and its first two
     derivatives, at ``s`` (K,): three arrays of shape (K, n).  At a node it returns that node's values."""

@@ -33,6 +33,8 @@ CORRECTION_RATIO = 0.25
 CORRECTION_ATOL = 1e-9
 #: Newton iterations of one continuation step (from a second-order prediction).
 STEP_NEWTON_ITERATIONS = 20
+
+
 class ContinuationScheme(enum.Enum):
     """How a :class:`~cpptp.paths.TaskPath` follows its IK branch over the continuation grid.
 
@@ -40,7 +42,7 @@ class ContinuationScheme(enum.Enum):
     accepted point (the scheme of every earlier release, and the default).
     ``BATCHED``: every ``COARSE_STRIDE``-th grid point step by step, then the
     steps onto all grid points solved at once and accepted by the same tests
-    (the same nodes to ~1e-14 rad, about twice as fast on a UR5 path of 301
+    (the same nodes to within 1e-12 rad, 1.4e-13 measured, about twice as fast on a UR5 path of 301
     points; the PtP search builds its paths so).
     """
 

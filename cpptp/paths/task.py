@@ -21,7 +21,9 @@ from .. import _validation as check
 from ..errors import CpptpValueError, PathError
 from ..result import fold_renamed_keywords, renamed_fields
 from .base import Path
-from .continuation import MAX_POINTS, MIN_STEP, STEP_NEWTON_ITERATIONS, ContinuationScheme, IKContinuation  # noqa: F401 (constants: their old home)
+# MAX_POINTS, MIN_STEP and STEP_NEWTON_ITERATIONS are re-exported from their old home
+from .continuation import (MAX_POINTS, MIN_STEP, STEP_NEWTON_ITERATIONS,  # noqa: F401
+                           ContinuationScheme, IKContinuation)
 from .ik import IK_TOL, kinematics, task_rows
 from .ik_batch import newton_ik_batch
 from .rotations import cardan_rate_matrices, cardan_rate_matrix_derivatives, matrices_from_cardan
@@ -122,7 +124,7 @@ class TaskPath(IKContinuation, Path):
         solution found from it at ``s = 0``; further raises (another branch).
     continuation : ContinuationScheme, default STEP_BY_STEP
         ``BATCHED`` solves most continuation steps at once, with the nodes of
-        ``STEP_BY_STEP`` to ~1e-14 rad and its refinements and errors
+        ``STEP_BY_STEP`` to within 1e-12 rad (1.4e-13 measured) and its refinements and errors
         (docs/paths.md); the PtP search builds its paths so.
 
     Raises

@@ -300,7 +300,8 @@ class TaskSpaceVariables(PathVariables):
         ``path_options`` sets ``grid_points``), so that the projection finds ``q, q', q''``
         at every grid point already solved instead of solving IK there again, and with
         ``ContinuationScheme.BATCHED`` (unless ``path_options`` sets ``continuation``):
-        the nodes of the step-by-step continuation to ~1e-14 rad, in about half the time."""
+        the nodes of the step-by-step continuation to within 1e-12 rad (1.4e-13 measured), in about
+        half the time."""
         options = dict(self.path_options)
         options.setdefault("continuation", ContinuationScheme.BATCHED)
         if isinstance(grid, (int, np.integer)) and not isinstance(grid, bool) and grid >= 1 \

@@ -258,3 +258,27 @@ class Robot(ABC):
 
     def __repr__(self) -> str:
         return f"{type(self).__name__}(name={self.name!r}, n_dof={self.n_dof})"
+
+
+def _defining_class(cls, name: str):
+    """The class of ``cls.__mro__`` whose own namespace defines attribute ``name`` (None if none)."""
+    return next((c for c in cls.__mro__ if name in vars(c)), None)
+
+
+def forward_dynamics_rows(robot, q, v, tau) -> np.ndarray:
+    """``robot.forward_dynamics`` for stacked states ``(K, n_dof)``; returns ``(K, n_dof)``, rad/s².
+
+    Through ``robot.forward_dynamics_batch`` where that is the batch of the
+    robot's own ``forward_dynamics``: defined by the same class or by one
+    derived from it.  A subclass that overrides only ``forward_dynamics`` (a
+    plant with a disturbance, a saturation, a model of its own) or a plant
+    object without a batch is integrated row by row through its
+    ``forward_dynamics``, so that every replay follows the dynamics the robot
+    declares, as :func:`cpptp.simulate` does.
+    """
+    cls = type(robot)
+    scalar_owner = _defining_class(cls, "forward_dynamics")
+    batch_owner = _defining_class(cls, "forward_dynamics_batch")
+    if batch_owner is not None and scalar_owner is not None and issubclass(batch_owner, scalar_owner):
+        return robot.forward_dynamics_batch(q, v, tau)
+    return np.array([robot.forward_dynamics(qi, vi, ti) for qi, vi, ti in zip(q, v, tau)]).reshape(np.shape(q))

@@ -1,5 +1,7 @@
 """The batched IK continuation of TaskPath against the step-by-step one (paths/continuation.py)."""
 
+import ast
+
 import numpy as np
 import pytest
 
@@ -119,3 +121,36 @@ def test_the_default_is_step_by_step_and_the_search_paths_are_batched(monkeypatc
     assert chosen.path_for_grid(chosen.initial, 300).continuation is ContinuationScheme.STEP_BY_STEP
     with pytest.raises(CpptpValueError, match="continuation = 'batched' must be one of ContinuationScheme"):
         TaskPath(poses, ur5, QA, continuation="batched")
+
+
+def test_a_singular_grid_point_inside_a_built_batch_raises_the_step_by_step_error(monkeypatch):
+    """The coarse pass succeeds and a fine grid point between its nodes is the singular one:
+    the batch is built and the error is the step-by-step continuation's, at the same point, with
+    the same values, and its configuration ``q`` within the nodes' agreement (1e-12 rad)."""
+    planar = Planar2DoF()
+    q0 = np.array([0.2, 1.5])
+    start = planar.pose(q0)
+    near_stretched = np.array([0.0, 0.93])            # the arm's reach is 1 m: close to full extension
+    poses = np.array([start, 0.5 * (start + near_stretched), near_stretched, [-0.4, 0.5]])
+    free = TaskPath(poses, planar, q0, grid_points=200)
+    # one ulp above the smallest singular value over the grid points: that point alone is refused
+    smallest = min(np.linalg.svd(planar.jacobian(q)[:2], compute_uv=False)[-1] for q in free.q_grid)
+    tolerance = np.nextafter(smallest, np.inf)
+    built = []
+    real_build = batched_continuation.BatchedSteps.build.__func__
+
+    def counted_build(cls, *args, **kwargs):
+        steps = real_build(cls, *args, **kwargs)
+        built.append(steps is not None)
+        return steps
+
+    monkeypatch.setattr(batched_continuation.BatchedSteps, "build", classmethod(counted_build))
+    messages = []
+    for scheme in (ContinuationScheme.STEP_BY_STEP, ContinuationScheme.BATCHED):
+        with pytest.raises(PathError, match="singular Jacobian") as exc:
+            TaskPath(poses, planar, q0, grid_points=200, singular_tolerance=tolerance, continuation=scheme)
+        messages.append(str(exc.value))
+    assert built == [True]
+    (text_step, q_step), (text_batch, q_batch) = (m.split(", q = ") for m in messages)
+    assert text_step == text_batch
+    np.testing.assert_allclose(ast.literal_eval(q_batch), ast.literal_eval(q_step), rtol=0.0, atol=1e-12)

@@ -114,3 +114,28 @@ class Audit:
             text += (f"; not continuous: {j.quantity} of joint {j.joint} jumps by {j.jump:.3g} {unit} "
                      f"between t={j.time:.6g} s and {j.time + j.step:.6g} s")
         return text + ")"
+
+
+#: Extra samples put into each gap between two audit samples across which a joint with
+#: Coulomb friction reverses (1 ms gaps are then checked every 10 µs).
+REVERSAL_SUBSAMPLES = 99
+
+
+def reversal_subsamples(t, qd, coulomb, within=None) -> np.ndarray:
+    """Times that subdivide every gap of the samples ``t`` (K,), sorted, across which a joint
+    with Coulomb friction reverses (its speed in ``qd`` (K, n) changes sign), shape (M,).
+    ``within`` (K-1,), optional: only the gaps it marks True count (e.g. those inside one
+    interval of a held control).
+
+    Where a joint reverses its friction flips by ``2 r`` and the accelerations jump; a
+    joint held near rest can reverse many times between two samples (a replay with the
+    exact ``sign`` has no sticking), and a limit can be passed for less than a sample
+    period there.  :data:`REVERSAL_SUBSAMPLES` evenly spaced times per such gap.
+    """
+    r = np.broadcast_to(np.asarray(coulomb, dtype=float), (qd.shape[1],))
+    reverses = np.any((qd[:-1] * qd[1:] < 0.0) & (r > 0.0)[None, :], axis=1)
+    gaps = np.flatnonzero(reverses if within is None else reverses & within)
+    if gaps.size == 0:
+        return np.empty(0)
+    frac = np.arange(1, REVERSAL_SUBSAMPLES + 1) / (REVERSAL_SUBSAMPLES + 1)
+    return (t[gaps, None] + (t[gaps + 1] - t[gaps])[:, None] * frac[None, :]).ravel()

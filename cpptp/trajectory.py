@@ -18,7 +18,7 @@ import numpy as np
 from . import _validation as check
 from . import trajectory_files as files
 from ._validation import finite_array
-from .audit import Audit, LimitCheck  # noqa: F401 (their home before cpptp.audit)
+from .audit import Audit, LimitCheck, reversal_subsamples  # noqa: F401 (Audit, LimitCheck: old home)
 from .continuity import POSITION_JUMP_TOLERANCE, SPEED_JUMP_TOLERANCE, JumpCheck, jump_checks
 from .errors import CpptpValueError, TrajectoryFileError
 from .integration import STEP_COUNT_SLACK
@@ -177,7 +177,11 @@ class Trajectory:
         one-sided limits there are checked too, whatever ``dt``: the right limit
         (the sample at the breakpoint, where the next interval starts with the
         input that has just jumped) and the left limit (one ulp earlier: the end
-        of the previous interval under its own input).  ``ok`` also needs the trajectory's own
+        of the previous interval under its own input).  With an exact sampler,
+        every gap between two samples across which a joint with Coulomb
+        friction reverses is checked at
+        :data:`cpptp.audit.REVERSAL_SUBSAMPLES` more points: the friction flips
+        there, and a peak can be shorter than ``dt``.  ``ok`` also needs the trajectory's own
         torques to match the recomputed ones within ``torque_tolerance``
         (relative to ``max_torque``), and the motion to be continuous: between
         consecutive samples ``q`` must follow the trapezoid of ``qd`` and ``qd``
@@ -239,6 +243,15 @@ class Trajectory:
             t = np.concatenate([t, bt])
             q, qd = np.vstack([q, bq]), np.vstack([qd, bqd])
             qdd, tau_claimed = np.vstack([qdd, bqdd]), np.vstack([tau_claimed, btau])
+        if not isinstance(self.sampler, LinearSampler):
+            # finer where a joint with Coulomb friction reverses between two samples: its
+            # friction flips there, and a peak can be shorter than the sampling period
+            rt = reversal_subsamples(tr.t, tr.qd, robot.friction.coulomb)
+            if rt.size:
+                rq, rqd, rqdd, rtau = self.sampler.sample(rt)
+                t = np.concatenate([t, rt])
+                q, qd = np.vstack([q, rq]), np.vstack([qd, rqd])
+                qdd, tau_claimed = np.vstack([qdd, rqdd]), np.vstack([tau_claimed, rtau])
         tau = robot.rnea_batch(q, qd, qdd)
         # At a sample where a joint is exactly at rest its Coulomb friction is static,
         # anywhere in [-r, r] (the rigid-body rnea there has none): take the value that

@@ -16,6 +16,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from ..audit import reversal_subsamples
 from ..errors import CpptpValueError
 from .sampler import HeldControlSampler
 
@@ -112,8 +113,32 @@ def interval_extremes(prep, t_nodes, x_nodes, u):
     # the exact sign(v) puts kinks and jumps into q̈, where a parabola overshoots: raw maxima there
     peak = (lambda z: z.max(axis=1)) if prep.dyn.has_coulomb else _peak
     out = {name: (peak(y[k]), -peak(-y[k])) for k, name in enumerate(("position", "speed", "acceleration"))}
+    if prep.dyn.has_coulomb:
+        _add_reversals(out, sampler, t, y, prep.robot.friction.coulomb)
     out[ENDS] = (y[2, :, 0, :], y[2, :, -1, :])
     return out
+
+
+def _add_reversals(out, sampler, t, y, coulomb):
+    """Widen the extremes of ``out`` by samples inside every gap where a joint with Coulomb friction
+    reverses: its friction flips there (the replay's exact ``sign``, no sticking, can flip it many
+    times near rest) and a peak can be shorter than the replay's step, as in the audit
+    (:func:`cpptp.audit.reversal_subsamples`, the same subdivision)."""
+    big_n, samples = t.shape
+    times = t.ravel()
+    speeds = y[1].reshape(big_n * samples, -1)
+    # gaps of one interval only: the last sample of an interval and the first of the next differ
+    inside = np.ones(big_n * samples - 1, dtype=bool)
+    inside[samples - 1::samples] = False
+    extra = reversal_subsamples(times, speeds, coulomb, within=inside)
+    if extra.size == 0:
+        return
+    lanes = sampler.interval(extra)
+    q, qd, qdd, _ = sampler.sample(extra)
+    for name, values in zip(("position", "speed", "acceleration"), (q, qd, qdd)):
+        top, bottom = out[name]
+        np.maximum.at(top, lanes, values)
+        np.minimum.at(bottom, lanes, values)
 
 
 #: Key of :func:`interval_extremes`'s replayed accelerations at both ends of each interval.

@@ -4,11 +4,8 @@ from __future__ import annotations
 
 import numpy as np
 
+from ..robots.base import POSITION_ATOL
 from .projection import PathDynamics
-
-#: A joint position this far (rad) past its limit makes the path infeasible; the
-#: audit's relative tolerance on a range of a few rad is of the same size.
-POSITION_ATOL = 1e-9
 
 
 def position_violation(pd: PathDynamics, path, robot) -> tuple[str, float] | None:

@@ -17,8 +17,8 @@ import numpy as np
 
 from .. import _validation as check
 from .._validation import describe, finite_array
-from ..cp.positions import POSITION_ATOL
 from ..errors import CpptpValueError
+from ..robots.base import POSITION_ATOL
 from .result import Status
 
 

@@ -25,6 +25,10 @@ from ..errors import CpptpValueError
 #: by path derivatives, so a larger one (1e154 squares beyond float64) is refused; it
 #: would bind nowhere anyway.
 MAX_LIMIT = 1e100
+#: A joint position this far (rad) past its limit is outside the range (a start, a goal,
+#: a path point); the audit's relative tolerance on a range of a few rad is of the same
+#: size.  The DP (cpptp.cp.positions) and the OCP's boundaries answer alike by it.
+POSITION_ATOL = 1e-9
 
 
 @dataclass(frozen=True)

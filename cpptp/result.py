@@ -1,10 +1,10 @@
 """The result protocol every cpptp solver follows, and its shared :class:`Timing` record.
 
 Every solver result (:class:`cpptp.cp.CPResult`, :class:`cpptp.ptp.PtPResult`,
-:class:`cpptp.ptp.MultiStartResult`, :class:`cpptp.ocp.OCPResult`,
-:class:`cpptp.mpc.ClosedLoopResult`) has
+:class:`MultiStartResult`, :class:`cpptp.ocp.OCPResult`,
+:class:`cpptp.mpc.ClosedLoopResult`, the references) has
 
-- ``status``: an :class:`enum.Enum` member whose ``.ok`` is a bool,
+- ``status``: an enum member, whose ``.ok`` is a bool,
 - ``ok``: ``status.ok``,
 - ``message``: what happened, in words (where and why for a failure),
 - ``duration``: the motion's length ``t_e``, s (``nan`` where there is none),
@@ -21,10 +21,11 @@ from __future__ import annotations
 import functools
 import math
 import warnings
-from dataclasses import dataclass
+from dataclasses import dataclass, field
 from typing import Protocol, runtime_checkable
 
 from .errors import CpptpValueError
+from .status import Status
 
 
 @dataclass(frozen=True)
@@ -79,8 +80,84 @@ class Result(Protocol):
     def trajectory(self): ...
 
 
+@dataclass(frozen=True)
+class Optimum:
+    """A distinct local optimum of a multi-start: runs whose costs agree within the search's tolerance.
+
+    Attributes
+    ----------
+    cost : float
+        Objective of the best run in the group (ptp: on the search grid), solver's units.
+    duration : float
+        ``t_e`` of that run's motion, s.
+    runs : tuple of int
+        Start indices that ended here, best first.
+    theta : ndarray or None, shape (size,)
+        Decision vector of the best run (ptp's intermediate-point variables; None for ocp).
+    label : str
+        What tells the optimum apart besides its cost (ocp: the torque-arc structure; "" otherwise).
+    """
+
+    cost: float
+    duration: float
+    runs: tuple
+    theta: object = field(default=None, repr=False)
+    label: str = ""
+
+
+@dataclass(frozen=True, eq=False)
+class MultiStartResult:
+    """Result of a multi-start (:func:`cpptp.ptp.multistart`, :func:`cpptp.ocp.multistart`).
+
+    Attributes
+    ----------
+    status : cpptp.Status
+        ``OK`` (or the best run's success) where at least one run ended ok, else a failure.
+    message : str
+        How many runs ended ok (converged apart from stopped at their budget) and what the best one says.
+    best : result
+        The best run's result (:class:`cpptp.ptp.PtPResult` re-solved on the final grid, or
+        :class:`cpptp.ocp.OCPResult`): the motion handed out.
+    runs : list
+        Every run, ordered by start index (ptp: :class:`cpptp.ptp.StartRun`; ocp: ``OCPResult``).
+    optima : list of Optimum
+        Distinct optima, best first.
+    timing : Timing
+        ``build``: a model built once for every run (ocp's NLP; 0 for ptp); ``setup``, ``solve``;
+        ``total``: the whole call, s.
+    run_timing : object or None
+        Solver-specific detail of the runs' wall times (ptp: :class:`cpptp.ptp.MultiStartTiming`).
+    duration, cost, trajectory, ok
+        Of ``best`` (``ok`` is ``status.ok``).
+    """
+
+    status: Status
+    message: str
+    best: object = field(repr=False)
+    runs: list = field(repr=False)
+    optima: list
+    timing: Timing = field(default_factory=Timing)
+    run_timing: object = None
+
+    @property
+    def ok(self) -> bool:
+        return self.status.ok
+
+    @property
+    def duration(self) -> float:
+        return self.best.duration
+
+    @property
+    def cost(self) -> float:
+        return self.best.cost
+
+    @property
+    def trajectory(self):
+        return self.best.trajectory
+
+
 class BestOfStarts:
-    """Mixin of multi-start results: the motion handed out is that of ``self.best``."""
+    """Mixin of multi-start results: the motion handed out is that of ``self.best`` (to be removed)."""
 
     @property
     def duration(self) -> float:

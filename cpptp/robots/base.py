@@ -234,7 +234,7 @@ class Robot(ABC):
 
         Returns
         -------
-        cpptp.ocp.dynamics.RigidTerms
+        cpptp.robots.symbolic.RigidTerms
             Mass matrix and bias expressions (no friction), optionally a
             forward-dynamics function, and a name of the source.
 

@@ -159,7 +159,7 @@ class Planar2DoF(Robot):
         """The closed form above as CasADi expressions (see :meth:`Robot.symbolic_rigid_terms`)."""
         import casadi as ca
 
-        from ..ocp.dynamics import RigidTerms
+        from .symbolic import RigidTerms
 
         m11, m12, m22 = mass_entries(self, q[1], ca)
         c11, c12, c21 = coriolis_entries(self, q[1], v[0], v[1], ca)

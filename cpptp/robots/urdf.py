@@ -170,7 +170,7 @@ class PinocchioRobot(Robot):
 
     def symbolic_rigid_terms(self, q, v):
         """CasADi RNEA, CRBA and ABA over this robot's Pinocchio model (see :meth:`Robot.symbolic_rigid_terms`)."""
-        from ..ocp.dynamics import pinocchio_rigid_terms
+        from .symbolic import pinocchio_rigid_terms
 
         return pinocchio_rigid_terms(self, q, v)
 

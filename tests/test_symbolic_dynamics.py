@@ -1,4 +1,5 @@
-"""The CasADi dynamics of cpptp.ocp against the robots' own numbers (and Pinocchio's)."""
+"""The robots' symbolic rigid-body terms (cpptp.robots.symbolic) and cpptp.ocp's CasADi dynamics built on
+them, against the robots' own numbers (and Pinocchio's)."""
 
 from __future__ import annotations
 
@@ -147,6 +148,18 @@ def test_unsupported_robot_and_bad_epsilon():
 
 def test_import_cpptp_does_not_import_casadi():
     code = "import sys, cpptp, cpptp.robots; assert 'casadi' not in sys.modules, 'casadi imported'"
+    subprocess.run([sys.executable, "-c", code], check=True)
+
+
+def test_robots_build_their_symbolic_terms_without_the_optimal_control_package():
+    code = ("import sys, casadi as ca\n"
+            "from cpptp.robots import Planar2DoF, load\n"
+            "for robot in (Planar2DoF(), load('ur5')):\n"
+            "    q, v = ca.SX.sym('q', robot.n_dof), ca.SX.sym('v', robot.n_dof)\n"
+            "    terms = robot.symbolic_rigid_terms(q, v)\n"
+            "    assert terms.mass.shape == (robot.n_dof, robot.n_dof), terms.mass.shape\n"
+            "loaded = sorted(m for m in sys.modules if m.startswith('cpptp.ocp'))\n"
+            "assert not loaded, loaded\n")
     subprocess.run([sys.executable, "-c", code], check=True)
 
 

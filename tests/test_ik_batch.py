@@ -5,7 +5,7 @@ import pytest
 
 from cpptp.paths.ik import kinematics, newton_ik
 from cpptp.paths.ik_batch import newton_ik_batch
-from cpptp.paths.rotations import matrices_from_cardan
+from cpptp.rotations import matrices_from_cardan
 from cpptp.robots import Planar2DoF, load
 
 

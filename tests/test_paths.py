@@ -11,7 +11,7 @@ from hypothesis.extra.numpy import arrays
 
 from cpptp.errors import CpptpValueError, PathError
 from cpptp.paths import JointPath, Path, TaskPath, inverse_kinematics
-from cpptp.paths.rotations import (cardan_from_matrix, cardan_rate_matrices, cardan_rate_matrix,
+from cpptp.rotations import (cardan_from_matrix, cardan_rate_matrices, cardan_rate_matrix,
                                    cardan_rate_matrix_derivative,
                                    cardan_rate_matrix_derivatives, matrices_from_cardan,
                                    matrix_from_cardan, rotation_log)

@@ -17,7 +17,7 @@ import numpy as np
 
 from ..errors import CpptpValueError, PathError
 from ..result import renamed_fields, renamed_keywords
-from .rotations import matrix_from_cardan, rotation_log
+from ..rotations import matrix_from_cardan, rotation_log
 
 #: Default pose tolerance, max-norm of the pose error (m and rad).
 IK_TOL = 1e-12

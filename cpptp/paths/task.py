@@ -20,13 +20,13 @@ import numpy as np
 from .. import _validation as check
 from ..errors import CpptpValueError, PathError
 from ..result import fold_renamed_keywords, renamed_fields
+from ..rotations import cardan_rate_matrices, cardan_rate_matrix_derivatives, matrices_from_cardan
 from .base import Path
 # MAX_POINTS, MIN_STEP and STEP_NEWTON_ITERATIONS are re-exported from their old home
 from .continuation import (MAX_POINTS, MIN_STEP, STEP_NEWTON_ITERATIONS,  # noqa: F401
                            ContinuationScheme, IKContinuation)
 from .ik import IK_TOL, kinematics, task_rows
 from .ik_batch import newton_ik_batch
-from .rotations import cardan_rate_matrices, cardan_rate_matrix_derivatives, matrices_from_cardan
 from .spline import InterpolatingSpline, check_degree, check_points, chordal_parameters
 
 #: Smallest ``max_joint_step``, rad (the continuation would need millions of IK points).

@@ -19,6 +19,7 @@ import numpy as np
 
 from .._validation import nonnegative_vector, per_joint, state
 from ..errors import CpptpValueError
+from ..rotations import cardan_from_matrix
 
 
 #: Largest torque, speed or acceleration limit: the DP squares limits and divides them
@@ -251,8 +252,6 @@ class Robot(ABC):
     # -- task space --------------------------------------------------------------
     def pose(self, q) -> np.ndarray:
         """Tool pose vector: ``(x, y, z, α, β, γ)`` with ``R = Rx(α) Ry(β) Rz(γ)``."""
-        from ..paths.rotations import cardan_from_matrix
-
         p, rot = self.forward_kinematics(q)
         return np.concatenate([p, cardan_from_matrix(rot)])
 

@@ -190,7 +190,7 @@ def main():
             print(row("seed arm", res, rk4.timing.solve))
     if args.no_ur5:
         return
-    from cpptp.robots.urdf import UR5_ASSUMED_FRICTION
+    from cpptp.robots.shipped import UR5_ASSUMED_FRICTION
 
     ur5 = load("ur5", gear_ratio=101.0, rotor_inertia=(3e-5, 3e-5, 3e-5, 1e-5, 1e-5, 1e-5),
                friction={"viscous": UR5_ASSUMED_FRICTION["viscous"]})

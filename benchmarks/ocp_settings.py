@@ -59,7 +59,7 @@ def effort_effect(arm):
 
 
 def ur5_settings():
-    from cpptp.robots.urdf import UR5_ASSUMED_FRICTION
+    from cpptp.robots.shipped import UR5_ASSUMED_FRICTION
 
     robot = load("ur5", **ROTOR, friction={"viscous": UR5_ASSUMED_FRICTION["viscous"]})
     print("3. UR5, collocation N = 50, viscous friction, rotor inertia")
@@ -98,7 +98,7 @@ def ur5_tasks():
 
     from cpptp import cp
     from cpptp.paths import JointPath
-    from cpptp.robots.urdf import UR5_ASSUMED_FRICTION
+    from cpptp.robots.shipped import UR5_ASSUMED_FRICTION
 
     sys.path.insert(0, str(Path(__file__).resolve().parent))
     import _ur5_tasks as tasks

@@ -1,4 +1,4 @@
-"""URDF robots through Pinocchio and the shipped UR5 (cpptp.robots.urdf)."""
+"""URDF robots through Pinocchio (cpptp.robots.urdf, pinocchio_robot) and the shipped UR5 (cpptp.robots.shipped)."""
 
 import math
 import subprocess
@@ -12,7 +12,8 @@ pin = pytest.importorskip("pinocchio")
 import cpptp  # noqa: E402
 from cpptp.errors import CpptpValueError, ModelFileError, UnknownRobotError  # noqa: E402
 from cpptp.robots import Planar2DoF, available, from_urdf, load  # noqa: E402
-from cpptp.robots.urdf import SHIPPED_MODELS, PinocchioRobot, model_path  # noqa: E402
+from cpptp.robots.pinocchio_robot import PinocchioRobot  # noqa: E402
+from cpptp.robots.shipped import SHIPPED_MODELS, model_path  # noqa: E402
 
 from robot_properties import (check_kinematics_derivatives, check_mass_matrix_spd, check_rnea_terms,  # noqa: E402
                               check_skew_symmetry, random_state, rk4_energy_drift)
@@ -403,7 +404,7 @@ def test_free_flyer_model_rejected():
 # -- import hygiene ----------------------------------------------------------------------
 
 def test_import_does_not_load_pinocchio():
-    code = ("import sys, cpptp, cpptp.robots, cpptp.robots.urdf\n"
+    code = ("import sys, cpptp, cpptp.robots, cpptp.robots.urdf, cpptp.robots.shipped, cpptp.robots.pinocchio_robot\n"
             "cpptp.robots.available()\n"
             "bad = sorted(m for m in sys.modules if m.split('.')[0] in ('pinocchio', 'casadi', 'matplotlib'))\n"
             "assert not bad, bad\n")

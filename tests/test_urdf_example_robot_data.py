@@ -16,7 +16,7 @@ from cpptp.cp.reference import Scheme, toppra_solve  # noqa: E402
 from cpptp.paths import JointPath  # noqa: E402
 from cpptp.robots import from_urdf, load  # noqa: E402
 from cpptp.robots.shipped import PANDA_FINGERS_CLOSED  # noqa: E402
-from cpptp.robots.urdf import CONTINUOUS_JOINT_RANGE  # noqa: E402
+from cpptp.robots.urdf_xml import CONTINUOUS_JOINT_RANGE  # noqa: E402
 
 from robot_properties import check_kinematics_derivatives, check_rnea_terms, check_skew_symmetry  # noqa: E402
 from test_urdf_joints import full_state  # noqa: E402

@@ -19,7 +19,7 @@ from cpptp.errors import CpptpValueError  # noqa: E402
 from cpptp.paths import JointPath  # noqa: E402
 from cpptp.robots import from_urdf, load  # noqa: E402
 from cpptp.robots.shipped import PANDA_LIMITS, SHIPPED_MODELS  # noqa: E402
-from cpptp.robots.urdf import CONTINUOUS_JOINT_RANGE  # noqa: E402
+from cpptp.robots.urdf_xml import CONTINUOUS_JOINT_RANGE  # noqa: E402
 
 from robot_properties import (check_kinematics_derivatives, check_mass_matrix_spd, check_rnea_terms,  # noqa: E402
                               check_skew_symmetry)

@@ -118,7 +118,7 @@ class Kinematics:
 
 
 class PinocchioKinematics(Kinematics):
-    """:class:`Kinematics` of a :class:`cpptp.robots.PinocchioRobot` straight from Pinocchio."""
+    """:class:`Kinematics` of a :class:`cpptp.robots.pinocchio_robot.PinocchioRobot` straight from Pinocchio."""
 
     def __init__(self, robot):
         super().__init__(robot)
@@ -182,7 +182,7 @@ class PinocchioKinematics(Kinematics):
 
 def kinematics(robot) -> Kinematics:
     """The fastest :class:`Kinematics` for ``robot``."""
-    from ..robots.urdf import PinocchioRobot
+    from ..robots.pinocchio_robot import PinocchioRobot
 
     if isinstance(robot, PinocchioRobot):
         return PinocchioKinematics(robot)

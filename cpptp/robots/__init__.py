@@ -20,8 +20,8 @@ def from_urdf(path, tool_frame, **kwargs):
 
 
 def load(name: str, **kwargs):
-    """Load a robot shipped with cpptp by name; see :func:`cpptp.robots.urdf.load`."""
-    from .urdf import load as _load
+    """Load a robot shipped with cpptp by name; see :func:`cpptp.robots.shipped.load`."""
+    from .shipped import load as _load
 
     return _load(name, **kwargs)
 

@@ -1,17 +1,32 @@
-"""The robot descriptions that ship in ``cpptp/robots/models`` and the defaults ``load`` applies.
+"""The robots that ship with cpptp: the descriptions in ``cpptp/robots/models``, their defaults, and :func:`load`.
 
 Every published value here is sourced in ``cpptp/robots/models/README.md``;
 every assumed one is marked as such there and in ``docs/robots.md``.
+
+Examples
+--------
+>>> from cpptp.robots import load
+>>> ur5 = load("ur5")                                # shipped, with friction
+>>> ur5_nf = load("ur5", friction=None)              # rigid body only
+>>> panda = load("panda")                            # fingers locked
 """
 
 from __future__ import annotations
 
+import inspect
 from dataclasses import dataclass, field
+from importlib import resources
 from types import MappingProxyType
 from typing import Any, Mapping
 
+from .._validation import describe
+from ..errors import CpptpValueError, UnknownRobotError
+from .base import Robot
+from .planar import Planar2DoF
+from .urdf import from_urdf, robot_from_text
+
 __all__ = ["ShippedModel", "SHIPPED_MODELS", "UR5_ASSUMED_FRICTION", "UR5_ASSUMED_MAX_JOINT_ACCELERATION",
-           "PANDA_LIMITS"]
+           "PANDA_LIMITS", "load", "model_path"]
 
 
 @dataclass(frozen=True)
@@ -92,3 +107,59 @@ SHIPPED_MODELS: Mapping[str, ShippedModel] = MappingProxyType({
         max_torque_rate=PANDA_LIMITS["max_torque_rate"],
     ),
 })
+
+
+def model_path(name: str):
+    """The shipped URDF of ``name`` as an ``importlib.resources`` Traversable."""
+    spec = _spec(name)
+    return resources.files("cpptp.robots").joinpath("models", spec.filename)
+
+
+def _spec(name) -> ShippedModel:
+    names = ", ".join(("planar2dof",) + tuple(SHIPPED_MODELS))
+    if not isinstance(name, str):
+        raise UnknownRobotError(f"name = {describe(name)} must be a robot name (a str); available: {names}")
+    key = name.lower()
+    if key not in SHIPPED_MODELS:
+        raise UnknownRobotError(f"unknown robot name {name!r}; available: {names}")
+    return SHIPPED_MODELS[key]
+
+
+def load(name: str, **overrides) -> Robot:
+    """A robot shipped with cpptp: ``"planar2dof"`` or a key of :data:`SHIPPED_MODELS`.
+
+    Parameters
+    ----------
+    name : str
+        The robot's name, any case (:func:`cpptp.robots.available` lists them).
+    **overrides
+        ``load("planar2dof", **kw)`` is ``Planar2DoF(**kw)``.  For a URDF
+        model, keyword arguments of :func:`~cpptp.robots.urdf.from_urdf`
+        (including ``tool_frame`` and ``locked_joints``) that replace the
+        model's defaults; ``friction=None`` gives the rigid-body model
+        without friction.
+
+    Raises
+    ------
+    cpptp.errors.UnknownRobotError
+        ``name`` is not shipped (the message lists the available names).
+    """
+    if isinstance(name, str) and name.lower() == "planar2dof":
+        try:
+            return Planar2DoF(**overrides)
+        except TypeError as exc:
+            raise CpptpValueError(f"load('planar2dof'): {exc}; see Planar2DoF for its parameters") from None
+    spec = _spec(name)
+    allowed = set(inspect.signature(from_urdf).parameters) - {"path"}
+    unknown = sorted(set(overrides) - allowed)
+    if unknown:
+        raise CpptpValueError(f"load({name!r}) got unknown overrides {unknown}; allowed: {sorted(allowed)}")
+    kwargs = dict(spec.defaults)
+    kwargs.setdefault("name", name.lower())
+    kwargs.update(overrides)
+    tool_frame = kwargs.pop("tool_frame", spec.tool_frame)
+    locked_joints = kwargs.pop("locked_joints", None)
+    if isinstance(kwargs.get("friction"), Mapping):
+        kwargs["friction"] = dict(kwargs["friction"])
+    text = model_path(name).read_text(encoding="utf-8")
+    return robot_from_text(text, f"shipped model {name.lower()!r}", tool_frame, locked_joints, **kwargs)

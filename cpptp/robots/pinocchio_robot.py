@@ -1,0 +1,250 @@
+"""A robot backed by a ``pinocchio.Model``: fixed base, one-dof revolute and prismatic joints.
+
+Pinocchio is imported when a :class:`PinocchioRobot` is built, so importing
+this module stays cheap.  :func:`cpptp.robots.from_urdf` builds one from a
+URDF file (:mod:`cpptp.robots.urdf`), :func:`cpptp.robots.load` from a
+shipped model (:mod:`cpptp.robots.shipped`).
+
+Units and shapes follow :mod:`cpptp.robots.base`: SI units, joint vectors of
+shape ``(n_dof,)``.  Gravity is the model's, Pinocchio's default
+``(0, 0, −9.81) m/s²`` in the URDF's root frame.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+
+from .._validation import state
+from ..errors import CpptpValueError, ModelFileError
+from .base import Friction, JointLimits, Robot
+from .urdf_limits import limits_from_model
+
+__all__ = ["PinocchioRobot", "check_supported_joints", "frame_id"]
+
+#: Pinocchio joint types accepted: one-dimensional revolute and prismatic joints.
+#: Pinocchio's own form of a URDF "continuous" joint, ``JointModelRUB*``
+#: (q = (cos, sin), nq = 2), is refused here; ``from_urdf`` and ``load``
+#: build continuous joints as revolute ones instead (see ``urdf_xml``).
+_SUPPORTED_JOINTS = frozenset({"JointModelRX", "JointModelRY", "JointModelRZ", "JointModelRevoluteUnaligned",
+                               "JointModelPX", "JointModelPY", "JointModelPZ", "JointModelPrismaticUnaligned"})
+
+
+def _pin():
+    import pinocchio  # heavy: only when a URDF robot is built
+
+    return pinocchio
+
+
+class PinocchioRobot(Robot):
+    """A fixed-base robot with revolute and prismatic joints, backed by a ``pinocchio.Model``.
+
+    Parameters
+    ----------
+    model : pinocchio.Model
+        Fixed base (no root joint), one-dof revolute or prismatic joints only
+        (``nq = nv = n_dof``).  A prismatic joint's ``q`` is in m, its speed
+        in m/s and its "torque" a force in N.
+        The robot keeps its own copy; armature (reflected rotor inertia,
+        kg m²) is taken from ``model.armature`` and so is part of ``M`` and
+        ``rnea``.
+    tool_frame : str
+        Name of a frame of ``model`` (a link or fixed-joint frame): the pose,
+        Jacobian and drift refer to it.
+    limits : JointLimits, optional
+        Default: Pinocchio's ``effortLimit``, ``velocityLimit`` and position
+        limits of the model (from the URDF ``<limit>`` tags).
+    friction : Friction, optional
+        Joint friction (default none).
+    name : str, optional
+        Default: ``model.name``.
+
+    Notes
+    -----
+    One ``pinocchio.Data`` is allocated here and reused by every call, so a
+    single instance must not be used from several threads at once.  Every
+    method returns a fresh array, never a view into that workspace.
+    """
+
+    def __init__(self, model, tool_frame: str, *, limits: JointLimits | None = None,
+                 friction: Friction | None = None, name: str | None = None):
+        pin = _pin()
+        if not isinstance(model, pin.Model):
+            raise CpptpValueError(f"model must be a pinocchio.Model, got {type(model).__name__}")
+        model = pin.Model(model)
+        check_supported_joints(model)
+        joint_names = [model.names[j] for j in range(1, model.njoints)]
+        self.model = model
+        self.data = model.createData()
+        self.tool_frame = str(tool_frame)
+        self.tool_frame_id = frame_id(model, self.tool_frame, "tool_frame")
+        limits, friction = _limits_and_friction(model, joint_names, limits, friction)
+        self.name = str(name) if name is not None else (model.name or "urdf")
+        super().__init__(joint_names, limits, friction)
+        self._zero = np.zeros(model.nv)
+        self._pin_mod = pin
+        self._lwa = pin.ReferenceFrame.LOCAL_WORLD_ALIGNED
+
+    def __reduce__(self):
+        # The Pinocchio module and workspace (``Data``) do not pickle; the model, tool
+        # frame, limits, friction and name are the whole robot and the constructor
+        # rebuilds the rest, so a copy (pickle, deepcopy, a process pool) gets its own
+        # workspace and can run in another thread.
+        return (_rebuild, (type(self), self.model, self.tool_frame, self.limits, self.friction, self.name))
+
+    # -- helpers -------------------------------------------------------------------
+    def _vec(self, name: str, x) -> np.ndarray:
+        return np.ascontiguousarray(state(name, x, self.model.nv, self.joint_names))
+
+    @property
+    def armature(self) -> np.ndarray:
+        """Reflected rotor inertia per joint (``i_k² J_m,k``), kg m², shape ``(n_dof,)``."""
+        return np.array(self.model.armature)
+
+    # -- dynamics ------------------------------------------------------------------
+    def rnea_rigid(self, q, v, a) -> np.ndarray:
+        return np.array(self._pin_mod.rnea(self.model, self.data, self._vec("q", q),
+                                           self._vec("v", v), self._vec("a", a)))
+
+    def rnea_batch(self, q, v, a) -> np.ndarray:
+        """``rnea`` (friction included) for stacked states of shape ``(K, n_dof)``; returns ``(K, n_dof)``.
+
+        One Pinocchio call per row with the shape checks done once for the stack.
+        """
+        q, v, a = (np.ascontiguousarray(x, dtype=float) for x in (q, v, a))
+        n = self.model.nv
+        for name, arr in (("q", q), ("v", v), ("a", a)):
+            if arr.ndim != 2 or arr.shape[1] != n or arr.shape[0] != q.shape[0]:
+                raise CpptpValueError(f"{name} must have shape ({q.shape[0]}, {n}), got shape {arr.shape}")
+        rnea, model, data = self._pin_mod.rnea, self.model, self.data
+        out = np.empty_like(q)
+        for k in range(q.shape[0]):
+            out[k] = rnea(model, data, q[k], v[k], a[k])
+        return out + self.friction.torque(v)
+
+    def forward_dynamics_batch(self, q, v, tau) -> np.ndarray:
+        """``forward_dynamics`` for stacked states of shape ``(K, n_dof)`` by Pinocchio's ABA; returns ``(K, n_dof)``.
+
+        One ``aba`` call per row (armature included, as in ``mass_matrix``), on
+        the torque less friction; no input checks.
+        """
+        q, v = (np.ascontiguousarray(x, dtype=float) for x in (q, v))
+        rhs = np.ascontiguousarray(np.asarray(tau, dtype=float) - self.friction.torque(v))
+        aba, model, data = self._pin_mod.aba, self.model, self.data
+        out = np.empty_like(q)
+        for k in range(q.shape[0]):
+            out[k] = aba(model, data, q[k], v[k], rhs[k])
+        return out
+
+    def symbolic_rigid_terms(self, q, v):
+        """CasADi RNEA, CRBA and ABA over this robot's Pinocchio model (see :meth:`Robot.symbolic_rigid_terms`)."""
+        from .symbolic import pinocchio_rigid_terms
+
+        return pinocchio_rigid_terms(self, q, v)
+
+    def mass_matrix(self, q) -> np.ndarray:
+        m = self._pin_mod.crba(self.model, self.data, self._vec("q", q))
+        upper = np.triu(m)
+        return upper + np.triu(m, 1).T
+
+    def coriolis_matrix(self, q, v) -> np.ndarray:
+        return np.array(self._pin_mod.computeCoriolisMatrix(
+            self.model, self.data, self._vec("q", q), self._vec("v", v)))
+
+    def gravity(self, q) -> np.ndarray:
+        return np.array(self._pin_mod.computeGeneralizedGravity(
+            self.model, self.data, self._vec("q", q)))
+
+    def kinetic_energy(self, q, v) -> float:
+        return float(self._pin_mod.computeKineticEnergy(
+            self.model, self.data, self._vec("q", q), self._vec("v", v)))
+
+    def potential_energy(self, q) -> float:
+        return float(self._pin_mod.computePotentialEnergy(self.model, self.data, self._vec("q", q)))
+
+    # -- kinematics ----------------------------------------------------------------
+    def forward_kinematics(self, q):
+        pin = self._pin_mod
+        pin.forwardKinematics(self.model, self.data, self._vec("q", q))
+        placement = pin.updateFramePlacement(self.model, self.data, self.tool_frame_id)
+        return np.array(placement.translation), np.array(placement.rotation)
+
+    def jacobian(self, q) -> np.ndarray:
+        return np.array(self._pin_mod.computeFrameJacobian(
+            self.model, self.data, self._vec("q", q), self.tool_frame_id, self._lwa))
+
+    def drift(self, q, v) -> np.ndarray:
+        pin = self._pin_mod
+        pin.forwardKinematics(self.model, self.data, self._vec("q", q), self._vec("v", v), self._zero)
+        acc = pin.getFrameClassicalAcceleration(self.model, self.data, self.tool_frame_id, self._lwa)
+        return np.array(acc.vector)
+
+
+def _rebuild(cls, model, tool_frame, limits, friction, name):
+    """The robot ``PinocchioRobot.__reduce__`` describes."""
+    return cls(model, tool_frame, limits=limits, friction=friction, name=name)
+
+
+def _limits_and_friction(model, joint_names, limits, friction) -> tuple[JointLimits, Friction]:
+    """The constructor's ``limits`` and ``friction`` (defaults from the model), one entry per joint."""
+    n = model.nv
+    if limits is None:
+        limits = limits_from_model(model, joint_names)
+    elif not isinstance(limits, JointLimits):
+        raise CpptpValueError(f"limits must be a JointLimits, got {type(limits).__name__}")
+    if friction is None:
+        friction = Friction.create(n)
+    elif not isinstance(friction, Friction):
+        raise CpptpValueError(f"friction must be a Friction, got {type(friction).__name__}")
+    for label, arr in (("limits.max_torque", limits.max_torque),
+                       ("limits.max_joint_speed", limits.max_joint_speed),
+                       ("friction.viscous", friction.viscous),
+                       ("friction.coulomb", friction.coulomb)):
+        if np.shape(arr) != (n,):
+            raise CpptpValueError(f"{label} must have shape ({n},), got shape {np.shape(arr)}")
+    return limits, friction
+
+
+def check_supported_joints(model) -> None:
+    """Refuse a ``pinocchio.Model`` with a joint other than a one-dof revolute or prismatic one.
+
+    Raises
+    ------
+    cpptp.errors.CpptpValueError
+        No joints, or a joint of another type (the message names it, and
+        says what to do for a continuous joint or a floating base).
+    """
+    if model.njoints < 2:
+        raise CpptpValueError(f"model {model.name!r} has no joints")
+    for j in range(1, model.njoints):
+        kind = model.joints[j].shortname()
+        if kind not in _SUPPORTED_JOINTS or model.joints[j].nq != 1 or model.joints[j].nv != 1:
+            hint = ""
+            if kind.startswith("JointModelRUB") or kind == "JointModelRevoluteUnboundedUnaligned":
+                hint = (" (Pinocchio's continuous joint, q = (cos, sin); cpptp.robots.from_urdf "
+                        "builds a URDF 'continuous' joint as one angle)")
+            elif j == 1 and kind in ("JointModelFreeFlyer", "JointModelPlanar"):
+                hint = " (cpptp robots have a fixed base: build the model without a root joint)"
+            raise CpptpValueError(
+                f"joint {j - 1} {model.names[j]!r} is a {kind}: only one-dof revolute and "
+                f"prismatic joints are supported{hint}")
+    if model.nq != model.nv:
+        raise CpptpValueError(f"model {model.name!r} has nq = {model.nq} != nv = {model.nv}")
+
+
+def frame_id(model, frame: str, argument: str) -> int:
+    """The id of ``frame`` in ``model``; a frame that is not there raises, naming ``argument``.
+
+    Raises
+    ------
+    cpptp.errors.ModelFileError
+        ``frame`` is not a frame of the model (the message lists the last
+        frames that are).
+    """
+    if not model.existFrame(frame):
+        names = [f.name for f in model.frames if f.name != "universe"]
+        shown = ", ".join(repr(n) for n in names[-8:])
+        more = f" (and {len(names) - 8} more)" if len(names) > 8 else ""
+        raise ModelFileError(
+            f"{argument} {frame!r} is not a frame of model {model.name!r}; "
+            f"available frames include {shown}{more}")
+    return int(model.getFrameId(frame))

@@ -56,9 +56,9 @@ def main() -> None:
         for grid, levels in ((20000, None), (20000, 40)):
             options = DPOptions(grid=grid) if levels is None else DPOptions(grid=grid, energy_weight=0.3, levels=levels)
             top = peak(lambda: solve(robot, path, options))
-            from cpptp import _validation
+            from cpptp import _validation as check
 
-            guard = _validation.GRID_BYTES_PER_JOINT + _validation.GRID_BYTES_PER_LEVEL * (levels or 0) / n
+            guard = check.GRID_BYTES_PER_JOINT + check.GRID_BYTES_PER_LEVEL * (levels or 0) / n
             print(f"{label:10s} {'cp.solve levels=' + str(levels):26s} {grid + 1:9d} "
                   f"{top / (grid + 1) / n:17.1f} {guard:7.0f}")
         tr = solve(robot, path, options=DPOptions(grid=1000)).trajectory

@@ -9,6 +9,12 @@ joint and the limit, so that a user can find the mistake.
 Bools and strings are never numbers here: ``True`` is not 1 Nm and ``"3"`` is
 not 3 rad/s.  Values in messages are shown by :func:`describe`, which prints
 NumPy scalars as plain numbers (``-1.0``, not ``np.float64(-1.0)``).
+
+The checks here know numbers, arrays, enums, file paths and memory only, and
+this module imports nothing of cpptp but its errors.  The checks that know
+cpptp's own types sit beside those types: :func:`cpptp.robots.base.check_robot`
+and :func:`cpptp.robots.base.check_boundary_state`,
+:func:`cpptp.paths.base.check_path`.
 """
 
 from __future__ import annotations
@@ -178,28 +184,6 @@ def instance(name: str, value, kind: type | tuple[type, ...], what: str, error=C
     return value
 
 
-def robot(name: str, value, error=CpptpValueError):
-    """A :class:`cpptp.robots.Robot` (a name such as ``"ur5"`` goes through ``cpptp.robots.load``)."""
-    from .robots.base import Robot
-
-    hint = f" (load it first: cpptp.robots.load({value!r}))" if isinstance(value, str) else ""
-    if not isinstance(value, Robot):
-        raise error(f"{name} must be a cpptp Robot, got {describe(value)} (a {type(value).__name__}){hint}")
-    return value
-
-
-def path(name: str, value, n_dof: int | None = None, error=CpptpValueError):
-    """A :class:`cpptp.paths.Path`, with ``n_dof`` joints if given."""
-    from .paths.base import Path
-
-    if not isinstance(value, Path):
-        hint = " (build one: cpptp.paths.JointPath(points))" if isinstance(value, (list, tuple, np.ndarray)) else ""
-        raise error(f"{name} must be a cpptp Path, got {describe(value)} (a {type(value).__name__}){hint}")
-    if n_dof is not None and value.n_dof != n_dof:
-        raise error(f"{name} has {value.n_dof} joints, the robot has {n_dof}")
-    return value
-
-
 def _first_non_number(value):
     """The first bool or string inside nested lists and tuples, or None."""
     stack = [value]
@@ -324,17 +308,6 @@ def state(name: str, value, n: int, joint_names=None, error=CpptpValueError) -> 
         label = f" {joint_names[k]}" if joint_names is not None else ""
         raise error(f"{name}[{k}] (joint {k}{label}) = {describe(arr[k])} is not finite")
     return arr
-
-
-def boundary_state(name: str, value, n: int, error=CpptpValueError) -> np.ndarray:
-    """A boundary state ``(q, q̇)`` of shape ``(2n,)``; a joint vector ``(n,)`` means at rest."""
-    arr = finite_array(name, value, error=error)
-    if arr.shape == (n,):
-        return np.concatenate([arr, np.zeros(n)])
-    if arr.shape == (2 * n,):
-        return arr.copy()
-    raise error(f"{name} must have shape ({n},) (q at rest) or ({2 * n},) (q, qd) for a robot with "
-                f"{n} joints, got shape {arr.shape}")
 
 
 #: Relative tolerance of the symmetry and eigenvalue checks of a weight matrix.

@@ -11,6 +11,7 @@ import numpy as np
 from . import _validation as check
 from .errors import CpptpValueError
 from .integration import STEP_COUNT_SLACK, rk4_step
+from .robots.base import check_robot
 
 #: Grid times this close (relative to the motion, at least 1 s) to a breakpoint are
 #: that breakpoint: round-off of ``k dt`` against node times, far below any step.
@@ -159,7 +160,7 @@ def simulate(robot, trajectory, dt: float = 1e-4, torque_hold: bool = False) -> 
     """
     from .trajectory import Trajectory
 
-    check.robot("robot", robot)
+    check_robot("robot", robot)
     check.instance("trajectory", trajectory, Trajectory, "a cpptp Trajectory")
     dt = check.positive("dt", dt, unit="s")
     torque_hold = check.boolean("torque_hold", torque_hold)

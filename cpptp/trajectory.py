@@ -22,6 +22,7 @@ from .audit import Audit, LimitCheck, reversal_subsamples  # noqa: F401 (Audit, 
 from .continuity import POSITION_JUMP_TOLERANCE, SPEED_JUMP_TOLERANCE, JumpCheck, jump_checks
 from .errors import CpptpValueError, TrajectoryFileError
 from .integration import STEP_COUNT_SLACK
+from .robots.base import check_robot
 from .trajectory_files import _atomic_write  # noqa: F401 (cli.py and compare.py write through it)
 
 #: ``Trajectory.audit``'s default ``torque_tolerance``: the largest gap between a
@@ -224,7 +225,7 @@ class Trajectory:
             A robot with another joint count, a non-positive ``dt``, negative
             tolerances, or a ``dt`` whose samples cannot fit in memory.
         """
-        check.robot("robot", robot)
+        check_robot("robot", robot)
         if robot.n_dof != self.n_dof:
             raise CpptpValueError(f"robot has {robot.n_dof} joints, trajectory has {self.n_dof}")
         dt = check.positive("dt", dt, allow_none=True, unit="s")

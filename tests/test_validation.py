@@ -112,11 +112,7 @@ def test_available_memory_is_plausible():
     assert avail is None or 1e7 < avail < 1e15
 
 
-def test_boundary_state_and_weight_matrix():
-    np.testing.assert_array_equal(check.boundary_state("start", [1.0, 2.0], 2), [1.0, 2.0, 0.0, 0.0])
-    assert check.boundary_state("start", np.arange(4.0), 2).shape == (4,)
-    with pytest.raises(CpptpValueError, match=r"start must have shape \(2,\) \(q at rest\) or \(4,\)"):
-        check.boundary_state("start", [1.0, 2.0, 3.0], 2)
+def test_weight_matrix():
     np.testing.assert_array_equal(check.weight_matrix("R", 2.0, 2), 2.0 * np.eye(2))
     np.testing.assert_array_equal(check.weight_matrix("R", [1.0, 3.0], 2), np.diag([1.0, 3.0]))
     for value, definite, text in (([[1.0, 2.0], [0.0, 1.0]], False, r"R\[0, 1\] = 2.0 but R\[1, 0\] = 0.0"),

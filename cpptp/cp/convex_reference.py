@@ -38,7 +38,7 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
-from .. import _validation as validate
+from .. import _validation as check
 from ..errors import CpptpValueError
 from ..result import Timing, deprecated_property
 from ..trajectory import Trajectory
@@ -205,7 +205,7 @@ def limit_violation(dynamics: PathDynamics, x) -> float:
 
 
 def _nonnegative_real(name, value) -> float:
-    return validate.nonnegative(name, value)
+    return check.nonnegative(name, value)
 
 
 def _failed(status, message, s, timing: Timing) -> ConvexResult:

@@ -6,7 +6,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from .. import _validation as validate
+from .. import _validation as check
 from ..errors import CpptpValueError
 from ..result import warn_deprecated
 from .intervals import LimitEnforcement
@@ -51,19 +51,19 @@ class DPOptions:
     relative_tolerance: float = DEFAULT_RELATIVE_TOLERANCE
 
     def __post_init__(self):
-        energy_weight = validate.real("energy_weight", self.energy_weight)
+        energy_weight = check.real("energy_weight", self.energy_weight)
         if energy_weight < 0:
             raise CpptpValueError(f"energy_weight = {energy_weight!r} must be finite and >= 0")
         levels = self.levels
         if levels is not None:
             if not isinstance(levels, (int, np.integer)) or isinstance(levels, (bool, np.bool_)) \
                     or levels < 0 or levels == 1:
-                raise CpptpValueError(f"levels = {validate.describe(levels)} must be 0 (time-optimal only) "
+                raise CpptpValueError(f"levels = {check.describe(levels)} must be 0 (time-optimal only) "
                                       f"or an integer >= 2")
             levels = int(levels)
             if levels == 0 and energy_weight > 0:
                 raise CpptpValueError(f"levels = 0 needs energy_weight = 0, got energy_weight = {energy_weight!r}")
-        tolerance = validate.real("relative_tolerance", self.relative_tolerance)
+        tolerance = check.real("relative_tolerance", self.relative_tolerance)
         if not (MIN_TOLERANCE <= tolerance < 1):
             raise CpptpValueError(f"relative_tolerance = {tolerance!r} must lie in [{MIN_TOLERANCE:g}, 1)")
         if not isinstance(self.enforcement, LimitEnforcement):
@@ -106,7 +106,7 @@ def options_from_legacy(function: str, options: DPOptions | None, legacy: dict,
     function that calls this one).
     """
     if options is not None and not isinstance(options, DPOptions):
-        raise CpptpValueError(f"options = {validate.describe(options)} must be a cpptp.cp.DPOptions")
+        raise CpptpValueError(f"options = {check.describe(options)} must be a cpptp.cp.DPOptions")
     if not legacy:
         return options if options is not None else (default if default is not None else DPOptions())
     if options is not None:

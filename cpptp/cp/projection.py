@@ -19,6 +19,8 @@ import numpy as np
 from .. import _validation as check
 from .._validation import finite_array
 from ..errors import CpptpValueError
+from ..paths.base import check_path
+from ..robots.base import check_robot
 
 
 @dataclass(frozen=True, eq=False)
@@ -216,8 +218,8 @@ def project(robot, path, grid=1000) -> PathDynamics:
     cpptp.errors.CpptpValueError
         Bad arguments; a path below ``C²`` (see :func:`check_path_continuity`).
     """
-    check.robot("robot", robot)
-    check.path("path", path)
+    check_robot("robot", robot)
+    check_path("path", path)
     check_path_continuity("path", path)
     if path.n_dof != robot.n_dof:
         raise CpptpValueError(f"path has {path.n_dof} joints, robot {robot.name!r} has {robot.n_dof}")

@@ -6,8 +6,10 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from .. import _validation as validate
+from .. import _validation as check
 from ..errors import CpptpValueError
+from ..paths.base import check_path
+from ..robots.base import check_robot
 from .intervals import LimitEnforcement
 from .projection import PathDynamics, check_path_continuity, make_grid, motion_sign
 
@@ -20,7 +22,7 @@ MAX_PATH_SPEED = 1e100
 
 
 def _real(name, value) -> float:
-    return validate.real(name, value)
+    return check.real(name, value)
 
 
 def check_speed(name, value):
@@ -112,8 +114,8 @@ class Settings:
 def checked_settings(robot, path, grid, levels, energy_weight, start_speed, end_speed, tolerance,
                       enforcement) -> Settings:
     """Validate :func:`solve`'s arguments (naming each bad one) and resolve the default ``levels``."""
-    validate.robot("robot", robot)
-    validate.path("path", path, robot.n_dof)
+    check_robot("robot", robot)
+    check_path("path", path, robot.n_dof)
     check_path_continuity("path", path)     # also when solve re-uses a projection (dynamics=)
     start_speed, end_speed = _real("start_speed", start_speed), _real("end_speed", end_speed)
     energy_weight = _real("energy_weight", energy_weight)
@@ -125,7 +127,7 @@ def checked_settings(robot, path, grid, levels, energy_weight, start_speed, end_
             or levels < 0 or levels == 1:
         raise CpptpValueError(f"levels = {levels!r} must be 0 (time-optimal only) or an integer >= 2")
     levels = int(levels)
-    validate.grid_guard(grid, robot.n_dof, levels)
+    check.grid_guard(grid, robot.n_dof, levels)
     if levels == 0 and energy_weight > 0:
         raise CpptpValueError(f"levels = 0 needs energy_weight = 0, got energy_weight = {energy_weight!r}")
     tolerance = _real("tolerance", tolerance)

@@ -7,6 +7,7 @@ import numpy as np
 from .. import _validation as check
 from .._validation import finite_array
 from ..errors import CpptpValueError
+from ..robots.base import check_boundary_state
 
 
 class MPCValueError(CpptpValueError):
@@ -36,7 +37,7 @@ def weight(name: str, value, size: int, definite: bool) -> np.ndarray:
 
 def full_state(name: str, value, n: int) -> np.ndarray:
     """A state ``(q, q̇)`` of shape ``(2n,)``; a joint vector ``(n,)`` means at rest."""
-    return check.boundary_state(name, value, n, error=MPCValueError)
+    return check_boundary_state(name, value, n, error=MPCValueError)
 
 
 def measured_state(name: str, value, n: int) -> np.ndarray:

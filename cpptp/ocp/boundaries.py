@@ -18,7 +18,7 @@ import numpy as np
 from .. import _validation as check
 from .._validation import describe, finite_array
 from ..errors import CpptpValueError
-from ..robots.base import POSITION_ATOL
+from ..robots.base import POSITION_ATOL, check_boundary_state
 from .result import Status
 
 
@@ -61,7 +61,7 @@ def boundary_state(robot, name, value, given):
     if value.shape not in ((n,), (2 * n,)):
         raise CpptpValueError(f"{name} must {state_forms(n)} for a robot with {n} joints, "
                               f"got shape {given}")
-    return check.boundary_state(name, value, n)
+    return check_boundary_state(name, value, n)
 
 
 @dataclass(frozen=True)

@@ -8,10 +8,10 @@ import time
 
 import numpy as np
 
-from .. import _validation as check
 from ..errors import CpptpValueError
 from ..integration import rk4_step
 from ..result import Timing, deprecated_property
+from ..robots.base import check_robot
 from .dynamics import symbolic_dynamics
 from .guess import GuessEvaluator
 from .options import (EXACT_HESSIAN_TOL, GUESS_WARM_START, LIMITED_MEMORY_TOL, Hessian,  # noqa: F401
@@ -108,7 +108,7 @@ class PreparedOCP:
         self.options = SolverOptions() if options is None else options
         if not isinstance(self.options, SolverOptions):
             raise CpptpValueError(f"options = {options!r} must be a SolverOptions")
-        check.robot("robot", robot)
+        check_robot("robot", robot)
         self.robot = robot
         t0 = time.perf_counter()
         self.terms = self.problem.terms(robot)

@@ -112,3 +112,13 @@ class Path(ABC):
 
     def __repr__(self) -> str:
         return f"{type(self).__name__}(n_dof={self.n_dof})"
+
+
+def check_path(name: str, value, n_dof: int | None = None, error=CpptpValueError) -> Path:
+    """``value`` if it is a :class:`Path`, with ``n_dof`` joints if given; else ``error`` naming ``name``."""
+    if not isinstance(value, Path):
+        hint = " (build one: cpptp.paths.JointPath(points))" if isinstance(value, (list, tuple, np.ndarray)) else ""
+        raise error(f"{name} must be a cpptp Path, got {describe(value)} (a {type(value).__name__}){hint}")
+    if n_dof is not None and value.n_dof != n_dof:
+        raise error(f"{name} has {value.n_dof} joints, the robot has {n_dof}")
+    return value

@@ -23,6 +23,7 @@ from .. import _validation as check
 from ..cp import DPOptions
 from ..errors import CpptpValueError
 from ..result import BestOfStarts, Timing, deprecated_property, renamed_keywords
+from ..robots.base import check_robot
 from ._nlopt_search import Algorithm, SearchSettings, checked_settings, final_grid_guard
 from .optimise import PtPProblem, obstacle_tuple, search_options, solve
 from .result import FINAL_GRID, PtPResult, PtPStatus, finish, infeasible_initial
@@ -274,7 +275,7 @@ safety_distance
     t0 = time.perf_counter()
     # stacklevel 6: one more than ptp.solve's, for the renamed_keywords wrapper
     options = search_options("cpptp.ptp.multistart", options, deprecated, stacklevel=6)
-    check.robot("robot", robot)
+    check_robot("robot", robot)
     plan = _checked_plan(variables=variables, starts=starts, seed=seed, include_initial=include_initial,
                          algorithm=algorithm, max_evaluations=max_evaluations, relative_tolerance=relative_tolerance,
                          initial_step=initial_step, final_grid=final_grid, progress=progress, executor=executor,

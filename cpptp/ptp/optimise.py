@@ -21,6 +21,7 @@ from ..cp import solve as cp_solve
 from ..cp.options import options_from_legacy
 from ..errors import CpptpValueError
 from ..result import deprecated_function
+from ..robots.base import check_robot
 from ._nlopt_search import (Algorithm, Search, checked_settings, final_grid_guard, initial_step_of, run_nlopt,
                             verdict_of)
 from .result import FINAL_GRID, SEARCH_GRID, PtPResult, finish, infeasible_initial
@@ -123,7 +124,7 @@ class PtPProblem:
                  safety_distance: float = 0.0, clearance_samples: int = 200, penalty_factor: float = 10.0,
                  **deprecated):
         options = search_options("cpptp.ptp.PtPProblem", options, deprecated)
-        check.robot("robot", robot)
+        check_robot("robot", robot)
         check.instance("variables", variables, PathVariables,
                        "a cpptp.ptp PathVariables (JointSpaceVariables or TaskSpaceVariables)")
         safety_distance = check.nonnegative("safety_distance", safety_distance, unit="m")
@@ -278,7 +279,7 @@ def solve(robot, variables: PathVariables, options: DPOptions | None = None, *,
     """
     t0 = time.perf_counter()
     options = search_options("cpptp.ptp.solve", options, deprecated)
-    check.robot("robot", robot)
+    check_robot("robot", robot)
     check.instance("variables", variables, PathVariables,
                    "a cpptp.ptp PathVariables (JointSpaceVariables or TaskSpaceVariables)")
     settings = checked_settings(algorithm, max_evaluations, relative_tolerance, initial_step, final_grid, progress)

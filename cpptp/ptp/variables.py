@@ -22,6 +22,7 @@ from .._validation import describe, finite_array
 from ..errors import CpptpValueError
 from ..paths import ContinuationScheme, JointPath, TaskPath
 from ..paths.task import task_path_options
+from ..robots.base import check_robot
 
 
 #: Round-off allowed outside the bounds of ``theta``: NLopt may return a point a few ulps out.
@@ -226,7 +227,7 @@ class TaskSpaceVariables(PathVariables):
 
     def __init__(self, poses, robot, q_start, normal=DEFAULT_OFFSET_BOUNDS, binormal=None,
                  angles=None, angle_indices=(0, 1), degree: int = 4, path_options=None):
-        robot = check.robot("robot", robot)
+        robot = check_robot("robot", robot)
         planar = robot.task_dim == 2
         if planar:
             # a planar path has no binormal and no angles: a given bound would be silently unused

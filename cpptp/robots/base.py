@@ -17,7 +17,7 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
-from .._validation import nonnegative_vector, per_joint, state
+from .._validation import describe, finite_array, nonnegative_vector, per_joint, state
 from ..errors import CpptpValueError
 from ..rotations import cardan_from_matrix
 
@@ -285,3 +285,30 @@ def forward_dynamics_rows(robot, q, v, tau) -> np.ndarray:
     if batch_owner is not None and scalar_owner is not None and issubclass(batch_owner, scalar_owner):
         return robot.forward_dynamics_batch(q, v, tau)
     return np.array([robot.forward_dynamics(qi, vi, ti) for qi, vi, ti in zip(q, v, tau)]).reshape(np.shape(q))
+
+
+def check_robot(name: str, value, error=CpptpValueError) -> Robot:
+    """``value`` if it is a :class:`Robot`, else ``error`` naming ``name``.
+
+    A robot name such as ``"ur5"`` is refused with the hint to load it first
+    (``cpptp.robots.load``).
+    """
+    hint = f" (load it first: cpptp.robots.load({value!r}))" if isinstance(value, str) else ""
+    if not isinstance(value, Robot):
+        raise error(f"{name} must be a cpptp Robot, got {describe(value)} (a {type(value).__name__}){hint}")
+    return value
+
+
+def check_boundary_state(name: str, value, n: int, error=CpptpValueError) -> np.ndarray:
+    """A boundary state ``(q, q̇)`` of a robot with ``n`` joints, shape ``(2n,)``, rad and rad/s.
+
+    A joint vector of shape ``(n,)`` is ``q`` at rest (``q̇ = 0``); the result
+    is always a new array.
+    """
+    arr = finite_array(name, value, error=error)
+    if arr.shape == (n,):
+        return np.concatenate([arr, np.zeros(n)])
+    if arr.shape == (2 * n,):
+        return arr.copy()
+    raise error(f"{name} must have shape ({n},) (q at rest) or ({2 * n},) (q, qd) for a robot with "
+                f"{n} joints, got shape {arr.shape}")

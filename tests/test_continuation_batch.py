@@ -1,12 +1,14 @@
-"""The batched IK continuation of TaskPath against the step-by-step one (paths/continuation.py)."""
+"""The batched IK continuation of TaskPath (paths/batched_continuation.py) against the step-by-step one
+(paths/continuation.py)."""
 
 import ast
+import re
 
 import numpy as np
 import pytest
 
 from cpptp.errors import CpptpValueError, PathError
-from cpptp.paths import ContinuationScheme, TaskPath, batched_continuation
+from cpptp.paths import Batched, ContinuationScheme, StepByStep, TaskPath, batched_continuation
 from cpptp.paths.batched_continuation import quintic_hermite
 from cpptp.robots import Planar2DoF, load
 
@@ -15,7 +17,7 @@ QB = np.array([0.6, -1.3, 1.6, -1.8, -0.3, 0.0])
 
 
 def build(monkeypatch, batched, *args, **kwargs):
-    kwargs["continuation"] = ContinuationScheme.BATCHED if batched else ContinuationScheme.STEP_BY_STEP
+    kwargs.setdefault("continuation", Batched() if batched else StepByStep())
     with monkeypatch.context() as m:
         calls = []
         real = batched_continuation.BatchedSteps.accept
@@ -113,14 +115,48 @@ def test_the_default_is_step_by_step_and_the_search_paths_are_batched(monkeypatc
     from cpptp.ptp import TaskSpaceVariables
 
     ur5, poses = ur5_poses(0.0)
-    assert TaskPath(poses, ur5, QA).continuation is ContinuationScheme.STEP_BY_STEP
+    assert TaskPath(poses, ur5, QA).continuation == StepByStep()
     variables = TaskSpaceVariables(poses, ur5, QA)
-    assert variables.path(variables.initial).continuation is ContinuationScheme.STEP_BY_STEP
-    assert variables.path_for_grid(variables.initial, 300).continuation is ContinuationScheme.BATCHED
-    chosen = TaskSpaceVariables(poses, ur5, QA, path_options={"continuation": ContinuationScheme.STEP_BY_STEP})
-    assert chosen.path_for_grid(chosen.initial, 300).continuation is ContinuationScheme.STEP_BY_STEP
-    with pytest.raises(CpptpValueError, match="continuation = 'batched' must be one of ContinuationScheme"):
+    assert variables.path(variables.initial).continuation == StepByStep()
+    assert variables.path_for_grid(variables.initial, 300).continuation == Batched()
+    chosen = TaskSpaceVariables(poses, ur5, QA, path_options={"continuation": StepByStep()})
+    assert chosen.path_for_grid(chosen.initial, 300).continuation == StepByStep()
+    with pytest.raises(CpptpValueError, match=r"continuation must be a ContinuationScheme \(cpptp.paths.StepByStep\(\) "
+                                              r"or cpptp.paths.Batched\(\)\), got 'batched' \(a str\)"):
         TaskPath(poses, ur5, QA, continuation="batched")
+
+
+def test_a_scheme_of_ones_own_walks_the_grid():
+    """TaskPath asks its scheme to walk the grid: a scheme of one's own is used, and gets the start node."""
+    planar = Planar2DoF()
+    q0 = np.array([0.3, 1.2])
+    poses = np.array([planar.pose(q0), [0.2, 0.6], [-0.3, 0.5]])
+    seen = []
+
+    class Recorded(ContinuationScheme):
+        def follow(self, path, grid, arrays, on_grid, nodes):
+            seen.append((len(grid), list(nodes.s)))
+            StepByStep().follow(path, grid, arrays, on_grid, nodes)
+
+    own = TaskPath(poses, planar, q0, grid_points=50, continuation=Recorded())
+    assert seen == [(50, [0.0])]
+    reference = TaskPath(poses, planar, q0, grid_points=50)
+    assert np.array_equal(own.s_grid, reference.s_grid) and np.array_equal(own.q_grid, reference.q_grid)
+
+
+def test_batched_coarse_stride(monkeypatch):
+    """Another power-of-2 stride gives the step-by-step nodes too; other strides are refused."""
+    ur5, poses = ur5_poses((0.03, -0.05, 0.04))
+    one, _ = build(monkeypatch, False, poses, ur5, QA, grid_points=301)
+    many, calls = build(monkeypatch, True, poses, ur5, QA, grid_points=301, continuation=Batched(coarse_stride=4))
+    assert sum(calls) > 0.9 * 301
+    assert np.array_equal(many.s_grid, one.s_grid)
+    assert np.abs(many.q_grid - one.q_grid).max() < 1e-12
+    assert Batched() == Batched(coarse_stride=batched_continuation.COARSE_STRIDE)
+    for bad, text in ((6, "coarse_stride = 6 must be a power of 2"), (1, "coarse_stride = 1 must be an integer >= 2"),
+                      (8.0, "coarse_stride = 8.0 must be an integer")):
+        with pytest.raises(CpptpValueError, match=re.escape(text)):
+            Batched(coarse_stride=bad)
 
 
 def test_a_singular_grid_point_inside_a_built_batch_raises_the_step_by_step_error(monkeypatch):
@@ -146,7 +182,7 @@ def test_a_singular_grid_point_inside_a_built_batch_raises_the_step_by_step_erro
 
     monkeypatch.setattr(batched_continuation.BatchedSteps, "build", classmethod(counted_build))
     messages = []
-    for scheme in (ContinuationScheme.STEP_BY_STEP, ContinuationScheme.BATCHED):
+    for scheme in (StepByStep(), Batched()):
         with pytest.raises(PathError, match="singular Jacobian") as exc:
             TaskPath(poses, planar, q0, grid_points=200, singular_tolerance=tolerance, continuation=scheme)
         messages.append(str(exc.value))

@@ -3,18 +3,20 @@
 - :class:`Path`: the interface (``q``, ``dq``, ``ddq``, ``dddq``, ``evaluate``).
 - :class:`JointPath`: a B-spline through joint-space points, chordal parameter.
 - :class:`TaskPath`: a B-spline through tool poses, joint path by IK continuation
-  (:class:`ContinuationScheme`: step by step, or mostly batched).
+  (a :class:`ContinuationScheme`: :class:`StepByStep`, or mostly :class:`Batched`).
 - :func:`inverse_kinematics`: Newton IK on the pose error.
 """
 
 from __future__ import annotations
 
 from .base import Path
-from .continuation import ContinuationScheme
+from .batched_continuation import Batched
+from .continuation import ContinuationScheme, StepByStep
 from .ik import IKResult, inverse_kinematics, newton_ik
 from .joint import JointPath
 from .spline import InterpolatingSpline, chordal_parameters
 from .task import TaskPath
 
-__all__ = ["Path", "JointPath", "TaskPath", "ContinuationScheme", "InterpolatingSpline", "chordal_parameters",
+__all__ = ["Path", "JointPath", "TaskPath", "ContinuationScheme", "StepByStep", "Batched",
+           "InterpolatingSpline", "chordal_parameters",
            "inverse_kinematics", "newton_ik", "IKResult"]

@@ -1,8 +1,8 @@
-"""The batched IK continuation (``ContinuationScheme.BATCHED``) of a task path (internal).
+"""The batched IK continuation of a task path: the :class:`Batched` scheme.
 
-:class:`BatchedSteps` follows every ``COARSE_STRIDE``-th grid point step by
+:class:`BatchedSteps` follows every ``coarse_stride``-th grid point step by
 step, then solves the steps onto all grid points at once and hands them to
-``IKContinuation._continue`` one by one, each accepted by the tests of a
+:meth:`Batched.follow` one by one, each accepted by the tests of a
 step-by-step step against the node before it (see docs/paths.md).
 """
 
@@ -12,15 +12,18 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from ..errors import PathError
-from .continuation import (CORRECTION_ATOL, CORRECTION_RATIO, STEP_NEWTON_ITERATIONS, ContinuationNodes)
+from .. import _validation as check
+from ..errors import CpptpValueError, PathError
+from .continuation import (CORRECTION_ATOL, CORRECTION_RATIO, STEP_NEWTON_ITERATIONS, ContinuationNodes,
+                           ContinuationScheme)
 from .ik_batch import newton_ik_batch
 
-#: The batched continuation first follows every COARSE_STRIDE-th grid point step by step
-#: (refined where the joints move fast); the steps onto the grid points between them start
-#: Newton from a prediction off the quintic Hermite interpolant through those nodes (error
-#: ~(COARSE_STRIDE Δs)^6).  8 on the UR5 PtP paths of N = 300: 56 steps one by one per
-#: path, against 82 for 4 and 301 for none (``max_joint_step`` keeps it above ~40).
+#: Default ``Batched.coarse_stride``.  The batched continuation first follows every
+#: coarse_stride-th grid point step by step (refined where the joints move fast); the steps
+#: onto the grid points between them start Newton from a prediction off the quintic Hermite
+#: interpolant through those nodes (error ~(coarse_stride Δs)^6).  8 on the UR5 PtP paths of
+#: N = 300: 56 steps one by one per path, against 82 for 4 and 301 for none
+#: (``max_joint_step`` keeps it above ~40).
 COARSE_STRIDE = 8
 #: Largest difference, rad, between the prediction a batched step started Newton from and the
 #: one :meth:`IKContinuation._advance` makes from the node before it.  Newton's result moves
@@ -30,8 +33,58 @@ COARSE_STRIDE = 8
 PREDICTION_MATCH_TOL = 1e-6
 #: A trial point of the coarse pass this close (in s) to a grid point is moved onto it.
 SNAP_TOL = 1e-12
-#: Fewest grid points for which the batched continuation is tried.
-MIN_BATCH_POINTS = 4 * COARSE_STRIDE
+#: Fewest grid points for which the batched continuation is tried, in coarse strides.
+MIN_BATCH_STRIDES = 4
+
+
+@dataclass(frozen=True)
+class Batched(ContinuationScheme):
+    """Most continuation steps solved at once, each accepted by the tests of a step-by-step step.
+
+    Every ``coarse_stride``-th grid point is followed step by step first (as
+    :class:`~cpptp.paths.continuation.StepByStep` does); the Taylor
+    predictions onto all grid points then come from the quintic Hermite
+    interpolant through those nodes, and their Newton solves run as one batch
+    (:class:`BatchedSteps`).  Each batched step must have started Newton
+    within :data:`PREDICTION_MATCH_TOL` of the prediction a step-by-step step
+    makes from the node before it, and pass that step's tests; from the
+    first grid point where that fails the continuation goes on step by step,
+    and returns to the batch where a full grid step is next.  A grid of fewer
+    than ``4 coarse_stride`` points is followed step by step throughout.
+
+    Parameters
+    ----------
+    coarse_stride : int, default 8
+        Grid steps between the nodes of the coarse pass, a power of 2 (a
+        halved coarse step then lands on a grid point, whose path data are
+        known already).
+    """
+
+    coarse_stride: int = COARSE_STRIDE
+
+    def __post_init__(self):
+        stride = check.integer("coarse_stride", self.coarse_stride, lower=2)
+        if stride & (stride - 1):
+            raise CpptpValueError(f"coarse_stride = {stride} must be a power of 2")
+        object.__setattr__(self, "coarse_stride", stride)
+
+    def follow(self, path, grid, arrays, on_grid, nodes: ContinuationNodes) -> None:
+        batch = None
+        if len(grid) >= MIN_BATCH_STRIDES * self.coarse_stride:
+            batch = BatchedSteps.build(path, grid, arrays, on_grid, nodes, self.coarse_stride)
+        h = grid[1]
+        j = 1
+        while j < len(grid):
+            # a batch takes only full grid steps, which is what _advance tries from a grid point
+            # whose last step was at least half the next one
+            if batch is not None and nodes.s[-1] == grid[j - 1] and 2.0 * h >= grid[j] - grid[j - 1]:
+                taken = batch.accept(path, nodes, j)
+                if taken:
+                    j += taken
+                    h = grid[j - 1] - grid[j - 2]
+                    continue
+            h = path._reach(nodes, grid[j], on_grid[j], h)
+            j += 1
 
 
 def quintic_hermite(s_nodes, q, dq, ddq, s):
@@ -59,7 +112,7 @@ def quintic_hermite(s_nodes, q, dq, ddq, s):
 
 @dataclass
 class BatchedSteps:
-    """The continuation's steps onto every grid point, solved at once (see ``IKContinuation._continue``).
+    """The continuation's steps onto every grid point, solved at once (see :meth:`Batched.follow`).
 
     Row ``k`` is the step onto grid point ``k + 1``: ``prediction`` is the
     second-order Taylor prediction :meth:`IKContinuation._advance` makes from
@@ -79,17 +132,17 @@ class BatchedSteps:
     usable: np.ndarray
 
     @classmethod
-    def build(cls, path, grid, arrays, on_grid, start: ContinuationNodes):
-        """Follow every COARSE_STRIDE-th grid point step by step, then take all steps at once from the
+    def build(cls, path, grid, arrays, on_grid, start: ContinuationNodes, coarse_stride: int = COARSE_STRIDE):
+        """Follow every ``coarse_stride``-th grid point step by step, then take all steps at once from the
         interpolant through those; None where the coarse continuation fails (the step-by-step
         continuation then meets the failure and reports it)."""
         coarse = ContinuationNodes(*(list(v) for v in (start.s, start.q, start.dq, start.ddq, start.det)))
-        index = np.unique(np.r_[np.arange(0, len(grid), COARSE_STRIDE), len(grid) - 1])
+        index = np.unique(np.r_[np.arange(0, len(grid), coarse_stride), len(grid) - 1])
         h = grid[index[1]]
         last = len(grid) - 1
 
         def snap(s):
-            """A halved coarse step lands on a grid point (COARSE_STRIDE is a power of 2), up to
+            """A halved coarse step lands on a grid point (coarse_stride is a power of 2), up to
             round-off: take that point and its data (the coarse nodes only make guesses)."""
             m = int(round(s * last))
             if abs(grid[m] - s) <= SNAP_TOL:

@@ -1,4 +1,4 @@
-"""IK continuation along a task path: ``q(s)`` on the branch of ``q_start`` (internal).
+"""IK continuation along a task path: ``q(s)`` on the branch of ``q_start``.
 
 :class:`IKContinuation` is the part of :class:`cpptp.paths.TaskPath` that
 walks ``s`` from 0 to 1 with an adaptive step, predicting each next ``q``
@@ -7,13 +7,17 @@ it by Newton.  A step is accepted only where the correction is small against
 the predicted move and ``det J`` keeps its sign (near a singularity the other
 branch is close in joint space); otherwise it is halved, down to
 :data:`MIN_STEP`, where the failure is reported as unreachable, singular, or
-a branch jump.  :mod:`cpptp.paths.batched_continuation` takes most of these
-steps at once (``ContinuationScheme.BATCHED``), with the same tests.
+a branch jump.
+
+How the grid is walked is the path's :class:`ContinuationScheme`:
+:class:`StepByStep` here, one step after the other, or
+:class:`~cpptp.paths.batched_continuation.Batched`, which takes most of the
+steps at once, with the same tests.
 """
 
 from __future__ import annotations
 
-import enum
+from abc import ABC, abstractmethod
 from dataclasses import dataclass, field
 
 import numpy as np
@@ -33,21 +37,6 @@ CORRECTION_RATIO = 0.25
 CORRECTION_ATOL = 1e-9
 #: Newton iterations of one continuation step (from a second-order prediction).
 STEP_NEWTON_ITERATIONS = 20
-
-
-class ContinuationScheme(enum.Enum):
-    """How a :class:`~cpptp.paths.TaskPath` follows its IK branch over the continuation grid.
-
-    ``STEP_BY_STEP``: one Newton solve per step, each predicted from the last
-    accepted point (the scheme of every earlier release, and the default).
-    ``BATCHED``: every ``COARSE_STRIDE``-th grid point step by step, then the
-    steps onto all grid points solved at once and accepted by the same tests
-    (the same nodes to within 1e-12 rad, 1.4e-13 measured, about twice as fast on a UR5 path of 301
-    points; the PtP search builds its paths so).
-    """
-
-    STEP_BY_STEP = "step_by_step"
-    BATCHED = "batched"
 
 
 @dataclass
@@ -70,6 +59,52 @@ class _Step:
     data: tuple
     det: float
     h: float   # the step length to try next (before doubling)
+
+
+class ContinuationScheme(ABC):
+    """How a :class:`~cpptp.paths.TaskPath` follows its IK branch over the continuation grid.
+
+    A scheme is given to ``TaskPath(..., continuation=...)``.  Two ship:
+    :class:`StepByStep` (the default), one Newton solve per step, each
+    predicted from the last accepted point; and
+    :class:`~cpptp.paths.batched_continuation.Batched`, which solves most
+    steps onto the grid points at once and accepts each by the same tests,
+    giving the same nodes to within 1e-12 rad (1.4e-13 measured) in about
+    half the time on a UR5 path of 301 points (the PtP search builds its
+    paths so).
+    """
+
+    @abstractmethod
+    def follow(self, path: IKContinuation, grid, arrays, on_grid, nodes: ContinuationNodes) -> None:
+        """Append to ``nodes`` the continuation from ``grid[0]`` (its only node yet) to ``grid[-1]``.
+
+        Parameters
+        ----------
+        path : IKContinuation
+            The path being built; its :meth:`IKContinuation._reach` takes the
+            steps one by one.
+        grid : ndarray, shape (G,)
+            The uniform continuation grid on ``[0, 1]``.
+        arrays : tuple of ndarray
+            The path's targets and twists on ``grid`` (``TaskPath._path_arrays``):
+            positions ``(G, 3|2)``, rotations ``(G, 3, 3)`` or None, ``w`` and ``w'``
+            ``(G, task_dim)``.
+        on_grid : list of tuple
+            The same, one ``(position, rotation, w, w')`` per grid point.
+        nodes : ContinuationNodes
+            The accepted nodes, the one at ``s = 0`` first.
+        """
+
+
+@dataclass(frozen=True)
+class StepByStep(ContinuationScheme):
+    """Each grid point reached from the node before it, one step after the other (:meth:`IKContinuation._reach`,
+    which halves a step until it is accepted, refining the grid where the joints move fast)."""
+
+    def follow(self, path, grid, arrays, on_grid, nodes) -> None:
+        h = grid[1]
+        for j in range(1, len(grid)):
+            h = path._reach(nodes, grid[j], on_grid[j], h)
 
 
 class IKContinuation:
@@ -103,18 +138,11 @@ class IKContinuation:
         return newton_ik(self.robot, position, rotation, q_guess, tolerance=self.ik_tolerance, max_iter=max_iter,
                          kin=self._kin)
 
-    def _continue(self, grid_points, scheme: ContinuationScheme = ContinuationScheme.STEP_BY_STEP):
+    def _continue(self, grid_points: int, scheme: ContinuationScheme):
         """Follow the branch of ``q_start`` over a uniform grid of ``grid_points``, refined where needed.
 
-        The nodes are those of a step-by-step continuation (:meth:`_reach` from
-        grid point to grid point).  With ``ContinuationScheme.BATCHED``, on a
-        grid long enough, most of them are found at once instead
-        (:class:`~cpptp.paths.batched_continuation.BatchedSteps`): each batched
-        step must have started Newton within ``PREDICTION_MATCH_TOL`` of the
-        prediction :meth:`_advance` makes from the node before it, and pass
-        :meth:`_advance`'s tests; from the first grid point where that fails
-        the continuation goes on step by step, and returns to the batch where
-        a full grid step is next.
+        The node at ``s = 0`` is the IK solution from ``q_start``; ``scheme``
+        finds the others (:meth:`ContinuationScheme.follow`).
         """
         grid = np.linspace(0.0, 1.0, grid_points)
         # spline targets and twists for the whole uniform grid in one batched evaluation
@@ -123,23 +151,7 @@ class IKContinuation:
         start = self._start_solution(on_grid[0])
         nodes = ContinuationNodes()
         self._accept(nodes, 0.0, start.q, start.jacobian, on_grid[0], np.linalg.det(start.jacobian))
-        from .batched_continuation import MIN_BATCH_POINTS, BatchedSteps    # imported here: it builds on this module
-
-        batched = scheme is ContinuationScheme.BATCHED and grid_points >= MIN_BATCH_POINTS
-        batch = BatchedSteps.build(self, grid, arrays, on_grid, nodes) if batched else None
-        h = grid[1]
-        j = 1
-        while j < grid_points:
-            # a batch takes only full grid steps, which is what _advance tries from a grid point
-            # whose last step was at least half the next one
-            if batch is not None and nodes.s[-1] == grid[j - 1] and 2.0 * h >= grid[j] - grid[j - 1]:
-                taken = batch.accept(self, nodes, j)
-                if taken:
-                    j += taken
-                    h = grid[j - 1] - grid[j - 2]
-                    continue
-            h = self._reach(nodes, grid[j], on_grid[j], h)
-            j += 1
+        scheme.follow(self, grid, arrays, on_grid, nodes)
         self.s_grid = np.array(nodes.s)
         self.q_grid = np.array(nodes.q)
         self._dq_grid = np.array(nodes.dq)

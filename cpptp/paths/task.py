@@ -22,9 +22,7 @@ from ..errors import CpptpValueError, PathError
 from ..result import fold_renamed_keywords, renamed_fields
 from ..rotations import cardan_rate_matrices, cardan_rate_matrix_derivatives, matrices_from_cardan
 from .base import Path
-# MAX_POINTS, MIN_STEP and STEP_NEWTON_ITERATIONS are re-exported from their old home
-from .continuation import (MAX_POINTS, MIN_STEP, STEP_NEWTON_ITERATIONS,  # noqa: F401
-                           ContinuationScheme, IKContinuation)
+from .continuation import STEP_NEWTON_ITERATIONS, ContinuationScheme, IKContinuation, StepByStep
 from .ik import IK_TOL, kinematics, task_rows
 from .ik_batch import newton_ik_batch
 from .spline import InterpolatingSpline, check_degree, check_points, chordal_parameters
@@ -122,10 +120,12 @@ class TaskPath(IKContinuation, Path):
     start_tolerance : float, default 0.5
         Largest distance (rad, max-norm) between ``q_start`` and the IK
         solution found from it at ``s = 0``; further raises (another branch).
-    continuation : ContinuationScheme, default STEP_BY_STEP
-        ``BATCHED`` solves most continuation steps at once, with the nodes of
-        ``STEP_BY_STEP`` to within 1e-12 rad (1.4e-13 measured) and its refinements and errors
-        (docs/paths.md); the PtP search builds its paths so.
+    continuation : ContinuationScheme, default StepByStep()
+        How the continuation walks its grid: :class:`~cpptp.paths.StepByStep`,
+        or :class:`~cpptp.paths.Batched`, which solves most continuation steps
+        at once, with the nodes of ``StepByStep()`` to within 1e-12 rad
+        (1.4e-13 measured) and its refinements and errors (docs/paths.md);
+        the PtP search builds its paths so.
 
     Raises
     ------
@@ -145,7 +145,7 @@ class TaskPath(IKContinuation, Path):
     def __init__(self, poses, robot, q_start, degree: int = 4, length_scale: float = 0.1, *,
                  grid_points: int = 201, max_joint_step: float = 0.1,
                  singular_tolerance: float = 1e-6, ik_tolerance: float = IK_TOL, start_tolerance: float = 0.5,
-                 continuation: ContinuationScheme = ContinuationScheme.STEP_BY_STEP):
+                 continuation: ContinuationScheme = StepByStep()):
         for attr in ("task_dim", "n_dof", "jacobian", "drift", "forward_kinematics"):
             if not hasattr(robot, attr):
                 raise CpptpValueError(f"robot must be a cpptp Robot, got {robot!r} (no {attr})")
@@ -177,7 +177,8 @@ class TaskPath(IKContinuation, Path):
         self.s_points = chordal_parameters(poses, "poses", weights)
         self.spline = InterpolatingSpline(self.s_points, poses, self.degree)
         self.q_start = robot.check_state("q_start", q_start)
-        self.continuation = check.member("continuation", continuation, ContinuationScheme)
+        self.continuation = check.instance("continuation", continuation, ContinuationScheme,
+                                           "a ContinuationScheme (cpptp.paths.StepByStep() or cpptp.paths.Batched())")
         self._continue(int(grid_points), self.continuation)
 
     # -- task-space spline ---------------------------------------------------------

@@ -20,7 +20,7 @@ import numpy as np
 from .. import _validation as check
 from .._validation import describe, finite_array
 from ..errors import CpptpValueError
-from ..paths import ContinuationScheme, JointPath, TaskPath
+from ..paths import Batched, JointPath, TaskPath
 from ..paths.task import task_path_options
 from ..robots.base import check_robot
 
@@ -222,7 +222,7 @@ class TaskSpaceVariables(PathVariables):
     path_options : dict
         Extra keyword arguments for :class:`TaskPath`.  The paths the search
         evaluates (:meth:`path_for_grid`) take ``grid_points = N + 1`` and
-        ``continuation = ContinuationScheme.BATCHED`` unless these say otherwise.
+        ``continuation = Batched()`` unless these say otherwise.
     """
 
     def __init__(self, poses, robot, q_start, normal=DEFAULT_OFFSET_BOUNDS, binormal=None,
@@ -300,11 +300,11 @@ class TaskSpaceVariables(PathVariables):
         """The IK continuation runs on the DP's uniform grid of ``N`` intervals (unless
         ``path_options`` sets ``grid_points``), so that the projection finds ``q, q', q''``
         at every grid point already solved instead of solving IK there again, and with
-        ``ContinuationScheme.BATCHED`` (unless ``path_options`` sets ``continuation``):
+        ``Batched()`` (unless ``path_options`` sets ``continuation``):
         the nodes of the step-by-step continuation to within 1e-12 rad (1.4e-13 measured), in about
         half the time."""
         options = dict(self.path_options)
-        options.setdefault("continuation", ContinuationScheme.BATCHED)
+        options.setdefault("continuation", Batched())
         if isinstance(grid, (int, np.integer)) and not isinstance(grid, bool) and grid >= 1 \
                 and "grid_points" not in options:
             options["grid_points"] = int(grid) + 1

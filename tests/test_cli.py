@@ -348,19 +348,6 @@ def test_audit_names_a_torque_mismatch(saved, tmp_path):
     assert "not planar2dof's inverse dynamics" in out.stdout
 
 
-def test_old_task_file_key_warns_on_stderr(tmp_path):
-    """A renamed option key still works and the command shows its DeprecationWarning."""
-    text = (TASKS / "ur5_near_singularity.toml").read_text().replace(
-        'angles = [-0.3, 0.3]       # rad, alpha and beta',
-        'angles = [-0.3, 0.3]\n\n[path.options]\nik_tol = 1e-12')
-    assert "ik_tol" in text
-    task = tmp_path / "old_key.toml"
-    task.write_text(text)
-    out = run("solve", task, "--json", "--grid", "100")
-    assert out.returncode == 0, out.stderr
-    assert "DeprecationWarning" in out.stderr and "ik_tolerance" in out.stderr
-
-
 def test_audit_says_when_a_file_jumps(saved, tmp_path):
     """Positions that jump by 0.1 rad mid-motion: the audit exits 1 and says where."""
     _, files = saved

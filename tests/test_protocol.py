@@ -332,18 +332,11 @@ def test_inverse_kinematics_tolerance_and_ok(arm):
     position, guess = arm.pose(q), q + 0.05
     res = newton_ik(arm, position, None, guess, tolerance=1e-10)
     assert res.ok is True and res.residual <= 1e-10
-    with _warns(r"newton_ik\(tol=\.\.\.\).*newton_ik\(tolerance=\.\.\.\)"):
-        legacy = newton_ik(arm, position, None, guess, tol=1e-10)
-    assert np.array_equal(legacy.q, res.q) and legacy.iterations == res.iterations
-    with _warns(r"IKResult\.converged is deprecated.*IKResult\.ok"):
-        assert res.converged is True
-    with _warns(r"IKResult\(converged=\.\.\.\)"):
-        assert IKResult(q=q, converged=False, residual=1.0, iterations=0).ok is False
-    with _warns(r"inverse_kinematics\(tol=\.\.\.\).*inverse_kinematics\(tolerance=\.\.\.\)"):
-        q_legacy = inverse_kinematics(arm, position, guess, tol=1e-10)
-    assert np.array_equal(q_legacy, inverse_kinematics(arm, position, guess, tolerance=1e-10))
-    with pytest.raises(cpptp.CpptpValueError, match=r"tol = 1e-10 and tolerance = 1e-09 are both given"):
-        inverse_kinematics(arm, position, guess, tol=1e-10, tolerance=1e-9)
+    assert IKResult(q=q, ok=False, residual=1.0, iterations=0).ok is False and not hasattr(res, "converged")
+    np.testing.assert_allclose(inverse_kinematics(arm, position, guess, tolerance=1e-10), q, rtol=0.0, atol=1e-9)
+    for function in (newton_ik, inverse_kinematics):       # the tolerance has one name
+        with pytest.raises(TypeError, match="tol"):
+            function(arm, *((position, None) if function is newton_ik else (position,)), guess, tol=1e-10)
     # a tolerance the iteration cannot reach: refused with the pose error, not a silent answer
     with pytest.raises(cpptp.CpptpValueError, match="did not converge"):
         inverse_kinematics(arm, position, guess, tolerance=1e-30, max_iter=3)
@@ -356,31 +349,22 @@ def test_task_path_tolerance_names(arm):
     poses = [arm.pose(q_start), arm.pose([0.6, 0.8])]
     path = TaskPath(poses, arm, q_start, singular_tolerance=1e-7, ik_tolerance=1e-11)
     assert path.singular_tolerance == 1e-7 and path.ik_tolerance == 1e-11
-    with _warns(r"TaskPath\(singular_tol=\.\.\.\).*singular_tolerance"), _warns(r"TaskPath\(ik_tol=\.\.\.\).*ik_tolerance"):
-        legacy = TaskPath(poses, arm, q_start, singular_tol=1e-7, ik_tol=1e-11)
-    assert np.array_equal(legacy.q_grid, path.q_grid)
-    with _warns(r"TaskPath\.singular_tol is deprecated.*TaskPath\.singular_tolerance"):
-        assert path.singular_tol == 1e-7
-    with _warns(r"TaskPath\.ik_tol is deprecated.*TaskPath\.ik_tolerance"):
-        assert path.ik_tol == 1e-11
-    with pytest.raises(cpptp.CpptpValueError, match="singular_tol = 1e-07 and singular_tolerance = 1e-06"):
-        TaskPath(poses, arm, q_start, singular_tol=1e-7, singular_tolerance=1e-6)
+    for short in ("singular_tol", "ik_tol"):
+        with pytest.raises(TypeError, match=short):
+            TaskPath(poses, arm, q_start, **{short: 1e-7})
 
 
 def test_task_file_options_with_old_names_warn_and_still_work():
     from cpptp.tasks import TaskFileError, parse_task
 
     data = {"name": "t", "robot": {"name": "planar2dof"}, "start": {"q": [0.1, 1.0]}, "goal": {"q": [0.6, 0.8]},
-            "path": {"space": "task", "points": 3, "normal": [-0.01, 0.01], "options": {"singular_tol": 1e-7}},
+            "path": {"space": "task", "points": 3, "normal": [-0.01, 0.01]},
             "ocp": {"options": {"tol": 1e-6, "acceptable_tol": 1e-4}}}
     task = parse_task(data, "old.toml")
     pytest.importorskip("cpptp.ocp")
     with _warns(r"SolverOptions\(tol=\.\.\.\)"), _warns(r"SolverOptions\(acceptable_tol=\.\.\.\)"):
         options = task.ocp_solver_options()
     assert options.tolerance == 1e-6 and options.acceptable_tolerance == 1e-4
-    with _warns(r"TaskPath\(singular_tol=\.\.\.\)"):
-        variables = task.variables(task.build_robot())
-    assert variables.path(variables.initial).singular_tolerance == 1e-7
     both = parse_task(dict(data, ocp={"options": {"tol": 1e-6, "tolerance": 1e-6}}), "both.toml")
     with pytest.raises(TaskFileError, match=r"both\.toml: ocp\.options = .*tol = 1e-06 and tolerance = 1e-06"):
         both.ocp_solver_options()

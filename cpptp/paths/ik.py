@@ -16,7 +16,6 @@ from dataclasses import dataclass
 import numpy as np
 
 from ..errors import CpptpValueError, PathError
-from ..result import renamed_fields, renamed_keywords
 from ..rotations import matrix_from_cardan, rotation_log
 
 #: Default pose tolerance, max-norm of the pose error (m and rad).
@@ -189,7 +188,6 @@ def kinematics(robot) -> Kinematics:
     return Kinematics(robot)
 
 
-@renamed_fields("cpptp.paths.IKResult", converged="ok")
 @dataclass(frozen=True)
 class IKResult:
     """Outcome of :func:`newton_ik`.
@@ -200,7 +198,7 @@ class IKResult:
         Last iterate, rad.
     ok : bool
         Newton converged: ``residual <= tolerance`` (the success flag every
-        cpptp result calls ``ok``).  Deprecated name: ``converged``.
+        cpptp result calls ``ok``).
     residual : float
         Max-norm of the pose error at ``q`` (m and rad).
     iterations : int
@@ -229,13 +227,12 @@ def _solve(jac, rhs):
 LINE_SEARCH_HALVINGS = 20
 
 
-@renamed_keywords("cpptp.paths.newton_ik", tol="tolerance")
 def newton_ik(robot, position, rotation, q_guess, *, tolerance: float = IK_TOL, max_iter: int = 50,
               max_step: float = 0.5, kin: Kinematics | None = None) -> IKResult:
     """Newton's method from ``q_guess`` towards the target ``(position, rotation)``.
 
-    Stops once the pose error's max-norm is at most ``tolerance`` (m and rad;
-    deprecated name ``tol``) or after ``max_iter`` steps.  Each step is
+    Stops once the pose error's max-norm is at most ``tolerance`` (m and rad)
+    or after ``max_iter`` steps.  Each step is
     limited to ``max_step`` rad (max-norm) and halved (up to 20 times) until
     the error decreases, so a far guess does not fly off.  Never raises on
     failure: see ``IKResult.ok``.  ``kin`` (from :func:`kinematics`) saves
@@ -271,7 +268,6 @@ def newton_ik(robot, position, rotation, q_guess, *, tolerance: float = IK_TOL, 
     return IKResult(q=q, ok=res <= tolerance, residual=res, iterations=it, jacobian=jac)
 
 
-@renamed_keywords("cpptp.paths.inverse_kinematics", tol="tolerance")
 def inverse_kinematics(robot, pose, q_guess, *, tolerance: float = IK_TOL, max_iter: int = 50) -> np.ndarray:
     """Joint angles reaching ``pose`` by Newton's method from ``q_guess``, rad.
 
@@ -285,7 +281,7 @@ def inverse_kinematics(robot, pose, q_guess, *, tolerance: float = IK_TOL, max_i
         Start of the iteration; the solution found is the one on ``q_guess``'s
         branch when the guess is near.
     tolerance : float, default 1e-12
-        Largest pose error accepted, max-norm, m and rad (deprecated name: ``tol``).
+        Largest pose error accepted, max-norm, m and rad.
     max_iter : int, default 50
         Newton steps allowed.
 

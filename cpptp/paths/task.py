@@ -19,7 +19,6 @@ import numpy as np
 
 from .. import _validation as check
 from ..errors import CpptpValueError, PathError
-from ..result import fold_renamed_keywords, renamed_fields
 from ..rotations import cardan_rate_matrices, cardan_rate_matrix_derivatives, matrices_from_cardan
 from .base import Path
 from .continuation import STEP_NEWTON_ITERATIONS, ContinuationScheme, IKContinuation, StepByStep
@@ -36,8 +35,6 @@ DDDQ_STEP = 1e-3
 #: IK solve: the Taylor error, ``|q'| NODE_MATCH_TOL`` < 1e-12 rad for ``|q'| < 100`` rad,
 #: is below the IK tolerance (round-off between two ``linspace`` grids is ~1e-16).
 NODE_MATCH_TOL = 1e-14
-#: Deprecated keywords (and attributes) of :class:`TaskPath`, kept for one release, and their new names.
-RENAMED_KEYWORDS = {"singular_tol": "singular_tolerance", "ik_tol": "ik_tolerance"}
 
 
 def _positive(name, value, allow_zero=False):
@@ -64,17 +61,6 @@ def _continuous_cardan(angles) -> np.ndarray:
     return out
 
 
-def task_path_options(options) -> dict:
-    """A copy of the keyword options ``options`` of :class:`TaskPath`, deprecated names replaced.
-
-    For callers that build many task paths from one set of options (the PtP
-    search): each deprecated name warns once, here, and not at every path.
-    """
-    # stacklevel 4: warn_deprecated, fold_renamed_keywords, this function, its caller
-    return fold_renamed_keywords("cpptp.paths.TaskPath", RENAMED_KEYWORDS, dict(options or {}), stacklevel=4)
-
-
-@renamed_fields("cpptp.paths.TaskPath", **RENAMED_KEYWORDS)
 class TaskPath(IKContinuation, Path):
     """A tool path through task-space poses, followed in joint space by IK continuation.
 
@@ -112,11 +98,9 @@ class TaskPath(IKContinuation, Path):
         Largest joint change, rad (max-norm), between neighbouring continuation
         points; a larger one is a branch jump.
     singular_tolerance : float, default 1e-6
-        Smallest admissible singular value of the task Jacobian (deprecated
-        name: ``singular_tol``).
+        Smallest admissible singular value of the task Jacobian.
     ik_tolerance : float, default 1e-12
-        Pose tolerance of every IK solution (max-norm, m and rad; deprecated
-        name: ``ik_tol``).
+        Pose tolerance of every IK solution (max-norm, m and rad).
     start_tolerance : float, default 0.5
         Largest distance (rad, max-norm) between ``q_start`` and the IK
         solution found from it at ``s = 0``; further raises (another branch).

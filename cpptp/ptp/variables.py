@@ -21,7 +21,6 @@ from .. import _validation as check
 from .._validation import describe, finite_array
 from ..errors import CpptpValueError
 from ..paths import Batched, JointPath, TaskPath
-from ..paths.task import task_path_options
 from ..robots.base import check_robot
 
 
@@ -250,7 +249,7 @@ class TaskSpaceVariables(PathVariables):
         self.robot = robot
         self.q_start = check.state("q_start", q_start, robot.n_dof)
         self.degree = degree
-        self.path_options = task_path_options(path_options)   # deprecated names warn once, here
+        self.path_options = dict(path_options or {})
         initial = TaskPath(poses, robot, self.q_start, degree, **self.path_options)
         self.base = initial.poses.copy()
         m1 = self.base.shape[0] - 2

@@ -115,7 +115,25 @@ class Path(ABC):
 
 
 def check_path(name: str, value, n_dof: int | None = None, error=CpptpValueError) -> Path:
-    """``value`` if it is a :class:`Path`, with ``n_dof`` joints if given; else ``error`` naming ``name``."""
+    """``value`` if it is a :class:`Path`, with ``n_dof`` joints if given.
+
+    Parameters
+    ----------
+    name : str
+        Argument name for the message.
+    value
+        The argument.
+    n_dof : int, optional
+        The robot's number of joints, which the path must have.
+    error : type
+        A subclass of :class:`~cpptp.errors.CpptpValueError` to raise.
+
+    Raises
+    ------
+    cpptp.errors.CpptpValueError
+        (or ``error``) Not a Path (an array gets the hint to build a
+        ``JointPath``), or a path with another number of joints.
+    """
     if not isinstance(value, Path):
         hint = " (build one: cpptp.paths.JointPath(points))" if isinstance(value, (list, tuple, np.ndarray)) else ""
         raise error(f"{name} must be a cpptp Path, got {describe(value)} (a {type(value).__name__}){hint}")

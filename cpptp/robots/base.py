@@ -288,10 +288,22 @@ def forward_dynamics_rows(robot, q, v, tau) -> np.ndarray:
 
 
 def check_robot(name: str, value, error=CpptpValueError) -> Robot:
-    """``value`` if it is a :class:`Robot`, else ``error`` naming ``name``.
+    """``value`` if it is a :class:`Robot`.
 
-    A robot name such as ``"ur5"`` is refused with the hint to load it first
-    (``cpptp.robots.load``).
+    Parameters
+    ----------
+    name : str
+        Argument name for the message.
+    value
+        The argument.
+    error : type
+        A subclass of :class:`~cpptp.errors.CpptpValueError` to raise.
+
+    Raises
+    ------
+    cpptp.errors.CpptpValueError
+        (or ``error``) ``value`` is not a Robot; a robot name such as
+        ``"ur5"`` gets the hint to load it first (``cpptp.robots.load``).
     """
     hint = f" (load it first: cpptp.robots.load({value!r}))" if isinstance(value, str) else ""
     if not isinstance(value, Robot):
@@ -300,10 +312,23 @@ def check_robot(name: str, value, error=CpptpValueError) -> Robot:
 
 
 def check_boundary_state(name: str, value, n: int, error=CpptpValueError) -> np.ndarray:
-    """A boundary state ``(q, q̇)`` of a robot with ``n`` joints, shape ``(2n,)``, rad and rad/s.
+    """A boundary state ``(q, q̇)`` of a robot with ``n`` joints.
 
-    A joint vector of shape ``(n,)`` is ``q`` at rest (``q̇ = 0``); the result
-    is always a new array.
+    Parameters
+    ----------
+    name : str
+        Argument name for the message.
+    value : array, shape (n,) or (2n,)
+        ``q`` at rest (rad), or ``(q, q̇)`` (rad, rad/s); finite.
+    n : int
+        Number of joints.
+    error : type
+        A subclass of :class:`~cpptp.errors.CpptpValueError` to raise.
+
+    Returns
+    -------
+    ndarray, shape (2n,)
+        ``(q, q̇)``, with ``q̇ = 0`` for a joint vector; always a new array.
     """
     arr = finite_array(name, value, error=error)
     if arr.shape == (n,):

@@ -207,6 +207,11 @@ def _limits_and_friction(model, joint_names, limits, friction) -> tuple[JointLim
 def check_supported_joints(model) -> None:
     """Refuse a ``pinocchio.Model`` with a joint other than a one-dof revolute or prismatic one.
 
+    Parameters
+    ----------
+    model : pinocchio.Model
+        The model to check.
+
     Raises
     ------
     cpptp.errors.CpptpValueError
@@ -232,7 +237,16 @@ def check_supported_joints(model) -> None:
 
 
 def frame_id(model, frame: str, argument: str) -> int:
-    """The id of ``frame`` in ``model``; a frame that is not there raises, naming ``argument``.
+    """The id of ``frame`` in ``model``.
+
+    Parameters
+    ----------
+    model : pinocchio.Model
+        The model.
+    frame : str
+        A frame name (a link or a fixed joint of the URDF).
+    argument : str
+        The argument ``frame`` came from, for the message (``"tool_frame"``).
 
     Raises
     ------

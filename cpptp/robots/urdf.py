@@ -110,8 +110,21 @@ def _read_file(path) -> tuple[str, str]:
 def robot_from_text(text: str, source: str, tool_frame: str, locked_joints=None, **kwargs) -> PinocchioRobot:
     """Check the URDF ``text``, build the (reduced) Pinocchio model, wrap it.
 
-    ``source`` names the text in messages (a path, a shipped model);
-    ``kwargs`` are the other keyword arguments of :func:`from_urdf`.
+    Parameters
+    ----------
+    text : str
+        The URDF document.
+    source : str
+        How messages name it (``"path 'arm.urdf'"``, ``"shipped model 'ur5'"``).
+    tool_frame, locked_joints
+        As in :func:`from_urdf`.
+    **kwargs
+        The other keyword arguments of :func:`from_urdf`.
+
+    Raises
+    ------
+    cpptp.errors.ModelFileError, cpptp.errors.CpptpValueError
+        As :func:`from_urdf`.
     """
     import pinocchio  # heavy: only when a URDF robot is built
 

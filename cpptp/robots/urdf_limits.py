@@ -107,7 +107,21 @@ def _position_limits(model, joint_names, position_limits, unbounded):
 
 
 def friction_from(friction, joint_names) -> Friction:
-    """``from_urdf``'s ``friction`` (None, a :class:`Friction` or a dict) as a checked :class:`Friction`."""
+    """``from_urdf``'s ``friction`` as a checked :class:`Friction`.
+
+    Parameters
+    ----------
+    friction : None, Friction or dict
+        None: no friction; a dict has the keys ``"viscous"`` (Nm s/rad) and/or
+        ``"coulomb"`` (Nm), each a scalar or one value per joint, >= 0.
+    joint_names : sequence of str
+        The model's joints (``n`` of them), named in messages.
+
+    Returns
+    -------
+    Friction
+        Coefficients of shape ``(n,)``.
+    """
     n = len(joint_names)
     if friction is None:
         return Friction.create(n)

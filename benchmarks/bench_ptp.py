@@ -118,7 +118,7 @@ def seed_arm(workers):
         t_multi = time.perf_counter() - t0
     print(f"PtP multi-start (9 starts, {workers} processes): {multi.best.duration:.5f} s at N = 1000, "
           f"{t_multi:.2f} s wall ({multi.run_timing.run_sum:.2f} s of runs); optima at N = 300: "
-          + ", ".join(f"{o.search_duration:.4f}" for o in multi.optima))
+          + ", ".join(f"{o.duration:.4f}" for o in multi.optima))
     goal("multi-start PtP / best OCP - 1", multi.best.duration / best_ocp.duration - 1, 0.01)
     goal(f"multi-start wall time on {workers} processes [s]", t_multi, 3.0)
     t0 = time.perf_counter()
@@ -288,7 +288,7 @@ def stages():
     task = importlib.import_module("cpptp.paths.task")
     projection = importlib.import_module("cpptp.cp.projection")
     cp_solve_module = importlib.import_module("cpptp.cp.solve")
-    optimise = importlib.import_module("cpptp.ptp.optimise")
+    problem = importlib.import_module("cpptp.ptp.problem")
     wrap(task.TaskPath, "__init__", "TaskPath construction")
     wrap(getattr(cont, "IKContinuation", None), "_advance", "  continuation steps one by one (_advance)")
     wrap(getattr(cont, "IKContinuation", None), "_accept", "  their q', q'' and checks (_accept)")
@@ -297,7 +297,7 @@ def stages():
     except ImportError:     # a checkout from before the batched continuation
         batched = None
     wrap(batched, "build", "  batched steps, incl. their coarse pass")
-    optimise.cp_solve = wrap(cp_solve_module, "solve", "cp.solve (projection, DP, interval check)")
+    problem.cp_solve = wrap(cp_solve_module, "solve", "cp.solve (projection, DP, interval check)")
     cp_solve_module.project_at = wrap(projection, "project_at", "  projection at grid points and midpoints")
     wrap(task.TaskPath, "_derivatives", "    q, q', q'' (path.evaluate)")
     wrap(task.TaskPath, "_solve_q", "      IK between continuation points")

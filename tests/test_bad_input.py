@@ -287,9 +287,6 @@ CASES = [
      ["obstacles", "'ab'", "SphereObstacle"]),
     ("obstacles number", lambda c: ptp_solve(c.arm, c.variables, obstacles=3), CpptpValueError,
      ["obstacles", "3", "SphereObstacle"]),
-    ("multistart both tolerances", lambda c: multistart(c.arm, c.variables, optimum_rtol=1e-3,
-                                                        optimum_relative_tolerance=1e-2), CpptpValueError,
-     ["optimum_rtol = 0.001", "optimum_relative_tolerance = 0.01", "both"]),
     ("multistart final_grid one", lambda c: multistart(c.arm, c.variables, final_grid=1), CpptpValueError,
      ["final_grid = 1"]),
     ("multistart obstacles dict", lambda c: multistart(c.arm, c.variables, obstacles={"center": 1}),
@@ -472,8 +469,6 @@ def test_boundary_state_as_a_pair_is_the_flat_state(ctx):
     np.testing.assert_array_equal(ocp.MinimumTime(np.array([START, qd0]), GOAL).start, flat.start)
 
 
-def test_final_time_is_a_deprecated_alias_of_final_solve_time(ctx):
+def test_final_solve_time_is_the_re_solve_wall_time(ctx):
     res = ptp_solve(ctx.arm, ctx.variables, cp.DPOptions(grid=50), max_evaluations=3, final_grid=100)
     assert res.final_solve_time > 0.0
-    with pytest.warns(DeprecationWarning, match=r"PtPResult\.final_time.*final_solve_time"):
-        assert res.final_time == res.final_solve_time

@@ -45,7 +45,7 @@ def test_the_three_solvers_answer_a_goal_outside_the_range_with_a_status(narrow)
                            max_evaluations=5, final_grid=None)
         res = ocp.solve(narrow, ocp.MinimumTime(START, GOAL), ocp.MultipleShooting(N=10))
     _assert_no_motion(dp, cp.CPStatus.INFEASIBLE_POSITION)
-    assert search.status is ptp.PtPStatus.INFEASIBLE_INITIAL and not search.ok
+    assert search.status is cpptp.Status.INFEASIBLE_INITIAL and not search.ok
     _assert_no_motion(res, ocp.Status.INFEASIBLE_POSITION)
     assert res.solver_status is ocp.Status.INFEASIBLE_POSITION      # IPOPT did not run
     assert res.iterations == 0 and res.timing.build == 0.0 and res.timing.solve == 0.0

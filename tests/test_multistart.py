@@ -8,8 +8,7 @@ import pytest
 
 import cpptp
 from cpptp import CpptpValueError, ptp
-from cpptp.ptp import (JointSpaceVariables, MultiStartStatus, TaskSpaceVariables, multistart,
-                       start_points)
+from cpptp.ptp import JointSpaceVariables, TaskSpaceVariables, multistart, start_points
 from cpptp.robots import Planar2DoF, load
 from cpptp.cp import DPOptions
 
@@ -70,19 +69,44 @@ def test_best_is_the_best_run_and_no_worse_than_a_single_start(arm, variables, s
     assert serial.best.search_cost <= single.search_cost
     # the optima partition the ok runs, best first
     assert sorted(i for o in serial.optima for i in o.runs) == [r.index for r in serial.runs if r.ok]
-    costs = [o.search_cost for o in serial.optima]
+    costs = [o.cost for o in serial.optima]
     assert costs == sorted(costs)
     assert serial.best.final_grid == 200 and serial.best.cp.s.size == 201
     assert serial.best.trajectory.audit(arm, dt=1e-3).worst_ratio <= 1 + 1e-3
     assert serial.timing.total >= serial.run_timing.runs > 0
 
 
-def test_each_run_carries_its_own_timing_and_the_old_name_warns(serial):
+#: NLopt's codes of a run that ended ok, by its status.
+OK_CODES = {cpptp.Status.OK: {"SUCCESS", "STOPVAL_REACHED", "FTOL_REACHED", "XTOL_REACHED", "MAXTIME_REACHED"},
+            cpptp.Status.MAX_EVALUATIONS: {"MAXEVAL_REACHED"}}
+
+
+def test_each_run_carries_the_one_status_and_nlopts_code_name(serial):
+    assert isinstance(serial, cpptp.MultiStartResult)
+    assert serial.status is cpptp.Status.OK and serial.ok
+    for run in serial.runs:
+        assert isinstance(run.status, cpptp.Status) and type(run.solver_status) is str
+        assert run.ok and run.solver_status in OK_CODES[run.status], (run.status, run.solver_status)
+    best_run = min(serial.runs, key=lambda r: (r.search_cost, r.index))
+    assert serial.best.status is best_run.status and serial.best.solver_status == best_run.solver_status
+
+
+def test_the_message_counts_converged_runs_apart_from_those_stopped_at_their_budget(arm, variables):
+    res = multistart(arm, variables, starts=3, seed=7, options=DPOptions(grid=100), final_grid=None,
+                     max_evaluations=16)
+    statuses = [r.status for r in res.runs]
+    # the case this test is about: some runs converge, some stop at the budget
+    assert set(statuses) == {cpptp.Status.OK, cpptp.Status.MAX_EVALUATIONS}
+    converged, budget = statuses.count(cpptp.Status.OK), statuses.count(cpptp.Status.MAX_EVALUATIONS)
+    assert (converged, budget) == (3, 1)
+    assert "best of 4 runs (3 converged, 1 stopped at its evaluation budget, 0 failed): run " in res.message
+    assert res.message.endswith(f"on the search grid; {len(res.optima)} distinct optima") and len(res.optima) > 1
+
+
+def test_each_run_carries_its_own_timing(serial):
     for run in serial.runs:
         assert isinstance(run.timing, cpptp.Timing)
         assert run.timing.total >= run.timing.setup + run.timing.solve - 1e-9 and run.timing.solve > 0.0
-        with pytest.warns(DeprecationWarning, match=r"StartRun\.wall_time.*StartRun\.timing\.total"):
-            assert run.wall_time == run.timing.total
     assert serial.run_timing.run_sum == pytest.approx(sum(r.timing.total for r in serial.runs), rel=1e-12)
 
 
@@ -117,8 +141,27 @@ def test_dask_executor_equals_serial(arm, variables, serial):
 def test_infeasible_initial_path_is_a_status():
     weak = Planar2DoF(max_torque=100.0)
     res = multistart(weak, JointSpaceVariables(straight(START, GOAL, 3)), starts=2, options=DPOptions(grid=50))
-    assert res.status is MultiStartStatus.INFEASIBLE_INITIAL and not res.ok
+    assert res.status is cpptp.Status.INFEASIBLE_INITIAL and not res.ok
     assert res.runs == [] and "initial path" in res.message
+
+
+def test_no_run_ended_ok_is_failed(arm, variables, monkeypatch):
+    """Every run's NLopt stops on an exception of the objective: FAILED, each run saying so."""
+    from cpptp.ptp.nlopt_search import Search
+
+    def broken(self, theta, grad):
+        raise RuntimeError("objective broke")
+
+    monkeypatch.setattr(Search, "objective", broken)
+    res = multistart(arm, variables, starts=1, seed=0, options=DPOptions(grid=50), max_evaluations=5,
+                     final_grid=None)
+    assert isinstance(res, cpptp.MultiStartResult) and res.status is cpptp.Status.FAILED and not res.ok
+    assert [r.status for r in res.runs] == [cpptp.Status.FAILED] * 2
+    assert [r.solver_status for r in res.runs] == ["FORCED_STOP"] * 2
+    assert res.optima == []
+    assert res.best.status is cpptp.Status.FAILED and res.best.solver_status == "FORCED_STOP"
+    assert "(0 converged, 0 stopped at their evaluation budget, 2 failed)" in res.message
+    assert res.message.endswith("; 0 distinct optima")
 
 
 @pytest.mark.parametrize("kwargs, match", [

@@ -92,10 +92,15 @@ def test_ptp_results(arm, variables):
     check_protocol(single, arm)
     assert single.ok and single.options.grid == 60 and single.cp.s.size == 201
     assert single.timing.total >= single.final_solve_time > 0.0
+    assert type(single.status) is cpptp.Status and type(single.solver_status) is str and single.solver_status
     multi = ptp.multistart(arm, variables, starts=1, seed=0, **SEARCH)
     check_protocol(multi, arm)
     assert multi.ok and multi.cost <= single.cost * (1 + 1e-9)
     assert multi.timing.total >= multi.run_timing.runs > 0.0
+    assert type(multi) is cpptp.MultiStartResult and type(multi.status) is cpptp.Status
+    assert type(multi.run_timing) is ptp.MultiStartTiming and all(type(o) is cpptp.Optimum for o in multi.optima)
+    for run in multi.runs:
+        assert type(run.status) is cpptp.Status and type(run.solver_status) is str and run.solver_status
 
 
 def test_ptp_passes_the_dp_options_unchanged(arm, variables):
@@ -106,6 +111,12 @@ def test_ptp_passes_the_dp_options_unchanged(arm, variables):
     assert problem.initial.cp.s.size == 51
     # grid None: the search grid
     assert ptp.PtPProblem(arm, variables, DPOptions(energy_weight=0.5)).options.grid == ptp.SEARCH_GRID
+
+
+def test_ptp_multistart_without_options_searches_on_the_search_grid(arm, variables):
+    res = ptp.multistart(arm, variables, starts=0, final_grid=None, max_evaluations=4,
+                         optimum_relative_tolerance=0.01, options=None)
+    assert res.ok and res.best.options.grid == ptp.SEARCH_GRID
 
 
 def test_ocp_result(arm):
@@ -218,25 +229,6 @@ def test_cp_statistics_times_warn(arm, seed_path):
     for old, new in (("wall_time", "total"), ("projection_time", "setup"), ("dp_time", "solve")):
         with _warns(rf"CPStatistics\.{old}.*timing\.{new}"):
             assert getattr(res.stats, old) == getattr(res.timing, new)
-
-
-def test_ptp_optimise_and_flat_keywords_warn(arm, variables):
-    new = ptp.solve(arm, variables, DPOptions(grid=40), final_grid=None, max_evaluations=5)
-    with _warns(r"ptp\.optimise is deprecated.*ptp\.solve"), _warns(r"ptp\.solve\(grid=\.\.\.\)"):
-        old = ptp.optimise(arm, variables, grid=40, final_grid=None, max_evaluations=5)
-    assert old.cost == new.cost and np.array_equal(old.theta, new.theta)
-    with _warns(r"PtPResult\.wall_time.*timing\.total"):
-        assert old.wall_time == old.timing.total
-    with _warns(r"PtPProblem\(energy_weight"):
-        problem = ptp.PtPProblem(arm, variables, energy_weight=0.3)
-    assert problem.options.energy_weight == 0.3 and problem.options.grid == ptp.SEARCH_GRID
-
-
-def test_ptp_multistart_flat_keywords_warn(arm, variables):
-    with _warns(r"multistart\(levels=\.\.\.\)"), _warns(r"multistart\(optimum_rtol=\.\.\.\).*optimum_relative"):
-        res = ptp.multistart(arm, variables, starts=0, levels=None, final_grid=None, max_evaluations=4,
-                             optimum_rtol=0.01, options=None)
-    assert res.ok and res.best.options.grid == ptp.SEARCH_GRID
 
 
 def test_ocp_old_names_warn(arm):

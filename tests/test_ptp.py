@@ -5,11 +5,11 @@ import math
 import numpy as np
 import pytest
 
-from cpptp import CpptpValueError
+from cpptp import CpptpValueError, Status
 from cpptp.cp import DPOptions, solve
 from cpptp.paths import JointPath, TaskPath
-from cpptp.ptp import (Algorithm, JointSpaceVariables, PtPProblem, PtPStatus, SphereObstacle,
-                       TaskSpaceVariables, path_frames)
+from cpptp.ptp import (Algorithm, JointSpaceVariables, PtPProblem, SphereObstacle, TaskSpaceVariables,
+                       path_frames)
 from cpptp.ptp import solve as ptp_solve
 from cpptp.robots import Planar2DoF, load
 
@@ -69,8 +69,44 @@ def test_infeasible_paths_get_a_graded_finite_penalty():
 def test_infeasible_initial_path_is_a_status(arm):
     weak = Planar2DoF(max_torque=100.0)
     res = ptp_solve(weak, JointSpaceVariables(straight(START, GOAL, 3)), options=DPOptions(grid=100))
-    assert res.status is PtPStatus.INFEASIBLE_INITIAL and not res.ok
+    assert res.status is Status.INFEASIBLE_INITIAL and not res.ok
     assert "initial path" in res.message
+
+
+def test_results_carry_the_one_status_and_nlopts_code_name(arm):
+    variables = JointSpaceVariables(straight(START, GOAL, 4), lower=-1.0, upper=1.0)
+    converged = ptp_solve(arm, variables, options=DPOptions(grid=60), max_evaluations=150, final_grid=None)
+    assert converged.status is Status.OK and converged.ok
+    assert converged.solver_status in ("FTOL_REACHED", "XTOL_REACHED") and "tolerance reached" in converged.message
+    budget = ptp_solve(arm, variables, options=DPOptions(grid=60), max_evaluations=5, final_grid=None)
+    assert budget.status is Status.MAX_EVALUATIONS and budget.ok
+    assert budget.solver_status == "MAXEVAL_REACHED" and "evaluation budget spent" in budget.message
+    # no path keeps clear of an obstacle around the whole workspace: NLopt ran, the status says so
+    everywhere = SphereObstacle(center=[0.0, 0.0], radius=100.0)
+    blocked = ptp_solve(arm, variables, options=DPOptions(grid=60), max_evaluations=5, final_grid=None,
+                        obstacles=everywhere)
+    assert blocked.status is Status.CONSTRAINT_VIOLATED and not blocked.ok
+    assert type(blocked.solver_status) is str and blocked.solver_status
+    assert "no evaluated path kept the safety distance" in blocked.message
+    # the initial path has no profile: NLopt did not run
+    weak = ptp_solve(Planar2DoF(max_torque=100.0), variables, options=DPOptions(grid=60))
+    assert weak.status is Status.INFEASIBLE_INITIAL and weak.solver_status == "" and not weak.ok
+
+
+def test_a_search_stopped_by_an_exception_in_its_objective_failed(arm, monkeypatch):
+    """NLopt stops on an exception of the objective (its FORCED_STOP); the result is FAILED, and says why."""
+    from cpptp.ptp.nlopt_search import Search
+
+    def broken(self, theta, grad):
+        raise RuntimeError("objective broke")
+
+    monkeypatch.setattr(Search, "objective", broken)
+    variables = JointSpaceVariables(straight(START, GOAL, 3))
+    res = ptp_solve(arm, variables, options=DPOptions(grid=60), max_evaluations=5, final_grid=None)
+    assert res.status is Status.FAILED and not res.ok
+    assert res.solver_status == "FORCED_STOP"
+    assert res.message == "NLopt stopped: RuntimeError: objective broke"
+    np.testing.assert_array_equal(res.theta, variables.initial)     # the initial path is handed out
 
 
 def test_planar_task_space_with_an_obstacle():
@@ -171,14 +207,14 @@ def test_initial_path_is_solved_once(arm):
 
 
 def test_grade_ranks_paths_without_any_speed_as_worse():
-    from cpptp.ptp.optimise import _infeasibility_grade
+    from cpptp.ptp.problem import infeasibility_grade
 
     weak = Planar2DoF(max_torque=300.0)
     no_speed = solve(weak, JointPath(straight(START, GOAL, 2)), options=DPOptions(grid=100))
     assert no_speed.status.name == "INFEASIBLE_PATH"
     start_only = solve(Planar2DoF(max_torque=600.0), JointPath([[0.0, 0.0], [1.0, 0.0]]), options=DPOptions(grid=100))
     assert start_only.status.name == "INFEASIBLE_START"
-    assert _infeasibility_grade(no_speed) > 1.0 >= _infeasibility_grade(start_only)
+    assert infeasibility_grade(no_speed) > 1.0 >= infeasibility_grade(start_only)
 
 
 def test_obstacle_dimension_and_bounds_are_checked(arm):

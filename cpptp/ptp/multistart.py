@@ -12,7 +12,6 @@ the variables and the options, serialised once; the start ``theta``), so any
 
 from __future__ import annotations
 
-import enum
 import pickle
 import time
 from dataclasses import dataclass, field
@@ -22,11 +21,13 @@ import numpy as np
 from .. import _validation as check
 from ..cp import DPOptions
 from ..errors import CpptpValueError
-from ..result import BestOfStarts, Timing, deprecated_property, renamed_keywords
 from ..robots.base import check_robot
-from ._nlopt_search import Algorithm, SearchSettings, checked_settings, final_grid_guard
-from .optimise import PtPProblem, obstacle_tuple, search_options, solve
-from .result import FINAL_GRID, PtPResult, PtPStatus, finish, infeasible_initial
+from ..result import MultiStartResult, Optimum, Timing
+from ..status import Status
+from .nlopt_search import Algorithm, SearchSettings, checked_settings, final_grid_guard
+from .problem import PtPProblem, obstacle_tuple, search_options
+from .result import FINAL_GRID, finish, infeasible_initial
+from .solve import solve
 from .variables import PathVariables
 
 #: Peak memory per entry of a start point while :func:`start_points` builds them, bytes: a
@@ -34,19 +35,6 @@ from .variables import PathVariables
 START_POINT_BYTES_PER_ENTRY = 16
 #: Relative difference of search cost below which two runs count as one optimum.
 OPTIMUM_RTOL = 1e-3
-
-
-class MultiStartStatus(enum.Enum):
-    """Outcome of :func:`multistart`."""
-
-    OK = "ok"                                  # at least one run ended ok
-    INFEASIBLE_INITIAL = "infeasible_initial"  # the initial path has no feasible profile
-    FAILED = "failed"                          # no run ended ok
-
-    @property
-    def ok(self) -> bool:
-        """Whether the outcome is a success."""
-        return self is MultiStartStatus.OK
 
 
 @dataclass(frozen=True, eq=False)
@@ -61,7 +49,10 @@ class StartRun:
         ``theta`` the run started from.
     theta : ndarray, shape (size,)
         Best ``theta`` it found.
-    status : PtPStatus
+    status : cpptp.Status
+        Of the run's search (:attr:`cpptp.ptp.PtPResult.status`).
+    solver_status : str
+        The name of NLopt's return code at the end of the run (``"XTOL_REACHED"``, ...).
     message : str
     search_cost, search_duration : float
         Objective (eq. 6) and ``t_e`` of its best path on the search grid, s.
@@ -71,8 +62,7 @@ class StartRun:
         The run's own times, measured inside the worker: those of its search's
         :class:`PtPResult` (``setup`` the initial path, ``solve`` BOBYQA,
         ``total`` the call), s.  Named and typed as every result's ``timing``
-        (:mod:`cpptp.result`), so that one reader serves runs and results;
-        ``wall_time`` (deprecated) is ``timing.total``.
+        (:mod:`cpptp.result`), so that one reader serves runs and results.
     history : ndarray
         Objective of each evaluation.
     """
@@ -80,15 +70,14 @@ class StartRun:
     index: int
     start: np.ndarray
     theta: np.ndarray
-    status: PtPStatus
+    status: Status
+    solver_status: str
     message: str
     search_cost: float
     search_duration: float
     evaluations: int
     timing: Timing
     history: np.ndarray = field(repr=False)
-
-    wall_time = deprecated_property("timing.total", "wall_time")
 
     @property
     def ok(self) -> bool:
@@ -97,28 +86,8 @@ class StartRun:
 
 
 @dataclass(frozen=True)
-class PtPOptimum:
-    """A distinct local optimum: runs whose search costs agree within ``OPTIMUM_RTOL``.
-
-    Attributes
-    ----------
-    search_cost, search_duration : float
-        Of the best run in the group, s.
-    theta : ndarray
-        Of that run.
-    runs : tuple of int
-        Start indices that ended here.
-    """
-
-    search_cost: float
-    search_duration: float
-    theta: np.ndarray = field(repr=False)
-    runs: tuple
-
-
-@dataclass(frozen=True)
 class MultiStartTiming:
-    """Wall times of the runs of :func:`multistart`, s (the whole call's are ``MultiStartResult.timing``).
+    """Wall times of the runs of :func:`multistart`, s (the whole call's are ``cpptp.MultiStartResult.timing``).
 
     Attributes
     ----------
@@ -140,43 +109,6 @@ class MultiStartTiming:
     run_sum: float
 
 
-@dataclass(frozen=True, eq=False)
-class MultiStartResult(BestOfStarts):
-    """Result of :func:`multistart`.
-
-    Attributes
-    ----------
-    status : MultiStartStatus
-    message : str
-    best : PtPResult
-        The best run's path, re-solved on ``final_grid``.
-    runs : list of StartRun
-        Every run, ordered by start index.
-    optima : list of PtPOptimum
-        Distinct optima, best first.
-    timing : cpptp.Timing
-        ``setup``: initial path, start points, serialisation; ``solve``: the
-        runs and the best path's re-solve; ``total``: the whole call (``build`` is 0).
-    run_timing : MultiStartTiming
-        The runs' wall times in detail (parallel and serial sums).
-    duration, cost, trajectory
-        Of ``best`` (the motion handed out).
-    """
-
-    status: MultiStartStatus
-    message: str
-    best: PtPResult = field(repr=False)
-    runs: list = field(repr=False)
-    optima: list
-    timing: Timing
-    run_timing: MultiStartTiming
-
-    @property
-    def ok(self) -> bool:
-        """Whether the outcome is a success."""
-        return self.status.ok
-
-
 def run_start(payload: bytes, index: int, start: np.ndarray) -> StartRun:
     """One BOBYQA run from ``start``: the unit of work an executor runs.
 
@@ -188,9 +120,9 @@ def run_start(payload: bytes, index: int, start: np.ndarray) -> StartRun:
     robot, variables, options = pickle.loads(payload)
     res = solve(robot, variables, start=start, final_grid=None, **options)
     return StartRun(index=index, start=np.array(start, dtype=float), theta=np.array(res.theta),
-                    status=res.status, message=res.message, search_cost=res.search_cost,
-                    search_duration=res.search_duration, evaluations=res.evaluations,
-                    timing=res.timing, history=np.array(res.history))
+                    status=res.status, solver_status=res.solver_status, message=res.message,
+                    search_cost=res.search_cost, search_duration=res.search_duration,
+                    evaluations=res.evaluations, timing=res.timing, history=np.array(res.history))
 
 
 def start_points(variables: PathVariables, starts: int, seed: int, include_initial: bool = True) -> np.ndarray:
@@ -205,7 +137,7 @@ def start_points(variables: PathVariables, starts: int, seed: int, include_initi
     starts = check.integer("starts", starts, lower=0)
     seed = check.integer("seed", seed, lower=0)
     include_initial = check.boolean("include_initial", include_initial)
-    # refused before a list of that many rows is built (starts = 10**12 ran out of memory)
+    # refused before a list of that many rows is built (starts = 10**12 would fill the memory)
     check.memory_guard("starts", starts, float(starts) + 1.0, START_POINT_BYTES_PER_ENTRY * variables.size,
                        "start points")
     rng = np.random.default_rng(seed)
@@ -224,18 +156,16 @@ def _group(runs, rtol) -> list:
             groups[-1].append(run)
         else:
             groups.append([run])
-    return [PtPOptimum(search_cost=g[0].search_cost, search_duration=g[0].search_duration, theta=g[0].theta,
-                       runs=tuple(r.index for r in g)) for g in groups]
+    return [Optimum(cost=g[0].search_cost, duration=g[0].search_duration, runs=tuple(r.index for r in g),
+                    theta=g[0].theta) for g in groups]
 
 
-@renamed_keywords("cpptp.ptp.multistart", optimum_rtol="optimum_relative_tolerance")
 def multistart(robot, variables: PathVariables, starts: int = 8, seed: int = 0, executor=None, *,
                options: DPOptions | None = None, include_initial: bool = True,
                final_grid: int | None = FINAL_GRID, algorithm: Algorithm = Algorithm.BOBYQA,
                max_evaluations: int = 200, relative_tolerance: float = 1e-4,
                initial_step: float | None = None, obstacles=(), safety_distance: float = 0.0,
-               optimum_relative_tolerance: float = OPTIMUM_RTOL, progress: bool = False,
-               **deprecated) -> MultiStartResult:
+               optimum_relative_tolerance: float = OPTIMUM_RTOL, progress: bool = False) -> MultiStartResult:
     """BOBYQA from the initial path and from ``starts`` random ``theta``; the best is kept.
 
     Parameters
@@ -260,21 +190,22 @@ safety_distance
         Runs whose search costs differ by less than this (relative) are one optimum.
     progress : bool
         Show a tqdm bar of the finished runs (on stderr).
-    **deprecated
-        ``grid``, ``energy_weight``, ``levels`` (build the DPOptions) and
-        ``optimum_rtol`` (now ``optimum_relative_tolerance``), each with a warning;
-        ``optimum_rtol`` together with ``optimum_relative_tolerance`` is refused
-        (:class:`cpptp.errors.CpptpValueError` naming both).
 
     Returns
     -------
-    MultiStartResult
-        ``INFEASIBLE_INITIAL`` if the initial path has no feasible profile
-        (no run is made); ``FAILED`` if no run ended ok.
+    cpptp.MultiStartResult
+        ``status``: ``OK`` where at least one run ended ok, ``INFEASIBLE_INITIAL`` if
+        the initial path has no feasible profile (no run is made), ``FAILED`` if no
+        run ended ok.  ``best``: the :class:`PtPResult` of the best ok run (else run 0)
+        re-solved on ``final_grid``; ``runs``: the :class:`StartRun` of every start, in
+        start order; ``optima``: :class:`cpptp.Optimum` per distinct optimum, best
+        first (``cost`` and ``duration`` on the search grid, s; ``theta`` of its best
+        run); ``timing``: ``setup`` the initial path, start points and serialisation,
+        ``solve`` the runs and the re-solve (``build`` 0); ``run_timing``: a
+        :class:`MultiStartTiming`.
     """
     t0 = time.perf_counter()
-    # stacklevel 6: one more than ptp.solve's, for the renamed_keywords wrapper
-    options = search_options("cpptp.ptp.multistart", options, deprecated, stacklevel=6)
+    options = search_options(options)
     check_robot("robot", robot)
     plan = _checked_plan(variables=variables, starts=starts, seed=seed, include_initial=include_initial,
                          algorithm=algorithm, max_evaluations=max_evaluations, relative_tolerance=relative_tolerance,
@@ -331,7 +262,7 @@ def _infeasible_initial(robot, problem: PtPProblem, started: float) -> MultiStar
     """The result when the initial path has no feasible profile: no run is made."""
     best = infeasible_initial(robot, problem, started, time.perf_counter() - started)
     elapsed = time.perf_counter() - started
-    return MultiStartResult(status=MultiStartStatus.INFEASIBLE_INITIAL, message=best.message, best=best,
+    return MultiStartResult(status=Status.INFEASIBLE_INITIAL, message=best.message, best=best,
                             runs=[], optima=[], timing=Timing(setup=elapsed, total=elapsed),
                             run_timing=MultiStartTiming(setup=elapsed, runs=0.0, final=0.0, total=elapsed,
                                                         run_sum=0.0))
@@ -370,6 +301,15 @@ class _Clock:
     final: float
 
 
+def _run_counts(runs: list) -> str:
+    """How the runs ended, in words: converged apart from stopped at their evaluation budget (ok too), failed."""
+    budget = sum(r.status is Status.MAX_EVALUATIONS for r in runs)
+    converged = sum(r.ok for r in runs) - budget
+    failed = len(runs) - converged - budget
+    return (f"{converged} converged, {budget} stopped at {'its' if budget == 1 else 'their'} evaluation budget, "
+            f"{failed} failed")
+
+
 def _best_of(robot, problem: PtPProblem, runs: list, plan: _Plan, clock: _Clock) -> MultiStartResult:
     """The result: the best ok run (else run 0) rebuilt and re-solved on the final grid, the optima grouped."""
     optima = _group(runs, plan.optimum_relative_tolerance)
@@ -377,15 +317,17 @@ def _best_of(robot, problem: PtPProblem, runs: list, plan: _Plan, clock: _Clock)
     chosen_run = min(ok_runs, key=lambda r: (r.search_cost, r.index)) if ok_runs else runs[0]
     # the best path rebuilt here (runs are deterministic: the same path and DP result)
     chosen = problem.evaluate(chosen_run.theta)
-    best = finish(robot, problem, status=chosen_run.status, message=chosen_run.message, theta=chosen_run.theta,
-                  chosen=chosen, final_grid=plan.settings.final_grid, evaluations=chosen_run.evaluations,
+    best = finish(robot, problem, status=chosen_run.status, solver_status=chosen_run.solver_status,
+                  message=chosen_run.message, theta=chosen_run.theta, chosen=chosen,
+                  final_grid=plan.settings.final_grid, evaluations=chosen_run.evaluations,
                   history=chosen_run.history, started=clock.final - chosen_run.timing.total)
     t_end = time.perf_counter()
-    message = (f"best of {len(runs)} runs ({len(ok_runs)} ok): run {chosen_run.index}, "
-               f"t_e {chosen_run.search_duration:.6g} s on the search grid, {len(optima)} distinct optima")
+    message = (f"best of {len(runs)} runs ({_run_counts(runs)}): run {chosen_run.index}, "
+               f"t_e {chosen_run.search_duration:.6g} s on the search grid; {len(optima)} distinct "
+               f"{'optimum' if len(optima) == 1 else 'optima'}")
     run_timing = MultiStartTiming(setup=clock.runs - clock.start, runs=clock.final - clock.runs,
                                   final=t_end - clock.final, total=t_end - clock.start,
                                   run_sum=float(sum(r.timing.total for r in runs)))
     timing = Timing(build=0.0, setup=clock.runs - clock.start, solve=t_end - clock.runs, total=t_end - clock.start)
-    return MultiStartResult(status=MultiStartStatus.OK if ok_runs else MultiStartStatus.FAILED, message=message,
+    return MultiStartResult(status=Status.OK if ok_runs else Status.FAILED, message=message,
                             best=best, runs=runs, optima=optima, timing=timing, run_timing=run_timing)

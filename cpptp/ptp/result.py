@@ -2,14 +2,14 @@
 
 from __future__ import annotations
 
-import enum
 import time
 from dataclasses import dataclass, field
 
 import numpy as np
 
 from ..cp import CPResult, solve
-from ..result import Timing, deprecated_property, renamed_fields
+from ..result import Timing
+from ..status import Status
 
 #: The grid a PtP motion is re-solved on after the search (the search itself runs on a
 #: coarser one): the DP duration converges like 1/N, so N = 1000 is within ~0.2 % of
@@ -20,23 +20,6 @@ FINAL_GRID = 1000
 SEARCH_GRID = 300
 
 
-class PtPStatus(enum.Enum):
-    """Outcome of a point-to-point search."""
-
-    CONVERGED = "converged"            # NLopt stopped on its tolerances
-    MAX_EVALUATIONS = "max_evaluations"
-    INFEASIBLE_INITIAL = "infeasible_initial"
-    CONSTRAINT_VIOLATED = "constraint_violated"
-    FAILED = "failed"
-
-    @property
-    def ok(self) -> bool:
-        """Whether the outcome is a success."""
-        return self in (PtPStatus.CONVERGED, PtPStatus.MAX_EVALUATIONS)
-
-
-# ``final_time`` read as the motion's end time; it is the re-solve's wall time
-@renamed_fields("cpptp.ptp.PtPResult", final_time="final_solve_time")
 @dataclass(frozen=True, eq=False)
 class PtPResult:
     """Result of :func:`cpptp.ptp.solve`.
@@ -47,7 +30,16 @@ class PtPResult:
 
     Attributes
     ----------
-    status : PtPStatus
+    status : cpptp.Status
+        ``OK``: NLopt stopped on its tolerances; ``MAX_EVALUATIONS``: at its evaluation
+        budget, with the best path so far (ok too: every evaluated path is a feasible
+        motion); ``INFEASIBLE_INITIAL``: the initial path has no feasible profile (no
+        search); ``CONSTRAINT_VIOLATED``: no evaluated path kept the safety distance;
+        ``FAILED``: NLopt failed or raised.
+    solver_status : str
+        The name of NLopt's return code (``"XTOL_REACHED"``, ``"MAXEVAL_REACHED"``,
+        ``"ROUNDOFF_LIMITED"``, ...; :data:`cpptp.ptp.nlopt_search.NLOPT_RESULTS`);
+        ``""`` where NLopt did not run.
     message : str
         NLopt's return code and what it means here.
     theta : ndarray, shape (size,)
@@ -79,7 +71,6 @@ class PtPResult:
     final_solve_time : float
         Wall time of the re-solve on ``final_grid`` (part of ``timing.solve``), s;
         0 where there is none.  Not the motion's end time, which is ``duration``.
-        Deprecated name: ``final_time``.
     final_grid : int or None
     history : ndarray, shape (evaluations − 1,)
         Objective value of each evaluation after the initial path (penalties included).
@@ -87,7 +78,8 @@ class PtPResult:
         The DP options of the search.
     """
 
-    status: PtPStatus
+    status: Status
+    solver_status: str
     message: str
     theta: np.ndarray
     points: np.ndarray
@@ -109,8 +101,6 @@ class PtPResult:
     history: np.ndarray = field(repr=False)
     options: object = None
 
-    wall_time = deprecated_property("timing.total", "wall_time")
-
     @property
     def ok(self) -> bool:
         """Whether the outcome is a success."""
@@ -122,8 +112,8 @@ class PtPResult:
         return self.cp.trajectory
 
 
-def finish(robot, problem, *, status: PtPStatus, message: str, theta, chosen, final_grid, evaluations: int,
-           history, started: float, setup: float = 0.0) -> PtPResult:
+def finish(robot, problem, *, status: Status, solver_status: str, message: str, theta, chosen, final_grid,
+           evaluations: int, history, started: float, setup: float = 0.0) -> PtPResult:
     """The :class:`PtPResult` of the path ``chosen`` (an ``Evaluation`` of ``problem``).
 
     Re-solves it on ``final_grid`` (None: not) with the search's DP options.
@@ -148,7 +138,7 @@ def finish(robot, problem, *, status: PtPStatus, message: str, theta, chosen, fi
         return float(getattr(cp, attr)) if cp is not None and cp.ok else float("nan")
 
     return PtPResult(
-        status=status, message=message, theta=np.asarray(theta, dtype=float),
+        status=status, solver_status=solver_status, message=message, theta=np.asarray(theta, dtype=float),
         points=problem.variables.points(theta), path=chosen.path, cp=final_cp, search_cp=search_cp,
         initial_cp=first.cp, duration=number(final_cp, "duration"),
         search_duration=number(search_cp, "duration"), initial_duration=number(first.cp, "duration"),
@@ -162,9 +152,9 @@ def finish(robot, problem, *, status: PtPStatus, message: str, theta, chosen, fi
 
 def infeasible_initial(robot, problem, started: float, setup: float) -> PtPResult:
     """The ``INFEASIBLE_INITIAL`` result of ``problem``, whose initial path has no feasible profile."""
-    return finish(robot, problem, status=PtPStatus.INFEASIBLE_INITIAL, message=f"initial path: {problem.initial.reason}",
-                  theta=problem.variables.initial, chosen=problem.initial, final_grid=None, evaluations=1,
-                  history=[], started=started, setup=setup)
+    return finish(robot, problem, status=Status.INFEASIBLE_INITIAL, solver_status="",
+                  message=f"initial path: {problem.initial.reason}", theta=problem.variables.initial,
+                  chosen=problem.initial, final_grid=None, evaluations=1, history=[], started=started, setup=setup)
 
 
 def _timing(started: float, setup: float) -> Timing:

@@ -195,6 +195,32 @@ def _angle_indices(value) -> tuple:
     return indices
 
 
+def _task_space_bounds(m1: int, normal, binormal, angles, angle_indices) -> tuple:
+    """``(lower, upper)`` of ``theta`` for ``m1`` intermediate poses, each of shape ``(size,)``.
+
+    ``normal``, ``binormal`` and ``angles`` are checked pairs ``(lower, upper)`` (``binormal``
+    None for a planar path, ``angles`` None where the orientation stays), m and rad;
+    ``theta`` holds the normal offsets, then the binormal ones, then two angles per pose.
+    """
+    lows, highs = [], []
+
+    def add(name, bounds, count, per, where):
+        """Append the lower and upper bounds ``bounds`` of ``count`` variables (``where(j)``: whose)."""
+        accepted = f"a number or one per {per} (shape ({count},))"
+        for k, (bound, sign, out) in enumerate(zip(bounds, (-1, +1), (lows, highs))):
+            side = ("lower", "upper")[k]
+            out.append(_bounds(f"{name}[{k}]", bound, (count,), sign, accepted,
+                               lambda idx, side=side: f"{side} bound, {where(idx[0])}"))
+
+    add("normal", normal, m1, "intermediate pose", lambda j: f"poses row {j + 1}")
+    if binormal is not None:
+        add("binormal", binormal, m1, "intermediate pose", lambda j: f"poses row {j + 1}")
+        if angles is not None:
+            add("angles", angles, 2 * m1, "moved angle of each intermediate pose (2 per pose)",
+                lambda j: f"poses row {j // 2 + 1}, angle {'αβγ'[angle_indices[j % 2]]}")
+    return np.concatenate(lows), np.concatenate(highs)
+
+
 class TaskSpaceVariables(PathVariables):
     """Intermediate poses move along the initial path's normal and binormal, and in two angles.
 
@@ -257,27 +283,10 @@ class TaskSpaceVariables(PathVariables):
             raise CpptpValueError(f"poses needs at least 3 rows (one intermediate pose), got {m1 + 2}")
         _, n, b = path_frames(initial, initial.s_points[1:-1])
         self.normals, self.binormals = n[:, :robot.task_dim if planar else 3], b[:, :3]
-        lows, highs = [], []
-
-        def add(name, bounds, count, per, where):
-            """Append the lower and upper bounds ``bounds`` of ``count`` variables (``where(j)``: whose)."""
-            accepted = f"a number or one per {per} (shape ({count},))"
-            for k, (bound, sign, out) in enumerate(zip(bounds, (-1, +1), (lows, highs))):
-                side = ("lower", "upper")[k]
-                out.append(_bounds(f"{name}[{k}]", bound, (count,), sign, accepted,
-                                   lambda idx, side=side: f"{side} bound, {where(idx[0])}"))
-
-        add("normal", normal, m1, "intermediate pose", lambda j: f"poses row {j + 1}")
         self.planar = planar
         self.angle_indices = angle_indices if angles is not None else None
-        if not planar:
-            add("binormal", binormal, m1, "intermediate pose", lambda j: f"poses row {j + 1}")
-            if angles is not None:
-                add("angles", angles, 2 * m1, "moved angle of each intermediate pose (2 per pose)",
-                    lambda j: f"poses row {j // 2 + 1}, angle {'αβγ'[angle_indices[j % 2]]}")
         self.moves_angles = angles is not None
-        self.lower = np.concatenate(lows)
-        self.upper = np.concatenate(highs)
+        self.lower, self.upper = _task_space_bounds(m1, normal, binormal, angles, angle_indices)
 
     def points(self, theta) -> np.ndarray:
         theta = self.check(theta)

@@ -1,15 +1,15 @@
-"""Point-to-point motions by moving intermediate points (seed 002, section 3).
+"""The objective of a point-to-point search: :class:`PtPProblem` and its :class:`Evaluation`.
 
-The objective of a decision vector ``theta`` is the DP cost (time-optimal or
-time–energy, :func:`cpptp.cp.solve`) of the path through the moved points.
-NLopt's BOBYQA minimises it within bounds; obstacles add the nonlinear
-constraint ``dist(tool(s), obstacle) >= d_safe``, handled by NLopt's
-augmented Lagrangian around BOBYQA, or by COBYLA.
+The cost of a decision vector ``theta`` is the DP cost (time-optimal or
+time–energy, :func:`cpptp.cp.solve`) of the path through the moved points; a
+path without an admissible profile gets a graded, finite penalty, and
+obstacles give the clearance ``dist(tool(s), obstacle) − d_safe``.  NLopt
+drives it (:mod:`cpptp.ptp.nlopt_search`); :func:`cpptp.ptp.solve` and
+:func:`cpptp.ptp.multistart` build it.
 """
 
 from __future__ import annotations
 
-import time
 from dataclasses import dataclass, field
 
 import numpy as np
@@ -18,13 +18,9 @@ from .. import _validation as check
 from .._validation import finite_array
 from ..cp import CPResult, DPOptions
 from ..cp import solve as cp_solve
-from ..cp.options import options_from_legacy
 from ..errors import CpptpValueError
-from ..result import deprecated_function
 from ..robots.base import check_robot
-from ._nlopt_search import (Algorithm, Search, checked_settings, final_grid_guard, initial_step_of, run_nlopt,
-                            verdict_of)
-from .result import FINAL_GRID, SEARCH_GRID, PtPResult, finish, infeasible_initial
+from .result import SEARCH_GRID
 from .variables import PathVariables
 
 #: Penalty of a path that cannot be built (IK, singularity, coinciding points), in units of
@@ -95,7 +91,7 @@ class Evaluation:
     reason: str = ""
 
 
-def _infeasibility_grade(res: CPResult) -> float:
+def infeasibility_grade(res: CPResult) -> float:
     """How infeasible a path is, in [0, 2]: larger is worse.
 
     No admissible speed at some grid points: ``1 +`` their share.  Otherwise
@@ -112,18 +108,17 @@ def _infeasibility_grade(res: CPResult) -> float:
 class PtPProblem:
     """The PtP objective and obstacle clearance of a parameterisation, with a cache.
 
-    Parameters are those of :func:`solve`; ``options`` is complete (its
+    Parameters are those of :func:`cpptp.ptp.solve`; ``options`` is complete (its
     ``grid`` None means :data:`SEARCH_GRID`).  ``penalty_base`` is the cost of
     the initial path times ``penalty_factor``.  An infeasible path costs
     ``penalty_base × (1 + g)`` with the grade ``g`` in [0, 2]
-    (:func:`_infeasibility_grade`); a path that cannot be built (IK,
+    (:func:`infeasibility_grade`); a path that cannot be built (IK,
     singularity, coinciding points) costs ``penalty_base ×`` :data:`UNBUILDABLE_PENALTY` (3).
     """
 
     def __init__(self, robot, variables: PathVariables, options: DPOptions | None = None, obstacles=(),
-                 safety_distance: float = 0.0, clearance_samples: int = 200, penalty_factor: float = 10.0,
-                 **deprecated):
-        options = search_options("cpptp.ptp.PtPProblem", options, deprecated)
+                 safety_distance: float = 0.0, clearance_samples: int = 200, penalty_factor: float = 10.0):
+        options = search_options(options)
         check_robot("robot", robot)
         check.instance("variables", variables, PathVariables,
                        "a cpptp.ptp PathVariables (JointSpaceVariables or TaskSpaceVariables)")
@@ -174,7 +169,7 @@ class PtPProblem:
             if res.ok:
                 out = Evaluation(cost=res.cost, feasible=True, clearance=self.clearance(path), path=path, cp=res)
             else:
-                out = Evaluation(cost=self.penalty_base * (1.0 + _infeasibility_grade(res)), feasible=False,
+                out = Evaluation(cost=self.penalty_base * (1.0 + infeasibility_grade(res)), feasible=False,
                                  clearance=self.clearance(path), path=path, cp=res, reason=res.message)
         self._cache[key] = out
         self.history.append(out.cost)
@@ -209,95 +204,11 @@ def _checked_obstacles(obstacles, dim: int) -> tuple:
     return obstacles
 
 
-def search_options(function: str, options: DPOptions | None, deprecated: dict, stacklevel: int = 5) -> DPOptions:
-    """The DP options of a search: ``options`` (or the deprecated flat keywords), grid None -> SEARCH_GRID.
-
-    ``stacklevel`` points a deprecation warning at the user's call (5: the
-    caller of the function that calls this one; one more per wrapper around it).
-    """
-    unknown = sorted(set(deprecated) - {"grid", "energy_weight", "levels"})
-    if unknown:
-        raise TypeError(f"{function}() got unexpected keyword arguments {unknown}")
-    options = options_from_legacy(function, options, deprecated, default=DPOptions(grid=SEARCH_GRID),
-                                  stacklevel=stacklevel)
+def search_options(options: DPOptions | None) -> DPOptions:
+    """The DP options of a search: ``options`` (None: ``DPOptions(grid=SEARCH_GRID)``), a grid of None
+    made :data:`SEARCH_GRID`; anything but a :class:`cpptp.cp.DPOptions` raises, naming ``options``."""
+    if options is None:
+        return DPOptions(grid=SEARCH_GRID)
+    if not isinstance(options, DPOptions):
+        raise CpptpValueError(f"options = {check.describe(options)} must be a cpptp.cp.DPOptions")
     return options if options.grid is not None else options.replace(grid=SEARCH_GRID)
-
-
-def solve(robot, variables: PathVariables, options: DPOptions | None = None, *,
-          algorithm: Algorithm = Algorithm.BOBYQA, max_evaluations: int = 200,
-          relative_tolerance: float = 1e-4, initial_step: float | None = None, obstacles=(),
-          safety_distance: float = 0.0, clearance_samples: int = 200, penalty_factor: float = 10.0,
-          start=None, final_grid: int | None = FINAL_GRID, progress: bool = False,
-          **deprecated) -> PtPResult:
-    """Move the intermediate points to minimise the DP cost of the path.
-
-    Parameters
-    ----------
-    robot : Robot
-    variables : PathVariables
-        :class:`JointSpaceVariables` or :class:`TaskSpaceVariables`.
-    options : cpptp.cp.DPOptions, optional
-        Passed unchanged to :func:`cpptp.cp.solve` for every evaluation
-        (default ``DPOptions(grid=300)``; a ``grid`` of None means 300, the
-        search grid :data:`SEARCH_GRID`).  The final re-solve uses the same
-        options on ``final_grid``.
-    algorithm : Algorithm
-        ``BOBYQA`` (bounds only), ``AUGLAG_BOBYQA`` or ``COBYLA`` (bounds and
-        obstacles).  With obstacles and ``BOBYQA``, ``AUGLAG_BOBYQA`` is used.
-    max_evaluations : int
-        Budget of DP solves.
-    relative_tolerance : float
-        NLopt's ``ftol_rel`` and ``xtol_rel``.
-    initial_step : float, optional
-        NLopt's initial step; default a quarter of the smallest bound width.
-    obstacles : SphereObstacle or sequence of SphereObstacle
-        One obstacle, several, or none (``()`` or None).
-    safety_distance : float
-        ``d_safe``, m: the tool keeps ``dist >= d_safe`` from every obstacle,
-        checked at ``clearance_samples`` points of ``s``.
-    penalty_factor : float
-        Infeasible paths cost ``penalty_factor × initial_cost × (1 + grade)``,
-        finite, above any feasible cost and graded (see :class:`PtPProblem`).
-    start : array, shape (size,), optional
-        ``theta`` BOBYQA starts from (default ``variables.initial``, the
-        initial path); the initial path stays the reference of the penalties
-        and of ``initial_duration``.
-    final_grid : int >= 2 or None
-        The best path is re-solved on this many intervals (default 1000) and
-        that motion is returned; ``search_duration`` keeps the figure on
-        ``options.grid``.  None: no re-solve.
-    progress : bool
-        Show a tqdm bar of the DP solves (on stderr), with the best cost so far.
-    **deprecated
-        ``grid``, ``energy_weight``, ``levels``: the flat keywords of the
-        previous release; each warns and builds the DPOptions.
-
-    Returns
-    -------
-    PtPResult
-        ``INFEASIBLE_INITIAL`` if the initial path has no feasible profile.
-    """
-    t0 = time.perf_counter()
-    options = search_options("cpptp.ptp.solve", options, deprecated)
-    check_robot("robot", robot)
-    check.instance("variables", variables, PathVariables,
-                   "a cpptp.ptp PathVariables (JointSpaceVariables or TaskSpaceVariables)")
-    settings = checked_settings(algorithm, max_evaluations, relative_tolerance, initial_step, final_grid, progress)
-    final_grid_guard(settings.final_grid, robot.n_dof, options.resolved_levels)
-    theta0 = variables.initial if start is None else variables.check(start, "start")
-    problem = PtPProblem(robot, variables, options, obstacle_tuple(obstacles), safety_distance,
-                         clearance_samples, penalty_factor)
-    setup = time.perf_counter() - t0
-    if not problem.initial.feasible:
-        return infeasible_initial(robot, problem, t0, setup)
-    step = initial_step_of(variables, settings.initial_step)
-    search = Search(problem)
-    outcome = run_nlopt(problem, settings, theta0, step, search)
-    verdict = verdict_of(outcome, search)
-    return finish(robot, problem, status=verdict.status, message=verdict.message, theta=verdict.theta,
-                  chosen=verdict.chosen, final_grid=settings.final_grid, evaluations=len(problem.history) + 1,
-                  history=problem.history, started=t0, setup=setup)
-
-
-#: Deprecated name of :func:`solve` (kept for one release).
-optimise = deprecated_function(solve, "cpptp.ptp.optimise", "cpptp.ptp.solve")

@@ -8,17 +8,14 @@ from __future__ import annotations
 
 import enum
 from dataclasses import dataclass
-from typing import TYPE_CHECKING
 
 import numpy as np
 
 from .. import _validation as check
 from ..errors import CpptpValueError
-from .result import PtPStatus
-
-if TYPE_CHECKING:   # named in annotations only: optimise.py imports this module
-    from .optimise import Evaluation, PtPProblem
-    from .variables import PathVariables
+from ..status import Status
+from .problem import Evaluation, PtPProblem
+from .variables import PathVariables
 
 #: NLopt's tolerance on the clearance constraint, m: a micrometre, far below any safety distance.
 CLEARANCE_CONSTRAINT_TOLERANCE = 1e-6
@@ -30,6 +27,10 @@ MIN_FINAL_GRID = 2
 #: Default initial step of NLopt as a share of the narrowest bound width: a quarter lets the
 #: first simplex span a good part of the box without starting at its corners.
 INITIAL_STEP_SHARE = 0.25
+#: NLopt's return codes (``nlopt_result``) as NLopt names them: ``solver_status`` of a search.
+NLOPT_RESULTS = ("SUCCESS", "STOPVAL_REACHED", "FTOL_REACHED", "XTOL_REACHED", "MAXEVAL_REACHED",
+                 "MAXTIME_REACHED", "FAILURE", "INVALID_ARGS", "OUT_OF_MEMORY", "ROUNDOFF_LIMITED",
+                 "FORCED_STOP")
 
 
 class Algorithm(enum.Enum):
@@ -146,12 +147,34 @@ def optimizer(problem: PtPProblem, settings: SearchSettings, step: float, search
     return opt
 
 
+def result_name(code: int) -> str:
+    """The name of NLopt's return code ``code`` (``"XTOL_REACHED"``; the number where NLopt has no name for it)."""
+    import nlopt
+
+    for name in NLOPT_RESULTS:
+        if getattr(nlopt, name) == code:
+            return name
+    return str(code)
+
+
 @dataclass(frozen=True)
 class NLoptOutcome:
-    """How NLopt ended: its result code (None where it raised) and that in words."""
+    """How NLopt ended.
+
+    Attributes
+    ----------
+    code : int or None
+        NLopt's result code where ``optimize`` returned; None where it raised.
+    message : str
+        That in words (the exception where it raised).
+    solver_status : str
+        The name of NLopt's last result code (:data:`NLOPT_RESULTS`), where it raised too
+        (``"FORCED_STOP"`` where the objective raised, ``"ROUNDOFF_LIMITED"``, ...).
+    """
 
     code: int | None
     message: str
+    solver_status: str
 
 
 def run_nlopt(problem: PtPProblem, settings: SearchSettings, start: np.ndarray, step: float,
@@ -168,35 +191,43 @@ def run_nlopt(problem: PtPProblem, settings: SearchSettings, start: np.ndarray, 
         opt.optimize(start)
         code = opt.last_optimize_result()
     except (nlopt.RoundoffLimited, RuntimeError, ValueError) as exc:
-        return NLoptOutcome(code=None, message=f"NLopt stopped: {type(exc).__name__}: {exc}")
+        return NLoptOutcome(code=None, message=f"NLopt stopped: {type(exc).__name__}: {exc}",
+                            solver_status=result_name(opt.last_optimize_result()))
     finally:
         if search.bar is not None:
             search.bar.close()
-    return NLoptOutcome(code=code, message=f"NLopt result {code}")
+    return NLoptOutcome(code=code, message=f"NLopt result {code}", solver_status=result_name(code))
 
 
 @dataclass(frozen=True, eq=False)
 class Verdict:
-    """The status and message of a search, with the evaluation and ``theta`` it hands out."""
+    """How a search ended (status, NLopt's code name, message), with the evaluation and ``theta`` it hands out."""
 
-    status: PtPStatus
+    status: Status
+    solver_status: str
     message: str
     chosen: Evaluation
     theta: np.ndarray
 
 
 def verdict_of(outcome: NLoptOutcome, search: Search) -> Verdict:
-    """The :class:`Verdict` of NLopt's ``outcome``: the initial path if no path kept the safety distance."""
+    """The :class:`Verdict` of NLopt's ``outcome``: the initial path if no path kept the safety distance.
+
+    ``OK`` where NLopt stopped on a tolerance (a positive code other than its budget),
+    ``MAX_EVALUATIONS`` at its evaluation budget (the best path so far is a feasible motion),
+    ``FAILED`` where it failed or raised; ``CONSTRAINT_VIOLATED`` before all of these.
+    """
     import nlopt
 
     if search.best is None:
-        return Verdict(status=PtPStatus.CONSTRAINT_VIOLATED,
+        return Verdict(status=Status.CONSTRAINT_VIOLATED, solver_status=outcome.solver_status,
                        message=f"{outcome.message}; no evaluated path kept the safety distance",
                        chosen=search.problem.initial, theta=search.problem.variables.initial)
     if outcome.code == nlopt.MAXEVAL_REACHED:
-        status, message = PtPStatus.MAX_EVALUATIONS, f"{outcome.message} (evaluation budget spent)"
+        status, message = Status.MAX_EVALUATIONS, f"{outcome.message} (evaluation budget spent)"
     elif outcome.code is not None and outcome.code > 0:
-        status, message = PtPStatus.CONVERGED, f"{outcome.message} (tolerance reached)"
+        status, message = Status.OK, f"{outcome.message} (tolerance reached)"
     else:
-        status, message = PtPStatus.FAILED, outcome.message
-    return Verdict(status=status, message=message, chosen=search.best, theta=search.best_theta)
+        status, message = Status.FAILED, outcome.message
+    return Verdict(status=status, solver_status=outcome.solver_status, message=message, chosen=search.best,
+                   theta=search.best_theta)

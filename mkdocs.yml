@@ -9,19 +9,31 @@ theme:
   name: readthedocs
 nav:
   - Home: README.md
-  - Theory: theory.md
-  - How-to:
+  - Tutorial: tutorial.md
+  - How-to guides:
+      - A time-optimal motion along a path: how-to/time-optimal-path.md
+      - A point-to-point motion: how-to/point-to-point.md
+      - An optimal control problem: how-to/optimal-control.md
+      - A robot in closed loop (NMPC): how-to/nmpc.md
+      - PtP against optimal control: how-to/compare.md
+      - Your own robot (URDF): how-to/urdf-robot.md
+      - A task file: how-to/task-file.md
+  - Reference:
+      - API: api.md
+      - The cpptp command: cli.md
+      - Task files: task-files.md
+      - Results, statuses and options: results.md
+      - Trajectories, audit and replay: trajectory.md
       - Robots: robots.md
       - Paths: paths.md
-      - Continuous path (DP): cp.md
+      - Errors: errors.md
+  - Explanation:
+      - Theory: theory.md
+      - The DP along a path: cp.md
       - Point to point: ptp.md
       - Optimal control: ocp.md
       - NMPC: mpc.md
-      - The cpptp command: cli.md
-      - Results and options: results.md
-      - Errors: errors.md
-  - Benchmarks: benchmarks.md
-  - API reference: api.md
+      - Benchmarks: benchmarks.md
 markdown_extensions:
   - tables
   - toc:

@@ -1,8 +1,11 @@
 """The docs' Python examples run, and the docs site builds without a warning.
 
-Every ```python block of README.md and docs/*.md is executed in a fresh
+Every ```python block of README.md and docs/**/*.md is executed in a fresh
 namespace, except fragments whose first line is a ``# fragment`` comment
-(signatures, or code that needs the reader's own robot or files).
+(signatures, or code that needs the reader's own robot or files). A block whose
+first line is ``# continued`` runs after the blocks before it on the same page
+(the chain back to the last block without that line), as a reader following a
+tutorial runs them.
 """
 
 import re
@@ -17,14 +20,22 @@ ROOT = Path(__file__).resolve().parents[1]
 FENCE = re.compile(r"^```python\s*\n(.*?)^```", re.S | re.M)
 
 
+def _pages():
+    return [ROOT / "README.md", *sorted((ROOT / "docs").rglob("*.md"))]
+
+
 def _blocks():
-    for page in [ROOT / "README.md", *sorted((ROOT / "docs").glob("*.md"))]:
-        for k, match in enumerate(FENCE.finditer(page.read_text())):
+    for page in _pages():
+        text = page.read_text()
+        chain = []
+        for match in FENCE.finditer(text):
             code = match.group(1)
-            if code.lstrip().startswith("# fragment"):
+            first = code.lstrip().split("\n", 1)[0]
+            if first.startswith("# fragment"):
                 continue
-            line = page.read_text()[:match.start()].count("\n") + 1
-            yield pytest.param(code, id=f"{page.relative_to(ROOT)}:{line}")
+            chain = [*chain, code] if first.startswith("# continued") else [code]
+            line = text[:match.start()].count("\n") + 1
+            yield pytest.param("\n".join(chain), id=f"{page.relative_to(ROOT)}:{line}")
 
 
 def test_docs_have_runnable_examples():

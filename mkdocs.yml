@@ -33,6 +33,7 @@ nav:
       - Point to point: ptp.md
       - Optimal control: ocp.md
       - NMPC: mpc.md
+      - How cpptp checks itself: verification.md
       - Benchmarks: benchmarks.md
 markdown_extensions:
   - tables

@@ -1,4 +1,5 @@
-"""The docs' Python examples run, and the docs site builds without a warning.
+"""The docs' Python examples run, the docs site builds without a warning, and the
+user pages hold no measurement history (that is benchmarks/RESULTS.md's).
 
 Every ```python block of README.md and docs/**/*.md is executed in a fresh
 namespace, except fragments whose first line is a ``# fragment`` comment
@@ -57,3 +58,25 @@ def test_docs_site_builds_strict(tmp_path):
                          cwd=ROOT, capture_output=True, text=True, timeout=600)
     assert out.returncode == 0, out.stdout + out.stderr
     assert (tmp_path / "site" / "api" / "index.html").stat().st_size > 50_000
+
+
+# -- user pages say what is; measurement history lives in benchmarks/RESULTS.md ------------
+
+#: Lab-notebook marks that belong in benchmarks/RESULTS.md (or git), not in a user page.
+HISTORY = {
+    "a clock time": re.compile(r"\b\d{1,2}:\d{2}(?::\d{2})?\s*UTC\b"),
+    "a temporary checkout": re.compile(r"/tmp/"),
+    "a former value": re.compile(r"\(was \S"),
+    "a round of work": re.compile(r"\b(?:First|Second|Third|Fourth) round\b"),
+    "what was tried and removed": re.compile(r"\bTried and (?:removed|not kept)\b", re.I),
+    "a run's load average": re.compile(r"\bload average\b"),
+}
+
+
+@pytest.mark.parametrize("page", [p for p in _pages() if p.parent != ROOT],
+                         ids=lambda p: str(p.relative_to(ROOT)))
+def test_pages_hold_no_measurement_history(page):
+    text = page.read_text()
+    found = [f"{what}: {m.group(0)!r} (line {text[:m.start()].count(chr(10)) + 1})"
+             for what, pattern in HISTORY.items() for m in pattern.finditer(text)]
+    assert not found, f"{page.relative_to(ROOT)} holds history for benchmarks/RESULTS.md: {found}"

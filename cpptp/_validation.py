@@ -23,9 +23,10 @@ import numbers
 import operator
 import os
 from enum import Enum
-from typing import Sequence
+from typing import Any, Literal, Sequence, SupportsIndex, SupportsInt, TypeVar, cast, overload
 
 import numpy as np
+from numpy.typing import ArrayLike, NDArray
 
 from .errors import CpptpValueError
 
@@ -39,8 +40,13 @@ SCANNED_LIST_SIZE = 10_000
 #: left to the temporaries around it and to everything else on the machine.
 MEMORY_SHARE = 0.5
 
+#: The type of the ``error`` argument of every check: a subclass of CpptpValueError.
+ErrorType = type[CpptpValueError]
+_E = TypeVar("_E", bound=Enum)
+_T = TypeVar("_T")
 
-def describe(value) -> str:
+
+def describe(value: object) -> str:
     """A short, plain representation of ``value`` for an error message."""
     if isinstance(value, np.generic):
         value = value.item()
@@ -53,12 +59,12 @@ def describe(value) -> str:
     return text
 
 
-def _is_bool(value) -> bool:
+def _is_bool(value: object) -> bool:
     return isinstance(value, (bool, np.bool_)) or (
         isinstance(value, np.ndarray) and value.dtype.kind == "b")
 
 
-def _as_real(name: str, value, error) -> float:
+def _as_real(name: str, value: object, error: ErrorType) -> float:
     """``value`` as a float if it is a real number (not a bool, a string or an array)."""
     if isinstance(value, np.ndarray) and value.ndim == 0 and value.dtype.kind in "iuf":
         value = value.item()
@@ -74,9 +80,17 @@ def _as_real(name: str, value, error) -> float:
         raise error(f"{name} = {describe(value)} is beyond the float64 range") from None
 
 
-def real(name: str, value, *, lower: float | None = None, upper: float | None = None,
+@overload
+def real(name: str, value: object, *, lower: float | None = ..., upper: float | None = ...,
+         lower_open: bool = ..., upper_open: bool = ..., allow_none: Literal[False] = ...,
+         unit: str = ..., error: ErrorType = ...) -> float: ...
+@overload
+def real(name: str, value: object, *, lower: float | None = ..., upper: float | None = ...,
+         lower_open: bool = ..., upper_open: bool = ..., allow_none: bool,
+         unit: str = ..., error: ErrorType = ...) -> float | None: ...
+def real(name: str, value: object, *, lower: float | None = None, upper: float | None = None,
          lower_open: bool = False, upper_open: bool = False, allow_none: bool = False,
-         unit: str = "", error=CpptpValueError) -> float | None:
+         unit: str = "", error: ErrorType = CpptpValueError) -> float | None:
     """A finite real number within optional bounds.
 
     Parameters
@@ -109,7 +123,7 @@ def real(name: str, value, *, lower: float | None = None, upper: float | None = 
     return val
 
 
-def _bounds_text(lower, upper, lower_open, upper_open) -> str:
+def _bounds_text(lower: float | None, upper: float | None, lower_open: bool, upper_open: bool) -> str:
     if lower is not None and upper is not None:
         return (f" in {'(' if lower_open else '['}{describe(lower)}, "
                 f"{describe(upper)}{')' if upper_open else ']'}")
@@ -120,20 +134,39 @@ def _bounds_text(lower, upper, lower_open, upper_open) -> str:
     return ""
 
 
-def positive(name: str, value, *, allow_none: bool = False, unit: str = "",
-             error=CpptpValueError) -> float | None:
+@overload
+def positive(name: str, value: object, *, allow_none: Literal[False] = ..., unit: str = ...,
+             error: ErrorType = ...) -> float: ...
+@overload
+def positive(name: str, value: object, *, allow_none: bool, unit: str = ...,
+             error: ErrorType = ...) -> float | None: ...
+def positive(name: str, value: object, *, allow_none: bool = False, unit: str = "",
+             error: ErrorType = CpptpValueError) -> float | None:
     """A finite real number ``> 0``."""
     return real(name, value, lower=0.0, lower_open=True, allow_none=allow_none, unit=unit, error=error)
 
 
-def nonnegative(name: str, value, *, allow_none: bool = False, unit: str = "",
-                error=CpptpValueError) -> float | None:
+@overload
+def nonnegative(name: str, value: object, *, allow_none: Literal[False] = ..., unit: str = ...,
+                error: ErrorType = ...) -> float: ...
+@overload
+def nonnegative(name: str, value: object, *, allow_none: bool, unit: str = ...,
+                error: ErrorType = ...) -> float | None: ...
+def nonnegative(name: str, value: object, *, allow_none: bool = False, unit: str = "",
+                error: ErrorType = CpptpValueError) -> float | None:
     """A finite real number ``>= 0``."""
     return real(name, value, lower=0.0, allow_none=allow_none, unit=unit, error=error)
 
 
-def integer(name: str, value, *, lower: int | None = None, upper: int | None = None,
-            allow_none: bool = False, integral_float: bool = False, error=CpptpValueError) -> int | None:
+@overload
+def integer(name: str, value: object, *, lower: int | None = ..., upper: int | None = ...,
+            allow_none: Literal[False] = ..., integral_float: bool = ..., error: ErrorType = ...) -> int: ...
+@overload
+def integer(name: str, value: object, *, lower: int | None = ..., upper: int | None = ...,
+            allow_none: bool, integral_float: bool = ..., error: ErrorType = ...) -> int | None: ...
+def integer(name: str, value: object, *, lower: int | None = None, upper: int | None = None,
+            allow_none: bool = False, integral_float: bool = False,
+            error: ErrorType = CpptpValueError) -> int | None:
     """An integer within optional inclusive bounds (bools are not integers).
 
     ``integral_float=True`` also accepts a float with an integer value (``3.0``).
@@ -145,10 +178,10 @@ def integer(name: str, value, *, lower: int | None = None, upper: int | None = N
     if _is_bool(value):
         raise error(f"{name} = {describe(value)} must be an integer, not a bool")
     try:
-        val = operator.index(value)
+        val = operator.index(cast("SupportsIndex", value))   # a TypeError where it is not one
     except TypeError:
         if integral_float and isinstance(value, numbers.Real) and float(value).is_integer():
-            val = int(value)
+            val = int(cast("SupportsInt", value))   # typeshed's numbers.Real has no __int__
         else:
             raise error(f"{name} = {describe(value)} must be an integer") from None
     if (lower is not None and val < lower) or (upper is not None and val > upper):
@@ -156,14 +189,15 @@ def integer(name: str, value, *, lower: int | None = None, upper: int | None = N
     return int(val)
 
 
-def boolean(name: str, value, error=CpptpValueError) -> bool:
+def boolean(name: str, value: object, error: ErrorType = CpptpValueError) -> bool:
     """``True`` or ``False`` (NumPy bools too); 0, 1 and strings are refused."""
     if not isinstance(value, (bool, np.bool_)):
         raise error(f"{name} = {describe(value)} must be True or False")
     return bool(value)
 
 
-def member(name: str, value, enum_type: type[Enum], *, by_value: bool = False, error=CpptpValueError):
+def member(name: str, value: object, enum_type: type[_E], *, by_value: bool = False,
+           error: ErrorType = CpptpValueError) -> _E:
     """A member of ``enum_type``; with ``by_value`` also its value (``"rk4"`` for ``Integrator.RK4``)."""
     if isinstance(value, enum_type):
         return value
@@ -177,14 +211,19 @@ def member(name: str, value, enum_type: type[Enum], *, by_value: bool = False, e
     raise error(f"{name} = {describe(value)} must be one of {options}")
 
 
-def instance(name: str, value, kind: type | tuple[type, ...], what: str, error=CpptpValueError):
+@overload
+def instance(name: str, value: object, kind: type[_T], what: str, error: ErrorType = ...) -> _T: ...
+@overload
+def instance(name: str, value: object, kind: tuple[type, ...], what: str, error: ErrorType = ...) -> Any: ...
+def instance(name: str, value: object, kind: type | tuple[type, ...], what: str,
+             error: ErrorType = CpptpValueError) -> Any:
     """``value`` if it is an instance of ``kind``; ``what`` says what was wanted ("a cpptp Robot")."""
     if not isinstance(value, kind):
         raise error(f"{name} must be {what}, got {describe(value)} (a {type(value).__name__})")
     return value
 
 
-def _first_non_number(value):
+def _first_non_number(value: object) -> object:
     """The first bool or string inside nested lists and tuples, or None."""
     stack = [value]
     while stack:
@@ -196,7 +235,7 @@ def _first_non_number(value):
     return None
 
 
-def numeric_array(name: str, value, error=CpptpValueError) -> np.ndarray:
+def numeric_array(name: str, value: object, error: ErrorType = CpptpValueError) -> NDArray[np.float64]:
     """``value`` as a float64 array; strings, bools, complex numbers and ragged nesting raise."""
     try:
         raw = np.asarray(value)
@@ -211,17 +250,17 @@ def numeric_array(name: str, value, error=CpptpValueError) -> np.ndarray:
             raw.dtype.kind, f"dtype {raw.dtype}")
         raise error(f"{name} must be numeric, got {describe(value)} ({kind})")
     elif isinstance(value, (list, tuple)) and raw.size <= SCANNED_LIST_SIZE:
-        bad = _first_non_number(value)
-        if bad is not None:
-            raise error(f"{name} must be numeric, got {describe(value)} (contains {describe(bad)})")
+        found = _first_non_number(value)
+        if found is not None:
+            raise error(f"{name} must be numeric, got {describe(value)} (contains {describe(found)})")
     try:
         return raw.astype(float)
     except OverflowError:
         raise error(f"{name} = {describe(value)} is beyond the float64 range") from None
 
 
-def finite_array(name: str, value, shape: Sequence[int | None] | None = None,
-                 error=CpptpValueError) -> np.ndarray:
+def finite_array(name: str, value: object, shape: Sequence[int | None] | None = None,
+                 error: ErrorType = CpptpValueError) -> NDArray[np.float64]:
     """Return ``value`` as a float64 array after checking type, shape and finiteness.
 
     ``shape`` may contain ``None`` for a free dimension.  Strings, bools and
@@ -242,9 +281,17 @@ def finite_array(name: str, value, shape: Sequence[int | None] | None = None,
     return arr
 
 
-def per_joint(name: str, value, n: int, *, sign: str = "positive", joint_names=None,
-              allow_none: bool = False, source: str = "", upper: float | None = None,
-              error=CpptpValueError) -> np.ndarray | None:
+@overload
+def per_joint(name: str, value: object, n: int, *, sign: str = ..., joint_names: Sequence[str] | None = ...,
+              allow_none: Literal[False] = ..., source: str = ..., upper: float | None = ...,
+              error: ErrorType = ...) -> NDArray[np.float64]: ...
+@overload
+def per_joint(name: str, value: object, n: int, *, sign: str = ..., joint_names: Sequence[str] | None = ...,
+              allow_none: bool, source: str = ..., upper: float | None = ...,
+              error: ErrorType = ...) -> NDArray[np.float64] | None: ...
+def per_joint(name: str, value: object, n: int, *, sign: str = "positive",
+              joint_names: Sequence[str] | None = None, allow_none: bool = False, source: str = "",
+              upper: float | None = None, error: ErrorType = CpptpValueError) -> NDArray[np.float64] | None:
     """A per-joint vector of shape ``(n,)``; a scalar applies to every joint.
 
     Parameters
@@ -265,7 +312,8 @@ def per_joint(name: str, value, n: int, *, sign: str = "positive", joint_names=N
     if isinstance(value, (str, bytes)) or _is_bool(value):
         raise error(f"{name} = {describe(value)} must be a real number or one per joint, "
                     f"shape ({n},){source}")
-    arr = numeric_array(name, value, error) if np.ndim(value) else None
+    # np.ndim takes any object (0 for one that is no array)
+    arr = numeric_array(name, value, error) if np.ndim(cast("ArrayLike", value)) else None
     if arr is None:
         arr = np.full(n, _as_real(name, value, error))
     if arr.shape != (n,):
@@ -282,12 +330,13 @@ def per_joint(name: str, value, n: int, *, sign: str = "positive", joint_names=N
     return arr
 
 
-def nonnegative_vector(name: str, value, n: int, error=CpptpValueError) -> np.ndarray:
+def nonnegative_vector(name: str, value: object, n: int, error: ErrorType = CpptpValueError) -> NDArray[np.float64]:
     """A per-joint vector of values >= 0 (friction coefficients); scalar broadcast."""
     return per_joint(name, value, n, sign="nonnegative", error=error)
 
 
-def state(name: str, value, n: int, joint_names=None, error=CpptpValueError) -> np.ndarray:
+def state(name: str, value: object, n: int, joint_names: Sequence[str] | None = None,
+          error: ErrorType = CpptpValueError) -> NDArray[np.float64]:
     """A joint vector (positions, speeds or accelerations) of shape ``(n,)``, finite.
 
     The common case (a finite float64 array of the right shape) is checked
@@ -314,8 +363,8 @@ def state(name: str, value, n: int, joint_names=None, error=CpptpValueError) -> 
 WEIGHT_RTOL = 1e-12
 
 
-def weight_matrix(name: str, value, size: int, *, definite: bool = False,
-                  error=CpptpValueError) -> np.ndarray:
+def weight_matrix(name: str, value: object, size: int, *, definite: bool = False,
+                  error: ErrorType = CpptpValueError) -> NDArray[np.float64]:
     """A symmetric weight matrix ``(size, size)``, positive definite or semidefinite.
 
     A scalar becomes ``value * I``, a vector of length ``size`` the diagonal.
@@ -343,7 +392,7 @@ def weight_matrix(name: str, value, size: int, *, definite: bool = False,
     return 0.5 * (arr + arr.T)
 
 
-def file_path(name: str, value, *, must_exist: bool = False, error=CpptpValueError) -> str:
+def file_path(name: str, value: object, *, must_exist: bool = False, error: ErrorType = CpptpValueError) -> str:
     """A file path (``str`` or ``os.PathLike``) as a string; ``must_exist``: an existing file."""
     if isinstance(value, bytes) or not isinstance(value, (str, os.PathLike)):
         raise error(f"{name} must be a file path (str or os.PathLike), got {describe(value)} "
@@ -384,8 +433,8 @@ def format_bytes(count: float) -> str:
     return f"{count:.3g} EiB"
 
 
-def memory_guard(name: str, value, items: float, bytes_per_item: float, what: str,
-                 error=CpptpValueError) -> None:
+def memory_guard(name: str, value: object, items: float, bytes_per_item: float, what: str,
+                 error: ErrorType = CpptpValueError) -> None:
     """Refuse, before any allocation, work whose arrays cannot fit into memory.
 
     Parameters
@@ -416,7 +465,7 @@ GRID_BYTES_PER_JOINT = 600
 GRID_BYTES_PER_LEVEL = 12
 
 
-def grid_guard(grid, n_dof: int, levels: int = 0, name: str = "grid") -> None:
+def grid_guard(grid: object, n_dof: int, levels: int = 0, name: str = "grid") -> None:
     """Refuse a ``grid`` count whose projection and DP arrays cannot fit in memory.
 
     Only a count of intervals is checked here (an explicit grid array is
@@ -424,7 +473,7 @@ def grid_guard(grid, n_dof: int, levels: int = 0, name: str = "grid") -> None:
     builder.  ``name`` is the argument the count came from (``final_grid``
     for the re-solve of a PtP search).
     """
-    if grid is None or _is_bool(grid) or np.ndim(grid) != 0 or not isinstance(grid, numbers.Real):
+    if grid is None or _is_bool(grid) or np.ndim(cast("ArrayLike", grid)) != 0 or not isinstance(grid, numbers.Real):
         return
     points = float(grid) + 1.0
     if not np.isfinite(points):

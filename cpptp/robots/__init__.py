@@ -6,20 +6,26 @@ revolute, continuous (one angle), prismatic or fixed; ``locked_joints`` freezes 
 
 from __future__ import annotations
 
+import os
+from typing import TYPE_CHECKING, Any
+
 from .base import Friction, JointLimits, Robot
 from .planar import Planar2DoF
+
+if TYPE_CHECKING:
+    from .pinocchio_robot import PinocchioRobot
 
 __all__ = ["Robot", "JointLimits", "Friction", "Planar2DoF", "from_urdf", "load", "available"]
 
 
-def from_urdf(path, tool_frame, **kwargs):
+def from_urdf(path: str | os.PathLike[str], tool_frame: str, **kwargs: Any) -> PinocchioRobot:
     """Load a URDF robot through Pinocchio; see :func:`cpptp.robots.urdf.from_urdf`."""
     from .urdf import from_urdf as _from_urdf
 
     return _from_urdf(path, tool_frame, **kwargs)
 
 
-def load(name: str, **kwargs):
+def load(name: str, **kwargs: Any) -> Robot:
     """Load a robot shipped with cpptp by name; see :func:`cpptp.robots.shipped.load`."""
     from .shipped import load as _load
 

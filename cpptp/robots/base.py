@@ -13,13 +13,21 @@ Dynamics (docs/theory.md eq. 1)::
 from __future__ import annotations
 
 from abc import ABC, abstractmethod
+from collections.abc import Iterable
 from dataclasses import dataclass, field
+from typing import TYPE_CHECKING, Protocol, cast
 
 import numpy as np
+from numpy.typing import ArrayLike, NDArray
 
-from .._validation import describe, finite_array, nonnegative_vector, per_joint, state
+from .._validation import ErrorType, describe, finite_array, nonnegative_vector, per_joint, state
 from ..errors import CpptpValueError
 from ..rotations import cardan_from_matrix
+
+if TYPE_CHECKING:
+    import casadi as ca
+
+    from .symbolic import RigidTerms
 
 
 #: Largest torque, speed or acceleration limit: the DP squares limits and divides them
@@ -49,17 +57,29 @@ class JointLimits:
         Joint range, rad; ``None`` for unbounded.
     """
 
-    max_torque: np.ndarray
-    max_joint_speed: np.ndarray
-    max_joint_acceleration: np.ndarray | None = None
-    lower_position: np.ndarray | None = None
-    upper_position: np.ndarray | None = None
+    max_torque: NDArray[np.float64]
+    max_joint_speed: NDArray[np.float64]
+    max_joint_acceleration: NDArray[np.float64] | None = None
+    lower_position: NDArray[np.float64] | None = None
+    upper_position: NDArray[np.float64] | None = None
 
     @classmethod
-    def create(cls, n_dof: int, max_torque, max_joint_speed,
-               max_joint_acceleration=None, lower_position=None,
-               upper_position=None) -> "JointLimits":
-        """Validate and broadcast limits (scalars apply to every joint)."""
+    def create(cls, n_dof: int, max_torque: ArrayLike, max_joint_speed: ArrayLike,
+               max_joint_acceleration: ArrayLike | None = None, lower_position: ArrayLike | None = None,
+               upper_position: ArrayLike | None = None) -> JointLimits:
+        """Validate and broadcast limits (scalars apply to every joint).
+
+        Parameters
+        ----------
+        n_dof : int
+            Number of joints.
+        max_torque, max_joint_speed : float or array (n_dof,)
+            Nm and rad/s, each > 0.
+        max_joint_acceleration : float or array (n_dof,), optional
+            rad/s², > 0; None for no limit.
+        lower_position, upper_position : float or array (n_dof,), optional
+            Joint range, rad; both or neither, ``lower < upper`` per joint.
+        """
         lo = hi = None
         if lower_position is not None or upper_position is not None:
             if lower_position is None or upper_position is None:
@@ -94,11 +114,12 @@ class Friction:
         Coulomb magnitudes ``r_k``, Nm.
     """
 
-    viscous: np.ndarray
-    coulomb: np.ndarray
+    viscous: NDArray[np.float64]
+    coulomb: NDArray[np.float64]
 
     @classmethod
-    def create(cls, n_dof: int, viscous=0.0, coulomb=0.0) -> "Friction":
+    def create(cls, n_dof: int, viscous: ArrayLike = 0.0, coulomb: ArrayLike = 0.0) -> Friction:
+        """Validate and broadcast the coefficients (a scalar applies to every joint), each >= 0."""
         return cls(nonnegative_vector("viscous", viscous, n_dof),
                    nonnegative_vector("coulomb", coulomb, n_dof))
 
@@ -106,7 +127,7 @@ class Friction:
     def is_zero(self) -> bool:
         return not (self.viscous.any() or self.coulomb.any())
 
-    def torque(self, v: np.ndarray) -> np.ndarray:
+    def torque(self, v: NDArray[np.float64]) -> NDArray[np.float64]:
         """Friction torque for joint speeds ``v`` of shape ``(..., n_dof)``, Nm."""
         return self.viscous * v + self.coulomb * np.sign(v)
 
@@ -116,6 +137,15 @@ class Robot(ABC):
 
     Subclasses implement the rigid-body terms (without friction) and the tool
     frame kinematics; this base adds friction, forward dynamics and checks.
+
+    This base class is the robot protocol of cpptp: the entry points that take
+    a robot (``cp.solve``, ``ptp.solve``, the OCP solver, ``simulate``) check
+    ``isinstance(robot, Robot)`` (:func:`check_robot`), so a model of one's own
+    derives from it.  Paths and inverse kinematics need the tool kinematics
+    only (:class:`ToolKinematics`).
+
+    Methods that take a joint vector accept any array-like of shape
+    ``(n_dof,)`` and return new float64 arrays.
     """
 
     #: Short name of the model, e.g. ``"planar2dof"`` or ``"ur5"``.
@@ -124,7 +154,7 @@ class Robot(ABC):
     #: Hessians in cpptp.ocp) rather than a rigid-body recursion.
     has_closed_form_dynamics: bool = False
 
-    def __init__(self, joint_names, limits: JointLimits, friction: Friction):
+    def __init__(self, joint_names: Iterable[object], limits: JointLimits, friction: Friction) -> None:
         self.joint_names = tuple(str(j) for j in joint_names)
         self.limits = limits
         self.friction = friction
@@ -142,47 +172,47 @@ class Robot(ABC):
 
     # -- rigid body terms (subclasses) -----------------------------------------
     @abstractmethod
-    def rnea_rigid(self, q, v, a) -> np.ndarray:
+    def rnea_rigid(self, q: ArrayLike, v: ArrayLike, a: ArrayLike) -> NDArray[np.float64]:
         """``M(q) a + C(q, v) v + g(q)`` without friction, shape ``(n_dof,)``, Nm."""
 
     @abstractmethod
-    def mass_matrix(self, q) -> np.ndarray:
+    def mass_matrix(self, q: ArrayLike) -> NDArray[np.float64]:
         """Joint-space inertia ``M(q)``, shape ``(n_dof, n_dof)``, kg m²."""
 
     @abstractmethod
-    def coriolis_matrix(self, q, v) -> np.ndarray:
+    def coriolis_matrix(self, q: ArrayLike, v: ArrayLike) -> NDArray[np.float64]:
         """Christoffel Coriolis matrix ``C(q, v)`` with ``Ṁ − 2C`` skew, shape ``(n, n)``."""
 
-    def gravity(self, q) -> np.ndarray:
+    def gravity(self, q: ArrayLike) -> NDArray[np.float64]:
         """Gravity torque ``g(q)``, shape ``(n_dof,)``, Nm."""
         z = np.zeros(self.n_dof)
         return self.rnea_rigid(q, z, z)
 
     @abstractmethod
-    def forward_kinematics(self, q) -> tuple[np.ndarray, np.ndarray]:
+    def forward_kinematics(self, q: ArrayLike) -> tuple[NDArray[np.float64], NDArray[np.float64]]:
         """Tool frame pose in the world: position ``(3,)`` in m, rotation ``(3, 3)``."""
 
     @abstractmethod
-    def jacobian(self, q) -> np.ndarray:
+    def jacobian(self, q: ArrayLike) -> NDArray[np.float64]:
         """World-aligned tool Jacobian, shape ``(6, n_dof)``: rows (v; ω)."""
 
     @abstractmethod
-    def drift(self, q, v) -> np.ndarray:
+    def drift(self, q: ArrayLike, v: ArrayLike) -> NDArray[np.float64]:
         """``J̇(q, v) v``: tool (linear; angular) acceleration at ``q̈ = 0``, shape ``(6,)``.
 
         The linear part is the classical acceleration of the tool point.
         """
 
     # -- with friction ---------------------------------------------------------
-    def friction_torque(self, v) -> np.ndarray:
+    def friction_torque(self, v: ArrayLike) -> NDArray[np.float64]:
         """Friction torque ``d v + r sign(v)``, shape ``(n_dof,)``, Nm."""
         return self.friction.torque(np.asarray(v, dtype=float))
 
-    def rnea(self, q, v, a) -> np.ndarray:
+    def rnea(self, q: ArrayLike, v: ArrayLike, a: ArrayLike) -> NDArray[np.float64]:
         """Inverse dynamics with friction, docs/theory.md eq. (1), shape ``(n_dof,)``, Nm."""
         return self.rnea_rigid(q, v, a) + self.friction_torque(v)
 
-    def rnea_batch(self, q, v, a) -> np.ndarray:
+    def rnea_batch(self, q: ArrayLike, v: ArrayLike, a: ArrayLike) -> NDArray[np.float64]:
         """``rnea`` row by row for stacked states of shape ``(K, n_dof)``; returns ``(K, n_dof)``.
 
         Subclasses with closed-form dynamics override this with a vectorised version.
@@ -190,16 +220,16 @@ class Robot(ABC):
         q, v, a = (np.asarray(x, dtype=float) for x in (q, v, a))
         return np.array([self.rnea(qi, vi, ai) for qi, vi, ai in zip(q, v, a)]).reshape(q.shape)
 
-    def nonlinear_effects(self, q, v) -> np.ndarray:
+    def nonlinear_effects(self, q: ArrayLike, v: ArrayLike) -> NDArray[np.float64]:
         """``C(q, v) v + g(q) + tau_f(v)``, shape ``(n_dof,)``, Nm."""
         return self.rnea(q, v, np.zeros(self.n_dof))
 
-    def forward_dynamics(self, q, v, tau) -> np.ndarray:
+    def forward_dynamics(self, q: ArrayLike, v: ArrayLike, tau: ArrayLike) -> NDArray[np.float64]:
         """Joint accelerations ``M⁻¹ (tau − C v − g − tau_f)``, shape ``(n_dof,)``, rad/s²."""
         rhs = self.check_state("tau", tau) - self.nonlinear_effects(q, v)
-        return np.linalg.solve(self.mass_matrix(q), rhs)
+        return cast("NDArray[np.float64]", np.linalg.solve(self.mass_matrix(q), rhs))
 
-    def forward_dynamics_batch(self, q, v, tau) -> np.ndarray:
+    def forward_dynamics_batch(self, q: ArrayLike, v: ArrayLike, tau: ArrayLike) -> NDArray[np.float64]:
         """``forward_dynamics`` row by row for stacked states of shape ``(K, n_dof)``; returns ``(K, n_dof)``, rad/s².
 
         Built on :meth:`rnea_batch`, so vectorised wherever that is: the bias
@@ -220,12 +250,12 @@ class Robot(ABC):
             mass[:, :, j] = self.rnea_batch(q, zero, unit) - gravity
         return np.linalg.solve(mass, (tau - bias)[..., None])[..., 0]
 
-    def kinetic_energy(self, q, v) -> float:
+    def kinetic_energy(self, q: ArrayLike, v: ArrayLike) -> float:
         """``½ vᵀ M(q) v``, J."""
         v = self.check_state("v", v)
         return 0.5 * float(v @ self.mass_matrix(q) @ v)
 
-    def symbolic_rigid_terms(self, q, v):
+    def symbolic_rigid_terms(self, q: ca.SX, v: ca.SX) -> RigidTerms:
         """``M(q)`` and ``C(q, v) v + g(q)`` as CasADi expressions, for cpptp.ocp.
 
         Parameters
@@ -246,16 +276,16 @@ class Robot(ABC):
                               "implement symbolic_rigid_terms (cpptp.ocp supports Planar2DoF and Pinocchio robots)")
 
     @abstractmethod
-    def potential_energy(self, q) -> float:
+    def potential_energy(self, q: ArrayLike) -> float:
         """Gravitational potential energy, J (up to a constant)."""
 
     # -- task space --------------------------------------------------------------
-    def pose(self, q) -> np.ndarray:
+    def pose(self, q: ArrayLike) -> NDArray[np.float64]:
         """Tool pose vector: ``(x, y, z, α, β, γ)`` with ``R = Rx(α) Ry(β) Rz(γ)``."""
         p, rot = self.forward_kinematics(q)
         return np.concatenate([p, cardan_from_matrix(rot)])
 
-    def check_state(self, name: str, q) -> np.ndarray:
+    def check_state(self, name: str, q: object) -> NDArray[np.float64]:
         """Validate a joint vector of shape ``(n_dof,)``."""
         return state(name, q, self.n_dof, self.joint_names)
 
@@ -263,12 +293,49 @@ class Robot(ABC):
         return f"{type(self).__name__}(name={self.name!r}, n_dof={self.n_dof})"
 
 
-def _defining_class(cls, name: str):
+class ToolKinematics(Protocol):
+    """What paths and inverse kinematics use of a robot: its size and its tool frame kinematics.
+
+    Every :class:`Robot` is one.  :class:`cpptp.paths.TaskPath` and the IK
+    of :mod:`cpptp.paths.ik` ask no more of the robot they are given (a
+    ``TaskPath`` checks these attributes, not the class).
+    """
+
+    @property
+    def n_dof(self) -> int: ...
+
+    @property
+    def task_dim(self) -> int: ...
+
+    def forward_kinematics(self, q: ArrayLike) -> tuple[NDArray[np.float64], NDArray[np.float64]]: ...
+
+    def jacobian(self, q: ArrayLike) -> NDArray[np.float64]: ...
+
+    def drift(self, q: ArrayLike, v: ArrayLike) -> NDArray[np.float64]: ...
+
+    def check_state(self, name: str, q: object) -> NDArray[np.float64]: ...
+
+
+class ForwardDynamics(Protocol):
+    """A plant: anything with a robot's forward dynamics, as :func:`forward_dynamics_rows` integrates it.
+
+    Every :class:`Robot` is one.
+    """
+
+    def forward_dynamics(self, q: ArrayLike, v: ArrayLike, tau: ArrayLike) -> NDArray[np.float64]: ...
+
+
+class _BatchForwardDynamics(ForwardDynamics, Protocol):
+    def forward_dynamics_batch(self, q: ArrayLike, v: ArrayLike, tau: ArrayLike) -> NDArray[np.float64]: ...
+
+
+def _defining_class(cls: type, name: str) -> type | None:
     """The class of ``cls.__mro__`` whose own namespace defines attribute ``name`` (None if none)."""
     return next((c for c in cls.__mro__ if name in vars(c)), None)
 
 
-def forward_dynamics_rows(robot, q, v, tau) -> np.ndarray:
+def forward_dynamics_rows(robot: ForwardDynamics, q: NDArray[np.float64], v: NDArray[np.float64],
+                          tau: NDArray[np.float64]) -> NDArray[np.float64]:
     """``robot.forward_dynamics`` for stacked states ``(K, n_dof)``; returns ``(K, n_dof)``, rad/s².
 
     Through ``robot.forward_dynamics_batch`` where that is the batch of the
@@ -283,11 +350,12 @@ def forward_dynamics_rows(robot, q, v, tau) -> np.ndarray:
     scalar_owner = _defining_class(cls, "forward_dynamics")
     batch_owner = _defining_class(cls, "forward_dynamics_batch")
     if batch_owner is not None and scalar_owner is not None and issubclass(batch_owner, scalar_owner):
-        return robot.forward_dynamics_batch(q, v, tau)
+        # the class defines forward_dynamics_batch (batch_owner is one of its bases)
+        return cast("_BatchForwardDynamics", robot).forward_dynamics_batch(q, v, tau)
     return np.array([robot.forward_dynamics(qi, vi, ti) for qi, vi, ti in zip(q, v, tau)]).reshape(np.shape(q))
 
 
-def check_robot(name: str, value, error=CpptpValueError) -> Robot:
+def check_robot(name: str, value: object, error: ErrorType = CpptpValueError) -> Robot:
     """``value`` if it is a :class:`Robot`.
 
     Parameters
@@ -311,7 +379,7 @@ def check_robot(name: str, value, error=CpptpValueError) -> Robot:
     return value
 
 
-def check_boundary_state(name: str, value, n: int, error=CpptpValueError) -> np.ndarray:
+def check_boundary_state(name: str, value: object, n: int, error: ErrorType = CpptpValueError) -> NDArray[np.float64]:
     """A boundary state ``(q, q̇)`` of a robot with ``n`` joints.
 
     Parameters

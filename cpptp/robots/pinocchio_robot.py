@@ -12,12 +12,22 @@ shape ``(n_dof,)``.  Gravity is the model's, Pinocchio's default
 
 from __future__ import annotations
 
+from collections.abc import Sequence
+from types import ModuleType
+from typing import TYPE_CHECKING, Any
+
 import numpy as np
+from numpy.typing import ArrayLike, NDArray
 
 from .._validation import state
 from ..errors import CpptpValueError, ModelFileError
 from .base import Friction, JointLimits, Robot
 from .urdf_limits import limits_from_model
+
+if TYPE_CHECKING:
+    import casadi as ca
+
+    from .symbolic import RigidTerms
 
 __all__ = ["PinocchioRobot", "check_supported_joints", "frame_id"]
 
@@ -29,7 +39,7 @@ _SUPPORTED_JOINTS = frozenset({"JointModelRX", "JointModelRY", "JointModelRZ", "
                                "JointModelPX", "JointModelPY", "JointModelPZ", "JointModelPrismaticUnaligned"})
 
 
-def _pin():
+def _pin() -> ModuleType:
     import pinocchio  # heavy: only when a URDF robot is built
 
     return pinocchio
@@ -65,8 +75,8 @@ class PinocchioRobot(Robot):
     method returns a fresh array, never a view into that workspace.
     """
 
-    def __init__(self, model, tool_frame: str, *, limits: JointLimits | None = None,
-                 friction: Friction | None = None, name: str | None = None):
+    def __init__(self, model: Any, tool_frame: str, *, limits: JointLimits | None = None,
+                 friction: Friction | None = None, name: str | None = None) -> None:
         pin = _pin()
         if not isinstance(model, pin.Model):
             raise CpptpValueError(f"model must be a pinocchio.Model, got {type(model).__name__}")
@@ -84,7 +94,7 @@ class PinocchioRobot(Robot):
         self._pin_mod = pin
         self._lwa = pin.ReferenceFrame.LOCAL_WORLD_ALIGNED
 
-    def __reduce__(self):
+    def __reduce__(self) -> tuple[Any, tuple[Any, ...]]:
         # The Pinocchio module and workspace (``Data``) do not pickle; the model, tool
         # frame, limits, friction and name are the whole robot and the constructor
         # rebuilds the rest, so a copy (pickle, deepcopy, a process pool) gets its own
@@ -92,20 +102,20 @@ class PinocchioRobot(Robot):
         return (_rebuild, (type(self), self.model, self.tool_frame, self.limits, self.friction, self.name))
 
     # -- helpers -------------------------------------------------------------------
-    def _vec(self, name: str, x) -> np.ndarray:
+    def _vec(self, name: str, x: object) -> NDArray[np.float64]:
         return np.ascontiguousarray(state(name, x, self.model.nv, self.joint_names))
 
     @property
-    def armature(self) -> np.ndarray:
+    def armature(self) -> NDArray[np.float64]:
         """Reflected rotor inertia per joint (``i_k² J_m,k``), kg m², shape ``(n_dof,)``."""
         return np.array(self.model.armature)
 
     # -- dynamics ------------------------------------------------------------------
-    def rnea_rigid(self, q, v, a) -> np.ndarray:
+    def rnea_rigid(self, q: ArrayLike, v: ArrayLike, a: ArrayLike) -> NDArray[np.float64]:
         return np.array(self._pin_mod.rnea(self.model, self.data, self._vec("q", q),
                                            self._vec("v", v), self._vec("a", a)))
 
-    def rnea_batch(self, q, v, a) -> np.ndarray:
+    def rnea_batch(self, q: ArrayLike, v: ArrayLike, a: ArrayLike) -> NDArray[np.float64]:
         """``rnea`` (friction included) for stacked states of shape ``(K, n_dof)``; returns ``(K, n_dof)``.
 
         One Pinocchio call per row with the shape checks done once for the stack.
@@ -121,7 +131,7 @@ class PinocchioRobot(Robot):
             out[k] = rnea(model, data, q[k], v[k], a[k])
         return out + self.friction.torque(v)
 
-    def forward_dynamics_batch(self, q, v, tau) -> np.ndarray:
+    def forward_dynamics_batch(self, q: ArrayLike, v: ArrayLike, tau: ArrayLike) -> NDArray[np.float64]:
         """``forward_dynamics`` for stacked states of shape ``(K, n_dof)`` by Pinocchio's ABA; returns ``(K, n_dof)``.
 
         One ``aba`` call per row (armature included, as in ``mass_matrix``), on
@@ -135,56 +145,58 @@ class PinocchioRobot(Robot):
             out[k] = aba(model, data, q[k], v[k], rhs[k])
         return out
 
-    def symbolic_rigid_terms(self, q, v):
+    def symbolic_rigid_terms(self, q: ca.SX, v: ca.SX) -> RigidTerms:
         """CasADi RNEA, CRBA and ABA over this robot's Pinocchio model (see :meth:`Robot.symbolic_rigid_terms`)."""
         from .symbolic import pinocchio_rigid_terms
 
         return pinocchio_rigid_terms(self, q, v)
 
-    def mass_matrix(self, q) -> np.ndarray:
+    def mass_matrix(self, q: ArrayLike) -> NDArray[np.float64]:
         m = self._pin_mod.crba(self.model, self.data, self._vec("q", q))
         upper = np.triu(m)
         return upper + np.triu(m, 1).T
 
-    def coriolis_matrix(self, q, v) -> np.ndarray:
+    def coriolis_matrix(self, q: ArrayLike, v: ArrayLike) -> NDArray[np.float64]:
         return np.array(self._pin_mod.computeCoriolisMatrix(
             self.model, self.data, self._vec("q", q), self._vec("v", v)))
 
-    def gravity(self, q) -> np.ndarray:
+    def gravity(self, q: ArrayLike) -> NDArray[np.float64]:
         return np.array(self._pin_mod.computeGeneralizedGravity(
             self.model, self.data, self._vec("q", q)))
 
-    def kinetic_energy(self, q, v) -> float:
+    def kinetic_energy(self, q: ArrayLike, v: ArrayLike) -> float:
         return float(self._pin_mod.computeKineticEnergy(
             self.model, self.data, self._vec("q", q), self._vec("v", v)))
 
-    def potential_energy(self, q) -> float:
+    def potential_energy(self, q: ArrayLike) -> float:
         return float(self._pin_mod.computePotentialEnergy(self.model, self.data, self._vec("q", q)))
 
     # -- kinematics ----------------------------------------------------------------
-    def forward_kinematics(self, q):
+    def forward_kinematics(self, q: ArrayLike) -> tuple[NDArray[np.float64], NDArray[np.float64]]:
         pin = self._pin_mod
         pin.forwardKinematics(self.model, self.data, self._vec("q", q))
         placement = pin.updateFramePlacement(self.model, self.data, self.tool_frame_id)
         return np.array(placement.translation), np.array(placement.rotation)
 
-    def jacobian(self, q) -> np.ndarray:
+    def jacobian(self, q: ArrayLike) -> NDArray[np.float64]:
         return np.array(self._pin_mod.computeFrameJacobian(
             self.model, self.data, self._vec("q", q), self.tool_frame_id, self._lwa))
 
-    def drift(self, q, v) -> np.ndarray:
+    def drift(self, q: ArrayLike, v: ArrayLike) -> NDArray[np.float64]:
         pin = self._pin_mod
         pin.forwardKinematics(self.model, self.data, self._vec("q", q), self._vec("v", v), self._zero)
         acc = pin.getFrameClassicalAcceleration(self.model, self.data, self.tool_frame_id, self._lwa)
         return np.array(acc.vector)
 
 
-def _rebuild(cls, model, tool_frame, limits, friction, name):
+def _rebuild(cls: type[PinocchioRobot], model: Any, tool_frame: str, limits: JointLimits, friction: Friction,
+             name: str) -> PinocchioRobot:
     """The robot ``PinocchioRobot.__reduce__`` describes."""
     return cls(model, tool_frame, limits=limits, friction=friction, name=name)
 
 
-def _limits_and_friction(model, joint_names, limits, friction) -> tuple[JointLimits, Friction]:
+def _limits_and_friction(model: Any, joint_names: Sequence[str], limits: object,
+                         friction: object) -> tuple[JointLimits, Friction]:
     """The constructor's ``limits`` and ``friction`` (defaults from the model), one entry per joint."""
     n = model.nv
     if limits is None:
@@ -204,7 +216,7 @@ def _limits_and_friction(model, joint_names, limits, friction) -> tuple[JointLim
     return limits, friction
 
 
-def check_supported_joints(model) -> None:
+def check_supported_joints(model: Any) -> None:
     """Refuse a ``pinocchio.Model`` with a joint other than a one-dof revolute or prismatic one.
 
     Parameters
@@ -236,7 +248,7 @@ def check_supported_joints(model) -> None:
         raise CpptpValueError(f"model {model.name!r} has nq = {model.nq} != nv = {model.nv}")
 
 
-def frame_id(model, frame: str, argument: str) -> int:
+def frame_id(model: Any, frame: str, argument: str) -> int:
     """The id of ``frame`` in ``model``.
 
     Parameters

@@ -12,12 +12,20 @@ independent of the dynamics, exactly as in the seed.
 from __future__ import annotations
 
 import math
+from types import ModuleType
+from typing import TYPE_CHECKING, Any
 
 import numpy as np
+from numpy.typing import ArrayLike, NDArray
 
 from .._validation import boolean, finite_array, positive, real, state
 from ..errors import CpptpValueError, PathError
 from .base import Friction, JointLimits, Robot
+
+if TYPE_CHECKING:
+    import casadi as ca
+
+    from .symbolic import RigidTerms
 
 #: Seed 001's exercise values, SI units.
 SEED_PARAMETERS = dict(b1=200.0, b2=50.0, b3=23.5, b4=25.0, b5=122.5,
@@ -31,15 +39,16 @@ REACH_TOL = 1e-12
 # -- the closed form, written once -------------------------------------------------------------
 # Each formula takes the math namespace ``xp`` (math, numpy or casadi) for its
 # cos/sin and returns the matrix entries, so that the scalar methods, the
-# vectorised rnea_batch and the CasADi model of cpptp.ocp share one copy.
+# vectorised rnea_batch and the CasADi model of cpptp.ocp share one copy.  Angles and
+# speeds are floats, arrays or CasADi expressions, and the entries are of the same kind.
 
-def mass_entries(arm, q2, xp):
+def mass_entries(arm: Planar2DoF, q2: Any, xp: ModuleType) -> tuple[Any, Any, Any]:
     """``(M11, M12, M22)`` of ``M(q)`` at joint-2 angle(s) ``q2``, kg m²."""
     c2 = xp.cos(q2)
     return arm.b1 + arm.b2 * c2, arm.b3 + arm.b4 * c2, arm.b5
 
 
-def coriolis_entries(arm, q2, v1, v2, xp):
+def coriolis_entries(arm: Planar2DoF, q2: Any, v1: Any, v2: Any, xp: ModuleType) -> tuple[Any, Any, Any]:
     """``(C11, C12, C21)`` of the Christoffel ``C(q, v)`` (``C22 = 0``), kg m²/s.
 
     Christoffel symbols of ``M`` (only M11 and M12 depend on q2); they reduce
@@ -50,7 +59,7 @@ def coriolis_entries(arm, q2, v1, v2, xp):
     return s2 * (-h * v2), s2 * (-h * v1 - arm.b4 * v2), s2 * (h * v1)
 
 
-def gravity_entries(arm, q1, q2, xp):
+def gravity_entries(arm: Planar2DoF, q1: Any, q2: Any, xp: ModuleType) -> tuple[Any, Any]:
     """``(g1 cos q1 + g2 cos(q1+q2), g2 cos(q1+q2))``, Nm."""
     c12 = xp.cos(q1 + q2)
     return arm.g1 * xp.cos(q1) + arm.g2 * c12, arm.g2 * c12
@@ -84,11 +93,12 @@ class Planar2DoF(Robot):
     name = "planar2dof"
     has_closed_form_dynamics = True
 
-    def __init__(self, *, b1=200.0, b2=50.0, b3=23.5, b4=25.0, b5=122.5,
-                 g1=784.8, g2=245.3, l1=0.5, l2=0.5, max_torque=1000.0,
-                 max_joint_speed=1.5 * math.pi, max_joint_acceleration=None,
-                 lower_position=None, upper_position=None,
-                 viscous=0.0, coulomb=0.0):
+    def __init__(self, *, b1: float = 200.0, b2: float = 50.0, b3: float = 23.5, b4: float = 25.0,
+                 b5: float = 122.5, g1: float = 784.8, g2: float = 245.3, l1: float = 0.5, l2: float = 0.5,
+                 max_torque: ArrayLike = 1000.0, max_joint_speed: ArrayLike = 1.5 * math.pi,
+                 max_joint_acceleration: ArrayLike | None = None, lower_position: ArrayLike | None = None,
+                 upper_position: ArrayLike | None = None, viscous: ArrayLike = 0.0,
+                 coulomb: ArrayLike = 0.0) -> None:
         params = dict(b1=b1, b2=b2, b3=b3, b4=b4, b5=b5, g1=g1, g2=g2, l1=l1, l2=l2)
         params = {key: real(key, val) for key, val in params.items()}
         for key in ("l1", "l2"):
@@ -112,29 +122,29 @@ class Planar2DoF(Robot):
         return 2
 
     @staticmethod
-    def _state(name, x) -> np.ndarray:
+    def _state(name: str, x: object) -> NDArray[np.float64]:
         return state(name, x, 2)
 
     # -- dynamics ----------------------------------------------------------------
-    def mass_matrix(self, q) -> np.ndarray:
+    def mass_matrix(self, q: ArrayLike) -> NDArray[np.float64]:
         q = self._state("q", q)
         m11, m12, m22 = mass_entries(self, q[1], math)
         return np.array([[m11, m12], [m12, m22]])
 
-    def coriolis_matrix(self, q, v) -> np.ndarray:
+    def coriolis_matrix(self, q: ArrayLike, v: ArrayLike) -> NDArray[np.float64]:
         q, v = self._state("q", q), self._state("v", v)
         c11, c12, c21 = coriolis_entries(self, q[1], v[0], v[1], math)
         return np.array([[c11, c12], [c21, 0.0]])
 
-    def gravity(self, q) -> np.ndarray:
+    def gravity(self, q: ArrayLike) -> NDArray[np.float64]:
         q = self._state("q", q)
         return np.array(gravity_entries(self, q[0], q[1], math))
 
-    def rnea_rigid(self, q, v, a) -> np.ndarray:
+    def rnea_rigid(self, q: ArrayLike, v: ArrayLike, a: ArrayLike) -> NDArray[np.float64]:
         q, v, a = self._state("q", q), self._state("v", v), self._state("a", a)
         return self.mass_matrix(q) @ a + self.coriolis_matrix(q, v) @ v + self.gravity(q)
 
-    def rnea_batch(self, q, v, a) -> np.ndarray:
+    def rnea_batch(self, q: ArrayLike, v: ArrayLike, a: ArrayLike) -> NDArray[np.float64]:
         """Vectorised ``rnea`` for states of shape ``(K, 2)``; returns ``(K, 2)``, Nm."""
         q, v, a = (np.asarray(x, dtype=float) for x in (q, v, a))
         v1, v2 = v[:, 0], v[:, 1]
@@ -146,7 +156,7 @@ class Planar2DoF(Robot):
         out[:, 1] = m12 * a[:, 0] + m22 * a[:, 1] + c21 * v1 + g2
         return out + self.friction.torque(v)
 
-    def forward_dynamics_batch(self, q, v, tau) -> np.ndarray:
+    def forward_dynamics_batch(self, q: ArrayLike, v: ArrayLike, tau: ArrayLike) -> NDArray[np.float64]:
         """Vectorised ``forward_dynamics`` for states of shape ``(K, 2)``: ``M`` inverted in closed form, rad/s²."""
         q, v, tau = (np.asarray(x, dtype=float) for x in (q, v, tau))
         rhs = tau - self.rnea_batch(q, v, np.zeros_like(q))
@@ -155,7 +165,7 @@ class Planar2DoF(Robot):
         return np.column_stack([(m22 * rhs[:, 0] - m12 * rhs[:, 1]) / det,
                                 (m11 * rhs[:, 1] - m12 * rhs[:, 0]) / det])
 
-    def symbolic_rigid_terms(self, q, v):
+    def symbolic_rigid_terms(self, q: ca.SX, v: ca.SX) -> RigidTerms:
         """The closed form above as CasADi expressions (see :meth:`Robot.symbolic_rigid_terms`)."""
         import casadi as ca
 
@@ -168,25 +178,26 @@ class Planar2DoF(Robot):
         coriolis = ca.vertcat(ca.horzcat(c11, c12), ca.horzcat(c21, 0.0))
         return RigidTerms(mass, coriolis @ v + ca.vertcat(g1, g2), None, "closed-form planar")
 
-    def potential_energy(self, q) -> float:
+    def potential_energy(self, q: ArrayLike) -> float:
         q = self._state("q", q)
         return self.g1 * math.sin(q[0]) + self.g2 * math.sin(q[0] + q[1])
 
     # -- kinematics ----------------------------------------------------------------
-    def hand_position(self, q) -> np.ndarray:
+    def hand_position(self, q: ArrayLike) -> NDArray[np.float64]:
         """Planar hand position ``(x, y)``, m."""
         q = self._state("q", q)
         q1, q12 = q[0], q[0] + q[1]
         return np.array([self.l1 * math.cos(q1) + self.l2 * math.cos(q12),
                          self.l1 * math.sin(q1) + self.l2 * math.sin(q12)])
 
-    def forward_kinematics(self, q):
+    def forward_kinematics(self, q: ArrayLike) -> tuple[NDArray[np.float64], NDArray[np.float64]]:
+        q = self._state("q", q)
         x, y = self.hand_position(q)
         c, s = math.cos(q[0] + q[1]), math.sin(q[0] + q[1])
         rot = np.array([[c, -s, 0.0], [s, c, 0.0], [0.0, 0.0, 1.0]])
         return np.array([x, y, 0.0]), rot
 
-    def jacobian(self, q) -> np.ndarray:
+    def jacobian(self, q: ArrayLike) -> NDArray[np.float64]:
         q = self._state("q", q)
         s1, c1 = math.sin(q[0]), math.cos(q[0])
         s12, c12 = math.sin(q[0] + q[1]), math.cos(q[0] + q[1])
@@ -196,7 +207,7 @@ class Planar2DoF(Robot):
         jac[5] = [1.0, 1.0]
         return jac
 
-    def drift(self, q, v) -> np.ndarray:
+    def drift(self, q: ArrayLike, v: ArrayLike) -> NDArray[np.float64]:
         q, v = self._state("q", q), self._state("v", v)
         w1, w12 = v[0], v[0] + v[1]
         s1, c1 = math.sin(q[0]), math.cos(q[0])
@@ -206,11 +217,11 @@ class Planar2DoF(Robot):
         out[1] = -self.l1 * s1 * w1 ** 2 - self.l2 * s12 * w12 ** 2
         return out
 
-    def pose(self, q) -> np.ndarray:
+    def pose(self, q: ArrayLike) -> NDArray[np.float64]:
         """Planar task pose ``(x, y)``, m."""
         return self.hand_position(q)
 
-    def inverse_kinematics(self, position, elbow_up: bool = True) -> np.ndarray:
+    def inverse_kinematics(self, position: ArrayLike, elbow_up: bool = True) -> NDArray[np.float64]:
         """Joint angles reaching the hand ``position = (x, y)`` on one elbow branch.
 
         ``elbow_up=True`` puts the elbow to the left of the directed line from

@@ -17,13 +17,16 @@ import inspect
 from dataclasses import dataclass, field
 from importlib import resources
 from types import MappingProxyType
-from typing import Any, Mapping
+from typing import TYPE_CHECKING, Any, Mapping
 
 from .._validation import describe
 from ..errors import CpptpValueError, UnknownRobotError
 from .base import Robot
 from .planar import Planar2DoF
 from .urdf import from_urdf, robot_from_text
+
+if TYPE_CHECKING:
+    from importlib.abc import Traversable
 
 __all__ = ["ShippedModel", "SHIPPED_MODELS", "UR5_ASSUMED_FRICTION", "UR5_ASSUMED_MAX_JOINT_ACCELERATION",
            "PANDA_LIMITS", "load", "model_path"]
@@ -54,8 +57,8 @@ class ShippedModel:
     tool_frame: str
     defaults: Mapping[str, Any] = field(default_factory=dict)
     description: str = ""
-    max_joint_jerk: tuple | None = None
-    max_torque_rate: tuple | None = None
+    max_joint_jerk: tuple[float, ...] | None = None
+    max_torque_rate: tuple[float, ...] | None = None
 
 
 #: Assumed UR5 values (not published by UR); reasoning in docs/robots.md and
@@ -109,13 +112,14 @@ SHIPPED_MODELS: Mapping[str, ShippedModel] = MappingProxyType({
 })
 
 
-def model_path(name: str):
+def model_path(name: str) -> Traversable:
     """The shipped URDF of ``name`` as an ``importlib.resources`` Traversable."""
     spec = _spec(name)
-    return resources.files("cpptp.robots").joinpath("models", spec.filename)
+    # one name per joinpath: Python 3.10's Traversable takes one
+    return resources.files("cpptp.robots").joinpath("models").joinpath(spec.filename)
 
 
-def _spec(name) -> ShippedModel:
+def _spec(name: object) -> ShippedModel:
     names = ", ".join(("planar2dof",) + tuple(SHIPPED_MODELS))
     if not isinstance(name, str):
         raise UnknownRobotError(f"name = {describe(name)} must be a robot name (a str); available: {names}")
@@ -125,7 +129,7 @@ def _spec(name) -> ShippedModel:
     return SHIPPED_MODELS[key]
 
 
-def load(name: str, **overrides) -> Robot:
+def load(name: str, **overrides: Any) -> Robot:
     """A robot shipped with cpptp: ``"planar2dof"`` or a key of :data:`SHIPPED_MODELS`.
 
     Parameters

@@ -28,14 +28,20 @@ module imports CasADi; the robots import it only when asked for their terms.
 
 from __future__ import annotations
 
+from collections.abc import Callable
 from dataclasses import dataclass
+from typing import Any, Protocol
 
 import casadi as ca
 import numpy as np
+from numpy.typing import NDArray
 
 from ..errors import CpptpValueError
 
-__all__ = ["RigidTerms", "pinocchio_rigid_terms"]
+__all__ = ["RigidTerms", "PinocchioModelRobot", "pinocchio_rigid_terms"]
+
+#: A CasADi expression: the recursions below run on SX and numeric DM alike.
+Expression = ca.SX | ca.DM
 
 
 @dataclass(frozen=True, eq=False)
@@ -55,13 +61,28 @@ class RigidTerms:
         Where they come from, e.g. ``"closed-form planar"``.
     """
 
-    mass: object
-    bias: object
-    forward: object
+    mass: ca.SX
+    bias: ca.SX
+    forward: Callable[[ca.SX, ca.SX, ca.SX], ca.SX] | None
     source: str
 
 
-def pinocchio_rigid_terms(robot, q, v) -> RigidTerms:
+class PinocchioModelRobot(Protocol):
+    """What :func:`pinocchio_rigid_terms` reads of a robot: its ``pinocchio.Model`` and its size.
+
+    A :class:`~cpptp.robots.pinocchio_robot.PinocchioRobot` is one; so is any
+    object that wraps a ``pinocchio.Model`` of one-dof joints (``nq = nv =
+    n_dof``), which :func:`cpptp.ocp.symbolic_dynamics` accepts as well.
+    """
+
+    @property
+    def model(self) -> Any: ...
+
+    @property
+    def n_dof(self) -> int: ...
+
+
+def pinocchio_rigid_terms(robot: PinocchioModelRobot, q: ca.SX, v: ca.SX) -> RigidTerms:
     """:class:`RigidTerms` of a robot with a Pinocchio ``model``, by our own CasADi recursions."""
     model = _checked_model(robot)
     tree = (_joints_of(model), _gravity_acc(model))
@@ -79,15 +100,19 @@ _AXES = {"X": (1.0, 0.0, 0.0), "Y": (0.0, 1.0, 0.0), "Z": (0.0, 0.0, 1.0)}
 class _Joint:
     parent: int          # index into the joint list, -1 for the world
     idx_v: int
-    rotation: np.ndarray  # placement in the parent joint frame at q = 0 (3, 3)
-    translation: np.ndarray  # (3,)
-    axis: np.ndarray     # unit axis in the joint frame (3,)
+    rotation: NDArray[np.float64]  # placement in the parent joint frame at q = 0 (3, 3)
+    translation: NDArray[np.float64]  # (3,)
+    axis: NDArray[np.float64]     # unit axis in the joint frame (3,)
     revolute: bool
-    inertia6: np.ndarray  # (6, 6) spatial inertia in the joint frame
+    inertia6: NDArray[np.float64]  # (6, 6) spatial inertia in the joint frame
     armature: float
 
 
-def _checked_model(robot):
+#: The joints of a model and the base's spatial acceleration (gravity), as the recursions take them.
+_Tree = tuple[list[_Joint], ca.DM]
+
+
+def _checked_model(robot: PinocchioModelRobot) -> Any:
     model = robot.model
     for name in ("joints", "parents", "jointPlacements", "inertias", "gravity", "nq", "nv"):
         if not hasattr(model, name):
@@ -99,7 +124,7 @@ def _checked_model(robot):
     return model
 
 
-def _joints_of(model) -> list[_Joint]:
+def _joints_of(model: Any) -> list[_Joint]:
     out = []
     armature = np.asarray(getattr(model, "armature", np.zeros(model.nv)), dtype=float)
     for i in range(1, model.njoints):
@@ -135,21 +160,21 @@ def _joints_of(model) -> list[_Joint]:
     return out
 
 
-def _skew_np(p):
+def _skew_np(p: NDArray[np.float64]) -> NDArray[np.float64]:
     return np.array([[0.0, -p[2], p[1]], [p[2], 0.0, -p[0]], [-p[1], p[0], 0.0]])
 
 
-def _skew(p):
+def _skew(p: Expression) -> ca.SX:
     return ca.vertcat(ca.horzcat(0, -p[2], p[1]), ca.horzcat(p[2], 0, -p[0]), ca.horzcat(-p[1], p[0], 0))
 
 
-def _axis_rotation(axis, angle):
+def _axis_rotation(axis: NDArray[np.float64], angle: ca.SX) -> ca.SX:
     """Rodrigues: rotation by ``angle`` about the unit numeric ``axis`` (SX 3x3)."""
     k = ca.DM(_skew_np(axis))
     return ca.DM.eye(3) + ca.sin(angle) * k + (1 - ca.cos(angle)) * (k @ k)
 
 
-def _joint_transform(joint: _Joint, qi):
+def _joint_transform(joint: _Joint, qi: ca.SX) -> tuple[Expression, Expression]:
     """Placement of the joint frame in its parent frame at ``qi``: ``(R, p)`` (SX)."""
     r0, p0 = ca.DM(joint.rotation), ca.DM(joint.translation)
     if joint.revolute:
@@ -157,24 +182,24 @@ def _joint_transform(joint: _Joint, qi):
     return r0, p0 + r0 @ (ca.DM(joint.axis) * qi)
 
 
-def _motion_x(rot, p):
+def _motion_x(rot: Expression, p: Expression) -> ca.SX:
     """6x6 transform of motion vectors from parent to child frame (``liMi.actInv``)."""
     rt = rot.T
     return ca.vertcat(ca.horzcat(rt, -rt @ _skew(p)), ca.horzcat(ca.SX.zeros(3, 3), rt))
 
 
-def _crm(m):
+def _crm(m: ca.SX) -> ca.SX:
     """Motion cross product matrix ``m ×`` for m = (v; w)."""
     vx, wx = _skew(m[:3]), _skew(m[3:])
     return ca.vertcat(ca.horzcat(wx, vx), ca.horzcat(ca.SX.zeros(3, 3), wx))
 
 
-def _crf(m):
+def _crf(m: ca.SX) -> ca.SX:
     """Force cross product matrix ``m ×*`` = −crm(m)ᵀ."""
     return -_crm(m).T
 
 
-def _subspace(joint: _Joint):
+def _subspace(joint: _Joint) -> ca.DM:
     s = np.zeros(6)
     if joint.revolute:
         s[3:] = joint.axis
@@ -183,9 +208,14 @@ def _subspace(joint: _Joint):
     return ca.DM(s)
 
 
-def _kinematics(tree, q, v):
+def _kinematics(tree: _Tree, q: ca.SX, v: ca.SX) -> tuple[list[_Joint], list[ca.SX], list[ca.SX], list[ca.DM],
+                                                         list[ca.SX]]:
+    """Per joint: the joint list, the motion transforms, velocities, motion subspaces and ``v × v_j`` terms."""
     joints = tree[0]
-    xs, vs, ss, cs = [], [], [], []
+    xs: list[ca.SX] = []
+    vs: list[ca.SX] = []
+    ss: list[ca.DM] = []
+    cs: list[ca.SX] = []
     for j in joints:
         rot, p = _joint_transform(j, q[j.idx_v])
         x = _motion_x(rot, p)
@@ -199,23 +229,24 @@ def _kinematics(tree, q, v):
     return joints, xs, vs, ss, cs
 
 
-def _gravity_acc(model):
+def _gravity_acc(model: Any) -> ca.DM:
     g = np.asarray(model.gravity.linear, dtype=float).ravel()
     return ca.DM(np.concatenate([-g, np.zeros(3)]))
 
 
-def _rnea(tree, q, v, a):
+def _rnea(tree: _Tree, q: ca.SX, v: ca.SX, a: ca.SX) -> ca.SX:
     """``M a + C v + g`` (armature included), as Pinocchio's ``rnea``."""
     joints, xs, vs, ss, _ = _kinematics(tree, q, v)
     a0 = tree[1]
-    accs, forces = [], []
+    accs: list[ca.SX] = []
+    forces: list[ca.SX] = []
     for k, j in enumerate(joints):
         ap = a0 if j.parent < 0 else accs[j.parent]
         ai = xs[k] @ ap + ss[k] * a[j.idx_v] + _crm(vs[k]) @ (ss[k] * v[j.idx_v])
         accs.append(ai)
         inertia = ca.DM(j.inertia6)
         forces.append(inertia @ ai + _crf(vs[k]) @ (inertia @ vs[k]))
-    tau = [None] * len(joints)
+    tau: list[Any] = [None] * len(joints)   # one entry per joint, each set below
     for k in reversed(range(len(joints))):
         j = joints[k]
         tau[j.idx_v] = ss[k].T @ forces[k] + j.armature * a[j.idx_v]
@@ -224,7 +255,7 @@ def _rnea(tree, q, v, a):
     return ca.vertcat(*tau)
 
 
-def _crba(tree, q):
+def _crba(tree: _Tree, q: ca.SX) -> ca.SX:
     """Joint-space inertia ``M(q)`` by the composite rigid body algorithm."""
     joints = tree[0]
     n = len(joints)
@@ -249,13 +280,15 @@ def _crba(tree, q):
     return m
 
 
-def _aba(tree, q, v, tau):
+def _aba(tree: _Tree, q: ca.SX, v: ca.SX, tau: ca.SX) -> ca.SX:
     """Forward dynamics ``M⁻¹ (tau − C v − g)`` by the articulated body algorithm."""
     joints, xs, vs, ss, cs = _kinematics(tree, q, v)
     n = len(joints)
     ia = [ca.SX(ca.DM(j.inertia6)) for j in joints]
     pa = [_crf(vs[k]) @ (ca.DM(joints[k].inertia6) @ vs[k]) for k in range(n)]
-    us, ds, uu = [None] * n, [None] * n, [None] * n
+    us: list[Any] = [None] * n   # each entry set below
+    ds: list[Any] = [None] * n
+    uu: list[Any] = [None] * n
     for k in reversed(range(n)):
         j = joints[k]
         us[k] = ia[k] @ ss[k]
@@ -267,8 +300,8 @@ def _aba(tree, q, v, tau):
             ia[j.parent] = ia[j.parent] + xs[k].T @ i_art @ xs[k]
             pa[j.parent] = pa[j.parent] + xs[k].T @ p_art
     a0 = tree[1]
-    accs = [None] * n
-    qdd = [None] * n
+    accs: list[Any] = [None] * n
+    qdd: list[Any] = [None] * n
     for k in range(n):
         j = joints[k]
         ap = a0 if j.parent < 0 else accs[j.parent]

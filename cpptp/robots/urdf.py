@@ -21,8 +21,13 @@ Examples
 from __future__ import annotations
 
 import os
+from collections.abc import Mapping, Set
+from typing import Any
+
+from numpy.typing import ArrayLike
 
 from ..errors import ModelFileError
+from .base import Friction
 from .pinocchio_robot import PinocchioRobot, check_supported_joints, frame_id
 from .urdf_limits import apply_drive, friction_from, limits_from_model
 from .urdf_model import build_model
@@ -31,10 +36,13 @@ from .urdf_xml import read_urdf
 __all__ = ["from_urdf", "robot_from_text"]
 
 
-def from_urdf(path, tool_frame: str, *, friction=None, gear_ratio=None, max_motor_torque=None,
-              rotor_inertia=None, max_torque=None, max_joint_speed=None,
-              max_joint_acceleration=None, position_limits=True, name=None,
-              locked_joints=None) -> PinocchioRobot:
+def from_urdf(path: str | os.PathLike[str], tool_frame: str, *,
+              friction: Friction | Mapping[str, ArrayLike] | None = None, gear_ratio: ArrayLike | None = None,
+              max_motor_torque: ArrayLike | None = None, rotor_inertia: ArrayLike | None = None,
+              max_torque: ArrayLike | None = None, max_joint_speed: ArrayLike | None = None,
+              max_joint_acceleration: ArrayLike | None = None,
+              position_limits: bool | tuple[ArrayLike, ArrayLike] = True, name: str | None = None,
+              locked_joints: Mapping[str, float] | None = None) -> PinocchioRobot:
     """Build a :class:`~cpptp.robots.pinocchio_robot.PinocchioRobot` from a URDF file (fixed base).
 
     Parameters
@@ -90,7 +98,7 @@ def from_urdf(path, tool_frame: str, *, friction=None, gear_ratio=None, max_moto
                            position_limits=position_limits, name=name)
 
 
-def _read_file(path) -> tuple[str, str]:
+def _read_file(path: str | os.PathLike[str]) -> tuple[str, str]:
     """The text of the URDF file ``path`` and how messages name it (``"path '…'"``)."""
     try:
         fspath = os.fspath(path)
@@ -107,7 +115,8 @@ def _read_file(path) -> tuple[str, str]:
     return text, source
 
 
-def robot_from_text(text: str, source: str, tool_frame: str, locked_joints=None, **kwargs) -> PinocchioRobot:
+def robot_from_text(text: str, source: str, tool_frame: str, locked_joints: Mapping[str, float] | None = None,
+                    **kwargs: Any) -> PinocchioRobot:
     """Check the URDF ``text``, build the (reduced) Pinocchio model, wrap it.
 
     Parameters
@@ -134,10 +143,13 @@ def robot_from_text(text: str, source: str, tool_frame: str, locked_joints=None,
     return _robot_from_model(model, tool_frame, unbounded=unbounded, **kwargs)
 
 
-def _robot_from_model(model, tool_frame, *, friction=None, gear_ratio=None, max_motor_torque=None,
-                      rotor_inertia=None, max_torque=None, max_joint_speed=None,
-                      max_joint_acceleration=None, position_limits=True, name=None,
-                      unbounded=frozenset()) -> PinocchioRobot:
+def _robot_from_model(model: Any, tool_frame: str, *,
+                      friction: Friction | Mapping[str, ArrayLike] | None = None,
+                      gear_ratio: ArrayLike | None = None, max_motor_torque: ArrayLike | None = None,
+                      rotor_inertia: ArrayLike | None = None, max_torque: ArrayLike | None = None,
+                      max_joint_speed: ArrayLike | None = None, max_joint_acceleration: ArrayLike | None = None,
+                      position_limits: bool | tuple[ArrayLike, ArrayLike] = True, name: str | None = None,
+                      unbounded: Set[str] = frozenset()) -> PinocchioRobot:
     check_supported_joints(model)
     joint_names = [model.names[j] for j in range(1, model.njoints)]
     frame_id(model, str(tool_frame), "tool_frame")

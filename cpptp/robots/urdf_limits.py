@@ -11,9 +11,11 @@ Nothing here imports Pinocchio (the model is handed in).
 
 from __future__ import annotations
 
-from typing import Mapping
+from collections.abc import Sequence, Set
+from typing import Any, Mapping
 
 import numpy as np
+from numpy.typing import ArrayLike, NDArray
 
 from .._validation import per_joint
 from ..errors import CpptpValueError
@@ -22,8 +24,8 @@ from .base import Friction, JointLimits
 __all__ = ["limits_from_model", "friction_from", "apply_drive"]
 
 
-def _check_per_joint(argument: str, values, joint_names, source: str = "", *,
-                     sign: str = "positive") -> np.ndarray:
+def _check_per_joint(argument: str, values: object, joint_names: Sequence[str], source: str = "", *,
+                     sign: str = "positive") -> NDArray[np.float64]:
     """A per-joint vector (a scalar is broadcast), finite and > 0, >= 0 or any sign.
 
     The message names the joint and, through ``source``, where the value came from.
@@ -32,9 +34,10 @@ def _check_per_joint(argument: str, values, joint_names, source: str = "", *,
                      source=source)
 
 
-def limits_from_model(model, joint_names, max_torque=None, max_joint_speed=None,
-                      max_joint_acceleration=None, position_limits=True,
-                      unbounded=frozenset()) -> JointLimits:
+def limits_from_model(model: Any, joint_names: Sequence[str], max_torque: ArrayLike | None = None,
+                      max_joint_speed: ArrayLike | None = None, max_joint_acceleration: ArrayLike | None = None,
+                      position_limits: bool | tuple[ArrayLike, ArrayLike] | None = True,
+                      unbounded: Set[str] = frozenset()) -> JointLimits:
     """The :class:`JointLimits` of a ``pinocchio.Model``: the given values, else the model's.
 
     Parameters
@@ -62,7 +65,9 @@ def limits_from_model(model, joint_names, max_torque=None, max_joint_speed=None,
     return JointLimits.create(len(joint_names), tau, vel, acc, lo, hi)
 
 
-def _rate_limits(model, joint_names, max_torque, max_joint_speed, max_joint_acceleration):
+def _rate_limits(model: Any, joint_names: Sequence[str], max_torque: ArrayLike | None,
+                 max_joint_speed: ArrayLike | None, max_joint_acceleration: ArrayLike | None
+                 ) -> tuple[NDArray[np.float64], NDArray[np.float64], NDArray[np.float64] | None]:
     """Torque (Nm), speed (rad/s) and acceleration (rad/s², or None) limits, each of shape ``(n,)``."""
     if max_torque is None:
         tau = _check_per_joint("max_torque", np.array(model.effortLimit), joint_names,
@@ -80,7 +85,9 @@ def _rate_limits(model, joint_names, max_torque, max_joint_speed, max_joint_acce
     return tau, vel, acc
 
 
-def _position_limits(model, joint_names, position_limits, unbounded):
+def _position_limits(model: Any, joint_names: Sequence[str],
+                     position_limits: bool | tuple[ArrayLike, ArrayLike] | None, unbounded: Set[str]
+                     ) -> tuple[NDArray[np.float64] | None, NDArray[np.float64] | None]:
     """The joint range ``(lower, upper)``, each of shape ``(n,)``, or ``(None, None)``."""
     lo = hi = None
     if position_limits is True and not set(joint_names) <= set(unbounded):
@@ -89,15 +96,15 @@ def _position_limits(model, joint_names, position_limits, unbounded):
         source = " (taken from the URDF <limit lower upper>; pass position_limits=False to drop them)"
     elif position_limits is not False and position_limits is not None and position_limits is not True:
         try:
-            lo, hi = position_limits
+            lower, upper = position_limits
         except (TypeError, ValueError) as exc:
             raise CpptpValueError(
                 "position_limits must be True, False or a pair (lower, upper), "
                 f"got {position_limits!r}") from exc
-        lo = _check_per_joint("position_limits lower", lo, joint_names, sign="any")
-        hi = _check_per_joint("position_limits upper", hi, joint_names, sign="any")
+        lo = _check_per_joint("position_limits lower", lower, joint_names, sign="any")
+        hi = _check_per_joint("position_limits upper", upper, joint_names, sign="any")
         source = ""
-    if lo is not None:
+    if lo is not None and hi is not None:   # both set, or neither
         for k in range(len(joint_names)):
             if not (np.isfinite(lo[k]) and np.isfinite(hi[k]) and lo[k] < hi[k]):
                 raise CpptpValueError(
@@ -106,7 +113,7 @@ def _position_limits(model, joint_names, position_limits, unbounded):
     return lo, hi
 
 
-def friction_from(friction, joint_names) -> Friction:
+def friction_from(friction: Friction | Mapping[str, ArrayLike] | None, joint_names: Sequence[str]) -> Friction:
     """``from_urdf``'s ``friction`` as a checked :class:`Friction`.
 
     Parameters
@@ -139,8 +146,9 @@ def friction_from(friction, joint_names) -> Friction:
         f"friction must be None, a Friction or a dict with 'viscous' and 'coulomb', got {friction!r}")
 
 
-def apply_drive(model, joint_names, gear_ratio=None, max_motor_torque=None, rotor_inertia=None,
-                max_torque=None):
+def apply_drive(model: Any, joint_names: Sequence[str], gear_ratio: ArrayLike | None = None,
+                max_motor_torque: ArrayLike | None = None, rotor_inertia: ArrayLike | None = None,
+                max_torque: ArrayLike | None = None) -> ArrayLike | None:
     """The joint torque limit through the gears, and the rotors' armature added to ``model`` (in place).
 
     Parameters

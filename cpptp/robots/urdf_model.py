@@ -7,7 +7,9 @@ from __future__ import annotations
 
 import math
 import numbers
-from typing import Mapping
+from collections.abc import Iterable
+from types import ModuleType
+from typing import Any, Mapping
 
 import numpy as np
 
@@ -22,11 +24,11 @@ __all__ = ["MASSLESS_JOINT_RTOL", "build_model", "locked_values"]
 MASSLESS_JOINT_RTOL = 1.0e-12
 
 
-def _listed(names) -> str:
+def _listed(names: Iterable[object]) -> str:
     return ", ".join(repr(n) for n in names) or "none"
 
 
-def locked_values(description: UrdfDescription, locked_joints, source: str) -> dict:
+def locked_values(description: UrdfDescription, locked_joints: object, source: str) -> dict[str, float]:
     """Check ``locked_joints`` against the URDF; returns ``{joint name: float value}``.
 
     Raises
@@ -57,7 +59,8 @@ def locked_values(description: UrdfDescription, locked_joints, source: str) -> d
         val = float(value)
         if not math.isfinite(val):
             raise CpptpValueError(f"locked_joints[{name!r}] = {val!r} is not finite")
-        if joint.lower is not None and not joint.lower <= val <= joint.upper:
+        # a joint has both bounds (a <limit>) or neither
+        if joint.lower is not None and joint.upper is not None and not joint.lower <= val <= joint.upper:
             raise CpptpValueError(
                 f"locked_joints[{name!r}] = {val!r} is outside the joint's range "
                 f"[{joint.lower!r}, {joint.upper!r}] (<limit lower upper> of {source})")
@@ -68,7 +71,7 @@ def locked_values(description: UrdfDescription, locked_joints, source: str) -> d
     return out
 
 
-def _check_mimic(description: UrdfDescription, locked: Mapping, source: str) -> None:
+def _check_mimic(description: UrdfDescription, locked: Mapping[str, float], source: str) -> None:
     for joint in description.joints.values():
         # A <mimic> on a fixed joint couples nothing (Talos' grippers have one): it is ignored.
         if joint.mimic is not None and joint.type != "fixed" and joint.name not in locked:
@@ -78,7 +81,8 @@ def _check_mimic(description: UrdfDescription, locked: Mapping, source: str) -> 
                 f"coupled joints: lock it, e.g. locked_joints={{{joint.name!r}: {example!r}}}")
 
 
-def build_model(pin, description: UrdfDescription, source: str, locked_joints=None):
+def build_model(pin: ModuleType, description: UrdfDescription, source: str,
+                locked_joints: Mapping[str, float] | None = None) -> Any:
     """The ``pinocchio.Model`` of a checked URDF, with ``locked_joints`` frozen.
 
     Locked joints are removed by ``pinocchio.buildReducedModel``: their
@@ -115,7 +119,7 @@ def build_model(pin, description: UrdfDescription, source: str, locked_joints=No
     return model
 
 
-def _check_joints_move_mass(pin, model, source: str) -> None:
+def _check_joints_move_mass(pin: ModuleType, model: Any, source: str) -> None:
     if model.nq != model.nv:  # not a URDF-born model of 1-dof joints; the robot refuses it with a reason
         return
     m = pin.crba(model, model.createData(), pin.neutral(model))

@@ -19,7 +19,7 @@ import math
 import xml.etree.ElementTree as ET
 from dataclasses import dataclass
 from types import MappingProxyType
-from typing import Mapping
+from typing import Any, Mapping
 
 import numpy as np
 
@@ -87,16 +87,18 @@ class UrdfDescription:
     """
 
     name: str
-    links: tuple
+    links: tuple[str, ...]
     joints: Mapping[str, UrdfJoint]
     model_text: str
 
     @property
-    def continuous_joints(self) -> frozenset:
+    def continuous_joints(self) -> frozenset[str]:
+        """Names of the joints of type ``continuous`` (rewritten as revolute in ``model_text``)."""
         return frozenset(j.name for j in self.joints.values() if j.type == "continuous")
 
     @property
-    def moving_joints(self) -> tuple:
+    def moving_joints(self) -> tuple[str, ...]:
+        """Names of the revolute, continuous and prismatic joints, in file order."""
         return tuple(j.name for j in self.joints.values() if j.type in _MOVING)
 
 
@@ -145,7 +147,8 @@ def read_urdf(text: str, source: str) -> UrdfDescription:
 
 # -- elements ------------------------------------------------------------------------------
 
-def _floats(el, attribute: str, count: int, where: str, default=None):
+def _floats(el: ET.Element, attribute: str, count: int, where: str,
+            default: float | list[float] | None = None) -> Any:
     """``count`` numbers from ``el``'s attribute (``default`` if it is absent)."""
     raw = el.get(attribute)
     if raw is None:
@@ -166,22 +169,22 @@ def _floats(el, attribute: str, count: int, where: str, default=None):
     return values[0] if count == 1 else values
 
 
-def _check_origin(parent, where: str) -> None:
+def _check_origin(parent: ET.Element, where: str) -> None:
     origin = parent.find("origin")
     if origin is not None:
         _floats(origin, "xyz", 3, where, default=[0.0] * 3)
         _floats(origin, "rpy", 3, where, default=[0.0] * 3)
 
 
-def _named(el, kind: str, index: int, source: str) -> str:
+def _named(el: ET.Element, kind: str, index: int, source: str) -> str:
     name = el.get("name")
     if not name:
         raise ModelFileError(f"{source}: {kind} number {index} (counting from 0) has no 'name' attribute")
     return name
 
 
-def _read_links(root, source: str) -> list:
-    names = []
+def _read_links(root: ET.Element, source: str) -> list[str]:
+    names: list[str] = []
     for index, el in enumerate(root.findall("link")):
         name = _named(el, "<link>", index, source)
         if name in names:
@@ -195,7 +198,7 @@ def _read_links(root, source: str) -> list:
     return names
 
 
-def _check_inertial(inertial, where: str) -> None:
+def _check_inertial(inertial: ET.Element, where: str) -> None:
     """Mass > 0 and a physical inertia tensor, or a massless placeholder (mass 0, inertia 0)."""
     _check_origin(inertial, f"{where} <inertial>")
     mass_el = inertial.find("mass")
@@ -225,8 +228,8 @@ def _check_inertial(inertial, where: str) -> None:
             f"break the triangle inequality I1 + I2 >= I3 by {shortfall:.3g}")
 
 
-def _read_joints(root, source: str, links) -> dict:
-    joints: dict = {}
+def _read_joints(root: ET.Element, source: str, links: list[str]) -> dict[str, UrdfJoint]:
+    joints: dict[str, UrdfJoint] = {}
     link_set = set(links)
     for index, el in enumerate(root.findall("joint")):
         name = _named(el, "<joint>", index, source)
@@ -242,14 +245,15 @@ def _read_joints(root, source: str, links) -> dict:
         if kind in ("floating", "planar"):
             raise ModelFileError(f"{where}: type {kind!r} is not supported: cpptp robots are serial "
                                  "chains of revolute, continuous, prismatic and fixed joints")
-        ends = []
+        ends: list[str] = []
         for tag in ("parent", "child"):
             end = el.find(tag)
-            if end is None or not end.get("link"):
+            link = None if end is None else end.get("link")
+            if not link:
                 raise ModelFileError(f"{where}: <{tag} link=...> is missing")
-            if end.get("link") not in link_set:
-                raise ModelFileError(f"{where}: <{tag} link={end.get('link')!r}> is not a link of the URDF")
-            ends.append(end.get("link"))
+            if link not in link_set:
+                raise ModelFileError(f"{where}: <{tag} link={link!r}> is not a link of the URDF")
+            ends.append(link)
         _check_origin(el, where)
         lower = upper = None
         if kind in _MOVING:
@@ -284,8 +288,8 @@ def _read_joints(root, source: str, links) -> dict:
     return joints
 
 
-def _check_tree(source: str, links, joints) -> None:
-    parent_of: dict = {}
+def _check_tree(source: str, links: list[str], joints: Mapping[str, UrdfJoint]) -> None:
+    parent_of: dict[str, str] = {}
     for j in joints.values():
         if j.child in parent_of:
             raise ModelFileError(f"{source}: link {j.child!r} is the child of two joints, "

@@ -43,7 +43,6 @@ MEMORY_SHARE = 0.5
 #: The type of the ``error`` argument of every check: a subclass of CpptpValueError.
 ErrorType = type[CpptpValueError]
 _E = TypeVar("_E", bound=Enum)
-_T = TypeVar("_T")
 
 
 def describe(value: object) -> str:
@@ -211,10 +210,6 @@ def member(name: str, value: object, enum_type: type[_E], *, by_value: bool = Fa
     raise error(f"{name} = {describe(value)} must be one of {options}")
 
 
-@overload
-def instance(name: str, value: object, kind: type[_T], what: str, error: ErrorType = ...) -> _T: ...
-@overload
-def instance(name: str, value: object, kind: tuple[type, ...], what: str, error: ErrorType = ...) -> Any: ...
 def instance(name: str, value: object, kind: type | tuple[type, ...], what: str,
              error: ErrorType = CpptpValueError) -> Any:
     """``value`` if it is an instance of ``kind``; ``what`` says what was wanted ("a cpptp Robot")."""

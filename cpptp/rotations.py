@@ -6,25 +6,34 @@ is ``ω = E(α, β) (α̇, β̇, γ̇)`` with ``E = [e_x, Rx(α) e_y, Rx(α) Ry(
 
 from __future__ import annotations
 
+from collections.abc import Sequence
+
 import numpy as np
+from numpy.typing import ArrayLike, NDArray
+
+#: Angles or their rates, rad or rad/s: a sequence of numbers or an array (indexed entry by entry).
+_Vector = Sequence[float] | NDArray[np.float64]
 
 
-def rot_x(a: float) -> np.ndarray:
+def rot_x(a: float) -> NDArray[np.float64]:
+    """Rotation by ``a`` rad about x, shape ``(3, 3)``."""
     c, s = np.cos(a), np.sin(a)
     return np.array([[1.0, 0.0, 0.0], [0.0, c, -s], [0.0, s, c]])
 
 
-def rot_y(a: float) -> np.ndarray:
+def rot_y(a: float) -> NDArray[np.float64]:
+    """Rotation by ``a`` rad about y, shape ``(3, 3)``."""
     c, s = np.cos(a), np.sin(a)
     return np.array([[c, 0.0, s], [0.0, 1.0, 0.0], [-s, 0.0, c]])
 
 
-def rot_z(a: float) -> np.ndarray:
+def rot_z(a: float) -> NDArray[np.float64]:
+    """Rotation by ``a`` rad about z, shape ``(3, 3)``."""
     c, s = np.cos(a), np.sin(a)
     return np.array([[c, -s, 0.0], [s, c, 0.0], [0.0, 0.0, 1.0]])
 
 
-def matrix_from_cardan(angles) -> np.ndarray:
+def matrix_from_cardan(angles: _Vector) -> NDArray[np.float64]:
     """Rotation matrix ``Rx(α) Ry(β) Rz(γ)`` for ``angles = (α, β, γ)`` in rad."""
     a, b, g = (float(v) for v in angles)
     return rot_x(a) @ rot_y(b) @ rot_z(g)
@@ -35,7 +44,7 @@ def matrix_from_cardan(angles) -> np.ndarray:
 GIMBAL_LOCK_TOL = 1e-12
 
 
-def cardan_from_matrix(rot) -> np.ndarray:
+def cardan_from_matrix(rot: ArrayLike) -> NDArray[np.float64]:
     """Cardan angles ``(α, β, γ)`` of a rotation matrix, ``β ∈ [−π/2, π/2]``, rad."""
     r = np.asarray(rot, dtype=float)
     cos_beta = np.hypot(r[1, 2], r[2, 2])
@@ -48,14 +57,14 @@ def cardan_from_matrix(rot) -> np.ndarray:
     return np.array([alpha, beta, gamma])
 
 
-def cardan_rate_matrix(angles) -> np.ndarray:
+def cardan_rate_matrix(angles: _Vector) -> NDArray[np.float64]:
     """``E(α, β)`` with ``ω = E (α̇, β̇, γ̇)`` in world axes, shape ``(3, 3)``."""
     a, b = float(angles[0]), float(angles[1])
     ca, sa, cb, sb = np.cos(a), np.sin(a), np.cos(b), np.sin(b)
     return np.array([[1.0, 0.0, sb], [0.0, ca, -sa * cb], [0.0, sa, ca * cb]])
 
 
-def cardan_rate_matrix_derivative(angles, rates) -> np.ndarray:
+def cardan_rate_matrix_derivative(angles: _Vector, rates: _Vector) -> NDArray[np.float64]:
     """Time (or s) derivative of ``E`` along angle rates ``(α̇, β̇, γ̇)``, shape ``(3, 3)``."""
     a, b = float(angles[0]), float(angles[1])
     da, db = float(rates[0]), float(rates[1])
@@ -69,7 +78,7 @@ def cardan_rate_matrix_derivative(angles, rates) -> np.ndarray:
 
 # -- vectorised forms and the rotation logarithm (used by TaskPath and the IK) --
 
-def matrices_from_cardan(angles) -> np.ndarray:
+def matrices_from_cardan(angles: ArrayLike) -> NDArray[np.float64]:
     """``Rx(α) Ry(β) Rz(γ)`` for ``angles`` of shape ``(K, 3)``, shape ``(K, 3, 3)``."""
     ang = np.asarray(angles, dtype=float)
     ca, cb, cg = np.cos(ang[:, 0]), np.cos(ang[:, 1]), np.cos(ang[:, 2])
@@ -87,7 +96,7 @@ def matrices_from_cardan(angles) -> np.ndarray:
     return out
 
 
-def cardan_rate_matrices(angles) -> np.ndarray:
+def cardan_rate_matrices(angles: ArrayLike) -> NDArray[np.float64]:
     """``E(α, β)`` for ``angles`` of shape ``(K, 3)``, shape ``(K, 3, 3)``."""
     ang = np.asarray(angles, dtype=float)
     ca, sa, cb, sb = np.cos(ang[:, 0]), np.sin(ang[:, 0]), np.cos(ang[:, 1]), np.sin(ang[:, 1])
@@ -101,7 +110,7 @@ def cardan_rate_matrices(angles) -> np.ndarray:
     return out
 
 
-def cardan_rate_matrix_derivatives(angles, rates) -> np.ndarray:
+def cardan_rate_matrix_derivatives(angles: ArrayLike, rates: ArrayLike) -> NDArray[np.float64]:
     """Derivative of ``E`` along ``rates``, both of shape ``(K, 3)``, shape ``(K, 3, 3)``."""
     ang = np.asarray(angles, dtype=float)
     rt = np.asarray(rates, dtype=float)
@@ -116,7 +125,7 @@ def cardan_rate_matrix_derivatives(angles, rates) -> np.ndarray:
     return out
 
 
-def rotation_log(rot) -> np.ndarray:
+def rotation_log(rot: ArrayLike) -> NDArray[np.float64]:
     """Rotation vector ``θ u`` (rad) with ``rot = exp([θ u]×)``, ``θ ∈ [0, π]``, shape ``(3,)``."""
     r = np.asarray(rot, dtype=float)
     vee = np.array([r[2, 1] - r[1, 2], r[0, 2] - r[2, 0], r[1, 0] - r[0, 1]])

@@ -4,17 +4,19 @@ from __future__ import annotations
 
 import math
 from abc import ABC, abstractmethod
+from typing import Any
 
 import numpy as np
+from numpy.typing import ArrayLike, NDArray
 
-from .._validation import describe, numeric_array
+from .._validation import ErrorType, describe, numeric_array
 from ..errors import CpptpValueError
 
 #: Parameters this far outside ``[0, 1]`` are clipped onto it; further out raise.
 S_TOLERANCE = 1e-12
 
 
-def check_s(s, name: str = "s") -> tuple[np.ndarray, bool]:
+def check_s(s: ArrayLike, name: str = "s") -> tuple[NDArray[np.float64], bool]:
     """Validate a path parameter: a scalar or a 1-D array with values in ``[0, 1]``.
 
     Returns the values as a float64 array of shape ``(K,)`` (clipped onto
@@ -44,6 +46,11 @@ class Path(ABC):
     ``[0, 1]`` (values within ``1e-12`` outside are clipped), otherwise
     :class:`cpptp.errors.CpptpValueError` is raised.  Units: rad, rad per unit
     ``s``, rad per unit ``s²``, rad per unit ``s³``.
+
+    This base class is the path protocol of cpptp: the entry points that take
+    a path check ``isinstance(path, Path)`` (:func:`check_path`), so a path of
+    one's own derives from it and implements :attr:`n_dof` and
+    :meth:`_derivatives`.
     """
 
     @property
@@ -52,34 +59,34 @@ class Path(ABC):
         """Number of joints ``n``."""
 
     @abstractmethod
-    def _derivatives(self, s: np.ndarray, orders: tuple[int, ...]) -> list[np.ndarray]:
+    def _derivatives(self, s: NDArray[np.float64], orders: tuple[int, ...]) -> list[NDArray[np.float64]]:
         """``d^k q / ds^k`` for each ``k`` in ``orders`` at validated ``s`` of shape ``(K,)``.
 
         Each result has shape ``(K, n_dof)``.
         """
 
-    def _eval(self, s, orders):
+    def _eval(self, s: ArrayLike, orders: tuple[int, ...]) -> list[NDArray[np.float64]]:
         arr, scalar = check_s(s)
         out = self._derivatives(arr, orders)
         return [o[0] for o in out] if scalar else out
 
-    def q(self, s) -> np.ndarray:
+    def q(self, s: ArrayLike) -> NDArray[np.float64]:
         """Joint position ``q(s)``, rad: shape ``(n,)`` or ``(K, n)``."""
         return self._eval(s, (0,))[0]
 
-    def dq(self, s) -> np.ndarray:
+    def dq(self, s: ArrayLike) -> NDArray[np.float64]:
         """``q'(s) = dq/ds``, rad: shape ``(n,)`` or ``(K, n)``."""
         return self._eval(s, (1,))[0]
 
-    def ddq(self, s) -> np.ndarray:
+    def ddq(self, s: ArrayLike) -> NDArray[np.float64]:
         """``q''(s)``, rad: shape ``(n,)`` or ``(K, n)``."""
         return self._eval(s, (2,))[0]
 
-    def dddq(self, s) -> np.ndarray:
+    def dddq(self, s: ArrayLike) -> NDArray[np.float64]:
         """``q'''(s)``, rad: shape ``(n,)`` or ``(K, n)``."""
         return self._eval(s, (3,))[0]
 
-    def evaluate(self, s) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    def evaluate(self, s: ArrayLike) -> tuple[NDArray[np.float64], NDArray[np.float64], NDArray[np.float64]]:
         """``(q, q', q'')`` at once, each of shape ``(n,)`` or ``(K, n)``.
 
         This is what the projection of the dynamics (docs/theory.md section 3) calls
@@ -101,20 +108,20 @@ class Path(ABC):
         taken as smooth unless their class overrides this property.  The DP
         (:func:`cpptp.cp.project`) needs at least 2.
         """
-        spline = getattr(self, "spline", None)
+        spline: Any = getattr(self, "spline", None)
         return spline.continuity_order if hasattr(spline, "continuity_order") else math.inf
 
     @property
-    def interior_knots(self) -> np.ndarray:
+    def interior_knots(self) -> NDArray[np.float64]:
         """Parameters ``s`` in ``(0, 1)`` where the path's pieces meet, shape ``(J,)`` (empty: one piece)."""
-        spline = getattr(self, "spline", None)
+        spline: Any = getattr(self, "spline", None)
         return spline.interior_knots if hasattr(spline, "interior_knots") else np.empty(0)
 
     def __repr__(self) -> str:
         return f"{type(self).__name__}(n_dof={self.n_dof})"
 
 
-def check_path(name: str, value, n_dof: int | None = None, error=CpptpValueError) -> Path:
+def check_path(name: str, value: object, n_dof: int | None = None, error: ErrorType = CpptpValueError) -> Path:
     """``value`` if it is a :class:`Path`, with ``n_dof`` joints if given.
 
     Parameters

@@ -9,14 +9,19 @@ step-by-step step against the node before it (see docs/paths.md).
 from __future__ import annotations
 
 from dataclasses import dataclass
+from typing import TYPE_CHECKING
 
 import numpy as np
+from numpy.typing import NDArray
 
 from .. import _validation as check
 from ..errors import CpptpValueError, PathError
 from .continuation import (CORRECTION_ATOL, CORRECTION_RATIO, STEP_NEWTON_ITERATIONS, ContinuationNodes,
-                           ContinuationScheme)
+                           ContinuationScheme, PathArrays, PathPoint)
 from .ik_batch import newton_ik_batch
+
+if TYPE_CHECKING:
+    from .continuation import IKContinuation
 
 #: Default ``Batched.coarse_stride``.  The batched continuation first follows every
 #: coarse_stride-th grid point step by step (refined where the joints move fast); the steps
@@ -62,13 +67,14 @@ class Batched(ContinuationScheme):
 
     coarse_stride: int = COARSE_STRIDE
 
-    def __post_init__(self):
+    def __post_init__(self) -> None:
         stride = check.integer("coarse_stride", self.coarse_stride, lower=2)
         if stride & (stride - 1):
             raise CpptpValueError(f"coarse_stride = {stride} must be a power of 2")
         object.__setattr__(self, "coarse_stride", stride)
 
-    def follow(self, path, grid, arrays, on_grid, nodes: ContinuationNodes) -> None:
+    def follow(self, path: IKContinuation, grid: NDArray[np.float64], arrays: PathArrays, on_grid: list[PathPoint],
+               nodes: ContinuationNodes) -> None:
         batch = None
         if len(grid) >= MIN_BATCH_STRIDES * self.coarse_stride:
             batch = BatchedSteps.build(path, grid, arrays, on_grid, nodes, self.coarse_stride)
@@ -87,7 +93,9 @@ class Batched(ContinuationScheme):
             j += 1
 
 
-def quintic_hermite(s_nodes, q, dq, ddq, s):
+def quintic_hermite(s_nodes: NDArray[np.float64], q: NDArray[np.float64], dq: NDArray[np.float64],
+                    ddq: NDArray[np.float64], s: NDArray[np.float64]
+                    ) -> tuple[NDArray[np.float64], NDArray[np.float64], NDArray[np.float64]]:
     """The quintic Hermite interpolant of ``q, q', q''`` given at ``s_nodes`` (M,), and its first two
     derivatives, at ``s`` (K,): three arrays of shape (K, n).  At a node it returns that node's values."""
     i = np.clip(np.searchsorted(s_nodes, s, side="right") - 1, 0, len(s_nodes) - 2)
@@ -123,25 +131,26 @@ class BatchedSteps:
     regular Jacobian; the others are left to :meth:`IKContinuation._advance`.
     """
 
-    s: np.ndarray
-    prediction: np.ndarray
-    q: np.ndarray
-    dq: np.ndarray
-    ddq: np.ndarray
-    det: np.ndarray
-    usable: np.ndarray
+    s: NDArray[np.float64]
+    prediction: NDArray[np.float64]
+    q: NDArray[np.float64]
+    dq: NDArray[np.float64]
+    ddq: NDArray[np.float64]
+    det: NDArray[np.float64]
+    usable: NDArray[np.bool_]
 
     @classmethod
-    def build(cls, path, grid, arrays, on_grid, start: ContinuationNodes, coarse_stride: int = COARSE_STRIDE):
+    def build(cls, path: IKContinuation, grid: NDArray[np.float64], arrays: PathArrays, on_grid: list[PathPoint],
+              start: ContinuationNodes, coarse_stride: int = COARSE_STRIDE) -> BatchedSteps | None:
         """Follow every ``coarse_stride``-th grid point step by step, then take all steps at once from the
         interpolant through those; None where the coarse continuation fails (the step-by-step
         continuation then meets the failure and reports it)."""
-        coarse = ContinuationNodes(*(list(v) for v in (start.s, start.q, start.dq, start.ddq, start.det)))
+        coarse = ContinuationNodes(list(start.s), list(start.q), list(start.dq), list(start.ddq), list(start.det))
         index = np.unique(np.r_[np.arange(0, len(grid), coarse_stride), len(grid) - 1])
         h = grid[index[1]]
         last = len(grid) - 1
 
-        def snap(s):
+        def snap(s: float) -> tuple[float, PathPoint]:
             """A halved coarse step lands on a grid point (coarse_stride is a power of 2), up to
             round-off: take that point and its data (the coarse nodes only make guesses)."""
             m = int(round(s * last))
@@ -150,7 +159,7 @@ class BatchedSteps:
             return s, path._path_data(np.array([s]))[0]
 
         try:
-            for j in index[1:]:
+            for j in index[1:].tolist():
                 h = path._reach(coarse, grid[j], on_grid[j], h, snap)
         except PathError:
             return None
@@ -158,7 +167,8 @@ class BatchedSteps:
                                      np.array(coarse.ddq), grid[:-1])
         dh = np.diff(grid)[:, None]
         prediction = q + dh * dq + 0.5 * dh * dh * ddq
-        pos, rot, w, wp = (None if a is None else a[1:] for a in arrays)
+        pos_all, rot_all, w_all, wp_all = arrays
+        pos, rot, w, wp = pos_all[1:], None if rot_all is None else rot_all[1:], w_all[1:], wp_all[1:]
         ik = newton_ik_batch(path._kin, pos, rot, prediction, tolerance=path.ik_tolerance,
                              max_iter=STEP_NEWTON_ITERATIONS)
         det = np.linalg.det(ik.jacobian)
@@ -173,7 +183,7 @@ class BatchedSteps:
             usable &= np.isfinite(ddq).all(axis=1)
         return cls(s=grid[1:], prediction=prediction, q=ik.q, dq=dq, ddq=ddq, det=det, usable=usable)
 
-    def accept(self, path, nodes: ContinuationNodes, j: int) -> int:
+    def accept(self, path: IKContinuation, nodes: ContinuationNodes, j: int) -> int:
         """Append the steps onto grid points ``j, j+1, …`` up to the first that :meth:`_advance` could
         take otherwise or would refuse; returns how many were appended.
 

@@ -18,12 +18,19 @@ steps at once, with the same tests.
 from __future__ import annotations
 
 from abc import ABC, abstractmethod
+from collections.abc import Callable
 from dataclasses import dataclass, field
+from typing import TYPE_CHECKING, cast
 
 import numpy as np
+from numpy.typing import NDArray
 
 from ..errors import PathError
-from .ik import newton_ik
+from .ik import IKResult, Kinematics, newton_ik
+
+if TYPE_CHECKING:
+    from ..robots.base import ToolKinematics
+    from .spline import InterpolatingSpline
 
 #: Smallest continuation step in ``s`` before the IK continuation gives up.
 MIN_STEP = 1e-10
@@ -38,16 +45,24 @@ CORRECTION_ATOL = 1e-9
 #: Newton iterations of one continuation step (from a second-order prediction).
 STEP_NEWTON_ITERATIONS = 20
 
+#: A task path's target and twists at one ``s``: position ``(3|2,)``, rotation ``(3, 3)`` (None
+#: for a planar robot), ``w`` and ``w'`` ``(task_dim,)`` (:meth:`cpptp.paths.TaskPath._path_data`).
+PathPoint = tuple[NDArray[np.float64], NDArray[np.float64] | None, NDArray[np.float64], NDArray[np.float64]]
+#: The same at ``K`` values of ``s``, each array with ``K`` rows (:meth:`cpptp.paths.TaskPath._path_arrays`).
+#: The coarse pass's trial point moved onto a finer grid: ``s_try -> (s, path data there)``.
+Snap = Callable[[float], tuple[float, PathPoint]]
+PathArrays = tuple[NDArray[np.float64], NDArray[np.float64] | None, NDArray[np.float64], NDArray[np.float64]]
+
 
 @dataclass
 class ContinuationNodes:
     """The accepted continuation points: ``s``, ``q``, ``q'``, ``q''`` and ``det J`` at each."""
 
-    s: list = field(default_factory=list)
-    q: list = field(default_factory=list)
-    dq: list = field(default_factory=list)
-    ddq: list = field(default_factory=list)
-    det: list = field(default_factory=list)
+    s: list[float] = field(default_factory=list)
+    q: list[NDArray[np.float64]] = field(default_factory=list)
+    dq: list[NDArray[np.float64]] = field(default_factory=list)
+    ddq: list[NDArray[np.float64]] = field(default_factory=list)
+    det: list[float] = field(default_factory=list)
 
 
 @dataclass(frozen=True)
@@ -55,8 +70,8 @@ class _Step:
     """One accepted step: where it lands, the IK solution there, its path data and ``det J``."""
 
     s: float
-    ik: object
-    data: tuple
+    ik: IKResult
+    data: PathPoint
     det: float
     h: float   # the step length to try next (before doubling)
 
@@ -75,7 +90,8 @@ class ContinuationScheme(ABC):
     """
 
     @abstractmethod
-    def follow(self, path: IKContinuation, grid, arrays, on_grid, nodes: ContinuationNodes) -> None:
+    def follow(self, path: IKContinuation, grid: NDArray[np.float64], arrays: PathArrays, on_grid: list[PathPoint],
+               nodes: ContinuationNodes) -> None:
         """Append to ``nodes`` the continuation from ``grid[0]`` (its only node yet) to ``grid[-1]``.
 
         Parameters
@@ -101,7 +117,8 @@ class StepByStep(ContinuationScheme):
     """Each grid point reached from the node before it, one step after the other (:meth:`IKContinuation._reach`,
     which halves a step until it is accepted, refining the grid where the joints move fast)."""
 
-    def follow(self, path, grid, arrays, on_grid, nodes) -> None:
+    def follow(self, path: IKContinuation, grid: NDArray[np.float64], arrays: PathArrays, on_grid: list[PathPoint],
+               nodes: ContinuationNodes) -> None:
         h = grid[1]
         for j in range(1, len(grid)):
             h = path._reach(nodes, grid[j], on_grid[j], h)
@@ -116,10 +133,39 @@ class IKContinuation:
     ``s_grid``, ``q_grid``, ``_dq_grid`` and ``_ddq_grid``.
     """
 
-    def _sigma_min(self, jac):
+    # what the path provides (see above), and what _continue sets
+    robot: ToolKinematics
+    q_start: NDArray[np.float64]
+    ik_tolerance: float
+    singular_tolerance: float
+    max_joint_step: float
+    start_tolerance: float
+    spline: InterpolatingSpline
+    _kin: Kinematics
+    s_grid: NDArray[np.float64]
+    q_grid: NDArray[np.float64]
+    _dq_grid: NDArray[np.float64]
+    _ddq_grid: NDArray[np.float64]
+
+    if TYPE_CHECKING:
+        def _path_arrays(self, s: NDArray[np.float64]) -> PathArrays: ...
+
+        def _path_rows(self, arrays: PathArrays) -> list[PathPoint]: ...
+
+        def _path_data(self, s: NDArray[np.float64]) -> list[PathPoint]: ...
+
+        def _joint_rates(self, s: float, q: NDArray[np.float64], w: NDArray[np.float64], wp: NDArray[np.float64],
+                         jac: NDArray[np.float64] | None = None
+                         ) -> tuple[NDArray[np.float64], NDArray[np.float64]]: ...
+
+        def _joint_rates_batch(self, q: NDArray[np.float64], w: NDArray[np.float64], wp: NDArray[np.float64],
+                               jac: NDArray[np.float64]
+                               ) -> tuple[NDArray[np.float64], NDArray[np.float64]] | None: ...
+
+    def _sigma_min(self, jac: NDArray[np.float64]) -> float:
         return float(np.linalg.svd(jac, compute_uv=False)[-1])
 
-    def _is_singular(self, jac, det):
+    def _is_singular(self, jac: NDArray[np.float64], det: float) -> bool:
         """``σ_min(jac) < singular_tolerance``, with the SVD only where a cheap bound cannot decide.
 
         ``|det| = Π σ_i <= σ_min σ_max^(n−1)`` and ``σ_max <= |J|_F``, so
@@ -130,15 +176,16 @@ class IKContinuation:
             return False
         return self._sigma_min(jac) < self.singular_tolerance
 
-    def _fail_pose(self, s):
+    def _fail_pose(self, s: float) -> list[float]:
         return self.spline(np.array([s]), 0)[0].tolist()
 
-    def _newton(self, target, q_guess, max_iter=STEP_NEWTON_ITERATIONS):
+    def _newton(self, target: PathPoint, q_guess: NDArray[np.float64], max_iter: int = STEP_NEWTON_ITERATIONS
+                ) -> IKResult:
         position, rotation = target[0], target[1]
         return newton_ik(self.robot, position, rotation, q_guess, tolerance=self.ik_tolerance, max_iter=max_iter,
                          kin=self._kin)
 
-    def _continue(self, grid_points: int, scheme: ContinuationScheme):
+    def _continue(self, grid_points: int, scheme: ContinuationScheme) -> None:
         """Follow the branch of ``q_start`` over a uniform grid of ``grid_points``, refined where needed.
 
         The node at ``s = 0`` is the IK solution from ``q_start``; ``scheme``
@@ -150,14 +197,16 @@ class IKContinuation:
         on_grid = self._path_rows(arrays)
         start = self._start_solution(on_grid[0])
         nodes = ContinuationNodes()
-        self._accept(nodes, 0.0, start.q, start.jacobian, on_grid[0], np.linalg.det(start.jacobian))
+        jac = cast("NDArray[np.float64]", start.jacobian)   # newton_ik always returns it
+        self._accept(nodes, 0.0, start.q, jac, on_grid[0], np.linalg.det(jac))
         scheme.follow(self, grid, arrays, on_grid, nodes)
         self.s_grid = np.array(nodes.s)
         self.q_grid = np.array(nodes.q)
         self._dq_grid = np.array(nodes.dq)
         self._ddq_grid = np.array(nodes.ddq)
 
-    def _reach(self, nodes: ContinuationNodes, s_next, data_next, h, snap=None):
+    def _reach(self, nodes: ContinuationNodes, s_next: float, data_next: PathPoint, h: float,
+               snap: Snap | None = None) -> float:
         """Steps of :meth:`_advance` until the last node is ``s_next``; returns the step length to try next."""
         while nodes.s[-1] < s_next:
             step = self._advance(nodes, s_next, data_next, h, snap)
@@ -168,10 +217,10 @@ class IKContinuation:
                     f"by s = {step.s:.12g} (max_joint_step {self.max_joint_step} rad against joint "
                     f"speeds |dq/ds| up to {float(np.abs(nodes.dq[-1]).max()):.3g} rad): a larger "
                     "max_joint_step, or a path that moves the joints less")
-            self._accept(nodes, step.s, step.ik.q, step.ik.jacobian, step.data, step.det)
+            self._accept(nodes, step.s, step.ik.q, cast("NDArray[np.float64]", step.ik.jacobian), step.data, step.det)
         return h
 
-    def _singular_rows(self, jac, det):
+    def _singular_rows(self, jac: NDArray[np.float64], det: NDArray[np.float64]) -> NDArray[np.bool_]:
         """:meth:`_is_singular` for a stack ``jac`` (K, n, n) with determinants ``det`` (K,)."""
         n = jac.shape[1]
         bound = self.singular_tolerance * np.sqrt(np.einsum("kij,kij->k", jac, jac)) ** (n - 1)
@@ -181,7 +230,7 @@ class IKContinuation:
             singular[unsure] = np.linalg.svd(jac[unsure], compute_uv=False)[:, -1] < self.singular_tolerance
         return singular
 
-    def _start_solution(self, data):
+    def _start_solution(self, data: PathPoint) -> IKResult:
         """The IK solution at ``s = 0`` from ``q_start``, which must be near it."""
         res = newton_ik(self.robot, data[0], data[1], self.q_start, tolerance=self.ik_tolerance, kin=self._kin)
         if not res.ok:
@@ -197,7 +246,8 @@ class IKContinuation:
                 f"give a q_start near the first pose on the branch wanted")
         return res
 
-    def _accept(self, nodes: ContinuationNodes, s, q, jac, data, det):
+    def _accept(self, nodes: ContinuationNodes, s: float, q: NDArray[np.float64], jac: NDArray[np.float64],
+                data: PathPoint, det: float) -> None:
         """Append a solved point with its ``q'``, ``q''``; a singular Jacobian there raises."""
         if self._is_singular(jac, det):
             sig = self._sigma_min(jac)
@@ -212,7 +262,8 @@ class IKContinuation:
         nodes.ddq.append(ddq)
         nodes.det.append(det)
 
-    def _advance(self, nodes: ContinuationNodes, s_next, data_next, h, snap=None) -> _Step:
+    def _advance(self, nodes: ContinuationNodes, s_next: float, data_next: PathPoint, h: float,
+                 snap: Snap | None = None) -> _Step:
         """One step from the last node towards ``s_next``: the doubled step, halved until accepted.
 
         ``snap`` (the coarse pass of the batched continuation only): ``s_try -> (s, data)``, a
@@ -236,7 +287,7 @@ class IKContinuation:
             if res.ok and jump <= self.max_joint_step:
                 correction = float(np.max(np.abs(res.q - q_pred)))
                 predicted = float(np.max(np.abs(q_pred - q_cur)))
-                det_new = np.linalg.det(res.jacobian)
+                det_new = np.linalg.det(cast("NDArray[np.float64]", res.jacobian))   # newton_ik always sets it
                 if correction <= CORRECTION_RATIO * predicted + CORRECTION_ATOL and det_new * det_cur > 0.0:
                     return _Step(s_try, res, data, det_new, h)
                 crossed = det_new * det_cur <= 0.0
@@ -244,7 +295,8 @@ class IKContinuation:
             if h < MIN_STEP:
                 raise self._step_failure(res, s_cur, s_try, q_cur, dh, jump, crossed)
 
-    def _step_failure(self, res, s_cur, s_try, q_cur, dh, jump, crossed) -> PathError:
+    def _step_failure(self, res: IKResult, s_cur: float, s_try: float, q_cur: NDArray[np.float64], dh: float,
+                      jump: float, crossed: bool) -> PathError:
         """Why no step from ``s_cur`` could be accepted: unreachable, a singularity, or a branch jump."""
         sig = self._sigma_min(self._kin.pose_jacobian(q_cur)[2])
         if not res.ok:

@@ -12,17 +12,23 @@ singularities.
 from __future__ import annotations
 
 from dataclasses import dataclass
+from typing import TYPE_CHECKING, cast
 
 import numpy as np
+from numpy.typing import ArrayLike, NDArray
 
 from ..errors import CpptpValueError, PathError
 from ..rotations import matrix_from_cardan, rotation_log
+
+if TYPE_CHECKING:
+    from ..robots.base import ToolKinematics
+    from ..robots.pinocchio_robot import PinocchioRobot
 
 #: Default pose tolerance, max-norm of the pose error (m and rad).
 IK_TOL = 1e-12
 
 
-def task_rows(robot) -> slice:
+def task_rows(robot: ToolKinematics) -> slice:
     """Rows of the 6×n Jacobian (and of the drift) that make the task space."""
     dim = robot.task_dim
     if dim == 6:
@@ -32,7 +38,7 @@ def task_rows(robot) -> slice:
     raise CpptpValueError(f"robot {robot!r} has task_dim {dim!r}; cpptp paths support 2 or 6")
 
 
-def split_pose(robot, pose) -> tuple[np.ndarray, np.ndarray | None]:
+def split_pose(robot: ToolKinematics, pose: ArrayLike) -> tuple[NDArray[np.float64], NDArray[np.float64] | None]:
     """A pose vector as a target ``(position, rotation matrix or None)``."""
     pose = np.asarray(pose, dtype=float)
     if robot.task_dim == 6:
@@ -40,7 +46,8 @@ def split_pose(robot, pose) -> tuple[np.ndarray, np.ndarray | None]:
     return pose[:2].copy(), None
 
 
-def pose_error(robot, q, position, rotation=None) -> np.ndarray:
+def pose_error(robot: ToolKinematics, q: ArrayLike, position: NDArray[np.float64],
+               rotation: NDArray[np.float64] | None = None) -> NDArray[np.float64]:
     """``[p* − p(q); log(R* R(q)ᵀ)]``, shape ``(task_dim,)`` (m; rad)."""
     p, rot = robot.forward_kinematics(q)
     if rotation is None:
@@ -62,21 +69,23 @@ class Kinematics:
     faster on the UR5.  Both return the same numbers.
     """
 
-    def __init__(self, robot):
+    def __init__(self, robot: ToolKinematics) -> None:
         self.robot = robot
         self.rows = task_rows(robot)
         self.planar = robot.task_dim == 2
 
-    def pose_jacobian(self, q):
+    def pose_jacobian(self, q: NDArray[np.float64]
+                      ) -> tuple[NDArray[np.float64], NDArray[np.float64], NDArray[np.float64]]:
         """``(position (3,), rotation (3, 3), task Jacobian (task_dim, n))`` at ``q``."""
         p, rot = self.robot.forward_kinematics(q)
         return p, rot, self.robot.jacobian(q)[self.rows]
 
-    def drift(self, q, v) -> np.ndarray:
+    def drift(self, q: NDArray[np.float64], v: NDArray[np.float64]) -> NDArray[np.float64]:
         """Task rows of ``J̇ v`` (classical tool acceleration at zero joint acceleration)."""
         return self.robot.drift(q, v)[self.rows]
 
-    def error(self, p, rot, position, rotation) -> np.ndarray:
+    def error(self, p: NDArray[np.float64], rot: NDArray[np.float64], position: NDArray[np.float64],
+              rotation: NDArray[np.float64] | None) -> NDArray[np.float64]:
         """Pose error ``[p* − p; log(R* Rᵀ)]`` from a computed pose."""
         if self.planar:
             return position - p[:2]
@@ -85,7 +94,8 @@ class Kinematics:
         err[3:] = rotation_log(rotation @ rot.T)
         return err
 
-    def errors_jacobians(self, q, positions, rotations):
+    def errors_jacobians(self, q: NDArray[np.float64], positions: NDArray[np.float64],
+                         rotations: NDArray[np.float64] | None) -> tuple[NDArray[np.float64], NDArray[np.float64]]:
         """Pose errors and task Jacobians at ``K`` joint vectors at once.
 
         Parameters
@@ -111,7 +121,7 @@ class Kinematics:
             errors[k] = self.error(p, rot, positions[k], None if rotations is None else rotations[k])
         return errors, jacobians
 
-    def drifts(self, q, v) -> np.ndarray:
+    def drifts(self, q: NDArray[np.float64], v: NDArray[np.float64]) -> NDArray[np.float64]:
         """:meth:`drift` at ``K`` points: ``q``, ``v`` and the result of shape ``(K, ·)``."""
         return np.array([self.drift(qk, vk) for qk, vk in zip(q, v)]).reshape(len(q), -1)
 
@@ -119,7 +129,7 @@ class Kinematics:
 class PinocchioKinematics(Kinematics):
     """:class:`Kinematics` of a :class:`cpptp.robots.pinocchio_robot.PinocchioRobot` straight from Pinocchio."""
 
-    def __init__(self, robot):
+    def __init__(self, robot: PinocchioRobot) -> None:
         super().__init__(robot)
         import pinocchio as pin
 
@@ -128,25 +138,28 @@ class PinocchioKinematics(Kinematics):
         self._lwa = pin.ReferenceFrame.LOCAL_WORLD_ALIGNED
         self._zero = np.zeros(robot.model.nv)
 
-    def pose_jacobian(self, q):
+    def pose_jacobian(self, q: NDArray[np.float64]
+                      ) -> tuple[NDArray[np.float64], NDArray[np.float64], NDArray[np.float64]]:
         # computeFrameJacobian runs the forward kinematics and updates data.oMf[frame]
         jac = self._pin.computeFrameJacobian(self._model, self._data, q, self._frame, self._lwa)
         placement = self._data.oMf[self._frame]
         return placement.translation.copy(), placement.rotation.copy(), jac[self.rows]
 
-    def drift(self, q, v) -> np.ndarray:
+    def drift(self, q: NDArray[np.float64], v: NDArray[np.float64]) -> NDArray[np.float64]:
         pin = self._pin
         pin.forwardKinematics(self._model, self._data, q, v, self._zero)
         acc = pin.getFrameClassicalAcceleration(self._model, self._data, self._frame, self._lwa)
         return acc.vector[self.rows].copy()
 
-    def error(self, p, rot, position, rotation) -> np.ndarray:
+    def error(self, p: NDArray[np.float64], rot: NDArray[np.float64], position: NDArray[np.float64],
+              rotation: NDArray[np.float64] | None) -> NDArray[np.float64]:
         err = np.empty(6)
         err[:3] = position - p
         err[3:] = self._pin.log3(rotation @ rot.T)
         return err
 
-    def errors_jacobians(self, q, positions, rotations):
+    def errors_jacobians(self, q: NDArray[np.float64], positions: NDArray[np.float64],
+                         rotations: NDArray[np.float64] | None) -> tuple[NDArray[np.float64], NDArray[np.float64]]:
         # the loop of the generic version with the Pinocchio calls inlined (same arithmetic):
         # per point this is what remains of the Python overhead of a Newton step
         if self.planar:
@@ -168,7 +181,7 @@ class PinocchioKinematics(Kinematics):
             errors[k, 3:] = log3(mismatch[k])
         return errors, jacobians
 
-    def drifts(self, q, v) -> np.ndarray:
+    def drifts(self, q: NDArray[np.float64], v: NDArray[np.float64]) -> NDArray[np.float64]:
         if self.planar:
             return super().drifts(q, v)
         pin, model, data, frame, lwa = self._pin, self._model, self._data, self._frame, self._lwa
@@ -179,7 +192,7 @@ class PinocchioKinematics(Kinematics):
         return out
 
 
-def kinematics(robot) -> Kinematics:
+def kinematics(robot: ToolKinematics) -> Kinematics:
     """The fastest :class:`Kinematics` for ``robot``."""
     from ..robots.pinocchio_robot import PinocchioRobot
 
@@ -207,28 +220,29 @@ class IKResult:
         Task Jacobian at ``q`` (computed anyway by the last step; callers reuse it).
     """
 
-    q: np.ndarray
+    q: NDArray[np.float64]
     ok: bool
     residual: float
     iterations: int
-    jacobian: np.ndarray | None = None
+    jacobian: NDArray[np.float64] | None = None
 
 
-def _solve(jac, rhs):
+def _solve(jac: NDArray[np.float64], rhs: NDArray[np.float64]) -> NDArray[np.float64]:
     if jac.shape[0] == jac.shape[1]:
         try:
-            return np.linalg.solve(jac, rhs)
+            return cast("NDArray[np.float64]", np.linalg.solve(jac, rhs))
         except np.linalg.LinAlgError:
             pass
-    return np.linalg.lstsq(jac, rhs, rcond=None)[0]
+    return cast("NDArray[np.float64]", np.linalg.lstsq(jac, rhs, rcond=None)[0])
 
 
 #: Step halvings of Newton's line search before it declares no descent.
 LINE_SEARCH_HALVINGS = 20
 
 
-def newton_ik(robot, position, rotation, q_guess, *, tolerance: float = IK_TOL, max_iter: int = 50,
-              max_step: float = 0.5, kin: Kinematics | None = None) -> IKResult:
+def newton_ik(robot: ToolKinematics, position: NDArray[np.float64], rotation: NDArray[np.float64] | None,
+              q_guess: ArrayLike, *, tolerance: float = IK_TOL, max_iter: int = 50, max_step: float = 0.5,
+              kin: Kinematics | None = None) -> IKResult:
     """Newton's method from ``q_guess`` towards the target ``(position, rotation)``.
 
     Stops once the pose error's max-norm is at most ``tolerance`` (m and rad)
@@ -268,7 +282,8 @@ def newton_ik(robot, position, rotation, q_guess, *, tolerance: float = IK_TOL, 
     return IKResult(q=q, ok=res <= tolerance, residual=res, iterations=it, jacobian=jac)
 
 
-def inverse_kinematics(robot, pose, q_guess, *, tolerance: float = IK_TOL, max_iter: int = 50) -> np.ndarray:
+def inverse_kinematics(robot: ToolKinematics, pose: ArrayLike, q_guess: ArrayLike, *, tolerance: float = IK_TOL,
+                       max_iter: int = 50) -> NDArray[np.float64]:
     """Joint angles reaching ``pose`` by Newton's method from ``q_guess``, rad.
 
     Parameters

@@ -11,13 +11,15 @@ continuation).
 from __future__ import annotations
 
 from dataclasses import dataclass
+from typing import cast
 
 import numpy as np
+from numpy.typing import ArrayLike, NDArray
 
 from .ik import IK_TOL, LINE_SEARCH_HALVINGS, Kinematics, _solve
 
 
-def solve_batch(jac, rhs) -> np.ndarray:
+def solve_batch(jac: NDArray[np.float64], rhs: NDArray[np.float64]) -> NDArray[np.float64]:
     """:func:`_solve` for ``K`` systems: ``jac`` (K, m, n), ``rhs`` (K, m) -> (K, n).
 
     One LAPACK call over the stack where every matrix is square and regular
@@ -25,7 +27,7 @@ def solve_batch(jac, rhs) -> np.ndarray:
     """
     if jac.shape[1] == jac.shape[2]:
         try:
-            return np.linalg.solve(jac, rhs[..., None])[..., 0]
+            return cast("NDArray[np.float64]", np.linalg.solve(jac, rhs[..., None])[..., 0])
         except np.linalg.LinAlgError:
             pass
     out = np.empty((len(jac), jac.shape[2]))
@@ -47,15 +49,16 @@ class IKBatchResult:
     jacobian : ndarray, shape (K, task_dim, n_dof)
     """
 
-    q: np.ndarray
-    ok: np.ndarray
-    residual: np.ndarray
-    iterations: np.ndarray
-    jacobian: np.ndarray
+    q: NDArray[np.float64]
+    ok: NDArray[np.bool_]
+    residual: NDArray[np.float64]
+    iterations: NDArray[np.int_]
+    jacobian: NDArray[np.float64]
 
 
-def newton_ik_batch(kin: Kinematics, positions, rotations, q_guess, *, tolerance: float = IK_TOL,
-                    max_iter: int = 50, max_step: float = 0.5) -> IKBatchResult:
+def newton_ik_batch(kin: Kinematics, positions: NDArray[np.float64], rotations: NDArray[np.float64] | None,
+                    q_guess: ArrayLike, *, tolerance: float = IK_TOL, max_iter: int = 50, max_step: float = 0.5
+                    ) -> IKBatchResult:
     """:func:`newton_ik` for ``K`` targets at once: each point takes the steps it would take alone.
 
     One loop over the Newton iterations (and the halvings of the line search)

@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import numpy as np
+from numpy.typing import ArrayLike, NDArray
 
 from .base import Path
 from .spline import InterpolatingSpline, check_degree, check_points, chordal_parameters
@@ -41,7 +42,7 @@ class JointPath(Path):
     >>> q, dq, ddq = path.evaluate(np.linspace(0, 1, 1001))
     """
 
-    def __init__(self, points, degree: int = 4):
+    def __init__(self, points: ArrayLike, degree: int = 4) -> None:
         self.degree = check_degree(degree)
         self.points = check_points("points", points)
         self.s_points = chordal_parameters(self.points, "points")
@@ -51,7 +52,7 @@ class JointPath(Path):
     def n_dof(self) -> int:
         return self.points.shape[1]
 
-    def _derivatives(self, s, orders):
+    def _derivatives(self, s: NDArray[np.float64], orders: tuple[int, ...]) -> list[NDArray[np.float64]]:
         return [self.spline(s, k) for k in orders]
 
     def __repr__(self) -> str:

@@ -11,6 +11,7 @@ from __future__ import annotations
 import math
 
 import numpy as np
+from numpy.typing import ArrayLike, NDArray
 from scipy.interpolate import BSpline, make_interp_spline
 
 from .._validation import describe, finite_array, integer
@@ -26,12 +27,12 @@ INTERPOLATION_RTOL = 1e-8
 MAX_COORDINATE = 1e9
 
 
-def check_degree(degree) -> int:
+def check_degree(degree: object) -> int:
     """Return ``degree`` as an ``int >= 1`` or raise :class:`CpptpValueError`."""
     return integer("degree", degree, lower=1, integral_float=True)
 
 
-def check_points(name: str, points, dim: int | None = None) -> np.ndarray:
+def check_points(name: str, points: object, dim: int | None = None) -> NDArray[np.float64]:
     """Validate interpolation points: shape ``(m+1, dim)`` with ``m >= 1``, finite, not huge.
 
     Coordinates beyond :data:`MAX_COORDINATE` in magnitude are refused: there
@@ -52,7 +53,8 @@ def check_points(name: str, points, dim: int | None = None) -> np.ndarray:
     return arr
 
 
-def chordal_parameters(points, name: str = "points", weights=None) -> np.ndarray:
+def chordal_parameters(points: NDArray[np.float64], name: str = "points", weights: NDArray[np.float64] | None = None
+                       ) -> NDArray[np.float64]:
     """Chordal parameters ``s_j = σ_j / σ_m`` with ``σ_j = Σ_{i<=j} |P_i − P_{i−1}|``.
 
     Parameters
@@ -127,7 +129,7 @@ class InterpolatingSpline:
         for the collocation system of this degree.
     """
 
-    def __init__(self, s, points, degree: int, name: str = "points"):
+    def __init__(self, s: ArrayLike, points: ArrayLike, degree: int, name: str = "points") -> None:
         s = np.asarray(s, dtype=float)
         points = np.asarray(points, dtype=float)
         m = len(s) - 1
@@ -154,7 +156,7 @@ class InterpolatingSpline:
                 f"the path, are too uneven; use more evenly spaced points or a lower degree")
 
     @property
-    def interior_knots(self) -> np.ndarray:
+    def interior_knots(self) -> NDArray[np.float64]:
         """Distinct knots strictly inside ``(0, 1)``, shape ``(J,)``: where the pieces meet."""
         t = self._splines[0].t
         return np.unique(t[(t > 0.0) & (t < 1.0)])
@@ -177,7 +179,7 @@ class InterpolatingSpline:
         """The underlying :class:`scipy.interpolate.BSpline` (derivative order 0)."""
         return self._splines[0]
 
-    def __call__(self, s, nu: int = 0) -> np.ndarray:
+    def __call__(self, s: NDArray[np.float64], nu: int = 0) -> NDArray[np.float64]:
         """``d^nu z / ds^nu`` at ``s`` (array ``(K,)`` → ``(K, dim)``), ``nu`` in 0..3.
 
         ``s`` is assumed already validated and inside ``[0, 1]``.

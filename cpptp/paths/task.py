@@ -14,14 +14,18 @@ with ``θ = (α, β, γ)`` and ``J̇ q' = robot.drift(q, q')``.
 from __future__ import annotations
 
 import math
+from typing import Literal, cast, overload
 
 import numpy as np
+from numpy.typing import ArrayLike, NDArray
 
 from .. import _validation as check
 from ..errors import CpptpValueError, PathError
 from ..rotations import cardan_rate_matrices, cardan_rate_matrix_derivatives, matrices_from_cardan
 from .base import Path
-from .continuation import STEP_NEWTON_ITERATIONS, ContinuationScheme, IKContinuation, StepByStep
+from ..robots.base import ToolKinematics
+from .continuation import (STEP_NEWTON_ITERATIONS, ContinuationScheme, IKContinuation, PathArrays, PathPoint,
+                           StepByStep)
 from .ik import IK_TOL, kinematics, task_rows
 from .ik_batch import newton_ik_batch
 from .spline import InterpolatingSpline, check_degree, check_points, chordal_parameters
@@ -37,11 +41,11 @@ DDDQ_STEP = 1e-3
 NODE_MATCH_TOL = 1e-14
 
 
-def _positive(name, value, allow_zero=False):
+def _positive(name: str, value: object, allow_zero: bool = False) -> float:
     return (check.nonnegative if allow_zero else check.positive)(name, value)
 
 
-def _continuous_cardan(angles) -> np.ndarray:
+def _continuous_cardan(angles: NDArray[np.float64]) -> NDArray[np.float64]:
     """Cardan angles made continuous along the poses, same rotations.
 
     Every rotation has two Cardan forms, ``(α, β, γ)`` and
@@ -126,10 +130,10 @@ class TaskPath(IKContinuation, Path):
     cubic spline) it smooths the jump.
     """
 
-    def __init__(self, poses, robot, q_start, degree: int = 4, length_scale: float = 0.1, *,
-                 grid_points: int = 201, max_joint_step: float = 0.1,
+    def __init__(self, poses: ArrayLike, robot: ToolKinematics, q_start: ArrayLike, degree: int = 4,
+                 length_scale: float = 0.1, *, grid_points: int = 201, max_joint_step: float = 0.1,
                  singular_tolerance: float = 1e-6, ik_tolerance: float = IK_TOL, start_tolerance: float = 0.5,
-                 continuation: ContinuationScheme = StepByStep()):
+                 continuation: ContinuationScheme = StepByStep()) -> None:
         for attr in ("task_dim", "n_dof", "jacobian", "drift", "forward_kinematics"):
             if not hasattr(robot, attr):
                 raise CpptpValueError(f"robot must be a cpptp Robot, got {robot!r} (no {attr})")
@@ -161,8 +165,9 @@ class TaskPath(IKContinuation, Path):
         self.s_points = chordal_parameters(poses, "poses", weights)
         self.spline = InterpolatingSpline(self.s_points, poses, self.degree)
         self.q_start = robot.check_state("q_start", q_start)
-        self.continuation = check.instance("continuation", continuation, ContinuationScheme,
-                                           "a ContinuationScheme (cpptp.paths.StepByStep() or cpptp.paths.Batched())")
+        self.continuation: ContinuationScheme = check.instance(
+            "continuation", continuation, ContinuationScheme,
+            "a ContinuationScheme (cpptp.paths.StepByStep() or cpptp.paths.Batched())")
         self._continue(int(grid_points), self.continuation)
 
     # -- task-space spline ---------------------------------------------------------
@@ -170,7 +175,7 @@ class TaskPath(IKContinuation, Path):
     def n_dof(self) -> int:
         return self.robot.n_dof
 
-    def pose(self, s) -> np.ndarray:
+    def pose(self, s: ArrayLike) -> NDArray[np.float64]:
         """Spline pose ``w(s)``: shape ``(task_dim,)`` or ``(K, task_dim)`` (m, rad)."""
         from .base import check_s
 
@@ -178,14 +183,21 @@ class TaskPath(IKContinuation, Path):
         out = self.spline(arr, 0)
         return out[0] if scalar else out
 
-    def _targets(self, s):
+    def _targets(self, s: NDArray[np.float64]) -> tuple[NDArray[np.float64], NDArray[np.float64] | None]:
         """Target positions ``(K, 3|2)`` and rotations ``(K, 3, 3)`` (or None)."""
         z = self.spline(s, 0)
         if self.robot.task_dim == 6:
             return z[:, :3], matrices_from_cardan(z[:, 3:])
         return z, None
 
-    def _twists(self, s, need_second: bool):
+    @overload
+    def _twists(self, s: NDArray[np.float64], need_second: Literal[True]
+                ) -> tuple[NDArray[np.float64], NDArray[np.float64]]: ...
+    @overload
+    def _twists(self, s: NDArray[np.float64], need_second: bool
+                ) -> tuple[NDArray[np.float64], NDArray[np.float64] | None]: ...
+    def _twists(self, s: NDArray[np.float64], need_second: bool
+                ) -> tuple[NDArray[np.float64], NDArray[np.float64] | None]:
         """``w`` and (if asked) ``w'``, each ``(K, task_dim)``: docs/theory.md eq. (2)-(3) right sides."""
         z1 = self.spline(s, 1)
         z2 = self.spline(s, 2) if need_second else None
@@ -196,7 +208,7 @@ class TaskPath(IKContinuation, Path):
         e_mat = cardan_rate_matrices(ang)
         w = z1.copy()
         w[:, 3:] = np.einsum("kij,kj->ki", e_mat, rate)
-        if not need_second:
+        if z2 is None:   # not need_second
             return w, None
         wp = z2.copy()
         wp[:, 3:] = (np.einsum("kij,kj->ki", cardan_rate_matrix_derivatives(ang, rate), rate)
@@ -204,24 +216,33 @@ class TaskPath(IKContinuation, Path):
         return w, wp
 
     # -- joint derivatives at a solved point -------------------------------------------
-    def _joint_rates(self, s, q, w, wp, jac=None):
+    @overload
+    def _joint_rates(self, s: float, q: NDArray[np.float64], w: NDArray[np.float64], wp: NDArray[np.float64],
+                     jac: NDArray[np.float64] | None = None) -> tuple[NDArray[np.float64], NDArray[np.float64]]: ...
+    @overload
+    def _joint_rates(self, s: float, q: NDArray[np.float64], w: NDArray[np.float64], wp: None,
+                     jac: NDArray[np.float64] | None = None) -> tuple[NDArray[np.float64], None]: ...
+    def _joint_rates(self, s: float, q: NDArray[np.float64], w: NDArray[np.float64], wp: NDArray[np.float64] | None,
+                     jac: NDArray[np.float64] | None = None
+                     ) -> tuple[NDArray[np.float64], NDArray[np.float64] | None]:
         """``q'`` (and ``q''`` if ``wp`` is given) at one point by eqs. (2)-(3)."""
         if jac is None:
             jac = self._kin.pose_jacobian(q)[2]
         try:
-            dq = np.linalg.solve(jac, w)
+            dq = cast("NDArray[np.float64]", np.linalg.solve(jac, w))
             ddq = None
             if wp is not None:
-                ddq = np.linalg.solve(jac, wp - self._kin.drift(q, dq))
+                ddq = cast("NDArray[np.float64]", np.linalg.solve(jac, wp - self._kin.drift(q, dq)))
         except np.linalg.LinAlgError:
             raise PathError(f"TaskPath: singular Jacobian at s = {s:.12g} (q = {q.tolist()})") from None
         return dq, ddq
 
     @staticmethod
-    def _batched_solve(s, q, jac, rhs):
+    def _batched_solve(s: NDArray[np.float64], q: NDArray[np.float64], jac: NDArray[np.float64],
+                       rhs: NDArray[np.float64]) -> NDArray[np.float64]:
         """Solve ``jac[k] x[k] = rhs[k]`` for all ``k``; PathError naming ``s`` if singular."""
         try:
-            return np.linalg.solve(jac, rhs[..., None])[..., 0]
+            return cast("NDArray[np.float64]", np.linalg.solve(jac, rhs[..., None])[..., 0])
         except np.linalg.LinAlgError:
             for k in range(len(s)):
                 if np.linalg.matrix_rank(jac[k]) < jac.shape[1]:
@@ -229,34 +250,35 @@ class TaskPath(IKContinuation, Path):
                         f"TaskPath: singular Jacobian at s = {s[k]:.12g} (q = {q[k].tolist()})") from None
             raise
 
-    def _path_arrays(self, s):
+    def _path_arrays(self, s: NDArray[np.float64]) -> PathArrays:
         """Targets and twists at ``s`` (K,): positions, rotations (or None), ``w`` and ``w'``, each of K rows."""
         pos, rot = self._targets(s)
         w, wp = self._twists(s, True)
         return pos, rot, w, wp
 
     @staticmethod
-    def _path_rows(arrays):
+    def _path_rows(arrays: PathArrays) -> list[PathPoint]:
         """The arrays of :meth:`_path_arrays` as one ``(position, rotation, w, w')`` tuple per point."""
         pos, rot, w, wp = arrays
         return [(pos[k], None if rot is None else rot[k], w[k], wp[k]) for k in range(len(pos))]
 
-    def _path_data(self, s):
+    def _path_data(self, s: NDArray[np.float64]) -> list[PathPoint]:
         """Targets and twists at ``s`` (K,): a list of ``(position, rotation, w, w')`` per point."""
         return self._path_rows(self._path_arrays(s))
 
-    def _joint_rates_batch(self, q, w, wp, jac):
+    def _joint_rates_batch(self, q: NDArray[np.float64], w: NDArray[np.float64], wp: NDArray[np.float64],
+                           jac: NDArray[np.float64]) -> tuple[NDArray[np.float64], NDArray[np.float64]] | None:
         """:meth:`_joint_rates` at K points at once, ``(q', q'')`` each (K, n); None if a Jacobian is singular."""
         try:
-            dq = np.linalg.solve(jac, w[..., None])[..., 0]
-            ddq = np.linalg.solve(jac, (wp - self._kin.drifts(q, dq))[..., None])[..., 0]
+            dq = cast("NDArray[np.float64]", np.linalg.solve(jac, w[..., None])[..., 0])
+            ddq = cast("NDArray[np.float64]", np.linalg.solve(jac, (wp - self._kin.drifts(q, dq))[..., None])[..., 0])
         except np.linalg.LinAlgError:
             return None
         return dq, ddq
 
 
     # -- evaluation ---------------------------------------------------------------------
-    def _nearest_nodes(self, s):
+    def _nearest_nodes(self, s: NDArray[np.float64]) -> tuple[NDArray[np.intp], NDArray[np.bool_]]:
         """Index of the continuation point nearest each ``s`` (K,), and whether it is ``s`` itself."""
         nodes = self.s_grid
         idx = np.clip(np.searchsorted(nodes, s), 1, len(nodes) - 1)
@@ -264,7 +286,8 @@ class TaskPath(IKContinuation, Path):
         idx = np.where(left, idx - 1, idx)
         return idx, np.abs(s - nodes[idx]) <= NODE_MATCH_TOL
 
-    def _solve_q(self, s, idx):
+    def _solve_q(self, s: NDArray[np.float64], idx: NDArray[np.intp]
+                 ) -> tuple[NDArray[np.float64], NDArray[np.float64]]:
         """IK at validated ``s`` (K,), warm-started from the continuation points ``idx``.
 
         Returns ``q`` (K, n) and the task Jacobians there (K, task_dim, n).
@@ -287,7 +310,7 @@ class TaskPath(IKContinuation, Path):
                 f"from the continuation point {self.q_grid[idx[k]].tolist()}")
         return res.q, res.jacobian
 
-    def _derivatives(self, s, orders):
+    def _derivatives(self, s: NDArray[np.float64], orders: tuple[int, ...]) -> list[NDArray[np.float64]]:
         if len(s) == 0:
             return [np.empty((0, self.n_dof)) for _ in orders]
         if 3 in orders:
@@ -321,10 +344,11 @@ class TaskPath(IKContinuation, Path):
                 result[1][off] = dq
                 if top >= 2:
                     drift = self._kin.drifts(q, dq)
+                    wp = cast("NDArray[np.float64]", wp)   # _twists gives w' for top >= 2
                     result[2][off] = self._batched_solve(so, q, jac, wp - drift)
         return [result[k] for k in orders]
 
-    def _dddq(self, s):
+    def _dddq(self, s: NDArray[np.float64]) -> NDArray[np.float64]:
         """Fourth-order finite differences of ``q''``: central inside, one-sided near the ends."""
         h = DDDQ_STEP
         lo = s < 2.0 * h

@@ -14,18 +14,21 @@ from __future__ import annotations
 
 import pickle
 import time
+from collections.abc import Callable, Iterable
 from dataclasses import dataclass, field
+from typing import Any, Protocol
 
 import numpy as np
+from numpy.typing import NDArray
 
 from .. import _validation as check
 from ..cp import DPOptions
 from ..errors import CpptpValueError
-from ..robots.base import check_robot
+from ..robots.base import Robot, check_robot
 from ..result import MultiStartResult, Optimum, Timing
 from ..status import Status
 from .nlopt_search import Algorithm, SearchSettings, checked_settings, final_grid_guard
-from .problem import PtPProblem, obstacle_tuple, search_options
+from .problem import Obstacles, PtPProblem, obstacle_tuple, search_options
 from .result import FINAL_GRID, finish, infeasible_initial
 from .solve import solve
 from .variables import PathVariables
@@ -35,6 +38,23 @@ from .variables import PathVariables
 START_POINT_BYTES_PER_ENTRY = 16
 #: Relative difference of search cost below which two runs count as one optimum.
 OPTIMUM_RTOL = 1e-3
+
+
+class PendingRun(Protocol):
+    """A submitted run: a ``concurrent.futures.Future`` or anything with its ``result()``."""
+
+    def result(self) -> StartRun: ...
+
+
+class RunExecutor(Protocol):
+    """What :func:`multistart` needs of an executor: ``submit(fn, *args)``, which returns a :class:`PendingRun`.
+
+    Every ``concurrent.futures.Executor`` is one (a ``ProcessPoolExecutor``, a
+    Dask ``Client.get_executor()``); :func:`multistart` checks for ``submit``
+    only.
+    """
+
+    def submit(self, fn: Callable[..., StartRun], /, *args: Any) -> PendingRun: ...
 
 
 @dataclass(frozen=True, eq=False)
@@ -68,8 +88,8 @@ class StartRun:
     """
 
     index: int
-    start: np.ndarray
-    theta: np.ndarray
+    start: NDArray[np.float64]
+    theta: NDArray[np.float64]
     status: Status
     solver_status: str
     message: str
@@ -77,7 +97,7 @@ class StartRun:
     search_duration: float
     evaluations: int
     timing: Timing
-    history: np.ndarray = field(repr=False)
+    history: NDArray[np.float64] = field(repr=False)
 
     @property
     def ok(self) -> bool:
@@ -109,7 +129,7 @@ class MultiStartTiming:
     run_sum: float
 
 
-def run_start(payload: bytes, index: int, start: np.ndarray) -> StartRun:
+def run_start(payload: bytes, index: int, start: NDArray[np.float64]) -> StartRun:
     """One BOBYQA run from ``start``: the unit of work an executor runs.
 
     ``payload`` is ``pickle.dumps((robot, variables, options))`` (``options`` the keyword
@@ -125,7 +145,8 @@ def run_start(payload: bytes, index: int, start: np.ndarray) -> StartRun:
                     evaluations=res.evaluations, timing=res.timing, history=np.array(res.history))
 
 
-def start_points(variables: PathVariables, starts: int, seed: int, include_initial: bool = True) -> np.ndarray:
+def start_points(variables: PathVariables, starts: int, seed: int, include_initial: bool = True
+                 ) -> NDArray[np.float64]:
     """The start ``theta`` of every run, shape ``(runs, size)``.
 
     Row 0 is the initial path (``theta = 0``) when ``include_initial``; then
@@ -147,9 +168,9 @@ def start_points(variables: PathVariables, starts: int, seed: int, include_initi
     return np.array(rows, dtype=float).reshape(len(rows), variables.size)
 
 
-def _group(runs, rtol) -> list:
+def _group(runs: Iterable[StartRun], rtol: float) -> list[Optimum]:
     """The distinct optima of the ok runs, best first: a run within ``rtol`` of a group's best joins it."""
-    groups = []
+    groups: list[list[StartRun]] = []
     for run in sorted((r for r in runs if r.ok), key=lambda r: (r.search_cost, r.index)):
         head = groups[-1][0] if groups else None
         if head is not None and abs(run.search_cost - head.search_cost) <= rtol * abs(head.search_cost):
@@ -160,11 +181,12 @@ def _group(runs, rtol) -> list:
                     theta=g[0].theta) for g in groups]
 
 
-def multistart(robot, variables: PathVariables, starts: int = 8, seed: int = 0, executor=None, *,
+def multistart(robot: Robot, variables: PathVariables, starts: int = 8, seed: int = 0,
+               executor: RunExecutor | None = None, *,
                options: DPOptions | None = None, include_initial: bool = True,
                final_grid: int | None = FINAL_GRID, algorithm: Algorithm = Algorithm.BOBYQA,
                max_evaluations: int = 200, relative_tolerance: float = 1e-4,
-               initial_step: float | None = None, obstacles=(), safety_distance: float = 0.0,
+               initial_step: float | None = None, obstacles: Obstacles = (), safety_distance: float = 0.0,
                optimum_relative_tolerance: float = OPTIMUM_RTOL, progress: bool = False) -> MultiStartResult:
     """BOBYQA from the initial path and from ``starts`` random ``theta``; the best is kept.
 
@@ -177,7 +199,7 @@ def multistart(robot, variables: PathVariables, starts: int = 8, seed: int = 0, 
     seed : int
         Seed of ``numpy.random.default_rng``: the same seed gives the same starts
         and, runs being deterministic, the same result with any executor.
-    executor : concurrent.futures.Executor, optional
+    executor : RunExecutor (a concurrent.futures.Executor), optional
         Runs the searches (``submit``, then ``result`` in start order); default
         serial in this process.  A ``ProcessPoolExecutor`` or a Dask
         ``distributed.Client(...).get_executor()`` work unchanged.
@@ -235,13 +257,15 @@ class _Plan:
     starts: int
     seed: int
     include_initial: bool
-    executor: object
+    executor: RunExecutor | None
     optimum_relative_tolerance: float
     settings: SearchSettings
 
 
-def _checked_plan(*, variables, starts, seed, include_initial, algorithm, max_evaluations, relative_tolerance,
-                  initial_step, final_grid, progress, executor, optimum_relative_tolerance) -> _Plan:
+def _checked_plan(*, variables: PathVariables, starts: int, seed: int, include_initial: bool, algorithm: Algorithm,
+                  max_evaluations: int, relative_tolerance: float, initial_step: float | None,
+                  final_grid: int | None, progress: bool, executor: RunExecutor | None,
+                  optimum_relative_tolerance: float) -> _Plan:
     """The :class:`_Plan` of :func:`multistart`'s arguments, each checked (raises naming the argument)."""
     starts = check.integer("starts", starts, lower=0)
     seed = check.integer("seed", seed, lower=0)
@@ -258,7 +282,7 @@ def _checked_plan(*, variables, starts, seed, include_initial, algorithm, max_ev
                  optimum_relative_tolerance=optimum_relative_tolerance, settings=settings)
 
 
-def _infeasible_initial(robot, problem: PtPProblem, started: float) -> MultiStartResult:
+def _infeasible_initial(robot: Robot, problem: PtPProblem, started: float) -> MultiStartResult:
     """The result when the initial path has no feasible profile: no run is made."""
     best = infeasible_initial(robot, problem, started, time.perf_counter() - started)
     elapsed = time.perf_counter() - started
@@ -268,7 +292,8 @@ def _infeasible_initial(robot, problem: PtPProblem, started: float) -> MultiStar
                                                         run_sum=0.0))
 
 
-def _run_starts(payload: bytes, thetas: np.ndarray, first_index: int, executor, progress: bool) -> list:
+def _run_starts(payload: bytes, thetas: NDArray[np.float64], first_index: int, executor: RunExecutor | None,
+                progress: bool) -> list[StartRun]:
     """Every run's :class:`StartRun`, in start order, here or on ``executor`` (a tqdm bar where asked)."""
     if executor is None:
         pending = (run_start(payload, first_index + k, th) for k, th in enumerate(thetas))
@@ -301,7 +326,7 @@ class _Clock:
     final: float
 
 
-def _run_counts(runs: list) -> str:
+def _run_counts(runs: list[StartRun]) -> str:
     """How the runs ended, in words: converged apart from stopped at their evaluation budget (ok too), failed."""
     budget = sum(r.status is Status.MAX_EVALUATIONS for r in runs)
     converged = sum(r.ok for r in runs) - budget
@@ -310,7 +335,7 @@ def _run_counts(runs: list) -> str:
             f"{failed} failed")
 
 
-def _best_of(robot, problem: PtPProblem, runs: list, plan: _Plan, clock: _Clock) -> MultiStartResult:
+def _best_of(robot: Robot, problem: PtPProblem, runs: list[StartRun], plan: _Plan, clock: _Clock) -> MultiStartResult:
     """The result: the best ok run (else run 0) rebuilt and re-solved on the final grid, the optima grouped."""
     optima = _group(runs, plan.optimum_relative_tolerance)
     ok_runs = [r for r in runs if r.ok]

@@ -8,8 +8,10 @@ from __future__ import annotations
 
 import enum
 from dataclasses import dataclass
+from typing import Any
 
 import numpy as np
+from numpy.typing import ArrayLike, NDArray
 
 from .. import _validation as check
 from ..errors import CpptpValueError
@@ -54,8 +56,8 @@ class SearchSettings:
     progress: bool
 
 
-def checked_settings(algorithm, max_evaluations, relative_tolerance, initial_step, final_grid,
-                     progress) -> SearchSettings:
+def checked_settings(algorithm: Algorithm, max_evaluations: int, relative_tolerance: float,
+                     initial_step: float | None, final_grid: int | None, progress: bool) -> SearchSettings:
     """The :class:`SearchSettings` of these arguments, each checked (raises naming the argument)."""
     algorithm = check.member("algorithm", algorithm, Algorithm)
     max_evaluations = check.integer("max_evaluations", max_evaluations, lower=1)
@@ -86,7 +88,7 @@ def initial_step_of(variables: PathVariables, initial_step: float | None) -> flo
 class Search:
     """NLopt's objective and constraint on a :class:`PtPProblem`, keeping the best path that keeps clear."""
 
-    def __init__(self, problem: PtPProblem):
+    def __init__(self, problem: PtPProblem) -> None:
         self.problem = problem
         first = problem.initial
         #: The cheapest feasible evaluation with clearance >= 0 so far (None: none yet).
@@ -94,9 +96,9 @@ class Search:
         #: Its ``theta``, clipped onto the bounds.
         self.best_theta = problem.variables.initial
         #: The tqdm bar of the DP solves while NLopt runs (None: no progress shown).
-        self.bar = None
+        self.bar: Any = None
 
-    def evaluate(self, theta) -> Evaluation:
+    def evaluate(self, theta: ArrayLike) -> Evaluation:
         """The problem's evaluation of ``theta``; keeps it as the best where it is."""
         out = self.problem.evaluate(theta)
         if out.feasible and out.clearance >= 0 and (self.best is None or out.cost < self.best.cost):
@@ -109,17 +111,17 @@ class Search:
                 self.bar.set_postfix(best=f"{self.best.cost:.6g}", refresh=False)
         return out
 
-    def objective(self, theta, grad) -> float:
+    def objective(self, theta: NDArray[np.float64], grad: NDArray[np.float64]) -> float:
         """NLopt's objective (derivative-free: ``grad`` is empty): the cost of ``theta``."""
         return float(self.evaluate(theta).cost)
 
-    def constraint(self, theta, grad) -> float:
+    def constraint(self, theta: NDArray[np.float64], grad: NDArray[np.float64]) -> float:
         """NLopt's inequality constraint ``d_safe − dist <= 0``, m (finite for a path that cannot be built)."""
         clear = self.evaluate(theta).clearance
         return float(-clear) if np.isfinite(clear) else UNBUILDABLE_VIOLATION
 
 
-def optimizer(problem: PtPProblem, settings: SearchSettings, step: float, search: Search):
+def optimizer(problem: PtPProblem, settings: SearchSettings, step: float, search: Search) -> Any:
     """The ``nlopt.opt`` of the search: algorithm, bounds, objective, constraint, budget, tolerances, step."""
     import nlopt
 
@@ -177,7 +179,7 @@ class NLoptOutcome:
     solver_status: str
 
 
-def run_nlopt(problem: PtPProblem, settings: SearchSettings, start: np.ndarray, step: float,
+def run_nlopt(problem: PtPProblem, settings: SearchSettings, start: NDArray[np.float64], step: float,
               search: Search) -> NLoptOutcome:
     """Run NLopt from ``theta = start`` (with a tqdm bar where asked); ``search`` keeps the best path."""
     import nlopt
@@ -207,7 +209,7 @@ class Verdict:
     solver_status: str
     message: str
     chosen: Evaluation
-    theta: np.ndarray
+    theta: NDArray[np.float64]
 
 
 def verdict_of(outcome: NLoptOutcome, search: Search) -> Verdict:

@@ -10,16 +10,19 @@ drives it (:mod:`cpptp.ptp.nlopt_search`); :func:`cpptp.ptp.solve` and
 
 from __future__ import annotations
 
+from collections.abc import Iterable
 from dataclasses import dataclass, field
 
 import numpy as np
+from numpy.typing import ArrayLike, NDArray
 
 from .. import _validation as check
 from .._validation import finite_array
 from ..cp import CPResult, DPOptions
 from ..cp import solve as cp_solve
 from ..errors import CpptpValueError
-from ..robots.base import check_robot
+from ..paths import Path
+from ..robots.base import Robot, check_robot
 from .result import SEARCH_GRID
 from .variables import PathVariables
 
@@ -40,21 +43,25 @@ class SphereObstacle:
         m.
     """
 
-    center: np.ndarray
+    center: NDArray[np.float64]
     radius: float
 
-    def __post_init__(self):
+    def __post_init__(self) -> None:
         object.__setattr__(self, "center", finite_array("center", self.center, (None,)))
         if self.center.size not in (2, 3):
             raise CpptpValueError(f"center must have 2 or 3 coordinates, got {self.center.size}")
         object.__setattr__(self, "radius", check.nonnegative("radius", self.radius, unit="m"))
 
-    def distance(self, points) -> np.ndarray:
+    def distance(self, points: NDArray[np.float64]) -> NDArray[np.float64]:
         """Distance of ``points`` (shape (K, dim)) from the sphere's surface, m."""
         return np.linalg.norm(points[:, :self.center.size] - self.center, axis=1) - self.radius
 
 
-def _tool_positions(robot, path, samples: int) -> np.ndarray:
+#: What ``obstacles`` arguments take: one obstacle, several, or none (``()`` or None).
+Obstacles = SphereObstacle | Iterable[SphereObstacle] | None
+
+
+def _tool_positions(robot: Robot, path: Path, samples: int) -> NDArray[np.float64]:
     """Tool point at ``samples`` values of ``s`` from 0 to 1, shape (samples, min(task_dim, 3)), m."""
     s = np.linspace(0.0, 1.0, samples)
     if hasattr(path, "pose"):
@@ -78,6 +85,7 @@ class Evaluation:
         Smallest ``dist − d_safe`` over the obstacles, m (``inf`` without
         obstacles, ``-inf`` if the path could not be built).
     path : Path or None
+        None where the path could not be built (then ``cp`` is None too).
     cp : CPResult or None
     reason : str
         Why an infeasible path was penalised.
@@ -86,7 +94,7 @@ class Evaluation:
     cost: float
     feasible: bool
     clearance: float
-    path: object = field(repr=False)
+    path: Path | None = field(repr=False)
     cp: CPResult | None = field(repr=False)
     reason: str = ""
 
@@ -116,8 +124,9 @@ class PtPProblem:
     singularity, coinciding points) costs ``penalty_base ×`` :data:`UNBUILDABLE_PENALTY` (3).
     """
 
-    def __init__(self, robot, variables: PathVariables, options: DPOptions | None = None, obstacles=(),
-                 safety_distance: float = 0.0, clearance_samples: int = 200, penalty_factor: float = 10.0):
+    def __init__(self, robot: Robot, variables: PathVariables, options: DPOptions | None = None,
+                 obstacles: Obstacles = (), safety_distance: float = 0.0, clearance_samples: int = 200,
+                 penalty_factor: float = 10.0) -> None:
         options = search_options(options)
         check_robot("robot", robot)
         check.instance("variables", variables, PathVariables,
@@ -145,14 +154,14 @@ class PtPProblem:
         self.penalty_base = self.penalty_factor * cp0.cost if cp0.ok else np.inf
         self._cache[np.clip(variables.initial, variables.lower, variables.upper).tobytes()] = self.initial
 
-    def clearance(self, path) -> float:
+    def clearance(self, path: Path) -> float:
         """Smallest ``dist − d_safe`` of the tool point over all obstacles, m."""
         if not self.obstacles:
             return float("inf")
         pts = _tool_positions(self.robot, path, self.clearance_samples)
         return float(min(ob.distance(pts).min() for ob in self.obstacles) - self.safety_distance)
 
-    def evaluate(self, theta) -> Evaluation:
+    def evaluate(self, theta: ArrayLike) -> Evaluation:
         """Cost of ``theta`` (clipped onto the bounds); cached by value."""
         theta = np.clip(np.asarray(theta, dtype=float), self.variables.lower, self.variables.upper)
         key = theta.tobytes()
@@ -176,7 +185,7 @@ class PtPProblem:
         return out
 
 
-def obstacle_tuple(obstacles) -> tuple:
+def obstacle_tuple(obstacles: Obstacles) -> tuple[SphereObstacle, ...]:
     """``obstacles`` as a tuple: one :class:`SphereObstacle` or None (no obstacle) is accepted too.
 
     Anything that is not a sequence of obstacles raises, naming ``obstacles``;
@@ -192,7 +201,7 @@ def obstacle_tuple(obstacles) -> tuple:
     return tuple(obstacles)
 
 
-def _checked_obstacles(obstacles, dim: int) -> tuple:
+def _checked_obstacles(obstacles: Obstacles, dim: int) -> tuple[SphereObstacle, ...]:
     """``obstacles`` as a tuple, each a :class:`SphereObstacle` in the tool's ``dim`` coordinates."""
     obstacles = obstacle_tuple(obstacles)
     for k, ob in enumerate(obstacles):

@@ -3,13 +3,22 @@
 from __future__ import annotations
 
 import time
+from collections.abc import Sequence
 from dataclasses import dataclass, field
+from typing import TYPE_CHECKING, cast
 
 import numpy as np
+from numpy.typing import ArrayLike, NDArray
 
-from ..cp import CPResult, solve
+from ..cp import CPResult, DPOptions, solve
 from ..result import Timing
 from ..status import Status
+
+if TYPE_CHECKING:
+    from ..paths import Path
+    from ..robots.base import Robot
+    from ..trajectory import Trajectory
+    from .problem import Evaluation, PtPProblem
 
 #: The grid a PtP motion is re-solved on after the search (the search itself runs on a
 #: coarser one): the DP duration converges like 1/N, so N = 1000 is within ~0.2 % of
@@ -81,9 +90,9 @@ class PtPResult:
     status: Status
     solver_status: str
     message: str
-    theta: np.ndarray
-    points: np.ndarray
-    path: object = field(repr=False)
+    theta: NDArray[np.float64]
+    points: NDArray[np.float64]
+    path: Path = field(repr=False)
     cp: CPResult = field(repr=False)
     search_cp: CPResult = field(repr=False)
     initial_cp: CPResult = field(repr=False)
@@ -98,8 +107,8 @@ class PtPResult:
     timing: Timing
     final_solve_time: float
     final_grid: int | None
-    history: np.ndarray = field(repr=False)
-    options: object = None
+    history: NDArray[np.float64] = field(repr=False)
+    options: DPOptions | None = None
 
     @property
     def ok(self) -> bool:
@@ -107,13 +116,14 @@ class PtPResult:
         return self.status.ok
 
     @property
-    def trajectory(self):
+    def trajectory(self) -> Trajectory | None:
         """The motion handed out: ``cp.trajectory``."""
         return self.cp.trajectory
 
 
-def finish(robot, problem, *, status: Status, solver_status: str, message: str, theta, chosen, final_grid,
-           evaluations: int, history, started: float, setup: float = 0.0) -> PtPResult:
+def finish(robot: Robot, problem: PtPProblem, *, status: Status, solver_status: str, message: str,
+           theta: ArrayLike, chosen: Evaluation, final_grid: int | None, evaluations: int,
+           history: Sequence[float] | NDArray[np.float64], started: float, setup: float = 0.0) -> PtPResult:
     """The :class:`PtPResult` of the path ``chosen`` (an ``Evaluation`` of ``problem``).
 
     Re-solves it on ``final_grid`` (None: not) with the search's DP options.
@@ -133,14 +143,17 @@ def finish(robot, problem, *, status: Status, solver_status: str, message: str, 
             message = f"{message}; re-solve on the final grid of {final_grid} failed ({fine.message}): " \
                       f"the search-grid motion is returned"
 
-    def number(cp, attr):
+    def number(cp: CPResult | None, attr: str) -> float:
         """``cp.attr`` as a float, nan where ``cp`` is missing or not ok."""
         return float(getattr(cp, attr)) if cp is not None and cp.ok else float("nan")
 
+    # ``chosen`` and the initial path are built paths with a DP result (the initial path, the
+    # search's best, or the path of a run's theta): their ``path`` and ``cp`` are never None
     return PtPResult(
         status=status, solver_status=solver_status, message=message, theta=np.asarray(theta, dtype=float),
-        points=problem.variables.points(theta), path=chosen.path, cp=final_cp, search_cp=search_cp,
-        initial_cp=first.cp, duration=number(final_cp, "duration"),
+        points=problem.variables.points(theta), path=cast("Path", chosen.path), cp=cast("CPResult", final_cp),
+        search_cp=cast("CPResult", search_cp), initial_cp=cast("CPResult", first.cp),
+        duration=number(final_cp, "duration"),
         search_duration=number(search_cp, "duration"), initial_duration=number(first.cp, "duration"),
         cost=number(final_cp, "cost"), search_cost=number(search_cp, "cost"),
         initial_cost=number(first.cp, "cost"), min_clearance=float(chosen.clearance),
@@ -150,7 +163,7 @@ def finish(robot, problem, *, status: Status, solver_status: str, message: str, 
         options=problem.options)
 
 
-def infeasible_initial(robot, problem, started: float, setup: float) -> PtPResult:
+def infeasible_initial(robot: Robot, problem: PtPProblem, started: float, setup: float) -> PtPResult:
     """The ``INFEASIBLE_INITIAL`` result of ``problem``, whose initial path has no feasible profile."""
     return finish(robot, problem, status=Status.INFEASIBLE_INITIAL, solver_status="",
                   message=f"initial path: {problem.initial.reason}", theta=problem.variables.initial,

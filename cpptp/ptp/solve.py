@@ -11,21 +11,23 @@ from __future__ import annotations
 
 import time
 
+from numpy.typing import ArrayLike
+
 from .. import _validation as check
 from ..cp import DPOptions
-from ..robots.base import check_robot
+from ..robots.base import Robot, check_robot
 from .nlopt_search import (Algorithm, Search, checked_settings, final_grid_guard, initial_step_of, run_nlopt,
                            verdict_of)
-from .problem import PtPProblem, obstacle_tuple, search_options
+from .problem import Obstacles, PtPProblem, obstacle_tuple, search_options
 from .result import FINAL_GRID, PtPResult, finish, infeasible_initial
 from .variables import PathVariables
 
 
-def solve(robot, variables: PathVariables, options: DPOptions | None = None, *,
+def solve(robot: Robot, variables: PathVariables, options: DPOptions | None = None, *,
           algorithm: Algorithm = Algorithm.BOBYQA, max_evaluations: int = 200,
-          relative_tolerance: float = 1e-4, initial_step: float | None = None, obstacles=(),
+          relative_tolerance: float = 1e-4, initial_step: float | None = None, obstacles: Obstacles = (),
           safety_distance: float = 0.0, clearance_samples: int = 200, penalty_factor: float = 10.0,
-          start=None, final_grid: int | None = FINAL_GRID, progress: bool = False) -> PtPResult:
+          start: ArrayLike | None = None, final_grid: int | None = FINAL_GRID, progress: bool = False) -> PtPResult:
     """Move the intermediate points to minimise the DP cost of the path.
 
     Parameters

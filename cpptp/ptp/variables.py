@@ -13,15 +13,17 @@ Every parameterisation maps a vector ``theta`` (shape ``(size,)``, within
 from __future__ import annotations
 
 from abc import ABC, abstractmethod
-from collections.abc import Mapping
+from collections.abc import Callable, Iterable, Mapping, Sequence
+from typing import Any, cast
 
 import numpy as np
+from numpy.typing import ArrayLike, NDArray
 
 from .. import _validation as check
 from .._validation import describe, finite_array
 from ..errors import CpptpValueError
-from ..paths import Batched, JointPath, TaskPath
-from ..robots.base import check_robot
+from ..paths import Batched, JointPath, Path, TaskPath
+from ..robots.base import Robot, check_robot
 
 
 #: Round-off allowed outside the bounds of ``theta``: NLopt may return a point a few ulps out.
@@ -30,7 +32,8 @@ BOUND_ATOL = 1e-12
 DEFAULT_OFFSET_BOUNDS = (-0.2, 0.2)
 
 
-def _bounds(name, value, shape, sign, accepted: str, label):
+def _bounds(name: str, value: ArrayLike, shape: tuple[int, ...], sign: int, accepted: str,
+            label: Callable[[tuple[int, ...]], str]) -> NDArray[np.float64]:
     """A bound broadcast onto ``shape``; ``sign`` −1 for a lower bound (must be <= 0).
 
     ``accepted`` names the shapes that broadcast (for the message), ``label(idx)``
@@ -50,7 +53,7 @@ def _bounds(name, value, shape, sign, accepted: str, label):
     return out
 
 
-def _pair(name, value, unit: str):
+def _pair(name: str, value: object, unit: str) -> tuple[Any, Any]:
     """``value`` as its two bounds ``(lower, upper)``; anything but a pair raises, naming ``name``."""
     if isinstance(value, (tuple, list)) or (isinstance(value, np.ndarray) and value.ndim >= 1):
         if len(value) == 2:
@@ -63,19 +66,20 @@ class PathVariables(ABC):
     """Maps a decision vector to a path through moved intermediate points."""
 
     #: Lower and upper bounds of ``theta``, shape ``(size,)``.
-    lower: np.ndarray
-    upper: np.ndarray
+    lower: NDArray[np.float64]
+    upper: NDArray[np.float64]
 
     @property
     def size(self) -> int:
+        """Length of ``theta``."""
         return self.lower.size
 
     @property
-    def initial(self) -> np.ndarray:
+    def initial(self) -> NDArray[np.float64]:
         """``theta`` of the initial path (all zeros)."""
         return np.zeros(self.size)
 
-    def check(self, theta, name: str = "theta") -> np.ndarray:
+    def check(self, theta: ArrayLike, name: str = "theta") -> NDArray[np.float64]:
         """``theta`` as a float array of shape ``(size,)`` within the bounds; ``name`` for messages."""
         theta = finite_array(name, theta, (self.size,))
         out = (theta < self.lower - BOUND_ATOL) | (theta > self.upper + BOUND_ATOL)
@@ -87,14 +91,14 @@ class PathVariables(ABC):
         return theta
 
     @abstractmethod
-    def points(self, theta) -> np.ndarray:
+    def points(self, theta: ArrayLike) -> NDArray[np.float64]:
         """The interpolation points for ``theta``, shape ``(m+1, dim)``."""
 
     @abstractmethod
-    def path(self, theta):
+    def path(self, theta: ArrayLike) -> Path:
         """The path through :meth:`points` (may raise :class:`cpptp.errors.PathError`)."""
 
-    def path_for_grid(self, theta, grid):
+    def path_for_grid(self, theta: ArrayLike, grid: object) -> Path:
         """:meth:`path`, built to be evaluated on the DP grid ``grid`` (int ``N`` or array)."""
         return self.path(theta)
 
@@ -113,7 +117,7 @@ class JointSpaceVariables(PathVariables):
         Spline degree of the path.
     """
 
-    def __init__(self, points, lower=-0.5, upper=0.5, degree: int = 4):
+    def __init__(self, points: ArrayLike, lower: ArrayLike = -0.5, upper: ArrayLike = 0.5, degree: int = 4) -> None:
         self.base = finite_array("points", points, (None, None))
         if self.base.shape[0] < 3:
             raise CpptpValueError(f"points needs at least 3 rows (one intermediate point), got "
@@ -125,23 +129,24 @@ class JointSpaceVariables(PathVariables):
         accepted = (f"a number, one per joint (shape ({shape[1]},)) or one per free point and joint "
                     f"(shape {shape}: {rows} of points)")
 
-        def label(idx):
+        def label(idx: tuple[int, ...]) -> str:
             return f"points row {idx[0] + 1}, joint {idx[1]}"
 
         self.lower = _bounds("lower", lower, shape, -1, accepted, label).ravel()
         self.upper = _bounds("upper", upper, shape, +1, accepted, label).ravel()
 
-    def points(self, theta) -> np.ndarray:
+    def points(self, theta: ArrayLike) -> NDArray[np.float64]:
         theta = self.check(theta)
         pts = self.base.copy()
         pts[1:-1] += theta.reshape(pts.shape[0] - 2, pts.shape[1])
         return pts
 
-    def path(self, theta) -> JointPath:
+    def path(self, theta: ArrayLike) -> JointPath:
         return JointPath(self.points(theta), self.degree)
 
 
-def path_frames(path: TaskPath, s, reference=(0.0, 0.0, 1.0)):
+def path_frames(path: TaskPath, s: ArrayLike, reference: ArrayLike = (0.0, 0.0, 1.0)
+                ) -> tuple[NDArray[np.float64], NDArray[np.float64], NDArray[np.float64]]:
     """Tangent, normal and binormal of a task path's positions at ``s`` (shape (K,)).
 
     The normal is the Frenet normal where the path curves; on a straight
@@ -183,10 +188,12 @@ def path_frames(path: TaskPath, s, reference=(0.0, 0.0, 1.0)):
     return t, n, np.cross(t, n)
 
 
-def _angle_indices(value) -> tuple:
+def _angle_indices(value: object) -> tuple[int, ...]:
     """Two distinct Cardan angle indices (0: α, 1: β, 2: γ)."""
-    try:
-        indices = tuple(check.integer(f"angle_indices[{k}]", i, lower=0, upper=2) for k, i in enumerate(value))
+    indices: tuple[int, ...]
+    try:   # a TypeError where value is not iterable
+        indices = tuple(check.integer(f"angle_indices[{k}]", i, lower=0, upper=2)
+                        for k, i in enumerate(cast("Iterable[object]", value)))
     except TypeError:
         indices = ()
     if len(indices) != 2 or indices[0] == indices[1]:
@@ -195,22 +202,28 @@ def _angle_indices(value) -> tuple:
     return indices
 
 
-def _task_space_bounds(m1: int, normal, binormal, angles, angle_indices) -> tuple:
+def _task_space_bounds(m1: int, normal: tuple[Any, Any], binormal: tuple[Any, Any] | None,
+                       angles: tuple[Any, Any] | None, angle_indices: Sequence[int]
+                       ) -> tuple[NDArray[np.float64], NDArray[np.float64]]:
     """``(lower, upper)`` of ``theta`` for ``m1`` intermediate poses, each of shape ``(size,)``.
 
     ``normal``, ``binormal`` and ``angles`` are checked pairs ``(lower, upper)`` (``binormal``
     None for a planar path, ``angles`` None where the orientation stays), m and rad;
     ``theta`` holds the normal offsets, then the binormal ones, then two angles per pose.
     """
-    lows, highs = [], []
+    lows: list[NDArray[np.float64]] = []
+    highs: list[NDArray[np.float64]] = []
 
-    def add(name, bounds, count, per, where):
+    def add(name: str, bounds: tuple[Any, Any], count: int, per: str, where: Callable[[int], str]) -> None:
         """Append the lower and upper bounds ``bounds`` of ``count`` variables (``where(j)``: whose)."""
         accepted = f"a number or one per {per} (shape ({count},))"
         for k, (bound, sign, out) in enumerate(zip(bounds, (-1, +1), (lows, highs))):
             side = ("lower", "upper")[k]
-            out.append(_bounds(f"{name}[{k}]", bound, (count,), sign, accepted,
-                               lambda idx, side=side: f"{side} bound, {where(idx[0])}"))
+
+            def label(idx: tuple[int, ...], side: str = side) -> str:
+                return f"{side} bound, {where(idx[0])}"
+
+            out.append(_bounds(f"{name}[{k}]", bound, (count,), sign, accepted, label))
 
     add("normal", normal, m1, "intermediate pose", lambda j: f"poses row {j + 1}")
     if binormal is not None:
@@ -250,8 +263,11 @@ class TaskSpaceVariables(PathVariables):
         ``continuation = Batched()`` unless these say otherwise.
     """
 
-    def __init__(self, poses, robot, q_start, normal=DEFAULT_OFFSET_BOUNDS, binormal=None,
-                 angles=None, angle_indices=(0, 1), degree: int = 4, path_options=None):
+    def __init__(self, poses: ArrayLike, robot: Robot, q_start: ArrayLike,
+                 normal: tuple[ArrayLike, ArrayLike] = DEFAULT_OFFSET_BOUNDS,
+                 binormal: tuple[ArrayLike, ArrayLike] | None = None,
+                 angles: tuple[ArrayLike, ArrayLike] | None = None, angle_indices: Sequence[int] = (0, 1),
+                 degree: int = 4, path_options: Mapping[str, Any] | None = None) -> None:
         robot = check_robot("robot", robot)
         planar = robot.task_dim == 2
         if planar:
@@ -288,7 +304,7 @@ class TaskSpaceVariables(PathVariables):
         self.moves_angles = angles is not None
         self.lower, self.upper = _task_space_bounds(m1, normal, binormal, angles, angle_indices)
 
-    def points(self, theta) -> np.ndarray:
+    def points(self, theta: ArrayLike) -> NDArray[np.float64]:
         theta = self.check(theta)
         m1 = self.base.shape[0] - 2
         pts = self.base.copy()
@@ -297,14 +313,14 @@ class TaskSpaceVariables(PathVariables):
             pts[1:-1, :3] += theta[m1:2 * m1, None] * self.binormals
             if self.moves_angles:
                 d = theta[2 * m1:].reshape(m1, 2)
-                for c, idx in enumerate(self.angle_indices):
+                for c, idx in enumerate(cast("Sequence[int]", self.angle_indices)):   # set with moves_angles
                     pts[1:-1, 3 + idx] += d[:, c]
         return pts
 
-    def path(self, theta) -> TaskPath:
+    def path(self, theta: ArrayLike) -> TaskPath:
         return TaskPath(self.points(theta), self.robot, self.q_start, self.degree, **self.path_options)
 
-    def path_for_grid(self, theta, grid):
+    def path_for_grid(self, theta: ArrayLike, grid: object) -> TaskPath:
         """The IK continuation runs on the DP's uniform grid of ``N`` intervals (unless
         ``path_options`` sets ``grid_points``), so that the projection finds ``q, q', q''``
         at every grid point already solved instead of solving IK there again, and with

@@ -15,9 +15,12 @@ import os
 import stat
 import tempfile
 import zipfile
+from collections.abc import Callable, Mapping, Sequence
 from pathlib import Path as FsPath
+from typing import IO, Any
 
 import numpy as np
+from numpy.typing import ArrayLike, NDArray
 
 from . import _validation as check
 from ._validation import finite_array
@@ -32,12 +35,17 @@ SUFFIXES = {"csv": ".csv", "json": ".json", "npz": ".npz"}
 
 _KEYS = ("t", "q", "qd", "qdd", "tau")
 
+#: What a reader returns: the arrays ``[t, q, qd, qdd, tau]`` and the trajectory's source.
+Contents = tuple[list[NDArray[np.float64]], str]
+#: A file path: ``str`` or ``os.PathLike``.
+FilePath = str | os.PathLike[str]
+
 
 def _file_error(name: str, what: str) -> TrajectoryFileError:
     return TrajectoryFileError(f"trajectory file {name!r}: {what}")
 
 
-def _read_npz(name: str):
+def _read_npz(name: str) -> Contents:
     # The file is opened here, not by np.load, so that it is closed when the archive is bad.
     with open(name, "rb") as f, np.load(f, allow_pickle=False) as z:
         missing = [k for k in _KEYS if k not in z.files]
@@ -48,7 +56,7 @@ def _read_npz(name: str):
     return arrays, source
 
 
-def _read_json(name: str):
+def _read_json(name: str) -> Contents:
     with open(name, encoding="utf-8") as f:
         try:
             doc = json.load(f)
@@ -64,7 +72,7 @@ def _read_json(name: str):
     return arrays, source if isinstance(source, str) else "file"
 
 
-def _read_csv(name: str):
+def _read_csv(name: str) -> Contents:
     with open(name, encoding="utf-8") as f:
         header = f.readline().strip().split(",")
         body = f.read()
@@ -125,7 +133,7 @@ def _umask() -> int:
     return mask
 
 
-def _atomic_write(path, writer, kind: str | None = None) -> None:
+def _atomic_write(path: FilePath, writer: Callable[[IO[bytes]], object], kind: str | None = None) -> None:
     """Write to a temporary file next to ``path`` and rename: nothing half-written.
 
     ``mkstemp`` creates the temporary file with mode 0600; before the rename it
@@ -157,7 +165,7 @@ def _atomic_write(path, writer, kind: str | None = None) -> None:
         raise
 
 
-def check_suffix(path, kind: str) -> None:
+def check_suffix(path: FilePath, kind: str) -> None:
     """Refuse writing format ``kind`` to a name that ``Trajectory.load`` would not read back as it."""
     name = check.file_path("path", path, error=TrajectoryFileError)
     suffix = FsPath(name).suffix
@@ -168,23 +176,23 @@ def check_suffix(path, kind: str) -> None:
             f"Trajectory.load reads a file by its suffix, so name it *{want}")
 
 
-def write_csv(path, source: str, names, data) -> None:
+def write_csv(path: FilePath, source: str, names: Sequence[str], data: ArrayLike) -> None:
     """The samples as CSV: the header line, one row per sample (17 digits), the source line."""
     _atomic_write(path, lambda f: np.savetxt(f, data, delimiter=",", header=",".join(names), comments="",
                                              footer=CSV_SOURCE_PREFIX + json.dumps(source), fmt="%.17g"), "csv")
 
 
-def write_json(path, doc: dict) -> None:
+def write_json(path: FilePath, doc: Mapping[str, Any]) -> None:
     """``doc`` (lists of floats and the source) as JSON."""
     _atomic_write(path, lambda f: f.write(json.dumps(doc).encode()), "json")
 
 
-def write_npz(path, arrays: dict) -> None:
+def write_npz(path: FilePath, arrays: Mapping[str, Any]) -> None:
     """``arrays`` as an uncompressed NumPy ``.npz`` archive."""
     _atomic_write(path, lambda f: np.savez(f, **arrays), "npz")
 
 
-def reader(name: str):
+def reader(name: str) -> Callable[[str], Contents]:
     """The reader for the file ``name`` by its suffix: returns ``([t, q, qd, qdd, tau], source)``."""
     readers = {".npz": _read_npz, ".json": _read_json, ".csv": _read_csv}
     suffix = FsPath(name).suffix.lower()

@@ -7,10 +7,20 @@ speeds and torques over time, each divided by its limit.
 
 from __future__ import annotations
 
+from typing import TYPE_CHECKING, Any
+
 import numpy as np
+from numpy.typing import NDArray
+
+if TYPE_CHECKING:
+    from matplotlib.axes import Axes
+
+    from ..cp import CPResult, PathDynamics
+    from ..robots.base import Robot
+    from ..trajectory import Trajectory
 
 
-def _axes(ax, **kwargs):
+def _axes(ax: Axes | None, **kwargs: Any) -> Axes:
     import matplotlib.pyplot as plt
 
     if ax is None:
@@ -18,7 +28,7 @@ def _axes(ax, **kwargs):
     return ax
 
 
-def torque_limit_curve(dynamics) -> np.ndarray:
+def torque_limit_curve(dynamics: PathDynamics) -> NDArray[np.float64]:
     """Largest ``x`` admissible under the torque rows alone (friction included), shape (N+1,)."""
     from ..cp import kernels
 
@@ -32,7 +42,7 @@ def torque_limit_curve(dynamics) -> np.ndarray:
     return mvc
 
 
-def phase_plane(result, ax=None, title: str | None = None):
+def phase_plane(result: CPResult, ax: Axes | None = None, title: str | None = None) -> Axes:
     """Limit curves, MVC, controllable set and the optimal profile of a ``CPResult`` in (s, ṡ).
 
     Returns the matplotlib Axes.
@@ -64,7 +74,8 @@ def phase_plane(result, ax=None, title: str | None = None):
     return ax
 
 
-def normalised_motion(trajectory, robot, dt: float = 1e-3, axes=None):
+def normalised_motion(trajectory: Trajectory, robot: Robot, dt: float = 1e-3,
+                      axes: Any = None) -> Any:
     """Joint speeds and torques over time divided by their limits (two stacked Axes)."""
     import matplotlib.pyplot as plt
 

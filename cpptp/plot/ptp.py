@@ -14,7 +14,19 @@ the eight figures.
 
 from __future__ import annotations
 
+import os
+from collections.abc import Mapping
+from pathlib import Path
+from typing import TYPE_CHECKING, Any
+
 import numpy as np
+from numpy.typing import NDArray
+
+if TYPE_CHECKING:
+    from matplotlib.axes import Axes
+
+    from ..robots.base import Robot
+    from ..trajectory import Trajectory
 
 #: Sampling period of every curve, s.
 PLOT_DT = 1e-3
@@ -23,7 +35,7 @@ _METHOD_STYLES = {"initial": dict(color="0.55", ls="--"), "PtP": dict(color="tab
                   "OCP": dict(color="tab:red", ls="-.")}
 
 
-def _new_axes(ax, projection=None, figsize=(6.4, 3.6)):
+def _new_axes(ax: Any, projection: str | None = None, figsize: tuple[float, float] = (6.4, 3.6)) -> Any:
     import matplotlib.pyplot as plt
 
     if ax is not None:
@@ -32,21 +44,22 @@ def _new_axes(ax, projection=None, figsize=(6.4, 3.6)):
     return fig.add_subplot(111, projection=projection)
 
 
-def _fine(trajectory, dt):
+def _fine(trajectory: Trajectory, dt: float) -> Trajectory:
     return trajectory.resample(dt)
 
 
-def _colour(k):
+def _colour(k: int) -> str:
     return _JOINT_COLOURS[k % len(_JOINT_COLOURS)]
 
 
-def tool_positions(robot, trajectory, dt: float = PLOT_DT) -> np.ndarray:
+def tool_positions(robot: Robot, trajectory: Trajectory, dt: float = PLOT_DT) -> NDArray[np.float64]:
     """Tool positions along a trajectory, shape ``(K, 3)`` (m)."""
     fine = _fine(trajectory, dt)
     return np.array([robot.forward_kinematics(q)[0] for q in fine.q])
 
 
-def tool_paths(robot, trajectories: dict, ax=None, dt: float = PLOT_DT, title: str | None = None):
+def tool_paths(robot: Robot, trajectories: Mapping[str, Trajectory], ax: Any = None, dt: float = PLOT_DT,
+               title: str | None = None) -> Any:
     """Fig. 9: the tool paths of several motions in 3-D (``{label: Trajectory}``), start and goal marked."""
     ax = _new_axes(ax, projection="3d", figsize=(6.0, 5.0))
     for label, traj in trajectories.items():
@@ -65,7 +78,8 @@ def tool_paths(robot, trajectories: dict, ax=None, dt: float = PLOT_DT, title: s
     return ax
 
 
-def cardan_angles(robot, trajectory, ax=None, dt: float = PLOT_DT, title: str | None = None):
+def cardan_angles(robot: Robot, trajectory: Trajectory, ax: Axes | None = None, dt: float = PLOT_DT,
+                  title: str | None = None) -> Axes:
     """Fig. 10: the tool's Cardan angles ``(α, β, γ)`` over time (``R = Rx Ry Rz``), rad."""
     ax = _new_axes(ax)
     fine = _fine(trajectory, dt)
@@ -80,7 +94,8 @@ def cardan_angles(robot, trajectory, ax=None, dt: float = PLOT_DT, title: str | 
     return ax
 
 
-def joint_angles(trajectory, ax=None, dt: float = PLOT_DT, title: str | None = None):
+def joint_angles(trajectory: Trajectory, ax: Axes | None = None, dt: float = PLOT_DT,
+                 title: str | None = None) -> Axes:
     """Figs. 11 and 14: joint angles over time, rad."""
     ax = _new_axes(ax)
     fine = _fine(trajectory, dt)
@@ -93,13 +108,14 @@ def joint_angles(trajectory, ax=None, dt: float = PLOT_DT, title: str | None = N
     return ax
 
 
-def _limit_lines(ax):
+def _limit_lines(ax: Axes) -> None:
     for y in (-1.0, 1.0):
         ax.axhline(y, color="k", lw=0.6)
     ax.set_ylim(-1.15, 1.15)
 
 
-def normalised_speeds(robot, trajectory, ax=None, dt: float = PLOT_DT, title: str | None = None):
+def normalised_speeds(robot: Robot, trajectory: Trajectory, ax: Axes | None = None, dt: float = PLOT_DT,
+                      title: str | None = None) -> Axes:
     """Figs. 12 and 15: ``q̇_k / q̇_max,k`` over time."""
     ax = _new_axes(ax)
     fine = _fine(trajectory, dt)
@@ -114,7 +130,8 @@ def normalised_speeds(robot, trajectory, ax=None, dt: float = PLOT_DT, title: st
     return ax
 
 
-def normalised_torques(robot, trajectory, ax=None, dt: float = PLOT_DT, title: str | None = None):
+def normalised_torques(robot: Robot, trajectory: Trajectory, ax: Axes | None = None, dt: float = PLOT_DT,
+                       title: str | None = None) -> Axes:
     """Figs. 13 and 16: ``τ_k / τ_max,k`` over time, ``τ`` recomputed by ``robot.rnea``."""
     ax = _new_axes(ax)
     fine = _fine(trajectory, dt)
@@ -130,7 +147,8 @@ def normalised_torques(robot, trajectory, ax=None, dt: float = PLOT_DT, title: s
     return ax
 
 
-def seed_figures(robot, initial, ptp, ocp, folder, prefix: str = "", dt: float = PLOT_DT) -> list:
+def seed_figures(robot: Robot, initial: Trajectory, ptp: Trajectory, ocp: Trajectory | None,
+                 folder: str | os.PathLike[str], prefix: str = "", dt: float = PLOT_DT) -> list[Path]:
     """Write seed 002's Figs. 9–16 for one task as PNG files; returns their paths.
 
     Parameters
@@ -143,15 +161,13 @@ def seed_figures(robot, initial, ptp, ocp, folder, prefix: str = "", dt: float =
     prefix : str
         Put before every file name (e.g. the task's name and ``_``).
     """
-    from pathlib import Path
-
     import matplotlib.pyplot as plt
 
     folder = Path(folder)
     folder.mkdir(parents=True, exist_ok=True)
-    written = []
+    written: list[Path] = []
 
-    def save(ax, name):
+    def save(ax: Any, name: str) -> None:
         fig = ax.figure
         fig.tight_layout()
         path = folder / f"{prefix}{name}.png"

@@ -320,13 +320,3 @@ def test_clean_run_keeps_its_audit(rti, plant):
     assert run.status is ClosedLoopStatus.OK and run.audit.ok and run.audit.dt == pytest.approx(1e-3)
     with pytest.raises(MPCValueError, match="audit_dt"):
         simulate_closed_loop(rti, plant, START, 0.4, progress=False, audit_dt=-1.0)
-
-
-def test_value_decrease_renamed_names_warn(rti, model):
-    run = simulate_closed_loop(rti, model, START, 0.2, progress=False)
-    new = run.value_decrease(absolute_tolerance=1e-6)
-    with pytest.warns(DeprecationWarning, match="absolute_tolerance"):
-        old = run.value_decrease(atol=1e-6)
-    assert np.array_equal(old.tolerance, new.tolerance)
-    with pytest.warns(DeprecationWarning, match="ValueDecrease.ok"):
-        assert new.holds is new.ok

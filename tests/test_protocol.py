@@ -8,13 +8,11 @@ its replacement; an old name together with its new one is refused.
 
 from __future__ import annotations
 
-import contextlib
 import dataclasses
 import enum
 import inspect
 import math
 import pickle
-import re
 import warnings
 
 import numpy as np
@@ -231,28 +229,6 @@ def test_cp_statistics_times_warn(arm, seed_path):
             assert getattr(res.stats, old) == getattr(res.timing, new)
 
 
-def test_ocp_old_names_warn(arm):
-    ocp = pytest.importorskip("cpptp.ocp")
-    problem = ocp.MinimumEnergy(START, GOAL, duration=3.0)
-    res = ocp.solve(arm, problem, ocp.MultipleShooting(10))
-    with _warns(r"OCPResult\.objective.*OCPResult\.cost"):
-        assert res.objective == res.cost
-    with _warns(r"OCPResult\.success.*OCPResult\.ok"):
-        assert res.success is res.ok
-    with _warns(r"OCPResult\.setup_time"):
-        assert res.setup_time == res.timing.build + res.timing.setup
-    with _warns(r"OCPResult\.solve_time.*timing\.solve"):
-        assert res.solve_time == res.timing.solve
-    with _warns(r"ocp\.multistart\(rtol=\.\.\.\).*relative_tolerance"):
-        multi = ocp.multistart(arm, problem, ocp.MultipleShooting(10), starts=0, rtol=0.01)
-    assert multi.best.cost == pytest.approx(res.cost, rel=1e-6)
-    with pytest.raises(cpptp.CpptpValueError, match="rtol = 0.01 and relative_tolerance = 0.01 are both given"):
-        ocp.multistart(arm, problem, ocp.MultipleShooting(10), starts=0, rtol=0.01, relative_tolerance=0.01)
-    prepared = ocp.prepare(arm, problem, ocp.MultipleShooting(10))
-    with _warns(r"PreparedOCP\.setup_time is deprecated.*PreparedOCP\.build_time"):
-        assert prepared.setup_time == prepared.build_time > 0.0
-
-
 def test_dp_options_validate_and_replace():
     options = DPOptions(grid=100, energy_weight=1.0)
     assert options.resolved_levels == 40 and DPOptions().resolved_levels == 0
@@ -269,52 +245,13 @@ def test_dp_options_validate_and_replace():
 
 # -- tolerance names: the full word, qualified by what it bounds ----------------------
 
-@contextlib.contextmanager
-def _quietly():
-    """A context in which the deprecation warnings of old names are not checked."""
-    with warnings.catch_warnings():
-        warnings.simplefilter("ignore", DeprecationWarning)
-        yield
-
-
-@pytest.mark.parametrize("owner, old, new, value", [
-    ("cpptp.ocp.SolverOptions", "tol", "tolerance", 1e-6),
-    ("cpptp.ocp.SolverOptions", "acceptable_tol", "acceptable_tolerance", 1e-4),
-    ("cpptp.mpc.Ipopt", "tol", "tolerance", 1e-7),
-    ("cpptp.mpc.SQP", "tol", "tolerance", 1e-7),
-])
-def test_renamed_option_fields(owner, old, new, value):
-    module, name = owner.rsplit(".", 1)
-    cls = getattr(pytest.importorskip(module), name)
-    options = cls(**{new: value})
-    with _warns(rf"{re.escape(owner)}\({old}=\.\.\.\) is deprecated.*{re.escape(owner)}\({new}=\.\.\.\)"):
-        legacy = cls(**{old: value})
-    # the fields carry the new names only: equality, repr, pickling and replace are the dataclass's
-    assert legacy == options and repr(legacy) == repr(options)
-    assert f"{new}={value!r}" in repr(options) and f"{old}=" not in repr(options)
-    assert pickle.loads(pickle.dumps(options)) == options
-    assert getattr(dataclasses.replace(options, **{new: 2 * value}), new) == 2 * value
-    assert new in inspect.signature(cls).parameters and old not in inspect.signature(cls).parameters
-    with pytest.raises(dataclasses.FrozenInstanceError):
-        setattr(options, new, value)
-    with _warns(rf"{name}\.{old} is deprecated.*{name}\.{new}"):
-        assert getattr(options, old) == value
-    with pytest.raises(cpptp.CpptpValueError, match=rf"{old} = {value!r} and {new} = {value!r} are both given"):
-        cls(**{old: value, new: value})
-    # an old keyword is validated as the new field and named so
-    with pytest.raises(cpptp.CpptpValueError, match=rf"{name}\.{new} = 0\.0"), _quietly():
-        cls(**{old: 0.0})
-
-
-def test_solver_options_pass_the_renamed_tolerances_to_ipopt(arm):
+def test_solver_options_pass_their_tolerances_to_ipopt(arm):
     ocp = pytest.importorskip("cpptp.ocp")
     options = ocp.SolverOptions(tolerance=3e-7, acceptable_tolerance=2e-5)
     casadi = options.casadi_options(arm)
     assert casadi["ipopt.tol"] == 3e-7 and casadi["ipopt.acceptable_tol"] == 2e-5
     default = ocp.SolverOptions()
     assert default.resolved_tolerance(arm) == ocp.options.EXACT_HESSIAN_TOL   # closed form: exact Hessian
-    with _warns(r"SolverOptions\.resolved_tol is deprecated.*resolved_tolerance"):
-        assert default.resolved_tol(arm) == default.resolved_tolerance(arm)
 
 
 def test_inverse_kinematics_tolerance_and_ok(arm):
@@ -346,47 +283,36 @@ def test_task_path_tolerance_names(arm):
             TaskPath(poses, arm, q_start, **{short: 1e-7})
 
 
-def test_task_file_options_with_old_names_warn_and_still_work():
+def test_task_file_ocp_options_take_the_new_names_only():
     from cpptp.tasks import TaskFileError, parse_task
 
     data = {"name": "t", "robot": {"name": "planar2dof"}, "start": {"q": [0.1, 1.0]}, "goal": {"q": [0.6, 0.8]},
             "path": {"space": "task", "points": 3, "normal": [-0.01, 0.01]},
-            "ocp": {"options": {"tol": 1e-6, "acceptable_tol": 1e-4}}}
-    task = parse_task(data, "old.toml")
+            "ocp": {"options": {"tolerance": 1e-6, "acceptable_tolerance": 1e-4}}}
+    task = parse_task(data, "new.toml")
     pytest.importorskip("cpptp.ocp")
-    with _warns(r"SolverOptions\(tol=\.\.\.\)"), _warns(r"SolverOptions\(acceptable_tol=\.\.\.\)"):
-        options = task.ocp_solver_options()
+    options = task.ocp_solver_options()
     assert options.tolerance == 1e-6 and options.acceptable_tolerance == 1e-4
-    both = parse_task(dict(data, ocp={"options": {"tol": 1e-6, "tolerance": 1e-6}}), "both.toml")
-    with pytest.raises(TaskFileError, match=r"both\.toml: ocp\.options = .*tol = 1e-06 and tolerance = 1e-06"):
-        both.ocp_solver_options()
+    old = parse_task(dict(data, ocp={"options": {"tol": 1e-6}}), "old.toml")
+    with pytest.raises(TaskFileError, match=r"old\.toml: ocp\.options = .*tol"):
+        old.ocp_solver_options()
 
 
 # -- weight names: energy_weight is k_E everywhere, time_weight k_T -------------------
 
-def test_time_energy_weights_are_named_as_the_dps_and_the_old_symbols_warn(arm):
+def test_time_energy_weights_are_named_as_the_dps(arm):
     ocp = pytest.importorskip("cpptp.ocp")
     problem = ocp.TimeEnergy(START, GOAL, time_weight=2.0, energy_weight=0.5)
     assert (problem.time_weight, problem.energy_weight) == (2.0, 0.5)
-    assert ocp.TimeEnergy(START, GOAL, 2.0, 0.5).energy_weight == 0.5     # positional order unchanged
-    with _warns(r"TimeEnergy\(k_T=\.\.\.\) is deprecated.*TimeEnergy\(time_weight=\.\.\.\)"), \
-            _warns(r"TimeEnergy\(k_E=\.\.\.\) is deprecated.*TimeEnergy\(energy_weight=\.\.\.\)"):
-        legacy = ocp.TimeEnergy(START, GOAL, k_T=2.0, k_E=0.5)
-    assert repr(legacy) == repr(problem) and "k_E" not in repr(problem)
-    with _warns(r"TimeEnergy\.k_E is deprecated.*TimeEnergy\.energy_weight"):
-        assert legacy.k_E == 0.5
-    with _warns(r"TimeEnergy\.k_T is deprecated.*TimeEnergy\.time_weight"):
-        assert legacy.k_T == 2.0
+    assert ocp.TimeEnergy(START, GOAL, 2.0, 0.5).energy_weight == 0.5     # positional order: time, energy
+    assert "k_E" not in repr(problem)
     assert dataclasses.replace(problem, energy_weight=3.0).energy_weight == 3.0
     assert pickle.loads(pickle.dumps(problem)).time_weight == 2.0
     assert "energy_weight" in inspect.signature(ocp.TimeEnergy).parameters
     assert "k_E" not in inspect.signature(ocp.TimeEnergy).parameters
-    with pytest.raises(cpptp.CpptpValueError, match="k_E = 0.5 and energy_weight = 0.5 are both given"):
-        ocp.TimeEnergy(START, GOAL, k_E=0.5, energy_weight=0.5)
-    # an old keyword is checked as the new field and named so
-    with pytest.raises(cpptp.CpptpValueError, match=r"time_weight = 0\.0 must be"), _quietly():
-        ocp.TimeEnergy(START, GOAL, k_T=0.0)
-    # the same cost as before the rename: eq. 6 at the guess's nodes
+    with pytest.raises(cpptp.CpptpValueError, match=r"time_weight = 0\.0 must be"):
+        ocp.TimeEnergy(START, GOAL, time_weight=0.0)
+    # the cost of eq. 6 at the guess's nodes
     terms = problem.terms(arm)
     u = np.array([100.0, -300.0])
     assert terms.lagrange(None, u) == pytest.approx(2.0 + 0.5 * float(np.sum((u / arm.limits.max_torque) ** 2)))

@@ -16,7 +16,7 @@ from enum import Enum
 
 import numpy as np
 
-from ..result import Timing, renamed_fields, renamed_keywords
+from ..result import Timing
 from ._checks import MPCValueError, full_state, nonnegative_number, positive_number
 from .solvers import StepStatus
 
@@ -50,7 +50,6 @@ class ClosedLoopStatus(Enum):
         return self is ClosedLoopStatus.OK
 
 
-@renamed_fields("cpptp.mpc.ValueDecrease", holds="ok")
 @dataclass(frozen=True)
 class ValueDecrease:
     """``V_N(x_{k+1}) − V_N(x_k) + l(x_k, u_k)`` along a run (≤ 0 where the Lyapunov decrease holds).
@@ -63,7 +62,7 @@ class ValueDecrease:
         ``VALUE_DECREASE_RTOL · V_N(x_k)`` plus ``absolute_tolerance``.
     ok : bool
         ``excess <= tolerance`` at every step pair where both steps solved
-        (as ``TerminalDecreaseCheck.ok``; ``holds`` is its deprecated name).
+        (as ``TerminalDecreaseCheck.ok``).
     worst : float
         Largest ``excess − tolerance``.
     """
@@ -199,12 +198,11 @@ class ClosedLoopResult:
         tau = np.vstack([u, u[-1:]])
         return Trajectory(t, x[:, :n], x[:, n:], qdd, tau, "nmpc", sampler)
 
-    @renamed_keywords("cpptp.mpc.ClosedLoopResult.value_decrease", atol="absolute_tolerance")
     def value_decrease(self, absolute_tolerance: float = VALUE_DECREASE_ATOL) -> ValueDecrease:
         """The Lyapunov decrease ``V_N(x_{k+1}) − V_N(x_k) ≤ −l(x_k, u_k)`` of docs/theory.md section 8.
 
         ``absolute_tolerance`` (in ``V_N``'s units) is added to the relative
-        slack ``VALUE_DECREASE_RTOL · V_N(x_k)``; ``atol`` is its deprecated name.
+        slack ``VALUE_DECREASE_RTOL · V_N(x_k)``.
         """
         v, l = self.value, self.stage_cost
         excess = v[1:] - v[:-1] + l[:-1]

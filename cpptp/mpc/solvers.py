@@ -25,7 +25,6 @@ from enum import Enum
 import casadi as ca
 import numpy as np
 
-from ..result import renamed_fields
 from ._checks import MPCValueError, count, positive_number
 
 
@@ -91,7 +90,6 @@ def _usable(z, value) -> bool:
     return bool(np.all(np.isfinite(z)) and np.isfinite(value))
 
 
-@renamed_fields("cpptp.mpc.Ipopt", tol="tolerance")
 @dataclass(frozen=True)
 class Ipopt:
     """IPOPT to convergence each sample (cpptp.ocp's settings, exact Hessian).
@@ -100,7 +98,7 @@ class Ipopt:
     ----------
     tolerance : float
         IPOPT's ``tol``; its ``acceptable_tol`` is ``max(tolerance,``
-        :data:`ACCEPTABLE_TOL_FLOOR` ``)``.  Deprecated name: ``tol``.
+        :data:`ACCEPTABLE_TOL_FLOOR` ``)``.
     max_iter : int
         Iteration limit per sample (a run past it is a failure: fallback).
     warm_start_duals : bool
@@ -171,7 +169,6 @@ class _IpoptBackend:
                             value, step, message, int(stats.get("iter_count", 0)), elapsed, cpu)
 
 
-@renamed_fields("cpptp.mpc.SQP", tol="tolerance")
 @dataclass(frozen=True)
 class SQP:
     """CasADi ``sqpmethod`` with ``qrqp`` and a Gauss–Newton Hessian, to convergence.
@@ -180,7 +177,7 @@ class SQP:
     ----------
     tolerance : float
         Primal and dual infeasibility tolerance (``sqpmethod``'s ``tol_pr``
-        and ``tol_du``).  Deprecated name: ``tol``.
+        and ``tol_du``).
     max_iter : int
         SQP iterations per sample (a run past it is a failure: fallback).
     """

@@ -7,14 +7,13 @@ import time
 import numpy as np
 
 from ..errors import CpptpValueError
-from ..result import Timing, renamed_keywords
+from ..result import Timing
 from .guess import GuessEvaluator, LinearGuess
 from .options import SolverOptions
 from .result import MultiStartResult
 from .solver import PreparedOCP
 
 
-@renamed_keywords("cpptp.ocp.multistart", rtol="relative_tolerance")
 def multistart(robot, problem, method, starts: int = 8, seed: int = 0, spread: float = 1.0,
                include_default: bool = True, options: SolverOptions | None = None,
                relative_tolerance: float = 1e-3) -> MultiStartResult:
@@ -26,8 +25,7 @@ def multistart(robot, problem, method, starts: int = 8, seed: int = 0, spread: f
     problems, a duration drawn from ``[0.7, 1.5] ×`` the default estimate.
 
     ``relative_tolerance``: results whose costs differ by less than this
-    (relative) are one optimum; ``rtol`` is its deprecated name (both at once
-    are refused).
+    (relative) are one optimum.
 
     Returns
     -------

@@ -10,7 +10,6 @@ import numpy as np
 
 from .. import _validation as check
 from ..errors import CpptpValueError
-from ..result import deprecated_function, renamed_fields
 from .dynamics import DEFAULT_COULOMB_EPSILON
 
 #: IPOPT's ``tol`` with the exact Hessian (Newton steps converge fast enough to reach it).
@@ -56,7 +55,6 @@ class MuStrategy(Enum):
     MONOTONE = "monotone"
 
 
-@renamed_fields("cpptp.ocp.SolverOptions", tol="tolerance", acceptable_tol="acceptable_tolerance")
 @dataclass(frozen=True)
 class SolverOptions:
     """IPOPT and output settings for :func:`solve`.
@@ -73,12 +71,11 @@ class SolverOptions:
         None (default): :data:`EXACT_HESSIAN_TOL` (``1e-7``) with the exact
         Hessian and :data:`LIMITED_MEMORY_TOL` (``1e-6``) with L-BFGS, whose
         dual infeasibility stalls near ``3e-7`` on the UR5 tasks while the
-        objective no longer moves (docs/ocp.md, "UR5 tasks").  Deprecated
-        name: ``tol``.
+        objective no longer moves (docs/ocp.md, "UR5 tasks").
     acceptable_tolerance : float
         IPOPT's ``acceptable_tol``: the looser tolerance at which it stops
         after ``acceptable_iter`` (15) iterations in a row meet it (status
-        ACCEPTABLE).  Deprecated name: ``acceptable_tol``.
+        ACCEPTABLE).
     max_iter : int
         Iteration limit.
     max_wall_time : float or None
@@ -216,9 +213,6 @@ class SolverOptions:
             return float(self.tolerance)
         hess, _ = self.resolved(robot)
         return EXACT_HESSIAN_TOL if hess is Hessian.EXACT else LIMITED_MEMORY_TOL
-
-    resolved_tol = deprecated_function(resolved_tolerance, "SolverOptions.resolved_tol",
-                                       "SolverOptions.resolved_tolerance")
 
     def casadi_options(self, robot) -> dict:
         hess, mu = self.resolved(robot)

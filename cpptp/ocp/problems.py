@@ -30,7 +30,6 @@ import numpy as np
 from .. import _validation as check
 from .._validation import finite_array
 from ..errors import CpptpValueError
-from ..result import renamed_fields
 from .boundaries import BoundaryInfeasibility, boundary_infeasibility, boundary_state, boundary_vector
 
 
@@ -315,7 +314,6 @@ class Compromise(_Problem):
                      lambda x, t: tw * t + _quad(g, x - xe), scale)
 
 
-@renamed_fields("cpptp.ocp.TimeEnergy", k_T="time_weight", k_E="energy_weight")
 @dataclass(frozen=True)
 class TimeEnergy(_Problem):
     """Time plus normalised torque, the DP's cost (docs/theory.md eq. 6), free ``t_e``.
@@ -323,8 +321,7 @@ class TimeEnergy(_Problem):
     ``J = ∫ (k_T + k_E Σ_k (u_k / τ_max,k)²) dt`` with ``k_T = time_weight``
     and ``k_E = energy_weight``: the names :class:`cpptp.cp.DPOptions` gives
     ``k_E`` (there ``k_T = 1``) and :class:`Compromise` gives the weight of
-    ``t_e``.  ``k_T`` and ``k_E`` are their deprecated names (keywords and
-    attributes, kept for one release).
+    ``t_e``.
 
     Attributes
     ----------

@@ -7,7 +7,7 @@ from enum import Enum
 
 import numpy as np
 
-from ..result import BestOfStarts, Timing, deprecated_property, warn_deprecated
+from ..result import BestOfStarts, Timing
 
 
 class Status(Enum):
@@ -217,8 +217,7 @@ class OCPResult:
         ``t_e`` of the final iterate, s (NaN where IPOPT did not run).
     cost : float
         The problem's objective at the final iterate, in its own units (not
-        the internal scaling; NaN where IPOPT did not run); ``objective`` is
-        its deprecated name.
+        the internal scaling; NaN where IPOPT did not run).
     trajectory : cpptp.Trajectory or None
         Samples at the node times (and ``samples_per_interval`` in between),
         with a :class:`HeldControlSampler`; None only if the iterate was not
@@ -229,8 +228,7 @@ class OCPResult:
         ``build``: the NLP and IPOPT's solver objects (shared by the solves of
         one :func:`prepare`, counted in each); ``setup``: the initial guess;
         ``solve``: IPOPT, restarts and the replays between nodes; ``total``:
-        all of it with the result's assembly, s.  (``setup_time`` and
-        ``solve_time`` are the deprecated ``build + setup`` and ``solve``.)
+        all of it with the result's assembly, s.
     method, problem
         What was solved.
     t_nodes : ndarray (N+1,)
@@ -298,16 +296,6 @@ class OCPResult:
     def ok(self) -> bool:
         """True for solved or acceptable (``status.ok``)."""
         return self.status.ok
-
-    success = deprecated_property("ok", "success")
-    objective = deprecated_property("cost", "objective")
-    solve_time = deprecated_property("timing.solve", "solve_time")
-
-    @property
-    def setup_time(self) -> float:
-        """Deprecated: ``timing.build + timing.setup``."""
-        warn_deprecated("OCPResult.setup_time", "OCPResult.timing.build + OCPResult.timing.setup")
-        return self.timing.build + self.timing.setup
 
     def summary(self) -> str:
         label = getattr(self.method, "label", type(self.method).__name__)

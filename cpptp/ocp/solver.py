@@ -10,7 +10,7 @@ import numpy as np
 
 from ..errors import CpptpValueError
 from ..integration import rk4_step
-from ..result import Timing, deprecated_property
+from ..result import Timing
 from ..robots.base import check_robot
 from .dynamics import symbolic_dynamics
 from .guess import GuessEvaluator
@@ -86,14 +86,11 @@ class PreparedOCP:
     ----------
     build_time : float
         Wall time to build the NLP and IPOPT's solver object, s (each result's
-        ``timing.build`` includes it; 0 where nothing was built).  Deprecated
-        name: ``setup_time``.
+        ``timing.build`` includes it; 0 where nothing was built).
     infeasibility : BoundaryInfeasibility or None
         Why no motion can start or end at the problem's boundaries (then
         the NLP is not built and ``nlp`` and ``solver`` are None), or None.
     """
-
-    setup_time = deprecated_property("build_time", "setup_time")
 
     def __init__(self, robot, problem, method, options):
         import casadi as ca

@@ -423,15 +423,13 @@ def test_multistart_prefers_an_ok_start_to_a_cheaper_inaccurate_one(arm, min_tim
     """The best start is the cheapest ok one; a cheaper converged start whose motion misses nodes is not."""
     import dataclasses
 
-    import cpptp.ocp.best_of_starts as multistart_module
-
     real = ocp.solve(arm, min_time, ocp.MultipleShooting(10, ocp.Integrator.EULER))
     inaccurate = dataclasses.replace(real, cost=1.0)                       # the cheapest, not ok
     fine = dataclasses.replace(real, status=ocp.Status.SOLVED, cost=2.0)
     failed = dataclasses.replace(real, status=ocp.Status.FAILED, solver_status=ocp.Status.FAILED, cost=0.5,
                                  constraint_violation=1.0)
     answers = iter([inaccurate, fine, failed])
-    monkeypatch.setattr(multistart_module.PreparedOCP, "solve", lambda self, guess=None: next(answers))
+    monkeypatch.setattr(ocp.PreparedOCP, "solve", lambda self, guess=None: next(answers))
     ms = ocp.multistart(arm, min_time, ocp.MultipleShooting(10, ocp.Integrator.EULER), starts=2)
     assert ms.best is fine and ms.ok
     # the NLP optima count the converged starts, ok or not

@@ -14,7 +14,7 @@ See docs/mpc.md.
 
 from __future__ import annotations
 
-from ._checks import MPCValueError
+from .checks import MPCValueError
 from .closed_loop import ClosedLoopResult, ClosedLoopStatus, ValueDecrease, simulate_closed_loop
 from .controller import FeedForward, NMPC, StepInfo
 from .solvers import Ipopt, RealTimeIteration, SQP, StepStatus

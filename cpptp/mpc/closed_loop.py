@@ -17,7 +17,7 @@ from enum import Enum
 import numpy as np
 
 from ..result import Timing
-from ._checks import MPCValueError, full_state, nonnegative_number, positive_number
+from .checks import MPCValueError, full_state, nonnegative_number, positive_number
 from .solvers import StepStatus
 
 #: Loops with at least this many steps show a tqdm bar when ``progress`` is None.

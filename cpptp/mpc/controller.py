@@ -14,7 +14,7 @@ import numpy as np
 
 from ..ocp.dynamics import DEFAULT_COULOMB_EPSILON
 from ..ocp.transcription import Integrator, MultipleShooting
-from ._checks import MPCValueError, count, full_state, measured_state, nonnegative_number, positive_number, weight
+from .checks import MPCValueError, count, full_state, measured_state, nonnegative_number, positive_number, weight
 from .horizon import build_horizon, stage_weights
 from .solvers import StepStatus, check_solver
 from .terminal import LQRTerminal, QuadraticTerminal, TerminalIngredients, lqr_ingredients

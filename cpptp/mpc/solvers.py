@@ -25,7 +25,7 @@ from enum import Enum
 import casadi as ca
 import numpy as np
 
-from ._checks import MPCValueError, count, positive_number
+from .checks import MPCValueError, count, positive_number
 
 
 #: Gauss–Newton steps allowed to :meth:`NMPC.prepare` with the real-time iteration.

@@ -24,7 +24,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from ._checks import MPCValueError, count, nonnegative_number, positive_number
+from .checks import MPCValueError, count, nonnegative_number, positive_number
 
 #: Halvings of the level ``c`` tried before the terminal region is declared empty.
 MAX_LEVEL_HALVINGS = 40

@@ -20,7 +20,7 @@ from .problems import Compromise, MinimumEnergy, MinimumTime, Quadratic, TimeEne
 from .result import MultiStartResult, OCPResult, OptimumSignature, Status
 from .sampler import HeldControlSampler
 from .options import Hessian, MuStrategy, SolverOptions
-from .best_of_starts import multistart
+from .multistart import multistart
 from .solver import PreparedOCP, prepare, solve
 from .transcription import Collocation, CollocationScheme, HermiteSimpson, Integrator, MultipleShooting
 

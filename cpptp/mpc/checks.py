@@ -1,4 +1,4 @@
-"""Input checks of cpptp.mpc, raising :class:`MPCValueError` (internal)."""
+"""Input checks of :mod:`cpptp.mpc` and their error :class:`MPCValueError`, raised by its entry points."""
 
 from __future__ import annotations
 

@@ -79,7 +79,7 @@ def seed_arm(workers):
     oms = ocp.multistart(arm, ocp.MinimumTime(START, GOAL), transcription, starts=8, seed=0)
     t_oms = time.perf_counter() - t0
     optima = {}
-    for r in oms.results:
+    for r in oms.runs:
         if r.ok:
             key = r.optimum.speed_reversals
             if key not in optima or r.duration < optima[key].duration:
@@ -124,7 +124,7 @@ def seed_arm(workers):
     t0 = time.perf_counter()
     hybrid = ocp.solve(arm, ocp.MinimumTime(START, GOAL), transcription, guess=multi.best.trajectory)
     t_h = time.perf_counter() - t0
-    default = oms.results[0]
+    default = oms.runs[0]
     print(f"OCP default guess: {default.duration:.5f} s, {default.iterations} it; hybrid from the multi-start "
           f"PtP: {hybrid.status.value}, {hybrid.duration:.5f} s, {hybrid.iterations} it, {t_h:.2f} s")
     goal("|hybrid / best OCP - 1|", abs(hybrid.duration / best_ocp.duration - 1), 1e-4)

@@ -164,7 +164,7 @@ def _ocp_row(setup: _Setup, method: Method, res, guess_time: float) -> Compariso
     return _row(setup, method, status=res.status.value, ok=res.ok and res.trajectory is not None,
                 trajectory=res.trajectory, t_e=res.duration, cost=res.cost, timing=res.timing, guess=guess_time,
                 iterations=res.iterations, message=res.message,
-                measured=res.trajectory is not None and getattr(res, "solver_status", res.status).ok)
+                measured=res.trajectory is not None and res.converged)
 
 
 def _warm_up(robot, variables) -> None:

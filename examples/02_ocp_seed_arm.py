@@ -48,7 +48,7 @@ def goal_miss(arm, res) -> float:
 
 def has_motion(res) -> bool:
     """IPOPT converged and there is a motion to measure (ok, or a status that says what it breaks)."""
-    return res.solver_status.ok and res.trajectory is not None
+    return res.converged and res.trajectory is not None
 
 
 def line(name, arm, res) -> str:
@@ -115,7 +115,7 @@ def euler_sweep(arm, out):
             inaccurate.append(big_n)
         for k in range(2):
             steps(axes[k], res, k, label=f"N = {big_n}", lw=0.8)
-    print(f"IPOPT failed: {failed if failed else 'none'}; solved but {ocp.Status.INACCURATE.value} (a replay "
+    print(f"IPOPT failed: {failed if failed else 'none'}; solved but {cpptp.Status.INACCURATE.value} (a replay "
           f"gap above replay_tolerance = {ocp.SolverOptions().replay_tolerance:g} rad): "
           f"{inaccurate if inaccurate else 'none'}")
     for k in range(2):
@@ -170,12 +170,13 @@ def multistart(arm):
     t0 = time.perf_counter()
     ms = ocp.multistart(arm, ocp.MinimumTime(START, GOAL), ocp.HermiteSimpson(100), starts=8, seed=0)
     wall = time.perf_counter() - t0
-    default = ms.results[0]
+    default = ms.runs[0]
     print(f"default guess : t_e = {default.duration:.4f} s  {default.optimum.label}")
-    print(f"best of {len(ms.results)}    : t_e = {ms.best.duration:.4f} s  {ms.best.optimum.label}  "
+    print(f"best of {len(ms.runs)}    : t_e = {ms.best.duration:.4f} s  {ms.best.optimum.label}  "
           f"({wall:.1f} s wall)")
-    for objective, duration, label, count in ms.optima:
-        print(f"  optimum t_e = {duration:.4f} s, objective {objective:.5f}, found {count}x: {label}")
+    for optimum in ms.optima:
+        print(f"  optimum t_e = {optimum.duration:.4f} s, objective {optimum.cost:.5f}, found "
+              f"{len(optimum.runs)}x: {optimum.label}")
     print("seed 001 reports 2.39 s; see docs/ocp.md for why these differ")
 
 

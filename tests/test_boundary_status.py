@@ -46,8 +46,8 @@ def test_the_three_solvers_answer_a_goal_outside_the_range_with_a_status(narrow)
         res = ocp.solve(narrow, ocp.MinimumTime(START, GOAL), ocp.MultipleShooting(N=10))
     _assert_no_motion(dp, cp.CPStatus.INFEASIBLE_POSITION)
     assert search.status is cpptp.Status.INFEASIBLE_INITIAL and not search.ok
-    _assert_no_motion(res, ocp.Status.INFEASIBLE_POSITION)
-    assert res.solver_status is ocp.Status.INFEASIBLE_POSITION      # IPOPT did not run
+    _assert_no_motion(res, cpptp.Status.INFEASIBLE_POSITION)
+    assert res.solver_status == ""      # IPOPT did not run
     assert res.iterations == 0 and res.timing.build == 0.0 and res.timing.solve == 0.0
     assert res.message == ("goal position of joint 0 (joint1) = 1.5707963267948966 rad is outside "
                            "[-6.0, 1.0] rad, beyond its upper_position 1.0: no motion can end there")
@@ -56,14 +56,14 @@ def test_the_three_solvers_answer_a_goal_outside_the_range_with_a_status(narrow)
 
 
 @pytest.mark.parametrize("problem, status, words", [
-    (ocp.MinimumTime([-5.0, -7.0], GOAL), ocp.Status.INFEASIBLE_POSITION,
+    (ocp.MinimumTime([-5.0, -7.0], GOAL), cpptp.Status.INFEASIBLE_POSITION,
      "start position of joint 1 (joint2) = -7.0 rad is outside [-6.0, 1.0] rad, beyond its lower_position -6.0: "
      "no motion can start there"),
-    (ocp.MinimumEnergy(START, [0.0, 0.0, 9.0, 0.0]), ocp.Status.INFEASIBLE_SPEED,
+    (ocp.MinimumEnergy(START, [0.0, 0.0, 9.0, 0.0]), cpptp.Status.INFEASIBLE_SPEED,
      "goal speed of joint 0 (joint1) = 9.0 rad/s exceeds its max_joint_speed 4.71238898038469 rad/s"),
-    (ocp.TimeEnergy(([0.0, 0.0], [0.0, -5.0]), [0.5, 0.5]), ocp.Status.INFEASIBLE_SPEED,
+    (ocp.TimeEnergy(([0.0, 0.0], [0.0, -5.0]), [0.5, 0.5]), cpptp.Status.INFEASIBLE_SPEED,
      "start speed of joint 1 (joint2) = -5.0 rad/s"),
-    (ocp.Compromise(START, [0.5, 1.5], hard_goal=True), ocp.Status.INFEASIBLE_POSITION,
+    (ocp.Compromise(START, [0.5, 1.5], hard_goal=True), cpptp.Status.INFEASIBLE_POSITION,
      "goal position of joint 1 (joint2) = 1.5"),
 ])
 def test_every_problem_is_refused_by_a_status_before_the_nlp_is_built(narrow, problem, status, words):
@@ -78,9 +78,9 @@ def test_every_problem_is_refused_by_a_status_before_the_nlp_is_built(narrow, pr
 
 def test_multistart_returns_the_status_of_every_start(narrow):
     res = ocp.multistart(narrow, ocp.MinimumTime(START, GOAL), ocp.MultipleShooting(N=10), starts=2)
-    _assert_no_motion(res, ocp.Status.INFEASIBLE_POSITION)
-    assert len(res.results) == 3 and res.optima == []
-    assert all(r.status is ocp.Status.INFEASIBLE_POSITION for r in res.results)
+    _assert_no_motion(res, cpptp.Status.INFEASIBLE_POSITION)
+    assert len(res.runs) == 3 and res.optima == []
+    assert all(r.status is cpptp.Status.INFEASIBLE_POSITION for r in res.runs)
     assert "goal position of joint 0 (joint1)" in res.message
 
 
@@ -99,7 +99,7 @@ def test_a_goal_inside_the_range_still_solves(narrow, past):
 def test_a_goal_beyond_the_allowance_is_refused_by_the_dp_and_the_ocp_alike(narrow):
     goal = [1.0 + 2e-9, 0.0]
     _assert_no_motion(ocp.solve(narrow, ocp.MinimumTime(START, goal), ocp.MultipleShooting(N=20)),
-                      ocp.Status.INFEASIBLE_POSITION)
+                      cpptp.Status.INFEASIBLE_POSITION)
     assert cp.solve(narrow, JointPath([START, goal]), cp.DPOptions(grid=100)).status is \
         cp.CPStatus.INFEASIBLE_POSITION
 

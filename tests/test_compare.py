@@ -126,7 +126,7 @@ def test_a_failing_method_is_a_row_with_its_status(quick_task):
                                ocp_options={"max_iter": 3})
     out = compare(task)
     bad = out.row(Method.OCP)
-    assert not bad.ok and bad.status != "solved" and bad.message
+    assert not bad.ok and bad.status != "ok" and bad.message
     assert math.isnan(bad.energy) and math.isnan(bad.audit_worst)
     assert out.row(Method.DP_STRAIGHT).ok
     assert isinstance(out.results[Method.OCP.value], ocp.OCPResult)

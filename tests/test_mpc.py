@@ -18,8 +18,7 @@ pytest.importorskip("casadi")
 import cpptp  # noqa: E402
 from cpptp import ocp  # noqa: E402
 from cpptp.mpc import (FeedForward, Ipopt, LQRTerminal, MPCValueError, NMPC, QuadraticTerminal,  # noqa: E402
-                       RealTimeIteration, SQP, ClosedLoopStatus, StepStatus, check_terminal_decrease,
-                       simulate_closed_loop)
+                       RealTimeIteration, SQP, StepInfo, check_terminal_decrease, simulate_closed_loop)
 from cpptp.robots import Planar2DoF  # noqa: E402
 from cpptp.cp import DPOptions  # noqa: E402
 
@@ -32,9 +31,9 @@ NOISE_TOL = 0.05      # issue 8: within 0.05 over the last second with sigma = 0
 def _every_step_solved(run):
     """No fallback, no divergence; the status is the plant's audit (the seed's controller has no
     ``speed_margin``, so between samples the plant may pass a speed limit: LIMITS_EXCEEDED)."""
-    assert run.fallbacks == 0 and run.status is not ClosedLoopStatus.DIVERGED, run.message
+    assert run.fallbacks == 0 and run.status is not cpptp.Status.DIVERGED, run.message
     assert run.ok == run.audit.ok, run.message
-    assert run.ok or run.status is ClosedLoopStatus.LIMITS_EXCEEDED, run.message
+    assert run.ok or run.status is cpptp.Status.LIMITS_EXCEEDED, run.message
 
 
 @pytest.fixture(scope="module")
@@ -57,10 +56,10 @@ def test_solver_modes_agree_on_one_step(model):
     x0 = np.r_[START, 0.0, 0.0]
     ip = NMPC(model, target=GOAL, solver=Ipopt())
     u_ip = ip.step(x0, t=0.0)
-    assert ip.last_step.status is StepStatus.SOLVED
+    assert ip.last_step.status is cpptp.Status.OK and ip.last_step.solver_status == "Solve_Succeeded"
     sqp = NMPC(model, target=GOAL, solver=SQP(tolerance=1e-9))
     u_sqp = sqp.step(x0, t=0.0)
-    assert sqp.last_step.status is StepStatus.SOLVED
+    assert sqp.last_step.status is cpptp.Status.OK
     # repeated Gauss-Newton steps from the cold guess converge to the same optimum
     many = NMPC(model, target=GOAL, solver=RealTimeIteration(iterations=30))
     u_rti = many.step(x0, t=0.0)
@@ -153,7 +152,7 @@ def test_value_decreases_along_the_nominal_loop(model):
 def test_forced_solver_failure_is_survived_and_recorded(model):
     failing = NMPC(model, target=GOAL, solver=Ipopt(max_iter=1))
     run = simulate_closed_loop(failing, model, START, 0.5, progress=False)
-    assert run.status is ClosedLoopStatus.FALLBACKS and not run.ok
+    assert run.status is cpptp.Status.FALLBACK and not run.ok
     assert len(run.step_status) == 25 and run.fallbacks == 25
     assert np.all(np.isnan(run.value)) and np.all(np.isfinite(run.x))
     assert "previous plan" in run.message
@@ -167,10 +166,34 @@ def test_failure_after_a_good_step_applies_the_shifted_plan(model):
     nmpc.backend = Ipopt(max_iter=1).backend(nmpc.nlp, model)   # the next solve cannot converge
     x1 = nmpc.last_step.plan_states[1]
     u = nmpc.step(x1, t=nmpc.interval)
-    assert nmpc.last_step.status is StepStatus.FALLBACK
+    assert nmpc.last_step.status is cpptp.Status.FALLBACK
+    assert nmpc.last_step.solver_status == "Maximum_Iterations_Exceeded"
     assert np.allclose(u, plan[1])
     u2 = nmpc.step(x1, t=2 * nmpc.interval)
     assert np.allclose(u2, plan[2])
+
+
+# -- the result protocol: cpptp.Status, and the solver's own words as solver_status --------------------
+def test_steps_and_runs_carry_a_cpptp_status_and_the_solvers_own_status(model, rti):
+    run = simulate_closed_loop(rti, model, START, 0.1, progress=False)
+    assert run.status is cpptp.Status.OK and run.ok and run.solver_status == ""      # cpptp's own loop
+    assert run.step_status == [cpptp.Status.OK] * 5
+    assert run.step_solver_status == ["real-time iteration"] * 5
+    step = rti.last_step
+    assert isinstance(step, StepInfo) and step.status is cpptp.Status.OK
+    assert step.solver_status == "real-time iteration" and step.message == "qp solved"
+    open_loop = FeedForward(run.trajectory, model)
+    open_loop.step(np.r_[START, 0.0, 0.0], t=0.0)
+    assert open_loop.last_step.status is cpptp.Status.OK and open_loop.last_step.solver_status == "open-loop"
+
+    failing = NMPC(model, target=GOAL, solver=Ipopt(max_iter=1))
+    bad = simulate_closed_loop(failing, model, START, 0.04, progress=False)
+    assert bad.status is cpptp.Status.FALLBACK and not bad.ok and bad.solver_status == ""
+    assert bad.step_status == [cpptp.Status.FALLBACK] * 2
+    assert bad.step_solver_status == ["Maximum_Iterations_Exceeded"] * 2
+    step = failing.last_step
+    assert step.status is cpptp.Status.FALLBACK and step.solver_status == "Maximum_Iterations_Exceeded"
+    assert step.message.endswith("[Maximum_Iterations_Exceeded]: applied the shifted previous plan")
 
 
 # -- tracking a time-optimal reference ---------------------------------------------------------------
@@ -294,7 +317,7 @@ def test_prepare_converges_to_the_ipopt_solution_and_warm_starts_the_loop(model,
     assert np.allclose(run.u[0], u_ip, atol=1e-2)
     assert run.fallbacks == 0 and np.all(run.iterations == 1)
     # without a speed_margin the mismatched plant may pass a speed limit between samples: the status says
-    assert run.ok == run.audit.ok and (run.ok or run.status is ClosedLoopStatus.LIMITS_EXCEEDED)
+    assert run.ok == run.audit.ok and (run.ok or run.status is cpptp.Status.LIMITS_EXCEEDED)
 
 
 # -- status: the plant's motion audited at the end of the run --------------------------------------------
@@ -302,7 +325,7 @@ def test_plant_passing_a_speed_limit_is_limits_exceeded(rti, plant):
     """Noise 0.05 pushes the mismatched plant past its speed limit between samples (every step solves)."""
     run = simulate_closed_loop(rti, plant, START, 1.5, noise_std=0.05, seed=0, progress=False)
     assert run.fallbacks == 0
-    assert run.status is ClosedLoopStatus.LIMITS_EXCEEDED and not run.ok
+    assert run.status is cpptp.Status.LIMITS_EXCEEDED and not run.ok
     audit = run.trajectory.audit(plant, dt=1e-3)       # the check the status rests on, done again
     assert not audit.ok and run.audit.worst_ratio == pytest.approx(audit.worst_ratio)
     worst = audit.worst()
@@ -311,12 +334,12 @@ def test_plant_passing_a_speed_limit_is_limits_exceeded(rti, plant):
     # without the audit the status promises nothing between samples, and says so
     unaudited = simulate_closed_loop(rti, plant, START, 1.5, noise_std=0.05, seed=0, progress=False,
                                      audit_dt=None)
-    assert unaudited.status is ClosedLoopStatus.OK and unaudited.audit is None
+    assert unaudited.status is cpptp.Status.OK and unaudited.audit is None
     assert "not audited" in unaudited.message
 
 
 def test_clean_run_keeps_its_audit(rti, plant):
     run = simulate_closed_loop(rti, plant, START, 0.4, progress=False)
-    assert run.status is ClosedLoopStatus.OK and run.audit.ok and run.audit.dt == pytest.approx(1e-3)
+    assert run.status is cpptp.Status.OK and run.audit.ok and run.audit.dt == pytest.approx(1e-3)
     with pytest.raises(MPCValueError, match="audit_dt"):
         simulate_closed_loop(rti, plant, START, 0.4, progress=False, audit_dt=-1.0)

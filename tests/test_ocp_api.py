@@ -105,7 +105,7 @@ def test_collocation_coefficients_integrate_polynomials():
 def test_result_fields_and_trajectory(arm):
     res = ocp.solve(arm, ocp.MinimumEnergy(START, GOAL, duration=3.0), ocp.MultipleShooting(30),
                     options=ocp.SolverOptions(samples_per_interval=2))
-    assert res.status is ocp.Status.SOLVED and res.ok
+    assert res.status is cpptp.Status.OK and res.ok
     assert "Optimal Solution Found" in res.message
     assert res.iterations > 0 and (res.timing.build + res.timing.setup) > 0 and res.timing.solve > 0
     assert res.duration == pytest.approx(3.0)
@@ -253,8 +253,63 @@ def test_refinement_keeps_the_iterate_with_the_smallest_excess(arm, monkeypatch)
     monkeypatch.setattr(solver_module, "tighten", lambda rows, bounds, ext, tol, values=None: True)
     res = ocp.solve(arm, ocp.MinimumEnergy(START, GOAL, duration=3.0), ocp.MultipleShooting(10),
                     options=ocp.SolverOptions(limit_refinements=2))
-    assert res.status is ocp.Status.LIMITS_EXCEEDED and res.solver_status is ocp.Status.SOLVED
+    assert res.status is cpptp.Status.LIMITS_EXCEEDED and res.solver_status == "Solve_Succeeded"
     assert res.refinements == 2
     assert res.limit_excess == 1.2
     assert "returned the solution of restart 1 of 2" in res.message
     assert "speed of joint 1 in interval 3 reaches 1.2 x its limit" in res.message
+
+
+# -- the result protocol: cpptp.Status, and IPOPT's own return status as solver_status ----------------
+@pytest.mark.parametrize("return_status, status", [
+    ("Solve_Succeeded", cpptp.Status.OK),
+    ("Solved_To_Acceptable_Level", cpptp.Status.ACCEPTABLE),
+    ("Feasible_Point_Found", cpptp.Status.ACCEPTABLE),
+    ("Infeasible_Problem_Detected", cpptp.Status.INFEASIBLE),
+    ("Maximum_Iterations_Exceeded", cpptp.Status.NOT_CONVERGED),
+    ("Maximum_CpuTime_Exceeded", cpptp.Status.NOT_CONVERGED),
+    ("Maximum_WallTime_Exceeded", cpptp.Status.NOT_CONVERGED),
+    ("Search_Direction_Becomes_Too_Small", cpptp.Status.NOT_CONVERGED),
+    ("Restoration_Failed", cpptp.Status.NUMERICAL_FAILURE),
+    ("Error_In_Step_Computation", cpptp.Status.NUMERICAL_FAILURE),
+    ("Invalid_Number_Detected", cpptp.Status.NUMERICAL_FAILURE),
+    ("Diverging_Iterates", cpptp.Status.NUMERICAL_FAILURE),
+    ("User_Requested_Stop", cpptp.Status.FAILED),
+    ("Invalid_Problem_Definition", cpptp.Status.FAILED),
+    ("Invalid_Option", cpptp.Status.FAILED),
+    ("Insufficient_Memory", cpptp.Status.FAILED),
+    ("NonIpopt_Exception_Thrown", cpptp.Status.FAILED),
+    ("a status IPOPT does not have", cpptp.Status.FAILED),
+])
+def test_ipopt_return_statuses_become_cpptp_statuses(return_status, status):
+    from cpptp.ocp.result import classify
+
+    verdict, message = classify(return_status)
+    assert verdict is status
+    assert message.startswith("EXIT: ") and message.endswith(f"[{return_status}]")
+
+
+def test_results_carry_a_cpptp_status_and_ipopts_return_status(arm):
+    problem, method = ocp.MinimumEnergy(START, GOAL, duration=3.0), ocp.MultipleShooting(30)
+    solved = ocp.solve(arm, problem, method)
+    assert solved.status is cpptp.Status.OK and solved.ok and solved.converged
+    assert solved.solver_status == "Solve_Succeeded" and "[Solve_Succeeded]" in solved.message
+    stopped = ocp.solve(arm, problem, method, options=ocp.SolverOptions(max_iter=2))
+    assert stopped.status is cpptp.Status.NOT_CONVERGED and not stopped.ok and not stopped.converged
+    assert stopped.solver_status == "Maximum_Iterations_Exceeded"
+    assert stopped.message.startswith("EXIT: Maximum Number of Iterations Exceeded.")
+    assert "(solver: Maximum_Iterations_Exceeded)" not in stopped.summary()   # the status says it already
+
+    multi = ocp.multistart(arm, problem, method, starts=1)
+    assert isinstance(multi, cpptp.MultiStartResult) and isinstance(multi.status, cpptp.Status)
+    assert multi.status is multi.best.status is cpptp.Status.OK and multi.ok
+    assert multi.message == f"2 of 2 starts ended ok; the best: {multi.best.message}"
+    assert len(multi.runs) == 2 and all(isinstance(r.solver_status, str) for r in multi.runs)
+    assert all(isinstance(o, cpptp.Optimum) for o in multi.optima) and multi.optima[0].cost == multi.cost
+    assert sorted(i for o in multi.optima for i in o.runs) == [0, 1]
+    assert multi.optima[0].label == multi.best.optimum.label and multi.optima[0].theta is None
+
+    failed = ocp.multistart(arm, problem, method, starts=1, options=ocp.SolverOptions(max_iter=2))
+    assert failed.status is cpptp.Status.NOT_CONVERGED and not failed.ok and failed.optima == []
+    assert failed.message.startswith("0 of 2 starts ended ok; the best: EXIT: Maximum Number of Iterations")
+    assert [r.solver_status for r in failed.runs] == ["Maximum_Iterations_Exceeded"] * 2

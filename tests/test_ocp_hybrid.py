@@ -14,6 +14,7 @@ import pytest
 
 pytest.importorskip("casadi")
 
+import cpptp  # noqa: E402
 from cpptp import ocp  # noqa: E402
 from cpptp.ocp.guess import GuessEvaluator  # noqa: E402
 from cpptp.ptp import solve as ptp_solve  # noqa: E402
@@ -88,10 +89,10 @@ def test_hybrid_reaches_a_better_optimum_than_the_default_guess(ptp_results, met
     arm = Planar2DoF()
     prepared = ocp.prepare(arm, ocp.MinimumTime(START, GOAL), method)
     default = prepared.solve()
-    assert default.status is ocp.Status.SOLVED, default.message
+    assert default.status is cpptp.Status.OK, default.message
     for ptp in ptp_results:
         hybrid = prepared.solve(ptp)        # the PtPResult itself
-        assert hybrid.status is ocp.Status.SOLVED, hybrid.message
+        assert hybrid.status is cpptp.Status.OK, hybrid.message
         assert hybrid.guess == "trajectory"
         assert hybrid.cost < (1 - SAME_OPTIMUM_RTOL) * default.cost, (hybrid.summary(), default.summary())
         # the free-path optimum of the PtP path's basin is faster than the path itself

@@ -44,14 +44,14 @@ def min_time():
 def basin_a(arm, min_time):
     """Legendre collocation from the linear guess: optimum A."""
     res = ocp.solve(arm, min_time, ocp.Collocation(100))
-    assert res.status is ocp.Status.SOLVED
+    assert res.status is cpptp.Status.OK
     return res
 
 
 @pytest.fixture(scope="module")
 def rk4_default(arm, min_time):
     res = ocp.solve(arm, min_time, ocp.MultipleShooting(100, "rk4"))
-    assert res.status is ocp.Status.SOLVED
+    assert res.status is cpptp.Status.OK
     return res
 
 
@@ -59,7 +59,7 @@ def rk4_default(arm, min_time):
 def euler_default(arm, min_time):
     res = ocp.solve(arm, min_time, ocp.MultipleShooting(100, "euler"))
     # IPOPT solves the NLP, but the replay misses the nodes by 3.3e-3 rad > replay_tolerance
-    assert res.solver_status is ocp.Status.SOLVED and res.status is ocp.Status.INACCURATE, res.message
+    assert res.solver_status == "Solve_Succeeded" and res.status is cpptp.Status.INACCURATE, res.message
     return res
 
 
@@ -91,7 +91,7 @@ def _check_solved(arm, res):
     ``replay_tolerance`` (1e-3 rad), so its status says so while IPOPT's says solved.
     """
     if _is_euler(res.method):
-        assert res.status is ocp.Status.INACCURATE and res.solver_status.ok, res.message
+        assert res.status is cpptp.Status.INACCURATE and res.converged, res.message
         assert "replay_tolerance" in res.message
     else:
         assert res.ok, res.message
@@ -100,7 +100,7 @@ def _check_solved(arm, res):
     assert audit.torque_mismatch < 1e-9
     # the between-node check saw what the audit sees, and reports no excess it did not fix
     assert res.limit_excess <= 1 + AUDIT_TOL
-    assert "its limit" not in res.message and res.status is not ocp.Status.LIMITS_EXCEEDED
+    assert "its limit" not in res.message and res.status is not cpptp.Status.LIMITS_EXCEEDED
     # the motion starts where asked (where the held controls take it is checked by the replay tests)
     assert np.allclose(res.trajectory.q[0], START) and np.allclose(res.trajectory.qd[0], 0.0)
 
@@ -198,13 +198,13 @@ def test_multistart_finds_the_better_optimum(arm, min_time):
     # Hermite-Simpson at N = 100 lands in B from the linear guess (at N = 50 it lands in A);
     # 3 of these 8 random via points lead to A
     ms = ocp.multistart(arm, min_time, ocp.HermiteSimpson(100), starts=8, seed=0, spread=1.0)
-    default = ms.results[0]
+    default = ms.runs[0]
     assert default.optimum.speed_reversals[1] == 1
     assert ms.best.duration < default.duration / 1.01
     assert len(ms.optima) >= 2
-    assert ms.optima[0][0] == pytest.approx(ms.best.cost)
+    assert ms.optima[0].cost == pytest.approx(ms.best.cost)
     assert ms.best.optimum.speed_reversals[1] == 2
-    assert sum(o[3] for o in ms.optima) == sum(r.solver_status.ok for r in ms.results)
+    assert sum(len(o.runs) for o in ms.optima) == sum(r.converged for r in ms.runs)
     _check_solved(arm, ms.best)
 
 
@@ -212,7 +212,8 @@ def test_multistart_finds_the_better_optimum(arm, min_time):
                                     ocp.MultipleShooting(50, "euler")], ids=lambda m: m.label)
 def test_impossible_fixed_time_is_a_status(arm, method):
     res = ocp.solve(arm, ocp.MinimumEnergy(START, GOAL, duration=0.5), method)
-    assert res.status in (ocp.Status.INFEASIBLE, ocp.Status.FAILED)
+    assert res.status in (cpptp.Status.INFEASIBLE, cpptp.Status.NOT_CONVERGED, cpptp.Status.NUMERICAL_FAILURE,
+                          cpptp.Status.FAILED)
     assert not res.ok
     assert res.message.startswith("EXIT:")
     assert res.constraint_violation > 1e-3
@@ -323,7 +324,7 @@ def test_remaining_excess_is_reported():
     res = ocp.solve(arm, problem, ocp.MultipleShooting(20), options=ocp.SolverOptions(limit_refinements=0))
     assert res.refinements == 0
     # IPOPT solved the NLP; the motion it returns does not keep its limits, and the status says so
-    assert res.solver_status is ocp.Status.SOLVED and res.status is ocp.Status.LIMITS_EXCEEDED and not res.ok
+    assert res.solver_status == "Solve_Succeeded" and res.status is cpptp.Status.LIMITS_EXCEEDED and not res.ok
     audit = res.trajectory.audit(arm, dt=1e-4)
     assert audit.worst_ratio > 1 + 1e-4                       # the node-only solution crosses a limit
     assert res.limit_excess == pytest.approx(audit.worst_ratio, rel=1e-4)
@@ -337,9 +338,9 @@ def test_diverging_replay_is_not_an_exception():
     arm = Planar2DoF(b1=d.b1 * 1e-4, b2=d.b2 * 1e-4, b3=d.b3 * 1e-4, b4=d.b4 * 1e-4, b5=d.b5 * 1e-4,
                      g1=d.g1 * 1e-4, g2=d.g2 * 1e-4, viscous=(100.0, 100.0), coulomb=(1.0, 1.0))
     res = ocp.solve(arm, ocp.MinimumEnergy(START, GOAL, duration=3.0), ocp.Collocation(30))
-    assert res.solver_status.ok, res.message          # IPOPT solves the NLP
+    assert res.converged, res.message          # IPOPT solves the NLP
     assert "diverged" in res.message                 # but the replay through the robot does not hold
-    assert res.status is ocp.Status.INACCURATE and not res.ok
+    assert res.status is cpptp.Status.INACCURATE and not res.ok
     assert np.isnan(res.limit_excess)
     assert res.trajectory is None or np.all(np.isfinite(res.trajectory.q))
 
@@ -378,7 +379,7 @@ def test_speed_passed_between_nodes_without_refinements_is_limits_exceeded():
     arm = Planar2DoF(max_joint_acceleration=[30.0, 30.0])
     method = ocp.HermiteSimpson(15)
     res = ocp.solve(arm, ocp.MinimumTime(START, GOAL), method, options=ocp.SolverOptions(limit_refinements=0))
-    assert res.status is ocp.Status.LIMITS_EXCEEDED and not res.ok and res.solver_status is ocp.Status.SOLVED
+    assert res.status is cpptp.Status.LIMITS_EXCEEDED and not res.ok and res.solver_status == "Solve_Succeeded"
     audit = res.trajectory.audit(arm, dt=1e-3)
     assert not audit.ok and audit.worst().limit == "speed"            # the status says what the audit finds
     assert res.limit_excess == pytest.approx(audit.worst_ratio, rel=1e-4)
@@ -388,7 +389,7 @@ def test_speed_passed_between_nodes_without_refinements_is_limits_exceeded():
     assert "limit_refinements" in res.message and "N = 15" in res.message
     # the default refinements fix it, and the status is IPOPT's again
     fixed = ocp.solve(arm, ocp.MinimumTime(START, GOAL), method)
-    assert fixed.status is ocp.Status.SOLVED and fixed.trajectory.audit(arm, dt=1e-3).ok, fixed.message
+    assert fixed.status is cpptp.Status.OK and fixed.trajectory.audit(arm, dt=1e-3).ok, fixed.message
 
 
 def test_coarse_euler_is_inaccurate():
@@ -396,7 +397,7 @@ def test_coarse_euler_is_inaccurate():
     arm = Planar2DoF()
     method = ocp.MultipleShooting(10, ocp.Integrator.EULER)
     res = ocp.solve(arm, ocp.MinimumTime(START, GOAL), method)
-    assert res.status is ocp.Status.INACCURATE and not res.ok and res.solver_status is ocp.Status.SOLVED
+    assert res.status is cpptp.Status.INACCURATE and not res.ok and res.solver_status == "Solve_Succeeded"
     assert res.replay_gap > 0.1
     gaps = res.trajectory.sampler.node_gaps()[:, :2]
     i, k = np.unravel_index(int(np.argmax(gaps)), gaps.shape)
@@ -406,7 +407,7 @@ def test_coarse_euler_is_inaccurate():
     assert np.abs(cpptp.simulate(arm, res.trajectory, dt=1e-3).q[-1] - GOAL).max() > 0.5
     # the threshold is the option's: a tolerance above the gap makes the same motion ok
     loose = ocp.solve(arm, ocp.MinimumTime(START, GOAL), method, options=ocp.SolverOptions(replay_tolerance=1.0))
-    assert loose.status is ocp.Status.SOLVED and loose.replay_gap == pytest.approx(res.replay_gap)
+    assert loose.status is cpptp.Status.OK and loose.replay_gap == pytest.approx(res.replay_gap)
 
 
 @pytest.mark.parametrize("method", [ocp.MultipleShooting(50, "midpoint"), ocp.MultipleShooting(50, "heun"),
@@ -415,7 +416,7 @@ def test_coarse_euler_is_inaccurate():
 def test_defaults_at_n50_are_ok_on_the_seed_arm(arm, min_time, method):
     """The coarsest defaults measured (midpoint/Heun N = 50: gap 3.8e-4 rad) stay within replay_tolerance."""
     res = ocp.solve(arm, min_time, method)
-    assert res.status is ocp.Status.SOLVED, res.message
+    assert res.status is cpptp.Status.OK, res.message
     assert res.replay_gap <= ocp.SolverOptions().replay_tolerance
 
 
@@ -425,16 +426,17 @@ def test_multistart_prefers_an_ok_start_to_a_cheaper_inaccurate_one(arm, min_tim
 
     real = ocp.solve(arm, min_time, ocp.MultipleShooting(10, ocp.Integrator.EULER))
     inaccurate = dataclasses.replace(real, cost=1.0)                       # the cheapest, not ok
-    fine = dataclasses.replace(real, status=ocp.Status.SOLVED, cost=2.0)
-    failed = dataclasses.replace(real, status=ocp.Status.FAILED, solver_status=ocp.Status.FAILED, cost=0.5,
+    fine = dataclasses.replace(real, status=cpptp.Status.OK, cost=2.0)
+    failed = dataclasses.replace(real, status=cpptp.Status.NOT_CONVERGED,
+                                 solver_status="Maximum_Iterations_Exceeded", cost=0.5,
                                  constraint_violation=1.0)
     answers = iter([inaccurate, fine, failed])
     monkeypatch.setattr(ocp.PreparedOCP, "solve", lambda self, guess=None: next(answers))
     ms = ocp.multistart(arm, min_time, ocp.MultipleShooting(10, ocp.Integrator.EULER), starts=2)
     assert ms.best is fine and ms.ok
     # the NLP optima count the converged starts, ok or not
-    assert [o[0] for o in ms.optima] == [1.0, 2.0]
+    assert [o.cost for o in ms.optima] == [1.0, 2.0]
     # with no ok start, the cheapest converged one (its status says what is wrong with it)
     answers = iter([inaccurate, failed])
     ms = ocp.multistart(arm, min_time, ocp.MultipleShooting(10, ocp.Integrator.EULER), starts=1)
-    assert ms.best is inaccurate and ms.status is ocp.Status.INACCURATE and not ms.ok
+    assert ms.best is inaccurate and ms.status is cpptp.Status.INACCURATE and not ms.ok

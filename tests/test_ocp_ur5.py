@@ -45,8 +45,8 @@ REPLAY_GAP_TOL = 2e-3     # measured: 6.1e-4 at most (large, default guess)
 #: 0.15-0.24 rad over the 1 s tasks (up to 3.9e-3 on the short one); this bound catches a
 #: replay that diverges, not the drift (docs/ocp.md, "UR5 tasks").
 OPEN_LOOP_END_TOL = 0.3
-#: IPOPT outcomes that count as converged.
-CONVERGED = (ocp.Status.SOLVED, ocp.Status.ACCEPTABLE)
+#: Statuses of a converged solve whose motion holds.
+CONVERGED = (cpptp.Status.OK, cpptp.Status.ACCEPTABLE)
 #: How far the ZOH-torque OCP at N = 50 may be slower than the DP on the straight
 #: joint line (measured: up to 2.3 %, the short task from the default guess; docs/ocp.md).
 DP_RATIO_TOL = 1.05
@@ -78,7 +78,7 @@ def test_ur5_task_solves_from_the_default_and_the_dp_guess(robot, name):
         # IPOPT's acceptable level counts (Status.ok): `short` from the DP guess has ended its
         # tightening restart solved (0.12502 s) or acceptable (0.12503 s) with replays that
         # differ in round-off only
-        assert res.solver_status in CONVERGED, (label, res.message)
+        assert res.converged, (label, res.message)
         # the status is what an audit finer than the default one finds between the nodes; where
         # it still says LIMITS_EXCEEDED, the fine audit must agree
         fine = res.trajectory.audit(robot, dt=1e-4)
@@ -86,7 +86,7 @@ def test_ur5_task_solves_from_the_default_and_the_dp_guess(robot, name):
             assert res.status in CONVERGED, (label, res.message)
             assert fine.worst_ratio <= 1 + COULOMB_STATUS_TOL, (label, str(fine))
         else:
-            assert res.status is ocp.Status.LIMITS_EXCEEDED and not fine.ok, (label, str(fine))
+            assert res.status is cpptp.Status.LIMITS_EXCEEDED and not fine.ok, (label, str(fine))
         assert _bang_bang_lower_bound(robot, task) <= res.duration < DP_RATIO_TOL * dp.duration, label
         audit = res.trajectory.audit(robot, dt=1e-3)
         assert audit.worst_ratio <= 1 + AUDIT_TOL, (label, str(audit))

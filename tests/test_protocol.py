@@ -126,6 +126,11 @@ def test_ocp_result(arm):
     multi = ocp.multistart(arm, ocp.MinimumTime(start=START, goal=GOAL), ocp.MultipleShooting(20), starts=1)
     check_protocol(multi, arm, audit=False)
     assert multi.cost == multi.best.cost and multi.timing.total >= multi.timing.build
+    assert type(res.status) is cpptp.Status and res.solver_status == "Solve_Succeeded"
+    assert type(multi) is cpptp.MultiStartResult and type(multi.status) is cpptp.Status
+    assert all(type(o) is cpptp.Optimum for o in multi.optima)
+    for run in multi.runs:
+        assert type(run.status) is cpptp.Status and type(run.solver_status) is str and run.solver_status
 
 
 def test_mpc_result(arm):
@@ -137,6 +142,9 @@ def test_mpc_result(arm):
     assert run.timing.setup > 0.0 and run.timing.solve == pytest.approx(float(np.sum(run.solve_time)))
     assert run.cost == pytest.approx(float(np.sum(run.stage_cost)))
     assert isinstance(run.trajectory, cpptp.Trajectory)
+    assert type(run.status) is cpptp.Status and run.solver_status == ""
+    assert all(type(s) is cpptp.Status for s in run.step_status)
+    assert all(type(s) is str and s for s in run.step_solver_status)
 
 
 def test_toppra_result(arm, seed_path):

@@ -15,17 +15,17 @@ See docs/mpc.md.
 from __future__ import annotations
 
 from .checks import MPCValueError
-from .closed_loop import ClosedLoopResult, ClosedLoopStatus, ValueDecrease, simulate_closed_loop
+from .closed_loop import ClosedLoopResult, ValueDecrease, simulate_closed_loop
 from .controller import FeedForward, NMPC, StepInfo
-from .solvers import Ipopt, RealTimeIteration, SQP, StepStatus
+from .solvers import Ipopt, RealTimeIteration, SQP
 from .terminal import LQRTerminal, QuadraticTerminal, TerminalDecreaseCheck, TerminalIngredients, \
     check_terminal_decrease
 
 __all__ = [
-    "NMPC", "FeedForward", "StepInfo", "StepStatus",
+    "NMPC", "FeedForward", "StepInfo",
     "Ipopt", "SQP", "RealTimeIteration",
     "LQRTerminal", "QuadraticTerminal", "TerminalIngredients", "TerminalDecreaseCheck",
     "check_terminal_decrease",
-    "simulate_closed_loop", "ClosedLoopResult", "ClosedLoopStatus", "ValueDecrease",
+    "simulate_closed_loop", "ClosedLoopResult", "ValueDecrease",
     "MPCValueError",
 ]

@@ -12,13 +12,12 @@ from __future__ import annotations
 import dataclasses
 import time
 from dataclasses import dataclass, field
-from enum import Enum
 
 import numpy as np
 
 from ..result import Timing
+from ..status import Status
 from .checks import MPCValueError, full_state, nonnegative_number, positive_number
-from .solvers import StepStatus
 
 #: Loops with at least this many steps show a tqdm bar when ``progress`` is None.
 LONG_LOOP_STEPS = 1000
@@ -33,21 +32,6 @@ VALUE_DECREASE_ATOL = 1e-9
 #: Default sampling period of the audit of the plant's motion at the end of a run, s
 #: (``Trajectory.audit``'s own default): the NMPC bounds the speeds at its nodes only.
 AUDIT_DT = 1e-3
-
-
-class ClosedLoopStatus(Enum):
-    """Outcome of a closed-loop run."""
-
-    OK = "ok"                          #: every step's control came from its own solve, and the plant's motion holds
-    FALLBACKS = "fallbacks"            #: the loop completed, some steps applied the previous plan
-    DIVERGED = "diverged"              #: the plant's state became non-finite; the run stops there
-    #: every control from its own solve, but the plant's motion passes a limit between or at samples
-    LIMITS_EXCEEDED = "limits_exceeded"
-
-    @property
-    def ok(self) -> bool:
-        """Whether the outcome is a success."""
-        return self is ClosedLoopStatus.OK
 
 
 @dataclass(frozen=True)
@@ -79,8 +63,16 @@ class ClosedLoopResult:
 
     Attributes
     ----------
-    status : ClosedLoopStatus
+    status : cpptp.Status
+        ``OK``: every step's control came from its own solve, and the plant's
+        motion holds; ``FALLBACK``: the loop completed, some steps applied the
+        previous plan; ``DIVERGED``: the plant's state became non-finite, the
+        run stops there; ``LIMITS_EXCEEDED``: every control from its own
+        solve, but the plant's motion passes a limit between or at samples.
     message : str
+    solver_status : str
+        ``""``: the loop is cpptp's own (each step's solver speaks in
+        ``step_solver_status``).
     t : ndarray, shape (K+1,)
         Sample times, s (``t[K]`` is the end of the run).
     x : ndarray, shape (K+1, 2n)
@@ -96,7 +88,10 @@ class ClosedLoopResult:
     solve_cpu_time : ndarray, shape (K,)
         CPU time of the solver call, s.
     iterations : ndarray of int, shape (K,)
-    step_status : list of StepStatus, length K
+    step_status : list of cpptp.Status, length K
+        ``StepInfo.status`` of each step (``OK``, ``ACCEPTABLE`` or ``FALLBACK``).
+    step_solver_status : list of str, length K
+        ``StepInfo.solver_status`` of each step: the solver's own return status.
     value : ndarray, shape (K,)
         ``V_N`` per step (NaN for fallbacks and feed-forward).
     stage_cost : ndarray, shape (K,)
@@ -117,7 +112,7 @@ class ClosedLoopResult:
     stage costs ``Σ_k l(x̂_k, u_k)`` (NaN where a step has none).
     """
 
-    status: ClosedLoopStatus
+    status: Status
     message: str
     t: np.ndarray
     x: np.ndarray
@@ -128,6 +123,7 @@ class ClosedLoopResult:
     step_time: np.ndarray
     iterations: np.ndarray
     step_status: list
+    step_solver_status: list
     value: np.ndarray
     stage_cost: np.ndarray
     plant: object = field(repr=False)
@@ -138,6 +134,7 @@ class ClosedLoopResult:
     solve_cpu_time: np.ndarray | None = None
     timing: Timing = field(default_factory=Timing)
     audit: object = field(default=None, repr=False)
+    solver_status: str = ""
 
     @property
     def ok(self) -> bool:
@@ -157,7 +154,7 @@ class ClosedLoopResult:
     @property
     def fallbacks(self) -> int:
         """Number of steps that applied the previous plan."""
-        return sum(s is StepStatus.FALLBACK for s in self.step_status)
+        return sum(s is Status.FALLBACK for s in self.step_status)
 
     @property
     def error(self) -> np.ndarray:
@@ -285,6 +282,7 @@ def simulate_closed_loop(controller, plant, x0, duration: float, period: float =
                             x_measured=record.x_measured[cut], u=record.u[cut], reference=record.reference[:done + 1],
                             solve_time=record.solve_time[cut], step_time=record.step_time[cut],
                             iterations=record.iterations[cut], step_status=record.step_status,
+                            step_solver_status=record.step_solver_status,
                             value=record.value[cut], stage_cost=record.stage_cost[cut], plant=plant,
                             period=loop.period, noise_std=loop.noise_std, substep=loop.substep, seed=seed,
                             solve_cpu_time=record.solve_cpu_time[cut])
@@ -314,8 +312,8 @@ def _audited(run: ClosedLoopResult, audit_dt: float | None) -> ClosedLoopResult:
     else:
         found = (f"the plant's torques differ from its inverse dynamics by {audit.torque_mismatch:.3g} x the "
                  f"torque limit (audit at {audit_dt:g} s)")
-    status = ClosedLoopStatus.LIMITS_EXCEEDED if run.status is ClosedLoopStatus.OK else run.status
-    message = found + "; " + run.message if status is ClosedLoopStatus.LIMITS_EXCEEDED else run.message + "; " + found
+    status = Status.LIMITS_EXCEEDED if run.status is Status.OK else run.status
+    message = found + "; " + run.message if status is Status.LIMITS_EXCEEDED else run.message + "; " + found
     return dataclasses.replace(run, status=status, message=message, audit=audit)
 
 
@@ -371,6 +369,7 @@ class _Record:
         self.iterations = np.zeros(steps, dtype=int)
         self.value, self.stage_cost = np.full(steps, np.nan), np.full(steps, np.nan)
         self.step_status = []
+        self.step_solver_status = []
 
     def store(self, k: int, x_hat: np.ndarray, reference: np.ndarray, u: np.ndarray, info) -> None:
         """Step ``k``: what the controller saw, its reference, the torque and its ``last_step`` record."""
@@ -378,6 +377,7 @@ class _Record:
         self.reference[k] = reference
         self.u[k] = u
         self.step_status.append(info.status)
+        self.step_solver_status.append(info.solver_status)
         self.solve_time[k], self.step_time[k], self.iterations[k] = info.solve_time, info.step_time, info.iterations
         self.solve_cpu_time[k] = info.solve_cpu_time
         self.value[k], self.stage_cost[k] = info.value, info.stage_cost
@@ -404,16 +404,16 @@ def _run(controller, plant, loop: _Loop, record: _Record, rng, show: bool) -> in
     return loop.steps
 
 
-def _outcome(record: _Record, done: int, loop: _Loop) -> tuple[ClosedLoopStatus, str]:
+def _outcome(record: _Record, done: int, loop: _Loop) -> tuple[Status, str]:
     """``(status, message)`` of a run that made ``done`` of ``loop.steps`` steps."""
     statuses = record.step_status
-    fallbacks = sum(s is StepStatus.FALLBACK for s in statuses)
+    fallbacks = sum(s is Status.FALLBACK for s in statuses)
     if done < loop.steps:
-        return (ClosedLoopStatus.DIVERGED,
+        return (Status.DIVERGED,
                 f"the plant state became non-finite at t = {record.t[done]:.4g} s after {done} steps")
     if fallbacks:
-        first = next(i for i, s in enumerate(statuses) if s is StepStatus.FALLBACK)
-        return (ClosedLoopStatus.FALLBACKS,
+        first = next(i for i, s in enumerate(statuses) if s is Status.FALLBACK)
+        return (Status.FALLBACK,
                 f"{fallbacks} of {loop.steps} steps applied the shifted previous plan (solver failure), "
                 f"the first at t = {record.t[first]:.4g} s")
-    return ClosedLoopStatus.OK, f"{loop.steps} steps of {loop.period:g} s, every control from its own solve"
+    return Status.OK, f"{loop.steps} steps of {loop.period:g} s, every control from its own solve"

@@ -14,9 +14,10 @@ import numpy as np
 
 from ..ocp.dynamics import DEFAULT_COULOMB_EPSILON
 from ..ocp.transcription import Integrator, MultipleShooting
+from ..status import Status
 from .checks import MPCValueError, count, full_state, measured_state, nonnegative_number, positive_number, weight
 from .horizon import build_horizon, stage_weights
-from .solvers import StepStatus, check_solver
+from .solvers import check_solver
 from .terminal import LQRTerminal, QuadraticTerminal, TerminalIngredients, lqr_ingredients
 
 #: Default state weight on ``(q1, q2, q̇1, q̇2) − x_e`` (rad⁻², (rad/s)⁻², per s); docs/mpc.md.
@@ -24,6 +25,8 @@ DEFAULT_POSITION_WEIGHT = 10.0
 DEFAULT_SPEED_WEIGHT = 0.1
 #: Default weight of the scaled torques ``w = u / max_torque`` (per s).
 DEFAULT_TORQUE_WEIGHT = 1.0
+#: ``StepInfo.solver_status`` of a :class:`FeedForward` step: no solve, the trajectory's torque.
+OPEN_LOOP = "open-loop"
 
 
 @dataclass(frozen=True, eq=False)
@@ -32,9 +35,18 @@ class StepInfo:
 
     Attributes
     ----------
-    status : StepStatus
+    status : cpptp.Status
+        ``OK`` (the solver converged, a real-time iteration, or a
+        feed-forward step), ``ACCEPTABLE`` (IPOPT's acceptable tolerance
+        only) or ``FALLBACK`` (the solve failed: the shifted previous plan was
+        applied).
+    solver_status : str
+        What the solver itself said: IPOPT's return status
+        (``"Solve_Succeeded"``, ...), ``sqpmethod``'s,
+        ``"real-time iteration"`` (:data:`cpptp.mpc.solvers.REAL_TIME_ITERATION`),
+        ``"qrqp: "`` and the QP solver's, or ``"open-loop"`` (:class:`FeedForward`: no solve).
     message : str
-        The solver's return status (or why the fallback was used).
+        The solver's message (or why the fallback was used).
     iterations : int
     solve_time : float
         Wall time of the solver call, s.
@@ -52,7 +64,8 @@ class StepInfo:
         CPU time of the solver call, s.
     """
 
-    status: StepStatus
+    status: Status
+    solver_status: str
     message: str
     iterations: int
     solve_time: float
@@ -266,8 +279,10 @@ class NMPC:
             self._warm = (float(t), out.z, out.lam_g, out.lam_z)
             X, W = self.nlp.unpack(out.z)
             W = W * self.control_scale
-        return StepInfo(out.status, out.message, out.iterations, out.solve_time, time.perf_counter() - t_start,
-                        out.value if out.status.ok else float("nan"), float("nan"), X, W, out.solve_cpu_time)
+        return StepInfo(status=out.status, solver_status=out.solver_status, message=out.message,
+                        iterations=out.iterations, solve_time=out.solve_time, step_time=time.perf_counter() - t_start,
+                        value=out.value if out.status.ok else float("nan"), stage_cost=float("nan"),
+                        plan_states=X, plan_torques=W, solve_cpu_time=out.solve_cpu_time)
 
     def step(self, x_measured, t: float = 0.0) -> np.ndarray:
         """Solve the horizon problem from ``x_measured`` at time ``t`` and return the torque to apply.
@@ -315,9 +330,10 @@ class NMPC:
         qh, rh = self.stage_weights
         dx, dw = x_hat - X_ref[0], u / self.control_scale - W_ref[0]
         stage = float(dx @ qh @ dx + dw @ rh @ dw)
-        self.last_step = StepInfo(out.status, message, out.iterations, out.solve_time,
-                                  time.perf_counter() - t_start, float(value), stage, X.copy(), torques,
-                                  out.solve_cpu_time)
+        self.last_step = StepInfo(status=out.status, solver_status=out.solver_status, message=message,
+                                  iterations=out.iterations, solve_time=out.solve_time,
+                                  step_time=time.perf_counter() - t_start, value=float(value), stage_cost=stage,
+                                  plan_states=X.copy(), plan_torques=torques, solve_cpu_time=out.solve_cpu_time)
         return u
 
 
@@ -363,6 +379,7 @@ class FeedForward:
             u = self.hold.copy()
         else:
             u = self.trajectory.sampler.sample(np.array([float(t)]))[3][0]
-        self.last_step = StepInfo(StepStatus.OPEN_LOOP, "feed-forward", 0, 0.0, time.perf_counter() - t0,
-                                  float("nan"), float("nan"), None, None)
+        self.last_step = StepInfo(status=Status.OK, solver_status=OPEN_LOOP, message="feed-forward", iterations=0,
+                                  solve_time=0.0, step_time=time.perf_counter() - t0, value=float("nan"),
+                                  stage_cost=float("nan"), plan_states=None, plan_torques=None)
         return u

@@ -13,18 +13,21 @@ Three choices, passed to :class:`cpptp.mpc.NMPC` as ``solver=``:
   samples while the system moves.
 
 Each object builds a *backend* once for the NLP; the backend's ``solve``
-returns a :class:`SolveOutcome` and never raises on a solver failure.
+returns a :class:`SolveOutcome` and never raises on a solver failure.  Its
+``status`` is a :class:`cpptp.Status` (``OK``, ``ACCEPTABLE`` or
+``FALLBACK``), its ``solver_status`` what the solver itself said (IPOPT's
+return status, ``sqpmethod``'s, :data:`REAL_TIME_ITERATION` or ``qrqp``'s).
 """
 
 from __future__ import annotations
 
 import time
 from dataclasses import dataclass, field
-from enum import Enum
 
 import casadi as ca
 import numpy as np
 
+from ..status import Status
 from .checks import MPCValueError, count, positive_number
 
 
@@ -37,19 +40,9 @@ PREPARE_STEP_TOL = 1e-9
 ACCEPTABLE_TOL_FLOOR = 1e-6
 
 
-class StepStatus(Enum):
-    """Outcome of one controller step."""
-
-    SOLVED = "solved"              #: the solver converged to its tolerance
-    ACCEPTABLE = "acceptable"      #: IPOPT: converged to its acceptable tolerance only
-    REAL_TIME_ITERATION = "rti"    #: one SQP step by design (not a convergence claim)
-    FALLBACK = "fallback"          #: the solver failed; the shifted previous plan was applied
-    OPEN_LOOP = "open-loop"        #: a feed-forward controller: no solve
-
-    @property
-    def ok(self) -> bool:
-        """Whether the applied control came from this step's solve."""
-        return self is not StepStatus.FALLBACK
+#: ``solver_status`` of a real-time iteration whose QPs all solved: one SQP step by design,
+#: not a convergence claim (its ``status`` is ``OK``).
+REAL_TIME_ITERATION = "real-time iteration"
 
 
 @dataclass
@@ -62,10 +55,18 @@ class SolveOutcome:
         Primal iterate and the multipliers of ``g`` and of the bounds of ``z``.
     value : float
         Objective at ``z`` (V_N when converged).
-    status : StepStatus
-        SOLVED, ACCEPTABLE or REAL_TIME_ITERATION; FALLBACK when unusable.
+    status : cpptp.Status
+        ``OK`` (converged, or a real-time iteration) or ``ACCEPTABLE`` (IPOPT's
+        acceptable tolerance); ``FALLBACK`` when the solver failed or its
+        iterate is not finite.
+    solver_status : str
+        The solver's own return status: IPOPT's (``"Solve_Succeeded"``, ...),
+        ``sqpmethod``'s, :data:`REAL_TIME_ITERATION`, or ``"qrqp: "`` and the
+        QP solver's where a real-time iteration's QP failed.
     message : str
-        The solver's own return status.
+        In words: IPOPT's EXIT message with its return status, ``sqpmethod``'s
+        return status, or ``"qp solved"`` (the real-time iteration; on a QP
+        failure, its ``solver_status``).
     iterations : int
         Solver iterations (QP solves for the SQP modes).
     solve_time : float
@@ -79,7 +80,8 @@ class SolveOutcome:
     lam_g: np.ndarray
     lam_z: np.ndarray
     value: float
-    status: StepStatus
+    status: Status
+    solver_status: str
     message: str
     iterations: int
     solve_time: float
@@ -149,7 +151,7 @@ class _IpoptBackend:
         self.nlp = nlp
 
     def solve(self, z0, lam_g0, lam_z0, p, warm: bool) -> SolveOutcome:
-        from ..ocp.result import Status, classify
+        from ..ocp.result import classify
 
         solver = self.warm if warm else self.cold
         nlp = self.nlp
@@ -158,15 +160,15 @@ class _IpoptBackend:
                      lam_x0=lam_z0, lam_g0=lam_g0)
         elapsed, cpu = time.perf_counter() - t0, time.thread_time() - c0
         stats = solver.stats()
-        status, message = classify(str(stats.get("return_status", "unknown")))
+        return_status = str(stats.get("return_status", "unknown"))
+        verdict, message = classify(return_status)
         z = np.asarray(sol["x"], float).ravel()
         value = float(sol["f"])
-        step = {Status.SOLVED: StepStatus.SOLVED, Status.ACCEPTABLE: StepStatus.ACCEPTABLE}.get(
-            status, StepStatus.FALLBACK)
-        if not _usable(z, value):
-            step = StepStatus.FALLBACK
-        return SolveOutcome(z, np.asarray(sol["lam_g"], float).ravel(), np.asarray(sol["lam_x"], float).ravel(),
-                            value, step, message, int(stats.get("iter_count", 0)), elapsed, cpu)
+        step = verdict if verdict in (Status.OK, Status.ACCEPTABLE) and _usable(z, value) else Status.FALLBACK
+        return SolveOutcome(z=z, lam_g=np.asarray(sol["lam_g"], float).ravel(),
+                            lam_z=np.asarray(sol["lam_x"], float).ravel(), value=value, status=step,
+                            solver_status=return_status, message=message,
+                            iterations=int(stats.get("iter_count", 0)), solve_time=elapsed, solve_cpu_time=cpu)
 
 
 @dataclass(frozen=True)
@@ -225,10 +227,12 @@ class _SQPBackend:
         z = np.asarray(sol["x"], float).ravel()
         value = float(sol["f"])
         ok = bool(stats.get("success", False)) and _usable(z, value)
-        return SolveOutcome(z, np.asarray(sol["lam_g"], float).ravel(), np.asarray(sol["lam_x"], float).ravel(),
-                            value, StepStatus.SOLVED if ok else StepStatus.FALLBACK,
-                            str(stats.get("return_status", "unknown")), int(stats.get("iter_count", 0)), elapsed,
-                            cpu)
+        return_status = str(stats.get("return_status", "unknown"))
+        return SolveOutcome(z=z, lam_g=np.asarray(sol["lam_g"], float).ravel(),
+                            lam_z=np.asarray(sol["lam_x"], float).ravel(), value=value,
+                            status=Status.OK if ok else Status.FALLBACK, solver_status=return_status,
+                            message=return_status, iterations=int(stats.get("iter_count", 0)), solve_time=elapsed,
+                            solve_cpu_time=cpu)
 
 
 @dataclass(frozen=True)
@@ -275,7 +279,7 @@ class _RTIBackend:
         z = np.asarray(z0, float).copy()
         lam_g, lam_z = np.asarray(lam_g0, float).copy(), np.asarray(lam_z0, float).copy()
         t0, c0 = time.perf_counter(), time.thread_time()
-        ok, message = True, "qp solved"
+        ok, message, solver_status = True, "qp solved", REAL_TIME_ITERATION
         value = float("nan")
         done = 0
         for _ in range(self.iterations if iterations is None else iterations):
@@ -286,6 +290,7 @@ class _RTIBackend:
             stats = self.qp.stats()
             if not stats.get("success", False):
                 ok, message = False, f"qrqp: {stats.get('return_status', 'failed')}"
+                solver_status = message
                 break
             dz = np.asarray(sol["x"], float).ravel()
             z = z + dz
@@ -297,8 +302,9 @@ class _RTIBackend:
             if step_tolerance is not None and np.abs(dz).max() <= step_tolerance:
                 break
         elapsed, cpu = time.perf_counter() - t0, time.thread_time() - c0
-        status = StepStatus.REAL_TIME_ITERATION if ok and _usable(z, value) else StepStatus.FALLBACK
-        return SolveOutcome(z, lam_g, lam_z, value, status, message, done, elapsed, cpu)
+        status = Status.OK if ok and _usable(z, value) else Status.FALLBACK
+        return SolveOutcome(z=z, lam_g=lam_g, lam_z=lam_z, value=value, status=status, solver_status=solver_status,
+                            message=message, iterations=done, solve_time=elapsed, solve_cpu_time=cpu)
 
     def converge(self, z0, lam_g0, lam_z0, p) -> SolveOutcome:
         """Gauss–Newton steps until the step is negligible (for :meth:`NMPC.prepare`)."""

@@ -17,7 +17,7 @@ from __future__ import annotations
 from .dynamics import DEFAULT_COULOMB_EPSILON, SymbolicDynamics, symbolic_dynamics
 from .guess import LinearGuess, duration_estimate
 from .problems import Compromise, MinimumEnergy, MinimumTime, Quadratic, TimeEnergy
-from .result import MultiStartResult, OCPResult, OptimumSignature, Status
+from .result import OCPResult, OptimumSignature
 from .sampler import HeldControlSampler
 from .options import Hessian, MuStrategy, SolverOptions
 from .multistart import multistart
@@ -26,7 +26,7 @@ from .transcription import Collocation, CollocationScheme, HermiteSimpson, Integ
 
 __all__ = [
     "solve", "prepare", "PreparedOCP", "multistart", "SolverOptions", "Hessian", "MuStrategy",
-    "OCPResult", "MultiStartResult", "Status", "OptimumSignature",
+    "OCPResult", "OptimumSignature",
     "MultipleShooting", "Integrator", "Collocation", "CollocationScheme", "HermiteSimpson",
     "MinimumEnergy", "Quadratic", "MinimumTime", "Compromise", "TimeEnergy",
     "LinearGuess", "duration_estimate", "HeldControlSampler",

@@ -19,7 +19,7 @@ from .. import _validation as check
 from .._validation import describe, finite_array
 from ..errors import CpptpValueError
 from ..robots.base import POSITION_ATOL, check_boundary_state
-from .result import Status
+from ..status import Status
 
 
 def state_forms(n="n") -> str:
@@ -68,8 +68,8 @@ def boundary_state(robot, name, value, given):
 class BoundaryInfeasibility:
     """Why a start or goal cannot be a boundary of any motion of the robot (internal).
 
-    ``status`` is :attr:`Status.INFEASIBLE_POSITION` (outside the joint
-    range) or :attr:`Status.INFEASIBLE_SPEED` (above ``max_joint_speed``), the
+    ``status`` is :attr:`cpptp.Status.INFEASIBLE_POSITION` (outside the joint
+    range) or :attr:`cpptp.Status.INFEASIBLE_SPEED` (above ``max_joint_speed``), the
     solve's answer; ``message`` names the boundary, the joint (0-based index
     and name), the value and the range.
     """

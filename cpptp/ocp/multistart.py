@@ -7,10 +7,9 @@ import time
 import numpy as np
 
 from ..errors import CpptpValueError
-from ..result import Timing
+from ..result import MultiStartResult, Optimum, Timing
 from .guess import GuessEvaluator, LinearGuess
 from .options import SolverOptions
-from .result import MultiStartResult
 from .solver import PreparedOCP
 
 
@@ -24,13 +23,36 @@ def multistart(robot, problem, method, starts: int = 8, seed: int = 0, spread: f
     ``(start + goal)/2 + spread · N(0, 1)`` rad per joint and, for free-time
     problems, a duration drawn from ``[0.7, 1.5] ×`` the default estimate.
 
-    ``relative_tolerance``: results whose costs differ by less than this
-    (relative) are one optimum.
+    Parameters
+    ----------
+    robot, problem, method, options
+        As for :func:`cpptp.ocp.solve`; the NLP is built once for every start.
+    starts : int
+        Random guesses, >= 0.
+    seed : int
+        Seed of ``numpy.random.default_rng`` drawing the via points and durations.
+    spread : float
+        Standard deviation of the via points about the middle of the motion, rad.
+    include_default : bool
+        Solve from the default linear guess first.
+    relative_tolerance : float
+        Converged starts whose costs differ by less than this (relative) are one optimum.
 
     Returns
     -------
-    MultiStartResult
-        ``best``, every result, and the distinct optima found.
+    cpptp.MultiStartResult
+        ``best``: the ok :class:`OCPResult` with the lowest cost; if none is
+        ok, the converged one (``OCPResult.converged``: its motion exceeds a
+        limit or misses a node) with the lowest cost; if none converged, the
+        one with the smallest constraint violation.  ``status`` is the best
+        run's; ``message`` says how many starts ended ok and gives the best
+        run's message.  ``runs``: every start's :class:`OCPResult`, in order
+        (the default guess first when included).  ``optima``: the distinct
+        optima of the NLP found by the converged starts (ok or not), best
+        first, each an :class:`cpptp.Optimum` whose ``runs`` are start indices
+        and whose ``label`` is the torque-arc structure
+        (:class:`OptimumSignature`).  ``timing``: ``build`` the NLP, once;
+        ``setup`` and ``solve`` summed over the starts; ``total`` the whole call, s.
     """
     t_start = time.perf_counter()
     if isinstance(starts, bool) or not isinstance(starts, (int, np.integer)) or starts < 0:
@@ -53,22 +75,33 @@ def multistart(robot, problem, method, starts: int = 8, seed: int = 0, spread: f
         via = 0.5 * (terms.x0[:n] + terms.xe[:n]) + spread * rng.normal(size=n)
         dur = base * rng.uniform(0.7, 1.5) if terms.duration is None else None
         guesses.append(LinearGuess(duration=dur, via=(via,)))
-    results = [prepared.solve(g) for g in guesses]
-    ok = [r for r in results if r.ok]
+    runs = [prepared.solve(g) for g in guesses]
+    best = _best(runs)
+    ended_ok = sum(r.ok for r in runs)
+    timing = Timing(build=prepared.build_time, setup=sum(r.timing.setup for r in runs),
+                    solve=sum(r.timing.solve for r in runs), total=time.perf_counter() - t_start)
+    return MultiStartResult(status=best.status,
+                            message=f"{ended_ok} of {len(runs)} starts ended ok; the best: {best.message}",
+                            best=best, runs=runs, optima=_optima(runs, relative_tolerance), timing=timing)
+
+
+def _best(runs: list):
+    """The cheapest ok run, else the cheapest converged one, else the one with the smallest violation."""
+    ok = [r for r in runs if r.ok]
     # an NLP optimum whose motion misses a node or passes a limit is still an optimum of the NLP
-    converged = [r for r in results if r.solver_status.ok]
+    converged = [r for r in runs if r.converged]
     if ok or converged:
-        best = min(ok or converged, key=lambda r: r.cost)
-    else:   # none converged: the least infeasible one
-        best = min(results, key=lambda r: r.constraint_violation if np.isfinite(r.constraint_violation) else np.inf)
-    optima = []
-    for r in sorted(converged, key=lambda r: r.cost):
-        if optima and abs(r.cost - optima[-1][0]) <= relative_tolerance * abs(optima[-1][0]):
-            o = optima[-1]
-            optima[-1] = (o[0], o[1], o[2], o[3] + 1)
+        return min(ok or converged, key=lambda r: r.cost)
+    return min(runs, key=lambda r: r.constraint_violation if np.isfinite(r.constraint_violation) else np.inf)
+
+
+def _optima(runs: list, relative_tolerance: float) -> list[Optimum]:
+    """The converged runs grouped by cost, cheapest first: a group spans ``relative_tolerance`` of its first cost."""
+    groups = []          # [first run, start indices]
+    for i, r in sorted(((i, r) for i, r in enumerate(runs) if r.converged), key=lambda ir: ir[1].cost):
+        if groups and abs(r.cost - groups[-1][0].cost) <= relative_tolerance * abs(groups[-1][0].cost):
+            groups[-1][1].append(i)
         else:
-            optima.append((r.cost, r.duration, r.optimum.label if r.optimum else "", 1))
-    build = prepared.build_time
-    timing = Timing(build=build, setup=sum(r.timing.setup for r in results),
-                    solve=sum(r.timing.solve for r in results), total=time.perf_counter() - t_start)
-    return MultiStartResult(best=best, results=results, optima=optima, timing=timing)
+            groups.append((r, [i]))
+    return [Optimum(cost=r.cost, duration=r.duration, runs=tuple(indices),
+                    label=r.optimum.label if r.optimum else "") for r, indices in groups]

@@ -1,75 +1,52 @@
-"""Result types of :func:`cpptp.ocp.solve` and :func:`cpptp.ocp.multistart`."""
+"""Result of :func:`cpptp.ocp.solve` and IPOPT's return statuses as :class:`cpptp.Status`."""
 
 from __future__ import annotations
 
 from dataclasses import dataclass, field
-from enum import Enum
 
 import numpy as np
 
-from ..result import BestOfStarts, Timing
+from ..result import Timing
+from ..status import Status
 
-
-class Status(Enum):
-    """Outcome of one solve: IPOPT's verdict, then the check of the motion it returns.
-
-    The first four are IPOPT's (``OCPResult.solver_status`` is one of them
-    wherever IPOPT ran); the next two say that IPOPT converged (solved or
-    acceptable) but the motion, replayed under the held torques through the
-    robot's dynamics, does not keep the promise the nodes make.  The last two
-    are found before the NLP is built (IPOPT does not run; ``solver_status``
-    is the same), as ``cp.CPStatus.INFEASIBLE_POSITION`` is before the DP.
-    """
-
-    SOLVED = "solved"            #: IPOPT converged to its tolerance, and the motion holds
-    ACCEPTABLE = "acceptable"    #: converged to the acceptable tolerance only, and the motion holds
-    INFEASIBLE = "infeasible"    #: IPOPT found the constraints locally infeasible
-    FAILED = "failed"            #: anything else (iteration limit, restoration failure, ...)
-    #: converged, but between the nodes a limit is passed by more than
-    #: ``SolverOptions.limit_status_tolerance()`` (relative)
-    LIMITS_EXCEEDED = "limits_exceeded"
-    #: converged, but an interval's replay misses the next node by more than
-    #: ``replay_tolerance`` (or the replay diverged)
-    INACCURATE = "inaccurate"
-    #: the start or goal position of a joint is outside its range: no motion starts or ends there
-    INFEASIBLE_POSITION = "infeasible_position"
-    #: the start or goal speed of a joint is above its ``max_joint_speed``
-    INFEASIBLE_SPEED = "infeasible_speed"
-
-    @property
-    def ok(self) -> bool:
-        """True for solved or acceptable (as ``CPStatus.ok`` and ``PtPStatus.ok``)."""
-        return self in (Status.SOLVED, Status.ACCEPTABLE)
-
-
-#: IPOPT's return status (as CasADi reports it) -> (Status, IPOPT's own EXIT message).
+#: IPOPT's return status (as CasADi reports it) -> (its verdict as a :class:`cpptp.Status`, IPOPT's
+#: own EXIT message).  A stop at a limit of iterations or time, or a step too small to go on, is
+#: NOT_CONVERGED; a failure of the numerics (restoration, step computation, non-finite values,
+#: diverging iterates) NUMERICAL_FAILURE; a stop for any other reason (the user, the problem's
+#: definition, an option, memory, an exception) FAILED.
 IPOPT_STATUS = {
-    "Solve_Succeeded": (Status.SOLVED, "Optimal Solution Found."),
+    "Solve_Succeeded": (Status.OK, "Optimal Solution Found."),
     "Solved_To_Acceptable_Level": (Status.ACCEPTABLE, "Solved To Acceptable Level."),
     "Feasible_Point_Found": (Status.ACCEPTABLE, "Feasible point for square problem found."),
     "Infeasible_Problem_Detected": (Status.INFEASIBLE,
                                     "Converged to a point of local infeasibility. Problem may be infeasible."),
-    "Search_Direction_Becomes_Too_Small": (Status.FAILED, "Search Direction is becoming Too Small."),
-    "Diverging_Iterates": (Status.FAILED, "Iterates diverging; problem might be unbounded."),
+    "Search_Direction_Becomes_Too_Small": (Status.NOT_CONVERGED, "Search Direction is becoming Too Small."),
+    "Diverging_Iterates": (Status.NUMERICAL_FAILURE, "Iterates diverging; problem might be unbounded."),
     "User_Requested_Stop": (Status.FAILED, "Stopping optimization at current point as requested by user."),
-    "Maximum_Iterations_Exceeded": (Status.FAILED, "Maximum Number of Iterations Exceeded."),
-    "Maximum_CpuTime_Exceeded": (Status.FAILED, "Maximum CPU time exceeded."),
-    "Maximum_WallTime_Exceeded": (Status.FAILED, "Maximum wallclock time exceeded."),
-    "Restoration_Failed": (Status.FAILED, "Restoration Failed!"),
-    "Error_In_Step_Computation": (Status.FAILED, "Error in step computation!"),
+    "Maximum_Iterations_Exceeded": (Status.NOT_CONVERGED, "Maximum Number of Iterations Exceeded."),
+    "Maximum_CpuTime_Exceeded": (Status.NOT_CONVERGED, "Maximum CPU time exceeded."),
+    "Maximum_WallTime_Exceeded": (Status.NOT_CONVERGED, "Maximum wallclock time exceeded."),
+    "Restoration_Failed": (Status.NUMERICAL_FAILURE, "Restoration Failed!"),
+    "Error_In_Step_Computation": (Status.NUMERICAL_FAILURE, "Error in step computation!"),
     "Not_Enough_Degrees_Of_Freedom": (Status.FAILED, "Problem has too few degrees of freedom."),
     "Invalid_Problem_Definition": (Status.FAILED, "Problem has inconsistent variable bounds or constraint sides."),
     "Invalid_Option": (Status.FAILED, "Invalid option encountered."),
-    "Invalid_Number_Detected": (Status.FAILED, "Invalid number in NLP function or derivative detected."),
+    "Invalid_Number_Detected": (Status.NUMERICAL_FAILURE, "Invalid number in NLP function or derivative detected."),
     "Unrecoverable_Exception": (Status.FAILED, "Some uncaught Ipopt exception encountered."),
     "NonIpopt_Exception_Thrown": (Status.FAILED, "Unknown Exception caught in Ipopt."),
     "Insufficient_Memory": (Status.FAILED, "Not enough memory."),
     "Internal_Error": (Status.FAILED, "INTERNAL ERROR: Unknown SolverReturn value - Notify IPOPT Authors."),
 }
 
+#: IPOPT's verdicts of a converged solve (its motion is then checked by :func:`judge_motion`).
+CONVERGED = (Status.OK, Status.ACCEPTABLE)
+
 
 def classify(return_status: str) -> tuple[Status, str]:
-    """Status and message ``"EXIT: <IPOPT's text> [<return status>]"``."""
+    """IPOPT's verdict on ``return_status`` and the message ``"EXIT: <IPOPT's text> [<return status>]"``.
+
+    A return status not in :data:`IPOPT_STATUS` is :attr:`cpptp.Status.FAILED`.
+    """
     status, text = IPOPT_STATUS.get(return_status, (Status.FAILED, "Unknown IPOPT return status."))
     return status, f"EXIT: {text} [{return_status}]"
 
@@ -93,21 +70,21 @@ class MotionCheck:
     coulomb: bool
 
 
-def judge_motion(solver_status: Status, check: MotionCheck, options, intervals: int) -> tuple[Status, str]:
+def judge_motion(verdict: Status, check: MotionCheck, options, intervals: int) -> tuple[Status, str]:
     """The result's status and the sentence that explains it ("" where the motion holds).
 
-    IPOPT's non-converged statuses stand as they are.  A converged solve is
-    :attr:`Status.LIMITS_EXCEEDED` where ``limit_excess > 1 +
-    options.limit_status_tolerance(check.coulomb)``, else :attr:`Status.INACCURATE` where the
+    ``verdict`` is IPOPT's (:func:`classify`); one that is not converged
+    stands as it is.  A converged solve is :attr:`cpptp.Status.LIMITS_EXCEEDED` where ``limit_excess > 1 +
+    options.limit_status_tolerance(check.coulomb)``, else :attr:`cpptp.Status.INACCURATE` where the
     largest replay gap is above ``options.replay_tolerance`` or a replay
-    diverged, else IPOPT's solved or acceptable.  The sentence names the
+    diverged, else IPOPT's ok or acceptable.  The sentence names the
     limit, joint and interval, or the gap, joint and interval, and what to
     change; where both checks fail it names both.
     """
-    if not solver_status.ok:
-        return solver_status, ""
+    if verdict not in CONVERGED:
+        return verdict, ""
     found = []
-    status = solver_status
+    status = verdict
     limit_tol = options.limit_status_tolerance(check.coulomb)
     if check.limit_excess > 1.0 + limit_tol:
         status = Status.LIMITS_EXCEEDED
@@ -199,19 +176,21 @@ class OCPResult:
 
     Attributes
     ----------
-    status : Status
-        solved, acceptable, infeasible or failed (IPOPT's verdict), or, where
-        IPOPT converged but the motion does not hold, limits_exceeded or
-        inaccurate, or, where no motion can start or end at the problem's
-        boundaries, infeasible_position or infeasible_speed (see :class:`Status`).  ``ok`` only for solved and
-        acceptable: then the motion meets every limit between the nodes too
-        and its replay stays within ``SolverOptions.replay_tolerance`` of
-        every node.
+    status : cpptp.Status
+        IPOPT's verdict on its return status (:data:`IPOPT_STATUS`: ``OK``,
+        ``ACCEPTABLE``, ``INFEASIBLE``, ``NOT_CONVERGED``,
+        ``NUMERICAL_FAILURE`` or ``FAILED``), or, where IPOPT converged but
+        the motion does not hold, ``LIMITS_EXCEEDED`` or ``INACCURATE``, or,
+        where no motion can start or end at the problem's boundaries,
+        ``INFEASIBLE_POSITION`` or ``INFEASIBLE_SPEED``.  ``ok`` only for
+        ``OK`` and ``ACCEPTABLE``: then the motion meets every limit between
+        the nodes too and its replay stays within
+        ``SolverOptions.replay_tolerance`` of every node.
     message : str
-        For limits_exceeded and inaccurate, what failed (limit, joint and
+        For ``LIMITS_EXCEEDED`` and ``INACCURATE``, what failed (limit, joint and
         interval, or gap, joint and interval) and what to change, then
-        ``"solver: "`` and IPOPT's message; for infeasible_position and
-        infeasible_speed the boundary, joint, value and range; otherwise
+        ``"solver: "`` and IPOPT's message; for ``INFEASIBLE_POSITION`` and
+        ``INFEASIBLE_SPEED`` the boundary, joint, value and range; otherwise
         IPOPT's own EXIT message and return status, with notes on the restarts.
     duration : float
         ``t_e`` of the final iterate, s (NaN where IPOPT did not run).
@@ -243,7 +222,7 @@ class OCPResult:
         Largest ``|q|`` gap between the end of an interval replayed through the
         robot's dynamics and the next node, rad: the transcription's error
         (NaN where that replay diverged).  Above
-        ``SolverOptions.replay_tolerance`` the status is inaccurate.
+        ``SolverOptions.replay_tolerance`` the status is ``INACCURATE``.
     optimum : OptimumSignature or None
         Torque-arc structure of the solution, to tell local optima apart.
     guess : str
@@ -260,12 +239,17 @@ class OCPResult:
         the held torques (NaN if not measured: no converged iterate, or a
         replay that diverged).  Above ``1 +
         SolverOptions.limit_status_tolerance()`` the status is
-        limits_exceeded and the ``message`` names the limit, joint and
+        ``LIMITS_EXCEEDED`` and the ``message`` names the limit, joint and
         interval.
-    solver_status : Status
-        IPOPT's own verdict (solved, acceptable, infeasible or failed),
-        whatever the check of the motion found; ``status`` where not given
-        (infeasible_position and infeasible_speed: IPOPT did not run).
+    solver_status : str
+        IPOPT's own return status (``"Solve_Succeeded"``,
+        ``"Maximum_Iterations_Exceeded"``, ...) of the solve returned,
+        whatever the check of the motion found; ``""`` where IPOPT did not run
+        (``INFEASIBLE_POSITION`` and ``INFEASIBLE_SPEED``).
+    converged : bool
+        Whether IPOPT converged (``solver_status`` is one whose verdict is
+        ``OK`` or ``ACCEPTABLE``), whether or not the motion holds: the NLP's
+        optimum, which :func:`cpptp.ocp.multistart` counts among the optima.
     """
 
     status: Status
@@ -286,65 +270,26 @@ class OCPResult:
     guess: str = ""
     refinements: int = 0
     limit_excess: float = float("nan")
-    solver_status: Status | None = None
-
-    def __post_init__(self):
-        if self.solver_status is None:
-            object.__setattr__(self, "solver_status", self.status)
+    solver_status: str = ""
 
     @property
     def ok(self) -> bool:
-        """True for solved or acceptable (``status.ok``)."""
+        """True for ``OK`` or ``ACCEPTABLE`` (``status.ok``)."""
         return self.status.ok
 
+    @property
+    def converged(self) -> bool:
+        """Whether IPOPT converged, whatever the check of the motion found (see the class docstring)."""
+        return bool(self.solver_status) and classify(self.solver_status)[0] in CONVERGED
+
     def summary(self) -> str:
+        """One line: problem, transcription, status (and IPOPT's return status where it differs), numbers."""
         label = getattr(self.method, "label", type(self.method).__name__)
+        verdict = classify(self.solver_status)[0] if self.solver_status else self.status
         return (f"{type(self.problem).__name__} {label} N={getattr(self.method, 'N', '?')}: "
                 f"{self.status.value}"
-                + (f" (solver: {self.solver_status.value})" if self.solver_status is not self.status else "")
+                + (f" (solver: {self.solver_status})" if verdict is not self.status else "")
                 + f", t_e={self.duration:.5f} s, J={self.cost:.6g}, "
                 f"iter={self.iterations}, build={self.timing.build:.3f} s, setup={self.timing.setup:.3f} s, "
                 f"solve={self.timing.solve:.3f} s"
                 + (f", {self.optimum.label}" if self.optimum else ""))
-
-
-@dataclass(frozen=True, eq=False)
-class MultiStartResult(BestOfStarts):
-    """Outcome of :func:`cpptp.ocp.multistart`.
-
-    Attributes
-    ----------
-    best : OCPResult
-        The ok result with the lowest cost; if none is ok, the converged one
-        (``solver_status`` solved or acceptable: its motion exceeds a limit or
-        misses a node) with the lowest cost; if none converged, the one with
-        the smallest constraint violation.
-    results : list of OCPResult
-        Every start, in order (the default guess first when included).
-    optima : list of tuple (float, float, str, int)
-        Distinct local optima of the NLP found by the converged starts (ok or
-        not): ``(cost, duration, label, count)``, best first; costs within
-        ``relative_tolerance`` are one optimum.
-    timing : cpptp.Timing
-        ``build``: the NLP, once; ``setup`` and ``solve``: summed over the
-        starts; ``total``: the whole call, s.
-    status, ok, message, duration, cost, trajectory
-        Of ``best``.
-    """
-
-    best: OCPResult
-    results: list
-    optima: list
-    timing: Timing = field(default_factory=Timing)
-
-    @property
-    def status(self) -> Status:
-        return self.best.status
-
-    @property
-    def ok(self) -> bool:
-        return self.best.ok
-
-    @property
-    def message(self) -> str:
-        return f"best of {len(self.results)} starts: {self.best.message}"

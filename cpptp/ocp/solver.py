@@ -12,12 +12,13 @@ from ..errors import CpptpValueError
 from ..integration import rk4_step
 from ..result import Timing
 from ..robots.base import check_robot
+from ..status import Status
 from .dynamics import symbolic_dynamics
 from .guess import GuessEvaluator
 from .options import (EXACT_HESSIAN_TOL, GUESS_WARM_START, LIMITED_MEMORY_TOL, Hessian,  # noqa: F401
                       MuStrategy, SolverOptions)
 from .problems import check_problem
-from .result import MotionCheck, OCPResult, OptimumSignature, Status, classify, judge_motion
+from .result import CONVERGED, MotionCheck, OCPResult, OptimumSignature, classify, judge_motion
 from .refine import interval_extremes, limit_rows, tighten, worst_excess
 from .sampler import HeldControlSampler
 from .transcription import Collocation, check_method
@@ -55,10 +56,10 @@ def solve(robot, problem, method, guess=None, options: SolverOptions | None = No
     -------
     OCPResult
         Always, whatever IPOPT's outcome: an infeasible problem gives
-        ``status`` infeasible or failed with IPOPT's message, never an
-        exception.  A start or goal that no motion can have (a position
+        ``status`` ``INFEASIBLE`` (or another failure) with IPOPT's message,
+        never an exception.  A start or goal that no motion can have (a position
         outside the joint range, a speed above ``max_joint_speed``) gives
-        ``Status.INFEASIBLE_POSITION`` or ``INFEASIBLE_SPEED`` at once,
+        ``cpptp.Status.INFEASIBLE_POSITION`` or ``INFEASIBLE_SPEED`` at once,
         naming the joint, the value and the range, without building the NLP
         (``duration`` and ``cost`` NaN, ``trajectory`` None).  Bad input
         (wrong types or shapes, NaN) raises :class:`cpptp.errors.CpptpValueError`.
@@ -207,21 +208,25 @@ class PreparedOCP:
                          x_nodes=np.empty((0, 2 * n)), u=np.empty((0, n)), guess=guess_kind)
 
     def _ipopt(self, solver, tally: "_Tally", x0, eps, bounds, lam=None):
-        """One IPOPT call, its time and iterations added to ``tally``: (sol, status, message, x)."""
+        """One IPOPT call, its time and iterations added to ``tally``: (sol, verdict, message, x, return status).
+
+        ``verdict`` is IPOPT's return status as a :class:`cpptp.Status` (:func:`classify`).
+        """
         warm = {} if lam is None else dict(lam_x0=lam[0], lam_g0=lam[1])
         t1 = time.perf_counter()
         sol = solver(x0=x0, p=eps, **warm, **bounds)
         tally.solve_time += time.perf_counter() - t1
         stats = solver.stats()
         tally.iterations += int(stats.get("iter_count", 0))
-        status, message = classify(str(stats.get("return_status", "unknown")))
-        return sol, status, message, np.asarray(sol["x"], dtype=float).ravel()
+        return_status = str(stats.get("return_status", "unknown"))
+        verdict, message = classify(return_status)
+        return sol, verdict, message, np.asarray(sol["x"], dtype=float).ravel(), return_status
 
     def _coulomb_homotopy(self, x0, bounds, tally: "_Tally", notes: list):
         """Solve at each width of :meth:`homotopy` in turn; the start point of the target solve."""
         for eps_k in self.homotopy():
-            _, status_k, message_k, xk = self._ipopt(self.solver, tally, x0, eps_k, bounds)
-            if status_k in _CONVERGED and np.all(np.isfinite(xk)):
+            _, verdict_k, message_k, xk, _ = self._ipopt(self.solver, tally, x0, eps_k, bounds)
+            if verdict_k in CONVERGED and np.all(np.isfinite(xk)):
                 x0 = xk
             else:
                 notes.append(f"Coulomb homotopy at eps = {eps_k:.3g} rad/s ended with {message_k}; "
@@ -235,10 +240,11 @@ class PreparedOCP:
         else:
             solver, build_time = self.warm_solver()
         tally.build_time += build_time
-        sol, status, message, xv = self._ipopt(solver, tally, x0, self.options.coulomb_epsilon, bounds, lam)
+        sol, verdict, message, xv, return_status = self._ipopt(solver, tally, x0, self.options.coulomb_epsilon,
+                                                               bounds, lam)
         parts = self.nlp.unpack(xv)
         finite = bool(np.all(np.isfinite(xv))) and parts["T"] > 0
-        return _Attempt(sol, xv, parts, status, message, finite, restart)
+        return _Attempt(sol, xv, parts, verdict, return_status, message, finite, restart)
 
     def _solve_and_refine(self, x0, bounds, guess_kind: str, tally: "_Tally", notes: list):
         """Solve, check the limits between nodes on the replay, tighten and re-solve while they are exceeded.
@@ -322,20 +328,17 @@ class PreparedOCP:
         gap = float(gaps.max()) if gaps is not None else float("nan")
         check = MotionCheck(limit_excess=chosen.excess, limit_where=chosen.where, gaps=gaps,
                             refinements=restarts, coulomb=self.dyn.has_coulomb)
-        status, verdict = judge_motion(attempt.status, check, opts, self.method.N)
-        if verdict:
-            message = f"{verdict}; solver: {message}"
+        status, found = judge_motion(attempt.verdict, check, opts, self.method.N)
+        if found:
+            message = f"{found}; solver: {message}"
         timing = Timing(build=tally.build_time, setup=tally.guess_time, solve=tally.solve_time,
                         total=self.build_time + (time.perf_counter() - tally.started))
-        return OCPResult(status=status, solver_status=attempt.status, message=message, duration=duration, cost=cost,
-                         trajectory=trajectory, iterations=tally.iterations, timing=timing, method=self.method,
+        return OCPResult(status=status, solver_status=attempt.return_status, message=message, duration=duration,
+                         cost=cost, trajectory=trajectory, iterations=tally.iterations, timing=timing, method=self.method,
                          problem=self.problem, t_nodes=t_nodes,
                          x_nodes=x_nodes, u=u, constraint_violation=viol, replay_gap=gap,
                          optimum=optimum, guess=guess_kind, refinements=restarts,
                          limit_excess=chosen.excess)
-
-
-_CONVERGED = (Status.SOLVED, Status.ACCEPTABLE)
 
 
 @dataclasses.dataclass
@@ -359,14 +362,17 @@ class _Attempt:
     sol: dict
     x: np.ndarray
     parts: dict
-    status: Status
+    #: IPOPT's return status as a :class:`cpptp.Status` (:func:`classify`).
+    verdict: Status
+    #: IPOPT's own return status, ``"Solve_Succeeded"``, ...
+    return_status: str
     message: str
     finite: bool       # all variables finite and t_e > 0
     restart: int       # 0 for the first solve, k for the k-th tightening restart
 
     @property
     def converged(self) -> bool:
-        return self.status in _CONVERGED and self.finite
+        return self.verdict in CONVERGED and self.finite
 
 
 @dataclasses.dataclass(frozen=True)

@@ -17,16 +17,16 @@ from __future__ import annotations
 from .dynamics import DEFAULT_COULOMB_EPSILON, SymbolicDynamics, symbolic_dynamics
 from .guess import LinearGuess, duration_estimate
 from .problems import Compromise, MinimumEnergy, MinimumTime, Quadratic, TimeEnergy
-from .result import MultiStartResult, OCPResult, OptimumSignature, Status
+from .result import OCPResult, OptimumSignature
 from .sampler import HeldControlSampler
 from .options import Hessian, MuStrategy, SolverOptions
-from .best_of_starts import multistart
+from .multistart import multistart
 from .solver import PreparedOCP, prepare, solve
 from .transcription import Collocation, CollocationScheme, HermiteSimpson, Integrator, MultipleShooting
 
 __all__ = [
     "solve", "prepare", "PreparedOCP", "multistart", "SolverOptions", "Hessian", "MuStrategy",
-    "OCPResult", "MultiStartResult", "Status", "OptimumSignature",
+    "OCPResult", "OptimumSignature",
     "MultipleShooting", "Integrator", "Collocation", "CollocationScheme", "HermiteSimpson",
     "MinimumEnergy", "Quadratic", "MinimumTime", "Compromise", "TimeEnergy",
     "LinearGuess", "duration_estimate", "HeldControlSampler",

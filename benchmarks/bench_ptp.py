@@ -134,7 +134,7 @@ def seed_arm(workers):
 
 def ur5(workers):
     from cpptp.compare import compare
-    from cpptp.tasks import Method, load_task
+    from cpptp.tasks import ComparisonMethod, build_robot, load_task, path_variables
 
     from cpptp.cp import DPOptions
     from cpptp.ptp import solve as ptp_solve
@@ -143,21 +143,21 @@ def ur5(workers):
     task = load_task(TASKS / "ur5_near_singularity.toml")
     # warm up (Numba kernels of every grid, Pinocchio) before the pool forks its workers, which
     # inherit them: as the comparison's own warm-up keeps that out of the serial rows' times
-    robot = task.build_robot()
-    ptp_solve(robot, task.variables(robot), options=DPOptions(grid=50), max_evaluations=3)
+    robot = build_robot(task)
+    ptp_solve(robot, path_variables(task, robot), options=DPOptions(grid=50), max_evaluations=3)
     with ProcessPoolExecutor(max_workers=workers) as pool:
         list(pool.map(abs, range(workers)))
         table = compare(task, executor=pool)
     print(f"(multi-start on {workers} processes)")
     print(table.to_markdown())
-    plain = table.row(Method.OCP)
-    ocp_rows = [r for r in (plain, table.row(Method.OCP_HYBRID)) if r.ok]
+    plain = table.row(ComparisonMethod.OCP)
+    ocp_rows = [r for r in (plain, table.row(ComparisonMethod.OCP_HYBRID)) if r.ok]
     if not ocp_rows:
         print("  goals not measurable: " + "; ".join(f"{r.method}: {r.status} {r.message}" for r in table.rows
                                                     if not r.ok))
         return
     best = min(ocp_rows, key=lambda r: r.t_e)
-    for method in (Method.PTP, Method.PTP_MULTISTART):
+    for method in (ComparisonMethod.PTP, ComparisonMethod.PTP_MULTISTART):
         row = table.row(method)
         if not row.ok:
             print(f"  {method.value}: {row.status} {row.message}")
@@ -235,11 +235,11 @@ def path_construction(quiet=False) -> dict:
 def _task_single_start(ptp_solve, quiet) -> dict:
     """The ``ptp`` row of the UR5 comparison: the task file's robot and settings, timed twice."""
     from cpptp.cp import DPOptions
-    from cpptp.tasks import load_task
+    from cpptp.tasks import build_robot, load_task, path_variables
 
     task = load_task(TASKS / "ur5_near_singularity.toml")
-    robot = task.build_robot()
-    variables = task.variables(robot)
+    robot = build_robot(task)
+    variables = path_variables(task, robot)
     options = dict(options=DPOptions(grid=task.grid, levels=task.levels), final_grid=task.final_grid,
                    max_evaluations=task.max_evaluations, relative_tolerance=task.relative_tolerance)
     ptp_solve(robot, variables, options=DPOptions(grid=50), max_evaluations=3)     # warm-up, final grid too

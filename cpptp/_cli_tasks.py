@@ -17,14 +17,14 @@ from .cli import EXIT_FAILED, EXIT_OK, CliInputError, _clean, _emit, _joint
 
 
 def _task_methods(args):
-    from .tasks import Method
+    from .tasks import ComparisonMethod
 
     if args.command == "solve":
-        return (Method.DP_STRAIGHT,)
+        return (ComparisonMethod.DP_STRAIGHT,)
     if args.command == "ptp":
-        return (Method.PTP_MULTISTART,) if args.multistart else (Method.PTP,)
+        return (ComparisonMethod.PTP_MULTISTART,) if args.multistart else (ComparisonMethod.PTP,)
     if args.command == "ocp":
-        return (Method.OCP_HYBRID,) if args.hybrid else (Method.OCP,)
+        return (ComparisonMethod.OCP_HYBRID,) if args.hybrid else (ComparisonMethod.OCP,)
     return None     # compare: the task's own list
 
 
@@ -146,19 +146,19 @@ def _cmd_task(args) -> int:
 
 def _cmd_mpc(args) -> int:
     from . import mpc
-    from .tasks import MPCSolver
+    from .tasks import MPCSolver, build_plant, build_robot, goal_q, start_q
     from .trajectory import _atomic_write
 
     task = _load_task(args)
     _check_out(args)
     settings = task.mpc
-    model, plant = task.build_robot(), task.build_plant()
+    model, plant = build_robot(task), build_plant(task)
     solver = {MPCSolver.IPOPT: mpc.Ipopt, MPCSolver.SQP: mpc.SQP,
               MPCSolver.REAL_TIME_ITERATION: mpc.RealTimeIteration}[settings["solver"]]()
     controller = mpc.NMPC(model, horizon=settings["horizon"], intervals=settings["intervals"],
-                          target=task.goal_q(model), solver=solver, speed_margin=settings["speed_margin"])
+                          target=goal_q(task, model), solver=solver, speed_margin=settings["speed_margin"])
     progress = not (args.quiet or args.json) and sys.stderr.isatty()
-    run = mpc.simulate_closed_loop(controller, plant, task.start_q(model), duration=settings["duration"],
+    run = mpc.simulate_closed_loop(controller, plant, start_q(task, model), duration=settings["duration"],
                                    period=settings["period"], noise_std=settings["noise_std"],
                                    seed=settings["seed"], progress=progress)
     trajectory = run.trajectory

@@ -15,7 +15,7 @@ import numpy as np
 
 from .errors import CpptpValueError
 from .result import warn_deprecated
-from .tasks import Method
+from .tasks import ComparisonMethod
 
 
 @dataclass(frozen=True)
@@ -118,7 +118,7 @@ class Comparison:
     task : str
     rows : list of ComparisonRow
     results : dict
-        Method value → the solver's own result object (not serialised).
+        ComparisonMethod value → the solver's own result object (not serialised).
     robot : Robot or None
         The robot the task was run on (not serialised).
     """
@@ -129,8 +129,8 @@ class Comparison:
     robot: object = dataclasses.field(default=None, repr=False)
 
     def row(self, method) -> ComparisonRow:
-        """The row of ``method`` (a :class:`Method` or its value); raises if the table has none."""
-        key = method.value if isinstance(method, Method) else str(method)
+        """The row of ``method`` (a :class:`ComparisonMethod` or its value); raises if the table has none."""
+        key = method.value if isinstance(method, ComparisonMethod) else str(method)
         for r in self.rows:
             if r.method == key:
                 return r

@@ -107,13 +107,13 @@ def _robot_of(args):
     """The robot of ``--robot`` (a name or URDF) or of ``--task`` (the task's, with its options)."""
     if args.task is None:
         return _robot(args.robot, args.tool_frame)
-    from .tasks import load_task
+    from .tasks import build_robot, load_task
 
     if args.tool_frame is not None:
         raise CliInputError("--tool-frame goes with --robot URDF; a --task names its own robot")
     if not Path(args.task).is_file():
         raise CliInputError(f"--task {args.task!r}: no such task file")
-    return load_task(args.task).build_robot()
+    return build_robot(load_task(args.task))
 
 
 def _trajectory(path: str):

@@ -22,7 +22,8 @@ from . import _validation as check
 from ._comparison_table import COLUMNS, Comparison, ComparisonRow
 from .errors import CpptpError, CpptpValueError
 from .result import Timing
-from .tasks import Method, Task
+from .tasks import (ComparisonMethod, Task, build_robot, ocp_solver_options, ocp_transcription, path_variables,
+                    start_q)
 
 __all__ = ["AUDIT_DT", "REPLAY_DT", "COLUMNS", "ComparisonRow", "Comparison", "compare"]
 
@@ -115,7 +116,7 @@ class _MethodRun:
     result: object
 
 
-def _row(setup: _Setup, method: Method, *, status, ok, trajectory, t_e, timing: Timing, t_e_search=float("nan"),
+def _row(setup: _Setup, method: ComparisonMethod, *, status, ok, trajectory, t_e, timing: Timing, t_e_search=float("nan"),
          cost=float("nan"), guess=0.0, solves=0, iterations=0, message="", measured=None):
     """The :class:`ComparisonRow` of a method's motion, measured by :func:`_measure` where ``ok``.
 
@@ -137,7 +138,7 @@ def _row(setup: _Setup, method: Method, *, status, ok, trajectory, t_e, timing: 
                          solves=int(solves), iterations=int(iterations), message=message, **m)
 
 
-def _failed_row(setup: _Setup, method: Method, exc: Exception) -> ComparisonRow:
+def _failed_row(setup: _Setup, method: ComparisonMethod, exc: Exception) -> ComparisonRow:
     """The row of a method that raised ``exc``: status ``error``, its message, nan figures and times."""
     nan = float("nan")
     return ComparisonRow(task=setup.task.name, method=method.value, status="error", ok=False, t_e=nan,
@@ -152,14 +153,14 @@ def _ptp_solves(res) -> int:
     return res.evaluations + (_PTP_EXTRA_SOLVES if res.final_solve_time > 0 else 0)
 
 
-def _ptp_row(setup: _Setup, method: Method, res, solves: int, timing: Timing) -> ComparisonRow:
+def _ptp_row(setup: _Setup, method: ComparisonMethod, res, solves: int, timing: Timing) -> ComparisonRow:
     """The row of a PtP result ``res`` found with ``solves`` DP solves in a call timed by ``timing``."""
     return _row(setup, method, status=res.status.value, ok=res.ok and res.cp.ok, trajectory=res.trajectory,
                 t_e=res.duration, t_e_search=res.search_duration, cost=res.cost, timing=timing, solves=solves,
                 message=res.message)
 
 
-def _ocp_row(setup: _Setup, method: Method, res, guess_time: float) -> ComparisonRow:
+def _ocp_row(setup: _Setup, method: ComparisonMethod, res, guess_time: float) -> ComparisonRow:
     """The row of an OCP result ``res`` started from a guess whose own call took ``guess_time`` s."""
     return _row(setup, method, status=res.status.value, ok=res.ok and res.trajectory is not None,
                 trajectory=res.trajectory, t_e=res.duration, cost=res.cost, timing=res.timing, guess=guess_time,
@@ -187,8 +188,8 @@ def _checked_methods(task, methods, replay_dt) -> tuple:
         raise CpptpValueError(f"replay_dt = {replay_dt!r} must be a finite number > 0 (s)")
     methods = tuple(task.methods if methods is None else methods)
     for m in methods:
-        if not isinstance(m, Method):
-            raise CpptpValueError(f"methods must be cpptp.tasks.Method members, got {m!r}")
+        if not isinstance(m, ComparisonMethod):
+            raise CpptpValueError(f"methods must be cpptp.tasks.ComparisonMethod members, got {m!r}")
     return methods
 
 
@@ -198,12 +199,12 @@ def _prepare(task: Task, robot, replay_dt: float, progress: bool) -> _Setup:
 
     if robot is None:
         t0 = time.perf_counter()
-        robot = task.build_robot()
+        robot = build_robot(task)
         robot_time = time.perf_counter() - t0
     else:
         robot_time = 0.0
-    variables = task.variables(robot)
-    q_start = task.start_q(robot)
+    variables = path_variables(task, robot)
+    q_start = start_q(task, robot)
     _warm_up(robot, variables)
     dp = DPOptions(grid=task.grid, levels=task.levels)
     ptp_options = dict(options=dp, final_grid=task.final_grid, max_evaluations=task.max_evaluations,
@@ -218,18 +219,18 @@ class _Methods:
 
     def __init__(self, setup: _Setup, executor):
         self.setup, self.executor = setup, executor
-        #: Method.PTP's search, made once and shared with the hybrid OCP.
+        #: ComparisonMethod.PTP's search, made once and shared with the hybrid OCP.
         self.single: _TimedPtP | None = None
         #: The latest multi-start's best run: the hybrid OCP's guess where there is one.
         self.best_multistart: _TimedPtP | None = None
         #: The latest time–energy PtP search: the time–energy OCP's guess.
         self.time_energy: _TimedPtP | None = None
-        self._handlers = {Method.DP_STRAIGHT: self._dp_straight, Method.PTP: self._ptp,
-                          Method.PTP_MULTISTART: self._ptp_multistart, Method.OCP: self._ocp,
-                          Method.OCP_HYBRID: self._ocp_hybrid, Method.PTP_TIME_ENERGY: self._ptp_time_energy,
-                          Method.OCP_TIME_ENERGY: self._ocp_time_energy}
+        self._handlers = {ComparisonMethod.DP_STRAIGHT: self._dp_straight, ComparisonMethod.PTP: self._ptp,
+                          ComparisonMethod.PTP_MULTISTART: self._ptp_multistart, ComparisonMethod.OCP: self._ocp,
+                          ComparisonMethod.OCP_HYBRID: self._ocp_hybrid, ComparisonMethod.PTP_TIME_ENERGY: self._ptp_time_energy,
+                          ComparisonMethod.OCP_TIME_ENERGY: self._ocp_time_energy}
 
-    def run(self, method: Method) -> _MethodRun:
+    def run(self, method: ComparisonMethod) -> _MethodRun:
         """The row of ``method``; one that breaks down is a row with status ``error``."""
         try:
             return self._handlers[method](method)
@@ -240,7 +241,7 @@ class _Methods:
             return _MethodRun(_failed_row(self.setup, method, exc), None)
 
     def _run_single(self) -> _TimedPtP:
-        """Method.PTP's search from the initial path (made on the first call, then reused)."""
+        """ComparisonMethod.PTP's search from the initial path (made on the first call, then reused)."""
         from .ptp import solve as ptp_solve
 
         if self.single is None:
@@ -292,8 +293,8 @@ class _Methods:
         from . import ocp
 
         s = self.setup
-        res = ocp.solve(s.robot, problem, s.task.ocp_method(), guess=None if guess is None else guess.result.trajectory,
-                        options=s.task.ocp_solver_options())
+        res = ocp.solve(s.robot, problem, ocp_transcription(s.task), guess=None if guess is None else guess.result.trajectory,
+                        options=ocp_solver_options(s.task))
         return _MethodRun(_ocp_row(s, method, res, 0.0 if guess is None else guess.total_time), res)
 
     def _minimum_time(self):
@@ -309,7 +310,7 @@ class _Methods:
         return self._solve_ocp(method, self._minimum_time(), None)
 
     def _ocp_hybrid(self, method):
-        """OCP minimum time from the best multi-start motion, else from Method.PTP's."""
+        """OCP minimum time from the best multi-start motion, else from ComparisonMethod.PTP's."""
         problem = self._minimum_time()
         source = self.best_multistart if self.best_multistart is not None else self._run_single()
         if not source.result.ok:
@@ -335,7 +336,7 @@ def compare(task: Task, methods=None, executor=None, robot=None, replay_dt: floa
     ----------
     task : Task
         From :func:`cpptp.tasks.load_task`.
-    methods : sequence of Method, optional
+    methods : sequence of ComparisonMethod, optional
     executor : concurrent.futures.Executor, optional
         For the multi-start runs (default serial).
     robot : Robot, optional

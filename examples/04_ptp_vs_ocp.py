@@ -21,7 +21,7 @@ matplotlib.use("Agg")
 
 from cpptp.compare import compare  # noqa: E402
 from cpptp.plot.ptp import seed_figures  # noqa: E402
-from cpptp.tasks import Method, load_task  # noqa: E402
+from cpptp.tasks import ComparisonMethod, load_task  # noqa: E402
 
 TASKS = Path(__file__).resolve().parent / "tasks"
 DEFAULT_TASKS = (TASKS / "seed_arm.toml", TASKS / "ur5_near_singularity.toml")
@@ -38,10 +38,10 @@ def run(task_file: Path, out: Path) -> None:
             print(f"\n{row.method} did not succeed: {row.message}")
     table.to_csv(out / f"{task.name}_comparison.csv")
     table.to_json(out / f"{task.name}_comparison.json")
-    dp = table.results.get(Method.DP_STRAIGHT.value)
-    multi = table.results.get(Method.PTP_MULTISTART.value)
-    ptp = multi.best if multi is not None and multi.ok else table.results.get(Method.PTP.value)
-    hybrid, plain = table.results.get(Method.OCP_HYBRID.value), table.results.get(Method.OCP.value)
+    dp = table.results.get(ComparisonMethod.DP_STRAIGHT.value)
+    multi = table.results.get(ComparisonMethod.PTP_MULTISTART.value)
+    ptp = multi.best if multi is not None and multi.ok else table.results.get(ComparisonMethod.PTP.value)
+    hybrid, plain = table.results.get(ComparisonMethod.OCP_HYBRID.value), table.results.get(ComparisonMethod.OCP.value)
     ocp = min((r for r in (hybrid, plain) if r is not None and r.ok and r.trajectory is not None),
               key=lambda r: r.duration, default=None)
     if dp is None or ptp is None or not ptp.ok:

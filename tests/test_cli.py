@@ -122,11 +122,12 @@ def test_solve_task_writes_trajectories_and_summary(tmp_path):
     assert summary["ok"] and [r["method"] for r in summary["rows"]] == ["dp_straight"]
     row = summary["rows"][0]
     # the same task solved by the library on the same grid
-    from cpptp.tasks import load_task
+    from cpptp.tasks import build_robot, load_task, path_variables
 
     task = load_task(SEED_TASK)
-    robot = task.build_robot()
-    expected = solve(robot, task.variables(robot).path(task.variables(robot).initial), options=DPOptions(grid=500))
+    robot = build_robot(task)
+    variables = path_variables(task, robot)
+    expected = solve(robot, variables.path(variables.initial), options=DPOptions(grid=500))
     assert row["t_e"] == pytest.approx(expected.duration, rel=1e-12)
     assert row["audit_worst"] <= 1 + 1e-6
     from cpptp import Trajectory

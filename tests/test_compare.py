@@ -14,7 +14,7 @@ from cpptp import ocp  # noqa: E402
 from cpptp.compare import COLUMNS, Comparison, ComparisonRow, compare  # noqa: E402
 from cpptp.cp import DPOptions, solve  # noqa: E402
 from cpptp.paths import JointPath  # noqa: E402
-from cpptp.tasks import Method, load_task, parse_task  # noqa: E402
+from cpptp.tasks import ComparisonMethod, build_robot, load_task, parse_task, path_variables  # noqa: E402
 
 TASKS = Path(__file__).resolve().parents[1] / "examples" / "tasks"
 
@@ -39,14 +39,15 @@ def table(quick_task):
 @pytest.fixture(scope="module")
 def small_table(quick_task):
     """DP and PtP rows only: quick enough for the quick suite."""
-    return compare(quick_task, methods=(Method.DP_STRAIGHT, Method.PTP))
+    return compare(quick_task, methods=(ComparisonMethod.DP_STRAIGHT, ComparisonMethod.PTP))
 
 
 @pytest.mark.slow
 def test_every_row_and_column(table, quick_task):
     assert [r.method for r in table.rows] == [m.value for m in quick_task.methods]
-    assert set(quick_task.methods) == {Method.DP_STRAIGHT, Method.PTP, Method.PTP_MULTISTART, Method.OCP,
-                                       Method.OCP_HYBRID}
+    assert set(quick_task.methods) == {ComparisonMethod.DP_STRAIGHT, ComparisonMethod.PTP,
+                                       ComparisonMethod.PTP_MULTISTART, ComparisonMethod.OCP,
+                                       ComparisonMethod.OCP_HYBRID}
     for r in table.rows:
         assert r.ok, (r.method, r.message)
         for name in ("t_e", "energy", "control_energy", "robot_time", "build_time", "total_time", "audit_worst",
@@ -59,12 +60,12 @@ def test_every_row_and_column(table, quick_task):
     md = table.to_markdown().splitlines()
     assert len(md) == 2 + len(table.rows)
     assert all(line.count("|") == md[0].count("|") for line in md)
-    dp, ptp, multi = (table.row(m) for m in (Method.DP_STRAIGHT, Method.PTP, Method.PTP_MULTISTART))
+    dp, ptp, multi = (table.row(m) for m in (ComparisonMethod.DP_STRAIGHT, ComparisonMethod.PTP, ComparisonMethod.PTP_MULTISTART))
     assert dp.solves == 1 and dp.iterations == 0
-    assert ptp.solves > 1 and table.row(Method.OCP).iterations > 0 and table.row(Method.OCP).solves == 0
-    assert table.row(Method.OCP_HYBRID).guess_time == table.results[Method.PTP_MULTISTART.value].timing.total
+    assert ptp.solves > 1 and table.row(ComparisonMethod.OCP).iterations > 0 and table.row(ComparisonMethod.OCP).solves == 0
+    assert table.row(ComparisonMethod.OCP_HYBRID).guess_time == table.results[ComparisonMethod.PTP_MULTISTART.value].timing.total
     # the NLP is the OCP's build, not its set-up (the initial guess): it takes far longer here
-    for m in (Method.OCP, Method.OCP_HYBRID):
+    for m in (ComparisonMethod.OCP, ComparisonMethod.OCP_HYBRID):
         assert table.row(m).build_time > 10 * table.row(m).setup_time > 0.0
     # PtP is never slower than the path it started from (same final grid)
     assert ptp.t_e <= dp.t_e * (1 + 1e-9) and multi.t_e <= ptp.t_e * (1 + 1e-9)
@@ -92,12 +93,13 @@ def test_times_are_those_of_each_methods_timing(small_table):
 
 def test_rows_are_measured_on_the_motion_not_taken_from_the_solver(small_table, quick_task):
     table = small_table
-    dp = table.results[Method.DP_STRAIGHT.value]
+    dp = table.results[ComparisonMethod.DP_STRAIGHT.value]
     traj = dp.trajectory
-    assert table.row(Method.DP_STRAIGHT).energy == pytest.approx(traj.energy(dt=1e-3), rel=1e-12)
-    again = solve(quick_task.build_robot(), JointPath(quick_task.variables(quick_task.build_robot()).base),
+    assert table.row(ComparisonMethod.DP_STRAIGHT).energy == pytest.approx(traj.energy(dt=1e-3), rel=1e-12)
+    robot = build_robot(quick_task)
+    again = solve(robot, JointPath(path_variables(quick_task, robot).base),
                   options=DPOptions(grid=quick_task.final_grid))
-    assert table.row(Method.DP_STRAIGHT).t_e == pytest.approx(again.duration, rel=1e-12)
+    assert table.row(ComparisonMethod.DP_STRAIGHT).t_e == pytest.approx(again.duration, rel=1e-12)
 
 
 @pytest.mark.parametrize("which", ["small_table", pytest.param("table", marks=pytest.mark.slow)])
@@ -122,16 +124,16 @@ def test_json_and_csv_reload(which, request, tmp_path):
 
 def test_a_failing_method_is_a_row_with_its_status(quick_task):
     # an OCP that cannot converge in 3 iterations: a row that says so, the table goes on
-    task = dataclasses.replace(quick_task, methods=(Method.OCP, Method.DP_STRAIGHT),
+    task = dataclasses.replace(quick_task, methods=(ComparisonMethod.OCP, ComparisonMethod.DP_STRAIGHT),
                                ocp_options={"max_iter": 3})
     out = compare(task)
-    bad = out.row(Method.OCP)
+    bad = out.row(ComparisonMethod.OCP)
     assert not bad.ok and bad.status != "solved" and bad.message
     assert math.isnan(bad.energy) and math.isnan(bad.audit_worst)
-    assert out.row(Method.DP_STRAIGHT).ok
-    assert isinstance(out.results[Method.OCP.value], ocp.OCPResult)
+    assert out.row(ComparisonMethod.DP_STRAIGHT).ok
+    assert isinstance(out.results[ComparisonMethod.OCP.value], ocp.OCPResult)
     # a failed solve still says where its time went, as its result does
-    _assert_times_are_the_protocols(bad, out.results[Method.OCP.value])
+    _assert_times_are_the_protocols(bad, out.results[ComparisonMethod.OCP.value])
     assert bad.build_time > 0.0 and bad.guess_time == 0.0
 
 
@@ -153,14 +155,14 @@ def test_a_file_of_the_previous_release_loads_with_a_warning(small_table, tmp_pa
 
 @pytest.mark.slow
 def test_time_energy_rows(quick_task):
-    task = dataclasses.replace(quick_task, methods=(Method.PTP_TIME_ENERGY, Method.OCP_TIME_ENERGY),
+    task = dataclasses.replace(quick_task, methods=(ComparisonMethod.PTP_TIME_ENERGY, ComparisonMethod.OCP_TIME_ENERGY),
                                energy_weight=1.0)
     out = compare(task)
-    ptp, opt = out.row(Method.PTP_TIME_ENERGY), out.row(Method.OCP_TIME_ENERGY)
+    ptp, opt = out.row(ComparisonMethod.PTP_TIME_ENERGY), out.row(ComparisonMethod.OCP_TIME_ENERGY)
     assert ptp.ok and opt.ok, (ptp.message, opt.message)
     # the OCP's free motion is a lower bound of eq. 6 over all paths, up to discretisation
     assert opt.cost <= ptp.cost * 1.01
-    assert opt.guess_time == out.results[Method.PTP_TIME_ENERGY.value].timing.total
+    assert opt.guess_time == out.results[ComparisonMethod.PTP_TIME_ENERGY.value].timing.total
 
 
 def test_bad_arguments():
@@ -180,11 +182,11 @@ def test_row_fields_match_the_columns():
 
 def test_progress_must_be_a_bool():
     from cpptp.errors import CpptpValueError
-    from cpptp.tasks import Method, load_task
+    from cpptp.tasks import load_task
 
     task = load_task(__import__("pathlib").Path(__file__).resolve().parents[1] / "examples/tasks/seed_arm.toml")
     with pytest.raises(CpptpValueError, match="progress"):
-        compare(task, methods=[Method.DP_STRAIGHT], progress="yes")
+        compare(task, methods=[ComparisonMethod.DP_STRAIGHT], progress="yes")
 
 
 def test_a_diverging_replay_is_retried_at_the_suggested_step(tmp_path):

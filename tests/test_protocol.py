@@ -347,7 +347,7 @@ def test_task_path_tolerance_names(arm):
 
 
 def test_task_file_options_with_old_names_warn_and_still_work():
-    from cpptp.tasks import TaskFileError, parse_task
+    from cpptp.tasks import TaskFileError, ocp_solver_options, parse_task
 
     data = {"name": "t", "robot": {"name": "planar2dof"}, "start": {"q": [0.1, 1.0]}, "goal": {"q": [0.6, 0.8]},
             "path": {"space": "task", "points": 3, "normal": [-0.01, 0.01]},
@@ -355,11 +355,11 @@ def test_task_file_options_with_old_names_warn_and_still_work():
     task = parse_task(data, "old.toml")
     pytest.importorskip("cpptp.ocp")
     with _warns(r"SolverOptions\(tol=\.\.\.\)"), _warns(r"SolverOptions\(acceptable_tol=\.\.\.\)"):
-        options = task.ocp_solver_options()
+        options = ocp_solver_options(task)
     assert options.tolerance == 1e-6 and options.acceptable_tolerance == 1e-4
     both = parse_task(dict(data, ocp={"options": {"tol": 1e-6, "tolerance": 1e-6}}), "both.toml")
     with pytest.raises(TaskFileError, match=r"both\.toml: ocp\.options = .*tol = 1e-06 and tolerance = 1e-06"):
-        both.ocp_solver_options()
+        ocp_solver_options(both)
 
 
 # -- weight names: energy_weight is k_E everywhere, time_weight k_T -------------------

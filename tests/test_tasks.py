@@ -7,7 +7,8 @@ import pytest
 
 from cpptp import CpptpValueError
 from cpptp.ptp import JointSpaceVariables, TaskSpaceVariables
-from cpptp.tasks import Method, PathSpace, TaskFileError, Transcription, load_task, parse_task
+from cpptp.tasks import (ComparisonMethod, PathSpace, TaskFileError, Transcription, build_robot, load_task,
+                         ocp_transcription, parse_task, path_variables, start_q)
 
 TASKS = Path(__file__).resolve().parents[1] / "examples" / "tasks"
 
@@ -30,22 +31,22 @@ def with_(base, section, **values):
 def test_shipped_tasks_load_and_build(path):
     task = load_task(path)
     assert task.name and task.methods
-    robot = task.build_robot()
-    variables = task.variables(robot)
+    robot = build_robot(task)
+    variables = path_variables(task, robot)
     assert variables.size >= 1
     np.testing.assert_allclose(variables.points(variables.initial)[0] if task.space is PathSpace.JOINT
-                               else robot.pose(task.start_q(robot))[:3],
-                               task.start_q(robot) if task.space is PathSpace.JOINT
+                               else robot.pose(start_q(task, robot))[:3],
+                               start_q(task, robot) if task.space is PathSpace.JOINT
                                else variables.base[0, :3], atol=1e-9)
-    task.ocp_method()
+    ocp_transcription(task)
 
 
 def test_seed_task_reads_what_the_file_says():
     task = load_task(TASKS / "seed_arm.toml")
     assert task.space is PathSpace.JOINT and task.grid == 300 and task.final_grid == 1000
     assert task.transcription is Transcription.HERMITE_SIMPSON and task.ocp_intervals == 100
-    assert task.methods[0] is Method.DP_STRAIGHT
-    v = task.variables(task.build_robot())
+    assert task.methods[0] is ComparisonMethod.DP_STRAIGHT
+    v = path_variables(task, build_robot(task))
     assert isinstance(v, JointSpaceVariables) and v.size == 4
     np.testing.assert_array_equal(v.lower, -1.0)
 
@@ -61,8 +62,8 @@ def test_pose_endpoints_go_through_inverse_kinematics():
             "goal": {"q": qb.tolist()},
             "path": {"space": "task", "points": 3, "normal": [-0.1, 0.1], "binormal": [-0.1, 0.1]}}
     task = parse_task(data)
-    np.testing.assert_allclose(task.start_q(ur5), qa, atol=1e-9)
-    v = task.variables(ur5)
+    np.testing.assert_allclose(start_q(task, ur5), qa, atol=1e-9)
+    v = path_variables(task, ur5)
     assert isinstance(v, TaskSpaceVariables) and v.size == 2
 
 
@@ -92,10 +93,10 @@ def test_errors_name_the_key_and_the_value(section, values, key, shown):
 def test_bad_values_found_when_building_name_the_section(tmp_path):
     bad = with_(SEED, "path", lower=0.5)          # lower must be <= 0
     with pytest.raises(TaskFileError, match=r"\[path\].*lower"):
-        parse_task(bad, "x.toml").variables(parse_task(bad).build_robot())
+        path_variables(parse_task(bad, "x.toml"), build_robot(parse_task(bad)))
     robot = with_(SEED, "robot", name="r2d2")
     with pytest.raises(TaskFileError, match=r"\[robot\].*r2d2"):
-        parse_task(robot, "x.toml").build_robot()
+        build_robot(parse_task(robot, "x.toml"))
     assert issubclass(TaskFileError, CpptpValueError)
 
 

@@ -1,43 +1,8 @@
-"""Point-to-point tasks as small TOML files (examples in ``examples/tasks/``).
-
-A task names the robot, the start and goal (joint configurations, or tool
-poses with a joint guess), the intermediate points of the initial path and
-their bounds, the DP grid, the PtP and OCP settings and which methods
-:func:`cpptp.compare.compare` runs::
-
-    name = "seed_arm"
-    [robot]
-    name = "planar2dof"            # or: urdf = "path/to/robot.urdf", tool_frame = "tool0"
-    [start]
-    q = [-5.0, -4.0]               # or: pose = [x, y, z, α, β, γ], q_guess = [...]
-    [goal]
-    q = [1.5707963267948966, 0.0]
-    [path]
-    space = "joint"                # or "task" (normal, binormal, angles bounds)
-    points = 4                     # straight line through 4 points: 2 free ones
-    lower = -1.0
-    upper = 1.0
-    [dp]
-    grid = 300
-    final_grid = 1000
-    [ptp]
-    max_evaluations = 150
-    starts = 8
-    seed = 0
-    [ocp]
-    transcription = "collocation"  # or "hermite_simpson", "multiple_shooting"
-    N = 100
-    [methods]
-    run = ["dp_straight", "ptp", "ptp_multistart", "ocp", "ocp_hybrid"]
-    energy_weight = 1.0            # k_E of the rows "ptp_time_energy", "ocp_time_energy" (needed if run names them)
-    [mpc]                          # optional: the closed loop of `cpptp mpc`
-    horizon = 1.0                  # s, with intervals = 50, period = 0.02, duration = 5.0
-    solver = "rti"                 # or "ipopt", "sqp"
-    noise_std = 0.0
-    plant = { b1 = 180.0, b2 = 45.0 }   # plant model overrides (model error)
+"""Reading a :class:`~cpptp.tasks.Task` from a TOML file (:func:`load_task`) or its mapping (:func:`parse_task`).
 
 Every key is checked: an unknown key, a wrong type or a bad value raises
-:class:`TaskFileError` naming the key (``path.lower``), the value and the file.
+:class:`~cpptp.tasks.TaskFileError` naming the key (``path.lower``), the
+value and the file.  :mod:`cpptp.tasks` describes the format.
 """
 
 from __future__ import annotations
@@ -49,16 +14,15 @@ from typing import NamedTuple
 
 import numpy as np
 
-from ._task_model import (DEFAULT_METHODS, MPC_DEFAULTS, Method, MPCSolver, PathSpace, Task, TaskFileError,
-                          Transcription)
+from .task import (DEFAULT_METHODS, MPC_DEFAULTS, ComparisonMethod, MPCSolver, PathSpace, Task, TaskFileError,
+                   Transcription)
 
 if sys.version_info >= (3, 11):
     import tomllib
 else:   # pragma: no cover - the conditional dependency of pyproject.toml
     import tomli as tomllib
 
-__all__ = ["Task", "TaskFileError", "PathSpace", "Method", "Transcription", "MPCSolver", "DEFAULT_METHODS",
-           "MPC_DEFAULTS", "parse_task", "load_task"]
+__all__ = ["parse_task", "load_task"]
 
 _KEYS = {
     "": {"name", "description", "robot", "start", "goal", "path", "dp", "ptp", "ocp", "methods", "mpc"},
@@ -270,9 +234,9 @@ def _method_fields(r: _Reader) -> dict:
     else:
         if not isinstance(names, list) or not names or not all(isinstance(m, str) for m in names):
             r.fail("methods.run", names, "must be a list of method names")
-        methods = tuple(r.member("methods.run", m, Method) for m in names)
+        methods = tuple(r.member("methods.run", m, ComparisonMethod) for m in names)
     energy_weight = r.get("methods", "energy_weight", float, None, minimum=0.0)
-    time_energy = {Method.PTP_TIME_ENERGY, Method.OCP_TIME_ENERGY} & set(methods)
+    time_energy = {ComparisonMethod.PTP_TIME_ENERGY, ComparisonMethod.OCP_TIME_ENERGY} & set(methods)
     if time_energy and energy_weight is None:
         raise TaskFileError(f"{r.source}: methods.run asks for {sorted(m.value for m in time_energy)}: "
                             "methods.energy_weight (k_E) is required")

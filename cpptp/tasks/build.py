@@ -1,0 +1,147 @@
+"""What a :class:`~cpptp.tasks.Task` names, built: its robot, plant, end configurations, path variables and OCP pieces.
+
+Each function takes the task (and, where the piece depends on it, the robot)
+and raises :class:`~cpptp.tasks.TaskFileError` naming the task file and the
+section of a value that the built object refuses.  Reading a task loads no
+solver: the solver packages are imported here, by the function that needs
+them.
+"""
+
+from __future__ import annotations
+
+import dataclasses
+
+import numpy as np
+
+from ..errors import CpptpValueError
+from .task import PathSpace, Task, TaskFileError, Transcription
+
+__all__ = ["build_robot", "build_plant", "start_q", "goal_q", "path_variables", "ocp_transcription",
+           "ocp_solver_options"]
+
+
+def build_robot(task: Task):
+    """The robot of ``task``: from ``robot.name`` or ``robot.urdf``, with ``robot.options``.
+
+    ``friction = "none"`` in the options builds the robot without friction.
+    """
+    from ..robots import from_urdf, load
+
+    opts = dict(task.robot_options)
+    if opts.get("friction") == "none":
+        opts["friction"] = None
+    try:
+        if task.urdf is not None:
+            return from_urdf(task.urdf, task.tool_frame, **opts)
+        if task.tool_frame is not None:
+            opts["tool_frame"] = task.tool_frame
+        return load(task.robot_name, **opts)
+    except CpptpValueError as exc:
+        raise TaskFileError(f"{task.source}: [robot] {exc}") from exc
+
+
+def build_plant(task: Task):
+    """The robot the closed loop of ``cpptp mpc`` runs on: the task's robot with the
+    ``[mpc.plant]`` overrides (model error), or the task's robot itself without them."""
+    if not task.mpc.get("plant"):
+        return build_robot(task)
+    options = dict(task.robot_options, **task.mpc["plant"])
+    try:
+        return build_robot(dataclasses.replace(task, robot_options=options))
+    except TaskFileError as exc:
+        raise TaskFileError(f"{exc} (with mpc.plant = {task.mpc['plant']!r})") from exc
+
+
+def _configuration(task: Task, robot, which: str) -> np.ndarray:
+    """Joint angles of the ``start`` or ``goal`` (``which``), rad: as given, or by IK from the pose."""
+    from ..paths import inverse_kinematics
+
+    spec = task.start if which == "start" else task.goal
+    try:
+        if "q" in spec:
+            return robot.check_state(f"{which}.q", spec["q"])
+        return inverse_kinematics(robot, spec["pose"], spec["q_guess"])
+    except CpptpValueError as exc:
+        raise TaskFileError(f"{task.source}: {which}: {exc}") from exc
+
+
+def start_q(task: Task, robot) -> np.ndarray:
+    """Joint angles at the start, rad, shape (n,) (by IK from ``q_guess`` if given as a pose)."""
+    return _configuration(task, robot, "start")
+
+
+def goal_q(task: Task, robot) -> np.ndarray:
+    """Joint angles at the goal, rad, shape (n,).
+
+    For a task-space path the motion ends where the IK continuation of the
+    path ends, which may be another IK solution of the same pose:
+    :func:`cpptp.compare.compare` gives the OCP the path's end instead.
+    """
+    return _configuration(task, robot, "goal")
+
+
+def _pose(task: Task, robot, which: str) -> np.ndarray:
+    """Tool pose of the ``start`` or ``goal`` (``which``): as given, or by forward kinematics."""
+    spec = task.start if which == "start" else task.goal
+    if "pose" in spec:
+        return np.array(spec["pose"], dtype=float)
+    return robot.pose(_configuration(task, robot, which))
+
+
+def path_variables(task: Task, robot):
+    """The :class:`cpptp.ptp.PathVariables` of the task's initial path on ``robot``.
+
+    Joint space: :class:`cpptp.ptp.JointSpaceVariables` through the start,
+    the points between and the goal; task space:
+    :class:`cpptp.ptp.TaskSpaceVariables` through the poses, with the task's
+    path options.
+    """
+    from ..ptp import JointSpaceVariables, TaskSpaceVariables
+
+    try:
+        if task.space is PathSpace.JOINT:
+            points = _line(start_q(task, robot), goal_q(task, robot), task.points, task.via)
+            # bounds the file leaves out take JointSpaceVariables' own defaults
+            bounds = {k: v for k, v in task.bounds.items() if k in ("lower", "upper")}
+            return JointSpaceVariables(points, **bounds)
+        poses = _line(_pose(task, robot, "start"), _pose(task, robot, "goal"), task.points, task.via)
+        kwargs = {k: tuple(v) for k, v in task.bounds.items() if k in ("normal", "binormal", "angles")}
+        return TaskSpaceVariables(poses, robot, start_q(task, robot), path_options=task.path_options, **kwargs)
+    except TaskFileError:
+        raise
+    except CpptpValueError as exc:
+        raise TaskFileError(f"{task.source}: [path] {exc}") from exc
+
+
+def ocp_transcription(task: Task):
+    """The ``cpptp.ocp`` transcription object of ``[ocp]`` (the OCP's ``method`` argument)."""
+    from .. import ocp
+
+    s = task.ocp_settings
+    try:
+        if task.transcription is Transcription.COLLOCATION:
+            kw = {k: s[k] for k in ("degree", "scheme") if k in s}
+            return ocp.Collocation(task.ocp_intervals, **kw)
+        if task.transcription is Transcription.HERMITE_SIMPSON:
+            return ocp.HermiteSimpson(task.ocp_intervals)
+        kw = {"integrator": s["integrator"]} if "integrator" in s else {}
+        return ocp.MultipleShooting(task.ocp_intervals, **kw)
+    except CpptpValueError as exc:
+        raise TaskFileError(f"{task.source}: [ocp] {exc}") from exc
+
+
+def ocp_solver_options(task: Task):
+    """The ``cpptp.ocp.SolverOptions`` of ``ocp.options``."""
+    from .. import ocp
+
+    try:
+        return ocp.SolverOptions(**task.ocp_options)
+    except (CpptpValueError, TypeError) as exc:
+        raise TaskFileError(f"{task.source}: ocp.options = {task.ocp_options!r}: {exc}") from exc
+
+
+def _line(a, b, points, via):
+    """The initial path's points from ``a`` to ``b``: through ``via``, or ``points`` evenly on the line."""
+    if via is not None:
+        return np.vstack([a, via, b])
+    return np.array([a + (b - a) * f for f in np.linspace(0.0, 1.0, points)])

@@ -1,0 +1,146 @@
+"""The task record, :class:`Task`, and the names its fields take their values from.
+
+:mod:`cpptp.tasks.reader` reads a :class:`Task` from a TOML file;
+:mod:`cpptp.tasks.build` makes the robot, the path variables and the OCP
+pieces a task names.  A :class:`Task` is plain data: it builds nothing.
+"""
+
+from __future__ import annotations
+
+import enum
+from dataclasses import dataclass, field
+from pathlib import Path as FsPath
+
+import numpy as np
+
+from ..errors import CpptpValueError
+
+
+class TaskFileError(CpptpValueError):
+    """A task file (or mapping) has an unknown key, a wrong type or a bad value."""
+
+
+class PathSpace(enum.Enum):
+    """Where the initial path's points live: joint angles, or tool poses through IK (``path.space``)."""
+
+    JOINT = "joint"
+    TASK = "task"
+
+
+class ComparisonMethod(enum.Enum):
+    """The methods :func:`cpptp.compare.compare` runs on a task, one table row each (``methods.run``)."""
+
+    DP_STRAIGHT = "dp_straight"            # DP on the initial (straight) path
+    PTP = "ptp"                            # PtP from the initial path
+    PTP_MULTISTART = "ptp_multistart"      # PtP from the initial path and random starts
+    OCP = "ocp"                            # OCP minimum time from its default guess
+    OCP_HYBRID = "ocp_hybrid"              # OCP minimum time from the best PtP motion
+    PTP_TIME_ENERGY = "ptp_time_energy"    # PtP on eq. 6 with k_E = energy_weight
+    OCP_TIME_ENERGY = "ocp_time_energy"    # OCP TimeEnergy(time_weight=1, energy_weight) from that PtP motion
+
+
+class Transcription(enum.Enum):
+    """The OCP transcriptions a task file names (``ocp.transcription``)."""
+
+    COLLOCATION = "collocation"
+    HERMITE_SIMPSON = "hermite_simpson"
+    MULTIPLE_SHOOTING = "multiple_shooting"
+
+
+#: The methods a task file without ``methods.run`` names.
+DEFAULT_METHODS = (ComparisonMethod.DP_STRAIGHT, ComparisonMethod.PTP, ComparisonMethod.PTP_MULTISTART,
+                   ComparisonMethod.OCP, ComparisonMethod.OCP_HYBRID)
+
+
+class MPCSolver(enum.Enum):
+    """The NMPC solver modes a task file names (``mpc.solver``)."""
+
+    IPOPT = "ipopt"
+    SQP = "sqp"
+    REAL_TIME_ITERATION = "rti"
+
+
+#: Defaults of the ``[mpc]`` section: seed 001's horizon, intervals and period.
+MPC_DEFAULTS = {"horizon": 1.0, "intervals": 50, "period": 0.02, "duration": 5.0, "noise_std": 0.0,
+                "seed": 0, "solver": MPCSolver.REAL_TIME_ITERATION, "plant": {}, "speed_margin": 0.0}
+
+
+@dataclass(frozen=True, eq=False)
+class Task:
+    """A point-to-point task as its file gives it (:mod:`cpptp.tasks` describes the file format).
+
+    The functions of :mod:`cpptp.tasks.build` make what it names
+    (:func:`~cpptp.tasks.build.build_robot`,
+    :func:`~cpptp.tasks.build.path_variables`, ...).
+
+    Attributes
+    ----------
+    name, description : str
+    source : str
+        File it came from (or ``"<mapping>"``).
+    robot_name : str or None
+        A name for :func:`cpptp.robots.load`; or ``urdf`` a file path.
+    urdf : pathlib.Path or None
+    tool_frame : str or None
+    robot_options : dict
+        Keyword arguments of ``load`` / ``from_urdf`` (``friction = "none"``: no friction).
+    start, goal : dict
+        ``{"q": ...}`` or ``{"pose": ..., "q_guess": ...}`` as in the file (lists).
+    space : PathSpace
+    points : int
+        Points of the straight initial path, ends included (if ``via`` is not given).
+    via : ndarray or None
+        Explicit intermediate points (joint vectors or poses), shape (m−1, dim).
+    bounds : dict
+        ``lower``/``upper`` (joint, rad) or ``normal``/``binormal``/``angles`` (task, m and rad).
+    path_options : dict
+        Extra keyword arguments of ``TaskPath``.
+    grid, final_grid : int
+    levels : int or None
+    max_evaluations, starts, seed : int
+    relative_tolerance : float
+    transcription : Transcription
+    ocp_intervals : int
+    ocp_settings : dict
+        ``degree``, ``scheme``, ``integrator``, ``effort`` where given.
+    ocp_options : dict
+        Keyword arguments of ``cpptp.ocp.SolverOptions``.
+    methods : tuple of ComparisonMethod
+    energy_weight : float or None
+        ``k_E`` of the time–energy rows.
+    mpc : dict
+        The closed-loop settings of ``cpptp mpc``: ``horizon``, ``period``,
+        ``duration`` (s), ``intervals``, ``noise_std`` (rad, rad/s), ``seed``,
+        ``solver`` (:class:`MPCSolver`), ``speed_margin`` (share of the speed
+        limits the controller keeps free, see :class:`cpptp.mpc.NMPC`) and ``plant`` (keyword arguments of the
+        plant's ``load``, e.g. ``{b1 = 180, b2 = 45}``: model error).
+    """
+
+    name: str
+    description: str
+    source: str
+    robot_name: str | None
+    urdf: FsPath | None
+    tool_frame: str | None
+    robot_options: dict
+    start: dict
+    goal: dict
+    space: PathSpace
+    points: int
+    via: np.ndarray | None
+    bounds: dict
+    path_options: dict
+    grid: int
+    final_grid: int
+    levels: int | None
+    max_evaluations: int
+    relative_tolerance: float
+    starts: int
+    seed: int
+    transcription: Transcription
+    ocp_intervals: int
+    ocp_settings: dict = field(default_factory=dict)
+    ocp_options: dict = field(default_factory=dict)
+    methods: tuple[ComparisonMethod, ...] = DEFAULT_METHODS
+    energy_weight: float | None = None
+    mpc: dict = field(default_factory=lambda: dict(MPC_DEFAULTS))

@@ -153,18 +153,19 @@ def ur5(workers):
     plain = table.row(ComparisonMethod.OCP)
     ocp_rows = [r for r in (plain, table.row(ComparisonMethod.OCP_HYBRID)) if r.ok]
     if not ocp_rows:
-        print("  goals not measurable: " + "; ".join(f"{r.method}: {r.status} {r.message}" for r in table.rows
-                                                    if not r.ok))
+        print("  goals not measurable: " + "; ".join(f"{r.method.value}: {r.status} {r.message}"
+                                                    for r in table.rows if not r.ok))
         return
-    best = min(ocp_rows, key=lambda r: r.t_e)
+    best = min(ocp_rows, key=lambda r: r.duration)
     for method in (ComparisonMethod.PTP, ComparisonMethod.PTP_MULTISTART):
         row = table.row(method)
         if not row.ok:
             print(f"  {method.value}: {row.status} {row.message}")
             continue
-        goal(f"{method.value} t_e / best OCP t_e", row.t_e / best.t_e, 1.03)
+        goal(f"{method.value} t_e / best OCP t_e", row.duration / best.duration, 1.03)
         if plain.ok:
-            goal(f"OCP end to end / {method.value} end to end", plain.total_time / row.total_time, 5.0, below=False)
+            goal(f"OCP end to end / {method.value} end to end", plain.end_to_end_time / row.end_to_end_time, 5.0,
+                 below=False)
         print(f"  energy (eq. 8): {method.value} {row.energy:.1f} J, OCP {best.energy:.1f} J "
               f"({100 * (row.energy / best.energy - 1):+.0f} %)")
 

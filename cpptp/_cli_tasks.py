@@ -76,12 +76,11 @@ def _write_outputs(args, comparison) -> list[str]:
     out = _out_dir(args)
     files = [(out / "summary.json", comparison.to_json), (out / "comparison.csv", comparison.to_csv)]
     motions = {}
-    for method, result in comparison.results.items():
-        trajectory = getattr(result, "trajectory", None) if result is not None else None
-        if trajectory is None and result is not None and hasattr(result, "best"):
-            trajectory = getattr(result.best, "trajectory", None)
+    for row in comparison.rows:
+        trajectory = row.trajectory
         if trajectory is None:
             continue
+        method = row.method.value
         motions[method] = trajectory
         sampled = trajectory.resample(args.period)
         stem = out / f"{comparison.task}_{method}"
@@ -134,12 +133,11 @@ def _cmd_task(args) -> int:
     comparison = compare(task, methods=_task_methods(args), progress=progress)
     written = _write_outputs(args, comparison) if args.out is not None else []
     failed = [r for r in comparison.rows if not r.ok]
-    summary = {"task": comparison.task, "ok": not failed, "files": written,
-               "rows": [{k: _clean(v) for k, v in row.items()} for row in comparison.to_dicts()]}
+    summary = {"task": comparison.task, "ok": not failed, "files": written, "rows": comparison.to_dict()["rows"]}
     lines = [str(comparison)] + ([f"wrote {len(written)} files under {args.out}"] if written else [])
     _emit(args, summary, lines)
     for row in failed:
-        print(f"cpptp {args.command}: {row.method} did not succeed ({row.status}): {row.message}",
+        print(f"cpptp {args.command}: {row.method.value} did not succeed ({row.status}): {row.message}",
               file=sys.stderr)
     return EXIT_FAILED if failed else EXIT_OK
 
@@ -147,7 +145,7 @@ def _cmd_task(args) -> int:
 def _cmd_mpc(args) -> int:
     from . import mpc
     from .tasks import MPCSolver, build_plant, build_robot, goal_q, start_q
-    from .trajectory import _atomic_write
+    from .trajectory_files import atomic_write
 
     task = _load_task(args)
     _check_out(args)
@@ -190,7 +188,7 @@ def _cmd_mpc(args) -> int:
             summary["files"] += _plot_motions(plant, {"mpc": trajectory}, out, task.name)
         summary["files"].append(str(out / "summary.json"))
         text = json.dumps({k: _clean(v) for k, v in summary.items()}, indent=2, allow_nan=False)
-        _atomic_write(out / "summary.json", lambda f: f.write(text.encode()))
+        atomic_write(out / "summary.json", lambda f: f.write(text.encode()))
     lines = [f"{task.name}: closed loop {summary['status']} ({run.message})",
              f"  {summary['steps']} steps of {settings['period']:g} s with {settings['solver'].value}, "
              f"{fallbacks} fallbacks; solve time median {1e3 * summary['median_solve_time']:.2f} ms, "

@@ -23,7 +23,6 @@ from .continuity import POSITION_JUMP_TOLERANCE, SPEED_JUMP_TOLERANCE, JumpCheck
 from .errors import CpptpValueError, TrajectoryFileError
 from .integration import STEP_COUNT_SLACK
 from .robots.base import check_robot
-from .trajectory_files import _atomic_write  # noqa: F401 (cli.py and compare.py write through it)
 
 #: ``Trajectory.audit``'s default ``torque_tolerance``: the largest gap between a
 #: trajectory's own torques and its robot's inverse dynamics, relative to ``max_torque``.

@@ -1,6 +1,6 @@
 """Trajectory files: CSV, JSON and NPZ readers and writers, and the atomic write.
 
-Every writer goes through :func:`_atomic_write` (a temporary file in the
+Every writer goes through :func:`atomic_write` (a temporary file in the
 target's folder, renamed over it), so a failed write leaves nothing behind, and
 the file gets the mode an ordinary ``open`` would give it.  Each format keeps
 the trajectory's ``source``; the CSV in a last comment line
@@ -125,7 +125,7 @@ def _umask() -> int:
     return mask
 
 
-def _atomic_write(path, writer, kind: str | None = None) -> None:
+def atomic_write(path, writer, kind: str | None = None) -> None:
     """Write to a temporary file next to ``path`` and rename: nothing half-written.
 
     ``mkstemp`` creates the temporary file with mode 0600; before the rename it
@@ -170,18 +170,18 @@ def check_suffix(path, kind: str) -> None:
 
 def write_csv(path, source: str, names, data) -> None:
     """The samples as CSV: the header line, one row per sample (17 digits), the source line."""
-    _atomic_write(path, lambda f: np.savetxt(f, data, delimiter=",", header=",".join(names), comments="",
+    atomic_write(path, lambda f: np.savetxt(f, data, delimiter=",", header=",".join(names), comments="",
                                              footer=CSV_SOURCE_PREFIX + json.dumps(source), fmt="%.17g"), "csv")
 
 
 def write_json(path, doc: dict) -> None:
     """``doc`` (lists of floats and the source) as JSON."""
-    _atomic_write(path, lambda f: f.write(json.dumps(doc).encode()), "json")
+    atomic_write(path, lambda f: f.write(json.dumps(doc).encode()), "json")
 
 
 def write_npz(path, arrays: dict) -> None:
     """``arrays`` as an uncompressed NumPy ``.npz`` archive."""
-    _atomic_write(path, lambda f: np.savez(f, **arrays), "npz")
+    atomic_write(path, lambda f: np.savez(f, **arrays), "npz")
 
 
 def reader(name: str):

@@ -35,13 +35,14 @@ def run(task_file: Path, out: Path) -> None:
     print(table.to_markdown())
     for row in table.rows:
         if not row.ok:
-            print(f"\n{row.method} did not succeed: {row.message}")
+            print(f"\n{row.method.value} did not succeed: {row.message}")
     table.to_csv(out / f"{task.name}_comparison.csv")
     table.to_json(out / f"{task.name}_comparison.json")
-    dp = table.results.get(ComparisonMethod.DP_STRAIGHT.value)
-    multi = table.results.get(ComparisonMethod.PTP_MULTISTART.value)
-    ptp = multi.best if multi is not None and multi.ok else table.results.get(ComparisonMethod.PTP.value)
-    hybrid, plain = table.results.get(ComparisonMethod.OCP_HYBRID.value), table.results.get(ComparisonMethod.OCP.value)
+    results = {row.method: row.result for row in table.rows}
+    dp = results.get(ComparisonMethod.DP_STRAIGHT)
+    multi = results.get(ComparisonMethod.PTP_MULTISTART)
+    ptp = multi.best if multi is not None and multi.ok else results.get(ComparisonMethod.PTP)
+    hybrid, plain = results.get(ComparisonMethod.OCP_HYBRID), results.get(ComparisonMethod.OCP)
     ocp = min((r for r in (hybrid, plain) if r is not None and r.ok and r.trajectory is not None),
               key=lambda r: r.duration, default=None)
     if dp is None or ptp is None or not ptp.ok:

@@ -128,7 +128,7 @@ def test_solve_task_writes_trajectories_and_summary(tmp_path):
     robot = build_robot(task)
     variables = path_variables(task, robot)
     expected = solve(robot, variables.path(variables.initial), options=DPOptions(grid=500))
-    assert row["t_e"] == pytest.approx(expected.duration, rel=1e-12)
+    assert row["duration"] == pytest.approx(expected.duration, rel=1e-12)
     assert row["audit_worst"] <= 1 + 1e-6
     from cpptp import Trajectory
 
@@ -136,8 +136,8 @@ def test_solve_task_writes_trajectories_and_summary(tmp_path):
     assert saved.duration == pytest.approx(expected.duration, abs=1e-12)
     assert saved.t[1] == pytest.approx(4e-3)
     reloaded = json.loads((tmp_path / "summary.json").read_text())
-    assert reloaded["rows"][0]["t_e"] == pytest.approx(row["t_e"], rel=1e-15)
-    assert (tmp_path / "comparison.csv").read_text().startswith("task,method,status,ok,t_e")
+    assert reloaded["rows"][0]["duration"] == pytest.approx(row["duration"], rel=1e-15)
+    assert (tmp_path / "comparison.csv").read_text().startswith("task,method,status,ok,solver_status,duration,")
 
 
 def test_ptp_task_is_not_slower_than_the_straight_path(tmp_path):
@@ -146,7 +146,7 @@ def test_ptp_task_is_not_slower_than_the_straight_path(tmp_path):
     ptp_row = json.loads(out.stdout)["rows"][0]
     straight = json.loads(run("solve", SEED_TASK, "--json").stdout)["rows"][0]
     assert ptp_row["method"] == "ptp" and ptp_row["ok"]
-    assert ptp_row["t_e"] <= straight["t_e"] + 1e-9
+    assert ptp_row["duration"] <= straight["duration"] + 1e-9
     assert ptp_row["audit_worst"] <= 1 + 1e-6
 
 
@@ -159,7 +159,7 @@ def test_compare_task_has_every_row_and_figures(tmp_path):
     assert methods == ["dp_straight", "ptp", "ptp_multistart", "ocp", "ocp_hybrid"]
     rows = {r["method"]: r for r in summary["rows"]}
     # the free-path OCP bounds every path-constrained motion from below (0.1 %: see test_compare)
-    assert rows["ocp_hybrid"]["t_e"] <= rows["ptp_multistart"]["t_e"] * (1 + 1e-3)
+    assert rows["ocp_hybrid"]["duration"] <= rows["ptp_multistart"]["duration"] * (1 + 1e-3)
     for method in methods:
         assert (tmp_path / f"seed_arm_{method}.png").stat().st_size > 10_000
 
@@ -207,7 +207,7 @@ def test_ocp_with_a_goal_outside_the_range_exits_1_with_the_message(tmp_path):
     out = run("ocp", _narrow_range_task(tmp_path, ["ocp"]), "--json")
     assert out.returncode == 1, (out.stdout, out.stderr)
     row, = json.loads(out.stdout)["rows"]
-    assert row["status"] == "infeasible_position" and not row["ok"] and row["t_e"] is None
+    assert row["status"] == "infeasible_position" and not row["ok"] and row["duration"] is None
     assert row["iterations"] == 0 and GOAL_OUTSIDE in row["message"]
     assert f"ocp did not succeed (infeasible_position): {GOAL_OUTSIDE}" in out.stderr
 

@@ -1,7 +1,8 @@
-"""The PtP-versus-OCP comparison: every row and column, reloadable, honest about failures."""
+"""The PtP-versus-OCP comparison: every row and column, in the protocol's names, reloadable, honest about failures."""
 
 import csv
 import dataclasses
+import json
 import math
 from pathlib import Path
 
@@ -11,7 +12,7 @@ import pytest
 pytest.importorskip("casadi")
 
 from cpptp import ocp  # noqa: E402
-from cpptp.compare import COLUMNS, Comparison, ComparisonRow, compare  # noqa: E402
+from cpptp.compare import COLUMNS, Comparison, ComparisonRow, PathRecord, compare  # noqa: E402
 from cpptp.cp import DPOptions, solve  # noqa: E402
 from cpptp.paths import JointPath  # noqa: E402
 from cpptp.tasks import ComparisonMethod, build_robot, load_task, parse_task, path_variables  # noqa: E402
@@ -44,62 +45,105 @@ def small_table(quick_task):
 
 @pytest.mark.slow
 def test_every_row_and_column(table, quick_task):
-    assert [r.method for r in table.rows] == [m.value for m in quick_task.methods]
+    assert [r.method for r in table.rows] == list(quick_task.methods)
     assert set(quick_task.methods) == {ComparisonMethod.DP_STRAIGHT, ComparisonMethod.PTP,
                                        ComparisonMethod.PTP_MULTISTART, ComparisonMethod.OCP,
                                        ComparisonMethod.OCP_HYBRID}
     for r in table.rows:
         assert r.ok, (r.method, r.message)
-        for name in ("t_e", "energy", "control_energy", "robot_time", "build_time", "total_time", "audit_worst",
+        for name in ("duration", "energy", "control_energy", "robot_time", "end_to_end_time", "audit_worst",
                      "replay_error"):
             assert np.isfinite(getattr(r, name)), (r.method, name)
         assert r.energy > 0 and r.control_energy > 0
-        _assert_times_are_the_protocols(r, table.results[r.method])
+        _assert_times_are_the_protocols(r)
+        _assert_fields_are_the_results(r)
         assert r.audit_worst <= 1 + 1e-3, r
         assert r.replay_error < 1e-3, r
     md = table.to_markdown().splitlines()
     assert len(md) == 2 + len(table.rows)
     assert all(line.count("|") == md[0].count("|") for line in md)
-    dp, ptp, multi = (table.row(m) for m in (ComparisonMethod.DP_STRAIGHT, ComparisonMethod.PTP, ComparisonMethod.PTP_MULTISTART))
+    dp, ptp, multi = (table.row(m) for m in (ComparisonMethod.DP_STRAIGHT, ComparisonMethod.PTP,
+                                             ComparisonMethod.PTP_MULTISTART))
+    plain, hybrid = table.row(ComparisonMethod.OCP), table.row(ComparisonMethod.OCP_HYBRID)
     assert dp.solves == 1 and dp.iterations == 0
-    assert ptp.solves > 1 and table.row(ComparisonMethod.OCP).iterations > 0 and table.row(ComparisonMethod.OCP).solves == 0
-    assert table.row(ComparisonMethod.OCP_HYBRID).guess_time == table.results[ComparisonMethod.PTP_MULTISTART.value].timing.total
+    assert ptp.solves > 1 and plain.iterations > 0 and plain.solves == 0
+    assert hybrid.guess_time == multi.result.timing.total
+    # the OCP's own IPOPT outcome, and no path: its motion is free
+    assert plain.solver_status == plain.result.solver_status.value and plain.path is None and hybrid.path is None
     # the NLP is the OCP's build, not its set-up (the initial guess): it takes far longer here
-    for m in (ComparisonMethod.OCP, ComparisonMethod.OCP_HYBRID):
-        assert table.row(m).build_time > 10 * table.row(m).setup_time > 0.0
+    for row in (plain, hybrid):
+        assert row.timing.build > 10 * row.timing.setup > 0.0
     # PtP is never slower than the path it started from (same final grid)
-    assert ptp.t_e <= dp.t_e * (1 + 1e-9) and multi.t_e <= ptp.t_e * (1 + 1e-9)
+    assert ptp.duration <= dp.duration * (1 + 1e-9) and multi.duration <= ptp.duration * (1 + 1e-9)
+    # the multi-start row is the multi-start's: its status and timing, its best run's motion and path
+    assert multi.result.best.trajectory is multi.trajectory
+    np.testing.assert_array_equal(multi.path.theta, multi.result.best.theta)
 
 
-def _assert_times_are_the_protocols(row, result):
-    """The row's build, set-up and solve are the result's ``timing``; its total adds the robot and the guess."""
-    timing = result.timing
-    assert (row.build_time, row.setup_time, row.solve_time) == (timing.build, timing.setup, timing.solve)
-    assert row.total_time == row.robot_time + timing.total + row.guess_time
-    assert row.total_time >= row.robot_time + row.build_time + row.setup_time + row.solve_time + row.guess_time
+def _assert_times_are_the_protocols(row):
+    """The row's timing is its result's; its end-to-end time adds the robot and the guess."""
+    timing = row.result.timing
+    assert row.timing is timing
+    assert row.end_to_end_time == row.robot_time + timing.total + row.guess_time
+    assert row.end_to_end_time >= row.robot_time + timing.build + timing.setup + timing.solve + row.guess_time
     assert row.robot_time > 0.0       # the table built the task's robot itself
-    if row.method.startswith(("dp", "ptp")):
-        assert row.build_time == 0.0 and row.guess_time == 0.0 and row.setup_time > 0.0
+    if row.method.value.startswith(("dp", "ptp")):
+        assert timing.build == 0.0 and row.guess_time == 0.0 and timing.setup > 0.0
+
+
+def _assert_fields_are_the_results(row):
+    """Status, duration, cost and message are the result's own (the message where the measurements passed)."""
+    res = row.result
+    assert row.status == (res.status.name.lower() if isinstance(res.status.value, int) else res.status.value)
+    assert (row.duration, row.cost) == (res.duration, res.cost)
+    assert row.message == res.message
 
 
 def test_times_are_those_of_each_methods_timing(small_table):
     for row in small_table.rows:
-        _assert_times_are_the_protocols(row, small_table.results[row.method])
+        _assert_times_are_the_protocols(row)
+        _assert_fields_are_the_results(row)
     robot_times = {row.robot_time for row in small_table.rows}
     assert len(robot_times) == 1
     header = small_table.to_markdown().splitlines()[0]
-    assert "| robot [s] | build [s] | set-up [s] | solve [s] | guess [s] | total [s] |" in header
+    assert "| robot [s] | build [s] | setup [s] | solve [s] | guess [s] | end to end [s] |" in header
 
 
 def test_rows_are_measured_on_the_motion_not_taken_from_the_solver(small_table, quick_task):
     table = small_table
-    dp = table.results[ComparisonMethod.DP_STRAIGHT.value]
-    traj = dp.trajectory
-    assert table.row(ComparisonMethod.DP_STRAIGHT).energy == pytest.approx(traj.energy(dt=1e-3), rel=1e-12)
+    dp = table.row(ComparisonMethod.DP_STRAIGHT)
+    assert dp.energy == pytest.approx(dp.result.trajectory.energy(dt=1e-3), rel=1e-12)
     robot = build_robot(quick_task)
     again = solve(robot, JointPath(path_variables(quick_task, robot).base),
                   options=DPOptions(grid=quick_task.final_grid))
-    assert table.row(ComparisonMethod.DP_STRAIGHT).t_e == pytest.approx(again.duration, rel=1e-12)
+    assert dp.duration == pytest.approx(again.duration, rel=1e-12)
+
+
+def test_the_path_of_a_row_rebuilds_its_motion(small_table, quick_task):
+    """The recorded intermediate points and options give the row's duration again, bit for bit."""
+    robot = build_robot(quick_task)
+    dp, ptp = small_table.row(ComparisonMethod.DP_STRAIGHT), small_table.row(ComparisonMethod.PTP)
+    np.testing.assert_array_equal(dp.path.theta, 0.0)
+    np.testing.assert_array_equal(ptp.path.points, ptp.result.points)
+    assert ptp.path.dp["grid"] == quick_task.final_grid and not ptp.path.options
+    for row in (dp, ptp):
+        record = PathRecord.from_dict(json.loads(json.dumps(row.path.to_dict())))
+        assert solve(robot, record.path(robot), record.dp_options()).duration == row.duration
+
+
+def test_a_task_space_path_rebuilds_as_the_search_built_it():
+    """A task path's record carries the search's continuation and grid: the same IK nodes, the same duration."""
+    task = parse_task({"name": "planar_task", "robot": {"name": "planar2dof"}, "start": {"q": [0.1, 1.0]},
+                       "goal": {"q": [0.6, 0.8]}, "path": {"space": "task", "points": 4, "normal": [-0.05, 0.05]},
+                       "dp": {"grid": 60, "final_grid": 100}, "ptp": {"max_evaluations": 12}})
+    out = compare(task, methods=(ComparisonMethod.DP_STRAIGHT, ComparisonMethod.PTP))
+    dp, ptp = out.row(ComparisonMethod.DP_STRAIGHT), out.row(ComparisonMethod.PTP)
+    assert ptp.ok and np.any(ptp.path.theta != 0.0)
+    assert not dp.path.options and ptp.path.options["grid_points"] == 61
+    assert ptp.path.to_dict()["options"]["continuation"] == {"scheme": "batched", "coarse_stride": 8}
+    for row in (dp, ptp):
+        record = PathRecord.from_dict(json.loads(json.dumps(row.path.to_dict())))
+        assert solve(out.robot, record.path(out.robot), record.dp_options()).duration == row.duration
 
 
 @pytest.mark.parametrize("which", ["small_table", pytest.param("table", marks=pytest.mark.slow)])
@@ -109,17 +153,16 @@ def test_json_and_csv_reload(which, request, tmp_path):
     back = Comparison.load_json(tmp_path / "t.json")
     assert back.task == table.task and len(back.rows) == len(table.rows)
     for a, b in zip(table.rows, back.rows):
-        for name in COLUMNS:
-            x, y = getattr(a, name), getattr(b, name)
-            if isinstance(x, float) and math.isnan(x):
-                assert math.isnan(y)
-            else:
-                assert x == y, name
+        assert b.result is None and b.method is a.method
+        assert b.to_dict() == a.to_dict()
+        assert (b.timing.build, b.timing.total) == (a.timing.build, a.timing.total)
     table.to_csv(tmp_path / "t.csv")
     with open(tmp_path / "t.csv", newline="") as f:
         rows = list(csv.DictReader(f))
-    assert [r["method"] for r in rows] == [r.method for r in table.rows]
+    assert [r["method"] for r in rows] == [r.method.value for r in table.rows]
     assert list(rows[0]) == list(COLUMNS)
+    assert [float(r["timing.solve"]) for r in rows] == [r.timing.solve for r in table.rows]
+    assert [float(r["duration"]) for r in rows] == [r.duration for r in table.rows]
 
 
 def test_a_failing_method_is_a_row_with_its_status(quick_task):
@@ -131,26 +174,24 @@ def test_a_failing_method_is_a_row_with_its_status(quick_task):
     assert not bad.ok and bad.status != "solved" and bad.message
     assert math.isnan(bad.energy) and math.isnan(bad.audit_worst)
     assert out.row(ComparisonMethod.DP_STRAIGHT).ok
-    assert isinstance(out.results[ComparisonMethod.OCP.value], ocp.OCPResult)
+    assert isinstance(bad.result, ocp.OCPResult)
     # a failed solve still says where its time went, as its result does
-    _assert_times_are_the_protocols(bad, out.results[ComparisonMethod.OCP.value])
-    assert bad.build_time > 0.0 and bad.guess_time == 0.0
+    _assert_times_are_the_protocols(bad)
+    assert bad.timing.build > 0.0 and bad.guess_time == 0.0
 
 
-def test_a_file_of_the_previous_release_loads_with_a_warning(small_table, tmp_path):
-    """Its setup_time held the OCP's build and set-up together: the parts load as NaN, not as guesses."""
-    import json
-
-    small_table.to_json(tmp_path / "new.json")
-    doc = json.loads((tmp_path / "new.json").read_text())
-    for row in doc["rows"]:
-        row["build_time"] = row.pop("robot_time")      # the old columns: no robot_time
-    (tmp_path / "old.json").write_text(json.dumps(doc))
-    with pytest.warns(DeprecationWarning, match=r"old\.json: a comparison without robot_time"):
-        back = Comparison.load_json(tmp_path / "old.json")
-    for a, b in zip(small_table.rows, back.rows):
-        assert (b.robot_time, b.total_time, b.t_e) == (a.robot_time, a.total_time, a.t_e)
-        assert math.isnan(b.build_time) and math.isnan(b.setup_time) and math.isnan(b.solve_time)
+def test_a_method_that_raises_is_a_row_without_result_or_timing(quick_task):
+    """The hybrid OCP without a PtP motion to start from: status error, no timing, nan figures, in every format."""
+    # the goal's joint 0 (pi/2 rad) lies outside this range: the PtP search has no initial motion
+    narrow = dataclasses.replace(quick_task, methods=(ComparisonMethod.OCP_HYBRID,),
+                                 robot_options={"upper_position": [1.0, 1.0], "lower_position": [-6.0, -6.0]})
+    out = compare(narrow)
+    row, = out.rows
+    assert row.status == "error" and not row.ok and row.result is None and row.timing is None
+    assert "no PtP motion" in row.message and row.trajectory is None
+    assert math.isnan(row.end_to_end_time) and row.robot_time > 0.0
+    assert row.to_dict()["timing"] is None and row.to_dict()["duration"] is None
+    assert "| ocp_hybrid | error | — |" in out.to_markdown()
 
 
 @pytest.mark.slow
@@ -162,7 +203,8 @@ def test_time_energy_rows(quick_task):
     assert ptp.ok and opt.ok, (ptp.message, opt.message)
     # the OCP's free motion is a lower bound of eq. 6 over all paths, up to discretisation
     assert opt.cost <= ptp.cost * 1.01
-    assert opt.guess_time == out.results[ComparisonMethod.PTP_TIME_ENERGY.value].timing.total
+    assert opt.guess_time == ptp.result.timing.total
+    assert ptp.path.dp["energy_weight"] == 1.0
 
 
 def test_bad_arguments():
@@ -176,8 +218,10 @@ def test_bad_arguments():
         compare(task, methods=["ptp"])
 
 
-def test_row_fields_match_the_columns():
-    assert COLUMNS == tuple(f.name for f in dataclasses.fields(ComparisonRow))
+def test_columns_are_the_rows_scalar_fields_with_timing_flattened(small_table):
+    names = [f.name for f in dataclasses.fields(ComparisonRow) if f.name not in ("timing", "path", "result")]
+    assert set(COLUMNS) == set(names) | {"timing.build", "timing.setup", "timing.solve", "timing.total"}
+    assert tuple(small_table.rows[0].columns()) == COLUMNS
 
 
 def test_progress_must_be_a_bool():
@@ -191,7 +235,7 @@ def test_progress_must_be_a_bool():
 
 def test_a_diverging_replay_is_retried_at_the_suggested_step(tmp_path):
     """The shipped UR5 without rotor inertia diverges under RK4 at 1 ms; the row's replay retries."""
-    from cpptp.compare import REPLAY_DT, _replay
+    from cpptp.compare import REPLAY_DT, replay
     from cpptp.cp import DPOptions, solve
     from cpptp.paths import JointPath
     from cpptp.robots import load
@@ -205,5 +249,5 @@ def test_a_diverging_replay_is_retried_at_the_suggested_step(tmp_path):
     res.trajectory.resample(1e-3).to_npz(tmp_path / "ur5.npz")
     motion = Trajectory.load(tmp_path / "ur5.npz")   # 1 ms samples, linear in between
     assert not simulate(ur5, motion, dt=REPLAY_DT).ok
-    sim = _replay(ur5, motion, REPLAY_DT)
+    sim = replay(ur5, motion, REPLAY_DT)
     assert sim.ok and sim.final_position_error < 1e-2

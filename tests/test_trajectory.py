@@ -99,12 +99,12 @@ def test_failed_write_leaves_nothing(tmp_path):
     class Boom(Exception):
         pass
 
-    from cpptp import trajectory as module
+    from cpptp.trajectory_files import atomic_write
 
     def writer(f):
         f.write(b"half")
         raise Boom
 
     with pytest.raises(Boom):
-        module._atomic_write(target, writer)
+        atomic_write(target, writer)
     assert list(tmp_path.iterdir()) == []

@@ -1,40 +1,29 @@
-"""Point-to-point against optimal control, measured the same way (seed 002, Table II).
+"""Running a task through its methods: :func:`compare`, one :class:`~cpptp.compare.ComparisonRow` per method.
 
-:func:`compare` runs a :class:`cpptp.tasks.Task` through the methods it names
-(straight-path DP, PtP single and multi-start, OCP minimum time from its
-default guess and from the PtP motion, and the time–energy variants) and
-returns one :class:`ComparisonRow` per method.  Every figure of a row is
-measured on the method's :class:`cpptp.Trajectory` by the same code: energy
-(docs/theory.md eq. 8) and control energy at 1 ms, the limit audit at 1 ms, and the
-open-loop replay of its torques through the robot (:func:`cpptp.simulate`).
-A method that fails is a row with its status and message, never an exception.
+The methods share one set-up (the robot, the initial path, the DP options);
+the PtP motions that later rows start from (the hybrid and time–energy OCP
+rows) are kept between them.
 """
 
 from __future__ import annotations
 
-import dataclasses
+import enum
 import time
 from dataclasses import dataclass
 
 import numpy as np
 
-from . import _validation as check
-from ._comparison_table import COLUMNS, Comparison, ComparisonRow
-from .errors import CpptpError, CpptpValueError
-from .result import Timing
-from .tasks import (ComparisonMethod, Task, build_robot, ocp_solver_options, ocp_transcription, path_variables,
-                    start_q)
+from .. import _validation as check
+from ..errors import CpptpError, CpptpValueError
+from ..result import Timing
+from ..tasks import (ComparisonMethod, Task, build_robot, ocp_solver_options, ocp_transcription, path_variables,
+                     start_q)
+from .measure import REPLAY_DT, measure
+from .path_record import PathRecord, initial_path_record, search_path_record
+from .table import Comparison, ComparisonRow
 
-__all__ = ["AUDIT_DT", "REPLAY_DT", "COLUMNS", "ComparisonRow", "Comparison", "compare"]
+__all__ = ["compare"]
 
-#: Sampling period of the audit and the energy integrals, s.
-AUDIT_DT = 1e-3
-#: Largest RK4 step of the replay, s.  1 ms: on the seed arm the end error is 3.1e-13 rad
-#: at 1 ms and 3.2e-13 rad at 0.1 ms (0.8 s against 6.7 s of replay); the task files' UR5
-#: carries rotor inertia, so its fastest joint's time constant is ~0.2 s, not 0.3 ms.
-REPLAY_DT = 1e-3
-#: Smallest step a diverged replay is retried at, s (a stiffer robot is reported as diverged).
-REPLAY_DT_FLOOR = 1e-5
 #: Grid of the warm-up solve: coarse, since it only has to load the DP kernels.
 _WARM_UP_GRID = 20
 #: DP solves of a single PtP search beyond its evaluations: the re-solve on the final grid.
@@ -44,42 +33,14 @@ _PTP_EXTRA_SOLVES = 1
 _MULTISTART_EXTRA_SOLVES = 3
 
 
-# -- measuring one motion ---------------------------------------------------------------
+def _status_text(status: enum.Enum) -> str:
+    """A result's status in words: its ``value``.
 
-def _replay(robot, trajectory, replay_dt):
-    """The open-loop replay at ``replay_dt``, or at the smaller step a diverged replay suggests.
-
-    A stiff robot (the shipped UR5 without rotor inertia) diverges under RK4 at
-    1 ms; each retry takes the replay's ``suggested_dt``, down to
-    :data:`REPLAY_DT_FLOOR`.  Returns the last replay (``DIVERGED`` if none held).
+    ``cpptp.cp.CPStatus`` carries the DP kernels' integer codes as values; its
+    word is its name in lower case, which is also the value of every
+    string-valued status.
     """
-    from .simulate import simulate
-
-    sim = simulate(robot, trajectory, dt=replay_dt)
-    while not sim.ok and np.isfinite(sim.suggested_dt) and REPLAY_DT_FLOOR <= sim.suggested_dt < replay_dt:
-        replay_dt = float(sim.suggested_dt)
-        sim = simulate(robot, trajectory, dt=replay_dt)
-    return sim
-
-
-def _measure(robot, trajectory, replay_dt):
-    """Energy, control energy, audit worst ratio and replay end error of a trajectory (nan without one),
-    and a note for the row's message where the audit or the replay did not pass."""
-    if trajectory is None:
-        return dict(energy=float("nan"), control_energy=float("nan"), audit_worst=float("nan"),
-                    replay_error=float("nan")), ""
-    audit = trajectory.audit(robot, dt=AUDIT_DT)
-    sim = _replay(robot, trajectory, replay_dt)
-    notes = []
-    if not audit.continuous:
-        jump = audit.worst_jump()
-        notes.append(f"audit: the {jump.quantity} of joint {jump.joint} jumps by {jump.jump:.3g} "
-                     f"at t = {jump.time:.6g} s")
-    if not sim.ok:
-        notes.append(f"replay: {sim.message}")
-    figures = dict(energy=trajectory.energy(dt=AUDIT_DT), control_energy=trajectory.control_energy(dt=AUDIT_DT),
-                   audit_worst=float(audit.worst_ratio), replay_error=float(sim.final_position_error))
-    return figures, "; ".join(notes)
+    return status.value if isinstance(status.value, str) else status.name.lower()
 
 
 @dataclass(frozen=True, eq=False)
@@ -108,44 +69,58 @@ class _TimedPtP:
     total_time: float
 
 
-@dataclass(frozen=True, eq=False)
-class _MethodRun:
-    """One method's table row and the solver result behind it (None where it broke down)."""
+@dataclass(frozen=True)
+class _Outcome:
+    """What a method's result says, in the row's terms, before compare measures its motion."""
 
-    row: ComparisonRow
-    result: object
+    status: str
+    ok: bool
+    message: str
+    duration: float
+    cost: float
+    timing: Timing
+    search_duration: float = float("nan")
+    solver_status: str | None = None
+    solves: int = 0
+    iterations: int = 0
+    #: Measure the motion (None: where ``ok``).
+    measured: bool | None = None
+    path: PathRecord | None = None
 
 
-def _row(setup: _Setup, method: ComparisonMethod, *, status, ok, trajectory, t_e, timing: Timing, t_e_search=float("nan"),
-         cost=float("nan"), guess=0.0, solves=0, iterations=0, message="", measured=None):
-    """The :class:`ComparisonRow` of a method's motion, measured by :func:`_measure` where ``ok``.
+def _row(setup: _Setup, method: ComparisonMethod, result, outcome: _Outcome, guess: float = 0.0) -> ComparisonRow:
+    """The :class:`ComparisonRow` of ``result``, its motion measured where ``outcome`` says so.
 
-    ``timing`` is the method's own :class:`cpptp.Timing`: the row's build, set-up
-    and solve times are its fields, and its total is ``robot_time + timing.total
-    + guess`` (``guess``: the total of the method whose motion started this one).
+    The row's ``timing`` is the method's own :class:`cpptp.Timing`, and its
+    end-to-end time ``robot_time + timing.total + guess`` (``guess``: the
+    total of the method whose motion started this one).
     """
     # measured: ok motions, and converged ones whose own check failed (LIMITS_EXCEEDED,
     # INACCURATE), so that the row shows by how much; not the iterate of a failed solve
-    m, note = _measure(setup.robot, trajectory if (ok if measured is None else measured) else None,
-                       setup.replay_dt)
-    if note:
-        message = f"{message} ({note})" if message else note
+    measured = outcome.ok if outcome.measured is None else outcome.measured
+    m = measure(setup.robot, result.trajectory if measured else None, setup.replay_dt)
+    message = outcome.message
+    if m.note:
+        message = f"{message} ({m.note})" if message else m.note
     robot = setup.robot_time
-    return ComparisonRow(task=setup.task.name, method=method.value, status=status, ok=bool(ok), t_e=float(t_e),
-                         t_e_search=float(t_e_search), cost=float(cost), robot_time=float(robot),
-                         build_time=timing.build, setup_time=timing.setup, solve_time=timing.solve,
-                         guess_time=float(guess), total_time=float(robot + timing.total + guess),
-                         solves=int(solves), iterations=int(iterations), message=message, **m)
+    return ComparisonRow(task=setup.task.name, method=method, status=outcome.status, ok=bool(outcome.ok),
+                         solver_status=outcome.solver_status, duration=float(outcome.duration),
+                         search_duration=float(outcome.search_duration), cost=float(outcome.cost),
+                         energy=m.energy, control_energy=m.control_energy, robot_time=float(robot),
+                         timing=outcome.timing, guess_time=float(guess),
+                         end_to_end_time=float(robot + outcome.timing.total + guess), solves=int(outcome.solves),
+                         iterations=int(outcome.iterations), audit_worst=m.audit_worst,
+                         replay_error=m.replay_error, message=message, path=outcome.path, result=result)
 
 
 def _failed_row(setup: _Setup, method: ComparisonMethod, exc: Exception) -> ComparisonRow:
-    """The row of a method that raised ``exc``: status ``error``, its message, nan figures and times."""
+    """The row of a method that raised ``exc``: status ``error``, its message, nan figures, no timing."""
     nan = float("nan")
-    return ComparisonRow(task=setup.task.name, method=method.value, status="error", ok=False, t_e=nan,
-                         t_e_search=nan, cost=nan, energy=nan, control_energy=nan,
-                         robot_time=float(setup.robot_time), build_time=nan, setup_time=nan, solve_time=nan,
-                         guess_time=nan, total_time=nan, solves=0, iterations=0, audit_worst=nan,
-                         replay_error=nan, message=f"{type(exc).__name__}: {exc}")
+    return ComparisonRow(task=setup.task.name, method=method, status="error", ok=False, solver_status=None,
+                         duration=nan, search_duration=nan, cost=nan, energy=nan, control_energy=nan,
+                         robot_time=float(setup.robot_time), timing=None, guess_time=nan, end_to_end_time=nan,
+                         solves=0, iterations=0, audit_worst=nan, replay_error=nan,
+                         message=f"{type(exc).__name__}: {exc}")
 
 
 def _ptp_solves(res) -> int:
@@ -153,25 +128,26 @@ def _ptp_solves(res) -> int:
     return res.evaluations + (_PTP_EXTRA_SOLVES if res.final_solve_time > 0 else 0)
 
 
-def _ptp_row(setup: _Setup, method: ComparisonMethod, res, solves: int, timing: Timing) -> ComparisonRow:
-    """The row of a PtP result ``res`` found with ``solves`` DP solves in a call timed by ``timing``."""
-    return _row(setup, method, status=res.status.value, ok=res.ok and res.cp.ok, trajectory=res.trajectory,
-                t_e=res.duration, t_e_search=res.search_duration, cost=res.cost, timing=timing, solves=solves,
-                message=res.message)
+def _ptp_outcome(setup: _Setup, res, solves: int) -> _Outcome:
+    """The outcome of a PtP result ``res`` found with ``solves`` DP solves."""
+    return _Outcome(status=_status_text(res.status), ok=res.ok and res.cp.ok, message=res.message,
+                    duration=res.duration, search_duration=res.search_duration, cost=res.cost, timing=res.timing,
+                    solves=solves, path=search_path_record(setup.task.space, setup.variables, res))
 
 
 def _ocp_row(setup: _Setup, method: ComparisonMethod, res, guess_time: float) -> ComparisonRow:
     """The row of an OCP result ``res`` started from a guess whose own call took ``guess_time`` s."""
-    return _row(setup, method, status=res.status.value, ok=res.ok and res.trajectory is not None,
-                trajectory=res.trajectory, t_e=res.duration, cost=res.cost, timing=res.timing, guess=guess_time,
-                iterations=res.iterations, message=res.message,
-                measured=res.trajectory is not None and getattr(res, "solver_status", res.status).ok)
+    outcome = _Outcome(status=_status_text(res.status), ok=res.ok and res.trajectory is not None,
+                       message=res.message, duration=res.duration, cost=res.cost, timing=res.timing,
+                       solver_status=_status_text(res.solver_status), iterations=res.iterations,
+                       measured=res.trajectory is not None and res.solver_status.ok)
+    return _row(setup, method, res, outcome, guess=guess_time)
 
 
 def _warm_up(robot, variables) -> None:
     """Load the Numba kernels and CasADi before any clock starts (a first call costs ~0.3 s)."""
-    from . import ocp  # noqa: F401  (imports CasADi)
-    from .cp import DPOptions, solve
+    from .. import ocp  # noqa: F401  (imports CasADi)
+    from ..cp import DPOptions, solve
 
     solve(robot, variables.path(variables.initial), DPOptions(grid=_WARM_UP_GRID))
 
@@ -180,7 +156,7 @@ class _MethodFailed(CpptpError):
     """A method could not run (e.g. no PtP motion to start the hybrid from)."""
 
 
-def _checked_methods(task, methods, replay_dt) -> tuple:
+def _checked_methods(task, methods, replay_dt) -> tuple[ComparisonMethod, ...]:
     """The methods to run (``task.methods`` for None), after checking every argument of :func:`compare`."""
     if not isinstance(task, Task):
         raise CpptpValueError(f"task must be a cpptp.tasks.Task, got {task!r}")
@@ -195,7 +171,7 @@ def _checked_methods(task, methods, replay_dt) -> tuple:
 
 def _prepare(task: Task, robot, replay_dt: float, progress: bool) -> _Setup:
     """The shared :class:`_Setup`: the robot built (and timed) unless given, the kernels warmed up."""
-    from .cp import DPOptions
+    from ..cp import DPOptions
 
     if robot is None:
         t0 = time.perf_counter()
@@ -225,12 +201,13 @@ class _Methods:
         self.best_multistart: _TimedPtP | None = None
         #: The latest time–energy PtP search: the time–energy OCP's guess.
         self.time_energy: _TimedPtP | None = None
-        self._handlers = {ComparisonMethod.DP_STRAIGHT: self._dp_straight, ComparisonMethod.PTP: self._ptp,
-                          ComparisonMethod.PTP_MULTISTART: self._ptp_multistart, ComparisonMethod.OCP: self._ocp,
-                          ComparisonMethod.OCP_HYBRID: self._ocp_hybrid, ComparisonMethod.PTP_TIME_ENERGY: self._ptp_time_energy,
-                          ComparisonMethod.OCP_TIME_ENERGY: self._ocp_time_energy}
+        self._handlers = {
+            ComparisonMethod.DP_STRAIGHT: self._dp_straight, ComparisonMethod.PTP: self._ptp,
+            ComparisonMethod.PTP_MULTISTART: self._ptp_multistart, ComparisonMethod.OCP: self._ocp,
+            ComparisonMethod.OCP_HYBRID: self._ocp_hybrid, ComparisonMethod.PTP_TIME_ENERGY: self._ptp_time_energy,
+            ComparisonMethod.OCP_TIME_ENERGY: self._ocp_time_energy}
 
-    def run(self, method: ComparisonMethod) -> _MethodRun:
+    def run(self, method: ComparisonMethod) -> ComparisonRow:
         """The row of ``method``; one that breaks down is a row with status ``error``."""
         try:
             return self._handlers[method](method)
@@ -238,11 +215,11 @@ class _Methods:
             raise
         except (CpptpError, RuntimeError, ArithmeticError, np.linalg.LinAlgError) as exc:
             # a method that breaks down is a row with its status, not the end of the table
-            return _MethodRun(_failed_row(self.setup, method, exc), None)
+            return _failed_row(self.setup, method, exc)
 
     def _run_single(self) -> _TimedPtP:
         """ComparisonMethod.PTP's search from the initial path (made on the first call, then reused)."""
-        from .ptp import solve as ptp_solve
+        from ..ptp import solve as ptp_solve
 
         if self.single is None:
             res = ptp_solve(self.setup.robot, self.setup.variables, **self.setup.ptp_options)
@@ -251,23 +228,23 @@ class _Methods:
 
     def _dp_straight(self, method):
         """The DP on the initial (straight) path, on the final grid."""
-        from .cp import solve
+        from ..cp import solve
 
         s = self.setup
         res = solve(s.robot, s.variables.path(s.variables.initial), s.dp.replace(grid=s.task.final_grid))
-        row = _row(s, method, status=res.status.name.lower(), ok=res.ok, trajectory=res.trajectory,
-                   t_e=res.duration, t_e_search=res.duration, cost=res.cost, timing=res.timing, solves=1,
-                   message=res.message)
-        return _MethodRun(row, res)
+        outcome = _Outcome(status=_status_text(res.status), ok=res.ok, message=res.message, duration=res.duration,
+                           search_duration=res.duration, cost=res.cost, timing=res.timing, solves=1,
+                           path=initial_path_record(s.task.space, s.variables, res))
+        return _row(s, method, res, outcome)
 
     def _ptp(self, method):
         """PtP from the initial path."""
         res = self._run_single().result
-        return _MethodRun(_ptp_row(self.setup, method, res, _ptp_solves(res), res.timing), res)
+        return _row(self.setup, method, res, _ptp_outcome(self.setup, res, _ptp_solves(res)))
 
     def _ptp_multistart(self, method):
-        """PtP from the initial path and random starts; the row carries the multi-start's status."""
-        from .ptp import multistart
+        """PtP from the initial path and random starts; the row carries the multi-start's status and timing."""
+        from ..ptp import multistart
 
         s = self.setup
         res = multistart(s.robot, s.variables, starts=s.task.starts, seed=s.task.seed, executor=self.executor,
@@ -275,31 +252,34 @@ class _Methods:
         self.best_multistart = _TimedPtP(res.best, res.timing.total)
         # without runs (the initial path is infeasible) its own initial path was the only DP solve
         solves = sum(r.evaluations for r in res.runs) + _MULTISTART_EXTRA_SOLVES if res.runs else 1
-        row = _ptp_row(s, method, res.best, solves, res.timing)
-        return _MethodRun(dataclasses.replace(row, status=res.status.value, message=res.message), res)
+        best = _ptp_outcome(s, res.best, solves)
+        outcome = _Outcome(status=_status_text(res.status), ok=best.ok, message=res.message, duration=best.duration,
+                           search_duration=best.search_duration, cost=best.cost, timing=res.timing, solves=solves,
+                           path=best.path)
+        return _row(s, method, res, outcome)
 
     def _ptp_time_energy(self, method):
         """PtP on eq. 6 with ``k_E = task.energy_weight``."""
-        from .ptp import solve as ptp_solve
+        from ..ptp import solve as ptp_solve
 
         s = self.setup
         time_energy = dict(s.ptp_options, options=s.dp.replace(energy_weight=s.task.energy_weight))
         res = ptp_solve(s.robot, s.variables, **time_energy)
         self.time_energy = _TimedPtP(res, res.timing.total)
-        return _MethodRun(_ptp_row(s, method, res, _ptp_solves(res), res.timing), res)
+        return _row(s, method, res, _ptp_outcome(s, res, _ptp_solves(res)))
 
     def _solve_ocp(self, method, problem, guess: _TimedPtP | None):
         """The OCP ``problem`` from ``guess``'s motion (None: the OCP's default guess)."""
-        from . import ocp
+        from .. import ocp
 
         s = self.setup
-        res = ocp.solve(s.robot, problem, ocp_transcription(s.task), guess=None if guess is None else guess.result.trajectory,
-                        options=ocp_solver_options(s.task))
-        return _MethodRun(_ocp_row(s, method, res, 0.0 if guess is None else guess.total_time), res)
+        res = ocp.solve(s.robot, problem, ocp_transcription(s.task),
+                        guess=None if guess is None else guess.result.trajectory, options=ocp_solver_options(s.task))
+        return _ocp_row(s, method, res, 0.0 if guess is None else guess.total_time)
 
     def _minimum_time(self):
         """The OCP minimum-time problem of the task (its ``ocp.effort`` where given)."""
-        from . import ocp
+        from .. import ocp
 
         s = self.setup
         effort = {"effort": s.task.ocp_settings["effort"]} if "effort" in s.task.ocp_settings else {}
@@ -319,7 +299,7 @@ class _Methods:
 
     def _ocp_time_energy(self, method):
         """OCP ``TimeEnergy(time_weight=1, energy_weight)`` from the time–energy PtP motion where it ran and is ok."""
-        from . import ocp
+        from .. import ocp
 
         s = self.setup
         problem = ocp.TimeEnergy(start=s.q_start, goal=s.q_end, time_weight=1.0,
@@ -349,17 +329,13 @@ def compare(task: Task, methods=None, executor=None, robot=None, replay_dt: floa
     Returns
     -------
     Comparison
-        One row per method, in the order asked.  The OCP rows get the joint
-        configuration where the straight path ends as their goal (for a
-        task-space path, the IK continuation's end, on the start's branch).
+        One row per method, in the order asked, each with the method's
+        result.  The OCP rows get the joint configuration where the straight
+        path ends as their goal (for a task-space path, the IK
+        continuation's end, on the start's branch).
     """
     methods = _checked_methods(task, methods, replay_dt)
     progress = check.boolean("progress", progress)
     setup = _prepare(task, robot, replay_dt, progress)
     runner = _Methods(setup, executor)
-    rows, results = [], {}
-    for method in methods:
-        run = runner.run(method)
-        rows.append(run.row)
-        results[method.value] = run.result
-    return Comparison(task.name, rows, results, setup.robot)
+    return Comparison(task.name, [runner.run(method) for method in methods], setup.robot)

@@ -1,0 +1,86 @@
+"""What :func:`cpptp.compare.compare` measures on every motion, by the same code whatever made it.
+
+Energy (docs/theory.md eq. 8) and control energy at :data:`AUDIT_DT`, the
+limit audit at :data:`AUDIT_DT`, and the open-loop replay of the motion's
+torques through the robot (:func:`cpptp.simulate`).
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+
+__all__ = ["AUDIT_DT", "REPLAY_DT", "REPLAY_DT_FLOOR", "Measurements", "measure", "replay"]
+
+#: Sampling period of the audit and the energy integrals, s.
+AUDIT_DT = 1e-3
+#: Largest RK4 step of the replay, s.  1 ms: on the seed arm the end error is 3.1e-13 rad
+#: at 1 ms and 3.2e-13 rad at 0.1 ms (0.8 s against 6.7 s of replay); the task files' UR5
+#: carries rotor inertia, so its fastest joint's time constant is ~0.2 s, not 0.3 ms.
+REPLAY_DT = 1e-3
+#: Smallest step a diverged replay is retried at, s (a stiffer robot is reported as diverged).
+REPLAY_DT_FLOOR = 1e-5
+
+
+@dataclass(frozen=True)
+class Measurements:
+    """The figures measured on one motion (nan without a motion).
+
+    Attributes
+    ----------
+    energy : float
+        ``∫ Σ |τ_k q̇_k| dt`` (docs/theory.md eq. 8) at :data:`AUDIT_DT`, J.
+    control_energy : float
+        ``∫ τᵀ τ dt`` at :data:`AUDIT_DT`, Nm² s.
+    audit_worst : float
+        Largest ``|value| / limit`` over every limit at :data:`AUDIT_DT`.
+    replay_error : float
+        ``max_k |q_sim,k(t_e) − q_k(t_e)|`` of the open-loop replay, rad.
+    note : str
+        What did not pass: a jump the audit found, a replay that diverged ("" where both passed).
+    """
+
+    energy: float = float("nan")
+    control_energy: float = float("nan")
+    audit_worst: float = float("nan")
+    replay_error: float = float("nan")
+    note: str = ""
+
+
+def replay(robot, trajectory, replay_dt: float):
+    """The open-loop replay at ``replay_dt`` s, or at the smaller step a diverged replay suggests.
+
+    A stiff robot (the shipped UR5 without rotor inertia) diverges under RK4 at
+    1 ms; each retry takes the replay's ``suggested_dt``, down to
+    :data:`REPLAY_DT_FLOOR`.  Returns the last :class:`cpptp.SimulationResult`
+    (``DIVERGED`` if none held).
+    """
+    from ..simulate import simulate
+
+    sim = simulate(robot, trajectory, dt=replay_dt)
+    while not sim.ok and np.isfinite(sim.suggested_dt) and REPLAY_DT_FLOOR <= sim.suggested_dt < replay_dt:
+        replay_dt = float(sim.suggested_dt)
+        sim = simulate(robot, trajectory, dt=replay_dt)
+    return sim
+
+
+def measure(robot, trajectory, replay_dt: float) -> Measurements:
+    """The :class:`Measurements` of ``trajectory`` on ``robot`` (all nan where it is None).
+
+    ``replay_dt`` is the largest RK4 step of the replay, s.
+    """
+    if trajectory is None:
+        return Measurements()
+    audit = trajectory.audit(robot, dt=AUDIT_DT)
+    sim = replay(robot, trajectory, replay_dt)
+    notes = []
+    if not audit.continuous:
+        jump = audit.worst_jump()
+        notes.append(f"audit: the {jump.quantity} of joint {jump.joint} jumps by {jump.jump:.3g} "
+                     f"at t = {jump.time:.6g} s")
+    if not sim.ok:
+        notes.append(f"replay: {sim.message}")
+    return Measurements(energy=trajectory.energy(dt=AUDIT_DT), control_energy=trajectory.control_energy(dt=AUDIT_DT),
+                        audit_worst=float(audit.worst_ratio), replay_error=float(sim.final_position_error),
+                        note="; ".join(notes))

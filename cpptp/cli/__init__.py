@@ -1,0 +1,43 @@
+"""The ``cpptp`` command.
+
+Subcommands on task files (``examples/tasks/*.toml``, see :mod:`cpptp.tasks`):
+
+    cpptp solve TASK      time-optimal DP along the task's initial (straight) path
+    cpptp ptp TASK        point to point by moving intermediate points (--multistart)
+    cpptp ocp TASK        direct optimal control, minimum time (--hybrid: from the PtP motion)
+    cpptp compare TASK    every method the task names, as one table (seed 002, Table II)
+    cpptp mpc TASK        closed-loop NMPC from start to goal ([mpc]: plant, noise, solver)
+
+each with ``--out DIR`` (trajectories as CSV/JSON/NPZ sampled every ``--period``
+seconds, the rows as ``summary.json`` and ``comparison.csv``, figures with
+``--plot``), ``--grid``, ``--json`` and ``--quiet``.  Their ``--json``
+rows and ``summary.json`` speak the result protocol's names (``status``,
+``solver_status``, ``message``, ``duration``, ``cost``, ``timing`` with
+``build``, ``setup``, ``solve``, ``total``) and carry, for a DP or PtP row,
+the path that rebuilds its motion (:class:`cpptp.compare.PathRecord`).
+
+Subcommands on saved trajectories and shipped robots:
+
+    cpptp robots [--json]
+    cpptp audit TRAJECTORY --robot NAME|URDF [--tool-frame F] [--dt S] [--json]   (default: at the file's samples)
+    cpptp replay TRAJECTORY --robot NAME|URDF [--dt S] [--torque-hold] [--json]
+    cpptp show TRAJECTORY --robot NAME|URDF --output FIGURE.png
+
+Exit codes: 0 success, 1 a limit is exceeded or a problem is infeasible or not
+solved (the message says where and why), 2 bad input (the message names the
+flag or key and the value); 141 when the reader of stdout closes it early
+(``cpptp robots | head``), as for a command stopped by SIGPIPE.
+
+The package, from the bottom up: :mod:`~cpptp.cli.output` (exit codes, the
+input error, printing), :mod:`~cpptp.cli.arguments` (the robot, trajectory
+and task an argument names) and :mod:`~cpptp.cli.files` (what ``--out``
+holds); the subcommands in :mod:`~cpptp.cli.trajectory_commands`,
+:mod:`~cpptp.cli.task_commands` and :mod:`~cpptp.cli.mpc_command`; the
+parser and :func:`main` in :mod:`~cpptp.cli.main`.
+"""
+
+from __future__ import annotations
+
+from .main import main
+
+__all__ = ["main"]

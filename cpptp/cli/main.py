@@ -1,0 +1,160 @@
+"""The ``cpptp`` parser and :func:`main`: arguments to a subcommand, its errors to exit codes.
+
+argparse (standard library) parses the arguments: the command needs
+subcommands, typed flags and usage errors with exit code 2, which it does
+without another dependency.
+"""
+
+from __future__ import annotations
+
+import argparse
+import math
+import os
+import sys
+import warnings
+
+from ..errors import CpptpError, CpptpValueError
+from .mpc_command import run_mpc
+from .output import EXIT_BAD_INPUT, EXIT_BROKEN_PIPE, EXIT_FAILED
+from .task_commands import run_methods
+from .trajectory_commands import run_audit, run_replay, run_robots, run_show
+
+__all__ = ["main", "parser"]
+
+
+def _positive_float(flag: str):
+    def parse(text: str) -> float:
+        try:
+            value = float(text)
+        except ValueError:
+            raise argparse.ArgumentTypeError(f"{flag} = {text!r} is not a number") from None
+        if not (math.isfinite(value) and value > 0):
+            raise argparse.ArgumentTypeError(f"{flag} = {text!r} must be a finite number > 0")
+        return value
+
+    return parse
+
+
+def _grid(flag: str):
+    def parse(text: str) -> int:
+        try:
+            value = int(text)
+        except ValueError:
+            raise argparse.ArgumentTypeError(f"{flag} = {text!r} is not an integer") from None
+        if not 2 <= value <= 10**6:
+            raise argparse.ArgumentTypeError(f"{flag} = {text!r} must lie in [2, 1000000]")
+        return value
+
+    return parse
+
+
+def _task_parent(written: str) -> argparse.ArgumentParser:
+    """The arguments of every task subcommand: TASK, ``--out`` (writing ``written``), ``--period``, ``--plot``."""
+    task = argparse.ArgumentParser(add_help=False)
+    task.add_argument("task", metavar="TASK", help="task file (TOML), e.g. examples/tasks/seed_arm.toml")
+    task.add_argument("--out", default=None, metavar="DIR", help=f"write {written} here")
+    task.add_argument("--period", type=_positive_float("--period"), default=1e-3,
+                      help="sampling period of the written trajectories, s (a controller's period)")
+    task.add_argument("--plot", action="store_true", help="also write figures under --out")
+    return task
+
+
+def _add_task_commands(sub, common: argparse.ArgumentParser) -> None:
+    """``solve``, ``ptp``, ``ocp``, ``compare`` and ``mpc``."""
+    methods = _task_parent("the trajectories (CSV/JSON/NPZ), summary.json and comparison.csv")
+    methods.add_argument("--grid", type=_grid("--grid"), default=None,
+                         help="DP grid intervals of the motion handed out (task's dp.final_grid)")
+    methods.add_argument("--search-grid", type=_grid("--search-grid"), default=None,
+                         help="DP grid intervals of the PtP search (task's dp.grid)")
+    for name, text in (("solve", "time-optimal DP along the task's initial path"),
+                       ("ptp", "point to point by moving intermediate points (BOBYQA)"),
+                       ("ocp", "direct optimal control, minimum time (CasADi + IPOPT)"),
+                       ("compare", "every method of the task, as one table (seed 002, Table II)")):
+        p = sub.add_parser(name, parents=[common, methods], help=text)
+        p.set_defaults(run=run_methods)
+        if name == "ptp":
+            p.add_argument("--multistart", action="store_true", help="several starts (task's ptp.starts)")
+        if name == "ocp":
+            p.add_argument("--hybrid", action="store_true", help="start from the PtP motion")
+    # The closed loop has no DP grid: --grid and --search-grid would be accepted and ignored.
+    p = sub.add_parser("mpc", parents=[common, _task_parent("the closed-loop trajectory (CSV/JSON/NPZ) "
+                                                            "and summary.json")],
+                       help="closed-loop NMPC from the task's start to its goal (seed 001, section 4)")
+    p.set_defaults(run=run_mpc)
+
+
+def _add_trajectory_commands(sub, common: argparse.ArgumentParser) -> None:
+    """``robots``, ``audit``, ``replay`` and ``show``."""
+    robot = argparse.ArgumentParser(add_help=False)
+    which = robot.add_mutually_exclusive_group(required=True)
+    which.add_argument("--robot", metavar="NAME|URDF", help="a shipped robot (see `cpptp robots`) or a URDF file")
+    which.add_argument("--task", metavar="TASK",
+                       help="the robot of a task file, with its options (gears, rotor inertia, friction)")
+    robot.add_argument("--tool-frame", default=None, help="tool frame of a URDF robot")
+
+    p = sub.add_parser("robots", parents=[common], help="the shipped robot models and their limits")
+    p.set_defaults(run=run_robots)
+
+    p = sub.add_parser("audit", parents=[common, robot],
+                       help="check a saved trajectory against a robot's limits at a fine time step")
+    p.add_argument("trajectory", metavar="TRAJECTORY", help=".csv, .json or .npz file")
+    p.add_argument("--dt", type=_positive_float("--dt"), default=None,
+                   help="sampling period, s (default: the file's own samples; between them a "
+                        "file is interpolated linearly, which is not the motion the solver made)")
+    p.add_argument("--tolerance", type=_positive_float("--tolerance"), default=1e-6,
+                   help="relative tolerance on each limit")
+    p.set_defaults(run=run_audit)
+
+    p = sub.add_parser("replay", parents=[common, robot],
+                       help="replay a saved trajectory's torques through forward dynamics")
+    p.add_argument("trajectory", metavar="TRAJECTORY")
+    p.add_argument("--dt", type=_positive_float("--dt"), default=1e-4, help="RK4 step, s")
+    p.add_argument("--torque-hold", action="store_true", help="zero-order hold of the torque per step")
+    p.set_defaults(run=run_replay)
+
+    p = sub.add_parser("show", parents=[common, robot],
+                       help="plot a saved trajectory: positions, normalised speeds and torques")
+    p.add_argument("trajectory", metavar="TRAJECTORY")
+    p.add_argument("--output", "-o", required=True, help="figure file (.png, .pdf or .svg)")
+    p.add_argument("--dt", type=_positive_float("--dt"), default=1e-3, help="sampling period, s")
+    p.set_defaults(run=run_show)
+
+
+def parser() -> argparse.ArgumentParser:
+    """The parser of the ``cpptp`` command: every subcommand, its flags and the function that runs it."""
+    from .. import __version__
+
+    common = argparse.ArgumentParser(add_help=False)
+    common.add_argument("--json", action="store_true", help="machine-readable summary on stdout")
+    common.add_argument("--quiet", action="store_true", help="print nothing but errors")
+    top = argparse.ArgumentParser(prog="cpptp", description="The ``cpptp`` command.")
+    top.add_argument("--version", action="version", version=f"cpptp {__version__}")
+    sub = top.add_subparsers(dest="command", required=True, metavar="COMMAND")
+    _add_task_commands(sub, common)
+    _add_trajectory_commands(sub, common)
+    return top
+
+
+def main(argv: list[str] | None = None) -> int:
+    """Run the command on ``argv`` (default: ``sys.argv[1:]``); returns the exit code (see :mod:`cpptp.cli`)."""
+    # Python hides a DeprecationWarning raised outside __main__, and the command's are
+    # raised inside cpptp (an old key in a task file): show cpptp's own, once each.
+    warnings.filterwarnings("default", message=".*is deprecated and will be removed in the next release",
+                            category=DeprecationWarning)
+    args = parser().parse_args(argv)
+    try:
+        code = args.run(args)
+        sys.stdout.flush()   # a closed stdout then fails here, not at interpreter exit
+        return code
+    except CpptpValueError as exc:
+        print(f"cpptp {args.command}: error: {exc}", file=sys.stderr)
+        return EXIT_BAD_INPUT
+    except CpptpError as exc:
+        print(f"cpptp {args.command}: failed: {exc}", file=sys.stderr)
+        return EXIT_FAILED
+    except BrokenPipeError:
+        # The reader of stdout went away (`cpptp robots | head`): stop quietly, as a
+        # command killed by SIGPIPE does, and keep Python from a second error at exit.
+        devnull = os.open(os.devnull, os.O_WRONLY)
+        os.dup2(devnull, sys.stdout.fileno())
+        return EXIT_BROKEN_PIPE

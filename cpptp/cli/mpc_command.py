@@ -1,0 +1,101 @@
+"""The ``cpptp mpc`` subcommand: the closed-loop NMPC of a task file, from its start to its goal.
+
+The controller plans on the task's robot; the plant is the task's robot with
+the ``[mpc.plant]`` overrides (model error).  The summary carries the closed
+loop's ``status`` and ``message`` and what the loop measured (end error, solver times, fallbacks,
+the 1 ms audit of the plant's motion, energy); with ``--out`` the plant's
+trajectory is written as CSV, JSON and NPZ sampled every ``--period`` s,
+beside ``summary.json``.
+"""
+
+from __future__ import annotations
+
+import json
+import sys
+from argparse import Namespace
+
+import numpy as np
+
+from .arguments import task_of
+from .files import check_out, motion_files, out_folder, plot_motions, write_files
+from .output import EXIT_FAILED, EXIT_OK, CliInputError, emit, joint_label, json_ready
+
+__all__ = ["run_mpc"]
+
+
+def _closed_loop(task, progress: bool):
+    """The closed loop of ``task``'s ``[mpc]`` settings; returns the run and its plant."""
+    from .. import mpc
+    from ..tasks import MPCSolver, build_plant, build_robot, goal_q, start_q
+
+    settings = task.mpc
+    model, plant = build_robot(task), build_plant(task)
+    solver = {MPCSolver.IPOPT: mpc.Ipopt, MPCSolver.SQP: mpc.SQP,
+              MPCSolver.REAL_TIME_ITERATION: mpc.RealTimeIteration}[settings["solver"]]()
+    controller = mpc.NMPC(model, horizon=settings["horizon"], intervals=settings["intervals"],
+                          target=goal_q(task, model), solver=solver, speed_margin=settings["speed_margin"])
+    run = mpc.simulate_closed_loop(controller, plant, start_q(task, model), duration=settings["duration"],
+                                   period=settings["period"], noise_std=settings["noise_std"],
+                                   seed=settings["seed"], progress=progress)
+    return run, plant
+
+
+def _summary(task, run) -> dict:
+    """The JSON summary of the closed loop ``run`` of ``task`` (``files`` still empty)."""
+    settings = task.mpc
+    return {"task": task.name, "ok": bool(run.ok), "status": run.status.value, "message": run.message,
+            "solver": settings["solver"].value, "steps": int(run.u.shape[0]), "final_error": run.final_error(),
+            "max_error_last_second": float(run.max_error_after(max(settings["duration"] - 1.0, 0.0))),
+            "median_solve_time": float(np.median(run.solve_time)), "max_solve_time": float(np.max(run.solve_time)),
+            "fallbacks": int(run.fallbacks), "audit_ok": bool(run.audit.ok),
+            "audit_worst": float(run.audit.worst_ratio), "energy": float(run.trajectory.energy()), "files": []}
+
+
+def _write_outputs(args: Namespace, task, run, plant, summary: dict) -> None:
+    """The plant's motion, its figure (``--plot``) and ``summary.json`` under ``--out``; adds them to ``files``."""
+    from ..trajectory_files import atomic_write
+
+    out = out_folder(args.out)
+    files = motion_files(run.trajectory, out / f"{task.name}_mpc", args.period)
+    summary_file = out / "summary.json"
+    if summary_file.exists() and not summary_file.is_file():
+        raise CliInputError(f"--out: {str(summary_file)!r} exists and is not a file; nothing was written")
+    summary["files"] += write_files(files)
+    if args.plot:
+        summary["files"] += plot_motions(plant, {"mpc": run.trajectory}, out, task.name)
+    summary["files"].append(str(summary_file))
+    text = json.dumps(json_ready(summary), indent=2, allow_nan=False)
+    atomic_write(summary_file, lambda f: f.write(text.encode()))
+
+
+def _lines(task, run, plant, summary: dict) -> list[str]:
+    """The text of ``cpptp mpc``: the status, the steps and solver times, the errors, the audit and energy."""
+    settings, audit = task.mpc, run.audit
+    verdict = ("every limit holds" if audit.ok else
+               f"LIMIT EXCEEDED, {audit.worst().limit} of joint {joint_label(plant, audit.worst().joint)} "
+               f"by {100 * (audit.worst_ratio - 1):.2f} %")
+    return [f"{task.name}: closed loop {summary['status']} ({run.message})",
+            f"  {summary['steps']} steps of {settings['period']:g} s with {settings['solver'].value}, "
+            f"{summary['fallbacks']} fallbacks; solve time median {1e3 * summary['median_solve_time']:.2f} ms, "
+            f"max {1e3 * summary['max_solve_time']:.2f} ms",
+            f"  end error {summary['final_error']:.3e} (largest |x − target| over the states), "
+            f"over the last second {summary['max_error_last_second']:.3e}",
+            f"  audit at 1 ms: {verdict}; energy {summary['energy']:.1f} J"]
+
+
+def run_mpc(args: Namespace) -> int:
+    """``cpptp mpc TASK``: exit 1 where the closed loop did not succeed."""
+    task = task_of(args.task)
+    check_out(args.out)
+    progress = not (args.quiet or args.json) and sys.stderr.isatty()
+    run, plant = _closed_loop(task, progress)
+    if run.trajectory is None:   # the plant diverged in the first step: no motion to audit or write
+        print(f"cpptp mpc: the closed loop did not succeed ({run.status.value}): {run.message}", file=sys.stderr)
+        return EXIT_FAILED
+    summary = _summary(task, run)   # run.audit: the plant's motion at 1 ms, what LIMITS_EXCEEDED says
+    if args.out is not None:
+        _write_outputs(args, task, run, plant, summary)
+    emit(args, summary, _lines(task, run, plant, summary))
+    if not run.ok:
+        print(f"cpptp mpc: the closed loop did not succeed ({summary['status']}): {run.message}", file=sys.stderr)
+    return EXIT_OK if run.ok else EXIT_FAILED

@@ -1,0 +1,52 @@
+"""What every ``cpptp`` subcommand shares at the bottom: exit codes, the input error, and printing.
+
+A subcommand returns an exit code, raises :class:`CliInputError` (or any
+:class:`cpptp.CpptpValueError`) for input it cannot use, and prints its
+result through :func:`emit`: a JSON summary with ``--json``, lines of text
+otherwise, nothing with ``--quiet``.
+"""
+
+from __future__ import annotations
+
+import json
+import math
+from argparse import Namespace
+
+from ..errors import CpptpValueError
+
+__all__ = ["EXIT_OK", "EXIT_FAILED", "EXIT_BAD_INPUT", "EXIT_BROKEN_PIPE", "CliInputError", "json_ready", "emit",
+           "joint_label"]
+
+#: Exit codes of every subcommand: success; a limit exceeded, a problem infeasible or not
+#: solved; bad input (the message names the flag or key and the value).
+EXIT_OK, EXIT_FAILED, EXIT_BAD_INPUT = 0, 1, 2
+#: The shell's code for a writer stopped by SIGPIPE (128 + 13).
+EXIT_BROKEN_PIPE = 141
+
+
+class CliInputError(CpptpValueError):
+    """A command-line flag has a value that cannot be used."""
+
+
+def json_ready(value):
+    """``value`` with every non-finite float, at any depth of dicts and lists, as None (JSON has no NaN)."""
+    if isinstance(value, float) and not math.isfinite(value):
+        return None
+    if isinstance(value, dict):
+        return {k: json_ready(v) for k, v in value.items()}
+    if isinstance(value, (list, tuple)):
+        return [json_ready(v) for v in value]
+    return value
+
+
+def emit(args: Namespace, summary: dict, lines: list[str]) -> None:
+    """Print ``summary`` as JSON with ``--json``, else ``lines`` unless ``--quiet``."""
+    if args.json:
+        print(json.dumps(json_ready(summary), indent=2, allow_nan=False))
+    elif not args.quiet:
+        print("\n".join(lines))
+
+
+def joint_label(robot, k: int) -> str:
+    """Joint ``k`` of ``robot`` as the messages name it: 0-based index and name, ``"0 (joint1)"``."""
+    return f"{k} ({robot.joint_names[k]})"

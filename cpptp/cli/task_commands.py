@@ -1,0 +1,67 @@
+"""The ``cpptp`` subcommands that run methods of a task file: ``solve``, ``ptp``, ``ocp``, ``compare``.
+
+Each runs :func:`cpptp.compare.compare` on the methods it names and prints
+the table (``--json``: the rows in the result protocol's names, each DP and
+PtP row with the path that rebuilds its motion, see
+:meth:`cpptp.compare.ComparisonRow.to_dict`).  With ``--out`` it writes
+``summary.json`` (the same rows), ``comparison.csv`` and every motion as
+CSV, JSON and NPZ sampled every ``--period`` s, and with ``--plot`` a figure
+of each.
+"""
+
+from __future__ import annotations
+
+import sys
+from argparse import Namespace
+
+from .arguments import task_of
+from .files import check_out, motion_files, out_folder, plot_motions, write_files
+from .output import EXIT_FAILED, EXIT_OK, emit
+
+__all__ = ["run_methods"]
+
+
+def _methods(args: Namespace):
+    """The methods the subcommand runs (None for ``compare``: the task's own list)."""
+    from ..tasks import ComparisonMethod
+
+    if args.command == "solve":
+        return (ComparisonMethod.DP_STRAIGHT,)
+    if args.command == "ptp":
+        return (ComparisonMethod.PTP_MULTISTART,) if args.multistart else (ComparisonMethod.PTP,)
+    if args.command == "ocp":
+        return (ComparisonMethod.OCP_HYBRID,) if args.hybrid else (ComparisonMethod.OCP,)
+    return None
+
+
+def _write_outputs(args: Namespace, comparison) -> list[str]:
+    """The rows, the motions and (``--plot``) their figures under ``--out``; returns the files written."""
+    out = out_folder(args.out)
+    files = [(out / "summary.json", comparison.to_json), (out / "comparison.csv", comparison.to_csv)]
+    motions = {row.method.value: row.trajectory for row in comparison.rows if row.trajectory is not None}
+    for name, trajectory in motions.items():
+        files += motion_files(trajectory, out / f"{comparison.task}_{name}", args.period)
+    written = write_files(files)
+    if args.plot and motions:
+        written += plot_motions(comparison.robot, motions, out, comparison.task)
+    return written
+
+
+def run_methods(args: Namespace) -> int:
+    """``cpptp solve|ptp|ocp|compare TASK``: exit 1 where a method did not succeed."""
+    from ..compare import compare
+
+    task = task_of(args.task, final_grid=args.grid, search_grid=args.search_grid)
+    check_out(args.out)
+    # tqdm bars on stderr, only where a person watches it
+    progress = not (args.quiet or args.json) and sys.stderr.isatty()
+    comparison = compare(task, methods=_methods(args), progress=progress)
+    written = _write_outputs(args, comparison) if args.out is not None else []
+    failed = [r for r in comparison.rows if not r.ok]
+    summary = {"task": comparison.task, "ok": not failed, "files": written, "rows": comparison.to_dict()["rows"]}
+    lines = [str(comparison)] + ([f"wrote {len(written)} files under {args.out}"] if written else [])
+    emit(args, summary, lines)
+    for row in failed:
+        print(f"cpptp {args.command}: {row.method.value} did not succeed ({row.status}): {row.message}",
+              file=sys.stderr)
+    return EXIT_FAILED if failed else EXIT_OK

@@ -1,12 +1,20 @@
-"""The ``cpptp`` subcommands on task files (solve, ptp, ocp, compare, mpc), run through a subprocess."""
+"""The ``cpptp`` subcommands on task files (solve, ptp, ocp, compare, mpc), run through a subprocess.
+
+Their ``--json`` rows reload into the result protocol's fields of the
+library's call, and the path in a row rebuilds its motion.
+"""
 
 import json
 import math
+import re
 
 import pytest
 from cli_run import SEED_TASK, run
 
+from cpptp import Status
+from cpptp.compare import ComparisonRow, compare
 from cpptp.cp import DPOptions, solve
+from cpptp.tasks import ComparisonMethod, build_robot, load_task
 
 
 def test_solve_task_writes_trajectories_and_summary(tmp_path):
@@ -181,5 +189,115 @@ def test_mpc_exits_1_when_the_plants_motion_exceeds_a_limit(tmp_path):
     out = run("mpc", task, "--json")
     summary = json.loads(out.stdout)
     assert not summary["audit_ok"] and summary["audit_worst"] > 1.0
+    # the closed loop's protocol fields
+    assert summary["duration"] == pytest.approx(1.5) and set(summary["timing"]) == {"build", "setup", "solve", "total"}
     assert out.returncode == 1 and summary["ok"] is False
     assert "exceeds a limit" in out.stderr and "joint1" in out.stderr
+
+
+# -- the rows speak the result protocol and rebuild their paths ----------------------
+
+def _words(status) -> str:
+    """A status in the rows' words: its value (the DP's integer-coded status by its name)."""
+    return status.value if isinstance(status.value, str) else status.name.lower()
+
+
+def _assert_reloads_as_the_result(data: dict, result, robot) -> None:
+    """The ``--json`` row ``data`` reloads into ``result``'s protocol fields; its path rebuilds its duration."""
+    row = ComparisonRow.from_dict(data)
+    assert (row.status, row.ok, row.message) == (_words(result.status), result.ok, result.message)
+    assert (row.duration, row.cost) == (result.duration, result.cost)
+    ocp_row = row.method in (ComparisonMethod.OCP, ComparisonMethod.OCP_HYBRID, ComparisonMethod.OCP_TIME_ENERGY)
+    ptp_row = row.method in (ComparisonMethod.PTP, ComparisonMethod.PTP_TIME_ENERGY)
+    # the solver's own code: IPOPT's outcome, NLopt's return code; DP and the multi-start have none
+    assert row.solver_status == (_words(result.solver_status) if ocp_row else result.solver_status if ptp_row
+                                 else None)
+    # wall times differ between two calls; which of them there are does not
+    assert set(data["timing"]) == {"build", "setup", "solve", "total"}
+    assert 0.0 <= row.timing.build and 0.0 < row.timing.setup and 0.0 < row.timing.solve < row.timing.total
+    assert (row.path is None) == ocp_row
+    if row.path is not None:
+        assert solve(robot, row.path.path(robot), row.path.dp_options()).duration == row.duration
+
+
+@pytest.mark.parametrize("command, method", [("solve", ComparisonMethod.DP_STRAIGHT), ("ptp", ComparisonMethod.PTP)])
+def test_json_rows_reload_into_the_results_fields(command, method):
+    out = run(command, SEED_TASK, "--json")
+    assert out.returncode == 0, out.stderr
+    data, = json.loads(out.stdout)["rows"]
+    task = load_task(SEED_TASK)
+    expected = compare(task, methods=(method,)).row(method).result
+    _assert_reloads_as_the_result(data, expected, build_robot(task))
+    if command == "ptp":
+        # the optimised intermediate points: the search moved them off the straight line
+        assert data["path"]["points"] == expected.points.tolist() and any(data["path"]["theta"])
+
+
+@pytest.mark.slow
+def test_compare_json_rows_reload_into_the_results_fields(tmp_path):
+    """Every row of ``cpptp compare --json`` on a quick version of the seed task, OCP rows included."""
+    text = SEED_TASK.read_text()
+    for old, new in (("grid = 300", "grid = 100"), ("final_grid = 1000", "final_grid = 300"),
+                     ("max_evaluations = 150", "max_evaluations = 40"), ("starts = 8", "starts = 2"),
+                     ("N = 100", "N = 40")):
+        assert old in text
+        text = text.replace(old, new)
+    path = tmp_path / "quick.toml"
+    path.write_text(text)
+    out = run("compare", path, "--json", "--out", tmp_path / "out")
+    assert out.returncode == 0, out.stderr
+    rows = json.loads(out.stdout)["rows"]
+    assert json.loads((tmp_path / "out" / "summary.json").read_text())["rows"] == rows
+    table = compare(load_task(path))
+    assert [r["method"] for r in rows] == [r.method.value for r in table.rows]
+    for data, row in zip(rows, table.rows):
+        _assert_reloads_as_the_result(data, row.result, table.robot)
+
+
+def test_multistart_message_counts_the_runs_stopped_by_their_budget_apart(tmp_path):
+    """On a budget of 12 evaluations most runs stop there: the message does not count them as converged."""
+    path = tmp_path / "budget.toml"
+    text = SEED_TASK.read_text()
+    assert "max_evaluations = 150" in text
+    path.write_text(text.replace("max_evaluations = 150", "max_evaluations = 12"))
+    out = run("ptp", path, "--multistart", "--json")
+    assert out.returncode == 0, out.stderr
+    row, = json.loads(out.stdout)["rows"]
+    runs = compare(load_task(path), methods=(ComparisonMethod.PTP_MULTISTART,)).rows[0].result.runs
+    budget = sum(r.status is Status.MAX_EVALUATIONS for r in runs)
+    converged = sum(r.ok for r in runs) - budget
+    assert budget > 0 and converged > 0
+    counts = re.search(r"best of (\d+) runs \((\d+) converged, (\d+) stopped at their evaluation budget, "
+                       r"(\d+) failed\)", row["message"])
+    assert counts is not None, row["message"]
+    assert [int(c) for c in counts.groups()] == [len(runs), converged, budget, len(runs) - converged - budget]
+
+
+# -- flags that act on what --out holds ---------------------------------------------
+
+@pytest.mark.parametrize("command", ["solve", "ptp", "ocp", "compare", "mpc"])
+@pytest.mark.parametrize("flag", [("--plot",), ("--period", "4e-3")])
+def test_a_flag_for_out_without_out_exits_2_naming_it(command, flag):
+    out = run(command, SEED_TASK, *flag)
+    assert out.returncode == 2, (out.stdout, out.stderr)
+    assert f"{flag[0]} needs --out DIR" in out.stderr and out.stdout == ""
+
+
+@pytest.mark.parametrize("args, needle", [
+    (("ocp", SEED_TASK, "--grid", "200"), "--grid needs --hybrid"),
+    (("ocp", SEED_TASK, "--search-grid", "200"), "--search-grid needs --hybrid"),
+    (("solve", SEED_TASK, "--search-grid", "200"), "unrecognized arguments: --search-grid"),
+])
+def test_a_grid_the_method_has_not_exits_2_naming_it(args, needle):
+    out = run(*args)
+    assert out.returncode == 2, (out.stdout, out.stderr)
+    assert needle in out.stderr
+
+
+def test_csv_table_has_the_protocols_columns(tmp_path):
+    out = run("solve", SEED_TASK, "--out", tmp_path, "--quiet")
+    assert out.returncode == 0 and out.stdout == "", out.stderr
+    header, line = (tmp_path / "comparison.csv").read_text().splitlines()[:2]
+    assert header.split(",")[:6] == ["task", "method", "status", "ok", "solver_status", "duration"]
+    assert {"timing.build", "timing.setup", "timing.solve", "timing.total", "end_to_end_time"} <= set(header.split(","))
+    assert "t_e" not in header.split(",") and line.startswith("seed_arm,dp_straight,ok,True,,2.2358")

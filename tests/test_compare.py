@@ -70,6 +70,8 @@ def test_every_row_and_column(table, quick_task):
     assert hybrid.guess_time == multi.result.timing.total
     # the OCP's own IPOPT outcome, and no path: its motion is free
     assert plain.solver_status == plain.result.solver_status.value and plain.path is None and hybrid.path is None
+    # a PtP search's NLopt return code; DP and the multi-start have no solver of their own
+    assert ptp.solver_status == ptp.result.solver_status != "" and dp.solver_status is multi.solver_status is None
     # the NLP is the OCP's build, not its set-up (the initial guess): it takes far longer here
     for row in (plain, hybrid):
         assert row.timing.build > 10 * row.timing.setup > 0.0

@@ -8,9 +8,13 @@ Subcommands on task files (``examples/tasks/*.toml``, see :mod:`cpptp.tasks`):
     cpptp compare TASK    every method the task names, as one table (seed 002, Table II)
     cpptp mpc TASK        closed-loop NMPC from start to goal ([mpc]: plant, noise, solver)
 
-each with ``--out DIR`` (trajectories as CSV/JSON/NPZ sampled every ``--period``
-seconds, the rows as ``summary.json`` and ``comparison.csv``, figures with
-``--plot``), ``--grid``, ``--json`` and ``--quiet``.  Their ``--json``
+each with ``--json`` and ``--quiet``, and ``--out DIR``: the trajectories as
+CSV/JSON/NPZ sampled every ``--period`` seconds (default 1 ms), the rows as
+``summary.json`` (and ``comparison.csv``), figures with ``--plot``;
+``--period`` and ``--plot`` without ``--out`` are bad input.  ``solve``,
+``ptp``, ``ocp`` and ``compare`` take ``--grid`` (the DP grid of the motion
+handed out), ``ptp``, ``ocp`` and ``compare`` ``--search-grid`` (the PtP
+search's); ``ocp`` takes either only with ``--hybrid``.  Their ``--json``
 rows and ``summary.json`` speak the result protocol's names (``status``,
 ``solver_status``, ``message``, ``duration``, ``cost``, ``timing`` with
 ``build``, ``setup``, ``solve``, ``total``) and carry, for a DP or PtP row,

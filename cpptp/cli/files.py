@@ -11,7 +11,10 @@ from pathlib import Path
 
 from .output import CliInputError
 
-__all__ = ["check_out", "out_folder", "motion_files", "write_files", "plot_motions"]
+__all__ = ["DEFAULT_PERIOD", "check_out", "out_folder", "motion_files", "write_files", "plot_motions"]
+
+#: Sampling period of the written trajectories where ``--period`` is not given, s.
+DEFAULT_PERIOD = 1e-3
 
 #: A file to write: its path and the function that writes it there.
 FileWriter = tuple[Path, Callable[[Path], None]]
@@ -70,7 +73,7 @@ def plot_motions(robot, motions: dict, out: Path, task: str) -> list[str]:
     for name, trajectory in motions.items():
         fig, axes = plt.subplots(2, 1, sharex=True, figsize=(7, 5))
         normalised_motion(trajectory, robot, axes=axes)
-        fig.suptitle(f"{task}, {name}: t_e = {trajectory.duration:.4f} s")
+        fig.suptitle(f"{task}, {name}: duration {trajectory.duration:.4f} s")
         fig.tight_layout()
         path = out / f"{task}_{name}.png"
         fig.savefig(path)

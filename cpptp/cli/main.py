@@ -12,14 +12,42 @@ import math
 import os
 import sys
 import warnings
+from typing import NamedTuple
 
 from ..errors import CpptpError, CpptpValueError
 from .mpc_command import run_mpc
-from .output import EXIT_BAD_INPUT, EXIT_BROKEN_PIPE, EXIT_FAILED
+from .output import EXIT_BAD_INPUT, EXIT_BROKEN_PIPE, EXIT_FAILED, CliInputError
 from .task_commands import run_methods
 from .trajectory_commands import run_audit, run_replay, run_robots, run_show
 
 __all__ = ["main", "parser"]
+
+
+class _Needs(NamedTuple):
+    """A flag (``dest``, ``flag``) that acts only with another (``other_dest``, ``other``), and ``why``."""
+
+    dest: str
+    flag: str
+    other_dest: str
+    other: str
+    why: str
+
+    def check(self, args: argparse.Namespace) -> None:
+        """Refuse ``args`` where the flag is given without the one it needs."""
+        given = getattr(args, self.dest) not in (None, False)
+        if given and getattr(args, self.other_dest) in (None, False):
+            raise CliInputError(f"{self.flag} needs {self.other}: {self.why}")
+
+
+#: The flags of the task subcommands that act on what is written under ``--out``.
+_NEED_OUT = (_Needs("period", "--period", "out", "--out DIR", "it is the sampling period of the trajectories "
+                    "written there"),
+             _Needs("plot", "--plot", "out", "--out DIR", "the figures are written there"))
+#: The DP grids of ``cpptp ocp``, which only its PtP guess (``--hybrid``) solves on.
+_NEED_HYBRID = (_Needs("grid", "--grid", "hybrid", "--hybrid", "only the PtP motion of the hybrid OCP's guess "
+                       "has a DP grid"),
+                _Needs("search_grid", "--search-grid", "hybrid", "--hybrid", "only the PtP search of the hybrid "
+                       "OCP's guess has a DP grid"))
 
 
 def _positive_float(flag: str):
@@ -53,8 +81,9 @@ def _task_parent(written: str) -> argparse.ArgumentParser:
     task = argparse.ArgumentParser(add_help=False)
     task.add_argument("task", metavar="TASK", help="task file (TOML), e.g. examples/tasks/seed_arm.toml")
     task.add_argument("--out", default=None, metavar="DIR", help=f"write {written} here")
-    task.add_argument("--period", type=_positive_float("--period"), default=1e-3,
-                      help="sampling period of the written trajectories, s (a controller's period)")
+    task.add_argument("--period", type=_positive_float("--period"), default=None,
+                      help="sampling period of the trajectories written under --out, s (a controller's "
+                           "period; default 1e-3)")
     task.add_argument("--plot", action="store_true", help="also write figures under --out")
     return task
 
@@ -64,23 +93,27 @@ def _add_task_commands(sub, common: argparse.ArgumentParser) -> None:
     methods = _task_parent("the trajectories (CSV/JSON/NPZ), summary.json and comparison.csv")
     methods.add_argument("--grid", type=_grid("--grid"), default=None,
                          help="DP grid intervals of the motion handed out (task's dp.final_grid)")
-    methods.add_argument("--search-grid", type=_grid("--search-grid"), default=None,
-                         help="DP grid intervals of the PtP search (task's dp.grid)")
+    search = argparse.ArgumentParser(add_help=False)
+    search.add_argument("--search-grid", type=_grid("--search-grid"), default=None,
+                        help="DP grid intervals of the PtP search (task's dp.grid)")
     for name, text in (("solve", "time-optimal DP along the task's initial path"),
                        ("ptp", "point to point by moving intermediate points (BOBYQA)"),
                        ("ocp", "direct optimal control, minimum time (CasADi + IPOPT)"),
                        ("compare", "every method of the task, as one table (seed 002, Table II)")):
-        p = sub.add_parser(name, parents=[common, methods], help=text)
-        p.set_defaults(run=run_methods)
+        # the straight path's DP has no search: --search-grid would be accepted and ignored
+        parents = [common, methods] + ([] if name == "solve" else [search])
+        p = sub.add_parser(name, parents=parents, help=text)
+        p.set_defaults(run=run_methods, needs=_NEED_OUT, search_grid=None)
         if name == "ptp":
             p.add_argument("--multistart", action="store_true", help="several starts (task's ptp.starts)")
         if name == "ocp":
             p.add_argument("--hybrid", action="store_true", help="start from the PtP motion")
+            p.set_defaults(needs=_NEED_OUT + _NEED_HYBRID)
     # The closed loop has no DP grid: --grid and --search-grid would be accepted and ignored.
     p = sub.add_parser("mpc", parents=[common, _task_parent("the closed-loop trajectory (CSV/JSON/NPZ) "
                                                             "and summary.json")],
                        help="closed-loop NMPC from the task's start to its goal (seed 001, section 4)")
-    p.set_defaults(run=run_mpc)
+    p.set_defaults(run=run_mpc, needs=_NEED_OUT)
 
 
 def _add_trajectory_commands(sub, common: argparse.ArgumentParser) -> None:
@@ -93,7 +126,7 @@ def _add_trajectory_commands(sub, common: argparse.ArgumentParser) -> None:
     robot.add_argument("--tool-frame", default=None, help="tool frame of a URDF robot")
 
     p = sub.add_parser("robots", parents=[common], help="the shipped robot models and their limits")
-    p.set_defaults(run=run_robots)
+    p.set_defaults(run=run_robots, needs=())
 
     p = sub.add_parser("audit", parents=[common, robot],
                        help="check a saved trajectory against a robot's limits at a fine time step")
@@ -103,21 +136,21 @@ def _add_trajectory_commands(sub, common: argparse.ArgumentParser) -> None:
                         "file is interpolated linearly, which is not the motion the solver made)")
     p.add_argument("--tolerance", type=_positive_float("--tolerance"), default=1e-6,
                    help="relative tolerance on each limit")
-    p.set_defaults(run=run_audit)
+    p.set_defaults(run=run_audit, needs=())
 
     p = sub.add_parser("replay", parents=[common, robot],
                        help="replay a saved trajectory's torques through forward dynamics")
     p.add_argument("trajectory", metavar="TRAJECTORY")
     p.add_argument("--dt", type=_positive_float("--dt"), default=1e-4, help="RK4 step, s")
     p.add_argument("--torque-hold", action="store_true", help="zero-order hold of the torque per step")
-    p.set_defaults(run=run_replay)
+    p.set_defaults(run=run_replay, needs=())
 
     p = sub.add_parser("show", parents=[common, robot],
                        help="plot a saved trajectory: positions, normalised speeds and torques")
     p.add_argument("trajectory", metavar="TRAJECTORY")
     p.add_argument("--output", "-o", required=True, help="figure file (.png, .pdf or .svg)")
     p.add_argument("--dt", type=_positive_float("--dt"), default=1e-3, help="sampling period, s")
-    p.set_defaults(run=run_show)
+    p.set_defaults(run=run_show, needs=())
 
 
 def parser() -> argparse.ArgumentParser:
@@ -143,6 +176,8 @@ def main(argv: list[str] | None = None) -> int:
                             category=DeprecationWarning)
     args = parser().parse_args(argv)
     try:
+        for need in args.needs:
+            need.check(args)
         code = args.run(args)
         sys.stdout.flush()   # a closed stdout then fails here, not at interpreter exit
         return code

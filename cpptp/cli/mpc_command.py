@@ -2,7 +2,8 @@
 
 The controller plans on the task's robot; the plant is the task's robot with
 the ``[mpc.plant]`` overrides (model error).  The summary carries the closed
-loop's ``status`` and ``message`` and what the loop measured (end error, solver times, fallbacks,
+loop's protocol fields (``status``, ``message``, ``duration``, ``cost``,
+``timing``) and what the loop measured (end error, solver times, fallbacks,
 the 1 ms audit of the plant's motion, energy); with ``--out`` the plant's
 trajectory is written as CSV, JSON and NPZ sampled every ``--period`` s,
 beside ``summary.json``.
@@ -17,7 +18,7 @@ from argparse import Namespace
 import numpy as np
 
 from .arguments import task_of
-from .files import check_out, motion_files, out_folder, plot_motions, write_files
+from .files import DEFAULT_PERIOD, check_out, motion_files, out_folder, plot_motions, write_files
 from .output import EXIT_FAILED, EXIT_OK, CliInputError, emit, joint_label, json_ready
 
 __all__ = ["run_mpc"]
@@ -42,8 +43,10 @@ def _closed_loop(task, progress: bool):
 
 def _summary(task, run) -> dict:
     """The JSON summary of the closed loop ``run`` of ``task`` (``files`` still empty)."""
-    settings = task.mpc
+    settings, timing = task.mpc, run.timing
     return {"task": task.name, "ok": bool(run.ok), "status": run.status.value, "message": run.message,
+            "duration": float(run.duration), "cost": float(run.cost),
+            "timing": {"build": timing.build, "setup": timing.setup, "solve": timing.solve, "total": timing.total},
             "solver": settings["solver"].value, "steps": int(run.u.shape[0]), "final_error": run.final_error(),
             "max_error_last_second": float(run.max_error_after(max(settings["duration"] - 1.0, 0.0))),
             "median_solve_time": float(np.median(run.solve_time)), "max_solve_time": float(np.max(run.solve_time)),
@@ -56,7 +59,8 @@ def _write_outputs(args: Namespace, task, run, plant, summary: dict) -> None:
     from ..trajectory_files import atomic_write
 
     out = out_folder(args.out)
-    files = motion_files(run.trajectory, out / f"{task.name}_mpc", args.period)
+    period = DEFAULT_PERIOD if args.period is None else args.period
+    files = motion_files(run.trajectory, out / f"{task.name}_mpc", period)
     summary_file = out / "summary.json"
     if summary_file.exists() and not summary_file.is_file():
         raise CliInputError(f"--out: {str(summary_file)!r} exists and is not a file; nothing was written")

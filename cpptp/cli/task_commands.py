@@ -15,7 +15,7 @@ import sys
 from argparse import Namespace
 
 from .arguments import task_of
-from .files import check_out, motion_files, out_folder, plot_motions, write_files
+from .files import DEFAULT_PERIOD, check_out, motion_files, out_folder, plot_motions, write_files
 from .output import EXIT_FAILED, EXIT_OK, emit
 
 __all__ = ["run_methods"]
@@ -37,10 +37,11 @@ def _methods(args: Namespace):
 def _write_outputs(args: Namespace, comparison) -> list[str]:
     """The rows, the motions and (``--plot``) their figures under ``--out``; returns the files written."""
     out = out_folder(args.out)
+    period = DEFAULT_PERIOD if args.period is None else args.period
     files = [(out / "summary.json", comparison.to_json), (out / "comparison.csv", comparison.to_csv)]
     motions = {row.method.value: row.trajectory for row in comparison.rows if row.trajectory is not None}
     for name, trajectory in motions.items():
-        files += motion_files(trajectory, out / f"{comparison.task}_{name}", args.period)
+        files += motion_files(trajectory, out / f"{comparison.task}_{name}", period)
     written = write_files(files)
     if args.plot and motions:
         written += plot_motions(comparison.robot, motions, out, comparison.task)

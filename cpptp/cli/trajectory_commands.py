@@ -139,7 +139,7 @@ def run_show(args: Namespace) -> int:
     axes[0].set_ylabel("q [rad]")
     axes[0].legend(fontsize=7, ncol=3)
     normalised_motion(trajectory, robot, dt=args.dt, axes=axes[1:])
-    fig.suptitle(f"{Path(args.trajectory).name}: t_e = {trajectory.duration:.4f} s")
+    fig.suptitle(f"{Path(args.trajectory).name}: duration {trajectory.duration:.4f} s")
     fig.tight_layout()
     fig.savefig(out)
     plt.close(fig)

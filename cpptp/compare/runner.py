@@ -131,7 +131,7 @@ def _ptp_solves(res) -> int:
 def _ptp_outcome(setup: _Setup, res, solves: int) -> _Outcome:
     """The outcome of a PtP result ``res`` found with ``solves`` DP solves."""
     return _Outcome(status=_status_text(res.status), ok=res.ok and res.cp.ok, message=res.message,
-                    duration=res.duration, search_duration=res.search_duration, cost=res.cost, timing=res.timing,
+                    solver_status=res.solver_status, duration=res.duration, search_duration=res.search_duration, cost=res.cost, timing=res.timing,
                     solves=solves, path=search_path_record(setup.task.space, setup.variables, res))
 
 

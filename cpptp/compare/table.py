@@ -53,7 +53,9 @@ class ComparisonRow:
     ok : bool
         Whether the method ended with a motion (its status ok and a trajectory).
     solver_status : str or None
-        The underlying solver's own status (the OCP's IPOPT outcome), None where the result has none.
+        The underlying solver's own status, as the result's ``solver_status`` gives it: the OCP's
+        IPOPT outcome, a PtP search's NLopt return code (``""`` where NLopt did not run); None
+        where the result has none (DP, multi-start).
     duration : float
         Duration of the motion handed out, s (nan without one).
     search_duration : float

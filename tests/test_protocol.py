@@ -292,18 +292,18 @@ def test_task_path_tolerance_names(arm):
 
 
 def test_task_file_ocp_options_take_the_new_names_only():
-    from cpptp.tasks import TaskFileError, parse_task
+    from cpptp.tasks import TaskFileError, ocp_solver_options, parse_task
 
     data = {"name": "t", "robot": {"name": "planar2dof"}, "start": {"q": [0.1, 1.0]}, "goal": {"q": [0.6, 0.8]},
             "path": {"space": "task", "points": 3, "normal": [-0.01, 0.01]},
             "ocp": {"options": {"tolerance": 1e-6, "acceptable_tolerance": 1e-4}}}
     task = parse_task(data, "new.toml")
     pytest.importorskip("cpptp.ocp")
-    options = task.ocp_solver_options()
+    options = ocp_solver_options(task)
     assert options.tolerance == 1e-6 and options.acceptable_tolerance == 1e-4
     old = parse_task(dict(data, ocp={"options": {"tol": 1e-6}}), "old.toml")
     with pytest.raises(TaskFileError, match=r"old\.toml: ocp\.options = .*tol"):
-        old.ocp_solver_options()
+        ocp_solver_options(old)
 
 
 # -- weight names: energy_weight is k_E everywhere, time_weight k_T -------------------

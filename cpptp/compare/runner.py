@@ -1,0 +1,341 @@
+"""Running a task through its methods: :func:`compare`, one :class:`~cpptp.compare.ComparisonRow` per method.
+
+The methods share one set-up (the robot, the initial path, the DP options);
+the PtP motions that later rows start from (the hybrid and time–energy OCP
+rows) are kept between them.
+"""
+
+from __future__ import annotations
+
+import enum
+import time
+from dataclasses import dataclass
+
+import numpy as np
+
+from .. import _validation as check
+from ..errors import CpptpError, CpptpValueError
+from ..result import Timing
+from ..tasks import (ComparisonMethod, Task, build_robot, ocp_solver_options, ocp_transcription, path_variables,
+                     start_q)
+from .measure import REPLAY_DT, measure
+from .path_record import PathRecord, initial_path_record, search_path_record
+from .table import Comparison, ComparisonRow
+
+__all__ = ["compare"]
+
+#: Grid of the warm-up solve: coarse, since it only has to load the DP kernels.
+_WARM_UP_GRID = 20
+#: DP solves of a single PtP search beyond its evaluations: the re-solve on the final grid.
+_PTP_EXTRA_SOLVES = 1
+#: DP solves of a multi-start beyond its runs' evaluations: its own initial path, the best
+#: path rebuilt, and the re-solve on the final grid.
+_MULTISTART_EXTRA_SOLVES = 3
+
+
+def _status_text(status: enum.Enum) -> str:
+    """A result's status in words: its ``value``.
+
+    ``cpptp.cp.CPStatus`` carries the DP kernels' integer codes as values; its
+    word is its name in lower case, which is also the value of every
+    string-valued status.
+    """
+    return status.value if isinstance(status.value, str) else status.name.lower()
+
+
+@dataclass(frozen=True, eq=False)
+class _Setup:
+    """What every method of one comparison shares: the task, its robot, the initial path and the settings."""
+
+    task: Task
+    robot: object
+    #: Building the task's robot model, s (0 where the caller gave the robot).
+    robot_time: float
+    variables: object
+    q_start: np.ndarray
+    #: Where the straight path ends: the OCP rows' goal (for a task-space path, on the start's IK branch).
+    q_end: np.ndarray
+    dp: object
+    #: Keyword arguments of ``ptp.solve`` and ``ptp.multistart`` (options, grids, budget, progress).
+    ptp_options: dict
+    replay_dt: float
+
+
+@dataclass(frozen=True, eq=False)
+class _TimedPtP:
+    """A PtP result (a multi-start's best) with the ``timing.total`` of the call that made it, s."""
+
+    result: object
+    total_time: float
+
+
+@dataclass(frozen=True)
+class _Outcome:
+    """What a method's result says, in the row's terms, before compare measures its motion."""
+
+    status: str
+    ok: bool
+    message: str
+    duration: float
+    cost: float
+    timing: Timing
+    search_duration: float = float("nan")
+    solver_status: str | None = None
+    solves: int = 0
+    iterations: int = 0
+    #: Measure the motion (None: where ``ok``).
+    measured: bool | None = None
+    path: PathRecord | None = None
+
+
+def _row(setup: _Setup, method: ComparisonMethod, result, outcome: _Outcome, guess: float = 0.0) -> ComparisonRow:
+    """The :class:`ComparisonRow` of ``result``, its motion measured where ``outcome`` says so.
+
+    The row's ``timing`` is the method's own :class:`cpptp.Timing`, and its
+    end-to-end time ``robot_time + timing.total + guess`` (``guess``: the
+    total of the method whose motion started this one).
+    """
+    # measured: ok motions, and converged ones whose own check failed (LIMITS_EXCEEDED,
+    # INACCURATE), so that the row shows by how much; not the iterate of a failed solve
+    measured = outcome.ok if outcome.measured is None else outcome.measured
+    m = measure(setup.robot, result.trajectory if measured else None, setup.replay_dt)
+    message = outcome.message
+    if m.note:
+        message = f"{message} ({m.note})" if message else m.note
+    robot = setup.robot_time
+    return ComparisonRow(task=setup.task.name, method=method, status=outcome.status, ok=bool(outcome.ok),
+                         solver_status=outcome.solver_status, duration=float(outcome.duration),
+                         search_duration=float(outcome.search_duration), cost=float(outcome.cost),
+                         energy=m.energy, control_energy=m.control_energy, robot_time=float(robot),
+                         timing=outcome.timing, guess_time=float(guess),
+                         end_to_end_time=float(robot + outcome.timing.total + guess), solves=int(outcome.solves),
+                         iterations=int(outcome.iterations), audit_worst=m.audit_worst,
+                         replay_error=m.replay_error, message=message, path=outcome.path, result=result)
+
+
+def _failed_row(setup: _Setup, method: ComparisonMethod, exc: Exception) -> ComparisonRow:
+    """The row of a method that raised ``exc``: status ``error``, its message, nan figures, no timing."""
+    nan = float("nan")
+    return ComparisonRow(task=setup.task.name, method=method, status="error", ok=False, solver_status=None,
+                         duration=nan, search_duration=nan, cost=nan, energy=nan, control_energy=nan,
+                         robot_time=float(setup.robot_time), timing=None, guess_time=nan, end_to_end_time=nan,
+                         solves=0, iterations=0, audit_worst=nan, replay_error=nan,
+                         message=f"{type(exc).__name__}: {exc}")
+
+
+def _ptp_solves(res) -> int:
+    """DP solves of a PtP search: its evaluations and, where it ran, the re-solve on the final grid."""
+    return res.evaluations + (_PTP_EXTRA_SOLVES if res.final_solve_time > 0 else 0)
+
+
+def _ptp_outcome(setup: _Setup, res, solves: int) -> _Outcome:
+    """The outcome of a PtP result ``res`` found with ``solves`` DP solves."""
+    return _Outcome(status=_status_text(res.status), ok=res.ok and res.cp.ok, message=res.message,
+                    solver_status=res.solver_status, duration=res.duration, search_duration=res.search_duration, cost=res.cost, timing=res.timing,
+                    solves=solves, path=search_path_record(setup.task.space, setup.variables, res))
+
+
+def _ocp_row(setup: _Setup, method: ComparisonMethod, res, guess_time: float) -> ComparisonRow:
+    """The row of an OCP result ``res`` started from a guess whose own call took ``guess_time`` s."""
+    outcome = _Outcome(status=_status_text(res.status), ok=res.ok and res.trajectory is not None,
+                       message=res.message, duration=res.duration, cost=res.cost, timing=res.timing,
+                       solver_status=res.solver_status, iterations=res.iterations,
+                       measured=res.trajectory is not None and res.converged)
+    return _row(setup, method, res, outcome, guess=guess_time)
+
+
+def _warm_up(robot, variables) -> None:
+    """Load the Numba kernels and CasADi before any clock starts (a first call costs ~0.3 s)."""
+    from .. import ocp  # noqa: F401  (imports CasADi)
+    from ..cp import DPOptions, solve
+
+    solve(robot, variables.path(variables.initial), DPOptions(grid=_WARM_UP_GRID))
+
+
+class _MethodFailed(CpptpError):
+    """A method could not run (e.g. no PtP motion to start the hybrid from)."""
+
+
+def _checked_methods(task, methods, replay_dt) -> tuple[ComparisonMethod, ...]:
+    """The methods to run (``task.methods`` for None), after checking every argument of :func:`compare`."""
+    if not isinstance(task, Task):
+        raise CpptpValueError(f"task must be a cpptp.tasks.Task, got {task!r}")
+    if not (isinstance(replay_dt, (int, float)) and np.isfinite(replay_dt) and replay_dt > 0):
+        raise CpptpValueError(f"replay_dt = {replay_dt!r} must be a finite number > 0 (s)")
+    methods = tuple(task.methods if methods is None else methods)
+    for m in methods:
+        if not isinstance(m, ComparisonMethod):
+            raise CpptpValueError(f"methods must be cpptp.tasks.ComparisonMethod members, got {m!r}")
+    return methods
+
+
+def _prepare(task: Task, robot, replay_dt: float, progress: bool) -> _Setup:
+    """The shared :class:`_Setup`: the robot built (and timed) unless given, the kernels warmed up."""
+    from ..cp import DPOptions
+
+    if robot is None:
+        t0 = time.perf_counter()
+        robot = build_robot(task)
+        robot_time = time.perf_counter() - t0
+    else:
+        robot_time = 0.0
+    variables = path_variables(task, robot)
+    q_start = start_q(task, robot)
+    _warm_up(robot, variables)
+    dp = DPOptions(grid=task.grid, levels=task.levels)
+    ptp_options = dict(options=dp, final_grid=task.final_grid, max_evaluations=task.max_evaluations,
+                       relative_tolerance=task.relative_tolerance, progress=progress)
+    q_end = np.asarray(variables.path(variables.initial).q(1.0), dtype=float)
+    return _Setup(task=task, robot=robot, robot_time=robot_time, variables=variables, q_start=q_start, q_end=q_end,
+                  dp=dp, ptp_options=ptp_options, replay_dt=replay_dt)
+
+
+class _Methods:
+    """Runs the methods of one comparison, keeping the PtP motions that later rows start from."""
+
+    def __init__(self, setup: _Setup, executor):
+        self.setup, self.executor = setup, executor
+        #: ComparisonMethod.PTP's search, made once and shared with the hybrid OCP.
+        self.single: _TimedPtP | None = None
+        #: The latest multi-start's best run: the hybrid OCP's guess where there is one.
+        self.best_multistart: _TimedPtP | None = None
+        #: The latest time–energy PtP search: the time–energy OCP's guess.
+        self.time_energy: _TimedPtP | None = None
+        self._handlers = {
+            ComparisonMethod.DP_STRAIGHT: self._dp_straight, ComparisonMethod.PTP: self._ptp,
+            ComparisonMethod.PTP_MULTISTART: self._ptp_multistart, ComparisonMethod.OCP: self._ocp,
+            ComparisonMethod.OCP_HYBRID: self._ocp_hybrid, ComparisonMethod.PTP_TIME_ENERGY: self._ptp_time_energy,
+            ComparisonMethod.OCP_TIME_ENERGY: self._ocp_time_energy}
+
+    def run(self, method: ComparisonMethod) -> ComparisonRow:
+        """The row of ``method``; one that breaks down is a row with status ``error``."""
+        try:
+            return self._handlers[method](method)
+        except CpptpValueError:
+            raise
+        except (CpptpError, RuntimeError, ArithmeticError, np.linalg.LinAlgError) as exc:
+            # a method that breaks down is a row with its status, not the end of the table
+            return _failed_row(self.setup, method, exc)
+
+    def _run_single(self) -> _TimedPtP:
+        """ComparisonMethod.PTP's search from the initial path (made on the first call, then reused)."""
+        from ..ptp import solve as ptp_solve
+
+        if self.single is None:
+            res = ptp_solve(self.setup.robot, self.setup.variables, **self.setup.ptp_options)
+            self.single = _TimedPtP(res, res.timing.total)
+        return self.single
+
+    def _dp_straight(self, method):
+        """The DP on the initial (straight) path, on the final grid."""
+        from ..cp import solve
+
+        s = self.setup
+        res = solve(s.robot, s.variables.path(s.variables.initial), s.dp.replace(grid=s.task.final_grid))
+        outcome = _Outcome(status=_status_text(res.status), ok=res.ok, message=res.message, duration=res.duration,
+                           search_duration=res.duration, cost=res.cost, timing=res.timing, solves=1,
+                           path=initial_path_record(s.task.space, s.variables, res))
+        return _row(s, method, res, outcome)
+
+    def _ptp(self, method):
+        """PtP from the initial path."""
+        res = self._run_single().result
+        return _row(self.setup, method, res, _ptp_outcome(self.setup, res, _ptp_solves(res)))
+
+    def _ptp_multistart(self, method):
+        """PtP from the initial path and random starts; the row carries the multi-start's status and timing."""
+        from ..ptp import multistart
+
+        s = self.setup
+        res = multistart(s.robot, s.variables, starts=s.task.starts, seed=s.task.seed, executor=self.executor,
+                         **s.ptp_options)
+        self.best_multistart = _TimedPtP(res.best, res.timing.total)
+        # without runs (the initial path is infeasible) its own initial path was the only DP solve
+        solves = sum(r.evaluations for r in res.runs) + _MULTISTART_EXTRA_SOLVES if res.runs else 1
+        best = _ptp_outcome(s, res.best, solves)
+        outcome = _Outcome(status=_status_text(res.status), ok=best.ok, message=res.message, duration=best.duration,
+                           search_duration=best.search_duration, cost=best.cost, timing=res.timing, solves=solves,
+                           path=best.path)
+        return _row(s, method, res, outcome)
+
+    def _ptp_time_energy(self, method):
+        """PtP on eq. 6 with ``k_E = task.energy_weight``."""
+        from ..ptp import solve as ptp_solve
+
+        s = self.setup
+        time_energy = dict(s.ptp_options, options=s.dp.replace(energy_weight=s.task.energy_weight))
+        res = ptp_solve(s.robot, s.variables, **time_energy)
+        self.time_energy = _TimedPtP(res, res.timing.total)
+        return _row(s, method, res, _ptp_outcome(s, res, _ptp_solves(res)))
+
+    def _solve_ocp(self, method, problem, guess: _TimedPtP | None):
+        """The OCP ``problem`` from ``guess``'s motion (None: the OCP's default guess)."""
+        from .. import ocp
+
+        s = self.setup
+        res = ocp.solve(s.robot, problem, ocp_transcription(s.task),
+                        guess=None if guess is None else guess.result.trajectory, options=ocp_solver_options(s.task))
+        return _ocp_row(s, method, res, 0.0 if guess is None else guess.total_time)
+
+    def _minimum_time(self):
+        """The OCP minimum-time problem of the task (its ``ocp.effort`` where given)."""
+        from .. import ocp
+
+        s = self.setup
+        effort = {"effort": s.task.ocp_settings["effort"]} if "effort" in s.task.ocp_settings else {}
+        return ocp.MinimumTime(start=s.q_start, goal=s.q_end, **effort)
+
+    def _ocp(self, method):
+        """OCP minimum time from its default guess."""
+        return self._solve_ocp(method, self._minimum_time(), None)
+
+    def _ocp_hybrid(self, method):
+        """OCP minimum time from the best multi-start motion, else from ComparisonMethod.PTP's."""
+        problem = self._minimum_time()
+        source = self.best_multistart if self.best_multistart is not None else self._run_single()
+        if not source.result.ok:
+            raise _MethodFailed("no PtP motion to start the hybrid OCP from")
+        return self._solve_ocp(method, problem, source)
+
+    def _ocp_time_energy(self, method):
+        """OCP ``TimeEnergy(time_weight=1, energy_weight)`` from the time–energy PtP motion where it ran and is ok."""
+        from .. import ocp
+
+        s = self.setup
+        problem = ocp.TimeEnergy(start=s.q_start, goal=s.q_end, time_weight=1.0,
+                                 energy_weight=s.task.energy_weight)
+        guess = self.time_energy if self.time_energy is not None and self.time_energy.result.ok else None
+        return self._solve_ocp(method, problem, guess)
+
+
+def compare(task: Task, methods=None, executor=None, robot=None, replay_dt: float = REPLAY_DT,
+            progress: bool = False) -> Comparison:
+    """Run ``task`` through ``methods`` (default ``task.methods``) and measure each motion.
+
+    Parameters
+    ----------
+    task : Task
+        From :func:`cpptp.tasks.load_task`.
+    methods : sequence of ComparisonMethod, optional
+    executor : concurrent.futures.Executor, optional
+        For the multi-start runs (default serial).
+    robot : Robot, optional
+        Use this robot instead of building it from the task (``robot_time`` is then 0).
+    replay_dt : float
+        Largest RK4 step of the open-loop replay, s.
+    progress : bool
+        tqdm bars (stderr) on the PtP searches and multi-start runs.
+
+    Returns
+    -------
+    Comparison
+        One row per method, in the order asked, each with the method's
+        result.  The OCP rows get the joint configuration where the straight
+        path ends as their goal (for a task-space path, the IK
+        continuation's end, on the start's branch).
+    """
+    methods = _checked_methods(task, methods, replay_dt)
+    progress = check.boolean("progress", progress)
+    setup = _prepare(task, robot, replay_dt, progress)
+    runner = _Methods(setup, executor)
+    return Comparison(task.name, [runner.run(method) for method in methods], setup.robot)

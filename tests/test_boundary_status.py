@@ -44,7 +44,7 @@ def test_the_three_solvers_answer_a_goal_outside_the_range_with_a_status(narrow)
         search = ptp.solve(narrow, ptp.JointSpaceVariables([START, [-2.0, -2.0], GOAL]), cp.DPOptions(grid=100),
                            max_evaluations=5, final_grid=None)
         res = ocp.solve(narrow, ocp.MinimumTime(START, GOAL), ocp.MultipleShooting(N=10))
-    _assert_no_motion(dp, cp.CPStatus.INFEASIBLE_POSITION)
+    _assert_no_motion(dp, cpptp.Status.INFEASIBLE_POSITION)
     assert search.status is cpptp.Status.INFEASIBLE_INITIAL and not search.ok
     _assert_no_motion(res, ocp.Status.INFEASIBLE_POSITION)
     assert res.solver_status is ocp.Status.INFEASIBLE_POSITION      # IPOPT did not run
@@ -101,7 +101,7 @@ def test_a_goal_beyond_the_allowance_is_refused_by_the_dp_and_the_ocp_alike(narr
     _assert_no_motion(ocp.solve(narrow, ocp.MinimumTime(START, goal), ocp.MultipleShooting(N=20)),
                       ocp.Status.INFEASIBLE_POSITION)
     assert cp.solve(narrow, JointPath([START, goal]), cp.DPOptions(grid=100)).status is \
-        cp.CPStatus.INFEASIBLE_POSITION
+        cpptp.Status.INFEASIBLE_POSITION
 
 
 def test_a_soft_goal_outside_the_range_is_a_target_not_a_boundary(narrow):

@@ -6,7 +6,8 @@ import numpy as np
 import pytest
 
 import cpptp
-from cpptp.cp import DPOptions, CPStatus, LimitEnforcement, project, solve
+from cpptp import Status
+from cpptp.cp import DPOptions, LimitEnforcement, project, solve
 from cpptp.cp.reference import Scheme, toppra_solve
 from cpptp.paths import JointPath
 from cpptp.robots import Planar2DoF, load
@@ -129,17 +130,17 @@ def test_boundary_speeds(arm, seed_path):
     np.testing.assert_allclose(res.trajectory.qd[0], 0.2 * seed_path.dq(0.0), rtol=1e-9)
     # above the MVC at the start (speed limit 1.5 pi over a path of joint length ~6.6)
     too_fast = solve(arm, seed_path, options=DPOptions(grid=500), start_speed=5.0)
-    assert too_fast.status is CPStatus.INFEASIBLE_START
+    assert too_fast.status is Status.INFEASIBLE_START
     assert too_fast.fail_s == 0.0 and "start_speed" in too_fast.message
     assert too_fast.trajectory is None and np.isnan(too_fast.duration)
     end_fast = solve(arm, seed_path, options=DPOptions(grid=500), end_speed=5.0)
-    assert end_fast.status is CPStatus.INFEASIBLE_END
+    assert end_fast.status is Status.INFEASIBLE_END
 
 
 def test_gravity_beyond_torque_limit_is_infeasible(seed_path):
     weak = Planar2DoF(max_torque=300.0)  # holding the arm out needs g1 + g2 = 1030 Nm
     res = solve(weak, seed_path, options=DPOptions(grid=400))
-    assert res.status is CPStatus.INFEASIBLE_PATH
+    assert res.status is Status.INFEASIBLE
     assert res.fail_s is not None and 0.0 <= res.fail_s <= 1.0
     q_fail = seed_path.q(res.fail_s)
     assert np.any(np.abs(weak.gravity(q_fail)) > 300.0)
@@ -150,7 +151,7 @@ def test_gravity_beyond_torque_limit_is_infeasible(seed_path):
 def test_start_at_rest_where_gravity_is_too_strong():
     # horizontal arm at rest needs 1030 Nm on joint 1; only moving fast could help, not rest
     res = solve(Planar2DoF(max_torque=600.0), JointPath([[0.0, 0.0], [1.0, 0.0]]), options=DPOptions(grid=400))
-    assert res.status is CPStatus.INFEASIBLE_START
+    assert res.status is Status.INFEASIBLE_START
     assert res.fail_s == 0.0
 
 

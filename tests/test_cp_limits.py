@@ -6,7 +6,8 @@ import numpy as np
 import pytest
 
 import cpptp
-from cpptp.cp import DPOptions, CPStatus, LimitEnforcement, solve
+from cpptp import Status
+from cpptp.cp import DPOptions, LimitEnforcement, solve
 from cpptp.paths import JointPath
 from cpptp.robots import Planar2DoF
 
@@ -77,7 +78,7 @@ def test_joint_leaving_its_range_is_infeasible_before_any_dp(seed_path):
     """Issue 9 section 2: (-5, -4) -> (pi/2, 0) with the range [-1, 1] used to be OK."""
     robot = Planar2DoF(lower_position=-1.0, upper_position=1.0)
     res = solve(robot, seed_path, options=DPOptions(grid=500))
-    assert res.status is CPStatus.INFEASIBLE_POSITION and not res.ok
+    assert res.status is Status.INFEASIBLE_POSITION and not res.ok
     assert res.fail_s == 0.0 and res.trajectory is None and np.isnan(res.duration)
     assert res.stats.rounds == 0 and res.stats.evaluations == 0
     for text in ("s = 0", "joint 0", "q = -5", "lower_position -1"):
@@ -93,7 +94,7 @@ def test_joint_leaving_its_range_between_grid_points_is_found():
     grid = [0.0, 0.3, 0.7, 1.0]
     assert np.all(path.q(np.array(grid))[:, 0] < 0.95)
     res = solve(robot, path, options=DPOptions(grid=grid))
-    assert res.status is CPStatus.INFEASIBLE_POSITION
+    assert res.status is Status.INFEASIBLE_POSITION
     assert res.fail_s == pytest.approx(0.5, abs=1e-6)
     assert "joint 0" in res.message and "upper_position 0.95" in res.message
 
@@ -116,7 +117,7 @@ def test_ptp_penalises_a_path_that_leaves_the_joint_range():
     theta = np.zeros(4)
     theta[3] = 2.5
     out = problem.evaluate(theta)
-    assert not out.feasible and out.cp.status is CPStatus.INFEASIBLE_POSITION
+    assert not out.feasible and out.cp.status is Status.INFEASIBLE_POSITION
     assert np.isfinite(out.cost) and out.cost > 10 * inside.cost
 
 

@@ -5,7 +5,7 @@ energy weights, including NaN, infinities, subnormals, huge values, bools and
 strings), an entry point either raises a :class:`cpptp.errors.CpptpValueError`
 subclass whose message names one of the arguments, or returns: a path whose
 evaluations are finite and interpolate the points, a solve result with a
-:class:`cpptp.cp.CPStatus`, which when OK passes its own audit at the grid
+:class:`cpptp.Status`, which when OK passes its own audit at the grid
 points and has a finite, positive duration.
 
 NumPy warnings (overflow, invalid values) count as failures here.  The quick
@@ -22,6 +22,7 @@ import pytest
 from hypothesis import HealthCheck, event, given, settings
 from hypothesis import strategies as st
 
+import cpptp
 from cpptp import cp
 from cpptp.errors import CpptpValueError
 from cpptp.paths import JointPath
@@ -157,7 +158,7 @@ def _check_solve(robot_kwargs, points, solve_kwargs) -> None:
         _assert_named(exc, tuple(solve_kwargs))
         return
     event(f"solve returned {res.status.name}")
-    assert isinstance(res.status, cp.CPStatus)
+    assert isinstance(res.status, cpptp.Status)
     assert isinstance(res.message, str) and res.message
     if not res.ok:
         assert res.trajectory is None

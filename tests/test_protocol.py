@@ -87,6 +87,13 @@ def test_cp_result(arm, seed_path):
     assert not infeasible.ok and infeasible.trajectory is None and math.isnan(infeasible.cost)
 
 
+def test_cp_solve_refuses_unknown_keywords_and_options_of_another_type(arm, seed_path):
+    with pytest.raises(TypeError, match="gird"):
+        cp.solve(arm, seed_path, gird=80)
+    with pytest.raises(cpptp.CpptpValueError, match=r"options = 80 must be a cpptp\.cp\.DPOptions"):
+        cp.solve(arm, seed_path, 80)
+
+
 def test_ptp_results(arm, variables):
     single = ptp.solve(arm, variables, **SEARCH)
     check_protocol(single, arm)
@@ -207,28 +214,6 @@ def test_results_are_built_from_keywords():
 
 def _warns(match):
     return pytest.warns(DeprecationWarning, match=match)
-
-
-def test_cp_flat_keywords_warn_and_build_options(arm, seed_path):
-    new = cp.solve(arm, seed_path, DPOptions(grid=80, energy_weight=0.2, levels=6, relative_tolerance=1e-6,
-                                             enforcement=cp.LimitEnforcement.GRID_POINTS))
-    with _warns(r"cp\.solve\(grid=\.\.\.\).*DPOptions\(grid"), _warns("energy_weight"), _warns("levels"), \
-            _warns(r"DPOptions\(relative_tolerance"), _warns("enforcement"):
-        old = cp.solve(arm, seed_path, grid=80, energy_weight=0.2, levels=6, tolerance=1e-6,
-                       enforcement=cp.LimitEnforcement.GRID_POINTS)
-    assert old.cost == new.cost and np.array_equal(old.x, new.x)
-    with pytest.raises(cpptp.CpptpValueError, match="not both"), warnings.catch_warnings():
-        warnings.simplefilter("ignore", DeprecationWarning)
-        cp.solve(arm, seed_path, DPOptions(grid=80), grid=80)
-    with pytest.raises(TypeError, match="gird"):
-        cp.solve(arm, seed_path, gird=80)
-
-
-def test_cp_statistics_times_warn(arm, seed_path):
-    res = cp.solve(arm, seed_path, DPOptions(grid=50))
-    for old, new in (("wall_time", "total"), ("projection_time", "setup"), ("dp_time", "solve")):
-        with _warns(rf"CPStatistics\.{old}.*timing\.{new}"):
-            assert getattr(res.stats, old) == getattr(res.timing, new)
 
 
 def test_ocp_old_names_warn(arm):

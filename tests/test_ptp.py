@@ -211,7 +211,7 @@ def test_grade_ranks_paths_without_any_speed_as_worse():
 
     weak = Planar2DoF(max_torque=300.0)
     no_speed = solve(weak, JointPath(straight(START, GOAL, 2)), options=DPOptions(grid=100))
-    assert no_speed.status.name == "INFEASIBLE_PATH"
+    assert no_speed.status.name == "INFEASIBLE"
     start_only = solve(Planar2DoF(max_torque=600.0), JointPath([[0.0, 0.0], [1.0, 0.0]]), options=DPOptions(grid=100))
     assert start_only.status.name == "INFEASIBLE_START"
     assert infeasibility_grade(no_speed) > 1.0 >= infeasibility_grade(start_only)

@@ -17,7 +17,8 @@ from functools import lru_cache
 import numpy as np
 import pytest
 
-from cpptp.cp import DPOptions, CPStatus, solve
+from cpptp import Status
+from cpptp.cp import DPOptions, solve
 from cpptp.cp.reference import Scheme, toppra_solve
 from robustness_cases import QUICK_GRIDS, SLOW_GRIDS, leaves_range, problem, toppra_profile_admissible
 
@@ -39,9 +40,9 @@ def throughout_cost_bound(grid: int) -> float:
 def check(p, res=None):
     res = solve(p.robot, p.path, options=DPOptions(grid=p.grid), **p.speeds) if res is None else res
     if leaves_range(p):
-        assert res.status is CPStatus.INFEASIBLE_POSITION, p.label
+        assert res.status is Status.INFEASIBLE_POSITION, p.label
     else:
-        assert res.status is not CPStatus.INFEASIBLE_POSITION, (p.label, res.message)
+        assert res.status is not Status.INFEASIBLE_POSITION, (p.label, res.message)
     if res.ok:
         audit = res.trajectory.audit(p.robot, dt=1e-3)
         assert audit.ok, f"{p.label}: {audit}"
@@ -76,7 +77,7 @@ def test_quick_suite_has_both_outcomes():
     statuses = [_quick(k)[1].status for k in range(QUICK_COUNT)]
     assert sum(s.ok for s in statuses) >= 30
     assert sum(not s.ok for s in statuses) >= 5
-    assert CPStatus.INFEASIBLE_POSITION in statuses
+    assert Status.INFEASIBLE_POSITION in statuses
 
 
 @pytest.mark.slow

@@ -6,7 +6,7 @@ from .intervals import LimitEnforcement
 from .options import DPOptions
 from .projection import PathDynamics, make_grid, project
 from .profile import ProfileSampler
-from .solve import CPResult, CPStatistics, CPStatus, solve
+from .solve import CPResult, CPStatistics, solve
 
-__all__ = ["PathDynamics", "project", "make_grid", "solve", "CPResult", "CPStatus",
+__all__ = ["PathDynamics", "project", "make_grid", "solve", "CPResult",
            "CPStatistics", "ProfileSampler", "LimitEnforcement", "DPOptions"]

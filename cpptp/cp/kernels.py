@@ -28,7 +28,7 @@ import math
 import numpy as np
 from numba import njit
 
-# Status codes shared with the Python layer (cpptp.cp.solve.CPStatus).
+# Status codes shared with the Python layer (mapped to cpptp.Status in cpptp.cp.solve).
 OK = 0
 INFEASIBLE_PATH = 1      # no admissible x at some s (e.g. gravity beyond the torque limits)
 INFEASIBLE_START = 2     # start speed above the MVC or not controllable

@@ -9,8 +9,9 @@ import numpy as np
 from .. import _validation as check
 from ..errors import CpptpValueError
 from ..result import warn_deprecated
+from .checked_options import DEFAULT_LEVELS, MIN_TOLERANCE
 from .intervals import LimitEnforcement
-from .settings import DEFAULT_LEVELS, MIN_TOLERANCE  # noqa: F401 (one home for each, re-exported)
+
 #: Default relative tolerance of the golden-section search in ``sqrt(x)``.
 DEFAULT_RELATIVE_TOLERANCE = 1e-8
 

@@ -8,38 +8,32 @@ whose :class:`~cpptp.Trajectory` is sampled with the exact piecewise-constant
 
 from __future__ import annotations
 
-import enum
 import time
 from dataclasses import dataclass, field
 
 import numpy as np
 
-from ..result import Timing, deprecated_property
+from .. import _validation as validate
+from ..errors import CpptpValueError
+from ..result import Timing
+from ..status import Status
 from ..trajectory import Trajectory
 from . import kernels, value_kernels
+from .checked_options import Settings, check_dynamics, checked_settings
 from .intervals import MAX_ROUNDS, IntervalCheck, LimitEnforcement, midpoints
-from .options import LEGACY_KEYWORDS, DPOptions, options_from_legacy
+from .options import DPOptions
 from .positions import position_violation
 from .profile import assemble, interval_accelerations, interval_times
 from .projection import X_CAP, PathDynamics, project, project_at
-from .settings import MIN_TOLERANCE, Settings, check_dynamics, checked_settings  # noqa: F401 (MIN_TOLERANCE: public here before)
 
-
-
-class CPStatus(enum.Enum):
-    """Outcome of a continuous-path solve."""
-
-    OK = kernels.OK
-    INFEASIBLE_PATH = kernels.INFEASIBLE_PATH
-    INFEASIBLE_START = kernels.INFEASIBLE_START
-    INFEASIBLE_END = kernels.INFEASIBLE_END
-    NUMERICAL_FAILURE = kernels.NUMERICAL_FAILURE
-    #: The path itself leaves a joint's position range (found before any DP work).
-    INFEASIBLE_POSITION = 5
-
-    @property
-    def ok(self) -> bool:
-        return self is CPStatus.OK
+#: The kernels' integer status codes (:mod:`cpptp.cp.kernels`) as a :class:`cpptp.Status`.
+_KERNEL_STATUS = {
+    kernels.OK: Status.OK,
+    kernels.INFEASIBLE_PATH: Status.INFEASIBLE,
+    kernels.INFEASIBLE_START: Status.INFEASIBLE_START,
+    kernels.INFEASIBLE_END: Status.INFEASIBLE_END,
+    kernels.NUMERICAL_FAILURE: Status.NUMERICAL_FAILURE,
+}
 
 
 @dataclass(frozen=True)
@@ -57,12 +51,6 @@ class CPStatistics:
     grid_points: int
     rounds: int = 1
     interior_ratio: float = float("nan")
-    #: The ``CPResult.timing`` these were measured with (for the deprecated time fields).
-    timing: Timing = field(default_factory=Timing, repr=False)
-
-    wall_time = deprecated_property("timing.total", "wall_time")
-    projection_time = deprecated_property("timing.setup", "projection_time")
-    dp_time = deprecated_property("timing.solve", "dp_time")
 
 
 @dataclass(frozen=True, eq=False)
@@ -71,9 +59,15 @@ class CPResult:
 
     Attributes
     ----------
-    status : CPStatus
+    status : cpptp.Status
+        ``OK``, or the failure: ``INFEASIBLE`` (no admissible speed at some
+        ``s``, or the profile stops), ``INFEASIBLE_START``, ``INFEASIBLE_END``,
+        ``INFEASIBLE_POSITION`` (the path leaves a joint's range; found before
+        any DP work) or ``NUMERICAL_FAILURE``.
     message : str
         What happened; for an infeasible problem, where (the ``s``) and why.
+    solver_status : str
+        ``""``: the DP is cpptp's own algorithm, whose outcome ``status`` says in full.
     duration : float
         ``t_e``, s (``nan`` unless ok).
     cost : float
@@ -105,8 +99,9 @@ class CPResult:
         The options solved with (``levels`` resolved).
     """
 
-    status: CPStatus
+    status: Status
     message: str
+    solver_status: str
     duration: float
     cost: float
     s: np.ndarray
@@ -137,7 +132,7 @@ BOUNDARY_RTOL = 1e-12
 class _Profile:
     """The DP's output on one set of bounds (one round of :func:`solve`)."""
 
-    status: CPStatus
+    status: Status
     message: str
     fail_s: float | None
     x: np.ndarray
@@ -150,45 +145,78 @@ class _Profile:
     hi: np.ndarray | None = None
 
 
+@dataclass(frozen=True)
+class _Refusal:
+    """Why a DP round ends without a profile: its status, its message and the ``s`` where it failed."""
+
+    status: Status
+    message: str
+    fail_s: float
+
+    def profile(self, x, mvc, k_lo, k_hi, evaluations: int = 0) -> _Profile:
+        """The failed round's profile, with what it had computed (``x`` all ``nan``)."""
+        return _Profile(self.status, self.message, self.fail_s, x, mvc, k_lo, k_hi, evaluations)
+
+
 def _run_dp(pd: PathDynamics, lo, hi, xcap, levels, energy_weight, x_start, x_end,
-            start_speed, end_speed, tolerance, earlier: "_Profile | None" = None) -> _Profile:
+            start_speed, end_speed, tolerance, earlier: _Profile | None = None) -> _Profile:
     """MVC, controllable sets, value function and forward pass on the bounds ``lo, hi`` (N+1, R).
 
-    ``earlier``: the profile of a previous round on the same rows, whose
-    controllable sets are reused where neither the bounds nor the MVC changed.
+    ``xcap`` (N+1,): the path-speed bound ``ṡ²`` of the joint speeds, 1/s²;
+    ``x_start, x_end``: the boundary ``ṡ²``, 1/s² (``start_speed, end_speed``
+    as given, 1/s, for the messages).  ``earlier``: the profile of a previous
+    round on the same rows, whose controllable sets are reused where neither
+    the bounds nor the MVC changed.
     """
-    s = pd.s
+    n_grid = pd.s.size
     A, B, C, D, _, _ = pd.constraint_rows()
     rows, bounds = kernels.stack_rows(A, B, C, D, lo, hi)
-    n_torque = pd.n_dof
-    xcap = np.minimum(xcap, X_CAP)
-    mvc = np.empty(s.size)
-    kernels.maximum_velocity_curve(rows, bounds, xcap, mvc)
-    k_lo = np.full(s.size, -1.0)
-    k_hi = np.full(s.size, -1.0)
-    x = np.full(s.size, np.nan)
+    mvc = np.empty(n_grid)
+    kernels.maximum_velocity_curve(rows, bounds, np.minimum(xcap, X_CAP), mvc)
+    refusal = _mvc_refusal(pd, mvc, x_start, x_end, start_speed, end_speed)
+    if refusal is not None:
+        return refusal.profile(np.full(n_grid, np.nan), mvc, np.full(n_grid, -1.0), np.full(n_grid, -1.0))
+    x_end = min(x_end, mvc[-1])
+    k_lo, k_hi, work, fail_i = _controllable_sets(rows, bounds, pd.s, mvc, x_end, lo, hi, earlier)
+    refusal = _controllable_refusal(pd.s, k_lo, k_hi, fail_i, x_start, start_speed, end_speed)
+    if refusal is not None:
+        return refusal.profile(np.full(n_grid, np.nan), mvc, k_lo, k_hi)
+    x_start = min(max(x_start, k_lo[0]), k_hi[0])
+    x, evaluations, refusal = _forward_pass(pd, rows, bounds, k_lo, k_hi, work, levels, energy_weight,
+                                            x_start, tolerance)
+    if refusal is not None:
+        return refusal.profile(np.full(n_grid, np.nan), mvc, k_lo, k_hi, evaluations)
+    return _Profile(Status.OK, "", None, x, mvc, k_lo, k_hi, evaluations, lo, hi)
 
-    def infeasible(status, message, fail):
-        return _Profile(status, message, fail, x, mvc, k_lo, k_hi, 0)
 
+def _mvc_refusal(pd: PathDynamics, mvc, x_start, x_end, start_speed, end_speed) -> _Refusal | None:
+    """A grid point without admissible speed, or a boundary speed above the MVC; None if neither."""
+    s = pd.s
     bad = np.flatnonzero(mvc < 0)
     if bad.size:
         i = int(bad[0])
         tau0 = pd.torque(i, 0.0, 0.0)
         k = int(np.argmax(np.abs(tau0) / pd.max_torque))
-        return infeasible(CPStatus.INFEASIBLE_PATH,
-                          f"no admissible path speed at s = {s[i]:.6g} (grid point {i}): e.g. holding "
-                          f"still needs |tau[{k}]| = {abs(tau0[k]):.6g} Nm against the limit "
-                          f"{pd.max_torque[k]:.6g} Nm", float(s[i]))
+        return _Refusal(Status.INFEASIBLE,
+                        f"no admissible path speed at s = {s[i]:.6g} (grid point {i}): e.g. holding "
+                        f"still needs |tau[{k}]| = {abs(tau0[k]):.6g} Nm against the limit "
+                        f"{pd.max_torque[k]:.6g} Nm", float(s[i]))
     if x_end > mvc[-1] * (1 + BOUNDARY_RTOL):
-        return infeasible(CPStatus.INFEASIBLE_END,
-                          f"end_speed = {end_speed!r} 1/s is above the maximum velocity curve at s = 1 "
-                          f"(largest admissible {np.sqrt(mvc[-1]):.6g} 1/s)", 1.0)
+        return _Refusal(Status.INFEASIBLE_END,
+                        f"end_speed = {end_speed!r} 1/s is above the maximum velocity curve at s = 1 "
+                        f"(largest admissible {np.sqrt(mvc[-1]):.6g} 1/s)", 1.0)
     if x_start > mvc[0] * (1 + BOUNDARY_RTOL):
-        return infeasible(CPStatus.INFEASIBLE_START,
-                          f"start_speed = {start_speed!r} 1/s is above the maximum velocity curve at "
-                          f"s = 0 (largest admissible {np.sqrt(mvc[0]):.6g} 1/s)", 0.0)
-    x_end = min(x_end, mvc[-1])
+        return _Refusal(Status.INFEASIBLE_START,
+                        f"start_speed = {start_speed!r} 1/s is above the maximum velocity curve at "
+                        f"s = 0 (largest admissible {np.sqrt(mvc[0]):.6g} 1/s)", 0.0)
+    return None
+
+
+def _controllable_sets(rows, bounds, s, mvc, x_end, lo, hi, earlier: _Profile | None):
+    """The backward sweep: ``k_lo, k_hi`` (N+1,), the kernels' scratch and the failing grid point (-1: none).
+
+    Grid points whose rows' bounds and MVC equal those of ``earlier`` keep its sets.
+    """
     if earlier is not None and earlier.lo is not None:
         unchanged = (np.all(lo == earlier.lo, axis=1) & np.all(hi == earlier.hi, axis=1)
                      & (mvc == earlier.mvc))
@@ -199,17 +227,32 @@ def _run_dp(pd: PathDynamics, lo, hi, xcap, levels, energy_weight, x_start, x_en
     k_lo, k_hi, work = np.empty(s.size), np.empty(s.size), np.empty(kernels.WORK_SHAPE)
     fail_i = kernels.controllable_sets(rows, bounds, s, mvc, x_end, prev_lo, prev_hi, unchanged,
                                        k_lo, k_hi, work)
+    return k_lo, k_hi, work, fail_i
+
+
+def _controllable_refusal(s, k_lo, k_hi, fail_i: int, x_start, start_speed, end_speed) -> _Refusal | None:
+    """The end unreachable from grid point ``fail_i``, or a start speed outside ``K_0``; None if neither."""
     if fail_i >= 0:
-        return infeasible(CPStatus.INFEASIBLE_END,
-                          f"no admissible motion from s = {s[fail_i]:.6g} (grid point {fail_i}) reaches "
-                          f"s = 1 with end_speed = {end_speed!r} 1/s: the limits cannot be met on the "
-                          f"rest of the path", float(s[fail_i]))
+        return _Refusal(Status.INFEASIBLE_END,
+                        f"no admissible motion from s = {s[fail_i]:.6g} (grid point {fail_i}) reaches "
+                        f"s = 1 with end_speed = {end_speed!r} 1/s: the limits cannot be met on the "
+                        f"rest of the path", float(s[fail_i]))
     if not (k_lo[0] * (1 - BOUNDARY_RTOL) <= x_start <= k_hi[0] * (1 + BOUNDARY_RTOL)):
-        return infeasible(CPStatus.INFEASIBLE_START,
-                          f"start_speed = {start_speed!r} 1/s is outside the controllable set at s = 0, "
-                          f"[{np.sqrt(k_lo[0]):.6g}, {np.sqrt(k_hi[0]):.6g}] 1/s: the path cannot be "
-                          f"completed from it within the limits", 0.0)
-    x_start = min(max(x_start, k_lo[0]), k_hi[0])
+        return _Refusal(Status.INFEASIBLE_START,
+                        f"start_speed = {start_speed!r} 1/s is outside the controllable set at s = 0, "
+                        f"[{np.sqrt(k_lo[0]):.6g}, {np.sqrt(k_hi[0]):.6g}] 1/s: the path cannot be "
+                        f"completed from it within the limits", 0.0)
+    return None
+
+
+def _forward_pass(pd: PathDynamics, rows, bounds, k_lo, k_hi, work, levels, energy_weight, x_start,
+                  tolerance) -> tuple[np.ndarray, int, _Refusal | None]:
+    """Value function (``levels > 0``) and forward pass inside the controllable sets.
+
+    Returns ``x`` (N+1,), 1/s², the value-function evaluations, and the
+    refusal where no step was admissible or the profile stops (None: a motion).
+    """
+    s, n_torque = pd.s, pd.n_dof
     if levels:
         value, evaluations = value_kernels.value_function(rows, bounds, pd.max_torque, n_torque,
                                                           s, k_lo, k_hi, levels, energy_weight, tolerance)
@@ -219,22 +262,21 @@ def _run_dp(pd: PathDynamics, lo, hi, xcap, levels, energy_weight, x_start, x_en
     x = np.empty(s.size)
     code, fail_i, ev = value_kernels.forward_pass(rows, bounds, pd.max_torque, n_torque, s, k_lo, k_hi,
                                                   value, levels, energy_weight, x_start, tolerance, x, work)
-    evaluations += ev
+    evaluations = int(evaluations + ev)
     if code != kernels.OK:
-        return _Profile(CPStatus(code), f"forward pass found no admissible step at s = {s[fail_i]:.6g} "
-                        f"(grid point {fail_i}) inside the controllable set; refine the grid",
-                        float(s[fail_i]), np.full(s.size, np.nan), mvc, k_lo, k_hi, int(evaluations))
+        return x, evaluations, _Refusal(_KERNEL_STATUS[code], f"forward pass found no admissible step at "
+                                        f"s = {s[fail_i]:.6g} (grid point {fail_i}) inside the "
+                                        f"controllable set; refine the grid", float(s[fail_i]))
     dt = interval_times(s, x)
     if not np.all(np.isfinite(dt)):
         i = int(np.argmax(~np.isfinite(dt)))
-        return _Profile(CPStatus.INFEASIBLE_PATH,
-                        f"the profile stops at s = {s[i]:.6g}: ṡ = 0 at both ends of interval {i}",
-                        float(s[i]), np.full(s.size, np.nan), mvc, k_lo, k_hi, int(evaluations))
-    return _Profile(CPStatus.OK, "", None, x, mvc, k_lo, k_hi, int(evaluations), lo, hi)
+        return x, evaluations, _Refusal(Status.INFEASIBLE, f"the profile stops at s = {s[i]:.6g}: ṡ = 0 "
+                                        f"at both ends of interval {i}", float(s[i]))
+    return x, evaluations, None
 
 
 def solve(robot, path, options: DPOptions | None = None, *, start_speed: float = 0.0,
-          end_speed: float = 0.0, dynamics: PathDynamics | None = None, **deprecated) -> CPResult:
+          end_speed: float = 0.0, dynamics: PathDynamics | None = None) -> CPResult:
     """Time-optimal (``energy_weight = 0``) or time–energy profile along ``path``.
 
     Parameters
@@ -252,10 +294,6 @@ def solve(robot, path, options: DPOptions | None = None, *, start_speed: float =
     dynamics : PathDynamics, optional
         Re-use a projection already computed for this robot, path and grid
         (its limits, friction and grid are checked against the arguments).
-    **deprecated
-        ``grid``, ``levels``, ``energy_weight``, ``enforcement`` and
-        ``tolerance`` (now ``DPOptions.relative_tolerance``): the flat
-        keywords of the previous release; each warns and builds a DPOptions.
 
     Returns
     -------
@@ -263,10 +301,10 @@ def solve(robot, path, options: DPOptions | None = None, *, start_speed: float =
         Infeasible problems give a status and message, never an exception.
     """
     t_start = time.perf_counter()
-    unknown = sorted(set(deprecated) - set(LEGACY_KEYWORDS))
-    if unknown:
-        raise TypeError(f"solve() got unexpected keyword arguments {unknown}")
-    options = options_from_legacy("cpptp.cp.solve", options, deprecated)
+    if options is None:
+        options = DPOptions()
+    elif not isinstance(options, DPOptions):
+        raise CpptpValueError(f"options = {validate.describe(options)} must be a cpptp.cp.DPOptions")
     grid, enforcement = options.grid, options.enforcement
     settings = checked_settings(robot, path, grid, options.resolved_levels, options.energy_weight,
                                 start_speed, end_speed, options.relative_tolerance, enforcement)
@@ -283,7 +321,7 @@ def solve(robot, path, options: DPOptions | None = None, *, start_speed: float =
     t_proj = time.perf_counter()
     if position is not None:
         nan = np.full(s.size, np.nan)
-        rounds = _Rounds(_Profile(CPStatus.INFEASIBLE_POSITION, position[0], position[1], nan, nan,
+        rounds = _Rounds(_Profile(Status.INFEASIBLE_POSITION, position[0], position[1], nan, nan,
                                   np.full(s.size, -1.0), np.full(s.size, -1.0), 0), 0, 0)
     elif check is None:
         rounds = _grid_points_only(pd, settings)
@@ -293,8 +331,9 @@ def solve(robot, path, options: DPOptions | None = None, *, start_speed: float =
     t_end = time.perf_counter()
     timing = Timing(build=0.0, setup=t_proj - t_setup, solve=t_end - t_proj, total=t_end - t_start)
     stats = CPStatistics(levels=settings.levels, evaluations=int(rounds.evaluations), grid_points=int(s.size),
-                         rounds=rounds.rounds, interior_ratio=rounds.interior_ratio, timing=timing)
-    return CPResult(stats=stats, timing=timing, options=options.replace(levels=settings.levels), **result)
+                         rounds=rounds.rounds, interior_ratio=rounds.interior_ratio)
+    return CPResult(solver_status="", stats=stats, timing=timing, options=options.replace(levels=settings.levels),
+                    **result)
 
 
 @dataclass(frozen=True)
@@ -333,7 +372,7 @@ def _with_interval_check(pd: PathDynamics, check: IntervalCheck, settings: Setti
         interior_ratio = outcome.worst_ratio
         if outcome.failed == 0:
             return _Rounds(profile, evaluations, rounds, interior_ratio)
-    profile = _Profile(CPStatus.NUMERICAL_FAILURE,
+    profile = _Profile(Status.NUMERICAL_FAILURE,
                        f"the limits still fail between grid points after {MAX_ROUNDS} rounds of "
                        f"margins (estimated worst ratio {interior_ratio:.6g}); refine the grid",
                        None, np.full(s.size, np.nan), profile.mvc, profile.k_lo, profile.k_hi, 0)

@@ -10,10 +10,10 @@ from __future__ import annotations
 from .errors import CpptpError, CpptpValueError
 from .result import MultiStartResult, Optimum, Result, Timing
 from .status import Status
-from .simulate import SimulationResult, SimulationStatus, simulate
+from .simulate import SimulationResult, simulate
 from .trajectory import Audit, LimitCheck, Trajectory
 
 __version__ = "0.1.0"
 
 __all__ = ["CpptpError", "CpptpValueError", "Trajectory", "Audit", "LimitCheck",
-           "simulate", "SimulationResult", "SimulationStatus", "Result", "Timing", "Status", "MultiStartResult", "Optimum", "__version__"]
+           "simulate", "SimulationResult", "Result", "Timing", "Status", "MultiStartResult", "Optimum", "__version__"]

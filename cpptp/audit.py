@@ -6,8 +6,8 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
-from .continuity import POSITION_JUMP_TOLERANCE, SPEED_JUMP_TOLERANCE, JumpCheck
 from .errors import CpptpValueError
+from .sample_jumps import POSITION_JUMP_TOLERANCE, SPEED_JUMP_TOLERANCE, JumpCheck
 
 
 @dataclass(frozen=True)
@@ -70,7 +70,7 @@ class Audit:
         One entry per quantity (``"position"``, ``"speed"``) and joint: the
         largest jump between consecutive samples beyond what a continuous
         motion with the sampled peak acceleration can do (see
-        :mod:`cpptp.continuity`), rad or rad/s.
+        :mod:`cpptp.sample_jumps`), rad or rad/s.
     continuous : bool
         Every jump within its tolerance (``JumpCheck.tolerance``); ``ok`` needs it.
     position_jump_tolerance : float

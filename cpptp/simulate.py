@@ -3,15 +3,15 @@ through the robot's forward dynamics."""
 
 from __future__ import annotations
 
-import enum
 from dataclasses import dataclass
 
 import numpy as np
 
 from . import _validation as check
 from .errors import CpptpValueError
-from .integration import STEP_COUNT_SLACK, rk4_step
 from .robots.base import check_robot
+from .runge_kutta import STEP_COUNT_SLACK, rk4_step
+from .status import Status
 
 #: Grid times this close (relative to the motion, at least 1 s) to a breakpoint are
 #: that breakpoint: round-off of ``k dt`` against node times, far below any step.
@@ -38,18 +38,6 @@ STIFFNESS_SAMPLES = 50
 DIVERGENCE_ERRORS = (CpptpValueError, FloatingPointError, OverflowError, np.linalg.LinAlgError)
 
 
-class SimulationStatus(enum.Enum):
-    """Outcome of a replay."""
-
-    OK = "ok"
-    #: The state became non-finite (RK4 unstable at this step for a stiff robot).
-    DIVERGED = "diverged"
-
-    @property
-    def ok(self) -> bool:
-        return self is SimulationStatus.OK
-
-
 @dataclass(frozen=True)
 class SimulationResult:
     """Open-loop replay of a trajectory.
@@ -66,10 +54,12 @@ class SimulationResult:
         ``max_k |qd_sim,k(t_e) − qd_ref,k(t_e)|``, rad/s.
     max_position_error : float
         Largest ``|q_sim − q_ref|`` over the whole run, rad.
-    status : SimulationStatus
-        ``OK``, or ``DIVERGED``: the state became non-finite; then ``t, q, qd``
-        end at the last finite state and the three errors are ``inf`` (the
-        run never reached ``t_e``).
+    status : cpptp.Status
+        ``OK``, or ``DIVERGED``: the state became non-finite (RK4 unstable at
+        this step for a stiff robot); then ``t, q, qd`` end at the last finite
+        state and the three errors are ``inf`` (the run never reached ``t_e``).
+    solver_status : str
+        ``""``: the replay is cpptp's own RK4, whose outcome ``status`` says in full.
     message : str
         For ``DIVERGED``: the step and time where it happened and a step to try.
     suggested_dt : float
@@ -82,7 +72,8 @@ class SimulationResult:
     final_position_error: float
     final_speed_error: float
     max_position_error: float
-    status: SimulationStatus = SimulationStatus.OK
+    status: Status = Status.OK
+    solver_status: str = ""
     message: str = ""
     suggested_dt: float = float("nan")
 
@@ -253,5 +244,5 @@ def _diverged(robot, trajectory, times, out, failed: int, dt: float) -> Simulati
                f"replay with dt <= {suggested:.3g} s")
     inf = float("inf")
     return SimulationResult(times[:failed + 1].copy(), out[:failed + 1, :n].copy(), out[:failed + 1, n:].copy(),
-                            inf, inf, inf, status=SimulationStatus.DIVERGED, message=message,
+                            inf, inf, inf, status=Status.DIVERGED, message=message,
                             suggested_dt=float(suggested))

@@ -19,10 +19,10 @@ from . import _validation as check
 from . import trajectory_files as files
 from ._validation import finite_array
 from .audit import Audit, LimitCheck, reversal_subsamples  # noqa: F401 (Audit, LimitCheck: old home)
-from .continuity import POSITION_JUMP_TOLERANCE, SPEED_JUMP_TOLERANCE, JumpCheck, jump_checks
 from .errors import CpptpValueError, TrajectoryFileError
-from .integration import STEP_COUNT_SLACK
 from .robots.base import check_robot
+from .runge_kutta import STEP_COUNT_SLACK
+from .sample_jumps import POSITION_JUMP_TOLERANCE, SPEED_JUMP_TOLERANCE, JumpCheck, jump_checks
 from .trajectory_files import _atomic_write  # noqa: F401 (cli.py and compare.py write through it)
 
 #: ``Trajectory.audit``'s default ``torque_tolerance``: the largest gap between a
@@ -187,7 +187,7 @@ class Trajectory:
         (relative to ``max_torque``), and the motion to be continuous: between
         consecutive samples ``q`` must follow the trapezoid of ``qd`` and ``qd``
         that of ``qdd`` within what the sampled peak acceleration allows
-        (:mod:`cpptp.continuity`), up to the jump tolerances.  For a trajectory
+        (:mod:`cpptp.sample_jumps`), up to the jump tolerances.  For a trajectory
         without an exact sampler (a loaded file) that check uses the stored
         samples, since interpolating them adds nothing.
 
@@ -207,17 +207,17 @@ class Trajectory:
             Largest ``|tau − rnea(q, qd, qdd)|`` allowed, relative to ``max_torque``.
         position_jump_tolerance : float, default 1e-3
             Largest jump of a joint position allowed, rad (m for a prismatic
-            joint; ``cpptp.continuity.POSITION_JUMP_TOLERANCE``).
+            joint; ``cpptp.sample_jumps.POSITION_JUMP_TOLERANCE``).
         speed_jump_tolerance : float, default 0.02
             Largest jump of a joint speed allowed, as a fraction of that
-            joint's ``max_joint_speed`` (``cpptp.continuity.SPEED_JUMP_TOLERANCE``).
+            joint's ``max_joint_speed`` (``cpptp.sample_jumps.SPEED_JUMP_TOLERANCE``).
 
         Returns
         -------
         Audit
             ``ok``, the worst ratio and one :class:`LimitCheck` per limit and joint
             (where and when it is closest to its bound), and one
-            :class:`cpptp.continuity.JumpCheck` per quantity and joint.
+            :class:`cpptp.sample_jumps.JumpCheck` per quantity and joint.
 
         Raises
         ------

@@ -7,7 +7,7 @@ from pathlib import Path
 import numpy as np
 import pytest
 
-from cpptp.integration import rk4_step
+from cpptp.runge_kutta import rk4_step
 from cpptp.ocp.sampler import HeldControlSampler
 from cpptp.robots import Planar2DoF
 from cpptp.robots.base import Robot

@@ -4,7 +4,7 @@ import numpy as np
 import pytest
 
 import cpptp
-from cpptp import SimulationStatus
+from cpptp import Status
 from cpptp.cp import DPOptions, solve
 from cpptp.paths import JointPath
 from cpptp.robots import Planar2DoF, load
@@ -28,7 +28,7 @@ def ur5_motion(ur5):
 
 def test_stiff_replay_is_diverged_with_a_step_that_works(ur5, ur5_motion):
     sim = cpptp.simulate(ur5, ur5_motion, dt=2e-3)
-    assert sim.status is SimulationStatus.DIVERGED and not sim.ok and not sim.status.ok
+    assert sim.status is Status.DIVERGED and not sim.ok and not sim.status.ok
     # the arrays stop at the last finite state, before the end of the motion
     assert np.all(np.isfinite(sim.q)) and np.all(np.isfinite(sim.qd))
     assert sim.t.shape[0] == sim.q.shape[0] == sim.qd.shape[0] and sim.t[-1] < ur5_motion.duration
@@ -54,6 +54,6 @@ def test_a_finite_replay_is_ok():
     arm = Planar2DoF()
     res = solve(arm, JointPath([[-5.0, -4.0], [np.pi / 2, 0.0]]), DPOptions(grid=100))
     sim = cpptp.simulate(arm, res.trajectory, dt=1e-3)
-    assert sim.ok and sim.status is SimulationStatus.OK and sim.message == ""
+    assert sim.ok and sim.status is Status.OK and sim.message == ""
     assert np.isnan(sim.suggested_dt) and sim.final_position_error < 1e-6
     assert stable_step(arm, res.trajectory.q) == (np.inf, -1, 0.0)     # no viscous friction

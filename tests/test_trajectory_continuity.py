@@ -7,7 +7,7 @@ import pytest
 
 import cpptp
 from cpptp import Trajectory
-from cpptp.continuity import ACCELERATION_SAFETY, jump_checks
+from cpptp.sample_jumps import ACCELERATION_SAFETY, jump_checks
 from cpptp.cp import DPOptions, solve
 from cpptp.ocp import HeldControlSampler
 from cpptp.paths import JointPath

@@ -13,7 +13,7 @@ from dataclasses import dataclass, field
 import casadi as ca
 import numpy as np
 
-from ..integration import rk4_step
+from ..runge_kutta import rk4_step
 from .transcription import Collocation, HermiteSimpson, Integrator, MultipleShooting
 
 

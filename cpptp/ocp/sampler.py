@@ -26,7 +26,7 @@ import math
 import numpy as np
 
 from ..errors import CpptpValueError
-from ..integration import STEP_COUNT_SLACK, rk4_step
+from ..runge_kutta import STEP_COUNT_SLACK, rk4_step
 from ..robots.base import forward_dynamics_rows
 
 

@@ -9,7 +9,7 @@ import time
 import numpy as np
 
 from ..errors import CpptpValueError
-from ..integration import rk4_step
+from ..runge_kutta import rk4_step
 from ..result import Timing, deprecated_property
 from ..robots.base import check_robot
 from .dynamics import symbolic_dynamics

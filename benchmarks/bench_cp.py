@@ -18,7 +18,7 @@ import argparse
 from _cases import best_of, seed_case, ur5_case
 
 from cpptp.cp import DPOptions, LimitEnforcement, solve
-from cpptp.cp.reference import Scheme, toppra_solve
+from cpptp.reference import Scheme, toppra_solve
 
 
 def main():

@@ -15,7 +15,8 @@ import numpy as np
 from _cases import best_of, ur5_case
 
 from cpptp.cp import project
-from cpptp.cp.reference import Scheme, _toppra_path, toppra_constraints
+from cpptp.reference import Scheme, toppra_constraints
+from cpptp.reference.toppra import _toppra_path
 
 
 def main():

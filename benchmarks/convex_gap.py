@@ -6,7 +6,7 @@ For the seed arm's straight line and the UR5 path of benchmarks/_cases.py
 (no friction), each grid N and each energy weight k_E, solves the DP
 (`cpptp.cp.solve` with the limits at the grid points, the problem the
 reference solves, at each level count; k_E = 0 at its default, no levels)
-and the convex reference (`cpptp.cp.convex_reference.convex_solve`, an SOCP
+and the convex reference (`cpptp.reference.convex_solve`, an SOCP
 by Clarabel on the DP's own projection), and prints:
 
 - J ref: the reference's cost (eq. 6 of its profile, recomputed in NumPy), s;
@@ -31,8 +31,7 @@ import warnings
 from _cases import seed_case, ur5_case
 
 from cpptp.cp import solve
-from cpptp.cp.convex_reference import convex_solve, limit_violation, profile_cost
-from cpptp.cp.reference import Scheme, toppra_solve
+from cpptp.reference import Scheme, convex_solve, limit_violation, profile_cost, toppra_solve
 
 ENERGY_WEIGHTS = (0.0, 0.1, 0.3, 1.0, 3.0, 10.0)
 
@@ -87,7 +86,7 @@ def main():
                 t_dp = runs[0][1]
                 print(f"{name:9} {N:5d} {k_e:5.1f} {ref.cost:12.6f} {bracket:12.1e} {cells} "
                       f"{1e3 * t_dp:8.1f} {1e3 * ref.timing.total:8.1f} {t_dp / ref.timing.total:7.3f}  "
-                      f"{ref.status.value}", flush=True)
+                      f"{ref.solver_status}", flush=True)
     print()
     for m in args.levels:
         print(f"largest DP gap at {m} levels (k_E > 0): {100 * worst_gap[m]:.5f} %")

@@ -28,7 +28,7 @@ from robustness_cases import (QUICK_GRIDS, SLOW_GRIDS, leaves_range, problem,  #
                               toppra_profile_admissible)
 
 from cpptp.cp import DPOptions, LimitEnforcement, solve  # noqa: E402
-from cpptp.cp.reference import Scheme, toppra_solve  # noqa: E402
+from cpptp.reference import Scheme, toppra_solve  # noqa: E402
 
 SUITES = (("quick", 9, 100, QUICK_GRIDS), ("slow", 90, 500, SLOW_GRIDS))
 

@@ -4,9 +4,11 @@ Every solver result (:class:`cpptp.cp.CPResult`, :class:`cpptp.ptp.PtPResult`,
 :class:`MultiStartResult`, :class:`cpptp.ocp.OCPResult`,
 :class:`cpptp.mpc.ClosedLoopResult`, the references) has
 
-- ``status``: an enum member, whose ``.ok`` is a bool,
+- ``status``: a :class:`cpptp.Status`, whose ``.ok`` is a bool,
 - ``ok``: ``status.ok``,
 - ``message``: what happened, in words (where and why for a failure),
+- ``solver_status``: the underlying solver's own code in its own words
+  (``""`` where cpptp's own algorithm ran),
 - ``duration``: the motion's length ``t_e``, s (``nan`` where there is none),
 - ``cost``: the solver's objective in its own units (``nan`` where there is none),
 - ``trajectory``: a :class:`cpptp.Trajectory`, or None where there is no motion,
@@ -67,7 +69,7 @@ class Timing:
 class Result(Protocol):
     """What every solver result offers (see the module docstring)."""
 
-    status: object
+    status: Status
     message: str
     duration: float
     cost: float
@@ -127,7 +129,7 @@ class MultiStartResult:
         ``total``: the whole call, s.
     run_timing : object or None
         Solver-specific detail of the runs' wall times (ptp: :class:`cpptp.ptp.MultiStartTiming`).
-    duration, cost, trajectory, ok
+    duration, cost, solver_status, trajectory, ok
         Of ``best`` (``ok`` is ``status.ok``).
     """
 
@@ -150,6 +152,10 @@ class MultiStartResult:
     @property
     def cost(self) -> float:
         return self.best.cost
+
+    @property
+    def solver_status(self) -> str:
+        return self.best.solver_status
 
     @property
     def trajectory(self):

@@ -6,11 +6,11 @@ import warnings
 import numpy as np
 import pytest
 
+from cpptp import Status
 from cpptp.cp import solve
-from cpptp.cp.convex_reference import ConvexStatus, convex_solve, limit_violation, profile_cost
-from cpptp.cp.reference import toppra_solve
 from cpptp.errors import CpptpValueError
 from cpptp.paths import JointPath
+from cpptp.reference import convex_solve, limit_violation, profile_cost, toppra_solve
 from cpptp.robots import Planar2DoF, load
 
 # The reference is the DP's problem with the limits at the grid points.  Where
@@ -48,7 +48,7 @@ def _reference(res, energy_weight, **kwargs):
     with warnings.catch_warnings():
         warnings.simplefilter("ignore")   # Clarabel's reduced-accuracy stop: judged by the bracket below
         ref = convex_solve(None, None, dynamics=res.dynamics, energy_weight=energy_weight, **kwargs)
-    assert ref.status in (ConvexStatus.OPTIMAL, ConvexStatus.INACCURATE), ref.message
+    assert ref.status in (Status.OK, Status.INACCURATE), ref.message
     # the reference pins the optimum: its feasible profile's cost and its dual bound agree
     # (benchmarks/convex_gap.py: at most 4.1e-6 apart, where Clarabel stops at reduced accuracy)
     assert ref.violation < 1e-7
@@ -132,10 +132,10 @@ def test_viscous_friction_is_refused(seed_path):
 def test_infeasible_problems_give_a_status(arm, seed_path):
     weak = Planar2DoF(max_torque=100.0)          # gravity needs more on this path
     ref = convex_solve(weak, seed_path, grid=40, energy_weight=1.0)
-    assert ref.status is ConvexStatus.INFEASIBLE and not ref.ok
+    assert ref.status is Status.INFEASIBLE and not ref.ok
     assert np.isnan(ref.cost)
     fast = convex_solve(arm, seed_path, grid=40, end_speed=1e3)
-    assert fast.status is ConvexStatus.INFEASIBLE and "end_speed" in fast.message
+    assert fast.status is Status.INFEASIBLE and "end_speed" in fast.message
 
 
 @pytest.mark.parametrize("kwargs, name", [

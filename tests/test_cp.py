@@ -8,8 +8,8 @@ import pytest
 import cpptp
 from cpptp import Status
 from cpptp.cp import DPOptions, LimitEnforcement, project, solve
-from cpptp.cp.reference import Scheme, toppra_solve
 from cpptp.paths import JointPath
+from cpptp.reference import Scheme, toppra_solve
 from cpptp.robots import Planar2DoF, load
 
 SEED_START = np.array([-5.0, -4.0])

@@ -150,47 +150,73 @@ def test_mpc_result(arm):
 
 def test_toppra_result(arm, seed_path):
     pytest.importorskip("toppra")
-    from cpptp.cp.reference import ToppraStatus, toppra_solve
+    from cpptp.reference import toppra_solve
 
     res = toppra_solve(arm, seed_path, grid=300)
     check_protocol(res, arm)    # the audit at 1 ms also sees between toppra's grid points
-    assert res.status is ToppraStatus.OK and res.cost == res.duration
+    assert res.status is cpptp.Status.OK and res.cost == res.duration
     assert res.timing.build == 0.0 and res.timing.setup > 0.0
     assert res.timing.total >= res.timing.setup + res.timing.solve
     assert res.trajectory.source == "toppra" and res.trajectory.t.size == 301
     # the same time-optimal problem, limits at the grid points: the DP's optimum to its search accuracy
     dp = cp.solve(arm, seed_path, DPOptions(grid=300, enforcement=cp.LimitEnforcement.GRID_POINTS))
     assert res.duration == pytest.approx(dp.duration, rel=1e-3)
-    with _warns(r"ToppraResult\.wall_time.*ToppraResult\.timing\.total"):
-        assert res.wall_time == res.timing.total
     weak = toppra_solve(Planar2DoF(max_torque=100.0), seed_path, grid=100)
     check_protocol(weak, arm)
-    assert weak.status is ToppraStatus.UNCONTROLLABLE and weak.trajectory is None
+    assert weak.status is cpptp.Status.INFEASIBLE and weak.trajectory is None
     assert math.isnan(weak.cost) and "not controllable" in weak.message
 
 
 def test_convex_reference_result(arm, seed_path):
     pytest.importorskip("cvxpy")
-    from cpptp.cp.convex_reference import ConvexStatus, convex_solve
+    from cpptp.reference import convex_solve
 
     with warnings.catch_warnings():
         warnings.simplefilter("ignore", UserWarning)   # cvxpy on Clarabel's reduced-accuracy stop
         res = convex_solve(arm, seed_path, grid=100)
         bare = convex_solve(None, None, dynamics=cp.project(arm, seed_path, 100))
     check_protocol(res, arm)
-    assert res.status is ConvexStatus.OPTIMAL, res.message
+    assert res.status is cpptp.Status.OK, res.message
     assert res.timing.build == 0.0 and res.timing.setup > 0.0
     assert res.timing.total >= res.timing.setup + res.timing.solve
     assert res.trajectory.source == "convex" and res.cost == pytest.approx(res.duration, rel=1e-12)
     # without the robot and the path there is no exact motion to hand out
     assert bare.ok and bare.trajectory is None and bare.duration == pytest.approx(res.duration, rel=1e-9)
-    with _warns(r"ConvexResult\.wall_time.*ConvexResult\.timing\.total"):
-        assert res.wall_time == res.timing.total
     # refused before any solve: a result with its status, and no solver time
     fast = convex_solve(arm, seed_path, grid=40, end_speed=1e3)
     assert isinstance(fast, cpptp.Result) and fast.ok is False and math.isnan(fast.cost)
-    assert fast.status is ConvexStatus.INFEASIBLE and "end_speed" in fast.message and fast.trajectory is None
+    assert fast.status is cpptp.Status.INFEASIBLE and "end_speed" in fast.message and fast.trajectory is None
     assert fast.timing.solve == 0.0 and fast.timing.total >= fast.timing.setup > 0.0
+
+
+def test_cp_replay_and_reference_results_carry_a_status_and_the_solvers_own_code(arm, seed_path):
+    """``cpptp.Status`` on an ok and a failing case of each; ``solver_status`` a str ("" for cpptp's own)."""
+    pytest.importorskip("toppra")
+    pytest.importorskip("cvxpy")
+    from cpptp.reference import convex_solve, toppra_solve
+
+    weak = Planar2DoF(max_torque=100.0)     # holding the arm out on this path needs more
+    dp = cp.solve(arm, seed_path, DPOptions(grid=100))
+    # a plant with stiff viscous friction: RK4 at steps of up to 0.1 s is unstable for it
+    replays = [cpptp.simulate(arm, dp.trajectory, dt=0.1),
+               cpptp.simulate(Planar2DoF(viscous=1e5), dp.trajectory, dt=0.1)]
+    with warnings.catch_warnings():
+        warnings.simplefilter("ignore", UserWarning)   # cvxpy on Clarabel's reduced-accuracy stop
+        convex = [convex_solve(arm, seed_path, grid=40), convex_solve(weak, seed_path, grid=40)]
+    expected = [
+        (dp, cpptp.Status.OK, ""),
+        (cp.solve(weak, seed_path, DPOptions(grid=100)), cpptp.Status.INFEASIBLE, ""),
+        (replays[0], cpptp.Status.OK, ""),
+        (replays[1], cpptp.Status.DIVERGED, ""),
+        (toppra_solve(arm, seed_path, grid=100), cpptp.Status.OK, "Ok"),
+        (toppra_solve(weak, seed_path, grid=100), cpptp.Status.INFEASIBLE, "FailUncontrollable"),
+        (convex[0], cpptp.Status.OK, "optimal"),
+        (convex[1], cpptp.Status.INFEASIBLE, "infeasible"),
+    ]
+    for res, status, solver_status in expected:
+        assert type(res.status) is cpptp.Status and res.status is status, (type(res).__name__, res.message)
+        assert type(res.solver_status) is str and res.solver_status == solver_status, type(res).__name__
+        assert res.ok is status.ok
 
 
 def test_results_are_built_from_keywords():

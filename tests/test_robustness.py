@@ -19,7 +19,7 @@ import pytest
 
 from cpptp import Status
 from cpptp.cp import DPOptions, solve
-from cpptp.cp.reference import Scheme, toppra_solve
+from cpptp.reference import Scheme, toppra_solve
 from robustness_cases import QUICK_GRIDS, SLOW_GRIDS, leaves_range, problem, toppra_profile_admissible
 
 QUICK_SEED, QUICK_COUNT = 9, 100

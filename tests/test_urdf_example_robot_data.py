@@ -12,8 +12,8 @@ import pytest
 pin = pytest.importorskip("pinocchio")
 
 from cpptp.cp import DPOptions, solve  # noqa: E402
-from cpptp.cp.reference import Scheme, toppra_solve  # noqa: E402
 from cpptp.paths import JointPath  # noqa: E402
+from cpptp.reference import Scheme, toppra_solve  # noqa: E402
 from cpptp.robots import from_urdf, load  # noqa: E402
 from cpptp.robots.shipped import PANDA_FINGERS_CLOSED  # noqa: E402
 from cpptp.robots.urdf_xml import CONTINUOUS_JOINT_RANGE  # noqa: E402

@@ -95,3 +95,25 @@ def assemble(robot, path, pd: PathDynamics, profile, energy_weight: float) -> di
     out.update(message=f"optimal profile found: t_e = {duration:.6g} s", duration=duration,
                cost=float(np.sum(dt * (1.0 + energy_weight * e))), u=u, t=t, trajectory=trajectory)
     return out
+
+
+def profile_trajectory(robot, path, s, x, source: str) -> Trajectory:
+    """The exact motion of the phase-plane profile ``x`` on the grid ``s``.
+
+    ``s̈`` is constant on each interval, ``u_i = (x_{i+1} − x_i) / (2 Δs_i)``,
+    as in the DP (:class:`cpptp.cp.ProfileSampler`); the samples are at the
+    grid times, torques by ``robot.rnea``, friction included.
+
+    Parameters
+    ----------
+    robot, path
+        The robot and path the profile belongs to.
+    s, x : ndarray, shape (N+1,)
+        Grid and ``ṡ²`` on it, 1/s² (no interval with ``ṡ = 0`` at both ends).
+    source : str
+        ``Trajectory.source``.
+    """
+    u = interval_accelerations(s, x)
+    t = np.concatenate([[0.0], np.cumsum(interval_times(s, x))])
+    sampler = ProfileSampler(robot, path, s, x, u, t)
+    return Trajectory(t, *sampler.sample(t), source=source, sampler=sampler)

@@ -1,7 +1,7 @@
 """The DP's own discretised time–energy problem solved exactly as a convex programme.
 
 A reference for :func:`cpptp.cp.solve` with ``energy_weight > 0`` (test extra:
-cvxpy and Clarabel; imported lazily, like :mod:`cpptp.cp.reference`).
+cvxpy and Clarabel; imported lazily, like toppra in :mod:`cpptp.reference.toppra`).
 
 Without viscous friction the torques of eq. (4) are affine in ``(x, u)``, and
 the DP's problem on a grid ``s_0 … s_N`` is, in the ``N + 1`` unknowns ``x_i``
@@ -31,7 +31,6 @@ non-convex and is refused.
 
 from __future__ import annotations
 
-import enum
 import functools
 import time
 from dataclasses import dataclass, field
@@ -39,15 +38,16 @@ from dataclasses import dataclass, field
 import numpy as np
 
 from .. import _validation as check
+from ..cp.profile import interval_accelerations, interval_energy, interval_times, profile_trajectory
+from ..cp.projection import X_CAP, PathDynamics, project
 from ..errors import CpptpValueError
-from ..result import Timing, deprecated_property
+from ..result import Timing
+from ..status import Status
 from ..trajectory import Trajectory
-from .profile import interval_accelerations, interval_energy, interval_times
-from .projection import X_CAP, PathDynamics, project  # noqa: F401 (X_CAP: also the reference's cap)
 
 
 #: Clarabel's gap and feasibility tolerances.  It often stops at its reduced
-#: accuracy ("AlmostSolved", ConvexStatus.INACCURATE) all the same; its primal cost
+#: accuracy ("AlmostSolved", Status.INACCURATE) all the same; its primal cost
 #: and dual bound were then still at most 4.1e-6 apart (relative) on the cases of
 #: benchmarks/convex_gap.py, far below the DP gaps measured against it.
 SOLVER_TOLERANCE = 1e-9
@@ -56,29 +56,23 @@ SOLVER_TOLERANCE = 1e-9
 MAX_ITERATIONS = 400
 
 
-class ConvexStatus(enum.Enum):
-    """Outcome of a convex reference solve."""
-
-    OPTIMAL = "optimal"
-    INACCURATE = "optimal_inaccurate"
-    INFEASIBLE = "infeasible"
-    FAILED = "failed"
-
-    @property
-    def ok(self) -> bool:
-        return self is ConvexStatus.OPTIMAL
-
-
 @dataclass(frozen=True, eq=False)
 class ConvexResult:
     """A convex reference solve on the DP's grid (the result protocol of :mod:`cpptp.result`).
 
     Attributes
     ----------
-    status : ConvexStatus
-        ``ok`` only for OPTIMAL; INACCURATE (Clarabel's reduced accuracy)
-        still has ``x``, ``cost`` and ``dual_cost``.
+    status : cpptp.Status
+        ``OK`` (optimal), ``INACCURATE`` (Clarabel's reduced accuracy: not
+        ``ok``, but it still has ``x``, ``cost`` and ``dual_cost``),
+        ``INFEASIBLE`` (also a boundary speed above the joint-speed bound,
+        found before any solve) or ``NUMERICAL_FAILURE`` (any other outcome,
+        a solver error included).
     message : str
+    solver_status : str
+        cvxpy's status of the Clarabel solve (``"optimal"``,
+        ``"optimal_inaccurate"``, ``"infeasible"``, ...) or the solver's error;
+        ``""`` where the problem was refused before any solve.
     cost : float
         Eq. (6) of the solver's ``x``, recomputed by :func:`profile_cost`, s.
     solver_cost : float
@@ -105,8 +99,9 @@ class ConvexResult:
         not included.
     """
 
-    status: ConvexStatus
+    status: Status
     message: str
+    solver_status: str
     cost: float
     solver_cost: float
     dual_cost: float
@@ -125,7 +120,7 @@ class ConvexResult:
 
     @functools.cached_property
     def trajectory(self) -> Trajectory | None:
-        """The motion of ``x`` (:func:`cpptp.cp.reference.profile_trajectory`), built on first use.
+        """The motion of ``x`` (:func:`cpptp.cp.profile.profile_trajectory`), built on first use.
 
         None when the solve has no ``x`` (infeasible, failed) and when
         :func:`convex_solve` was given only ``dynamics``: a
@@ -134,12 +129,8 @@ class ConvexResult:
         """
         if self._motion is None or not np.all(np.isfinite(self.x)):
             return None
-        from .reference import profile_trajectory
-
         robot, path = self._motion
         return profile_trajectory(robot, path, self.s, self.x, "convex")
-
-    wall_time = deprecated_property("timing.total", "wall_time")
 
 
 def _rows_without_viscous(pd: PathDynamics):
@@ -208,10 +199,10 @@ def _nonnegative_real(name, value) -> float:
     return check.nonnegative(name, value)
 
 
-def _failed(status, message, s, timing: Timing) -> ConvexResult:
+def _failed(status: Status, message: str, solver_status: str, s, timing: Timing) -> ConvexResult:
     nan = float("nan")
-    return ConvexResult(status=status, message=message, cost=nan, solver_cost=nan, dual_cost=nan,
-                        duration=nan, x=np.full(s.size, nan), u=np.full(s.size - 1, nan), s=s,
+    return ConvexResult(status=status, message=message, solver_status=solver_status, cost=nan, solver_cost=nan,
+                        dual_cost=nan, duration=nan, x=np.full(s.size, nan), u=np.full(s.size - 1, nan), s=s,
                         violation=nan, timing=timing)
 
 
@@ -268,7 +259,7 @@ def _build_socp(pd: PathDynamics, energy_weight: float, start_speed: float, end_
 class _ClarabelRun:
     """What :func:`_run_clarabel` found, and when its two steps ended (``time.perf_counter``)."""
 
-    status: ConvexStatus
+    status: Status
     text: str            # cvxpy's status, or the solver error
     dual_cost: float
     reduced_at: float    # cvxpy's reduction to Clarabel's conic form done
@@ -296,9 +287,8 @@ def _run_clarabel(problem, tolerance: float) -> _ClarabelRun:
     except cp.error.SolverError as exc:
         text = f"solver error: {exc}"
     solved_at = time.perf_counter()
-    status = {cp.OPTIMAL: ConvexStatus.OPTIMAL, cp.OPTIMAL_INACCURATE: ConvexStatus.INACCURATE,
-              cp.INFEASIBLE: ConvexStatus.INFEASIBLE,
-              cp.INFEASIBLE_INACCURATE: ConvexStatus.INFEASIBLE}.get(text, ConvexStatus.FAILED)
+    status = {cp.OPTIMAL: Status.OK, cp.OPTIMAL_INACCURATE: Status.INACCURATE, cp.INFEASIBLE: Status.INFEASIBLE,
+              cp.INFEASIBLE_INACCURATE: Status.INFEASIBLE}.get(text, Status.NUMERICAL_FAILURE)
     return _ClarabelRun(status=status, text=text, dual_cost=dual_cost,
                         reduced_at=solved_at if reduced_at is None else reduced_at, solved_at=solved_at)
 
@@ -331,7 +321,7 @@ def convex_solve(robot, path, grid=1000, energy_weight: float = 0.0, start_speed
     Returns
     -------
     ConvexResult
-        An infeasible problem gives ``ConvexStatus.INFEASIBLE``, not an
+        An infeasible problem gives ``Status.INFEASIBLE``, not an
         exception.  Its ``trajectory`` needs ``robot`` and ``path`` (None
         with ``dynamics`` alone).
     """
@@ -353,19 +343,19 @@ def convex_solve(robot, path, grid=1000, energy_weight: float = 0.0, start_speed
     for name, speed, k in (("start_speed", start_speed, 0), ("end_speed", end_speed, n)):
         if speed ** 2 > cap[k]:
             elapsed = time.perf_counter() - t0
-            return _failed(ConvexStatus.INFEASIBLE, f"{name} = {speed!r} 1/s is above the joint-speed "
-                           f"bound {np.sqrt(cap[k]):.6g} 1/s at s = {pd.s[k]:g}", pd.s,
+            return _failed(Status.INFEASIBLE, f"{name} = {speed!r} 1/s is above the joint-speed "
+                           f"bound {np.sqrt(cap[k]):.6g} 1/s at s = {pd.s[k]:g}", "", pd.s,
                            Timing(setup=elapsed, total=elapsed))
     problem, x = _build_socp(pd, energy_weight, start_speed, end_speed)
     run = _run_clarabel(problem, tolerance)
-    if run.status in (ConvexStatus.INFEASIBLE, ConvexStatus.FAILED) or x.value is None:
-        return _failed(run.status, f"Clarabel: {run.text}", pd.s,
+    if run.status in (Status.INFEASIBLE, Status.NUMERICAL_FAILURE) or x.value is None:
+        return _failed(run.status, f"Clarabel: {run.text}", run.text, pd.s,
                        Timing(setup=run.reduced_at - t0, solve=run.solved_at - run.reduced_at,
                               total=time.perf_counter() - t0))
     xv = np.maximum(np.asarray(x.value, dtype=float), 0.0)
     cost, duration = profile_cost(pd, xv, energy_weight)
     motion = None if robot is None or path is None else (robot, path)
-    return ConvexResult(status=run.status, message=f"Clarabel: {run.text}", cost=cost,
+    return ConvexResult(status=run.status, message=f"Clarabel: {run.text}", solver_status=run.text, cost=cost,
                         solver_cost=float(problem.value), dual_cost=run.dual_cost, duration=duration, x=xv,
                         u=interval_accelerations(pd.s, xv), s=pd.s, violation=limit_violation(pd, xv),
                         timing=Timing(setup=run.reduced_at - t0, solve=run.solved_at - run.reduced_at,

@@ -6,7 +6,7 @@ at the left end only (and may overshoot between grid points).
 
 :func:`toppra_solve` answers with a :class:`ToppraResult`, which speaks the
 result protocol of :mod:`cpptp.result` (``status``, ``ok``, ``message``,
-``duration``, ``cost``, ``trajectory``, ``timing``).
+``solver_status``, ``duration``, ``cost``, ``trajectory``, ``timing``).
 """
 
 from __future__ import annotations
@@ -18,9 +18,10 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
-from ..result import Timing, deprecated_property
+from ..cp.profile import profile_trajectory
+from ..result import Timing
+from ..status import Status
 from ..trajectory import Trajectory
-from .profile import ProfileSampler, interval_accelerations, interval_times
 
 
 class Scheme(enum.Enum):
@@ -30,49 +31,22 @@ class Scheme(enum.Enum):
     COLLOCATION = "collocation"
 
 
-class ToppraStatus(enum.Enum):
-    """Outcome of a toppra solve (from toppra's ``ParameterizationReturnCode``)."""
-
-    OK = "ok"                            #: a parameterization from start to end speed
-    UNCONTROLLABLE = "uncontrollable"    #: no admissible profile reaches the end speed from the start speed
-    FAILED = "failed"                    #: toppra's forward pass failed (numerical error)
-
-    @property
-    def ok(self) -> bool:
-        return self is ToppraStatus.OK
-
-
-def profile_trajectory(robot, path, s, x, source: str) -> Trajectory:
-    """The exact motion of the phase-plane profile ``x`` on the grid ``s``.
-
-    ``s̈`` is constant on each interval, ``u_i = (x_{i+1} − x_i) / (2 Δs_i)``,
-    as in the DP (:class:`cpptp.cp.ProfileSampler`); the samples are at the
-    grid times, torques by ``robot.rnea``, friction included.
-
-    Parameters
-    ----------
-    robot, path
-        The robot and path the profile belongs to.
-    s, x : ndarray, shape (N+1,)
-        Grid and ``ṡ²`` on it, 1/s² (no interval with ``ṡ = 0`` at both ends).
-    source : str
-        ``Trajectory.source``.
-    """
-    u = interval_accelerations(s, x)
-    t = np.concatenate([[0.0], np.cumsum(interval_times(s, x))])
-    sampler = ProfileSampler(robot, path, s, x, u, t)
-    return Trajectory(t, *sampler.sample(t), source=source, sampler=sampler)
-
-
 @dataclass(frozen=True, eq=False)
 class ToppraResult:
     """A toppra solve on a cpptp grid.
 
     Attributes
     ----------
-    status : ToppraStatus
+    status : cpptp.Status
+        ``OK`` (a parameterization from the start to the end speed),
+        ``INFEASIBLE`` (toppra: not controllable, no admissible profile
+        reaches the end speed from the start speed) or ``NUMERICAL_FAILURE``
+        (any other return code, or non-finite grid speeds).
     message : str
         toppra's return code in words (and ``t_e`` when ok).
+    solver_status : str
+        The name of toppra's ``ParameterizationReturnCode`` (``"Ok"``,
+        ``"FailUncontrollable"``, ``"ErrForwardPassFail"``, ...).
     duration : float
         ``Σ 2 Δs / (ṡ_i + ṡ_{i+1})`` from toppra's grid speeds (the same
         formula as the DP), s; ``nan`` unless ok.
@@ -92,8 +66,9 @@ class ToppraResult:
         :attr:`trajectory` is not included.
     """
 
-    status: ToppraStatus
+    status: Status
     message: str
+    solver_status: str
     duration: float
     cost: float
     x: np.ndarray
@@ -118,8 +93,6 @@ class ToppraResult:
             return None
         robot, path = self._motion
         return profile_trajectory(robot, path, self.s, self.x, "toppra")
-
-    wall_time = deprecated_property("timing.total", "wall_time")
 
 
 def _toppra_path(path):
@@ -171,13 +144,14 @@ def toppra_solve(robot, path, grid, scheme: Scheme = Scheme.INTERPOLATION,
                  start_speed: float = 0.0, end_speed: float = 0.0) -> ToppraResult:
     """Solve the time-optimal problem with toppra (seidel solver) on the same grid.
 
-    An uncontrollable instance or a failed forward pass is a result with that
-    status, not an exception.
+    An uncontrollable instance (``Status.INFEASIBLE``) or a failed forward
+    pass (``Status.NUMERICAL_FAILURE``) is a result with that status, not an
+    exception.
     """
     import toppra.algorithm as ta
     from toppra.algorithm.algorithm import ParameterizationReturnCode as Code
 
-    from .projection import make_grid
+    from ..cp.projection import make_grid
 
     t0 = time.perf_counter()
     s = make_grid(grid)
@@ -187,18 +161,18 @@ def toppra_solve(robot, path, grid, scheme: Scheme = Scheme.INTERPOLATION,
     _, sd, _, _ = inst.compute_parameterization(start_speed, end_speed, return_data=True)
     t2 = time.perf_counter()
     code = inst.problem_data.return_code
-    status = {Code.Ok: ToppraStatus.OK, Code.FailUncontrollable: ToppraStatus.UNCONTROLLABLE}.get(
-        code, ToppraStatus.FAILED)
+    status = {Code.Ok: Status.OK, Code.FailUncontrollable: Status.INFEASIBLE}.get(code, Status.NUMERICAL_FAILURE)
     x = np.full(s.size, np.nan) if sd is None else np.asarray(sd, dtype=float) ** 2
     if status.ok and not np.all(np.isfinite(x)):
-        status = ToppraStatus.FAILED
+        status = Status.NUMERICAL_FAILURE
     nan = float("nan")
     if not status.ok:
-        return ToppraResult(status=status, message=f"toppra: {code.value}", duration=nan, cost=nan, x=x, s=s,
+        return ToppraResult(status=status, message=f"toppra: {code.value}", solver_status=code.name, duration=nan,
+                            cost=nan, x=x, s=s,
                             timing=Timing(setup=t1 - t0, solve=t2 - t1, total=time.perf_counter() - t0))
     sd = np.sqrt(x)
     duration = float(np.sum(2.0 * np.diff(s) / (sd[:-1] + sd[1:])))
     return ToppraResult(status=status, message=f"toppra: {code.value}: t_e = {duration:.6g} s",
-                        duration=duration, cost=duration, x=x, s=s,
+                        solver_status=code.name, duration=duration, cost=duration, x=x, s=s,
                         timing=Timing(setup=t1 - t0, solve=t2 - t1, total=time.perf_counter() - t0),
                         _motion=(robot, path))

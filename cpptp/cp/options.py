@@ -8,7 +8,6 @@ import numpy as np
 
 from .. import _validation as check
 from ..errors import CpptpValueError
-from ..result import warn_deprecated
 from .checked_options import DEFAULT_LEVELS, MIN_TOLERANCE
 from .intervals import LimitEnforcement
 
@@ -91,31 +90,3 @@ class DPOptions:
         fields.update(changes)
         return DPOptions(**fields)
 
-
-#: The flat keywords that older releases took instead of a DPOptions, and their field.
-LEGACY_KEYWORDS = {"grid": "grid", "levels": "levels", "energy_weight": "energy_weight",
-                   "enforcement": "enforcement", "tolerance": "relative_tolerance"}
-
-
-def options_from_legacy(function: str, options: DPOptions | None, legacy: dict,
-                        default: DPOptions | None = None, stacklevel: int = 4) -> DPOptions:
-    """``options`` with the deprecated flat keywords ``legacy`` (``name -> value``) folded in.
-
-    Each keyword given warns, naming ``DPOptions(field=...)`` as its replacement;
-    giving a keyword and ``options`` both is an error (which should win is unclear).
-    ``stacklevel`` points the warning at the user's call (4: the caller of the
-    function that calls this one).
-    """
-    if options is not None and not isinstance(options, DPOptions):
-        raise CpptpValueError(f"options = {check.describe(options)} must be a cpptp.cp.DPOptions")
-    if not legacy:
-        return options if options is not None else (default if default is not None else DPOptions())
-    if options is not None:
-        raise CpptpValueError(f"{function}: pass either options or the keywords {sorted(legacy)}, not both")
-    changes = {}
-    for name, value in legacy.items():
-        field = LEGACY_KEYWORDS[name]
-        warn_deprecated(f"{function}({name}=...)", f"{function}(options=cpptp.cp.DPOptions({field}=...))",
-                        stacklevel=stacklevel)
-        changes[field] = value
-    return (default if default is not None else DPOptions()).replace(**changes)

@@ -7,11 +7,12 @@ only by the modules that need them.
 
 from __future__ import annotations
 
+from .audit import Audit, LimitCheck
 from .errors import CpptpError, CpptpValueError
 from .result import MultiStartResult, Optimum, Result, Timing
 from .status import Status
 from .simulate import SimulationResult, simulate
-from .trajectory import Audit, LimitCheck, Trajectory
+from .trajectory import Trajectory
 
 __version__ = "0.1.0"
 

@@ -1,13 +1,25 @@
-"""What :meth:`cpptp.Trajectory.audit` returns: limit checks, continuity checks, the verdict."""
+"""The audit of :meth:`cpptp.Trajectory.audit`: its steps and what it returns.
+
+:func:`audit_trajectory` takes the steps in order: the samples to check (every
+``dt``, both sides of each breakpoint, more where a joint with Coulomb friction
+reverses), the torques recomputed by the robot's inverse dynamics, one
+:class:`LimitCheck` per limit and joint, the continuity checks, the verdict.
+"""
 
 from __future__ import annotations
 
 from dataclasses import dataclass, field
+from typing import TYPE_CHECKING, NamedTuple
 
 import numpy as np
 
+from . import _validation as check
 from .errors import CpptpValueError
-from .sample_jumps import POSITION_JUMP_TOLERANCE, SPEED_JUMP_TOLERANCE, JumpCheck
+from .robots.base import JointLimits, Robot, check_robot
+from .sample_jumps import POSITION_JUMP_TOLERANCE, SPEED_JUMP_TOLERANCE, JumpCheck, jump_checks
+
+if TYPE_CHECKING:
+    from .trajectory import Trajectory
 
 
 @dataclass(frozen=True)
@@ -139,3 +151,208 @@ def reversal_subsamples(t, qd, coulomb, within=None) -> np.ndarray:
         return np.empty(0)
     frac = np.arange(1, REVERSAL_SUBSAMPLES + 1) / (REVERSAL_SUBSAMPLES + 1)
     return (t[gaps, None] + (t[gaps + 1] - t[gaps])[:, None] * frac[None, :]).ravel()
+
+
+class _Samples(NamedTuple):
+    """The states an audit checks, in any order of time.
+
+    Attributes
+    ----------
+    t : ndarray, shape (K,)
+        Times, s.
+    q, qd, qdd : ndarray, shape (K, n)
+        Joint positions (rad), speeds (rad/s), accelerations (rad/s²).
+    tau : ndarray, shape (K, n)
+        The trajectory's own torques there, Nm.
+    """
+
+    t: np.ndarray
+    q: np.ndarray
+    qd: np.ndarray
+    qdd: np.ndarray
+    tau: np.ndarray
+
+    def joined(self, more: _Samples) -> _Samples:
+        """These samples followed by ``more``."""
+        return _Samples(np.concatenate([self.t, more.t]), np.vstack([self.q, more.q]),
+                        np.vstack([self.qd, more.qd]), np.vstack([self.qdd, more.qdd]),
+                        np.vstack([self.tau, more.tau]))
+
+
+def audit_trajectory(trajectory: Trajectory, robot: Robot, *, dt: float | None, tolerance: float,
+                     torque_tolerance: float, position_jump_tolerance: float, speed_jump_tolerance: float,
+                     exact: bool) -> Audit:
+    """The audit of :meth:`cpptp.Trajectory.audit`, which documents what it checks.
+
+    Parameters
+    ----------
+    trajectory : Trajectory
+        The motion, ``n`` joints.
+    robot : Robot
+        Whose limits and inverse dynamics it is checked against; ``n`` joints.
+    dt : float or None
+        Sampling period, s; None: the stored samples only.
+    tolerance : float
+        Relative excess allowed over every limit.
+    torque_tolerance : float
+        Largest ``|tau − rnea(q, qd, qdd)|`` allowed, relative to ``max_torque``.
+    position_jump_tolerance : float
+        Largest jump of a joint position allowed, rad (m for a prismatic joint).
+    speed_jump_tolerance : float
+        Largest jump of a joint speed allowed, as a fraction of its ``max_joint_speed``.
+    exact : bool
+        Whether ``trajectory.sampler`` evaluates the motion exactly between
+        samples (False for linear interpolation of stored ones, which gains
+        nothing from subsamples at reversals nor for the continuity checks).
+
+    Returns
+    -------
+    Audit
+
+    Raises
+    ------
+    cpptp.errors.CpptpValueError
+        A robot with another joint count, a non-positive ``dt``, negative
+        tolerances, or a ``dt`` whose samples cannot fit in memory.
+    """
+    check_robot("robot", robot)
+    if robot.n_dof != trajectory.n_dof:
+        raise CpptpValueError(f"robot has {robot.n_dof} joints, trajectory has {trajectory.n_dof}")
+    dt = check.positive("dt", dt, allow_none=True, unit="s")
+    tolerance = check.nonnegative("tolerance", tolerance)
+    torque_tolerance = check.nonnegative("torque_tolerance", torque_tolerance)
+    position_jump_tolerance = check.nonnegative("position_jump_tolerance", position_jump_tolerance, unit="rad")
+    speed_jump_tolerance = check.nonnegative("speed_jump_tolerance", speed_jump_tolerance)
+    samples = _audit_samples(trajectory, robot, dt, exact)
+    tau, mismatch = _recomputed_torques(robot, samples)
+    lim = robot.limits
+    checks = _limit_checks(lim, samples.t, samples.q, samples.qd, samples.qdd, tau)
+    worst = max(c.ratio for c in checks)
+    jumps = _continuity(trajectory, samples, exact, position_jump_tolerance,
+                        speed_jump_tolerance * lim.max_joint_speed)
+    continuous = all(j.jump <= j.tolerance for j in jumps)
+    ok = worst <= 1.0 + tolerance and mismatch <= torque_tolerance and continuous
+    return Audit(ok=bool(ok), worst_ratio=float(worst), checks=checks,
+                 dt=float(dt) if dt is not None else float("nan"), tolerance=float(tolerance),
+                 torque_mismatch=mismatch, jumps=jumps, continuous=bool(continuous),
+                 position_jump_tolerance=float(position_jump_tolerance),
+                 speed_jump_tolerance=float(speed_jump_tolerance))
+
+
+def _audit_samples(trajectory: Trajectory, robot: Robot, dt: float | None, exact: bool) -> _Samples:
+    """The states to check: every ``dt`` (None: the stored samples), both sides of each
+    breakpoint and, with an ``exact`` sampler, the :func:`reversal_subsamples` of the
+    samples every ``dt``."""
+    fine = trajectory if dt is None else trajectory.resample(dt)
+    samples = _Samples(fine.t, fine.q, fine.qd, fine.qdd, fine.tau)
+    sides = _breakpoint_sides(trajectory)
+    if sides is not None:
+        # a limit can be passed on one side of a jump only (the start of an interval,
+        # where a held input has just jumped): the grid meets a breakpoint by chance
+        samples = samples.joined(sides)
+    if exact:
+        # finer where a joint with Coulomb friction reverses between two samples: its
+        # friction flips there, and a peak can be shorter than the sampling period
+        rt = reversal_subsamples(fine.t, fine.qd, robot.friction.coulomb)
+        if rt.size:
+            samples = samples.joined(_Samples(rt, *trajectory.sampler.sample(rt)))
+    return samples
+
+
+def _breakpoint_sides(trajectory: Trajectory) -> _Samples | None:
+    """Both one-sided limits at the trajectory sampler's breakpoints, or None without breakpoints.
+
+    For breakpoints ``b_0 < … < b_M`` (the start and end of the motion
+    included): the right limits at ``b_0 … b_{M−1}`` (the samples there,
+    each the start of an interval) and the left limits one ulp before
+    ``b_1 … b_M`` (each the end of an interval under its own input), ``2 M``
+    samples; the times are those of the samples, so a :class:`LimitCheck`
+    there says which side it is.  Each side is sampled once and serves both
+    the limit and the continuity checks.
+    """
+    breaks = getattr(trajectory.sampler, "breakpoints", None)
+    if breaks is None or np.size(breaks) < 2:
+        return None
+    b = np.clip(np.asarray(breaks, dtype=float).ravel(), 0.0, trajectory.t[-1])
+    times = np.concatenate([b[:-1], np.nextafter(b[1:], -np.inf)])
+    return _Samples(times, *trajectory.sampler.sample(times))
+
+
+def _recomputed_torques(robot: Robot, samples: _Samples) -> tuple[np.ndarray, float]:
+    """The robot's inverse dynamics at ``samples``, shape (K, n), Nm, and the largest gap
+    of the trajectory's own torques from it, relative to ``max_torque``.
+
+    At a sample where a joint is exactly at rest its Coulomb friction is
+    static, anywhere in ``[−r, r]`` (the rigid-body rnea there has none): the
+    torque returned takes the value that loads the motor least, and the gap
+    is what lies beyond that range.  The kinetic value a moment later is in
+    the next samples.
+    """
+    tau = robot.rnea_batch(samples.q, samples.qd, samples.qdd)
+    r = np.broadcast_to(robot.friction.coulomb, tau.shape)
+    rest = (samples.qd == 0.0) & (r > 0.0)
+    gap = np.abs(samples.tau - tau)
+    gap = np.where(rest, np.maximum(gap - r, 0.0), gap)
+    mismatch = float(np.max(gap / robot.limits.max_torque))
+    tau = np.where(rest, np.sign(tau) * np.maximum(np.abs(tau) - r, 0.0), tau)
+    return tau, mismatch
+
+
+def _limit_checks(limits: JointLimits, t, q, qd, qdd, tau) -> list[LimitCheck]:
+    """One :class:`LimitCheck` per limit of ``limits`` and joint, at samples in any order.
+
+    Parameters
+    ----------
+    limits : JointLimits
+        Torque and speed limits, and acceleration and position limits where set.
+    t : ndarray, shape (K,)
+        Sample times, s.
+    q, qd, qdd : ndarray, shape (K, n)
+        Joint positions (rad), speeds (rad/s), accelerations (rad/s²).
+    tau : ndarray, shape (K, n)
+        Joint torques, Nm.
+
+    Returns
+    -------
+    list of LimitCheck
+        Torque, speed, acceleration and position, each for joints ``0 … n−1``.
+    """
+    checks = _worst_per_joint("torque", t, tau, limits.max_torque)
+    checks += _worst_per_joint("speed", t, qd, limits.max_joint_speed)
+    if limits.max_joint_acceleration is not None:
+        checks += _worst_per_joint("acceleration", t, qdd, limits.max_joint_acceleration)
+    if limits.lower_position is not None:
+        mid = 0.5 * (limits.upper_position + limits.lower_position)
+        half = 0.5 * (limits.upper_position - limits.lower_position)
+        checks += _worst_per_joint("position", t, q - mid, half)
+    return checks
+
+
+def _worst_per_joint(limit: str, t, values, bound) -> list[LimitCheck]:
+    """For each joint, the sample of ``values`` (K, n) with the largest ``|value| / bound`` (n,)."""
+    # a non-finite sample (a replay that diverged between the stored samples) passes no limit
+    ratios = np.abs(values) / bound
+    ratios = np.where(np.isnan(ratios), np.inf, ratios)
+    checks = []
+    for k in range(values.shape[1]):
+        i = int(np.argmax(ratios[:, k]))
+        checks.append(LimitCheck(limit, k, float(ratios[i, k]), float(t[i]), float(values[i, k]),
+                                 float(bound[k])))
+    return checks
+
+
+def _continuity(trajectory: Trajectory, samples: _Samples, exact: bool, position_tolerance: float,
+                speed_tolerance) -> list[JumpCheck]:
+    """The continuity checks of the audit, on ``samples`` sorted in time.
+
+    With the breakpoints' two sides among the samples, each jump of the motion
+    lies alone in a one-ulp step between them and is measured exactly.
+    ``speed_tolerance`` (n,), rad/s.  Without an ``exact`` sampler the stored
+    samples are checked: interpolating them adds nothing.
+    """
+    if not exact:
+        return jump_checks(trajectory.t, trajectory.q, trajectory.qd, trajectory.qdd, position_tolerance,
+                           speed_tolerance)
+    order = np.argsort(samples.t, kind="stable")
+    return jump_checks(samples.t[order], samples.q[order], samples.qd[order], samples.qdd[order],
+                       position_tolerance, speed_tolerance)

@@ -157,75 +157,116 @@ def simulate(robot, trajectory, dt: float = 1e-4, torque_hold: bool = False) -> 
     torque_hold = check.boolean("torque_hold", torque_hold)
     if robot.n_dof != trajectory.n_dof:
         raise CpptpValueError(f"robot has {robot.n_dof} joints, trajectory has {trajectory.n_dof}")
-    n = robot.n_dof
     t_end = trajectory.duration
-    check.memory_guard("dt", dt, t_end / dt, STEP_BYTES + STEP_BYTES_PER_JOINT * n,
+    check.memory_guard("dt", dt, t_end / dt, STEP_BYTES + STEP_BYTES_PER_JOINT * robot.n_dof,
                        f"RK4 steps over the {t_end:.6g} s motion")
+    times = _step_times(trajectory, dt, torque_hold)
+    q_ref, qd_ref, tau = _stage_samples(trajectory, times, torque_hold)
+    x0 = np.concatenate([trajectory.q[0], trajectory.qd[0]])
+    out, failed = _integrate(robot, x0, times, tau)
+    if failed is not None:
+        return _diverged(robot, trajectory, times, out, failed, dt)
+    n = robot.n_dof
+    # the reference at the step times: each step's first stage, and the last step's end
+    err = np.abs(out[:, :n] - np.vstack([q_ref[:, 0], q_ref[-1:, 2]]))
+    return SimulationResult(t=times, q=out[:, :n], qd=out[:, n:], final_position_error=float(err[-1].max()),
+                            final_speed_error=float(np.abs(out[-1, n:] - qd_ref[-1, 2]).max()),
+                            max_position_error=float(err.max()))
+
+
+def _step_times(trajectory, dt: float, torque_hold: bool) -> np.ndarray:
+    """The RK4 step ends ``t_0 = 0 < … < t_K = t_e``, s, shape (K+1,): every ``dt`` and,
+    unless the torque is held, at the sampler's breakpoints.
+
+    Raises :class:`~cpptp.errors.CpptpValueError` where a step would span more
+    than ``1 / MIN_REPLAY_STEPS`` of the motion.
+    """
+    t_end = trajectory.duration
     steps = max(int(np.ceil(t_end / dt - STEP_COUNT_SLACK)), 1)
     times = np.minimum(dt * np.arange(steps + 1), t_end)
     # Steps end at the sampler's breakpoints (where the torque jumps), so that RK4
     # integrates a smooth right-hand side and keeps its order.
     breaks = getattr(trajectory.sampler, "breakpoints", None)
     if breaks is not None and np.size(breaks) and not torque_hold:
-        # A grid time a rounding error away from a breakpoint gives way to the breakpoint
-        # itself: kept instead, a time just before it would start the next step on the old
-        # torque (an O(dt) error where the node times are multiples of dt).
-        breaks = np.sort(np.clip(np.asarray(breaks, dtype=float), 0.0, t_end))
-        tol = BREAKPOINT_RTOL * max(t_end, 1.0)
-        j = np.searchsorted(breaks, times)
-        left, right = breaks[np.maximum(j - 1, 0)], breaks[np.minimum(j, breaks.size - 1)]
-        near = np.minimum(np.abs(times - left), np.abs(times - right)) <= tol
-        times = np.union1d(times[~near], breaks)
-        times = times[np.concatenate([[True], np.diff(times) > tol])]
-        times[0], times[-1] = 0.0, t_end
-        steps = times.size - 1
+        times = _with_breakpoints(times, breaks, t_end)
     longest = float(np.max(np.diff(times)))
     if longest * MIN_REPLAY_STEPS > t_end:
         raise CpptpValueError(
             f"dt = {dt!r} s is far above the time scale of the {t_end:.6g} s motion: steps of up to "
             f"{longest:.6g} s{' holding one torque' if torque_hold else ''} would span more than "
             f"1/{MIN_REPLAY_STEPS} of it; use dt <= {t_end / MIN_REPLAY_STEPS:.3g} s")
-    # Torques at every stage time, fetched in one vectorised call to the sampler.
-    # The last stage of a step takes the left limit at the step's end (one ulp before),
-    # so a torque jump at a breakpoint belongs to the next step.
+    return times
+
+
+def _with_breakpoints(times: np.ndarray, breaks, t_end: float) -> np.ndarray:
+    """The step ends ``times`` (K+1,), s, with the breakpoints ``breaks`` (any order, s) among them.
+
+    A grid time a rounding error (``BREAKPOINT_RTOL``) away from a breakpoint
+    gives way to the breakpoint itself: kept instead, a time just before it
+    would start the next step on the old torque (an O(dt) error where the node
+    times are multiples of dt).
+    """
+    breaks = np.sort(np.clip(np.asarray(breaks, dtype=float), 0.0, t_end))
+    tol = BREAKPOINT_RTOL * max(t_end, 1.0)
+    j = np.searchsorted(breaks, times)
+    left, right = breaks[np.maximum(j - 1, 0)], breaks[np.minimum(j, breaks.size - 1)]
+    near = np.minimum(np.abs(times - left), np.abs(times - right)) <= tol
+    times = np.union1d(times[~near], breaks)
+    times = times[np.concatenate([[True], np.diff(times) > tol])]
+    times[0], times[-1] = 0.0, t_end
+    return times
+
+
+def _stage_samples(trajectory, times: np.ndarray, torque_hold: bool) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """The reference ``q`` (rad), ``qd`` (rad/s) and the torques (Nm) at the three RK4 stage
+    times of every step between ``times`` (K+1,), each of shape (K, 3, n).
+
+    Fetched in one vectorised call to the sampler.  The last stage of a step
+    takes the left limit at the step's end (one ulp before), so a torque jump
+    at a breakpoint belongs to the next step.  ``torque_hold``: every stage
+    takes the torque of its step's start.
+    """
+    steps, n = times.size - 1, trajectory.n_dof
     ends = np.nextafter(times[1:], -np.inf)
     stage = np.concatenate([times[:-1, None], (times[:-1] + times[1:])[:, None] / 2, ends[:, None]], axis=1)
-    q_ref_all, qd_ref_all, _, tau_all = trajectory.sampler.sample(stage.ravel())
-    tau_all = tau_all.reshape(steps, 3, n)
+    q_ref, qd_ref, _, tau = trajectory.sampler.sample(stage.ravel())
+    tau = tau.reshape(steps, 3, n)
     if torque_hold:
-        tau_all[:] = tau_all[:, :1]
-
-    def f(x, tau):
-        q, v = x[:n], x[n:]
-        return np.concatenate([v, robot.forward_dynamics(q, v, tau)])
-
-    if not np.all(np.isfinite(tau_all)):
+        tau[:] = tau[:, :1]
+    if not np.all(np.isfinite(tau)):
         raise CpptpValueError("trajectory's sampler gives non-finite torques: it cannot be replayed")
+    return q_ref.reshape(steps, 3, n), qd_ref.reshape(steps, 3, n), tau
 
-    x = np.concatenate([trajectory.q[0], trajectory.qd[0]])
-    out = np.empty((steps + 1, 2 * n))
+
+def _integrate(robot, x0: np.ndarray, times: np.ndarray, tau: np.ndarray) -> tuple[np.ndarray, int | None]:
+    """RK4 from the state ``x0 = (q, qd)`` (2n,) over the steps between ``times`` (K+1,), s,
+    under the stage torques ``tau`` (K, 3, n), Nm.
+
+    Returns the states at ``times``, shape (K+1, 2n), and the index of the
+    step after which the state was not finite (None if it stayed finite); the
+    states from that step on are not set.
+    """
+    n = robot.n_dof
+
+    def f(x, torque):
+        q, v = x[:n], x[n:]
+        return np.concatenate([v, robot.forward_dynamics(q, v, torque)])
+
+    x = x0
+    out = np.empty((times.size, 2 * n))
     out[0] = x
-    failed = None
     with np.errstate(all="ignore"):     # a diverging state is detected below, not warned about
-        for i in range(steps):
+        for i in range(times.size - 1):
             h = times[i + 1] - times[i]
-            t0, tm, t1 = tau_all[i]
+            t0, tm, t1 = tau[i]
             try:
                 x = rk4_step(f, x, h, t0, tm, t1)
             except DIVERGENCE_ERRORS:
-                failed = i
-                break
+                return out, i
             if not np.all(np.isfinite(x)):
-                failed = i
-                break
+                return out, i
             out[i + 1] = x
-    if failed is not None:
-        return _diverged(robot, trajectory, times, out, failed, dt)
-    q_ref = np.vstack([q_ref_all.reshape(steps, 3, n)[:, 0], q_ref_all.reshape(steps, 3, n)[-1:, 2]])
-    qd_end = qd_ref_all.reshape(steps, 3, n)[-1, 2]
-    err = np.abs(out[:, :n] - q_ref)
-    return SimulationResult(times, out[:, :n], out[:, n:], float(err[-1].max()),
-                            float(np.abs(out[-1, n:] - qd_end).max()), float(err.max()))
+    return out, None
 
 
 def _diverged(robot, trajectory, times, out, failed: int, dt: float) -> SimulationResult:
@@ -243,6 +284,7 @@ def _diverged(robot, trajectory, times, out, failed: int, dt: float) -> Simulati
                f"{times[failed + 1]:.6g} s, step {h:.3g} s): the state is not finite after it; {why}; "
                f"replay with dt <= {suggested:.3g} s")
     inf = float("inf")
-    return SimulationResult(times[:failed + 1].copy(), out[:failed + 1, :n].copy(), out[:failed + 1, n:].copy(),
-                            inf, inf, inf, status=Status.DIVERGED, message=message,
+    return SimulationResult(t=times[:failed + 1].copy(), q=out[:failed + 1, :n].copy(),
+                            qd=out[:failed + 1, n:].copy(), final_position_error=inf, final_speed_error=inf,
+                            max_position_error=inf, status=Status.DIVERGED, message=message,
                             suggested_dt=float(suggested))

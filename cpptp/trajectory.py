@@ -18,11 +18,10 @@ import numpy as np
 from . import _validation as check
 from . import trajectory_files as files
 from ._validation import finite_array
-from .audit import Audit, LimitCheck, reversal_subsamples  # noqa: F401 (Audit, LimitCheck: old home)
+from .audit import Audit, audit_trajectory
 from .errors import CpptpValueError, TrajectoryFileError
-from .robots.base import check_robot
 from .runge_kutta import STEP_COUNT_SLACK
-from .sample_jumps import POSITION_JUMP_TOLERANCE, SPEED_JUMP_TOLERANCE, JumpCheck, jump_checks
+from .sample_jumps import POSITION_JUMP_TOLERANCE, SPEED_JUMP_TOLERANCE
 from .trajectory_files import _atomic_write  # noqa: F401 (cli.py and compare.py write through it)
 
 #: ``Trajectory.audit``'s default ``torque_tolerance``: the largest gap between a
@@ -225,104 +224,10 @@ class Trajectory:
             A robot with another joint count, a non-positive ``dt``, negative
             tolerances, or a ``dt`` whose samples cannot fit in memory.
         """
-        check_robot("robot", robot)
-        if robot.n_dof != self.n_dof:
-            raise CpptpValueError(f"robot has {robot.n_dof} joints, trajectory has {self.n_dof}")
-        dt = check.positive("dt", dt, allow_none=True, unit="s")
-        tolerance = check.nonnegative("tolerance", tolerance)
-        torque_tolerance = check.nonnegative("torque_tolerance", torque_tolerance)
-        position_jump_tolerance = check.nonnegative("position_jump_tolerance", position_jump_tolerance, unit="rad")
-        speed_jump_tolerance = check.nonnegative("speed_jump_tolerance", speed_jump_tolerance)
-        tr = self._fine(dt)
-        t = tr.t
-        q, qd, qdd, tau_claimed = tr.q, tr.qd, tr.qdd, tr.tau
-        sides = self._breakpoint_sides()
-        if sides is not None:
-            # a limit can be passed on one side of a jump only (the start of an interval,
-            # where a held input has just jumped): the grid meets a breakpoint by chance
-            bt, bq, bqd, bqdd, btau = sides
-            t = np.concatenate([t, bt])
-            q, qd = np.vstack([q, bq]), np.vstack([qd, bqd])
-            qdd, tau_claimed = np.vstack([qdd, bqdd]), np.vstack([tau_claimed, btau])
-        if not isinstance(self.sampler, LinearSampler):
-            # finer where a joint with Coulomb friction reverses between two samples: its
-            # friction flips there, and a peak can be shorter than the sampling period
-            rt = reversal_subsamples(tr.t, tr.qd, robot.friction.coulomb)
-            if rt.size:
-                rq, rqd, rqdd, rtau = self.sampler.sample(rt)
-                t = np.concatenate([t, rt])
-                q, qd = np.vstack([q, rq]), np.vstack([qd, rqd])
-                qdd, tau_claimed = np.vstack([qdd, rqdd]), np.vstack([tau_claimed, rtau])
-        tau = robot.rnea_batch(q, qd, qdd)
-        # At a sample where a joint is exactly at rest its Coulomb friction is static,
-        # anywhere in [-r, r] (the rigid-body rnea there has none): take the value that
-        # loads the motor least.  The kinetic value a moment later is in the next samples.
-        r = np.broadcast_to(robot.friction.coulomb, tau.shape)
-        rest = (qd == 0.0) & (r > 0.0)
-        lim = robot.limits
-        gap = np.abs(tau_claimed - tau)
-        gap = np.where(rest, np.maximum(gap - r, 0.0), gap)
-        mismatch = float(np.max(gap / lim.max_torque))
-        tau = np.where(rest, np.sign(tau) * np.maximum(np.abs(tau) - r, 0.0), tau)
-        checks = []
-
-        def add(name, values, bound):
-            # a non-finite sample (a replay that diverged between the stored samples) passes no limit
-            ratios = np.abs(values) / bound
-            ratios = np.where(np.isnan(ratios), np.inf, ratios)
-            for k in range(self.n_dof):
-                i = int(np.argmax(ratios[:, k]))
-                checks.append(LimitCheck(name, k, float(ratios[i, k]), float(t[i]),
-                                         float(values[i, k]), float(bound[k])))
-
-        add("torque", tau, lim.max_torque)
-        add("speed", qd, lim.max_joint_speed)
-        if lim.max_joint_acceleration is not None:
-            add("acceleration", qdd, lim.max_joint_acceleration)
-        if lim.lower_position is not None:
-            mid = 0.5 * (lim.upper_position + lim.lower_position)
-            half = 0.5 * (lim.upper_position - lim.lower_position)
-            add("position", q - mid, half)
-        worst = max(c.ratio for c in checks)
-        jumps = self._jumps(t, q, qd, qdd, position_jump_tolerance, speed_jump_tolerance * lim.max_joint_speed)
-        continuous = all(j.jump <= j.tolerance for j in jumps)
-        ok = worst <= 1.0 + tolerance and mismatch <= torque_tolerance and continuous
-        return Audit(ok=bool(ok), worst_ratio=float(worst), checks=checks,
-                     dt=float(dt) if dt is not None else float("nan"), tolerance=float(tolerance),
-                     torque_mismatch=mismatch, jumps=jumps, continuous=bool(continuous),
-                     position_jump_tolerance=float(position_jump_tolerance),
-                     speed_jump_tolerance=float(speed_jump_tolerance))
-
-    def _breakpoint_sides(self):
-        """Both one-sided limits at the sampler's breakpoints: ``(t, q, qd, qdd, tau)`` stacked, or None.
-
-        For breakpoints ``b_0 < … < b_M`` (the start and end of the motion
-        included): the right limits at ``b_0 … b_{M−1}`` (the samples there,
-        each the start of an interval) and the left limits one ulp before
-        ``b_1 … b_M`` (each the end of an interval under its own input); the
-        times are those of the samples, so a :class:`LimitCheck` there says
-        which side it is.  Each side is sampled once and serves both the limit
-        and the continuity checks.
-        """
-        breaks = getattr(self.sampler, "breakpoints", None)
-        if breaks is None or np.size(breaks) < 2:
-            return None
-        b = np.clip(np.asarray(breaks, dtype=float).ravel(), 0.0, self.t[-1])
-        times = np.concatenate([b[:-1], np.nextafter(b[1:], -np.inf)])
-        q, qd, qdd, tau = self.sampler.sample(times)
-        return times, q, qd, qdd, tau
-
-    def _jumps(self, t, q, qd, qdd, position_tolerance, speed_tolerance) -> list[JumpCheck]:
-        """The continuity checks of :meth:`audit` on its samples ``t, q, qd, qdd`` (any order).
-
-        With the breakpoints' two sides among the samples, each jump of the motion
-        lies alone in a one-ulp step between them and is measured exactly.
-        """
-        if isinstance(self.sampler, LinearSampler):
-            # interpolating the stored samples adds nothing: check those
-            return jump_checks(self.t, self.q, self.qd, self.qdd, position_tolerance, speed_tolerance)
-        order = np.argsort(t, kind="stable")
-        return jump_checks(t[order], q[order], qd[order], qdd[order], position_tolerance, speed_tolerance)
+        return audit_trajectory(self, robot, dt=dt, tolerance=tolerance, torque_tolerance=torque_tolerance,
+                                position_jump_tolerance=position_jump_tolerance,
+                                speed_jump_tolerance=speed_jump_tolerance,
+                                exact=not isinstance(self.sampler, LinearSampler))
 
     # -- export --------------------------------------------------------------------
     def _columns(self):

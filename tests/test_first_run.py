@@ -54,6 +54,6 @@ def test_cold_time_optimal_solve_compiles_each_kernel_once_and_no_value_function
                    "interval_kernels.check_intervals"):
         assert ours.get("cpptp.cp." + kernel) == 1, (kernel, ours)
     assert all(n == 1 for n in ours.values()), ours
-    value_function_code = {"_stage_cost", "_best_next", "_interp_value", "_level_w", "_level_position",
-                           "value_function"}
+    value_function_code = {"_stage_cost", "_best_next", "_bellman_next", "_interp_value", "_level_w",
+                           "_level_position", "value_function"}
     assert not {name.rsplit(".", 1)[1] for name in ours} & value_function_code, ours

@@ -68,6 +68,10 @@ _helper = njit(cache=True, no_cpython_wrapper=True, no_cfunc_wrapper=True, error
 #: (``mvc``, ``k_lo``, ``work``, ...): ``np.empty`` inside a kernel compiles an
 #: implementation of its own for each rank on a first run.
 _entry = njit(cache=True, no_cfunc_wrapper=True, error_model="numpy")
+#: Steps of a kernel, named and written apart for reading, typed and compiled inside each
+#: kernel that calls them (Numba's inlining): a helper of its own would link and compile
+#: :func:`transition_interval` once more on a first run.
+_step = njit(cache=True, inline="always", no_cpython_wrapper=True, no_cfunc_wrapper=True, error_model="numpy")
 
 #: Planes of ``rows``: the coefficients A, B, C, D of every constraint row.
 ROW_A, ROW_B, ROW_C, ROW_D = 0, 1, 2, 3
@@ -333,6 +337,79 @@ def maximum_velocity_curve(rows, bounds, xcap, mvc):
         mvc[i] = lower
 
 
+@_step
+def _bisect(rows, bounds, s, i, good, bad, n_lo, n_hi, work):
+    """The edge between ``good`` (an ``x_i`` that can enter ``[n_lo, n_hi]``) and ``bad`` (one that cannot).
+
+    Bisection to a relative width of ``_BISECTION_RTOL`` of the larger end;
+    returns the last ``x`` on the side of ``good``, whichever side of ``bad`` it lies.
+    """
+    for _ in range(_BISECTION_STEPS):
+        upper = bad if bad > good else good
+        if abs(bad - good) <= _BISECTION_RTOL * upper:
+            break
+        mid = 0.5 * (good + bad)
+        y0, y1 = transition_interval(rows, bounds, s, i, mid, n_lo, n_hi, work)
+        if y0 <= y1:
+            good = mid
+        else:
+            bad = mid
+    return good
+
+
+@_step
+def _backward_candidate(rows, bounds, s, i, x_cap, n_lo, n_hi, work):
+    """The highest ``x_i <= x_cap`` found by running the right-end rows backwards from points of
+    ``[n_lo, n_hi]`` that enters it; -1 if none does.
+
+    ``x = y − 2 Δs u`` with ``u`` at the ends and the middle of the admissible
+    interval at ``(s_{i+1}, y)``, for 5 points ``y`` even in ``sqrt(x)``: a
+    narrow window of x that reaches a narrow target (a nonzero end speed) is
+    not jumped over.
+    """
+    found = -1.0
+    ds = s[i + 1] - s[i]
+    w_lo = math.sqrt(n_lo)
+    w_hi = math.sqrt(n_hi)
+    for j in range(5):
+        # from the top of the next set down, so later (lower) candidates are rarely tested
+        w = w_hi - (w_hi - w_lo) * j / 4.0
+        y = _smaller(_larger(w * w, n_lo), n_hi)
+        ulo, uhi = _left_u_interval(rows, bounds, i + 1, y)
+        if ulo > uhi:
+            continue
+        for c in range(3):
+            u = ulo if c == 0 else (uhi if c == 1 else 0.5 * (ulo + uhi))
+            if not math.isfinite(u):
+                continue
+            x = y - 2.0 * ds * u
+            if x < 0.0 or x > x_cap or not x > found:
+                continue
+            y0, y1 = transition_interval(rows, bounds, s, i, x, n_lo, n_hi, work)
+            if y0 <= y1:
+                found = x
+    return found
+
+
+@_step
+def _halving_scan(rows, bounds, s, i, x_cap, n_lo, n_hi, work):
+    """The first ``x_i`` of ``x_cap / 2, x_cap / 4, …, 0`` that enters ``[n_lo, n_hi]`` (-1 if none),
+    and the one before it, which does not: returns ``(found, upper)``."""
+    upper = x_cap
+    x = x_cap
+    for _ in range(_HALVING_STEPS):
+        x = x * 0.5 if x > _TINY_X else 0.0
+        if x < _ZERO_X_RTOL * x_cap:
+            x = 0.0
+        y0, y1 = transition_interval(rows, bounds, s, i, x, n_lo, n_hi, work)
+        if y0 <= y1:
+            return x, upper
+        upper = x
+        if x == 0.0:
+            break
+    return -1.0, upper
+
+
 @_entry
 def controllable_sets(rows, bounds, s, mvc, x_end, prev_lo, prev_hi, unchanged, k_lo, k_hi, work):
     """Backward sweep into ``k_lo, k_hi`` (N+1,): ``K_i = [k_lo[i], k_hi[i]]``, the x that can reach ``x_end``.
@@ -345,13 +422,13 @@ def controllable_sets(rows, bounds, s, mvc, x_end, prev_lo, prev_hi, unchanged, 
     :data:`WORK_SHAPE`.  Returns ``fail = -1`` on success, else the first
     (largest) index whose set is empty (-1 in ``k_lo, k_hi`` from there down).
 
-    The top of ``K_i``: the MVC if it can enter ``K_{i+1}``; else candidates
-    that run the right-end rows backwards from points of ``K_{i+1}``
-    (``x = y − 2 Δs u`` with ``u`` at the ends of the admissible interval at
-    ``(s_{i+1}, y)``), so that a narrow window of x that reaches a narrow
-    target (a nonzero end speed) is not jumped over; else a halving scan;
-    then a bisection.  The bottom: 0 if it can enter, else a bisection
-    between 0 and the top.
+    The top of ``K_i``: the MVC if it can enter ``K_{i+1}``; else the highest
+    backward candidate (:func:`_backward_candidate`), else the first point of
+    a halving scan (:func:`_halving_scan`); then a bisection up to the lowest
+    ``x`` above it that cannot (:func:`_bisect`).  The bottom: 0 if it can
+    enter, else a bisection between 0 and the top.  The steps are inlined at
+    Numba's IR level (``_step``); a step that itself called another step
+    would cost the first run more compilation.
     """
     n_grid = rows.shape[1]
     for i in range(n_grid):
@@ -372,74 +449,18 @@ def controllable_sets(rows, bounds, s, mvc, x_end, prev_lo, prev_hi, unchanged, 
         n_lo = k_lo[i + 1]
         n_hi = k_hi[i + 1]
         x_cap = mvc[i]
-        # top
         y0, y1 = transition_interval(rows, bounds, s, i, x_cap, n_lo, n_hi, work)
         if y0 <= y1:
             top = x_cap
         else:
-            found = -1.0
             upper = x_cap
-            ds = s[i + 1] - s[i]
-            w_lo = math.sqrt(n_lo)
-            w_hi = math.sqrt(n_hi)
-            for j in range(5):
-                # from the top of the next set down, so later (lower) candidates are rarely tested
-                w = w_hi - (w_hi - w_lo) * j / 4.0
-                y = _smaller(_larger(w * w, n_lo), n_hi)
-                ulo, uhi = _left_u_interval(rows, bounds, i + 1, y)
-                if ulo > uhi:
-                    continue
-                for c in range(3):
-                    u = ulo if c == 0 else (uhi if c == 1 else 0.5 * (ulo + uhi))
-                    if not math.isfinite(u):
-                        continue
-                    x = y - 2.0 * ds * u
-                    if x < 0.0 or x > x_cap or not x > found:
-                        continue
-                    y0, y1 = transition_interval(rows, bounds, s, i, x, n_lo, n_hi, work)
-                    if y0 <= y1:
-                        found = x
+            found = _backward_candidate(rows, bounds, s, i, x_cap, n_lo, n_hi, work)
             if found < 0.0:
-                x = x_cap
-                for _ in range(_HALVING_STEPS):
-                    x = x * 0.5 if x > _TINY_X else 0.0
-                    if x < _ZERO_X_RTOL * x_cap:
-                        x = 0.0
-                    y0, y1 = transition_interval(rows, bounds, s, i, x, n_lo, n_hi, work)
-                    if y0 <= y1:
-                        found = x
-                        break
-                    upper = x
-                    if x == 0.0:
-                        break
+                found, upper = _halving_scan(rows, bounds, s, i, x_cap, n_lo, n_hi, work)
                 if found < 0.0:
                     return i
-            top = found
-            for _ in range(_BISECTION_STEPS):
-                if upper - top <= _BISECTION_RTOL * upper:
-                    break
-                mid = 0.5 * (top + upper)
-                y0, y1 = transition_interval(rows, bounds, s, i, mid, n_lo, n_hi, work)
-                if y0 <= y1:
-                    top = mid
-                else:
-                    upper = mid
+            top = _bisect(rows, bounds, s, i, found, upper, n_lo, n_hi, work)
         k_hi[i] = top
-        # bottom
         y0, y1 = transition_interval(rows, bounds, s, i, 0.0, n_lo, n_hi, work)
-        if y0 <= y1:
-            k_lo[i] = 0.0
-            continue
-        lower = 0.0
-        upper = top
-        for _ in range(_BISECTION_STEPS):
-            if upper - lower <= _BISECTION_RTOL * upper:
-                break
-            mid = 0.5 * (lower + upper)
-            y0, y1 = transition_interval(rows, bounds, s, i, mid, n_lo, n_hi, work)
-            if y0 <= y1:
-                upper = mid
-            else:
-                lower = mid
-        k_lo[i] = upper
+        k_lo[i] = 0.0 if y0 <= y1 else _bisect(rows, bounds, s, i, top, 0.0, n_lo, n_hi, work)
     return -1

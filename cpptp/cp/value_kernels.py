@@ -15,7 +15,7 @@ import numpy as np
 from numba import njit
 
 from .kernels import (_BISECTION_RTOL, _BISECTION_STEPS, _INF, _MAX_PIECES, NUMERICAL_FAILURE, OK, ROW_A,
-                      ROW_B, ROW_C, ROW_D, _entry, _larger, _smaller, transition_interval)
+                      ROW_B, ROW_C, ROW_D, _entry, _larger, _smaller, _step, transition_interval)
 
 _SIXTH = 1.0 / 6.0
 #: Floor of ``w = sqrt(y)`` in the golden-section stop test: a bracket at w -> 0
@@ -217,6 +217,60 @@ def value_function(rows, bounds, tau_max, n_torque, s, k_lo, k_hi, n_levels,
     return value, evals
 
 
+@njit(cache=True)
+def _bellman_next(rows, tau_max, n_torque, s, i, x, y0, y1, value_next, next_lo, next_hi, n_levels,
+                  energy_weight, tol):
+    """The Bellman minimiser ``x_{i+1}`` over the reachable interval ``[y0, y1]`` from ``x_i = x``.
+
+    ``value_next``: the value function at grid point ``i + 1`` on the levels of
+    its controllable set ``[next_lo, next_hi]``.  Where no level is reachable
+    (an infinite cost) the top ``y1``.  Returns ``(x_{i+1}, evaluations)``.
+    """
+    nw_lo = math.sqrt(next_lo)
+    nw_hi = math.sqrt(next_hi)
+    m_next = n_levels if nw_hi > nw_lo else 1
+    y, cost, ev = _best_next(rows, tau_max, n_torque, s, i, x, y0, y1, value_next,
+                             nw_lo, nw_hi, m_next, energy_weight, tol)
+    if not cost < _INF:
+        y = y1
+    return y, ev
+
+
+@_step
+def _lowered(rows, bounds, s, i, y, lowest, n_lo, n_hi, work):
+    """The highest ``x_i`` in ``[lowest, y]`` whose reachable interval meets ``[n_lo, n_hi]``,
+    for an ``x_i = y`` whose interval does not.
+
+    A scan of 64 points even in ``sqrt(x)`` down from ``y``, then a
+    bisection between the first that can go on and the one above it.
+    Returns ``(x_i, y0, y1)``, ``[y0, y1]`` its reachable interval;
+    ``x_i = -1`` where none of the 64 can go on.
+    """
+    w_lo = math.sqrt(lowest)
+    w_hi = math.sqrt(y)
+    above = y
+    for j in range(1, 65):
+        w = w_hi - (w_hi - w_lo) * j / 64.0
+        z = _larger(w * w, lowest)
+        y0, y1 = transition_interval(rows, bounds, s, i, z, n_lo, n_hi, work)
+        if y0 <= y1:
+            # kernels._bisect written out: a step inlined into an inlined step costs the first run
+            # more compilation (benchmarks/compile_work.py)
+            lower = z
+            upper = above
+            for _ in range(_BISECTION_STEPS):
+                if upper - lower <= _BISECTION_RTOL * upper:
+                    break
+                mid = 0.5 * (lower + upper)
+                y0, y1 = transition_interval(rows, bounds, s, i, mid, n_lo, n_hi, work)
+                if y0 <= y1:
+                    lower = mid
+                else:
+                    upper = mid
+            y0, y1 = transition_interval(rows, bounds, s, i, lower, n_lo, n_hi, work)
+            return lower, y0, y1
+        above = z
+    return -1.0, 1.0, 0.0
 
 
 @_entry
@@ -229,18 +283,18 @@ def forward_pass(rows, bounds, tau_max, n_torque, s, k_lo, k_hi, value, n_levels
     minimiser is the top of the reachable interval and no value function is
     needed.  ``value is None`` is decided from the argument's type when Numba
     compiles (its dead-branch pruning), so that specialisation does not
-    compile the value-function code: a time-optimal first solve is mostly
-    compilation (docs/cp.md, "First run").
+    compile the value-function code (:func:`_bellman_next`): a time-optimal
+    first solve is mostly compilation (docs/cp.md, "First run").
 
     A chosen ``x_{i+1} = y`` that cannot make the following step (possible
     where a controllable set is not an interval, with strong viscous
     friction: its hull then contains states that cannot go on) is lowered to
-    the highest one in ``[y0, y]`` that can: a scan of 64 points even in
-    ``sqrt(x)`` down from ``y``, then a bisection.  Written out here rather
-    than in a helper: a helper that calls :func:`transition_interval` is one
-    more module for LLVM to optimise with all of it linked in.
-    The profile goes into ``xs`` (N+1,); ``work``: scratch of
-    :data:`~cpptp.cp.kernels.WORK_SHAPE`.  Returns ``(status, fail_index, evaluations)``.
+    the highest one in ``[y0, y]`` that can (:func:`_lowered`, inlined at
+    Numba's IR level: a helper of its own that calls
+    :func:`transition_interval` would be one more module for LLVM to optimise
+    with all of it linked in).  The profile goes into ``xs`` (N+1,);
+    ``work``: scratch of :data:`~cpptp.cp.kernels.WORK_SHAPE`.  Returns
+    ``(status, fail_index, evaluations)``.
     """
     n_grid = rows.shape[1]
     xs[0] = x_start
@@ -257,14 +311,9 @@ def forward_pass(rows, bounds, tau_max, n_torque, s, k_lo, k_hi, value, n_levels
             y = y1
             evals += 1
         else:
-            nw_lo = math.sqrt(k_lo[i + 1])
-            nw_hi = math.sqrt(k_hi[i + 1])
-            m_next = n_levels if nw_hi > nw_lo else 1
-            y, cost, ev = _best_next(rows, tau_max, n_torque, s, i, xs[i], y0, y1, value[i + 1],
-                                     nw_lo, nw_hi, m_next, energy_weight, tol)
+            y, ev = _bellman_next(rows, tau_max, n_torque, s, i, xs[i], y0, y1, value[i + 1],
+                                  k_lo[i + 1], k_hi[i + 1], n_levels, energy_weight, tol)
             evals += ev
-            if not cost < _INF:
-                y = y1
         xs[i + 1] = y
         if i + 2 >= n_grid:
             break
@@ -275,29 +324,8 @@ def forward_pass(rows, bounds, tau_max, n_torque, s, k_lo, k_hi, value, n_levels
         y0, y1 = transition_interval(rows, bounds, s, i + 1, y, n_lo, n_hi, work)
         if y0 <= y1:
             continue
-        w_lo = math.sqrt(lowest)
-        w_hi = math.sqrt(y)
-        above = y
-        for j in range(1, 65):
-            w = w_hi - (w_hi - w_lo) * j / 64.0
-            z = _larger(w * w, lowest)
-            y0, y1 = transition_interval(rows, bounds, s, i + 1, z, n_lo, n_hi, work)
-            if y0 <= y1:
-                lower = z
-                upper = above
-                for _ in range(_BISECTION_STEPS):
-                    if upper - lower <= _BISECTION_RTOL * upper:
-                        break
-                    mid = 0.5 * (lower + upper)
-                    y0, y1 = transition_interval(rows, bounds, s, i + 1, mid, n_lo, n_hi, work)
-                    if y0 <= y1:
-                        lower = mid
-                    else:
-                        upper = mid
-                y0, y1 = transition_interval(rows, bounds, s, i + 1, lower, n_lo, n_hi, work)
-                xs[i + 1] = lower
-                break
-            above = z
-        else:
+        lower, y0, y1 = _lowered(rows, bounds, s, i + 1, y, lowest, n_lo, n_hi, work)
+        if lower < 0.0:
             return NUMERICAL_FAILURE, i + 1, evals
+        xs[i + 1] = lower
     return OK, -1, evals

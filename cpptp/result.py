@@ -4,9 +4,11 @@ Every solver result (:class:`cpptp.cp.CPResult`, :class:`cpptp.ptp.PtPResult`,
 :class:`MultiStartResult`, :class:`cpptp.ocp.OCPResult`,
 :class:`cpptp.mpc.ClosedLoopResult`, the references) has
 
-- ``status``: an enum member, whose ``.ok`` is a bool,
+- ``status``: a :class:`cpptp.Status`, whose ``.ok`` is a bool,
 - ``ok``: ``status.ok``,
 - ``message``: what happened, in words (where and why for a failure),
+- ``solver_status``: the underlying solver's own code in its own words
+  (``""`` where cpptp's own algorithm ran),
 - ``duration``: the motion's length ``t_e``, s (``nan`` where there is none),
 - ``cost``: the solver's objective in its own units (``nan`` where there is none),
 - ``trajectory``: a :class:`cpptp.Trajectory`, or None where there is no motion,
@@ -20,7 +22,6 @@ from __future__ import annotations
 
 import functools
 import math
-import warnings
 from dataclasses import dataclass, field
 from typing import Protocol, runtime_checkable
 
@@ -67,7 +68,7 @@ class Timing:
 class Result(Protocol):
     """What every solver result offers (see the module docstring)."""
 
-    status: object
+    status: Status
     message: str
     duration: float
     cost: float
@@ -127,7 +128,7 @@ class MultiStartResult:
         ``total``: the whole call, s.
     run_timing : object or None
         Solver-specific detail of the runs' wall times (ptp: :class:`cpptp.ptp.MultiStartTiming`).
-    duration, cost, trajectory, ok
+    duration, cost, solver_status, trajectory, ok
         Of ``best`` (``ok`` is ``status.ok``).
     """
 
@@ -152,116 +153,9 @@ class MultiStartResult:
         return self.best.cost
 
     @property
-    def trajectory(self):
-        return self.best.trajectory
-
-
-class BestOfStarts:
-    """Mixin of multi-start results: the motion handed out is that of ``self.best`` (to be removed)."""
-
-    @property
-    def duration(self) -> float:
-        return self.best.duration
-
-    @property
-    def cost(self) -> float:
-        return self.best.cost
+    def solver_status(self) -> str:
+        return self.best.solver_status
 
     @property
     def trajectory(self):
         return self.best.trajectory
-
-
-def warn_deprecated(old: str, new: str, stacklevel: int = 3) -> None:
-    """Emit the ``DeprecationWarning`` of a name kept for one release: ``old`` is now ``new``."""
-    warnings.warn(f"{old} is deprecated and will be removed in the next release; use {new}",
-                  DeprecationWarning, stacklevel=stacklevel)
-
-
-def deprecated_function(function, old: str, new: str):
-    """``function`` under its old name ``old``, warning that ``new`` replaces it."""
-
-    @functools.wraps(function)
-    def alias(*args, **kwargs):
-        warn_deprecated(old, new)
-        return function(*args, **kwargs)
-
-    alias.__doc__ = f"Deprecated alias of :func:`{new}` (kept for one release)."
-    alias.__name__ = old.rsplit(".", 1)[-1]
-    return alias
-
-
-def deprecated_property(new: str, old: str):
-    """A read-only property ``old`` that warns and returns attribute ``new``."""
-
-    def getter(self):
-        warn_deprecated(f"{type(self).__name__}.{old}", f"{type(self).__name__}.{new}")
-        value = self
-        for part in new.split("."):
-            value = getattr(value, part)
-        return value
-
-    getter.__doc__ = f"Deprecated: use ``{new}``."
-    return property(getter)
-
-
-def fold_renamed_keywords(owner: str, renames: dict, kwargs: dict, stacklevel: int = 4) -> dict:
-    """Move each deprecated keyword of ``kwargs`` (in place) to its new name, warning; returns ``kwargs``.
-
-    ``renames`` maps old to new names; ``owner`` names the function in the
-    warning.  An old keyword together with its new one is a
-    :class:`CpptpValueError` naming both.  ``stacklevel`` counts from
-    :func:`warn_deprecated` (4: this function's caller's caller).
-    """
-    for old, new in renames.items():
-        if old not in kwargs:
-            continue
-        if new in kwargs:
-            raise CpptpValueError(
-                f"{owner}: {old} = {kwargs[old]!r} and {new} = {kwargs[new]!r} are both given; {old} is the "
-                f"deprecated name of {new}: pass {new} only")
-        warn_deprecated(f"{owner}({old}=...)", f"{owner}({new}=...)", stacklevel=stacklevel)
-        kwargs[new] = kwargs.pop(old)
-    return kwargs
-
-
-def renamed_keywords(owner: str, **renames: str):
-    """Decorator: the function also takes the deprecated keywords ``renames`` (``old="new"``), with a warning.
-
-    ``owner`` names the function in the warning (``"cpptp.paths.newton_ik"``).
-    An old keyword together with its new name is a :class:`CpptpValueError`
-    naming both.  ``inspect.signature`` still shows the new names only.
-    """
-
-    def decorate(function):
-        @functools.wraps(function)
-        def wrapper(*args, **kwargs):
-            if kwargs and not renames.keys().isdisjoint(kwargs):
-                # stacklevel 4: warn_deprecated, fold_renamed_keywords, this wrapper, the caller
-                fold_renamed_keywords(owner, renames, kwargs, stacklevel=4)
-            return function(*args, **kwargs)
-
-        return wrapper
-
-    return decorate
-
-
-def renamed_fields(owner: str, **renames: str):
-    """Class decorator (above ``@dataclass``): fields renamed ``old="new"``, old names kept for one release.
-
-    The constructor takes each old keyword with a warning (:func:`renamed_keywords`)
-    and each old attribute reads the new one with a warning
-    (:func:`deprecated_property`).  The fields themselves carry only the new
-    names, so equality, ``repr``, pickling and :func:`dataclasses.replace`
-    are those of the plain dataclass; ``replace`` takes the new names only
-    (an old one meets the new one it copies: refused as both given).  It
-    serves a plain class too, whose ``__init__`` takes and stores the new names.
-    """
-
-    def decorate(cls):
-        cls.__init__ = renamed_keywords(owner, **renames)(cls.__init__)
-        for old, new in renames.items():
-            setattr(cls, old, deprecated_property(new, old))
-        return cls
-
-    return decorate

@@ -11,7 +11,6 @@ import argparse
 import math
 import os
 import sys
-import warnings
 from typing import NamedTuple
 
 from ..errors import CpptpError, CpptpValueError
@@ -170,10 +169,6 @@ def parser() -> argparse.ArgumentParser:
 
 def main(argv: list[str] | None = None) -> int:
     """Run the command on ``argv`` (default: ``sys.argv[1:]``); returns the exit code (see :mod:`cpptp.cli`)."""
-    # Python hides a DeprecationWarning raised outside __main__, and the command's are
-    # raised inside cpptp (an old key in a task file): show cpptp's own, once each.
-    warnings.filterwarnings("default", message=".*is deprecated and will be removed in the next release",
-                            category=DeprecationWarning)
     args = parser().parse_args(argv)
     try:
         for need in args.needs:

@@ -1,6 +1,6 @@
 """Peak memory per item of the work that cpptp's size guards estimate up front.
 
-The guards (``cpptp._validation.memory_guard``) refuse a ``grid``, an audit
+The guards (``cpptp.validation.memory_guard``) refuse a ``grid``, an audit
 ``dt`` or a simulation ``dt`` whose arrays cannot fit; their bytes-per-item
 constants must lie above what is measured here.  Prints, for the seed arm
 (2 joints) and the UR5 (6 joints), tracemalloc's peak divided by the number of
@@ -56,7 +56,7 @@ def main() -> None:
         for grid, levels in ((20000, None), (20000, 40)):
             options = DPOptions(grid=grid) if levels is None else DPOptions(grid=grid, energy_weight=0.3, levels=levels)
             top = peak(lambda: solve(robot, path, options))
-            from cpptp import _validation as check
+            from cpptp import validation as check
 
             guard = check.GRID_BYTES_PER_JOINT + check.GRID_BYTES_PER_LEVEL * (levels or 0) / n
             print(f"{label:10s} {'cp.solve levels=' + str(levels):26s} {grid + 1:9d} "

@@ -13,7 +13,7 @@ from typing import TYPE_CHECKING, NamedTuple
 
 import numpy as np
 
-from . import _validation as check
+from . import validation as check
 from .errors import CpptpValueError
 from .robots.base import JointLimits, Robot, check_robot
 from .sample_jumps import POSITION_JUMP_TOLERANCE, SPEED_JUMP_TOLERANCE, JumpCheck, jump_checks

@@ -7,7 +7,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from . import _validation as check
+from . import validation as check
 from .errors import CpptpValueError
 from .robots.base import check_robot
 from .runge_kutta import STEP_COUNT_SLACK, rk4_step

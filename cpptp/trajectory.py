@@ -15,9 +15,9 @@ from typing import Protocol
 
 import numpy as np
 
-from . import _validation as check
+from . import validation as check
 from . import trajectory_files as files
-from ._validation import finite_array
+from .validation import finite_array
 from .audit import Audit, audit_trajectory
 from .errors import CpptpValueError, TrajectoryFileError
 from .robots.base import check_robot

@@ -22,8 +22,8 @@ from typing import IO, Any
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
-from . import _validation as check
-from ._validation import finite_array
+from . import validation as check
+from .validation import finite_array
 from .errors import TrajectoryFileError
 
 #: The last line of a CSV written by cpptp, before the JSON-quoted source.

@@ -1,4 +1,4 @@
-"""The shared validators of cpptp/_validation.py, one by one."""
+"""The shared validators of cpptp/validation.py, one by one."""
 
 from __future__ import annotations
 
@@ -7,7 +7,7 @@ import enum
 import numpy as np
 import pytest
 
-from cpptp import _validation as check
+from cpptp import validation as check
 from cpptp.errors import CpptpValueError, TrajectoryFileError
 
 

@@ -13,7 +13,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from .. import _validation as check
+from .. import validation as check
 from ..errors import CpptpError, CpptpValueError
 from ..result import Timing
 from ..tasks import (ComparisonMethod, Task, build_robot, ocp_solver_options, ocp_transcription, path_variables,

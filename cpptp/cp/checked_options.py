@@ -6,7 +6,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from .. import _validation as check
+from .. import validation as check
 from ..errors import CpptpValueError
 from ..paths.base import check_path
 from ..robots.base import check_robot

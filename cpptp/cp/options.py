@@ -6,7 +6,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from .. import _validation as check
+from .. import validation as check
 from ..errors import CpptpValueError
 from .checked_options import DEFAULT_LEVELS, MIN_TOLERANCE
 from .intervals import LimitEnforcement

@@ -13,7 +13,7 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
-from .. import _validation as validate
+from .. import validation as check
 from ..errors import CpptpValueError
 from ..result import Timing
 from ..status import Status
@@ -304,7 +304,7 @@ def solve(robot, path, options: DPOptions | None = None, *, start_speed: float =
     if options is None:
         options = DPOptions()
     elif not isinstance(options, DPOptions):
-        raise CpptpValueError(f"options = {validate.describe(options)} must be a cpptp.cp.DPOptions")
+        raise CpptpValueError(f"options = {check.describe(options)} must be a cpptp.cp.DPOptions")
     grid, enforcement = options.grid, options.enforcement
     settings = checked_settings(robot, path, grid, options.resolved_levels, options.energy_weight,
                                 start_speed, end_speed, options.relative_tolerance, enforcement)
@@ -315,18 +315,18 @@ def solve(robot, path, options: DPOptions | None = None, *, start_speed: float =
         pd = check_dynamics(dynamics, robot, grid, path)
     s = pd.s
     position = position_violation(pd, path, robot)
-    check = None
+    interval_check = None
     if enforcement is LimitEnforcement.THROUGHOUT and position is None:
-        check = IntervalCheck(pd, project_at(robot, path, midpoints(s)))
+        interval_check = IntervalCheck(pd, project_at(robot, path, midpoints(s)))
     t_proj = time.perf_counter()
     if position is not None:
         nan = np.full(s.size, np.nan)
         rounds = _Rounds(_Profile(Status.INFEASIBLE_POSITION, position[0], position[1], nan, nan,
                                   np.full(s.size, -1.0), np.full(s.size, -1.0), 0), 0, 0)
-    elif check is None:
+    elif interval_check is None:
         rounds = _grid_points_only(pd, settings)
     else:
-        rounds = _with_interval_check(pd, check, settings)
+        rounds = _with_interval_check(pd, interval_check, settings)
     result = assemble(robot, path, pd, rounds.profile, settings.energy_weight)
     t_end = time.perf_counter()
     timing = Timing(build=0.0, setup=t_proj - t_setup, solve=t_end - t_proj, total=t_end - t_start)

@@ -4,8 +4,8 @@ from __future__ import annotations
 
 import numpy as np
 
-from .. import _validation as check
-from .._validation import finite_array
+from .. import validation as check
+from ..validation import finite_array
 from ..errors import CpptpValueError
 from ..robots.base import check_boundary_state
 

@@ -15,8 +15,8 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from .. import _validation as check
-from .._validation import describe, finite_array
+from .. import validation as check
+from ..validation import describe, finite_array
 from ..errors import CpptpValueError
 from ..robots.base import POSITION_ATOL, check_boundary_state
 from ..status import Status

@@ -10,8 +10,8 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from .. import _validation as check
-from .._validation import finite_array
+from .. import validation as check
+from ..validation import finite_array
 from ..errors import CpptpValueError
 
 

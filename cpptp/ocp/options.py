@@ -8,7 +8,7 @@ from types import MappingProxyType
 
 import numpy as np
 
-from .. import _validation as check
+from .. import validation as check
 from ..errors import CpptpValueError
 from .dynamics import DEFAULT_COULOMB_EPSILON
 

@@ -23,7 +23,7 @@ from enum import Enum
 
 import numpy as np
 
-from .. import _validation as check
+from .. import validation as check
 from ..errors import CpptpValueError
 
 

@@ -9,7 +9,7 @@ from typing import Any
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
-from .._validation import ErrorType, describe, numeric_array
+from ..validation import ErrorType, describe, numeric_array
 from ..errors import CpptpValueError
 
 #: Parameters this far outside ``[0, 1]`` are clipped onto it; further out raise.

@@ -14,7 +14,7 @@ from typing import TYPE_CHECKING
 import numpy as np
 from numpy.typing import NDArray
 
-from .. import _validation as check
+from .. import validation as check
 from ..errors import CpptpValueError, PathError
 from .continuation import (CORRECTION_ATOL, CORRECTION_RATIO, STEP_NEWTON_ITERATIONS, ContinuationNodes,
                            ContinuationScheme, PathArrays, PathPoint)

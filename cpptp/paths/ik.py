@@ -305,7 +305,7 @@ def inverse_kinematics(robot: ToolKinematics, pose: ArrayLike, q_guess: ArrayLik
     PathError
         If Newton's method does not reach ``tolerance``.
     """
-    from .._validation import finite_array
+    from ..validation import finite_array
 
     pose = finite_array("pose", pose, (robot.task_dim,))
     q_guess = robot.check_state("q_guess", q_guess)

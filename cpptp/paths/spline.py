@@ -14,7 +14,7 @@ import numpy as np
 from numpy.typing import ArrayLike, NDArray
 from scipy.interpolate import BSpline, make_interp_spline
 
-from .._validation import describe, finite_array, integer
+from ..validation import describe, finite_array, integer
 from ..errors import CpptpValueError
 
 #: A chord shorter than this fraction of the whole polyline counts as zero.

@@ -19,7 +19,7 @@ from typing import Literal, cast, overload
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
-from .. import _validation as check
+from .. import validation as check
 from ..errors import CpptpValueError, PathError
 from ..rotations import cardan_rate_matrices, cardan_rate_matrix_derivatives, matrices_from_cardan
 from .base import Path

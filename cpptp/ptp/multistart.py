@@ -21,7 +21,7 @@ from typing import Any, Protocol
 import numpy as np
 from numpy.typing import NDArray
 
-from .. import _validation as check
+from .. import validation as check
 from ..cp import DPOptions
 from ..errors import CpptpValueError
 from ..robots.base import Robot, check_robot

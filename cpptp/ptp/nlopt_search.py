@@ -13,7 +13,7 @@ from typing import Any
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
-from .. import _validation as check
+from .. import validation as check
 from ..errors import CpptpValueError
 from ..status import Status
 from .problem import Evaluation, PtPProblem

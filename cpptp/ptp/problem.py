@@ -16,8 +16,8 @@ from dataclasses import dataclass, field
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
-from .. import _validation as check
-from .._validation import finite_array
+from .. import validation as check
+from ..validation import finite_array
 from ..cp import CPResult, DPOptions
 from ..cp import solve as cp_solve
 from ..errors import CpptpValueError

@@ -13,7 +13,7 @@ import time
 
 from numpy.typing import ArrayLike
 
-from .. import _validation as check
+from .. import validation as check
 from ..cp import DPOptions
 from ..robots.base import Robot, check_robot
 from .nlopt_search import (Algorithm, Search, checked_settings, final_grid_guard, initial_step_of, run_nlopt,

@@ -19,8 +19,8 @@ from typing import Any, cast
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
-from .. import _validation as check
-from .._validation import describe, finite_array
+from .. import validation as check
+from ..validation import describe, finite_array
 from ..errors import CpptpValueError
 from ..paths import Batched, JointPath, Path, TaskPath
 from ..robots.base import Robot, check_robot

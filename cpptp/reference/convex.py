@@ -37,7 +37,7 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
-from .. import _validation as check
+from .. import validation as check
 from ..cp.profile import interval_accelerations, interval_energy, interval_times, profile_trajectory
 from ..cp.projection import X_CAP, PathDynamics, project
 from ..errors import CpptpValueError

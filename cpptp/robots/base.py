@@ -20,7 +20,7 @@ from typing import TYPE_CHECKING, Protocol, cast
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
-from .._validation import ErrorType, describe, finite_array, nonnegative_vector, per_joint, state
+from ..validation import ErrorType, describe, finite_array, nonnegative_vector, per_joint, state
 from ..errors import CpptpValueError
 from ..rotations import cardan_from_matrix
 

@@ -19,7 +19,7 @@ from typing import TYPE_CHECKING, Any
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
-from .._validation import state
+from ..validation import state
 from ..errors import CpptpValueError, ModelFileError
 from .base import Friction, JointLimits, Robot
 from .urdf_limits import limits_from_model

@@ -18,7 +18,7 @@ from typing import TYPE_CHECKING, Any
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
-from .._validation import boolean, finite_array, positive, real, state
+from ..validation import boolean, finite_array, positive, real, state
 from ..errors import CpptpValueError, PathError
 from .base import Friction, JointLimits, Robot
 

@@ -19,7 +19,7 @@ from importlib import resources
 from types import MappingProxyType
 from typing import TYPE_CHECKING, Any, Mapping
 
-from .._validation import describe
+from ..validation import describe
 from ..errors import CpptpValueError, UnknownRobotError
 from .base import Robot
 from .planar import Planar2DoF

@@ -17,7 +17,7 @@ from typing import Any, Mapping
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
-from .._validation import per_joint
+from ..validation import per_joint
 from ..errors import CpptpValueError
 from .base import Friction, JointLimits
 

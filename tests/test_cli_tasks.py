@@ -197,20 +197,15 @@ def test_mpc_exits_1_when_the_plants_motion_exceeds_a_limit(tmp_path):
 
 # -- the rows speak the result protocol and rebuild their paths ----------------------
 
-def _words(status) -> str:
-    """A status in the rows' words: its value (the DP's integer-coded status by its name)."""
-    return status.value if isinstance(status.value, str) else status.name.lower()
-
-
 def _assert_reloads_as_the_result(data: dict, result, robot) -> None:
     """The ``--json`` row ``data`` reloads into ``result``'s protocol fields; its path rebuilds its duration."""
     row = ComparisonRow.from_dict(data)
-    assert (row.status, row.ok, row.message) == (_words(result.status), result.ok, result.message)
+    assert (row.status, row.ok, row.message) == (result.status, result.ok, result.message)
     assert (row.duration, row.cost) == (result.duration, result.cost)
     ocp_row = row.method in (ComparisonMethod.OCP, ComparisonMethod.OCP_HYBRID, ComparisonMethod.OCP_TIME_ENERGY)
     ptp_row = row.method in (ComparisonMethod.PTP, ComparisonMethod.PTP_TIME_ENERGY)
     # the solver's own code: IPOPT's outcome, NLopt's return code; DP and the multi-start have none
-    assert row.solver_status == (_words(result.solver_status) if ocp_row else result.solver_status if ptp_row
+    assert row.solver_status == (result.solver_status if ocp_row or ptp_row
                                  else None)
     # wall times differ between two calls; which of them there are does not
     assert set(data["timing"]) == {"build", "setup", "solve", "total"}

@@ -11,6 +11,7 @@ import pytest
 
 pytest.importorskip("casadi")
 
+import cpptp  # noqa: E402
 from cpptp import ocp  # noqa: E402
 from cpptp.compare import COLUMNS, Comparison, ComparisonRow, PathRecord, compare  # noqa: E402
 from cpptp.cp import DPOptions, solve  # noqa: E402
@@ -96,7 +97,7 @@ def _assert_times_are_the_protocols(row):
 def _assert_fields_are_the_results(row):
     """Status, duration, cost and message are the result's own (the message where the measurements passed)."""
     res = row.result
-    assert row.status == (res.status.name.lower() if isinstance(res.status.value, int) else res.status.value)
+    assert row.status is res.status
     assert (row.duration, row.cost) == (res.duration, res.cost)
     assert row.message == res.message
 
@@ -173,7 +174,7 @@ def test_a_failing_method_is_a_row_with_its_status(quick_task):
                                ocp_options={"max_iter": 3})
     out = compare(task)
     bad = out.row(ComparisonMethod.OCP)
-    assert not bad.ok and bad.status != "ok" and bad.message
+    assert not bad.ok and bad.status is not cpptp.Status.OK and bad.message
     assert math.isnan(bad.energy) and math.isnan(bad.audit_worst)
     assert out.row(ComparisonMethod.DP_STRAIGHT).ok
     assert isinstance(bad.result, ocp.OCPResult)
@@ -189,11 +190,11 @@ def test_a_method_that_raises_is_a_row_without_result_or_timing(quick_task):
                                  robot_options={"upper_position": [1.0, 1.0], "lower_position": [-6.0, -6.0]})
     out = compare(narrow)
     row, = out.rows
-    assert row.status == "error" and not row.ok and row.result is None and row.timing is None
+    assert row.status is cpptp.Status.FAILED and not row.ok and row.result is None and row.timing is None
     assert "no PtP motion" in row.message and row.trajectory is None
     assert math.isnan(row.end_to_end_time) and row.robot_time > 0.0
     assert row.to_dict()["timing"] is None and row.to_dict()["duration"] is None
-    assert "| ocp_hybrid | error | — |" in out.to_markdown()
+    assert "| ocp_hybrid | failed | — |" in out.to_markdown()
 
 
 @pytest.mark.slow

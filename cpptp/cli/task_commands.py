@@ -63,6 +63,6 @@ def run_methods(args: Namespace) -> int:
     lines = [str(comparison)] + ([f"wrote {len(written)} files under {args.out}"] if written else [])
     emit(args, summary, lines)
     for row in failed:
-        print(f"cpptp {args.command}: {row.method.value} did not succeed ({row.status}): {row.message}",
+        print(f"cpptp {args.command}: {row.method.value} did not succeed ({row.status.value}): {row.message}",
               file=sys.stderr)
     return EXIT_FAILED if failed else EXIT_OK

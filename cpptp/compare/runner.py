@@ -7,7 +7,6 @@ rows) are kept between them.
 
 from __future__ import annotations
 
-import enum
 import time
 from dataclasses import dataclass
 
@@ -16,6 +15,7 @@ import numpy as np
 from .. import validation as check
 from ..errors import CpptpError, CpptpValueError
 from ..result import Timing
+from ..status import Status
 from ..tasks import (ComparisonMethod, Task, build_robot, ocp_solver_options, ocp_transcription, path_variables,
                      start_q)
 from .measure import REPLAY_DT, measure
@@ -31,16 +31,6 @@ _PTP_EXTRA_SOLVES = 1
 #: DP solves of a multi-start beyond its runs' evaluations: its own initial path, the best
 #: path rebuilt, and the re-solve on the final grid.
 _MULTISTART_EXTRA_SOLVES = 3
-
-
-def _status_text(status: enum.Enum) -> str:
-    """A result's status in words: its ``value``.
-
-    ``cpptp.cp.CPStatus`` carries the DP kernels' integer codes as values; its
-    word is its name in lower case, which is also the value of every
-    string-valued status.
-    """
-    return status.value if isinstance(status.value, str) else status.name.lower()
 
 
 @dataclass(frozen=True, eq=False)
@@ -73,7 +63,7 @@ class _TimedPtP:
 class _Outcome:
     """What a method's result says, in the row's terms, before compare measures its motion."""
 
-    status: str
+    status: Status
     ok: bool
     message: str
     duration: float
@@ -114,9 +104,9 @@ def _row(setup: _Setup, method: ComparisonMethod, result, outcome: _Outcome, gue
 
 
 def _failed_row(setup: _Setup, method: ComparisonMethod, exc: Exception) -> ComparisonRow:
-    """The row of a method that raised ``exc``: status ``error``, its message, nan figures, no timing."""
+    """The row of a method that raised ``exc``: ``Status.FAILED``, the exception as message, nan figures, no timing."""
     nan = float("nan")
-    return ComparisonRow(task=setup.task.name, method=method, status="error", ok=False, solver_status=None,
+    return ComparisonRow(task=setup.task.name, method=method, status=Status.FAILED, ok=False, solver_status=None,
                          duration=nan, search_duration=nan, cost=nan, energy=nan, control_energy=nan,
                          robot_time=float(setup.robot_time), timing=None, guess_time=nan, end_to_end_time=nan,
                          solves=0, iterations=0, audit_worst=nan, replay_error=nan,
@@ -130,14 +120,14 @@ def _ptp_solves(res) -> int:
 
 def _ptp_outcome(setup: _Setup, res, solves: int) -> _Outcome:
     """The outcome of a PtP result ``res`` found with ``solves`` DP solves."""
-    return _Outcome(status=_status_text(res.status), ok=res.ok and res.cp.ok, message=res.message,
+    return _Outcome(status=res.status, ok=res.ok and res.cp.ok, message=res.message,
                     solver_status=res.solver_status, duration=res.duration, search_duration=res.search_duration, cost=res.cost, timing=res.timing,
                     solves=solves, path=search_path_record(setup.task.space, setup.variables, res))
 
 
 def _ocp_row(setup: _Setup, method: ComparisonMethod, res, guess_time: float) -> ComparisonRow:
     """The row of an OCP result ``res`` started from a guess whose own call took ``guess_time`` s."""
-    outcome = _Outcome(status=_status_text(res.status), ok=res.ok and res.trajectory is not None,
+    outcome = _Outcome(status=res.status, ok=res.ok and res.trajectory is not None,
                        message=res.message, duration=res.duration, cost=res.cost, timing=res.timing,
                        solver_status=res.solver_status, iterations=res.iterations,
                        measured=res.trajectory is not None and res.converged)
@@ -232,7 +222,7 @@ class _Methods:
 
         s = self.setup
         res = solve(s.robot, s.variables.path(s.variables.initial), s.dp.replace(grid=s.task.final_grid))
-        outcome = _Outcome(status=_status_text(res.status), ok=res.ok, message=res.message, duration=res.duration,
+        outcome = _Outcome(status=res.status, ok=res.ok, message=res.message, duration=res.duration,
                            search_duration=res.duration, cost=res.cost, timing=res.timing, solves=1,
                            path=initial_path_record(s.task.space, s.variables, res))
         return _row(s, method, res, outcome)
@@ -253,7 +243,7 @@ class _Methods:
         # without runs (the initial path is infeasible) its own initial path was the only DP solve
         solves = sum(r.evaluations for r in res.runs) + _MULTISTART_EXTRA_SOLVES if res.runs else 1
         best = _ptp_outcome(s, res.best, solves)
-        outcome = _Outcome(status=_status_text(res.status), ok=best.ok, message=res.message, duration=best.duration,
+        outcome = _Outcome(status=res.status, ok=best.ok, message=res.message, duration=best.duration,
                            search_duration=best.search_duration, cost=best.cost, timing=res.timing, solves=solves,
                            path=best.path)
         return _row(s, method, res, outcome)

@@ -17,6 +17,7 @@ from typing import TYPE_CHECKING, Union
 
 from ..errors import CpptpValueError
 from ..result import Timing
+from ..status import Status
 from ..tasks import ComparisonMethod
 from ..trajectory_files import atomic_write
 from .path_record import PathRecord
@@ -48,8 +49,9 @@ class ComparisonRow:
     ----------
     task : str
     method : ComparisonMethod
-    status : str
-        The result's ``status.value`` (``error`` where the method raised).
+    status : cpptp.Status
+        The result's ``status`` (``Status.FAILED`` where the method raised; ``message``
+        then holds the exception).  The files hold its ``value``.
     ok : bool
         Whether the method ended with a motion (its status ok and a trajectory).
     solver_status : str or None
@@ -103,7 +105,7 @@ class ComparisonRow:
 
     task: str
     method: ComparisonMethod
-    status: str
+    status: Status
     ok: bool
     solver_status: str | None
     duration: float
@@ -133,7 +135,7 @@ class ComparisonRow:
 
         :attr:`result` is not written.
         """
-        return {"task": self.task, "method": self.method.value, "status": self.status, "ok": self.ok,
+        return {"task": self.task, "method": self.method.value, "status": self.status.value, "ok": self.ok,
                 "solver_status": self.solver_status, "duration": _number(self.duration),
                 "search_duration": _number(self.search_duration), "cost": _number(self.cost),
                 "energy": _number(self.energy), "control_energy": _number(self.control_energy),
@@ -150,7 +152,7 @@ class ComparisonRow:
         floats = ("duration", "search_duration", "cost", "energy", "control_energy", "robot_time", "guess_time",
                   "end_to_end_time", "audit_worst", "replay_error")
         timing, path = data["timing"], data["path"]
-        return cls(task=data["task"], method=ComparisonMethod(data["method"]), status=data["status"],
+        return cls(task=data["task"], method=ComparisonMethod(data["method"]), status=Status(data["status"]),
                    ok=bool(data["ok"]), solver_status=data["solver_status"],
                    **{k: math.nan if data[k] is None else float(data[k]) for k in floats},
                    timing=None if timing is None else Timing(**{k: timing[k] for k in _TIMING_FIELDS}),
@@ -192,7 +194,7 @@ def _cells(r: ComparisonRow) -> list[str]:
     """The Markdown cells of row ``r``, in the order of the header."""
     timing = r.timing
     parts = [None, None, None] if timing is None else [timing.build, timing.setup, timing.solve]
-    return [r.method.value, r.status, _fmt(r.duration, ".5f"), _fmt(r.search_duration, ".5f"), _fmt(r.energy, ".1f"),
+    return [r.method.value, r.status.value, _fmt(r.duration, ".5f"), _fmt(r.search_duration, ".5f"), _fmt(r.energy, ".1f"),
             _fmt(r.control_energy, ".4g"), _fmt(r.robot_time, ".3f"), *(_fmt(p, ".3f") for p in parts),
             _fmt(r.guess_time, ".3f"), _fmt(r.end_to_end_time, ".3f"), str(r.solves), str(r.iterations),
             _fmt(r.audit_worst, ".6f"), _fmt(r.replay_error, ".1e")]

@@ -20,13 +20,18 @@ Every solver result (:class:`cpptp.cp.CPResult`, :class:`cpptp.ptp.PtPResult`,
 
 from __future__ import annotations
 
-import functools
 import math
 from dataclasses import dataclass, field
-from typing import Protocol, runtime_checkable
+from typing import TYPE_CHECKING, Generic, Protocol, TypeVar, runtime_checkable
 
 from .errors import CpptpValueError
 from .status import Status
+
+if TYPE_CHECKING:
+    import numpy as np
+    from numpy.typing import NDArray
+
+    from .trajectory import Trajectory
 
 
 @dataclass(frozen=True)
@@ -55,7 +60,7 @@ class Timing:
     solve: float = 0.0
     total: float = 0.0
 
-    def __post_init__(self):
+    def __post_init__(self) -> None:
         for name in ("build", "setup", "solve", "total"):
             value = getattr(self, name)
             if isinstance(value, bool) or not isinstance(value, (int, float)) or not math.isfinite(value) \
@@ -66,19 +71,31 @@ class Timing:
 
 @runtime_checkable
 class Result(Protocol):
-    """What every solver result offers (see the module docstring)."""
+    """What every solver result offers (see the module docstring), each read-only."""
 
-    status: Status
-    message: str
-    duration: float
-    cost: float
-    timing: Timing
+    @property
+    def status(self) -> Status: ...
 
     @property
     def ok(self) -> bool: ...
 
     @property
-    def trajectory(self): ...
+    def message(self) -> str: ...
+
+    @property
+    def solver_status(self) -> str: ...
+
+    @property
+    def duration(self) -> float: ...
+
+    @property
+    def cost(self) -> float: ...
+
+    @property
+    def trajectory(self) -> Trajectory | None: ...
+
+    @property
+    def timing(self) -> Timing: ...
 
 
 @dataclass(frozen=True)
@@ -101,14 +118,23 @@ class Optimum:
 
     cost: float
     duration: float
-    runs: tuple
-    theta: object = field(default=None, repr=False)
+    runs: tuple[int, ...]
+    theta: NDArray[np.float64] | None = field(default=None, repr=False)
     label: str = ""
 
 
+#: The result type of a multi-start's best run (``MultiStartResult.best``).
+BestT = TypeVar("BestT", bound=Result)
+#: The record type of each of its runs (``MultiStartResult.runs``).
+RunT = TypeVar("RunT")
+
+
 @dataclass(frozen=True, eq=False)
-class MultiStartResult:
+class MultiStartResult(Generic[BestT, RunT]):
     """Result of a multi-start (:func:`cpptp.ptp.multistart`, :func:`cpptp.ocp.multistart`).
+
+    Generic in the best run's result type and the runs' record type: ptp's is
+    ``MultiStartResult[PtPResult, StartRun]``, ocp's ``MultiStartResult[OCPResult, OCPResult]``.
 
     Attributes
     ----------
@@ -116,7 +142,7 @@ class MultiStartResult:
         ``OK`` (or the best run's success) where at least one run ended ok, else a failure.
     message : str
         How many runs ended ok (converged apart from stopped at their budget) and what the best one says.
-    best : result
+    best : Result
         The best run's result (:class:`cpptp.ptp.PtPResult` re-solved on the final grid, or
         :class:`cpptp.ocp.OCPResult`): the motion handed out.
     runs : list
@@ -134,11 +160,11 @@ class MultiStartResult:
 
     status: Status
     message: str
-    best: object = field(repr=False)
-    runs: list = field(repr=False)
-    optima: list
+    best: BestT = field(repr=False)
+    runs: list[RunT] = field(repr=False)
+    optima: list[Optimum]
     timing: Timing = field(default_factory=Timing)
-    run_timing: object = None
+    run_timing: object | None = None
 
     @property
     def ok(self) -> bool:
@@ -157,5 +183,5 @@ class MultiStartResult:
         return self.best.solver_status
 
     @property
-    def trajectory(self):
+    def trajectory(self) -> Trajectory | None:
         return self.best.trajectory

@@ -9,9 +9,10 @@ reverses), the torques recomputed by the robot's inverse dynamics, one
 from __future__ import annotations
 
 from dataclasses import dataclass, field
-from typing import TYPE_CHECKING, NamedTuple
+from typing import TYPE_CHECKING, NamedTuple, cast
 
 import numpy as np
+from numpy.typing import ArrayLike, NDArray
 
 from . import validation as check
 from .errors import CpptpValueError
@@ -19,7 +20,7 @@ from .robots.base import JointLimits, Robot, check_robot
 from .sample_jumps import POSITION_JUMP_TOLERANCE, SPEED_JUMP_TOLERANCE, JumpCheck, jump_checks
 
 if TYPE_CHECKING:
-    from .trajectory import Trajectory
+    from .trajectory import Sampler, Trajectory
 
 
 @dataclass(frozen=True)
@@ -133,7 +134,8 @@ class Audit:
 REVERSAL_SUBSAMPLES = 99
 
 
-def reversal_subsamples(t, qd, coulomb, within=None) -> np.ndarray:
+def reversal_subsamples(t: NDArray[np.float64], qd: NDArray[np.float64], coulomb: ArrayLike,
+                        within: NDArray[np.bool_] | None = None) -> NDArray[np.float64]:
     """Times that subdivide every gap of the samples ``t`` (K,), sorted, across which a joint
     with Coulomb friction reverses (its speed in ``qd`` (K, n) changes sign), shape (M,).
     ``within`` (K-1,), optional: only the gaps it marks True count (e.g. those inside one
@@ -166,11 +168,11 @@ class _Samples(NamedTuple):
         The trajectory's own torques there, Nm.
     """
 
-    t: np.ndarray
-    q: np.ndarray
-    qd: np.ndarray
-    qdd: np.ndarray
-    tau: np.ndarray
+    t: NDArray[np.float64]
+    q: NDArray[np.float64]
+    qd: NDArray[np.float64]
+    qdd: NDArray[np.float64]
+    tau: NDArray[np.float64]
 
     def joined(self, more: _Samples) -> _Samples:
         """These samples followed by ``more``."""
@@ -255,7 +257,8 @@ def _audit_samples(trajectory: Trajectory, robot: Robot, dt: float | None, exact
         # friction flips there, and a peak can be shorter than the sampling period
         rt = reversal_subsamples(fine.t, fine.qd, robot.friction.coulomb)
         if rt.size:
-            samples = samples.joined(_Samples(rt, *trajectory.sampler.sample(rt)))
+            sampler = cast("Sampler", trajectory.sampler)     # set by Trajectory.__post_init__
+            samples = samples.joined(_Samples(rt, *sampler.sample(rt)))
     return samples
 
 
@@ -275,10 +278,11 @@ def _breakpoint_sides(trajectory: Trajectory) -> _Samples | None:
         return None
     b = np.clip(np.asarray(breaks, dtype=float).ravel(), 0.0, trajectory.t[-1])
     times = np.concatenate([b[:-1], np.nextafter(b[1:], -np.inf)])
-    return _Samples(times, *trajectory.sampler.sample(times))
+    sampler = cast("Sampler", trajectory.sampler)     # set by Trajectory.__post_init__
+    return _Samples(times, *sampler.sample(times))
 
 
-def _recomputed_torques(robot: Robot, samples: _Samples) -> tuple[np.ndarray, float]:
+def _recomputed_torques(robot: Robot, samples: _Samples) -> tuple[NDArray[np.float64], float]:
     """The robot's inverse dynamics at ``samples``, shape (K, n), Nm, and the largest gap
     of the trajectory's own torques from it, relative to ``max_torque``.
 
@@ -298,7 +302,8 @@ def _recomputed_torques(robot: Robot, samples: _Samples) -> tuple[np.ndarray, fl
     return tau, mismatch
 
 
-def _limit_checks(limits: JointLimits, t, q, qd, qdd, tau) -> list[LimitCheck]:
+def _limit_checks(limits: JointLimits, t: NDArray[np.float64], q: NDArray[np.float64], qd: NDArray[np.float64],
+                  qdd: NDArray[np.float64], tau: NDArray[np.float64]) -> list[LimitCheck]:
     """One :class:`LimitCheck` per limit of ``limits`` and joint, at samples in any order.
 
     Parameters
@@ -322,13 +327,16 @@ def _limit_checks(limits: JointLimits, t, q, qd, qdd, tau) -> list[LimitCheck]:
     if limits.max_joint_acceleration is not None:
         checks += _worst_per_joint("acceleration", t, qdd, limits.max_joint_acceleration)
     if limits.lower_position is not None:
-        mid = 0.5 * (limits.upper_position + limits.lower_position)
-        half = 0.5 * (limits.upper_position - limits.lower_position)
+        # JointLimits.create sets the two together
+        upper = cast("NDArray[np.float64]", limits.upper_position)
+        mid = 0.5 * (upper + limits.lower_position)
+        half = 0.5 * (upper - limits.lower_position)
         checks += _worst_per_joint("position", t, q - mid, half)
     return checks
 
 
-def _worst_per_joint(limit: str, t, values, bound) -> list[LimitCheck]:
+def _worst_per_joint(limit: str, t: NDArray[np.float64], values: NDArray[np.float64],
+                     bound: NDArray[np.float64]) -> list[LimitCheck]:
     """For each joint, the sample of ``values`` (K, n) with the largest ``|value| / bound`` (n,)."""
     # a non-finite sample (a replay that diverged between the stored samples) passes no limit
     ratios = np.abs(values) / bound
@@ -342,7 +350,7 @@ def _worst_per_joint(limit: str, t, values, bound) -> list[LimitCheck]:
 
 
 def _continuity(trajectory: Trajectory, samples: _Samples, exact: bool, position_tolerance: float,
-                speed_tolerance) -> list[JumpCheck]:
+                speed_tolerance: NDArray[np.float64]) -> list[JumpCheck]:
     """The continuity checks of the audit, on ``samples`` sorted in time.
 
     With the breakpoints' two sides among the samples, each jump of the motion

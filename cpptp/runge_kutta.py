@@ -9,12 +9,20 @@ apart.
 
 from __future__ import annotations
 
+from collections.abc import Callable
+from typing import Any, TypeVar
+
+#: A state: an ndarray, or a CasADi SX or MX expression (whatever supports ``+`` and ``*``).
+X = TypeVar("X")
+#: An input of the same kind.
+U = TypeVar("U")
+
 #: Slack in counting the steps of length at most ``h`` over a span: a span
 #: that is a whole number of steps up to round-off gets no extra tiny step.
 STEP_COUNT_SLACK = 1e-9
 
 
-def rk4_step(f, x, h, u, u_mid=None, u_end=None):
+def rk4_step(f: Callable[[X, U], X], x: X, h: Any, u: U, u_mid: U | None = None, u_end: U | None = None) -> X:
     """The classical fourth-order Runge–Kutta step of ``ẋ = f(x, u)``.
 
     Parameters
@@ -23,8 +31,8 @@ def rk4_step(f, x, h, u, u_mid=None, u_end=None):
         ``f(x, u) -> ẋ``, same type and shape as ``x``.
     x : ndarray or casadi.SX/MX
         State at the step's start, shape ``(2n,)`` for a robot ``(q, q̇)``.
-    h : float or casadi expression
-        Step length, s.
+    h : float, ndarray or casadi expression
+        Step length, s (an array broadcast against ``x``: one per row).
     u : ndarray or casadi expression
         Input at the step's start, shape ``(n,)`` (Nm for a torque).
     u_mid, u_end : optional
@@ -37,8 +45,10 @@ def rk4_step(f, x, h, u, u_mid=None, u_end=None):
     """
     u_mid = u if u_mid is None else u_mid
     u_end = u if u_end is None else u_end
-    k1 = f(x, u)
-    k2 = f(x + 0.5 * h * k1, u_mid)
-    k3 = f(x + 0.5 * h * k2, u_mid)
-    k4 = f(x + h * k3, u_end)
-    return x + h / 6.0 * (k1 + 2 * k2 + 2 * k3 + k4)
+    # the arithmetic is duck-typed over NumPy and CasADi, which no single static type covers
+    xs: Any = x
+    k1: Any = f(x, u)
+    k2: Any = f(xs + 0.5 * h * k1, u_mid)
+    k3: Any = f(xs + 0.5 * h * k2, u_mid)
+    k4: Any = f(xs + h * k3, u_end)
+    return xs + h / 6.0 * (k1 + 2 * k2 + 2 * k3 + k4)

@@ -25,6 +25,7 @@ from __future__ import annotations
 from dataclasses import dataclass
 
 import numpy as np
+from numpy.typing import ArrayLike, NDArray
 
 #: Factor on the sampled peak ``|q̈|`` for the peak between samples: a DP motion
 #: sampled every 1 ms reaches 1.0 (its peaks are at the breakpoints, which the audit
@@ -84,7 +85,8 @@ class JumpCheck:
         return self.jump <= self.tolerance
 
 
-def jump_checks(t, q, qd, qdd, position_tolerance, speed_tolerance) -> list[JumpCheck]:
+def jump_checks(t: NDArray[np.float64], q: NDArray[np.float64], qd: NDArray[np.float64], qdd: NDArray[np.float64],
+                position_tolerance: ArrayLike, speed_tolerance: ArrayLike) -> list[JumpCheck]:
     """One :class:`JumpCheck` per quantity (position, speed) and joint.
 
     Parameters
@@ -98,6 +100,11 @@ def jump_checks(t, q, qd, qdd, position_tolerance, speed_tolerance) -> list[Jump
         Largest position jump accepted, rad.
     speed_tolerance : float or ndarray (n,)
         Largest speed jump accepted, rad/s.
+
+    Returns
+    -------
+    list of JumpCheck
+        Positions, then speeds, each for joints ``0 … n−1``.
     """
     h = np.diff(t)
     keep = h > 0.0

@@ -4,14 +4,20 @@ through the robot's forward dynamics."""
 from __future__ import annotations
 
 from dataclasses import dataclass
+from typing import TYPE_CHECKING, cast
 
 import numpy as np
+from numpy.typing import ArrayLike, NDArray
 
 from . import validation as check
 from .errors import CpptpValueError
 from .robots.base import check_robot
 from .runge_kutta import STEP_COUNT_SLACK, rk4_step
 from .status import Status
+
+if TYPE_CHECKING:
+    from .robots.base import Robot
+    from .trajectory import Sampler, Trajectory
 
 #: Grid times this close (relative to the motion, at least 1 s) to a breakpoint are
 #: that breakpoint: round-off of ``k dt`` against node times, far below any step.
@@ -66,9 +72,9 @@ class SimulationResult:
         For ``DIVERGED``: a step to try, s (see :func:`stable_step`); NaN otherwise.
     """
 
-    t: np.ndarray
-    q: np.ndarray
-    qd: np.ndarray
+    t: NDArray[np.float64]
+    q: NDArray[np.float64]
+    qd: NDArray[np.float64]
     final_position_error: float
     final_speed_error: float
     max_position_error: float
@@ -83,11 +89,11 @@ class SimulationResult:
         return self.status.ok
 
 
-def stable_step(robot, q_samples) -> tuple[float, int, float]:
+def stable_step(robot: Robot, q_samples: ArrayLike) -> tuple[float, int, float]:
     """The largest RK4 step that keeps the robot's stiffest viscous mode stable, with a margin.
 
     ``λ`` is the largest eigenvalue of ``M(q)⁻¹ D`` (``D = diag(viscous)``) over
-    ``q_samples``; the step is ``STABLE_STEP_SAFETY · RK4_REAL_STABILITY / λ``.
+    ``q_samples`` (shape (K, n), rad); the step is ``STABLE_STEP_SAFETY · RK4_REAL_STABILITY / λ``.
 
     Returns
     -------
@@ -113,7 +119,7 @@ def stable_step(robot, q_samples) -> tuple[float, int, float]:
     return STABLE_STEP_SAFETY * RK4_REAL_STABILITY / rate, joint, rate
 
 
-def simulate(robot, trajectory, dt: float = 1e-4, torque_hold: bool = False) -> SimulationResult:
+def simulate(robot: Robot, trajectory: Trajectory, dt: float = 1e-4, torque_hold: bool = False) -> SimulationResult:
     """Integrate ``M q̈ = tau_ff(t) − C q̇ − g − tau_f`` by RK4 from the trajectory's start state.
 
     Parameters
@@ -174,7 +180,7 @@ def simulate(robot, trajectory, dt: float = 1e-4, torque_hold: bool = False) -> 
                             max_position_error=float(err.max()))
 
 
-def _step_times(trajectory, dt: float, torque_hold: bool) -> np.ndarray:
+def _step_times(trajectory: Trajectory, dt: float, torque_hold: bool) -> NDArray[np.float64]:
     """The RK4 step ends ``t_0 = 0 < … < t_K = t_e``, s, shape (K+1,): every ``dt`` and,
     unless the torque is held, at the sampler's breakpoints.
 
@@ -198,7 +204,7 @@ def _step_times(trajectory, dt: float, torque_hold: bool) -> np.ndarray:
     return times
 
 
-def _with_breakpoints(times: np.ndarray, breaks, t_end: float) -> np.ndarray:
+def _with_breakpoints(times: NDArray[np.float64], breaks: ArrayLike, t_end: float) -> NDArray[np.float64]:
     """The step ends ``times`` (K+1,), s, with the breakpoints ``breaks`` (any order, s) among them.
 
     A grid time a rounding error (``BREAKPOINT_RTOL``) away from a breakpoint
@@ -217,7 +223,8 @@ def _with_breakpoints(times: np.ndarray, breaks, t_end: float) -> np.ndarray:
     return times
 
 
-def _stage_samples(trajectory, times: np.ndarray, torque_hold: bool) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+def _stage_samples(trajectory: Trajectory, times: NDArray[np.float64], torque_hold: bool
+                   ) -> tuple[NDArray[np.float64], NDArray[np.float64], NDArray[np.float64]]:
     """The reference ``q`` (rad), ``qd`` (rad/s) and the torques (Nm) at the three RK4 stage
     times of every step between ``times`` (K+1,), each of shape (K, 3, n).
 
@@ -229,7 +236,8 @@ def _stage_samples(trajectory, times: np.ndarray, torque_hold: bool) -> tuple[np
     steps, n = times.size - 1, trajectory.n_dof
     ends = np.nextafter(times[1:], -np.inf)
     stage = np.concatenate([times[:-1, None], (times[:-1] + times[1:])[:, None] / 2, ends[:, None]], axis=1)
-    q_ref, qd_ref, _, tau = trajectory.sampler.sample(stage.ravel())
+    sampler = cast("Sampler", trajectory.sampler)     # set by Trajectory.__post_init__
+    q_ref, qd_ref, _, tau = sampler.sample(stage.ravel())
     tau = tau.reshape(steps, 3, n)
     if torque_hold:
         tau[:] = tau[:, :1]
@@ -238,7 +246,8 @@ def _stage_samples(trajectory, times: np.ndarray, torque_hold: bool) -> tuple[np
     return q_ref.reshape(steps, 3, n), qd_ref.reshape(steps, 3, n), tau
 
 
-def _integrate(robot, x0: np.ndarray, times: np.ndarray, tau: np.ndarray) -> tuple[np.ndarray, int | None]:
+def _integrate(robot: Robot, x0: NDArray[np.float64], times: NDArray[np.float64], tau: NDArray[np.float64]
+               ) -> tuple[NDArray[np.float64], int | None]:
     """RK4 from the state ``x0 = (q, qd)`` (2n,) over the steps between ``times`` (K+1,), s,
     under the stage torques ``tau`` (K, 3, n), Nm.
 
@@ -248,7 +257,7 @@ def _integrate(robot, x0: np.ndarray, times: np.ndarray, tau: np.ndarray) -> tup
     """
     n = robot.n_dof
 
-    def f(x, torque):
+    def f(x: NDArray[np.float64], torque: NDArray[np.float64]) -> NDArray[np.float64]:
         q, v = x[:n], x[n:]
         return np.concatenate([v, robot.forward_dynamics(q, v, torque)])
 
@@ -269,7 +278,8 @@ def _integrate(robot, x0: np.ndarray, times: np.ndarray, tau: np.ndarray) -> tup
     return out, None
 
 
-def _diverged(robot, trajectory, times, out, failed: int, dt: float) -> SimulationResult:
+def _diverged(robot: Robot, trajectory: Trajectory, times: NDArray[np.float64], out: NDArray[np.float64],
+              failed: int, dt: float) -> SimulationResult:
     """The DIVERGED result: the states before step ``failed`` (0-based) and a step to try."""
     n = robot.n_dof
     step, joint, rate = stable_step(robot, trajectory.q)

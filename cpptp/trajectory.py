@@ -11,9 +11,10 @@ from __future__ import annotations
 
 import os
 from dataclasses import dataclass, field
-from typing import Protocol
+from typing import TYPE_CHECKING, Protocol, cast
 
 import numpy as np
+from numpy.typing import ArrayLike, NDArray
 
 from . import validation as check
 from . import trajectory_files as files
@@ -23,6 +24,10 @@ from .errors import CpptpValueError, TrajectoryFileError
 from .robots.base import check_robot
 from .runge_kutta import STEP_COUNT_SLACK
 from .sample_jumps import POSITION_JUMP_TOLERANCE, SPEED_JUMP_TOLERANCE
+
+if TYPE_CHECKING:
+    from .robots.base import Robot
+    from .trajectory_files import FilePath
 
 #: ``Trajectory.audit``'s default ``torque_tolerance``: the largest gap between a
 #: trajectory's own torques and its robot's inverse dynamics, relative to ``max_torque``.
@@ -37,12 +42,20 @@ SAMPLE_BYTES_PER_JOINT = 30 * 8
 SAMPLE_BYTES = 8 * 8
 
 
+#: ``q, qd, qdd, tau`` at ``K`` times, each of shape ``(K, n)``: what a :class:`Sampler` returns.
+Samples = tuple[NDArray[np.float64], NDArray[np.float64], NDArray[np.float64], NDArray[np.float64]]
+
+
 class Sampler(Protocol):
-    """Evaluates a motion exactly at times ``t`` (shape ``(K,)``, s)."""
+    """Evaluates a motion exactly at times ``t`` (shape ``(K,)``, s).
+
+    A sampler may also have ``breakpoints`` (an array of times, s, where the
+    solver's input jumps), which the audit and :func:`cpptp.simulate` use.
+    """
 
     duration: float
 
-    def sample(self, t: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
+    def sample(self, t: NDArray[np.float64]) -> Samples:
         """Return ``q, qd, qdd, tau``, each of shape ``(K, n)``."""
 
 
@@ -53,12 +66,13 @@ class LinearSampler:
     exact only at the sample times.
     """
 
-    def __init__(self, t, q, qd, qdd, tau):
+    def __init__(self, t: NDArray[np.float64], q: NDArray[np.float64], qd: NDArray[np.float64],
+                 qdd: NDArray[np.float64], tau: NDArray[np.float64]) -> None:
         self.t, self.q, self.qd, self.qdd, self.tau = t, q, qd, qdd, tau
         self.duration = float(t[-1] - t[0])
 
-    def sample(self, t):
-        def interp(y):
+    def sample(self, t: NDArray[np.float64]) -> Samples:
+        def interp(y: NDArray[np.float64]) -> NDArray[np.float64]:
             return np.stack([np.interp(t, self.t, y[:, k]) for k in range(y.shape[1])], axis=1)
 
         return interp(self.q), interp(self.qd), interp(self.qdd), interp(self.tau)
@@ -79,18 +93,19 @@ class Trajectory:
     source : str
         Which solver produced it (``"dp"``, ``"ocp"``, ``"file"``, ...).
     sampler : Sampler, optional
-        Exact evaluation at arbitrary times; defaults to linear interpolation.
+        Exact evaluation at arbitrary times; defaults to linear interpolation
+        (:class:`LinearSampler`): after construction it is never None.
     """
 
-    t: np.ndarray
-    q: np.ndarray
-    qd: np.ndarray
-    qdd: np.ndarray
-    tau: np.ndarray
+    t: NDArray[np.float64]
+    q: NDArray[np.float64]
+    qd: NDArray[np.float64]
+    qdd: NDArray[np.float64]
+    tau: NDArray[np.float64]
     source: str = "samples"
     sampler: Sampler | None = field(default=None, repr=False)
 
-    def __post_init__(self):
+    def __post_init__(self) -> None:
         t = finite_array("t", self.t, (None,))
         if t.size < 2:
             raise CpptpValueError(f"a trajectory needs at least 2 samples, got {t.size}")
@@ -119,7 +134,7 @@ class Trajectory:
         """Final time minus start time, s."""
         return float(self.t[-1] - self.t[0])
 
-    def resample(self, dt: float) -> "Trajectory":
+    def resample(self, dt: float) -> Trajectory:
         """Samples every ``dt`` seconds (the end time included), from the exact sampler.
 
         Raises
@@ -140,10 +155,10 @@ class Trajectory:
         t = np.append(dt * np.arange(k), self.t[-1])
         if t[-2] >= t[-1]:
             t = np.delete(t, -2)
-        q, qd, qdd, tau = self.sampler.sample(t)
+        q, qd, qdd, tau = cast(Sampler, self.sampler).sample(t)     # set by __post_init__
         return Trajectory(t, q, qd, qdd, tau, self.source, self.sampler)
 
-    def _fine(self, dt: float | None) -> "Trajectory":
+    def _fine(self, dt: float | None) -> Trajectory:
         return self if dt is None else self.resample(check.positive("dt", dt, unit="s"))
 
     def energy(self, dt: float | None = 1e-3) -> float:
@@ -154,7 +169,7 @@ class Trajectory:
         tr = self._fine(dt)
         return float(np.trapezoid(np.abs(tr.tau * tr.qd).sum(axis=1), tr.t))
 
-    def control_energy(self, R=None, dt: float | None = 1e-3) -> float:
+    def control_energy(self, R: ArrayLike | None = None, dt: float | None = 1e-3) -> float:
         """Seed 001's control energy ``∫ tauᵀ R tau dt`` (``R`` default identity), Nm² s."""
         tr = self._fine(dt)
         r = np.eye(self.n_dof) if R is None else finite_array("R", R)
@@ -166,7 +181,7 @@ class Trajectory:
         return float(np.trapezoid(integrand, tr.t))
 
     # -- audit ---------------------------------------------------------------------
-    def audit(self, robot, dt: float | None = 1e-3, tolerance: float = 1e-6,
+    def audit(self, robot: Robot, dt: float | None = 1e-3, tolerance: float = 1e-6,
               torque_tolerance: float = TORQUE_TOLERANCE,
               position_jump_tolerance: float = POSITION_JUMP_TOLERANCE,
               speed_jump_tolerance: float = SPEED_JUMP_TOLERANCE) -> Audit:
@@ -230,14 +245,14 @@ class Trajectory:
                                 exact=not isinstance(self.sampler, LinearSampler))
 
     # -- export --------------------------------------------------------------------
-    def _columns(self):
+    def _columns(self) -> tuple[list[str], NDArray[np.float64]]:
         names = ["t"]
         for key in ("q", "qd", "qdd", "tau"):
             names += [f"{key}{k}" for k in range(self.n_dof)]
         data = np.column_stack([self.t, self.q, self.qd, self.qdd, self.tau])
         return names, data
 
-    def to_csv(self, path) -> None:
+    def to_csv(self, path: FilePath) -> None:
         """Write the samples as CSV, exact round trip (source included).
 
         Line 1 is the header ``t,q0..,qd0..,qdd0..,tau0..``, then one row per
@@ -248,18 +263,18 @@ class Trajectory:
         names, data = self._columns()
         files.write_csv(path, self.source, names, data)
 
-    def to_json(self, path) -> None:
+    def to_json(self, path: FilePath) -> None:
         """Write the samples as JSON (lists of floats, full precision); the name must end in ``.json``."""
         files.write_json(path, {"source": self.source, "t": self.t.tolist(), "q": self.q.tolist(),
                                 "qd": self.qd.tolist(), "qdd": self.qdd.tolist(), "tau": self.tau.tolist()})
 
-    def to_npz(self, path) -> None:
+    def to_npz(self, path: FilePath) -> None:
         """Write the samples as a NumPy ``.npz`` archive; the name must end in ``.npz``."""
         files.write_npz(path, {"t": self.t, "q": self.q, "qd": self.qd, "qdd": self.qdd,
                                "tau": self.tau, "source": np.array(self.source)})
 
     @classmethod
-    def load(cls, path) -> "Trajectory":
+    def load(cls, path: FilePath) -> Trajectory:
         """Read a trajectory written by ``to_csv``, ``to_json`` or ``to_npz`` (by suffix).
 
         Raises
@@ -274,7 +289,8 @@ class Trajectory:
             raise TrajectoryFileError(f"trajectory file {name!r} not found")
         try:
             arrays, source = read(name)
-            return cls(*arrays, source=source)
+            t, q, qd, qdd, tau = arrays
+            return cls(t, q, qd, qdd, tau, source=source)
         except TrajectoryFileError:
             raise
         except CpptpValueError as exc:

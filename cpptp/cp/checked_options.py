@@ -3,13 +3,15 @@
 from __future__ import annotations
 
 from dataclasses import dataclass
+from typing import cast
 
 import numpy as np
+from numpy.typing import ArrayLike, NDArray
 
 from .. import validation as check
 from ..errors import CpptpValueError
-from ..paths.base import check_path
-from ..robots.base import check_robot
+from ..paths.base import Path, check_path
+from ..robots.base import Robot, check_robot
 from .intervals import LimitEnforcement
 from .projection import PathDynamics, check_path_continuity, make_grid, motion_sign
 
@@ -21,11 +23,12 @@ MIN_TOLERANCE = 1e-14
 MAX_PATH_SPEED = 1e100
 
 
-def _real(name, value) -> float:
+def _real(name: str, value: object) -> float:
     return check.real(name, value)
 
 
-def check_speed(name, value):
+def check_speed(name: str, value: object) -> float:
+    """A boundary path speed ``ṡ`` in ``[0, MAX_PATH_SPEED]``, 1/s, checked and returned squared (``ṡ²``)."""
     value = _real(name, value)
     if value < 0 or value > MAX_PATH_SPEED:
         raise CpptpValueError(f"{name} = {value!r} must be a path speed ds/dt in [0, {MAX_PATH_SPEED:g}] (1/s)")
@@ -40,12 +43,12 @@ DYNAMICS_MATCH_RTOL = 1e-9
 DYNAMICS_SPOT_CHECKS = 3
 
 
-def _same(have, want) -> bool:
+def _same(have: NDArray[np.float64], want: NDArray[np.float64]) -> bool:
     scale = max(float(np.max(np.abs(want), initial=0.0)), 1.0)
     return have.shape == want.shape and bool(np.all(np.abs(have - want) <= DYNAMICS_MATCH_RTOL * scale))
 
 
-def check_dynamics(pd: PathDynamics, robot, grid, path=None) -> PathDynamics:
+def check_dynamics(pd: PathDynamics, robot: Robot, grid: ArrayLike | None, path: Path | None = None) -> PathDynamics:
     """A re-used projection must belong to this path, robot (dynamics, limits, friction) and grid.
 
     The path is compared at every grid point (``q, q', q''``); the robot's rows
@@ -66,7 +69,7 @@ def check_dynamics(pd: PathDynamics, robot, grid, path=None) -> PathDynamics:
             raise CpptpValueError(f"dynamics.{name} {have.tolist()} differs from the robot's {want.tolist()}")
     acc_have, acc_want = pd.max_joint_acceleration, lim.max_joint_acceleration
     if (acc_have is None) != (acc_want is None) or (
-            acc_have is not None and not np.array_equal(acc_have, acc_want)):
+            acc_have is not None and not np.array_equal(acc_have, cast("NDArray[np.float64]", acc_want))):
         raise CpptpValueError("dynamics.max_joint_acceleration differs from the robot's")
     if not np.array_equal(pd.viscous, robot.friction.viscous * pd.dq):
         raise CpptpValueError("dynamics was projected with another viscous friction than the robot's")
@@ -105,14 +108,15 @@ class Settings:
     tolerance: float
 
     @property
-    def dp_args(self) -> tuple:
+    def dp_args(self) -> tuple[int, float, float, float, float, float, float]:
         """The trailing arguments of :func:`_run_dp`."""
         return (self.levels, self.energy_weight, self.x_start, self.x_end, self.start_speed,
                 self.end_speed, self.tolerance)
 
 
-def checked_settings(robot, path, grid, levels, energy_weight, start_speed, end_speed, tolerance,
-                      enforcement) -> Settings:
+def checked_settings(robot: Robot, path: Path, grid: ArrayLike | None, levels: int | None, energy_weight: float,
+                      start_speed: float, end_speed: float, tolerance: float,
+                      enforcement: LimitEnforcement) -> Settings:
     """Validate :func:`solve`'s arguments (naming each bad one) and resolve the default ``levels``."""
     check_robot("robot", robot)
     check_path("path", path, robot.n_dof)

@@ -8,19 +8,28 @@ N = 5000 grids, mostly in memory traffic).
 from __future__ import annotations
 
 import math
+from typing import TYPE_CHECKING
 
 from numba import njit
 
 from .kernels import _larger, _smaller
 
+if TYPE_CHECKING:
+    import numpy as np
+    from numpy.typing import NDArray
+
+    from .kernels import _Jit
+
 #: As in :mod:`cpptp.cp.kernels`: no CPython or C wrapper where only Numba calls, NumPy's
 #: error model (no zero-division checks: the divisors are validated positive limits or guarded).
-_helper = njit(cache=True, no_cpython_wrapper=True, no_cfunc_wrapper=True, error_model="numpy")
-_entry = njit(cache=True, no_cfunc_wrapper=True, error_model="numpy")
+#: (``type: ignore``: Numba's type stubs do not list the wrapper options.)
+_helper: _Jit = njit(cache=True, no_cpython_wrapper=True, no_cfunc_wrapper=True,  # type: ignore[call-overload]
+                     error_model="numpy")
+_entry: _Jit = njit(cache=True, no_cfunc_wrapper=True, error_model="numpy")  # type: ignore[call-overload]
 
 
 @_helper
-def _parabola_max(v0, vm, v1, inflate):
+def _parabola_max(v0: float, vm: float, v1: float, inflate: float) -> tuple[float, float]:
     """Largest value on [0, 1] of the parabola through (0, v0), (½, vm), (1, v1), its bulge
     ``vm − (v0 + v1)/2`` multiplied by ``inflate`` first; returns it and the bulge."""
     bulge = vm - 0.5 * (v0 + v1)
@@ -35,7 +44,7 @@ def _parabola_max(v0, vm, v1, inflate):
 
 
 @_helper
-def _viscous_sides(p, d, w_high, w_low):
+def _viscous_sides(p: float, d: float, w_high: float, w_low: float) -> tuple[float, float]:
     """``p + d sqrt(x)`` with ``sqrt(x)`` replaced by its upper (``w_high``) or lower (``w_low``)
     bound, whichever makes the value larger, and then smaller: returns ``(upper, lower)``."""
     if d >= 0.0:
@@ -44,8 +53,14 @@ def _viscous_sides(p, d, w_high, w_low):
 
 
 @_entry
-def check_intervals(A, B, Cs, D, coul, mA, mB, mCs, mD, mcoul, lo, hi, scale, dq, dqm, vmax2,
-                    x, u, check_safety, tighten_safety, rtol, margin_lo, margin_hi, margin_speed):
+def check_intervals(A: NDArray[np.float64], B: NDArray[np.float64], Cs: NDArray[np.float64], D: NDArray[np.float64],
+                    coul: NDArray[np.float64], mA: NDArray[np.float64], mB: NDArray[np.float64],
+                    mCs: NDArray[np.float64], mD: NDArray[np.float64], mcoul: NDArray[np.float64],
+                    lo: NDArray[np.float64], hi: NDArray[np.float64], scale: NDArray[np.float64],
+                    dq: NDArray[np.float64], dqm: NDArray[np.float64], vmax2: NDArray[np.float64],
+                    x: NDArray[np.float64], u: NDArray[np.float64], check_safety: float, tighten_safety: float,
+                    rtol: float, margin_lo: NDArray[np.float64], margin_hi: NDArray[np.float64],
+                    margin_speed: NDArray[np.float64]) -> tuple[int, float]:
     """Check a profile inside every interval and raise the margins where it fails.
 
     Rows ``A u + B x + Cs + D sqrt(x) + coul`` at the grid points (shape (N+1, R))

@@ -25,6 +25,7 @@ import enum
 from dataclasses import dataclass
 
 import numpy as np
+from numpy.typing import NDArray
 
 from .interval_kernels import check_intervals
 from .projection import PathDynamics
@@ -54,7 +55,7 @@ CHECK_RTOL = 1e-9
 MAX_ROUNDS = 8
 
 
-def midpoints(s: np.ndarray) -> np.ndarray:
+def midpoints(s: NDArray[np.float64]) -> NDArray[np.float64]:
     """Midpoints of the intervals of grid ``s``, shape (N,)."""
     return 0.5 * (s[:-1] + s[1:])
 
@@ -93,7 +94,7 @@ class IntervalCheck:
         How far ``v_max,k²`` is lowered at each grid point, rad²/s².
     """
 
-    def __init__(self, grid: PathDynamics, middle: PathDynamics):
+    def __init__(self, grid: PathDynamics, middle: PathDynamics) -> None:
         self.grid, self.middle = grid, middle
         A, B, C, D, lo, hi = grid.constraint_rows()
         self._rows = (A, B, C - grid.coulomb_rows(), D)
@@ -108,7 +109,7 @@ class IntervalCheck:
         self.margin_hi = np.zeros((n_grid, n_rows))
         self.margin_speed = np.zeros((n_grid, grid.n_dof))
 
-    def bounds(self):
+    def bounds(self) -> tuple[NDArray[np.float64], NDArray[np.float64], NDArray[np.float64]]:
         """Row bounds and speed cap with the margins: ``lo, hi`` (N+1, R) and ``xcap`` (N+1,)."""
         lo = np.ascontiguousarray(self.lo[None, :] + self.margin_lo)
         hi = np.ascontiguousarray(self.hi[None, :] - self.margin_hi)
@@ -117,7 +118,7 @@ class IntervalCheck:
             cap = (vmax2 / self.grid.dq ** 2).min(axis=1)
         return lo, hi, cap
 
-    def check(self, x: np.ndarray, u: np.ndarray) -> CheckOutcome:
+    def check(self, x: NDArray[np.float64], u: NDArray[np.float64]) -> CheckOutcome:
         """Check the profile ``x`` (N+1,), ``u`` (N,) inside every interval; tighten where it fails.
 
         For each interval and torque or acceleration row: the rigid part

@@ -24,9 +24,24 @@ is found exactly from its roots.
 from __future__ import annotations
 
 import math
+from typing import TYPE_CHECKING
 
 import numpy as np
 from numba import njit
+
+if TYPE_CHECKING:
+    from collections.abc import Callable
+    from typing import Protocol, TypeVar
+
+    from numba.core.dispatcher import Dispatcher
+    from numpy.typing import NDArray
+
+    _F = TypeVar("_F", bound=Callable[..., object])
+
+    class _Jit(Protocol):
+        """``njit`` with options: a decorator that makes a function a Numba dispatcher of its signature."""
+
+        def __call__(self, fn: _F, /) -> Dispatcher[_F]: ...
 
 # Status codes shared with the Python layer (mapped to cpptp.Status in cpptp.cp.solve).
 OK = 0
@@ -63,15 +78,18 @@ _BISECTION_STEPS = 200
 #: NumPy's error model: no zero-division checks (and the code raising from
 #: them) around every division; every division here is guarded or by a
 #: validated positive limit, so the results are the same, with less to compile.
-_helper = njit(cache=True, no_cpython_wrapper=True, no_cfunc_wrapper=True, error_model="numpy")
+#: (``type: ignore``: Numba's type stubs do not list ``no_cpython_wrapper`` and ``no_cfunc_wrapper``.)
+_helper: _Jit = njit(cache=True, no_cpython_wrapper=True, no_cfunc_wrapper=True,  # type: ignore[call-overload]
+                     error_model="numpy")
 #: The kernels that Python calls.  They write into arrays the caller allocates
 #: (``mvc``, ``k_lo``, ``work``, ...): ``np.empty`` inside a kernel compiles an
 #: implementation of its own for each rank on a first run.
-_entry = njit(cache=True, no_cfunc_wrapper=True, error_model="numpy")
+_entry: _Jit = njit(cache=True, no_cfunc_wrapper=True, error_model="numpy")  # type: ignore[call-overload]
 #: Steps of a kernel, named and written apart for reading, typed and compiled inside each
 #: kernel that calls them (Numba's inlining): a helper of its own would link and compile
 #: :func:`transition_interval` once more on a first run.
-_step = njit(cache=True, inline="always", no_cpython_wrapper=True, no_cfunc_wrapper=True, error_model="numpy")
+_step: _Jit = njit(cache=True, inline="always", no_cpython_wrapper=True,  # type: ignore[call-overload]
+                   no_cfunc_wrapper=True, error_model="numpy")
 
 #: Planes of ``rows``: the coefficients A, B, C, D of every constraint row.
 ROW_A, ROW_B, ROW_C, ROW_D = 0, 1, 2, 3
@@ -80,7 +98,7 @@ LOWER, UPPER = 0, 1
 
 
 @_helper
-def _larger(a, b):
+def _larger(a: float, b: float) -> float:
     """``max(a, b)`` of two floats that are not NaN (with a NaN the two differ; the kernels'
     inputs are validated finite).
 
@@ -94,12 +112,13 @@ def _larger(a, b):
 
 
 @_helper
-def _smaller(a, b):
+def _smaller(a: float, b: float) -> float:
     """``min(a, b)`` of two floats (see :func:`_larger`)."""
     return a if a <= b else b
 
 
-def stack_rows(A, B, C, D, lo, hi):
+def stack_rows(A: NDArray[np.float64], B: NDArray[np.float64], C: NDArray[np.float64], D: NDArray[np.float64],
+               lo: NDArray[np.float64], hi: NDArray[np.float64]) -> tuple[NDArray[np.float64], NDArray[np.float64]]:
     """``rows`` (4, N+1, R) and ``bounds`` (2, N+1, R), C-contiguous, from the rows' arrays (N+1, R)."""
     return np.ascontiguousarray(np.stack([A, B, C, D])), np.ascontiguousarray(np.stack([lo, hi]))
 
@@ -112,7 +131,7 @@ _CUR_LO, _CUR_HI, _ROW_LO, _ROW_HI, _TMP_LO, _TMP_HI = range(6)
 
 
 @_helper
-def _left_u_interval(rows, bounds, i, x):
+def _left_u_interval(rows: NDArray[np.float64], bounds: NDArray[np.float64], i: int, x: float) -> tuple[float, float]:
     """Admissible ``u`` at ``(s_i, x)``: returns ``(u_lo, u_hi)``; empty if ``u_lo > u_hi``."""
     sx = math.sqrt(x)
     ulo = -_INF
@@ -141,7 +160,7 @@ def _left_u_interval(rows, bounds, i, x):
 
 
 @_helper
-def _root_in(alpha, beta, gamma, level, w0, w1):
+def _root_in(alpha: float, beta: float, gamma: float, level: float, w0: float, w1: float) -> float:
     """The root of ``α w² + β w + γ = level`` in ``[w0, w1]`` where the quadratic is monotone."""
     g = gamma - level
     if alpha == 0.0:
@@ -168,7 +187,8 @@ def _root_in(alpha, beta, gamma, level, w0, w1):
 
 
 @_helper
-def _monotone_piece(alpha, beta, gamma, lo, hi, w0, w1, work, count):
+def _monotone_piece(alpha: float, beta: float, gamma: float, lo: float, hi: float, w0: float, w1: float,
+                    work: NDArray[np.float64], count: int | np.int64) -> int | np.int64:
     """Append ``{w in [w0, w1] : lo <= p(w) <= hi}`` (p monotone there) to the row's pieces in ``work``.
 
     ``p(w) = (α w + β) w + γ``, written out rather than called: every call is
@@ -213,7 +233,8 @@ def _monotone_piece(alpha, beta, gamma, lo, hi, w0, w1, work, count):
 
 
 @_helper
-def transition_interval(rows, bounds, s, i, x, y_min, y_max, work):
+def transition_interval(rows: NDArray[np.float64], bounds: NDArray[np.float64], s: NDArray[np.float64], i: int,
+                        x: float, y_min: float, y_max: float, work: NDArray[np.float64]) -> tuple[float, float]:
     """Interval ``[y_lo, y_hi]`` of admissible ``x_{i+1}`` reached from ``x_i = x``.
 
     Intersected with ``[y_min, y_max]`` (the next controllable set).  Returns
@@ -247,7 +268,7 @@ def transition_interval(rows, bounds, s, i, x, y_min, y_max, work):
         r_hi = bounds[UPPER, j, r]
         w0 = work[_CUR_LO, 0]
         w1 = work[_CUR_HI, n_cur - 1]
-        n_row = np.int64(0)   # not a literal 0, which would compile _monotone_piece twice
+        n_row: int | np.int64 = np.int64(0)   # not a literal 0, which would compile _monotone_piece twice
         if alpha == 0.0 and beta == 0.0:
             if r_lo <= gamma <= r_hi:
                 work[_ROW_LO, 0] = w0
@@ -291,7 +312,8 @@ def transition_interval(rows, bounds, s, i, x, y_min, y_max, work):
 
 
 @_entry
-def maximum_velocity_curve(rows, bounds, xcap, mvc):
+def maximum_velocity_curve(rows: NDArray[np.float64], bounds: NDArray[np.float64], xcap: NDArray[np.float64],
+                           mvc: NDArray[np.float64]) -> None:
     """MVC into ``mvc`` (N+1,): the largest ``x`` with an admissible ``u`` and within ``xcap``.
 
     -1 where no ``x`` at all is admissible.  Per grid point: ``xcap`` itself,
@@ -338,7 +360,8 @@ def maximum_velocity_curve(rows, bounds, xcap, mvc):
 
 
 @_step
-def _bisect(rows, bounds, s, i, good, bad, n_lo, n_hi, work):
+def _bisect(rows: NDArray[np.float64], bounds: NDArray[np.float64], s: NDArray[np.float64], i: int, good: float,
+            bad: float, n_lo: float, n_hi: float, work: NDArray[np.float64]) -> float:
     """The edge between ``good`` (an ``x_i`` that can enter ``[n_lo, n_hi]``) and ``bad`` (one that cannot).
 
     Bisection to a relative width of ``_BISECTION_RTOL`` of the larger end;
@@ -358,7 +381,8 @@ def _bisect(rows, bounds, s, i, good, bad, n_lo, n_hi, work):
 
 
 @_step
-def _backward_candidate(rows, bounds, s, i, x_cap, n_lo, n_hi, work):
+def _backward_candidate(rows: NDArray[np.float64], bounds: NDArray[np.float64], s: NDArray[np.float64], i: int,
+                        x_cap: float, n_lo: float, n_hi: float, work: NDArray[np.float64]) -> float:
     """The highest ``x_i <= x_cap`` found by running the right-end rows backwards from points of
     ``[n_lo, n_hi]`` that enters it; -1 if none does.
 
@@ -392,7 +416,8 @@ def _backward_candidate(rows, bounds, s, i, x_cap, n_lo, n_hi, work):
 
 
 @_step
-def _halving_scan(rows, bounds, s, i, x_cap, n_lo, n_hi, work):
+def _halving_scan(rows: NDArray[np.float64], bounds: NDArray[np.float64], s: NDArray[np.float64], i: int,
+                  x_cap: float, n_lo: float, n_hi: float, work: NDArray[np.float64]) -> tuple[float, float]:
     """The first ``x_i`` of ``x_cap / 2, x_cap / 4, …, 0`` that enters ``[n_lo, n_hi]`` (-1 if none),
     and the one before it, which does not: returns ``(found, upper)``."""
     upper = x_cap
@@ -411,7 +436,10 @@ def _halving_scan(rows, bounds, s, i, x_cap, n_lo, n_hi, work):
 
 
 @_entry
-def controllable_sets(rows, bounds, s, mvc, x_end, prev_lo, prev_hi, unchanged, k_lo, k_hi, work):
+def controllable_sets(rows: NDArray[np.float64], bounds: NDArray[np.float64], s: NDArray[np.float64],
+                      mvc: NDArray[np.float64], x_end: float, prev_lo: NDArray[np.float64],
+                      prev_hi: NDArray[np.float64], unchanged: NDArray[np.bool_], k_lo: NDArray[np.float64],
+                      k_hi: NDArray[np.float64], work: NDArray[np.float64]) -> int:
     """Backward sweep into ``k_lo, k_hi`` (N+1,): ``K_i = [k_lo[i], k_hi[i]]``, the x that can reach ``x_end``.
 
     ``prev_lo, prev_hi`` (N+1,) are the sets of an earlier sweep on the same rows

@@ -3,8 +3,10 @@
 from __future__ import annotations
 
 from dataclasses import dataclass
+from typing import Any
 
 import numpy as np
+from numpy.typing import ArrayLike
 
 from .. import validation as check
 from ..errors import CpptpValueError
@@ -44,13 +46,13 @@ class DPOptions:
         [1e-14, 1).
     """
 
-    grid: object = None
+    grid: ArrayLike | None = None
     levels: int | None = None
     energy_weight: float = 0.0
     enforcement: LimitEnforcement = LimitEnforcement.THROUGHOUT
     relative_tolerance: float = DEFAULT_RELATIVE_TOLERANCE
 
-    def __post_init__(self):
+    def __post_init__(self) -> None:
         energy_weight = check.real("energy_weight", self.energy_weight)
         if energy_weight < 0:
             raise CpptpValueError(f"energy_weight = {energy_weight!r} must be finite and >= 0")
@@ -83,9 +85,9 @@ class DPOptions:
             return self.levels
         return 0 if self.energy_weight == 0.0 else DEFAULT_LEVELS
 
-    def replace(self, **changes) -> "DPOptions":
+    def replace(self, **changes: Any) -> DPOptions:
         """A copy with ``changes`` (validated again)."""
-        fields = dict(grid=self.grid, levels=self.levels, energy_weight=self.energy_weight,
+        fields: dict[str, Any] = dict(grid=self.grid, levels=self.levels, energy_weight=self.energy_weight,
                       enforcement=self.enforcement, relative_tolerance=self.relative_tolerance)
         fields.update(changes)
         return DPOptions(**fields)

@@ -2,26 +2,46 @@
 
 from __future__ import annotations
 
-import numpy as np
+from typing import TYPE_CHECKING, Any
 
-from ..trajectory import Trajectory
+import numpy as np
+from numpy.typing import ArrayLike, NDArray
+
+from ..trajectory import Samples, Trajectory
 from .projection import PathDynamics, motion_sign
+
+if TYPE_CHECKING:
+    from ..paths.base import Path
+    from ..robots.base import Robot
+    from .solve import _Profile
 
 
 class ProfileSampler:
     """Exact motion of a phase-plane profile: ``s(t) = s_i + √x_i τ + u_i τ²/2`` per interval.
 
     Positions and derivatives come from the path, torques from ``robot.rnea``.
+
+    Parameters
+    ----------
+    robot : Robot
+    path : Path
+    s, x : ndarray, shape (N+1,)
+        Grid and ``ṡ²`` on it, 1/s².
+    u : ndarray, shape (N,)
+        ``s̈`` per interval, 1/s².
+    t : ndarray, shape (N+1,)
+        Times of the grid points, s.
     """
 
-    def __init__(self, robot, path, s, x, u, t):
+    def __init__(self, robot: Robot, path: Path, s: NDArray[np.float64], x: NDArray[np.float64],
+                 u: NDArray[np.float64], t: NDArray[np.float64]) -> None:
         self.robot, self.path = robot, path
         self.s, self.x, self.u, self.t = s, x, u, t
         self.duration = float(t[-1])
         #: Times where ``s̈`` (and so the torque) jumps, s.
         self.breakpoints = t
 
-    def path_state(self, times):
+    def path_state(self, times: ArrayLike) -> tuple[NDArray[np.float64], NDArray[np.float64], NDArray[np.float64]]:
         """``s, ṡ, s̈`` at ``times`` (shape (K,)), each of shape (K,)."""
         times = np.clip(np.asarray(times, dtype=float), 0.0, self.duration)
         # A time on a breakpoint belongs to the interval that starts there, except t_e.
@@ -33,7 +53,7 @@ class ProfileSampler:
         sd = np.maximum(sd0 + acc * tau, 0.0)
         return s, sd, acc
 
-    def sample(self, times):
+    def sample(self, times: ArrayLike) -> Samples:
         s, sd, sdd = self.path_state(times)
         q, dq, ddq = self.path.evaluate(s)
         dq = dq * np.abs(motion_sign(dq))   # joints standing still get exactly zero speed
@@ -43,12 +63,12 @@ class ProfileSampler:
         return q, qd, qdd, tau
 
 
-def interval_accelerations(s, x):
+def interval_accelerations(s: NDArray[np.float64], x: NDArray[np.float64]) -> NDArray[np.float64]:
     """``u_i = s̈ = (x_{i+1} − x_i) / (2 Δs_i)`` per interval (constant inside it), 1/s², shape (N,)."""
     return np.diff(x) / (2.0 * np.diff(s))
 
 
-def interval_times(s, x):
+def interval_times(s: NDArray[np.float64], x: NDArray[np.float64]) -> NDArray[np.float64]:
     """``Δt_i = 2 Δs_i / (sqrt(x_i) + sqrt(x_{i+1}))`` per interval (inf where both are 0), s."""
     ds = np.diff(s)
     den = np.sqrt(x[:-1]) + np.sqrt(x[1:])
@@ -57,7 +77,7 @@ def interval_times(s, x):
     return dt
 
 
-def interval_energy(pd: PathDynamics, x, u):
+def interval_energy(pd: PathDynamics, x: NDArray[np.float64], u: NDArray[np.float64]) -> NDArray[np.float64]:
     """``e_i``: the mean over both ends of interval ``i`` of ``Σ_k (tau_k / tau_max,k)²`` (eq. 6), shape (N,)."""
     n_int = x.size - 1
     left = pd.torque(np.arange(n_int), x[:-1], u) / pd.max_torque
@@ -65,7 +85,7 @@ def interval_energy(pd: PathDynamics, x, u):
     return 0.5 * ((left ** 2).sum(axis=1) + (right ** 2).sum(axis=1))
 
 
-def assemble(robot, path, pd: PathDynamics, profile, energy_weight: float) -> dict:
+def assemble(robot: Robot, path: Path, pd: PathDynamics, profile: _Profile, energy_weight: float) -> dict[str, Any]:
     """Times, cost and trajectory of a DP profile: the keyword arguments of ``CPResult``.
 
     ``profile`` carries ``status, message, fail_s, x, mvc, k_lo, k_hi``; only an
@@ -97,7 +117,8 @@ def assemble(robot, path, pd: PathDynamics, profile, energy_weight: float) -> di
     return out
 
 
-def profile_trajectory(robot, path, s, x, source: str) -> Trajectory:
+def profile_trajectory(robot: Robot, path: Path, s: NDArray[np.float64], x: NDArray[np.float64],
+                       source: str) -> Trajectory:
     """The exact motion of the phase-plane profile ``x`` on the grid ``s``.
 
     ``s̈`` is constant on each interval, ``u_i = (x_{i+1} − x_i) / (2 Δs_i)``,
@@ -106,7 +127,8 @@ def profile_trajectory(robot, path, s, x, source: str) -> Trajectory:
 
     Parameters
     ----------
-    robot, path
+    robot : Robot
+    path : Path
         The robot and path the profile belongs to.
     s, x : ndarray, shape (N+1,)
         Grid and ``ṡ²`` on it, 1/s² (no interval with ``ṡ = 0`` at both ends).

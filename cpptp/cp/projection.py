@@ -13,14 +13,20 @@ downstream (the DP, the plots) works on these arrays and never sees the robot.
 from __future__ import annotations
 
 from dataclasses import dataclass
+from typing import cast
 
 import numpy as np
+from numpy.typing import ArrayLike, NDArray
 
 from .. import validation as check
 from ..validation import finite_array
 from ..errors import CpptpValueError
-from ..paths.base import check_path
-from ..robots.base import check_robot
+from ..paths.base import Path, check_path
+from ..robots.base import Robot, check_robot
+
+#: The constraint rows of :meth:`PathDynamics.constraint_rows`: ``A, B, C, D`` (N+1, R) and ``lo, hi`` (R,).
+ConstraintRows = tuple[NDArray[np.float64], NDArray[np.float64], NDArray[np.float64], NDArray[np.float64],
+                       NDArray[np.float64], NDArray[np.float64]]
 
 
 @dataclass(frozen=True, eq=False)
@@ -45,18 +51,18 @@ class PathDynamics:
         Limit, rad/s².
     """
 
-    s: np.ndarray
-    q: np.ndarray
-    dq: np.ndarray
-    ddq: np.ndarray
-    a: np.ndarray
-    b: np.ndarray
-    c: np.ndarray
-    viscous: np.ndarray
-    coulomb: np.ndarray
-    max_torque: np.ndarray
-    max_joint_speed: np.ndarray
-    max_joint_acceleration: np.ndarray | None = None
+    s: NDArray[np.float64]
+    q: NDArray[np.float64]
+    dq: NDArray[np.float64]
+    ddq: NDArray[np.float64]
+    a: NDArray[np.float64]
+    b: NDArray[np.float64]
+    c: NDArray[np.float64]
+    viscous: NDArray[np.float64]
+    coulomb: NDArray[np.float64]
+    max_torque: NDArray[np.float64]
+    max_joint_speed: NDArray[np.float64]
+    max_joint_acceleration: NDArray[np.float64] | None = None
 
     @property
     def n_grid(self) -> int:
@@ -67,7 +73,7 @@ class PathDynamics:
     def n_dof(self) -> int:
         return self.a.shape[1]
 
-    def torque(self, index, x, u) -> np.ndarray:
+    def torque(self, index: ArrayLike, x: ArrayLike, u: ArrayLike) -> NDArray[np.float64]:
         """Joint torques of eq. (4) at grid points ``index`` for ``x = ṡ²`` and ``u = s̈``.
 
         ``index``, ``x`` and ``u`` broadcast; returns shape ``(..., n)``, Nm.
@@ -77,7 +83,7 @@ class PathDynamics:
         u = np.asarray(u, dtype=float)[..., None]
         return self.a[i] * u + self.b[i] * x + self.c[i] + self.viscous[i] * np.sqrt(x) + self.coulomb[i]
 
-    def speed_bound(self) -> np.ndarray:
+    def speed_bound(self) -> NDArray[np.float64]:
         """Largest ``x`` allowed by the joint-speed limits at each grid point, shape (N+1,).
 
         ``inf`` where the path does not move any joint.
@@ -86,7 +92,7 @@ class PathDynamics:
             bound = (self.max_joint_speed / np.abs(self.dq)) ** 2
         return bound.min(axis=1)
 
-    def coulomb_rows(self) -> np.ndarray:
+    def coulomb_rows(self) -> NDArray[np.float64]:
         """The Coulomb part of ``C`` in :meth:`constraint_rows`, shape (N+1, R).
 
         Piecewise constant in ``s`` (it switches where a joint reverses), so the
@@ -97,7 +103,7 @@ class PathDynamics:
             parts.append(np.zeros_like(self.dq))
         return np.concatenate(parts, axis=1)
 
-    def constraint_rows(self):
+    def constraint_rows(self) -> ConstraintRows:
         """Stack torque and acceleration limits as rows ``lo <= A u + B x + C + D sqrt(x) <= hi``.
 
         Returns
@@ -117,9 +123,9 @@ class PathDynamics:
             D.append(np.zeros_like(self.dq))
             lo.append(-self.max_joint_acceleration)
             hi.append(self.max_joint_acceleration)
-        stack = [np.ascontiguousarray(np.concatenate(m, axis=1)) for m in (A, B, C, D)]
-        bounds = [np.ascontiguousarray(np.concatenate(v)) for v in (lo, hi)]
-        return (*stack, *bounds)
+        a, b, c, d = (np.ascontiguousarray(np.concatenate(m, axis=1)) for m in (A, B, C, D))
+        lower, upper = (np.ascontiguousarray(np.concatenate(v)) for v in (lo, hi))
+        return a, b, c, d, lower, upper
 
 
 #: A joint whose ``|q'|`` is below this fraction of the largest ``|q'|`` at that
@@ -130,14 +136,14 @@ STILL_RTOL = 1e-9
 X_CAP = 1e12
 
 
-def motion_sign(dq) -> np.ndarray:
+def motion_sign(dq: ArrayLike) -> NDArray[np.float64]:
     """``sign(q')`` per row of shape ``(K, n)``, 0 for joints standing still (see STILL_RTOL)."""
     dq = np.asarray(dq, dtype=float)
     scale = np.abs(dq).max(axis=-1, keepdims=True)
     return np.where(np.abs(dq) > STILL_RTOL * scale, np.sign(dq), 0.0)
 
 
-def make_grid(grid) -> np.ndarray:
+def make_grid(grid: ArrayLike) -> NDArray[np.float64]:
     """An ``s`` grid from a count of intervals ``N`` (uniform) or an explicit array.
 
     An explicit grid must start at 0, end at 1 and increase strictly.
@@ -146,10 +152,11 @@ def make_grid(grid) -> np.ndarray:
         ok = isinstance(grid, (int, np.integer)) and not isinstance(grid, (bool, np.bool_))
         if isinstance(grid, (float, np.floating)) and np.isfinite(grid) and float(grid).is_integer():
             ok = True
-        if not ok or int(grid) < 2:
+        count = cast("int | float", grid)     # where ok: an integer or a float of integral value
+        if not ok or int(count) < 2:
             raise CpptpValueError(f"grid = {check.describe(grid)} must be an integer number of intervals >= 2, "
                                   f"or an array")
-        return np.linspace(0.0, 1.0, int(grid) + 1)
+        return np.linspace(0.0, 1.0, int(count) + 1)
     s = finite_array("grid", grid, (None,))
     if s.size < 3:
         raise CpptpValueError(f"grid must have at least 3 points, got {s.size}")
@@ -170,7 +177,7 @@ def make_grid(grid) -> np.ndarray:
 MIN_PATH_CONTINUITY = 2
 
 
-def check_path_continuity(name: str, path) -> None:
+def check_path_continuity(name: str, path: Path) -> None:
     """Refuse a path whose ``q'`` or ``q''`` jumps (``path.continuity_order < 2``).
 
     Raises
@@ -197,7 +204,7 @@ def check_path_continuity(name: str, path) -> None:
         f"(C^{MIN_PATH_CONTINUITY}): {remedy}")
 
 
-def project(robot, path, grid=1000) -> PathDynamics:
+def project(robot: Robot, path: Path, grid: ArrayLike = 1000) -> PathDynamics:
     """Project ``robot``'s dynamics onto ``path`` on ``grid`` (count or array of s).
 
     Parameters
@@ -227,7 +234,7 @@ def project(robot, path, grid=1000) -> PathDynamics:
     return project_at(robot, path, make_grid(grid))
 
 
-def project_at(robot, path, s) -> PathDynamics:
+def project_at(robot: Robot, path: Path, s: NDArray[np.float64]) -> PathDynamics:
     """The projection at arbitrary path parameters ``s`` (shape (K,), in [0, 1], not checked).
 
     Used for the midpoints of a grid's intervals, where limits are checked

@@ -12,9 +12,12 @@ import time
 from dataclasses import dataclass, field
 
 import numpy as np
+from numpy.typing import NDArray
 
 from .. import validation as check
 from ..errors import CpptpValueError
+from ..paths.base import Path
+from ..robots.base import Robot
 from ..result import Timing
 from ..status import Status
 from ..trajectory import Trajectory
@@ -104,12 +107,12 @@ class CPResult:
     solver_status: str
     duration: float
     cost: float
-    s: np.ndarray
-    x: np.ndarray
-    u: np.ndarray
-    t: np.ndarray
-    mvc: np.ndarray
-    controllable: np.ndarray
+    s: NDArray[np.float64]
+    x: NDArray[np.float64]
+    u: NDArray[np.float64]
+    t: NDArray[np.float64]
+    mvc: NDArray[np.float64]
+    controllable: NDArray[np.float64]
     fail_s: float | None
     trajectory: Trajectory | None
     dynamics: PathDynamics = field(repr=False)
@@ -135,14 +138,14 @@ class _Profile:
     status: Status
     message: str
     fail_s: float | None
-    x: np.ndarray
-    mvc: np.ndarray
-    k_lo: np.ndarray
-    k_hi: np.ndarray
+    x: NDArray[np.float64]
+    mvc: NDArray[np.float64]
+    k_lo: NDArray[np.float64]
+    k_hi: NDArray[np.float64]
     evaluations: int
     #: The row bounds (N+1, R) it was solved on (None where no DP ran).
-    lo: np.ndarray | None = None
-    hi: np.ndarray | None = None
+    lo: NDArray[np.float64] | None = None
+    hi: NDArray[np.float64] | None = None
 
 
 @dataclass(frozen=True)
@@ -153,13 +156,15 @@ class _Refusal:
     message: str
     fail_s: float
 
-    def profile(self, x, mvc, k_lo, k_hi, evaluations: int = 0) -> _Profile:
+    def profile(self, x: NDArray[np.float64], mvc: NDArray[np.float64], k_lo: NDArray[np.float64],
+                k_hi: NDArray[np.float64], evaluations: int = 0) -> _Profile:
         """The failed round's profile, with what it had computed (``x`` all ``nan``)."""
         return _Profile(self.status, self.message, self.fail_s, x, mvc, k_lo, k_hi, evaluations)
 
 
-def _run_dp(pd: PathDynamics, lo, hi, xcap, levels, energy_weight, x_start, x_end,
-            start_speed, end_speed, tolerance, earlier: _Profile | None = None) -> _Profile:
+def _run_dp(pd: PathDynamics, lo: NDArray[np.float64], hi: NDArray[np.float64], xcap: NDArray[np.float64],
+            levels: int, energy_weight: float, x_start: float, x_end: float, start_speed: float, end_speed: float,
+            tolerance: float, earlier: _Profile | None = None) -> _Profile:
     """MVC, controllable sets, value function and forward pass on the bounds ``lo, hi`` (N+1, R).
 
     ``xcap`` (N+1,): the path-speed bound ``ṡ²`` of the joint speeds, 1/s²;
@@ -189,7 +194,8 @@ def _run_dp(pd: PathDynamics, lo, hi, xcap, levels, energy_weight, x_start, x_en
     return _Profile(Status.OK, "", None, x, mvc, k_lo, k_hi, evaluations, lo, hi)
 
 
-def _mvc_refusal(pd: PathDynamics, mvc, x_start, x_end, start_speed, end_speed) -> _Refusal | None:
+def _mvc_refusal(pd: PathDynamics, mvc: NDArray[np.float64], x_start: float, x_end: float, start_speed: float,
+                 end_speed: float) -> _Refusal | None:
     """A grid point without admissible speed, or a boundary speed above the MVC; None if neither."""
     s = pd.s
     bad = np.flatnonzero(mvc < 0)
@@ -212,7 +218,10 @@ def _mvc_refusal(pd: PathDynamics, mvc, x_start, x_end, start_speed, end_speed) 
     return None
 
 
-def _controllable_sets(rows, bounds, s, mvc, x_end, lo, hi, earlier: _Profile | None):
+def _controllable_sets(rows: NDArray[np.float64], bounds: NDArray[np.float64], s: NDArray[np.float64],
+                       mvc: NDArray[np.float64], x_end: float, lo: NDArray[np.float64], hi: NDArray[np.float64],
+                       earlier: _Profile | None
+                       ) -> tuple[NDArray[np.float64], NDArray[np.float64], NDArray[np.float64], int]:
     """The backward sweep: ``k_lo, k_hi`` (N+1,), the kernels' scratch and the failing grid point (-1: none).
 
     Grid points whose rows' bounds and MVC equal those of ``earlier`` keep its sets.
@@ -230,7 +239,8 @@ def _controllable_sets(rows, bounds, s, mvc, x_end, lo, hi, earlier: _Profile | 
     return k_lo, k_hi, work, fail_i
 
 
-def _controllable_refusal(s, k_lo, k_hi, fail_i: int, x_start, start_speed, end_speed) -> _Refusal | None:
+def _controllable_refusal(s: NDArray[np.float64], k_lo: NDArray[np.float64], k_hi: NDArray[np.float64], fail_i: int,
+                          x_start: float, start_speed: float, end_speed: float) -> _Refusal | None:
     """The end unreachable from grid point ``fail_i``, or a start speed outside ``K_0``; None if neither."""
     if fail_i >= 0:
         return _Refusal(Status.INFEASIBLE_END,
@@ -245,8 +255,10 @@ def _controllable_refusal(s, k_lo, k_hi, fail_i: int, x_start, start_speed, end_
     return None
 
 
-def _forward_pass(pd: PathDynamics, rows, bounds, k_lo, k_hi, work, levels, energy_weight, x_start,
-                  tolerance) -> tuple[np.ndarray, int, _Refusal | None]:
+def _forward_pass(pd: PathDynamics, rows: NDArray[np.float64], bounds: NDArray[np.float64],
+                  k_lo: NDArray[np.float64], k_hi: NDArray[np.float64], work: NDArray[np.float64], levels: int,
+                  energy_weight: float, x_start: float, tolerance: float
+                  ) -> tuple[NDArray[np.float64], int, _Refusal | None]:
     """Value function (``levels > 0``) and forward pass inside the controllable sets.
 
     Returns ``x`` (N+1,), 1/s², the value-function evaluations, and the
@@ -275,7 +287,7 @@ def _forward_pass(pd: PathDynamics, rows, bounds, k_lo, k_hi, work, levels, ener
     return x, evaluations, None
 
 
-def solve(robot, path, options: DPOptions | None = None, *, start_speed: float = 0.0,
+def solve(robot: Robot, path: Path, options: DPOptions | None = None, *, start_speed: float = 0.0,
           end_speed: float = 0.0, dynamics: PathDynamics | None = None) -> CPResult:
     """Time-optimal (``energy_weight = 0``) or time–energy profile along ``path``.
 
@@ -359,9 +371,11 @@ def _grid_points_only(pd: PathDynamics, settings: Settings) -> _Rounds:
 def _with_interval_check(pd: PathDynamics, check: IntervalCheck, settings: Settings) -> _Rounds:
     """DP rounds with margins on the limits until they also hold between grid points (at most MAX_ROUNDS)."""
     s = pd.s
-    profile, evaluations, interior_ratio = None, 0, float("nan")
+    profile: _Profile | None = None
+    evaluations, interior_ratio = 0, float("nan")
     for rounds in range(1, MAX_ROUNDS + 1):
-        profile = _run_dp(pd, *check.bounds(), *settings.dp_args, earlier=profile)
+        lo, hi, xcap = check.bounds()
+        profile = _run_dp(pd, lo, hi, xcap, *settings.dp_args, earlier=profile)
         evaluations += profile.evaluations
         if not profile.status.ok:
             if rounds > 1:
@@ -372,6 +386,7 @@ def _with_interval_check(pd: PathDynamics, check: IntervalCheck, settings: Setti
         interior_ratio = outcome.worst_ratio
         if outcome.failed == 0:
             return _Rounds(profile, evaluations, rounds, interior_ratio)
+    assert profile is not None      # MAX_ROUNDS >= 1 rounds ran
     profile = _Profile(Status.NUMERICAL_FAILURE,
                        f"the limits still fail between grid points after {MAX_ROUNDS} rounds of "
                        f"margins (estimated worst ratio {interior_ratio:.6g}); refine the grid",

@@ -10,12 +10,16 @@ Arrays and scalars only.
 from __future__ import annotations
 
 import math
+from typing import TYPE_CHECKING
 
 import numpy as np
 from numba import njit
 
 from .kernels import (_BISECTION_RTOL, _BISECTION_STEPS, _INF, _MAX_PIECES, NUMERICAL_FAILURE, OK, ROW_A,
                       ROW_B, ROW_C, ROW_D, _entry, _larger, _smaller, _step, transition_interval)
+
+if TYPE_CHECKING:
+    from numpy.typing import NDArray
 
 _SIXTH = 1.0 / 6.0
 #: Floor of ``w = sqrt(y)`` in the golden-section stop test: a bracket at w -> 0
@@ -26,7 +30,8 @@ _GOLDEN_STEPS = 300
 
 
 @njit(cache=True)
-def _stage_cost(rows, tau_max, n_torque, s, i, x, y, energy_weight):
+def _stage_cost(rows: NDArray[np.float64], tau_max: NDArray[np.float64], n_torque: int, s: NDArray[np.float64],
+                i: int, x: float, y: float, energy_weight: float) -> float:
     """``Δt (1 + k_E e)``, e the mean over both ends of ``Σ (tau_k / tau_max,k)²``."""
     ds = s[i + 1] - s[i]
     sx = math.sqrt(x)
@@ -48,7 +53,7 @@ def _stage_cost(rows, tau_max, n_torque, s, i, x, y, energy_weight):
 
 
 @njit(cache=True)
-def _level_w(w_lo, w_hi, n_levels, j):
+def _level_w(w_lo: float, w_hi: float, n_levels: int, j: int) -> float:
     """``w = sqrt(x)`` of level ``j`` of ``n_levels`` on ``[w_lo, w_hi]``, dense at both ends.
 
     ``w = w_lo + (w_hi − w_lo) g(t)``, ``t = j/(M−1)``, with two parabolas
@@ -66,7 +71,7 @@ def _level_w(w_lo, w_hi, n_levels, j):
 
 
 @njit(cache=True)
-def _level_position(w_lo, w_hi, n_levels, w):
+def _level_position(w_lo: float, w_hi: float, n_levels: int, w: float) -> float:
     """Fractional level index of ``w`` (the inverse of :func:`_level_w`), in ``[0, n_levels − 1]``."""
     r = (w - w_lo) / (w_hi - w_lo)
     if r <= 0.0:
@@ -78,7 +83,7 @@ def _level_position(w_lo, w_hi, n_levels, w):
 
 
 @njit(cache=True)
-def _interp_value(value, w_lo, w_hi, n_levels, w, cubic):
+def _interp_value(value: NDArray[np.float64], w_lo: float, w_hi: float, n_levels: int, w: float, cubic: bool) -> float:
     """A stage's value at ``x = w²``, interpolated in the level index (see :func:`_level_w`).
 
     ``cubic``: through the four nearest levels (third order: evenly spaced
@@ -122,8 +127,9 @@ def _interp_value(value, w_lo, w_hi, n_levels, w, cubic):
 
 
 @njit(cache=True)
-def _best_next(rows, tau_max, n_torque, s, i, x, y_lo, y_hi, value_next, w_lo, w_hi,
-               n_levels, energy_weight, tol):
+def _best_next(rows: NDArray[np.float64], tau_max: NDArray[np.float64], n_torque: int, s: NDArray[np.float64],
+               i: int, x: float, y_lo: float, y_hi: float, value_next: NDArray[np.float64], w_lo: float,
+               w_hi: float, n_levels: int, energy_weight: float, tol: float) -> tuple[float, float, int]:
     """Minimise stage cost + interpolated value over ``y ∈ [y_lo, y_hi]``.
 
     Golden-section search in ``w = sqrt(y)``, then the two ends are compared
@@ -185,8 +191,9 @@ def _best_next(rows, tau_max, n_torque, s, i, x, y_lo, y_hi, value_next, w_lo, w
 
 
 @njit(cache=True)
-def value_function(rows, bounds, tau_max, n_torque, s, k_lo, k_hi, n_levels,
-                   energy_weight, tol):
+def value_function(rows: NDArray[np.float64], bounds: NDArray[np.float64], tau_max: NDArray[np.float64],
+                   n_torque: int, s: NDArray[np.float64], k_lo: NDArray[np.float64], k_hi: NDArray[np.float64],
+                   n_levels: int, energy_weight: float, tol: float) -> tuple[NDArray[np.float64], int]:
     """Backward Bellman recursion (eq. 7) on ``n_levels`` levels per stage.
 
     Returns ``(value (N+1, M), evaluations)``; ``value[i, j]`` belongs to
@@ -218,8 +225,9 @@ def value_function(rows, bounds, tau_max, n_torque, s, k_lo, k_hi, n_levels,
 
 
 @njit(cache=True)
-def _bellman_next(rows, tau_max, n_torque, s, i, x, y0, y1, value_next, next_lo, next_hi, n_levels,
-                  energy_weight, tol):
+def _bellman_next(rows: NDArray[np.float64], tau_max: NDArray[np.float64], n_torque: int, s: NDArray[np.float64],
+                  i: int, x: float, y0: float, y1: float, value_next: NDArray[np.float64], next_lo: float,
+                  next_hi: float, n_levels: int, energy_weight: float, tol: float) -> tuple[float, int]:
     """The Bellman minimiser ``x_{i+1}`` over the reachable interval ``[y0, y1]`` from ``x_i = x``.
 
     ``value_next``: the value function at grid point ``i + 1`` on the levels of
@@ -237,7 +245,8 @@ def _bellman_next(rows, tau_max, n_torque, s, i, x, y0, y1, value_next, next_lo,
 
 
 @_step
-def _lowered(rows, bounds, s, i, y, lowest, n_lo, n_hi, work):
+def _lowered(rows: NDArray[np.float64], bounds: NDArray[np.float64], s: NDArray[np.float64], i: int, y: float,
+             lowest: float, n_lo: float, n_hi: float, work: NDArray[np.float64]) -> tuple[float, float, float]:
     """The highest ``x_i`` in ``[lowest, y]`` whose reachable interval meets ``[n_lo, n_hi]``,
     for an ``x_i = y`` whose interval does not.
 
@@ -274,8 +283,10 @@ def _lowered(rows, bounds, s, i, y, lowest, n_lo, n_hi, work):
 
 
 @_entry
-def forward_pass(rows, bounds, tau_max, n_torque, s, k_lo, k_hi, value, n_levels,
-                 energy_weight, x_start, tol, xs, work):
+def forward_pass(rows: NDArray[np.float64], bounds: NDArray[np.float64], tau_max: NDArray[np.float64],
+                 n_torque: int, s: NDArray[np.float64], k_lo: NDArray[np.float64], k_hi: NDArray[np.float64],
+                 value: NDArray[np.float64] | None, n_levels: int, energy_weight: float, x_start: float, tol: float,
+                 xs: NDArray[np.float64], work: NDArray[np.float64]) -> tuple[int, int, int]:
     """Forward pass from ``x_start`` repeating the minimisation at the actual x (docs/theory.md §4).
 
     ``value=None`` is the time-optimal pass (``energy_weight == 0``): stage

@@ -34,16 +34,23 @@ from __future__ import annotations
 import functools
 import time
 from dataclasses import dataclass, field
+from typing import TYPE_CHECKING, cast
 
 import numpy as np
+from numpy.typing import ArrayLike, NDArray
 
 from .. import validation as check
 from ..cp.profile import interval_accelerations, interval_energy, interval_times, profile_trajectory
 from ..cp.projection import X_CAP, PathDynamics, project
 from ..errors import CpptpValueError
+from ..paths.base import Path
 from ..result import Timing
+from ..robots.base import Robot
 from ..status import Status
 from ..trajectory import Trajectory
+
+if TYPE_CHECKING:
+    import cvxpy
 
 
 #: Clarabel's gap and feasibility tolerances.  It often stops at its reduced
@@ -106,13 +113,13 @@ class ConvexResult:
     solver_cost: float
     dual_cost: float
     duration: float
-    x: np.ndarray
-    u: np.ndarray
-    s: np.ndarray
+    x: NDArray[np.float64]
+    u: NDArray[np.float64]
+    s: NDArray[np.float64]
     violation: float
     timing: Timing
     #: robot and path of the solve, for :attr:`trajectory` (None without them)
-    _motion: tuple | None = field(default=None, repr=False)
+    _motion: tuple[Robot, Path] | None = field(default=None, repr=False)
 
     @property
     def ok(self) -> bool:
@@ -133,7 +140,9 @@ class ConvexResult:
         return profile_trajectory(robot, path, self.s, self.x, "convex")
 
 
-def _rows_without_viscous(pd: PathDynamics):
+def _rows_without_viscous(pd: PathDynamics) -> tuple[NDArray[np.float64], NDArray[np.float64], NDArray[np.float64],
+                                                     NDArray[np.float64], NDArray[np.float64]]:
+    """``A, B, C, lo, hi`` of :meth:`PathDynamics.constraint_rows`; refuses a ``D`` (viscous friction)."""
     A, B, C, D, lo, hi = pd.constraint_rows()
     if np.any(D != 0.0):
         raise CpptpValueError("dynamics has viscous friction: its torque rows are not convex in "
@@ -142,11 +151,12 @@ def _rows_without_viscous(pd: PathDynamics):
     return A, B, C, lo, hi
 
 
-def _x_upper(pd: PathDynamics) -> np.ndarray:
+def _x_upper(pd: PathDynamics) -> NDArray[np.float64]:
+    """The joint-speed bound on ``x`` at each grid point, capped at ``X_CAP``, 1/s²."""
     return np.minimum(pd.speed_bound(), X_CAP)
 
 
-def profile_cost(dynamics: PathDynamics, x, energy_weight: float) -> tuple[float, float]:
+def profile_cost(dynamics: PathDynamics, x: ArrayLike, energy_weight: float) -> tuple[float, float]:
     """Eq. (6) of a profile, evaluated as the DP evaluates it, in NumPy.
 
     Parameters
@@ -174,7 +184,7 @@ def profile_cost(dynamics: PathDynamics, x, energy_weight: float) -> tuple[float
     return float(np.sum(dt * (1.0 + energy_weight * e))), float(np.sum(dt))
 
 
-def limit_violation(dynamics: PathDynamics, x) -> float:
+def limit_violation(dynamics: PathDynamics, x: ArrayLike) -> float:
     """Largest relative excess of a limit by a profile, with the rows at both ends of each interval.
 
     Returns 0 when every torque, acceleration and speed limit holds.
@@ -195,18 +205,19 @@ def limit_violation(dynamics: PathDynamics, x) -> float:
     return max(worst, 0.0)
 
 
-def _nonnegative_real(name, value) -> float:
+def _nonnegative_real(name: str, value: object) -> float:
     return check.nonnegative(name, value)
 
 
-def _failed(status: Status, message: str, solver_status: str, s, timing: Timing) -> ConvexResult:
+def _failed(status: Status, message: str, solver_status: str, s: NDArray[np.float64], timing: Timing) -> ConvexResult:
     nan = float("nan")
     return ConvexResult(status=status, message=message, solver_status=solver_status, cost=nan, solver_cost=nan,
                         dual_cost=nan, duration=nan, x=np.full(s.size, nan), u=np.full(s.size - 1, nan), s=s,
                         violation=nan, timing=timing)
 
 
-def _build_socp(pd: PathDynamics, energy_weight: float, start_speed: float, end_speed: float):
+def _build_socp(pd: PathDynamics, energy_weight: float, start_speed: float,
+                end_speed: float) -> tuple[cvxpy.Problem, cvxpy.Expression]:
     """The SOCP of the module docstring; returns ``(problem, x)``, ``x`` the (N+1,) expression of ``ṡ²``."""
     import cvxpy as cp
 
@@ -230,16 +241,16 @@ def _build_socp(pd: PathDynamics, energy_weight: float, start_speed: float, end_
     # conditions the problem, and the torque rows are the normalised torques of eq. (6).
     bound = np.maximum(np.abs(lo), np.abs(hi))[:, None]
 
-    def rows(sl, xs):
+    def rows(sl: slice, xs: cvxpy.Expression) -> cvxpy.Expression:
         # (R, N) expressions: row r of (A u + B x + C) / bound_r at the grid points of slice sl
         return (cp.multiply(A[sl].T / bound, cp.reshape(u, (1, n), order="C"))
                 + cp.multiply(B[sl].T / bound, cp.reshape(xs, (1, n), order="C")) + C[sl].T / bound)
 
-    def row_of(expr):
+    def row_of(expr: cvxpy.Expression) -> cvxpy.Expression:
         return cp.reshape(expr, (1, n), order="C")
 
     left, right = rows(slice(0, -1), x[:-1]), rows(slice(1, None), x[1:])
-    cons = [cp.SOC(x_inner + 1.0, cp.vstack([2.0 * c_inner, x_inner - 1.0]), axis=0),
+    cons: list[cvxpy.Constraint] = [cp.SOC(x_inner + 1.0, cp.vstack([2.0 * c_inner, x_inner - 1.0]), axis=0),
             cp.SOC(time_up + sigma, cp.vstack([np.full((1, n), 2.0 * np.sqrt(2.0 * ds)),
                                                row_of(time_up - sigma)]), axis=0)]
     for side in (left, right):
@@ -266,7 +277,7 @@ class _ClarabelRun:
     solved_at: float
 
 
-def _run_clarabel(problem, tolerance: float) -> _ClarabelRun:
+def _run_clarabel(problem: cvxpy.Problem, tolerance: float) -> _ClarabelRun:
     """Solve with Clarabel, keeping its dual objective."""
     import cvxpy as cp
 
@@ -293,8 +304,8 @@ def _run_clarabel(problem, tolerance: float) -> _ClarabelRun:
                         reduced_at=solved_at if reduced_at is None else reduced_at, solved_at=solved_at)
 
 
-def convex_solve(robot, path, grid=1000, energy_weight: float = 0.0, start_speed: float = 0.0,
-                 end_speed: float = 0.0, dynamics: PathDynamics | None = None,
+def convex_solve(robot: Robot | None, path: Path | None, grid: ArrayLike = 1000, energy_weight: float = 0.0,
+                 start_speed: float = 0.0, end_speed: float = 0.0, dynamics: PathDynamics | None = None,
                  tolerance: float = SOLVER_TOLERANCE) -> ConvexResult:
     """The exact optimum of the DP's discretised time–energy problem (SOCP, Clarabel).
 
@@ -333,7 +344,8 @@ def convex_solve(robot, path, grid=1000, energy_weight: float = 0.0, start_speed
     if not 0.0 < tolerance < 1.0:
         raise CpptpValueError(f"tolerance = {tolerance!r} must lie in (0, 1)")
     if dynamics is None:
-        pd = project(robot, path, grid)
+        # project refuses a None robot or path, naming it
+        pd = project(cast(Robot, robot), cast(Path, path), grid)
     elif isinstance(dynamics, PathDynamics):
         pd = dynamics
     else:

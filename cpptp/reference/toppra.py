@@ -15,11 +15,15 @@ import enum
 import functools
 import time
 from dataclasses import dataclass, field
+from typing import Any
 
 import numpy as np
+from numpy.typing import ArrayLike, NDArray
 
 from ..cp.profile import profile_trajectory
+from ..paths.base import Path
 from ..result import Timing
+from ..robots.base import Robot
 from ..status import Status
 from ..trajectory import Trajectory
 
@@ -71,11 +75,11 @@ class ToppraResult:
     solver_status: str
     duration: float
     cost: float
-    x: np.ndarray
-    s: np.ndarray
+    x: NDArray[np.float64]
+    s: NDArray[np.float64]
     timing: Timing
     #: robot and path of the solve, for :attr:`trajectory` (None unless ok)
-    _motion: tuple | None = field(default=None, repr=False)
+    _motion: tuple[Robot, Path] | None = field(default=None, repr=False)
 
     @property
     def ok(self) -> bool:
@@ -95,31 +99,38 @@ class ToppraResult:
         return profile_trajectory(robot, path, self.s, self.x, "toppra")
 
 
-def _toppra_path(path):
+def _toppra_path(path: Path) -> Any:
+    """``path`` as a toppra ``AbstractGeometricPath`` on ``s ∈ [0, 1]``."""
     import toppra
 
     class _Wrapped(toppra.interpolator.AbstractGeometricPath):
-        def __call__(self, ss, order=0):
+        def __call__(self, ss: ArrayLike, order: int = 0) -> NDArray[np.float64]:
             arr = np.atleast_1d(np.asarray(ss, dtype=float))
             out = path.evaluate(arr)[order]
             return out if np.ndim(ss) else out[0]
 
         @property
-        def dof(self):
+        def dof(self) -> int:
             return path.n_dof
 
         @property
-        def path_interval(self):
+        def path_interval(self) -> NDArray[np.float64]:
             return np.array([0.0, 1.0])
 
     return _Wrapped()
 
 
-def toppra_constraints(robot, scheme: Scheme = Scheme.INTERPOLATION):
+def toppra_constraints(robot: Robot, scheme: Scheme = Scheme.INTERPOLATION) -> list[Any]:
     """toppra's torque (Coulomb friction as its ``fs_coef``) and speed constraints for ``robot``.
 
     Viscous friction has no place in toppra's torque constraint; a robot with
     viscous friction is refused rather than silently compared on another problem.
+
+    Returns
+    -------
+    list of toppra constraints
+        ``JointTorqueConstraint``, ``JointVelocityConstraint`` and, where the
+        robot has acceleration limits, ``JointAccelerationConstraint``.
     """
     import toppra.constraint as tc
 
@@ -140,13 +151,29 @@ def toppra_constraints(robot, scheme: Scheme = Scheme.INTERPOLATION):
     return cons
 
 
-def toppra_solve(robot, path, grid, scheme: Scheme = Scheme.INTERPOLATION,
+def toppra_solve(robot: Robot, path: Path, grid: ArrayLike, scheme: Scheme = Scheme.INTERPOLATION,
                  start_speed: float = 0.0, end_speed: float = 0.0) -> ToppraResult:
     """Solve the time-optimal problem with toppra (seidel solver) on the same grid.
 
     An uncontrollable instance (``Status.INFEASIBLE``) or a failed forward
     pass (``Status.NUMERICAL_FAILURE``) is a result with that status, not an
     exception.
+
+    Parameters
+    ----------
+    robot : cpptp.robots.Robot
+        Without viscous friction (see :func:`toppra_constraints`).
+    path : cpptp.paths.Path
+    grid : int or array_like
+        As for :func:`cpptp.cp.solve`: ``N`` uniform intervals or the grid points.
+    scheme : Scheme
+        toppra's discretisation of the constraints.
+    start_speed, end_speed : float
+        Path speed ``ṡ`` at ``s = 0`` and ``s = 1``, 1/s.
+
+    Returns
+    -------
+    ToppraResult
     """
     import toppra.algorithm as ta
     from toppra.algorithm.algorithm import ParameterizationReturnCode as Code

@@ -1,6 +1,6 @@
 """Peak memory per item of the work that cpptp's size guards estimate up front.
 
-The guards (``cpptp.validation.memory_guard``) refuse a ``grid``, an audit
+The guards (``cpptp.memory.memory_guard``) refuse a ``grid``, an audit
 ``dt`` or a simulation ``dt`` whose arrays cannot fit; their bytes-per-item
 constants must lie above what is measured here.  Prints, for the seed arm
 (2 joints) and the UR5 (6 joints), tracemalloc's peak divided by the number of
@@ -56,9 +56,9 @@ def main() -> None:
         for grid, levels in ((20000, None), (20000, 40)):
             options = DPOptions(grid=grid) if levels is None else DPOptions(grid=grid, energy_weight=0.3, levels=levels)
             top = peak(lambda: solve(robot, path, options))
-            from cpptp import validation as check
+            from cpptp import memory
 
-            guard = check.GRID_BYTES_PER_JOINT + check.GRID_BYTES_PER_LEVEL * (levels or 0) / n
+            guard = memory.GRID_BYTES_PER_JOINT + memory.GRID_BYTES_PER_LEVEL * (levels or 0) / n
             print(f"{label:10s} {'cp.solve levels=' + str(levels):26s} {grid + 1:9d} "
                   f"{top / (grid + 1) / n:17.1f} {guard:7.0f}")
         tr = solve(robot, path, options=DPOptions(grid=1000)).trajectory

@@ -10,6 +10,7 @@ import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
 from . import validation as check
+from .memory import memory_guard
 from .errors import CpptpValueError
 from .robots.base import check_robot
 from .runge_kutta import STEP_COUNT_SLACK, rk4_step
@@ -164,7 +165,7 @@ def simulate(robot: Robot, trajectory: Trajectory, dt: float = 1e-4, torque_hold
     if robot.n_dof != trajectory.n_dof:
         raise CpptpValueError(f"robot has {robot.n_dof} joints, trajectory has {trajectory.n_dof}")
     t_end = trajectory.duration
-    check.memory_guard("dt", dt, t_end / dt, STEP_BYTES + STEP_BYTES_PER_JOINT * robot.n_dof,
+    memory_guard("dt", dt, t_end / dt, STEP_BYTES + STEP_BYTES_PER_JOINT * robot.n_dof,
                        f"RK4 steps over the {t_end:.6g} s motion")
     times = _step_times(trajectory, dt, torque_hold)
     q_ref, qd_ref, tau = _stage_samples(trajectory, times, torque_hold)

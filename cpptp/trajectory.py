@@ -17,6 +17,7 @@ import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
 from . import validation as check
+from .memory import memory_guard
 from . import trajectory_files as files
 from .validation import finite_array
 from .audit import Audit, audit_trajectory
@@ -149,7 +150,7 @@ class Trajectory:
                 f"dt = {dt!r} s is longer than the {self.duration:.6g} s motion: sampling every dt would keep only "
                 f"its two ends; use dt <= {self.duration:.6g} s")
         samples = self.duration / dt
-        check.memory_guard("dt", dt, samples, SAMPLE_BYTES + SAMPLE_BYTES_PER_JOINT * self.n_dof,
+        memory_guard("dt", dt, samples, SAMPLE_BYTES + SAMPLE_BYTES_PER_JOINT * self.n_dof,
                            f"time samples over the {self.duration:.6g} s motion")
         k = max(int(np.ceil(samples - STEP_COUNT_SLACK)), 1)
         t = np.append(dt * np.arange(k), self.t[-1])

@@ -7,6 +7,7 @@ import enum
 import numpy as np
 import pytest
 
+from cpptp import memory
 from cpptp import validation as check
 from cpptp.errors import CpptpValueError, TrajectoryFileError
 
@@ -98,17 +99,17 @@ def test_file_path(tmp_path):
 
 
 def test_memory_guard_names_size_and_memory(monkeypatch):
-    monkeypatch.setattr(check, "available_memory", lambda: 2 * 1024 ** 3)
-    check.memory_guard("grid", 1000, 1e3, 1e3, "grid points")          # 1 MB: fine
+    monkeypatch.setattr(memory, "available_memory", lambda: 2 * 1024 ** 3)
+    memory.memory_guard("grid", 1000, 1e3, 1e3, "grid points")          # 1 MB: fine
     with pytest.raises(CpptpValueError, match=r"grid = 100000000 needs 1e\+08 grid points, about 9.31 GiB "
                                               r"of memory; 2 GiB is available"):
-        check.memory_guard("grid", 10**8, 1e8, 100, "grid points")
-    monkeypatch.setattr(check, "available_memory", lambda: None)       # unknown: no refusal
-    check.memory_guard("grid", 10**8, 1e8, 100, "grid points")
+        memory.memory_guard("grid", 10**8, 1e8, 100, "grid points")
+    monkeypatch.setattr(memory, "available_memory", lambda: None)       # unknown: no refusal
+    memory.memory_guard("grid", 10**8, 1e8, 100, "grid points")
 
 
 def test_available_memory_is_plausible():
-    avail = check.available_memory()
+    avail = memory.available_memory()
     assert avail is None or 1e7 < avail < 1e15
 
 

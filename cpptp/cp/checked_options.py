@@ -9,6 +9,7 @@ import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
 from .. import validation as check
+from ..memory import grid_guard
 from ..errors import CpptpValueError
 from ..paths.base import Path, check_path
 from ..robots.base import Robot, check_robot
@@ -131,7 +132,7 @@ def checked_settings(robot: Robot, path: Path, grid: ArrayLike | None, levels: i
             or levels < 0 or levels == 1:
         raise CpptpValueError(f"levels = {levels!r} must be 0 (time-optimal only) or an integer >= 2")
     levels = int(levels)
-    check.grid_guard(grid, robot.n_dof, levels)
+    grid_guard(grid, robot.n_dof, levels)
     if levels == 0 and energy_weight > 0:
         raise CpptpValueError(f"levels = 0 needs energy_weight = 0, got energy_weight = {energy_weight!r}")
     tolerance = _real("tolerance", tolerance)

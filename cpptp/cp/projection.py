@@ -19,6 +19,7 @@ import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
 from .. import validation as check
+from ..memory import grid_guard
 from ..validation import finite_array
 from ..errors import CpptpValueError
 from ..paths.base import Path, check_path
@@ -230,7 +231,7 @@ def project(robot: Robot, path: Path, grid: ArrayLike = 1000) -> PathDynamics:
     check_path_continuity("path", path)
     if path.n_dof != robot.n_dof:
         raise CpptpValueError(f"path has {path.n_dof} joints, robot {robot.name!r} has {robot.n_dof}")
-    check.grid_guard(grid, robot.n_dof)
+    grid_guard(grid, robot.n_dof)
     return project_at(robot, path, make_grid(grid))
 
 

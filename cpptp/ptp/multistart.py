@@ -22,6 +22,7 @@ import numpy as np
 from numpy.typing import NDArray
 
 from .. import validation as check
+from ..memory import memory_guard
 from ..cp import DPOptions
 from ..errors import CpptpValueError
 from ..robots.base import Robot, check_robot
@@ -159,7 +160,7 @@ def start_points(variables: PathVariables, starts: int, seed: int, include_initi
     seed = check.integer("seed", seed, lower=0)
     include_initial = check.boolean("include_initial", include_initial)
     # refused before a list of that many rows is built (starts = 10**12 would fill the memory)
-    check.memory_guard("starts", starts, float(starts) + 1.0, START_POINT_BYTES_PER_ENTRY * variables.size,
+    memory_guard("starts", starts, float(starts) + 1.0, START_POINT_BYTES_PER_ENTRY * variables.size,
                        "start points")
     rng = np.random.default_rng(seed)
     rows = [variables.initial] if include_initial else []

@@ -14,6 +14,7 @@ import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
 from .. import validation as check
+from ..memory import grid_guard
 from ..errors import CpptpValueError
 from ..status import Status
 from .problem import Evaluation, PtPProblem
@@ -74,7 +75,7 @@ def checked_settings(algorithm: Algorithm, max_evaluations: int, relative_tolera
 def final_grid_guard(final_grid: int | None, n_dof: int, levels: int) -> None:
     """Refuse, before the search, a ``final_grid`` whose re-solve cannot fit in memory."""
     if final_grid is not None:
-        check.grid_guard(final_grid, n_dof, levels, name="final_grid")
+        grid_guard(final_grid, n_dof, levels, name="final_grid")
 
 
 def initial_step_of(variables: PathVariables, initial_step: float | None) -> float:

@@ -2,8 +2,8 @@
 
 Seed task: the seed arm from (−5, −4) to (π/2, 0), at rest at both ends.
 The reference solvers (toppra, the convex programme) answer the same way.
-Each deprecated name of the previous release still works and warns, naming
-its replacement; an old name together with its new one is refused.
+There are no deprecated names before the first release: an old name is an
+error (a TypeError for a keyword, a TaskFileError for a task file's key).
 """
 
 from __future__ import annotations

@@ -15,20 +15,20 @@ See docs/ocp.md for the transcriptions, the problems and the IPOPT settings.
 from __future__ import annotations
 
 from .dynamics import DEFAULT_COULOMB_EPSILON, SymbolicDynamics, symbolic_dynamics
-from .guess import LinearGuess, duration_estimate
-from .problems import Compromise, MinimumEnergy, MinimumTime, Quadratic, TimeEnergy
+from .guess import Guess, LinearGuess, duration_estimate
+from .problems import Compromise, MinimumEnergy, MinimumTime, Problem, Quadratic, TimeEnergy
 from .result import OCPResult, OptimumSignature
 from .sampler import HeldControlSampler
 from .options import Hessian, MuStrategy, SolverOptions
 from .multistart import multistart
 from .solver import PreparedOCP, prepare, solve
-from .transcription import Collocation, CollocationScheme, HermiteSimpson, Integrator, MultipleShooting
+from .transcription import Collocation, CollocationScheme, HermiteSimpson, Integrator, Method, MultipleShooting
 
 __all__ = [
     "solve", "prepare", "PreparedOCP", "multistart", "SolverOptions", "Hessian", "MuStrategy",
     "OCPResult", "OptimumSignature",
-    "MultipleShooting", "Integrator", "Collocation", "CollocationScheme", "HermiteSimpson",
-    "MinimumEnergy", "Quadratic", "MinimumTime", "Compromise", "TimeEnergy",
-    "LinearGuess", "duration_estimate", "HeldControlSampler",
+    "Method", "MultipleShooting", "Integrator", "Collocation", "CollocationScheme", "HermiteSimpson",
+    "Problem", "MinimumEnergy", "Quadratic", "MinimumTime", "Compromise", "TimeEnergy",
+    "Guess", "LinearGuess", "duration_estimate", "HeldControlSampler",
     "SymbolicDynamics", "symbolic_dynamics", "DEFAULT_COULOMB_EPSILON",
 ]

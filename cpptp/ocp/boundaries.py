@@ -14,22 +14,23 @@ from __future__ import annotations
 from dataclasses import dataclass
 
 import numpy as np
+from numpy.typing import NDArray
 
 from .. import validation as check
 from ..validation import describe, finite_array
 from ..errors import CpptpValueError
-from ..robots.base import POSITION_ATOL, check_boundary_state
+from ..robots.base import POSITION_ATOL, Robot, check_boundary_state
 from ..status import Status
 
 
-def state_forms(n="n") -> str:
+def state_forms(n: int | str = "n") -> str:
     """The shapes a boundary state may have, for messages (``n``: the robot's joints, or the letter)."""
     flat = "2n" if n == "n" else 2 * n
     return (f"have shape ({n},) (q alone, at rest there), ({flat},) (the state (q, qd) as one flat array) "
             f"or (2, {n}) (the pair (q, qd) of two joint vectors)")
 
 
-def boundary_vector(name, value) -> tuple[np.ndarray, tuple]:
+def boundary_vector(name: str, value: object) -> tuple[NDArray[np.float64], tuple[int, ...]]:
     """A boundary state as one flat array (a pair ``(q, qd)`` becomes ``[q, qd]``), and the shape given.
 
     Its length is checked against the robot at solve time (:func:`boundary_state`).
@@ -55,7 +56,8 @@ def boundary_vector(name, value) -> tuple[np.ndarray, tuple]:
     return arr, given
 
 
-def boundary_state(robot, name, value, given):
+def boundary_state(robot: Robot, name: str, value: NDArray[np.float64],
+                   given: tuple[int, ...]) -> NDArray[np.float64]:
     """The boundary state ``(q, q̇)`` (2n,) of ``value`` (flat, given with shape ``given``)."""
     n = robot.n_dof
     if value.shape not in ((n,), (2 * n,)):
@@ -78,18 +80,18 @@ class BoundaryInfeasibility:
     message: str
 
 
-def _joint(robot, k: int) -> str:
+def _joint(robot: Robot, k: int) -> str:
     """Joint ``k`` as the messages name it: 0-based index and name."""
     names = getattr(robot, "joint_names", ())
     return f"{k} ({names[k]})" if len(names) == robot.n_dof else str(k)
 
 
-def boundary_infeasibility(robot, name, x) -> BoundaryInfeasibility | None:
+def boundary_infeasibility(robot: Robot, name: str, x: NDArray[np.float64]) -> BoundaryInfeasibility | None:
     """The first joint whose position (then speed) at boundary ``name`` no motion can have, or None."""
     n = robot.n_dof
     lim = robot.limits
     verb = "start" if name == "start" else "end"
-    if lim.lower_position is not None:
+    if lim.lower_position is not None and lim.upper_position is not None:   # both or neither
         for k in range(n):
             lo, hi = float(lim.lower_position[k]), float(lim.upper_position[k])
             # the same allowance as the DP's position check, so that both answer one task alike

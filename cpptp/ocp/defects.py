@@ -8,13 +8,23 @@ running cost, and where the acceleration limits are to be imposed.
 
 from __future__ import annotations
 
+from collections.abc import Callable
 from dataclasses import dataclass, field
+from typing import TYPE_CHECKING, Any
 
 import casadi as ca
 import numpy as np
+from numpy.typing import NDArray
 
+from ..robots.base import Robot
 from ..runge_kutta import rk4_step
-from .transcription import Collocation, HermiteSimpson, Integrator, MultipleShooting
+from .transcription import Collocation, HermiteSimpson, Integrator, Method, MultipleShooting
+
+if TYPE_CHECKING:
+    from .nlp import Blocks, Decision, Index, Scaling
+
+#: What the step formulas run on: NumPy arrays and CasADi expressions alike (arithmetic only).
+Value = Any
 
 
 @dataclass
@@ -40,16 +50,17 @@ class Transcribed:
         ``(N, n, m)`` x-indices of acceleration variables (implicit collocation).
     """
 
-    defects: list
-    running: object
-    acc_points: list
-    z_times: np.ndarray | None = None
-    z_idx: np.ndarray | None = None
+    defects: list[ca.MX]
+    running: ca.MX
+    acc_points: list[tuple[ca.MX, ca.MX]]
+    z_times: NDArray[np.float64] | None = None
+    z_idx: Index | None = None
     z_per: int = 0
-    acc_in_x: np.ndarray | None = field(default=None, repr=False)
+    acc_in_x: Index | None = field(default=None, repr=False)
 
 
-def integrator_step(integrator: Integrator, f, x, u, h):
+def integrator_step(integrator: Integrator, f: Callable[[Value, Value], Value], x: Value, u: Value,
+                    h: Value) -> Value:
     """One explicit step of ``integrator`` for ``ẋ = f(x, u)`` (NumPy or CasADi alike)."""
     if integrator is Integrator.EULER:
         return x + h * f(x, u)
@@ -61,16 +72,18 @@ def integrator_step(integrator: Integrator, f, x, u, h):
     return rk4_step(f, x, h, u)
 
 
-def transcribe(method, robot, b, dv, sc) -> Transcribed:
+def transcribe(method: Method, robot: Robot, b: Blocks, dv: Decision, sc: Scaling) -> Transcribed:
     """The defects of ``method`` (MultipleShooting, Collocation or HermiteSimpson)."""
-    for kind, make in ((MultipleShooting, _shooting), (Collocation, _collocation),
-                       (HermiteSimpson, _hermite_simpson)):
-        if isinstance(method, kind):
-            return make(method, robot, b, dv, sc)
+    if isinstance(method, MultipleShooting):
+        return _shooting(method, robot, b, dv, sc)
+    if isinstance(method, Collocation):
+        return _collocation(method, robot, b, dv, sc)
+    if isinstance(method, HermiteSimpson):
+        return _hermite_simpson(method, robot, b, dv, sc)
     raise TypeError(method)  # pragma: no cover - checked by the caller
 
 
-def _shooting(method, robot, b, dv, sc) -> Transcribed:
+def _shooting(method: MultipleShooting, robot: Robot, b: Blocks, dv: Decision, sc: Scaling) -> Transcribed:
     n = robot.n_dof
     z = ca.vertcat(b.xs, 0)
     for _ in range(method.steps):
@@ -81,7 +94,7 @@ def _shooting(method, robot, b, dv, sc) -> Transcribed:
                        [(dv.X[:, :-1], dv.W), (dv.X[:, 1:], dv.W)])
 
 
-def _collocation(method, robot, b, dv, sc) -> Transcribed:
+def _collocation(method: Collocation, robot: Robot, b: Blocks, dv: Decision, sc: Scaling) -> Transcribed:
     n, big_n, d = robot.n_dof, dv.N, method.degree
     xs, ws, hs, es = b.xs, b.ws, b.hs, b.es
     X, W = dv.X, dv.W
@@ -141,7 +154,7 @@ def _collocation(method, robot, b, dv, sc) -> Transcribed:
     return out
 
 
-def _hermite_simpson(method, robot, b, dv, sc) -> Transcribed:
+def _hermite_simpson(method: HermiteSimpson, robot: Robot, b: Blocks, dv: Decision, sc: Scaling) -> Transcribed:
     n, big_n = robot.n_dof, dv.N
     xs, ws, hs = b.xs, b.ws, b.hs
     Z, z_idx = dv.vars.add("Z", 2 * n, big_n, np.tile(sc.state_lower[:, None], (1, big_n)),

@@ -15,13 +15,16 @@ measure what the smoothing costs.
 
 from __future__ import annotations
 
+from collections.abc import Callable
 from dataclasses import dataclass
+from typing import Protocol
 
 import casadi as ca
 import numpy as np
 
 from ..errors import CpptpValueError
-from ..robots.symbolic import pinocchio_rigid_terms
+from ..robots.base import Friction, Robot
+from ..robots.symbolic import PinocchioModelRobot, RigidTerms, pinocchio_rigid_terms
 
 #: Default Coulomb smoothing width ``eps`` in ``tanh(v / eps)``, rad/s.
 DEFAULT_COULOMB_EPSILON = 5e-2
@@ -73,13 +76,25 @@ class SymbolicDynamics:
     has_coulomb: bool
 
 
-def symbolic_dynamics(robot, coulomb_epsilon: float = DEFAULT_COULOMB_EPSILON) -> SymbolicDynamics:
+class PinocchioFrictionRobot(PinocchioModelRobot, Protocol):
+    """An object that is no :class:`cpptp.robots.Robot` but wraps a ``pinocchio.Model``.
+
+    :func:`symbolic_dynamics` reads its ``model`` and ``n_dof``
+    (:class:`cpptp.robots.symbolic.PinocchioModelRobot`) and its ``friction``.
+    """
+
+    @property
+    def friction(self) -> Friction: ...
+
+
+def symbolic_dynamics(robot: Robot | PinocchioFrictionRobot,
+                      coulomb_epsilon: float = DEFAULT_COULOMB_EPSILON) -> SymbolicDynamics:
     """Build the CasADi dynamics of ``robot`` from its :meth:`~cpptp.robots.Robot.symbolic_rigid_terms`."""
     if not (np.isfinite(coulomb_epsilon) and coulomb_epsilon > 0):
         raise CpptpValueError(f"coulomb_epsilon = {coulomb_epsilon!r} must be a finite number > 0")
     if not (hasattr(robot, "n_dof") and hasattr(robot, "friction")):
         raise CpptpValueError(f"robot {robot!r} has no symbolic dynamics: it is not a cpptp Robot")
-    terms_of = getattr(robot, "symbolic_rigid_terms", None)
+    terms_of: Callable[[ca.SX, ca.SX], RigidTerms] | None = getattr(robot, "symbolic_rigid_terms", None)
     if terms_of is None:
         if not hasattr(robot, "model"):
             raise CpptpValueError(

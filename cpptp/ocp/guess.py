@@ -7,12 +7,19 @@ any scaled time ``s = t / t_e`` in ``[0, 1]`` and the torque on each interval.
 from __future__ import annotations
 
 from dataclasses import dataclass
+from typing import TYPE_CHECKING, Protocol, Union
 
 import numpy as np
+from numpy.typing import ArrayLike, NDArray
 
 from .. import validation as check
 from ..validation import finite_array
 from ..errors import CpptpValueError
+from ..robots.base import Robot
+from .problems import Terms
+
+if TYPE_CHECKING:
+    from ..trajectory import Trajectory
 
 
 @dataclass(frozen=True)
@@ -33,16 +40,28 @@ class LinearGuess:
     """
 
     duration: float | None = None
-    via: tuple = ()
+    via: tuple[NDArray[np.float64], ...] = ()
 
-    def __post_init__(self):
+    def __post_init__(self) -> None:
         object.__setattr__(self, "duration", check.positive("LinearGuess duration", self.duration,
                                                             allow_none=True, unit="s"))
         object.__setattr__(self, "via", tuple(finite_array(f"via[{i}]", p, (None,))
                                               for i, p in enumerate(self.via)))
 
 
-def duration_estimate(robot, points: np.ndarray) -> float:
+class CarriesMotion(Protocol):
+    """A result whose motion can start the OCP: an ``OCPResult``, a ``PtPResult``, a ``CPResult``."""
+
+    @property
+    def trajectory(self) -> Trajectory | None: ...
+
+
+#: What ``guess`` arguments take (:func:`cpptp.ocp.solve`): None (the default linear guess), a
+#: :class:`LinearGuess`, a :class:`cpptp.Trajectory`, or a result that carries one.
+Guess = Union[LinearGuess, "Trajectory", CarriesMotion, None]
+
+
+def duration_estimate(robot: Robot, points: NDArray[np.float64]) -> float:
     """Rough ``t_e`` for a rest-to-rest motion through ``points`` (m, n).
 
     Per joint: bang-bang with acceleration ``0.5 τ_max / M_kk`` at the start and
@@ -61,7 +80,7 @@ def duration_estimate(robot, points: np.ndarray) -> float:
 class GuessEvaluator:
     """The guess, resolved for one robot and problem (internal)."""
 
-    def __init__(self, robot, terms, guess):
+    def __init__(self, robot: Robot, terms: Terms, guess: Guess) -> None:
         from ..trajectory import Trajectory
 
         self.robot = robot
@@ -79,6 +98,9 @@ class GuessEvaluator:
                 raise CpptpValueError(f"guess trajectory has {guess.n_dof} joints, robot has {n}")
             self.kind = "trajectory"
             self._traj = guess
+            sampler = guess.sampler
+            assert sampler is not None              # Trajectory.__post_init__ gives every trajectory one
+            self._sampler = sampler
             self.duration = guess.duration
         elif isinstance(guess, LinearGuess):
             self.kind = "linear"
@@ -94,16 +116,16 @@ class GuessEvaluator:
         self.duration = float(np.clip(self.duration, terms.min_duration, terms.max_duration))
 
     @staticmethod
-    def _via(i, p, n):
+    def _via(i: int, p: NDArray[np.float64], n: int) -> NDArray[np.float64]:
         if p.shape != (n,):
             raise CpptpValueError(f"via[{i}] must have shape ({n},), got {p.shape}")
         return p
 
-    def states(self, s: np.ndarray) -> np.ndarray:
+    def states(self, s: ArrayLike) -> NDArray[np.float64]:
         """Guessed states ``(K, 2n)`` at scaled times ``s (K,)``."""
         s = np.clip(np.asarray(s, dtype=float), 0.0, 1.0)
         if self.kind == "trajectory":
-            q, qd, _, _ = self._traj.sampler.sample(s * self._traj.duration)
+            q, qd, _, _ = self._sampler.sample(s * self._traj.duration)
             return np.hstack([q, qd * self._traj.duration / self.duration])
         n = self.robot.n_dof
         q = np.stack([np.interp(s, self._knots, self._points[:, k]) for k in range(n)], axis=1)
@@ -111,11 +133,11 @@ class GuessEvaluator:
         slope = np.diff(self._points, axis=0) / (np.diff(self._knots)[:, None] * self.duration)
         return np.hstack([q, slope[piece]])
 
-    def torques(self, s_mid: np.ndarray) -> np.ndarray:
+    def torques(self, s_mid: NDArray[np.float64]) -> NDArray[np.float64]:
         """Guessed torques ``(K, n)`` on intervals centred at ``s_mid (K,)``."""
         lim = 0.98 * self.robot.limits.max_torque
         if self.kind == "trajectory":
-            q, qd, qdd, tau = self._traj.sampler.sample(np.clip(s_mid, 0.0, 1.0) * self._traj.duration)
+            q, qd, qdd, tau = self._sampler.sample(np.clip(s_mid, 0.0, 1.0) * self._traj.duration)
             stretch = self._traj.duration / self.duration
             if stretch != 1.0:
                 # the same path at another pace: speeds scale by the stretch, accelerations by its square

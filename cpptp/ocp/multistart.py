@@ -8,12 +8,16 @@ import numpy as np
 
 from ..errors import CpptpValueError
 from ..result import MultiStartResult, Optimum, Timing
+from ..robots.base import Robot
 from .guess import GuessEvaluator, LinearGuess
 from .options import SolverOptions
+from .problems import Problem
+from .result import OCPResult
 from .solver import PreparedOCP
+from .transcription import Method
 
 
-def multistart(robot, problem, method, starts: int = 8, seed: int = 0, spread: float = 1.0,
+def multistart(robot: Robot, problem: Problem, method: Method, starts: int = 8, seed: int = 0, spread: float = 1.0,
                include_default: bool = True, options: SolverOptions | None = None,
                relative_tolerance: float = 1e-3) -> MultiStartResult:
     """Solve from several initial guesses and keep the best.
@@ -85,7 +89,7 @@ def multistart(robot, problem, method, starts: int = 8, seed: int = 0, spread: f
                             best=best, runs=runs, optima=_optima(runs, relative_tolerance), timing=timing)
 
 
-def _best(runs: list):
+def _best(runs: list[OCPResult]) -> OCPResult:
     """The cheapest ok run, else the cheapest converged one, else the one with the smallest violation."""
     ok = [r for r in runs if r.ok]
     # an NLP optimum whose motion misses a node or passes a limit is still an optimum of the NLP
@@ -95,9 +99,9 @@ def _best(runs: list):
     return min(runs, key=lambda r: r.constraint_violation if np.isfinite(r.constraint_violation) else np.inf)
 
 
-def _optima(runs: list, relative_tolerance: float) -> list[Optimum]:
+def _optima(runs: list[OCPResult], relative_tolerance: float) -> list[Optimum]:
     """The converged runs grouped by cost, cheapest first: a group spans ``relative_tolerance`` of its first cost."""
-    groups = []          # [first run, start indices]
+    groups: list[tuple[OCPResult, list[int]]] = []          # (first run, start indices)
     for i, r in sorted(((i, r) for i, r in enumerate(runs) if r.converged), key=lambda ir: ir[1].cost):
         if groups and abs(r.cost - groups[-1][0].cost) <= relative_tolerance * abs(groups[-1][0].cost):
             groups[-1][1].append(i)

@@ -18,36 +18,55 @@ limits are constraints on the forward dynamics at every state variable.
 
 from __future__ import annotations
 
+from collections.abc import Callable
 from dataclasses import dataclass
+from typing import TYPE_CHECKING, Any
 
 import casadi as ca
 import numpy as np
+from numpy.typing import ArrayLike, NDArray
 
-from .defects import transcribe
+from ..robots.base import Robot
+from .defects import Transcribed, transcribe
+from .dynamics import SymbolicDynamics
+from .problems import Terms
+from .transcription import Method
+
+if TYPE_CHECKING:
+    from .guess import GuessEvaluator
+
+#: Indices into the decision vector ``x`` or the constraint vector ``g``.
+Index = NDArray[np.intp]
+#: The solution's blocks by name (``X``, ``W``, ``Z``, ... as arrays in their shapes, ``U`` the
+#: torques, Nm) and ``T``, the duration ``t_e`` (a float), s.
+Parts = dict[str, Any]
 
 
 @dataclass
 class NLP:
-    nlp: dict
-    lbx: np.ndarray
-    ubx: np.ndarray
-    lbg: np.ndarray
-    ubg: np.ndarray
-    initial: object         # GuessEvaluator -> x0 vector
-    unpack: object          # vector -> dict(X, W, T, Z)
+    nlp: dict[str, ca.MX]
+    lbx: NDArray[np.float64]
+    ubx: NDArray[np.float64]
+    lbg: NDArray[np.float64]
+    ubg: NDArray[np.float64]
+    initial: Callable[[GuessEvaluator], NDArray[np.float64]]  # GuessEvaluator -> x0 vector
+    unpack: Callable[[ArrayLike], Parts]  # vector -> dict(X, W, T, Z, ..., U)
     objective: ca.Function  # vector -> unscaled objective
-    speed_index: np.ndarray  # (N, n, m): x-indices of joint speeds that belong to interval i
-    acc_index: np.ndarray | None  # (N, n, m'): g-indices of the acceleration constraints of interval i
-    acc_in_x: np.ndarray | None   # (N, n, d): or x-indices of acceleration variables (implicit collocation)
-    acc_scale: np.ndarray         # (n,): acceleration variable = q̈ / acc_scale
-    position_index: np.ndarray    # (N, n, m): x-indices of joint positions that belong to interval i
+    speed_index: Index  # (N, n, m): x-indices of joint speeds that belong to interval i
+    acc_index: Index | None  # (N, n, m'): g-indices of the acceleration constraints of interval i
+    acc_in_x: Index | None   # (N, n, d): or x-indices of acceleration variables (implicit collocation)
+    acc_scale: NDArray[np.float64]  # (n,): acceleration variable = q̈ / acc_scale
+    position_index: Index    # (N, n, m): x-indices of joint positions that belong to interval i
 
 
 class _Vars:
-    def __init__(self):
-        self.syms, self.lb, self.ub, self.names = [], [], [], []
+    def __init__(self) -> None:
+        self.syms: list[ca.MX] = []
+        self.lb: list[NDArray[np.float64]] = []
+        self.ub: list[NDArray[np.float64]] = []
+        self.names: list[str] = []
 
-    def add(self, name, rows, cols, lb, ub):
+    def add(self, name: str, rows: int, cols: int, lb: ArrayLike, ub: ArrayLike) -> tuple[ca.MX, Index]:
         sym = ca.MX.sym(name, rows, cols)
         offset = sum(s.numel() for s in self.syms)
         self.syms.append(sym)
@@ -58,7 +77,7 @@ class _Vars:
             store.append(np.broadcast_to(np.asarray(val, dtype=float), shape).ravel(order="F"))
         return sym, offset + np.arange(rows * cols).reshape(shape, order="F")
 
-    def vector(self):
+    def vector(self) -> ca.MX:
         return ca.vertcat(*[ca.vec(s) for s in self.syms])
 
 
@@ -74,15 +93,15 @@ MIN_TORQUE_SCALE = 1e-3
 class Scaling:
     """Variable scales and state bounds of one robot (all shape (n,) or (2n,))."""
 
-    max_torque: np.ndarray   # Nm
-    torque: np.ndarray       # u = torque ∘ w, Nm
-    acceleration: np.ndarray  # acceleration variable = q̈ / acceleration, rad/s²
-    state_lower: np.ndarray  # (q_lo, −v_max)
-    state_upper: np.ndarray  # (q_hi, v_max)
+    max_torque: NDArray[np.float64]   # Nm
+    torque: NDArray[np.float64]       # u = torque ∘ w, Nm
+    acceleration: NDArray[np.float64]  # acceleration variable = q̈ / acceleration, rad/s²
+    state_lower: NDArray[np.float64]  # (q_lo, −v_max)
+    state_upper: NDArray[np.float64]  # (q_hi, v_max)
     has_acceleration_limit: bool
 
 
-def _scaling(robot, terms) -> Scaling:
+def _scaling(robot: Robot, terms: Terms) -> Scaling:
     n = robot.n_dof
     lim = robot.limits
     tmax = np.asarray(lim.max_torque, dtype=float)
@@ -106,27 +125,27 @@ class Blocks:
     """Symbolic (SX) building blocks of one interval: symbols, the ODE, the running cost."""
 
     n: int
-    xs: object            # state (2n,)
-    ws: object            # scaled control (n,)
-    hs: object            # interval length in scaled time
-    es: object            # Coulomb smoothing width (SX)
-    eps: object           # the NLP's parameter (MX) that es stands for
-    u_of_w: object        # torque of ws, Nm
-    torque_scale: np.ndarray
-    dyn: object           # SymbolicDynamics
-    lag: object           # casadi.Function L(x, w)
-    acc: object           # casadi.Function q̈(x, w, eps)
+    xs: ca.SX             # state (2n,)
+    ws: ca.SX             # scaled control (n,)
+    hs: ca.SX             # interval length in scaled time
+    es: ca.SX             # Coulomb smoothing width (SX)
+    eps: ca.MX            # the NLP's parameter (MX) that es stands for
+    u_of_w: ca.SX         # torque of ws, Nm
+    torque_scale: NDArray[np.float64]
+    dyn: SymbolicDynamics
+    lag: ca.Function      # L(x, w)
+    acc: ca.Function      # q̈(x, w, eps)
 
-    def ode(self, x, u):
+    def ode(self, x: ca.SX, u: ca.SX) -> ca.SX:
         return self.dyn.ode_eps(x, u, self.es)
 
-    def f_aug(self, z, w):
+    def f_aug(self, z: ca.SX, w: ca.SX) -> ca.SX:
         """State plus running cost: ``(ẋ, L)`` of ``z = (x, ∫L)``."""
         n2 = 2 * self.n
         return ca.vertcat(self.ode(z[:n2], ca.DM(self.torque_scale) * w), self.lag(z[:n2], w))
 
 
-def _blocks(robot, dyn, terms, sc: Scaling) -> Blocks:
+def _blocks(robot: Robot, dyn: SymbolicDynamics, terms: Terms, sc: Scaling) -> Blocks:
     n = robot.n_dof
     xs, ws, hs = ca.SX.sym("x", 2 * n), ca.SX.sym("w", n), ca.SX.sym("h")
     es = ca.SX.sym("eps")  # Coulomb smoothing width, the NLP's parameter
@@ -142,26 +161,26 @@ class Decision:
     """The node states, controls and duration every transcription has."""
 
     vars: _Vars
-    X: object
-    x_idx: np.ndarray
-    W: object
-    T: object
+    X: ca.MX
+    x_idx: Index
+    W: ca.MX
+    T: ca.MX
     free_time: bool
-    s_nodes: np.ndarray
-    s_mid: np.ndarray
-    x_lb: np.ndarray
-    x_ub: np.ndarray
+    s_nodes: NDArray[np.float64]
+    s_mid: NDArray[np.float64]
+    x_lb: NDArray[np.float64]
+    x_ub: NDArray[np.float64]
 
     @property
     def N(self) -> int:
         return self.s_mid.size
 
     @property
-    def hvec(self):
+    def hvec(self) -> ca.MX:
         return ca.repmat(self.T / self.N, 1, self.N)
 
 
-def _decision(terms, big_n, sc: Scaling) -> Decision:
+def _decision(terms: Terms, big_n: int, sc: Scaling) -> Decision:
     v = _Vars()
     s_nodes = np.linspace(0.0, 1.0, big_n + 1)
     s_mid = 0.5 * (s_nodes[:-1] + s_nodes[1:])
@@ -174,14 +193,15 @@ def _decision(terms, big_n, sc: Scaling) -> Decision:
     wmax = sc.max_torque / sc.torque
     W, _ = v.add("W", wmax.size, big_n, np.tile(-wmax, (big_n, 1)).T, np.tile(wmax, (big_n, 1)).T)
     free_time = terms.duration is None
-    if free_time:
+    if terms.duration is None:
         T, _ = v.add("T", 1, 1, terms.min_duration, terms.max_duration)
     else:
         T = ca.MX(terms.duration)
     return Decision(v, X, x_idx, W, T, free_time, s_nodes, s_mid, x_lb, x_ub)
 
 
-def _acceleration_limits(robot, b: Blocks, dv: Decision, tr, row: int):
+def _acceleration_limits(robot: Robot, b: Blocks, dv: Decision, tr: Transcribed, row: int
+                         ) -> tuple[list[ca.MX], list[NDArray[np.float64]], list[NDArray[np.float64]], Index]:
     """Constraints ``|q̈| <= a_max`` at ``tr.acc_points``: (g blocks, lbg, ubg, acc_index)."""
     n, big_n = robot.n_dof, dv.N
     amax = np.asarray(robot.limits.max_joint_acceleration, dtype=float)
@@ -200,7 +220,7 @@ def _acceleration_limits(robot, b: Blocks, dv: Decision, tr, row: int):
     return g, lbg, ubg, np.concatenate(per, axis=2).transpose(1, 0, 2)
 
 
-def build(robot, dyn, terms, method) -> NLP:
+def build(robot: Robot, dyn: SymbolicDynamics, terms: Terms, method: Method) -> NLP:
     """The NLP of ``method`` on ``robot``: scales, variables, dynamics defects, limits, objective."""
     sc = _scaling(robot, terms)
     b = _blocks(robot, dyn, terms, sc)
@@ -226,22 +246,24 @@ def build(robot, dyn, terms, method) -> NLP:
                _interval_rows(dv, tr, slice(0, n)))
 
 
-def _interval_rows(dv: Decision, tr, rows):
+def _interval_rows(dv: Decision, tr: Transcribed, rows: slice) -> Index:
     """(N, n, m) x-indices of one block of state rows at interval i's nodes and inner points."""
     per = [dv.x_idx[rows, :-1, None], dv.x_idx[rows, 1:, None]]
     if tr.z_per:
+        assert tr.z_idx is not None                 # a transcription with inner points has their indices
         n = per[0].shape[0]
         per.append(tr.z_idx[rows, :].reshape(n, dv.N, tr.z_per))
     return np.concatenate(per, axis=2).transpose(1, 0, 2)
 
 
-def _initial(robot, sc: Scaling, dv: Decision, tr):
+def _initial(robot: Robot, sc: Scaling, dv: Decision, tr: Transcribed
+             ) -> Callable[[GuessEvaluator], NDArray[np.float64]]:
     """``guess -> x0``: the decision vector of a :class:`GuessEvaluator`, clipped to the bounds."""
     n = robot.n_dof
-    lim = robot.limits
+    amax = robot.limits.max_joint_acceleration
     with_acc = "A" in dv.vars.names
 
-    def initial(guess):
+    def initial(guess: GuessEvaluator) -> NDArray[np.float64]:
         parts = [np.clip(guess.states(dv.s_nodes).T, dv.x_lb, dv.x_ub).ravel(order="F"),
                  (guess.torques(dv.s_mid) / sc.torque).T.ravel(order="F")]
         if dv.free_time:
@@ -256,26 +278,26 @@ def _initial(robot, sc: Scaling, dv: Decision, tr):
                 for states, torques in ((zs.T, np.repeat(u_mid, tr.z_per, axis=0)),
                                         (xn[:-1], u_mid), (xn[1:], u_mid)):
                     a0 = np.array([robot.forward_dynamics(z[:n], z[n:], uu) for z, uu in zip(states, torques)])
-                    if sc.has_acceleration_limit:
-                        a0 = np.clip(a0, -lim.max_joint_acceleration, lim.max_joint_acceleration)
+                    if amax is not None:             # sc.has_acceleration_limit
+                        a0 = np.clip(a0, -amax, amax)
                     parts.append((a0 / sc.acceleration).T.ravel(order="F"))
         return np.concatenate(parts)
 
     return initial
 
 
-def _unpacker(terms, sc: Scaling, dv: Decision):
+def _unpacker(terms: Terms, sc: Scaling, dv: Decision) -> Callable[[ArrayLike], Parts]:
     """``vector -> dict(X, W, T, Z, …, U)``: the solution's blocks in their shapes."""
     offsets = np.cumsum([0] + [s.numel() for s in dv.vars.syms])
     shapes = [s.shape for s in dv.vars.syms]
     order = list(dv.vars.names)
 
-    def unpack(sol):
+    def unpack(sol: ArrayLike) -> Parts:
         sol = np.asarray(sol, dtype=float).ravel()
-        out = {}
+        out: Parts = {}
         for i, name in enumerate(order):
             out[name] = sol[offsets[i]:offsets[i + 1]].reshape(shapes[i], order="F")
-        out["T"] = float(out["T"][0, 0]) if dv.free_time else float(terms.duration)
+        out["T"] = float(out["T"][0, 0]) if terms.duration is None else float(terms.duration)   # dv.free_time
         out["U"] = out["W"] * sc.torque[:, None]
         return out
 

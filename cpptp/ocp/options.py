@@ -5,11 +5,11 @@ from __future__ import annotations
 from dataclasses import dataclass, field
 from enum import Enum
 from types import MappingProxyType
-
-import numpy as np
+from typing import Any
 
 from .. import validation as check
 from ..errors import CpptpValueError
+from ..robots.base import Robot
 from .dynamics import DEFAULT_COULOMB_EPSILON
 
 #: IPOPT's ``tol`` with the exact Hessian (Newton steps converge fast enough to reach it).
@@ -159,9 +159,9 @@ class SolverOptions:
     limit_tolerance: float = 1e-7
     replay_tolerance: float = REPLAY_TOL
     warm_start_guess: bool | None = None
-    ipopt: dict = field(default_factory=dict)
+    ipopt: dict[str, Any] = field(default_factory=dict)
 
-    def __post_init__(self):
+    def __post_init__(self) -> None:
         for name in ("tolerance", "acceptable_tolerance", "coulomb_epsilon", "replay_step", "limit_tolerance",
                      "replay_tolerance"):
             check.positive(f"SolverOptions.{name}", getattr(self, name), allow_none=name == "tolerance")
@@ -190,7 +190,7 @@ class SolverOptions:
         floor = COULOMB_LIMIT_PROMISE_TOL if coulomb else LIMIT_PROMISE_TOL
         return max(float(self.limit_tolerance), floor)
 
-    def resolved(self, robot) -> tuple["Hessian", "MuStrategy"]:
+    def resolved(self, robot: Robot) -> tuple[Hessian, MuStrategy]:
         """The Hessian and barrier strategy used for ``robot`` (AUTO resolved)."""
         hess = self.hessian
         if hess is Hessian.AUTO:
@@ -201,22 +201,23 @@ class SolverOptions:
             mu = MuStrategy.ADAPTIVE if hess is Hessian.EXACT else MuStrategy.MONOTONE
         return hess, mu
 
-    def resolved_warm_start_guess(self, robot) -> bool:
+    def resolved_warm_start_guess(self, robot: Robot) -> bool:
         """Whether a trajectory guess starts IPOPT warm for ``robot`` (None resolved by the Hessian)."""
         if self.warm_start_guess is not None:
             return self.warm_start_guess
         return self.resolved(robot)[0] is Hessian.LIMITED_MEMORY
 
-    def resolved_tolerance(self, robot) -> float:
+    def resolved_tolerance(self, robot: Robot) -> float:
         """IPOPT's ``tol`` used for ``robot`` (a ``tolerance`` of None resolved by the Hessian)."""
         if self.tolerance is not None:
             return float(self.tolerance)
         hess, _ = self.resolved(robot)
         return EXACT_HESSIAN_TOL if hess is Hessian.EXACT else LIMITED_MEMORY_TOL
 
-    def casadi_options(self, robot) -> dict:
+    def casadi_options(self, robot: Robot) -> dict[str, Any]:
+        """The options of CasADi's ``nlpsol("ipopt")`` for ``robot``: IPOPT's as ``"ipopt.<name>"``."""
         hess, mu = self.resolved(robot)
-        opts = {
+        opts: dict[str, Any] = {
             "ipopt.linear_solver": "mumps",
             "ipopt.tol": self.resolved_tolerance(robot),
             "ipopt.acceptable_tol": self.acceptable_tolerance,

@@ -23,36 +23,47 @@ TimeEnergy           ``∫ k_T + k_E Σ (u_k/τ_max,k)² dt`` (DP's eq. 6)      
 
 from __future__ import annotations
 
+from collections.abc import Callable
 from dataclasses import dataclass
+from typing import TYPE_CHECKING, Any, Protocol, overload
 
 import numpy as np
+from numpy.typing import ArrayLike, NDArray
 
 from .. import validation as check
 from ..validation import finite_array
 from ..errors import CpptpValueError
+from ..robots.base import Robot
 from .boundaries import BoundaryInfeasibility, boundary_infeasibility, boundary_state, boundary_vector
 
+if TYPE_CHECKING:
+    import casadi as ca
 
-def _weight_entries(name, value):
+#: A cost term of the NLP: a function of two CasADi expressions (SX or MX; ``(x, u)`` for the
+#: running cost, ``(x_e, t_e)`` for the terminal one) that gives an expression or a constant float.
+CostTerm = Callable[[Any, Any], Any]
+
+
+def _weight_entries(name: str, value: object) -> None:
     """Check a weight's type and entries now (its shape needs the robot: checked at solve time)."""
     if value is not None:
         finite_array(name, value)
 
 
-def _number(name, value, strict: bool):
+def _number(name: str, value: object, strict: bool) -> float:
     """A finite float ``> 0`` (``strict``) or ``>= 0``; bools and non-numbers raise, naming ``name``."""
     return check.real(name, value, lower=0.0, lower_open=strict)
 
 
-def _positive(name, value, allow_none=False):
+def _positive(name: str, value: object, allow_none: bool = False) -> float | None:
     return None if value is None and allow_none else _number(name, value, strict=True)
 
 
-def _nonnegative(name, value):
+def _nonnegative(name: str, value: object) -> float:
     return _number(name, value, strict=False)
 
 
-def _weight(name, value, size, default):
+def _weight(name: str, value: object, size: int, default: ArrayLike) -> NDArray[np.float64]:
     """A symmetric PSD weight matrix (size, size); scalars and vectors become diagonals."""
     return check.weight_matrix(name, default if value is None else value, size)
 
@@ -65,21 +76,42 @@ class Terms:
     expressions; ``scale`` divides the objective inside the NLP only.
     """
 
-    x0: np.ndarray
-    xe: np.ndarray
+    x0: NDArray[np.float64]
+    xe: NDArray[np.float64]
     duration: float | None
     min_duration: float
     max_duration: float
     hard_goal: bool
-    lagrange: object
-    mayer: object
+    lagrange: CostTerm
+    mayer: CostTerm
     scale: float
+
+
+class Problem(Protocol):
+    """What :func:`cpptp.ocp.solve` asks of an optimal control problem.
+
+    :class:`MinimumEnergy`, :class:`Quadratic`, :class:`MinimumTime`,
+    :class:`Compromise` and :class:`TimeEnergy` are the problems it solves.
+    """
+
+    def terms(self, robot: Robot) -> Terms:
+        """The problem's contribution to the NLP, resolved for ``robot`` (shapes checked)."""
+        ...
+
+    def infeasibility(self, robot: Robot) -> BoundaryInfeasibility | None:
+        """Why no motion of ``robot`` can start or end where the problem says, or None."""
+        ...
 
 
 class _Problem:
     """Shared checks of start, goal and duration bounds."""
 
-    def _validate_common(self):
+    start: NDArray[np.float64]
+    goal: NDArray[np.float64]
+    #: The shapes of ``start`` and ``goal`` as given, for the messages (not a field).
+    _given_shapes: dict[str, tuple[int, ...]]
+
+    def _validate_common(self) -> None:
         shapes = {}
         for name in ("start", "goal"):
             arr, shapes[name] = boundary_vector(name, getattr(self, name))
@@ -91,21 +123,21 @@ class _Problem:
         for name in ("about_goal", "hard_goal"):
             if hasattr(self, name):
                 object.__setattr__(self, name, check.boolean(name, getattr(self, name)))
-        if hasattr(self, "max_duration"):
+        if hasattr(self, "max_duration") and hasattr(self, "min_duration"):
             object.__setattr__(self, "max_duration", _positive("max_duration", self.max_duration))
             object.__setattr__(self, "min_duration", _positive("min_duration", self.min_duration))
             if not self.min_duration < self.max_duration:
                 raise CpptpValueError(f"min_duration = {self.min_duration!r} must be < "
                                       f"max_duration = {self.max_duration!r}")
 
-    def _boundary(self, robot):
+    def _boundary(self, robot: Robot) -> tuple[NDArray[np.float64], NDArray[np.float64]]:
         """Start and goal states ``(2n,)`` for ``robot``; a shape that does not fit it raises."""
         shapes = self._given_shapes
         x0 = boundary_state(robot, "start", self.start, shapes["start"])
         xe = boundary_state(robot, "goal", self.goal, shapes["goal"])
         return x0, xe
 
-    def infeasibility(self, robot) -> BoundaryInfeasibility | None:
+    def infeasibility(self, robot: Robot) -> BoundaryInfeasibility | None:
         """Why no motion of ``robot`` can start or end where this problem says, or None.
 
         A start or goal position outside the joint range, or a boundary speed
@@ -123,7 +155,13 @@ class _Problem:
         return found
 
 
-def _quad(m, z):
+@overload
+def _quad(m: NDArray[np.float64], z: NDArray[np.float64]) -> float: ...
+@overload
+def _quad(m: NDArray[np.float64], z: ca.SX) -> float | ca.SX: ...
+@overload
+def _quad(m: NDArray[np.float64], z: ca.MX) -> float | ca.MX: ...
+def _quad(m: NDArray[np.float64], z: NDArray[np.float64] | ca.SX | ca.MX) -> float | ca.SX | ca.MX:
     """``zᵀ m z`` for a numeric (numpy) or symbolic (CasADi) column ``z``."""
     if not m.any():
         return 0.0
@@ -131,6 +169,8 @@ def _quad(m, z):
         return float(z @ m @ z)
     import casadi as ca
 
+    if isinstance(z, ca.MX):      # CasADi types bilin per kind of expression
+        return ca.bilin(ca.DM(m), z, z)
     return ca.bilin(ca.DM(m), z, z)
 
 
@@ -148,16 +188,16 @@ class MinimumEnergy(_Problem):
         Control weight (default identity).
     """
 
-    start: np.ndarray
-    goal: np.ndarray
+    start: NDArray[np.float64]
+    goal: NDArray[np.float64]
     duration: float = 3.0
-    R: np.ndarray | float | None = None
+    R: ArrayLike | None = None
 
-    def __post_init__(self):
+    def __post_init__(self) -> None:
         self._validate_common()
         object.__setattr__(self, "duration", _positive("duration", self.duration))
 
-    def terms(self, robot) -> Terms:
+    def terms(self, robot: Robot) -> Terms:
         x0, xe = self._boundary(robot)
         r = _weight("R", self.R, robot.n_dof, 1.0)
         scale = self.duration * max(float(np.sum(np.diag(r) * robot.limits.max_torque ** 2)), 1e-12)
@@ -183,18 +223,18 @@ class Quadratic(_Problem):
         Penalise ``x − x_e`` (default) or ``x`` itself (seed's literal form).
     """
 
-    start: np.ndarray
-    goal: np.ndarray
+    start: NDArray[np.float64]
+    goal: NDArray[np.float64]
     duration: float = 3.0
-    Q: np.ndarray | float | None = None
-    R: np.ndarray | float | None = None
+    Q: ArrayLike | None = None
+    R: ArrayLike | None = None
     about_goal: bool = True
 
-    def __post_init__(self):
+    def __post_init__(self) -> None:
         self._validate_common()
         object.__setattr__(self, "duration", _positive("duration", self.duration))
 
-    def terms(self, robot) -> Terms:
+    def terms(self, robot: Robot) -> Terms:
         n = robot.n_dof
         x0, xe = self._boundary(robot)
         q = _weight("Q", self.Q, 2 * n, np.r_[np.ones(n), 0.01 * np.ones(n)])
@@ -229,17 +269,17 @@ class MinimumTime(_Problem):
         Bounds on ``t_e``, s.
     """
 
-    start: np.ndarray
-    goal: np.ndarray
+    start: NDArray[np.float64]
+    goal: NDArray[np.float64]
     effort: float = 1e-3
     min_duration: float = 1e-2
     max_duration: float = 60.0
 
-    def __post_init__(self):
+    def __post_init__(self) -> None:
         self._validate_common()
         object.__setattr__(self, "effort", _nonnegative("effort", self.effort))
 
-    def terms(self, robot) -> Terms:
+    def terms(self, robot: Robot) -> Terms:
         x0, xe = self._boundary(robot)
         w = 1.0 / robot.limits.max_torque ** 2
         eff = self.effort
@@ -276,18 +316,18 @@ class Compromise(_Problem):
         Also impose ``x(t_e) = x_e`` exactly.
     """
 
-    start: np.ndarray
-    goal: np.ndarray
+    start: NDArray[np.float64]
+    goal: NDArray[np.float64]
     duration: float | None = 3.0
-    G: np.ndarray | float | None = None
-    Q: np.ndarray | float | None = None
-    R: np.ndarray | float | None = None
+    G: ArrayLike | None = None
+    Q: ArrayLike | None = None
+    R: ArrayLike | None = None
     time_weight: float = 0.0
     hard_goal: bool = False
     min_duration: float = 1e-2
     max_duration: float = 60.0
 
-    def __post_init__(self):
+    def __post_init__(self) -> None:
         self._validate_common()
         object.__setattr__(self, "duration", _positive("duration", self.duration, allow_none=True))
         object.__setattr__(self, "time_weight", _nonnegative("time_weight", self.time_weight))
@@ -295,7 +335,7 @@ class Compromise(_Problem):
             raise CpptpValueError("Compromise with a free duration (duration=None) needs time_weight > 0, "
                                   f"got time_weight = {self.time_weight!r}")
 
-    def terms(self, robot) -> Terms:
+    def terms(self, robot: Robot) -> Terms:
         n = robot.n_dof
         x0, xe = self._boundary(robot)
         g = _weight("G", self.G, 2 * n, 1e4)
@@ -332,19 +372,19 @@ class TimeEnergy(_Problem):
         ``k_E``, weight of the normalised squared torque, >= 0.
     """
 
-    start: np.ndarray
-    goal: np.ndarray
+    start: NDArray[np.float64]
+    goal: NDArray[np.float64]
     time_weight: float = 1.0
     energy_weight: float = 1.0
     min_duration: float = 1e-2
     max_duration: float = 60.0
 
-    def __post_init__(self):
+    def __post_init__(self) -> None:
         self._validate_common()
         object.__setattr__(self, "time_weight", _positive("time_weight", self.time_weight))
         object.__setattr__(self, "energy_weight", _nonnegative("energy_weight", self.energy_weight))
 
-    def terms(self, robot) -> Terms:
+    def terms(self, robot: Robot) -> Terms:
         x0, xe = self._boundary(robot)
         w = np.diag(1.0 / robot.limits.max_torque ** 2)
         kt, ke = self.time_weight, self.energy_weight
@@ -352,7 +392,8 @@ class TimeEnergy(_Problem):
                      lambda x, u: kt + ke * _quad(w, u), lambda x, t: 0.0, kt)
 
 
-def check_problem(problem):
+def check_problem(problem: object) -> Problem:
+    """``problem`` if it is one of the five problems, else :class:`cpptp.errors.CpptpValueError`."""
     if not isinstance(problem, (MinimumEnergy, Quadratic, MinimumTime, Compromise, TimeEnergy)):
         raise CpptpValueError(f"problem = {problem!r} must be MinimumEnergy, Quadratic, MinimumTime, "
                               "Compromise or TimeEnergy")

@@ -13,12 +13,24 @@ replay (:func:`tighten`), and restarts IPOPT from the solution.
 from __future__ import annotations
 
 from dataclasses import dataclass
+from typing import TYPE_CHECKING
 
 import numpy as np
+from numpy.typing import NDArray
 
 from ..audit import reversal_subsamples
 from ..errors import CpptpValueError
+from ..robots.base import Robot
 from .sampler import HeldControlSampler
+
+if TYPE_CHECKING:
+    from .nlp import NLP, Index
+    from .solver import PreparedOCP
+
+#: Per interval and joint ``(N, n)``: the largest and the smallest value of one quantity.
+Extremes = dict[str, tuple[NDArray[np.float64], NDArray[np.float64]]]
+#: The NLP's bounds by key (``"lbx"``, ``"ubx"``, ``"lbg"``, ``"ubg"``), tightened in place.
+Bounds = dict[str, NDArray[np.float64]]
 
 
 @dataclass(frozen=True)
@@ -31,15 +43,15 @@ class LimitRows:
     """
 
     name: str
-    center: np.ndarray
-    bound: np.ndarray
-    index: np.ndarray
+    center: NDArray[np.float64]
+    bound: NDArray[np.float64]
+    index: Index
     lo_key: str
     hi_key: str
-    unit: np.ndarray
+    unit: NDArray[np.float64]
 
 
-def limit_rows(robot, nlp) -> list[LimitRows]:
+def limit_rows(robot: Robot, nlp: NLP) -> list[LimitRows]:
     """The position, speed and acceleration limits that :func:`tighten` can act on."""
     lim = robot.limits
     n = robot.n_dof
@@ -59,7 +71,8 @@ def limit_rows(robot, nlp) -> list[LimitRows]:
     return rows
 
 
-def interval_extremes(prep, t_nodes, x_nodes, u):
+def interval_extremes(prep: PreparedOCP, t_nodes: NDArray[np.float64], x_nodes: NDArray[np.float64],
+                      u: NDArray[np.float64]) -> Extremes | None:
     """Per interval and joint, the largest and smallest ``q``, ``q̇`` and ``q̈`` of the held-control replay.
 
     Each interval is replayed from its start node under its held torque with
@@ -82,12 +95,14 @@ def interval_extremes(prep, t_nodes, x_nodes, u):
         node); None if the replay is not finite (the dynamics diverged).
     """
     n, big_n = prep.robot.n_dof, u.shape[0]
+    dyn = prep.dyn
+    assert dyn is not None                     # solved, so built
     h = float(t_nodes[1] - t_nodes[0])
     m = max(8, int(np.ceil(h / prep.options.replay_step)))
     y = np.empty((3, big_n, m + 1, n))             # q, q̇, q̈
     try:
         with np.errstate(all="ignore"):
-            if prep.dyn.has_coulomb:
+            if dyn.has_coulomb:
                 # the sampler replays the robot itself, one RK4 step of h/m between these times;
                 # each interval's end is its left limit (still under its own torque)
                 frac = np.arange(m + 1) / m
@@ -111,15 +126,16 @@ def interval_extremes(prep, t_nodes, x_nodes, u):
     if not np.all(np.isfinite(y)):
         return None
     # the exact sign(v) puts kinks and jumps into q̈, where a parabola overshoots: raw maxima there
-    peak = (lambda z: z.max(axis=1)) if prep.dyn.has_coulomb else _peak
+    peak = (lambda z: z.max(axis=1)) if dyn.has_coulomb else _peak
     out = {name: (peak(y[k]), -peak(-y[k])) for k, name in enumerate(("position", "speed", "acceleration"))}
-    if prep.dyn.has_coulomb:
+    if dyn.has_coulomb:
         _add_reversals(out, sampler, t, y, prep.robot.friction.coulomb)
     out[ENDS] = (y[2, :, 0, :], y[2, :, -1, :])
     return out
 
 
-def _add_reversals(out, sampler, t, y, coulomb):
+def _add_reversals(out: Extremes, sampler: HeldControlSampler, t: NDArray[np.float64], y: NDArray[np.float64],
+                   coulomb: NDArray[np.float64]) -> None:
     """Widen the extremes of ``out`` by samples inside every gap where a joint with Coulomb friction
     reverses: its friction flips there (the replay's exact ``sign``, no sticking, can flip it many
     times near rest) and a peak can be shorter than the replay's step, as in the audit
@@ -145,7 +161,7 @@ def _add_reversals(out, sampler, t, y, coulomb):
 ENDS = "acceleration at interval ends"
 
 
-def _peak(y):
+def _peak(y: NDArray[np.float64]) -> NDArray[np.float64]:
     """Max over axis 1 of samples ``y (N, m+1, n)``, refined by a parabola at interior maxima."""
     j = np.argmax(y, axis=1)                                   # (N, n)
     best = np.take_along_axis(y, j[:, None, :], axis=1)[:, 0, :]
@@ -159,12 +175,12 @@ def _peak(y):
     return np.where(inner & (curv > 0), np.maximum(vertex, best), best)
 
 
-def _ratios(row, extremes):
+def _ratios(row: LimitRows, extremes: Extremes) -> tuple[NDArray[np.float64], NDArray[np.float64]]:
     top, bottom = extremes[row.name]
     return (top - row.center) / row.bound, (row.center - bottom) / row.bound
 
 
-def worst_excess(rows, extremes) -> tuple[float, str]:
+def worst_excess(rows: list[LimitRows], extremes: Extremes) -> tuple[float, str]:
     """Largest ``|value − center| / bound`` between the nodes and where it is (0 and "" if none)."""
     worst, where = 0.0, ""
     for row in rows:
@@ -175,7 +191,8 @@ def worst_excess(rows, extremes) -> tuple[float, str]:
     return worst, where
 
 
-def tighten(rows, bounds, extremes, tol: float, values=None) -> bool:
+def tighten(rows: list[LimitRows], bounds: Bounds, extremes: Extremes, tol: float,
+            values: Bounds | None = None) -> bool:
     """Tighten the bounds near every excess over ``1 + tol``; True if any bound changed.
 
     ``values`` (``{"lbx": x, "lbg": g}``, the solution's variables and
@@ -205,7 +222,8 @@ def tighten(rows, bounds, extremes, tol: float, values=None) -> bool:
     return changed
 
 
-def _shift_end_bounds(rows, bounds, extremes, values, tol: float) -> dict:
+def _shift_end_bounds(rows: list[LimitRows], bounds: Bounds, extremes: Extremes, values: Bounds,
+                      tol: float) -> dict[str, Index]:
     """Move the acceleration bounds at both ends of every interval by what the NLP there misses.
 
     Every transcription bounds ``q̈`` at each interval's start (the node state
@@ -230,7 +248,7 @@ def _shift_end_bounds(rows, bounds, extremes, values, tol: float) -> dict:
         ``{bound key: indices}`` of the bounds moved (``"ubx"``, ``"lbg"``, ...).
     """
     starts, ends = extremes[ENDS]
-    moved = {}
+    moved: dict[str, Index] = {}
     for row in rows:
         if row.name != "acceleration":
             continue

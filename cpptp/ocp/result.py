@@ -3,11 +3,19 @@
 from __future__ import annotations
 
 from dataclasses import dataclass, field
+from typing import TYPE_CHECKING, Any
 
 import numpy as np
+from numpy.typing import ArrayLike, NDArray
 
 from ..result import Timing
 from ..status import Status
+
+if TYPE_CHECKING:
+    from ..trajectory import Trajectory
+    from .options import SolverOptions
+    from .problems import Problem
+    from .transcription import Method
 
 #: IPOPT's return status (as CasADi reports it) -> (its verdict as a :class:`cpptp.Status`, IPOPT's
 #: own EXIT message).  A stop at a limit of iterations or time, or a step too small to go on, is
@@ -65,12 +73,12 @@ class MotionCheck:
 
     limit_excess: float
     limit_where: str
-    gaps: np.ndarray | None
+    gaps: NDArray[np.float64] | None
     refinements: int
     coulomb: bool
 
 
-def judge_motion(verdict: Status, check: MotionCheck, options, intervals: int) -> tuple[Status, str]:
+def judge_motion(verdict: Status, check: MotionCheck, options: SolverOptions, intervals: int) -> tuple[Status, str]:
     """The result's status and the sentence that explains it ("" where the motion holds).
 
     ``verdict`` is IPOPT's (:func:`classify`); one that is not converged
@@ -128,14 +136,14 @@ class OptimumSignature:
         ``"j0:+- j1:-+-"`` plus reversals, for printing and grouping.
     """
 
-    torque_arcs: tuple
-    speed_reversals: tuple
+    torque_arcs: tuple[str, ...]
+    speed_reversals: tuple[int, ...]
     label: str
 
     @classmethod
-    def from_solution(cls, u: np.ndarray, qd_nodes: np.ndarray, max_torque: np.ndarray,
-                      max_joint_speed: np.ndarray | None = None,
-                      saturation: float = 0.98) -> "OptimumSignature":
+    def from_solution(cls, u: NDArray[np.float64], qd_nodes: NDArray[np.float64], max_torque: NDArray[np.float64],
+                      max_joint_speed: ArrayLike | None = None,
+                      saturation: float = 0.98) -> OptimumSignature:
         """Signature of held torques ``u (N, n)`` and node speeds ``qd_nodes (N+1, n)``.
 
         Speeds below ``1e-3`` of the joint's largest speed (and below ``1e-6``
@@ -148,7 +156,7 @@ class OptimumSignature:
         arcs = []
         for k in range(w.shape[1]):
             sym = np.where(w[:, k] >= saturation, "+", np.where(w[:, k] <= -saturation, "-", "o"))
-            runs = []
+            runs: list[list[Any]] = []            # [arc symbol, its length in intervals]
             for s in sym:
                 if runs and runs[-1][0] == s:
                     runs[-1][1] += 1
@@ -256,14 +264,14 @@ class OCPResult:
     message: str
     duration: float
     cost: float
-    trajectory: object
+    trajectory: Trajectory | None
     iterations: int
     timing: Timing
-    method: object
-    problem: object
-    t_nodes: np.ndarray = field(repr=False)
-    x_nodes: np.ndarray = field(repr=False)
-    u: np.ndarray = field(repr=False)
+    method: Method
+    problem: Problem
+    t_nodes: NDArray[np.float64] = field(repr=False)
+    x_nodes: NDArray[np.float64] = field(repr=False)
+    u: NDArray[np.float64] = field(repr=False)
     constraint_violation: float = float("nan")
     replay_gap: float = float("nan")
     optimum: OptimumSignature | None = None

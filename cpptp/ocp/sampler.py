@@ -24,10 +24,14 @@ from __future__ import annotations
 import math
 
 import numpy as np
+from numpy.typing import ArrayLike, NDArray
 
 from ..errors import CpptpValueError
 from ..runge_kutta import STEP_COUNT_SLACK, rk4_step
-from ..robots.base import forward_dynamics_rows
+from ..robots.base import Robot, forward_dynamics_rows
+
+#: ``q, q̇, q̈, τ`` at the sample times, each ``(K, n)``.
+Samples = tuple[NDArray[np.float64], NDArray[np.float64], NDArray[np.float64], NDArray[np.float64]]
 
 
 class HeldControlSampler:
@@ -55,7 +59,8 @@ class HeldControlSampler:
         onto them integrates the held control without a switching error.
     """
 
-    def __init__(self, robot, t_nodes, x_nodes, u, max_step: float = 1e-3):
+    def __init__(self, robot: Robot, t_nodes: ArrayLike, x_nodes: ArrayLike, u: ArrayLike,
+                 max_step: float = 1e-3) -> None:
         t_nodes = np.asarray(t_nodes, dtype=float)
         x_nodes = np.asarray(x_nodes, dtype=float)
         u = np.asarray(u, dtype=float)
@@ -74,12 +79,12 @@ class HeldControlSampler:
         self.breakpoints = t_nodes
         self._n = n
 
-    def _f(self, x, u):
+    def _f(self, x: NDArray[np.float64], u: NDArray[np.float64]) -> NDArray[np.float64]:
         """``ẋ = (q̇, q̈)`` of stacked states ``x (L, 2n)`` under torques ``u (L, n)``."""
         n = self._n
         return np.concatenate([x[:, n:], forward_dynamics_rows(self.robot, x[:, :n], x[:, n:], u)], axis=1)
 
-    def _replay(self, lane, times):
+    def _replay(self, lane: NDArray[np.intp], times: NDArray[np.float64]) -> NDArray[np.float64]:
         """States at ``times`` (K,), each replayed in interval ``lane[j]`` from that interval's node.
 
         ``(lane, times)`` must be sorted (by interval, then time).  Within an
@@ -116,12 +121,12 @@ class HeldControlSampler:
                 left[live] -= 1
         return out
 
-    def interval(self, t) -> np.ndarray:
+    def interval(self, t: ArrayLike) -> NDArray[np.intp]:
         """Index of the interval holding each time (``t_e`` in the last one)."""
         idx = np.searchsorted(self.t_nodes, np.asarray(t, dtype=float), side="right") - 1
         return np.clip(idx, 0, self.t_nodes.size - 2)
 
-    def sample(self, t):
+    def sample(self, t: ArrayLike) -> Samples:
         """``q, q̇, q̈, τ`` at times ``t`` (any order, clipped to ``[0, t_e]``), each ``(K, n)``."""
         t = np.atleast_1d(np.asarray(t, dtype=float))
         if t.ndim != 1 or not np.all(np.isfinite(t)):
@@ -138,11 +143,11 @@ class HeldControlSampler:
         a_out = forward_dynamics_rows(self.robot, x_out[:, :n], x_out[:, n:], tau) if t.size else tau.copy()
         return x_out[:, :n], x_out[:, n:], a_out, tau
 
-    def interval_ends(self) -> np.ndarray:
+    def interval_ends(self) -> NDArray[np.float64]:
         """State reached at the end of each interval from its start node, ``(N, 2n)``."""
         return self._replay(np.arange(self.u.shape[0]), self.t_nodes[1:])
 
-    def sample_one_by_one(self, t):
+    def sample_one_by_one(self, t: ArrayLike) -> Samples:
         """:meth:`sample` with the scalar ``robot.forward_dynamics``, one sample and interval at a time.
 
         The replay :meth:`sample` vectorised, step for step the same: the
@@ -156,12 +161,13 @@ class HeldControlSampler:
         ts = np.clip(t[order], self.t_nodes[0], self.t_nodes[-1])
         idx = self.interval(ts)
 
-        def f(x, u):
+        def f(x: NDArray[np.float64], u: NDArray[np.float64]) -> NDArray[np.float64]:
             return np.concatenate([x[n:], self.robot.forward_dynamics(x[:n], x[n:], u)])
 
         x_out = np.empty((t.size, 2 * n))
         a_out = np.empty((t.size, n))
-        current, x, tc = -1, None, 0.0
+        current, tc = -1, 0.0
+        x = np.empty(2 * n)            # the state; the first sample's interval starts it from its node
         for j, (tt, i) in enumerate(zip(ts, idx)):
             if i != current:
                 current, x, tc = i, self.x_nodes[i].copy(), self.t_nodes[i]
@@ -176,6 +182,6 @@ class HeldControlSampler:
         tau = self.u[self.interval(np.clip(t, self.t_nodes[0], self.t_nodes[-1]))]
         return x_out[:, :n], x_out[:, n:], a_out, tau
 
-    def node_gaps(self) -> np.ndarray:
+    def node_gaps(self) -> NDArray[np.float64]:
         """``|interval end − next node|`` per interval, ``(N, 2n)``: the transcription's replay error."""
         return np.abs(self.interval_ends() - self.x_nodes[1:])

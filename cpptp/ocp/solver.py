@@ -5,23 +5,32 @@ from __future__ import annotations
 import dataclasses
 import math
 import time
+from typing import TYPE_CHECKING, Any
 
 import numpy as np
+from numpy.typing import NDArray
 
 from ..errors import CpptpValueError
 from ..runge_kutta import rk4_step
 from ..result import Timing
-from ..robots.base import check_robot
+from ..robots.base import Robot, check_robot
 from ..status import Status
-from .dynamics import symbolic_dynamics
-from .guess import GuessEvaluator
+from .boundaries import BoundaryInfeasibility
+from .dynamics import SymbolicDynamics, symbolic_dynamics
+from .guess import Guess, GuessEvaluator
 from .options import (EXACT_HESSIAN_TOL, GUESS_WARM_START, LIMITED_MEMORY_TOL, Hessian,  # noqa: F401
                       MuStrategy, SolverOptions)
-from .problems import check_problem
+from .problems import Problem, check_problem
 from .result import CONVERGED, MotionCheck, OCPResult, OptimumSignature, classify, judge_motion
-from .refine import interval_extremes, limit_rows, tighten, worst_excess
+from .refine import Bounds, interval_extremes, limit_rows, tighten, worst_excess
 from .sampler import HeldControlSampler
-from .transcription import Collocation, check_method
+from .transcription import Collocation, Method, check_method
+
+if TYPE_CHECKING:
+    import casadi as ca
+
+    from ..trajectory import Trajectory
+    from .nlp import NLP, Parts
 
 #: IPOPT options of a restart from the previous solution and its multipliers:
 #: a small barrier parameter and bound pushes, so the iterate stays where it is.
@@ -34,7 +43,8 @@ HOMOTOPY_FACTOR = math.sqrt(10.0)
 HOMOTOPY_RTOL = 1e-9
 
 
-def solve(robot, problem, method, guess=None, options: SolverOptions | None = None) -> OCPResult:
+def solve(robot: Robot, problem: Problem, method: Method, guess: Guess = None,
+          options: SolverOptions | None = None) -> OCPResult:
     """Solve an optimal control problem by a direct transcription with IPOPT.
 
     Parameters
@@ -67,7 +77,7 @@ def solve(robot, problem, method, guess=None, options: SolverOptions | None = No
     return PreparedOCP(robot, problem, method, options).solve(guess)
 
 
-def prepare(robot, problem, method, options: SolverOptions | None = None) -> "PreparedOCP":
+def prepare(robot: Robot, problem: Problem, method: Method, options: SolverOptions | None = None) -> PreparedOCP:
     """Build the NLP and IPOPT's solver object once, to solve it from several guesses.
 
     ``prepare(robot, problem, method).solve(guess)`` is ``solve(robot, problem,
@@ -93,7 +103,7 @@ class PreparedOCP:
         the NLP is not built and ``nlp`` and ``solver`` are None), or None.
     """
 
-    def __init__(self, robot, problem, method, options):
+    def __init__(self, robot: Robot, problem: Problem, method: Method, options: SolverOptions | None) -> None:
         import casadi as ca
 
         from .nlp import build
@@ -110,9 +120,12 @@ class PreparedOCP:
         self.robot = robot
         t0 = time.perf_counter()
         self.terms = self.problem.terms(robot)
-        self._warm = None
-        self._guess_warm = None
-        self.infeasibility = self.problem.infeasibility(robot)
+        self._warm: ca.Function | None = None
+        self._guess_warm: ca.Function | None = None
+        self.infeasibility: BoundaryInfeasibility | None = self.problem.infeasibility(robot)
+        self.dyn: SymbolicDynamics | None
+        self.nlp: NLP | None
+        self.solver: ca.Function | None
         if self.infeasibility is not None:
             # an impossible task is a status, answered before the (seconds of) CasADi set-up
             self.dyn = self.nlp = self.solver = None
@@ -124,7 +137,12 @@ class PreparedOCP:
         self.hessian, self.mu_strategy = self.options.resolved(robot)
         self.build_time = time.perf_counter() - t0
 
-    def guess_solver(self, kind: str):
+    def _built(self) -> tuple[SymbolicDynamics, NLP, ca.Function]:
+        """The dynamics, the NLP and IPOPT's solver object (built wherever the boundaries are feasible)."""
+        assert self.dyn is not None and self.nlp is not None and self.solver is not None, self.infeasibility
+        return self.dyn, self.nlp, self.solver
+
+    def guess_solver(self, kind: str) -> tuple[ca.Function, float]:
         """IPOPT object for the first solve from a guess of ``kind``, and the time spent building it now.
 
         A trajectory guess gets one with :data:`GUESS_WARM_START` where
@@ -132,18 +150,19 @@ class PreparedOCP:
         """
         import casadi as ca
 
+        _, nlp, solver = self._built()
         if kind != "trajectory" or not self.options.resolved_warm_start_guess(self.robot):
-            return self.solver, 0.0
+            return solver, 0.0
         if self._guess_warm is not None:
             return self._guess_warm, 0.0
         t0 = time.perf_counter()
         opts = self.options.casadi_options(self.robot)
         # raw IPOPT options the user set (SolverOptions.ipopt) win
         opts.update({k: v for k, v in GUESS_WARM_START.items() if k not in opts})
-        self._guess_warm = ca.nlpsol("ocp_guess", "ipopt", self.nlp.nlp, opts)
+        self._guess_warm = ca.nlpsol("ocp_guess", "ipopt", nlp.nlp, opts)
         return self._guess_warm, time.perf_counter() - t0
 
-    def warm_solver(self):
+    def warm_solver(self) -> tuple[ca.Function, float]:
         """A second IPOPT object that starts from given multipliers (built once, on demand).
 
         Returns the solver and the time spent building it now (0 after the first call).
@@ -155,13 +174,13 @@ class PreparedOCP:
         t0 = time.perf_counter()
         opts = self.options.casadi_options(self.robot)
         opts.update(MULTIPLIER_WARM_START)
-        self._warm = ca.nlpsol("ocp_warm", "ipopt", self.nlp.nlp, opts)
+        self._warm = ca.nlpsol("ocp_warm", "ipopt", self._built()[1].nlp, opts)
         return self._warm, time.perf_counter() - t0
 
-    def homotopy(self) -> list:
+    def homotopy(self) -> list[float]:
         """Coulomb smoothing widths solved before the target one (warm-starting each next)."""
         start, target = self.options.coulomb_homotopy, self.options.coulomb_epsilon
-        if not self.dyn.has_coulomb or start is None or start <= target:
+        if not self._built()[0].has_coulomb or start is None or start <= target:
             return []
         out, e = [], float(start)
         while e > target * (1 + HOMOTOPY_RTOL):
@@ -169,45 +188,49 @@ class PreparedOCP:
             e /= HOMOTOPY_FACTOR
         return out
 
-    def replay_functions(self, columns):
+    def replay_functions(self, columns: int) -> tuple[ca.Function, ca.Function]:
         """CasADi RK4 step and forward dynamics of the planning model, mapped over ``columns``."""
         import casadi as ca
 
         if getattr(self, "_replay", (None,))[0] != columns:
+            dyn = self._built()[0]
             n = self.robot.n_dof
             x, u, h = ca.SX.sym("x", 2 * n), ca.SX.sym("u", n), ca.SX.sym("h")
-            step = ca.Function("rk4", [x, u, h], [rk4_step(self.dyn.ode, x, h, u)])
-            acc = ca.Function("acc", [x, u], [self.dyn.forward_dynamics(x[:n], x[n:], u)])
+            step = ca.Function("rk4", [x, u, h], [rk4_step(dyn.ode, x, h, u)])
+            acc = ca.Function("acc", [x, u], [dyn.forward_dynamics(x[:n], x[n:], u)])
             self._replay = (columns, step.map(columns), acc.map(columns))
         return self._replay[1:]
 
-    def solve(self, guess=None) -> OCPResult:
+    def solve(self, guess: Guess = None) -> OCPResult:
         """Solve from ``guess`` (as for :func:`cpptp.ocp.solve`)."""
         t0 = time.perf_counter()
         guess_eval = GuessEvaluator(self.robot, self.terms, guess)     # a bad guess raises here too
         if self.infeasibility is not None:
-            return self._infeasible_result(guess_eval.kind, t0)
-        x0 = self.nlp.initial(guess_eval)
-        nlp = self.nlp
+            return self._infeasible_result(self.infeasibility, guess_eval.kind, t0)
+        nlp = self._built()[1]
+        x0 = nlp.initial(guess_eval)
         bounds = dict(lbx=nlp.lbx.copy(), ubx=nlp.ubx.copy(), lbg=nlp.lbg.copy(), ubg=nlp.ubg.copy())
         # the solver objects built on demand later count as build time, like the shared set-up
         tally = _Tally(build_time=self.build_time, guess_time=time.perf_counter() - t0, started=t0)
-        notes = []
+        notes: list[str] = []
         x0 = self._coulomb_homotopy(x0, bounds, tally, notes)
         chosen, restarts = self._solve_and_refine(x0, bounds, guess_eval.kind, tally, notes)
         return self._result(chosen, restarts, notes, tally, guess_eval.kind)
 
-    def _infeasible_result(self, guess_kind: str, started: float) -> OCPResult:
+    def _infeasible_result(self, infeasibility: BoundaryInfeasibility, guess_kind: str,
+                           started: float) -> OCPResult:
         """The result of a problem whose start or goal no motion can have: its status, no NLP, no motion."""
         n, nan = self.robot.n_dof, float("nan")
-        status = self.infeasibility.status
+        status = infeasibility.status
         elapsed = time.perf_counter() - started
-        return OCPResult(status=status, message=self.infeasibility.message, duration=nan, cost=nan,
+        return OCPResult(status=status, message=infeasibility.message, duration=nan, cost=nan,
                          trajectory=None, iterations=0, timing=Timing(setup=elapsed, total=elapsed),
                          method=self.method, problem=self.problem, t_nodes=np.empty(0),
                          x_nodes=np.empty((0, 2 * n)), u=np.empty((0, n)), guess=guess_kind)
 
-    def _ipopt(self, solver, tally: "_Tally", x0, eps, bounds, lam=None):
+    def _ipopt(self, solver: ca.Function, tally: _Tally, x0: NDArray[np.float64], eps: float, bounds: Bounds,
+               lam: tuple[NDArray[np.float64], NDArray[np.float64]] | None = None
+               ) -> tuple[dict[str, ca.DM], Status, str, NDArray[np.float64], str]:
         """One IPOPT call, its time and iterations added to ``tally``: (sol, verdict, message, x, return status).
 
         ``verdict`` is IPOPT's return status as a :class:`cpptp.Status` (:func:`classify`).
@@ -222,10 +245,12 @@ class PreparedOCP:
         verdict, message = classify(return_status)
         return sol, verdict, message, np.asarray(sol["x"], dtype=float).ravel(), return_status
 
-    def _coulomb_homotopy(self, x0, bounds, tally: "_Tally", notes: list):
+    def _coulomb_homotopy(self, x0: NDArray[np.float64], bounds: Bounds, tally: _Tally,
+                          notes: list[str]) -> NDArray[np.float64]:
         """Solve at each width of :meth:`homotopy` in turn; the start point of the target solve."""
+        solver = self._built()[2]
         for eps_k in self.homotopy():
-            _, verdict_k, message_k, xk, _ = self._ipopt(self.solver, tally, x0, eps_k, bounds)
+            _, verdict_k, message_k, xk, _ = self._ipopt(solver, tally, x0, eps_k, bounds)
             if verdict_k in CONVERGED and np.all(np.isfinite(xk)):
                 x0 = xk
             else:
@@ -233,7 +258,9 @@ class PreparedOCP:
                              "continued from its start point")
         return x0
 
-    def _attempt(self, x0, bounds, lam, guess_kind: str, tally: "_Tally", restart: int) -> "_Attempt":
+    def _attempt(self, x0: NDArray[np.float64], bounds: Bounds,
+                 lam: tuple[NDArray[np.float64], NDArray[np.float64]] | None, guess_kind: str, tally: _Tally,
+                 restart: int) -> _Attempt:
         """One solve at the target width: cold (or guess-warm) first, multiplier-warm on restarts."""
         if lam is None:
             solver, build_time = self.guess_solver(guess_kind)
@@ -242,16 +269,17 @@ class PreparedOCP:
         tally.build_time += build_time
         sol, verdict, message, xv, return_status = self._ipopt(solver, tally, x0, self.options.coulomb_epsilon,
                                                                bounds, lam)
-        parts = self.nlp.unpack(xv)
+        parts = self._built()[1].unpack(xv)
         finite = bool(np.all(np.isfinite(xv))) and parts["T"] > 0
         return _Attempt(sol, xv, parts, verdict, return_status, message, finite, restart)
 
-    def _solve_and_refine(self, x0, bounds, guess_kind: str, tally: "_Tally", notes: list):
+    def _solve_and_refine(self, x0: NDArray[np.float64], bounds: Bounds, guess_kind: str, tally: _Tally,
+                          notes: list[str]) -> tuple[_Chosen, int]:
         """Solve, check the limits between nodes on the replay, tighten and re-solve while they are exceeded.
 
         Returns the chosen attempt (the converged one with the smallest excess) and the restart count.
         """
-        rows = limit_rows(self.robot, self.nlp)
+        rows = limit_rows(self.robot, self._built()[1])
         tol = self.options.limit_tolerance
         lam, restarts = None, 0
         best = None
@@ -292,16 +320,17 @@ class PreparedOCP:
                 lam = (np.asarray(attempt.sol["lam_x"]).ravel(), np.asarray(attempt.sol["lam_g"]).ravel())
         return best, restarts
 
-    def _result(self, chosen: "_Chosen", restarts: int, notes: list, tally: "_Tally", guess_kind: str) -> OCPResult:
+    def _result(self, chosen: _Chosen, restarts: int, notes: list[str], tally: _Tally, guess_kind: str) -> OCPResult:
         """The OCPResult of the chosen attempt: nodes, objective, violation, trajectory and replay gap."""
-        robot, nlp, opts = self.robot, self.nlp, self.options
+        robot, opts = self.robot, self.options
+        dyn, nlp, _ = self._built()
         attempt = chosen.attempt
         message = attempt.message
         if chosen.attempt.restart != restarts and not any(
                 f"solution of restart {attempt.restart}" in note for note in notes):
             notes.append(f"returned the solution of restart {attempt.restart} of {restarts}, the one with the "
                          "smallest excess between nodes")
-        limit_status_tol = opts.limit_status_tolerance(self.dyn.has_coulomb)
+        limit_status_tol = opts.limit_status_tolerance(dyn.has_coulomb)
         if 1.0 + opts.limit_tolerance < chosen.excess <= 1.0 + limit_status_tol:
             # above the tightening's target, within the status's promise: said, not a failure
             notes.append(f"between nodes the {chosen.where} reaches {chosen.excess:.9g} x its limit "
@@ -327,7 +356,7 @@ class PreparedOCP:
                                                      robot.limits.max_joint_speed)
         gap = float(gaps.max()) if gaps is not None else float("nan")
         check = MotionCheck(limit_excess=chosen.excess, limit_where=chosen.where, gaps=gaps,
-                            refinements=restarts, coulomb=self.dyn.has_coulomb)
+                            refinements=restarts, coulomb=dyn.has_coulomb)
         status, found = judge_motion(attempt.verdict, check, opts, self.method.N)
         if found:
             message = f"{found}; solver: {message}"
@@ -359,9 +388,9 @@ class _Tally:
 class _Attempt:
     """One IPOPT solve at the target smoothing width: its raw output and unpacked variables."""
 
-    sol: dict
-    x: np.ndarray
-    parts: dict
+    sol: dict[str, ca.DM]
+    x: NDArray[np.float64]
+    parts: Parts
     #: IPOPT's return status as a :class:`cpptp.Status` (:func:`classify`).
     verdict: Status
     #: IPOPT's own return status, ``"Solve_Succeeded"``, ...
@@ -384,7 +413,8 @@ class _Chosen:
     where: str = ""
 
 
-def _trajectory(robot, t_nodes, x_nodes, u, options):
+def _trajectory(robot: Robot, t_nodes: NDArray[np.float64], x_nodes: NDArray[np.float64], u: NDArray[np.float64],
+                options: SolverOptions) -> tuple[Trajectory | None, NDArray[np.float64] | None]:
     """The result's Trajectory and per-interval ``|q|`` replay gaps ``(N, n)``, rad (both None if not finite)."""
     from ..trajectory import Trajectory
 

@@ -20,8 +20,10 @@ from __future__ import annotations
 
 from dataclasses import dataclass
 from enum import Enum
+from typing import TypeVar
 
 import numpy as np
+from numpy.typing import NDArray
 
 from .. import validation as check
 from ..errors import CpptpValueError
@@ -48,11 +50,14 @@ class CollocationScheme(Enum):
     RADAU = "radau"
 
 
-def _enum(cls, name, value):
+_E = TypeVar("_E", bound=Enum)
+
+
+def _enum(cls: type[_E], name: str, value: object) -> _E:
     return check.member(name, value, cls, by_value=True)
 
 
-def _count(name, value, minimum=1):
+def _count(name: str, value: object, minimum: int = 1) -> int:
     return check.integer(name, value, lower=minimum)
 
 
@@ -74,7 +79,7 @@ class MultipleShooting:
     integrator: Integrator = Integrator.RK4
     steps: int = 1
 
-    def __post_init__(self):
+    def __post_init__(self) -> None:
         object.__setattr__(self, "N", _count("N", self.N))
         object.__setattr__(self, "integrator", _enum(Integrator, "integrator", self.integrator))
         object.__setattr__(self, "steps", _count("steps", self.steps))
@@ -111,7 +116,7 @@ class Collocation:
     scheme: CollocationScheme = CollocationScheme.LEGENDRE
     implicit: bool | None = None
 
-    def __post_init__(self):
+    def __post_init__(self) -> None:
         object.__setattr__(self, "N", _count("N", self.N))
         degree = _count("degree", self.degree)
         if degree > 9:
@@ -125,7 +130,8 @@ class Collocation:
     def label(self) -> str:
         return f"collocation-{self.scheme.value}{self.degree}" + ("-implicit" if self.implicit else "")
 
-    def coefficients(self):
+    def coefficients(self) -> tuple[NDArray[np.float64], NDArray[np.float64], NDArray[np.float64],
+                                    NDArray[np.float64]]:
         """``tau (d+1,), C (d+1, d+1), D (d+1,), B (d+1,)`` of the Lagrange basis on [0, 1].
 
         ``C[r, j]``: derivative of basis ``r`` at point ``j``; ``D[r]``: basis
@@ -170,7 +176,7 @@ class HermiteSimpson:
 
     N: int
 
-    def __post_init__(self):
+    def __post_init__(self) -> None:
         object.__setattr__(self, "N", _count("N", self.N))
 
     @property
@@ -178,10 +184,12 @@ class HermiteSimpson:
         return "hermite-simpson"
 
 
+#: What :func:`cpptp.ocp.solve` takes as ``method``: one of the three transcriptions.
 Method = MultipleShooting | Collocation | HermiteSimpson
 
 
-def check_method(method) -> Method:
+def check_method(method: object) -> Method:
+    """``method`` if it is one of the transcriptions, else :class:`cpptp.errors.CpptpValueError`."""
     if not isinstance(method, (MultipleShooting, Collocation, HermiteSimpson)):
         raise CpptpValueError(
             f"method = {method!r} must be MultipleShooting(...), Collocation(...) or HermiteSimpson(...)")

@@ -16,13 +16,13 @@ from __future__ import annotations
 
 from .checks import MPCValueError
 from .closed_loop import ClosedLoopResult, ValueDecrease, simulate_closed_loop
-from .controller import FeedForward, NMPC, StepInfo
+from .controller import Controller, FeedForward, NMPC, StepInfo
 from .solvers import Ipopt, RealTimeIteration, SQP
 from .terminal import LQRTerminal, QuadraticTerminal, TerminalDecreaseCheck, TerminalIngredients, \
     check_terminal_decrease
 
 __all__ = [
-    "NMPC", "FeedForward", "StepInfo",
+    "NMPC", "FeedForward", "StepInfo", "Controller",
     "Ipopt", "SQP", "RealTimeIteration",
     "LQRTerminal", "QuadraticTerminal", "TerminalIngredients", "TerminalDecreaseCheck",
     "check_terminal_decrease",

@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import numpy as np
+from numpy.typing import NDArray
 
 from .. import validation as check
 from ..validation import finite_array
@@ -14,20 +15,22 @@ class MPCValueError(CpptpValueError):
     """Bad input to :mod:`cpptp.mpc`: a weight, horizon, period, state or option."""
 
 
-def positive_number(name: str, value) -> float:
+def positive_number(name: str, value: object) -> float:
     """A finite float > 0; bools and strings raise, naming ``name``."""
     return check.positive(name, value, error=MPCValueError)
 
 
-def nonnegative_number(name: str, value) -> float:
+def nonnegative_number(name: str, value: object) -> float:
+    """A finite float >= 0; bools and strings raise, naming ``name``."""
     return check.nonnegative(name, value, error=MPCValueError)
 
 
-def count(name: str, value, minimum: int = 1) -> int:
+def count(name: str, value: object, minimum: int = 1) -> int:
+    """An integer >= ``minimum`` (bools are not integers), naming ``name`` where it is not."""
     return check.integer(name, value, lower=minimum, error=MPCValueError)
 
 
-def weight(name: str, value, size: int, definite: bool) -> np.ndarray:
+def weight(name: str, value: object, size: int, definite: bool) -> NDArray[np.float64]:
     """A symmetric weight matrix ``(size, size)``: positive definite or semidefinite.
 
     A scalar becomes ``value * I``, a vector the diagonal.
@@ -35,12 +38,12 @@ def weight(name: str, value, size: int, definite: bool) -> np.ndarray:
     return check.weight_matrix(name, value, size, definite=definite, error=MPCValueError)
 
 
-def full_state(name: str, value, n: int) -> np.ndarray:
+def full_state(name: str, value: object, n: int) -> NDArray[np.float64]:
     """A state ``(q, q̇)`` of shape ``(2n,)``; a joint vector ``(n,)`` means at rest."""
     return check_boundary_state(name, value, n, error=MPCValueError)
 
 
-def measured_state(name: str, value, n: int) -> np.ndarray:
+def measured_state(name: str, value: object, n: int) -> NDArray[np.float64]:
     """A measured state: exactly shape ``(2n,)``, finite."""
     arr = finite_array(name, value, error=MPCValueError)
     if arr.shape != (2 * n,):

@@ -11,13 +11,22 @@ from __future__ import annotations
 
 import dataclasses
 import time
+from collections.abc import Iterable
 from dataclasses import dataclass, field
+from typing import TYPE_CHECKING
 
 import numpy as np
+from numpy.typing import ArrayLike, NDArray
 
 from ..result import Timing
+from ..robots.base import Robot
 from ..status import Status
 from .checks import MPCValueError, full_state, nonnegative_number, positive_number
+from .controller import Controller, StepInfo
+
+if TYPE_CHECKING:
+    from ..audit import Audit
+    from ..trajectory import Trajectory
 
 #: Loops with at least this many steps show a tqdm bar when ``progress`` is None.
 LONG_LOOP_STEPS = 1000
@@ -51,8 +60,8 @@ class ValueDecrease:
         Largest ``excess − tolerance``.
     """
 
-    excess: np.ndarray
-    tolerance: np.ndarray
+    excess: NDArray[np.float64]
+    tolerance: NDArray[np.float64]
     ok: bool
     worst: float
 
@@ -114,26 +123,26 @@ class ClosedLoopResult:
 
     status: Status
     message: str
-    t: np.ndarray
-    x: np.ndarray
-    x_measured: np.ndarray
-    u: np.ndarray
-    reference: np.ndarray
-    solve_time: np.ndarray
-    step_time: np.ndarray
-    iterations: np.ndarray
-    step_status: list
-    step_solver_status: list
-    value: np.ndarray
-    stage_cost: np.ndarray
-    plant: object = field(repr=False)
+    t: NDArray[np.float64]
+    x: NDArray[np.float64]
+    x_measured: NDArray[np.float64]
+    u: NDArray[np.float64]
+    reference: NDArray[np.float64]
+    solve_time: NDArray[np.float64]
+    step_time: NDArray[np.float64]
+    iterations: NDArray[np.int_]
+    step_status: list[Status]
+    step_solver_status: list[str]
+    value: NDArray[np.float64]
+    stage_cost: NDArray[np.float64]
+    plant: Robot = field(repr=False)
     period: float = 0.02
     noise_std: float = 0.0
     substep: float = 1e-3
     seed: int | None = None
-    solve_cpu_time: np.ndarray | None = None
+    solve_cpu_time: NDArray[np.float64] | None = None
     timing: Timing = field(default_factory=Timing)
-    audit: object = field(default=None, repr=False)
+    audit: Audit | None = field(default=None, repr=False)
     solver_status: str = ""
 
     @property
@@ -157,7 +166,7 @@ class ClosedLoopResult:
         return sum(s is Status.FALLBACK for s in self.step_status)
 
     @property
-    def error(self) -> np.ndarray:
+    def error(self) -> NDArray[np.float64]:
         """``x − reference`` at the sample times, ``(K+1, 2n)``."""
         return self.x - self.reference
 
@@ -171,7 +180,7 @@ class ClosedLoopResult:
         return float(np.abs(self.error[mask]).max())
 
     @property
-    def trajectory(self):
+    def trajectory(self) -> Trajectory | None:
         """The plant's motion as a :class:`cpptp.Trajectory` (exact between samples).
 
         Sampled by :class:`cpptp.ocp.HeldControlSampler` on the plant with the
@@ -210,7 +219,8 @@ class ClosedLoopResult:
         return ValueDecrease(excess, tol, bool(valid.any() and np.all(gap <= 0)), worst)
 
 
-def _advance(plant, x, u, period, substep) -> np.ndarray:
+def _advance(plant: Robot, x: NDArray[np.float64], u: NDArray[np.float64], period: float,
+             substep: float) -> NDArray[np.float64]:
     """The plant's state one period after ``x`` under the held torque ``u`` (RK4, steps <= ``substep``)."""
     from ..ocp.sampler import HeldControlSampler
 
@@ -220,7 +230,7 @@ def _advance(plant, x, u, period, substep) -> np.ndarray:
     return np.concatenate([q[0], qd[0]])
 
 
-def simulate_closed_loop(controller, plant, x0, duration: float, period: float = 0.02,
+def simulate_closed_loop(controller: Controller, plant: Robot, x0: ArrayLike, duration: float, period: float = 0.02,
                          noise_std: float = 0.0, seed: int | None = None, substep: float = 1e-3,
                          progress: bool | None = None, prepare: bool = False,
                          audit_dt: float | None = AUDIT_DT) -> ClosedLoopResult:
@@ -321,7 +331,7 @@ def _audited(run: ClosedLoopResult, audit_dt: float | None) -> ClosedLoopResult:
 class _Loop:
     """The checked arguments of :func:`simulate_closed_loop`: start state, times and noise."""
 
-    x0: np.ndarray
+    x0: NDArray[np.float64]
     period: float
     noise_std: float
     substep: float
@@ -331,15 +341,17 @@ class _Loop:
     steps: int
 
 
-def _checked_loop(controller, plant, x0, duration, period, noise_std, substep, audit_dt) -> _Loop:
+def _checked_loop(controller: Controller, plant: Robot, x0: ArrayLike, duration: float, period: float,
+                  noise_std: float, substep: float, audit_dt: float | None) -> _Loop:
     """The :class:`_Loop` of these arguments, each checked (raises :class:`MPCValueError` naming it)."""
     if not hasattr(plant, "forward_dynamics"):
         raise MPCValueError(f"plant = {plant!r} must be a cpptp Robot")
     if not (hasattr(controller, "step") and hasattr(controller, "reset")):
         raise MPCValueError(f"controller = {controller!r} must have step() and reset() (NMPC, FeedForward)")
     n = plant.n_dof
-    if getattr(controller, "model", plant).n_dof != n:
-        raise MPCValueError(f"plant has {n} joints, the controller's model has {controller.model.n_dof}")
+    model = getattr(controller, "model", plant)
+    if model.n_dof != n:
+        raise MPCValueError(f"plant has {n} joints, the controller's model has {model.n_dof}")
     x = full_state("x0", x0, n)
     duration = positive_number("duration", duration)
     period = positive_number("period", period)
@@ -358,8 +370,8 @@ def _checked_loop(controller, plant, x0, duration, period, noise_std, substep, a
 class _Record:
     """What a run records at each step, allocated for the whole run (NaN where it stopped early)."""
 
-    def __init__(self, steps: int, n: int, x0: np.ndarray, period: float):
-        self.t = period * np.arange(steps + 1)
+    def __init__(self, steps: int, n: int, x0: NDArray[np.float64], period: float) -> None:
+        self.t = period * np.arange(steps + 1, dtype=float)
         self.x = np.full((steps + 1, 2 * n), np.nan)
         self.x[0] = x0
         self.x_measured = np.full((steps, 2 * n), np.nan)
@@ -368,10 +380,11 @@ class _Record:
         self.solve_time, self.step_time, self.solve_cpu_time = np.zeros(steps), np.zeros(steps), np.zeros(steps)
         self.iterations = np.zeros(steps, dtype=int)
         self.value, self.stage_cost = np.full(steps, np.nan), np.full(steps, np.nan)
-        self.step_status = []
-        self.step_solver_status = []
+        self.step_status: list[Status] = []
+        self.step_solver_status: list[str] = []
 
-    def store(self, k: int, x_hat: np.ndarray, reference: np.ndarray, u: np.ndarray, info) -> None:
+    def store(self, k: int, x_hat: NDArray[np.float64], reference: NDArray[np.float64], u: NDArray[np.float64],
+              info: StepInfo) -> None:
         """Step ``k``: what the controller saw, its reference, the torque and its ``last_step`` record."""
         self.x_measured[k] = x_hat
         self.reference[k] = reference
@@ -383,11 +396,12 @@ class _Record:
         self.value[k], self.stage_cost[k] = info.value, info.stage_cost
 
 
-def _run(controller, plant, loop: _Loop, record: _Record, rng, show: bool) -> int:
+def _run(controller: Controller, plant: Robot, loop: _Loop, record: _Record, rng: np.random.Generator,
+         show: bool) -> int:
     """Step the loop into ``record``; the steps done (fewer than ``loop.steps`` where the plant diverged)."""
     n = plant.n_dof
     x = loop.x0
-    steps = range(loop.steps)
+    steps: Iterable[int] = range(loop.steps)
     if show:
         from tqdm import tqdm
 
@@ -396,7 +410,9 @@ def _run(controller, plant, loop: _Loop, record: _Record, rng, show: bool) -> in
         x_hat = x + loop.noise_std * rng.standard_normal(2 * n) if loop.noise_std > 0 else x.copy()
         reference = controller.reference_state(record.t[k])
         u = np.asarray(controller.step(x_hat, t=record.t[k]), dtype=float)
-        record.store(k, x_hat, reference, u, controller.last_step)
+        info = controller.last_step
+        assert info is not None                    # step() records it
+        record.store(k, x_hat, reference, u, info)
         x = _advance(plant, x, u, loop.period, loop.substep)
         record.x[k + 1] = x
         if not np.all(np.isfinite(x)):

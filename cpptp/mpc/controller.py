@@ -9,16 +9,27 @@ from __future__ import annotations
 
 import time
 from dataclasses import dataclass
+from typing import TYPE_CHECKING, Protocol, cast
 
 import numpy as np
+from numpy.typing import ArrayLike, NDArray
 
 from ..ocp.dynamics import DEFAULT_COULOMB_EPSILON
 from ..ocp.transcription import Integrator, MultipleShooting
+from ..robots.base import Robot
 from ..status import Status
 from .checks import MPCValueError, count, full_state, measured_state, nonnegative_number, positive_number, weight
 from .horizon import build_horizon, stage_weights
-from .solvers import check_solver
+from .solvers import Solver, check_solver
 from .terminal import LQRTerminal, QuadraticTerminal, TerminalIngredients, lqr_ingredients
+
+if TYPE_CHECKING:
+    from ..trajectory import Trajectory
+
+#: A warm start: the time of the iterate, the iterate ``z`` and the multipliers of ``g`` and of ``z``'s bounds.
+_WarmStart = tuple[float, NDArray[np.float64], NDArray[np.float64], NDArray[np.float64]]
+#: A start of the horizon NLP: ``z``, the multipliers of ``g`` and of ``z``'s bounds.
+_Start = tuple[NDArray[np.float64], NDArray[np.float64], NDArray[np.float64]]
 
 #: Default state weight on ``(q1, q2, q̇1, q̇2) − x_e`` (rad⁻², (rad/s)⁻², per s); docs/mpc.md.
 DEFAULT_POSITION_WEIGHT = 10.0
@@ -72,16 +83,48 @@ class StepInfo:
     step_time: float
     value: float
     stage_cost: float
-    plan_states: np.ndarray | None
-    plan_torques: np.ndarray | None
+    plan_states: NDArray[np.float64] | None
+    plan_torques: NDArray[np.float64] | None
     solve_cpu_time: float = 0.0
 
 
-def _transcription(transcription, intervals) -> MultipleShooting:
+class Controller(Protocol):
+    """The controller interface :func:`cpptp.mpc.simulate_closed_loop` drives (:class:`NMPC`, :class:`FeedForward`).
+
+    A controller may also have ``prepare(x_measured, t)``, which the loop
+    calls before its clock starts where asked to (``prepare=True``), and a
+    ``model`` (a :class:`cpptp.robots.Robot`), whose joints must be the plant's.
+    """
+
+    @property
+    def horizon(self) -> float:
+        """The prediction horizon, s (0: none, for a controller that does not predict)."""
+        ...
+
+    @property
+    def last_step(self) -> StepInfo | None:
+        """What the last :meth:`step` did (None before the first)."""
+        ...
+
+    def reset(self) -> None:
+        """Forget what earlier steps left (the loop calls it before its first step)."""
+        ...
+
+    def step(self, x_measured: ArrayLike, t: float = 0.0) -> NDArray[np.float64]:
+        """The torque to hold from ``t`` on, Nm, shape ``(n,)``, for the measured state ``(q, q̇)``."""
+        ...
+
+    def reference_state(self, t: float) -> NDArray[np.float64]:
+        """The state the controller aims at, at ``t``, shape ``(2n,)``."""
+        ...
+
+
+def _transcription(transcription: MultipleShooting | Integrator | str | None, intervals: int) -> MultipleShooting:
     if transcription is None:
         return MultipleShooting(N=intervals, integrator=Integrator.RK4)
     if isinstance(transcription, (Integrator, str)):
-        return MultipleShooting(N=intervals, integrator=transcription)
+        # MultipleShooting takes an integrator's name too (and names a bad one)
+        return MultipleShooting(N=intervals, integrator=cast(Integrator, transcription))
     if not isinstance(transcription, MultipleShooting):
         raise MPCValueError(
             f"transcription = {transcription!r}: cpptp.mpc supports MultipleShooting(...) (or an Integrator) "
@@ -91,7 +134,7 @@ def _transcription(transcription, intervals) -> MultipleShooting:
     return transcription
 
 
-def _shift(rows: np.ndarray, by: float) -> np.ndarray:
+def _shift(rows: NDArray[np.float64], by: float) -> NDArray[np.float64]:
     """Rows ``j + by`` of ``rows`` (linear interpolation, the last row held past the end)."""
     last = rows.shape[0] - 1
     pos = np.clip(np.arange(rows.shape[0]) + by, 0.0, last)
@@ -145,10 +188,12 @@ class NMPC:
         parameters than the model passes a bound met exactly there.
     """
 
-    def __init__(self, robot_model, horizon: float = 1.0, intervals: int = 50, Q=None, R=None,
-                 terminal=None, solver=None, transcription=None, *, target=None, reference=None,
-                 control_scale=None, coulomb_epsilon: float = DEFAULT_COULOMB_EPSILON,
-                 speed_margin: float = 0.0):
+    def __init__(self, robot_model: Robot, horizon: float = 1.0, intervals: int = 50, Q: ArrayLike | None = None,
+                 R: ArrayLike | None = None, terminal: LQRTerminal | QuadraticTerminal | None = None,
+                 solver: Solver | None = None, transcription: MultipleShooting | Integrator | str | None = None, *,
+                 target: ArrayLike | None = None, reference: Trajectory | None = None,
+                 control_scale: ArrayLike | None = None, coulomb_epsilon: float = DEFAULT_COULOMB_EPSILON,
+                 speed_margin: float = 0.0) -> None:
         if not (hasattr(robot_model, "n_dof") and hasattr(robot_model, "limits")):
             raise MPCValueError(f"robot_model = {robot_model!r} must be a cpptp Robot")
         self.model = robot_model
@@ -209,14 +254,16 @@ class NMPC:
         self.reset()
 
     # -- reference ---------------------------------------------------------------------------
-    def reference_window(self, t: float) -> tuple[np.ndarray, np.ndarray]:
+    def reference_window(self, t: float) -> tuple[NDArray[np.float64], NDArray[np.float64]]:
         """Reference states ``(N+1, 2n)`` at ``t + j h`` and torques ``(N, n)`` (Nm) on the intervals."""
         big_n, n = self.intervals, self.model.n_dof
         if self.reference is None:
             return (np.tile(self.terminal_state, (big_n + 1, 1)), np.tile(self.terminal_torque, (big_n, 1)))
         times = t + self.interval * np.arange(big_n + 1)
         end = self.reference.duration
-        q, qd, _, tau = self.reference.sampler.sample(np.minimum(times, end))
+        sampler = self.reference.sampler
+        assert sampler is not None                 # Trajectory.__post_init__ gives every trajectory one
+        q, qd, _, tau = sampler.sample(np.minimum(times, end))
         states = np.hstack([q, qd])
         past = times >= end
         states[past] = self.terminal_state
@@ -224,17 +271,18 @@ class NMPC:
         torques[past[:-1]] = self.terminal_torque
         return states, torques.reshape(big_n, n)
 
-    def reference_state(self, t: float) -> np.ndarray:
+    def reference_state(self, t: float) -> NDArray[np.float64]:
         """The reference state at ``t``, shape ``(2n,)``."""
         return self.reference_window(t)[0][0]
 
     # -- the loop ----------------------------------------------------------------------------
     def reset(self) -> None:
         """Forget the warm start and the last plan (the next step starts cold)."""
-        self._warm = None      # (t, z, lam_g, lam_z) of the last accepted iterate
+        self._warm: _WarmStart | None = None      # (t, z, lam_g, lam_z) of the last accepted iterate
         self.last_step: StepInfo | None = None
 
-    def _shifted(self, t):
+    def _shifted(self, t: float) -> _Start:
+        assert self._warm is not None              # called once warm
         t_last, z, lam_g, lam_z = self._warm
         by = (t - t_last) / self.interval
         nlp = self.nlp
@@ -248,11 +296,11 @@ class NMPC:
         lam_g_s = np.concatenate([_shift(gap, by).ravel(), tail])
         return z_s, lam_g_s, lam_z_s
 
-    def _cold(self, x_hat, X_ref, W_ref):
+    def _cold(self, x_hat: NDArray[np.float64], X_ref: NDArray[np.float64], W_ref: NDArray[np.float64]) -> _Start:
         z = self.nlp.pack(np.tile(x_hat, (self.intervals + 1, 1)), W_ref)
         return z, np.zeros(self.nlp.lbg.size), np.zeros(self.nlp.n_z)
 
-    def prepare(self, x_measured, t: float = 0.0) -> StepInfo:
+    def prepare(self, x_measured: ArrayLike, t: float = 0.0) -> StepInfo:
         """Solve the horizon problem at ``x_measured`` to convergence *before* the loop starts.
 
         Nothing is applied; the solution becomes the warm start of the next
@@ -284,7 +332,7 @@ class NMPC:
                         value=out.value if out.status.ok else float("nan"), stage_cost=float("nan"),
                         plan_states=X, plan_torques=W, solve_cpu_time=out.solve_cpu_time)
 
-    def step(self, x_measured, t: float = 0.0) -> np.ndarray:
+    def step(self, x_measured: ArrayLike, t: float = 0.0) -> NDArray[np.float64]:
         """Solve the horizon problem from ``x_measured`` at time ``t`` and return the torque to apply.
 
         Parameters
@@ -350,7 +398,7 @@ class FeedForward:
 
     horizon = 0.0
 
-    def __init__(self, trajectory, robot_model):
+    def __init__(self, trajectory: Trajectory, robot_model: Robot) -> None:
         from ..trajectory import Trajectory
 
         if not isinstance(trajectory, Trajectory):
@@ -358,27 +406,33 @@ class FeedForward:
         if robot_model.n_dof != trajectory.n_dof:
             raise MPCValueError(f"robot_model has {robot_model.n_dof} joints, trajectory has {trajectory.n_dof}")
         self.trajectory, self.model = trajectory, robot_model
+        sampler = trajectory.sampler
+        assert sampler is not None                 # Trajectory.__post_init__ gives every trajectory one
+        self._sampler = sampler
         n = robot_model.n_dof
         self.terminal_state = np.r_[trajectory.q[-1], np.zeros(n)]
         self.hold = np.asarray(robot_model.rnea(trajectory.q[-1], np.zeros(n), np.zeros(n)), dtype=float)
         self.reset()
 
     def reset(self) -> None:
+        """Forget the last step (a feed-forward keeps nothing else)."""
         self.last_step: StepInfo | None = None
 
-    def reference_state(self, t: float) -> np.ndarray:
+    def reference_state(self, t: float) -> NDArray[np.float64]:
+        """The trajectory's state at ``t``, shape ``(2n,)``; past its end, its end at rest."""
         if t >= self.trajectory.duration:
             return self.terminal_state.copy()
-        q, qd, _, _ = self.trajectory.sampler.sample(np.array([t]))
+        q, qd, _, _ = self._sampler.sample(np.array([t]))
         return np.r_[q[0], qd[0]]
 
-    def step(self, x_measured, t: float = 0.0) -> np.ndarray:
+    def step(self, x_measured: ArrayLike, t: float = 0.0) -> NDArray[np.float64]:
+        """The trajectory's torque at ``t`` (the holding torque at its end pose past its end), Nm."""
         t0 = time.perf_counter()
         measured_state("x_measured", x_measured, self.model.n_dof)
         if t >= self.trajectory.duration:
             u = self.hold.copy()
         else:
-            u = self.trajectory.sampler.sample(np.array([float(t)]))[3][0]
+            u = self._sampler.sample(np.array([float(t)]))[3][0]
         self.last_step = StepInfo(status=Status.OK, solver_status=OPEN_LOOP, message="feed-forward", iterations=0,
                                   solve_time=0.0, step_time=time.perf_counter() - t0, value=float("nan"),
                                   stage_cost=float("nan"), plan_states=None, plan_torques=None)

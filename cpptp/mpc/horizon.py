@@ -29,7 +29,9 @@ from dataclasses import dataclass
 
 import casadi as ca
 import numpy as np
+from numpy.typing import ArrayLike, NDArray
 
+from ..robots.base import Robot
 from ..ocp.dynamics import symbolic_dynamics
 from ..ocp.defects import integrator_step
 from ..ocp.transcription import MultipleShooting
@@ -68,11 +70,11 @@ class HorizonNLP:
     p: ca.SX
     objective: ca.SX
     constraints: ca.SX
-    lbz: np.ndarray
-    ubz: np.ndarray
-    lbg: np.ndarray
-    ubg: np.ndarray
-    control_scale: np.ndarray
+    lbz: NDArray[np.float64]
+    ubz: NDArray[np.float64]
+    lbg: NDArray[np.float64]
+    ubg: NDArray[np.float64]
+    control_scale: NDArray[np.float64]
     gauss_newton_hessian: ca.Function
     step: ca.Function
     terminal_row: int | None
@@ -81,30 +83,31 @@ class HorizonNLP:
     def n_z(self) -> int:
         return self.z.numel()
 
-    def pack(self, X: np.ndarray, W: np.ndarray) -> np.ndarray:
+    def pack(self, X: ArrayLike, W: ArrayLike) -> NDArray[np.float64]:
         """``X (N+1, 2n), W (N, n) -> z``."""
         return np.concatenate([np.asarray(X, float).ravel(), np.asarray(W, float).ravel()])
 
-    def unpack(self, z) -> tuple[np.ndarray, np.ndarray]:
+    def unpack(self, z: ArrayLike) -> tuple[NDArray[np.float64], NDArray[np.float64]]:
         """``z -> X (N+1, 2n), W (N, n)``."""
         z = np.asarray(z, dtype=float).ravel()
         n, big_n = self.n_dof, self.intervals
         split = 2 * n * (big_n + 1)
         return z[:split].reshape(big_n + 1, 2 * n), z[split:].reshape(big_n, n)
 
-    def parameters(self, x_hat, X_ref, W_ref) -> np.ndarray:
+    def parameters(self, x_hat: ArrayLike, X_ref: ArrayLike, W_ref: ArrayLike) -> NDArray[np.float64]:
         """``x̂ (2n,), X_r (N+1, 2n), W_r (N, n) -> p``."""
         return np.concatenate([np.asarray(x_hat, float).ravel(), np.asarray(X_ref, float).ravel(),
                                np.asarray(W_ref, float).ravel()])
 
 
-def stage_weights(Q, R, interval):
+def stage_weights(Q: ArrayLike, R: ArrayLike, interval: float) -> tuple[NDArray[np.float64], NDArray[np.float64]]:
     """``h Q`` and ``h R`` of the discretised stage cost."""
     return interval * np.asarray(Q, float), interval * np.asarray(R, float)
 
 
-def build_horizon(robot, method: MultipleShooting, horizon: float, Q, R, P, region_level,
-                  control_scale, coulomb_epsilon, speed_margin: float = 0.0) -> HorizonNLP:
+def build_horizon(robot: Robot, method: MultipleShooting, horizon: float, Q: ArrayLike, R: ArrayLike, P: ArrayLike,
+                  region_level: float | None, control_scale: ArrayLike, coulomb_epsilon: float,
+                  speed_margin: float = 0.0) -> HorizonNLP:
     """Assemble the NLP of the module docstring for ``robot`` (the controller's model).
 
     ``speed_margin``: the predicted speeds are bounded by ``(1 − speed_margin) q̇_max``.
@@ -133,11 +136,11 @@ def build_horizon(robot, method: MultipleShooting, horizon: float, Q, R, P, regi
     U = ca.diag(ca.DM(scale)) @ W
     x_next = step.map(big_n)(X[:, :-1], U)
     g = [X[:, 0] - x_hat, ca.vec(X[:, 1:] - x_next)]
-    lbg = [np.zeros(2 * n * (big_n + 1))]
-    ubg = [np.zeros(2 * n * (big_n + 1))]
+    lbg: list[ArrayLike] = [np.zeros(2 * n * (big_n + 1))]
+    ubg: list[ArrayLike] = [np.zeros(2 * n * (big_n + 1))]
     qh, rh = stage_weights(Q, R, h)
     dx, dw = X - X_ref, W - W_ref
-    f = 0
+    f: ca.SX | int = 0
     for k in range(big_n):
         f += ca.bilin(ca.DM(qh), dx[:, k], dx[:, k]) + ca.bilin(ca.DM(rh), dw[:, k], dw[:, k])
     terminal_value = ca.bilin(ca.DM(np.asarray(P, float)), dx[:, big_n], dx[:, big_n])

@@ -23,12 +23,16 @@ from __future__ import annotations
 
 import time
 from dataclasses import dataclass, field
+from typing import Any, Protocol
 
 import casadi as ca
 import numpy as np
+from numpy.typing import NDArray
 
+from ..robots.base import Robot
 from ..status import Status
 from .checks import MPCValueError, count, positive_number
+from .horizon import HorizonNLP
 
 
 #: Gauss–Newton steps allowed to :meth:`NMPC.prepare` with the real-time iteration.
@@ -76,9 +80,9 @@ class SolveOutcome:
         wall time to other processes on a shared machine).
     """
 
-    z: np.ndarray
-    lam_g: np.ndarray
-    lam_z: np.ndarray
+    z: NDArray[np.float64]
+    lam_g: NDArray[np.float64]
+    lam_z: NDArray[np.float64]
     value: float
     status: Status
     solver_status: str
@@ -88,7 +92,20 @@ class SolveOutcome:
     solve_cpu_time: float = float("nan")
 
 
-def _usable(z, value) -> bool:
+class Backend(Protocol):
+    """A solver object's backend for one horizon NLP (built once by its ``backend`` method)."""
+
+    def solve(self, z0: NDArray[np.float64], lam_g0: NDArray[np.float64], lam_z0: NDArray[np.float64],
+              p: NDArray[np.float64], warm: bool) -> SolveOutcome:
+        """Solve from ``z0`` and the multipliers ``lam_g0``, ``lam_z0`` at the parameters ``p``.
+
+        ``warm``: the start is the previous solution shifted (not a cold start).
+        Never raises on a solver failure: the outcome's status says it.
+        """
+        ...
+
+
+def _usable(z: NDArray[np.float64], value: float) -> bool:
     return bool(np.all(np.isfinite(z)) and np.isfinite(value))
 
 
@@ -113,9 +130,9 @@ class Ipopt:
     tolerance: float = 1e-8
     max_iter: int = 200
     warm_start_duals: bool = True
-    ipopt: dict = field(default_factory=dict)
+    ipopt: dict[str, Any] = field(default_factory=dict)
 
-    def __post_init__(self):
+    def __post_init__(self) -> None:
         positive_number("Ipopt.tolerance", self.tolerance)
         count("Ipopt.max_iter", self.max_iter, 1)
         if not isinstance(self.ipopt, dict):
@@ -123,12 +140,13 @@ class Ipopt:
 
     label = "ipopt"
 
-    def backend(self, nlp, robot):
+    def backend(self, nlp: HorizonNLP, robot: Robot) -> Backend:
+        """IPOPT's solver objects (cold and warm) for ``nlp``, with ``robot``'s cpptp.ocp settings."""
         return _IpoptBackend(self, nlp, robot)
 
 
 class _IpoptBackend:
-    def __init__(self, spec: Ipopt, nlp, robot):
+    def __init__(self, spec: Ipopt, nlp: HorizonNLP, robot: Robot) -> None:
         from ..ocp.solver import Hessian, SolverOptions
 
         base = SolverOptions(tolerance=spec.tolerance,
@@ -150,7 +168,8 @@ class _IpoptBackend:
             self.warm = ca.nlpsol("nmpc_ipopt_warm", "ipopt", problem, warm)
         self.nlp = nlp
 
-    def solve(self, z0, lam_g0, lam_z0, p, warm: bool) -> SolveOutcome:
+    def solve(self, z0: NDArray[np.float64], lam_g0: NDArray[np.float64], lam_z0: NDArray[np.float64],
+              p: NDArray[np.float64], warm: bool) -> SolveOutcome:
         from ..ocp.result import classify
 
         solver = self.warm if warm else self.cold
@@ -187,13 +206,14 @@ class SQP:
     tolerance: float = 1e-6
     max_iter: int = 50
 
-    def __post_init__(self):
+    def __post_init__(self) -> None:
         positive_number("SQP.tolerance", self.tolerance)
         count("SQP.max_iter", self.max_iter, 1)
 
     label = "sqp-qrqp-gn"
 
-    def backend(self, nlp, robot):
+    def backend(self, nlp: HorizonNLP, robot: Robot) -> Backend:
+        """CasADi's ``sqpmethod`` for ``nlp`` (``robot`` is not needed)."""
         return _SQPBackend(self, nlp)
 
 
@@ -201,7 +221,7 @@ _QRQP_QUIET = {"print_iter": False, "print_header": False, "print_info": False, 
 
 
 class _SQPBackend:
-    def __init__(self, spec: SQP, nlp):
+    def __init__(self, spec: SQP, nlp: HorizonNLP) -> None:
         lam_f, lam_g = ca.SX.sym("lam_f"), ca.SX.sym("lam_g", nlp.constraints.numel())
         # Gauss–Newton: the Lagrangian's Hessian without the constraints' curvature,
         # i.e. lam_f times the objective's (constant) Hessian.
@@ -209,7 +229,7 @@ class _SQPBackend:
         hess_lag = ca.Function("nlp_hess_l", [nlp.z, nlp.p, lam_f, lam_g], [hess],
                                ["x", "p", "lam_f", "lam_g"], ["triu_hess_gamma_x_x"])
         problem = {"x": nlp.z, "p": nlp.p, "f": nlp.objective, "g": nlp.constraints}
-        opts = {"qpsol": "qrqp", "qpsol_options": dict(_QRQP_QUIET), "hess_lag": hess_lag,
+        opts: dict[str, Any] = {"qpsol": "qrqp", "qpsol_options": dict(_QRQP_QUIET), "hess_lag": hess_lag,
                 "max_iter": int(spec.max_iter), "tol_pr": float(spec.tolerance),
                 "tol_du": float(spec.tolerance),
                 "print_header": False, "print_iteration": False, "print_status": False,
@@ -217,7 +237,8 @@ class _SQPBackend:
         self.solver = ca.nlpsol("nmpc_sqp", "sqpmethod", problem, opts)
         self.nlp = nlp
 
-    def solve(self, z0, lam_g0, lam_z0, p, warm: bool) -> SolveOutcome:
+    def solve(self, z0: NDArray[np.float64], lam_g0: NDArray[np.float64], lam_z0: NDArray[np.float64],
+              p: NDArray[np.float64], warm: bool) -> SolveOutcome:
         nlp = self.nlp
         t0, c0 = time.perf_counter(), time.thread_time()
         sol = self.solver(x0=z0, p=p, lbx=nlp.lbz, ubx=nlp.ubz, lbg=nlp.lbg, ubg=nlp.ubg,
@@ -247,17 +268,18 @@ class RealTimeIteration:
 
     iterations: int = 1
 
-    def __post_init__(self):
+    def __post_init__(self) -> None:
         count("RealTimeIteration.iterations", self.iterations, 1)
 
     label = "rti-qrqp-gn"
 
-    def backend(self, nlp, robot):
+    def backend(self, nlp: HorizonNLP, robot: Robot) -> Backend:
+        """The linearisation and the QP of a Gauss–Newton step for ``nlp`` (``robot`` is not needed)."""
         return _RTIBackend(self, nlp)
 
 
 class _RTIBackend:
-    def __init__(self, spec: RealTimeIteration, nlp):
+    def __init__(self, spec: RealTimeIteration, nlp: HorizonNLP) -> None:
         z, p, f, g = nlp.z, nlp.p, nlp.objective, nlp.constraints
         grad = ca.gradient(f, z)
         jac = ca.jacobian(g, z)
@@ -271,7 +293,8 @@ class _RTIBackend:
         self.iterations = spec.iterations
         self.nlp = nlp
 
-    def solve(self, z0, lam_g0, lam_z0, p, warm: bool, iterations: int | None = None,
+    def solve(self, z0: NDArray[np.float64], lam_g0: NDArray[np.float64], lam_z0: NDArray[np.float64],
+              p: NDArray[np.float64], warm: bool, iterations: int | None = None,
               step_tolerance: float | None = None) -> SolveOutcome:
         """``iterations`` full Gauss–Newton steps (default: the spec's), stopping early once
         ``max |dz| <= step_tolerance`` (None: never early)."""
@@ -306,7 +329,8 @@ class _RTIBackend:
         return SolveOutcome(z=z, lam_g=lam_g, lam_z=lam_z, value=value, status=status, solver_status=solver_status,
                             message=message, iterations=done, solve_time=elapsed, solve_cpu_time=cpu)
 
-    def converge(self, z0, lam_g0, lam_z0, p) -> SolveOutcome:
+    def converge(self, z0: NDArray[np.float64], lam_g0: NDArray[np.float64], lam_z0: NDArray[np.float64],
+                 p: NDArray[np.float64]) -> SolveOutcome:
         """Gauss–Newton steps until the step is negligible (for :meth:`NMPC.prepare`)."""
         return self.solve(z0, lam_g0, lam_z0, p, False, PREPARE_MAX_ITERATIONS, PREPARE_STEP_TOL)
 
@@ -314,7 +338,8 @@ class _RTIBackend:
 Solver = Ipopt | SQP | RealTimeIteration
 
 
-def check_solver(solver) -> Solver:
+def check_solver(solver: object) -> Solver:
+    """``solver`` if it is one of the solver objects (None: ``Ipopt()``), else :class:`MPCValueError`."""
     if solver is None:
         return Ipopt()
     if not isinstance(solver, (Ipopt, SQP, RealTimeIteration)):

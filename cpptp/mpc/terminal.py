@@ -21,10 +21,18 @@ whose samples the nonlinear model meets
 from __future__ import annotations
 
 from dataclasses import dataclass
+from typing import TYPE_CHECKING
 
 import numpy as np
+from numpy.typing import ArrayLike, NDArray
 
+from ..robots.base import Robot
 from .checks import MPCValueError, count, nonnegative_number, positive_number
+
+if TYPE_CHECKING:
+    import casadi as ca
+
+    from .controller import NMPC
 
 #: Halvings of the level ``c`` tried before the terminal region is declared empty.
 MAX_LEVEL_HALVINGS = 40
@@ -55,7 +63,7 @@ class LQRTerminal:
     samples: int = 2000
     seed: int = 0
 
-    def __post_init__(self):
+    def __post_init__(self) -> None:
         positive_number("LQRTerminal.margin", self.margin)
         count("LQRTerminal.samples", self.samples, 1)
         if not isinstance(self.enforce_region, bool):
@@ -69,7 +77,7 @@ class QuadraticTerminal:
     ``QuadraticTerminal(0)`` is no terminal cost at all.
     """
 
-    P: object = 0.0
+    P: ArrayLike = 0.0
 
 
 @dataclass(frozen=True, eq=False)
@@ -90,15 +98,16 @@ class TerminalIngredients:
         Linearisation of the one-interval map at the target, ``(2n, 2n)``, ``(2n, n)``.
     """
 
-    P: np.ndarray
-    K: np.ndarray | None
+    P: NDArray[np.float64]
+    K: NDArray[np.float64] | None
     level: float | None
     enforce_region: bool
-    A: np.ndarray | None = None
-    B: np.ndarray | None = None
+    A: NDArray[np.float64] | None = None
+    B: NDArray[np.float64] | None = None
 
 
-def linearise(step, x_e, u_e, control_scale):
+def linearise(step: ca.Function, x_e: NDArray[np.float64], u_e: NDArray[np.float64],
+              control_scale: ArrayLike) -> tuple[NDArray[np.float64], NDArray[np.float64]]:
     """``A = ∂F/∂x``, ``B = ∂F/∂w`` of the CasADi one-interval map ``step(x, u)`` at ``(x_e, u_e)``."""
     import casadi as ca
 
@@ -109,12 +118,15 @@ def linearise(step, x_e, u_e, control_scale):
     return np.asarray(a, float), np.asarray(b, float) * np.asarray(control_scale, float)[None, :]
 
 
-def _stage(dx, dw, qh, rh):
+def _stage(dx: NDArray[np.float64], dw: NDArray[np.float64], qh: NDArray[np.float64],
+           rh: NDArray[np.float64]) -> NDArray[np.float64]:
     """Discrete stage cost ``h (dxᵀ Q dx + dwᵀ R dw)`` row by row; ``qh = h Q``, ``rh = h R``."""
     return np.einsum("ki,ij,kj->k", dx, qh, dx) + np.einsum("ki,ij,kj->k", dw, rh, dw)
 
 
-def lqr_ingredients(spec: LQRTerminal, step, x_e, u_e, control_scale, qh, rh, robot) -> TerminalIngredients:
+def lqr_ingredients(spec: LQRTerminal, step: ca.Function, x_e: NDArray[np.float64], u_e: NDArray[np.float64],
+                    control_scale: NDArray[np.float64], qh: NDArray[np.float64], rh: NDArray[np.float64],
+                    robot: Robot) -> TerminalIngredients:
     """Compute ``K``, ``P`` and the level ``c`` (module docstring)."""
     from scipy.linalg import solve_discrete_are, solve_discrete_lyapunov
 
@@ -145,7 +157,8 @@ def lqr_ingredients(spec: LQRTerminal, step, x_e, u_e, control_scale, qh, rh, ro
     return TerminalIngredients(p, k, level, spec.enforce_region and level is not None, a, b)
 
 
-def sample_region(P, level, x_e, samples, rng):
+def sample_region(P: NDArray[np.float64], level: float, x_e: NDArray[np.float64], samples: int,
+                  rng: np.random.Generator) -> NDArray[np.float64]:
     """``samples`` states uniform in the ellipsoid ``{(x − x_e)ᵀ P (x − x_e) ≤ level}``, ``(samples, 2n)``."""
     dim = x_e.size
     direction = rng.standard_normal((samples, dim))
@@ -178,16 +191,20 @@ class TerminalDecreaseCheck:
 
     ok: bool
     worst_excess: float
-    worst_state: np.ndarray
+    worst_state: NDArray[np.float64]
     admissible: bool
     samples: int
     level: float
 
 
-def _decrease_on(states, ingredients, step, x_e, u_e, control_scale, qh, rh, robot):
+def _decrease_on(states: NDArray[np.float64], ingredients: TerminalIngredients, step: ca.Function,
+                 x_e: NDArray[np.float64], u_e: NDArray[np.float64], control_scale: NDArray[np.float64],
+                 qh: NDArray[np.float64], rh: NDArray[np.float64],
+                 robot: Robot) -> tuple[NDArray[np.float64], NDArray[np.bool_]]:
     scale = np.asarray(control_scale, float)
     w_e = u_e / scale
     dx = states - x_e
+    assert ingredients.K is not None           # LQR ingredients: the callers check
     w = w_e + dx @ ingredients.K.T
     u = w * scale
     nxt = np.asarray(step.map(states.shape[0])(states.T, u.T), float).T
@@ -201,7 +218,9 @@ def _decrease_on(states, ingredients, step, x_e, u_e, control_scale, qh, rh, rob
     return excess, admissible
 
 
-def _largest_level(ingredients, step, x_e, u_e, control_scale, qh, rh, robot, samples, seed):
+def _largest_level(ingredients: TerminalIngredients, step: ca.Function, x_e: NDArray[np.float64],
+                   u_e: NDArray[np.float64], control_scale: NDArray[np.float64], qh: NDArray[np.float64],
+                   rh: NDArray[np.float64], robot: Robot, samples: int, seed: int) -> float | None:
     # Start from the largest level on which the LQR's torques and the speeds stay in their
     # limits (max of a linear function over an ellipsoid), then halve until the samples pass.
     p_inv = np.linalg.inv(ingredients.P)
@@ -211,6 +230,7 @@ def _largest_level(ingredients, step, x_e, u_e, control_scale, qh, rh, robot, sa
     if np.any(room <= 0):
         return None
     k = ingredients.K
+    assert k is not None                       # LQR ingredients carry their gain
     level_u = np.min(room ** 2 / np.einsum("ij,jk,ik->i", k, p_inv, k))
     level_v = np.min(robot.limits.max_joint_speed ** 2 / np.diag(p_inv)[n:])
     level = float(min(level_u, level_v))
@@ -224,7 +244,8 @@ def _largest_level(ingredients, step, x_e, u_e, control_scale, qh, rh, robot, sa
     return None
 
 
-def check_terminal_decrease(controller, samples: int = 2000, seed: int = 1, level: float | None = None):
+def check_terminal_decrease(controller: NMPC, samples: int = 2000, seed: int = 1,
+                            level: float | None = None) -> TerminalDecreaseCheck:
     """Check ``V_f(F(x, κ(x))) − V_f(x) ≤ −l(x, κ(x))`` on states sampled in the terminal region.
 
     Parameters

@@ -6,10 +6,19 @@ is drawn per label, in the dict's order) and returns the matplotlib Axes.
 
 from __future__ import annotations
 
+from collections.abc import Mapping
+from typing import TYPE_CHECKING, Any
+
 import numpy as np
+from numpy.typing import NDArray
+
+if TYPE_CHECKING:
+    from matplotlib.axes import Axes
+
+    from ..mpc import ClosedLoopResult
 
 
-def _axes(axes, rows, figsize):
+def _axes(axes: Any, rows: int, figsize: tuple[float, float]) -> NDArray[Any]:
     import matplotlib.pyplot as plt
 
     if axes is None:
@@ -17,7 +26,8 @@ def _axes(axes, rows, figsize):
     return np.atleast_1d(axes)
 
 
-def closed_loop_states(runs: dict, target=None, axes=None, speeds: bool = True):
+def closed_loop_states(runs: Mapping[str, ClosedLoopResult], target: NDArray[np.float64] | None = None,
+                       axes: Any = None, speeds: bool = True) -> NDArray[Any]:
     """Joint positions (and speeds) of the plant over time, one line per run and joint.
 
     ``target``: a state ``(2n,)`` drawn as dashed lines.
@@ -45,7 +55,7 @@ def closed_loop_states(runs: dict, target=None, axes=None, speeds: bool = True):
     return axes
 
 
-def closed_loop_torques(runs: dict, axes=None):
+def closed_loop_torques(runs: Mapping[str, ClosedLoopResult], axes: Any = None) -> NDArray[Any]:
     """Applied (held) torques over time, one panel per joint."""
     first = next(iter(runs.values()))
     n = first.plant.n_dof
@@ -64,7 +74,7 @@ def closed_loop_torques(runs: dict, axes=None):
     return axes
 
 
-def value_decrease(run, axes=None):
+def value_decrease(run: ClosedLoopResult, axes: Any = None) -> NDArray[Any]:
     """``V_N`` along a run (log scale) and the decrease ``V_N(x_{k+1}) − V_N(x_k)`` against ``−l(x_k, u_k)``."""
     axes = _axes(axes, 2, (8, 6))
     ok = np.isfinite(run.value)
@@ -86,7 +96,7 @@ def value_decrease(run, axes=None):
     return axes
 
 
-def tracking_error(runs: dict, ax=None):
+def tracking_error(runs: Mapping[str, ClosedLoopResult], ax: Axes | None = None) -> Axes:
     """Largest joint-position error ``max_k |q_k − q_ref,k|`` over time, one line per run (log scale)."""
     import matplotlib.pyplot as plt
 

@@ -10,17 +10,24 @@ them.
 from __future__ import annotations
 
 import dataclasses
+from typing import TYPE_CHECKING, Any, cast
 
 import numpy as np
+from numpy.typing import NDArray
 
 from ..errors import CpptpValueError
 from .task import PathSpace, Task, TaskFileError, Transcription
+
+if TYPE_CHECKING:
+    from ..ocp import Method, SolverOptions
+    from ..ptp import JointSpaceVariables, TaskSpaceVariables
+    from ..robots import Robot
 
 __all__ = ["build_robot", "build_plant", "start_q", "goal_q", "path_variables", "ocp_transcription",
            "ocp_solver_options"]
 
 
-def build_robot(task: Task):
+def build_robot(task: Task) -> Robot:
     """The robot of ``task``: from ``robot.name`` or ``robot.urdf``, with ``robot.options``.
 
     ``friction = "none"`` in the options builds the robot without friction.
@@ -32,15 +39,16 @@ def build_robot(task: Task):
         opts["friction"] = None
     try:
         if task.urdf is not None:
-            return from_urdf(task.urdf, task.tool_frame, **opts)
+            # a task file with robot.urdf gives its tool_frame, one without it robot.name (the reader checks)
+            return from_urdf(task.urdf, cast(str, task.tool_frame), **opts)
         if task.tool_frame is not None:
             opts["tool_frame"] = task.tool_frame
-        return load(task.robot_name, **opts)
+        return load(cast(str, task.robot_name), **opts)
     except CpptpValueError as exc:
         raise TaskFileError(f"{task.source}: [robot] {exc}") from exc
 
 
-def build_plant(task: Task):
+def build_plant(task: Task) -> Robot:
     """The robot the closed loop of ``cpptp mpc`` runs on: the task's robot with the
     ``[mpc.plant]`` overrides (model error), or the task's robot itself without them."""
     if not task.mpc.get("plant"):
@@ -52,7 +60,7 @@ def build_plant(task: Task):
         raise TaskFileError(f"{exc} (with mpc.plant = {task.mpc['plant']!r})") from exc
 
 
-def _configuration(task: Task, robot, which: str) -> np.ndarray:
+def _configuration(task: Task, robot: Robot, which: str) -> NDArray[np.float64]:
     """Joint angles of the ``start`` or ``goal`` (``which``), rad: as given, or by IK from the pose."""
     from ..paths import inverse_kinematics
 
@@ -65,12 +73,12 @@ def _configuration(task: Task, robot, which: str) -> np.ndarray:
         raise TaskFileError(f"{task.source}: {which}: {exc}") from exc
 
 
-def start_q(task: Task, robot) -> np.ndarray:
+def start_q(task: Task, robot: Robot) -> NDArray[np.float64]:
     """Joint angles at the start, rad, shape (n,) (by IK from ``q_guess`` if given as a pose)."""
     return _configuration(task, robot, "start")
 
 
-def goal_q(task: Task, robot) -> np.ndarray:
+def goal_q(task: Task, robot: Robot) -> NDArray[np.float64]:
     """Joint angles at the goal, rad, shape (n,).
 
     For a task-space path the motion ends where the IK continuation of the
@@ -80,7 +88,7 @@ def goal_q(task: Task, robot) -> np.ndarray:
     return _configuration(task, robot, "goal")
 
 
-def _pose(task: Task, robot, which: str) -> np.ndarray:
+def _pose(task: Task, robot: Robot, which: str) -> NDArray[np.float64]:
     """Tool pose of the ``start`` or ``goal`` (``which``): as given, or by forward kinematics."""
     spec = task.start if which == "start" else task.goal
     if "pose" in spec:
@@ -88,7 +96,7 @@ def _pose(task: Task, robot, which: str) -> np.ndarray:
     return robot.pose(_configuration(task, robot, which))
 
 
-def path_variables(task: Task, robot):
+def path_variables(task: Task, robot: Robot) -> JointSpaceVariables | TaskSpaceVariables:
     """The :class:`cpptp.ptp.PathVariables` of the task's initial path on ``robot``.
 
     Joint space: :class:`cpptp.ptp.JointSpaceVariables` through the start,
@@ -105,7 +113,7 @@ def path_variables(task: Task, robot):
             bounds = {k: v for k, v in task.bounds.items() if k in ("lower", "upper")}
             return JointSpaceVariables(points, **bounds)
         poses = _line(_pose(task, robot, "start"), _pose(task, robot, "goal"), task.points, task.via)
-        kwargs = {k: tuple(v) for k, v in task.bounds.items() if k in ("normal", "binormal", "angles")}
+        kwargs: dict[str, Any] = {k: tuple(v) for k, v in task.bounds.items() if k in ("normal", "binormal", "angles")}
         return TaskSpaceVariables(poses, robot, start_q(task, robot), path_options=task.path_options, **kwargs)
     except TaskFileError:
         raise
@@ -113,11 +121,12 @@ def path_variables(task: Task, robot):
         raise TaskFileError(f"{task.source}: [path] {exc}") from exc
 
 
-def ocp_transcription(task: Task):
+def ocp_transcription(task: Task) -> Method:
     """The ``cpptp.ocp`` transcription object of ``[ocp]`` (the OCP's ``method`` argument)."""
     from .. import ocp
 
     s = task.ocp_settings
+    kw: dict[str, Any]
     try:
         if task.transcription is Transcription.COLLOCATION:
             kw = {k: s[k] for k in ("degree", "scheme") if k in s}
@@ -130,7 +139,7 @@ def ocp_transcription(task: Task):
         raise TaskFileError(f"{task.source}: [ocp] {exc}") from exc
 
 
-def ocp_solver_options(task: Task):
+def ocp_solver_options(task: Task) -> SolverOptions:
     """The ``cpptp.ocp.SolverOptions`` of ``ocp.options``."""
     from .. import ocp
 
@@ -140,7 +149,8 @@ def ocp_solver_options(task: Task):
         raise TaskFileError(f"{task.source}: ocp.options = {task.ocp_options!r}: {exc}") from exc
 
 
-def _line(a, b, points, via):
+def _line(a: NDArray[np.float64], b: NDArray[np.float64], points: int,
+          via: NDArray[np.float64] | None) -> NDArray[np.float64]:
     """The initial path's points from ``a`` to ``b``: through ``via``, or ``points`` evenly on the line."""
     if via is not None:
         return np.vstack([a, via, b])

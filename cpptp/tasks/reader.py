@@ -7,13 +7,16 @@ value and the file.  :mod:`cpptp.tasks` describes the format.
 
 from __future__ import annotations
 
+import enum
 import math
 import sys
 from pathlib import Path as FsPath
-from typing import NamedTuple
+from typing import Any, NamedTuple, NoReturn, TypeVar
 
 import numpy as np
+from numpy.typing import NDArray
 
+from ..trajectory_files import FilePath
 from .task import (DEFAULT_METHODS, MPC_DEFAULTS, ComparisonMethod, MPCSolver, PathSpace, Task, TaskFileError,
                    Transcription)
 
@@ -23,6 +26,8 @@ else:   # pragma: no cover - the conditional dependency of pyproject.toml
     import tomli as tomllib
 
 __all__ = ["parse_task", "load_task"]
+
+_E = TypeVar("_E", bound=enum.Enum)
 
 _KEYS = {
     "": {"name", "description", "robot", "start", "goal", "path", "dp", "ptp", "ocp", "methods", "mpc"},
@@ -44,8 +49,8 @@ class _Scalar(NamedTuple):
     section: str
     key: str
     kind: type
-    default: object
-    minimum: object
+    default: int | float | None
+    minimum: int | float
 
 
 #: Task fields that are one scalar key each, with the file's defaults.  The grids are
@@ -77,14 +82,14 @@ _MPC_SCALARS = (("horizon", float, _SHORTEST_TIME), ("period", float, _SHORTEST_
 class _Reader:
     """Checked reads from the mapping of a task file; every failure names the file, the key and the value."""
 
-    def __init__(self, data, source):
+    def __init__(self, data: dict[str, Any], source: str) -> None:
         self.data, self.source = data, source
 
-    def fail(self, key, value, why):
+    def fail(self, key: str, value: object, why: str) -> NoReturn:
         """Raise the :class:`TaskFileError` of ``key = value``, saying ``why`` it is refused."""
         raise TaskFileError(f"{self.source}: {key} = {value!r} {why}")
 
-    def table(self, key):
+    def table(self, key: str) -> dict[str, Any]:
         """The table ``[key]`` (``""``: the top level), empty where absent, after refusing unknown keys."""
         value = self.data.get(key, {}) if key else self.data
         if not isinstance(value, dict):
@@ -96,7 +101,8 @@ class _Reader:
                                 f"in {where}; allowed: {sorted(_KEYS[key])}")
         return value
 
-    def get(self, section, key, kind, default=None, required=False, minimum=None):
+    def get(self, section: str, key: str, kind: type | str, default: Any = None, required: bool = False,
+            minimum: float | None = None) -> Any:
         """``section.key`` checked as ``kind`` (int, float, str, dict, "vector", "bound"), else ``default``."""
         table = self.table(section)
         full = f"{section}.{key}" if section else key
@@ -128,11 +134,11 @@ class _Reader:
             self.fail(full, value, f"must be >= {minimum}")
         return value
 
-    def scalar(self, spec: _Scalar):
+    def scalar(self, spec: _Scalar) -> Any:
         """The value of the scalar key ``spec`` describes, its default where absent."""
         return self.get(spec.section, spec.key, spec.kind, spec.default, minimum=spec.minimum)
 
-    def vector(self, key, value, rows=False):
+    def vector(self, key: str, value: object, rows: bool = False) -> NDArray[np.float64]:
         """``value`` as a finite float array: a list of numbers, or with ``rows`` a list of equal rows."""
         ok = isinstance(value, list) and value and all(
             (isinstance(v, list) and v and all(_is_number(x) for x in v)) if rows else _is_number(v)
@@ -146,12 +152,12 @@ class _Reader:
             self.fail(key, value, "must have rows of equal length")
         return arr
 
-    def enum(self, section, key, cls, default):
+    def enum(self, section: str, key: str, cls: type[_E], default: _E) -> _E:
         """The member of ``cls`` that ``section.key`` names, else ``default``."""
         raw = self.get(section, key, str, None)
         return default if raw is None else self.member(f"{section}.{key}", raw, cls)
 
-    def member(self, key, raw, cls):
+    def member(self, key: str, raw: object, cls: type[_E]) -> _E:
         """The member of ``cls`` whose value is ``raw``; ``key`` names it in the message."""
         try:
             return cls(raw)
@@ -159,12 +165,12 @@ class _Reader:
             self.fail(key, raw, f"is not one of {[m.value for m in cls]}")
 
 
-def _is_number(x) -> bool:
+def _is_number(x: object) -> bool:
     """A TOML integer or float (not a bool)."""
     return isinstance(x, (int, float)) and not isinstance(x, bool)
 
 
-def _endpoint(r: _Reader, which: str) -> dict:
+def _endpoint(r: _Reader, which: str) -> dict[str, list[float]]:
     """``[start]`` or ``[goal]`` (``which``): ``{"q": ...}`` or ``{"pose": ..., "q_guess": ...}``, as lists."""
     table = r.table(which)
     if "q" in table:
@@ -177,7 +183,7 @@ def _endpoint(r: _Reader, which: str) -> dict:
     return {"pose": r.get(which, "pose", "vector").tolist(), "q_guess": r.get(which, "q_guess", "vector").tolist()}
 
 
-def parse_task(data: dict, source: str = "<mapping>") -> Task:
+def parse_task(data: dict[str, Any], source: str = "<mapping>") -> Task:
     """A :class:`Task` from the mapping a TOML file parses to (``source``: the file, for the messages)."""
     r = _Reader(data, source)
     r.table("")
@@ -187,7 +193,7 @@ def parse_task(data: dict, source: str = "<mapping>") -> Task:
                 **_method_fields(r), **_ocp_fields(r), mpc=_mpc_settings(r))
 
 
-def _robot_fields(r: _Reader) -> dict:
+def _robot_fields(r: _Reader) -> dict[str, Any]:
     """The Task fields of ``[robot]``: a shipped name or a URDF (relative to the task file) with its tool frame."""
     robot = r.table("robot")
     name = r.get("robot", "name", str)
@@ -206,7 +212,7 @@ def _robot_fields(r: _Reader) -> dict:
                 robot_options=dict(r.get("robot", "options", dict, {})))
 
 
-def _path_fields(r: _Reader) -> dict:
+def _path_fields(r: _Reader) -> dict[str, Any]:
     """The Task fields of ``[path]`` but ``points``: its space, explicit points, bounds and TaskPath options."""
     space = r.enum("path", "space", PathSpace, PathSpace.JOINT)
     path = r.table("path")
@@ -226,7 +232,7 @@ def _path_fields(r: _Reader) -> dict:
     return dict(space=space, via=via, bounds=bounds, path_options=dict(r.get("path", "options", dict, {})))
 
 
-def _method_fields(r: _Reader) -> dict:
+def _method_fields(r: _Reader) -> dict[str, Any]:
     """The Task fields of ``[methods]``: the methods to run and ``k_E`` (required by the time–energy rows)."""
     names = r.table("methods").get("run")
     if names is None:
@@ -243,7 +249,7 @@ def _method_fields(r: _Reader) -> dict:
     return dict(methods=methods, energy_weight=energy_weight)
 
 
-def _ocp_fields(r: _Reader) -> dict:
+def _ocp_fields(r: _Reader) -> dict[str, Any]:
     """The Task fields of ``[ocp]`` but ``N``: the transcription, its settings and IPOPT's options."""
     settings = {}
     for key, kind in (("degree", int), ("scheme", str), ("integrator", str), ("effort", float)):
@@ -254,7 +260,7 @@ def _ocp_fields(r: _Reader) -> dict:
                 ocp_settings=settings, ocp_options=dict(r.get("ocp", "options", dict, {})))
 
 
-def _mpc_settings(r: _Reader) -> dict:
+def _mpc_settings(r: _Reader) -> dict[str, Any]:
     """The ``[mpc]`` settings, :data:`MPC_DEFAULTS` where the file gives none."""
     mpc = dict(MPC_DEFAULTS)
     for key, kind, minimum in _MPC_SCALARS:
@@ -268,7 +274,7 @@ def _mpc_settings(r: _Reader) -> dict:
     return mpc
 
 
-def load_task(path) -> Task:
+def load_task(path: FilePath) -> Task:
     """Read a task from a TOML file.
 
     Raises

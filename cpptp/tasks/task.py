@@ -10,8 +10,10 @@ from __future__ import annotations
 import enum
 from dataclasses import dataclass, field
 from pathlib import Path as FsPath
+from typing import Any
 
 import numpy as np
+from numpy.typing import NDArray
 
 from ..errors import CpptpValueError
 
@@ -48,8 +50,9 @@ class Transcription(enum.Enum):
 
 
 #: The methods a task file without ``methods.run`` names.
-DEFAULT_METHODS = (ComparisonMethod.DP_STRAIGHT, ComparisonMethod.PTP, ComparisonMethod.PTP_MULTISTART,
-                   ComparisonMethod.OCP, ComparisonMethod.OCP_HYBRID)
+DEFAULT_METHODS: tuple[ComparisonMethod, ...] = (
+    ComparisonMethod.DP_STRAIGHT, ComparisonMethod.PTP, ComparisonMethod.PTP_MULTISTART, ComparisonMethod.OCP,
+    ComparisonMethod.OCP_HYBRID)
 
 
 class MPCSolver(enum.Enum):
@@ -61,7 +64,7 @@ class MPCSolver(enum.Enum):
 
 
 #: Defaults of the ``[mpc]`` section: seed 001's horizon, intervals and period.
-MPC_DEFAULTS = {"horizon": 1.0, "intervals": 50, "period": 0.02, "duration": 5.0, "noise_std": 0.0,
+MPC_DEFAULTS: dict[str, Any] = {"horizon": 1.0, "intervals": 50, "period": 0.02, "duration": 5.0, "noise_std": 0.0,
                 "seed": 0, "solver": MPCSolver.REAL_TIME_ITERATION, "plant": {}, "speed_margin": 0.0}
 
 
@@ -122,14 +125,14 @@ class Task:
     robot_name: str | None
     urdf: FsPath | None
     tool_frame: str | None
-    robot_options: dict
-    start: dict
-    goal: dict
+    robot_options: dict[str, Any]
+    start: dict[str, list[float]]
+    goal: dict[str, list[float]]
     space: PathSpace
     points: int
-    via: np.ndarray | None
-    bounds: dict
-    path_options: dict
+    via: NDArray[np.float64] | None
+    bounds: dict[str, Any]
+    path_options: dict[str, Any]
     grid: int
     final_grid: int
     levels: int | None
@@ -139,8 +142,8 @@ class Task:
     seed: int
     transcription: Transcription
     ocp_intervals: int
-    ocp_settings: dict = field(default_factory=dict)
-    ocp_options: dict = field(default_factory=dict)
+    ocp_settings: dict[str, Any] = field(default_factory=dict)
+    ocp_options: dict[str, Any] = field(default_factory=dict)
     methods: tuple[ComparisonMethod, ...] = DEFAULT_METHODS
     energy_weight: float | None = None
-    mpc: dict = field(default_factory=lambda: dict(MPC_DEFAULTS))
+    mpc: dict[str, Any] = field(default_factory=lambda: dict(MPC_DEFAULTS))

@@ -8,8 +8,14 @@ torques through the robot (:func:`cpptp.simulate`).
 from __future__ import annotations
 
 from dataclasses import dataclass
+from typing import TYPE_CHECKING
 
 import numpy as np
+
+if TYPE_CHECKING:
+    from ..robots import Robot
+    from ..simulate import SimulationResult
+    from ..trajectory import Trajectory
 
 __all__ = ["AUDIT_DT", "REPLAY_DT", "REPLAY_DT_FLOOR", "Measurements", "measure", "replay"]
 
@@ -48,7 +54,7 @@ class Measurements:
     note: str = ""
 
 
-def replay(robot, trajectory, replay_dt: float):
+def replay(robot: Robot, trajectory: Trajectory, replay_dt: float) -> SimulationResult:
     """The open-loop replay at ``replay_dt`` s, or at the smaller step a diverged replay suggests.
 
     A stiff robot (the shipped UR5 without rotor inertia) diverges under RK4 at
@@ -65,7 +71,7 @@ def replay(robot, trajectory, replay_dt: float):
     return sim
 
 
-def measure(robot, trajectory, replay_dt: float) -> Measurements:
+def measure(robot: Robot, trajectory: Trajectory | None, replay_dt: float) -> Measurements:
     """The :class:`Measurements` of ``trajectory`` on ``robot`` (all nan where it is None).
 
     ``replay_dt`` is the largest RK4 step of the replay, s.

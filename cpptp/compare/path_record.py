@@ -11,11 +11,19 @@ from __future__ import annotations
 import dataclasses
 import enum
 from dataclasses import dataclass, field
+from typing import TYPE_CHECKING, Any, cast
 
 import numpy as np
+from numpy.typing import ArrayLike, NDArray
 
 from ..errors import CpptpValueError
 from ..tasks import PathSpace
+
+if TYPE_CHECKING:
+    from ..cp import CPResult, DPOptions
+    from ..paths import ContinuationScheme, Path
+    from ..ptp import JointSpaceVariables, PtPResult, TaskSpaceVariables
+    from ..robots import Robot
 
 __all__ = ["PathRecord", "initial_path_record", "search_path_record"]
 
@@ -51,28 +59,29 @@ class PathRecord:
     """
 
     space: PathSpace
-    points: np.ndarray
-    theta: np.ndarray
+    points: NDArray[np.float64]
+    theta: NDArray[np.float64]
     degree: int
-    q_start: np.ndarray | None = None
-    options: dict = field(default_factory=dict)
-    dp: dict = field(default_factory=dict)
+    q_start: NDArray[np.float64] | None = None
+    options: dict[str, Any] = field(default_factory=dict)
+    dp: dict[str, Any] = field(default_factory=dict)
 
-    def path(self, robot):
+    def path(self, robot: Robot) -> Path:
         """The path, on ``robot`` (a task path's IK runs on it; a joint path only takes its joints)."""
         from ..paths import JointPath, TaskPath
 
         if self.space is PathSpace.JOINT:
             return JointPath(self.points, self.degree)
-        return TaskPath(self.points, robot, self.q_start, self.degree, **self.options)
+        # a task path's record has its q_start (one read without it: TaskPath names it)
+        return TaskPath(self.points, robot, cast("NDArray[np.float64]", self.q_start), self.degree, **self.options)
 
-    def dp_options(self):
+    def dp_options(self) -> DPOptions:
         """The :class:`cpptp.cp.DPOptions` of :attr:`dp`."""
         from ..cp import DPOptions
 
         return DPOptions(**self.dp)
 
-    def to_dict(self) -> dict:
+    def to_dict(self) -> dict[str, Any]:
         """The record as JSON values (arrays as lists, enums by their value, a continuation scheme as
         ``{"scheme": "batched", "coarse_stride": 8}`` or ``{"scheme": "step_by_step"}``)."""
         return {"space": self.space.value, "points": self.points.tolist(), "theta": self.theta.tolist(),
@@ -81,7 +90,7 @@ class PathRecord:
                 "dp": {k: _plain(v) for k, v in self.dp.items()}}
 
     @classmethod
-    def from_dict(cls, data: dict) -> PathRecord:
+    def from_dict(cls, data: dict[str, Any]) -> PathRecord:
         """The record :meth:`to_dict` wrote."""
         from ..cp import LimitEnforcement
 
@@ -102,14 +111,14 @@ class PathRecord:
             raise CpptpValueError(f"not a path record written by PathRecord.to_dict: {exc!r}") from exc
 
 
-def _schemes() -> dict:
+def _schemes() -> dict[str, type[ContinuationScheme]]:
     """The continuation schemes by the name a record gives them."""
     from ..paths import Batched, StepByStep
 
     return {"step_by_step": StepByStep, "batched": Batched}
 
 
-def _plain(value):
+def _plain(value: object) -> object:
     """``value`` as a JSON value: an enum by its value, an array as a list, a continuation scheme as a dict."""
     from ..paths import ContinuationScheme
 
@@ -119,33 +128,35 @@ def _plain(value):
         return value.tolist()
     if isinstance(value, ContinuationScheme):
         name = next(name for name, kind in _schemes().items() if type(value) is kind)
-        return {"scheme": name, **dataclasses.asdict(value)}
+        return {"scheme": name, **dataclasses.asdict(cast(Any, value))}      # the schemes are dataclasses
     return value
 
 
-def _scheme(data: dict):
+def _scheme(data: dict[str, Any]) -> ContinuationScheme:
     """The continuation scheme :func:`_plain` wrote as ``data``."""
     fields = dict(data)
     return _schemes()[fields.pop("scheme")](**fields)
 
 
-def _dp_fields(options) -> dict:
+def _dp_fields(options: DPOptions) -> dict[str, Any]:
     """The fields of a :class:`cpptp.cp.DPOptions`, as keyword arguments that rebuild it."""
     return dict(grid=options.grid, levels=options.levels, energy_weight=options.energy_weight,
                 enforcement=options.enforcement, relative_tolerance=options.relative_tolerance)
 
 
-def initial_path_record(space: PathSpace, variables, cp) -> PathRecord:
+def initial_path_record(space: PathSpace, variables: JointSpaceVariables | TaskSpaceVariables,
+                        cp: CPResult) -> PathRecord:
     """The record of the initial path of ``variables`` (``theta = 0``), as ``variables.path`` builds it.
 
     ``cp`` is the :class:`cpptp.cp.CPResult` of the motion along it (its ``options``).
     """
     theta = variables.initial
-    options = {} if space is PathSpace.JOINT else dict(variables.path_options)
+    options = {} if space is PathSpace.JOINT else dict(cast("TaskSpaceVariables", variables).path_options)
     return _record(space, variables, theta, variables.points(theta), options, cp)
 
 
-def search_path_record(space: PathSpace, variables, result) -> PathRecord:
+def search_path_record(space: PathSpace, variables: JointSpaceVariables | TaskSpaceVariables,
+                       result: PtPResult) -> PathRecord:
     """The record of a :class:`cpptp.ptp.PtPResult`'s path: its best ``theta``, as the search built it.
 
     The search builds each path for its DP grid
@@ -153,21 +164,24 @@ def search_path_record(space: PathSpace, variables, result) -> PathRecord:
     continuation runs on the grid's points and ``Batched()`` unless the path
     options say otherwise.
     """
-    options = {}
+    options: dict[str, Any] = {}
     if space is PathSpace.TASK:
         from ..paths import Batched
 
-        options = dict(variables.path_options)
+        options = dict(cast("TaskSpaceVariables", variables).path_options)
         options.setdefault("continuation", Batched())
+        assert result.options is not None          # a search's result carries its DP options
         grid = result.options.grid
         if isinstance(grid, (int, np.integer)) and not isinstance(grid, bool) and grid >= 1:
             options.setdefault("grid_points", int(grid) + 1)
     return _record(space, variables, result.theta, result.points, options, result.cp)
 
 
-def _record(space: PathSpace, variables, theta, points, options: dict, cp) -> PathRecord:
+def _record(space: PathSpace, variables: JointSpaceVariables | TaskSpaceVariables, theta: ArrayLike,
+            points: ArrayLike, options: dict[str, Any], cp: CPResult | None) -> PathRecord:
     """A :class:`PathRecord` of ``variables``' path at ``theta`` through ``points``, with ``cp``'s DP options."""
     return PathRecord(space=space, points=np.array(points, dtype=float), theta=np.array(theta, dtype=float),
                       degree=int(variables.degree),
-                      q_start=None if space is PathSpace.JOINT else np.array(variables.q_start, dtype=float),
+                      q_start=(None if space is PathSpace.JOINT
+                               else np.array(cast("TaskSpaceVariables", variables).q_start, dtype=float)),
                       options=options, dp={} if cp is None or cp.options is None else _dp_fields(cp.options))

@@ -8,9 +8,12 @@ rows) are kept between them.
 from __future__ import annotations
 
 import time
+from collections.abc import Callable, Iterable
 from dataclasses import dataclass
+from typing import TYPE_CHECKING, Any, cast
 
 import numpy as np
+from numpy.typing import NDArray
 
 from .. import validation as check
 from ..errors import CpptpError, CpptpValueError
@@ -21,6 +24,14 @@ from ..tasks import (ComparisonMethod, Task, build_robot, ocp_solver_options, oc
 from .measure import REPLAY_DT, measure
 from .path_record import PathRecord, initial_path_record, search_path_record
 from .table import Comparison, ComparisonRow
+
+if TYPE_CHECKING:
+    from ..cp import DPOptions
+    from ..ocp import OCPResult, Problem
+    from ..ptp import JointSpaceVariables, PtPResult, TaskSpaceVariables
+    from ..ptp.multistart import RunExecutor
+    from ..robots import Robot
+    from .table import MethodResult
 
 __all__ = ["compare"]
 
@@ -38,16 +49,16 @@ class _Setup:
     """What every method of one comparison shares: the task, its robot, the initial path and the settings."""
 
     task: Task
-    robot: object
+    robot: Robot
     #: Building the task's robot model, s (0 where the caller gave the robot).
     robot_time: float
-    variables: object
-    q_start: np.ndarray
+    variables: JointSpaceVariables | TaskSpaceVariables
+    q_start: NDArray[np.float64]
     #: Where the straight path ends: the OCP rows' goal (for a task-space path, on the start's IK branch).
-    q_end: np.ndarray
-    dp: object
+    q_end: NDArray[np.float64]
+    dp: DPOptions
     #: Keyword arguments of ``ptp.solve`` and ``ptp.multistart`` (options, grids, budget, progress).
-    ptp_options: dict
+    ptp_options: dict[str, Any]
     replay_dt: float
 
 
@@ -55,7 +66,7 @@ class _Setup:
 class _TimedPtP:
     """A PtP result (a multi-start's best) with the ``timing.total`` of the call that made it, s."""
 
-    result: object
+    result: PtPResult
     total_time: float
 
 
@@ -78,7 +89,8 @@ class _Outcome:
     path: PathRecord | None = None
 
 
-def _row(setup: _Setup, method: ComparisonMethod, result, outcome: _Outcome, guess: float = 0.0) -> ComparisonRow:
+def _row(setup: _Setup, method: ComparisonMethod, result: MethodResult, outcome: _Outcome,
+         guess: float = 0.0) -> ComparisonRow:
     """The :class:`ComparisonRow` of ``result``, its motion measured where ``outcome`` says so.
 
     The row's ``timing`` is the method's own :class:`cpptp.Timing`, and its
@@ -113,19 +125,19 @@ def _failed_row(setup: _Setup, method: ComparisonMethod, exc: Exception) -> Comp
                          message=f"{type(exc).__name__}: {exc}")
 
 
-def _ptp_solves(res) -> int:
+def _ptp_solves(res: PtPResult) -> int:
     """DP solves of a PtP search: its evaluations and, where it ran, the re-solve on the final grid."""
     return res.evaluations + (_PTP_EXTRA_SOLVES if res.final_solve_time > 0 else 0)
 
 
-def _ptp_outcome(setup: _Setup, res, solves: int) -> _Outcome:
+def _ptp_outcome(setup: _Setup, res: PtPResult, solves: int) -> _Outcome:
     """The outcome of a PtP result ``res`` found with ``solves`` DP solves."""
     return _Outcome(status=res.status, ok=res.ok and res.cp.ok, message=res.message,
                     solver_status=res.solver_status, duration=res.duration, search_duration=res.search_duration, cost=res.cost, timing=res.timing,
                     solves=solves, path=search_path_record(setup.task.space, setup.variables, res))
 
 
-def _ocp_row(setup: _Setup, method: ComparisonMethod, res, guess_time: float) -> ComparisonRow:
+def _ocp_row(setup: _Setup, method: ComparisonMethod, res: OCPResult, guess_time: float) -> ComparisonRow:
     """The row of an OCP result ``res`` started from a guess whose own call took ``guess_time`` s."""
     outcome = _Outcome(status=res.status, ok=res.ok and res.trajectory is not None,
                        message=res.message, duration=res.duration, cost=res.cost, timing=res.timing,
@@ -134,7 +146,7 @@ def _ocp_row(setup: _Setup, method: ComparisonMethod, res, guess_time: float) ->
     return _row(setup, method, res, outcome, guess=guess_time)
 
 
-def _warm_up(robot, variables) -> None:
+def _warm_up(robot: Robot, variables: JointSpaceVariables | TaskSpaceVariables) -> None:
     """Load the Numba kernels and CasADi before any clock starts (a first call costs ~0.3 s)."""
     from .. import ocp  # noqa: F401  (imports CasADi)
     from ..cp import DPOptions, solve
@@ -146,7 +158,8 @@ class _MethodFailed(CpptpError):
     """A method could not run (e.g. no PtP motion to start the hybrid from)."""
 
 
-def _checked_methods(task, methods, replay_dt) -> tuple[ComparisonMethod, ...]:
+def _checked_methods(task: Task, methods: Iterable[ComparisonMethod] | None,
+                     replay_dt: float) -> tuple[ComparisonMethod, ...]:
     """The methods to run (``task.methods`` for None), after checking every argument of :func:`compare`."""
     if not isinstance(task, Task):
         raise CpptpValueError(f"task must be a cpptp.tasks.Task, got {task!r}")
@@ -159,7 +172,7 @@ def _checked_methods(task, methods, replay_dt) -> tuple[ComparisonMethod, ...]:
     return methods
 
 
-def _prepare(task: Task, robot, replay_dt: float, progress: bool) -> _Setup:
+def _prepare(task: Task, robot: Robot | None, replay_dt: float, progress: bool) -> _Setup:
     """The shared :class:`_Setup`: the robot built (and timed) unless given, the kernels warmed up."""
     from ..cp import DPOptions
 
@@ -183,7 +196,7 @@ def _prepare(task: Task, robot, replay_dt: float, progress: bool) -> _Setup:
 class _Methods:
     """Runs the methods of one comparison, keeping the PtP motions that later rows start from."""
 
-    def __init__(self, setup: _Setup, executor):
+    def __init__(self, setup: _Setup, executor: RunExecutor | None) -> None:
         self.setup, self.executor = setup, executor
         #: ComparisonMethod.PTP's search, made once and shared with the hybrid OCP.
         self.single: _TimedPtP | None = None
@@ -191,7 +204,7 @@ class _Methods:
         self.best_multistart: _TimedPtP | None = None
         #: The latest time–energy PtP search: the time–energy OCP's guess.
         self.time_energy: _TimedPtP | None = None
-        self._handlers = {
+        self._handlers: dict[ComparisonMethod, Callable[[ComparisonMethod], ComparisonRow]] = {
             ComparisonMethod.DP_STRAIGHT: self._dp_straight, ComparisonMethod.PTP: self._ptp,
             ComparisonMethod.PTP_MULTISTART: self._ptp_multistart, ComparisonMethod.OCP: self._ocp,
             ComparisonMethod.OCP_HYBRID: self._ocp_hybrid, ComparisonMethod.PTP_TIME_ENERGY: self._ptp_time_energy,
@@ -216,7 +229,7 @@ class _Methods:
             self.single = _TimedPtP(res, res.timing.total)
         return self.single
 
-    def _dp_straight(self, method):
+    def _dp_straight(self, method: ComparisonMethod) -> ComparisonRow:
         """The DP on the initial (straight) path, on the final grid."""
         from ..cp import solve
 
@@ -227,18 +240,19 @@ class _Methods:
                            path=initial_path_record(s.task.space, s.variables, res))
         return _row(s, method, res, outcome)
 
-    def _ptp(self, method):
+    def _ptp(self, method: ComparisonMethod) -> ComparisonRow:
         """PtP from the initial path."""
         res = self._run_single().result
         return _row(self.setup, method, res, _ptp_outcome(self.setup, res, _ptp_solves(res)))
 
-    def _ptp_multistart(self, method):
+    def _ptp_multistart(self, method: ComparisonMethod) -> ComparisonRow:
         """PtP from the initial path and random starts; the row carries the multi-start's status and timing."""
-        from ..ptp import multistart
+        from ..ptp import PtPResult, multistart
 
         s = self.setup
         res = multistart(s.robot, s.variables, starts=s.task.starts, seed=s.task.seed, executor=self.executor,
                          **s.ptp_options)
+        assert isinstance(res.best, PtPResult)     # a PtP multi-start's best run
         self.best_multistart = _TimedPtP(res.best, res.timing.total)
         # without runs (the initial path is infeasible) its own initial path was the only DP solve
         solves = sum(r.evaluations for r in res.runs) + _MULTISTART_EXTRA_SOLVES if res.runs else 1
@@ -248,17 +262,17 @@ class _Methods:
                            path=best.path)
         return _row(s, method, res, outcome)
 
-    def _ptp_time_energy(self, method):
+    def _ptp_time_energy(self, method: ComparisonMethod) -> ComparisonRow:
         """PtP on eq. 6 with ``k_E = task.energy_weight``."""
         from ..ptp import solve as ptp_solve
 
         s = self.setup
-        time_energy = dict(s.ptp_options, options=s.dp.replace(energy_weight=s.task.energy_weight))
+        time_energy: dict[str, Any] = dict(s.ptp_options, options=s.dp.replace(energy_weight=s.task.energy_weight))
         res = ptp_solve(s.robot, s.variables, **time_energy)
         self.time_energy = _TimedPtP(res, res.timing.total)
         return _row(s, method, res, _ptp_outcome(s, res, _ptp_solves(res)))
 
-    def _solve_ocp(self, method, problem, guess: _TimedPtP | None):
+    def _solve_ocp(self, method: ComparisonMethod, problem: Problem, guess: _TimedPtP | None) -> ComparisonRow:
         """The OCP ``problem`` from ``guess``'s motion (None: the OCP's default guess)."""
         from .. import ocp
 
@@ -267,7 +281,7 @@ class _Methods:
                         guess=None if guess is None else guess.result.trajectory, options=ocp_solver_options(s.task))
         return _ocp_row(s, method, res, 0.0 if guess is None else guess.total_time)
 
-    def _minimum_time(self):
+    def _minimum_time(self) -> Problem:
         """The OCP minimum-time problem of the task (its ``ocp.effort`` where given)."""
         from .. import ocp
 
@@ -275,11 +289,11 @@ class _Methods:
         effort = {"effort": s.task.ocp_settings["effort"]} if "effort" in s.task.ocp_settings else {}
         return ocp.MinimumTime(start=s.q_start, goal=s.q_end, **effort)
 
-    def _ocp(self, method):
+    def _ocp(self, method: ComparisonMethod) -> ComparisonRow:
         """OCP minimum time from its default guess."""
         return self._solve_ocp(method, self._minimum_time(), None)
 
-    def _ocp_hybrid(self, method):
+    def _ocp_hybrid(self, method: ComparisonMethod) -> ComparisonRow:
         """OCP minimum time from the best multi-start motion, else from ComparisonMethod.PTP's."""
         problem = self._minimum_time()
         source = self.best_multistart if self.best_multistart is not None else self._run_single()
@@ -287,19 +301,20 @@ class _Methods:
             raise _MethodFailed("no PtP motion to start the hybrid OCP from")
         return self._solve_ocp(method, problem, source)
 
-    def _ocp_time_energy(self, method):
+    def _ocp_time_energy(self, method: ComparisonMethod) -> ComparisonRow:
         """OCP ``TimeEnergy(time_weight=1, energy_weight)`` from the time–energy PtP motion where it ran and is ok."""
         from .. import ocp
 
         s = self.setup
+        # a task without energy_weight: TimeEnergy refuses the None, naming it
         problem = ocp.TimeEnergy(start=s.q_start, goal=s.q_end, time_weight=1.0,
-                                 energy_weight=s.task.energy_weight)
+                                 energy_weight=cast(float, s.task.energy_weight))
         guess = self.time_energy if self.time_energy is not None and self.time_energy.result.ok else None
         return self._solve_ocp(method, problem, guess)
 
 
-def compare(task: Task, methods=None, executor=None, robot=None, replay_dt: float = REPLAY_DT,
-            progress: bool = False) -> Comparison:
+def compare(task: Task, methods: Iterable[ComparisonMethod] | None = None, executor: RunExecutor | None = None,
+            robot: Robot | None = None, replay_dt: float = REPLAY_DT, progress: bool = False) -> Comparison:
     """Run ``task`` through ``methods`` (default ``task.methods``) and measure each motion.
 
     Parameters

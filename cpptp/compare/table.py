@@ -13,13 +13,13 @@ import io
 import json
 import math
 from dataclasses import dataclass, field
-from typing import TYPE_CHECKING, Union
+from typing import TYPE_CHECKING, Any, Union, cast
 
 from ..errors import CpptpValueError
 from ..result import Timing
 from ..status import Status
 from ..tasks import ComparisonMethod
-from ..trajectory_files import atomic_write
+from ..trajectory_files import FilePath, atomic_write
 from .path_record import PathRecord
 
 if TYPE_CHECKING:
@@ -130,7 +130,7 @@ class ComparisonRow:
         """The motion of :attr:`result` (a multi-start's: its best run's), None without one."""
         return None if self.result is None else self.result.trajectory
 
-    def to_dict(self) -> dict:
+    def to_dict(self) -> dict[str, Any]:
         """The row as JSON values: enums by their value, ``timing`` and ``path`` nested, nan as None.
 
         :attr:`result` is not written.
@@ -147,19 +147,19 @@ class ComparisonRow:
                 "path": None if self.path is None else self.path.to_dict()}
 
     @classmethod
-    def from_dict(cls, data: dict) -> ComparisonRow:
+    def from_dict(cls, data: dict[str, Any]) -> ComparisonRow:
         """The row :meth:`to_dict` wrote (None numbers as nan; no :attr:`result`)."""
         floats = ("duration", "search_duration", "cost", "energy", "control_energy", "robot_time", "guess_time",
                   "end_to_end_time", "audit_worst", "replay_error")
         timing, path = data["timing"], data["path"]
         return cls(task=data["task"], method=ComparisonMethod(data["method"]), status=Status(data["status"]),
                    ok=bool(data["ok"]), solver_status=data["solver_status"],
-                   **{k: math.nan if data[k] is None else float(data[k]) for k in floats},
+                   **cast("dict[str, Any]", {k: math.nan if data[k] is None else float(data[k]) for k in floats}),
                    timing=None if timing is None else Timing(**{k: timing[k] for k in _TIMING_FIELDS}),
                    solves=int(data["solves"]), iterations=int(data["iterations"]), message=data["message"],
                    path=None if path is None else PathRecord.from_dict(path))
 
-    def columns(self) -> dict:
+    def columns(self) -> dict[str, Any]:
         """The row as one line of the CSV table: ``{column: value}`` over :data:`COLUMNS`."""
         flat = self.to_dict()
         timing = flat.pop("timing") or {}
@@ -183,7 +183,7 @@ def _number(value: float) -> float | None:
     return value if math.isfinite(value) else None
 
 
-def _fmt(value, spec: str) -> str:
+def _fmt(value: float | None, spec: str) -> str:
     """``value`` formatted by ``spec``, or a dash where it is None or a non-finite float."""
     if value is None or (isinstance(value, float) and not math.isfinite(value)):
         return "—"
@@ -233,11 +233,11 @@ class Comparison:
     def __str__(self) -> str:
         return f"{self.task}\n\n{self.to_markdown()}"
 
-    def to_dict(self) -> dict:
+    def to_dict(self) -> dict[str, Any]:
         """``{"task": ..., "rows": [ComparisonRow.to_dict(), ...]}``: what :meth:`to_json` writes."""
         return {"task": self.task, "rows": [r.to_dict() for r in self.rows]}
 
-    def to_csv(self, path) -> None:
+    def to_csv(self, path: FilePath) -> None:
         """One line per row, the :data:`COLUMNS` (written atomically)."""
         buf = io.StringIO()
         writer = csv.DictWriter(buf, fieldnames=COLUMNS)
@@ -246,13 +246,13 @@ class Comparison:
             writer.writerow(r.columns())
         atomic_write(path, lambda f: f.write(buf.getvalue().encode("utf-8")))
 
-    def to_json(self, path) -> None:
+    def to_json(self, path: FilePath) -> None:
         """:meth:`to_dict` as JSON (non-finite numbers as null; written atomically)."""
         text = json.dumps(self.to_dict(), indent=1, allow_nan=False)
         atomic_write(path, lambda f: f.write(text.encode("utf-8")))
 
     @classmethod
-    def load_json(cls, path) -> Comparison:
+    def load_json(cls, path: FilePath) -> Comparison:
         """The rows written by :meth:`to_json` (without the solver results)."""
         with open(path, encoding="utf-8") as f:
             doc = json.load(f)

@@ -9,13 +9,19 @@ from __future__ import annotations
 import dataclasses
 from argparse import Namespace
 from pathlib import Path
+from typing import TYPE_CHECKING, Any
 
 from .output import CliInputError
+
+if TYPE_CHECKING:
+    from ..robots import Robot
+    from ..tasks import Task
+    from ..trajectory import Trajectory
 
 __all__ = ["robot_named", "robot_of", "trajectory_of", "task_of"]
 
 
-def robot_named(spec: str, tool_frame: str | None):
+def robot_named(spec: str, tool_frame: str | None) -> Robot:
     """A shipped robot by name, or a URDF file (then ``--tool-frame`` is needed)."""
     from .. import robots
 
@@ -32,7 +38,7 @@ def robot_named(spec: str, tool_frame: str | None):
     return robots.load(spec, **kwargs)
 
 
-def robot_of(args: Namespace):
+def robot_of(args: Namespace) -> Robot:
     """The robot of ``--robot`` (a name or URDF) or of ``--task`` (the task's, with its options)."""
     if args.task is None:
         return robot_named(args.robot, args.tool_frame)
@@ -45,7 +51,7 @@ def robot_of(args: Namespace):
     return build_robot(load_task(args.task))
 
 
-def trajectory_of(path: str):
+def trajectory_of(path: str) -> Trajectory:
     """The :class:`cpptp.Trajectory` saved in file ``path`` (the TRAJECTORY argument)."""
     from ..trajectory import Trajectory
 
@@ -54,7 +60,7 @@ def trajectory_of(path: str):
     return Trajectory.load(path)
 
 
-def task_of(path: str, final_grid: int | None = None, search_grid: int | None = None):
+def task_of(path: str, final_grid: int | None = None, search_grid: int | None = None) -> Task:
     """The task in file ``path`` (the TASK argument), with the grids of ``--grid`` and ``--search-grid``.
 
     ``final_grid`` replaces the task's ``dp.final_grid`` and ``search_grid``
@@ -65,7 +71,7 @@ def task_of(path: str, final_grid: int | None = None, search_grid: int | None = 
     if not Path(path).is_file():
         raise CliInputError(f"TASK {path!r}: no such task file")
     task = load_task(path)
-    changes = {}
+    changes: dict[str, Any] = {}
     if final_grid is not None:
         changes["final_grid"] = final_grid
     if search_grid is not None:

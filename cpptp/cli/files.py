@@ -6,12 +6,17 @@ stops the command with nothing written.
 
 from __future__ import annotations
 
-from collections.abc import Callable
+from collections.abc import Callable, Mapping
 from pathlib import Path
+from typing import TYPE_CHECKING
 
 from .output import CliInputError
 
-__all__ = ["DEFAULT_PERIOD", "check_out", "out_folder", "motion_files", "write_files", "plot_motions"]
+if TYPE_CHECKING:
+    from ..robots import Robot
+    from ..trajectory import Trajectory
+
+__all__ = ["DEFAULT_PERIOD", "FileWriter", "check_out", "out_folder", "motion_files", "write_files", "plot_motions"]
 
 #: Sampling period of the written trajectories where ``--period`` is not given, s.
 DEFAULT_PERIOD = 1e-3
@@ -43,7 +48,7 @@ def out_folder(out: str) -> Path:
     return folder
 
 
-def motion_files(trajectory, stem: Path, period: float) -> list[FileWriter]:
+def motion_files(trajectory: Trajectory, stem: Path, period: float) -> list[FileWriter]:
     """``stem.csv``, ``stem.json`` and ``stem.npz``: ``trajectory`` sampled every ``period`` s."""
     sampled = trajectory.resample(period)
     return [(stem.with_suffix(".csv"), sampled.to_csv), (stem.with_suffix(".json"), sampled.to_json),
@@ -60,7 +65,7 @@ def write_files(files: list[FileWriter]) -> list[str]:
     return [str(path) for path, _ in files]
 
 
-def plot_motions(robot, motions: dict, out: Path, task: str) -> list[str]:
+def plot_motions(robot: Robot, motions: Mapping[str, Trajectory], out: Path, task: str) -> list[str]:
     """One figure per motion (``{name: Trajectory}``): normalised speeds and torques, ``out/<task>_<name>.png``."""
     import matplotlib
 

@@ -11,6 +11,7 @@ import argparse
 import math
 import os
 import sys
+from collections.abc import Callable
 from typing import NamedTuple
 
 from ..errors import CpptpError, CpptpValueError
@@ -49,7 +50,7 @@ _NEED_HYBRID = (_Needs("grid", "--grid", "hybrid", "--hybrid", "only the PtP mot
                        "OCP's guess has a DP grid"))
 
 
-def _positive_float(flag: str):
+def _positive_float(flag: str) -> Callable[[str], float]:
     def parse(text: str) -> float:
         try:
             value = float(text)
@@ -62,7 +63,7 @@ def _positive_float(flag: str):
     return parse
 
 
-def _grid(flag: str):
+def _grid(flag: str) -> Callable[[str], int]:
     def parse(text: str) -> int:
         try:
             value = int(text)
@@ -87,7 +88,8 @@ def _task_parent(written: str) -> argparse.ArgumentParser:
     return task
 
 
-def _add_task_commands(sub, common: argparse.ArgumentParser) -> None:
+def _add_task_commands(sub: argparse._SubParsersAction[argparse.ArgumentParser],
+                       common: argparse.ArgumentParser) -> None:
     """``solve``, ``ptp``, ``ocp``, ``compare`` and ``mpc``."""
     methods = _task_parent("the trajectories (CSV/JSON/NPZ), summary.json and comparison.csv")
     methods.add_argument("--grid", type=_grid("--grid"), default=None,
@@ -115,7 +117,8 @@ def _add_task_commands(sub, common: argparse.ArgumentParser) -> None:
     p.set_defaults(run=run_mpc, needs=_NEED_OUT)
 
 
-def _add_trajectory_commands(sub, common: argparse.ArgumentParser) -> None:
+def _add_trajectory_commands(sub: argparse._SubParsersAction[argparse.ArgumentParser],
+                             common: argparse.ArgumentParser) -> None:
     """``robots``, ``audit``, ``replay`` and ``show``."""
     robot = argparse.ArgumentParser(add_help=False)
     which = robot.add_mutually_exclusive_group(required=True)

@@ -14,6 +14,7 @@ from __future__ import annotations
 import json
 import sys
 from argparse import Namespace
+from typing import TYPE_CHECKING, Any
 
 import numpy as np
 
@@ -21,10 +22,15 @@ from .arguments import task_of
 from .files import DEFAULT_PERIOD, check_out, motion_files, out_folder, plot_motions, write_files
 from .output import EXIT_FAILED, EXIT_OK, CliInputError, emit, joint_label, json_ready
 
+if TYPE_CHECKING:
+    from ..mpc import ClosedLoopResult
+    from ..robots import Robot
+    from ..tasks import Task
+
 __all__ = ["run_mpc"]
 
 
-def _closed_loop(task, progress: bool):
+def _closed_loop(task: Task, progress: bool) -> tuple[ClosedLoopResult, Robot]:
     """The closed loop of ``task``'s ``[mpc]`` settings; returns the run and its plant."""
     from .. import mpc
     from ..tasks import MPCSolver, build_plant, build_robot, goal_q, start_q
@@ -41,40 +47,45 @@ def _closed_loop(task, progress: bool):
     return run, plant
 
 
-def _summary(task, run) -> dict:
+def _summary(task: Task, run: ClosedLoopResult) -> dict[str, Any]:
     """The JSON summary of the closed loop ``run`` of ``task`` (``files`` still empty)."""
     settings, timing = task.mpc, run.timing
+    audit, trajectory = run.audit, run.trajectory
+    assert audit is not None and trajectory is not None    # a run with a motion, audited at audit_dt's default
     return {"task": task.name, "ok": bool(run.ok), "status": run.status.value, "message": run.message,
             "duration": float(run.duration), "cost": float(run.cost),
             "timing": {"build": timing.build, "setup": timing.setup, "solve": timing.solve, "total": timing.total},
             "solver": settings["solver"].value, "steps": int(run.u.shape[0]), "final_error": run.final_error(),
             "max_error_last_second": float(run.max_error_after(max(settings["duration"] - 1.0, 0.0))),
             "median_solve_time": float(np.median(run.solve_time)), "max_solve_time": float(np.max(run.solve_time)),
-            "fallbacks": int(run.fallbacks), "audit_ok": bool(run.audit.ok),
-            "audit_worst": float(run.audit.worst_ratio), "energy": float(run.trajectory.energy()), "files": []}
+            "fallbacks": int(run.fallbacks), "audit_ok": bool(audit.ok),
+            "audit_worst": float(audit.worst_ratio), "energy": float(trajectory.energy()), "files": []}
 
 
-def _write_outputs(args: Namespace, task, run, plant, summary: dict) -> None:
+def _write_outputs(args: Namespace, task: Task, run: ClosedLoopResult, plant: Robot, summary: dict[str, Any]) -> None:
     """The plant's motion, its figure (``--plot``) and ``summary.json`` under ``--out``; adds them to ``files``."""
     from ..trajectory_files import atomic_write
 
     out = out_folder(args.out)
     period = DEFAULT_PERIOD if args.period is None else args.period
-    files = motion_files(run.trajectory, out / f"{task.name}_mpc", period)
+    trajectory = run.trajectory
+    assert trajectory is not None                  # run_mpc writes a run with a motion
+    files = motion_files(trajectory, out / f"{task.name}_mpc", period)
     summary_file = out / "summary.json"
     if summary_file.exists() and not summary_file.is_file():
         raise CliInputError(f"--out: {str(summary_file)!r} exists and is not a file; nothing was written")
     summary["files"] += write_files(files)
     if args.plot:
-        summary["files"] += plot_motions(plant, {"mpc": run.trajectory}, out, task.name)
+        summary["files"] += plot_motions(plant, {"mpc": trajectory}, out, task.name)
     summary["files"].append(str(summary_file))
     text = json.dumps(json_ready(summary), indent=2, allow_nan=False)
     atomic_write(summary_file, lambda f: f.write(text.encode()))
 
 
-def _lines(task, run, plant, summary: dict) -> list[str]:
+def _lines(task: Task, run: ClosedLoopResult, plant: Robot, summary: dict[str, Any]) -> list[str]:
     """The text of ``cpptp mpc``: the status, the steps and solver times, the errors, the audit and energy."""
     settings, audit = task.mpc, run.audit
+    assert audit is not None                       # audited at audit_dt's default
     verdict = ("every limit holds" if audit.ok else
                f"LIMIT EXCEEDED, {audit.worst().limit} of joint {joint_label(plant, audit.worst().joint)} "
                f"by {100 * (audit.worst_ratio - 1):.2f} %")

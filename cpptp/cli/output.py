@@ -11,8 +11,12 @@ from __future__ import annotations
 import json
 import math
 from argparse import Namespace
+from typing import TYPE_CHECKING, Any
 
 from ..errors import CpptpValueError
+
+if TYPE_CHECKING:
+    from ..robots import Robot
 
 __all__ = ["EXIT_OK", "EXIT_FAILED", "EXIT_BAD_INPUT", "EXIT_BROKEN_PIPE", "CliInputError", "json_ready", "emit",
            "joint_label"]
@@ -28,7 +32,7 @@ class CliInputError(CpptpValueError):
     """A command-line flag has a value that cannot be used."""
 
 
-def json_ready(value):
+def json_ready(value: Any) -> Any:
     """``value`` with every non-finite float, at any depth of dicts and lists, as None (JSON has no NaN)."""
     if isinstance(value, float) and not math.isfinite(value):
         return None
@@ -39,7 +43,7 @@ def json_ready(value):
     return value
 
 
-def emit(args: Namespace, summary: dict, lines: list[str]) -> None:
+def emit(args: Namespace, summary: dict[str, Any], lines: list[str]) -> None:
     """Print ``summary`` as JSON with ``--json``, else ``lines`` unless ``--quiet``."""
     if args.json:
         print(json.dumps(json_ready(summary), indent=2, allow_nan=False))
@@ -47,6 +51,6 @@ def emit(args: Namespace, summary: dict, lines: list[str]) -> None:
         print("\n".join(lines))
 
 
-def joint_label(robot, k: int) -> str:
+def joint_label(robot: Robot, k: int) -> str:
     """Joint ``k`` of ``robot`` as the messages name it: 0-based index and name, ``"0 (joint1)"``."""
     return f"{k} ({robot.joint_names[k]})"

@@ -13,15 +13,20 @@ from __future__ import annotations
 
 import sys
 from argparse import Namespace
+from typing import TYPE_CHECKING, Any
 
 from .arguments import task_of
-from .files import DEFAULT_PERIOD, check_out, motion_files, out_folder, plot_motions, write_files
+from .files import DEFAULT_PERIOD, FileWriter, check_out, motion_files, out_folder, plot_motions, write_files
 from .output import EXIT_FAILED, EXIT_OK, emit
+
+if TYPE_CHECKING:
+    from ..compare import Comparison
+    from ..tasks import ComparisonMethod
 
 __all__ = ["run_methods"]
 
 
-def _methods(args: Namespace):
+def _methods(args: Namespace) -> tuple[ComparisonMethod, ...] | None:
     """The methods the subcommand runs (None for ``compare``: the task's own list)."""
     from ..tasks import ComparisonMethod
 
@@ -34,16 +39,17 @@ def _methods(args: Namespace):
     return None
 
 
-def _write_outputs(args: Namespace, comparison) -> list[str]:
+def _write_outputs(args: Namespace, comparison: Comparison) -> list[str]:
     """The rows, the motions and (``--plot``) their figures under ``--out``; returns the files written."""
     out = out_folder(args.out)
     period = DEFAULT_PERIOD if args.period is None else args.period
-    files = [(out / "summary.json", comparison.to_json), (out / "comparison.csv", comparison.to_csv)]
+    files: list[FileWriter] = [(out / "summary.json", comparison.to_json), (out / "comparison.csv", comparison.to_csv)]
     motions = {row.method.value: row.trajectory for row in comparison.rows if row.trajectory is not None}
     for name, trajectory in motions.items():
         files += motion_files(trajectory, out / f"{comparison.task}_{name}", period)
     written = write_files(files)
     if args.plot and motions:
+        assert comparison.robot is not None        # compare() gives the robot it ran on
         written += plot_motions(comparison.robot, motions, out, comparison.task)
     return written
 
@@ -59,7 +65,8 @@ def run_methods(args: Namespace) -> int:
     comparison = compare(task, methods=_methods(args), progress=progress)
     written = _write_outputs(args, comparison) if args.out is not None else []
     failed = [r for r in comparison.rows if not r.ok]
-    summary = {"task": comparison.task, "ok": not failed, "files": written, "rows": comparison.to_dict()["rows"]}
+    summary: dict[str, Any] = {"task": comparison.task, "ok": not failed, "files": written,
+                               "rows": comparison.to_dict()["rows"]}
     lines = [str(comparison)] + ([f"wrote {len(written)} files under {args.out}"] if written else [])
     emit(args, summary, lines)
     for row in failed:

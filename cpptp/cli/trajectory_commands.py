@@ -5,21 +5,29 @@ from __future__ import annotations
 import sys
 from argparse import Namespace
 from pathlib import Path
+from typing import TYPE_CHECKING, Any
 
 from .arguments import robot_of, trajectory_of
 from .output import EXIT_FAILED, EXIT_OK, CliInputError, emit, joint_label
 
+if TYPE_CHECKING:
+    from numpy.typing import NDArray
+
+    from ..audit import Audit
+    from ..robots import Robot
+    from ..trajectory import Trajectory
+
 __all__ = ["run_robots", "run_audit", "run_replay", "run_show"]
 
 
-def _limits_row(name: str) -> dict:
+def _limits_row(name: str) -> dict[str, Any]:
     """The joints and limits of the shipped robot ``name``, as JSON values."""
     from .. import robots
 
     robot = robots.load(name)
     lim = robot.limits
 
-    def listed(values):
+    def listed(values: NDArray[Any] | None) -> list[float] | None:
         return None if values is None else values.tolist()
 
     return {"name": name, "joints": list(robot.joint_names), "max_torque": lim.max_torque.tolist(),
@@ -34,7 +42,7 @@ def run_robots(args: Namespace) -> int:
 
     rows = [_limits_row(name) for name in robots.available()]
 
-    def fmt(values):
+    def fmt(values: list[float] | None) -> str:
         return "-" if values is None else ", ".join(f"{v:.4g}" for v in values)
 
     lines = []
@@ -49,7 +57,7 @@ def run_robots(args: Namespace) -> int:
     return EXIT_OK
 
 
-def _audit_lines(args: Namespace, robot, trajectory, audit) -> list[str]:
+def _audit_lines(args: Namespace, robot: Robot, trajectory: Trajectory, audit: Audit) -> list[str]:
     """The text of ``cpptp audit``: the verdict, the worst check, and what else needs a word."""
     from ..trajectory import TORQUE_TOLERANCE
 

@@ -321,8 +321,8 @@ def compare(task: Task, methods: Iterable[ComparisonMethod] | None = None, execu
     ----------
     task : Task
         From :func:`cpptp.tasks.load_task`.
-    methods : sequence of ComparisonMethod, optional
-    executor : concurrent.futures.Executor, optional
+    methods : iterable of ComparisonMethod, optional
+    executor : RunExecutor (a concurrent.futures.Executor), optional
         For the multi-start runs (default serial).
     robot : Robot, optional
         Use this robot instead of building it from the task (``robot_time`` is then 0).

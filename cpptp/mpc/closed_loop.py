@@ -238,8 +238,10 @@ def simulate_closed_loop(controller: Controller, plant: Robot, x0: ArrayLike, du
 
     Parameters
     ----------
-    controller : NMPC or FeedForward
-        Reset at the start; ``step(x̂, t)`` is called every ``period``.
+    controller : Controller
+        :class:`NMPC`, :class:`FeedForward` or any object with their interface
+        (:class:`cpptp.mpc.Controller`).  Reset at the start; ``step(x̂, t)``
+        is called every ``period``.
     plant : Robot
         The simulated robot (e.g. ``Planar2DoF(b1=180, b2=45)`` for model error).
     x0 : array (n,) or (2n,)

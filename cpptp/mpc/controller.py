@@ -169,8 +169,9 @@ class NMPC:
         Terminal ingredients (default ``LQRTerminal()``: LQR terminal cost, region not enforced).
     solver : Ipopt, SQP or RealTimeIteration, optional
         Default ``Ipopt()``.
-    transcription : MultipleShooting or Integrator, optional
-        Default RK4 multiple shooting with one step per interval.
+    transcription : MultipleShooting, Integrator or str, optional
+        Default RK4 multiple shooting with one step per interval; an
+        integrator (or its name, ``"rk4"``) is multiple shooting with it.
     target : array (n,) or (2n,), optional
         The state to regulate to (a joint vector: at rest).  Give this or ``reference``.
     reference : Trajectory, optional

@@ -83,12 +83,14 @@ OK_CODES = {cpptp.Status.OK: {"SUCCESS", "STOPVAL_REACHED", "FTOL_REACHED", "XTO
 
 def test_each_run_carries_the_one_status_and_nlopts_code_name(serial):
     assert isinstance(serial, cpptp.MultiStartResult)
-    assert serial.status is cpptp.Status.OK and serial.ok
+    assert serial.ok
     for run in serial.runs:
         assert isinstance(run.status, cpptp.Status) and type(run.solver_status) is str
         assert run.ok and run.solver_status in OK_CODES[run.status], (run.status, run.solver_status)
     best_run = min(serial.runs, key=lambda r: (r.search_cost, r.index))
     assert serial.best.status is best_run.status and serial.best.solver_status == best_run.solver_status
+    # one rule for every multi-start: the status of the motion handed out
+    assert serial.status is serial.best.status
 
 
 def test_the_message_counts_converged_runs_apart_from_those_stopped_at_their_budget(arm, variables):

@@ -355,5 +355,6 @@ def _best_of(robot: Robot, problem: PtPProblem, runs: list[StartRun], plan: _Pla
                                   final=t_end - clock.final, total=t_end - clock.start,
                                   run_sum=float(sum(r.timing.total for r in runs)))
     timing = Timing(build=0.0, setup=clock.runs - clock.start, solve=t_end - clock.runs, total=t_end - clock.start)
-    return MultiStartResult(status=Status.OK if ok_runs else Status.FAILED, message=message,
+    # one rule for every multi-start (ocp.multistart too): the status is that of the motion handed out
+    return MultiStartResult(status=best.status, message=message,
                             best=best, runs=runs, optima=optima, timing=timing, run_timing=run_timing)

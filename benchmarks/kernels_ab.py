@@ -33,6 +33,12 @@ def load_kernels(root: Path, alias: str):
         package.__path__ = [str(folder)]
         sys.modules[name] = package
     kernels = importlib.import_module(alias + ".cp.kernels")
+    try:   # the MVC and the backward sweep have had a module of their own since issue 15
+        sweeps = importlib.import_module(alias + ".cp.controllable_sets")
+        kernels = types.SimpleNamespace(**{**vars(kernels), "maximum_velocity_curve": sweeps.maximum_velocity_curve,
+                                           "controllable_sets": sweeps.controllable_sets})
+    except ModuleNotFoundError:
+        pass
     try:
         value_kernels = importlib.import_module(alias + ".cp.value_kernels")
     except ModuleNotFoundError:   # a tree from before the time-energy kernels had a module of their own

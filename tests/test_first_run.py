@@ -49,7 +49,7 @@ def test_cold_time_optimal_solve_compiles_each_kernel_once_and_no_value_function
     doc = json.loads(out.stdout.strip().splitlines()[-1])
     assert doc["ok"]
     ours = {name: n for name, n in doc["signatures"].items() if name.startswith("cpptp.")}
-    for kernel in ("kernels.maximum_velocity_curve", "kernels.controllable_sets",
+    for kernel in ("controllable_sets.maximum_velocity_curve", "controllable_sets.controllable_sets",
                    "kernels.transition_interval", "value_kernels.forward_pass",
                    "interval_kernels.check_intervals"):
         assert ours.get("cpptp.cp." + kernel) == 1, (kernel, ours)

@@ -21,7 +21,7 @@ from ..robots.base import Robot
 from ..result import Timing
 from ..status import Status
 from ..trajectory import Trajectory
-from . import kernels, value_kernels
+from . import controllable_sets, kernels, value_kernels
 from .checked_options import Settings, check_dynamics, checked_settings
 from .intervals import MAX_ROUNDS, IntervalCheck, LimitEnforcement, midpoints
 from .options import DPOptions
@@ -177,7 +177,7 @@ def _run_dp(pd: PathDynamics, lo: NDArray[np.float64], hi: NDArray[np.float64], 
     A, B, C, D, _, _ = pd.constraint_rows()
     rows, bounds = kernels.stack_rows(A, B, C, D, lo, hi)
     mvc = np.empty(n_grid)
-    kernels.maximum_velocity_curve(rows, bounds, np.minimum(xcap, X_CAP), mvc)
+    controllable_sets.maximum_velocity_curve(rows, bounds, np.minimum(xcap, X_CAP), mvc)
     refusal = _mvc_refusal(pd, mvc, x_start, x_end, start_speed, end_speed)
     if refusal is not None:
         return refusal.profile(np.full(n_grid, np.nan), mvc, np.full(n_grid, -1.0), np.full(n_grid, -1.0))
@@ -234,7 +234,7 @@ def _controllable_sets(rows: NDArray[np.float64], bounds: NDArray[np.float64], s
         unchanged = np.zeros(0, dtype=np.bool_)
         prev_lo = prev_hi = np.zeros(0)
     k_lo, k_hi, work = np.empty(s.size), np.empty(s.size), np.empty(kernels.WORK_SHAPE)
-    fail_i = kernels.controllable_sets(rows, bounds, s, mvc, x_end, prev_lo, prev_hi, unchanged,
+    fail_i = controllable_sets.controllable_sets(rows, bounds, s, mvc, x_end, prev_lo, prev_hi, unchanged,
                                        k_lo, k_hi, work)
     return k_lo, k_hi, work, fail_i
 

@@ -30,7 +30,7 @@ def _axes(ax: Axes | None, **kwargs: Any) -> Axes:
 
 def torque_limit_curve(dynamics: PathDynamics) -> NDArray[np.float64]:
     """Largest ``x`` admissible under the torque rows alone (friction included), shape (N+1,)."""
-    from ..cp import kernels
+    from ..cp import controllable_sets, kernels
 
     A, B, C, D, lo, hi = dynamics.constraint_rows()
     n = dynamics.n_dof
@@ -38,7 +38,7 @@ def torque_limit_curve(dynamics: PathDynamics) -> NDArray[np.float64]:
     rows = [np.ascontiguousarray(m[:, :n]) for m in (A, B, C, D)]
     bounds = [np.ascontiguousarray(np.broadcast_to(b[:n], (dynamics.n_grid, n))) for b in (lo, hi)]
     mvc = np.empty(dynamics.n_grid)
-    kernels.maximum_velocity_curve(*kernels.stack_rows(*rows, *bounds), cap, mvc)
+    controllable_sets.maximum_velocity_curve(*kernels.stack_rows(*rows, *bounds), cap, mvc)
     return mvc
 
 

@@ -1,0 +1,201 @@
+"""Numba kernels of the backward half of the DP: the maximum velocity curve and the controllable sets.
+
+Built on the rows and the one-interval transition of :mod:`cpptp.cp.kernels`
+(its docstring says how the constraints are stored); arrays and scalars only.
+"""
+
+from __future__ import annotations
+
+import math
+from typing import TYPE_CHECKING
+
+import numpy as np
+
+from .kernels import (_BISECTION_RTOL, _BISECTION_STEPS, _HALVING_STEPS, _TINY_X, _ZERO_X_RTOL, _entry,
+                      _larger, _left_u_interval, _smaller, _step, transition_interval)
+
+if TYPE_CHECKING:
+    from numpy.typing import NDArray
+
+
+@_entry
+def maximum_velocity_curve(rows: NDArray[np.float64], bounds: NDArray[np.float64], xcap: NDArray[np.float64],
+                           mvc: NDArray[np.float64]) -> None:
+    """MVC into ``mvc`` (N+1,): the largest ``x`` with an admissible ``u`` and within ``xcap``.
+
+    -1 where no ``x`` at all is admissible.  Per grid point: ``xcap`` itself,
+    else a halving scan down to the first feasible x and a bisection between
+    it and the infeasible one above it (the searches here and in
+    :func:`controllable_sets` are written out in one kernel each: every
+    kernel level costs compile time of its own on a first run).
+    """
+    n_grid = rows.shape[1]
+    for i in range(n_grid):
+        x_cap = xcap[i]
+        ulo, uhi = _left_u_interval(rows, bounds, i, x_cap)
+        if ulo <= uhi:
+            mvc[i] = x_cap
+            continue
+        found = -1.0
+        upper = x_cap
+        x = x_cap
+        for _ in range(_HALVING_STEPS):
+            x = x * 0.5 if x > _TINY_X else 0.0
+            if x < _ZERO_X_RTOL * x_cap:
+                x = 0.0
+            ulo, uhi = _left_u_interval(rows, bounds, i, x)
+            if ulo <= uhi:
+                found = x
+                break
+            upper = x
+            if x == 0.0:
+                break
+        if found < 0.0:
+            mvc[i] = -1.0
+            continue
+        lower = found
+        for _ in range(_BISECTION_STEPS):
+            if upper - lower <= _BISECTION_RTOL * upper:
+                break
+            mid = 0.5 * (lower + upper)
+            ulo, uhi = _left_u_interval(rows, bounds, i, mid)
+            if ulo <= uhi:
+                lower = mid
+            else:
+                upper = mid
+        mvc[i] = lower
+
+
+@_step
+def _bisect(rows: NDArray[np.float64], bounds: NDArray[np.float64], s: NDArray[np.float64], i: int, good: float,
+            bad: float, n_lo: float, n_hi: float, work: NDArray[np.float64]) -> float:
+    """The edge between ``good`` (an ``x_i`` that can enter ``[n_lo, n_hi]``) and ``bad`` (one that cannot).
+
+    Bisection to a relative width of ``_BISECTION_RTOL`` of the larger end;
+    returns the last ``x`` on the side of ``good``, whichever side of ``bad`` it lies.
+    """
+    for _ in range(_BISECTION_STEPS):
+        upper = bad if bad > good else good
+        if abs(bad - good) <= _BISECTION_RTOL * upper:
+            break
+        mid = 0.5 * (good + bad)
+        y0, y1 = transition_interval(rows, bounds, s, i, mid, n_lo, n_hi, work)
+        if y0 <= y1:
+            good = mid
+        else:
+            bad = mid
+    return good
+
+
+@_step
+def _backward_candidate(rows: NDArray[np.float64], bounds: NDArray[np.float64], s: NDArray[np.float64], i: int,
+                        x_cap: float, n_lo: float, n_hi: float, work: NDArray[np.float64]) -> float:
+    """The highest ``x_i <= x_cap`` found by running the right-end rows backwards from points of
+    ``[n_lo, n_hi]`` that enters it; -1 if none does.
+
+    ``x = y − 2 Δs u`` with ``u`` at the ends and the middle of the admissible
+    interval at ``(s_{i+1}, y)``, for 5 points ``y`` even in ``sqrt(x)``: a
+    narrow window of x that reaches a narrow target (a nonzero end speed) is
+    not jumped over.
+    """
+    found = -1.0
+    ds = s[i + 1] - s[i]
+    w_lo = math.sqrt(n_lo)
+    w_hi = math.sqrt(n_hi)
+    for j in range(5):
+        # from the top of the next set down, so later (lower) candidates are rarely tested
+        w = w_hi - (w_hi - w_lo) * j / 4.0
+        y = _smaller(_larger(w * w, n_lo), n_hi)
+        ulo, uhi = _left_u_interval(rows, bounds, i + 1, y)
+        if ulo > uhi:
+            continue
+        for c in range(3):
+            u = ulo if c == 0 else (uhi if c == 1 else 0.5 * (ulo + uhi))
+            if not math.isfinite(u):
+                continue
+            x = y - 2.0 * ds * u
+            if x < 0.0 or x > x_cap or not x > found:
+                continue
+            y0, y1 = transition_interval(rows, bounds, s, i, x, n_lo, n_hi, work)
+            if y0 <= y1:
+                found = x
+    return found
+
+
+@_step
+def _halving_scan(rows: NDArray[np.float64], bounds: NDArray[np.float64], s: NDArray[np.float64], i: int,
+                  x_cap: float, n_lo: float, n_hi: float, work: NDArray[np.float64]) -> tuple[float, float]:
+    """The first ``x_i`` of ``x_cap / 2, x_cap / 4, …, 0`` that enters ``[n_lo, n_hi]`` (-1 if none),
+    and the one before it, which does not: returns ``(found, upper)``."""
+    upper = x_cap
+    x = x_cap
+    for _ in range(_HALVING_STEPS):
+        x = x * 0.5 if x > _TINY_X else 0.0
+        if x < _ZERO_X_RTOL * x_cap:
+            x = 0.0
+        y0, y1 = transition_interval(rows, bounds, s, i, x, n_lo, n_hi, work)
+        if y0 <= y1:
+            return x, upper
+        upper = x
+        if x == 0.0:
+            break
+    return -1.0, upper
+
+
+@_entry
+def controllable_sets(rows: NDArray[np.float64], bounds: NDArray[np.float64], s: NDArray[np.float64],
+                      mvc: NDArray[np.float64], x_end: float, prev_lo: NDArray[np.float64],
+                      prev_hi: NDArray[np.float64], unchanged: NDArray[np.bool_], k_lo: NDArray[np.float64],
+                      k_hi: NDArray[np.float64], work: NDArray[np.float64]) -> int:
+    """Backward sweep into ``k_lo, k_hi`` (N+1,): ``K_i = [k_lo[i], k_hi[i]]``, the x that can reach ``x_end``.
+
+    ``prev_lo, prev_hi`` (N+1,) are the sets of an earlier sweep on the same rows
+    and ``unchanged`` (N+1,) flags the grid points whose bounds and MVC are the
+    same as then: ``K_i`` depends only on those at ``i, i+1`` and on ``K_{i+1}``,
+    so where all of them are unchanged the earlier ``K_i`` is reused exactly.
+    Pass empty arrays for a sweep from scratch.  ``work``: scratch of
+    :data:`WORK_SHAPE`.  Returns ``fail = -1`` on success, else the first
+    (largest) index whose set is empty (-1 in ``k_lo, k_hi`` from there down).
+
+    The top of ``K_i``: the MVC if it can enter ``K_{i+1}``; else the highest
+    backward candidate (:func:`_backward_candidate`), else the first point of
+    a halving scan (:func:`_halving_scan`); then a bisection up to the lowest
+    ``x`` above it that cannot (:func:`_bisect`).  The bottom: 0 if it can
+    enter, else a bisection between 0 and the top.  The steps are inlined at
+    Numba's IR level (``_step``); a step that itself called another step
+    would cost the first run more compilation.
+    """
+    n_grid = rows.shape[1]
+    for i in range(n_grid):
+        # not np.full: that would compile an implementation of its own on a first run
+        k_lo[i] = -1.0
+        k_hi[i] = -1.0
+    k_lo[n_grid - 1] = x_end
+    k_hi[n_grid - 1] = x_end
+    reuse = prev_lo.size == n_grid
+    for i in range(n_grid - 2, -1, -1):
+        if mvc[i] < 0.0:
+            return i
+        if reuse and unchanged[i] and unchanged[i + 1] and k_lo[i + 1] == prev_lo[i + 1] \
+                and k_hi[i + 1] == prev_hi[i + 1]:
+            k_lo[i] = prev_lo[i]
+            k_hi[i] = prev_hi[i]
+            continue
+        n_lo = k_lo[i + 1]
+        n_hi = k_hi[i + 1]
+        x_cap = mvc[i]
+        y0, y1 = transition_interval(rows, bounds, s, i, x_cap, n_lo, n_hi, work)
+        if y0 <= y1:
+            top = x_cap
+        else:
+            upper = x_cap
+            found = _backward_candidate(rows, bounds, s, i, x_cap, n_lo, n_hi, work)
+            if found < 0.0:
+                found, upper = _halving_scan(rows, bounds, s, i, x_cap, n_lo, n_hi, work)
+                if found < 0.0:
+                    return i
+            top = _bisect(rows, bounds, s, i, found, upper, n_lo, n_hi, work)
+        k_hi[i] = top
+        y0, y1 = transition_interval(rows, bounds, s, i, 0.0, n_lo, n_hi, work)
+        k_lo[i] = 0.0 if y0 <= y1 else _bisect(rows, bounds, s, i, top, 0.0, n_lo, n_hi, work)
+    return -1

@@ -15,8 +15,9 @@ See docs/mpc.md.
 from __future__ import annotations
 
 from .checks import MPCValueError
-from .closed_loop import ClosedLoopResult, ValueDecrease, simulate_closed_loop
-from .controller import Controller, FeedForward, NMPC, StepInfo
+from .closed_loop import simulate_closed_loop
+from .controller import Controller, FeedForward, NMPC
+from .result import ClosedLoopResult, StepInfo, ValueDecrease
 from .solvers import Ipopt, RealTimeIteration, SQP
 from .terminal import LQRTerminal, QuadraticTerminal, TerminalDecreaseCheck, TerminalIngredients, \
     check_terminal_decrease

@@ -8,7 +8,6 @@ drives: ``reset()``, ``step(x_measured, t) -> u`` (Nm, shape ``(n,)``),
 from __future__ import annotations
 
 import time
-from dataclasses import dataclass
 from typing import TYPE_CHECKING, Protocol, cast
 
 import numpy as np
@@ -21,6 +20,7 @@ from ..status import Status
 from .checks import MPCValueError, count, full_state, measured_state, nonnegative_number, positive_number, weight
 from .horizon import build_horizon, stage_weights
 from .solvers import Solver, check_solver
+from .result import StepInfo
 from .terminal import LQRTerminal, QuadraticTerminal, TerminalIngredients, lqr_ingredients
 
 if TYPE_CHECKING:
@@ -38,54 +38,6 @@ DEFAULT_SPEED_WEIGHT = 0.1
 DEFAULT_TORQUE_WEIGHT = 1.0
 #: ``StepInfo.solver_status`` of a :class:`FeedForward` step: no solve, the trajectory's torque.
 OPEN_LOOP = "open-loop"
-
-
-@dataclass(frozen=True, eq=False)
-class StepInfo:
-    """What one controller step did.
-
-    Attributes
-    ----------
-    status : cpptp.Status
-        ``OK`` (the solver converged, a real-time iteration, or a
-        feed-forward step), ``ACCEPTABLE`` (IPOPT's acceptable tolerance
-        only) or ``FALLBACK`` (the solve failed: the shifted previous plan was
-        applied).
-    solver_status : str
-        What the solver itself said: IPOPT's return status
-        (``"Solve_Succeeded"``, ...), ``sqpmethod``'s,
-        ``"real-time iteration"`` (:data:`cpptp.mpc.solvers.REAL_TIME_ITERATION`),
-        ``"qrqp: "`` and the QP solver's, or ``"open-loop"`` (:class:`FeedForward`: no solve).
-    message : str
-        The solver's message (or why the fallback was used).
-    iterations : int
-    solve_time : float
-        Wall time of the solver call, s.
-    step_time : float
-        Wall time of the whole ``step`` (reference, shift, solve, unpack), s.
-    value : float
-        ``V_N`` of the horizon problem at the returned iterate (NaN for a fallback).
-    stage_cost : float
-        ``l(x̂, u)`` of the applied control at the measured state (the first stage cost).
-    plan_states : ndarray, shape (N+1, 2n) or None
-        Predicted states at ``t + j h``.
-    plan_torques : ndarray, shape (N, n) or None
-        Planned torques, Nm.
-    solve_cpu_time : float
-        CPU time of the solver call, s.
-    """
-
-    status: Status
-    solver_status: str
-    message: str
-    iterations: int
-    solve_time: float
-    step_time: float
-    value: float
-    stage_cost: float
-    plan_states: NDArray[np.float64] | None
-    plan_torques: NDArray[np.float64] | None
-    solve_cpu_time: float = 0.0
 
 
 class Controller(Protocol):

@@ -70,7 +70,7 @@ def test_every_row_and_column(table, quick_task):
     assert ptp.solves > 1 and plain.iterations > 0 and plain.solves == 0
     assert hybrid.guess_time == multi.result.timing.total
     # the OCP's own IPOPT outcome, and no path: its motion is free
-    assert plain.solver_status == plain.result.solver_status.value and plain.path is None and hybrid.path is None
+    assert plain.solver_status == plain.result.solver_status != "" and plain.path is None and hybrid.path is None
     # a PtP search's NLopt return code; DP and the multi-start have no solver of their own
     assert ptp.solver_status == ptp.result.solver_status != "" and dp.solver_status is multi.solver_status is None
     # the NLP is the OCP's build, not its set-up (the initial guess): it takes far longer here

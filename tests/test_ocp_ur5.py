@@ -47,9 +47,14 @@ REPLAY_GAP_TOL = 2e-3     # measured: 6.1e-4 at most (large, default guess)
 OPEN_LOOP_END_TOL = 0.3
 #: Statuses of a converged solve whose motion holds.
 CONVERGED = (cpptp.Status.OK, cpptp.Status.ACCEPTABLE)
-#: How far the ZOH-torque OCP at N = 50 may be slower than the DP on the straight
-#: joint line (measured: up to 2.3 %, the short task from the default guess; docs/ocp.md).
+#: How far the ZOH-torque OCP at N = 50, started from the DP motion, may be slower than
+#: that DP motion on the straight joint line (measured: up to 2.9 %, the short task; docs/ocp.md).
 DP_RATIO_TOL = 1.05
+#: The same from the default (linear) guess, where IPOPT, a local solver, may end in a worse
+#: local optimum and where which one depends on the IPOPT build: the short task ends at
+#: 0.12538 s (1.023 x the DP) in docs/ocp.md's table, at 0.13140 s (1.072 x, acceptable,
+#: 346 iterations) with CasADi 3.8.2's IPOPT, before and after issue 15 alike.
+DEFAULT_GUESS_DP_RATIO_TOL = 1.10
 
 
 def _bang_bang_lower_bound(robot, task):
@@ -87,7 +92,8 @@ def test_ur5_task_solves_from_the_default_and_the_dp_guess(robot, name):
             assert fine.worst_ratio <= 1 + COULOMB_STATUS_TOL, (label, str(fine))
         else:
             assert res.status is cpptp.Status.LIMITS_EXCEEDED and not fine.ok, (label, str(fine))
-        assert _bang_bang_lower_bound(robot, task) <= res.duration < DP_RATIO_TOL * dp.duration, label
+        ratio_tol = DEFAULT_GUESS_DP_RATIO_TOL if guess is None else DP_RATIO_TOL
+        assert _bang_bang_lower_bound(robot, task) <= res.duration < ratio_tol * dp.duration, label
         audit = res.trajectory.audit(robot, dt=1e-3)
         assert audit.worst_ratio <= 1 + AUDIT_TOL, (label, str(audit))
         # the excess the solver reports between nodes is the one a fine audit finds

@@ -9,6 +9,7 @@ from __future__ import annotations
 
 import enum
 import math
+import re
 import sys
 from pathlib import Path as FsPath
 from typing import Any, NamedTuple, NoReturn, TypeVar
@@ -25,7 +26,7 @@ if sys.version_info >= (3, 11):
 else:   # pragma: no cover - the conditional dependency of pyproject.toml
     import tomli as tomllib
 
-__all__ = ["parse_task", "load_task"]
+__all__ = ["parse_task", "load_task", "TASK_NAME", "TASK_FILE_IPOPT_OPTIONS"]
 
 _E = TypeVar("_E", bound=enum.Enum)
 
@@ -41,6 +42,30 @@ _KEYS = {
     "methods": {"run", "energy_weight"},
     "mpc": {"horizon", "intervals", "period", "duration", "noise_std", "seed", "solver", "plant", "speed_margin"},
 }
+
+
+#: What a task's ``name`` may be: a plain file-name stem (the command names its files
+#: ``<name>_<method>.csv`` etc. under ``--out``), so that no name reaches outside that folder.
+TASK_NAME = re.compile(r"[A-Za-z0-9][A-Za-z0-9_-]{0,99}")
+
+#: The IPOPT options a task file's ``[ocp] options.ipopt`` may set: numbers and choices of the
+#: algorithm only.  Left out on purpose: every option that names a file or a library
+#: (``output_file``, ``option_file_name``, ``hsllib``, ``pardisolib``, ...) and the choices that
+#: make IPOPT load one (``linear_solver``, ``linear_system_scaling``).  A task file is data
+#: that people exchange; the Python API (``cpptp.ocp.SolverOptions(ipopt=...)``) takes any option.
+TASK_FILE_IPOPT_OPTIONS = frozenset({
+    "tol", "acceptable_tol", "acceptable_iter", "acceptable_constr_viol_tol", "acceptable_dual_inf_tol",
+    "acceptable_compl_inf_tol", "acceptable_obj_change_tol", "constr_viol_tol", "dual_inf_tol",
+    "compl_inf_tol", "max_iter", "max_cpu_time", "max_wall_time", "mu_strategy", "mu_oracle", "mu_init",
+    "mu_min", "mu_max", "bound_push", "bound_frac", "bound_relax_factor", "slack_bound_push",
+    "slack_bound_frac", "nlp_scaling_method", "nlp_scaling_max_gradient", "obj_scaling_factor",
+    "hessian_approximation", "limited_memory_max_history", "limited_memory_update_type",
+    "warm_start_init_point", "warm_start_bound_push", "warm_start_bound_frac",
+    "warm_start_mult_bound_push", "warm_start_slack_bound_push", "warm_start_slack_bound_frac",
+    "print_level", "sb", "fixed_variable_treatment", "alpha_for_y", "recalc_y", "max_soc",
+    "watchdog_shortened_iter_trigger", "expect_infeasible_problem", "start_with_resto",
+    "required_infeasibility_reduction", "adaptive_mu_globalization", "honor_original_bounds",
+})
 
 
 class _Scalar(NamedTuple):
@@ -187,7 +212,7 @@ def parse_task(data: dict[str, Any], source: str = "<mapping>") -> Task:
     """A :class:`Task` from the mapping a TOML file parses to (``source``: the file, for the messages)."""
     r = _Reader(data, source)
     r.table("")
-    return Task(name=r.get("", "name", str, required=True), description=r.get("", "description", str, ""),
+    return Task(name=_task_name(r), description=r.get("", "description", str, ""),
                 source=source, **_robot_fields(r), start=_endpoint(r, "start"), goal=_endpoint(r, "goal"),
                 **_path_fields(r), **{name: r.scalar(spec) for name, spec in _SCALAR_FIELDS.items()},
                 **_method_fields(r), **_ocp_fields(r), mpc=_mpc_settings(r))
@@ -249,6 +274,34 @@ def _method_fields(r: _Reader) -> dict[str, Any]:
     return dict(methods=methods, energy_weight=energy_weight)
 
 
+def _task_name(r: _Reader) -> str:
+    """``name``, a plain file-name stem (:data:`TASK_NAME`): no folder, no dot, no absolute path."""
+    name: str = r.get("", "name", str, required=True)
+    if not TASK_NAME.fullmatch(name):
+        r.fail("name", name, "must be a plain name (letters, digits, '_' and '-', at most 100, starting with a "
+                             "letter or digit): the command names its files after it under --out")
+    return name
+
+
+def _checked_ipopt(r: _Reader, options: dict[str, Any]) -> dict[str, Any]:
+    """``[ocp] options`` with its ``ipopt`` table limited to :data:`TASK_FILE_IPOPT_OPTIONS`."""
+    ipopt = options.get("ipopt")
+    if ipopt is None:
+        return options
+    if not isinstance(ipopt, dict):
+        r.fail("ocp.options.ipopt", ipopt, "must be a table of IPOPT options")
+    for key, value in ipopt.items():
+        bare = key.removeprefix("ipopt.")
+        if bare not in TASK_FILE_IPOPT_OPTIONS:
+            r.fail(f"ocp.options.ipopt.{key}", value,
+                   "is not an option a task file may set (options that name files or load libraries are "
+                   "refused; pass them through cpptp.ocp.SolverOptions(ipopt=...) in Python); allowed: "
+                   + ", ".join(sorted(TASK_FILE_IPOPT_OPTIONS)))
+        if isinstance(value, (dict, list)):
+            r.fail(f"ocp.options.ipopt.{key}", value, "must be a number or a string")
+    return options
+
+
 def _ocp_fields(r: _Reader) -> dict[str, Any]:
     """The Task fields of ``[ocp]`` but ``N``: the transcription, its settings and IPOPT's options."""
     settings = {}
@@ -257,7 +310,7 @@ def _ocp_fields(r: _Reader) -> dict[str, Any]:
         if value is not None:
             settings[key] = value
     return dict(transcription=r.enum("ocp", "transcription", Transcription, Transcription.COLLOCATION),
-                ocp_settings=settings, ocp_options=dict(r.get("ocp", "options", dict, {})))
+                ocp_settings=settings, ocp_options=_checked_ipopt(r, dict(r.get("ocp", "options", dict, {}))))
 
 
 def _mpc_settings(r: _Reader) -> dict[str, Any]:

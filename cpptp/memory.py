@@ -88,18 +88,31 @@ GRID_BYTES_PER_JOINT = 600
 GRID_BYTES_PER_LEVEL = 12
 
 
-def grid_guard(grid: object, n_dof: int, levels: int = 0, name: str = "grid") -> None:
-    """Refuse a ``grid`` count whose projection and DP arrays cannot fit in memory.
+def grid_guard(grid: object, n_dof: int, levels: int = 0, name: str = "grid",
+               error: ErrorType = CpptpValueError) -> None:
+    """Refuse a DP grid whose projection and DP arrays cannot fit in memory.
 
-    Only a count of intervals is checked here (an explicit grid array is
-    validated where it is used); the count's own type is checked by the grid
-    builder.  ``name`` is the argument the count came from (``final_grid``
-    for the re-solve of a PtP search).
+    ``grid`` is a count of intervals or an explicit grid array (its points
+    counted; its values are validated where it is used); a count's own type is
+    checked by the grid builder.  ``name`` is the argument the count came from
+    (``final_grid`` for the re-solve of a PtP search, a task file's key).
+    Where the value function's ``levels`` take more memory per grid point than
+    the projection, the message names ``levels``, the argument to lower.
     """
-    if grid is None or isinstance(grid, (bool, np.bool_)) or np.ndim(cast("ArrayLike", grid)) != 0 or not isinstance(grid, numbers.Real):
+    if grid is None or isinstance(grid, (bool, np.bool_)):
         return
-    points = float(grid) + 1.0
+    if np.ndim(cast("ArrayLike", grid)) == 1:
+        points = float(np.shape(cast("ArrayLike", grid))[0])
+    elif np.ndim(cast("ArrayLike", grid)) == 0 and isinstance(grid, numbers.Real):
+        points = float(grid) + 1.0
+    else:
+        return
     if not np.isfinite(points):
         return
-    memory_guard(name, grid, points, GRID_BYTES_PER_JOINT * n_dof + GRID_BYTES_PER_LEVEL * levels,
-                 "grid points")
+    per_point = GRID_BYTES_PER_JOINT * n_dof + GRID_BYTES_PER_LEVEL * levels
+    if GRID_BYTES_PER_LEVEL * levels > GRID_BYTES_PER_JOINT * n_dof:
+        memory_guard("levels", levels, points * levels, per_point / levels,
+                     f"value-function entries ({points:.4g} grid points x {levels} levels)", error)
+    else:
+        memory_guard(name, grid if np.ndim(cast("ArrayLike", grid)) == 0 else f"<{points:.0f} points>", points,
+                     per_point, "grid points", error)

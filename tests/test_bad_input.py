@@ -14,6 +14,11 @@ import warnings
 from dataclasses import dataclass
 from pathlib import Path as FsPath
 
+try:
+    import tomllib
+except ModuleNotFoundError:      # Python 3.10
+    import tomli as tomllib
+
 import numpy as np
 import pytest
 
@@ -25,6 +30,7 @@ from cpptp.paths import JointPath, TaskPath
 from cpptp.ptp import Algorithm, JointSpaceVariables, SphereObstacle, TaskSpaceVariables, multistart, start_points
 from cpptp.ptp import solve as ptp_solve
 from cpptp.robots import Planar2DoF, from_urdf, load
+from cpptp.tasks import TaskFileError
 
 ocp = pytest.importorskip("cpptp.ocp")
 
@@ -89,6 +95,15 @@ ME = dict(start=[0.0, 0.0], goal=[1.0, 1.0])
 POSES = [[0.6, 0.2], [0.3, 0.6], [-0.2, 0.5]]
 Q_POSE = Planar2DoF().inverse_kinematics(POSES[0])
 VIA = [START, [-1.0, -2.0], GOAL]
+
+def _seed_task(**sections):
+    """The seed task file's mapping with ``sections`` replaced, parsed as ``task.toml``."""
+    from cpptp.tasks import parse_task
+
+    data = tomllib.loads((FsPath(__file__).resolve().parents[1] / "examples" / "tasks" / "seed_arm.toml").read_text())
+    data.update(sections)
+    return parse_task(data, "task.toml")
+
 
 # (id, call, error type, texts the message must contain)
 CASES = [
@@ -182,6 +197,14 @@ CASES = [
     ("grid one", lambda c: cp.solve(c.arm, c.path, options=cp.DPOptions(grid=1)), CpptpValueError, ["grid", "1"]),
     ("grid huge", lambda c: cp.solve(c.arm, c.path, options=cp.DPOptions(grid=10**10)), CpptpValueError, ["grid", "10000000000", "B"]),
     ("grid fraction", lambda c: cp.solve(c.arm, c.path, options=cp.DPOptions(grid=2.5)), CpptpValueError, ["grid", "2.5"]),
+    # issue 16: the levels were not guarded at the default grid (MemoryError); they are named, not the grid
+    ("levels huge", lambda c: cp.solve(c.arm, c.path, options=cp.DPOptions(levels=10**9, energy_weight=1.0)),
+     CpptpValueError, ["levels = 1000000000", "value-function entries", "1001 grid points", "B of memory"]),
+    ("levels huge on a grid array", lambda c: cp.solve(c.arm, c.path, options=cp.DPOptions(
+        grid=np.linspace(0.0, 1.0, 101), levels=10**10, energy_weight=1.0)), CpptpValueError,
+     ["levels = 10000000000", "101 grid points"]),
+    ("task final_grid huge", lambda c: _seed_task(dp={"grid": 300, "final_grid": 10**12}), TaskFileError,
+     ["task.toml: dp.final_grid = 1000000000000", "grid points"]),
     ("grid bool", lambda c: cp.solve(c.arm, c.path, options=cp.DPOptions(grid=True)), CpptpValueError, ["grid", "True"]),
     ("grid string", lambda c: cp.solve(c.arm, c.path, options=cp.DPOptions(grid="100")), CpptpValueError, ["grid", "'100'"]),
     ("grid not increasing", lambda c: cp.solve(c.arm, c.path, options=cp.DPOptions(grid=[0.0, 0.5, 0.4, 1.0])), CpptpValueError,

@@ -296,3 +296,11 @@ def test_csv_table_has_the_protocols_columns(tmp_path):
     assert header.split(",")[:6] == ["task", "method", "status", "ok", "solver_status", "duration"]
     assert {"timing.build", "timing.setup", "timing.solve", "timing.total", "end_to_end_time"} <= set(header.split(","))
     assert "t_e" not in header.split(",") and line.startswith("seed_arm,dp_straight,ok,True,,2.2358")
+
+
+def test_a_period_longer_than_the_motion_names_the_flag_and_writes_nothing(tmp_path):
+    # issue 16: it was reported as the resampler's `dt`
+    out = run("solve", SEED_TASK, "--out", tmp_path, "--period", "100", "--grid", "200")
+    assert out.returncode == 2
+    assert "--period 100 s is longer than the" in out.stderr and "seed_arm_dp_straight" in out.stderr
+    assert list(tmp_path.iterdir()) == []

@@ -409,3 +409,24 @@ def test_import_does_not_load_pinocchio():
             "bad = sorted(m for m in sys.modules if m.split('.')[0] in ('pinocchio', 'casadi', 'matplotlib'))\n"
             "assert not bad, bad\n")
     subprocess.run([sys.executable, "-c", code], check=True)
+
+
+# -- numbers Pinocchio's parser would not read (issue 16): refused, naming the element ------------
+# Before, " 4.0 " and "1_0" passed cpptp's checks (Python's float reads both) while Pinocchio's
+# parser refused them on stderr and built the link massless; a negative velocity named no joint.
+
+@pytest.mark.parametrize("old, new, match", [
+    ('<mass value="4.0"/>', '<mass value=" 4.0 "/>', r"link 'base_link' <inertial>: <mass value=' 4\.0 '> must be a number"),
+    ('<mass value="4.0"/>', '<mass value="4_0"/>', r"link 'base_link' <inertial>: <mass value='4_0'> must be a number"),
+    ('effort="150.0" velocity="3.141592653589793"', 'effort="150.0" velocity="-1"',
+     r"joint 'shoulder_pan_joint': <limit velocity='-1'> must be >= 0 rad/s"),
+    ('effort="150.0" velocity="3.141592653589793"', 'effort="-150.0" velocity="3.141592653589793"',
+     r"joint 'shoulder_pan_joint': <limit effort='-150\.0'> must be >= 0 N m"),
+])
+def test_urdf_numbers_are_read_as_pinocchio_reads_them(tmp_path, old, new, match):
+    text = _ur5_text().replace(old, new, 1)
+    assert text != _ur5_text()
+    path = tmp_path / "ur5_bad.urdf"
+    path.write_text(text)
+    with pytest.raises(ModelFileError, match=match):
+        from_urdf(path, "tool0")

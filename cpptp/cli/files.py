@@ -10,6 +10,7 @@ from collections.abc import Callable, Mapping
 from pathlib import Path
 from typing import TYPE_CHECKING
 
+from ..errors import CpptpValueError
 from .output import CliInputError
 
 if TYPE_CHECKING:
@@ -50,7 +51,14 @@ def out_folder(out: str) -> Path:
 
 def motion_files(trajectory: Trajectory, stem: Path, period: float) -> list[FileWriter]:
     """``stem.csv``, ``stem.json`` and ``stem.npz``: ``trajectory`` sampled every ``period`` s."""
-    sampled = trajectory.resample(period)
+    if period > trajectory.duration:
+        raise CliInputError(f"--period {period:g} s is longer than the {trajectory.duration:.6g} s motion of "
+                            f"{stem.name}: its files would keep only the two ends; use --period <= "
+                            f"{trajectory.duration:.6g}; nothing was written")
+    try:
+        sampled = trajectory.resample(period)
+    except CpptpValueError as exc:
+        raise CliInputError(f"--period {period:g}: {exc}; nothing was written") from None
     return [(stem.with_suffix(".csv"), sampled.to_csv), (stem.with_suffix(".json"), sampled.to_json),
             (stem.with_suffix(".npz"), sampled.to_npz)]
 

@@ -16,6 +16,9 @@ from ..robots.base import Robot, check_robot
 from .intervals import LimitEnforcement
 from .projection import PathDynamics, check_path_continuity, make_grid, motion_sign
 
+#: The grid of :func:`cpptp.cp.solve` where ``DPOptions.grid`` is None: intervals.
+DEFAULT_GRID = 1000
+
 #: Value-function levels per stage where ``energy_weight > 0`` and ``levels`` is not given.
 DEFAULT_LEVELS = 40
 #: Smallest relative tolerance of the golden-section search (a few ulps).
@@ -132,7 +135,7 @@ def checked_settings(robot: Robot, path: Path, grid: ArrayLike | None, levels: i
             or levels < 0 or levels == 1:
         raise CpptpValueError(f"levels = {levels!r} must be 0 (time-optimal only) or an integer >= 2")
     levels = int(levels)
-    grid_guard(grid, robot.n_dof, levels)
+    grid_guard(DEFAULT_GRID if grid is None else grid, robot.n_dof, levels)
     if levels == 0 and energy_weight > 0:
         raise CpptpValueError(f"levels = 0 needs energy_weight = 0, got energy_weight = {energy_weight!r}")
     tolerance = _real("tolerance", tolerance)

@@ -22,7 +22,7 @@ from ..result import Timing
 from ..status import Status
 from ..trajectory import Trajectory
 from . import controllable_sets, kernels, value_kernels
-from .checked_options import Settings, check_dynamics, checked_settings
+from .checked_options import DEFAULT_GRID, Settings, check_dynamics, checked_settings
 from .intervals import MAX_ROUNDS, IntervalCheck, LimitEnforcement, midpoints
 from .options import DPOptions
 from .positions import position_violation
@@ -322,7 +322,7 @@ def solve(robot: Robot, path: Path, options: DPOptions | None = None, *, start_s
                                 start_speed, end_speed, options.relative_tolerance, enforcement)
     t_setup = time.perf_counter()
     if dynamics is None:
-        pd = project(robot, path, 1000 if grid is None else grid)
+        pd = project(robot, path, DEFAULT_GRID if grid is None else grid)
     else:
         pd = check_dynamics(dynamics, robot, grid, path)
     s = pd.s

@@ -156,9 +156,14 @@ def _floats(el: ET.Element, attribute: str, count: int, where: str,
             raise ModelFileError(f"{where}: <{el.tag}> has no {attribute!r} attribute")
         return default
     parts = raw.split()
+    # Pinocchio's URDF parser reads each number whole (boost::lexical_cast): it refuses what
+    # Python's float() takes beside the number, the underscores of "1_0" and, in a one-number
+    # attribute, surrounding blanks, and then builds the link without it (massless).
     try:
-        values = [float(p) for p in parts]
+        values = [float(p) for p in parts if "_" not in p]
     except ValueError:
+        values = None
+    if values is None or len(values) != len(parts) or (count == 1 and raw != raw.strip()):
         values = None
     if values is None or len(values) != count:
         what = "a number" if count == 1 else f"{count} numbers"
@@ -167,6 +172,13 @@ def _floats(el: ET.Element, attribute: str, count: int, where: str,
         if not math.isfinite(v):
             raise ModelFileError(f"{where}: <{el.tag} {attribute}={raw!r}> is not finite")
     return values[0] if count == 1 else values
+
+
+def _nonnegative(el: ET.Element, attribute: str, value: float, where: str) -> None:
+    """A joint's ``<limit effort|velocity>``: the URDF gives magnitudes, so at least 0."""
+    if value < 0.0:
+        unit = "N m (N for a prismatic joint)" if attribute == "effort" else "rad/s (m/s for a prismatic joint)"
+        raise ModelFileError(f"{where}: <{el.tag} {attribute}={el.get(attribute)!r}> must be >= 0 {unit}")
 
 
 def _check_origin(parent: ET.Element, where: str) -> None:
@@ -268,13 +280,13 @@ def _read_joints(root: ET.Element, source: str, links: list[str]) -> dict[str, U
             if limit is not None:
                 if kind != "continuous":
                     # urdfdom requires effort and velocity; lower and upper default to 0
-                    _floats(limit, "effort", 1, where)
-                    _floats(limit, "velocity", 1, where)
+                    for attribute in ("effort", "velocity"):
+                        _nonnegative(limit, attribute, _floats(limit, attribute, 1, where), where)
                     lower = _floats(limit, "lower", 1, where, default=0.0)
                     upper = _floats(limit, "upper", 1, where, default=0.0)
                 else:
                     for attribute in ("effort", "velocity"):
-                        _floats(limit, attribute, 1, where, default=0.0)
+                        _nonnegative(limit, attribute, _floats(limit, attribute, 1, where, default=0.0), where)
         mimic_el = el.find("mimic")
         mimic = None
         if mimic_el is not None:

@@ -17,6 +17,7 @@ from typing import Any, NamedTuple, NoReturn, TypeVar
 import numpy as np
 from numpy.typing import NDArray
 
+from ..memory import grid_guard
 from ..trajectory_files import FilePath
 from .task import (DEFAULT_METHODS, MPC_DEFAULTS, ComparisonMethod, MPCSolver, PathSpace, Task, TaskFileError,
                    Transcription)
@@ -214,7 +215,7 @@ def parse_task(data: dict[str, Any], source: str = "<mapping>") -> Task:
     r.table("")
     return Task(name=_task_name(r), description=r.get("", "description", str, ""),
                 source=source, **_robot_fields(r), start=_endpoint(r, "start"), goal=_endpoint(r, "goal"),
-                **_path_fields(r), **{name: r.scalar(spec) for name, spec in _SCALAR_FIELDS.items()},
+                **_path_fields(r), **_scalar_fields(r),
                 **_method_fields(r), **_ocp_fields(r), mpc=_mpc_settings(r))
 
 
@@ -272,6 +273,15 @@ def _method_fields(r: _Reader) -> dict[str, Any]:
         raise TaskFileError(f"{r.source}: methods.run asks for {sorted(m.value for m in time_energy)}: "
                             "methods.energy_weight (k_E) is required")
     return dict(methods=methods, energy_weight=energy_weight)
+
+
+def _scalar_fields(r: _Reader) -> dict[str, Any]:
+    """The scalar keys of :data:`_SCALAR_FIELDS`; a DP grid no machine could hold is refused here, naming its key."""
+    values = {name: r.scalar(spec) for name, spec in _SCALAR_FIELDS.items()}
+    for name in ("grid", "final_grid"):
+        # one joint: the least memory a grid point can take, so only grids too large for any robot go
+        grid_guard(values[name], 1, name=f"{r.source}: dp.{name}", error=TaskFileError)
+    return values
 
 
 def _task_name(r: _Reader) -> str:

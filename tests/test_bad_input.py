@@ -198,6 +198,8 @@ CASES = [
     ("grid huge", lambda c: cp.solve(c.arm, c.path, options=cp.DPOptions(grid=10**10)), CpptpValueError, ["grid", "10000000000", "B"]),
     ("grid fraction", lambda c: cp.solve(c.arm, c.path, options=cp.DPOptions(grid=2.5)), CpptpValueError, ["grid", "2.5"]),
     # issue 16: the levels were not guarded at the default grid (MemoryError); they are named, not the grid
+    ("DPOptions replace unknown", lambda c: cp.DPOptions().replace(bogus=1), CpptpValueError,
+     ["bogus", "energy_weight", "grid", "levels"]),
     ("levels huge", lambda c: cp.solve(c.arm, c.path, options=cp.DPOptions(levels=10**9, energy_weight=1.0)),
      CpptpValueError, ["levels = 1000000000", "value-function entries", "1001 grid points", "B of memory"]),
     ("levels huge on a grid array", lambda c: cp.solve(c.arm, c.path, options=cp.DPOptions(

@@ -430,3 +430,9 @@ def test_urdf_numbers_are_read_as_pinocchio_reads_them(tmp_path, old, new, match
     path.write_text(text)
     with pytest.raises(ModelFileError, match=match):
         from_urdf(path, "tool0")
+
+
+def test_a_shipped_robot_takes_the_name_it_is_given():
+    # issue 16: load("ur5", name=...) raised "got multiple values for argument 'name'"
+    assert load("ur5", name="my_arm").name == "my_arm"
+    assert load("ur5").name == "ur5"

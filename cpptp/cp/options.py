@@ -86,9 +86,12 @@ class DPOptions:
         return 0 if self.energy_weight == 0.0 else DEFAULT_LEVELS
 
     def replace(self, **changes: Any) -> DPOptions:
-        """A copy with ``changes`` (validated again)."""
+        """A copy with ``changes`` (validated again); an unknown name is a CpptpValueError listing the fields."""
         fields: dict[str, Any] = dict(grid=self.grid, levels=self.levels, energy_weight=self.energy_weight,
                       enforcement=self.enforcement, relative_tolerance=self.relative_tolerance)
+        unknown = sorted(set(changes) - set(fields))
+        if unknown:
+            raise CpptpValueError(f"DPOptions.replace got unknown fields {unknown}; DPOptions has {sorted(fields)}")
         fields.update(changes)
         return DPOptions(**fields)
 

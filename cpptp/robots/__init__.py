@@ -25,7 +25,7 @@ def from_urdf(path: str | os.PathLike[str], tool_frame: str, **kwargs: Any) -> P
     return _from_urdf(path, tool_frame, **kwargs)
 
 
-def load(name: str, **kwargs: Any) -> Robot:
+def load(name: str, /, **kwargs: Any) -> Robot:
     """Load a robot shipped with cpptp by name; see :func:`cpptp.robots.shipped.load`."""
     from .shipped import load as _load
 

@@ -129,7 +129,7 @@ def _spec(name: object) -> ShippedModel:
     return SHIPPED_MODELS[key]
 
 
-def load(name: str, **overrides: Any) -> Robot:
+def load(name: str, /, **overrides: Any) -> Robot:
     """A robot shipped with cpptp: ``"planar2dof"`` or a key of :data:`SHIPPED_MODELS`.
 
     Parameters
@@ -137,7 +137,9 @@ def load(name: str, **overrides: Any) -> Robot:
     name : str
         The robot's name, any case (:func:`cpptp.robots.available` lists them).
     **overrides
-        ``load("planar2dof", **kw)`` is ``Planar2DoF(**kw)``.  For a URDF
+        ``load("planar2dof", **kw)`` is ``Planar2DoF(**kw)``.  ``name`` is
+        positional only, so that ``load("ur5", name="my_arm")`` names the
+        robot it builds.  For a URDF
         model, keyword arguments of :func:`~cpptp.robots.urdf.from_urdf`
         (including ``tool_frame`` and ``locked_joints``) that replace the
         model's defaults; ``friction=None`` gives the rigid-body model

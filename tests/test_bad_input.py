@@ -96,6 +96,21 @@ POSES = [[0.6, 0.2], [0.3, 0.6], [-0.2, 0.5]]
 Q_POSE = Planar2DoF().inverse_kinematics(POSES[0])
 VIA = [START, [-1.0, -2.0], GOAL]
 
+class _NoneFuture:
+    def result(self):
+        return None
+
+
+class _NoneExecutor:
+    """An executor whose futures drop their result."""
+
+    def submit(self, fn, *args):
+        return _NoneFuture()
+
+    def __repr__(self):
+        return "<NoneExecutor>"
+
+
 def _seed_task(**sections):
     """The seed task file's mapping with ``sections`` replaced, parsed as ``task.toml``."""
     from cpptp.tasks import parse_task
@@ -318,6 +333,10 @@ CASES = [
      CpptpValueError, ["obstacles", "{'center': 1}"]),
     ("multistart executor", lambda c: multistart(c.arm, c.variables, executor=3), CpptpValueError,
      ["executor", "3"]),
+    # issue 16: a future whose result() gives None raised AttributeError far from the executor
+    ("multistart future returns None", lambda c: multistart(c.arm, c.variables, starts=1, max_evaluations=5,
+                                                            executor=_NoneExecutor()), CpptpValueError,
+     ["executor = <NoneExecutor>", "result of run 0 is None", "StartRun"]),
     ("variables for another robot", lambda c: ptp_solve(c.ur5, c.variables), CpptpValueError,
      ["variables", "2 joints", "'ur5'", "6"]),
     ("multistart starts huge", lambda c: multistart(c.arm, c.variables, starts=10**12), CpptpValueError,

@@ -286,6 +286,11 @@ def test_bad_loop_input_raises_named_error(model, rti):
         simulate_closed_loop(rti, model, START, 1.0, noise_std=-0.1)
     with pytest.raises(MPCValueError, match=r"duration = -1"):
         simulate_closed_loop(rti, model, START, -1.0)
+    # issue 16: NumPy's own TypeError before
+    with pytest.raises(MPCValueError, match=r"seed = 'x' must be an integer"):
+        simulate_closed_loop(rti, model, START, 1.0, seed="x")
+    with pytest.raises(MPCValueError, match=r"seed = -1"):
+        simulate_closed_loop(rti, model, START, 1.0, seed=-1)
     with pytest.raises(MPCValueError, match=r"Ipopt.max_iter = 0"):
         Ipopt(max_iter=0)
     with pytest.raises(MPCValueError, match=r"level"):

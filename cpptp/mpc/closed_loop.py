@@ -17,6 +17,7 @@ from dataclasses import dataclass
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
+from .. import validation as check
 from ..result import Timing
 from ..robots.base import Robot
 from ..status import Status
@@ -91,6 +92,7 @@ def simulate_closed_loop(controller: Controller, plant: Robot, x0: ArrayLike, du
     """
     t_start = time.perf_counter()
     loop = _checked_loop(controller, plant, x0, duration, period, noise_std, substep, audit_dt)
+    rng = np.random.default_rng(_seed(seed))
     record = _Record(loop.steps, plant.n_dof, loop.x0, loop.period)
     controller.reset()
     t_prepare = time.perf_counter()
@@ -98,7 +100,7 @@ def simulate_closed_loop(controller: Controller, plant: Robot, x0: ArrayLike, du
         controller.prepare(loop.x0.copy(), t=0.0)
     prepare_time = time.perf_counter() - t_prepare
     show = loop.steps >= LONG_LOOP_STEPS if progress is None else bool(progress)
-    done = _run(controller, plant, loop, record, np.random.default_rng(seed), show)
+    done = _run(controller, plant, loop, record, rng, show)
     record.reference[done] = controller.reference_state(record.t[done])
     status, message = _outcome(record, done, loop)
     cut = slice(0, done)
@@ -153,6 +155,11 @@ class _Loop:
     audit_dt: float | None
     #: ``round(duration / period)``, at least 1.
     steps: int
+
+
+def _seed(seed: object) -> int | None:
+    """The noise's seed: None or an integer >= 0 (``numpy.random.default_rng`` raised its own TypeError)."""
+    return check.integer("seed", seed, lower=0, allow_none=True, error=MPCValueError)
 
 
 def _checked_loop(controller: Controller, plant: Robot, x0: ArrayLike, duration: float, period: float,

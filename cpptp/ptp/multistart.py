@@ -309,6 +309,10 @@ def _run_starts(payload: bytes, thetas: NDArray[np.float64], first_index: int, e
     runs = []
     try:
         for run in pending:
+            if not isinstance(run, StartRun):
+                # a broken executor (or a future that drops the result) would fail later, far from here
+                raise CpptpValueError(f"executor = {executor!r}: the result of run {first_index + len(runs)} is "
+                                      f"{check.describe(run)}, not the StartRun that run_start returned")
             runs.append(run)
             if bar is not None:
                 bar.update(1)

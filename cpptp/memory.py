@@ -101,9 +101,10 @@ def grid_guard(grid: object, n_dof: int, levels: int = 0, name: str = "grid",
     """
     if grid is None or isinstance(grid, (bool, np.bool_)):
         return
-    if np.ndim(cast("ArrayLike", grid)) == 1:
+    ndim = np.ndim(cast("ArrayLike", grid))
+    if ndim == 1:
         points = float(np.shape(cast("ArrayLike", grid))[0])
-    elif np.ndim(cast("ArrayLike", grid)) == 0 and isinstance(grid, numbers.Real):
+    elif ndim == 0 and isinstance(grid, numbers.Real):
         points = float(grid) + 1.0
     else:
         return
@@ -114,5 +115,4 @@ def grid_guard(grid: object, n_dof: int, levels: int = 0, name: str = "grid",
         memory_guard("levels", levels, points * levels, per_point / levels,
                      f"value-function entries ({points:.4g} grid points x {levels} levels)", error)
     else:
-        memory_guard(name, grid if np.ndim(cast("ArrayLike", grid)) == 0 else f"<{points:.0f} points>", points,
-                     per_point, "grid points", error)
+        memory_guard(name, grid if ndim == 0 else f"<{points:.0f} points>", points, per_point, "grid points", error)

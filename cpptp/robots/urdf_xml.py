@@ -162,10 +162,8 @@ def _floats(el: ET.Element, attribute: str, count: int, where: str,
     try:
         values = [float(p) for p in parts if "_" not in p]
     except ValueError:
-        values = None
-    if values is None or len(values) != len(parts) or (count == 1 and raw != raw.strip()):
-        values = None
-    if values is None or len(values) != count:
+        values = []
+    if len(values) != len(parts) or len(values) != count or (count == 1 and raw != raw.strip()):
         what = "a number" if count == 1 else f"{count} numbers"
         raise ModelFileError(f"{where}: <{el.tag} {attribute}={raw!r}> must be {what}")
     for v in values:

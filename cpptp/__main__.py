@@ -1,7 +1,5 @@
 """``python -m cpptp``: the same as the ``cpptp`` command."""
 
-import sys
+from .cli import run_command
 
-from .cli import main
-
-sys.exit(main())
+run_command()

@@ -10,8 +10,11 @@ Subcommands on task files (``examples/tasks/*.toml``, see :mod:`cpptp.tasks`):
 
 each with ``--json`` and ``--quiet``, and ``--out DIR``: the trajectories as
 CSV/JSON/NPZ sampled every ``--period`` seconds (default 1 ms), the rows as
-``summary.json`` (and ``comparison.csv``), figures with ``--plot``;
-``--period`` and ``--plot`` without ``--out`` are bad input.  ``solve``,
+``summary.json`` (with the manifest of the files) and ``comparison.csv``,
+figures with ``--plot``, all moved into place at once
+(:mod:`~cpptp.cli.output_folder`; an ``--out`` that holds files is refused
+without ``--overwrite``); ``--period``, ``--plot`` and ``--overwrite``
+without ``--out`` are bad input.  ``solve``,
 ``ptp``, ``ocp`` and ``compare`` take ``--grid`` (the DP grid of the motion
 handed out), ``ptp``, ``ocp`` and ``compare`` ``--search-grid`` (the PtP
 search's); ``ocp`` takes either only with ``--hybrid``.  Their ``--json``
@@ -29,19 +32,21 @@ Subcommands on saved trajectories and shipped robots:
 
 Exit codes: 0 success, 1 a limit is exceeded or a problem is infeasible or not
 solved (the message says where and why), 2 bad input (the message names the
-flag or key and the value); 141 when the reader of stdout closes it early
-(``cpptp robots | head``), as for a command stopped by SIGPIPE.
+flag or key and the value); 130 when stopped by Ctrl-C (within a second,
+nothing written under ``--out``); 141 when the reader of stdout closes it
+early (``cpptp robots | head``), as for a command stopped by SIGPIPE.
 
 The package, from the bottom up: :mod:`~cpptp.cli.output` (exit codes, the
 input error, printing), :mod:`~cpptp.cli.arguments` (the robot, trajectory
-and task an argument names) and :mod:`~cpptp.cli.files` (what ``--out``
-holds); the subcommands in :mod:`~cpptp.cli.trajectory_commands`,
+and task an argument names), :mod:`~cpptp.cli.output_folder` (the ``--out``
+folder: staged, moved into place, its manifest) and :mod:`~cpptp.cli.files`
+(the files a run writes there); the subcommands in :mod:`~cpptp.cli.trajectory_commands`,
 :mod:`~cpptp.cli.task_commands` and :mod:`~cpptp.cli.mpc_command`; the
 parser and :func:`main` in :mod:`~cpptp.cli.main`.
 """
 
 from __future__ import annotations
 
-from .main import main
+from .main import main, run_command
 
-__all__ = ["main"]
+__all__ = ["main", "run_command"]

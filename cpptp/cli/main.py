@@ -11,16 +11,22 @@ import argparse
 import math
 import os
 import sys
+import threading
 from collections.abc import Callable
-from typing import NamedTuple
+from typing import NamedTuple, NoReturn
 
 from ..errors import CpptpError, CpptpValueError
+from ..interrupts import stop_on_interrupt
 from .mpc_command import run_mpc
-from .output import EXIT_BAD_INPUT, EXIT_BROKEN_PIPE, EXIT_FAILED, CliInputError
+from .output import EXIT_BAD_INPUT, EXIT_BROKEN_PIPE, EXIT_FAILED, EXIT_INTERRUPTED, CliInputError
+from .output_folder import discard_staging
 from .task_commands import run_methods
 from .trajectory_commands import run_audit, run_replay, run_robots, run_show
 
-__all__ = ["main", "parser"]
+__all__ = ["main", "parser", "run_command"]
+
+#: How long an interrupted command waits for its work to stop by itself, s.
+_STOP_GRACE = 0.5
 
 
 class _Needs(NamedTuple):
@@ -42,7 +48,8 @@ class _Needs(NamedTuple):
 #: The flags of the task subcommands that act on what is written under ``--out``.
 _NEED_OUT = (_Needs("period", "--period", "out", "--out DIR", "it is the sampling period of the trajectories "
                     "written there"),
-             _Needs("plot", "--plot", "out", "--out DIR", "the figures are written there"))
+             _Needs("plot", "--plot", "out", "--out DIR", "the figures are written there"),
+             _Needs("overwrite", "--overwrite", "out", "--out DIR", "it replaces the folder --out names"))
 #: The DP grids of ``cpptp ocp``, which only its PtP guess (``--hybrid``) solves on.
 _NEED_HYBRID = (_Needs("grid", "--grid", "hybrid", "--hybrid", "only the PtP motion of the hybrid OCP's guess "
                        "has a DP grid"),
@@ -85,6 +92,8 @@ def _task_parent(written: str) -> argparse.ArgumentParser:
                       help="sampling period of the trajectories written under --out, s (a controller's "
                            "period; default 1e-3)")
     task.add_argument("--plot", action="store_true", help="also write figures under --out")
+    task.add_argument("--overwrite", action="store_true",
+                      help="replace an --out folder that holds files, as a whole (else it is refused)")
     return task
 
 
@@ -170,13 +179,12 @@ def parser() -> argparse.ArgumentParser:
     return top
 
 
-def main(argv: list[str] | None = None) -> int:
-    """Run the command on ``argv`` (default: ``sys.argv[1:]``); returns the exit code (see :mod:`cpptp.cli`)."""
-    args = parser().parse_args(argv)
+def _run(args: argparse.Namespace) -> int:
+    """Run the subcommand of ``args``: its exit code, errors turned into theirs."""
     try:
         for need in args.needs:
             need.check(args)
-        code = args.run(args)
+        code: int = args.run(args)
         sys.stdout.flush()   # a closed stdout then fails here, not at interpreter exit
         return code
     except CpptpValueError as exc:
@@ -191,3 +199,64 @@ def main(argv: list[str] | None = None) -> int:
         devnull = os.open(os.devnull, os.O_WRONLY)
         os.dup2(devnull, sys.stdout.fileno())
         return EXIT_BROKEN_PIPE
+
+
+class _Work(threading.Thread):
+    """The subcommand, run beside the main thread so that Ctrl-C is answered while it runs.
+
+    CasADi builds its solvers, and Numba's kernels run, without reaching a
+    line of Python for seconds; the main thread, waiting, answers SIGINT at
+    once (both let other threads run).
+    """
+
+    def __init__(self, args: argparse.Namespace) -> None:
+        super().__init__(name="cpptp-command", daemon=True)
+        self.args = args
+        self.code = EXIT_FAILED
+        self.error: BaseException | None = None
+
+    def run(self) -> None:
+        try:
+            self.code = _run(self.args)
+        except BaseException as exc:      # handed to the main thread, which raises it there
+            self.error = exc
+
+
+def main(argv: list[str] | None = None) -> int:
+    """Run the command on ``argv`` (default: ``sys.argv[1:]``); returns the exit code (see :mod:`cpptp.cli`).
+
+    Ctrl-C stops it within a second (IPOPT at its next iteration, or the
+    work left behind), with one line on stderr and exit code 130; nothing
+    of an interrupted run is left under ``--out``.
+    """
+    args = parser().parse_args(argv)
+    work = _Work(args)
+    try:
+        with stop_on_interrupt():
+            work.start()
+            while work.is_alive():
+                work.join(0.1)
+    except KeyboardInterrupt:
+        work.join(_STOP_GRACE)       # most work stops by itself (cpptp.interrupts), staging removed
+        discard_staging()            # the rest: what it staged goes now, and it writes no more
+        where = f"; nothing was written under {args.out}" if getattr(args, "out", None) else ""
+        print(f"cpptp {args.command}: interrupted{where}", file=sys.stderr)
+        return EXIT_INTERRUPTED
+    if work.error is not None:
+        raise work.error
+    return work.code
+
+
+def run_command() -> NoReturn:
+    """The ``cpptp`` executable: :func:`main`, then exit with its code.
+
+    An interrupted run ends the process at once: its work may still be
+    running in C++ (a CasADi build), or have stopped holding solver objects
+    that Python's shutdown would destroy half-way (CasADi then aborts).
+    """
+    code = main()
+    if code == EXIT_INTERRUPTED or any(isinstance(t, _Work) and t.is_alive() for t in threading.enumerate()):
+        sys.stdout.flush()
+        sys.stderr.flush()
+        os._exit(code)
+    sys.exit(code)

@@ -11,7 +11,6 @@ beside ``summary.json``.
 
 from __future__ import annotations
 
-import json
 import sys
 from argparse import Namespace
 from typing import TYPE_CHECKING, Any
@@ -19,8 +18,9 @@ from typing import TYPE_CHECKING, Any
 import numpy as np
 
 from .arguments import task_of
-from .files import DEFAULT_PERIOD, check_out, motion_files, out_folder, plot_motions, write_files
-from .output import EXIT_FAILED, EXIT_OK, CliInputError, emit, joint_label, json_ready
+from .files import DEFAULT_PERIOD, motion_files, plot_motions
+from .output import EXIT_FAILED, EXIT_OK, emit, joint_label
+from .output_folder import OutputFolder
 
 if TYPE_CHECKING:
     from ..mpc import ClosedLoopResult
@@ -62,24 +62,16 @@ def _summary(task: Task, run: ClosedLoopResult) -> dict[str, Any]:
             "audit_worst": float(audit.worst_ratio), "energy": float(trajectory.energy()), "files": []}
 
 
-def _write_outputs(args: Namespace, task: Task, run: ClosedLoopResult, plant: Robot, summary: dict[str, Any]) -> None:
-    """The plant's motion, its figure (``--plot``) and ``summary.json`` under ``--out``; adds them to ``files``."""
-    from ..trajectory_files import atomic_write
-
-    out = out_folder(args.out)
+def _write_outputs(args: Namespace, folder: OutputFolder, task: Task, run: ClosedLoopResult, plant: Robot,
+                   summary: dict[str, Any]) -> None:
+    """The plant's motion, its figure (``--plot``) and ``summary.json`` under ``--out``; lists them in ``files``."""
     period = DEFAULT_PERIOD if args.period is None else args.period
     trajectory = run.trajectory
     assert trajectory is not None                  # run_mpc writes a run with a motion
-    files = motion_files(trajectory, out / f"{task.name}_mpc", period)
-    summary_file = out / "summary.json"
-    if summary_file.exists() and not summary_file.is_file():
-        raise CliInputError(f"--out: {str(summary_file)!r} exists and is not a file; nothing was written")
-    summary["files"] += write_files(files)
+    files = motion_files(trajectory, f"{task.name}_mpc", period)
     if args.plot:
-        summary["files"] += plot_motions(plant, {"mpc": trajectory}, out, task.name)
-    summary["files"].append(str(summary_file))
-    text = json.dumps(json_ready(summary), indent=2, allow_nan=False)
-    atomic_write(summary_file, lambda f: f.write(text.encode()))
+        files += plot_motions(plant, {"mpc": trajectory}, task.name)
+    summary["files"] = folder.publish(files, {k: v for k, v in summary.items() if k != "files"})
 
 
 def _lines(task: Task, run: ClosedLoopResult, plant: Robot, summary: dict[str, Any]) -> list[str]:
@@ -101,15 +93,15 @@ def _lines(task: Task, run: ClosedLoopResult, plant: Robot, summary: dict[str, A
 def run_mpc(args: Namespace) -> int:
     """``cpptp mpc TASK``: exit 1 where the closed loop did not succeed."""
     task = task_of(args.task)
-    check_out(args.out)
+    folder = None if args.out is None else OutputFolder(args.out, args.overwrite)   # refused before the work
     progress = not (args.quiet or args.json) and sys.stderr.isatty()
     run, plant = _closed_loop(task, progress)
     if run.trajectory is None:   # the plant diverged in the first step: no motion to audit or write
         print(f"cpptp mpc: the closed loop did not succeed ({run.status.value}): {run.message}", file=sys.stderr)
         return EXIT_FAILED
     summary = _summary(task, run)   # run.audit: the plant's motion at 1 ms, what LIMITS_EXCEEDED says
-    if args.out is not None:
-        _write_outputs(args, task, run, plant, summary)
+    if folder is not None:
+        _write_outputs(args, folder, task, run, plant, summary)
     emit(args, summary, _lines(task, run, plant, summary))
     if not run.ok:
         print(f"cpptp mpc: the closed loop did not succeed ({summary['status']}): {run.message}", file=sys.stderr)

@@ -18,7 +18,7 @@ from ..errors import CpptpValueError
 if TYPE_CHECKING:
     from ..robots import Robot
 
-__all__ = ["EXIT_OK", "EXIT_FAILED", "EXIT_BAD_INPUT", "EXIT_BROKEN_PIPE", "CliInputError", "json_ready", "emit",
+__all__ = ["EXIT_OK", "EXIT_FAILED", "EXIT_BAD_INPUT", "EXIT_BROKEN_PIPE", "EXIT_INTERRUPTED", "CliInputError", "json_ready", "emit",
            "joint_label"]
 
 #: Exit codes of every subcommand: success; a limit exceeded, a problem infeasible or not
@@ -26,6 +26,8 @@ __all__ = ["EXIT_OK", "EXIT_FAILED", "EXIT_BAD_INPUT", "EXIT_BROKEN_PIPE", "CliI
 EXIT_OK, EXIT_FAILED, EXIT_BAD_INPUT = 0, 1, 2
 #: The shell's code for a writer stopped by SIGPIPE (128 + 13).
 EXIT_BROKEN_PIPE = 141
+#: The shell's code for a command stopped by Ctrl-C, SIGINT (128 + 2).
+EXIT_INTERRUPTED = 130
 
 
 class CliInputError(CpptpValueError):

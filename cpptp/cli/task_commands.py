@@ -4,9 +4,10 @@ Each runs :func:`cpptp.compare.compare` on the methods it names and prints
 the table (``--json``: the rows in the result protocol's names, each DP and
 PtP row with the path that rebuilds its motion, see
 :meth:`cpptp.compare.ComparisonRow.to_dict`).  With ``--out`` it writes
-``summary.json`` (the same rows), ``comparison.csv`` and every motion as
-CSV, JSON and NPZ sampled every ``--period`` s, and with ``--plot`` a figure
-of each.
+``comparison.csv``, every motion as CSV, JSON and NPZ sampled every
+``--period`` s, with ``--plot`` a figure of each, and ``summary.json`` (the
+same rows and the manifest of the files), all at once
+(:class:`~cpptp.cli.output_folder.OutputFolder`).
 """
 
 from __future__ import annotations
@@ -16,8 +17,9 @@ from argparse import Namespace
 from typing import TYPE_CHECKING, Any
 
 from .arguments import task_of
-from .files import DEFAULT_PERIOD, FileWriter, check_out, motion_files, out_folder, plot_motions, write_files
+from .files import DEFAULT_PERIOD, motion_files, plot_motions
 from .output import EXIT_FAILED, EXIT_OK, emit
+from .output_folder import FileWriter, OutputFolder
 
 if TYPE_CHECKING:
     from ..compare import Comparison
@@ -39,19 +41,17 @@ def _methods(args: Namespace) -> tuple[ComparisonMethod, ...] | None:
     return None
 
 
-def _write_outputs(args: Namespace, comparison: Comparison) -> list[str]:
+def _write_outputs(args: Namespace, folder: OutputFolder, comparison: Comparison) -> list[str]:
     """The rows, the motions and (``--plot``) their figures under ``--out``; returns the files written."""
-    out = out_folder(args.out)
     period = DEFAULT_PERIOD if args.period is None else args.period
-    files: list[FileWriter] = [(out / "summary.json", comparison.to_json), (out / "comparison.csv", comparison.to_csv)]
+    files: list[FileWriter] = [("comparison.csv", comparison.to_csv)]
     motions = {row.method.value: row.trajectory for row in comparison.rows if row.trajectory is not None}
     for name, trajectory in motions.items():
-        files += motion_files(trajectory, out / f"{comparison.task}_{name}", period)
-    written = write_files(files)
+        files += motion_files(trajectory, f"{comparison.task}_{name}", period)
     if args.plot and motions:
         assert comparison.robot is not None        # compare() gives the robot it ran on
-        written += plot_motions(comparison.robot, motions, out, comparison.task)
-    return written
+        files += plot_motions(comparison.robot, motions, comparison.task)
+    return folder.publish(files, comparison.to_dict())
 
 
 def run_methods(args: Namespace) -> int:
@@ -59,11 +59,11 @@ def run_methods(args: Namespace) -> int:
     from ..compare import compare
 
     task = task_of(args.task, final_grid=args.grid, search_grid=args.search_grid)
-    check_out(args.out)
+    folder = None if args.out is None else OutputFolder(args.out, args.overwrite)   # refused before the work
     # tqdm bars on stderr, only where a person watches it
     progress = not (args.quiet or args.json) and sys.stderr.isatty()
     comparison = compare(task, methods=_methods(args), progress=progress)
-    written = _write_outputs(args, comparison) if args.out is not None else []
+    written = _write_outputs(args, folder, comparison) if folder is not None else []
     failed = [r for r in comparison.rows if not r.ok]
     summary: dict[str, Any] = {"task": comparison.task, "ok": not failed, "files": written,
                                "rows": comparison.to_dict()["rows"]}

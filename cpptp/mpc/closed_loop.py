@@ -18,6 +18,7 @@ import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
 from .. import validation as check
+from ..interrupts import raise_if_interrupted, stop_on_interrupt
 from ..result import Timing
 from ..robots.base import Robot
 from ..status import Status
@@ -230,7 +231,9 @@ def _run(controller: Controller, plant: Robot, loop: _Loop, record: _Record, rng
     for k in steps:
         x_hat = x + loop.noise_std * rng.standard_normal(2 * n) if loop.noise_std > 0 else x.copy()
         reference = controller.reference_state(record.t[k])
-        u = np.asarray(controller.step(x_hat, t=record.t[k]), dtype=float)
+        with stop_on_interrupt():      # raises a Ctrl-C that the step's solver took for a failed step
+            u = np.asarray(controller.step(x_hat, t=record.t[k]), dtype=float)
+        raise_if_interrupted()         # the same, where the command's main thread took the signal
         info = controller.last_step
         assert info is not None                    # step() records it
         record.store(k, x_hat, reference, u, info)

@@ -148,12 +148,13 @@ class Ipopt:
 class _IpoptBackend:
     def __init__(self, spec: Ipopt, nlp: HorizonNLP, robot: Robot) -> None:
         from ..ocp.solver import Hessian, SolverOptions
+        from ..ocp.stop_callback import with_stop_callback
 
         base = SolverOptions(tolerance=spec.tolerance,
                              acceptable_tolerance=max(spec.tolerance, ACCEPTABLE_TOL_FLOOR),
                              max_iter=spec.max_iter, hessian=Hessian.EXACT, ipopt=dict(spec.ipopt))
         problem = {"x": nlp.z, "p": nlp.p, "f": nlp.objective, "g": nlp.constraints}
-        cold = base.casadi_options(robot)
+        cold = with_stop_callback(base.casadi_options(robot))
         self.cold = ca.nlpsol("nmpc_ipopt", "ipopt", problem, cold)
         self.warm = self.cold
         if spec.warm_start_duals:

@@ -11,6 +11,7 @@ import numpy as np
 from numpy.typing import NDArray
 
 from ..errors import CpptpValueError
+from ..interrupts import raise_if_interrupted, stop_on_interrupt
 from ..runge_kutta import rk4_step
 from ..result import Timing
 from ..robots.base import Robot, check_robot
@@ -107,6 +108,7 @@ class PreparedOCP:
         import casadi as ca
 
         from .nlp import build
+        from .stop_callback import with_stop_callback
 
         self.problem = check_problem(problem)
         self.method = check_method(method)
@@ -133,7 +135,8 @@ class PreparedOCP:
             return
         self.dyn = symbolic_dynamics(robot, self.options.coulomb_epsilon)
         self.nlp = build(robot, self.dyn, self.terms, self.method)
-        self.solver = ca.nlpsol("ocp", "ipopt", self.nlp.nlp, self.options.casadi_options(robot))
+        self.solver = ca.nlpsol("ocp", "ipopt", self.nlp.nlp,
+                                 with_stop_callback(self.options.casadi_options(robot)))
         self.hessian, self.mu_strategy = self.options.resolved(robot)
         self.build_time = time.perf_counter() - t0
 
@@ -150,13 +153,15 @@ class PreparedOCP:
         """
         import casadi as ca
 
+        from .stop_callback import with_stop_callback
+
         _, nlp, solver = self._built()
         if kind != "trajectory" or not self.options.resolved_warm_start_guess(self.robot):
             return solver, 0.0
         if self._guess_warm is not None:
             return self._guess_warm, 0.0
         t0 = time.perf_counter()
-        opts = self.options.casadi_options(self.robot)
+        opts = with_stop_callback(self.options.casadi_options(self.robot))
         # raw IPOPT options the user set (SolverOptions.ipopt) win
         opts.update({k: v for k, v in GUESS_WARM_START.items() if k not in opts})
         self._guess_warm = ca.nlpsol("ocp_guess", "ipopt", nlp.nlp, opts)
@@ -169,10 +174,12 @@ class PreparedOCP:
         """
         import casadi as ca
 
+        from .stop_callback import with_stop_callback
+
         if self._warm is not None:
             return self._warm, 0.0
         t0 = time.perf_counter()
-        opts = self.options.casadi_options(self.robot)
+        opts = with_stop_callback(self.options.casadi_options(self.robot))
         opts.update(MULTIPLIER_WARM_START)
         self._warm = ca.nlpsol("ocp_warm", "ipopt", self._built()[1].nlp, opts)
         return self._warm, time.perf_counter() - t0
@@ -202,7 +209,11 @@ class PreparedOCP:
         return self._replay[1:]
 
     def solve(self, guess: Guess = None) -> OCPResult:
-        """Solve from ``guess`` (as for :func:`cpptp.ocp.solve`)."""
+        """Solve from ``guess`` (as for :func:`cpptp.ocp.solve`); Ctrl-C stops IPOPT within an iteration."""
+        with stop_on_interrupt():
+            return self._solve(guess)
+
+    def _solve(self, guess: Guess) -> OCPResult:
         t0 = time.perf_counter()
         guess_eval = GuessEvaluator(self.robot, self.terms, guess)     # a bad guess raises here too
         if self.infeasibility is not None:
@@ -238,6 +249,7 @@ class PreparedOCP:
         warm = {} if lam is None else dict(lam_x0=lam[0], lam_g0=lam[1])
         t1 = time.perf_counter()
         sol = solver(x0=x0, p=eps, **warm, **bounds)
+        raise_if_interrupted()     # IPOPT stopped by Ctrl-C (User_Requested_Stop) is no result
         tally.solve_time += time.perf_counter() - t1
         stats = solver.stats()
         tally.iterations += int(stats.get("iter_count", 0))

@@ -133,6 +133,16 @@ CASES = [
      ["max_joint_speed[0]", "1e+154", "1e+100"]),
     ("planar speed negative", lambda c: Planar2DoF(max_joint_speed=[1.0, -2.0]), CpptpValueError,
      ["max_joint_speed[1]", "-2.0"]),
+    # -- issue 16: URDF model --
+    # (u: tests/urdf_texts.py, bound in each row so that these rows stay in one place)
+    ("urdf dtd entity", lambda c, u=__import__("urdf_texts"): from_urdf(
+        u.write(c.files, "entity.urdf", u.DTD_ENTITY), "b"), ModelFileError,
+     ["entity.urdf", "<!DOCTYPE robot", "does not expand"]),
+    ("urdf fullwidth mass", lambda c, u=__import__("urdf_texts"): from_urdf(
+        u.write(c.files, "digits.urdf", u.one_joint(mass="１.0")), "t"), ModelFileError,
+     ["digits.urdf", "link 'a'", "'１.0'", "must be a number"]),
+    ("urdf loop of links", lambda c, u=__import__("urdf_texts"): from_urdf(
+        u.write(c.files, "loop.urdf", u.LOOP), "a"), ModelFileError, ["loop.urdf", "'b', 'c'", "loop"]),
     ("planar acceleration nan", lambda c: Planar2DoF(max_joint_acceleration=NAN), CpptpValueError,
      ["max_joint_acceleration", "nan"]),
     ("planar viscous negative", lambda c: Planar2DoF(viscous=-1.0), CpptpValueError, ["viscous[0]", "-1.0"]),

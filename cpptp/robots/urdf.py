@@ -5,7 +5,8 @@ module stays cheap.
 
 The URDF text is read and checked by :mod:`cpptp.robots.urdf_xml` (parse
 errors naming the element, physical inertials, continuous joints as one
-angle) and built, with locked joints removed, by :mod:`cpptp.robots.urdf_model`;
+angle) and built, with locked joints removed and compared with the file, by
+:mod:`cpptp.robots.urdf_model`;
 :mod:`cpptp.robots.urdf_limits` turns the model's ``<limit>`` tags and the
 arguments below into limits, friction and armature, and the result is a
 :class:`~cpptp.robots.pinocchio_robot.PinocchioRobot`.  The models that ship
@@ -84,7 +85,8 @@ def from_urdf(path: str | os.PathLike[str], tool_frame: str, *,
     cpptp.errors.ModelFileError
         Missing or unreadable file, malformed URDF (the message names the
         link or joint and the tag or attribute), an inertial that is not
-        physical, a joint that moves no mass, tool frame not in the model.
+        physical, a DTD, a model that differs from the file (joints or
+        masses), a joint that moves no mass, tool frame not in the model.
     cpptp.errors.CpptpValueError
         Unsupported joints, a limit that is not > 0 (names argument, joint and
         value), bad friction, gear ratio or inertia, bad ``locked_joints``.

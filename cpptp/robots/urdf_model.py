@@ -1,5 +1,8 @@
-"""Pinocchio models from checked URDF text: locked joints, and a check that every joint moves mass.
+"""Pinocchio models from checked URDF text: locked joints, and checks of the model built.
 
+Two checks follow the build: that the model carries what the file says (its
+moving joints, their tree, and the mass each body carries: a number the two
+parsers read differently would show here), and that every joint moves mass.
 Pinocchio is passed in by the caller (``cpptp.robots.urdf`` imports it lazily).
 """
 
@@ -16,12 +19,16 @@ import numpy as np
 from ..errors import CpptpValueError, ModelFileError
 from .urdf_xml import UrdfDescription
 
-__all__ = ["MASSLESS_JOINT_RTOL", "build_model", "locked_values"]
+__all__ = ["MASSLESS_JOINT_RTOL", "MODEL_MASS_RTOL", "build_model", "check_model_matches_file", "locked_values"]
 
 #: A joint whose diagonal entry of ``M`` is below this fraction of the
 #: largest one moves (next to) no mass: ``M`` would be singular, or so badly
 #: conditioned that forward dynamics and the DP's projection mean nothing.
 MASSLESS_JOINT_RTOL = 1.0e-12
+
+#: Relative difference allowed between a body's mass in the model and the sum
+#: of the file's masses it carries (the sums are added in another order).
+MODEL_MASS_RTOL = 1.0e-9
 
 
 def _listed(names: Iterable[object]) -> str:
@@ -94,7 +101,8 @@ def build_model(pin: ModuleType, description: UrdfDescription, source: str,
     Raises
     ------
     cpptp.errors.ModelFileError
-        Pinocchio cannot build the model, or a joint moves no mass.
+        Pinocchio cannot build the model; the model differs from the file
+        (see :func:`check_model_matches_file`); a joint moves no mass.
     cpptp.errors.CpptpValueError
         Bad ``locked_joints`` (see :func:`locked_values`), or an unlocked ``<mimic>`` joint.
     """
@@ -114,6 +122,7 @@ def build_model(pin: ModuleType, description: UrdfDescription, source: str,
         name = model.name
         model = pin.buildReducedModel(model, sorted(ids), reference)
         model.name = name
+    check_model_matches_file(model, description, locked, source)
     if model.njoints > 1:
         _check_joints_move_mass(pin, model, source)
     return model
@@ -132,3 +141,95 @@ def _check_joints_move_mass(pin: ModuleType, model: Any, source: str) -> None:
                 f"{source}: joint {model.names[j]!r} moves no mass: the links it carries have no "
                 f"<inertial> with mass or inertia about its axis (M[{k}, {k}] = {float(diag[k])!r}), "
                 "so the joint-space inertia M is singular; give them inertials or lock the joint")
+
+
+def _bodies(description: UrdfDescription, locked: Mapping[str, float]
+            ) -> tuple[dict[str, str | None], dict[str, str | None]]:
+    """Which rigid body each link belongs to, and the body each kept moving joint hangs from.
+
+    A body is named by the moving joint that carries it, or None for the root
+    (the links fixed to the world); fixed and locked joints join their child
+    link to their parent's body.  Returns ``(body of each link, parent body of
+    each moving joint)``.
+    """
+    kept = set(description.moving_joints) - set(locked)
+    joint_of_child = {j.child: j for j in description.joints.values()}
+    body_of: dict[str, str | None] = {}
+    for start in description.links:
+        rigid: list[str] = []
+        link = start
+        # walk up through fixed and locked joints to a link already placed, the root or a moving
+        # joint (read_urdf refused loops, so every walk ends)
+        while link not in body_of:
+            joint = joint_of_child.get(link)
+            if joint is None or joint.name in kept:
+                body_of[link] = None if joint is None else joint.name
+                break
+            rigid.append(link)
+            link = joint.parent
+        for attached in rigid:
+            body_of[attached] = body_of[link]
+    parent_of = {name: body_of[description.joints[name].parent] for name in kept}
+    return body_of, parent_of
+
+
+def _body_label(body: str | None) -> str:
+    return "the root (the links fixed to the world)" if body is None else f"joint {body!r}"
+
+
+def check_model_matches_file(model: Any, description: UrdfDescription, locked: Mapping[str, float],
+                             source: str) -> None:
+    """Check that the Pinocchio model carries the joints and masses of the checked URDF.
+
+    The model's joints must be the file's moving joints less the ``locked``
+    ones, each hanging from the same joint as in the file; each body's mass
+    (kg) must be the sum of the ``<mass>`` of the links rigidly attached to it
+    (through fixed and locked joints), and the total mass the file's total,
+    within :data:`MODEL_MASS_RTOL`.
+
+    Parameters
+    ----------
+    model : pinocchio.Model
+        Built from ``description.model_text``, with ``locked`` joints removed.
+    description : UrdfDescription
+        The checked file.
+    locked : Mapping[str, float]
+        The locked joints (their values do not matter here).
+    source : str
+        How messages name the file.
+
+    Raises
+    ------
+    cpptp.errors.ModelFileError
+        The joints or a mass differ; the message lists each joint or body,
+        the file's value and the model's.
+    """
+    body_of, parent_of = _bodies(description, locked)
+    names = [str(n) for n in list(model.names)[1:]]
+    if sorted(names) != sorted(parent_of):
+        expected = [n for n in description.moving_joints if n in parent_of]
+        raise ModelFileError(f"{source}: the model Pinocchio built is not the file's: the file's moving "
+                             f"joints are {_listed(expected)}, the model's are {_listed(names)}")
+    problems = []
+    index = {name: j for j, name in enumerate(names, start=1)}
+    for name, parent in parent_of.items():
+        got = int(model.parents[index[name]])
+        if got != (0 if parent is None else index[parent]):
+            problems.append(f"joint {name!r} hangs from {_body_label(parent)} in the file, from "
+                            f"{_body_label(None if got == 0 else names[got - 1])} in the model")
+    carried: dict[str | None, list[str]] = {None: [], **{name: [] for name in names}}
+    for link, body in body_of.items():
+        carried[body].append(link)
+    file_total = model_total = 0.0
+    for body, links in carried.items():
+        want = math.fsum(description.link_masses[link] for link in links)
+        got_mass = float(model.inertias[0 if body is None else index[body]].mass)
+        file_total, model_total = file_total + want, model_total + got_mass
+        if not math.isclose(got_mass, want, rel_tol=MODEL_MASS_RTOL, abs_tol=0.0):
+            problems.append(f"{_body_label(body)} carries links {_listed(links)} of {want!r} kg in the file, "
+                            f"{got_mass!r} kg in the model")
+    if not problems and not math.isclose(model_total, file_total, rel_tol=MODEL_MASS_RTOL, abs_tol=0.0):
+        problems.append(f"the total mass is {file_total!r} kg in the file, {model_total!r} kg in the model")
+    if problems:
+        shown = "; ".join(problems[:8]) + (f"; and {len(problems) - 8} more" if len(problems) > 8 else "")
+        raise ModelFileError(f"{source}: the model Pinocchio built is not the file's: {shown}")

@@ -10,6 +10,14 @@ two have the same kinematics and dynamics, and the revolute form keeps one
 angle per joint (``nq = nv``) where Pinocchio's continuous joint would store
 ``(cos q, sin q)``.
 
+The file is parsed once: Pinocchio is handed the serialisation of the very
+tree checked here (``UrdfDescription.model_text``), not the file's text, so
+that the two parsers cannot read a name differently (Python's XML parser
+turns a tab or a line break inside an attribute into a blank, Pinocchio's
+keeps it).  A file that declares a DTD is refused: Pinocchio's parser does
+not expand entities, so ``name="&jn;"`` would name one joint here and
+another in the model.
+
 Nothing here imports Pinocchio.
 """
 
@@ -17,6 +25,7 @@ from __future__ import annotations
 
 import math
 import xml.etree.ElementTree as ET
+from xml.parsers import expat
 from dataclasses import dataclass
 from types import MappingProxyType
 from typing import Any, Mapping
@@ -81,15 +90,19 @@ class UrdfDescription:
     joints : Mapping[str, UrdfJoint]
         Joints in file order.
     model_text : str
-        The XML handed to Pinocchio: the file itself, or, if it has
-        continuous joints, the file with those rewritten as revolute joints
-        of range ±CONTINUOUS_JOINT_RANGE.
+        The XML handed to Pinocchio: the tree checked here, serialised, with
+        continuous joints rewritten as revolute joints of range
+        ±CONTINUOUS_JOINT_RANGE.
+    link_masses : Mapping[str, float]
+        ``<inertial><mass value>`` of each link, kg (0 for a link without
+        ``<inertial>``), in file order.
     """
 
     name: str
     links: tuple[str, ...]
     joints: Mapping[str, UrdfJoint]
     model_text: str
+    link_masses: Mapping[str, float]
 
     @property
     def continuous_joints(self) -> frozenset[str]:
@@ -115,24 +128,24 @@ def read_urdf(text: str, source: str) -> UrdfDescription:
     Raises
     ------
     cpptp.errors.ModelFileError
-        The XML is malformed, or an element is missing, duplicated, refers to
-        a link that does not exist, has an attribute that is not a number, or
-        a link's inertial is not physical.  The message names the file, the
-        link or joint and the tag or attribute.
+        The XML is malformed or declares a DTD, or an element is missing,
+        duplicated, refers to a link that does not exist, has an attribute
+        that is not a number, or a link's inertial is not physical.  The
+        message names the file, the link or joint and the tag or attribute.
     """
+    _refuse_dtd(text, source)
     try:
         root = ET.fromstring(text)
     except ET.ParseError as exc:
         raise ModelFileError(f"{source}: not well-formed XML: {exc}") from None
     if root.tag != "robot":
         raise ModelFileError(f"{source}: the root element is <{root.tag}>, a URDF's is <robot>")
-    links = _read_links(root, source)
+    link_masses = _read_links(root, source)
+    links = list(link_masses)
     joints = _read_joints(root, source, links)
     _check_tree(source, links, joints)
-    model_text = text
-    continuous = [el for el in root.findall("joint") if el.get("type") == "continuous"]
-    if continuous:
-        for el in continuous:
+    for el in root.findall("joint"):
+        if el.get("type") == "continuous":
             el.set("type", "revolute")
             limit = el.find("limit")
             if limit is None:  # the URDF spec allows a continuous joint without <limit>
@@ -141,8 +154,44 @@ def read_urdf(text: str, source: str) -> UrdfDescription:
                 limit.set(attribute, limit.get(attribute, "0"))
             limit.set("lower", repr(-CONTINUOUS_JOINT_RANGE))
             limit.set("upper", repr(CONTINUOUS_JOINT_RANGE))
-        model_text = ET.tostring(root, encoding="unicode")
-    return UrdfDescription(str(root.get("name", "")), tuple(links), MappingProxyType(joints), model_text)
+    model_text = ET.tostring(root, encoding="unicode")
+    return UrdfDescription(str(root.get("name", "")), tuple(links), MappingProxyType(joints), model_text,
+                           MappingProxyType(link_masses))
+
+
+class _Prolog(Exception):
+    """Raised by :func:`_refuse_dtd`'s handlers to stop reading: the prolog has been seen."""
+
+
+def _refuse_dtd(text: str, source: str) -> None:
+    """Refuse a document with a ``<!DOCTYPE>``; reads only up to the root element's start tag.
+
+    Python's parser expands the entities of an internal DTD subset,
+    Pinocchio's does not (``name="&jn;"`` stays ``&jn;``), so the checks and
+    the model would read two different robots; a chain of entities can also
+    grow a small file into gigabytes.  URDF files have no use for a DTD.
+    """
+    doctype: list[str] = []
+
+    def on_doctype(name: str, system_id: str | None, public_id: str | None, has_internal_subset: int) -> None:
+        doctype.append(str(name))
+        raise _Prolog
+
+    def on_start(name: str, attributes: object) -> None:
+        raise _Prolog
+
+    parser = expat.ParserCreate()
+    parser.StartDoctypeDeclHandler = on_doctype
+    parser.StartElementHandler = on_start
+    try:
+        parser.Parse(text, True)
+    except (_Prolog, expat.ExpatError):  # a malformed prolog is reported by the full parse
+        pass
+    if doctype:
+        raise ModelFileError(
+            f"{source}: the URDF declares a DTD (<!DOCTYPE {doctype[0]} ...>); Pinocchio's URDF parser "
+            "does not expand its entities, so the model would differ from the file: remove the "
+            "<!DOCTYPE> and write the entities out")
 
 
 # -- elements ------------------------------------------------------------------------------
@@ -156,11 +205,12 @@ def _floats(el: ET.Element, attribute: str, count: int, where: str,
             raise ModelFileError(f"{where}: <{el.tag}> has no {attribute!r} attribute")
         return default
     parts = raw.split()
-    # Pinocchio's URDF parser reads each number whole (boost::lexical_cast): it refuses what
-    # Python's float() takes beside the number, the underscores of "1_0" and, in a one-number
-    # attribute, surrounding blanks, and then builds the link without it (massless).
+    # Pinocchio's URDF parser reads each number whole, in the C locale: it refuses what Python's
+    # float() takes beside the number, the underscores of "1_0", digits other than ASCII ones
+    # ("４", "١") and, in a one-number attribute, surrounding blanks, and then builds the link
+    # without it (massless).
     try:
-        values = [float(p) for p in parts if "_" not in p]
+        values = [float(p) for p in parts if "_" not in p and p.isascii()]
     except ValueError:
         values = []
     if len(values) != len(parts) or len(values) != count or (count == 1 and raw != raw.strip()):
@@ -193,23 +243,22 @@ def _named(el: ET.Element, kind: str, index: int, source: str) -> str:
     return name
 
 
-def _read_links(root: ET.Element, source: str) -> list[str]:
-    names: list[str] = []
+def _read_links(root: ET.Element, source: str) -> dict[str, float]:
+    """``{link name: mass in kg}`` in file order (0 for a link without ``<inertial>``)."""
+    masses: dict[str, float] = {}
     for index, el in enumerate(root.findall("link")):
         name = _named(el, "<link>", index, source)
-        if name in names:
+        if name in masses:
             raise ModelFileError(f"{source}: link {name!r} is defined twice")
-        names.append(name)
         inertial = el.find("inertial")
-        if inertial is not None:
-            _check_inertial(inertial, f"{source}: link {name!r}")
-    if not names:
+        masses[name] = 0.0 if inertial is None else _check_inertial(inertial, f"{source}: link {name!r}")
+    if not masses:
         raise ModelFileError(f"{source}: the URDF has no <link>")
-    return names
+    return masses
 
 
-def _check_inertial(inertial: ET.Element, where: str) -> None:
-    """Mass > 0 and a physical inertia tensor, or a massless placeholder (mass 0, inertia 0)."""
+def _check_inertial(inertial: ET.Element, where: str) -> float:
+    """Mass > 0 and a physical inertia tensor, or a massless placeholder (mass 0, inertia 0); returns the mass, kg."""
     _check_origin(inertial, f"{where} <inertial>")
     mass_el = inertial.find("mass")
     if mass_el is None:
@@ -225,7 +274,7 @@ def _check_inertial(inertial: ET.Element, where: str) -> None:
         hint = " (a massless link has mass 0 and a zero <inertia>, or no <inertial>)" if mass == 0.0 else ""
         raise ModelFileError(f"{where}: <mass value={mass!r}> must be > 0{hint}")
     if zero_tensor:  # massless placeholder (mass 0), or a point mass: both physical
-        return
+        return float(mass)
     moments = np.linalg.eigvalsh(tensor)
     shown = ", ".join(f"{m:.6g}" for m in moments)
     if moments[0] <= 0.0:
@@ -236,6 +285,7 @@ def _check_inertial(inertial: ET.Element, where: str) -> None:
         raise ModelFileError(
             f"{where}: <inertia> (kg m²) is not that of a rigid body: its principal moments {shown} "
             f"break the triangle inequality I1 + I2 >= I3 by {shortfall:.3g}")
+    return float(mass)
 
 
 def _read_joints(root: ET.Element, source: str, links: list[str]) -> dict[str, UrdfJoint]:
@@ -309,3 +359,18 @@ def _check_tree(source: str, links: list[str], joints: Mapping[str, UrdfJoint]) 
     if len(roots) != 1:
         shown = ", ".join(repr(r) for r in roots[:8]) or "none (a loop)"
         raise ModelFileError(f"{source}: a URDF has one root link (child of no joint), this one has {shown}")
+    # One root and one parent per link still allows a loop beside the tree (b -> c -> b);
+    # Pinocchio builds the tree and drops the loop's links and joints without a word.
+    parent_link = {j.child: j.parent for j in joints.values()}
+    reached = {roots[0]}
+    for start in links:
+        walk: list[str] = []
+        link = start
+        while link not in reached:
+            if link in walk:
+                shown = ", ".join(repr(name) for name in walk[walk.index(link):][:8])
+                raise ModelFileError(f"{source}: links {shown} form a loop of joints that does not "
+                                     f"reach the root link {roots[0]!r}")
+            walk.append(link)
+            link = parent_link[link]
+        reached.update(walk)

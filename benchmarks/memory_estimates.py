@@ -6,12 +6,20 @@ constants must lie above what is measured here.  Prints, for the seed arm
 (2 joints) and the UR5 (6 joints), tracemalloc's peak divided by the number of
 items and by the number of joints, next to the constant used.
 
-    PYTHONPATH=$PWD OMP_NUM_THREADS=1 python benchmarks/memory_estimates.py
+Then, for chains of 50, 100 and 200 revolute joints read by ``from_urdf``,
+the peak resident memory (Pinocchio allocates in C++, out of tracemalloc's
+sight) of ``from_urdf`` and one ``mass_matrix`` and ``rnea``, each in a fresh
+process, divided by n² and n³: the joint-count guard of ``from_urdf`` uses
+the cube (``PINOCCHIO_BYTES_PER_JOINT_CUBED``).
+
+    PYTHONPATH=$PWD OMP_NUM_THREADS=1 python benchmarks/memory_estimates.py [--urdf-only]
 """
 
 from __future__ import annotations
 
 import math
+import subprocess
+import sys
 import tracemalloc
 
 import numpy as np
@@ -39,6 +47,59 @@ def _held_control(robot, tr, intervals):
     q, qd, _, _ = tr.sampler.sample(t)
     sampler = HeldControlSampler(robot, t, np.hstack([q, qd]), tr.sampler.sample(0.5 * (t[:-1] + t[1:]))[3])
     return cpptp.Trajectory(t, q, qd, *sampler.sample(t)[2:], source="held", sampler=sampler)
+
+
+def chain_urdf(n: int) -> str:
+    """A URDF of ``n`` revolute joints in a chain, each link 1 kg, axes alternating z and y."""
+    inertial = ('<inertial><origin xyz="0.05 0 0"/><mass value="1"/>'
+                '<inertia ixx="0.01" ixy="0" ixz="0" iyy="0.01" iyz="0" izz="0.01"/></inertial>')
+    parts = ['<robot name="chain">', '<link name="l0"/>']
+    for k in range(1, n + 1):
+        axis = ("0 0 1", "0 1 0")[k % 2]
+        parts.append(f'<joint name="j{k}" type="revolute"><parent link="l{k - 1}"/><child link="l{k}"/>'
+                     f'<origin xyz="0.1 0 0"/><axis xyz="{axis}"/>'
+                     '<limit lower="-1" upper="1" effort="10" velocity="1"/></joint>')
+        parts.append(f'<link name="l{k}">{inertial}</link>')
+    return "\n".join(parts + ["</robot>"])
+
+
+#: Run in a fresh process: prints the growth of the peak resident set, bytes, over
+#: from_urdf plus one mass matrix and one inverse dynamics (the imports come before).
+_URDF_PEAK = """
+import resource, sys, tempfile, os
+import numpy as np
+import pinocchio
+from cpptp.robots import from_urdf
+sys.path.insert(0, {folder!r})
+from memory_estimates import chain_urdf
+n = {n}
+with tempfile.TemporaryDirectory() as tmp:
+    path = os.path.join(tmp, "chain.urdf")
+    with open(path, "w") as f:
+        f.write(chain_urdf(n))
+    before = resource.getrusage(resource.RUSAGE_SELF).ru_maxrss
+    robot = from_urdf(path, "l%d" % n)
+    q = np.zeros(n)
+    robot.mass_matrix(q)
+    robot.rnea(q, q, q)
+    print((resource.getrusage(resource.RUSAGE_SELF).ru_maxrss - before) * 1024)
+"""
+
+
+def urdf_joints() -> None:
+    """Peak memory of from_urdf on chains of n joints, per n² and per n³, next to the guard's constant."""
+    from pathlib import Path
+
+    from cpptp.robots.urdf_model import PINOCCHIO_BYTES_PER_JOINT_CUBED
+
+    folder = str(Path(__file__).resolve().parent)
+    print(f"{'joints':>6s} {'peak growth':>12s} {'bytes/n^2':>10s} {'bytes/n^3':>10s} {'guard/n^3':>10s}")
+    for n in (50, 100, 200):
+        out = subprocess.run([sys.executable, "-c", _URDF_PEAK.format(folder=folder, n=n)],
+                             check=True, capture_output=True, text=True).stdout
+        grown = int(out.split()[-1])
+        print(f"{n:6d} {grown / 2**20:9.1f} MiB {grown / n**2:10.0f} {grown / n**3:10.1f} "
+              f"{PINOCCHIO_BYTES_PER_JOINT_CUBED:10.0f}")
 
 
 def main() -> None:
@@ -79,4 +140,6 @@ def main() -> None:
 
 if __name__ == "__main__":
     np.seterr(all="ignore")
-    main()
+    if "--urdf-only" not in sys.argv[1:]:
+        main()
+    urdf_joints()

@@ -143,6 +143,9 @@ CASES = [
      ["digits.urdf", "link 'a'", "'１.0'", "must be a number"]),
     ("urdf loop of links", lambda c, u=__import__("urdf_texts"): from_urdf(
         u.write(c.files, "loop.urdf", u.LOOP), "a"), ModelFileError, ["loop.urdf", "'b', 'c'", "loop"]),
+    ("urdf 3000 joints", lambda c, u=__import__("urdf_texts"): from_urdf(
+        u.write(c.files, "chain3000.urdf", u.chain(3000)), "l3000"), ModelFileError,
+     ["chain3000.urdf", "moving joints = 3000", "TiB of memory"]),
     ("planar acceleration nan", lambda c: Planar2DoF(max_joint_acceleration=NAN), CpptpValueError,
      ["max_joint_acceleration", "nan"]),
     ("planar viscous negative", lambda c: Planar2DoF(viscous=-1.0), CpptpValueError, ["viscous[0]", "-1.0"]),

@@ -1,9 +1,9 @@
-"""A URDF loads into the model the file describes, or not at all (issue 16, item 2).
+"""A URDF loads into the model the file describes, or not at all (issue 16, item 2; size guard of item 5).
 
 Each case is one in which the old code built a model other than the file's
 without a word (a mass Pinocchio's parser cannot read, a DTD entity, a name
-the two XML parsers read differently, a loop of links beside the tree), or a
-direct check of the comparison of model and file.
+the two XML parsers read differently, a loop of links beside the tree), a
+direct check of the comparison of model and file, or the joint-count guard.
 """
 
 import time
@@ -174,3 +174,24 @@ def test_from_urdf_refuses_a_model_that_lost_a_mass(tmp_path, monkeypatch):
     with pytest.raises(ModelFileError, match=r"one\.urdf': the model Pinocchio built is not the file's: joint "
                                              r"'j1' carries links 'a', 't' of 3\.0 kg in the file, 1\.0 kg"):
         from_urdf(u.write(tmp_path, "one.urdf", u.one_joint()), "t")
+
+
+# -- the joint-count guard -----------------------------------------------------------------------------
+
+class _Built(BaseException):
+    """Raised if Pinocchio is asked to build (not an Exception, so nothing wraps it)."""
+
+
+def test_a_3000_joint_urdf_is_refused_before_pinocchio_builds(tmp_path, monkeypatch):
+    path = u.write(tmp_path, "chain3000.urdf", u.chain(3000))
+
+    def build(*args):
+        raise _Built
+
+    monkeypatch.setattr(pin, "buildModelFromXML", build)
+    start = time.perf_counter()
+    with pytest.raises(ModelFileError, match=r"chain3000\.urdf': moving joints = 3000 needs 3000 joints "
+                                             r"\(Pinocchio's workspace grows with the cube of their number\), "
+                                             r"about [\d.]+ TiB of memory; .* is available"):
+        from_urdf(path, "l3000")
+    assert time.perf_counter() - start < 5.0

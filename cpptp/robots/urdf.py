@@ -86,7 +86,8 @@ def from_urdf(path: str | os.PathLike[str], tool_frame: str, *,
         Missing or unreadable file, malformed URDF (the message names the
         link or joint and the tag or attribute), an inertial that is not
         physical, a DTD, a model that differs from the file (joints or
-        masses), a joint that moves no mass, tool frame not in the model.
+        masses), more joints than Pinocchio's workspace can hold in memory, a
+        joint that moves no mass, tool frame not in the model.
     cpptp.errors.CpptpValueError
         Unsupported joints, a limit that is not > 0 (names argument, joint and
         value), bad friction, gear ratio or inertia, bad ``locked_joints``.

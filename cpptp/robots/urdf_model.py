@@ -1,4 +1,4 @@
-"""Pinocchio models from checked URDF text: locked joints, and checks of the model built.
+"""Pinocchio models from checked URDF text: a size guard, locked joints, and checks of the model built.
 
 Two checks follow the build: that the model carries what the file says (its
 moving joints, their tree, and the mass each body carries: a number the two
@@ -17,9 +17,11 @@ from typing import Any, Mapping
 import numpy as np
 
 from ..errors import CpptpValueError, ModelFileError
+from ..memory import memory_guard
 from .urdf_xml import UrdfDescription
 
-__all__ = ["MASSLESS_JOINT_RTOL", "MODEL_MASS_RTOL", "build_model", "check_model_matches_file", "locked_values"]
+__all__ = ["MASSLESS_JOINT_RTOL", "MODEL_MASS_RTOL", "PINOCCHIO_BYTES_PER_JOINT_CUBED", "build_model",
+           "check_model_matches_file", "locked_values"]
 
 #: A joint whose diagonal entry of ``M`` is below this fraction of the
 #: largest one moves (next to) no mass: ``M`` would be singular, or so badly
@@ -29,6 +31,13 @@ MASSLESS_JOINT_RTOL = 1.0e-12
 #: Relative difference allowed between a body's mass in the model and the sum
 #: of the file's masses it carries (the sums are added in another order).
 MODEL_MASS_RTOL = 1.0e-9
+
+#: Peak memory of ``from_urdf`` and a first ``mass_matrix``/``rnea``, bytes per
+#: (moving joint)³: Pinocchio's ``Data`` grows with the cube of the joint count.
+#: Measured 76 on a chain of 100 joints and 68 on one of 200 (519 MiB) by
+#: benchmarks/memory_estimates.py; with a margin.  (An n² term shows below
+#: 100 joints, 114 per n³ at 50, where the whole is a few MiB.)
+PINOCCHIO_BYTES_PER_JOINT_CUBED = 100
 
 
 def _listed(names: Iterable[object]) -> str:
@@ -101,13 +110,21 @@ def build_model(pin: ModuleType, description: UrdfDescription, source: str,
     Raises
     ------
     cpptp.errors.ModelFileError
-        Pinocchio cannot build the model; the model differs from the file
-        (see :func:`check_model_matches_file`); a joint moves no mass.
+        So many joints that Pinocchio's workspace cannot fit in memory
+        (refused before anything is built); Pinocchio cannot build the model;
+        the model differs from the file (see :func:`check_model_matches_file`);
+        a joint moves no mass.
     cpptp.errors.CpptpValueError
         Bad ``locked_joints`` (see :func:`locked_values`), or an unlocked ``<mimic>`` joint.
     """
     locked = locked_values(description, locked_joints, source)
     _check_mimic(description, locked, source)
+    # Before the build: the model itself is small, the Data made from it (by the checks below
+    # and by the robot) grows with the cube of the joints left after locking.
+    moving = len(description.moving_joints) - len(locked)
+    memory_guard(f"{source}: moving joints", moving, moving,
+                 PINOCCHIO_BYTES_PER_JOINT_CUBED * float(moving) ** 2,
+                 "joints (Pinocchio's workspace grows with the cube of their number)", ModelFileError)
     try:
         model = pin.buildModelFromXML(description.model_text)
     except Exception as exc:  # Pinocchio raises ValueError/RuntimeError from C++

@@ -99,12 +99,12 @@ def test_file_path(tmp_path):
 
 
 def test_memory_guard_names_size_and_memory(monkeypatch):
-    monkeypatch.setattr(memory, "available_memory", lambda: 2 * 1024 ** 3)
+    monkeypatch.setattr(memory, "memory_limit", lambda: memory.MemoryLimit(2 * 1024 ** 3, "a test's limit"))
     memory.memory_guard("grid", 1000, 1e3, 1e3, "grid points")          # 1 MB: fine
     with pytest.raises(CpptpValueError, match=r"grid = 100000000 needs 1e\+08 grid points, about 9.31 GiB "
-                                              r"of memory; 2 GiB is available"):
+                                              r"of memory; 2 GiB is available \(limited by a test's limit"):
         memory.memory_guard("grid", 10**8, 1e8, 100, "grid points")
-    monkeypatch.setattr(memory, "available_memory", lambda: None)       # unknown: no refusal
+    monkeypatch.setattr(memory, "memory_limit", lambda: None)       # unknown: no refusal
     memory.memory_guard("grid", 10**8, 1e8, 100, "grid points")
 
 

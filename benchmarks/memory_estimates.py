@@ -1,17 +1,24 @@
 """Peak memory per item of the work that cpptp's size guards estimate up front.
 
 The guards (``cpptp.memory.memory_guard``) refuse a ``grid``, an audit
-``dt`` or a simulation ``dt`` whose arrays cannot fit; their bytes-per-item
-constants must lie above what is measured here.  Prints, for the seed arm
-(2 joints) and the UR5 (6 joints), tracemalloc's peak divided by the number of
-items and by the number of joints, next to the constant used.
+``dt``, a simulation ``dt``, a TaskPath's ``grid_points``, an OCP's ``N``, an
+NMPC's ``intervals`` or a closed loop's ``duration`` whose memory cannot fit;
+their bytes-per-item constants must lie above what is measured here.  Prints,
+for the seed arm (2 joints) and the UR5 (6 joints), tracemalloc's peak divided
+by the number of items and by the number of joints, next to the constant used.
+CasADi's and IPOPT's memory is not Python's: for ``ocp.solve`` (build and two
+iterations) and ``NMPC`` (build and one step) each size runs in a fresh
+process, and the growth of its peak RSS (``VmHWM``) between two sizes, per
+interval and per cubed joint count, is printed (``--casadi``, minutes).
 
-    PYTHONPATH=$PWD OMP_NUM_THREADS=1 python benchmarks/memory_estimates.py
+    PYTHONPATH=$PWD OMP_NUM_THREADS=1 python benchmarks/memory_estimates.py [--casadi]
 """
 
 from __future__ import annotations
 
 import math
+import subprocess
+import sys
 import tracemalloc
 
 import numpy as np
@@ -39,6 +46,55 @@ def _held_control(robot, tr, intervals):
     q, qd, _, _ = tr.sampler.sample(t)
     sampler = HeldControlSampler(robot, t, np.hstack([q, qd]), tr.sampler.sample(0.5 * (t[:-1] + t[1:]))[3])
     return cpptp.Trajectory(t, q, qd, *sampler.sample(t)[2:], source="held", sampler=sampler)
+
+
+#: One OCP or NMPC build in a fresh process: prints its peak RSS growth, bytes.
+_CASADI_CHILD = """
+import sys
+import numpy as np
+from cpptp import mpc, ocp
+from cpptp.robots import Planar2DoF, load
+def hwm():
+    return [int(l.split()[1]) * 1024 for l in open("/proc/self/status") if l.startswith("VmHWM:")][0]
+robot_name, kind, N = sys.argv[1], sys.argv[2], int(sys.argv[3])
+robot = Planar2DoF() if robot_name == "seed arm" else load("ur5")
+n = robot.n_dof
+base = hwm()
+if kind == "nmpc":
+    c = mpc.NMPC(robot, horizon=1.0, intervals=N, target=np.full(n, 0.3))
+    c.reset(); c.step(np.zeros(2 * n), t=0.0)
+else:
+    method = {"shooting": ocp.MultipleShooting, "collocation": ocp.Collocation,
+              "hermite-simpson": ocp.HermiteSimpson}[kind](N)
+    ocp.solve(robot, ocp.MinimumTime(start=np.zeros(n), goal=np.full(n, 0.5)), method,
+              options=ocp.SolverOptions(max_iter=2))
+print(hwm() - base)
+"""
+
+
+def _rss_growth(label: str, kind: str, intervals: int) -> int:
+    out = subprocess.run([sys.executable, "-c", _CASADI_CHILD, label, kind, str(intervals)], check=True,
+                         capture_output=True, text=True)
+    return int(out.stdout.split()[-1])
+
+
+def casadi_estimates() -> None:
+    """Peak RSS per interval of the OCP's transcriptions and the NMPC, against the guards' estimates."""
+    from cpptp import ocp
+    from cpptp.mpc.controller import NMPC_BYTES_FACTOR
+    from cpptp.ocp.transcription import interval_bytes
+
+    methods = {"shooting": ocp.MultipleShooting(1), "collocation": ocp.Collocation(1, implicit=True),
+               "hermite-simpson": ocp.HermiteSimpson(1), "nmpc": ocp.MultipleShooting(1)}
+    # the NMPC (its default Ipopt solver, the LQR terminal) on the seed arm only: on the UR5 the LQR has no
+    # stabilising solution at this target, and its exact Hessian takes 1.45 GB at 10 intervals
+    runs = [("seed arm", 2, kind, (100, 400)) for kind in methods] + \
+        [("ur5", 6, kind, (25, 100)) for kind in ("shooting", "collocation", "hermite-simpson")]
+    print(f"{'case':10s} {'work':26s} {'bytes/interval':>15s} {'/joint^3':>9s} {'guard/joint^3':>14s}")
+    for label, n, kind, (small, large) in runs:
+        per = (_rss_growth(label, kind, large) - _rss_growth(label, kind, small)) / (large - small)
+        guard = interval_bytes(methods[kind], n) * (NMPC_BYTES_FACTOR if kind == "nmpc" else 1.0)
+        print(f"{label:10s} {kind:26s} {per:15.0f} {per / n ** 3:9.0f} {guard / n ** 3:14.0f}")
 
 
 def main() -> None:
@@ -75,8 +131,43 @@ def main() -> None:
         top = peak(lambda: cpptp.simulate(robot, tr, dt=dt))
         print(f"{label:10s} {'simulate':26s} {5001:9d} {top / 5001 / n:17.1f} "
               f"{simulate_module.STEP_BYTES_PER_JOINT:7.0f}")
+        _task_path(label, robot)
+        _closed_loop(label, robot, tr)
+
+
+def _task_path(label, robot) -> None:
+    """TaskPath's IK continuation per grid point and joint (its poses: the tool along a straight segment)."""
+    from cpptp.paths import TaskPath
+    from cpptp.paths.task import GRID_POINT_BYTES_PER_JOINT
+
+    n = robot.n_dof
+    if n == 2:
+        q0 = np.array([0.3, 1.2])
+        poses = np.array([robot.pose(q0), [0.2, 0.6], [-0.3, 0.5], [-0.5, 0.2], [-0.4, -0.1]])
+    else:
+        q0 = np.array([0.0, -1.5, 1.5, -1.5, -1.5, 0.0])
+        poses = np.array([robot.pose(q0), robot.pose(np.array([0.6, -1.2, 1.2, -1.4, -1.5, 0.4]))])
+    TaskPath(poses, robot, q0, grid_points=50)
+    top = peak(lambda: TaskPath(poses, robot, q0, grid_points=4001))
+    print(f"{label:10s} {'TaskPath':26s} {4001:9d} {top / 4001 / n:17.1f} {GRID_POINT_BYTES_PER_JOINT:7.0f}")
+
+
+def _closed_loop(label, robot, tr) -> None:
+    """What simulate_closed_loop keeps per step (a FeedForward controller, no audit): the growth 1000 -> 4000 steps."""
+    from cpptp import mpc
+    from cpptp.mpc.closed_loop import STEP_RECORD_BYTES, STEP_RECORD_BYTES_PER_JOINT
+
+    n = robot.n_dof
+    ff = mpc.FeedForward(tr, robot)
+    runs = [peak(lambda: mpc.simulate_closed_loop(ff, robot, tr.q[0], duration=0.02 * steps, audit_dt=None,
+                                                  progress=False)) for steps in (1000, 4000)]
+    per = (runs[1] - runs[0]) / 3000
+    print(f"{label:10s} {'simulate_closed_loop step':26s} {3000:9d} {per / n:17.1f} "
+          f"{(STEP_RECORD_BYTES + STEP_RECORD_BYTES_PER_JOINT * n) / n:7.0f}")
 
 
 if __name__ == "__main__":
     np.seterr(all="ignore")
     main()
+    if "--casadi" in sys.argv:
+        casadi_estimates()

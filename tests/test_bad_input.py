@@ -33,6 +33,7 @@ from cpptp.robots import Planar2DoF, from_urdf, load
 from cpptp.tasks import TaskFileError
 
 ocp = pytest.importorskip("cpptp.ocp")
+mpc = pytest.importorskip("cpptp.mpc")
 
 START, GOAL = [-5.0, -4.0], [math.pi / 2, 0.0]
 
@@ -353,6 +354,26 @@ CASES = [
     ("ocp pair for another robot", lambda c: ocp.solve(c.arm, ocp.MinimumTime(np.zeros((2, 3)), GOAL),
                                                        ocp.MultipleShooting(N=10)), CpptpValueError,
      ["start", "got shape (2, 3)", "(2, 2)", "(4,)", "2 joints"]),
+    # -- issue 16: sizes and IPOPT options --
+    ("task path grid_points huge", lambda c: TaskPath([[0.5, 0.2], [0.3, 0.5]], c.arm, [0.3, 1.2], grid_points=10**9),
+     CpptpValueError, ["grid_points = 1000000000", "continuation points", "TiB of memory", "is available"]),
+    ("ocp shooting N huge", lambda c: ocp.solve(c.arm, ocp.MinimumTime(START, GOAL), ocp.MultipleShooting(10**7)),
+     CpptpValueError, ["N = 10000000", "intervals of shooting-rk4 on 2 joints", "TiB of memory", "is available"]),
+    ("ocp collocation N huge", lambda c: ocp.solve(c.arm, ocp.MinimumTime(START, GOAL), ocp.Collocation(N=10**8)),
+     CpptpValueError, ["N = 100000000", "intervals of collocation", "of memory"]),
+    ("nmpc intervals huge", lambda c: mpc.NMPC(c.arm, intervals=10**7, target=GOAL), mpc.MPCValueError,
+     ["intervals = 10000000", "shooting intervals on 2 joints", "TiB of memory"]),
+    ("closed loop duration huge", lambda c: mpc.simulate_closed_loop(mpc.FeedForward(c.trajectory, c.arm), c.arm,
+                                                                     START, duration=1e9), mpc.MPCValueError,
+     ["duration = 1000000000.0", "5e+10 steps of 0.02 s", "TiB of memory"]),
+    ("ipopt option unknown", lambda c: ocp.SolverOptions(ipopt={"bogus_option": 1}), CpptpValueError,
+     ["SolverOptions.ipopt['bogus_option'] = 1", "IPOPT has no option 'bogus_option'"]),
+    ("ipopt option tol string", lambda c: ocp.SolverOptions(ipopt={"tol": "abc"}), CpptpValueError,
+     ["SolverOptions.ipopt['tol'] = 'abc'", "a real number with 0 < tol"]),
+    ("ipopt mu_strategy sideways", lambda c: ocp.SolverOptions(ipopt={"mu_strategy": "sideways"}), CpptpValueError,
+     ["'mu_strategy'] = 'sideways'", "one of ['monotone', 'adaptive']"]),
+    ("nmpc ipopt option", lambda c: mpc.Ipopt(ipopt={"max_iter": -1}), mpc.MPCValueError,
+     ["Ipopt.ipopt['max_iter'] = -1", "an integer with 0 <= max_iter"]),
     ("quadratic about_goal string", lambda c: ocp.Quadratic(**ME, about_goal="no"), CpptpValueError,
      ["about_goal", "'no'"]),
     ("compromise hard_goal int", lambda c: ocp.Compromise(**ME, hard_goal=1), CpptpValueError,

@@ -313,3 +313,40 @@ def test_results_carry_a_cpptp_status_and_ipopts_return_status(arm):
     assert failed.status is cpptp.Status.NOT_CONVERGED and not failed.ok and failed.optima == []
     assert failed.message.startswith("0 of 2 starts ended ok; the best: EXIT: Maximum Number of Iterations")
     assert [r.solver_status for r in failed.runs] == ["Maximum_Iterations_Exceeded"] * 2
+
+
+@pytest.mark.parametrize("ipopt, words", [
+    ({"bogus_option": 1}, ["SolverOptions.ipopt['bogus_option'] = 1", "IPOPT has no option 'bogus_option'"]),
+    ({"mu_stratgy": "adaptive"}, ["'mu_stratgy'", "did you mean 'mu_strategy'"]),
+    ({"tol": "abc"}, ["SolverOptions.ipopt['tol'] = 'abc'", "must be a real number with 0 < tol"]),
+    ({"ipopt.tol": -1e-8}, ["['ipopt.tol'] = -1e-08", "0 < tol"]),
+    ({"mu_strategy": "sideways"}, ["['mu_strategy'] = 'sideways'", "is not one of ['monotone', 'adaptive']"]),
+    ({"max_iter": 1.5}, ["['max_iter'] = 1.5", "must be an integer with 0 <= max_iter"]),
+    ({"print_level": 13}, ["['print_level'] = 13", "0 <= print_level <= 12"]),
+    ({"bound_frac": 0.75}, ["['bound_frac'] = 0.75", "0 < bound_frac <= 0.5"]),
+    ({"hessian_approximation": True}, ["= True", "must be a string (one of ['exact', 'limited-memory'])"]),
+    ({"sb": "maybe"}, ["['sb'] = 'maybe'", "one of ['yes', 'no']"]),
+])
+def test_raw_ipopt_options_are_checked_against_ipopts_own_registry(ipopt, words):
+    # each used to pass here and end in CasADi's RuntimeError when the solver was built (or, on
+    # other IPOPT builds, in a solve with status Invalid_Option)
+    with pytest.raises(CpptpValueError) as info:
+        ocp.SolverOptions(ipopt=ipopt)
+    for text in words:
+        assert text in str(info.value)
+
+
+def test_valid_raw_ipopt_options_pass_and_reach_ipopt(arm):
+    ipopt = {"bound_push": 1e-6, "ipopt.mu_init": 1e-2, "sb": "yes", "max_iter": 3, "mu_strategy": "MONOTONE",
+             "tol": 1}
+    options = ocp.SolverOptions(ipopt=ipopt)
+    assert options.ipopt == ipopt
+    res = ocp.solve(arm, ocp.MinimumTime(START, GOAL), ocp.Collocation(N=10), options=options)
+    assert res.solver_status == "Maximum_Iterations_Exceeded"         # IPOPT took max_iter = 3
+
+
+def test_nmpc_ipopt_options_are_checked_at_construction():
+    mpc = pytest.importorskip("cpptp.mpc")
+    with pytest.raises(mpc.MPCValueError, match=r"Ipopt\.ipopt\['mu_strategy'\] = 'sideways' is not one of"):
+        mpc.Ipopt(ipopt={"mu_strategy": "sideways"})
+    assert mpc.Ipopt(ipopt={"bound_push": 1e-6}).ipopt == {"bound_push": 1e-6}

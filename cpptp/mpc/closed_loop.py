@@ -18,9 +18,11 @@ import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
 from .. import validation as check
+from ..memory import memory_guard
 from ..result import Timing
 from ..robots.base import Robot
 from ..status import Status
+from ..trajectory import SAMPLE_BYTES, SAMPLE_BYTES_PER_JOINT
 from .checks import MPCValueError, full_state, nonnegative_number, positive_number
 from .controller import Controller
 from .result import ClosedLoopResult, StepInfo
@@ -30,6 +32,11 @@ LONG_LOOP_STEPS = 1000
 #: Default sampling period of the audit of the plant's motion at the end of a run, s
 #: (``Trajectory.audit``'s own default): the NMPC bounds the speeds at its nodes only.
 AUDIT_DT = 1e-3
+#: Memory a run keeps per step (its record: times, states, torques, statuses), bytes, plus as
+#: much per joint: measured 182 per step on the seed arm (2 joints) by
+#: benchmarks/memory_estimates.py; with a margin.
+STEP_RECORD_BYTES = 160
+STEP_RECORD_BYTES_PER_JOINT = 64
 
 
 def _advance(plant: Robot, x: NDArray[np.float64], u: NDArray[np.float64], period: float,
@@ -184,8 +191,14 @@ def _checked_loop(controller: Controller, plant: Robot, x0: ArrayLike, duration:
     noise_std = nonnegative_number("noise_std", noise_std)
     substep = positive_number("substep", substep)
     audit_dt = None if audit_dt is None else positive_number("audit_dt", audit_dt)
-    return _Loop(x0=x, period=period, noise_std=noise_std, substep=substep, audit_dt=audit_dt,
-                 steps=max(int(round(duration / period)), 1))
+    steps = max(round(duration / period), 1)
+    # the record of every step, and the audit's samples of the plant's motion at the end
+    per_step = float(STEP_RECORD_BYTES + STEP_RECORD_BYTES_PER_JOINT * n)
+    if audit_dt is not None:
+        per_step += period / audit_dt * (SAMPLE_BYTES + SAMPLE_BYTES_PER_JOINT * n)
+    memory_guard("duration", duration, float(steps), per_step,
+                 f"steps of {period:g} s (the record of each step and the final audit)", error=MPCValueError)
+    return _Loop(x0=x, period=period, noise_std=noise_std, substep=substep, audit_dt=audit_dt, steps=steps)
 
 
 class _Record:

@@ -14,7 +14,8 @@ import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
 from ..ocp.dynamics import DEFAULT_COULOMB_EPSILON
-from ..ocp.transcription import Integrator, MultipleShooting
+from ..memory import memory_guard
+from ..ocp.transcription import Integrator, MultipleShooting, interval_bytes
 from ..robots.base import Robot
 from ..status import Status
 from .checks import MPCValueError, count, full_state, measured_state, nonnegative_number, positive_number, weight
@@ -38,6 +39,13 @@ DEFAULT_SPEED_WEIGHT = 0.1
 DEFAULT_TORQUE_WEIGHT = 1.0
 #: ``StepInfo.solver_status`` of a :class:`FeedForward` step: no solve, the trajectory's torque.
 OPEN_LOOP = "open-loop"
+#: Peak memory of an NMPC per interval over the OCP's multiple shooting (``cpptp.ocp``'s
+#: ``interval_bytes``, 140 kB per interval and cubed joint count with RK4): its horizon NLP and
+#: its solver's objects.  Measured by benchmarks/memory_estimates.py: 142 k per cubed joint count
+#: on the seed arm with Ipopt (intervals = 100 to 400), 88 k on the UR5 with the real-time
+#: iteration (10 to 40); Ipopt's exact Hessian on the UR5 takes more (1.45 GB at 10 intervals).
+#: A lower estimate, so that the guard never refuses a horizon that fits.
+NMPC_BYTES_FACTOR = 1.0
 
 
 class Controller(Protocol):
@@ -154,6 +162,8 @@ class NMPC:
         self.horizon = positive_number("horizon", horizon)
         self.intervals = count("intervals", intervals, 1)
         self.method = _transcription(transcription, self.intervals)
+        memory_guard("intervals", intervals, self.intervals, NMPC_BYTES_FACTOR * interval_bytes(self.method, n),
+                     f"shooting intervals on {n} joints (CasADi's graph, the solver's objects)", error=MPCValueError)
         self.interval = self.horizon / self.intervals
         if Q is None:
             Q = np.r_[np.full(n, DEFAULT_POSITION_WEIGHT), np.full(n, DEFAULT_SPEED_WEIGHT)]

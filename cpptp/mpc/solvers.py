@@ -29,6 +29,7 @@ import casadi as ca
 import numpy as np
 from numpy.typing import NDArray
 
+from ..ocp.ipopt_options import check_ipopt_options
 from ..robots.base import Robot
 from ..status import Status
 from .checks import MPCValueError, count, positive_number
@@ -124,7 +125,8 @@ class Ipopt:
         Start each sample from the shifted multipliers too (IPOPT's
         ``warm_start_init_point``), not only from the shifted primal plan.
     ipopt : dict
-        Further raw IPOPT options, applied last.
+        Further raw IPOPT options, applied last; checked here against IPOPT's
+        registry of options (:func:`cpptp.ocp.SolverOptions`'s ``ipopt``).
     """
 
     tolerance: float = 1e-8
@@ -135,8 +137,7 @@ class Ipopt:
     def __post_init__(self) -> None:
         positive_number("Ipopt.tolerance", self.tolerance)
         count("Ipopt.max_iter", self.max_iter, 1)
-        if not isinstance(self.ipopt, dict):
-            raise MPCValueError(f"Ipopt.ipopt = {self.ipopt!r} must be a dict")
+        check_ipopt_options("Ipopt.ipopt", self.ipopt, error=MPCValueError)
 
     label = "ipopt"
 

@@ -11,6 +11,7 @@ from .. import validation as check
 from ..errors import CpptpValueError
 from ..robots.base import Robot
 from .dynamics import DEFAULT_COULOMB_EPSILON
+from .ipopt_options import check_ipopt_options
 
 #: IPOPT's ``tol`` with the exact Hessian (Newton steps converge fast enough to reach it).
 EXACT_HESSIAN_TOL = 1e-7
@@ -141,6 +142,10 @@ class SolverOptions:
         object (built on first use, counted in ``OCPResult.timing.build``).
     ipopt : dict
         Further raw IPOPT options (``{"bound_push": 1e-6}``), applied last.
+        Each is checked here against IPOPT's own registry of options: an
+        unknown name, a value of the wrong type or out of range, or a string
+        IPOPT does not take raises :class:`cpptp.errors.CpptpValueError`
+        naming the option, the value and what IPOPT allows.
     """
 
     tolerance: float | None = None
@@ -178,8 +183,7 @@ class SolverOptions:
                                                         by_value=True))
         if self.warm_start_guess is not None:
             check.boolean("SolverOptions.warm_start_guess", self.warm_start_guess)
-        if not isinstance(self.ipopt, dict) or not all(isinstance(k, str) for k in self.ipopt):
-            raise CpptpValueError(f"SolverOptions.ipopt = {self.ipopt!r} must be a dict with str keys")
+        check_ipopt_options("SolverOptions.ipopt", self.ipopt)
 
     def limit_status_tolerance(self, coulomb: bool = False) -> float:
         """Relative excess between nodes above which the status is ``LIMITS_EXCEEDED``.

@@ -11,6 +11,7 @@ import numpy as np
 from numpy.typing import NDArray
 
 from ..errors import CpptpValueError
+from ..memory import memory_guard
 from ..runge_kutta import rk4_step
 from ..result import Timing
 from ..robots.base import Robot, check_robot
@@ -24,7 +25,7 @@ from .problems import Problem, check_problem
 from .result import CONVERGED, MotionCheck, OCPResult, OptimumSignature, classify, judge_motion
 from .refine import Bounds, interval_extremes, limit_rows, tighten, worst_excess
 from .sampler import HeldControlSampler
-from .transcription import Collocation, Method, check_method
+from .transcription import Collocation, Method, check_method, interval_bytes
 
 if TYPE_CHECKING:
     import casadi as ca
@@ -117,6 +118,8 @@ class PreparedOCP:
         if not isinstance(self.options, SolverOptions):
             raise CpptpValueError(f"options = {options!r} must be a SolverOptions")
         check_robot("robot", robot)
+        memory_guard("N", self.method.N, self.method.N, interval_bytes(self.method, robot.n_dof),
+                     f"intervals of {self.method.label} on {robot.n_dof} joints (CasADi's graph, IPOPT's matrices)")
         self.robot = robot
         t0 = time.perf_counter()
         self.terms = self.problem.terms(robot)

@@ -188,6 +188,30 @@ class HermiteSimpson:
 Method = MultipleShooting | Collocation | HermiteSimpson
 
 
+#: Peak memory per interval and cubed joint count of ``solve`` (the CasADi graph, IPOPT's
+#: matrices, two iterations), bytes, per transcription, measured as the growth of the process's
+#: peak RSS between N = 100 and 400 (seed arm) and N = 25 and 100 (UR5) by
+#: benchmarks/memory_estimates.py: collocation (degree 3) 33 k and 37 k, Hermite-Simpson 29 k and
+#: 58 k, shooting (RK4, one step) 100 k and 125 k; with a margin.  The memory grows about as the
+#: cube of the joint count on these two robots (266 kB and 8.1 MB per collocation interval).
+COLLOCATION_BYTES_PER_POINT = 15_000
+HERMITE_SIMPSON_BYTES = 70_000
+SHOOTING_BYTES_PER_EVALUATION = 35_000
+#: Evaluations of the dynamics per step of each integrator.
+INTEGRATOR_EVALUATIONS = {Integrator.EULER: 1, Integrator.MIDPOINT: 2, Integrator.HEUN: 2, Integrator.RK4: 4}
+
+
+def interval_bytes(method: Method, n_dof: int) -> float:
+    """Estimated peak memory per interval of ``solve`` with ``method`` on a robot of ``n_dof`` joints, bytes."""
+    if isinstance(method, Collocation):
+        per_joint3 = COLLOCATION_BYTES_PER_POINT * method.degree
+    elif isinstance(method, HermiteSimpson):
+        per_joint3 = HERMITE_SIMPSON_BYTES
+    else:
+        per_joint3 = SHOOTING_BYTES_PER_EVALUATION * INTEGRATOR_EVALUATIONS[method.integrator] * method.steps
+    return float(per_joint3) * float(n_dof) ** 3
+
+
 def check_method(method: object) -> Method:
     """``method`` if it is one of the transcriptions, else :class:`cpptp.errors.CpptpValueError`."""
     if not isinstance(method, (MultipleShooting, Collocation, HermiteSimpson)):

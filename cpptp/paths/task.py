@@ -21,6 +21,7 @@ from numpy.typing import ArrayLike, NDArray
 
 from .. import validation as check
 from ..errors import CpptpValueError, PathError
+from ..memory import memory_guard
 from ..rotations import cardan_rate_matrices, cardan_rate_matrix_derivatives, matrices_from_cardan
 from .base import Path
 from ..robots.base import ToolKinematics
@@ -39,6 +40,9 @@ DDDQ_STEP = 1e-3
 #: IK solve: the Taylor error, ``|q'| NODE_MATCH_TOL`` < 1e-12 rad for ``|q'| < 100`` rad,
 #: is below the IK tolerance (round-off between two ``linspace`` grids is ~1e-16).
 NODE_MATCH_TOL = 1e-14
+#: Peak memory of the IK continuation per grid point and joint, bytes: measured 516 (seed arm)
+#: and 248 (UR5) at grid_points = 4001 by benchmarks/memory_estimates.py; with a margin.
+GRID_POINT_BYTES_PER_JOINT = 800
 
 
 def _positive(name: str, value: object, allow_zero: bool = False) -> float:
@@ -156,6 +160,8 @@ class TaskPath(IKContinuation, Path):
         self.start_tolerance = _positive("start_tolerance", start_tolerance)
         if isinstance(grid_points, bool) or not isinstance(grid_points, (int, np.integer)) or grid_points < 2:
             raise CpptpValueError(f"grid_points must be an integer >= 2, got {grid_points!r}")
+        memory_guard("grid_points", grid_points, float(grid_points), GRID_POINT_BYTES_PER_JOINT * dim,
+                     "continuation points")
         poses = check_points("poses", poses, dim)
         weights = None
         if dim == 6:

@@ -17,7 +17,7 @@ from typing import Any, NamedTuple, NoReturn, TypeVar
 import numpy as np
 from numpy.typing import NDArray
 
-from ..memory import grid_guard
+from ..memory import grid_guard, memory_guard
 from ..trajectory_files import FilePath
 from .task import (DEFAULT_METHODS, MPC_DEFAULTS, ComparisonMethod, MPCSolver, PathSpace, Task, TaskFileError,
                    Transcription)
@@ -95,6 +95,13 @@ _SCALAR_FIELDS = {
     "seed": _Scalar("ptp", "seed", int, 0, 0),
     "ocp_intervals": _Scalar("ocp", "N", int, 100, 1),
 }
+#: The least memory any transcription takes per OCP interval, bytes: one joint, collocation of
+#: degree 1 (``cpptp.ocp.transcription.COLLOCATION_BYTES_PER_POINT``, written out so that reading
+#: a task loads no solver; tests/test_task_sizes.py checks they agree).
+OCP_INTERVAL_FLOOR_BYTES = 15_000
+#: The least memory a closed-loop run keeps per step, bytes: one joint, no audit
+#: (``cpptp.mpc.closed_loop.STEP_RECORD_BYTES + STEP_RECORD_BYTES_PER_JOINT``, likewise).
+MPC_STEP_FLOOR_BYTES = 224
 #: Smallest accepted horizon, period and duration, s: they must be > 0 and TOML has no open bound.
 _SHORTEST_TIME = 1e-9
 #: The scalar keys of ``[mpc]`` (key, type, smallest value); the defaults are :data:`MPC_DEFAULTS`.
@@ -281,6 +288,8 @@ def _scalar_fields(r: _Reader) -> dict[str, Any]:
     for name in ("grid", "final_grid"):
         # one joint: the least memory a grid point can take, so only grids too large for any robot go
         grid_guard(values[name], 1, name=f"{r.source}: dp.{name}", error=TaskFileError)
+    memory_guard(f"{r.source}: ocp.N", values["ocp_intervals"], float(values["ocp_intervals"]),
+                 OCP_INTERVAL_FLOOR_BYTES, "OCP intervals (at least this on one joint)", error=TaskFileError)
     return values
 
 
@@ -309,6 +318,13 @@ def _checked_ipopt(r: _Reader, options: dict[str, Any]) -> dict[str, Any]:
                    + ", ".join(sorted(TASK_FILE_IPOPT_OPTIONS)))
         if isinstance(value, (dict, list)):
             r.fail(f"ocp.options.ipopt.{key}", value, "must be a number or a string")
+        # IPOPT's own registry decides the value (a type, a range, its strings) before any solve;
+        # imported here, so that a task without IPOPT options is read without loading CasADi
+        from ..ocp.ipopt_options import ipopt_option_refusal
+
+        why = ipopt_option_refusal(key, value)
+        if why is not None:
+            r.fail(f"ocp.options.ipopt.{key}", value, why)
     return options
 
 
@@ -334,6 +350,12 @@ def _mpc_settings(r: _Reader) -> dict[str, Any]:
     mpc["plant"] = dict(r.get("mpc", "plant", dict, {}))
     if mpc["period"] > mpc["horizon"]:
         r.fail("mpc.period", mpc["period"], f"must not exceed mpc.horizon = {mpc['horizon']!r}")
+    memory_guard(f"{r.source}: mpc.duration", mpc["duration"], max(mpc["duration"] / mpc["period"], 1.0),
+                 MPC_STEP_FLOOR_BYTES, f"steps of mpc.period = {mpc['period']!r} s (at least this on one joint)",
+                 error=TaskFileError)
+    # the horizon's shooting intervals: as many as an OCP's at least
+    memory_guard(f"{r.source}: mpc.intervals", mpc["intervals"], float(mpc["intervals"]), OCP_INTERVAL_FLOOR_BYTES,
+                 "shooting intervals (at least this on one joint)", error=TaskFileError)
     return mpc
 
 

@@ -33,3 +33,15 @@ class TrajectoryFileError(CpptpValueError):
 
     The message names the file and what is wrong with it.
     """
+
+
+class CpptpWarning(UserWarning):
+    """Base class of every warning issued by cpptp."""
+
+
+class KernelCacheWarning(CpptpWarning):
+    """No folder could be written to cache the compiled Numba kernels in (a read-only install).
+
+    cpptp still runs: each process compiles the kernels again on its first
+    solve.  Setting ``NUMBA_CACHE_DIR`` to a writable folder gives them a cache.
+    """

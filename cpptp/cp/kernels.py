@@ -33,21 +33,13 @@ import math
 from typing import TYPE_CHECKING
 
 import numpy as np
-from numba import njit
+
+from .jit import kernel
 
 if TYPE_CHECKING:
-    from collections.abc import Callable
-    from typing import Protocol, TypeVar
-
-    from numba.core.dispatcher import Dispatcher
     from numpy.typing import NDArray
 
-    _F = TypeVar("_F", bound=Callable[..., object])
-
-    class _Jit(Protocol):
-        """``njit`` with options: a decorator that makes a function a Numba dispatcher of its signature."""
-
-        def __call__(self, fn: _F, /) -> Dispatcher[_F]: ...
+    from .jit import _Jit
 
 # Status codes shared with the Python layer (mapped to cpptp.Status in cpptp.cp.solve).
 OK = 0
@@ -84,18 +76,16 @@ _BISECTION_STEPS = 200
 #: NumPy's error model: no zero-division checks (and the code raising from
 #: them) around every division; every division here is guarded or by a
 #: validated positive limit, so the results are the same, with less to compile.
-#: (``type: ignore``: Numba's type stubs do not list ``no_cpython_wrapper`` and ``no_cfunc_wrapper``.)
-_helper: _Jit = njit(cache=True, no_cpython_wrapper=True, no_cfunc_wrapper=True,  # type: ignore[call-overload]
-                     error_model="numpy")
+#: (:func:`cpptp.cp.jit.kernel`: ``njit(cache=True)`` that falls back to another cache folder, or none.)
+_helper: _Jit = kernel(no_cpython_wrapper=True, no_cfunc_wrapper=True, error_model="numpy")
 #: The kernels that Python calls.  They write into arrays the caller allocates
 #: (``mvc``, ``k_lo``, ``work``, ...): ``np.empty`` inside a kernel compiles an
 #: implementation of its own for each rank on a first run.
-_entry: _Jit = njit(cache=True, no_cfunc_wrapper=True, error_model="numpy")  # type: ignore[call-overload]
+_entry: _Jit = kernel(no_cfunc_wrapper=True, error_model="numpy")
 #: Steps of a kernel, named and written apart for reading, typed and compiled inside each
 #: kernel that calls them (Numba's inlining): a helper of its own would link and compile
 #: :func:`transition_interval` once more on a first run.
-_step: _Jit = njit(cache=True, inline="always", no_cpython_wrapper=True,  # type: ignore[call-overload]
-                   no_cfunc_wrapper=True, error_model="numpy")
+_step: _Jit = kernel(inline="always", no_cpython_wrapper=True, no_cfunc_wrapper=True, error_model="numpy")
 
 #: Planes of ``rows``: the coefficients A, B, C, D of every constraint row.
 ROW_A, ROW_B, ROW_C, ROW_D = 0, 1, 2, 3

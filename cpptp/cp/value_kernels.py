@@ -13,14 +13,17 @@ import math
 from typing import TYPE_CHECKING
 
 import numpy as np
-from numba import njit
-
+from .jit import kernel
 from .kernels import (_BISECTION_RTOL, _BISECTION_STEPS, _INF, _MAX_PIECES, NUMERICAL_FAILURE, OK, ROW_A,
                       ROW_B, ROW_C, ROW_D, _entry, _larger, _smaller, _step, transition_interval)
 
 if TYPE_CHECKING:
     from numpy.typing import NDArray
 
+    from .jit import _Jit
+
+#: Numba's defaults (Python's error model), cached (:func:`cpptp.cp.jit.kernel`).
+_kernel: _Jit = kernel()
 _SIXTH = 1.0 / 6.0
 #: Floor of ``w = sqrt(y)`` in the golden-section stop test: a bracket at w -> 0
 #: ends at an absolute width of tol * 1e-12 rather than never.
@@ -29,7 +32,7 @@ _W_FLOOR = 1e-12
 _GOLDEN_STEPS = 300
 
 
-@njit(cache=True)
+@_kernel
 def _stage_cost(rows: NDArray[np.float64], tau_max: NDArray[np.float64], n_torque: int, s: NDArray[np.float64],
                 i: int, x: float, y: float, energy_weight: float) -> float:
     """``Δt (1 + k_E e)``, e the mean over both ends of ``Σ (tau_k / tau_max,k)²``."""
@@ -52,7 +55,7 @@ def _stage_cost(rows: NDArray[np.float64], tau_max: NDArray[np.float64], n_torqu
     return dt * (1.0 + energy_weight * e)
 
 
-@njit(cache=True)
+@_kernel
 def _level_w(w_lo: float, w_hi: float, n_levels: int, j: int) -> float:
     """``w = sqrt(x)`` of level ``j`` of ``n_levels`` on ``[w_lo, w_hi]``, dense at both ends.
 
@@ -70,7 +73,7 @@ def _level_w(w_lo: float, w_hi: float, n_levels: int, j: int) -> float:
     return w_lo + (w_hi - w_lo) * g
 
 
-@njit(cache=True)
+@_kernel
 def _level_position(w_lo: float, w_hi: float, n_levels: int, w: float) -> float:
     """Fractional level index of ``w`` (the inverse of :func:`_level_w`), in ``[0, n_levels − 1]``."""
     r = (w - w_lo) / (w_hi - w_lo)
@@ -82,7 +85,7 @@ def _level_position(w_lo: float, w_hi: float, n_levels: int, w: float) -> float:
     return t * (n_levels - 1)
 
 
-@njit(cache=True)
+@_kernel
 def _interp_value(value: NDArray[np.float64], w_lo: float, w_hi: float, n_levels: int, w: float, cubic: bool) -> float:
     """A stage's value at ``x = w²``, interpolated in the level index (see :func:`_level_w`).
 
@@ -126,7 +129,7 @@ def _interp_value(value: NDArray[np.float64], w_lo: float, w_hi: float, n_levels
     return v0 + f * (v1 - v0)
 
 
-@njit(cache=True)
+@_kernel
 def _best_next(rows: NDArray[np.float64], tau_max: NDArray[np.float64], n_torque: int, s: NDArray[np.float64],
                i: int, x: float, y_lo: float, y_hi: float, value_next: NDArray[np.float64], w_lo: float,
                w_hi: float, n_levels: int, energy_weight: float, tol: float) -> tuple[float, float, int]:
@@ -190,7 +193,7 @@ def _best_next(rows: NDArray[np.float64], tau_max: NDArray[np.float64], n_torque
     return _smaller(_larger(best_y, y_lo), y_hi), best, evals
 
 
-@njit(cache=True)
+@_kernel
 def value_function(rows: NDArray[np.float64], bounds: NDArray[np.float64], tau_max: NDArray[np.float64],
                    n_torque: int, s: NDArray[np.float64], k_lo: NDArray[np.float64], k_hi: NDArray[np.float64],
                    n_levels: int, energy_weight: float, tol: float) -> tuple[NDArray[np.float64], int]:
@@ -224,7 +227,7 @@ def value_function(rows: NDArray[np.float64], bounds: NDArray[np.float64], tau_m
     return value, evals
 
 
-@njit(cache=True)
+@_kernel
 def _bellman_next(rows: NDArray[np.float64], tau_max: NDArray[np.float64], n_torque: int, s: NDArray[np.float64],
                   i: int, x: float, y0: float, y1: float, value_next: NDArray[np.float64], next_lo: float,
                   next_hi: float, n_levels: int, energy_weight: float, tol: float) -> tuple[float, int]:

@@ -107,14 +107,7 @@ class Trajectory:
     sampler: Sampler | None = field(default=None, repr=False)
 
     def __post_init__(self) -> None:
-        t = finite_array("t", self.t, (None,))
-        if t.size < 2:
-            raise CpptpValueError(f"a trajectory needs at least 2 samples, got {t.size}")
-        if t[0] != 0.0:
-            raise CpptpValueError(f"t must start at 0, got t[0] = {float(t[0])!r}")
-        if np.any(np.diff(t) <= 0):
-            i = int(np.argmax(np.diff(t) <= 0))
-            raise CpptpValueError(f"t must increase: t[{i}] = {float(t[i])!r}, t[{i + 1}] = {float(t[i + 1])!r}")
+        t = files.check_times(self.t)
         n = np.asarray(self.q).shape[-1] if np.ndim(self.q) == 2 else None
         arrays = {}
         for name in ("q", "qd", "qdd", "tau"):

@@ -6,13 +6,22 @@ the file gets the mode an ordinary ``open`` would give it.  Each format keeps
 the trajectory's ``source``; the CSV in a last comment line
 ``# source = "<json string>"`` (after the samples, so that line 1 stays the
 header; a file without that line reads as ``"file"``).
+
+A file to read may come from anyone: the readers decide on what it declares
+before they read its contents.  A CSV or JSON file is refused on its size
+(``os.stat``) where reading it could not fit in memory; an NPZ archive on the
+unpacked sizes its directory declares, then on the shapes and dtypes in its
+arrays' ``.npy`` headers (a trajectory's, within memory), and ``t`` is read
+and checked before the other arrays are unpacked.
 """
 
 from __future__ import annotations
 
 import json
+import math
 import os
 import stat
+import sys
 import tempfile
 import zipfile
 from collections.abc import Callable, Mapping, Sequence
@@ -20,11 +29,13 @@ from pathlib import Path as FsPath
 from typing import IO, Any
 
 import numpy as np
+from numpy.lib import format as npy_format
 from numpy.typing import ArrayLike, NDArray
 
 from . import validation as check
+from .errors import CpptpValueError, TrajectoryFileError
+from .memory import format_bytes, memory_guard
 from .validation import finite_array
-from .errors import TrajectoryFileError
 
 #: The last line of a CSV written by cpptp, before the JSON-quoted source.
 CSV_SOURCE_PREFIX = "# source = "
@@ -34,6 +45,16 @@ NEW_FILE_MODE = 0o666
 SUFFIXES = {"csv": ".csv", "json": ".json", "npz": ".npz"}
 
 _KEYS = ("t", "q", "qd", "qdd", "tau")
+
+#: Peak memory of ``Trajectory.load`` per byte of a JSON file, bytes: measured 3.2 on a file
+#: cpptp wrote, up to 25 on one made to take the most (``[{}, {}, ...]``), by
+#: benchmarks/file_memory.py; with a margin.  A file is refused on its size before it is read.
+JSON_BYTES_PER_FILE_BYTE = 32
+#: The same for a CSV file: measured 2.5 (cpptp's), up to 12 (rows ``0,0,0,0,0``).
+CSV_BYTES_PER_FILE_BYTE = 16
+#: Peak memory of ``Trajectory.load`` of an NPZ file per byte of its arrays as float64 (the
+#: shapes their headers declare), bytes: measured 2.1, float64 and int32 arrays alike.
+NPZ_BYTES_PER_ARRAY_BYTE = 3
 
 #: What a reader returns: the arrays ``[t, q, qd, qdd, tau]`` and the trajectory's source.
 Contents = tuple[list[NDArray[np.float64]], str]
@@ -45,23 +66,161 @@ def _file_error(name: str, what: str) -> TrajectoryFileError:
     return TrajectoryFileError(f"trajectory file {name!r}: {what}")
 
 
+def check_times(t: object) -> NDArray[np.float64]:
+    """A trajectory's sample times: finite, at least 2, from ``t[0] = 0``, strictly increasing.
+
+    Parameters
+    ----------
+    t : array_like, shape (K,)
+        Sample times, s.
+
+    Returns
+    -------
+    ndarray, shape (K,)
+        ``t`` as float64.
+
+    Raises
+    ------
+    cpptp.errors.CpptpValueError
+        Naming the first sample that breaks a rule, and its value.
+    """
+    times = finite_array("t", t, (None,))
+    if times.size < 2:
+        raise CpptpValueError(f"a trajectory needs at least 2 samples, got {times.size}")
+    if times[0] != 0.0:
+        raise CpptpValueError(f"t must start at 0, got t[0] = {float(times[0])!r}")
+    if np.any(np.diff(times) <= 0):
+        i = int(np.argmax(np.diff(times) <= 0))
+        raise CpptpValueError(f"t must increase: t[{i}] = {float(times[i])!r}, "
+                              f"t[{i + 1}] = {float(times[i + 1])!r}")
+    return times
+
+
+def _guard(name: str, when: str, label: str, value: object, items: float, bytes_per_item: float,
+           what: str) -> None:
+    """:func:`memory_guard` of the file ``name``: its error names the file and says what was refused."""
+    try:
+        memory_guard(label, value, items, bytes_per_item, what, error=TrajectoryFileError)
+    except TrajectoryFileError as exc:
+        raise _file_error(name, f"refused {when}: {exc}") from None
+
+
+def _guard_file_size(name: str, bytes_per_byte: float, what: str) -> None:
+    """Refuse a file whose reading (``bytes_per_byte`` per byte of it) cannot fit in memory."""
+    size = os.stat(name).st_size
+    _guard(name, "before reading it", "size", size, size, bytes_per_byte, f"bytes of {what}")
+
+
+def _npz_member(archive: zipfile.ZipFile, key: str) -> zipfile.ZipInfo | None:
+    """The member of ``archive`` that ``np.load`` reads as ``key`` (``key.npy``, else ``key``), or None."""
+    for member in (f"{key}.npy", key):
+        try:
+            return archive.getinfo(member)
+        except KeyError:
+            pass
+    return None
+
+
+#: What an ``.npy`` header declares: the array's shape and dtype.
+Header = tuple[tuple[int, ...], np.dtype[Any]]
+
+
+def _npy_header(name: str, archive: zipfile.ZipFile, info: zipfile.ZipInfo) -> Header:
+    """Shape and dtype an ``.npy`` member declares, read from its header alone (a few hundred bytes).
+
+    Refuses a member that is not an ``.npy`` array or whose data would be
+    longer than the member's declared unpacked size.
+    """
+    with archive.open(info) as f:
+        try:
+            version = npy_format.read_magic(f)
+            if version == (1, 0):
+                shape, _, dtype = npy_format.read_array_header_1_0(f)
+            elif version == (2, 0):
+                shape, _, dtype = npy_format.read_array_header_2_0(f)
+            else:
+                raise ValueError(f"format version {version}, not 1.0 or 2.0")
+            if any(size < 0 for size in shape):
+                raise ValueError(f"negative size in its shape {shape}")
+        except ValueError as exc:
+            raise _file_error(name, f"member {info.filename!r} is not a NumPy array (.npy): {exc}") from None
+        header = f.tell()
+    data = math.prod(shape) * dtype.itemsize
+    if data > info.file_size - header:
+        raise _file_error(name, f"member {info.filename!r} declares shape {shape} of {dtype} "
+                                f"({format_bytes(data)}) but holds {format_bytes(info.file_size - header)}: "
+                                f"truncated or corrupted")
+    return shape, dtype
+
+
+def _check_npz_headers(name: str, headers: Mapping[str, Header]) -> None:
+    """Refuse, from the headers alone, arrays no trajectory has: ``t`` (K,), the others (K, n) of numbers."""
+    for key, (shape, dtype) in headers.items():
+        if key == "source":
+            if dtype.kind != "U" or shape != ():
+                raise _file_error(name, f"array 'source' has shape {shape} and dtype {dtype}; expected a "
+                                        f"string (shape (), dtype <U)")
+        elif dtype.kind not in "biuf":
+            raise _file_error(name, f"array {key!r} has dtype {dtype}; a trajectory's arrays are real numbers")
+    t_shape, q_shape = headers["t"][0], headers["q"][0]
+    if len(t_shape) != 1:
+        raise _file_error(name, f"array 't' has shape {t_shape}; expected (K,), one time per sample")
+    if len(q_shape) != 2 or q_shape[0] != t_shape[0]:
+        raise _file_error(name, f"array 'q' has shape {q_shape}; expected (K, n) = ({t_shape[0]}, n), "
+                                f"a row per sample of 't'")
+    for key in ("qd", "qdd", "tau"):
+        if headers[key][0] != q_shape:
+            raise _file_error(name, f"array {key!r} has shape {headers[key][0]}; expected {q_shape}, "
+                                    f"the shape of 'q'")
+
+
 def _read_npz(name: str) -> Contents:
-    # The file is opened here, not by np.load, so that it is closed when the archive is bad.
-    with open(name, "rb") as f, np.load(f, allow_pickle=False) as z:
-        missing = [k for k in _KEYS if k not in z.files]
-        if missing:
-            raise _file_error(name, f"missing arrays {missing} (has {sorted(z.files)})")
-        arrays = [np.array(z[k]) for k in _KEYS]
-        source = str(z["source"]) if "source" in z.files else "file"
-    return arrays, source
+    """The arrays of an NPZ file, refused on the sizes and shapes it declares before any is unpacked."""
+    try:
+        with zipfile.ZipFile(name) as archive:
+            keys = [*_KEYS, "source"]
+            members = {key: _npz_member(archive, key) for key in keys}
+            missing = [k for k in _KEYS if members[k] is None]
+            if missing:
+                has = sorted(n[:-4] if n.endswith(".npy") else n for n in archive.namelist())
+                raise _file_error(name, f"missing arrays {missing} (has {has})")
+            infos = {key: info for key, info in members.items() if info is not None}
+            unpacked = sum(info.file_size for info in infos.values())
+            # What the archive's directory declares, before a byte is unpacked ...
+            _guard(name, "before unpacking it", "declared unpacked size", unpacked, unpacked, 1.0, "bytes")
+            # ... then what the arrays' headers declare (the first few hundred bytes of each member).
+            headers = {key: _npy_header(name, archive, info) for key, info in infos.items()}
+            _check_npz_headers(name, headers)
+            as_float = sum(math.prod(shape) * max(dtype.itemsize, 8) for shape, dtype in headers.values())
+            _guard(name, "before unpacking it", "declared arrays", {k: shape for k, (shape, _) in headers.items()},
+                   as_float, NPZ_BYTES_PER_ARRAY_BYTE, "bytes of float64 arrays")
+            arrays = {}
+            for key, info in infos.items():     # t first: K numbers that can refuse the rest unread
+                with archive.open(info) as f:
+                    arrays[key] = npy_format.read_array(f, allow_pickle=False)
+                if key == "t":
+                    try:
+                        check_times(arrays["t"])
+                    except CpptpValueError as exc:
+                        raise _file_error(name, f"{exc} (the other arrays were not unpacked)") from None
+    except (RuntimeError, NotImplementedError) as exc:
+        # zipfile's words for an encrypted member or a compression it cannot unpack.
+        raise _file_error(name, f"member cannot be unpacked: {exc}") from None
+    source = str(arrays["source"]) if "source" in arrays else "file"
+    return [arrays[k] for k in _KEYS], source
 
 
 def _read_json(name: str) -> Contents:
+    _guard_file_size(name, JSON_BYTES_PER_FILE_BYTE, "JSON")
     with open(name, encoding="utf-8") as f:
         try:
             doc = json.load(f)
         except json.JSONDecodeError as exc:
             raise _file_error(name, f"not valid JSON ({exc})") from None
+        except RecursionError:
+            # Python's JSON reader recurses once per level and stops at the recursion limit, at once.
+            raise _file_error(name, f"nested deeper than Python's JSON reader goes ({sys.getrecursionlimit()} "
+                                    f"levels); a trajectory nests 3: an object of arrays of rows") from None
     if not isinstance(doc, dict):
         raise _file_error(name, f"expected a JSON object with keys {list(_KEYS)}, got a {type(doc).__name__}")
     missing = [k for k in _KEYS if k not in doc]
@@ -73,6 +232,7 @@ def _read_json(name: str) -> Contents:
 
 
 def _read_csv(name: str) -> Contents:
+    _guard_file_size(name, CSV_BYTES_PER_FILE_BYTE, "CSV")
     with open(name, encoding="utf-8") as f:
         header = f.readline().strip().split(",")
         body = f.read()

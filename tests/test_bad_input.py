@@ -8,9 +8,11 @@ paths, a trajectory and the damaged files are built once for the module.
 
 from __future__ import annotations
 
+import io
 import json
 import math
 import warnings
+import zipfile
 from dataclasses import dataclass
 from pathlib import Path as FsPath
 
@@ -71,6 +73,24 @@ def _write_damaged_files(folder: FsPath, tr: cpptp.Trajectory) -> None:
     np.savez(folder / "nokey.npz", t=tr.t, q=tr.q)
     (folder / "shape.npz").write_bytes(b"")
     np.savez(folder / "shape.npz", t=tr.t, q=tr.q, qd=tr.qd[:-1], qdd=tr.qdd, tau=tr.tau)
+    # -- issue 16: file sizes --
+    (folder / "deep.json").write_text('{"t": ' + "[" * 100_000)
+    for name in ("huge.json", "huge.csv"):
+        with open(folder / name, "wb") as f:
+            f.truncate(2 ** 40)               # 1 TiB, sparse: st_size says so, the disk holds nothing
+    with zipfile.ZipFile(folder / "bomb.npz", "w", zipfile.ZIP_DEFLATED) as archive:
+        for key in ("t", "q", "qd", "qdd", "tau"):
+            member = io.BytesIO()
+            np.save(member, getattr(tr, key))
+            archive.writestr(f"{key}.npy", member.getvalue())
+        archive.filelist[1].file_size = 2 ** 50      # q.npy declares a petabyte, as a zip bomb's directory does
+    lying = io.BytesIO()
+    np.lib.format.write_array_header_1_0(lying, {"descr": "<f8", "fortran_order": False, "shape": (10**6, 10**6)})
+    with zipfile.ZipFile(folder / "lying.npz", "w") as archive:
+        for key in ("t", "q", "qd", "qdd", "tau"):
+            member = io.BytesIO()
+            np.save(member, getattr(tr, key))
+            archive.writestr(f"{key}.npy", lying.getvalue() + bytes(64) if key == "q" else member.getvalue())
 
 
 @pytest.fixture(scope="module")
@@ -431,6 +451,17 @@ CASES = [
      ["nokey.npz", "'qd'"]),
     ("load npz shape", lambda c: cpptp.Trajectory.load(c.files / "shape.npz"), TrajectoryFileError,
      ["shape.npz", "qd", "shape"]),
+    # -- issue 16: file sizes --
+    ("load json deep", lambda c: cpptp.Trajectory.load(c.files / "deep.json"), TrajectoryFileError,
+     ["deep.json", "nested deeper"]),
+    ("load json huge", lambda c: cpptp.Trajectory.load(c.files / "huge.json"), TrajectoryFileError,
+     ["huge.json", "size = 1099511627776", "available"]),
+    ("load csv huge", lambda c: cpptp.Trajectory.load(c.files / "huge.csv"), TrajectoryFileError,
+     ["huge.csv", "size = 1099511627776", "available"]),
+    ("load npz bomb", lambda c: cpptp.Trajectory.load(c.files / "bomb.npz"), TrajectoryFileError,
+     ["bomb.npz", "declared unpacked size", "available"]),
+    ("load npz header lies", lambda c: cpptp.Trajectory.load(c.files / "lying.npz"), TrajectoryFileError,
+     ["lying.npz", "'q.npy'", "(1000000, 1000000)", "holds"]),
     ("save missing folder", lambda c: c.trajectory.to_csv(c.files / "nofolder" / "x.csv"), TrajectoryFileError,
      ["path", "nofolder"]),
     ("save path int", lambda c: c.trajectory.to_json(7), TrajectoryFileError, ["path", "7"]),

@@ -16,6 +16,7 @@ from numpy.typing import ArrayLike, NDArray
 
 from . import validation as check
 from .errors import CpptpValueError
+from .keywords import checked_keywords
 from .robots.base import JointLimits, Robot, check_robot
 from .sample_jumps import POSITION_JUMP_TOLERANCE, SPEED_JUMP_TOLERANCE, JumpCheck, jump_checks
 
@@ -23,6 +24,7 @@ if TYPE_CHECKING:
     from .trajectory import Sampler, Trajectory
 
 
+@checked_keywords
 @dataclass(frozen=True)
 class LimitCheck:
     """The worst use of one limit on one joint.
@@ -53,6 +55,7 @@ class LimitCheck:
     bound: float
 
 
+@checked_keywords
 @dataclass(frozen=True)
 class Audit:
     """Independent check of a trajectory against a robot's limits.

@@ -25,6 +25,7 @@ from dataclasses import dataclass, field
 from typing import TYPE_CHECKING, Generic, Protocol, TypeVar, runtime_checkable
 
 from .errors import CpptpValueError
+from .keywords import checked_keywords
 from .status import Status
 
 if TYPE_CHECKING:
@@ -34,6 +35,7 @@ if TYPE_CHECKING:
     from .trajectory import Trajectory
 
 
+@checked_keywords
 @dataclass(frozen=True)
 class Timing:
     """Wall times of one solver call, s.
@@ -98,6 +100,7 @@ class Result(Protocol):
     def timing(self) -> Timing: ...
 
 
+@checked_keywords
 @dataclass(frozen=True)
 class Optimum:
     """A distinct local optimum of a multi-start: runs whose costs agree within the search's tolerance.
@@ -129,6 +132,7 @@ BestT = TypeVar("BestT", bound=Result)
 RunT = TypeVar("RunT")
 
 
+@checked_keywords
 @dataclass(frozen=True, eq=False)
 class MultiStartResult(Generic[BestT, RunT]):
     """Result of a multi-start (:func:`cpptp.ptp.multistart`, :func:`cpptp.ocp.multistart`).

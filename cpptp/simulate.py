@@ -10,6 +10,7 @@ import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
 from . import validation as check
+from .keywords import checked_keywords
 from .memory import memory_guard
 from .errors import CpptpValueError
 from .robots.base import check_robot
@@ -45,6 +46,7 @@ STIFFNESS_SAMPLES = 50
 DIVERGENCE_ERRORS = (CpptpValueError, FloatingPointError, OverflowError, np.linalg.LinAlgError)
 
 
+@checked_keywords
 @dataclass(frozen=True)
 class SimulationResult:
     """Open-loop replay of a trajectory.
@@ -120,6 +122,7 @@ def stable_step(robot: Robot, q_samples: ArrayLike) -> tuple[float, int, float]:
     return STABLE_STEP_SAFETY * RK4_REAL_STABILITY / rate, joint, rate
 
 
+@checked_keywords
 def simulate(robot: Robot, trajectory: Trajectory, dt: float = 1e-4, torque_hold: bool = False) -> SimulationResult:
     """Integrate ``M q̈ = tau_ff(t) − C q̇ − g − tau_f`` by RK4 from the trajectory's start state.
 

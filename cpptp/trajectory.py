@@ -17,6 +17,7 @@ import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
 from . import validation as check
+from .keywords import checked_keywords
 from .memory import memory_guard
 from . import trajectory_files as files
 from .validation import finite_array
@@ -79,6 +80,7 @@ class LinearSampler:
         return interp(self.q), interp(self.qd), interp(self.qdd), interp(self.tau)
 
 
+@checked_keywords
 @dataclass(frozen=True, eq=False)
 class Trajectory:
     """A robot motion sampled in time.

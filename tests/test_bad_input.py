@@ -528,6 +528,22 @@ CASES = [
      ["robot", "'planar2dof'"]),
     ("simulate joints differ", lambda c: cpptp.simulate(c.ur5, c.trajectory), CpptpValueError,
      ["6", "2", "joints"]),
+    # -- issue 16: unknown keywords (every public name: tests/test_keywords.py) ------------
+    ("planar unknown keyword", lambda c: Planar2DoF(foo=1), CpptpValueError,
+     ["Planar2DoF", "foo = 1", "it takes b1, b2"]),
+    ("cp solve unknown keyword", lambda c: cp.solve(c.arm, c.path, bogus=1), CpptpValueError,
+     ["solve", "bogus = 1", "start_speed"]),
+    ("from_urdf unknown keyword", lambda c: from_urdf("robot.urdf", "tool0", frction=None), CpptpValueError,
+     ["from_urdf", "frction = None", "did you mean 'friction'"]),
+    ("load planar unknown keyword", lambda c: load("planar2dof", foo=1), CpptpValueError, ["foo = 1", "b1"]),
+    ("load ur5 near miss", lambda c: load("ur5", rotor_inertias=0.0), CpptpValueError,
+     ["load('ur5')", "rotor_inertias = 0.0", "rotor_inertia"]),
+    ("ocp collocation unknown keyword", lambda c: ocp.Collocation(N=10, degre=3), CpptpValueError,
+     ["Collocation", "degre = 3", "degree"]),
+    ("ptp solve unknown keyword", lambda c: ptp_solve(c.arm, c.variables, max_evals=10), CpptpValueError,
+     ["max_evals = 10", "did you mean 'max_evaluations'"]),
+    ("multistart unknown keyword", lambda c: multistart(c.arm, c.variables, jobs=2), CpptpValueError,
+     ["multistart", "jobs = 2"]),
 ]
 
 

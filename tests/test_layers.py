@@ -19,8 +19,8 @@ PACKAGE = Path(__file__).resolve().parents[1] / "cpptp"
 # starts from) stands above them all; only the command imports from it, for __version__.
 # Each entry is a module or a package (which covers its submodules).
 LAYERS: tuple[tuple[str, ...], ...] = (
-    ("cpptp.status", "cpptp.errors", "cpptp.validation", "cpptp.memory", "cpptp.interrupts", "cpptp.result",
-     "cpptp.rotations", "cpptp.runge_kutta"),
+    ("cpptp.status", "cpptp.errors", "cpptp.validation", "cpptp.memory", "cpptp.interrupts", "cpptp.keywords",
+     "cpptp.result", "cpptp.rotations", "cpptp.runge_kutta"),
     ("cpptp.robots",),
     ("cpptp.paths",),
     ("cpptp.sample_jumps", "cpptp.trajectory", "cpptp.trajectory_files",

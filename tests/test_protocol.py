@@ -86,7 +86,7 @@ def test_cp_result(arm, seed_path):
 
 
 def test_cp_solve_refuses_unknown_keywords_and_options_of_another_type(arm, seed_path):
-    with pytest.raises(TypeError, match="gird"):
+    with pytest.raises(cpptp.CpptpValueError, match="gird = 80 is not a keyword it takes; it takes robot, path, options"):
         cp.solve(arm, seed_path, gird=80)
     with pytest.raises(cpptp.CpptpValueError, match=r"options = 80 must be a cpptp\.cp\.DPOptions"):
         cp.solve(arm, seed_path, 80)
@@ -277,7 +277,7 @@ def test_inverse_kinematics_tolerance_and_ok(arm):
     assert IKResult(q=q, ok=False, residual=1.0, iterations=0).ok is False and not hasattr(res, "converged")
     np.testing.assert_allclose(inverse_kinematics(arm, position, guess, tolerance=1e-10), q, rtol=0.0, atol=1e-9)
     for function in (newton_ik, inverse_kinematics):       # the tolerance has one name
-        with pytest.raises(TypeError, match="tol"):
+        with pytest.raises(cpptp.CpptpValueError, match="tol = 1e-10 is not a keyword it takes"):
             function(arm, *((position, None) if function is newton_ik else (position,)), guess, tol=1e-10)
     # a tolerance the iteration cannot reach: refused with the pose error, not a silent answer
     with pytest.raises(cpptp.CpptpValueError, match="did not converge"):
@@ -292,7 +292,7 @@ def test_task_path_tolerance_names(arm):
     path = TaskPath(poses, arm, q_start, singular_tolerance=1e-7, ik_tolerance=1e-11)
     assert path.singular_tolerance == 1e-7 and path.ik_tolerance == 1e-11
     for short in ("singular_tol", "ik_tol"):
-        with pytest.raises(TypeError, match=short):
+        with pytest.raises(cpptp.CpptpValueError, match=f"{short} = 1e-07 is not a keyword it takes"):
             TaskPath(poses, arm, q_start, **{short: 1e-7})
 
 

@@ -185,7 +185,8 @@ def _run(args: argparse.Namespace) -> int:
         for need in args.needs:
             need.check(args)
         code: int = args.run(args)
-        sys.stdout.flush()   # a closed stdout then fails here, not at interpreter exit
+        if sys.stdout is not None:    # None where the command started with stdout closed
+            sys.stdout.flush()   # a reader that went away then fails here, not at interpreter exit
         return code
     except CpptpValueError as exc:
         print(f"cpptp {args.command}: error: {exc}", file=sys.stderr)
@@ -256,7 +257,8 @@ def run_command() -> NoReturn:
     """
     code = main()
     if code == EXIT_INTERRUPTED or any(isinstance(t, _Work) and t.is_alive() for t in threading.enumerate()):
-        sys.stdout.flush()
-        sys.stderr.flush()
+        for stream in (sys.stdout, sys.stderr):
+            if stream is not None:
+                stream.flush()
         os._exit(code)
     sys.exit(code)

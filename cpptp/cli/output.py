@@ -10,15 +10,16 @@ from __future__ import annotations
 
 import json
 import math
+import sys
 from argparse import Namespace
 from typing import TYPE_CHECKING, Any
 
-from ..errors import CpptpValueError
+from ..errors import CpptpError, CpptpValueError
 
 if TYPE_CHECKING:
     from ..robots import Robot
 
-__all__ = ["EXIT_OK", "EXIT_FAILED", "EXIT_BAD_INPUT", "EXIT_BROKEN_PIPE", "EXIT_INTERRUPTED", "CliInputError", "json_ready", "emit",
+__all__ = ["EXIT_OK", "EXIT_FAILED", "EXIT_BAD_INPUT", "EXIT_BROKEN_PIPE", "EXIT_INTERRUPTED", "CliInputError", "CliOutputError", "json_ready", "emit",
            "joint_label"]
 
 #: Exit codes of every subcommand: success; a limit exceeded, a problem infeasible or not
@@ -45,8 +46,16 @@ def json_ready(value: Any) -> Any:
     return value
 
 
+class CliOutputError(CpptpError):
+    """The command's output cannot be printed: stdout is closed."""
+
+
 def emit(args: Namespace, summary: dict[str, Any], lines: list[str]) -> None:
     """Print ``summary`` as JSON with ``--json``, else ``lines`` unless ``--quiet``."""
+    if sys.stdout is None and (args.json or not args.quiet):
+        # Python's print() would drop the output without a word where stdout was closed (`cpptp robots >&-`)
+        raise CliOutputError("stdout is closed, so the output could not be printed (give --quiet to print "
+                             "nothing)")
     if args.json:
         print(json.dumps(json_ready(summary), indent=2, allow_nan=False))
     elif not args.quiet:

@@ -126,12 +126,12 @@ def run_replay(args: Namespace) -> int:
 
 def run_show(args: Namespace) -> int:
     """``cpptp show``: a figure of a saved trajectory (positions, normalised speeds and torques)."""
-    import matplotlib
+    # a Figure of its own, not pyplot's: the command runs in a worker thread (cli.main)
+    from matplotlib.figure import Figure
 
-    matplotlib.use("Agg")
-    import matplotlib.pyplot as plt
-
+    from ..errors import TrajectoryFileError
     from ..plot import normalised_motion
+    from ..trajectory_files import atomic_write
 
     robot = robot_of(args)
     trajectory = trajectory_of(args.trajectory)
@@ -140,7 +140,10 @@ def run_show(args: Namespace) -> int:
         raise CliInputError(f"--output {args.output!r}: use a .png, .pdf or .svg file")
     if not out.parent.is_dir():
         raise CliInputError(f"--output {args.output!r}: folder {str(out.parent)!r} does not exist")
-    fig, axes = plt.subplots(3, 1, sharex=True, figsize=(7, 7))
+    if out.is_dir():
+        raise CliInputError(f"--output {args.output!r} is a folder, not a file name")
+    fig = Figure(figsize=(7, 7))
+    axes = fig.subplots(3, 1, sharex=True)
     fine = trajectory.resample(args.dt)
     for k in range(trajectory.n_dof):
         axes[0].plot(fine.t, fine.q[:, k], label=robot.joint_names[k])
@@ -149,7 +152,9 @@ def run_show(args: Namespace) -> int:
     normalised_motion(trajectory, robot, dt=args.dt, axes=axes[1:])
     fig.suptitle(f"{Path(args.trajectory).name}: duration {trajectory.duration:.4f} s")
     fig.tight_layout()
-    fig.savefig(out)
-    plt.close(fig)
+    try:     # whole or not at all: a read-only folder or a full disk leaves no half a figure
+        atomic_write(out, lambda f: fig.savefig(f, format=out.suffix.lower()[1:]))
+    except TrajectoryFileError as exc:
+        raise CliInputError(f"--output {args.output!r}: {exc}") from None
     emit(args, {"figure": str(out)}, [f"wrote {out}"])
     return EXIT_OK

@@ -12,6 +12,8 @@ from typing import TYPE_CHECKING
 
 import numpy as np
 
+from ..keywords import checked_keywords
+
 if TYPE_CHECKING:
     from ..robots import Robot
     from ..simulate import SimulationResult
@@ -29,6 +31,7 @@ REPLAY_DT = 1e-3
 REPLAY_DT_FLOOR = 1e-5
 
 
+@checked_keywords
 @dataclass(frozen=True)
 class Measurements:
     """The figures measured on one motion (nan without a motion).
@@ -54,6 +57,7 @@ class Measurements:
     note: str = ""
 
 
+@checked_keywords
 def replay(robot: Robot, trajectory: Trajectory, replay_dt: float) -> SimulationResult:
     """The open-loop replay at ``replay_dt`` s, or at the smaller step a diverged replay suggests.
 
@@ -71,6 +75,7 @@ def replay(robot: Robot, trajectory: Trajectory, replay_dt: float) -> Simulation
     return sim
 
 
+@checked_keywords
 def measure(robot: Robot, trajectory: Trajectory | None, replay_dt: float) -> Measurements:
     """The :class:`Measurements` of ``trajectory`` on ``robot`` (all nan where it is None).
 

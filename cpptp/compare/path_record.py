@@ -17,6 +17,7 @@ import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
 from ..errors import CpptpValueError
+from ..keywords import checked_keywords
 from ..tasks import PathSpace
 
 if TYPE_CHECKING:
@@ -28,6 +29,7 @@ if TYPE_CHECKING:
 __all__ = ["PathRecord", "initial_path_record", "search_path_record"]
 
 
+@checked_keywords
 @dataclass(frozen=True, eq=False)
 class PathRecord:
     """A path through interpolation points, and the DP options of the motion along it.

@@ -17,6 +17,7 @@ from numpy.typing import NDArray
 
 from .. import validation as check
 from ..errors import CpptpError, CpptpValueError
+from ..keywords import checked_keywords
 from ..result import Timing
 from ..status import Status
 from ..tasks import (ComparisonMethod, Task, build_robot, ocp_solver_options, ocp_transcription, path_variables,
@@ -313,6 +314,7 @@ class _Methods:
         return self._solve_ocp(method, problem, guess)
 
 
+@checked_keywords
 def compare(task: Task, methods: Iterable[ComparisonMethod] | None = None, executor: RunExecutor | None = None,
             robot: Robot | None = None, replay_dt: float = REPLAY_DT, progress: bool = False) -> Comparison:
     """Run ``task`` through ``methods`` (default ``task.methods``) and measure each motion.

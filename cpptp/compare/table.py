@@ -16,6 +16,7 @@ from dataclasses import dataclass, field
 from typing import TYPE_CHECKING, Any, Union, cast
 
 from ..errors import CpptpValueError
+from ..keywords import checked_keywords
 from ..result import Timing
 from ..status import Status
 from ..tasks import ComparisonMethod
@@ -39,6 +40,7 @@ __all__ = ["ComparisonRow", "Comparison", "COLUMNS"]
 _TIMING_FIELDS = ("build", "setup", "solve", "total")
 
 
+@checked_keywords
 @dataclass(frozen=True, eq=False)
 class ComparisonRow:
     """One method on one task: its result, its figures in the result protocol's names, and what compare measured.
@@ -200,6 +202,7 @@ def _cells(r: ComparisonRow) -> list[str]:
             _fmt(r.audit_worst, ".6f"), _fmt(r.replay_error, ".1e")]
 
 
+@checked_keywords
 @dataclass(frozen=True, eq=False)
 class Comparison:
     """The rows of one task, with the results behind them.

@@ -10,6 +10,7 @@ from numpy.typing import ArrayLike
 
 from .. import validation as check
 from ..errors import CpptpValueError
+from ..keywords import checked_keywords
 from .checked_options import DEFAULT_LEVELS, MIN_TOLERANCE
 from .intervals import LimitEnforcement
 
@@ -17,6 +18,7 @@ from .intervals import LimitEnforcement
 DEFAULT_RELATIVE_TOLERANCE = 1e-8
 
 
+@checked_keywords
 @dataclass(frozen=True, eq=False)
 class DPOptions:
     """How the dynamic programme on ``(s, ṡ²)`` is set up.

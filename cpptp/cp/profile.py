@@ -7,6 +7,7 @@ from typing import TYPE_CHECKING, Any
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
+from ..keywords import checked_keywords
 from ..trajectory import Samples, Trajectory
 from .projection import PathDynamics, motion_sign
 
@@ -16,6 +17,7 @@ if TYPE_CHECKING:
     from .solve import _Profile
 
 
+@checked_keywords
 class ProfileSampler:
     """Exact motion of a phase-plane profile: ``s(t) = s_i + √x_i τ + u_i τ²/2`` per interval.
 

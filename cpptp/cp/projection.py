@@ -19,6 +19,7 @@ import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
 from .. import validation as check
+from ..keywords import checked_keywords
 from ..memory import grid_guard
 from ..validation import finite_array
 from ..errors import CpptpValueError
@@ -30,6 +31,7 @@ ConstraintRows = tuple[NDArray[np.float64], NDArray[np.float64], NDArray[np.floa
                        NDArray[np.float64], NDArray[np.float64]]
 
 
+@checked_keywords
 @dataclass(frozen=True, eq=False)
 class PathDynamics:
     """The dynamics of a robot projected onto a path, on a grid of ``N+1`` points.
@@ -144,6 +146,7 @@ def motion_sign(dq: ArrayLike) -> NDArray[np.float64]:
     return np.where(np.abs(dq) > STILL_RTOL * scale, np.sign(dq), 0.0)
 
 
+@checked_keywords
 def make_grid(grid: ArrayLike) -> NDArray[np.float64]:
     """An ``s`` grid from a count of intervals ``N`` (uniform) or an explicit array.
 
@@ -205,6 +208,7 @@ def check_path_continuity(name: str, path: Path) -> None:
         f"(C^{MIN_PATH_CONTINUITY}): {remedy}")
 
 
+@checked_keywords
 def project(robot: Robot, path: Path, grid: ArrayLike = 1000) -> PathDynamics:
     """Project ``robot``'s dynamics onto ``path`` on ``grid`` (count or array of s).
 

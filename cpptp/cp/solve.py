@@ -16,6 +16,7 @@ from numpy.typing import NDArray
 
 from .. import validation as check
 from ..errors import CpptpValueError
+from ..keywords import checked_keywords
 from ..paths.base import Path
 from ..robots.base import Robot
 from ..result import Timing
@@ -39,6 +40,7 @@ _KERNEL_STATUS = {
 }
 
 
+@checked_keywords
 @dataclass(frozen=True)
 class CPStatistics:
     """Work of one solve (the wall times are in ``CPResult.timing``).
@@ -56,6 +58,7 @@ class CPStatistics:
     interior_ratio: float = float("nan")
 
 
+@checked_keywords
 @dataclass(frozen=True, eq=False)
 class CPResult:
     """Result of :func:`solve`.
@@ -287,6 +290,7 @@ def _forward_pass(pd: PathDynamics, rows: NDArray[np.float64], bounds: NDArray[n
     return x, evaluations, None
 
 
+@checked_keywords
 def solve(robot: Robot, path: Path, options: DPOptions | None = None, *, start_speed: float = 0.0,
           end_speed: float = 0.0, dynamics: PathDynamics | None = None) -> CPResult:
     """Time-optimal (``energy_weight = 0``) or time–energy profile along ``path``.

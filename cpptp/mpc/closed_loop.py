@@ -19,6 +19,7 @@ from numpy.typing import ArrayLike, NDArray
 
 from .. import validation as check
 from ..interrupts import raise_if_interrupted, stop_on_interrupt
+from ..keywords import checked_keywords
 from ..memory import memory_guard
 from ..result import Timing
 from ..robots.base import Robot
@@ -51,6 +52,7 @@ def _advance(plant: Robot, x: NDArray[np.float64], u: NDArray[np.float64], perio
     return np.concatenate([q[0], qd[0]])
 
 
+@checked_keywords
 def simulate_closed_loop(controller: Controller, plant: Robot, x0: ArrayLike, duration: float, period: float = 0.02,
                          noise_std: float = 0.0, seed: int | None = None, substep: float = 1e-3,
                          progress: bool | None = None, prepare: bool = False,

@@ -13,6 +13,7 @@ from typing import TYPE_CHECKING, Protocol, cast
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
+from ..keywords import checked_keywords
 from ..ocp.dynamics import DEFAULT_COULOMB_EPSILON
 from ..memory import memory_guard
 from ..ocp.transcription import Integrator, MultipleShooting, interval_bytes
@@ -104,6 +105,7 @@ def _shift(rows: NDArray[np.float64], by: float) -> NDArray[np.float64]:
     return (1.0 - frac) * rows[lo] + frac * rows[hi]
 
 
+@checked_keywords
 class NMPC:
     """Nonlinear model predictive control of a robot to a target state or along a reference.
 
@@ -348,6 +350,7 @@ class NMPC:
         return u
 
 
+@checked_keywords
 class FeedForward:
     """Open loop: applies a trajectory's torques, whatever the state (the comparison for NMPC).
 

@@ -14,6 +14,7 @@ from typing import TYPE_CHECKING
 import numpy as np
 from numpy.typing import NDArray
 
+from ..keywords import checked_keywords
 from ..result import Timing
 from ..robots.base import Robot
 from ..status import Status
@@ -32,6 +33,7 @@ VALUE_DECREASE_RTOL = 1e-6
 VALUE_DECREASE_ATOL = 1e-9
 
 
+@checked_keywords
 @dataclass(frozen=True, eq=False)
 class StepInfo:
     """What one controller step did.
@@ -80,6 +82,7 @@ class StepInfo:
     solve_cpu_time: float = 0.0
 
 
+@checked_keywords
 @dataclass(frozen=True)
 class ValueDecrease:
     """``V_N(x_{k+1}) − V_N(x_k) + l(x_k, u_k)`` along a run (≤ 0 where the Lyapunov decrease holds).
@@ -103,6 +106,7 @@ class ValueDecrease:
     worst: float
 
 
+@checked_keywords
 @dataclass(frozen=True, eq=False)
 class ClosedLoopResult:
     """Record of a closed-loop run with ``K`` steps.

@@ -29,6 +29,7 @@ import casadi as ca
 import numpy as np
 from numpy.typing import NDArray
 
+from ..keywords import checked_keywords
 from ..ocp.ipopt_options import check_ipopt_options
 from ..robots.base import Robot
 from ..status import Status
@@ -110,6 +111,7 @@ def _usable(z: NDArray[np.float64], value: float) -> bool:
     return bool(np.all(np.isfinite(z)) and np.isfinite(value))
 
 
+@checked_keywords
 @dataclass(frozen=True)
 class Ipopt:
     """IPOPT to convergence each sample (cpptp.ocp's settings, exact Hessian).
@@ -192,6 +194,7 @@ class _IpoptBackend:
                             iterations=int(stats.get("iter_count", 0)), solve_time=elapsed, solve_cpu_time=cpu)
 
 
+@checked_keywords
 @dataclass(frozen=True)
 class SQP:
     """CasADi ``sqpmethod`` with ``qrqp`` and a Gauss–Newton Hessian, to convergence.
@@ -258,6 +261,7 @@ class _SQPBackend:
                             solve_cpu_time=cpu)
 
 
+@checked_keywords
 @dataclass(frozen=True)
 class RealTimeIteration:
     """One full Gauss–Newton SQP step per sample (``qrqp``), from the shifted iterate.

@@ -26,6 +26,7 @@ from typing import TYPE_CHECKING
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
+from ..keywords import checked_keywords
 from ..robots.base import Robot
 from .checks import MPCValueError, count, nonnegative_number, positive_number
 
@@ -40,6 +41,7 @@ MAX_LEVEL_HALVINGS = 40
 DECREASE_ATOL = 1e-12
 
 
+@checked_keywords
 @dataclass(frozen=True)
 class LQRTerminal:
     """Terminal cost and region from the LQR of the linearisation at the target.
@@ -70,6 +72,7 @@ class LQRTerminal:
             raise MPCValueError(f"LQRTerminal.enforce_region = {self.enforce_region!r} must be a bool")
 
 
+@checked_keywords
 @dataclass(frozen=True)
 class QuadraticTerminal:
     """A given terminal weight ``P`` (symmetric positive semidefinite), no region.
@@ -80,6 +83,7 @@ class QuadraticTerminal:
     P: ArrayLike = 0.0
 
 
+@checked_keywords
 @dataclass(frozen=True, eq=False)
 class TerminalIngredients:
     """What the NMPC uses at the end of its horizon.
@@ -170,6 +174,7 @@ def sample_region(P: NDArray[np.float64], level: float, x_e: NDArray[np.float64]
     return x_e + np.linalg.solve(chol.T, y.T).T
 
 
+@checked_keywords
 @dataclass(frozen=True)
 class TerminalDecreaseCheck:
     """Result of :func:`check_terminal_decrease`.
@@ -244,6 +249,7 @@ def _largest_level(ingredients: TerminalIngredients, step: ca.Function, x_e: NDA
     return None
 
 
+@checked_keywords
 def check_terminal_decrease(controller: NMPC, samples: int = 2000, seed: int = 1,
                             level: float | None = None) -> TerminalDecreaseCheck:
     """Check ``V_f(F(x, κ(x))) − V_f(x) ≤ −l(x, κ(x))`` on states sampled in the terminal region.

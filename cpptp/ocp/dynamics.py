@@ -23,6 +23,7 @@ import casadi as ca
 import numpy as np
 
 from ..errors import CpptpValueError
+from ..keywords import checked_keywords
 from ..robots.base import Friction, Robot
 from ..robots.symbolic import PinocchioModelRobot, RigidTerms, pinocchio_rigid_terms
 
@@ -30,6 +31,7 @@ from ..robots.symbolic import PinocchioModelRobot, RigidTerms, pinocchio_rigid_t
 DEFAULT_COULOMB_EPSILON = 5e-2
 
 
+@checked_keywords
 @dataclass(frozen=True, eq=False)
 class SymbolicDynamics:
     """CasADi functions of one robot's dynamics (all SX, dense).
@@ -87,6 +89,7 @@ class PinocchioFrictionRobot(PinocchioModelRobot, Protocol):
     def friction(self) -> Friction: ...
 
 
+@checked_keywords
 def symbolic_dynamics(robot: Robot | PinocchioFrictionRobot,
                       coulomb_epsilon: float = DEFAULT_COULOMB_EPSILON) -> SymbolicDynamics:
     """Build the CasADi dynamics of ``robot`` from its :meth:`~cpptp.robots.Robot.symbolic_rigid_terms`."""

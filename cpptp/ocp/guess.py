@@ -13,6 +13,7 @@ import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
 from .. import validation as check
+from ..keywords import checked_keywords
 from ..validation import finite_array
 from ..errors import CpptpValueError
 from ..robots.base import Robot
@@ -22,6 +23,7 @@ if TYPE_CHECKING:
     from ..trajectory import Trajectory
 
 
+@checked_keywords
 @dataclass(frozen=True)
 class LinearGuess:
     """Joint positions linear in time from start through ``via`` points to goal.
@@ -61,6 +63,7 @@ class CarriesMotion(Protocol):
 Guess = Union[LinearGuess, "Trajectory", CarriesMotion, None]
 
 
+@checked_keywords
 def duration_estimate(robot: Robot, points: NDArray[np.float64]) -> float:
     """Rough ``t_e`` for a rest-to-rest motion through ``points`` (m, n).
 

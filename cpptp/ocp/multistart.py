@@ -7,6 +7,7 @@ import time
 import numpy as np
 
 from ..errors import CpptpValueError
+from ..keywords import checked_keywords
 from ..result import MultiStartResult, Optimum, Timing
 from ..robots.base import Robot
 from .guess import GuessEvaluator, LinearGuess
@@ -17,6 +18,7 @@ from .solver import PreparedOCP
 from .transcription import Method
 
 
+@checked_keywords
 def multistart(robot: Robot, problem: Problem, method: Method, starts: int = 8, seed: int = 0, spread: float = 1.0,
                include_default: bool = True, options: SolverOptions | None = None,
                relative_tolerance: float = 1e-3) -> MultiStartResult:

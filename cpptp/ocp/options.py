@@ -9,6 +9,7 @@ from typing import Any
 
 from .. import validation as check
 from ..errors import CpptpValueError
+from ..keywords import checked_keywords
 from ..robots.base import Robot
 from .dynamics import DEFAULT_COULOMB_EPSILON
 from .ipopt_options import check_ipopt_options
@@ -56,6 +57,7 @@ class MuStrategy(Enum):
     MONOTONE = "monotone"
 
 
+@checked_keywords
 @dataclass(frozen=True)
 class SolverOptions:
     """IPOPT and output settings for :func:`solve`.

@@ -31,6 +31,7 @@ import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
 from .. import validation as check
+from ..keywords import checked_keywords
 from ..validation import finite_array
 from ..errors import CpptpValueError
 from ..robots.base import Robot
@@ -174,6 +175,7 @@ def _quad(m: NDArray[np.float64], z: NDArray[np.float64] | ca.SX | ca.MX) -> flo
     return ca.bilin(ca.DM(m), z, z)
 
 
+@checked_keywords
 @dataclass(frozen=True)
 class MinimumEnergy(_Problem):
     """OCP1: minimum control energy ``∫ uᵀ R u dt`` at a fixed ``t_e``.
@@ -205,6 +207,7 @@ class MinimumEnergy(_Problem):
                      lambda x, u: _quad(r, u), lambda x, t: 0.0, scale)
 
 
+@checked_keywords
 @dataclass(frozen=True)
 class Quadratic(_Problem):
     """OCP2: ``∫ (x − x_r)ᵀ Q (x − x_r) + uᵀ R u dt`` at a fixed ``t_e``, goal reached exactly.
@@ -246,6 +249,7 @@ class Quadratic(_Problem):
                      lambda x, u: _quad(q, x - ref) + _quad(r, u), lambda x, t: 0.0, scale)
 
 
+@checked_keywords
 @dataclass(frozen=True)
 class MinimumTime(_Problem):
     """OCP3: minimum time ``t_e`` with a small effort term.
@@ -288,6 +292,7 @@ class MinimumTime(_Problem):
                      lambda x, t: t, 1.0)
 
 
+@checked_keywords
 @dataclass(frozen=True)
 class Compromise(_Problem):
     """Seed 001's compromise (eq. 3.1) between time, path and control energy.
@@ -354,6 +359,7 @@ class Compromise(_Problem):
                      lambda x, t: tw * t + _quad(g, x - xe), scale)
 
 
+@checked_keywords
 @dataclass(frozen=True)
 class TimeEnergy(_Problem):
     """Time plus normalised torque, the DP's cost (docs/theory.md eq. 6), free ``t_e``.

@@ -8,6 +8,7 @@ from typing import TYPE_CHECKING, Any
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
+from ..keywords import checked_keywords
 from ..result import Timing
 from ..status import Status
 
@@ -119,6 +120,7 @@ def judge_motion(verdict: Status, check: MotionCheck, options: SolverOptions, in
     return status, "; ".join(found)
 
 
+@checked_keywords
 @dataclass(frozen=True)
 class OptimumSignature:
     """Which local optimum a solve found, in words a person can compare.
@@ -178,6 +180,7 @@ class OptimumSignature:
         return cls(tuple(arcs), tuple(rev), label)
 
 
+@checked_keywords
 @dataclass(frozen=True, eq=False)
 class OCPResult:
     """Outcome of :func:`cpptp.ocp.solve`.

@@ -27,6 +27,7 @@ import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
 from ..errors import CpptpValueError
+from ..keywords import checked_keywords
 from ..runge_kutta import STEP_COUNT_SLACK, rk4_step
 from ..robots.base import Robot, forward_dynamics_rows
 
@@ -34,6 +35,7 @@ from ..robots.base import Robot, forward_dynamics_rows
 Samples = tuple[NDArray[np.float64], NDArray[np.float64], NDArray[np.float64], NDArray[np.float64]]
 
 
+@checked_keywords
 class HeldControlSampler:
     """Samples ``q, q̇, q̈, τ`` of a zero-order-hold control by RK4 replay from the nodes.
 

@@ -12,6 +12,7 @@ from numpy.typing import NDArray
 
 from ..errors import CpptpValueError
 from ..interrupts import raise_if_interrupted, stop_on_interrupt
+from ..keywords import checked_keywords
 from ..memory import memory_guard
 from ..runge_kutta import rk4_step
 from ..result import Timing
@@ -45,6 +46,7 @@ HOMOTOPY_FACTOR = math.sqrt(10.0)
 HOMOTOPY_RTOL = 1e-9
 
 
+@checked_keywords
 def solve(robot: Robot, problem: Problem, method: Method, guess: Guess = None,
           options: SolverOptions | None = None) -> OCPResult:
     """Solve an optimal control problem by a direct transcription with IPOPT.
@@ -79,6 +81,7 @@ def solve(robot: Robot, problem: Problem, method: Method, guess: Guess = None,
     return PreparedOCP(robot, problem, method, options).solve(guess)
 
 
+@checked_keywords
 def prepare(robot: Robot, problem: Problem, method: Method, options: SolverOptions | None = None) -> PreparedOCP:
     """Build the NLP and IPOPT's solver object once, to solve it from several guesses.
 
@@ -92,6 +95,7 @@ def prepare(robot: Robot, problem: Problem, method: Method, options: SolverOptio
     return PreparedOCP(robot, problem, method, options)
 
 
+@checked_keywords
 class PreparedOCP:
     """One NLP and IPOPT solver object, reusable for several initial guesses (see :func:`prepare`).
 

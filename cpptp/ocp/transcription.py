@@ -27,6 +27,7 @@ from numpy.typing import NDArray
 
 from .. import validation as check
 from ..errors import CpptpValueError
+from ..keywords import checked_keywords
 
 
 class Integrator(Enum):
@@ -61,6 +62,7 @@ def _count(name: str, value: object, minimum: int = 1) -> int:
     return check.integer(name, value, lower=minimum)
 
 
+@checked_keywords
 @dataclass(frozen=True)
 class MultipleShooting:
     """Direct multiple shooting: node states and controls, one integrator step chain per interval.
@@ -90,6 +92,7 @@ class MultipleShooting:
         return f"shooting-{self.integrator.value}{steps}"
 
 
+@checked_keywords
 @dataclass(frozen=True)
 class Collocation:
     """Direct collocation with Lagrange polynomials of ``degree`` on Legendre or Radau points.
@@ -164,6 +167,7 @@ class Collocation:
         return tau, c, dd, b
 
 
+@checked_keywords
 @dataclass(frozen=True)
 class HermiteSimpson:
     """Separated Hermite–Simpson collocation (midpoint states as variables).

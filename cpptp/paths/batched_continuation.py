@@ -16,6 +16,7 @@ from numpy.typing import NDArray
 
 from .. import validation as check
 from ..errors import CpptpValueError, PathError
+from ..keywords import checked_keywords
 from .continuation import (CORRECTION_ATOL, CORRECTION_RATIO, STEP_NEWTON_ITERATIONS, ContinuationNodes,
                            ContinuationScheme, PathArrays, PathPoint)
 from .ik_batch import newton_ik_batch
@@ -42,6 +43,7 @@ SNAP_TOL = 1e-12
 MIN_BATCH_STRIDES = 4
 
 
+@checked_keywords
 @dataclass(frozen=True)
 class Batched(ContinuationScheme):
     """Most continuation steps solved at once, each accepted by the tests of a step-by-step step.

@@ -26,6 +26,7 @@ import numpy as np
 from numpy.typing import NDArray
 
 from ..errors import PathError
+from ..keywords import checked_keywords
 from .ik import IKResult, Kinematics, newton_ik
 
 if TYPE_CHECKING:
@@ -112,6 +113,7 @@ class ContinuationScheme(ABC):
         """
 
 
+@checked_keywords
 @dataclass(frozen=True)
 class StepByStep(ContinuationScheme):
     """Each grid point reached from the node before it, one step after the other (:meth:`IKContinuation._reach`,

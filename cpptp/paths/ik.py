@@ -18,6 +18,7 @@ import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
 from ..errors import CpptpValueError, PathError
+from ..keywords import checked_keywords
 from ..rotations import matrix_from_cardan, rotation_log
 
 if TYPE_CHECKING:
@@ -201,6 +202,7 @@ def kinematics(robot: ToolKinematics) -> Kinematics:
     return Kinematics(robot)
 
 
+@checked_keywords
 @dataclass(frozen=True)
 class IKResult:
     """Outcome of :func:`newton_ik`.
@@ -240,6 +242,7 @@ def _solve(jac: NDArray[np.float64], rhs: NDArray[np.float64]) -> NDArray[np.flo
 LINE_SEARCH_HALVINGS = 20
 
 
+@checked_keywords
 def newton_ik(robot: ToolKinematics, position: NDArray[np.float64], rotation: NDArray[np.float64] | None,
               q_guess: ArrayLike, *, tolerance: float = IK_TOL, max_iter: int = 50, max_step: float = 0.5,
               kin: Kinematics | None = None) -> IKResult:
@@ -282,6 +285,7 @@ def newton_ik(robot: ToolKinematics, position: NDArray[np.float64], rotation: ND
     return IKResult(q=q, ok=res <= tolerance, residual=res, iterations=it, jacobian=jac)
 
 
+@checked_keywords
 def inverse_kinematics(robot: ToolKinematics, pose: ArrayLike, q_guess: ArrayLike, *, tolerance: float = IK_TOL,
                        max_iter: int = 50) -> NDArray[np.float64]:
     """Joint angles reaching ``pose`` by Newton's method from ``q_guess``, rad.

@@ -5,10 +5,12 @@ from __future__ import annotations
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
+from ..keywords import checked_keywords
 from .base import Path
 from .spline import InterpolatingSpline, check_degree, check_points, chordal_parameters
 
 
+@checked_keywords
 class JointPath(Path):
     """A degree-``d`` B-spline ``q(s)`` through joint-space points on the chordal parameter.
 

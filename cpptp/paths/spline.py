@@ -14,6 +14,7 @@ import numpy as np
 from numpy.typing import ArrayLike, NDArray
 from scipy.interpolate import BSpline, make_interp_spline
 
+from ..keywords import checked_keywords
 from ..validation import describe, finite_array, integer
 from ..errors import CpptpValueError
 
@@ -53,6 +54,7 @@ def check_points(name: str, points: object, dim: int | None = None) -> NDArray[n
     return arr
 
 
+@checked_keywords
 def chordal_parameters(points: NDArray[np.float64], name: str = "points", weights: NDArray[np.float64] | None = None
                        ) -> NDArray[np.float64]:
     """Chordal parameters ``s_j = σ_j / σ_m`` with ``σ_j = Σ_{i<=j} |P_i − P_{i−1}|``.
@@ -93,6 +95,7 @@ def chordal_parameters(points: NDArray[np.float64], name: str = "points", weight
     return s
 
 
+@checked_keywords
 class InterpolatingSpline:
     """A degree-``d`` B-spline through ``points[j]`` at ``s[j]``, for ``s ∈ [0, 1]``.
 

@@ -21,6 +21,7 @@ from numpy.typing import ArrayLike, NDArray
 
 from .. import validation as check
 from ..errors import CpptpValueError, PathError
+from ..keywords import checked_keywords
 from ..memory import memory_guard
 from ..rotations import cardan_rate_matrices, cardan_rate_matrix_derivatives, matrices_from_cardan
 from .base import Path
@@ -69,6 +70,7 @@ def _continuous_cardan(angles: NDArray[np.float64]) -> NDArray[np.float64]:
     return out
 
 
+@checked_keywords
 class TaskPath(IKContinuation, Path):
     """A tool path through task-space poses, followed in joint space by IK continuation.
 

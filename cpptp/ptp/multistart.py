@@ -22,6 +22,7 @@ import numpy as np
 from numpy.typing import NDArray
 
 from .. import validation as check
+from ..keywords import checked_keywords
 from ..memory import memory_guard
 from ..cp import DPOptions
 from ..errors import CpptpValueError
@@ -58,6 +59,7 @@ class RunExecutor(Protocol):
     def submit(self, fn: Callable[..., StartRun], /, *args: Any) -> PendingRun: ...
 
 
+@checked_keywords
 @dataclass(frozen=True, eq=False)
 class StartRun:
     """One BOBYQA run of a multi-start search (plain data: it crosses process boundaries).
@@ -106,6 +108,7 @@ class StartRun:
         return self.status.ok
 
 
+@checked_keywords
 @dataclass(frozen=True)
 class MultiStartTiming:
     """Wall times of the runs of :func:`multistart`, s (the whole call's are ``cpptp.MultiStartResult.timing``).
@@ -146,6 +149,7 @@ def run_start(payload: bytes, index: int, start: NDArray[np.float64]) -> StartRu
                     evaluations=res.evaluations, timing=res.timing, history=np.array(res.history))
 
 
+@checked_keywords
 def start_points(variables: PathVariables, starts: int, seed: int, include_initial: bool = True
                  ) -> NDArray[np.float64]:
     """The start ``theta`` of every run, shape ``(runs, size)``.
@@ -182,6 +186,7 @@ def _group(runs: Iterable[StartRun], rtol: float) -> list[Optimum]:
                     theta=g[0].theta) for g in groups]
 
 
+@checked_keywords
 def multistart(robot: Robot, variables: PathVariables, starts: int = 8, seed: int = 0,
                executor: RunExecutor | None = None, *,
                options: DPOptions | None = None, include_initial: bool = True,

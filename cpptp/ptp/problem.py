@@ -17,6 +17,7 @@ import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
 from .. import validation as check
+from ..keywords import checked_keywords
 from ..validation import finite_array
 from ..cp import CPResult, DPOptions
 from ..cp import solve as cp_solve
@@ -31,6 +32,7 @@ from .variables import PathVariables
 UNBUILDABLE_PENALTY = 3.0
 
 
+@checked_keywords
 @dataclass(frozen=True)
 class SphereObstacle:
     """A sphere the tool point must keep away from.
@@ -71,6 +73,7 @@ def _tool_positions(robot: Robot, path: Path, samples: int) -> NDArray[np.float6
     return np.array([robot.forward_kinematics(qi)[0][:dim] for qi in q])
 
 
+@checked_keywords
 @dataclass(frozen=True, eq=False)
 class Evaluation:
     """One evaluation of the PtP objective.
@@ -113,6 +116,7 @@ def infeasibility_grade(res: CPResult) -> float:
     return float(res.fail_s or 0.0)
 
 
+@checked_keywords
 class PtPProblem:
     """The PtP objective and obstacle clearance of a parameterisation, with a cache.
 

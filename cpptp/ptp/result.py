@@ -11,6 +11,7 @@ import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
 from ..cp import CPResult, DPOptions, solve
+from ..keywords import checked_keywords
 from ..result import Timing
 from ..status import Status
 
@@ -29,6 +30,7 @@ FINAL_GRID = 1000
 SEARCH_GRID = 300
 
 
+@checked_keywords
 @dataclass(frozen=True, eq=False)
 class PtPResult:
     """Result of :func:`cpptp.ptp.solve`.

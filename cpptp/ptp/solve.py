@@ -15,6 +15,7 @@ from numpy.typing import ArrayLike
 
 from .. import validation as check
 from ..cp import DPOptions
+from ..keywords import checked_keywords
 from ..robots.base import Robot, check_robot
 from .nlopt_search import (Algorithm, Search, checked_settings, final_grid_guard, initial_step_of, run_nlopt,
                            verdict_of)
@@ -23,6 +24,7 @@ from .result import FINAL_GRID, PtPResult, finish, infeasible_initial
 from .variables import PathVariables
 
 
+@checked_keywords
 def solve(robot: Robot, variables: PathVariables, options: DPOptions | None = None, *,
           algorithm: Algorithm = Algorithm.BOBYQA, max_evaluations: int = 200,
           relative_tolerance: float = 1e-4, initial_step: float | None = None, obstacles: Obstacles = (),

@@ -20,6 +20,7 @@ import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
 from .. import validation as check
+from ..keywords import checked_keywords
 from ..validation import describe, finite_array
 from ..errors import CpptpValueError
 from ..paths import Batched, JointPath, Path, TaskPath
@@ -103,6 +104,7 @@ class PathVariables(ABC):
         return self.path(theta)
 
 
+@checked_keywords
 class JointSpaceVariables(PathVariables):
     """Intermediate joint-space points move in every joint.
 
@@ -145,6 +147,7 @@ class JointSpaceVariables(PathVariables):
         return JointPath(self.points(theta), self.degree)
 
 
+@checked_keywords
 def path_frames(path: TaskPath, s: ArrayLike, reference: ArrayLike = (0.0, 0.0, 1.0)
                 ) -> tuple[NDArray[np.float64], NDArray[np.float64], NDArray[np.float64]]:
     """Tangent, normal and binormal of a task path's positions at ``s`` (shape (K,)).
@@ -234,6 +237,7 @@ def _task_space_bounds(m1: int, normal: tuple[Any, Any], binormal: tuple[Any, An
     return np.concatenate(lows), np.concatenate(highs)
 
 
+@checked_keywords
 class TaskSpaceVariables(PathVariables):
     """Intermediate poses move along the initial path's normal and binormal, and in two angles.
 

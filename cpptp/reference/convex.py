@@ -43,6 +43,7 @@ from .. import validation as check
 from ..cp.profile import interval_accelerations, interval_energy, interval_times, profile_trajectory
 from ..cp.projection import X_CAP, PathDynamics, project
 from ..errors import CpptpValueError
+from ..keywords import checked_keywords
 from ..paths.base import Path
 from ..result import Timing
 from ..robots.base import Robot
@@ -63,6 +64,7 @@ SOLVER_TOLERANCE = 1e-9
 MAX_ITERATIONS = 400
 
 
+@checked_keywords
 @dataclass(frozen=True, eq=False)
 class ConvexResult:
     """A convex reference solve on the DP's grid (the result protocol of :mod:`cpptp.result`).
@@ -156,6 +158,7 @@ def _x_upper(pd: PathDynamics) -> NDArray[np.float64]:
     return np.minimum(pd.speed_bound(), X_CAP)
 
 
+@checked_keywords
 def profile_cost(dynamics: PathDynamics, x: ArrayLike, energy_weight: float) -> tuple[float, float]:
     """Eq. (6) of a profile, evaluated as the DP evaluates it, in NumPy.
 
@@ -184,6 +187,7 @@ def profile_cost(dynamics: PathDynamics, x: ArrayLike, energy_weight: float) -> 
     return float(np.sum(dt * (1.0 + energy_weight * e))), float(np.sum(dt))
 
 
+@checked_keywords
 def limit_violation(dynamics: PathDynamics, x: ArrayLike) -> float:
     """Largest relative excess of a limit by a profile, with the rows at both ends of each interval.
 
@@ -304,6 +308,7 @@ def _run_clarabel(problem: cvxpy.Problem, tolerance: float) -> _ClarabelRun:
                         reduced_at=solved_at if reduced_at is None else reduced_at, solved_at=solved_at)
 
 
+@checked_keywords
 def convex_solve(robot: Robot | None, path: Path | None, grid: ArrayLike = 1000, energy_weight: float = 0.0,
                  start_speed: float = 0.0, end_speed: float = 0.0, dynamics: PathDynamics | None = None,
                  tolerance: float = SOLVER_TOLERANCE) -> ConvexResult:

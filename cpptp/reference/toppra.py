@@ -21,6 +21,7 @@ import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
 from ..cp.profile import profile_trajectory
+from ..keywords import checked_keywords
 from ..paths.base import Path
 from ..result import Timing
 from ..robots.base import Robot
@@ -35,6 +36,7 @@ class Scheme(enum.Enum):
     COLLOCATION = "collocation"
 
 
+@checked_keywords
 @dataclass(frozen=True, eq=False)
 class ToppraResult:
     """A toppra solve on a cpptp grid.
@@ -120,6 +122,7 @@ def _toppra_path(path: Path) -> Any:
     return _Wrapped()
 
 
+@checked_keywords
 def toppra_constraints(robot: Robot, scheme: Scheme = Scheme.INTERPOLATION) -> list[Any]:
     """toppra's torque (Coulomb friction as its ``fs_coef``) and speed constraints for ``robot``.
 
@@ -151,6 +154,7 @@ def toppra_constraints(robot: Robot, scheme: Scheme = Scheme.INTERPOLATION) -> l
     return cons
 
 
+@checked_keywords
 def toppra_solve(robot: Robot, path: Path, grid: ArrayLike, scheme: Scheme = Scheme.INTERPOLATION,
                  start_speed: float = 0.0, end_speed: float = 0.0) -> ToppraResult:
     """Solve the time-optimal problem with toppra (seidel solver) on the same grid.

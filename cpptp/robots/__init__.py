@@ -9,6 +9,7 @@ from __future__ import annotations
 import os
 from typing import TYPE_CHECKING, Any
 
+from ..keywords import checked_keywords
 from .base import Friction, JointLimits, Robot
 from .planar import Planar2DoF
 
@@ -32,6 +33,7 @@ def load(name: str, /, **kwargs: Any) -> Robot:
     return _load(name, **kwargs)
 
 
+@checked_keywords
 def available() -> tuple[str, ...]:
     """Names accepted by :func:`load`."""
     from .shipped import SHIPPED_MODELS

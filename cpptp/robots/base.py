@@ -20,6 +20,7 @@ from typing import TYPE_CHECKING, Protocol, cast
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
+from ..keywords import checked_keywords
 from ..validation import ErrorType, describe, finite_array, nonnegative_vector, per_joint, state
 from ..errors import CpptpValueError
 from ..rotations import cardan_from_matrix
@@ -40,6 +41,7 @@ MAX_LIMIT = 1e100
 POSITION_ATOL = 1e-9
 
 
+@checked_keywords
 @dataclass(frozen=True)
 class JointLimits:
     """Per-joint limits, each of shape ``(n_dof,)``.
@@ -102,6 +104,7 @@ class JointLimits:
         )
 
 
+@checked_keywords
 @dataclass(frozen=True)
 class Friction:
     """Joint friction ``tau_f,k = viscous[k] v_k + coulomb[k] sign(v_k)``.

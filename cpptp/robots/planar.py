@@ -18,6 +18,7 @@ from typing import TYPE_CHECKING, Any
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
+from ..keywords import checked_keywords
 from ..validation import boolean, finite_array, positive, real, state
 from ..errors import CpptpValueError, PathError
 from .base import Friction, JointLimits, Robot
@@ -65,6 +66,7 @@ def gravity_entries(arm: Planar2DoF, q1: Any, q2: Any, xp: ModuleType) -> tuple[
     return arm.g1 * xp.cos(q1) + arm.g2 * c12, arm.g2 * c12
 
 
+@checked_keywords
 class Planar2DoF(Robot):
     """Seed 001's planar arm: ``M = [[b1 + b2 c2, b3 + b4 c2], [b3 + b4 c2, b5]]``.
 

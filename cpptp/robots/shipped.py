@@ -156,10 +156,11 @@ def load(name: str, /, **overrides: Any) -> Robot:
         except TypeError as exc:
             raise CpptpValueError(f"load('planar2dof'): {exc}; see Planar2DoF for its parameters") from None
     spec = _spec(name)
-    allowed = set(inspect.signature(from_urdf).parameters) - {"path"}
-    unknown = sorted(set(overrides) - allowed)
+    allowed = [p for p in inspect.signature(from_urdf).parameters if p != "path"]
+    unknown = [key for key in overrides if key not in allowed]
     if unknown:
-        raise CpptpValueError(f"load({name!r}) got unknown overrides {unknown}; allowed: {sorted(allowed)}")
+        raise CpptpValueError(f"load({name!r}): {unknown[0]} = {describe(overrides[unknown[0]])} is not a keyword "
+                              f"it takes; it takes {', '.join(allowed)}")
     kwargs = dict(spec.defaults)
     kwargs.setdefault("name", name.lower())
     kwargs.update(overrides)

@@ -28,6 +28,7 @@ from typing import Any
 from numpy.typing import ArrayLike
 
 from ..errors import ModelFileError
+from ..keywords import checked_keywords
 from .base import Friction
 from .pinocchio_robot import PinocchioRobot, check_supported_joints, frame_id
 from .urdf_limits import apply_drive, friction_from, limits_from_model
@@ -37,6 +38,7 @@ from .urdf_xml import read_urdf
 __all__ = ["from_urdf", "robot_from_text"]
 
 
+@checked_keywords
 def from_urdf(path: str | os.PathLike[str], tool_frame: str, *,
               friction: Friction | Mapping[str, ArrayLike] | None = None, gear_ratio: ArrayLike | None = None,
               max_motor_torque: ArrayLike | None = None, rotor_inertia: ArrayLike | None = None,

@@ -16,6 +16,7 @@ import numpy as np
 from numpy.typing import NDArray
 
 from ..errors import CpptpValueError
+from ..keywords import checked_keywords
 from .task import PathSpace, Task, TaskFileError, Transcription
 
 if TYPE_CHECKING:
@@ -27,6 +28,7 @@ __all__ = ["build_robot", "build_plant", "start_q", "goal_q", "path_variables", 
            "ocp_solver_options"]
 
 
+@checked_keywords
 def build_robot(task: Task) -> Robot:
     """The robot of ``task``: from ``robot.name`` or ``robot.urdf``, with ``robot.options``.
 
@@ -48,6 +50,7 @@ def build_robot(task: Task) -> Robot:
         raise TaskFileError(f"{task.source}: [robot] {exc}") from exc
 
 
+@checked_keywords
 def build_plant(task: Task) -> Robot:
     """The robot the closed loop of ``cpptp mpc`` runs on: the task's robot with the
     ``[mpc.plant]`` overrides (model error), or the task's robot itself without them."""
@@ -73,11 +76,13 @@ def _configuration(task: Task, robot: Robot, which: str) -> NDArray[np.float64]:
         raise TaskFileError(f"{task.source}: {which}: {exc}") from exc
 
 
+@checked_keywords
 def start_q(task: Task, robot: Robot) -> NDArray[np.float64]:
     """Joint angles at the start, rad, shape (n,) (by IK from ``q_guess`` if given as a pose)."""
     return _configuration(task, robot, "start")
 
 
+@checked_keywords
 def goal_q(task: Task, robot: Robot) -> NDArray[np.float64]:
     """Joint angles at the goal, rad, shape (n,).
 
@@ -96,6 +101,7 @@ def _pose(task: Task, robot: Robot, which: str) -> NDArray[np.float64]:
     return robot.pose(_configuration(task, robot, which))
 
 
+@checked_keywords
 def path_variables(task: Task, robot: Robot) -> JointSpaceVariables | TaskSpaceVariables:
     """The :class:`cpptp.ptp.PathVariables` of the task's initial path on ``robot``.
 
@@ -108,11 +114,11 @@ def path_variables(task: Task, robot: Robot) -> JointSpaceVariables | TaskSpaceV
 
     try:
         if task.space is PathSpace.JOINT:
-            points = _line(start_q(task, robot), goal_q(task, robot), task.points, task.via)
+            points = _line(start_q(task, robot), goal_q(task, robot), task.points, task.via, task)
             # bounds the file leaves out take JointSpaceVariables' own defaults
             bounds = {k: v for k, v in task.bounds.items() if k in ("lower", "upper")}
             return JointSpaceVariables(points, **bounds)
-        poses = _line(_pose(task, robot, "start"), _pose(task, robot, "goal"), task.points, task.via)
+        poses = _line(_pose(task, robot, "start"), _pose(task, robot, "goal"), task.points, task.via, task)
         kwargs: dict[str, Any] = {k: tuple(v) for k, v in task.bounds.items() if k in ("normal", "binormal", "angles")}
         return TaskSpaceVariables(poses, robot, start_q(task, robot), path_options=task.path_options, **kwargs)
     except TaskFileError:
@@ -121,6 +127,7 @@ def path_variables(task: Task, robot: Robot) -> JointSpaceVariables | TaskSpaceV
         raise TaskFileError(f"{task.source}: [path] {exc}") from exc
 
 
+@checked_keywords
 def ocp_transcription(task: Task) -> Method:
     """The ``cpptp.ocp`` transcription object of ``[ocp]`` (the OCP's ``method`` argument)."""
     from .. import ocp
@@ -139,6 +146,7 @@ def ocp_transcription(task: Task) -> Method:
         raise TaskFileError(f"{task.source}: [ocp] {exc}") from exc
 
 
+@checked_keywords
 def ocp_solver_options(task: Task) -> SolverOptions:
     """The ``cpptp.ocp.SolverOptions`` of ``ocp.options``."""
     from .. import ocp
@@ -150,8 +158,12 @@ def ocp_solver_options(task: Task) -> SolverOptions:
 
 
 def _line(a: NDArray[np.float64], b: NDArray[np.float64], points: int,
-          via: NDArray[np.float64] | None) -> NDArray[np.float64]:
+          via: NDArray[np.float64] | None, task: Task) -> NDArray[np.float64]:
     """The initial path's points from ``a`` to ``b``: through ``via``, or ``points`` evenly on the line."""
     if via is not None:
+        if via.shape[1] != a.shape[0]:
+            what = "joint angles" if task.space is PathSpace.JOINT else "pose coordinates"
+            raise TaskFileError(f"{task.source}: path.via has rows of {via.shape[1]} numbers, but the path's "
+                                f"points are {a.shape[0]} {what} (as start and goal)")
         return np.vstack([a, via, b])
     return np.array([a + (b - a) * f for f in np.linspace(0.0, 1.0, points)])

@@ -12,11 +12,12 @@ import math
 import re
 import sys
 from pathlib import Path as FsPath
-from typing import Any, NamedTuple, NoReturn, TypeVar
+from typing import Any, NamedTuple, NoReturn, TypeVar, cast
 
 import numpy as np
 from numpy.typing import NDArray
 
+from ..keywords import checked_keywords
 from ..memory import grid_guard, memory_guard
 from ..trajectory_files import FilePath
 from .task import (DEFAULT_METHODS, MPC_DEFAULTS, ComparisonMethod, MPCSolver, PathSpace, Task, TaskFileError,
@@ -178,6 +179,8 @@ class _Reader:
             for v in value)
         if not ok:
             self.fail(key, value, "must be a list of lists of numbers" if rows else "must be a list of numbers")
+        if rows and len({len(row) for row in cast("list[list[Any]]", value)}) > 1:
+            self.fail(key, value, "must have rows of equal length")
         arr = np.array(value, dtype=float)
         if not np.isfinite(arr).all():
             self.fail(key, value, "must be finite")
@@ -216,6 +219,7 @@ def _endpoint(r: _Reader, which: str) -> dict[str, list[float]]:
     return {"pose": r.get(which, "pose", "vector").tolist(), "q_guess": r.get(which, "q_guess", "vector").tolist()}
 
 
+@checked_keywords
 def parse_task(data: dict[str, Any], source: str = "<mapping>") -> Task:
     """A :class:`Task` from the mapping a TOML file parses to (``source``: the file, for the messages)."""
     r = _Reader(data, source)
@@ -359,6 +363,7 @@ def _mpc_settings(r: _Reader) -> dict[str, Any]:
     return mpc
 
 
+@checked_keywords
 def load_task(path: FilePath) -> Task:
     """Read a task from a TOML file.
 

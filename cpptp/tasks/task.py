@@ -16,6 +16,7 @@ import numpy as np
 from numpy.typing import NDArray
 
 from ..errors import CpptpValueError
+from ..keywords import checked_keywords
 
 
 class TaskFileError(CpptpValueError):
@@ -68,6 +69,7 @@ MPC_DEFAULTS: dict[str, Any] = {"horizon": 1.0, "intervals": 50, "period": 0.02,
                 "seed": 0, "solver": MPCSolver.REAL_TIME_ITERATION, "plant": {}, "speed_margin": 0.0}
 
 
+@checked_keywords
 @dataclass(frozen=True, eq=False)
 class Task:
     """A point-to-point task as its file gives it (:mod:`cpptp.tasks` describes the file format).

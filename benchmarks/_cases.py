@@ -16,9 +16,13 @@ def seed_case():
 
 
 def ur5_case():
-    """UR5 without friction through 5 seeded random joint waypoints."""
+    """UR5 rigid body (no friction, no rotor inertia) through 5 seeded random joint waypoints.
+
+    The rigid body of the URDF, as when the figures of docs/cp.md were measured
+    (before the shipped UR5 had rotor inertia): a DP/toppra case, not the UR5 of the tasks.
+    """
     rng = np.random.default_rng(5)
-    return "UR5", load("ur5", friction=None), JointPath(rng.uniform(-2.0, 2.0, size=(5, 6)))
+    return "UR5", load("ur5", friction=None, rotor_inertia=None), JointPath(rng.uniform(-2.0, 2.0, size=(5, 6)))
 
 
 def best_of(fn, repeat: int):

@@ -4,9 +4,11 @@ Used by ``tests/test_ocp_ur5.py`` and ``benchmarks/bench_ocp.py --ur5``; the
 TOML task files under ``examples/tasks/`` may take their configurations from
 here.  Joint configurations are in rad, at rest.
 
-The robot is the shipped UR5 with the reflected rotor inertia of a 101:1 gear
-(:func:`robot`).  Without it (``load("ur5")``) wrist 3 has 1.5e-4 kg m² of
-link inertia: under a torque held over an interval, its acceleration at an
+The robot is the shipped UR5, ``load("ur5")``: its assumed friction and the
+assumed reflected rotor inertia of a 101:1 gear
+(``cpptp.robots.shipped.UR5_ASSUMED_DRIVE``).  Without the rotor inertia
+(``load("ur5", rotor_inertia=None)``) wrist 3 has 1.5e-4 kg m² of link
+inertia: under a torque held over an interval, its acceleration at an
 interval end is ``Δu / 1.5e-4`` rad/s², so the 60 rad/s² limit lets the held
 torque change by 0.009 Nm from one interval to the next, against 1.4 Nm of
 Coulomb friction to overcome from rest; the OCP from the linear guess then
@@ -19,16 +21,12 @@ from dataclasses import dataclass
 
 import numpy as np
 
-#: Assumed reflected rotor inertia of a 101:1 harmonic drive (typical values,
-#: not Universal Robots data); armature = gear_ratio² × rotor_inertia.
-ROTOR = dict(gear_ratio=101.0, rotor_inertia=(3e-5, 3e-5, 3e-5, 1e-5, 1e-5, 1e-5))
-
-
 def robot(**overrides):
-    """The UR5 of the tasks: shipped friction and limits plus :data:`ROTOR`."""
+    """The UR5 of the tasks: ``load("ur5", **overrides)``, the shipped model with
+    its assumed friction, acceleration limits and rotor inertia."""
     from cpptp.robots import load
 
-    return load("ur5", **{**ROTOR, **overrides})
+    return load("ur5", **overrides)
 
 
 @dataclass(frozen=True)

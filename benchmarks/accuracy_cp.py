@@ -26,7 +26,7 @@ from cpptp.robots import Planar2DoF, load
 def main():
     arm = Planar2DoF()
     seed_path = JointPath([[-5.0, -4.0], [math.pi / 2, 0.0]])
-    ur5 = load("ur5", friction=None)
+    ur5 = load("ur5", friction=None, rotor_inertia=None)     # the rigid body of benchmarks/_cases.py
     ur5_path = JointPath(np.random.default_rng(5).uniform(-2.0, 2.0, size=(5, 6)))
     print("audit: worst |value| / limit")
     for name, robot, path in (("seed arm", arm, seed_path), ("UR5", ur5, ur5_path)):

@@ -23,7 +23,7 @@ and the end error of the open-loop replay of the whole motion (``simulate``),
 then the tightening restarts, the between-node ``limit_excess`` and the
 audit at 0.1 ms (docs/ocp.md, "Statuses").
 ``--effort`` adds the t_e of ``effort=0`` (default guess); ``--stiff`` the
-near-singularity task on ``load("ur5")`` without rotor inertia (alone, if
+near-singularity task on ``load("ur5", rotor_inertia=None)`` (alone, if
 given without ``--ur5``).
 
 ``--hybrid``: the seed task, minimum time, from the default guess, the
@@ -110,11 +110,11 @@ def ur5_tasks(with_effort: bool, with_stiff: bool, with_tasks: bool = True):
     if with_stiff:
         from cpptp.robots import load
 
-        stiff = load("ur5")
+        stiff = load("ur5", rotor_inertia=None)
         task = tasks.NEAR_SINGULARITY
         res = ocp.solve(stiff, ocp.MinimumTime(task.start, task.goal), method,
                         options=ocp.SolverOptions(max_iter=300, replay_step=1e-4))
-        print(f"load('ur5') without rotor inertia, near_singularity, default guess, max_iter 300: "
+        print(f"load('ur5', rotor_inertia=None), near_singularity, default guess, max_iter 300: "
               f"{res.status.value}, t_e {res.duration:.3f} s, {res.iterations} it, solve {res.timing.solve:.1f} s")
 
 
@@ -170,7 +170,7 @@ def main():
     ap.add_argument("--no-ur5", action="store_true", help="skip the UR5 case (about a minute)")
     ap.add_argument("--ur5", action="store_true", help="only the three UR5 tasks (several minutes)")
     ap.add_argument("--effort", action="store_true", help="with --ur5: also effort = 0")
-    ap.add_argument("--stiff", action="store_true", help="load('ur5') without rotor inertia (with --ur5: also the tasks)")
+    ap.add_argument("--stiff", action="store_true", help="load('ur5', rotor_inertia=None) (with --ur5: also the tasks)")
     ap.add_argument("--hybrid", action="store_true", help="only the seed-arm hybrid table (under a minute)")
     args = ap.parse_args()
     if args.hybrid:
@@ -192,8 +192,7 @@ def main():
         return
     from cpptp.robots.shipped import UR5_ASSUMED_FRICTION
 
-    ur5 = load("ur5", gear_ratio=101.0, rotor_inertia=(3e-5, 3e-5, 3e-5, 1e-5, 1e-5, 1e-5),
-               friction={"viscous": UR5_ASSUMED_FRICTION["viscous"]})
+    ur5 = load("ur5", friction={"viscous": UR5_ASSUMED_FRICTION["viscous"]})
     q0 = np.array([0.0, -math.pi / 2, math.pi / 2, -math.pi / 2, -math.pi / 2, 0.0])
     q1 = np.array([math.pi / 2, -math.pi / 3, math.pi / 3, -math.pi / 3, 0.0, math.pi / 2])
     res = ocp.solve(ur5, ocp.MinimumTime(q0, q1), ocp.Collocation(50))

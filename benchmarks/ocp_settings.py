@@ -34,7 +34,6 @@ from cpptp.cp import DPOptions
 START, GOAL = [-5.0, -4.0], [math.pi / 2, 0.0]
 UR5_Q0 = np.array([0.0, -math.pi / 2, math.pi / 2, -math.pi / 2, -math.pi / 2, 0.0])
 UR5_Q1 = np.array([math.pi / 2, -math.pi / 3, math.pi / 3, -math.pi / 3, 0.0, math.pi / 2])
-ROTOR = dict(gear_ratio=101.0, rotor_inertia=(3e-5, 3e-5, 3e-5, 1e-5, 1e-5, 1e-5))
 
 
 def seed_settings(arm):
@@ -61,7 +60,7 @@ def effort_effect(arm):
 def ur5_settings():
     from cpptp.robots.shipped import UR5_ASSUMED_FRICTION
 
-    robot = load("ur5", **ROTOR, friction={"viscous": UR5_ASSUMED_FRICTION["viscous"]})
+    robot = load("ur5", friction={"viscous": UR5_ASSUMED_FRICTION["viscous"]})
     print("3. UR5, collocation N = 50, viscous friction, rotor inertia")
     for label, effort, hessian in (("defaults", 1e-3, "auto"), ("effort = 0", 0.0, "auto"),
                                    ("exact Hessian", 1e-3, "exact")):
@@ -75,7 +74,7 @@ def ur5_settings():
 def coulomb(arm_kwargs, with_ur5):
     print("4. Coulomb friction")
     if with_ur5:
-        robot = load("ur5", **ROTOR)
+        robot = load("ur5")
         for rounds in (0, 4):
             res = ocp.solve(robot, ocp.MinimumTime(UR5_Q0, UR5_Q1), ocp.Collocation(50),
                             options=ocp.SolverOptions(limit_refinements=rounds))
@@ -126,7 +125,7 @@ def ur5_tasks():
     run("no friction", tasks.robot(friction=None), short)
     run("viscous friction only", tasks.robot(friction={"viscous": UR5_ASSUMED_FRICTION["viscous"]}), short)
     run("default", robot, near, n=100)
-    stiff = load("ur5")
+    stiff = load("ur5", rotor_inertia=None)
     dp = cp.solve(stiff, JointPath([near.start, near.goal]), options=DPOptions(grid=1000))
     run("no rotor inertia, DP guess, t_e <= 2 DP", stiff, near, guess="dp",
         problem_kw={"max_duration": 2 * dp.duration}, max_iter=300, replay_step=1e-4)

@@ -57,7 +57,9 @@ class Problem:
 
 @lru_cache(maxsize=None)
 def _ur5_model(friction: bool, acceleration: bool):
-    kwargs = {} if friction else {"friction": None}
+    # no rotor inertia: the suites' cases (and the figures of docs/cp.md measured on them) are the
+    # URDF's rigid body with random limits and friction, not the shipped UR5's assumed drives
+    kwargs: dict = {"rotor_inertia": None} if friction else {"friction": None, "rotor_inertia": None}
     if not acceleration:
         kwargs["max_joint_acceleration"] = None
     return load("ur5", **kwargs)

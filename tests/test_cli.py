@@ -185,19 +185,23 @@ def test_audit_says_when_a_file_jumps(saved, tmp_path):
 
 
 def test_replay_that_diverges_exits_1_with_its_message(tmp_path):
-    """The shipped UR5 (no rotor inertia) is too stiff for a 1 ms RK4 step: DIVERGED, not bad input."""
+    """The UR5 without rotor inertia is too stiff for a 1 ms RK4 step: DIVERGED, not bad input."""
     from cpptp.robots import load
 
-    ur5 = load("ur5")
+    ur5 = load("ur5", rotor_inertia=None)
     res = solve(ur5, JointPath([[0.0, -1.5, 1.5, -1.5, -1.5, 0.0], [0.15, -1.4, 1.35, -1.4, -1.35, 0.2]]),
                 options=DPOptions(grid=300))
     assert res.ok
     path = tmp_path / "ur5.npz"
     res.trajectory.resample(1e-3).to_npz(path)
-    out = run("replay", path, "--robot", "ur5", "--dt", "1e-3", "--json")
+    # a task file is how the command line names that robot (TOML has no null)
+    task = tmp_path / "bare_ur5.toml"
+    task.write_text('name = "bare_ur5"\n[robot]\nname = "ur5"\noptions = { rotor_inertia = "none" }\n'
+                    '[start]\nq = [0.0, -1.5, 1.5, -1.5, -1.5, 0.0]\n[goal]\nq = [0.15, -1.4, 1.35, -1.4, -1.35, 0.2]\n')
+    out = run("replay", path, "--task", task, "--dt", "1e-3", "--json")
     assert out.returncode == 1, out.stderr
     summary = json.loads(out.stdout)
     assert summary["status"] == "diverged" and summary["ok"] is False
     assert "diverged" in out.stderr.lower() or "non-finite" in out.stderr.lower()
-    fine = run("replay", path, "--robot", "ur5", "--dt", "2e-4", "--json")
+    fine = run("replay", path, "--task", task, "--dt", "2e-4", "--json")
     assert fine.returncode == 0, fine.stderr

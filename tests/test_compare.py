@@ -237,14 +237,14 @@ def test_progress_must_be_a_bool():
 
 
 def test_a_diverging_replay_is_retried_at_the_suggested_step(tmp_path):
-    """The shipped UR5 without rotor inertia diverges under RK4 at 1 ms; the row's replay retries."""
+    """The UR5 without rotor inertia (rotor_inertia=None) diverges under RK4 at 1 ms; the row's replay retries."""
     from cpptp.compare import REPLAY_DT, replay
     from cpptp.cp import DPOptions, solve
     from cpptp.paths import JointPath
     from cpptp.robots import load
     from cpptp.simulate import simulate
 
-    ur5 = load("ur5")
+    ur5 = load("ur5", rotor_inertia=None)
     res = solve(ur5, JointPath([[0.0, -1.5, 1.5, -1.5, -1.5, 0.0], [0.15, -1.4, 1.35, -1.4, -1.35, 0.2]]),
                 options=DPOptions(grid=300))
     from cpptp import Trajectory

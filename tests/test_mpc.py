@@ -298,13 +298,14 @@ def test_bad_loop_input_raises_named_error(model, rti):
 
 
 def test_unstable_discretisation_is_refused_by_the_lqr_terminal():
-    # the UR5's light wrist with smoothed Coulomb friction (slope r / eps = 28 Nm s/rad) is far too
-    # stiff for one RK4 step of 20 ms: the terminal ingredients say so instead of returning nonsense
+    # the UR5's light wrist without rotor inertia, with smoothed Coulomb friction (slope r / eps = 28
+    # Nm s/rad), is far too stiff for one RK4 step of 20 ms: the terminal ingredients say so instead
+    # of returning nonsense
     pytest.importorskip("pinocchio")
     from cpptp.robots import load
 
     with pytest.raises(MPCValueError, match=r"spectral radius .* >= 1.*steps per interval"):
-        NMPC(load("ur5"), horizon=0.5, intervals=25, target=[0.5, -1.0, 1.0, 0.0, 0.5, 0.0],
+        NMPC(load("ur5", rotor_inertia=None), horizon=0.5, intervals=25, target=[0.5, -1.0, 1.0, 0.0, 0.5, 0.0],
              solver=RealTimeIteration())
 
 

@@ -1,11 +1,12 @@
 """The OCP on the three UR5 tasks of benchmarks/_ur5_tasks.py (issue 7, item 1).
 
-Minimum time by Legendre collocation (N = 50) on the shipped UR5 with its
-assumed friction (Coulomb included) and the reflected rotor inertia of a 101:1
-gear: each task must end solved from the default (linear) guess and from the
-straight-line DP trajectory, meet every limit at a 1 ms audit, and replay.
+Minimum time by Legendre collocation (N = 50) on the shipped UR5, ``load("ur5")``,
+with its assumed friction (Coulomb included) and assumed reflected rotor
+inertia of a 101:1 gear: each task must end solved from the default (linear)
+guess and from the straight-line DP trajectory, meet every limit at a 1 ms
+audit, and replay; and so must the task files' tasks, on ``load("ur5")`` as it is.
 
-Why the rotor inertia: without it wrist 3 has 1.5e-4 kg m² of inertia, so the
+Why the rotor inertia: without it (``rotor_inertia=None``) wrist 3 has 1.5e-4 kg m² of inertia, so the
 60 rad/s² acceleration limit at an interval end lets the held torque change by
 0.009 Nm per interval against 1.4 Nm of Coulomb friction, and IPOPT stops at
 its iteration limit (docs/ocp.md, "UR5 tasks").
@@ -101,3 +102,39 @@ def test_ur5_task_solves_from_the_default_and_the_dp_guess(robot, name):
         assert res.replay_gap < REPLAY_GAP_TOL, (label, res.replay_gap)
         sim = cpptp.simulate(robot, res.trajectory, dt=1e-4)
         assert np.abs(sim.q[-1] - task.goal).max() < OPEN_LOOP_END_TOL, label
+
+
+TASK_FILES = Path(__file__).resolve().parents[1] / "examples" / "tasks"
+
+
+@pytest.mark.slow
+@pytest.mark.parametrize("stem", ["ur5_short", "ur5_large", "ur5_near_singularity"])
+def test_task_file_solves_on_the_shipped_ur5_from_the_default_guess(stem):
+    """Issue 16: ``ocp.solve(load("ur5"), MinimumTime(...), Collocation(N=50))``, the API's call on
+    the API's robot, solves each UR5 task file from the default guess (the near-singularity task
+    stopped at IPOPT's iteration limit on the UR5 without rotor inertia)."""
+    from cpptp.robots import load
+    from cpptp.tasks import load_task, path_variables, start_q
+
+    robot = load("ur5")
+    task = load_task(TASK_FILES / f"{stem}.toml")
+    # the ends the command's OCP rows use: the start, and where the task's straight path ends
+    variables = path_variables(task, robot)
+    q_start = start_q(task, robot)
+    q_end = np.asarray(variables.path(variables.initial).q(1.0))
+    same = tasks.task(stem.removeprefix("ur5_"))
+    np.testing.assert_allclose(q_start, same.start, atol=1e-12)
+    np.testing.assert_allclose(q_end, same.goal, atol=1e-6)
+    res = ocp.solve(robot, ocp.MinimumTime(start=q_start, goal=q_end), ocp.Collocation(N=50))
+    label = f"{stem}: {res.summary()}"
+    assert res.status in CONVERGED, (label, res.message)
+    # cpptp's audit of the motion, not IPOPT's numbers
+    audit = res.trajectory.audit(robot, dt=1e-3)
+    assert audit.worst_ratio <= 1 + AUDIT_TOL, (label, str(audit))
+    # the audited motion (replayed between the nodes through the exact friction) goes where asked
+    np.testing.assert_allclose(res.trajectory.q[0], q_start, atol=1e-12)
+    assert np.abs(res.trajectory.q[-1] - q_end).max() < REPLAY_GAP_TOL, label
+    dp = cp.solve(robot, JointPath([q_start, q_end]), options=cp.DPOptions(grid=1000))
+    assert dp.ok, dp.message
+    bound = _bang_bang_lower_bound(robot, tasks.UR5Task(stem, q_start, q_end, ""))
+    assert bound <= res.duration < DEFAULT_GUESS_DP_RATIO_TOL * dp.duration, (label, dp.duration)

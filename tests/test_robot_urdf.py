@@ -73,7 +73,11 @@ def test_ur5_loads_with_published_limits(ur5):
     assert (ur5.limits.max_joint_acceleration > 0).all()
     assert not ur5.friction.is_zero
     assert ur5.tool_frame == "tool0"
-    np.testing.assert_array_equal(ur5.armature, 0.0)
+    # issue 16: the assumed rotor inertia of a 101:1 gear is part of the shipped model (the task
+    # files' UR5 and the API's are one robot); rotor_inertia=None leaves the URDF's zero armature
+    np.testing.assert_allclose(ur5.armature, 101.0 ** 2 * np.array([3e-5, 3e-5, 3e-5, 1e-5, 1e-5, 1e-5]),
+                               rtol=1e-12)
+    np.testing.assert_array_equal(load("ur5", rotor_inertia=None).armature, 0.0)
 
 
 def test_ur5_dynamics_properties(ur5, rng):
@@ -198,7 +202,8 @@ def test_shipped_model_found_as_package_resource():
 
 # -- gears, motors, armature, overrides --------------------------------------------------
 
-def test_gear_ratio_motor_torque_and_rotor_inertia(ur5_rigid, rng):
+def test_gear_ratio_motor_torque_and_rotor_inertia(rng):
+    bare = load("ur5", friction=None, rotor_inertia=None)
     gear = np.array([101.0, 101.0, 101.0, 101.0, 101.0, 101.0])
     motor = np.array([1.25, 1.25, 1.25, 0.25, 0.25, 0.25])
     rotor = np.array([4e-5, 4e-5, 4e-5, 1e-5, 1e-5, 1e-5])
@@ -207,9 +212,9 @@ def test_gear_ratio_motor_torque_and_rotor_inertia(ur5_rigid, rng):
     np.testing.assert_allclose(geared.armature, gear ** 2 * rotor)
     for _ in range(5):
         q, v, a = random_state(geared, rng)
-        np.testing.assert_allclose(geared.mass_matrix(q) - ur5_rigid.mass_matrix(q),
+        np.testing.assert_allclose(geared.mass_matrix(q) - bare.mass_matrix(q),
                                    np.diag(gear ** 2 * rotor), atol=1e-12)
-        np.testing.assert_allclose(geared.rnea(q, v, a) - ur5_rigid.rnea(q, v, a),
+        np.testing.assert_allclose(geared.rnea(q, v, a) - bare.rnea(q, v, a),
                                    gear ** 2 * rotor * a, atol=1e-10)
     check_skew_symmetry(geared, rng, trials=3)
     check_rnea_terms(geared, rng, trials=3)
@@ -355,8 +360,9 @@ def test_zero_effort_in_urdf_without_override(tmp_path):
     ({"friction": "lots"}, r"friction must be"),
     ({"gear_ratio": [100.0] * 5, "max_motor_torque": 1.0}, r"gear_ratio must be a scalar or have shape \(6,\).*got shape \(5,\)"),
     ({"gear_ratio": [100, 100, 0, 100, 100, 100], "max_motor_torque": 1.0}, r"gear_ratio\[2\].*0\.0"),
-    ({"max_motor_torque": 1.0}, r"max_motor_torque needs gear_ratio"),
-    ({"rotor_inertia": 1e-5}, r"rotor_inertia needs gear_ratio"),
+    # the shipped UR5 has a gear ratio (with its rotor inertia): drop it to reach these checks
+    ({"gear_ratio": None, "max_motor_torque": 1.0}, r"max_motor_torque needs gear_ratio"),
+    ({"gear_ratio": None, "rotor_inertia": 1e-5}, r"rotor_inertia needs gear_ratio"),
     ({"gear_ratio": 100, "rotor_inertia": [1e-5] * 5 + [-1e-5]}, r"rotor_inertia\[5\].*-1e-05"),
     ({"gear_ratio": 100, "max_motor_torque": 1.0, "max_torque": 100.0}, r"not both"),
     ({"position_limits": ([0.0] * 6, [0.0] * 6)}, r"joint 0 'shoulder_pan_joint'.*lower position limit 0\.0"),

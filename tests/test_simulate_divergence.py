@@ -16,7 +16,7 @@ Q1 = [-0.28, -1.13, 1.84, 0.86, -1.57, -1.29]
 
 @pytest.fixture(scope="module")
 def ur5():
-    return load("ur5")      # shipped model: no rotor inertia, wrist 3 at 1.5e-4 kg m², viscous 0.5 Nm s
+    return load("ur5", rotor_inertia=None)   # no rotor inertia: wrist 3 at 1.5e-4 kg m², viscous 0.5 Nm s
 
 
 @pytest.fixture(scope="module")

@@ -41,6 +41,25 @@ def test_shipped_tasks_load_and_build(path):
     ocp_transcription(task)
 
 
+@pytest.mark.parametrize("path", sorted(TASKS.glob("ur5_*.toml")), ids=lambda p: p.stem)
+def test_ur5_tasks_plan_for_the_robot_of_the_api(path):
+    """Issue 16: the task files' UR5 is ``load("ur5")``, rotor inertia included; "none" drops it."""
+    from cpptp.robots import load
+
+    task = load_task(path)
+    robot, shipped = build_robot(task), load("ur5")
+    np.testing.assert_array_equal(robot.armature, shipped.armature)
+    assert (robot.armature > 0).all()
+    for name in ("max_torque", "max_joint_speed", "max_joint_acceleration"):
+        np.testing.assert_array_equal(getattr(robot.limits, name), getattr(shipped.limits, name))
+    np.testing.assert_array_equal(robot.friction.coulomb, shipped.friction.coulomb)
+    q = start_q(task, robot)
+    np.testing.assert_array_equal(robot.mass_matrix(q), shipped.mass_matrix(q))
+    bare = with_({"name": "u", "robot": {"name": "ur5"}, "start": {"q": q.tolist()}, "goal": {"q": q.tolist()}},
+                 "robot", options={"rotor_inertia": "none"})
+    np.testing.assert_array_equal(build_robot(parse_task(bare)).armature, 0.0)
+
+
 def test_seed_task_reads_what_the_file_says():
     task = load_task(TASKS / "seed_arm.toml")
     assert task.space is PathSpace.JOINT and task.grid == 300 and task.final_grid == 1000

@@ -57,7 +57,7 @@ class Measurements:
 def replay(robot: Robot, trajectory: Trajectory, replay_dt: float) -> SimulationResult:
     """The open-loop replay at ``replay_dt`` s, or at the smaller step a diverged replay suggests.
 
-    A stiff robot (the shipped UR5 without rotor inertia) diverges under RK4 at
+    A stiff robot (the UR5 with ``rotor_inertia=None``) diverges under RK4 at
     1 ms; each retry takes the replay's ``suggested_dt``, down to
     :data:`REPLAY_DT_FLOOR`.  Returns the last :class:`cpptp.SimulationResult`
     (``DIVERGED`` if none held).

@@ -6,8 +6,9 @@ every assumed one is marked as such there and in ``docs/robots.md``.
 Examples
 --------
 >>> from cpptp.robots import load
->>> ur5 = load("ur5")                                # shipped, with friction
->>> ur5_nf = load("ur5", friction=None)              # rigid body only
+>>> ur5 = load("ur5")                                # shipped: friction, rotor inertia
+>>> ur5_nf = load("ur5", friction=None)              # without friction
+>>> ur5_bare = load("ur5", rotor_inertia=None)       # without the rotors' armature
 >>> panda = load("panda")                            # fingers locked
 """
 
@@ -29,7 +30,7 @@ if TYPE_CHECKING:
     from importlib.abc import Traversable
 
 __all__ = ["ShippedModel", "SHIPPED_MODELS", "UR5_ASSUMED_FRICTION", "UR5_ASSUMED_MAX_JOINT_ACCELERATION",
-           "PANDA_LIMITS", "load", "model_path"]
+           "UR5_ASSUMED_DRIVE", "PANDA_LIMITS", "load", "model_path"]
 
 
 @dataclass(frozen=True)
@@ -68,6 +69,14 @@ UR5_ASSUMED_FRICTION = MappingProxyType({
     "coulomb": (7.5, 7.5, 7.5, 1.4, 1.4, 1.4),   # Nm, 5 % of the torque limit
 })
 UR5_ASSUMED_MAX_JOINT_ACCELERATION = (40.0, 40.0, 40.0, 60.0, 60.0, 60.0)  # rad/s²
+#: The reflected rotor inertia of a 101:1 strain-wave gear on every joint
+#: (typical values): armature = gear_ratio² × rotor_inertia = 0.306 kg m² on
+#: joints 1-3 and 0.102 kg m² on the wrists.  Without it wrist 3 moves 1.5e-4
+#: kg m² of link inertia, which no held-torque OCP and no 1 ms replay handle.
+UR5_ASSUMED_DRIVE = MappingProxyType({
+    "gear_ratio": 101.0,
+    "rotor_inertia": (3e-5, 3e-5, 3e-5, 1e-5, 1e-5, 1e-5),   # kg m², at the motor
+})
 
 #: Franka Emika Panda (FER) joint limits, joints 1–7: the "Limits for Panda"
 #: table of Franka's FCI documentation, "Robot and interface
@@ -93,6 +102,7 @@ SHIPPED_MODELS: Mapping[str, ShippedModel] = MappingProxyType({
         defaults=MappingProxyType({
             "friction": UR5_ASSUMED_FRICTION,
             "max_joint_acceleration": UR5_ASSUMED_MAX_JOINT_ACCELERATION,
+            **UR5_ASSUMED_DRIVE,
         }),
         description="Universal Robots UR5 (CB3): UR's DH table, masses and centres of mass",
     ),
@@ -143,7 +153,9 @@ def load(name: str, /, **overrides: Any) -> Robot:
         model, keyword arguments of :func:`~cpptp.robots.urdf.from_urdf`
         (including ``tool_frame`` and ``locked_joints``) that replace the
         model's defaults; ``friction=None`` gives the rigid-body model
-        without friction.
+        without friction, and for the UR5 ``rotor_inertia=None`` the model
+        without the assumed rotor inertia (:data:`UR5_ASSUMED_DRIVE`; its
+        ``gear_ratio`` stays, so ``max_motor_torque=`` goes through it).
 
     Raises
     ------

@@ -23,20 +23,26 @@ if TYPE_CHECKING:
     from ..ptp import JointSpaceVariables, TaskSpaceVariables
     from ..robots import Robot
 
-__all__ = ["build_robot", "build_plant", "start_q", "goal_q", "path_variables", "ocp_transcription",
+__all__ = ["NONE_OPTIONS", "build_robot", "build_plant", "start_q", "goal_q", "path_variables", "ocp_transcription",
            "ocp_solver_options"]
+
+#: The ``robot.options`` keys whose value ``"none"`` stands for ``None``: the
+#: assumed parts of a shipped model a task file may drop.
+NONE_OPTIONS = ("friction", "rotor_inertia")
 
 
 def build_robot(task: Task) -> Robot:
     """The robot of ``task``: from ``robot.name`` or ``robot.urdf``, with ``robot.options``.
 
-    ``friction = "none"`` in the options builds the robot without friction.
+    ``friction = "none"`` in the options builds the robot without friction,
+    ``rotor_inertia = "none"`` without rotor inertia (TOML has no null).
     """
     from ..robots import from_urdf, load
 
     opts = dict(task.robot_options)
-    if opts.get("friction") == "none":
-        opts["friction"] = None
+    for key in NONE_OPTIONS:
+        if opts.get(key) == "none":
+            opts[key] = None
     try:
         if task.urdf is not None:
             # a task file with robot.urdf gives its tool_frame, one without it robot.name (the reader checks)

@@ -86,7 +86,8 @@ class Task:
     urdf : pathlib.Path or None
     tool_frame : str or None
     robot_options : dict
-        Keyword arguments of ``load`` / ``from_urdf`` (``friction = "none"``: no friction).
+        Keyword arguments of ``load`` / ``from_urdf`` (``friction = "none"``: no
+        friction, ``rotor_inertia = "none"``: no rotor inertia).
     start, goal : dict
         ``{"q": ...}`` or ``{"pose": ..., "q_guess": ...}`` as in the file (lists).
     space : PathSpace

@@ -23,7 +23,7 @@ if TYPE_CHECKING:
 #: error model (no zero-division checks: the divisors are validated positive limits or guarded).
 #: (:func:`cpptp.cp.jit.kernel`: ``njit(cache=True)`` that falls back to another cache folder, or none.)
 _helper: _Jit = kernel(no_cpython_wrapper=True, no_cfunc_wrapper=True, error_model="numpy")
-_entry: _Jit = kernel(no_cfunc_wrapper=True, error_model="numpy")
+_entry: _Jit = kernel(no_cfunc_wrapper=True, error_model="numpy", nogil=True)
 
 
 @_helper

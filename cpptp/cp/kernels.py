@@ -80,8 +80,10 @@ _BISECTION_STEPS = 200
 _helper: _Jit = kernel(no_cpython_wrapper=True, no_cfunc_wrapper=True, error_model="numpy")
 #: The kernels that Python calls.  They write into arrays the caller allocates
 #: (``mvc``, ``k_lo``, ``work``, ...): ``np.empty`` inside a kernel compiles an
-#: implementation of its own for each rank on a first run.
-_entry: _Jit = kernel(no_cfunc_wrapper=True, error_model="numpy")
+#: implementation of its own for each rank on a first run.  They release the GIL
+#: (``nogil``): a long DP then keeps no other thread waiting, the command's
+#: main thread answering Ctrl-C included (:mod:`cpptp.cli.main`).
+_entry: _Jit = kernel(no_cfunc_wrapper=True, error_model="numpy", nogil=True)
 #: Steps of a kernel, named and written apart for reading, typed and compiled inside each
 #: kernel that calls them (Numba's inlining): a helper of its own would link and compile
 #: :func:`transition_interval` once more on a first run.

@@ -165,8 +165,8 @@ def load(name: str, /, **overrides: Any) -> Robot:
     if isinstance(name, str) and name.lower() == "planar2dof":
         try:
             return Planar2DoF(**overrides)
-        except TypeError as exc:
-            raise CpptpValueError(f"load('planar2dof'): {exc}; see Planar2DoF for its parameters") from None
+        except CpptpValueError as exc:      # an unknown keyword, or a value Planar2DoF refuses
+            raise type(exc)(f"load('planar2dof'): {exc}") from None
     spec = _spec(name)
     allowed = [p for p in inspect.signature(from_urdf).parameters if p != "path"]
     unknown = [key for key in overrides if key not in allowed]

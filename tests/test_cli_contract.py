@@ -12,7 +12,7 @@ import sys
 from pathlib import Path
 
 import pytest
-from cli_run import SEED_TASK, TASKS, run
+from cli_run import SEED_TASK, TASKS, run, tmpfs
 
 
 def _task(tmp_path: Path, source: Path, old: str, new: str) -> Path:
@@ -71,17 +71,10 @@ def test_show_into_a_folder_exits_2_naming_output(tmp_path, saved_motion):
 
 
 def test_show_on_a_read_only_mount_exits_2_and_writes_nothing(tmp_path, saved_motion):
-    mount = tmp_path / "ro"
-    mount.mkdir()
-    made = subprocess.run(["mount", "-t", "tmpfs", "-o", "size=1m,ro", "tmpfs", str(mount)], capture_output=True)
-    if made.returncode != 0:
-        pytest.skip(f"cannot mount a read-only tmpfs here: {made.stderr.decode().strip()}")
-    try:
+    with tmpfs(tmp_path / "ro", "size=1m,ro") as mount:
         res = run("show", saved_motion, "--robot", "planar2dof", "--output", mount / "figure.png")
         assert res.returncode == 2 and "--output" in res.stderr and "Read-only file system" in res.stderr
         assert "Traceback" not in res.stderr and list(mount.iterdir()) == []
-    finally:
-        subprocess.run(["umount", str(mount)], check=True)
 
 
 def test_show_writes_the_figure_whole(tmp_path, saved_motion):

@@ -19,7 +19,7 @@ from concurrent.futures import ThreadPoolExecutor
 from pathlib import Path
 
 import pytest
-from cli_run import SEED_TASK, TASKS, run
+from cli_run import SEED_TASK, TASKS, run, tmpfs
 
 import cpptp
 from cpptp.cli import main
@@ -125,17 +125,10 @@ def test_a_full_disk_leaves_nothing_half_written(tmp_path, monkeypatch, capsys, 
 
 def test_a_full_tmpfs_leaves_nothing_half_written(tmp_path):
     """A real full disk: a 300 KiB tmpfs, where the seed arm's 1 ms trajectory files do not fit."""
-    mount = tmp_path / "small"
-    mount.mkdir()
-    made = subprocess.run(["mount", "-t", "tmpfs", "-o", "size=300k", "tmpfs", str(mount)], capture_output=True)
-    if made.returncode != 0:
-        pytest.skip(f"cannot mount a tmpfs here: {made.stderr.decode().strip()}")
-    try:
+    with tmpfs(tmp_path / "small", "size=300k") as mount:
         res = run("solve", SEED_TASK, "--out", mount / "out")
         assert res.returncode == 1 and "No space left on device" in res.stderr, res.stderr
         assert list(mount.iterdir()) == []
-    finally:
-        subprocess.run(["umount", str(mount)], check=True)
 
 
 def _interrupted(tmp_path: Path, hook: str, args: list[str]) -> tuple[subprocess.CompletedProcess, float]:

@@ -254,3 +254,34 @@ def test_a_diverging_replay_is_retried_at_the_suggested_step(tmp_path):
     assert not simulate(ur5, motion, dt=REPLAY_DT).ok
     sim = replay(ur5, motion, REPLAY_DT)
     assert sim.ok and sim.final_position_error < 1e-2
+
+
+def test_one_nlp_and_one_initial_path_per_comparison(quick_task, monkeypatch):
+    """The plain and the hybrid OCP rows share one NLP; compare builds the initial path once (issue 18, item 4)."""
+    from cpptp.ocp.solver import PreparedOCP
+    from cpptp.ptp import JointSpaceVariables
+
+    built, initial_paths = [], []
+    original_init, original_path = PreparedOCP.__init__, JointSpaceVariables.path
+
+    def counting_init(self, *args, **kwargs):
+        built.append(type(args[1]).__name__)
+        original_init(self, *args, **kwargs)
+
+    def counting_path(self, x):
+        if np.array_equal(x, self.initial):
+            initial_paths.append(x)
+        return original_path(self, x)
+
+    monkeypatch.setattr(PreparedOCP, "__init__", counting_init)
+    monkeypatch.setattr(JointSpaceVariables, "path", counting_path)
+    table = compare(quick_task, methods=[ComparisonMethod.DP_STRAIGHT, ComparisonMethod.OCP])
+    assert built == ["MinimumTime"] and len(initial_paths) == 1
+    assert [r.ok for r in table.rows] == [True, True]
+    built.clear()
+    table = compare(quick_task, methods=[ComparisonMethod.PTP, ComparisonMethod.OCP, ComparisonMethod.OCP_HYBRID])
+    assert built == ["MinimumTime"]
+    plain, hybrid = table.rows[1], table.rows[2]
+    # each row's build is the shared NLP's: what the method alone would cost
+    assert plain.timing.build > 0 and hybrid.timing.build >= plain.timing.build * 0.999
+    assert hybrid.ok

@@ -28,7 +28,8 @@ from .table import Comparison, ComparisonRow
 
 if TYPE_CHECKING:
     from ..cp import DPOptions
-    from ..ocp import OCPResult, Problem
+    from ..ocp import OCPResult, PreparedOCP, Problem
+    from ..paths import Path
     from ..ptp import JointSpaceVariables, PtPResult, TaskSpaceVariables
     from ..ptp.multistart import RunExecutor
     from ..robots import Robot
@@ -54,6 +55,8 @@ class _Setup:
     #: Building the task's robot model, s (0 where the caller gave the robot).
     robot_time: float
     variables: JointSpaceVariables | TaskSpaceVariables
+    #: The path of ``variables.initial``, built once (a task-space path is an IK continuation).
+    initial_path: Path
     q_start: NDArray[np.float64]
     #: Where the straight path ends: the OCP rows' goal (for a task-space path, on the start's IK branch).
     q_end: NDArray[np.float64]
@@ -147,12 +150,12 @@ def _ocp_row(setup: _Setup, method: ComparisonMethod, res: OCPResult, guess_time
     return _row(setup, method, res, outcome, guess=guess_time)
 
 
-def _warm_up(robot: Robot, variables: JointSpaceVariables | TaskSpaceVariables) -> None:
+def _warm_up(robot: Robot, initial_path: Path) -> None:
     """Load the Numba kernels and CasADi before any clock starts (a first call costs ~0.3 s)."""
     from .. import ocp  # noqa: F401  (imports CasADi)
     from ..cp import DPOptions, solve
 
-    solve(robot, variables.path(variables.initial), DPOptions(grid=_WARM_UP_GRID))
+    solve(robot, initial_path, DPOptions(grid=_WARM_UP_GRID))
 
 
 class _MethodFailed(CpptpError):
@@ -184,14 +187,15 @@ def _prepare(task: Task, robot: Robot | None, replay_dt: float, progress: bool) 
     else:
         robot_time = 0.0
     variables = path_variables(task, robot)
+    initial_path = variables.path(variables.initial)
     q_start = start_q(task, robot)
-    _warm_up(robot, variables)
+    _warm_up(robot, initial_path)
     dp = DPOptions(grid=task.grid, levels=task.levels)
     ptp_options = dict(options=dp, final_grid=task.final_grid, max_evaluations=task.max_evaluations,
                        relative_tolerance=task.relative_tolerance, progress=progress)
-    q_end = np.asarray(variables.path(variables.initial).q(1.0), dtype=float)
-    return _Setup(task=task, robot=robot, robot_time=robot_time, variables=variables, q_start=q_start, q_end=q_end,
-                  dp=dp, ptp_options=ptp_options, replay_dt=replay_dt)
+    q_end = np.asarray(initial_path.q(1.0), dtype=float)
+    return _Setup(task=task, robot=robot, robot_time=robot_time, variables=variables, initial_path=initial_path,
+                  q_start=q_start, q_end=q_end, dp=dp, ptp_options=ptp_options, replay_dt=replay_dt)
 
 
 class _Methods:
@@ -205,6 +209,8 @@ class _Methods:
         self.best_multistart: _TimedPtP | None = None
         #: The latest time–energy PtP search: the time–energy OCP's guess.
         self.time_energy: _TimedPtP | None = None
+        #: The minimum-time NLP, built once for the plain and the hybrid OCP rows.
+        self._minimum_time_ocp: PreparedOCP | None = None
         self._handlers: dict[ComparisonMethod, Callable[[ComparisonMethod], ComparisonRow]] = {
             ComparisonMethod.DP_STRAIGHT: self._dp_straight, ComparisonMethod.PTP: self._ptp,
             ComparisonMethod.PTP_MULTISTART: self._ptp_multistart, ComparisonMethod.OCP: self._ocp,
@@ -235,7 +241,7 @@ class _Methods:
         from ..cp import solve
 
         s = self.setup
-        res = solve(s.robot, s.variables.path(s.variables.initial), s.dp.replace(grid=s.task.final_grid))
+        res = solve(s.robot, s.initial_path, s.dp.replace(grid=s.task.final_grid))
         outcome = _Outcome(status=res.status, ok=res.ok, message=res.message, duration=res.duration,
                            search_duration=res.duration, cost=res.cost, timing=res.timing, solves=1,
                            path=initial_path_record(s.task.space, s.variables, res))
@@ -273,22 +279,32 @@ class _Methods:
         self.time_energy = _TimedPtP(res, res.timing.total)
         return _row(s, method, res, _ptp_outcome(s, res, _ptp_solves(res)))
 
-    def _solve_ocp(self, method: ComparisonMethod, problem: Problem, guess: _TimedPtP | None) -> ComparisonRow:
-        """The OCP ``problem`` from ``guess``'s motion (None: the OCP's default guess)."""
+    def _prepared(self, problem: Problem) -> PreparedOCP:
+        """The NLP of ``problem`` with the task's transcription and options, ready to solve."""
         from .. import ocp
 
         s = self.setup
-        res = ocp.solve(s.robot, problem, ocp_transcription(s.task),
-                        guess=None if guess is None else guess.result.trajectory, options=ocp_solver_options(s.task))
-        return _ocp_row(s, method, res, 0.0 if guess is None else guess.total_time)
+        return ocp.prepare(s.robot, problem, ocp_transcription(s.task), options=ocp_solver_options(s.task))
 
-    def _minimum_time(self) -> Problem:
-        """The OCP minimum-time problem of the task (its ``ocp.effort`` where given)."""
+    def _solve_ocp(self, method: ComparisonMethod, prepared: PreparedOCP, guess: _TimedPtP | None) -> ComparisonRow:
+        """The prepared OCP from ``guess``'s motion (None: the OCP's default guess).
+
+        The row's ``timing.build`` includes the NLP's build, shared or not
+        (:func:`cpptp.ocp.prepare`), so that each row stays what its method
+        alone costs.
+        """
+        res = prepared.solve(None if guess is None else guess.result.trajectory)
+        return _ocp_row(self.setup, method, res, 0.0 if guess is None else guess.total_time)
+
+    def _minimum_time(self) -> PreparedOCP:
+        """The OCP minimum-time problem of the task (its ``ocp.effort`` where given), built once."""
         from .. import ocp
 
-        s = self.setup
-        effort = {"effort": s.task.ocp_settings["effort"]} if "effort" in s.task.ocp_settings else {}
-        return ocp.MinimumTime(start=s.q_start, goal=s.q_end, **effort)
+        if self._minimum_time_ocp is None:
+            s = self.setup
+            effort = {"effort": s.task.ocp_settings["effort"]} if "effort" in s.task.ocp_settings else {}
+            self._minimum_time_ocp = self._prepared(ocp.MinimumTime(start=s.q_start, goal=s.q_end, **effort))
+        return self._minimum_time_ocp
 
     def _ocp(self, method: ComparisonMethod) -> ComparisonRow:
         """OCP minimum time from its default guess."""
@@ -296,11 +312,10 @@ class _Methods:
 
     def _ocp_hybrid(self, method: ComparisonMethod) -> ComparisonRow:
         """OCP minimum time from the best multi-start motion, else from ComparisonMethod.PTP's."""
-        problem = self._minimum_time()
         source = self.best_multistart if self.best_multistart is not None else self._run_single()
         if not source.result.ok:
             raise _MethodFailed("no PtP motion to start the hybrid OCP from")
-        return self._solve_ocp(method, problem, source)
+        return self._solve_ocp(method, self._minimum_time(), source)
 
     def _ocp_time_energy(self, method: ComparisonMethod) -> ComparisonRow:
         """OCP ``TimeEnergy(time_weight=1, energy_weight)`` from the time–energy PtP motion where it ran and is ok."""
@@ -311,7 +326,7 @@ class _Methods:
         problem = ocp.TimeEnergy(start=s.q_start, goal=s.q_end, time_weight=1.0,
                                  energy_weight=cast(float, s.task.energy_weight))
         guess = self.time_energy if self.time_energy is not None and self.time_energy.result.ok else None
-        return self._solve_ocp(method, problem, guess)
+        return self._solve_ocp(method, self._prepared(problem), guess)
 
 
 @checked_keywords

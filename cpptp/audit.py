@@ -19,6 +19,7 @@ from .errors import CpptpValueError
 from .keywords import checked_keywords
 from .robots.base import JointLimits, Robot, check_robot
 from .sample_jumps import POSITION_JUMP_TOLERANCE, SPEED_JUMP_TOLERANCE, JumpCheck, jump_checks
+from .tool_audit import TOOL_JOINT, ToolLimits, check_tool_limits, tool_checks
 
 if TYPE_CHECKING:
     from .trajectory import Sampler, Trajectory
@@ -32,9 +33,11 @@ class LimitCheck:
     Attributes
     ----------
     limit : str
-        ``"torque"``, ``"speed"``, ``"acceleration"``, ``"position"``.
+        ``"torque"``, ``"speed"``, ``"acceleration"``, ``"position"``; with
+        tool limits also ``"tool speed"`` (m/s), ``"tool acceleration"`` (m/s²),
+        ``"tool angular speed"`` (rad/s), norms of the tool frame's motion.
     joint : int
-        Joint index.
+        Joint index; ``cpptp.tool_audit.TOOL_JOINT`` (-1) for the tool checks.
     ratio : float
         Largest ``|value| / limit`` (for positions: 1 at a bound, > 1 beyond).
     time : float
@@ -122,7 +125,8 @@ class Audit:
 
     def __str__(self) -> str:
         w = self.worst()
-        text = (f"Audit(ok={self.ok}, worst_ratio={self.worst_ratio:.6f}: {w.limit} joint {w.joint} "
+        where = "" if w.joint == TOOL_JOINT else f" joint {w.joint}"
+        text = (f"Audit(ok={self.ok}, worst_ratio={self.worst_ratio:.6f}: {w.limit}{where} "
                 f"at t={w.time:.4f} s, dt={self.dt:g} s")
         if not self.continuous:
             j = self.worst_jump()
@@ -186,7 +190,7 @@ class _Samples(NamedTuple):
 
 def audit_trajectory(trajectory: Trajectory, robot: Robot, *, dt: float | None, tolerance: float,
                      torque_tolerance: float, position_jump_tolerance: float, speed_jump_tolerance: float,
-                     exact: bool) -> Audit:
+                     exact: bool, tool_limits: ToolLimits | None = None) -> Audit:
     """The audit of :meth:`cpptp.Trajectory.audit`, which documents what it checks.
 
     Parameters
@@ -209,6 +213,8 @@ def audit_trajectory(trajectory: Trajectory, robot: Robot, *, dt: float | None, 
         Whether ``trajectory.sampler`` evaluates the motion exactly between
         samples (False for linear interpolation of stored ones, which gains
         nothing from subsamples at reversals nor for the continuity checks).
+    tool_limits : ToolLimits, optional
+        Tool limits to check too, at the same samples (:func:`cpptp.tool_audit.tool_checks`).
 
     Returns
     -------
@@ -228,10 +234,13 @@ def audit_trajectory(trajectory: Trajectory, robot: Robot, *, dt: float | None, 
     torque_tolerance = check.nonnegative("torque_tolerance", torque_tolerance)
     position_jump_tolerance = check.nonnegative("position_jump_tolerance", position_jump_tolerance, unit="rad")
     speed_jump_tolerance = check.nonnegative("speed_jump_tolerance", speed_jump_tolerance)
+    tool_limits = check_tool_limits("tool_limits", tool_limits)
     samples = _audit_samples(trajectory, robot, dt, exact)
     tau, mismatch = _recomputed_torques(robot, samples)
     lim = robot.limits
     checks = _limit_checks(lim, samples.t, samples.q, samples.qd, samples.qdd, tau)
+    checks += [LimitCheck(use.limit, TOOL_JOINT, use.ratio, use.time, use.value, use.bound)
+               for use in tool_checks(robot, tool_limits, samples.t, samples.q, samples.qd, samples.qdd)]
     worst = max(c.ratio for c in checks)
     jumps = _continuity(trajectory, samples, exact, position_jump_tolerance,
                         speed_jump_tolerance * lim.max_joint_speed)

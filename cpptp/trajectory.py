@@ -29,6 +29,7 @@ from .sample_jumps import POSITION_JUMP_TOLERANCE, SPEED_JUMP_TOLERANCE
 
 if TYPE_CHECKING:
     from .robots.base import Robot
+    from .tool_audit import ToolLimits
     from .trajectory_files import FilePath
 
 #: ``Trajectory.audit``'s default ``torque_tolerance``: the largest gap between a
@@ -180,7 +181,8 @@ class Trajectory:
     def audit(self, robot: Robot, dt: float | None = 1e-3, tolerance: float = 1e-6,
               torque_tolerance: float = TORQUE_TOLERANCE,
               position_jump_tolerance: float = POSITION_JUMP_TOLERANCE,
-              speed_jump_tolerance: float = SPEED_JUMP_TOLERANCE) -> Audit:
+              speed_jump_tolerance: float = SPEED_JUMP_TOLERANCE, *,
+              tool_limits: ToolLimits | None = None) -> Audit:
         """Check every limit of ``robot`` at a sampling period ``dt`` (``None``: stored samples).
 
         Torques are recomputed with ``robot.rnea`` from ``q, qd, qdd``.  If the
@@ -221,6 +223,12 @@ class Trajectory:
         speed_jump_tolerance : float, default 0.02
             Largest jump of a joint speed allowed, as a fraction of that
             joint's ``max_joint_speed`` (``cpptp.sample_jumps.SPEED_JUMP_TOLERANCE``).
+        tool_limits : cpptp.cp.ToolLimits, optional
+            Also check the tool frame's speed, acceleration and angular speed
+            (norms, m/s, m/s², rad/s) at the same samples, from the sampled
+            ``q, qd, qdd`` through the robot's Jacobian and drift:
+            :class:`LimitCheck` rows ``"tool speed"``, ``"tool acceleration"``,
+            ``"tool angular speed"`` with ``joint = -1``.
 
         Returns
         -------
@@ -238,7 +246,7 @@ class Trajectory:
         return audit_trajectory(self, robot, dt=dt, tolerance=tolerance, torque_tolerance=torque_tolerance,
                                 position_jump_tolerance=position_jump_tolerance,
                                 speed_jump_tolerance=speed_jump_tolerance,
-                                exact=not isinstance(self.sampler, LinearSampler))
+                                exact=not isinstance(self.sampler, LinearSampler), tool_limits=tool_limits)
 
     # -- export --------------------------------------------------------------------
     def _columns(self) -> tuple[list[str], NDArray[np.float64]]:

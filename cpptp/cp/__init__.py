@@ -7,6 +7,7 @@ from .options import DPOptions
 from .projection import PathDynamics, make_grid, project
 from .profile import ProfileSampler
 from .solve import CPResult, CPStatistics, solve
+from .tool_limits import ToolLimits
 
 __all__ = ["PathDynamics", "project", "make_grid", "solve", "CPResult",
-           "CPStatistics", "ProfileSampler", "LimitEnforcement", "DPOptions"]
+           "CPStatistics", "ProfileSampler", "LimitEnforcement", "DPOptions", "ToolLimits"]

@@ -90,8 +90,9 @@ class IntervalCheck:
     ----------
     margin_lo, margin_hi : ndarray, shape (N+1, R)
         How far each row's lower and upper bound is tightened at each grid point.
-    margin_speed : ndarray, shape (N+1, n)
-        How far ``v_max,k²`` is lowered at each grid point, rad²/s².
+    margin_speed : ndarray, shape (N+1, n+m)
+        How far ``v_max,k²`` is lowered at each grid point, rad²/s² (the joint
+        speeds, then the ``m`` speed-type rows of ``PathDynamics.extra``).
     """
 
     def __init__(self, grid: PathDynamics, middle: PathDynamics) -> None:
@@ -107,15 +108,17 @@ class IntervalCheck:
         n_grid, n_rows = A.shape
         self.margin_lo = np.zeros((n_grid, n_rows))
         self.margin_hi = np.zeros((n_grid, n_rows))
-        self.margin_speed = np.zeros((n_grid, grid.n_dof))
+        self._speed, self._max_speed = grid.speed_rows()
+        self._speed_mid = middle.speed_rows()[0]
+        self.margin_speed = np.zeros((n_grid, self._speed.shape[1]))
 
     def bounds(self) -> tuple[NDArray[np.float64], NDArray[np.float64], NDArray[np.float64]]:
         """Row bounds and speed cap with the margins: ``lo, hi`` (N+1, R) and ``xcap`` (N+1,)."""
         lo = np.ascontiguousarray(self.lo[None, :] + self.margin_lo)
         hi = np.ascontiguousarray(self.hi[None, :] - self.margin_hi)
-        vmax2 = np.maximum(self.grid.max_joint_speed ** 2 - self.margin_speed, 0.0)
+        vmax2 = np.maximum(self._max_speed ** 2 - self.margin_speed, 0.0)
         with np.errstate(divide="ignore"):
-            cap = (vmax2 / self.grid.dq ** 2).min(axis=1)
+            cap = (vmax2 / self._speed ** 2).min(axis=1)
         return lo, hi, cap
 
     def check(self, x: NDArray[np.float64], u: NDArray[np.float64]) -> CheckOutcome:
@@ -135,7 +138,7 @@ class IntervalCheck:
         mA, mB, mCs, mD = self._rows_mid
         failed, worst = check_intervals(
             A, B, Cs, D, self._coulomb, mA, mB, mCs, mD, self._coulomb_mid, self.lo, self.hi,
-            self._scale, self.grid.dq, self.middle.dq, self.grid.max_joint_speed ** 2,
+            self._scale, self._speed, self._speed_mid, self._max_speed ** 2,
             np.ascontiguousarray(x, dtype=float), np.ascontiguousarray(u, dtype=float),
             CHECK_SAFETY, TIGHTEN_SAFETY, CHECK_RTOL, self.margin_lo, self.margin_hi, self.margin_speed)
         return CheckOutcome(int(failed), float(worst))

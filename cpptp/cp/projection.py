@@ -31,6 +31,32 @@ ConstraintRows = tuple[NDArray[np.float64], NDArray[np.float64], NDArray[np.floa
                        NDArray[np.float64], NDArray[np.float64]]
 
 
+@dataclass(frozen=True, eq=False)
+class ExtraLimits:
+    """Limits beyond the joints' on the grid of a :class:`PathDynamics` (the tool's: :mod:`cpptp.cp.tool_limits`).
+
+    Attributes
+    ----------
+    A, B : ndarray, shape (N+1, R')
+        Rows ``lo <= A u + B x <= hi`` (no constant, viscous or Coulomb part),
+        appended after the joints' rows of :meth:`PathDynamics.constraint_rows`.
+    lo, hi : ndarray, shape (R',)
+        Their bounds.
+    speed : ndarray, shape (N+1, m)
+        Speed-type limits ``|speed| sqrt(x) <= max_speed``, appended after the
+        joint speeds of :meth:`PathDynamics.speed_rows`.
+    max_speed : ndarray, shape (m,)
+        Their bounds (> 0).
+    """
+
+    A: NDArray[np.float64]
+    B: NDArray[np.float64]
+    lo: NDArray[np.float64]
+    hi: NDArray[np.float64]
+    speed: NDArray[np.float64]
+    max_speed: NDArray[np.float64]
+
+
 @checked_keywords
 @dataclass(frozen=True, eq=False)
 class PathDynamics:
@@ -52,6 +78,8 @@ class PathDynamics:
         Limits, Nm and rad/s.
     max_joint_acceleration : ndarray, shape (n,), or None
         Limit, rad/s².
+    extra : ExtraLimits or None
+        Limits beyond the joints' (the tool's), in the rows and speeds after the joints'.
     """
 
     s: NDArray[np.float64]
@@ -66,6 +94,7 @@ class PathDynamics:
     max_torque: NDArray[np.float64]
     max_joint_speed: NDArray[np.float64]
     max_joint_acceleration: NDArray[np.float64] | None = None
+    extra: ExtraLimits | None = None
 
     @property
     def n_grid(self) -> int:
@@ -89,11 +118,22 @@ class PathDynamics:
     def speed_bound(self) -> NDArray[np.float64]:
         """Largest ``x`` allowed by the joint-speed limits at each grid point, shape (N+1,).
 
-        ``inf`` where the path does not move any joint.
+        ``inf`` where the path does not move any joint (nor the tool, with ``extra``).
         """
+        coefficient, limit = self.speed_rows()
         with np.errstate(divide="ignore", over="ignore"):     # inf: no bound from that joint
-            bound = (self.max_joint_speed / np.abs(self.dq)) ** 2
+            bound = (limit / np.abs(coefficient)) ** 2
         return bound.min(axis=1)
+
+    def speed_rows(self) -> tuple[NDArray[np.float64], NDArray[np.float64]]:
+        """Speed-type limits ``|c| sqrt(x) <= limit``: ``c`` (N+1, n+m) and ``limit`` (n+m,).
+
+        The joints' (``q'`` against ``max_joint_speed``) and then the ``m`` of ``extra``.
+        """
+        if self.extra is None:
+            return self.dq, self.max_joint_speed
+        return (np.ascontiguousarray(np.concatenate([self.dq, self.extra.speed], axis=1)),
+                np.concatenate([self.max_joint_speed, self.extra.max_speed]))
 
     def coulomb_rows(self) -> NDArray[np.float64]:
         """The Coulomb part of ``C`` in :meth:`constraint_rows`, shape (N+1, R).
@@ -104,6 +144,8 @@ class PathDynamics:
         parts = [self.coulomb]
         if self.max_joint_acceleration is not None:
             parts.append(np.zeros_like(self.dq))
+        if self.extra is not None:
+            parts.append(np.zeros_like(self.extra.A))
         return np.concatenate(parts, axis=1)
 
     def constraint_rows(self) -> ConstraintRows:
@@ -112,7 +154,8 @@ class PathDynamics:
         Returns
         -------
         A, B, C, D : ndarray, shape (N+1, R)
-            Row coefficients; the first ``n`` rows are the torques.
+            Row coefficients; the first ``n`` rows are the torques, then the joint
+            accelerations (where limited), then those of ``extra``.
         lo, hi : ndarray, shape (R,)
             Row bounds.
         """
@@ -126,6 +169,13 @@ class PathDynamics:
             D.append(np.zeros_like(self.dq))
             lo.append(-self.max_joint_acceleration)
             hi.append(self.max_joint_acceleration)
+        if self.extra is not None:
+            A.append(self.extra.A)
+            B.append(self.extra.B)
+            C.append(np.zeros_like(self.extra.A))
+            D.append(np.zeros_like(self.extra.A))
+            lo.append(self.extra.lo)
+            hi.append(self.extra.hi)
         a, b, c, d = (np.ascontiguousarray(np.concatenate(m, axis=1)) for m in (A, B, C, D))
         lower, upper = (np.ascontiguousarray(np.concatenate(v)) for v in (lo, hi))
         return a, b, c, d, lower, upper

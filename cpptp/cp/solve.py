@@ -29,6 +29,7 @@ from .options import DPOptions
 from .positions import position_violation
 from .profile import assemble, interval_accelerations, interval_times
 from .projection import X_CAP, PathDynamics, project, project_at
+from .tool_limits import ToolLimits, check_tool_limits, with_tool_limits
 
 #: The kernels' integer status codes (:mod:`cpptp.cp.kernels`) as a :class:`cpptp.Status`.
 _KERNEL_STATUS = {
@@ -292,7 +293,8 @@ def _forward_pass(pd: PathDynamics, rows: NDArray[np.float64], bounds: NDArray[n
 
 @checked_keywords
 def solve(robot: Robot, path: Path, options: DPOptions | None = None, *, start_speed: float = 0.0,
-          end_speed: float = 0.0, dynamics: PathDynamics | None = None) -> CPResult:
+          end_speed: float = 0.0, dynamics: PathDynamics | None = None,
+          tool_limits: ToolLimits | None = None) -> CPResult:
     """Time-optimal (``energy_weight = 0``) or time–energy profile along ``path``.
 
     Parameters
@@ -310,6 +312,10 @@ def solve(robot: Robot, path: Path, options: DPOptions | None = None, *, start_s
     dynamics : PathDynamics, optional
         Re-use a projection already computed for this robot, path and grid
         (its limits, friction and grid are checked against the arguments).
+    tool_limits : ToolLimits, optional
+        Limits on the tool frame's speed, acceleration and angular speed,
+        held like the joint limits (between grid points too, with
+        ``LimitEnforcement.THROUGHOUT``); see :mod:`cpptp.cp.tool_limits`.
 
     Returns
     -------
@@ -324,16 +330,19 @@ def solve(robot: Robot, path: Path, options: DPOptions | None = None, *, start_s
     grid, enforcement = options.grid, options.enforcement
     settings = checked_settings(robot, path, grid, options.resolved_levels, options.energy_weight,
                                 start_speed, end_speed, options.relative_tolerance, enforcement)
+    tool_limits = check_tool_limits("tool_limits", tool_limits)
     t_setup = time.perf_counter()
     if dynamics is None:
         pd = project(robot, path, DEFAULT_GRID if grid is None else grid)
     else:
         pd = check_dynamics(dynamics, robot, grid, path)
+    pd = with_tool_limits(pd, robot, tool_limits)
     s = pd.s
     position = position_violation(pd, path, robot)
     interval_check = None
     if enforcement is LimitEnforcement.THROUGHOUT and position is None:
-        interval_check = IntervalCheck(pd, project_at(robot, path, midpoints(s)))
+        middle = with_tool_limits(project_at(robot, path, midpoints(s)), robot, tool_limits)
+        interval_check = IntervalCheck(pd, middle)
     t_proj = time.perf_counter()
     if position is not None:
         nan = np.full(s.size, np.nan)

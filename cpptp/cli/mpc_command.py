@@ -93,6 +93,11 @@ def _lines(task: Task, run: ClosedLoopResult, plant: Robot, summary: dict[str, A
 def run_mpc(args: Namespace) -> int:
     """``cpptp mpc TASK``: exit 1 where the closed loop did not succeed."""
     task = task_of(args.task)
+    if task.tool_limits:
+        from ..tasks import TaskFileError
+
+        raise TaskFileError(f"{task.source}: [limits.tool] is set, and the NMPC of cpptp mpc does not know the "
+                            f"tool limits; run cpptp solve, ptp or compare on it")
     folder = None if args.out is None else OutputFolder(args.out, args.overwrite)   # refused before the work
     progress = not (args.quiet or args.json) and sys.stderr.isatty()
     run, plant = _closed_loop(task, progress)

@@ -13,8 +13,10 @@ from typing import TYPE_CHECKING
 import numpy as np
 
 from ..keywords import checked_keywords
+from ..tool_audit import TOOL_JOINT
 
 if TYPE_CHECKING:
+    from ..cp import ToolLimits
     from ..robots import Robot
     from ..simulate import SimulationResult
     from ..trajectory import Trajectory
@@ -27,6 +29,8 @@ AUDIT_DT = 1e-3
 #: at 1 ms and 3.2e-13 rad at 0.1 ms (0.8 s against 6.7 s of replay); the task files' UR5
 #: carries rotor inertia, so its fastest joint's time constant is ~0.2 s, not 0.3 ms.
 REPLAY_DT = 1e-3
+#: The units of the audit's tool checks, for the notes.
+TOOL_UNITS = {"tool speed": "m/s", "tool acceleration": "m/s²", "tool angular speed": "rad/s"}
 #: Smallest step a diverged replay is retried at, s (a stiffer robot is reported as diverged).
 REPLAY_DT_FLOOR = 1e-5
 
@@ -76,16 +80,20 @@ def replay(robot: Robot, trajectory: Trajectory, replay_dt: float) -> Simulation
 
 
 @checked_keywords
-def measure(robot: Robot, trajectory: Trajectory | None, replay_dt: float) -> Measurements:
+def measure(robot: Robot, trajectory: Trajectory | None, replay_dt: float,
+            tool_limits: ToolLimits | None = None) -> Measurements:
     """The :class:`Measurements` of ``trajectory`` on ``robot`` (all nan where it is None).
 
-    ``replay_dt`` is the largest RK4 step of the replay, s.
+    ``replay_dt`` is the largest RK4 step of the replay, s.  ``tool_limits``:
+    checked by the audit too (``audit_worst`` covers them), and the note says
+    how close the motion comes to each.
     """
     if trajectory is None:
         return Measurements()
-    audit = trajectory.audit(robot, dt=AUDIT_DT)
+    audit = trajectory.audit(robot, dt=AUDIT_DT, tool_limits=tool_limits)
     sim = replay(robot, trajectory, replay_dt)
-    notes = []
+    notes = [f"audit: {c.limit} {c.value:.6g} of {c.bound:.6g} {TOOL_UNITS[c.limit]} (ratio {c.ratio:.6f})"
+             for c in audit.checks if c.joint == TOOL_JOINT]
     if not audit.continuous:
         jump = audit.worst_jump()
         notes.append(f"audit: the {jump.quantity} of joint {jump.joint} jumps by {jump.jump:.3g} "

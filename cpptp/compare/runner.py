@@ -20,14 +20,15 @@ from ..errors import CpptpError, CpptpValueError
 from ..keywords import checked_keywords
 from ..result import Timing
 from ..status import Status
-from ..tasks import (ComparisonMethod, Task, build_robot, ocp_solver_options, ocp_transcription, path_variables,
-                     start_q)
+from ..tasks import (ComparisonMethod, Task, TaskFileError, build_robot, ocp_solver_options, ocp_transcription,
+                     path_variables, start_q, tool_limits)
+from ..tasks.reader import TOOL_LIMITED_METHODS
 from .measure import REPLAY_DT, measure
 from .path_record import PathRecord, initial_path_record, search_path_record
 from .table import Comparison, ComparisonRow
 
 if TYPE_CHECKING:
-    from ..cp import DPOptions
+    from ..cp import DPOptions, ToolLimits
     from ..ocp import OCPResult, Problem
     from ..ptp import JointSpaceVariables, PtPResult, TaskSpaceVariables
     from ..ptp.multistart import RunExecutor
@@ -61,6 +62,8 @@ class _Setup:
     #: Keyword arguments of ``ptp.solve`` and ``ptp.multistart`` (options, grids, budget, progress).
     ptp_options: dict[str, Any]
     replay_dt: float
+    #: The task's ``[limits.tool]``: held by the DP and PtP rows and checked by every row's audit.
+    tool_limits: ToolLimits | None = None
 
 
 @dataclass(frozen=True, eq=False)
@@ -101,7 +104,7 @@ def _row(setup: _Setup, method: ComparisonMethod, result: MethodResult, outcome:
     # measured: ok motions, and converged ones whose own check failed (LIMITS_EXCEEDED,
     # INACCURATE), so that the row shows by how much; not the iterate of a failed solve
     measured = outcome.ok if outcome.measured is None else outcome.measured
-    m = measure(setup.robot, result.trajectory if measured else None, setup.replay_dt)
+    m = measure(setup.robot, result.trajectory if measured else None, setup.replay_dt, setup.tool_limits)
     message = outcome.message
     if m.note:
         message = f"{message} ({m.note})" if message else m.note
@@ -170,6 +173,10 @@ def _checked_methods(task: Task, methods: Iterable[ComparisonMethod] | None,
     for m in methods:
         if not isinstance(m, ComparisonMethod):
             raise CpptpValueError(f"methods must be cpptp.tasks.ComparisonMethod members, got {m!r}")
+    refused = [m.value for m in methods if task.tool_limits and m not in TOOL_LIMITED_METHODS]
+    if refused:
+        raise TaskFileError(f"{task.source}: [limits.tool] is set and methods {refused} do not hold it (the OCP "
+                            f"does not know the tool limits); run {sorted(m.value for m in TOOL_LIMITED_METHODS)}")
     return methods
 
 
@@ -184,14 +191,15 @@ def _prepare(task: Task, robot: Robot | None, replay_dt: float, progress: bool) 
     else:
         robot_time = 0.0
     variables = path_variables(task, robot)
+    tool = tool_limits(task, robot)
     q_start = start_q(task, robot)
     _warm_up(robot, variables)
     dp = DPOptions(grid=task.grid, levels=task.levels)
     ptp_options = dict(options=dp, final_grid=task.final_grid, max_evaluations=task.max_evaluations,
-                       relative_tolerance=task.relative_tolerance, progress=progress)
+                       relative_tolerance=task.relative_tolerance, progress=progress, tool_limits=tool)
     q_end = np.asarray(variables.path(variables.initial).q(1.0), dtype=float)
     return _Setup(task=task, robot=robot, robot_time=robot_time, variables=variables, q_start=q_start, q_end=q_end,
-                  dp=dp, ptp_options=ptp_options, replay_dt=replay_dt)
+                  dp=dp, ptp_options=ptp_options, replay_dt=replay_dt, tool_limits=tool)
 
 
 class _Methods:
@@ -235,7 +243,8 @@ class _Methods:
         from ..cp import solve
 
         s = self.setup
-        res = solve(s.robot, s.variables.path(s.variables.initial), s.dp.replace(grid=s.task.final_grid))
+        res = solve(s.robot, s.variables.path(s.variables.initial), s.dp.replace(grid=s.task.final_grid),
+                    tool_limits=s.tool_limits)
         outcome = _Outcome(status=res.status, ok=res.ok, message=res.message, duration=res.duration,
                            search_duration=res.duration, cost=res.cost, timing=res.timing, solves=1,
                            path=initial_path_record(s.task.space, s.variables, res))

@@ -24,7 +24,7 @@ from numpy.typing import NDArray
 from .. import validation as check
 from ..keywords import checked_keywords
 from ..memory import memory_guard
-from ..cp import DPOptions
+from ..cp import DPOptions, ToolLimits
 from ..errors import CpptpValueError
 from ..robots.base import Robot, check_robot
 from ..result import MultiStartResult, Optimum, Timing
@@ -193,7 +193,8 @@ def multistart(robot: Robot, variables: PathVariables, starts: int = 8, seed: in
                final_grid: int | None = FINAL_GRID, algorithm: Algorithm = Algorithm.BOBYQA,
                max_evaluations: int = 200, relative_tolerance: float = 1e-4,
                initial_step: float | None = None, obstacles: Obstacles = (), safety_distance: float = 0.0,
-               optimum_relative_tolerance: float = OPTIMUM_RTOL, progress: bool = False) -> MultiStartResult:
+               optimum_relative_tolerance: float = OPTIMUM_RTOL, progress: bool = False,
+               tool_limits: ToolLimits | None = None) -> MultiStartResult:
     """BOBYQA from the initial path and from ``starts`` random ``theta``; the best is kept.
 
     Parameters
@@ -212,7 +213,7 @@ def multistart(robot: Robot, variables: PathVariables, starts: int = 8, seed: in
     include_initial : bool
         Also start from the initial path (``theta = 0``), as run 0.
     options, final_grid, algorithm, max_evaluations, relative_tolerance, initial_step, obstacles, \
-safety_distance
+safety_distance, tool_limits
         As in :func:`cpptp.ptp.solve`, for every run; ``final_grid`` applies to the best only.
     optimum_relative_tolerance : float
         Runs whose search costs differ by less than this (relative) are one optimum.
@@ -244,8 +245,8 @@ safety_distance
     obstacles = obstacle_tuple(obstacles)
     run_options = dict(options=options, algorithm=settings.algorithm, max_evaluations=settings.max_evaluations,
                        relative_tolerance=settings.relative_tolerance, initial_step=settings.initial_step,
-                       obstacles=obstacles, safety_distance=safety_distance)
-    problem = PtPProblem(robot, variables, options, obstacles, safety_distance)
+                       obstacles=obstacles, safety_distance=safety_distance, tool_limits=tool_limits)
+    problem = PtPProblem(robot, variables, options, obstacles, safety_distance, tool_limits=tool_limits)
     if not problem.initial.feasible:
         return _infeasible_initial(robot, problem, t0)
     thetas = start_points(variables, plan.starts, plan.seed, plan.include_initial)

@@ -19,8 +19,9 @@ from numpy.typing import ArrayLike, NDArray
 from .. import validation as check
 from ..keywords import checked_keywords
 from ..validation import finite_array
-from ..cp import CPResult, DPOptions
+from ..cp import CPResult, DPOptions, ToolLimits
 from ..cp import solve as cp_solve
+from ..cp.tool_limits import check_tool_limits
 from ..errors import CpptpValueError
 from ..paths import Path
 from ..robots.base import Robot, check_robot
@@ -130,8 +131,10 @@ class PtPProblem:
 
     def __init__(self, robot: Robot, variables: PathVariables, options: DPOptions | None = None,
                  obstacles: Obstacles = (), safety_distance: float = 0.0, clearance_samples: int = 200,
-                 penalty_factor: float = 10.0) -> None:
+                 penalty_factor: float = 10.0, tool_limits: ToolLimits | None = None) -> None:
         options = search_options(options)
+        #: The tool limits of every evaluation (:func:`cpptp.cp.solve`'s ``tool_limits``).
+        self.tool_limits = check_tool_limits("tool_limits", tool_limits)
         check_robot("robot", robot)
         check.instance("variables", variables, PathVariables,
                        "a cpptp.ptp PathVariables (JointSpaceVariables or TaskSpaceVariables)")
@@ -151,7 +154,7 @@ class PtPProblem:
         if path0.n_dof != robot.n_dof:
             raise CpptpValueError(f"variables move the {path0.n_dof} joints of their path, the robot "
                                   f"{robot.name!r} has {robot.n_dof}")
-        cp0 = cp_solve(robot, path0, options)
+        cp0 = cp_solve(robot, path0, options, tool_limits=self.tool_limits)
         self.initial = Evaluation(cost=cp0.cost if cp0.ok else np.inf, feasible=cp0.ok,
                                   clearance=self.clearance(path0), path=path0, cp=cp0,
                                   reason="" if cp0.ok else cp0.message)
@@ -178,7 +181,7 @@ class PtPProblem:
             out = Evaluation(cost=UNBUILDABLE_PENALTY * self.penalty_base, feasible=False, clearance=-np.inf,
                              path=None, cp=None, reason=str(exc))
         else:
-            res = cp_solve(self.robot, path, self.options)
+            res = cp_solve(self.robot, path, self.options, tool_limits=self.tool_limits)
             if res.ok:
                 out = Evaluation(cost=res.cost, feasible=True, clearance=self.clearance(path), path=path, cp=res)
             else:

@@ -137,7 +137,7 @@ def finish(robot: Robot, problem: PtPProblem, *, status: Status, solver_status: 
     final_cp, final_solve_time = search_cp, 0.0
     if final_grid is not None and search_cp is not None and search_cp.ok and chosen.path is not None:
         t0 = time.perf_counter()
-        fine = solve(robot, chosen.path, problem.options.replace(grid=final_grid))
+        fine = solve(robot, chosen.path, problem.options.replace(grid=final_grid), tool_limits=problem.tool_limits)
         final_solve_time = time.perf_counter() - t0
         if fine.ok:
             final_cp = fine

@@ -14,7 +14,7 @@ import time
 from numpy.typing import ArrayLike
 
 from .. import validation as check
-from ..cp import DPOptions
+from ..cp import DPOptions, ToolLimits
 from ..keywords import checked_keywords
 from ..robots.base import Robot, check_robot
 from .nlopt_search import (Algorithm, Search, checked_settings, final_grid_guard, initial_step_of, run_nlopt,
@@ -29,7 +29,8 @@ def solve(robot: Robot, variables: PathVariables, options: DPOptions | None = No
           algorithm: Algorithm = Algorithm.BOBYQA, max_evaluations: int = 200,
           relative_tolerance: float = 1e-4, initial_step: float | None = None, obstacles: Obstacles = (),
           safety_distance: float = 0.0, clearance_samples: int = 200, penalty_factor: float = 10.0,
-          start: ArrayLike | None = None, final_grid: int | None = FINAL_GRID, progress: bool = False) -> PtPResult:
+          start: ArrayLike | None = None, final_grid: int | None = FINAL_GRID, progress: bool = False,
+          tool_limits: ToolLimits | None = None) -> PtPResult:
     """Move the intermediate points to minimise the DP cost of the path.
 
     Parameters
@@ -69,6 +70,10 @@ def solve(robot: Robot, variables: PathVariables, options: DPOptions | None = No
         ``options.grid``.  None: no re-solve.
     progress : bool
         Show a tqdm bar of the DP solves (on stderr), with the best cost so far.
+    tool_limits : cpptp.cp.ToolLimits, optional
+        Passed to every :func:`cpptp.cp.solve` of the search and to the final
+        re-solve: the search sees the tool limits (a path whose tool must move
+        slowly costs more) and the motion returned holds them.
 
     Returns
     -------
@@ -87,7 +92,7 @@ def solve(robot: Robot, variables: PathVariables, options: DPOptions | None = No
     final_grid_guard(settings.final_grid, robot.n_dof, options.resolved_levels)
     theta0 = variables.initial if start is None else variables.check(start, "start")
     problem = PtPProblem(robot, variables, options, obstacle_tuple(obstacles), safety_distance,
-                         clearance_samples, penalty_factor)
+                         clearance_samples, penalty_factor, tool_limits)
     setup = time.perf_counter() - t0
     if not problem.initial.feasible:
         return infeasible_initial(robot, problem, t0, setup)

@@ -20,12 +20,13 @@ from ..keywords import checked_keywords
 from .task import PathSpace, Task, TaskFileError, Transcription
 
 if TYPE_CHECKING:
+    from ..cp import ToolLimits
     from ..ocp import Method, SolverOptions
     from ..ptp import JointSpaceVariables, TaskSpaceVariables
     from ..robots import Robot
 
 __all__ = ["NONE_OPTIONS", "build_robot", "build_plant", "start_q", "goal_q", "path_variables", "ocp_transcription",
-           "ocp_solver_options"]
+           "ocp_solver_options", "tool_limits"]
 
 #: The ``robot.options`` keys whose value ``"none"`` stands for ``None``: the
 #: assumed parts of a shipped model a task file may drop.
@@ -173,3 +174,24 @@ def _line(a: NDArray[np.float64], b: NDArray[np.float64], points: int,
                                 f"points are {a.shape[0]} {what} (as start and goal)")
         return np.vstack([a, via, b])
     return np.array([a + (b - a) * f for f in np.linspace(0.0, 1.0, points)])
+
+
+@checked_keywords
+def tool_limits(task: Task, robot: Robot | None = None) -> ToolLimits | None:
+    """The :class:`cpptp.cp.ToolLimits` of ``[limits.tool]`` (None without it).
+
+    With ``robot``, its frame is checked against the robot's model here
+    (:class:`TaskFileError` naming ``limits.tool.frame``), before any method runs.
+    """
+    from ..cp import ToolLimits
+    from ..tool_audit import tool_kinematics
+
+    if not task.tool_limits:
+        return None
+    try:
+        limits = ToolLimits(**task.tool_limits)
+        if robot is not None:
+            tool_kinematics(robot, limits)
+    except CpptpValueError as exc:
+        raise TaskFileError(f"{task.source}: [limits.tool] {exc}") from exc
+    return limits

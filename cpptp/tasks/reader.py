@@ -32,8 +32,14 @@ __all__ = ["parse_task", "load_task", "TASK_NAME", "TASK_FILE_IPOPT_OPTIONS"]
 
 _E = TypeVar("_E", bound=enum.Enum)
 
+#: The limits of ``[limits.tool]`` and their units (the fields of :class:`cpptp.cp.ToolLimits`).
+TOOL_LIMIT_UNITS = {"max_speed": "m/s", "max_acceleration": "m/s²", "max_angular_speed": "rad/s"}
+#: The methods a task with ``[limits.tool]`` runs: the OCP does not know the tool limits.
+TOOL_LIMITED_METHODS = frozenset({ComparisonMethod.DP_STRAIGHT, ComparisonMethod.PTP, ComparisonMethod.PTP_MULTISTART,
+                                  ComparisonMethod.PTP_TIME_ENERGY})
+
 _KEYS = {
-    "": {"name", "description", "robot", "start", "goal", "path", "dp", "ptp", "ocp", "methods", "mpc"},
+    "": {"name", "description", "robot", "start", "goal", "path", "dp", "ptp", "ocp", "methods", "mpc", "limits"},
     "robot": {"name", "urdf", "tool_frame", "options"},
     "start": {"q", "pose", "q_guess"},
     "goal": {"q", "pose", "q_guess"},
@@ -42,6 +48,8 @@ _KEYS = {
     "ptp": {"max_evaluations", "relative_tolerance", "starts", "seed"},
     "ocp": {"transcription", "N", "degree", "scheme", "integrator", "effort", "options"},
     "methods": {"run", "energy_weight"},
+    "limits": {"tool"},
+    "limits.tool": {"frame", *TOOL_LIMIT_UNITS},
     "mpc": {"horizon", "intervals", "period", "duration", "noise_std", "seed", "solver", "plant", "speed_margin"},
 }
 
@@ -227,7 +235,7 @@ def parse_task(data: dict[str, Any], source: str = "<mapping>") -> Task:
     return Task(name=_task_name(r), description=r.get("", "description", str, ""),
                 source=source, **_robot_fields(r), start=_endpoint(r, "start"), goal=_endpoint(r, "goal"),
                 **_path_fields(r), **_scalar_fields(r),
-                **_method_fields(r), **_ocp_fields(r), mpc=_mpc_settings(r))
+                **_method_fields(r), **_ocp_fields(r), mpc=_mpc_settings(r), tool_limits=_tool_limits(r))
 
 
 def _robot_fields(r: _Reader) -> dict[str, Any]:
@@ -273,11 +281,17 @@ def _method_fields(r: _Reader) -> dict[str, Any]:
     """The Task fields of ``[methods]``: the methods to run and ``k_E`` (required by the time–energy rows)."""
     names = r.table("methods").get("run")
     if names is None:
-        methods = DEFAULT_METHODS
+        # with tool limits the default drops the OCP rows, which would not hold them
+        methods = tuple(m for m in DEFAULT_METHODS if m in TOOL_LIMITED_METHODS or "tool" not in r.table("limits"))
     else:
         if not isinstance(names, list) or not names or not all(isinstance(m, str) for m in names):
             r.fail("methods.run", names, "must be a list of method names")
         methods = tuple(r.member("methods.run", m, ComparisonMethod) for m in names)
+        if "tool" in r.table("limits"):
+            refused = [m.value for m in methods if m not in TOOL_LIMITED_METHODS]
+            if refused:
+                r.fail("methods.run", names, f"names {refused}, which do not hold [limits.tool] (the OCP does "
+                       f"not know the tool limits); run {sorted(m.value for m in TOOL_LIMITED_METHODS)}")
     energy_weight = r.get("methods", "energy_weight", float, None, minimum=0.0)
     time_energy = {ComparisonMethod.PTP_TIME_ENERGY, ComparisonMethod.OCP_TIME_ENERGY} & set(methods)
     if time_energy and energy_weight is None:
@@ -341,6 +355,31 @@ def _ocp_fields(r: _Reader) -> dict[str, Any]:
             settings[key] = value
     return dict(transcription=r.enum("ocp", "transcription", Transcription, Transcription.COLLOCATION),
                 ocp_settings=settings, ocp_options=_checked_ipopt(r, dict(r.get("ocp", "options", dict, {}))))
+
+
+def _tool_limits(r: _Reader) -> dict[str, Any]:
+    """``[limits.tool]``: ``frame`` (a string) and the limits of :data:`TOOL_LIMIT_UNITS` (numbers > 0)."""
+    tool = r.table("limits").get("tool", {})
+    if not isinstance(tool, dict):
+        r.fail("limits.tool", tool, "must be a table")
+    unknown = sorted(set(tool) - _KEYS["limits.tool"])
+    if unknown:
+        raise TaskFileError(f"{r.source}: unknown key 'limits.tool.{unknown[0]}' in [limits.tool]; "
+                            f"allowed: {sorted(_KEYS['limits.tool'])}")
+    values: dict[str, Any] = {}
+    if "frame" in tool:
+        if not isinstance(tool["frame"], str) or not tool["frame"]:
+            r.fail("limits.tool.frame", tool["frame"], "must be the name of a frame of the robot")
+        values["frame"] = tool["frame"]
+    for key, unit in TOOL_LIMIT_UNITS.items():
+        if key in tool:
+            value = tool[key]
+            if not _is_number(value) or not math.isfinite(value) or value <= 0 or value > 1e100:
+                r.fail(f"limits.tool.{key}", value, f"must be a finite number > 0 ({unit})")
+            values[key] = float(value)
+    if "tool" in r.table("limits") and not set(values) & set(TOOL_LIMIT_UNITS):
+        raise TaskFileError(f"{r.source}: [limits.tool] sets no limit; give one of {sorted(TOOL_LIMIT_UNITS)}")
+    return values
 
 
 def _mpc_settings(r: _Reader) -> dict[str, Any]:

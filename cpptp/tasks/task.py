@@ -120,6 +120,11 @@ class Task:
         ``solver`` (:class:`MPCSolver`), ``speed_margin`` (share of the speed
         limits the controller keeps free, see :class:`cpptp.mpc.NMPC`) and ``plant`` (keyword arguments of the
         plant's ``load``, e.g. ``{b1 = 180, b2 = 45}``: model error).
+    tool_limits : dict
+        ``[limits.tool]`` as given: ``frame`` (str), ``max_speed`` (m/s),
+        ``max_acceleration`` (m/s²), ``max_angular_speed`` (rad/s); empty: no
+        tool limit (:func:`cpptp.tasks.build.tool_limits` makes the
+        :class:`cpptp.cp.ToolLimits`).
     """
 
     name: str
@@ -150,3 +155,4 @@ class Task:
     methods: tuple[ComparisonMethod, ...] = DEFAULT_METHODS
     energy_weight: float | None = None
     mpc: dict[str, Any] = field(default_factory=lambda: dict(MPC_DEFAULTS))
+    tool_limits: dict[str, Any] = field(default_factory=dict)

@@ -232,10 +232,11 @@ def parse_task(data: dict[str, Any], source: str = "<mapping>") -> Task:
     """A :class:`Task` from the mapping a TOML file parses to (``source``: the file, for the messages)."""
     r = _Reader(data, source)
     r.table("")
+    tool_limits = _tool_limits(r)     # before methods.run, which it restricts
     return Task(name=_task_name(r), description=r.get("", "description", str, ""),
                 source=source, **_robot_fields(r), start=_endpoint(r, "start"), goal=_endpoint(r, "goal"),
                 **_path_fields(r), **_scalar_fields(r),
-                **_method_fields(r), **_ocp_fields(r), mpc=_mpc_settings(r), tool_limits=_tool_limits(r))
+                **_method_fields(r), **_ocp_fields(r), mpc=_mpc_settings(r), tool_limits=tool_limits)
 
 
 def _robot_fields(r: _Reader) -> dict[str, Any]:

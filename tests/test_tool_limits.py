@@ -121,8 +121,10 @@ def test_tool_acceleration_against_finite_differences(ur5, line):
     accel = fd_acceleration(t, p)
     assert accel.max() <= a_max * (1 + 1e-4)
     assert accel.max() == pytest.approx(worst.value, rel=1e-3)
-    # the acceleration cap costs time against the speed cap alone
-    assert res.duration > solve(ur5, line, tool_limits=ToolLimits(max_speed=CAP)).duration
+    # where no joint limit binds the tool line is a 1-D problem with the trapezoid as its optimum,
+    # t_e = L / v_max + v_max / a_max; the DP's s is the line's arc length over L, so its x is exactly
+    # linear in s on each phase and only the two switches, inside one grid interval each, cost O(Δs²)
+    assert res.duration == pytest.approx(np.linalg.norm(SHIFT) / CAP + CAP / a_max, rel=1e-5)
 
 
 def test_planar_arm_tool_limits_on_a_curved_line():

@@ -24,8 +24,9 @@ it, with vertices on the ``a_t`` axis: ``POLYGON_SIDES / 2`` two-sided rows
 ``|cos θ_j a_t + sin θ_j a_n| <= a_max cos(π/K)``, ``θ_j = (2j+1)π/K``.  The
 polygon lies inside the disc (the limit is never exceeded) and holds at least
 ``cos(π/K)`` of it in every direction (98.1 % for K = 16), all of it along the
-tangent where ``a_n = 0`` (a straight line).  A per-axis box would have cost up
-to ``1/√3`` (58 %).
+tangent where ``a_n = 0`` (a straight line).  A per-axis box
+``|a_x|, |a_y|, |a_z| <= a_max/√3`` would take 3 rows instead of 8 but give up
+to 42 % away (along an axis).
 """
 
 from __future__ import annotations

@@ -14,7 +14,7 @@ import pytest
 from cli_run import TASKS, run
 
 from cpptp import CpptpValueError
-from cpptp.cp import DPOptions, ToolLimits, solve
+from cpptp.cp import DPOptions, LimitEnforcement, ToolLimits, solve
 from cpptp.paths import JointPath, TaskPath
 from cpptp.ptp import JointSpaceVariables
 from cpptp.ptp import solve as ptp_solve
@@ -148,10 +148,9 @@ def test_planar_arm_tool_limits_on_a_curved_line():
     assert fd_acceleration(fine.t, hand).max() <= 1.5 * (1 + 1e-3)
     omega = np.abs(angle[2:] - angle[:-2]) / (2 * DT)
     assert omega.max() <= 1.2 * (1 + 1e-4)
-    # each limit binds somewhere (the curve uses the polygon away from its vertex: >= cos(pi/16))
-    for name in ("tool speed", "tool acceleration", "tool angular speed"):
-        assert audit.worst(name).ratio >= math.cos(math.pi / 16) * (1 - 1e-3) or name == "tool angular speed"
-    assert max(audit.worst(n).ratio for n in ("tool speed", "tool angular speed")) > 0.999
+    # the speed and acceleration caps bind (the polygon gives at least cos(pi/16) of a_max on a curve)
+    assert audit.worst("tool speed").ratio > 0.999
+    assert audit.worst("tool acceleration").ratio >= math.cos(math.pi / 16)
 
 
 def test_another_frame_of_a_urdf_robot(ur5, line, capped):
@@ -240,3 +239,39 @@ def test_task_files_read_limits_tool_and_refuse_the_ocp():
     from cpptp.compare import compare
     with pytest.raises(TaskFileError, match=r"limits.tool.*\['ocp'\]"):
         compare(task, methods=[ComparisonMethod.OCP])
+
+
+def test_tool_limits_hold_between_grid_points():
+    """On a coarse grid the limits met at the grid points only are exceeded between them (the speed bound
+    curves with |p'(s)|); the default enforcement adds margins until the 0.1 ms audit passes."""
+    arm = Planar2DoF()
+    path = TaskPath([[0.6, 0.2], [0.3, 0.55], [-0.2, 0.6]], arm, arm.inverse_kinematics([0.6, 0.2]))
+    limits = ToolLimits(max_speed=0.5, max_acceleration=1.5, max_angular_speed=1.2)
+    grid_only = solve(arm, path, DPOptions(grid=30, enforcement=LimitEnforcement.GRID_POINTS), tool_limits=limits)
+    assert grid_only.trajectory.audit(arm, dt=1e-4, tool_limits=limits).worst("tool speed").ratio > 1 + 1e-5
+    res = solve(arm, path, DPOptions(grid=30), tool_limits=limits)
+    assert res.ok and res.stats.rounds > 1
+    audit = res.trajectory.audit(arm, dt=1e-4, tool_limits=limits)
+    assert audit.ok, str(audit)
+
+
+def test_ur5_curved_tool_path_with_rotation_keeps_all_three():
+    ur5 = load("ur5")
+    p0 = ur5.pose(Q0)
+    p1 = p0.copy()
+    p1[:3] += SHIFT
+    p1[3] += 0.4                           # and turns the tool by 0.4 rad
+    middle = 0.5 * (p0 + p1)
+    middle[2] += 0.1
+    path = TaskPath([p0, middle, p1], ur5, Q0)
+    limits = ToolLimits(max_speed=0.3, max_acceleration=1.0, max_angular_speed=0.3)
+    res = solve(ur5, path, DPOptions(grid=200), tool_limits=limits)
+    assert res.ok, res.message
+    audit = res.trajectory.audit(ur5, dt=DT, tool_limits=limits)
+    assert audit.ok, str(audit)
+    assert audit.worst("tool angular speed").ratio > 0.999
+    # the angular speed from the rotations of forward kinematics: |log(R_k^T R_{k+2})| / 2h
+    fine = res.trajectory.resample(DT)
+    rot = [ur5.forward_kinematics(q)[1] for q in fine.q]
+    angle = np.array([np.arccos(np.clip((np.trace(a.T @ b) - 1) / 2, -1, 1)) for a, b in zip(rot[:-2], rot[2:])])
+    assert (angle / (2 * DT)).max() <= 0.3 * (1 + 1e-4)

@@ -16,7 +16,7 @@ from cli_run import TASKS, run
 from cpptp import CpptpValueError
 from cpptp.cp import DPOptions, LimitEnforcement, ToolLimits, solve
 from cpptp.paths import JointPath, TaskPath
-from cpptp.ptp import JointSpaceVariables
+from cpptp.ptp import JointSpaceVariables, multistart
 from cpptp.ptp import solve as ptp_solve
 from cpptp.robots import Planar2DoF, load
 from cpptp.tasks import ComparisonMethod, TaskFileError, parse_task
@@ -207,6 +207,10 @@ def test_ptp_with_tool_limits_returns_a_motion_that_keeps_them():
     # the search saw the limits too: its path re-solved with them gives its own search figure
     again = solve(arm, JointPath(res.points), DPOptions(grid=100), tool_limits=limits)
     assert again.duration == pytest.approx(res.search_duration, rel=1e-12)
+    # the multi-start's runs and its final re-solve alike
+    best = multistart(arm, variables, starts=1, options=DPOptions(grid=100), max_evaluations=15, final_grid=300,
+                      tool_limits=limits).best
+    assert best.ok and best.trajectory.audit(arm, dt=DT, tool_limits=limits).ok
 
 
 def test_a_task_file_with_tool_limits_runs_in_cpptp_solve():

@@ -279,3 +279,10 @@ def test_ur5_curved_tool_path_with_rotation_keeps_all_three():
     rot = [ur5.forward_kinematics(q)[1] for q in fine.q]
     angle = np.array([np.arccos(np.clip((np.trace(a.T @ b) - 1) / 2, -1, 1)) for a, b in zip(rot[:-2], rot[2:])])
     assert (angle / (2 * DT)).max() <= 0.3 * (1 + 1e-4)
+
+
+def test_cpptp_mpc_and_ocp_refuse_a_task_with_tool_limits():
+    for command in (["mpc"], ["ocp"]):
+        out = run(*command, TASKS / "ur5_tool_speed.toml")
+        assert out.returncode == 2, (command, out.stdout, out.stderr)
+        assert "limits.tool" in out.stderr and "ur5_tool_speed.toml" in out.stderr

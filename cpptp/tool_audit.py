@@ -26,7 +26,8 @@ from .keywords import checked_keywords
 from .robots.base import MAX_LIMIT, Robot, ToolKinematics
 from .robots.pinocchio_robot import PinocchioRobot, frame_id
 
-__all__ = ["ToolLimits", "TOOL_JOINT", "TOOL_CHECKS", "check_tool_limits", "tool_kinematics", "tool_motion", "tool_checks"]
+__all__ = ["ToolLimits", "TOOL_JOINT", "TOOL_CHECKS", "check_tool_limits", "tool_kinematics", "tool_motion",
+           "tool_checks"]
 
 #: The ``joint`` of an audit's :class:`~cpptp.audit.LimitCheck` on the tool (no joint index is negative).
 TOOL_JOINT = -1

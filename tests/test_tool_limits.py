@@ -185,7 +185,7 @@ def test_bad_frames_and_arguments_are_named(ur5, line, seed_path):
         solve(ur5, line, tool_limits=ToolLimits(frame="nope", max_speed=1.0))
     with pytest.raises(CpptpValueError, match=r"tool_limits.frame = 'hand'.*only its tool frame"):
         solve(Planar2DoF(), seed_path, tool_limits=ToolLimits(frame="hand", max_speed=1.0))
-    with pytest.raises(CpptpValueError, match=r"tool_limits = \{'max_speed': 1\} must be None or a cpptp.cp.ToolLimits"):
+    with pytest.raises(CpptpValueError, match=r"tool_limits = \{'max_speed': 1\} must be None or a cpptp.cp.ToolLim"):
         solve(Planar2DoF(), seed_path, tool_limits={"max_speed": 1})
     res = solve(Planar2DoF(), seed_path, DPOptions(grid=100))
     with pytest.raises(CpptpValueError, match="tool_limits"):

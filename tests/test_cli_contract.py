@@ -6,6 +6,7 @@ message names the key or flag, and that no traceback is printed.
 
 from __future__ import annotations
 
+import json
 import re
 import subprocess
 import sys
@@ -82,3 +83,10 @@ def test_show_writes_the_figure_whole(tmp_path, saved_motion):
     assert res.returncode == 0, res.stderr
     assert re.search(r"</svg>\s*$", (tmp_path / "figure.svg").read_text())
     assert [p.name for p in tmp_path.iterdir()] == ["figure.svg"]
+
+
+def test_no_replay_empties_the_replay_column_only():
+    res = run("solve", SEED_TASK, "--grid", "200", "--no-replay", "--json")
+    assert res.returncode == 0, res.stderr
+    row = json.loads(res.stdout)["rows"][0]
+    assert row["replay_error"] is None and row["audit_worst"] <= 1 + 1e-6

@@ -285,3 +285,12 @@ def test_one_nlp_and_one_initial_path_per_comparison(quick_task, monkeypatch):
     # each row's build is the shared NLP's: what the method alone would cost
     assert plain.timing.build > 0 and hybrid.timing.build >= plain.timing.build * 0.999
     assert hybrid.ok
+
+
+def test_no_replay_leaves_the_replay_column_empty_and_keeps_the_audit(quick_task):
+    with_replay = compare(quick_task, methods=[ComparisonMethod.DP_STRAIGHT]).rows[0]
+    row = compare(quick_task, methods=[ComparisonMethod.DP_STRAIGHT], replay_dt=None).rows[0]
+    assert math.isnan(row.replay_error) and not math.isnan(with_replay.replay_error)
+    assert row.audit_worst == with_replay.audit_worst and row.duration == with_replay.duration
+    with pytest.raises(cpptp.CpptpValueError, match="replay_dt = True"):
+        compare(quick_task, replay_dt=True)

@@ -103,6 +103,8 @@ def _add_task_commands(sub: argparse._SubParsersAction[argparse.ArgumentParser],
     methods = _task_parent("the trajectories (CSV/JSON/NPZ), summary.json and comparison.csv")
     methods.add_argument("--grid", type=_grid("--grid"), default=None,
                          help="DP grid intervals of the motion handed out (task's dp.final_grid)")
+    methods.add_argument("--no-replay", action="store_true",
+                         help="skip the open-loop replay of each motion (its column is empty; the audit stays)")
     search = argparse.ArgumentParser(add_help=False)
     search.add_argument("--search-grid", type=_grid("--search-grid"), default=None,
                         help="DP grid intervals of the PtP search (task's dp.grid)")

@@ -62,7 +62,10 @@ def run_methods(args: Namespace) -> int:
     folder = None if args.out is None else OutputFolder(args.out, args.overwrite)   # refused before the work
     # tqdm bars on stderr, only where a person watches it
     progress = not (args.quiet or args.json) and sys.stderr.isatty()
-    comparison = compare(task, methods=_methods(args), progress=progress)
+    from ..compare import REPLAY_DT
+
+    comparison = compare(task, methods=_methods(args), progress=progress,
+                         replay_dt=None if args.no_replay else REPLAY_DT)
     written = _write_outputs(args, folder, comparison) if folder is not None else []
     failed = [r for r in comparison.rows if not r.ok]
     summary: dict[str, Any] = {"task": comparison.task, "ok": not failed, "files": written,

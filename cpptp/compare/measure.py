@@ -80,26 +80,27 @@ def replay(robot: Robot, trajectory: Trajectory, replay_dt: float) -> Simulation
 
 
 @checked_keywords
-def measure(robot: Robot, trajectory: Trajectory | None, replay_dt: float,
+def measure(robot: Robot, trajectory: Trajectory | None, replay_dt: float | None,
             tool_limits: ToolLimits | None = None) -> Measurements:
     """The :class:`Measurements` of ``trajectory`` on ``robot`` (all nan where it is None).
 
-    ``replay_dt`` is the largest RK4 step of the replay, s.  ``tool_limits``:
+    ``replay_dt`` is the largest RK4 step of the replay, s (None: no replay,
+    ``replay_error`` nan; the audit still runs).  ``tool_limits``:
     checked by the audit too (``audit_worst`` covers them), and the note says
     how close the motion comes to each.
     """
     if trajectory is None:
         return Measurements()
     audit = trajectory.audit(robot, dt=AUDIT_DT, tool_limits=tool_limits)
-    sim = replay(robot, trajectory, replay_dt)
+    sim = None if replay_dt is None else replay(robot, trajectory, replay_dt)
     notes = [f"audit: {c.limit} {c.value:.6g} of {c.bound:.6g} {TOOL_UNITS[c.limit]} (ratio {c.ratio:.6f})"
              for c in audit.checks if c.joint == TOOL_JOINT]
     if not audit.continuous:
         jump = audit.worst_jump()
         notes.append(f"audit: the {jump.quantity} of joint {jump.joint} jumps by {jump.jump:.3g} "
                      f"at t = {jump.time:.6g} s")
-    if not sim.ok:
+    if sim is not None and not sim.ok:
         notes.append(f"replay: {sim.message}")
     return Measurements(energy=trajectory.energy(dt=AUDIT_DT), control_energy=trajectory.control_energy(dt=AUDIT_DT),
-                        audit_worst=float(audit.worst_ratio), replay_error=float(sim.final_position_error),
+                        audit_worst=float(audit.worst_ratio), replay_error=float("nan") if sim is None else float(sim.final_position_error),
                         note="; ".join(notes))

@@ -64,7 +64,8 @@ class _Setup:
     dp: DPOptions
     #: Keyword arguments of ``ptp.solve`` and ``ptp.multistart`` (options, grids, budget, progress).
     ptp_options: dict[str, Any]
-    replay_dt: float
+    #: Largest RK4 step of the open-loop replay, s (None: no replay).
+    replay_dt: float | None
     #: The task's ``[limits.tool]``: held by the DP and PtP rows and checked by every row's audit.
     tool_limits: ToolLimits | None = None
 
@@ -166,12 +167,13 @@ class _MethodFailed(CpptpError):
 
 
 def _checked_methods(task: Task, methods: Iterable[ComparisonMethod] | None,
-                     replay_dt: float) -> tuple[ComparisonMethod, ...]:
+                     replay_dt: float | None) -> tuple[ComparisonMethod, ...]:
     """The methods to run (``task.methods`` for None), after checking every argument of :func:`compare`."""
     if not isinstance(task, Task):
         raise CpptpValueError(f"task must be a cpptp.tasks.Task, got {task!r}")
-    if not (isinstance(replay_dt, (int, float)) and np.isfinite(replay_dt) and replay_dt > 0):
-        raise CpptpValueError(f"replay_dt = {replay_dt!r} must be a finite number > 0 (s)")
+    if replay_dt is not None and not (isinstance(replay_dt, (int, float)) and not isinstance(replay_dt, bool)
+                                      and np.isfinite(replay_dt) and replay_dt > 0):
+        raise CpptpValueError(f"replay_dt = {replay_dt!r} must be a finite number > 0 (s), or None for no replay")
     methods = tuple(task.methods if methods is None else methods)
     for m in methods:
         if not isinstance(m, ComparisonMethod):
@@ -183,7 +185,7 @@ def _checked_methods(task: Task, methods: Iterable[ComparisonMethod] | None,
     return methods
 
 
-def _prepare(task: Task, robot: Robot | None, replay_dt: float, progress: bool) -> _Setup:
+def _prepare(task: Task, robot: Robot | None, replay_dt: float | None, progress: bool) -> _Setup:
     """The shared :class:`_Setup`: the robot built (and timed) unless given, the kernels warmed up."""
     from ..cp import DPOptions
 
@@ -340,7 +342,7 @@ class _Methods:
 
 @checked_keywords
 def compare(task: Task, methods: Iterable[ComparisonMethod] | None = None, executor: RunExecutor | None = None,
-            robot: Robot | None = None, replay_dt: float = REPLAY_DT, progress: bool = False) -> Comparison:
+            robot: Robot | None = None, replay_dt: float | None = REPLAY_DT, progress: bool = False) -> Comparison:
     """Run ``task`` through ``methods`` (default ``task.methods``) and measure each motion.
 
     Parameters
@@ -352,8 +354,9 @@ def compare(task: Task, methods: Iterable[ComparisonMethod] | None = None, execu
         For the multi-start runs (default serial).
     robot : Robot, optional
         Use this robot instead of building it from the task (``robot_time`` is then 0).
-    replay_dt : float
-        Largest RK4 step of the open-loop replay, s.
+    replay_dt : float or None
+        Largest RK4 step of the open-loop replay, s; None: no replay (each
+        row's ``replay_error`` is nan; the audit at 1 ms still runs).
     progress : bool
         tqdm bars (stderr) on the PtP searches and multi-start runs.
 

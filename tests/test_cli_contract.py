@@ -90,3 +90,13 @@ def test_no_replay_empties_the_replay_column_only():
     assert res.returncode == 0, res.stderr
     row = json.loads(res.stdout)["rows"][0]
     assert row["replay_error"] is None and row["audit_worst"] <= 1 + 1e-6
+
+
+def test_a_dp_only_command_loads_no_casadi():
+    """``cpptp solve`` runs no OCP, so it does not pay CasADi's import (issue 18, item 3)."""
+    code = ("import sys; from cpptp.cli import main; "
+            f"code = main(['solve', {str(SEED_TASK)!r}, '--grid', '100', '--quiet']); "
+            "assert code == 0, code; print('casadi' in sys.modules)")
+    res = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, timeout=300)
+    assert res.returncode == 0, res.stderr
+    assert res.stdout.strip() == "False"

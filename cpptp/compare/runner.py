@@ -154,10 +154,16 @@ def _ocp_row(setup: _Setup, method: ComparisonMethod, res: OCPResult, guess_time
     return _row(setup, method, res, outcome, guess=guess_time)
 
 
-def _warm_up(robot: Robot, initial_path: Path) -> None:
-    """Load the Numba kernels and CasADi before any clock starts (a first call costs ~0.3 s)."""
-    from .. import ocp  # noqa: F401  (imports CasADi)
+#: The methods that solve an OCP (and so need CasADi).
+_OCP_METHODS = frozenset({ComparisonMethod.OCP, ComparisonMethod.OCP_HYBRID, ComparisonMethod.OCP_TIME_ENERGY})
+
+
+def _warm_up(robot: Robot, initial_path: Path, methods: tuple[ComparisonMethod, ...]) -> None:
+    """Load the Numba kernels, and CasADi where an OCP row runs, before any clock starts (~0.3 s each)."""
     from ..cp import DPOptions, solve
+
+    if _OCP_METHODS.intersection(methods):
+        from .. import ocp  # noqa: F401  (imports CasADi)
 
     solve(robot, initial_path, DPOptions(grid=_WARM_UP_GRID))
 
@@ -185,7 +191,8 @@ def _checked_methods(task: Task, methods: Iterable[ComparisonMethod] | None,
     return methods
 
 
-def _prepare(task: Task, robot: Robot | None, replay_dt: float | None, progress: bool) -> _Setup:
+def _prepare(task: Task, robot: Robot | None, replay_dt: float | None, progress: bool,
+             methods: tuple[ComparisonMethod, ...]) -> _Setup:
     """The shared :class:`_Setup`: the robot built (and timed) unless given, the kernels warmed up."""
     from ..cp import DPOptions
 
@@ -199,7 +206,7 @@ def _prepare(task: Task, robot: Robot | None, replay_dt: float | None, progress:
     initial_path = variables.path(variables.initial)
     tool = tool_limits(task, robot)
     q_start = start_q(task, robot)
-    _warm_up(robot, initial_path)
+    _warm_up(robot, initial_path, methods)
     dp = DPOptions(grid=task.grid, levels=task.levels)
     ptp_options = dict(options=dp, final_grid=task.final_grid, max_evaluations=task.max_evaluations,
                        relative_tolerance=task.relative_tolerance, progress=progress, tool_limits=tool)
@@ -370,6 +377,6 @@ def compare(task: Task, methods: Iterable[ComparisonMethod] | None = None, execu
     """
     methods = _checked_methods(task, methods, replay_dt)
     progress = check.boolean("progress", progress)
-    setup = _prepare(task, robot, replay_dt, progress)
+    setup = _prepare(task, robot, replay_dt, progress, methods)
     runner = _Methods(setup, executor)
     return Comparison(task.name, [runner.run(method) for method in methods], setup.robot)

@@ -55,6 +55,7 @@ from .result import MultiStartResult, Optimum, Result, Timing
 from .simulate import SimulationResult, simulate
 from .status import Status
 from .trajectory import Trajectory
+from .trajectory_formats import TrajectoryFormat
 
 if TYPE_CHECKING:
     from . import compare, cp, mpc, ocp, paths, plot, ptp, reference, robots, tasks
@@ -64,7 +65,7 @@ __version__ = "0.1.0"
 #: The subpackages ``cpptp.<name>`` reaches without an import of its own (loaded on first use).
 _SUBPACKAGES = ("robots", "paths", "cp", "ptp", "ocp", "mpc", "reference", "tasks", "compare", "plot")
 
-__all__ = ["CpptpError", "CpptpValueError", "Trajectory", "Audit", "LimitCheck", "simulate", "SimulationResult",
+__all__ = ["CpptpError", "CpptpValueError", "Trajectory", "TrajectoryFormat", "Audit", "LimitCheck", "simulate", "SimulationResult",
            "Result", "Timing", "Status", "MultiStartResult", "Optimum", "__version__", *_SUBPACKAGES]
 
 

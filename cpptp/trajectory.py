@@ -11,7 +11,7 @@ from __future__ import annotations
 
 import os
 from dataclasses import dataclass, field
-from typing import TYPE_CHECKING, Protocol, cast
+from typing import TYPE_CHECKING, Any, Protocol, cast
 
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
@@ -20,6 +20,8 @@ from . import validation as check
 from .keywords import checked_keywords
 from .memory import memory_guard
 from . import trajectory_files as files
+from .trajectory_formats import (KEYS, UNITS, Metadata, TrajectoryFormat, check_joint_names, joint_trajectory,
+                                 uniform_period)
 from .validation import finite_array
 from .audit import Audit, audit_trajectory
 from .errors import CpptpValueError, TrajectoryFileError
@@ -98,6 +100,11 @@ class Trajectory:
     sampler : Sampler, optional
         Exact evaluation at arbitrary times; defaults to linear interpolation
         (:class:`LinearSampler`): after construction it is never None.
+    joint_names : tuple of str, optional
+        One name per joint, the robot's (every solver sets them); files name
+        their columns by them, figures their lines.
+    robot_name : str, optional
+        The name of the robot that made the motion (``Robot.name``).
     """
 
     t: NDArray[np.float64]
@@ -107,6 +114,8 @@ class Trajectory:
     tau: NDArray[np.float64]
     source: str = "samples"
     sampler: Sampler | None = field(default=None, repr=False)
+    joint_names: tuple[str, ...] | None = None
+    robot_name: str | None = None
 
     def __post_init__(self) -> None:
         t = files.check_times(self.t)
@@ -117,8 +126,12 @@ class Trajectory:
         object.__setattr__(self, "t", t)
         for name, arr in arrays.items():
             object.__setattr__(self, name, arr)
+        object.__setattr__(self, "joint_names", check_joint_names(self.joint_names, arrays["q"].shape[1]))
+        if self.robot_name is not None and not isinstance(self.robot_name, str):
+            raise CpptpValueError(f"robot_name = {self.robot_name!r} must be a string or None")
         if self.sampler is None:
-            object.__setattr__(self, "sampler", LinearSampler(t, *arrays.values()))
+            object.__setattr__(self, "sampler", LinearSampler(t, arrays["q"], arrays["qd"], arrays["qdd"],
+                                                              arrays["tau"]))
 
     # -- basic metrics -----------------------------------------------------------
     @property
@@ -130,32 +143,103 @@ class Trajectory:
         """Final time minus start time, s."""
         return float(self.t[-1] - self.t[0])
 
-    def resample(self, dt: float) -> Trajectory:
-        """Samples every ``dt`` seconds (the end time included), from the exact sampler.
+    @property
+    def period(self) -> float | None:
+        """The sampling period where the samples are uniform (``t[k] = k · period``), else None, s.
+
+        Uniform means within :data:`cpptp.trajectory_formats.PERIOD_TOLERANCE`
+        (half a nanosecond, what a ROS time resolves); a :meth:`resample`'s
+        samples are exactly ``k · period``.
+        """
+        return uniform_period(self.t)
+
+    def resample(self, period: float, robot: Robot | None = None) -> Trajectory:
+        """Samples exactly at ``t = k · period``, the end rounded up to a whole period and held.
+
+        ``t = period * arange(K)`` (each time one product, no accumulated
+        sums), where ``K − 1`` periods is the motion's duration rounded up.
+        Samples up to the end of the motion come from the exact sampler; the
+        last sample, and any after the end, hold the final state: the end
+        position, zero speed, zero acceleration and the torque at rest.  The
+        torque at rest is ``robot.rnea(q_end, 0, 0)`` (gravity; static friction
+        is whatever holds, zero here) of ``robot``, else of the sampler's robot
+        (every solver's sampler has one); without either (samples alone, a
+        loaded file) the last torque sample is held, which is the torque at
+        rest where the motion ends at zero acceleration, as every file written
+        from a resample does.
+
+        Parameters
+        ----------
+        period : float
+            Sampling period, s (a controller's cycle), at most the duration.
+        robot : Robot, optional
+            Whose inverse dynamics give the torque at rest.
+
+        Returns
+        -------
+        Trajectory
+            With the same sampler, source, joint and robot names; its duration
+            is a whole number of periods.
 
         Raises
         ------
         cpptp.errors.CpptpValueError
-            A non-positive ``dt``, one longer than the motion (it would keep
-            only the two ends), or one whose samples cannot fit in memory.
+            A non-positive ``period``, one longer than the motion (it would
+            keep only the two ends), one whose samples cannot fit in memory, or
+            a robot with another joint count.
         """
-        dt = check.positive("dt", dt, unit="s")
-        if dt > self.duration:
+        period = check.positive("period", period, unit="s")
+        if period > self.duration:
             raise CpptpValueError(
-                f"dt = {dt!r} s is longer than the {self.duration:.6g} s motion: sampling every dt would keep only "
-                f"its two ends; use dt <= {self.duration:.6g} s")
-        samples = self.duration / dt
-        memory_guard("dt", dt, samples, SAMPLE_BYTES + SAMPLE_BYTES_PER_JOINT * self.n_dof,
-                           f"time samples over the {self.duration:.6g} s motion")
-        k = max(int(np.ceil(samples - STEP_COUNT_SLACK)), 1)
-        t = np.append(dt * np.arange(k), self.t[-1])
-        if t[-2] >= t[-1]:
-            t = np.delete(t, -2)
-        q, qd, qdd, tau = cast(Sampler, self.sampler).sample(t)     # set by __post_init__
-        return Trajectory(t, q, qd, qdd, tau, self.source, self.sampler)
+                f"period = {period!r} s is longer than the {self.duration:.6g} s motion: sampling every period "
+                f"would keep only its two ends; use period <= {self.duration:.6g} s")
+        samples = self.duration / period
+        memory_guard("period", period, samples, SAMPLE_BYTES + SAMPLE_BYTES_PER_JOINT * self.n_dof,
+                     f"time samples over the {self.duration:.6g} s motion")
+        # a duration that is a whole number of periods up to round-off gets no extra period
+        steps = max(int(np.ceil(samples - STEP_COUNT_SLACK)), 1)
+        t = period * np.arange(steps + 1, dtype=float)
+        sampler = cast(Sampler, self.sampler)     # set by __post_init__
+        end = min(self.duration, sampler.duration)
+        moving = int(np.searchsorted(t, end, side="right"))     # samples within the motion ...
+        moving = min(moving, t.size - 1)                         # ... the last one always at rest
+        q, qd, qdd, tau = (np.empty((t.size, self.n_dof)) for _ in range(4))
+        q[:moving], qd[:moving], qdd[:moving], tau[:moving] = sampler.sample(t[:moving])
+        q_end = sampler.sample(np.array([end]))[0][0]
+        q[moving:], qd[moving:], qdd[moving:] = q_end, 0.0, 0.0
+        tau[moving:] = self._rest_torque(q_end, self.tau[-1], robot)
+        return Trajectory(t, q, qd, qdd, tau, self.source, sampler, self.joint_names, self.robot_name)
+
+    def _rest_torque(self, q: NDArray[np.float64], last: NDArray[np.float64],
+                     robot: Robot | None) -> NDArray[np.float64]:
+        """The torque holding the robot at rest at ``q`` (n,): ``robot``'s (else the sampler's) or ``last``."""
+        if robot is None:
+            robot = getattr(self.sampler, "robot", None)
+        if robot is None:
+            return last
+        check_robot("robot", robot)
+        if robot.n_dof != self.n_dof:
+            raise CpptpValueError(f"robot has {robot.n_dof} joints, trajectory has {self.n_dof}")
+        zero = np.zeros((1, self.n_dof))
+        return np.asarray(robot.rnea_batch(q[None, :], zero, zero)[0], dtype=float)
+
+    def _within(self, dt: float) -> Trajectory:
+        """Samples every ``dt`` within the motion, its end included (not a whole period: the metrics')."""
+        steps = max(int(np.ceil(self.duration / dt - STEP_COUNT_SLACK)), 1)
+        memory_guard("dt", dt, steps, SAMPLE_BYTES + SAMPLE_BYTES_PER_JOINT * self.n_dof,
+                     f"time samples over the {self.duration:.6g} s motion")
+        t = np.append(dt * np.arange(steps), self.t[-1])
+        sampler = cast(Sampler, self.sampler)     # set by __post_init__
+        return Trajectory(t, *sampler.sample(t), self.source, sampler, self.joint_names, self.robot_name)
 
     def _fine(self, dt: float | None) -> Trajectory:
-        return self if dt is None else self.resample(check.positive("dt", dt, unit="s"))
+        if dt is None:
+            return self
+        dt = check.positive("dt", dt, unit="s")
+        if dt > self.duration:
+            raise CpptpValueError(f"dt = {dt!r} s is longer than the {self.duration:.6g} s motion; "
+                                  f"use dt <= {self.duration:.6g} s")
+        return self._within(dt)
 
     def energy(self, dt: float | None = 1e-3) -> float:
         """Mechanical work without recuperation ``∫ Σ_k |tau_k qd_k| dt``, J (docs/theory.md eq. 8).
@@ -235,43 +319,111 @@ class Trajectory:
             A robot with another joint count, a non-positive ``dt``, negative
             tolerances, or a ``dt`` whose samples cannot fit in memory.
         """
-        return audit_trajectory(self, robot, dt=dt, tolerance=tolerance, torque_tolerance=torque_tolerance,
+        if dt is not None and check.positive("dt", dt, unit="s") > self.duration:
+            raise CpptpValueError(f"dt = {dt!r} s is longer than the {self.duration:.6g} s motion: sampling "
+                                  f"every dt would keep only its two ends; use dt <= {self.duration:.6g} s")
+        subject = _WithinMotion(self.t, self.q, self.qd, self.qdd, self.tau, self.source, self.sampler,
+                                self.joint_names, self.robot_name)
+        return audit_trajectory(subject, robot, dt=dt, tolerance=tolerance, torque_tolerance=torque_tolerance,
                                 position_jump_tolerance=position_jump_tolerance,
                                 speed_jump_tolerance=speed_jump_tolerance,
                                 exact=not isinstance(self.sampler, LinearSampler))
 
     # -- export --------------------------------------------------------------------
-    def _columns(self) -> tuple[list[str], NDArray[np.float64]]:
-        names = ["t"]
-        for key in ("q", "qd", "qdd", "tau"):
-            names += [f"{key}{k}" for k in range(self.n_dof)]
-        data = np.column_stack([self.t, self.q, self.qd, self.qdd, self.tau])
-        return names, data
+    def _facts(self) -> Metadata:
+        return Metadata(self.source, self.joint_names, self.robot_name, self.period)
 
     def to_csv(self, path: FilePath) -> None:
-        """Write the samples as CSV, exact round trip (source included).
+        """Write the samples as CSV, exact round trip (source, names and period included).
 
-        Line 1 is the header ``t,q0..,qd0..,qdd0..,tau0..``, then one row per
-        sample with 17 digits, then ``# source = "<source>"`` (JSON-quoted; pass
-        ``comment="#"`` to pandas or NumPy readers).
+        Line 1 is the header ``t[s],q_<joint>[rad]..,qd_<joint>[rad/s]..,qdd_<joint>[rad/s^2]..,
+        tau_<joint>[Nm]..`` (``q0[rad]`` .. without joint names), then one row per
+        sample with 17 digits, then comment lines ``# source = "<source>"``,
+        ``# robot = "<name>"`` and ``# period = <s>`` (JSON values, the last two
+        where known; pass ``comment="#"`` to pandas or NumPy readers).
         The name must end in ``.csv`` (what :meth:`load` reads as CSV).
         """
-        names, data = self._columns()
-        files.write_csv(path, self.source, names, data)
+        data = np.column_stack([self.t, self.q, self.qd, self.qdd, self.tau])
+        files.write_csv(path, self._facts(), data)
 
-    def to_json(self, path: FilePath) -> None:
-        """Write the samples as JSON (lists of floats, full precision); the name must end in ``.json``."""
-        files.write_json(path, {"source": self.source, "t": self.t.tolist(), "q": self.q.tolist(),
-                                "qd": self.qd.tolist(), "qdd": self.qdd.tolist(), "tau": self.tau.tolist()})
+    def to_joint_trajectory(self) -> dict[str, Any]:
+        """The fields of a ROS 2 ``trajectory_msgs/msg/JointTrajectory``, as plain dicts and lists.
+
+        ``{"header": {"stamp": {"sec": 0, "nanosec": 0}, "frame_id": ""},
+        "joint_names": [...], "points": [{"positions", "velocities",
+        "accelerations", "effort", "time_from_start": {"sec", "nanosec"}}, ...]}``,
+        one point per sample (rad, rad/s, rad/s², Nm; times to the nearest
+        nanosecond).  The header is left to the user (a stamp of 0: start at
+        once).  ``rosidl_runtime_py.set_message_fields(msg, fields)`` fills a
+        message from it; sample a controller's period first (:meth:`resample`).
+
+        Raises
+        ------
+        cpptp.errors.CpptpValueError
+            A trajectory without joint names (a ROS controller matches joints
+            by name): ``dataclasses.replace(tr, joint_names=robot.joint_names)``.
+        """
+        if self.joint_names is None:
+            raise CpptpValueError("joint_names is None: a ROS JointTrajectory names its joints; set them with "
+                                  "dataclasses.replace(trajectory, joint_names=robot.joint_names)")
+        return joint_trajectory(self.joint_names, self.t, self.q, self.qd, self.qdd, self.tau)
+
+    def to_json(self, path: FilePath, format: TrajectoryFormat | str = TrajectoryFormat.JSON) -> None:
+        """Write the samples as JSON (lists of floats, full precision); the name must end in ``.json``.
+
+        ``format``: ``TrajectoryFormat.JSON`` (``"json"``) writes cpptp's layout
+        (``t, q, qd, qdd, tau``, ``source``, ``joint_names``, ``robot``,
+        ``period``, ``units``); ``TrajectoryFormat.ROS`` (``"ros"``) the
+        fields of :meth:`to_joint_trajectory`.  :meth:`load` reads both.
+        """
+        layout = check.member("format", format, TrajectoryFormat, by_value=True)
+        if layout is TrajectoryFormat.ROS:
+            files.write_json(path, self.to_joint_trajectory())
+            return
+        if layout is not TrajectoryFormat.JSON:
+            raise CpptpValueError(f"format = {layout} is not a JSON layout: use TrajectoryFormat.JSON or "
+                                  f"TrajectoryFormat.ROS (to_{layout.value} writes {layout.value.upper()})")
+        files.write_json(path, {"source": self.source, "robot": self.robot_name,
+                                "joint_names": None if self.joint_names is None else list(self.joint_names),
+                                "period": self.period, "units": dict(UNITS), "t": self.t.tolist(),
+                                "q": self.q.tolist(), "qd": self.qd.tolist(), "qdd": self.qdd.tolist(),
+                                "tau": self.tau.tolist()})
 
     def to_npz(self, path: FilePath) -> None:
-        """Write the samples as a NumPy ``.npz`` archive; the name must end in ``.npz``."""
-        files.write_npz(path, {"t": self.t, "q": self.q, "qd": self.qd, "qdd": self.qdd,
-                               "tau": self.tau, "source": np.array(self.source)})
+        """Write the samples as a NumPy ``.npz`` archive; the name must end in ``.npz``.
+
+        Arrays ``t, q, qd, qdd, tau``, and ``source``, ``units`` (one per array,
+        in that order), ``joint_names``, ``robot`` and ``period`` (the last three
+        where known).
+        """
+        arrays: dict[str, Any] = {"t": self.t, "q": self.q, "qd": self.qd, "qdd": self.qdd, "tau": self.tau,
+                                  "source": np.array(self.source), "units": np.array([UNITS[k] for k in KEYS])}
+        if self.joint_names is not None:
+            arrays["joint_names"] = np.array(self.joint_names)
+        if self.robot_name is not None:
+            arrays["robot"] = np.array(self.robot_name)
+        if self.period is not None:
+            arrays["period"] = np.array(self.period)
+        files.write_npz(path, arrays)
+
+    def write(self, path: FilePath, format: TrajectoryFormat | str) -> None:
+        """Write the samples in ``format`` (a :class:`TrajectoryFormat` or its value, ``"csv"`` ...)."""
+        layout = check.member("format", format, TrajectoryFormat, by_value=True)
+        if layout is TrajectoryFormat.CSV:
+            self.to_csv(path)
+        elif layout is TrajectoryFormat.NPZ:
+            self.to_npz(path)
+        else:
+            self.to_json(path, layout)
 
     @classmethod
     def load(cls, path: FilePath) -> Trajectory:
-        """Read a trajectory written by ``to_csv``, ``to_json`` or ``to_npz`` (by suffix).
+        """Read a trajectory written by ``to_csv``, ``to_json`` (either layout) or ``to_npz`` (by suffix).
+
+        Joint names, robot name and source come back as written; files
+        written before cpptp wrote them (header ``t,q0,...``) load without.
+        A ROS JointTrajectory loads with source ``"ros"``; it must give
+        positions, velocities, accelerations and effort at every point.
 
         Raises
         ------
@@ -284,9 +436,10 @@ class Trajectory:
         if not os.path.isfile(name):
             raise TrajectoryFileError(f"trajectory file {name!r} not found")
         try:
-            arrays, source = read(name)
+            arrays, facts = read(name)
             t, q, qd, qdd, tau = arrays
-            return cls(t, q, qd, qdd, tau, source=source)
+            return cls(t, q, qd, qdd, tau, source=facts.source, joint_names=facts.joint_names,
+                       robot_name=facts.robot_name)
         except TrajectoryFileError:
             raise
         except CpptpValueError as exc:
@@ -294,3 +447,15 @@ class Trajectory:
         except files.READ_ERRORS as exc:
             raise TrajectoryFileError(
                 f"trajectory file {name!r} is truncated or corrupted: {type(exc).__name__}: {exc}") from None
+
+
+class _WithinMotion(Trajectory):
+    """The audit's view of a trajectory: :meth:`resample` samples within the motion, its end included.
+
+    The audit checks the motion itself, up to its end: a motion that ends
+    moving (a closed loop's run of a set length) is not stopped dead by the
+    hold at rest of :meth:`Trajectory.resample`.
+    """
+
+    def resample(self, period: float, robot: Robot | None = None) -> Trajectory:
+        return self._within(period)

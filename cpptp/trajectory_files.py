@@ -3,9 +3,12 @@
 Every writer goes through :func:`atomic_write` (a temporary file in the
 target's folder, renamed over it), so a failed write leaves nothing behind, and
 the file gets the mode an ordinary ``open`` would give it.  Each format keeps
-the trajectory's ``source``; the CSV in a last comment line
-``# source = "<json string>"`` (after the samples, so that line 1 stays the
-header; a file without that line reads as ``"file"``).
+the trajectory's ``source``, joint names, robot name and period
+(:mod:`cpptp.trajectory_formats`); the CSV in comment lines after the samples
+(``# source = "<json string>"``, ``# robot = ...``, ``# period = ...``), so that
+line 1 stays the header; a file without them reads as source ``"file"``, with
+no joint names, robot or period.  A JSON file may also be a ROS 2
+JointTrajectory (:func:`cpptp.trajectory_formats.joint_trajectory`).
 
 A file to read may come from anyone: the readers decide on what it declares
 before they read its contents.  A CSV or JSON file is refused on its size
@@ -36,15 +39,19 @@ from . import validation as check
 from .errors import CpptpValueError, TrajectoryFileError
 from .memory import format_bytes, memory_guard
 from .validation import finite_array
+from .trajectory_formats import (KEYS, UNITS, Metadata, check_declared_period, column_names, from_joint_trajectory,
+                                 is_joint_trajectory, parse_header)
 
-#: The last line of a CSV written by cpptp, before the JSON-quoted source.
+#: The last lines of a CSV written by cpptp: ``# <key> = <JSON value>``, the source first.
 CSV_SOURCE_PREFIX = "# source = "
+#: The facts a CSV's comment lines carry, and the :class:`Metadata` field each fills.
+CSV_FACTS = {"source": "source", "robot": "robot_name", "period": "period"}
 #: Mode of a new file before the umask, as ``open(..., "w")`` creates it.
 NEW_FILE_MODE = 0o666
 #: Suffix of each format (lower case, as :func:`reader` compares).
 SUFFIXES = {"csv": ".csv", "json": ".json", "npz": ".npz"}
 
-_KEYS = ("t", "q", "qd", "qdd", "tau")
+_KEYS = KEYS
 
 #: Peak memory of ``Trajectory.load`` per byte of a JSON file, bytes: measured 3.2 on a file
 #: cpptp wrote, up to 25 on one made to take the most (``[{}, {}, ...]``), by
@@ -56,8 +63,8 @@ CSV_BYTES_PER_FILE_BYTE = 16
 #: shapes their headers declare), bytes: measured 2.1, float64 and int32 arrays alike.
 NPZ_BYTES_PER_ARRAY_BYTE = 3
 
-#: What a reader returns: the arrays ``[t, q, qd, qdd, tau]`` and the trajectory's source.
-Contents = tuple[list[NDArray[np.float64]], str]
+#: What a reader returns: the arrays ``[t, q, qd, qdd, tau]`` and what the file says about them.
+Contents = tuple[list[NDArray[np.float64]], Metadata]
 #: A file path: ``str`` or ``os.PathLike``.
 FilePath = str | os.PathLike[str]
 
@@ -155,11 +162,16 @@ def _npy_header(name: str, archive: zipfile.ZipFile, info: zipfile.ZipInfo) -> H
 
 def _check_npz_headers(name: str, headers: Mapping[str, Header]) -> None:
     """Refuse, from the headers alone, arrays no trajectory has: ``t`` (K,), the others (K, n) of numbers."""
+    strings = {"source": (), "robot": (), "joint_names": (headers["q"][0][-1:]), "units": (len(_KEYS),)}
     for key, (shape, dtype) in headers.items():
-        if key == "source":
-            if dtype.kind != "U" or shape != ():
-                raise _file_error(name, f"array 'source' has shape {shape} and dtype {dtype}; expected a "
-                                        f"string (shape (), dtype <U)")
+        if key in strings:
+            if dtype.kind != "U" or shape != strings[key]:
+                raise _file_error(name, f"array {key!r} has shape {shape} and dtype {dtype}; expected "
+                                        f"strings (shape {strings[key]}, dtype <U)")
+        elif key == "period":
+            if dtype.kind != "f" or shape != ():
+                raise _file_error(name, f"array 'period' has shape {shape} and dtype {dtype}; expected a "
+                                        f"number of seconds (shape (), float)")
         elif dtype.kind not in "biuf":
             raise _file_error(name, f"array {key!r} has dtype {dtype}; a trajectory's arrays are real numbers")
     t_shape, q_shape = headers["t"][0], headers["q"][0]
@@ -178,7 +190,7 @@ def _read_npz(name: str) -> Contents:
     """The arrays of an NPZ file, refused on the sizes and shapes it declares before any is unpacked."""
     try:
         with zipfile.ZipFile(name) as archive:
-            keys = [*_KEYS, "source"]
+            keys = [*_KEYS, *NPZ_FACTS]
             members = {key: _npz_member(archive, key) for key in keys}
             missing = [k for k in _KEYS if members[k] is None]
             if missing:
@@ -206,8 +218,30 @@ def _read_npz(name: str) -> Contents:
     except (RuntimeError, NotImplementedError) as exc:
         # zipfile's words for an encrypted member or a compression it cannot unpack.
         raise _file_error(name, f"member cannot be unpacked: {exc}") from None
-    source = str(arrays["source"]) if "source" in arrays else "file"
-    return [arrays[k] for k in _KEYS], source
+    times = arrays["t"]
+    try:
+        _check_units(arrays["units"].tolist() if "units" in arrays else None)
+        period = check_declared_period(float(arrays["period"]) if "period" in arrays else None, times)
+    except ValueError as exc:
+        raise _file_error(name, str(exc)) from None
+    facts = Metadata(source=str(arrays["source"]) if "source" in arrays else "file",
+                     joint_names=tuple(arrays["joint_names"].tolist()) if "joint_names" in arrays else None,
+                     robot_name=str(arrays["robot"]) if "robot" in arrays else None, period=period)
+    return [arrays[k] for k in _KEYS], facts
+
+
+#: The NPZ members beside the arrays: what they say about them.
+NPZ_FACTS = ("source", "joint_names", "robot", "period", "units")
+
+
+def _check_units(units: object) -> None:
+    """Refuse a file's ``units`` (a list in :data:`KEYS` order, or a mapping) other than cpptp's."""
+    if units is None:
+        return
+    if isinstance(units, list) and len(units) == len(_KEYS):
+        units = dict(zip(_KEYS, units))
+    if not isinstance(units, dict) or units != dict(UNITS):
+        raise ValueError(f"units = {str(units)[:120]}, but cpptp reads {dict(UNITS)} (convert the file)")
 
 
 def _read_json(name: str) -> Contents:
@@ -223,12 +257,31 @@ def _read_json(name: str) -> Contents:
                                     f"levels); a trajectory nests 3: an object of arrays of rows") from None
     if not isinstance(doc, dict):
         raise _file_error(name, f"expected a JSON object with keys {list(_KEYS)}, got a {type(doc).__name__}")
+    if is_joint_trajectory(doc):
+        try:
+            arrays, joint_names = from_joint_trajectory(doc)
+        except ValueError as exc:
+            raise _file_error(name, f"a ROS JointTrajectory, but {exc}") from None
+        return arrays, Metadata(source="ros", joint_names=joint_names)
     missing = [k for k in _KEYS if k not in doc]
     if missing:
-        raise _file_error(name, f"missing keys {missing} (has {sorted(doc)})")
+        raise _file_error(name, f"missing keys {missing} (has {sorted(doc)}); a ROS JointTrajectory has "
+                                f"'joint_names' and 'points'")
     arrays = [finite_array(k, doc[k]) for k in _KEYS]
     source = doc.get("source", "file")
-    return arrays, source if isinstance(source, str) else "file"
+    robot = doc.get("robot")
+    if robot is not None and not isinstance(robot, str):
+        raise _file_error(name, f"robot = {str(robot)[:60]} must be a string or null")
+    try:
+        _check_units(doc.get("units"))
+        times = finite_array("t", doc["t"])
+        period = check_declared_period(doc.get("period"), times) if times.ndim == 1 and times.size > 1 else None
+    except ValueError as exc:
+        raise _file_error(name, str(exc)) from None
+    names = doc.get("joint_names")
+    return arrays, Metadata(source=source if isinstance(source, str) else "file",
+                            joint_names=None if names is None else tuple(names) if isinstance(names, list) else names,
+                            robot_name=robot, period=period)
 
 
 def _read_csv(name: str) -> Contents:
@@ -236,26 +289,12 @@ def _read_csv(name: str) -> Contents:
     with open(name, encoding="utf-8") as f:
         header = f.readline().strip().split(",")
         body = f.read()
-    if len(header) < 5 or (len(header) - 1) % 4:
-        raise _file_error(name, f"header has {len(header)} columns {header[:6]}...; expected "
-                                f"1 + 4 n: t, q0.., qd0.., qdd0.., tau0..")
-    n = (len(header) - 1) // 4
-    expected = ["t"] + [f"{key}{k}" for key in ("q", "qd", "qdd", "tau") for k in range(n)]
-    if header != expected:
-        wrong = next(i for i, (h, e) in enumerate(zip(header, expected)) if h != e)
-        raise _file_error(name, f"header column {wrong} is {header[wrong]!r}, expected {expected[wrong]!r} "
-                                f"(header must be {','.join(expected)})")
+    try:
+        n, joint_names = parse_header(header)
+    except ValueError as exc:
+        raise _file_error(name, str(exc)) from None
     rows = [line for line in body.splitlines() if line.strip()]
-    source = "file"
-    if rows and rows[-1].startswith(CSV_SOURCE_PREFIX):
-        text = rows.pop()[len(CSV_SOURCE_PREFIX):]
-        try:
-            source = json.loads(text)
-        except json.JSONDecodeError as exc:
-            raise _file_error(name, f"last line: the source after {CSV_SOURCE_PREFIX!r} is not a JSON "
-                                    f"string ({exc})") from None
-        if not isinstance(source, str):
-            raise _file_error(name, f"last line: the source must be a JSON string, got {text[:60]!r}")
+    facts = _csv_facts(name, rows)
     data = np.empty((len(rows), len(header)))
     for i, line in enumerate(rows):
         cells = line.split(",")
@@ -266,7 +305,36 @@ def _read_csv(name: str) -> Contents:
         except ValueError:
             raise _file_error(name, f"line {i + 2} is not numeric: {line[:60]!r}") from None
     blocks = [data[:, 1 + i * n:1 + (i + 1) * n] for i in range(4)]
-    return [data[:, 0], *blocks], source
+    period = facts.pop("period", None)
+    if period is not None and data.shape[0] > 1:
+        try:
+            period = check_declared_period(period, data[:, 0])
+        except ValueError as exc:
+            raise _file_error(name, f"comment line: {exc}") from None
+    return [data[:, 0], *blocks], Metadata(joint_names=joint_names, period=period, **facts)
+
+
+def _csv_facts(name: str, rows: list[str]) -> dict[str, Any]:
+    """The facts of a CSV's closing comment lines ``# <key> = <JSON>``, removed from ``rows``.
+
+    Keys other than :data:`CSV_FACTS` are skipped (a later cpptp may write more).
+    """
+    facts: dict[str, Any] = {}
+    while rows and rows[-1].startswith("#"):
+        line = rows.pop()
+        key, sep, text = line[1:].partition("=")
+        key = key.strip()
+        if not sep or not key:
+            raise _file_error(name, f"comment line {line[:60]!r} is not '# <key> = <JSON value>'")
+        try:
+            value = json.loads(text)
+        except json.JSONDecodeError as exc:
+            raise _file_error(name, f"comment line: the {key} after '# {key} = ' is not JSON ({exc})") from None
+        if key in ("source", "robot") and not isinstance(value, str):
+            raise _file_error(name, f"comment line: the {key} must be a JSON string, got {text.strip()[:60]!r}")
+        if key in CSV_FACTS:
+            facts[CSV_FACTS[key]] = value
+    return facts
 
 
 def _new_file_mode(target: FsPath) -> int:
@@ -336,10 +404,20 @@ def check_suffix(path: FilePath, kind: str) -> None:
             f"Trajectory.load reads a file by its suffix, so name it *{want}")
 
 
-def write_csv(path: FilePath, source: str, names: Sequence[str], data: ArrayLike) -> None:
-    """The samples as CSV: the header line, one row per sample (17 digits), the source line."""
+def write_csv(path: FilePath, facts: Metadata, data: ArrayLike) -> None:
+    """The samples as CSV: the header line (:func:`column_names`), one row per sample (17 digits), the facts.
+
+    ``data`` has shape (K, 1 + 4 n): ``t, q, qd, qdd, tau`` side by side.
+    """
+    n = (np.shape(data)[1] - 1) // 4
+    names = column_names(n, facts.joint_names)
+    lines = [CSV_SOURCE_PREFIX + json.dumps(facts.source)]
+    if facts.robot_name is not None:
+        lines.append(f"# robot = {json.dumps(facts.robot_name)}")
+    if facts.period is not None:
+        lines.append(f"# period = {facts.period!r}")
     atomic_write(path, lambda f: np.savetxt(f, data, delimiter=",", header=",".join(names), comments="",
-                                             footer=CSV_SOURCE_PREFIX + json.dumps(source), fmt="%.17g"), "csv")
+                                             footer="\n".join(lines), fmt="%.17g"), "csv")
 
 
 def write_json(path: FilePath, doc: Mapping[str, Any]) -> None:

@@ -8,6 +8,7 @@ paths, a trajectory and the damaged files are built once for the module.
 
 from __future__ import annotations
 
+import dataclasses
 import io
 import json
 import math
@@ -56,7 +57,7 @@ def _write_damaged_files(folder: FsPath, tr: cpptp.Trajectory) -> None:
         getattr(tr, f"to_{suffix}")(folder / f"good.{suffix}")
     csv = (folder / "good.csv").read_text().splitlines()
     (folder / "truncated.csv").write_text("\n".join(csv[:5] + [csv[5][: len(csv[5]) // 2]]))
-    (folder / "header.csv").write_text("\n".join([csv[0].replace("qdd0", "acc0")] + csv[1:]))
+    (folder / "header.csv").write_text("\n".join([csv[0].replace("qdd_joint1", "acc_joint1")] + csv[1:]))
     (folder / "words.csv").write_text("\n".join(csv[:3] + ["0.5,a,b,c,d,e,f,g,h"] + csv[3:]))
     (folder / "empty.csv").write_text("")
     (folder / "headonly.csv").write_text(csv[0] + "\n")
@@ -74,6 +75,13 @@ def _write_damaged_files(folder: FsPath, tr: cpptp.Trajectory) -> None:
     np.savez(folder / "nokey.npz", t=tr.t, q=tr.q)
     (folder / "shape.npz").write_bytes(b"")
     np.savez(folder / "shape.npz", t=tr.t, q=tr.q, qd=tr.qd[:-1], qdd=tr.qdd, tau=tr.tau)
+    # -- issue 17: export --
+    (folder / "degrees.csv").write_text("\n".join([csv[0].replace("q_joint2[rad]", "q_joint2[deg]")] + csv[1:]))
+    (folder / "mixed.csv").write_text("\n".join([csv[0].replace("qd_joint2", "qd_elbow")] + csv[1:]))
+    ros = tr.resample(0.01).to_joint_trajectory()
+    ros["points"][3]["effort"] = []
+    (folder / "noeffort.json").write_text(json.dumps(ros))
+    (folder / "period.json").write_text(json.dumps(dict(doc, period=0.5)))
     # -- issue 16: file sizes --
     (folder / "deep.json").write_text('{"t": ' + "[" * 100_000)
     for name in ("huge.json", "huge.csv"):
@@ -458,7 +466,7 @@ CASES = [
     ("load csv truncated", lambda c: cpptp.Trajectory.load(c.files / "truncated.csv"), TrajectoryFileError,
      ["truncated.csv", "line 6"]),
     ("load csv header", lambda c: cpptp.Trajectory.load(c.files / "header.csv"), TrajectoryFileError,
-     ["header.csv", "'acc0'", "'qdd0'"]),
+     ["header.csv", "'acc_joint1[rad/s^2]'", "qdd_<joint name>"]),
     ("load csv words", lambda c: cpptp.Trajectory.load(c.files / "words.csv"), TrajectoryFileError,
      ["words.csv", "line 4"]),
     ("load csv empty", lambda c: cpptp.Trajectory.load(c.files / "empty.csv"), TrajectoryFileError,
@@ -485,6 +493,36 @@ CASES = [
      ["nokey.npz", "'qd'"]),
     ("load npz shape", lambda c: cpptp.Trajectory.load(c.files / "shape.npz"), TrajectoryFileError,
      ["shape.npz", "qd", "shape"]),
+    # -- issue 17: export --
+    ("load csv unit", lambda c: cpptp.Trajectory.load(c.files / "degrees.csv"), TrajectoryFileError,
+     ["degrees.csv", "'q_joint2[deg]'", "unit 'deg'", "'rad'"]),
+    ("load csv names differ", lambda c: cpptp.Trajectory.load(c.files / "mixed.csv"), TrajectoryFileError,
+     ["mixed.csv", "'joint2'", "'elbow'", "same joints"]),
+    ("load ros no effort", lambda c: cpptp.Trajectory.load(c.files / "noeffort.json"), TrajectoryFileError,
+     ["noeffort.json", "JointTrajectory", "points[3].effort has 0 values, expected 2"]),
+    ("load json period", lambda c: cpptp.Trajectory.load(c.files / "period.json"), TrajectoryFileError,
+     ["period.json", "period = 0.5 s", "not every 0.5 s"]),
+    ("trajectory joint_names count", lambda c: cpptp.Trajectory(c.trajectory.t, c.trajectory.q, c.trajectory.qd,
+                                                                c.trajectory.qdd, c.trajectory.tau,
+                                                                joint_names=("a",)),
+     CpptpValueError, ["joint_names", "1 names ['a']", "2 joints"]),
+    ("trajectory joint_names twice", lambda c: cpptp.Trajectory(c.trajectory.t, c.trajectory.q, c.trajectory.qd,
+                                                                c.trajectory.qdd, c.trajectory.tau,
+                                                                joint_names=("a", "a")),
+     CpptpValueError, ["joint_names", "['a']", "more than once"]),
+    ("trajectory robot_name", lambda c: cpptp.Trajectory(c.trajectory.t, c.trajectory.q, c.trajectory.qd,
+                                                         c.trajectory.qdd, c.trajectory.tau, robot_name=5),
+     CpptpValueError, ["robot_name", "5"]),
+    ("to_csv joint name comma", lambda c: dataclasses.replace(c.trajectory, joint_names=("a,b", "c")).to_csv(
+        c.files / "comma.csv"), CpptpValueError, ["joint_names[0]", "'a,b'", "CSV"]),
+    ("to_json format", lambda c: c.trajectory.to_json(c.files / "x.json", format="xml"), CpptpValueError,
+     ["format", "'xml'", "TrajectoryFormat.ROS ('ros')"]),
+    ("to_json format csv", lambda c: c.trajectory.to_json(c.files / "x.json", format=cpptp.TrajectoryFormat.CSV),
+     CpptpValueError, ["format", "TrajectoryFormat.CSV", "not a JSON layout"]),
+    ("to_joint_trajectory no names", lambda c: dataclasses.replace(c.trajectory, joint_names=None)
+     .to_joint_trajectory(), CpptpValueError, ["joint_names is None", "JointTrajectory"]),
+    ("resample robot joints", lambda c: c.trajectory.resample(1e-2, robot=c.ur5), CpptpValueError,
+     ["robot has 6 joints", "trajectory has 2"]),
     # -- issue 16: file sizes --
     ("load json deep", lambda c: cpptp.Trajectory.load(c.files / "deep.json"), TrajectoryFileError,
      ["deep.json", "nested deeper"]),
@@ -508,7 +546,7 @@ CASES = [
      ["torque_tolerance", "nan"]),
     ("audit robot name", lambda c: c.trajectory.audit("planar2dof"), CpptpValueError, ["robot", "'planar2dof'"]),
     ("audit joints differ", lambda c: c.trajectory.audit(c.ur5), CpptpValueError, ["6", "2", "joints"]),
-    ("resample dt zero", lambda c: c.trajectory.resample(0.0), CpptpValueError, ["dt", "0.0"]),
+    ("resample period zero", lambda c: c.trajectory.resample(0.0), CpptpValueError, ["period", "0.0"]),
     ("energy dt negative", lambda c: c.trajectory.energy(dt=-1.0), CpptpValueError, ["dt", "-1.0"]),
     ("control_energy R", lambda c: c.trajectory.control_energy(R="x"), CpptpValueError, ["R", "'x'"]),
     # -- simulate ------------------------------------------------------------------------

@@ -53,7 +53,7 @@ def test_audit_of_saved_motion_reports_the_audit(saved, suffix):
     assert summary["ok"] == expected.ok
     assert out.returncode == (0 if expected.ok else 1)
     assert summary["worst_ratio"] == pytest.approx(expected.worst_ratio, rel=1e-12)
-    assert summary["duration"] == pytest.approx(res.duration, abs=1e-12)
+    assert res.duration <= summary["duration"] < res.duration + 1e-3       # saved at k * 1 ms, end held
     assert {c["limit"] for c in summary["checks"]} >= {"torque", "speed"}
 
 

@@ -8,6 +8,7 @@ import json
 import math
 import re
 
+import numpy as np
 import pytest
 from cli_run import SEED_TASK, run
 
@@ -35,8 +36,9 @@ def test_solve_task_writes_trajectories_and_summary(tmp_path):
     from cpptp import Trajectory
 
     saved = Trajectory.load(tmp_path / "seed_arm_dp_straight.npz")
-    assert saved.duration == pytest.approx(expected.duration, abs=1e-12)
-    assert saved.t[1] == pytest.approx(4e-3)
+    assert saved.period == 4e-3 and saved.t.tolist() == [k * 4e-3 for k in range(saved.t.size)]
+    assert expected.duration <= saved.duration < expected.duration + 4e-3      # rounded up, held at rest
+    assert saved.joint_names == robot.joint_names and np.all(saved.qd[-1] == 0.0)
     reloaded = json.loads((tmp_path / "summary.json").read_text())
     assert reloaded["rows"][0]["duration"] == pytest.approx(row["duration"], rel=1e-15)
     assert (tmp_path / "comparison.csv").read_text().startswith("task,method,status,ok,solver_status,duration,")

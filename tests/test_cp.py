@@ -170,7 +170,7 @@ def test_trajectory_samples_follow_the_path(arm, seed_path):
     rel = fine.q - SEED_START
     off = rel - np.outer(rel @ direction, direction)
     assert np.abs(off).max() < 1e-9
-    assert fine.t[-1] == pytest.approx(res.duration)
+    assert res.duration <= fine.t[-1] < res.duration + 1e-3        # rounded up to a whole period
     # speeds by finite differences of positions
     fd = np.gradient(fine.q, fine.t, axis=0)
     assert np.abs(fd[1:-1] - fine.qd[1:-1]).max() < 0.02 * np.abs(fine.qd).max()

@@ -23,7 +23,7 @@ LAYERS: tuple[tuple[str, ...], ...] = (
      "cpptp.result", "cpptp.rotations", "cpptp.runge_kutta"),
     ("cpptp.robots",),
     ("cpptp.paths",),
-    ("cpptp.sample_jumps", "cpptp.trajectory", "cpptp.trajectory_files",
+    ("cpptp.sample_jumps", "cpptp.trajectory", "cpptp.trajectory_files", "cpptp.trajectory_formats",
      "cpptp.audit", "cpptp.simulate"),
     ("cpptp.cp",),
     ("cpptp.reference",),

@@ -55,7 +55,8 @@ def assert_described_by_manifest(folder: Path) -> dict:
         if name.endswith(".npz"):
             method = name[len(summary["task"]) + 1: -len(".npz")]
             duration = rows[method]["duration"] if rows else summary["duration"]
-            assert cpptp.Trajectory.load(folder / name).duration == pytest.approx(duration, rel=1e-9)
+            saved = cpptp.Trajectory.load(folder / name)      # the end rounded up to a whole period
+            assert duration * (1 - 1e-9) <= saved.duration < duration + saved.period
     assert not [p for p in folder.parent.iterdir() if p.name.endswith(".partial") or ".old-" in p.name]
     return summary
 

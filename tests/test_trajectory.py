@@ -63,13 +63,13 @@ def test_energy_and_control_energy_closed_form():
     assert tr.control_energy(R=[2.0, 0.0], dt=None) == pytest.approx(32 * 2.0)
 
 
-def test_resample_includes_both_ends():
+def test_resample_starts_at_zero_and_refuses_a_zero_period():
     robot = Planar2DoF()
     tr = _constant_acceleration(robot, [1.0, 1.0], duration=0.95)
-    fine = tr.resample(0.1)
-    assert fine.t[0] == 0.0 and fine.t[-1] == pytest.approx(0.95)
+    fine = tr.resample(0.1)      # the end rounded up to 1.0 s: tests/test_export.py
+    assert fine.t[0] == 0.0 and fine.t[-1] == 1.0
     assert np.all(np.diff(fine.t) > 0) and np.diff(fine.t).max() <= 0.1 + 1e-12
-    with pytest.raises(cpptp.CpptpValueError, match="dt"):
+    with pytest.raises(cpptp.CpptpValueError, match="period"):
         tr.resample(0.0)
 
 

@@ -58,12 +58,13 @@ def test_csv_keeps_the_header_first_and_reads_old_files(tr, tmp_path):
     path = tmp_path / "x.csv"
     tr.to_csv(path)
     lines = path.read_text().splitlines()
-    assert lines[0] == "t,q0,q1,qd0,qd1,qdd0,qdd1,tau0,tau1"
-    assert lines[-1].startswith("# source = ") and len(lines) == 1 + 11 + 1
+    assert lines[0] == "t[s],q0[rad],q1[rad],qd0[rad/s],qd1[rad/s],qdd0[rad/s^2],qdd1[rad/s^2],tau0[Nm],tau1[Nm]"
+    assert lines[12].startswith("# source = ") and lines[13] == "# period = 0.1" and len(lines) == 1 + 11 + 2
     np.testing.assert_array_equal(np.loadtxt(path, delimiter=",", skiprows=1, comments="#")[:, 0], tr.t)
-    (tmp_path / "old.csv").write_text("\n".join(lines[:-1]) + "\n")     # written before the source line
+    old = ["t,q0,q1,qd0,qd1,qdd0,qdd1,tau0,tau1"] + lines[1:12]       # written before units and the facts
+    (tmp_path / "old.csv").write_text("\n".join(old) + "\n")
     assert Trajectory.load(tmp_path / "old.csv").source == "file"
-    (tmp_path / "bad.csv").write_text("\n".join(lines[:-1] + ["# source = 3"]) + "\n")
+    (tmp_path / "bad.csv").write_text("\n".join(old + ["# source = 3"]) + "\n")
     with pytest.raises(TrajectoryFileError, match="bad.csv.*source must be a JSON string"):
         Trajectory.load(tmp_path / "bad.csv")
 
@@ -84,7 +85,7 @@ def test_upper_case_suffix_is_the_same_format(tr, tmp_path):
 
 
 def test_resample_refuses_a_period_longer_than_the_motion(tr):
-    with pytest.raises(CpptpValueError, match=r"dt = 10\.0 s is longer than the 1 s motion"):
+    with pytest.raises(CpptpValueError, match=r"period = 10\.0 s is longer than the 1 s motion"):
         tr.resample(10.0)
     with pytest.raises(CpptpValueError, match="dt = 1.5 s"):
         tr.audit(Planar2DoF(), dt=1.5)

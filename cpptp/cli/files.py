@@ -13,6 +13,7 @@ from pathlib import Path
 from typing import TYPE_CHECKING
 
 from ..errors import CpptpValueError
+from ..trajectory_formats import column_names
 from .output import CliInputError
 from .output_folder import FileWriter
 
@@ -27,30 +28,37 @@ DEFAULT_PERIOD = 1e-3
 
 
 def motion_files(trajectory: Trajectory, stem: str, period: float) -> list[FileWriter]:
-    """``stem.csv``, ``stem.json`` and ``stem.npz``: ``trajectory`` sampled every ``period`` s."""
+    """``stem.csv``, ``stem.json`` and ``stem.npz``: ``trajectory`` sampled at ``k · period`` s.
+
+    The end is rounded up to a whole period and held at rest
+    (:meth:`cpptp.Trajectory.resample`); the files name the joints.
+    """
     if period > trajectory.duration:
         raise CliInputError(f"--period {period:g} s is longer than the {trajectory.duration:.6g} s motion of "
                             f"{stem}: its files would keep only the two ends; use --period <= "
                             f"{trajectory.duration:.6g}; nothing was written")
     try:
         sampled = trajectory.resample(period)
+        column_names(sampled.n_dof, sampled.joint_names)     # a name a CSV header cannot hold: before writing
     except CpptpValueError as exc:
         raise CliInputError(f"--period {period:g}: {exc}; nothing was written") from None
     return [(f"{stem}.csv", sampled.to_csv), (f"{stem}.json", sampled.to_json), (f"{stem}.npz", sampled.to_npz)]
 
 
 def plot_motions(robot: Robot, motions: Mapping[str, Trajectory], task: str) -> list[FileWriter]:
-    """One figure per motion (``{name: Trajectory}``): normalised speeds and torques, ``<task>_<name>.png``."""
+    """One figure per motion (``{name: Trajectory}``): normalised speeds, accelerations and torques,
+    ``<task>_<name>.png``."""
 
     def figure(name: str, trajectory: Trajectory) -> FileWriter:
         def write(path: Path) -> None:
             # a Figure of its own, not pyplot's: the command runs in a worker thread (cli.main)
             from matplotlib.figure import Figure
 
-            from ..plot import normalised_motion
+            from ..plot import motion_panels, normalised_motion
 
-            fig = Figure(figsize=(7, 5))
-            axes = fig.subplots(2, 1, sharex=True)
+            panels = motion_panels(robot)
+            fig = Figure(figsize=(7, 2.5 * len(panels)))
+            axes = fig.subplots(len(panels), 1, sharex=True)
             normalised_motion(trajectory, robot, axes=axes)
             fig.suptitle(f"{task}, {name}: duration {trajectory.duration:.4f} s")
             fig.tight_layout()

@@ -17,11 +17,12 @@ from typing import NamedTuple, NoReturn
 
 from ..errors import CpptpError, CpptpValueError
 from ..interrupts import stop_on_interrupt
+from ..trajectory_formats import TrajectoryFormat
 from .mpc_command import run_mpc
 from .output import EXIT_BAD_INPUT, EXIT_BROKEN_PIPE, EXIT_FAILED, EXIT_INTERRUPTED, CliInputError
 from .output_folder import discard_staging
 from .task_commands import run_methods
-from .trajectory_commands import run_audit, run_replay, run_robots, run_show
+from .trajectory_commands import run_audit, run_export, run_replay, run_robots, run_show
 
 __all__ = ["main", "parser", "run_command"]
 
@@ -128,13 +129,8 @@ def _add_task_commands(sub: argparse._SubParsersAction[argparse.ArgumentParser],
 
 def _add_trajectory_commands(sub: argparse._SubParsersAction[argparse.ArgumentParser],
                              common: argparse.ArgumentParser) -> None:
-    """``robots``, ``audit``, ``replay`` and ``show``."""
-    robot = argparse.ArgumentParser(add_help=False)
-    which = robot.add_mutually_exclusive_group(required=True)
-    which.add_argument("--robot", metavar="NAME|URDF", help="a shipped robot (see `cpptp robots`) or a URDF file")
-    which.add_argument("--task", metavar="TASK",
-                       help="the robot of a task file, with its options (gears, rotor inertia, friction)")
-    robot.add_argument("--tool-frame", default=None, help="tool frame of a URDF robot")
+    """``robots``, ``audit``, ``replay``, ``show`` and ``export``."""
+    robot = _robot_parent(required=True)
 
     p = sub.add_parser("robots", parents=[common], help="the shipped robot models and their limits")
     p.set_defaults(run=run_robots, needs=())
@@ -162,6 +158,29 @@ def _add_trajectory_commands(sub: argparse._SubParsersAction[argparse.ArgumentPa
     p.add_argument("--output", "-o", required=True, help="figure file (.png, .pdf or .svg)")
     p.add_argument("--dt", type=_positive_float("--dt"), default=1e-3, help="sampling period, s")
     p.set_defaults(run=run_show, needs=())
+
+    p = sub.add_parser("export", parents=[common, _robot_parent(required=False)],
+                       help="a saved motion at a controller's period, as CSV, JSON, NPZ or ROS JointTrajectory")
+    p.add_argument("trajectory", metavar="MOTION", help=".csv, .json or .npz file")
+    p.add_argument("--period", type=_positive_float("--period"), required=True,
+                   help="sampling period, s (the controller's cycle): samples at k * period, the end "
+                        "rounded up to a whole period and held at rest")
+    p.add_argument("--format", choices=[f.value for f in TrajectoryFormat], required=True,
+                   help="csv, json, npz (cpptp's files, joint names and units in them) or ros (the fields "
+                        "of trajectory_msgs/JointTrajectory as JSON)")
+    p.add_argument("--output", "-o", required=True, help="file to write (.csv, .json or .npz, as the format)")
+    p.set_defaults(run=run_export, needs=())
+
+
+def _robot_parent(required: bool) -> argparse.ArgumentParser:
+    """``--robot NAME|URDF`` or ``--task TASK`` (one of them, ``required`` or not), and ``--tool-frame``."""
+    robot = argparse.ArgumentParser(add_help=False)
+    which = robot.add_mutually_exclusive_group(required=required)
+    which.add_argument("--robot", metavar="NAME|URDF", help="a shipped robot (see `cpptp robots`) or a URDF file")
+    which.add_argument("--task", metavar="TASK",
+                       help="the robot of a task file, with its options (gears, rotor inertia, friction)")
+    robot.add_argument("--tool-frame", default=None, help="tool frame of a URDF robot")
+    return robot
 
 
 def parser() -> argparse.ArgumentParser:

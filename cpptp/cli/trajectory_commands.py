@@ -1,4 +1,5 @@
-"""The ``cpptp`` subcommands on shipped robots and saved trajectories: ``robots``, ``audit``, ``replay``, ``show``."""
+"""The ``cpptp`` subcommands on shipped robots and saved trajectories: ``robots``, ``audit``, ``replay``, ``show``,
+``export``."""
 
 from __future__ import annotations
 
@@ -8,6 +9,7 @@ from pathlib import Path
 from typing import TYPE_CHECKING, Any
 
 from .arguments import robot_of, trajectory_of
+from ..errors import CpptpValueError
 from .output import EXIT_FAILED, EXIT_OK, CliInputError, emit, joint_label
 
 if TYPE_CHECKING:
@@ -17,7 +19,7 @@ if TYPE_CHECKING:
     from ..robots import Robot
     from ..trajectory import Trajectory
 
-__all__ = ["run_robots", "run_audit", "run_replay", "run_show"]
+__all__ = ["run_robots", "run_audit", "run_replay", "run_show", "run_export"]
 
 
 def _limits_row(name: str) -> dict[str, Any]:
@@ -92,8 +94,8 @@ def run_audit(args: Namespace) -> int:
         "samples": int(trajectory.t.size), "continuous": audit.continuous,
         "tolerance": audit.tolerance, "torque_mismatch": audit.torque_mismatch,
         "duration": trajectory.duration,
-        "checks": [{"limit": c.limit, "joint": c.joint, "ratio": c.ratio, "time": c.time,
-                    "value": c.value, "bound": c.bound} for c in audit.checks],
+        "checks": [{"limit": c.limit, "joint": c.joint, "joint_name": robot.joint_names[c.joint], "ratio": c.ratio,
+                    "time": c.time, "value": c.value, "bound": c.bound} for c in audit.checks],
     }
     emit(args, summary, _audit_lines(args, robot, trajectory, audit))
     return EXIT_OK if audit.ok else EXIT_FAILED
@@ -125,12 +127,12 @@ def run_replay(args: Namespace) -> int:
 
 
 def run_show(args: Namespace) -> int:
-    """``cpptp show``: a figure of a saved trajectory (positions, normalised speeds and torques)."""
+    """``cpptp show``: a figure of a saved trajectory (positions; normalised speeds, accelerations, torques)."""
     # a Figure of its own, not pyplot's: the command runs in a worker thread (cli.main)
     from matplotlib.figure import Figure
 
     from ..errors import TrajectoryFileError
-    from ..plot import normalised_motion
+    from ..plot import joint_labels, motion_panels, normalised_motion
     from ..trajectory_files import atomic_write
 
     robot = robot_of(args)
@@ -142,11 +144,13 @@ def run_show(args: Namespace) -> int:
         raise CliInputError(f"--output {args.output!r}: folder {str(out.parent)!r} does not exist")
     if out.is_dir():
         raise CliInputError(f"--output {args.output!r} is a folder, not a file name")
-    fig = Figure(figsize=(7, 7))
-    axes = fig.subplots(3, 1, sharex=True)
+    panels = motion_panels(robot)
+    fig = Figure(figsize=(7, 2.3 * (1 + len(panels))))
+    axes = fig.subplots(1 + len(panels), 1, sharex=True)
     fine = trajectory.resample(args.dt)
+    names = joint_labels(trajectory, robot, trajectory.n_dof)
     for k in range(trajectory.n_dof):
-        axes[0].plot(fine.t, fine.q[:, k], label=robot.joint_names[k])
+        axes[0].plot(fine.t, fine.q[:, k], label=names[k])
     axes[0].set_ylabel("q [rad]")
     axes[0].legend(fontsize=7, ncol=3)
     normalised_motion(trajectory, robot, dt=args.dt, axes=axes[1:])
@@ -158,3 +162,79 @@ def run_show(args: Namespace) -> int:
         raise CliInputError(f"--output {args.output!r}: {exc}") from None
     emit(args, {"figure": str(out)}, [f"wrote {out}"])
     return EXIT_OK
+
+
+def _export_names(args: Namespace, trajectory: Trajectory, robot: Robot | None) -> Trajectory:
+    """``trajectory`` with the joint and robot names of ``robot`` where the file has none; refused where they differ."""
+    import dataclasses
+
+    if robot is None:
+        return trajectory
+    if robot.n_dof != trajectory.n_dof:
+        raise CliInputError(f"MOTION {args.trajectory!r} has {trajectory.n_dof} joints, {robot.name} "
+                            f"{robot.n_dof}: is this the robot that made it?")
+    if trajectory.joint_names is not None and trajectory.joint_names != robot.joint_names:
+        raise CliInputError(f"MOTION {args.trajectory!r} names its joints {list(trajectory.joint_names)}, "
+                            f"{robot.name} {list(robot.joint_names)}: is this the robot that made it?")
+    return dataclasses.replace(trajectory, joint_names=robot.joint_names,
+                               robot_name=trajectory.robot_name or robot.name)
+
+
+def run_export(args: Namespace) -> int:
+    """``cpptp export``: a saved motion at a controller's period, as CSV, JSON, NPZ or a ROS JointTrajectory.
+
+    Samples at ``k · period``, the end rounded up to a whole period and held
+    at rest (:meth:`cpptp.Trajectory.resample`); with a robot, its torque at
+    rest and its joint names (where the file has none), and the export is
+    audited at its period: exit 1 where a limit is exceeded (the file is
+    written all the same, for a look).
+    """
+    from ..errors import TrajectoryFileError
+    from ..trajectory_formats import TrajectoryFormat
+
+    robot = robot_of(args) if args.robot is not None or args.task is not None else None
+    if robot is None and args.tool_frame is not None:
+        raise CliInputError("--tool-frame goes with --robot URDF")
+    layout = TrajectoryFormat(args.format)
+    out = Path(args.output)
+    if out.suffix.lower() != layout.suffix:
+        raise CliInputError(f"--output {args.output!r}: --format {layout.value} writes a {layout.suffix} file "
+                            f"(cpptp reads a trajectory file by its suffix); name it *{layout.suffix}")
+    trajectory = _export_names(args, trajectory_of(args.trajectory), robot)
+    if layout is TrajectoryFormat.ROS and trajectory.joint_names is None:
+        raise CliInputError(f"--format ros: MOTION {args.trajectory!r} has no joint names (a file written before "
+                            "cpptp wrote them), and a JointTrajectory names its joints: give --robot or --task")
+    if args.period > trajectory.duration:
+        raise CliInputError(f"--period {args.period:g} s is longer than the {trajectory.duration:.6g} s motion: "
+                            f"use --period <= {trajectory.duration:.6g}; nothing was written")
+    try:
+        sampled = trajectory.resample(args.period, robot=robot)
+    except CpptpValueError as exc:
+        raise CliInputError(f"--period {args.period:g}: {exc}; nothing was written") from None
+    try:
+        sampled.write(out, layout)
+    except TrajectoryFileError as exc:
+        raise CliInputError(f"--output {args.output!r}: {exc}") from None
+    summary: dict[str, Any] = {"output": str(out), "format": layout.value, "period": args.period,
+                               "samples": int(sampled.t.size), "duration": sampled.duration,
+                               "motion_duration": trajectory.duration,
+                               "joint_names": None if sampled.joint_names is None else list(sampled.joint_names),
+                               "robot": sampled.robot_name, "audit": None}
+    lines = [f"wrote {out}: {sampled.t.size} samples every {args.period:g} s, {sampled.duration:.6g} s "
+             f"(the {trajectory.duration:.6g} s motion, its end held at rest to a whole period)"]
+    if robot is None:
+        emit(args, summary, lines)
+        return EXIT_OK
+    audit = sampled.audit(robot, dt=args.period)
+    worst = audit.worst()
+    summary["audit"] = {"ok": audit.ok, "worst_ratio": audit.worst_ratio, "continuous": audit.continuous,
+                        "torque_mismatch": audit.torque_mismatch}
+    verdict = "every limit holds" if audit.ok else "LIMIT EXCEEDED"
+    lines.append(f"  audit at {args.period:g} s on {robot.name}: {verdict} (worst ratio {audit.worst_ratio:.6f}: "
+                 f"{worst.limit}, joint {joint_label(robot, worst.joint)}, t = {worst.time:.4f} s)")
+    emit(args, summary, lines)
+    if not audit.ok:
+        print(f"cpptp export: the exported motion fails the audit at its period on {robot.name} "
+              f"({worst.limit} of joint {joint_label(robot, worst.joint)}, ratio {audit.worst_ratio:.6g}, "
+              f"continuous {audit.continuous}); {out} was written all the same", file=sys.stderr)
+    return EXIT_OK if audit.ok else EXIT_FAILED

@@ -113,7 +113,7 @@ def assemble(robot: Robot, path: Path, pd: PathDynamics, profile: _Profile, ener
     dq = pd.dq * np.abs(motion_sign(pd.dq))
     qdd = dq * u_at[:, None] + pd.ddq * x[:, None]
     trajectory = Trajectory(t, pd.q, dq * sd, qdd, pd.torque(np.arange(s.size), x, u_at),
-                            source="dp", sampler=sampler)
+                            source="dp", sampler=sampler, joint_names=robot.joint_names, robot_name=robot.name)
     out.update(message=f"optimal profile found: t_e = {duration:.6g} s", duration=duration,
                cost=float(np.sum(dt * (1.0 + energy_weight * e))), u=u, t=t, trajectory=trajectory)
     return out
@@ -140,4 +140,5 @@ def profile_trajectory(robot: Robot, path: Path, s: NDArray[np.float64], x: NDAr
     u = interval_accelerations(s, x)
     t = np.concatenate([[0.0], np.cumsum(interval_times(s, x))])
     sampler = ProfileSampler(robot, path, s, x, u, t)
-    return Trajectory(t, *sampler.sample(t), source=source, sampler=sampler)
+    return Trajectory(t, *sampler.sample(t), source=source, sampler=sampler, joint_names=robot.joint_names,
+                      robot_name=robot.name)

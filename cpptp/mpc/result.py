@@ -243,7 +243,8 @@ class ClosedLoopResult:
         qdd = np.array([self.plant.forward_dynamics(xk[:n], xk[n:], uk) for xk, uk in zip(x[:-1], u)]
                        + [sampler.sample(t[-1:])[2][0]])
         tau = np.vstack([u, u[-1:]])
-        return Trajectory(t, x[:, :n], x[:, n:], qdd, tau, "nmpc", sampler)
+        return Trajectory(t, x[:, :n], x[:, n:], qdd, tau, "nmpc", sampler, joint_names=self.plant.joint_names,
+                          robot_name=self.plant.name)
 
     def value_decrease(self, absolute_tolerance: float = VALUE_DECREASE_ATOL) -> ValueDecrease:
         """The Lyapunov decrease ``V_N(x_{k+1}) − V_N(x_k) ≤ −l(x_k, u_k)`` of docs/theory.md section 8.

@@ -449,7 +449,8 @@ def _trajectory(robot: Robot, t_nodes: NDArray[np.float64], x_nodes: NDArray[np.
         with np.errstate(all="ignore"):
             gaps = sampler.node_gaps()[:, :n]
             q, qd, qdd, tau = sampler.sample(t)
-        return Trajectory(t, q, qd, qdd, tau, source="ocp", sampler=sampler), gaps
+        return Trajectory(t, q, qd, qdd, tau, source="ocp", sampler=sampler, joint_names=robot.joint_names,
+                          robot_name=robot.name), gaps
     except (CpptpValueError, FloatingPointError, np.linalg.LinAlgError, OverflowError):
         # the robot's dynamics diverged under these controls (e.g. a stiff model and a
         # replay step too long for RK4: lower SolverOptions.replay_step)

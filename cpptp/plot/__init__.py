@@ -2,7 +2,9 @@
 
 ``phase_plane`` draws seed 002's Figs. 3 and 5: the limit curves in the
 ``(s, ṡ)`` plane and the optimal profile; ``normalised_motion`` the joint
-speeds and torques over time, each divided by its limit.
+speeds, accelerations (where the robot limits them) and torques over time,
+each divided by its limit.  Lines are labelled by the joints' names (the
+trajectory's, else the robot's: :func:`joint_labels`).
 """
 
 from __future__ import annotations
@@ -12,7 +14,11 @@ from typing import TYPE_CHECKING, Any
 import numpy as np
 from numpy.typing import NDArray
 
+from ..errors import CpptpValueError
+
 if TYPE_CHECKING:
+    from collections.abc import Sequence
+
     from matplotlib.axes import Axes
 
     from ..cp import CPResult, PathDynamics
@@ -52,8 +58,9 @@ def phase_plane(result: CPResult, ax: Axes | None = None, title: str | None = No
     s = result.s
     with np.errstate(divide="ignore", invalid="ignore"):
         speed = pd.max_joint_speed / np.abs(pd.dq)
+    names = joint_labels(result.trajectory, None, pd.n_dof)
     for k in range(pd.n_dof):
-        ax.plot(s, speed[:, k], ":", lw=1, label=f"speed limit joint {k + 1}")
+        ax.plot(s, speed[:, k], ":", lw=1, label=f"speed limit {names[k]}")
     torque = torque_limit_curve(pd)
     ax.plot(s, np.sqrt(np.clip(torque, 0, None)), "--", lw=1.2, label="torque limit (with friction)")
     ax.plot(s, np.sqrt(np.clip(result.mvc, 0, None)), "k-", lw=1, alpha=0.6, label="MVC")
@@ -74,22 +81,66 @@ def phase_plane(result: CPResult, ax: Axes | None = None, title: str | None = No
     return ax
 
 
+def joint_labels(trajectory: Trajectory | None, robot: Robot | None, n: int) -> list[str]:
+    """The ``n`` joints' names for a legend: the trajectory's, else the robot's, else ``joint 0`` ...
+
+    Numbered from 0, as the audit's messages number them.
+    """
+    names: Sequence[str] | None = trajectory.joint_names if trajectory is not None else None
+    if names is None and robot is not None:
+        names = robot.joint_names
+    return list(names) if names is not None and len(names) == n else [f"joint {k}" for k in range(n)]
+
+
+def motion_panels(robot: Robot) -> tuple[str, ...]:
+    """The panels :func:`normalised_motion` draws for ``robot``, top to bottom.
+
+    ``"speed"``, ``"acceleration"`` (where ``robot.limits.max_joint_acceleration``
+    is set) and ``"torque"``: create that many Axes to pass it.
+    """
+    if robot.limits.max_joint_acceleration is None:
+        return ("speed", "torque")
+    return ("speed", "acceleration", "torque")
+
+
 def normalised_motion(trajectory: Trajectory, robot: Robot, dt: float = 1e-3,
                       axes: Any = None) -> Any:
-    """Joint speeds and torques over time divided by their limits (two stacked Axes)."""
+    """Joint speeds, accelerations and torques over time divided by their limits (stacked Axes).
+
+    One panel per entry of :func:`motion_panels` (``|q̇|/max_joint_speed``,
+    ``|q̈|/max_joint_acceleration`` where the robot limits it, ``τ/max_torque``
+    with ``τ`` recomputed by ``robot.rnea``), sampled every ``dt`` s
+    (:meth:`cpptp.Trajectory.resample`: the end is held at rest).  ``axes``:
+    as many Axes as panels, or None for a new figure.  Returns the Axes.
+
+    Raises
+    ------
+    cpptp.errors.CpptpValueError
+        ``axes`` of another count than the panels.
+    """
     import matplotlib.pyplot as plt
 
+    panels = motion_panels(robot)
     if axes is None:
-        _, axes = plt.subplots(2, 1, sharex=True, figsize=(7, 5))
+        _, axes = plt.subplots(len(panels), 1, sharex=True, figsize=(7, 2.3 * len(panels)))
+    axes = list(np.atleast_1d(axes))
+    if len(axes) != len(panels):
+        raise CpptpValueError(f"axes has {len(axes)} Axes, but normalised_motion draws {len(panels)} panels "
+                              f"{list(panels)} for {robot.name}: create plot.motion_panels(robot) Axes")
     fine = trajectory.resample(dt)
-    tau = robot.rnea_batch(fine.q, fine.qd, fine.qdd)
-    for k in range(robot.n_dof):
-        axes[0].plot(fine.t, fine.qd[:, k] / robot.limits.max_joint_speed[k], label=f"joint {k + 1}")
-        axes[1].plot(fine.t, tau[:, k] / robot.limits.max_torque[k], label=f"joint {k + 1}")
-    for ax, name in zip(axes, ("speed / limit", "torque / limit")):
+    lim = robot.limits
+    values = {"speed": (fine.qd, lim.max_joint_speed, "speed / limit"),
+              "acceleration": (fine.qdd, lim.max_joint_acceleration, "acceleration / limit"),
+              "torque": (robot.rnea_batch(fine.q, fine.qd, fine.qdd), lim.max_torque, "torque / limit")}
+    names = joint_labels(trajectory, robot, robot.n_dof)
+    for ax, panel in zip(axes, panels):
+        value, bound, label = values[panel]
+        assert bound is not None       # motion_panels draws acceleration only where it is limited
+        for k in range(robot.n_dof):
+            ax.plot(fine.t, value[:, k] / bound[k], label=names[k])
         ax.axhline(1, color="k", lw=0.5)
         ax.axhline(-1, color="k", lw=0.5)
-        ax.set_ylabel(name)
+        ax.set_ylabel(label)
         ax.legend(fontsize=7, ncol=3)
-    axes[1].set_xlabel("time [s]")
+    axes[-1].set_xlabel("time [s]")
     return axes

@@ -36,12 +36,13 @@ def closed_loop_states(runs: Mapping[str, ClosedLoopResult], target: NDArray[np.
     n = first.plant.n_dof
     axes = _axes(axes, 2 if speeds else 1, (8, 6 if speeds else 3.5))
     styles = ["-", "--", ":", "-."]
+    names = first.plant.joint_names
     for i, (label, run) in enumerate(runs.items()):
         ls = styles[i % len(styles)]
         for k in range(n):
-            axes[0].plot(run.t, run.x[:, k], ls, color=f"C{k}", lw=1.2, label=f"{label}: q{k + 1}")
+            axes[0].plot(run.t, run.x[:, k], ls, color=f"C{k}", lw=1.2, label=f"{label}: q {names[k]}")
             if speeds:
-                axes[1].plot(run.t, run.x[:, n + k], ls, color=f"C{k}", lw=1.2, label=f"{label}: q̇{k + 1}")
+                axes[1].plot(run.t, run.x[:, n + k], ls, color=f"C{k}", lw=1.2, label=f"{label}: q̇ {names[k]}")
     if target is not None:
         for k in range(n):
             axes[0].axhline(target[k], color="k", lw=0.6, ls="--")
@@ -67,7 +68,7 @@ def closed_loop_torques(runs: Mapping[str, ClosedLoopResult], axes: Any = None) 
         lim = first.plant.limits.max_torque[k]
         axes[k].axhline(lim, color="k", lw=0.5)
         axes[k].axhline(-lim, color="k", lw=0.5)
-        axes[k].set_ylabel(f"u{k + 1} [Nm]")
+        axes[k].set_ylabel(f"u {first.plant.joint_names[k]} [Nm]")
         axes[k].legend(fontsize=7)
         axes[k].grid(alpha=0.3)
     axes[-1].set_xlabel("time [s]")

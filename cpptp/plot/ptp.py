@@ -22,6 +22,8 @@ from typing import TYPE_CHECKING, Any
 import numpy as np
 from numpy.typing import NDArray
 
+from . import joint_labels
+
 if TYPE_CHECKING:
     from matplotlib.axes import Axes
 
@@ -99,8 +101,9 @@ def joint_angles(trajectory: Trajectory, ax: Axes | None = None, dt: float = PLO
     """Figs. 11 and 14: joint angles over time, rad."""
     ax = _new_axes(ax)
     fine = _fine(trajectory, dt)
+    names = joint_labels(trajectory, None, fine.n_dof)
     for k in range(fine.n_dof):
-        ax.plot(fine.t, fine.q[:, k], color=_colour(k), label=f"joint {k + 1}")
+        ax.plot(fine.t, fine.q[:, k], color=_colour(k), label=names[k])
     ax.set_xlabel("time [s]")
     ax.set_ylabel("joint angle [rad]")
     ax.set_title(title or "joint angles")
@@ -120,8 +123,9 @@ def normalised_speeds(robot: Robot, trajectory: Trajectory, ax: Axes | None = No
     ax = _new_axes(ax)
     fine = _fine(trajectory, dt)
     vmax = robot.limits.max_joint_speed
+    names = joint_labels(trajectory, robot, fine.n_dof)
     for k in range(fine.n_dof):
-        ax.plot(fine.t, fine.qd[:, k] / vmax[k], color=_colour(k), label=f"joint {k + 1}")
+        ax.plot(fine.t, fine.qd[:, k] / vmax[k], color=_colour(k), label=names[k])
     _limit_lines(ax)
     ax.set_xlabel("time [s]")
     ax.set_ylabel("joint speed / limit")
@@ -137,8 +141,9 @@ def normalised_torques(robot: Robot, trajectory: Trajectory, ax: Axes | None = N
     fine = _fine(trajectory, dt)
     tau = np.array([robot.rnea(q, v, a) for q, v, a in zip(fine.q, fine.qd, fine.qdd)])
     tmax = robot.limits.max_torque
+    names = joint_labels(trajectory, robot, fine.n_dof)
     for k in range(fine.n_dof):
-        ax.plot(fine.t, tau[:, k] / tmax[k], color=_colour(k), label=f"joint {k + 1}")
+        ax.plot(fine.t, tau[:, k] / tmax[k], color=_colour(k), label=names[k])
     _limit_lines(ax)
     ax.set_xlabel("time [s]")
     ax.set_ylabel("torque / limit")

@@ -11,7 +11,7 @@ from __future__ import annotations
 
 import os
 from dataclasses import dataclass, field
-from typing import TYPE_CHECKING, Any, Protocol, cast
+from typing import TYPE_CHECKING, Any, cast
 
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
@@ -28,6 +28,7 @@ from .errors import CpptpValueError, TrajectoryFileError
 from .robots.base import check_robot
 from .runge_kutta import STEP_COUNT_SLACK
 from .sample_jumps import POSITION_JUMP_TOLERANCE, SPEED_JUMP_TOLERANCE
+from .samplers import LinearSampler, Sampler
 
 if TYPE_CHECKING:
     from .robots.base import Robot
@@ -44,42 +45,6 @@ TORQUE_TOLERANCE = 1e-6
 SAMPLE_BYTES_PER_JOINT = 30 * 8
 #: The same per sample, for the time column and index arrays, bytes.
 SAMPLE_BYTES = 8 * 8
-
-
-#: ``q, qd, qdd, tau`` at ``K`` times, each of shape ``(K, n)``: what a :class:`Sampler` returns.
-Samples = tuple[NDArray[np.float64], NDArray[np.float64], NDArray[np.float64], NDArray[np.float64]]
-
-
-class Sampler(Protocol):
-    """Evaluates a motion exactly at times ``t`` (shape ``(K,)``, s).
-
-    A sampler may also have ``breakpoints`` (an array of times, s, where the
-    solver's input jumps), which the audit and :func:`cpptp.simulate` use.
-    """
-
-    duration: float
-
-    def sample(self, t: NDArray[np.float64]) -> Samples:
-        """Return ``q, qd, qdd, tau``, each of shape ``(K, n)``."""
-
-
-class LinearSampler:
-    """Fallback sampler: linear interpolation of stored samples.
-
-    Used for trajectories loaded from files or built from samples alone; it is
-    exact only at the sample times.
-    """
-
-    def __init__(self, t: NDArray[np.float64], q: NDArray[np.float64], qd: NDArray[np.float64],
-                 qdd: NDArray[np.float64], tau: NDArray[np.float64]) -> None:
-        self.t, self.q, self.qd, self.qdd, self.tau = t, q, qd, qdd, tau
-        self.duration = float(t[-1] - t[0])
-
-    def sample(self, t: NDArray[np.float64]) -> Samples:
-        def interp(y: NDArray[np.float64]) -> NDArray[np.float64]:
-            return np.stack([np.interp(t, self.t, y[:, k]) for k in range(y.shape[1])], axis=1)
-
-        return interp(self.q), interp(self.qd), interp(self.qdd), interp(self.tau)
 
 
 @checked_keywords

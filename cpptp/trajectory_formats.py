@@ -23,7 +23,6 @@ message: no ROS package is needed to write or read it.
 
 from __future__ import annotations
 
-import json
 import math
 import re
 from collections.abc import Mapping, Sequence

@@ -8,7 +8,8 @@ import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
 from ..keywords import checked_keywords
-from ..trajectory import Samples, Trajectory
+from ..samplers import Samples
+from ..trajectory import Trajectory
 from .projection import PathDynamics, motion_sign
 
 if TYPE_CHECKING:

@@ -93,6 +93,9 @@ class Audit:
         Largest position jump accepted, rad (m for a prismatic joint).
     speed_jump_tolerance : float
         Largest speed jump accepted, as a fraction of each joint's ``max_joint_speed``.
+    joint_names : tuple of str
+        The robot's joint names, which ``str(audit)`` names the joints by
+        (``joint 0 (shoulder_pan_joint)``); empty: by index only.
     """
 
     ok: bool
@@ -105,6 +108,11 @@ class Audit:
     continuous: bool = True
     position_jump_tolerance: float = POSITION_JUMP_TOLERANCE
     speed_jump_tolerance: float = SPEED_JUMP_TOLERANCE
+    joint_names: tuple[str, ...] = ()
+
+    def joint_label(self, k: int) -> str:
+        """Joint ``k`` as the messages name it: ``"0 (joint1)"``, or ``"0"`` without names."""
+        return f"{k} ({self.joint_names[k]})" if k < len(self.joint_names) else str(k)
 
     def worst(self, limit: str | None = None) -> LimitCheck:
         """The check with the largest ratio, optionally for one kind of limit."""
@@ -122,12 +130,12 @@ class Audit:
 
     def __str__(self) -> str:
         w = self.worst()
-        text = (f"Audit(ok={self.ok}, worst_ratio={self.worst_ratio:.6f}: {w.limit} joint {w.joint} "
+        text = (f"Audit(ok={self.ok}, worst_ratio={self.worst_ratio:.6f}: {w.limit} joint {self.joint_label(w.joint)} "
                 f"at t={w.time:.4f} s, dt={self.dt:g} s")
         if not self.continuous:
             j = self.worst_jump()
             unit = "rad" if j.quantity == "position" else "rad/s"
-            text += (f"; not continuous: {j.quantity} of joint {j.joint} jumps by {j.jump:.3g} {unit} "
+            text += (f"; not continuous: {j.quantity} of joint {self.joint_label(j.joint)} jumps by {j.jump:.3g} {unit} "
                      f"between t={j.time:.6g} s and {j.time + j.step:.6g} s")
         return text + ")"
 
@@ -241,7 +249,7 @@ def audit_trajectory(trajectory: Trajectory, robot: Robot, *, dt: float | None, 
                  dt=float(dt) if dt is not None else float("nan"), tolerance=float(tolerance),
                  torque_mismatch=mismatch, jumps=jumps, continuous=bool(continuous),
                  position_jump_tolerance=float(position_jump_tolerance),
-                 speed_jump_tolerance=float(speed_jump_tolerance))
+                 speed_jump_tolerance=float(speed_jump_tolerance), joint_names=tuple(robot.joint_names))
 
 
 def _audit_samples(trajectory: Trajectory, robot: Robot, dt: float | None, exact: bool) -> _Samples:

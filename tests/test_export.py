@@ -249,6 +249,14 @@ def test_export_ros_of_a_file_without_names_needs_a_robot(motions, tmp_path):
     assert Trajectory.load(tmp_path / "x.json").joint_names == ("joint1", "joint2")
 
 
+def test_audit_text_names_the_joint_by_index_and_name(motions):
+    robot, _, res = motions["ur5"]
+    audit = res.trajectory.audit(robot, dt=1e-3)
+    worst = audit.worst()
+    assert f"{worst.limit} joint {worst.joint} ({robot.joint_names[worst.joint]}) at t=" in str(audit)
+    assert audit.joint_names == robot.joint_names
+
+
 def test_audit_json_names_each_checked_joint(saved):
     done = run("audit", saved["ur5"], "--robot", "ur5", "--json")
     checks = json.loads(done.stdout)["checks"]

@@ -347,5 +347,6 @@ def test_plant_passing_a_speed_limit_is_limits_exceeded(rti, plant):
 def test_clean_run_keeps_its_audit(rti, plant):
     run = simulate_closed_loop(rti, plant, START, 0.4, progress=False)
     assert run.status is cpptp.Status.OK and run.audit.ok and run.audit.dt == pytest.approx(1e-3)
+    assert run.trajectory.joint_names == plant.joint_names and run.trajectory.robot_name == plant.name
     with pytest.raises(MPCValueError, match="audit_dt"):
         simulate_closed_loop(rti, plant, START, 0.4, progress=False, audit_dt=-1.0)

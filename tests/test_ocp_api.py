@@ -111,6 +111,7 @@ def test_result_fields_and_trajectory(arm):
     assert res.duration == pytest.approx(3.0)
     tr = res.trajectory
     assert isinstance(tr, cpptp.Trajectory) and tr.source == "ocp"
+    assert tr.joint_names == arm.joint_names and tr.robot_name == arm.name      # what files and figures name
     assert tr.t.shape == (30 * 3 + 1,) and tr.q.shape == (91, 2)
     assert np.allclose(tr.t[::3], res.t_nodes)
     # tau is the held control; qdd the robot's forward dynamics of it

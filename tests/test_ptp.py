@@ -77,6 +77,7 @@ def test_results_carry_the_one_status_and_nlopts_code_name(arm):
     variables = JointSpaceVariables(straight(START, GOAL, 4), lower=-1.0, upper=1.0)
     converged = ptp_solve(arm, variables, options=DPOptions(grid=60), max_evaluations=150, final_grid=None)
     assert converged.status is Status.OK and converged.ok
+    assert converged.trajectory.joint_names == arm.joint_names and converged.trajectory.robot_name == arm.name
     assert converged.solver_status in ("FTOL_REACHED", "XTOL_REACHED") and "tolerance reached" in converged.message
     budget = ptp_solve(arm, variables, options=DPOptions(grid=60), max_evaluations=5, final_grid=None)
     assert budget.status is Status.MAX_EVALUATIONS and budget.ok

@@ -103,8 +103,10 @@ def test_files_carry_names_robot_period_and_units(motions, tmp_path, kind):
     getattr(fine, f"to_{kind}")(path)
     back = Trajectory.load(path)
     assert back.joint_names == robot.joint_names and back.robot_name == "ur5" and back.period == 8e-3
+    again = back.resample(8e-3, robot=robot)          # a whole number of periods: the same samples again
     for name in ("t", "q", "qd", "qdd", "tau"):
         assert np.array_equal(getattr(back, name), getattr(fine, name))
+        assert np.array_equal(getattr(again, name), getattr(fine, name))
     if kind == "csv":
         lines = path.read_text().splitlines()
         assert lines[0].split(",")[:3] == ["t[s]", "q_shoulder_pan_joint[rad]", "q_shoulder_lift_joint[rad]"]

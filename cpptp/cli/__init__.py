@@ -29,6 +29,7 @@ Subcommands on saved trajectories and shipped robots:
     cpptp audit TRAJECTORY --robot NAME|URDF [--tool-frame F] [--dt S] [--json]   (default: at the file's samples)
     cpptp replay TRAJECTORY --robot NAME|URDF [--dt S] [--torque-hold] [--json]
     cpptp show TRAJECTORY --robot NAME|URDF --output FIGURE.png
+    cpptp export MOTION --period P --format csv|json|npz|ros [--robot NAME|URDF] --output FILE
 
 Exit codes: 0 success, 1 a limit is exceeded or a problem is infeasible or not
 solved (the message says where and why), 2 bad input (the message names the

@@ -135,7 +135,7 @@ def test_thread_pool_with_a_pinocchio_robot_equals_serial():
 def test_dask_executor_equals_serial(arm, variables, serial):
     distributed = pytest.importorskip("distributed")
     with distributed.Client(processes=False, n_workers=1, threads_per_worker=2,
-                            dashboard_address=None) as client:
+                            dashboard_address=":0") as client:
         on_dask = multistart(arm, variables, starts=3, seed=7, executor=client.get_executor(), **SMALL)
     _same_runs(serial, on_dask)
 

@@ -25,7 +25,7 @@ import numpy as np
 import pytest
 
 import cpptp
-from cpptp import cp
+from cpptp import batch, cp
 from cpptp.errors import (CpptpValueError, ModelFileError, PathError, TrajectoryFileError,
                           UnknownRobotError)
 from cpptp.paths import JointPath, TaskPath
@@ -190,6 +190,21 @@ CASES = [
     ("load speed string", lambda c: load("ur5", max_joint_speed="3"), CpptpValueError,
      ["max_joint_speed", "'3'"]),
     ("load unknown override", lambda c: load("ur5", bogus=1), CpptpValueError, ["bogus"]),
+    # -- issue 18: batch --
+    ("batch random n 0", lambda c: batch.random_tasks(0), CpptpValueError, ["n", "0"]),
+    ("batch random robot", lambda c: batch.random_tasks(2, "ur10"), CpptpValueError, ["robot", "'ur10'", "ur5"]),
+    ("batch random method", lambda c: batch.random_tasks(2, methods=["bogus"]), CpptpValueError,
+     ["methods", "'bogus'"]),
+    ("batch random spread", lambda c: batch.random_tasks(2, spread=-1.0), CpptpValueError, ["spread", "-1"]),
+    ("batch random grid", lambda c: batch.random_tasks(2, grid=1), CpptpValueError, ["grid", "1"]),
+    ("batch files missing", lambda c: batch.task_files(["/nonexistent/tasks"]), CpptpValueError,
+     ["paths", "/nonexistent/tasks"]),
+    ("batch files grid", lambda c: batch.task_files([], final_grid=0), CpptpValueError, ["final_grid", "0"]),
+    ("batch executor", lambda c: batch.run([], "pool"), CpptpValueError, ["executor", "'pool'"]),
+    ("batch progress", lambda c: batch.run([], progress="yes"), CpptpValueError, ["progress", "'yes'"]),
+    ("batch out file", lambda c: batch.run([], out=c.files / "good.csv"), CpptpValueError, ["out", "good.csv"]),
+    ("batch table header", lambda c: batch.read_table(c.files / "good.csv"), batch.BatchTableError,
+     ["good.csv", "header", "batch_key"]),
     ("load planar bool", lambda c: load("planar2dof", max_torque=True), CpptpValueError, ["max_torque", "True"]),
     ("from_urdf path int", lambda c: from_urdf(42, "tool0"), ModelFileError, ["path", "42"]),
     ("from_urdf missing", lambda c: from_urdf("/nonexistent/arm.urdf", "tool0"), ModelFileError,

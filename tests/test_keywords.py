@@ -20,7 +20,8 @@ from cpptp.keywords import checked_keywords
 pytest.importorskip("cpptp.ocp")
 
 PACKAGES = ("cpptp", "cpptp.robots", "cpptp.paths", "cpptp.cp", "cpptp.reference", "cpptp.ptp", "cpptp.ocp",
-            "cpptp.mpc", "cpptp.tasks", "cpptp.compare", "cpptp.plot", "cpptp.audit", "cpptp.simulate",
+            "cpptp.mpc", "cpptp.tasks", "cpptp.compare", "cpptp.batch", "cpptp.plot", "cpptp.audit",
+            "cpptp.simulate",
             "cpptp.trajectory")
 #: Public names that cannot be called with keywords at all: abstract bases and protocols.
 NOT_CALLABLE = {"cpptp.Result", "cpptp.robots.Robot", "cpptp.paths.Path", "cpptp.paths.ContinuationScheme",

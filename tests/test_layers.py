@@ -31,6 +31,7 @@ LAYERS: tuple[tuple[str, ...], ...] = (
     ("cpptp.mpc",),
     ("cpptp.tasks",),
     ("cpptp.compare", "cpptp.plot"),
+    ("cpptp.batch",),
     ("cpptp.cli", "cpptp.__main__"),
 )
 

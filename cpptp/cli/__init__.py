@@ -7,6 +7,8 @@ Subcommands on task files (``examples/tasks/*.toml``, see :mod:`cpptp.tasks`):
     cpptp ocp TASK        direct optimal control, minimum time (--hybrid: from the PtP motion)
     cpptp compare TASK    every method the task names, as one table (seed 002, Table II)
     cpptp mpc TASK        closed-loop NMPC from start to goal ([mpc]: plant, noise, solver)
+    cpptp batch TASK_OR_DIR... --out DIR   many tasks (or --random N), serially or on Dask
+                          (--workers N, --scheduler ADDRESS), their rows in one resumable table
 
 each with ``--json`` and ``--quiet``, and ``--out DIR``: the trajectories as
 CSV/JSON/NPZ sampled every ``--period`` seconds (default 1 ms), the rows as
@@ -41,7 +43,7 @@ input error, printing), :mod:`~cpptp.cli.arguments` (the robot, trajectory
 and task an argument names), :mod:`~cpptp.cli.output_folder` (the ``--out``
 folder: staged, moved into place, its manifest) and :mod:`~cpptp.cli.files`
 (the files a run writes there); the subcommands in :mod:`~cpptp.cli.trajectory_commands`,
-:mod:`~cpptp.cli.task_commands` and :mod:`~cpptp.cli.mpc_command`; the
+:mod:`~cpptp.cli.task_commands`, :mod:`~cpptp.cli.mpc_command` and :mod:`~cpptp.cli.batch_command`; the
 parser and :func:`main` in :mod:`~cpptp.cli.main`.
 """
 

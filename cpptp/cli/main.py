@@ -17,6 +17,7 @@ from typing import NamedTuple, NoReturn
 
 from ..errors import CpptpError, CpptpValueError
 from ..interrupts import stop_on_interrupt
+from .batch_command import add_batch_command
 from .mpc_command import run_mpc
 from .output import EXIT_BAD_INPUT, EXIT_BROKEN_PIPE, EXIT_FAILED, EXIT_INTERRUPTED, CliInputError
 from .output_folder import discard_staging
@@ -176,6 +177,7 @@ def parser() -> argparse.ArgumentParser:
     sub = top.add_subparsers(dest="command", required=True, metavar="COMMAND")
     _add_task_commands(sub, common)
     _add_trajectory_commands(sub, common)
+    add_batch_command(sub, common)
     return top
 
 
@@ -241,6 +243,8 @@ def main(argv: list[str] | None = None) -> int:
         work.join(_STOP_GRACE)       # most work stops by itself (cpptp.interrupts), staging removed
         discard_staging()            # the rest: what it staged goes now, and it writes no more
         where = f"; nothing was written under {args.out}" if getattr(args, "out", None) else ""
+        if getattr(args, "resumable_out", False):     # a batch: its finished tasks stay, the next run resumes
+            where = f"; {args.out} keeps the finished tasks' rows (the same command resumes)"
         print(f"cpptp {args.command}: interrupted{where}", file=sys.stderr)
         return EXIT_INTERRUPTED
     if work.error is not None:

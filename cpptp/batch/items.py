@@ -1,0 +1,148 @@
+"""What a batch runs: :class:`BatchTask`, a task with the key that says whether a table already holds it.
+
+A task file from anyone is data: it is read and checked here (in the
+process that plans the batch), and a file that cannot be read or checked
+is a task that fails, an error row, not the end of the batch.  The key is
+the SHA-256 of the task file's bytes, the cpptp version and any grid
+overrides, so that an edited file, another cpptp or another grid runs
+again and an unchanged one is skipped.
+"""
+
+from __future__ import annotations
+
+import dataclasses
+import hashlib
+import json
+import os
+from collections.abc import Iterable, Mapping
+from dataclasses import dataclass
+from importlib import metadata
+from pathlib import Path
+from typing import Any
+
+from .. import validation as check
+from ..errors import CpptpValueError
+from ..keywords import checked_keywords
+from ..tasks import Task, TaskFileError, parse_task
+from ..trajectory_files import FilePath
+
+__all__ = ["BatchTask", "task_files", "task_key", "cpptp_version"]
+
+#: The largest grid override (the command's ``--grid`` bound), intervals.
+MAX_GRID = 10**6
+#: The suffix of the task files a folder given to :func:`task_files` contributes.
+TASK_SUFFIX = ".toml"
+
+
+@checked_keywords
+def cpptp_version() -> str:
+    """The installed cpptp's version (part of every task key: another cpptp may give other rows)."""
+    try:
+        return metadata.version("cpptp")
+    except metadata.PackageNotFoundError:      # run from a source tree that was never installed
+        return "unknown"
+
+
+@checked_keywords
+def task_key(content: bytes, overrides: Mapping[str, Any] | None = None) -> str:
+    """The hex SHA-256 of a task's ``content``, the cpptp version and the grid ``overrides``."""
+    h = hashlib.sha256()
+    h.update(content)
+    h.update(b"\0cpptp " + cpptp_version().encode())
+    h.update(b"\0" + json.dumps(dict(overrides or {}), sort_keys=True).encode())
+    return h.hexdigest()
+
+
+@checked_keywords
+@dataclass(frozen=True, eq=False)
+class BatchTask:
+    """One task of a batch, checked and keyed before any work.
+
+    Attributes
+    ----------
+    name : str
+        The task's ``name`` (:data:`cpptp.tasks.TASK_NAME`); the file's stem where the file could not be read.
+    key : str
+        :func:`task_key` of its content: a table row with this key is this task, done.
+    source : str
+        The file, or a description of a task made in memory.
+    task : Task or None
+        The task, None where it could not be read (then ``error`` says why).
+    error : str
+        Why the task could not be read (``""`` where it was).
+    """
+
+    name: str
+    key: str
+    source: str
+    task: Task | None
+    error: str = ""
+
+    @classmethod
+    def from_mapping(cls, data: Mapping[str, Any], source: str) -> BatchTask:
+        """The task of a TOML-shaped mapping (what a task file parses to), keyed by its canonical JSON."""
+        content = json.dumps(data, sort_keys=True).encode()
+        return cls._checked(content, str(data.get("name", source)), source, lambda: parse_task(dict(data), source))
+
+    @classmethod
+    def from_file(cls, path: FilePath, overrides: Mapping[str, Any] | None = None) -> BatchTask:
+        """The task in file ``path``, with the ``overrides`` of its fields (``grid``, ``final_grid``) applied."""
+        from ..tasks import load_task
+
+        path = Path(path)
+        try:
+            content = path.read_bytes()
+        except OSError as exc:
+            content = f"unreadable {path}: {exc}".encode()
+        changes = dict(overrides or {})
+
+        def read() -> Task:
+            task = load_task(path)
+            return dataclasses.replace(task, **changes) if changes else task
+
+        return cls._checked(content, path.stem, str(path), read, changes)
+
+    @classmethod
+    def _checked(cls, content: bytes, fallback_name: str, source: str, read: Any,
+                 overrides: Mapping[str, Any] | None = None) -> BatchTask:
+        key = task_key(content, overrides)
+        try:
+            task = read()
+        except (TaskFileError, CpptpValueError, OSError) as exc:
+            return cls(name=fallback_name, key=key, source=source, task=None, error=f"{type(exc).__name__}: {exc}")
+        return cls(name=task.name, key=key, source=source, task=task)
+
+
+@checked_keywords
+def task_files(paths: Iterable[FilePath], grid: int | None = None, final_grid: int | None = None) -> list[BatchTask]:
+    """The tasks of ``paths``: task files, and the ``*.toml`` files of folders (sorted, not recursive).
+
+    Parameters
+    ----------
+    paths : iterable of str or os.PathLike
+        Task files and folders of task files.
+    grid, final_grid : int, optional
+        Replace every task's ``dp.grid`` (the PtP search's) and ``dp.final_grid`` (part of the key).
+
+    Raises
+    ------
+    CpptpValueError
+        A path that is neither a file nor a folder, or a folder without task files.
+    """
+    overrides = {k: check.integer(k, v, lower=2, upper=MAX_GRID) for k, v in (("grid", grid), ("final_grid", final_grid))
+                 if v is not None}
+    found: list[BatchTask] = []
+    for raw in paths:
+        if isinstance(raw, bytes) or not isinstance(raw, (str, os.PathLike)):
+            raise CpptpValueError(f"paths: {raw!r} is not a file path (str or os.PathLike)")
+        path = Path(raw)
+        if path.is_dir():
+            files = sorted(p for p in path.iterdir() if p.suffix == TASK_SUFFIX and p.is_file())
+            if not files:
+                raise CpptpValueError(f"paths: folder {str(path)!r} holds no task files (*{TASK_SUFFIX})")
+            found += [BatchTask.from_file(p, overrides) for p in files]
+        elif path.is_file():
+            found.append(BatchTask.from_file(path, overrides))
+        else:
+            raise CpptpValueError(f"paths: {str(path)!r} is neither a task file nor a folder")
+    return found

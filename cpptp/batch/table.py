@@ -1,0 +1,168 @@
+"""The table of a batch on disk: ``results.csv``, whole tasks appended, a torn tail dropped on reading.
+
+Why appends and not one rename per update: a rename rewrites the whole
+table for every finished task, which is quadratic in the batch (a batch of
+10⁵ tasks would rewrite 10⁵ times up to ~100 MB).  An append writes only the
+new rows, once; what it needs is a reader that never takes a half-written
+task for a finished one:
+
+- Every row is one line: a cell's line breaks are written as spaces.
+- A task's rows (one per method) are written by one ``write`` of whole lines
+  and ``fsync``-ed before the next task's; each row carries the task's key
+  (``batch_key``) and its number of rows (``batch_rows``).
+- :func:`read_table` keeps a task only where all its rows are there, whole:
+  a last line without its line break (a write cut by a crash or by
+  ``os._exit`` after Ctrl-C) and a task with fewer rows than ``batch_rows``
+  are dropped.  :meth:`ResultTable.open` cuts the file back to its whole
+  rows (one atomic rename) before it appends again, so a torn tail never
+  merges with a new row.
+
+The columns are :data:`cpptp.compare.COLUMNS` and :data:`BATCH_COLUMNS`.
+"""
+
+from __future__ import annotations
+
+import csv
+import io
+import os
+from collections.abc import Iterator, Mapping, Sequence
+from pathlib import Path
+from typing import Any
+
+from ..compare import COLUMNS
+from ..errors import CpptpValueError
+from ..keywords import checked_keywords
+from ..trajectory_files import atomic_write
+
+__all__ = ["TABLE", "BATCH_COLUMNS", "TABLE_COLUMNS", "ResultTable", "read_table", "BatchTableError"]
+
+#: The table's file name under a batch's ``--out``.
+TABLE = "results.csv"
+#: The columns a batch adds to :data:`cpptp.compare.COLUMNS`: the task's key and its number of rows.
+BATCH_COLUMNS = ("batch_key", "batch_rows")
+#: Every column of the table, in order.
+TABLE_COLUMNS = (*COLUMNS, *BATCH_COLUMNS)
+
+
+class BatchTableError(CpptpValueError):
+    """A file named as a batch's table is not one (other columns, a link, a folder)."""
+
+
+def _header() -> str:
+    return ",".join(TABLE_COLUMNS) + "\n"
+
+
+def _lines(rows: Sequence[Mapping[str, Any]]) -> str:
+    """``rows`` as CSV lines of :data:`TABLE_COLUMNS`, line breaks inside cells as spaces."""
+    buf = io.StringIO()
+    writer = csv.DictWriter(buf, fieldnames=TABLE_COLUMNS, lineterminator="\n", extrasaction="raise")
+    for row in rows:
+        writer.writerow({k: (v.replace("\r", " ").replace("\n", " ") if isinstance(v, str) else v)
+                         for k, v in row.items()})
+    return buf.getvalue()
+
+
+def _whole_tasks(text: str) -> Iterator[list[dict[str, str]]]:
+    """The tasks of a table's text after its header whose rows are all there and whole, in file order."""
+    lines = text.split("\n")
+    lines.pop()          # "" after the last line break, or a torn last line without one
+    block: list[dict[str, str]] = []
+    for fields in csv.reader(lines):
+        if len(fields) != len(TABLE_COLUMNS):
+            block = []        # not a row of this table (a torn or foreign line): its task is not whole
+            continue
+        row = dict(zip(TABLE_COLUMNS, fields))
+        if block and row["batch_key"] != block[0]["batch_key"]:
+            block = []        # a task cut short, followed by another
+        block.append(row)
+        try:
+            complete = len(block) == int(block[0]["batch_rows"])
+        except ValueError:
+            complete, block = False, []
+        if complete:
+            yield block
+            block = []
+
+
+@checked_keywords
+def read_table(path: str | os.PathLike[str]) -> list[dict[str, str]]:
+    """The rows of a batch table's whole tasks, as strings by :data:`TABLE_COLUMNS`.
+
+    A task that appears twice (two batches into one folder) is kept once, its first whole rows.
+
+    Raises
+    ------
+    BatchTableError
+        The file's header is not this table's.
+    """
+    path = Path(path)
+    text = path.read_bytes().decode("utf-8", errors="replace")
+    if not text.startswith(_header()):
+        first = text.split("\n", 1)[0][:200]
+        raise BatchTableError(f"{str(path)!r} is not a batch table: its header is {first!r}, expected the "
+                              f"columns {list(TABLE_COLUMNS)}")
+    seen: set[str] = set()
+    rows: list[dict[str, str]] = []
+    for block in _whole_tasks(text[len(_header()):]):
+        if block[0]["batch_key"] not in seen:
+            seen.add(block[0]["batch_key"])
+            rows += block
+    return rows
+
+
+@checked_keywords
+class ResultTable:
+    """The batch table at ``path``, open for appending whole tasks (see the module's docstring).
+
+    Use :meth:`open`: it makes the file with its header, or cuts an existing
+    one back to its whole tasks.  ``ResultTable(None, [])`` keeps its rows in
+    memory only.
+    """
+
+    def __init__(self, path: Path | None, rows: list[dict[str, str]]) -> None:
+        self.path = path
+        #: The rows of the whole tasks in the file, as strings (those read at open, then those appended).
+        self.rows = rows
+
+    @classmethod
+    def open(cls, path: str | os.PathLike[str]) -> ResultTable:
+        """The table at ``path``: made (header only) where missing, else read and cut back to whole tasks."""
+        path = Path(path)
+        if path.is_symlink() or (path.exists() and not path.is_file()):
+            raise BatchTableError(f"{str(path)!r} is a link or a folder, not a batch table: a batch writes only "
+                                  "plain files under its --out")
+        rows = read_table(path) if path.exists() else []
+        text = _header() + _lines(rows)
+        if not path.exists() or path.read_bytes() != text.encode("utf-8"):
+            atomic_write(path, lambda f: f.write(text.encode("utf-8")))
+        return cls(path, rows)
+
+    @property
+    def done(self) -> set[str]:
+        """The keys of the tasks the table holds."""
+        return {row["batch_key"] for row in self.rows}
+
+    def append(self, rows: Sequence[Mapping[str, Any]]) -> list[dict[str, str]]:
+        """Append one task's ``rows`` (dicts over :data:`TABLE_COLUMNS`) in one write, then ``fsync``.
+
+        Returns them as the strings the file holds.
+        """
+        text = _lines(rows)
+        if self.path is not None:
+            self._write(text.encode("utf-8"))
+        strings = [dict(zip(TABLE_COLUMNS, fields)) for fields in csv.reader(text.split("\n")[:-1])]
+        self.rows += strings
+        return strings
+
+    def _write(self, data: bytes) -> None:
+        """``data`` at the end of the file in whole (a loop over short writes), then ``fsync``."""
+        assert self.path is not None
+        # O_NOFOLLOW: a link put in place of the table since open() is not followed out of --out
+        fd = os.open(self.path, os.O_WRONLY | os.O_APPEND | getattr(os, "O_NOFOLLOW", 0))
+        try:
+            written = 0
+            while written < len(data):
+                written += os.write(fd, data[written:])
+            os.fsync(fd)
+        finally:
+            os.close(fd)

@@ -1,0 +1,219 @@
+"""Batches of tasks (issue 18, item 5): the same table on any executor, error rows, resuming, Ctrl-C.
+
+The tasks are small (UR5, DP grid 60 for the PtP search, 200 for the motion
+handed out, a few PtP evaluations) so that a batch of a few takes seconds.
+Tables are compared cell by cell as the CSV file holds them (durations as
+written, so exactly), the wall-time columns aside.
+"""
+
+from __future__ import annotations
+
+import json
+import os
+import signal
+import subprocess
+import sys
+import time
+from concurrent.futures import ProcessPoolExecutor
+from pathlib import Path
+
+import pytest
+
+from cli_run import SEED_TASK, run as cli
+from cpptp.batch import (TABLE, TABLE_COLUMNS, BatchTableError, BatchTask, ResultTable, random_tasks, read_table,
+                         run, task_files)
+from cpptp.batch import runner as batch_runner
+from cpptp.compare import COLUMNS
+
+#: The columns that hold wall times: they differ between any two runs.
+TIMES = {"robot_time", "timing.build", "timing.setup", "timing.solve", "timing.total", "guess_time",
+         "end_to_end_time"}
+SMALL = dict(grid=60, final_grid=200, max_evaluations=6)
+
+
+def _cells(rows):
+    """The rows without their wall times, sorted by task and method: what must not depend on the executor."""
+    return sorted((tuple((k, v) for k, v in r.items() if k not in TIMES) for r in rows))
+
+
+@pytest.fixture(scope="module")
+def tasks():
+    return random_tasks(2, "ur5", seed=5, **SMALL)
+
+
+@pytest.fixture(scope="module")
+def serial(tasks, tmp_path_factory):
+    out = tmp_path_factory.mktemp("serial") / "out"
+    return run(tasks, out=out)
+
+
+def test_the_table_has_compare_columns_and_one_row_per_task_and_method(serial, tasks):
+    assert tuple(TABLE_COLUMNS[:len(COLUMNS)]) == COLUMNS
+    assert [(r["task"], r["method"]) for r in sorted(serial.rows, key=lambda r: (r["task"], r["method"]))] == \
+        [(t.name, m) for t in tasks for m in ("dp_straight", "ptp")]
+    assert serial.ok and serial.ran == 2 and serial.skipped == 0
+    # the rows are real motions, not error rows: finite durations of the order of a UR5 move
+    assert all(0.05 < float(r["duration"]) < 10.0 and r["status"] != "failed" for r in serial.rows)
+    assert read_table(serial.table) == serial.rows
+
+
+def test_dask_in_process_cluster_gives_the_serial_table(serial, tasks, tmp_path):
+    distributed = pytest.importorskip("distributed")
+    with distributed.Client(processes=False, n_workers=1, threads_per_worker=2, dashboard_address=None) as client:
+        on_dask = run(tasks, client, out=tmp_path / "out")
+    assert on_dask.ran == 2 and _cells(on_dask.rows) == _cells(serial.rows)
+    assert _cells(read_table(tmp_path / "out" / TABLE)) == _cells(serial.rows)
+
+
+def test_process_pool_gives_the_serial_table(serial, tasks, tmp_path):
+    with ProcessPoolExecutor(max_workers=2) as pool:
+        parallel = run(tasks, pool, out=tmp_path / "out")
+    assert parallel.ran == 2 and _cells(parallel.rows) == _cells(serial.rows)
+
+
+def test_random_tasks_are_seeded(tasks):
+    again = random_tasks(2, "ur5", seed=5, **SMALL)
+    other = random_tasks(2, "ur5", seed=6, **SMALL)
+    assert [t.key for t in again] == [t.key for t in tasks]
+    assert not {t.key for t in other} & {t.key for t in tasks}
+    for t in tasks:
+        lower, upper = -1.2, 1.2
+        assert all(lower <= q <= upper for q in t.task.start["q"] + t.task.goal["q"])
+
+
+def test_a_task_that_raises_is_an_error_row_and_the_others_go_on(tasks, tmp_path):
+    bad_robot = BatchTask.from_mapping({"name": "bad_robot", "robot": {"name": "ur5", "options": {"bogus": 1}},
+                                        "start": {"q": [0.0] * 6}, "goal": {"q": [0.5] * 6},
+                                        "methods": {"run": ["dp_straight", "ptp"]}}, "<test>")
+    (tmp_path / "broken.toml").write_text("name = \n")
+    result = run([bad_robot, tmp_path / "broken.toml", tasks[0]], out=tmp_path / "out")
+    rows = {(r["task"], r["method"]): r for r in result.rows}
+    for method in ("dp_straight", "ptp"):
+        row = rows["bad_robot", method]
+        assert row["status"] == "failed" and row["ok"] == "False" and "bogus" in row["message"]
+    broken = rows["broken", ""]
+    assert broken["status"] == "failed" and "not a valid TOML file" in broken["message"]
+    assert rows[tasks[0].name, "dp_straight"]["ok"] == "True"
+    assert result.failed == 2 and not result.ok and result.ran == 3
+
+
+def _task_file(folder: Path, name: str, grid: int = 200) -> Path:
+    text = SEED_TASK.read_text().replace('name = "seed_arm"', f'name = "{name}"')
+    text = text.replace("grid = 300", "grid = 60").replace("final_grid = 1000", f"final_grid = {grid}")
+    text = text.replace('run = ["dp_straight", "ptp", "ptp_multistart", "ocp", "ocp_hybrid"]', 'run = ["dp_straight"]')
+    path = folder / f"{name}.toml"
+    path.write_text(text)
+    return path
+
+
+def test_a_resumed_batch_runs_only_the_missing_tasks(tmp_path, monkeypatch):
+    files = [_task_file(tmp_path, f"arm{k}") for k in range(3)]
+    first = run(files[:2], out=tmp_path / "out")
+    assert first.ran == 2
+    ran = []
+    real = batch_runner.run_task
+    monkeypatch.setattr(batch_runner, "run_task", lambda task, *a: ran.append(task.name) or real(task, *a))
+    second = run(files, out=tmp_path / "out")
+    assert ran == ["arm2"] and second.ran == 1 and second.skipped == 2
+    assert second.rows[:2] == first.rows          # the earlier rows, timings included, untouched
+    # an edited file is another task: it runs again
+    _task_file(tmp_path, "arm0", grid=150)
+    third = run(files, out=tmp_path / "out")
+    assert ran == ["arm2", "arm0"] and third.ran == 1 and len(third.rows) == 4
+
+
+def test_a_torn_tail_is_dropped_and_cut_before_the_next_append(tmp_path):
+    def row(task, method, n):
+        return {**{c: "" for c in COLUMNS}, "task": task, "method": method, "status": "ok", "ok": True,
+                "message": "a, b\nc", "batch_key": f"key-{task}", "batch_rows": n}
+
+    table = ResultTable.open(tmp_path / TABLE)
+    table.append([row("a", "dp_straight", 2), row("a", "ptp", 2)])
+    whole = (tmp_path / TABLE).read_bytes()
+    assert whole.count(b"\n") == 3      # header and two rows: the line break in the message is a space
+    # a task cut after its first row, and a last line cut in the middle
+    with open(tmp_path / TABLE, "ab") as f:
+        f.write(table_line := ("b,dp_straight," + "x" * 10).encode())
+    assert read_table(tmp_path / TABLE) == table.rows
+    first_of_two = ResultTable(None, [])
+    first_of_two.append([row("c", "dp_straight", 2)])
+    with open(tmp_path / TABLE, "ab") as f:
+        f.write(b"\n" + ",".join(first_of_two.rows[0][c] for c in TABLE_COLUMNS).encode() + b"\n")
+    assert [r["task"] for r in read_table(tmp_path / TABLE)] == ["a", "a"]
+    reopened = ResultTable.open(tmp_path / TABLE)
+    assert (tmp_path / TABLE).read_bytes() == whole and table_line not in (tmp_path / TABLE).read_bytes()
+    reopened.append([row("d", "dp_straight", 1)])
+    assert [r["task"] for r in read_table(tmp_path / TABLE)] == ["a", "a", "d"]
+    assert read_table(tmp_path / TABLE)[0]["message"] == "a, b c"
+
+
+def test_out_holds_only_the_table(tmp_path):
+    (tmp_path / "other").mkdir()
+    (tmp_path / "other" / "notes.txt").write_text("mine")
+    with pytest.raises(Exception, match="notes.txt"):
+        run([], out=tmp_path / "other")
+    (tmp_path / "linked").mkdir()
+    (tmp_path / "elsewhere.csv").write_text("x")
+    os.symlink(tmp_path / "elsewhere.csv", tmp_path / "linked" / TABLE)
+    with pytest.raises(BatchTableError, match="link"):
+        run([], out=tmp_path / "linked")
+    assert (tmp_path / "elsewhere.csv").read_text() == "x"
+
+
+def test_without_pyarrow_the_parquet_copy_is_skipped_with_a_message(serial):
+    try:
+        import pyarrow.parquet as pq
+    except ImportError:
+        assert serial.parquet is None and "pyarrow is not installed" in serial.message
+    else:
+        assert pq.read_table(serial.parquet).num_rows == len(serial.rows)
+
+
+def test_the_command_end_to_end(tmp_path):
+    folder = tmp_path / "tasks"
+    folder.mkdir()
+    _task_file(folder, "arm0")
+    single = _task_file(tmp_path, "single")
+    res = cli("batch", folder, single, "--out", tmp_path / "out", "--json")
+    assert res.returncode == 0, res.stderr
+    summary = json.loads(res.stdout)
+    assert summary["ok"] and summary["ran"] == 2 and summary["rows"] == 2
+    assert sorted(r["task"] for r in read_table(tmp_path / "out" / TABLE)) == ["arm0", "single"]
+    assert sorted(p.name for p in (tmp_path / "out").iterdir()) == [TABLE]
+
+
+def test_the_command_refuses_random_flags_without_random(tmp_path):
+    res = cli("batch", SEED_TASK, "--seed", "3", "--out", tmp_path / "out")
+    assert res.returncode == 2 and "--seed needs --random" in res.stderr
+    res = cli("batch", "--random", "2", "--robot", "ur10", "--out", tmp_path / "out")
+    assert res.returncode == 2 and "'ur10'" in res.stderr
+    assert not (tmp_path / "out").exists()
+
+
+@pytest.mark.slow
+def test_an_interrupted_batch_keeps_only_its_finished_rows_and_resumes(tmp_path):
+    folder = tmp_path / "tasks"
+    folder.mkdir()
+    names = [f"arm{k:02d}" for k in range(8)]
+    keys = {t.key for t in task_files([_task_file(folder, name) for name in names])}
+    out = tmp_path / "out"
+    proc = subprocess.Popen([sys.executable, "-m", "cpptp", "batch", str(folder), "--out", str(out)],
+                            stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
+    deadline = time.monotonic() + 120
+    while time.monotonic() < deadline and proc.poll() is None:
+        if (out / TABLE).exists() and (out / TABLE).read_text().count("\n") >= 2:     # the header and a row
+            break
+        time.sleep(0.02)
+    assert proc.poll() is None, "the batch ended before it could be interrupted"
+    proc.send_signal(signal.SIGINT)
+    _, err = proc.communicate(timeout=60)
+    assert proc.returncode == 130 and "keeps the finished tasks' rows" in err, err
+    rows = read_table(out / TABLE)
+    finished = {r["batch_key"] for r in rows}
+    assert 1 <= len(finished) < len(names) and finished <= keys
+    assert len(rows) == len(finished) and all(r["ok"] == "True" for r in rows)
+    resumed = cli("batch", folder, "--out", out, "--json")
+    assert resumed.returncode == 0, resumed.stderr
+    summary = json.loads(resumed.stdout)
+    assert summary["skipped"] == len(finished) and summary["ran"] == len(names) - len(finished)
+    assert sorted(r["task"] for r in read_table(out / TABLE)) == names

@@ -65,6 +65,20 @@ def test_dask_in_process_cluster_gives_the_serial_table(serial, tasks, tmp_path)
     assert _cells(read_table(tmp_path / "out" / TABLE)) == _cells(serial.rows)
 
 
+def test_multistart_runs_are_units_of_work_on_dask_and_give_the_serial_table(tmp_path):
+    distributed = pytest.importorskip("distributed")
+    tasks = random_tasks(1, "ur5", seed=8, methods=["ptp_multistart"], **SMALL)
+    serial = run(tasks)
+    with distributed.Client(processes=False, n_workers=1, threads_per_worker=1, dashboard_address=None) as client:
+        with distributed.get_task_stream(client) as stream:
+            on_dask = run(tasks, client)
+    names = [t["key"] if isinstance(t["key"], str) else t["key"][0] for t in stream.data]
+    runs = [n for n in names if n.startswith("run_start")]
+    # the initial path and the task's starts (8 by default): one unit of work each, beside the task's
+    assert len(runs) == tasks[0].task.starts + 1 and sum(n.startswith("run_task") for n in names) == 1, names
+    assert _cells(on_dask.rows) == _cells(serial.rows) and serial.rows[0]["ok"] == "True"
+
+
 def test_process_pool_gives_the_serial_table(serial, tasks, tmp_path):
     with ProcessPoolExecutor(max_workers=2) as pool:
         parallel = run(tasks, pool, out=tmp_path / "out")

@@ -14,6 +14,7 @@ from __future__ import annotations
 import concurrent.futures as cf
 import sys
 from collections.abc import Iterable
+from contextlib import AbstractContextManager, nullcontext
 from dataclasses import dataclass, field
 from pathlib import Path
 from typing import TYPE_CHECKING, Any
@@ -89,15 +90,43 @@ def _error_rows(item_name: str, methods: Iterable[str], message: str) -> list[di
     return rows
 
 
-@checked_keywords
-def run_task(task: Task, key: str, replay_dt: float = REPLAY_DT,
-             run_executor: RunExecutor | None = None) -> list[dict[str, Any]]:
-    """The rows of one task (what a worker runs): :func:`cpptp.compare.compare`, or error rows where it raises.
+def _dask_worker_client() -> AbstractContextManager[Any] | None:
+    """``distributed.worker_client()`` where this runs inside a Dask worker, else None.
 
-    Each row is ``ComparisonRow.columns()`` with the task's ``batch_key`` and ``batch_rows``.
+    Its executor hands a task's multi-start runs back to the cluster; the
+    task's thread leaves the worker's pool while it waits (``secede``), so
+    the runs cannot starve for the thread that waits for them.
     """
     try:
-        rows = [r.columns() for r in compare(task, executor=run_executor, replay_dt=replay_dt).rows]
+        import distributed
+    except ImportError:
+        return None
+    try:
+        distributed.get_worker()
+    except ValueError:        # not in a worker
+        return None
+    return distributed.worker_client()
+
+
+@checked_keywords
+def run_task(task: Task, key: str, replay_dt: float = REPLAY_DT, run_executor: RunExecutor | None = None,
+             runs_on_cluster: bool = False) -> list[dict[str, Any]]:
+    """The rows of one task (what a worker runs): :func:`cpptp.compare.compare`, or error rows where it raises.
+
+    Each row is ``ComparisonRow.columns()`` with the task's ``batch_key`` and
+    ``batch_rows``.  ``run_executor`` runs the task's multi-start runs; with
+    ``runs_on_cluster``, inside a Dask worker, they are units of work on the
+    worker's cluster instead.
+    """
+    from ..tasks import ComparisonMethod
+
+    nested = None
+    if runs_on_cluster and run_executor is None and ComparisonMethod.PTP_MULTISTART in task.methods:
+        nested = _dask_worker_client()
+    try:
+        with nested if nested is not None else nullcontext() as client:
+            executor = run_executor if client is None else client.get_executor()
+            rows = [r.columns() for r in compare(task, executor=executor, replay_dt=replay_dt).rows]
     except Exception as exc:      # noqa: BLE001 - any failure of one task is its rows, not the batch's end
         rows = _error_rows(task.name, [m.value for m in task.methods], f"{type(exc).__name__}: {exc}")
     for row in rows:
@@ -180,8 +209,8 @@ def _write_parquet(folder: Path, rows: list[dict[str, str]]) -> tuple[Path | Non
 
 @checked_keywords
 def run(tasks: Iterable[BatchTask | FilePath], executor: cf.Executor | Any = None, *, out: FilePath | None = None,
-        progress: bool = False, replay_dt: float = REPLAY_DT,
-        run_executor: RunExecutor | None = None) -> BatchResult:
+        progress: bool = False, replay_dt: float = REPLAY_DT, run_executor: RunExecutor | None = None,
+        runs_on_cluster: bool = True) -> BatchResult:
     """Run every task of ``tasks`` through its methods, each on ``executor``, the rows streamed to one table.
 
     Parameters
@@ -202,7 +231,10 @@ def run(tasks: Iterable[BatchTask | FilePath], executor: cf.Executor | Any = Non
         Largest RK4 step of each motion's open-loop replay, s (:func:`cpptp.compare.compare`).
     run_executor : RunExecutor, optional
         Runs the multi-start runs inside each task, where the tasks run serially here
-        (``executor`` None); a worker runs a task's runs itself.
+        (``executor`` None).
+    runs_on_cluster : bool
+        On a Dask executor, a task's multi-start runs are units of work on the cluster too
+        (``distributed.worker_client``); else, and on other executors, its worker runs them itself.
 
     Returns
     -------
@@ -212,10 +244,12 @@ def run(tasks: Iterable[BatchTask | FilePath], executor: cf.Executor | Any = Non
     from .. import validation as check
 
     progress = check.boolean("progress", progress)
+    runs_on_cluster = check.boolean("runs_on_cluster", runs_on_cluster)
     pool = _executor(executor)
     if pool is not None and run_executor is not None:
-        raise CpptpValueError("run_executor is for a batch that runs its tasks here (executor=None); a worker "
-                              "runs its task's multi-start runs itself")
+        raise CpptpValueError("run_executor is for a batch that runs its tasks here (executor=None); on an "
+                              "executor a task's multi-start runs go to the Dask cluster (runs_on_cluster) or "
+                              "run in the task's worker")
     items = _items(tasks)
     folder = _out_folder(out)
     table = ResultTable.open(folder / TABLE) if folder is not None else ResultTable(None, [])
@@ -246,7 +280,8 @@ def run(tasks: Iterable[BatchTask | FilePath], executor: cf.Executor | Any = Non
                 record(run_task(task, item.key, replay_dt, run_executor))
                 bar.update()
         else:
-            futures = {pool.submit(run_task, task, item.key, replay_dt): item for item, task in runnable}
+            futures = {pool.submit(run_task, task, item.key, replay_dt, None, runs_on_cluster): item
+                       for item, task in runnable}
             try:
                 for future in cf.as_completed(futures):
                     item = futures[future]

@@ -202,6 +202,7 @@ CASES = [
     ("batch files grid", lambda c: batch.task_files([], final_grid=0), CpptpValueError, ["final_grid", "0"]),
     ("batch executor", lambda c: batch.run([], "pool"), CpptpValueError, ["executor", "'pool'"]),
     ("batch progress", lambda c: batch.run([], progress="yes"), CpptpValueError, ["progress", "'yes'"]),
+    ("batch replay_dt", lambda c: batch.run([], replay_dt=0.0), CpptpValueError, ["replay_dt", "0"]),
     ("batch out file", lambda c: batch.run([], out=c.files / "good.csv"), CpptpValueError, ["out", "good.csv"]),
     ("batch table header", lambda c: batch.read_table(c.files / "good.csv"), batch.BatchTableError,
      ["good.csv", "header", "batch_key"]),

@@ -61,6 +61,8 @@ class BatchResult:
         Tasks of this run with a row that is not ok (error rows included).
     table, parquet : pathlib.Path or None
         The files written (None: no ``out``, or no pyarrow).
+    notes : list of str
+        What the batch did not write, and why (also in ``message``).
     """
 
     status: Status
@@ -106,6 +108,14 @@ def _dask_worker_client() -> AbstractContextManager[Any] | None:
     except ValueError:        # not in a worker
         return None
     return distributed.worker_client()
+
+
+def _item_error_rows(item: BatchTask, message: str) -> list[dict[str, Any]]:
+    """The error rows of ``item`` (one per method of its task, one where it has none), keyed."""
+    rows = _error_rows(item.name, [] if item.task is None else [m.value for m in item.task.methods], message)
+    for row in rows:
+        row.update(batch_key=item.key, batch_rows=len(rows))
+    return rows
 
 
 @checked_keywords
@@ -245,6 +255,8 @@ def run(tasks: Iterable[BatchTask | FilePath], executor: cf.Executor | Any = Non
 
     progress = check.boolean("progress", progress)
     runs_on_cluster = check.boolean("runs_on_cluster", runs_on_cluster)
+    # checked here, not by each task's compare: a bad value is bad input, not a table of error rows
+    replay_dt = check.real("replay_dt", replay_dt, lower=0.0, lower_open=True, unit="s")
     pool = _executor(executor)
     if pool is not None and run_executor is not None:
         raise CpptpValueError("run_executor is for a batch that runs its tasks here (executor=None); on an "
@@ -267,13 +279,10 @@ def run(tasks: Iterable[BatchTask | FilePath], executor: cf.Executor | Any = Non
     from tqdm.auto import tqdm
 
     with tqdm(total=len(todo), disable=not progress, file=sys.stderr, unit="task") as bar:
-        ready = [item for item in todo if item.task is None]
-        for item in ready:
-            rows = _error_rows(item.name, [], item.error)
-            for row in rows:
-                row.update(batch_key=item.key, batch_rows=len(rows))
-            record(rows)
-            bar.update()
+        for item in todo:
+            if item.task is None:       # a file that is no task: its row, before any work
+                record(_item_error_rows(item, item.error))
+                bar.update()
         runnable = [(item, item.task) for item in todo if item.task is not None]
         if pool is None:
             for item, task in runnable:
@@ -288,10 +297,7 @@ def run(tasks: Iterable[BatchTask | FilePath], executor: cf.Executor | Any = Non
                     try:
                         rows = future.result()
                     except Exception as exc:      # noqa: BLE001 - the worker died or could not unpickle
-                        rows = _error_rows(item.name, [m.value for m in item.task.methods] if item.task else [],
-                                           f"{type(exc).__name__}: {exc}")
-                        for row in rows:
-                            row.update(batch_key=item.key, batch_rows=len(rows))
+                        rows = _item_error_rows(item, f"{type(exc).__name__}: {exc}")
                     record(rows)
                     bar.update()
             finally:

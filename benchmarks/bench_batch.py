@@ -8,7 +8,8 @@ method ``dp_straight`` (the DP along a straight joint path at
 the open-loop replay).  Printed, each in tasks per second and with the wall
 time:
 
-1. serial in this process (``cpptp.batch.run(tasks, out=...)``);
+1. serial in this process (``cpptp.batch.run(tasks, out=...)``), after a
+   first small task that loads cpptp's kernels (as each worker gets below);
 2. a Dask ``LocalCluster`` of ``--workers`` processes, one thread each: the
    cluster's start, each worker's load of cpptp, Numba's cached kernels and
    Pinocchio with a first small task, then the batch;
@@ -45,6 +46,14 @@ def _noop() -> int:
     return 0
 
 
+def _cpu_seconds() -> float:
+    """This process's CPU time (user + system), s."""
+    import psutil
+
+    times = psutil.Process().cpu_times()
+    return float(times.user + times.system)
+
+
 def _load_worker() -> float:
     """What a worker loads before its first task: cpptp, Numba's cached kernels, Pinocchio's UR5; s."""
     t0 = time.perf_counter()
@@ -68,12 +77,13 @@ def main() -> None:
     t0 = time.perf_counter()
     tasks = random_tasks(args.tasks, "ur5", seed=args.seed, methods=[ComparisonMethod.DP_STRAIGHT])
     plan = time.perf_counter() - t0
+    print(f"this process: loading cpptp and a first task {_load_worker():.1f} s (not timed below, as on the workers)")
     with tempfile.TemporaryDirectory() as tmp:
-        t0 = time.perf_counter()
+        t0, c0 = time.perf_counter(), time.process_time()
         serial = run(tasks, out=Path(tmp) / "serial")
-        t_serial = time.perf_counter() - t0
-        print(f"serial: {args.tasks} tasks in {t_serial:.1f} s = {args.tasks / t_serial:.2f} tasks/s "
-              f"({serial.message})")
+        t_serial, c_serial = time.perf_counter() - t0, time.process_time() - c0
+        print(f"serial: {args.tasks} tasks in {t_serial:.1f} s = {args.tasks / t_serial:.2f} tasks/s, CPU "
+              f"{c_serial:.1f} s ({100 * c_serial / t_serial:.0f} % of the wall time) ({serial.message})")
         t0 = time.perf_counter()
         with distributed.LocalCluster(n_workers=args.workers, threads_per_worker=1, processes=True,
                                       dashboard_address=None) as cluster, distributed.Client(cluster) as client:
@@ -81,9 +91,11 @@ def main() -> None:
             t0 = time.perf_counter()
             loads = client.run(_load_worker)
             t_load = time.perf_counter() - t0
-            t0 = time.perf_counter()
+            cpu0 = client.run(_cpu_seconds)
+            t0, c0 = time.perf_counter(), time.process_time()
             on_dask = run(tasks, client, out=Path(tmp) / "dask")
-            t_dask = time.perf_counter() - t0
+            t_dask, c_client = time.perf_counter() - t0, time.process_time() - c0
+            cpu = {w: v - cpu0[w] for w, v in client.run(_cpu_seconds).items()}
             rss = client.run(lambda: __import__("psutil").Process().memory_info().rss)
             t0 = time.perf_counter()
             for _ in range(200):
@@ -94,6 +106,9 @@ def main() -> None:
               f"{args.tasks} tasks in {t_dask:.1f} s = {args.tasks / t_dask:.2f} tasks/s, "
               f"{t_serial / t_dask:.2f} x serial; with the start and load "
               f"{args.tasks / (t_dask + t_start + t_load):.2f} tasks/s")
+        print("dask: CPU of each worker during the batch " + ", ".join(f"{v:.1f} s ({100 * v / t_dask:.0f} %)"
+                                                                  for v in cpu.values())
+              + f"; of this process (client and scheduler) {c_client:.1f} s")
         print(f"tables equal (wall times aside): {_cells(serial.rows) == _cells(on_dask.rows)}")
         table = ResultTable.open(Path(tmp) / "append.csv")
         rows = serial.rows[:1]

@@ -231,3 +231,14 @@ def test_an_interrupted_batch_keeps_only_its_finished_rows_and_resumes(tmp_path)
     summary = json.loads(resumed.stdout)
     assert summary["skipped"] == len(finished) and summary["ran"] == len(names) - len(finished)
     assert sorted(r["task"] for r in read_table(out / TABLE)) == names
+
+
+@pytest.mark.slow
+def test_the_command_on_a_local_dask_cluster_gives_the_serial_table(tmp_path):
+    pytest.importorskip("distributed")
+    args = ["batch", "--random", "2", "--seed", "4", "--grid", "200", "--search-grid", "60"]
+    here = cli(*args, "--out", tmp_path / "serial")
+    on_dask = cli(*args, "--workers", "2", "--out", tmp_path / "dask")
+    assert here.returncode == 0 and on_dask.returncode == 0, on_dask.stderr
+    assert _cells(read_table(tmp_path / "dask" / TABLE)) == _cells(read_table(tmp_path / "serial" / TABLE))
+    assert len(read_table(tmp_path / "dask" / TABLE)) == 4

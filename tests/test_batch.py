@@ -14,7 +14,7 @@ import signal
 import subprocess
 import sys
 import time
-from concurrent.futures import ProcessPoolExecutor
+from concurrent.futures import BrokenExecutor, Future, ProcessPoolExecutor, ThreadPoolExecutor
 from pathlib import Path
 
 import pytest
@@ -109,6 +109,34 @@ def test_a_task_that_raises_is_an_error_row_and_the_others_go_on(tasks, tmp_path
     assert broken["status"] == "failed" and "not a valid TOML file" in broken["message"]
     assert rows[tasks[0].name, "dp_straight"]["ok"] == "True"
     assert result.failed == 2 and not result.ok and result.ran == 3
+
+
+class _LosesItsFirstTask(ThreadPoolExecutor):
+    """A thread pool whose first task is lost, as a worker that dies: its future raises, the task never ran."""
+
+    def __init__(self):
+        super().__init__(max_workers=1)
+        self.lost = False
+
+    def submit(self, fn, /, *args, **kwargs):
+        if self.lost:
+            return super().submit(fn, *args, **kwargs)
+        self.lost = True
+        future = Future()
+        future.set_exception(BrokenExecutor("the worker died"))
+        return future
+
+
+def test_a_task_its_executor_lost_is_run_again_by_the_next_batch(tasks, serial, tmp_path):
+    with _LosesItsFirstTask() as pool:
+        first = run(tasks, pool, out=tmp_path / "out")
+    lost = [r for r in first.rows if r["task"] == tasks[0].name]
+    assert [r["status"] for r in lost] == ["failed", "failed"] and first.failed == 1
+    assert all(r["message"] == "not run: BrokenExecutor: the worker died" for r in lost)
+    second = run(tasks, out=tmp_path / "out")
+    assert second.ran == 1 and second.skipped == 1 and second.ok
+    # the table holds each task once: the lost task's rows are now those of its run
+    assert _cells(read_table(tmp_path / "out" / TABLE)) == _cells(serial.rows) == _cells(second.rows)
 
 
 def _task_file(folder: Path, name: str, grid: int = 200) -> Path:

@@ -23,8 +23,9 @@ from __future__ import annotations
 from .items import BatchTask, cpptp_version, task_files, task_key
 from .random_tasks import RANDOM_METHODS, random_tasks
 from .runner import PARQUET, BatchResult, run, run_task
-from .table import BATCH_COLUMNS, TABLE, TABLE_COLUMNS, BatchTableError, ResultTable, read_table
+from .table import (BATCH_COLUMNS, NOT_RUN, TABLE, TABLE_COLUMNS, BatchTableError, ResultTable, not_run,
+                    read_table)
 
 __all__ = ["run", "run_task", "BatchResult", "BatchTask", "task_files", "task_key", "cpptp_version",
-           "random_tasks", "RANDOM_METHODS", "read_table", "ResultTable", "BatchTableError", "TABLE", "PARQUET",
-           "BATCH_COLUMNS", "TABLE_COLUMNS"]
+           "random_tasks", "RANDOM_METHODS", "read_table", "not_run", "NOT_RUN", "ResultTable", "BatchTableError",
+           "TABLE", "PARQUET", "BATCH_COLUMNS", "TABLE_COLUMNS"]

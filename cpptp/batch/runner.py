@@ -26,7 +26,7 @@ from ..keywords import checked_keywords
 from ..status import Status
 from ..trajectory_files import FilePath, atomic_write
 from .items import BatchTask, task_files
-from .table import TABLE, TABLE_COLUMNS, ResultTable
+from .table import NOT_RUN, TABLE, TABLE_COLUMNS, ResultTable
 
 if TYPE_CHECKING:
     from ..ptp.multistart import RunExecutor
@@ -296,8 +296,9 @@ def run(tasks: Iterable[BatchTask | FilePath], executor: cf.Executor | Any = Non
                     item = futures[future]
                     try:
                         rows = future.result()
-                    except Exception as exc:      # noqa: BLE001 - the worker died or could not unpickle
-                        rows = _item_error_rows(item, f"{type(exc).__name__}: {exc}")
+                    except (Exception, cf.CancelledError) as exc:     # noqa: BLE001 - the worker died, ...
+                        # ... not the task (run_task turns its failures into rows): a later batch runs it again
+                        rows = _item_error_rows(item, f"{NOT_RUN}{type(exc).__name__}: {exc}")
                     record(rows)
                     bar.update()
             finally:

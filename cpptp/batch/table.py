@@ -34,12 +34,16 @@ from ..errors import CpptpValueError
 from ..keywords import checked_keywords
 from ..trajectory_files import atomic_write
 
-__all__ = ["TABLE", "BATCH_COLUMNS", "TABLE_COLUMNS", "ResultTable", "read_table", "BatchTableError"]
+__all__ = ["TABLE", "BATCH_COLUMNS", "TABLE_COLUMNS", "NOT_RUN", "ResultTable", "read_table", "not_run",
+           "BatchTableError"]
 
 #: The table's file name under a batch's ``--out``.
 TABLE = "results.csv"
 #: The columns a batch adds to :data:`cpptp.compare.COLUMNS`: the task's key and its number of rows.
 BATCH_COLUMNS = ("batch_key", "batch_rows")
+#: How the message of each row of a task that its executor lost begins (the worker died, the
+#: future was cancelled): the task did not fail, it did not run, and a later batch runs it again.
+NOT_RUN = "not run: "
 #: Every column of the table, in order.
 TABLE_COLUMNS = (*COLUMNS, *BATCH_COLUMNS)
 
@@ -88,7 +92,8 @@ def _whole_tasks(text: str) -> Iterator[list[dict[str, str]]]:
 def read_table(path: str | os.PathLike[str]) -> list[dict[str, str]]:
     """The rows of a batch table's whole tasks, as strings by :data:`TABLE_COLUMNS`.
 
-    A task that appears twice (two batches into one folder) is kept once, its first whole rows.
+    A task that appears twice (two batches into one folder) is kept once, its first whole rows; a task
+    whose executor lost it (:func:`not_run`) gives way to the rows of a later batch that ran it.
 
     Raises
     ------
@@ -101,13 +106,19 @@ def read_table(path: str | os.PathLike[str]) -> list[dict[str, str]]:
         first = text.split("\n", 1)[0][:200]
         raise BatchTableError(f"{str(path)!r} is not a batch table: its header is {first!r}, expected the "
                               f"columns {list(TABLE_COLUMNS)}")
-    seen: set[str] = set()
-    rows: list[dict[str, str]] = []
+    chosen: dict[str, list[dict[str, str]]] = {}
     for block in _whole_tasks(text[len(_header()):]):
-        if block[0]["batch_key"] not in seen:
-            seen.add(block[0]["batch_key"])
-            rows += block
-    return rows
+        key = block[0]["batch_key"]
+        if key not in chosen or (not_run(chosen[key]) and not not_run(block)):
+            chosen.pop(key, None)        # a task its executor lost, run since: its rows where they now stand
+            chosen[key] = block
+    return [row for block in chosen.values() for row in block]
+
+
+@checked_keywords
+def not_run(rows: Sequence[Mapping[str, Any]]) -> bool:
+    """Whether ``rows`` (one task's) say that its executor lost it (:data:`NOT_RUN`): a later batch runs it again."""
+    return all(str(r["message"]).startswith(NOT_RUN) for r in rows)
 
 
 @checked_keywords
@@ -139,8 +150,8 @@ class ResultTable:
 
     @property
     def done(self) -> set[str]:
-        """The keys of the tasks the table holds."""
-        return {row["batch_key"] for row in self.rows}
+        """The keys of the tasks the table holds (those their executor lost aside: they run again)."""
+        return {row["batch_key"] for row in self.rows if not row["message"].startswith(NOT_RUN)}
 
     def append(self, rows: Sequence[Mapping[str, Any]]) -> list[dict[str, str]]:
         """Append one task's ``rows`` (dicts over :data:`TABLE_COLUMNS`) in one write, then ``fsync``.
@@ -151,7 +162,9 @@ class ResultTable:
         if self.path is not None:
             self._write(text.encode("utf-8"))
         strings = [dict(zip(TABLE_COLUMNS, fields)) for fields in csv.reader(text.split("\n")[:-1])]
-        self.rows += strings
+        keys = {row["batch_key"] for row in strings}
+        # the rows of a task run again replace those that said its executor had lost it, as read_table does
+        self.rows = [row for row in self.rows if row["batch_key"] not in keys] + strings
         return strings
 
     def _write(self, data: bytes) -> None:

@@ -17,7 +17,6 @@ from typing import NamedTuple, NoReturn
 
 from ..errors import CpptpError, CpptpValueError
 from ..interrupts import stop_on_interrupt
-from .batch_command import add_batch_command
 from .mpc_command import run_mpc
 from .output import EXIT_BAD_INPUT, EXIT_BROKEN_PIPE, EXIT_FAILED, EXIT_INTERRUPTED, CliInputError
 from .output_folder import discard_staging
@@ -177,6 +176,8 @@ def parser() -> argparse.ArgumentParser:
     sub = top.add_subparsers(dest="command", required=True, metavar="COMMAND")
     _add_task_commands(sub, common)
     _add_trajectory_commands(sub, common)
+    from .batch_command import add_batch_command
+
     add_batch_command(sub, common)
     return top
 

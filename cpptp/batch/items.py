@@ -14,7 +14,7 @@ import dataclasses
 import hashlib
 import json
 import os
-from collections.abc import Iterable, Mapping
+from collections.abc import Callable, Iterable, Mapping
 from dataclasses import dataclass
 from importlib import metadata
 from pathlib import Path
@@ -103,8 +103,9 @@ class BatchTask:
         return cls._checked(content, path.stem, str(path), read, changes)
 
     @classmethod
-    def _checked(cls, content: bytes, fallback_name: str, source: str, read: Any,
+    def _checked(cls, content: bytes, fallback_name: str, source: str, read: Callable[[], Task],
                  overrides: Mapping[str, Any] | None = None) -> BatchTask:
+        """The task ``read()`` gives, keyed by ``content``; where it raises bad input, a task that failed."""
         key = task_key(content, overrides)
         try:
             task = read()

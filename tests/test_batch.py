@@ -59,7 +59,7 @@ def test_the_table_has_compare_columns_and_one_row_per_task_and_method(serial, t
 
 def test_dask_in_process_cluster_gives_the_serial_table(serial, tasks, tmp_path):
     distributed = pytest.importorskip("distributed")
-    with distributed.Client(processes=False, n_workers=1, threads_per_worker=2, dashboard_address=None) as client:
+    with distributed.Client(processes=False, n_workers=1, threads_per_worker=2, dashboard_address=":0") as client:
         on_dask = run(tasks, client, out=tmp_path / "out")
     assert on_dask.ran == 2 and _cells(on_dask.rows) == _cells(serial.rows)
     assert _cells(read_table(tmp_path / "out" / TABLE)) == _cells(serial.rows)
@@ -69,7 +69,7 @@ def test_multistart_runs_are_units_of_work_on_dask_and_give_the_serial_table(tmp
     distributed = pytest.importorskip("distributed")
     tasks = random_tasks(1, "ur5", seed=8, methods=["ptp_multistart"], **SMALL)
     serial = run(tasks)
-    with distributed.Client(processes=False, n_workers=1, threads_per_worker=1, dashboard_address=None) as client:
+    with distributed.Client(processes=False, n_workers=1, threads_per_worker=1, dashboard_address=":0") as client:
         with distributed.get_task_stream(client) as stream:
             on_dask = run(tasks, client)
     names = [t["key"] if isinstance(t["key"], str) else t["key"][0] for t in stream.data]

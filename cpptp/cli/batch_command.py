@@ -88,7 +88,7 @@ def _executor(args: argparse.Namespace) -> Iterator[cf.Executor | None]:
         return
     # one thread per worker: a task's kernels hold a core, and its robot model is not shared between threads
     with distributed.LocalCluster(n_workers=args.workers, threads_per_worker=1, processes=True,
-                                  dashboard_address=None) as cluster, distributed.Client(cluster) as client:
+                                  dashboard_address=":0") as cluster, distributed.Client(cluster) as client:
         yield client.get_executor()
 
 

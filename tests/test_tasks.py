@@ -130,3 +130,36 @@ def test_file_errors(tmp_path):
     urdf.write_text('name = "x"\n[robot]\nurdf = "arm.urdf"\n[start]\nq = [0.0]\n[goal]\nq = [1.0]\n')
     with pytest.raises(TaskFileError, match="robot.tool_frame"):
         load_task(urdf)
+
+
+def test_robot_limits_set_and_switch_off_jerk_and_torque_rate():
+    """Issue 17: ``[robot.limits]`` sets the jerk and torque-rate limits of any robot; "none" drops the Panda's."""
+    arm = build_robot(parse_task(with_(SEED, "robot", limits={"max_joint_jerk": [500.0, 400],
+                                                               "max_torque_rate": 2e4})))
+    np.testing.assert_array_equal(arm.limits.max_joint_jerk, [500.0, 400.0])
+    np.testing.assert_array_equal(arm.limits.max_torque_rate, [2e4, 2e4])
+    assert build_robot(parse_task(SEED)).limits.max_joint_jerk is None
+    pytest.importorskip("pinocchio")
+    q = [0.0, -0.785, 0.0, -2.356, 0.0, 1.571, 0.785]
+    panda = {"name": "p", "robot": {"name": "panda"}, "start": {"q": q}, "goal": {"q": q}}
+    assert build_robot(parse_task(panda)).limits.max_joint_jerk is not None
+    off = build_robot(parse_task(with_(panda, "robot", limits={"max_joint_jerk": "none",
+                                                               "max_torque_rate": "none"})))
+    assert off.limits.max_joint_jerk is None and off.limits.max_torque_rate is None
+    assert build_robot(parse_task(with_(panda, "robot", options={"max_torque_rate": "none"}))
+                       ).limits.max_torque_rate is None
+
+
+@pytest.mark.parametrize("limits, options, shown", [
+    ({"max_jerk": 1.0}, {}, "robot.limits.max_jerk"),
+    ({"max_joint_jerk": "fast"}, {}, "robot.limits.max_joint_jerk = 'fast'"),
+    ({"max_joint_jerk": [1.0, True]}, {}, "robot.limits.max_joint_jerk = [1.0, True]"),
+    ({"max_torque_rate": 1.0}, {"max_torque_rate": 2.0}, "both set"),
+])
+def test_robot_limits_errors_name_the_key(limits, options, shown):
+    with pytest.raises(TaskFileError) as info:
+        parse_task(with_(SEED, "robot", limits=limits, options=options), "mine.toml")
+    assert shown in str(info.value) and "mine.toml" in str(info.value)
+    bad = with_(SEED, "robot", limits={"max_joint_jerk": -1.0})
+    with pytest.raises(TaskFileError, match=r"\[robot\].*max_joint_jerk.*-1.0"):
+        build_robot(parse_task(bad, "x.toml"))

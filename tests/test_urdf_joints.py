@@ -280,11 +280,10 @@ def test_panda_has_franka_limits(panda):
     np.testing.assert_array_equal(lim.max_joint_acceleration, [15, 7.5, 10, 12.5, 15, 20, 20])
     np.testing.assert_array_equal(lim.lower_position, [-2.8973, -1.7628, -2.8973, -3.0718, -2.8973, -0.0175, -2.8973])
     np.testing.assert_array_equal(lim.upper_position, [2.8973, 1.7628, 2.8973, -0.0698, 2.8973, 3.7525, 2.8973])
-    for key in ("max_torque", "max_joint_speed", "max_joint_acceleration"):
+    np.testing.assert_array_equal(lim.max_joint_jerk, [7500, 3750, 5000, 6250, 7500, 10000, 10000])
+    np.testing.assert_array_equal(lim.max_torque_rate, [1000] * 7)
+    for key in ("max_torque", "max_joint_speed", "max_joint_acceleration", "max_joint_jerk", "max_torque_rate"):
         np.testing.assert_array_equal(getattr(lim, key), PANDA_LIMITS[key])
-    spec = SHIPPED_MODELS["panda"]
-    assert spec.max_joint_jerk == (7500.0, 3750.0, 5000.0, 6250.0, 7500.0, 10000.0, 10000.0)
-    assert spec.max_torque_rate == (1000.0,) * 7
     assert panda.friction.is_zero
 
 
@@ -312,7 +311,8 @@ def test_panda_dynamics(panda):
 def test_panda_finger_unlocked_and_mimic_refused():
     with pytest.raises(CpptpValueError, match=r"'panda_finger_joint2' mimics joint 'panda_finger_joint1'"):
         load("panda", locked_joints={})
-    eight = load("panda", locked_joints={"panda_finger_joint2": 0.0}, max_joint_acceleration=None)
+    eight = load("panda", locked_joints={"panda_finger_joint2": 0.0}, max_joint_acceleration=None,
+                 max_joint_jerk=None, max_torque_rate=None)
     assert eight.n_dof == 8 and eight.joint_names[-1] == "panda_finger_joint1"
     assert eight.model.joints[8].shortname() == "JointModelPY"
     np.testing.assert_array_equal([eight.limits.lower_position[7], eight.limits.upper_position[7]], [0.0, 0.04])

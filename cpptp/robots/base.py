@@ -57,6 +57,13 @@ class JointLimits:
         ``|q̈_k| <= max_joint_acceleration[k]``, rad/s²; ``None`` for no limit.
     lower_position, upper_position : ndarray or None
         Joint range, rad; ``None`` for unbounded.
+    max_joint_jerk : ndarray or None
+        ``|d q̈_k / dt| <= max_joint_jerk[k]``, rad/s³; ``None`` for no limit.
+        A jump of ``q̈`` counts as ``Δq̈ / T`` at a controller period ``T``
+        (:meth:`cpptp.Trajectory.audit`'s ``period``).
+    max_torque_rate : ndarray or None
+        ``|d tau_k / dt| <= max_torque_rate[k]``, Nm/s; ``None`` for no limit
+        (a robot commanded by positions needs the jerk limit, not this one).
     """
 
     max_torque: NDArray[np.float64]
@@ -64,11 +71,14 @@ class JointLimits:
     max_joint_acceleration: NDArray[np.float64] | None = None
     lower_position: NDArray[np.float64] | None = None
     upper_position: NDArray[np.float64] | None = None
+    max_joint_jerk: NDArray[np.float64] | None = None
+    max_torque_rate: NDArray[np.float64] | None = None
 
     @classmethod
     def create(cls, n_dof: int, max_torque: ArrayLike, max_joint_speed: ArrayLike,
                max_joint_acceleration: ArrayLike | None = None, lower_position: ArrayLike | None = None,
-               upper_position: ArrayLike | None = None) -> JointLimits:
+               upper_position: ArrayLike | None = None, max_joint_jerk: ArrayLike | None = None,
+               max_torque_rate: ArrayLike | None = None) -> JointLimits:
         """Validate and broadcast limits (scalars apply to every joint).
 
         Parameters
@@ -81,6 +91,10 @@ class JointLimits:
             rad/s², > 0; None for no limit.
         lower_position, upper_position : float or array (n_dof,), optional
             Joint range, rad; both or neither, ``lower < upper`` per joint.
+        max_joint_jerk : float or array (n_dof,), optional
+            rad/s³, > 0; None for no limit.
+        max_torque_rate : float or array (n_dof,), optional
+            Nm/s, > 0; None for no limit.
         """
         lo = hi = None
         if lower_position is not None or upper_position is not None:
@@ -101,6 +115,9 @@ class JointLimits:
             max_joint_acceleration=per_joint("max_joint_acceleration", max_joint_acceleration, n_dof,
                                              allow_none=True, upper=MAX_LIMIT),
             lower_position=lo, upper_position=hi,
+            max_joint_jerk=per_joint("max_joint_jerk", max_joint_jerk, n_dof, allow_none=True, upper=MAX_LIMIT),
+            max_torque_rate=per_joint("max_torque_rate", max_torque_rate, n_dof, allow_none=True,
+                                      upper=MAX_LIMIT),
         )
 
 

@@ -86,6 +86,10 @@ class Planar2DoF(Robot):
         Acceleration limit, rad/s² (seed: none).
     viscous, coulomb : float or array (2,)
         Friction coefficients, Nm s/rad and Nm (seed: none).
+    max_joint_jerk : float or array (2,), optional
+        Jerk limit, rad/s³ (seed: none).
+    max_torque_rate : float or array (2,), optional
+        Torque-rate limit, Nm/s (seed: none).
 
     Examples
     --------
@@ -100,7 +104,8 @@ class Planar2DoF(Robot):
                  max_torque: ArrayLike = 1000.0, max_joint_speed: ArrayLike = 1.5 * math.pi,
                  max_joint_acceleration: ArrayLike | None = None, lower_position: ArrayLike | None = None,
                  upper_position: ArrayLike | None = None, viscous: ArrayLike = 0.0,
-                 coulomb: ArrayLike = 0.0) -> None:
+                 coulomb: ArrayLike = 0.0, max_joint_jerk: ArrayLike | None = None,
+                 max_torque_rate: ArrayLike | None = None) -> None:
         params = dict(b1=b1, b2=b2, b3=b3, b4=b4, b5=b5, g1=g1, g2=g2, l1=l1, l2=l2)
         params = {key: real(key, val) for key, val in params.items()}
         for key in ("l1", "l2"):
@@ -116,7 +121,8 @@ class Planar2DoF(Robot):
                     f"Planar2DoF parameters give a mass matrix that is not positive definite "
                     f"at cos q2 = {c2:+.0f}: {self.params}")
         limits = JointLimits.create(2, max_torque, max_joint_speed, max_joint_acceleration,
-                                    lower_position, upper_position)
+                                    lower_position, upper_position, max_joint_jerk=max_joint_jerk,
+                                    max_torque_rate=max_torque_rate)
         super().__init__(("joint1", "joint2"), limits, Friction.create(2, viscous, coulomb))
 
     @property

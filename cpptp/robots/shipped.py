@@ -9,7 +9,7 @@ Examples
 >>> ur5 = load("ur5")                                # shipped: friction, rotor inertia
 >>> ur5_nf = load("ur5", friction=None)              # without friction
 >>> ur5_bare = load("ur5", rotor_inertia=None)       # without the rotors' armature
->>> panda = load("panda")                            # fingers locked
+>>> panda = load("panda")                            # fingers locked, FCI jerk and torque-rate limits
 """
 
 from __future__ import annotations
@@ -47,19 +47,12 @@ class ShippedModel:
         Default keyword arguments of :func:`cpptp.robots.from_urdf` (overridable in ``load``).
     description : str
         One line for listings.
-    max_joint_jerk : tuple of float or None
-        Published joint jerk limits, rad/s³, one per joint of the default
-        model.  Kept as data only: cpptp's DP and OCP do not use them.
-    max_torque_rate : tuple of float or None
-        Published torque rate limits, Nm/s, one per joint; data only, as ``max_joint_jerk``.
     """
 
     filename: str
     tool_frame: str
     defaults: Mapping[str, Any] = field(default_factory=dict)
     description: str = ""
-    max_joint_jerk: tuple[float, ...] | None = None
-    max_torque_rate: tuple[float, ...] | None = None
 
 
 #: Assumed UR5 values (not published by UR); reasoning in docs/robots.md and
@@ -114,10 +107,12 @@ SHIPPED_MODELS: Mapping[str, ShippedModel] = MappingProxyType({
             # which hold the same FCI values (tests/test_urdf_joints.py checks it)
             "locked_joints": PANDA_FINGERS_CLOSED,
             "max_joint_acceleration": PANDA_LIMITS["max_joint_acceleration"],
+            # the FCI aborts a motion past these (libfranka's rate limiter): load("panda",
+            # max_joint_jerk=None, max_torque_rate=None) is the model without them
+            "max_joint_jerk": PANDA_LIMITS["max_joint_jerk"],
+            "max_torque_rate": PANDA_LIMITS["max_torque_rate"],
         }),
         description="Franka Emika Panda with hand (fingers locked): franka_description, FCI limits",
-        max_joint_jerk=PANDA_LIMITS["max_joint_jerk"],
-        max_torque_rate=PANDA_LIMITS["max_torque_rate"],
     ),
 })
 

@@ -45,7 +45,8 @@ def from_urdf(path: str | os.PathLike[str], tool_frame: str, *,
               max_torque: ArrayLike | None = None, max_joint_speed: ArrayLike | None = None,
               max_joint_acceleration: ArrayLike | None = None,
               position_limits: bool | tuple[ArrayLike, ArrayLike] = True, name: str | None = None,
-              locked_joints: Mapping[str, float] | None = None) -> PinocchioRobot:
+              locked_joints: Mapping[str, float] | None = None, max_joint_jerk: ArrayLike | None = None,
+              max_torque_rate: ArrayLike | None = None) -> PinocchioRobot:
     """Build a :class:`~cpptp.robots.pinocchio_robot.PinocchioRobot` from a URDF file (fixed base).
 
     Parameters
@@ -80,7 +81,11 @@ def from_urdf(path: str | os.PathLike[str], tool_frame: str, *,
         Joints frozen at a value (rad, or m for a prismatic joint), e.g. a
         gripper: they leave the model (``pinocchio.buildReducedModel``) and
         their links ride rigidly on their parent.  ``n_dof`` and the per-joint
-        arguments above count the remaining joints only.
+        arguments count the remaining joints only.
+    max_joint_jerk : float or array (n_dof,), optional
+        rad/s³; URDF has no such field, default none (no limit).
+    max_torque_rate : float or array (n_dof,), optional
+        Nm/s; URDF has no such field, default none (no limit).
 
     Raises
     ------
@@ -100,7 +105,8 @@ def from_urdf(path: str | os.PathLike[str], tool_frame: str, *,
                            rotor_inertia=rotor_inertia, max_torque=max_torque,
                            max_joint_speed=max_joint_speed,
                            max_joint_acceleration=max_joint_acceleration,
-                           position_limits=position_limits, name=name)
+                           position_limits=position_limits, name=name, max_joint_jerk=max_joint_jerk,
+                           max_torque_rate=max_torque_rate)
 
 
 def _read_file(path: str | os.PathLike[str]) -> tuple[str, str]:
@@ -154,12 +160,14 @@ def _robot_from_model(model: Any, tool_frame: str, *,
                       rotor_inertia: ArrayLike | None = None, max_torque: ArrayLike | None = None,
                       max_joint_speed: ArrayLike | None = None, max_joint_acceleration: ArrayLike | None = None,
                       position_limits: bool | tuple[ArrayLike, ArrayLike] = True, name: str | None = None,
-                      unbounded: Set[str] = frozenset()) -> PinocchioRobot:
+                      unbounded: Set[str] = frozenset(), max_joint_jerk: ArrayLike | None = None,
+                      max_torque_rate: ArrayLike | None = None) -> PinocchioRobot:
     check_supported_joints(model)
     joint_names = [model.names[j] for j in range(1, model.njoints)]
     frame_id(model, str(tool_frame), "tool_frame")
     max_torque = apply_drive(model, joint_names, gear_ratio, max_motor_torque, rotor_inertia, max_torque)
     limits = limits_from_model(model, joint_names, max_torque, max_joint_speed,
-                               max_joint_acceleration, position_limits, unbounded)
+                               max_joint_acceleration, position_limits, unbounded,
+                               max_joint_jerk=max_joint_jerk, max_torque_rate=max_torque_rate)
     return PinocchioRobot(model, str(tool_frame), limits=limits,
                           friction=friction_from(friction, joint_names), name=name)

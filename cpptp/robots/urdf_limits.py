@@ -37,7 +37,8 @@ def _check_per_joint(argument: str, values: object, joint_names: Sequence[str], 
 def limits_from_model(model: Any, joint_names: Sequence[str], max_torque: ArrayLike | None = None,
                       max_joint_speed: ArrayLike | None = None, max_joint_acceleration: ArrayLike | None = None,
                       position_limits: bool | tuple[ArrayLike, ArrayLike] | None = True,
-                      unbounded: Set[str] = frozenset()) -> JointLimits:
+                      unbounded: Set[str] = frozenset(), max_joint_jerk: ArrayLike | None = None,
+                      max_torque_rate: ArrayLike | None = None) -> JointLimits:
     """The :class:`JointLimits` of a ``pinocchio.Model``: the given values, else the model's.
 
     Parameters
@@ -53,6 +54,8 @@ def limits_from_model(model: Any, joint_names: Sequence[str], max_torque: ArrayL
         ``False`` or ``None``: none; a pair: these, rad (m for a prismatic joint).
     unbounded : set of str
         Continuous joints (their model range is ±``CONTINUOUS_JOINT_RANGE``).
+    max_joint_jerk, max_torque_rate : float or array (n,), optional
+        rad/s³ and Nm/s; default none (URDF has no such fields).
 
     Raises
     ------
@@ -62,7 +65,11 @@ def limits_from_model(model: Any, joint_names: Sequence[str], max_torque: ArrayL
     """
     tau, vel, acc = _rate_limits(model, joint_names, max_torque, max_joint_speed, max_joint_acceleration)
     lo, hi = _position_limits(model, joint_names, position_limits, unbounded)
-    return JointLimits.create(len(joint_names), tau, vel, acc, lo, hi)
+    jerk = None if max_joint_jerk is None else _check_per_joint("max_joint_jerk", max_joint_jerk, joint_names)
+    torque_rate = (None if max_torque_rate is None
+                   else _check_per_joint("max_torque_rate", max_torque_rate, joint_names))
+    return JointLimits.create(len(joint_names), tau, vel, acc, lo, hi, max_joint_jerk=jerk,
+                              max_torque_rate=torque_rate)
 
 
 def _rate_limits(model: Any, joint_names: Sequence[str], max_torque: ArrayLike | None,

@@ -28,8 +28,8 @@ __all__ = ["NONE_OPTIONS", "build_robot", "build_plant", "start_q", "goal_q", "p
            "ocp_solver_options"]
 
 #: The ``robot.options`` keys whose value ``"none"`` stands for ``None``: the
-#: assumed parts of a shipped model a task file may drop.
-NONE_OPTIONS = ("friction", "rotor_inertia")
+#: assumed parts of a shipped model a task file may drop, and the limits it may switch off.
+NONE_OPTIONS = ("friction", "rotor_inertia", "max_joint_jerk", "max_torque_rate")
 
 
 @checked_keywords
@@ -37,7 +37,9 @@ def build_robot(task: Task) -> Robot:
     """The robot of ``task``: from ``robot.name`` or ``robot.urdf``, with ``robot.options``.
 
     ``friction = "none"`` in the options builds the robot without friction,
-    ``rotor_inertia = "none"`` without rotor inertia (TOML has no null).
+    ``rotor_inertia = "none"`` without rotor inertia, ``max_joint_jerk`` and
+    ``max_torque_rate = "none"`` (also in ``[robot.limits]``) without those
+    limits (TOML has no null).
     """
     from ..robots import from_urdf, load
 

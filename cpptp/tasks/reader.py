@@ -34,7 +34,7 @@ _E = TypeVar("_E", bound=enum.Enum)
 
 _KEYS = {
     "": {"name", "description", "robot", "start", "goal", "path", "dp", "ptp", "ocp", "methods", "mpc"},
-    "robot": {"name", "urdf", "tool_frame", "options"},
+    "robot": {"name", "urdf", "tool_frame", "options", "limits"},
     "start": {"q", "pose", "q_guess"},
     "goal": {"q", "pose", "q_guess"},
     "path": {"space", "points", "via", "lower", "upper", "normal", "binormal", "angles", "options"},
@@ -44,6 +44,9 @@ _KEYS = {
     "methods": {"run", "energy_weight"},
     "mpc": {"horizon", "intervals", "period", "duration", "noise_std", "seed", "solver", "plant", "speed_margin"},
 }
+
+#: The keys of ``[robot.limits]``: keywords of ``load`` / ``from_urdf`` (``"none"``: off).
+ROBOT_LIMIT_KEYS = ("max_joint_jerk", "max_torque_rate")
 
 
 #: What a task's ``name`` may be: a plain file-name stem (the command names its files
@@ -245,8 +248,31 @@ def _robot_fields(r: _Reader) -> dict[str, Any]:
             urdf_path = FsPath(r.source).parent / urdf_path
         if tool_frame is None:
             raise TaskFileError(f"{r.source}: robot.tool_frame is required with robot.urdf = {urdf!r}")
-    return dict(robot_name=name, urdf=urdf_path, tool_frame=tool_frame,
-                robot_options=dict(r.get("robot", "options", dict, {})))
+    return dict(robot_name=name, urdf=urdf_path, tool_frame=tool_frame, robot_options=_robot_options(r))
+
+
+def _robot_options(r: _Reader) -> dict[str, Any]:
+    """``robot.options`` with the keys of ``[robot.limits]`` (:data:`ROBOT_LIMIT_KEYS`) added.
+
+    A limit is a number, a list of numbers (one per joint) or ``"none"`` (off);
+    its value is checked where the robot is built.
+    """
+    options = dict(r.get("robot", "options", dict, {}))
+    limits = r.get("robot", "limits", dict, {})
+    unknown = sorted(set(limits) - set(ROBOT_LIMIT_KEYS))
+    if unknown:
+        raise TaskFileError(f"{r.source}: unknown key 'robot.limits.{unknown[0]}' in [robot.limits]; "
+                            f"allowed: {list(ROBOT_LIMIT_KEYS)}")
+    for key, value in limits.items():
+        full = f"robot.limits.{key}"
+        if key in options:
+            raise TaskFileError(f"{r.source}: {full} and robot.options.{key} are both set; give it once")
+        numbers = value if isinstance(value, list) else [value]
+        if value != "none" and not (numbers and all(isinstance(v, (int, float)) and not isinstance(v, bool)
+                                                    for v in numbers)):
+            r.fail(full, value, 'must be a number, a list of numbers (one per joint) or "none" (no limit)')
+        options[key] = value
+    return options
 
 
 def _path_fields(r: _Reader) -> dict[str, Any]:

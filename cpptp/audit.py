@@ -17,6 +17,7 @@ from numpy.typing import ArrayLike, NDArray
 from . import validation as check
 from .errors import CpptpValueError
 from .keywords import checked_keywords
+from .rate_audit import rate_checks
 from .robots.base import JointLimits, Robot, check_robot
 from .sample_jumps import POSITION_JUMP_TOLERANCE, SPEED_JUMP_TOLERANCE, JumpCheck, jump_checks
 
@@ -32,7 +33,8 @@ class LimitCheck:
     Attributes
     ----------
     limit : str
-        ``"torque"``, ``"speed"``, ``"acceleration"``, ``"position"``.
+        ``"torque"``, ``"speed"``, ``"acceleration"``, ``"position"``, ``"jerk"``,
+        ``"torque rate"`` (:mod:`cpptp.rate_audit`).
     joint : int
         Joint index.
     ratio : float
@@ -42,7 +44,7 @@ class LimitCheck:
         the side: the breakpoint itself for the right limit (the start of an
         interval), one ulp before it for the left limit (the end of the one before).
     value : float
-        The value there (Nm, rad/s, rad/s² or rad).
+        The value there (Nm, rad/s, rad/s², rad, rad/s³ or Nm/s).
     bound : float
         The limit it is compared with.
     """
@@ -93,6 +95,9 @@ class Audit:
         Largest position jump accepted, rad (m for a prismatic joint).
     speed_jump_tolerance : float
         Largest speed jump accepted, as a fraction of each joint's ``max_joint_speed``.
+    period : float
+        Controller period the jerk and torque rate were checked at, s (``nan``:
+        continuous time, or no such limit).
     """
 
     ok: bool
@@ -105,6 +110,7 @@ class Audit:
     continuous: bool = True
     position_jump_tolerance: float = POSITION_JUMP_TOLERANCE
     speed_jump_tolerance: float = SPEED_JUMP_TOLERANCE
+    period: float = float("nan")
 
     def worst(self, limit: str | None = None) -> LimitCheck:
         """The check with the largest ratio, optionally for one kind of limit."""
@@ -186,7 +192,7 @@ class _Samples(NamedTuple):
 
 def audit_trajectory(trajectory: Trajectory, robot: Robot, *, dt: float | None, tolerance: float,
                      torque_tolerance: float, position_jump_tolerance: float, speed_jump_tolerance: float,
-                     exact: bool) -> Audit:
+                     exact: bool, period: float | None = None) -> Audit:
     """The audit of :meth:`cpptp.Trajectory.audit`, which documents what it checks.
 
     Parameters
@@ -217,8 +223,9 @@ def audit_trajectory(trajectory: Trajectory, robot: Robot, *, dt: float | None, 
     Raises
     ------
     cpptp.errors.CpptpValueError
-        A robot with another joint count, a non-positive ``dt``, negative
-        tolerances, or a ``dt`` whose samples cannot fit in memory.
+        A robot with another joint count, a non-positive ``dt`` or
+        ``period``, negative tolerances, or a ``dt`` whose samples cannot fit
+        in memory.
     """
     check_robot("robot", robot)
     if robot.n_dof != trajectory.n_dof:
@@ -228,10 +235,12 @@ def audit_trajectory(trajectory: Trajectory, robot: Robot, *, dt: float | None, 
     torque_tolerance = check.nonnegative("torque_tolerance", torque_tolerance)
     position_jump_tolerance = check.nonnegative("position_jump_tolerance", position_jump_tolerance, unit="rad")
     speed_jump_tolerance = check.nonnegative("speed_jump_tolerance", speed_jump_tolerance)
+    period = check.positive("period", period, allow_none=True, unit="s")
     samples = _audit_samples(trajectory, robot, dt, exact)
     tau, mismatch = _recomputed_torques(robot, samples)
     lim = robot.limits
     checks = _limit_checks(lim, samples.t, samples.q, samples.qd, samples.qdd, tau)
+    checks += [LimitCheck(*worst) for worst in rate_checks(trajectory, robot, samples.t, period, exact)]
     worst = max(c.ratio for c in checks)
     jumps = _continuity(trajectory, samples, exact, position_jump_tolerance,
                         speed_jump_tolerance * lim.max_joint_speed)
@@ -241,7 +250,8 @@ def audit_trajectory(trajectory: Trajectory, robot: Robot, *, dt: float | None, 
                  dt=float(dt) if dt is not None else float("nan"), tolerance=float(tolerance),
                  torque_mismatch=mismatch, jumps=jumps, continuous=bool(continuous),
                  position_jump_tolerance=float(position_jump_tolerance),
-                 speed_jump_tolerance=float(speed_jump_tolerance))
+                 speed_jump_tolerance=float(speed_jump_tolerance),
+                 period=float(period) if period is not None else float("nan"))
 
 
 def _audit_samples(trajectory: Trajectory, robot: Robot, dt: float | None, exact: bool) -> _Samples:

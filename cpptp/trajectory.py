@@ -180,7 +180,7 @@ class Trajectory:
     def audit(self, robot: Robot, dt: float | None = 1e-3, tolerance: float = 1e-6,
               torque_tolerance: float = TORQUE_TOLERANCE,
               position_jump_tolerance: float = POSITION_JUMP_TOLERANCE,
-              speed_jump_tolerance: float = SPEED_JUMP_TOLERANCE) -> Audit:
+              speed_jump_tolerance: float = SPEED_JUMP_TOLERANCE, *, period: float | None = None) -> Audit:
         """Check every limit of ``robot`` at a sampling period ``dt`` (``None``: stored samples).
 
         Torques are recomputed with ``robot.rnea`` from ``q, qd, qdd``.  If the
@@ -200,6 +200,20 @@ class Trajectory:
         (:mod:`cpptp.sample_jumps`), up to the jump tolerances.  For a trajectory
         without an exact sampler (a loaded file) that check uses the stored
         samples, since interpolating them adds nothing.
+
+        Where the robot sets ``max_joint_jerk`` or ``max_torque_rate``, the
+        rate of ``q̈`` and of the recomputed torque is checked too (checks
+        ``"jerk"`` and ``"torque rate"``, :mod:`cpptp.rate_audit`).  The robot
+        stands still before and after the motion, so a motion that starts or
+        ends with ``q̈ ≠ 0`` steps there.  With ``period = T``, as a controller
+        that reads the motion every ``T`` sees it: the change over every window
+        of one period, at every phase, so a jump ``Δq̈`` counts as ``Δq̈ / T``
+        (``audit(robot, period=0.001)`` is the check of a 1 kHz controller).
+        With ``period = None``, in continuous time: the derivative inside the
+        intervals between breakpoints, and a jump (of ``q̈``; of the torque
+        also where a Coulomb friction starts, stops or reverses) is an infinite
+        rate, so a motion whose acceleration jumps fails a jerk limit unless a
+        period is given.
 
         Parameters
         ----------
@@ -232,13 +246,14 @@ class Trajectory:
         Raises
         ------
         cpptp.errors.CpptpValueError
-            A robot with another joint count, a non-positive ``dt``, negative
-            tolerances, or a ``dt`` whose samples cannot fit in memory.
+            A robot with another joint count, a non-positive ``dt`` or
+            ``period``, negative tolerances, or a ``dt`` whose samples cannot
+            fit in memory.
         """
         return audit_trajectory(self, robot, dt=dt, tolerance=tolerance, torque_tolerance=torque_tolerance,
                                 position_jump_tolerance=position_jump_tolerance,
                                 speed_jump_tolerance=speed_jump_tolerance,
-                                exact=not isinstance(self.sampler, LinearSampler))
+                                exact=not isinstance(self.sampler, LinearSampler), period=period)
 
     # -- export --------------------------------------------------------------------
     def _columns(self) -> tuple[list[str], NDArray[np.float64]]:

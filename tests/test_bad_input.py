@@ -523,6 +523,10 @@ CASES = [
     ("simulate hold string", lambda c: cpptp.simulate(c.arm, c.trajectory, torque_hold="yes"), CpptpValueError,
      ["torque_hold", "'yes'"]),
     # -- issue 17: jerk and torque rate --
+    ("audit period zero", lambda c: c.trajectory.audit(c.arm, period=0.0), CpptpValueError, ["period", "0.0"]),
+    ("audit period string", lambda c: c.trajectory.audit(c.arm, period="1ms"), CpptpValueError,
+     ["period", "'1ms'"]),
+    ("audit period inf", lambda c: c.trajectory.audit(c.arm, period=INF), CpptpValueError, ["period", "inf"]),
     ("Planar2DoF max_joint_jerk negative", lambda c: Planar2DoF(max_joint_jerk=-1.0), CpptpValueError,
      ["max_joint_jerk", "-1.0", "> 0"]),
     ("Planar2DoF max_torque_rate nan", lambda c: Planar2DoF(max_torque_rate=[1e3, NAN]), CpptpValueError,
@@ -531,6 +535,7 @@ CASES = [
      ["max_joint_jerk", "shape (2,)", "(7,)"]),
     ("load max_torque_rate zero", lambda c: load("panda", max_torque_rate=0.0), CpptpValueError,
      ["max_torque_rate[0]", "panda_joint1", "0.0", "> 0"]),
+    ("DPOptions period negative", lambda c: cp.DPOptions(period=-1e-3), CpptpValueError, ["period", "-0.001"]),
     ("load max_joint_jerk huge", lambda c: load("ur5", max_joint_jerk=1e300), CpptpValueError,
      ["max_joint_jerk[0]", "1e+300", "<= 1e+100"]),
     ("simulate trajectory string", lambda c: cpptp.simulate(c.arm, "traj.csv"), CpptpValueError,

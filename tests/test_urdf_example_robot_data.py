@@ -101,7 +101,8 @@ def test_kinova_continuous_joints_match_full_model(kinova, kinova_file):
 @pytest.mark.parametrize("case", ["panda", "kinova"])
 def test_dp_matches_toppra_on_real_robots(case, kinova):
     if case == "panda":
-        robot = load("panda")                       # torque, speed and Franka's acceleration limits
+        # torque, speed and Franka's acceleration limits; the DP does not plan with jerk or torque rate
+        robot = load("panda", max_joint_jerk=None, max_torque_rate=None)
         rng = np.random.default_rng(31)
         lo, hi = robot.limits.lower_position, robot.limits.upper_position
         points = lo + (hi - lo) * rng.uniform(0.1, 0.9, size=(4, 7))

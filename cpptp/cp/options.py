@@ -46,6 +46,13 @@ class DPOptions:
     relative_tolerance : float
         Relative tolerance of the golden-section search in ``sqrt(x)``, in
         [1e-14, 1).
+    period : float or None
+        Controller period, s, at which the robot's jerk and torque-rate limits
+        (``max_joint_jerk``, ``max_torque_rate``) are checked, as
+        :meth:`cpptp.Trajectory.audit`'s ``period`` (a jump of ``q̈`` counts as
+        ``Δq̈ / period``); None: in continuous time, where every jump of the
+        DP's ``q̈`` is an infinite jerk.  The DP does not plan with these
+        limits: a profile that passes one is ``LIMITS_EXCEEDED``.
     """
 
     grid: ArrayLike | None = None
@@ -53,6 +60,7 @@ class DPOptions:
     energy_weight: float = 0.0
     enforcement: LimitEnforcement = LimitEnforcement.THROUGHOUT
     relative_tolerance: float = DEFAULT_RELATIVE_TOLERANCE
+    period: float | None = None
 
     def __post_init__(self) -> None:
         energy_weight = check.real("energy_weight", self.energy_weight)
@@ -79,6 +87,7 @@ class DPOptions:
         object.__setattr__(self, "energy_weight", energy_weight)
         object.__setattr__(self, "levels", levels)
         object.__setattr__(self, "relative_tolerance", tolerance)
+        object.__setattr__(self, "period", check.positive("period", self.period, allow_none=True, unit="s"))
 
     @property
     def resolved_levels(self) -> int:
@@ -90,7 +99,8 @@ class DPOptions:
     def replace(self, **changes: Any) -> DPOptions:
         """A copy with ``changes`` (validated again); an unknown name is a CpptpValueError listing the fields."""
         fields: dict[str, Any] = dict(grid=self.grid, levels=self.levels, energy_weight=self.energy_weight,
-                      enforcement=self.enforcement, relative_tolerance=self.relative_tolerance)
+                      enforcement=self.enforcement, relative_tolerance=self.relative_tolerance,
+                      period=self.period)
         unknown = sorted(set(changes) - set(fields))
         if unknown:
             raise CpptpValueError(f"DPOptions.replace got unknown fields {unknown}; DPOptions has {sorted(fields)}")

@@ -18,6 +18,7 @@ from .. import validation as check
 from ..errors import CpptpValueError
 from ..keywords import checked_keywords
 from ..paths.base import Path
+from ..rate_audit import rate_refusal
 from ..robots.base import Robot
 from ..result import Timing
 from ..status import Status
@@ -69,7 +70,10 @@ class CPResult:
         ``OK``, or the failure: ``INFEASIBLE`` (no admissible speed at some
         ``s``, or the profile stops), ``INFEASIBLE_START``, ``INFEASIBLE_END``,
         ``INFEASIBLE_POSITION`` (the path leaves a joint's range; found before
-        any DP work) or ``NUMERICAL_FAILURE``.
+        any DP work), ``NUMERICAL_FAILURE``, or ``LIMITS_EXCEEDED``: the
+        profile passes a jerk or torque-rate limit of the robot (checked at
+        ``options.period``), which the DP does not plan with; its times,
+        cost and trajectory are kept, and it keeps every other limit.
     message : str
         What happened; for an infeasible problem, where (the ``s``) and why.
     solver_status : str
@@ -344,6 +348,10 @@ def solve(robot: Robot, path: Path, options: DPOptions | None = None, *, start_s
     else:
         rounds = _with_interval_check(pd, interval_check, settings)
     result = assemble(robot, path, pd, rounds.profile, settings.energy_weight)
+    if result["trajectory"] is not None:
+        refusal = rate_refusal(result["trajectory"], robot, options.period, "cp.solve")
+        if refusal is not None:
+            result.update(status=Status.LIMITS_EXCEEDED, message=refusal)
     t_end = time.perf_counter()
     timing = Timing(build=0.0, setup=t_proj - t_setup, solve=t_end - t_proj, total=t_end - t_start)
     stats = CPStatistics(levels=settings.levels, evaluations=int(rounds.evaluations), grid_points=int(s.size),

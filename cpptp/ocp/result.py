@@ -196,7 +196,11 @@ class OCPResult:
         ``INFEASIBLE_POSITION`` or ``INFEASIBLE_SPEED``.  ``ok`` only for
         ``OK`` and ``ACCEPTABLE``: then the motion meets every limit between
         the nodes too and its replay stays within
-        ``SolverOptions.replay_tolerance`` of every node.
+        ``SolverOptions.replay_tolerance`` of every node.  The OCP does not
+        plan with a robot's ``max_joint_jerk`` or ``max_torque_rate``: its
+        held torques jump at every node, so a converged solve on a robot
+        that sets either is ``LIMITS_EXCEEDED`` (checked in continuous time,
+        :mod:`cpptp.rate_audit`).
     message : str
         For ``LIMITS_EXCEEDED`` and ``INACCURATE``, what failed (limit, joint and
         interval, or gap, joint and interval) and what to change, then

@@ -14,6 +14,7 @@ from ..errors import CpptpValueError
 from ..interrupts import raise_if_interrupted, stop_on_interrupt
 from ..keywords import checked_keywords
 from ..memory import memory_guard
+from ..rate_audit import rate_refusal
 from ..runge_kutta import rk4_step
 from ..result import Timing
 from ..robots.base import Robot, check_robot
@@ -377,6 +378,12 @@ class PreparedOCP:
         check = MotionCheck(limit_excess=chosen.excess, limit_where=chosen.where, gaps=gaps,
                             refinements=restarts, coulomb=dyn.has_coulomb)
         status, found = judge_motion(attempt.verdict, check, opts, self.method.N)
+        # held torques jump at every node: a robot's jerk or torque-rate limit fails in continuous time
+        refusal = rate_refusal(trajectory, robot, None, "cpptp.ocp") if trajectory is not None else None
+        if refusal is not None and status in CONVERGED:
+            status, found = Status.LIMITS_EXCEEDED, refusal
+        elif refusal is not None:
+            found = "; ".join(filter(None, [found, refusal]))
         if found:
             message = f"{found}; solver: {message}"
         timing = Timing(build=tally.build_time, setup=tally.guess_time, solve=tally.solve_time,

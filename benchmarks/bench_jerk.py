@@ -1,0 +1,90 @@
+"""What jerk and torque-rate limits cost on the Panda (issue 17), before cp.solve plans with them.
+
+Usage: python benchmarks/bench_jerk.py [--repeat R]
+
+The issue's straight joint line of the Panda (``load("panda")``, Franka's FCI
+limits), from ``(0, −0.785, 0, −2.356, 0, 1.571, 0.785)`` to ``(1.2, 0.2, −0.5,
+−1.2, 0.6, 2.4, −0.4)``:
+
+- the jerk-free DP (N = 1000; the robot loaded with ``max_joint_jerk=None,
+  max_torque_rate=None``): ``t_e``, its largest torque ratio (far below 1, so
+  the line is a kinematic 1-D problem), and its jerk and torque rate as a
+  1 kHz controller sees them (``audit(period=1e-3)``, every phase, steps from
+  and to rest included);
+- the 1-D jerk-limited optimum of the same line (Ruckig, tests/jerk_reference.py:
+  speed, acceleration and jerk limits mapped onto ``s``), at Franka's jerk
+  limits and 10 x and 100 x tighter: what any jerk-limited method can reach on
+  this line (exact where the torques stay inside their limits; the torque rate
+  is not in it), and its cost over the jerk-free ``t_e``;
+- Ruckig with the jerk limit far away against the DP: the mapping's check;
+- the wall time of ``cp.solve`` on the robot with the limits (the DP plus the
+  rate check that makes it ``LIMITS_EXCEEDED``: in continuous time, where the
+  step from rest settles it, and at ``DPOptions(period=1e-3)``, the whole
+  check at every phase) against the jerk-free solve, side by side, best of R each.
+
+Needs ``ruckig`` (the test extra).
+"""
+
+from __future__ import annotations
+
+import argparse
+import sys
+import time
+from pathlib import Path
+
+import numpy as np
+
+from cpptp import cp
+from cpptp.paths import JointPath
+from cpptp.robots import load
+
+sys.path.insert(0, str(Path(__file__).resolve().parents[1] / "tests"))
+from jerk_reference import line_limits, ruckig_duration  # noqa: E402
+
+START = np.array([0.0, -0.785, 0.0, -2.356, 0.0, 1.571, 0.785])
+GOAL = np.array([1.2, 0.2, -0.5, -1.2, 0.6, 2.4, -0.4])
+
+
+def best_time(fn, repeat: int) -> float:
+    best = np.inf
+    for _ in range(repeat):
+        t0 = time.perf_counter()
+        fn()
+        best = min(best, time.perf_counter() - t0)
+    return best
+
+
+def main() -> None:
+    parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    parser.add_argument("--repeat", type=int, default=3)
+    args = parser.parse_args()
+    panda = load("panda")
+    plain = load("panda", max_joint_jerk=None, max_torque_rate=None)
+    path = JointPath([START, GOAL])
+    options = cp.DPOptions(grid=1000)
+    free = cp.solve(plain, path, options)
+    assert free.ok, free.message
+    audit = free.trajectory.audit(panda, period=1e-3)
+    lim = panda.limits
+    print(f"jerk-free DP, N = 1000: t_e = {free.duration:.6f} s, worst torque ratio "
+          f"{audit.worst('torque').ratio:.3f}, at 1 kHz: jerk {audit.worst('jerk').ratio:.3f} x "
+          f"(joint {audit.worst('jerk').joint}), torque rate {audit.worst('torque rate').ratio:.3f} x "
+          f"(joint {audit.worst('torque rate').joint})")
+    delta = GOAL - START
+    unlimited = ruckig_duration(1.0, line_limits(delta, lim.max_joint_speed, lim.max_joint_acceleration, 1e12))
+    print(f"Ruckig, jerk far away: t_e = {unlimited:.6f} s ({100 * (free.duration / unlimited - 1):+.3f} % DP)")
+    for tighter in (1.0, 10.0, 100.0):
+        jerk = lim.max_joint_jerk / tighter
+        t_e = ruckig_duration(1.0, line_limits(delta, lim.max_joint_speed, lim.max_joint_acceleration, jerk))
+        print(f"Ruckig, Franka's jerk / {tighter:g}: t_e = {t_e:.6f} s, {100 * (t_e / free.duration - 1):+.2f} % "
+              f"over the jerk-free DP")
+    without = best_time(lambda: cp.solve(plain, path, options), args.repeat)
+    continuous = best_time(lambda: cp.solve(panda, path, options), args.repeat)
+    at_1khz = best_time(lambda: cp.solve(panda, path, options.replace(period=1e-3)), args.repeat)
+    print(f"cp.solve N = 1000, best of {args.repeat}: jerk-free {without:.4f} s; with the limits (DP + rate "
+          f"check) in continuous time {continuous:.4f} s (ratio {continuous / without:.2f}), at period 1 ms "
+          f"{at_1khz:.4f} s (ratio {at_1khz / without:.2f})")
+
+
+if __name__ == "__main__":
+    main()

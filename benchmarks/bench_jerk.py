@@ -1,6 +1,6 @@
-"""What jerk and torque-rate limits cost on the Panda (issue 17), before cp.solve plans with them.
+"""What jerk and torque-rate limits cost (issue 17): the DP's check, Ruckig's 1-D optimum, the jerk-limited NLP.
 
-Usage: python benchmarks/bench_jerk.py [--repeat R]
+Usage: python benchmarks/bench_jerk.py [--repeat R] [--steps N]
 
 The issue's straight joint line of the Panda (``load("panda")``, Franka's FCI
 limits), from ``(0, −0.785, 0, −2.356, 0, 1.571, 0.785)`` to ``(1.2, 0.2, −0.5,
@@ -22,7 +22,20 @@ limits), from ``(0, −0.785, 0, −2.356, 0, 1.571, 0.785)`` to ``(1.2, 0.2, �
   step from rest settles it, and at ``DPOptions(period=1e-3)``, the whole
   check at every phase) against the jerk-free solve, side by side, best of R each.
 
-Needs ``ruckig`` (the test extra).
+Then the jerk-limited profile of ``DPOptions(jerk_steps=N)`` (cpptp.cp.jerk,
+N = 100 by default) against the jerk-free DP at N = 1000, side by side (one
+solve each; the NLP takes seconds): ``t_e``, its cost over the jerk-free
+``t_e``, the audit at 1 kHz, and the wall-time ratio, on
+
+- the Panda line: Franka's jerk only, Franka's jerk and torque rate, the
+  jerk 10 x and 100 x tighter (torque rate off);
+- a UR5 straight joint line (``load("ur5")``: assumed acceleration limits,
+  friction) with an assumed jerk limit of 50 x its acceleration limit (20 ms
+  ramps; UR publishes none);
+- the seed arm's start-to-goal joint line (``Planar2DoF``, torque-limited)
+  with an assumed jerk limit of 200 rad/s³.
+
+Needs ``ruckig`` (the test extra) and CasADi.
 """
 
 from __future__ import annotations
@@ -36,7 +49,7 @@ import numpy as np
 
 from cpptp import cp
 from cpptp.paths import JointPath
-from cpptp.robots import load
+from cpptp.robots import Planar2DoF, load
 
 sys.path.insert(0, str(Path(__file__).resolve().parents[1] / "tests"))
 from jerk_reference import line_limits, ruckig_duration  # noqa: E402
@@ -57,6 +70,7 @@ def best_time(fn, repeat: int) -> float:
 def main() -> None:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--repeat", type=int, default=3)
+    parser.add_argument("--steps", type=int, default=100)
     args = parser.parse_args()
     panda = load("panda")
     plain = load("panda", max_joint_jerk=None, max_torque_rate=None)
@@ -84,6 +98,40 @@ def main() -> None:
     print(f"cp.solve N = 1000, best of {args.repeat}: jerk-free {without:.4f} s; with the limits (DP + rate "
           f"check) in continuous time {continuous:.4f} s (ratio {continuous / without:.2f}), at period 1 ms "
           f"{at_1khz:.4f} s (ratio {at_1khz / without:.2f})")
+    print(f"jerk-limited profile, jerk_steps = {args.steps}:")
+    cases = [("panda, Franka's jerk", load("panda", max_torque_rate=None), path),
+             ("panda, Franka's jerk and torque rate", panda, path),
+             ("panda, jerk / 10", load("panda", max_joint_jerk=lim.max_joint_jerk / 10, max_torque_rate=None), path),
+             ("panda, jerk / 100", load("panda", max_joint_jerk=lim.max_joint_jerk / 100, max_torque_rate=None),
+              path)]
+    ur5 = load("ur5")
+    cases.append(("ur5, jerk 50 x acceleration", load("ur5", max_joint_jerk=50 * ur5.limits.max_joint_acceleration),
+                  JointPath([[0.0, -1.2, 1.0, -1.4, -1.57, 0.0], [1.5, -0.6, 0.4, -1.0, -0.8, 1.0]])))
+    cases.append(("seed arm, jerk 200", Planar2DoF(max_joint_jerk=200.0),
+                  JointPath([[-5.0, -4.0], [np.pi / 2, 0.0]])))
+    for name, robot, case_path in cases:
+        free_robot = _without_rates(robot)
+        t0 = time.perf_counter()
+        free_case = cp.solve(free_robot, case_path, options)
+        t_free = time.perf_counter() - t0
+        t0 = time.perf_counter()
+        res = cp.solve(robot, case_path, cp.DPOptions(grid=1000, period=1e-3, jerk_steps=args.steps))
+        t_jerk = time.perf_counter() - t0
+        ok = res.trajectory is not None and res.trajectory.audit(robot, period=1e-3).ok
+        print(f"  {name}: jerk-free t_e = {free_case.duration:.6f} s; jerk-limited {res.status.name} "
+              f"t_e = {res.duration:.6f} s ({100 * (res.duration / free_case.duration - 1):+.2f} %), audit at "
+              f"1 kHz ok: {ok}; wall {t_jerk:.2f} s against {t_free:.3f} s (ratio {t_jerk / t_free:.0f})"
+)
+
+
+def _without_rates(robot):
+    """The same robot without jerk and torque-rate limits (the jerk-free DP's)."""
+    import copy
+    import dataclasses
+
+    plain = copy.copy(robot)
+    plain.limits = dataclasses.replace(robot.limits, max_joint_jerk=None, max_torque_rate=None)
+    return plain
 
 
 if __name__ == "__main__":

@@ -14,6 +14,10 @@ from ..keywords import checked_keywords
 from .checked_options import DEFAULT_LEVELS, MIN_TOLERANCE
 from .intervals import LimitEnforcement
 
+#: Fewest time steps of a jerk-limited profile (``DPOptions.jerk_steps``).
+MIN_JERK_STEPS = 10
+#: Most time steps (the NLP grows with them: 400 steps of the Panda take about 25 s).
+MAX_JERK_STEPS = 10_000
 #: Default relative tolerance of the golden-section search in ``sqrt(x)``.
 DEFAULT_RELATIVE_TOLERANCE = 1e-8
 
@@ -52,7 +56,17 @@ class DPOptions:
         :meth:`cpptp.Trajectory.audit`'s ``period`` (a jump of ``q̈`` counts as
         ``Δq̈ / period``); None: in continuous time, where every jump of the
         DP's ``q̈`` is an infinite jerk.  The DP does not plan with these
-        limits: a profile that passes one is ``LIMITS_EXCEEDED``.
+        limits: a profile that passes one is ``LIMITS_EXCEEDED``, unless
+        ``jerk_steps`` is set.
+    jerk_steps : int or None
+        None (default): the DP's profile only.  An integer ``N >= 10``: where
+        the robot sets a jerk or torque-rate limit that the DP's motion
+        passes, :mod:`cpptp.cp.jerk` replaces it by a minimum-time profile
+        with piecewise-constant path jerk on ``N`` equal time steps (CasADi
+        and IPOPT, warm-started from the DP), judged by the audit at
+        ``period``; time-optimal only (``energy_weight = 0``).  Its duration
+        lies within ``2 t_e / N`` of the jerk-limited optimum on a straight
+        line (docs/theory.md).
     """
 
     grid: ArrayLike | None = None
@@ -61,6 +75,7 @@ class DPOptions:
     enforcement: LimitEnforcement = LimitEnforcement.THROUGHOUT
     relative_tolerance: float = DEFAULT_RELATIVE_TOLERANCE
     period: float | None = None
+    jerk_steps: int | None = None
 
     def __post_init__(self) -> None:
         energy_weight = check.real("energy_weight", self.energy_weight)
@@ -88,6 +103,12 @@ class DPOptions:
         object.__setattr__(self, "levels", levels)
         object.__setattr__(self, "relative_tolerance", tolerance)
         object.__setattr__(self, "period", check.positive("period", self.period, allow_none=True, unit="s"))
+        if self.jerk_steps is not None:
+            steps = check.integer("jerk_steps", self.jerk_steps, lower=MIN_JERK_STEPS, upper=MAX_JERK_STEPS)
+            if energy_weight > 0:
+                raise CpptpValueError(f"jerk_steps = {steps} needs energy_weight = 0 (the jerk-limited profile is "
+                                      f"time-optimal), got energy_weight = {energy_weight!r}")
+            object.__setattr__(self, "jerk_steps", steps)
 
     @property
     def resolved_levels(self) -> int:
@@ -100,7 +121,7 @@ class DPOptions:
         """A copy with ``changes`` (validated again); an unknown name is a CpptpValueError listing the fields."""
         fields: dict[str, Any] = dict(grid=self.grid, levels=self.levels, energy_weight=self.energy_weight,
                       enforcement=self.enforcement, relative_tolerance=self.relative_tolerance,
-                      period=self.period)
+                      period=self.period, jerk_steps=self.jerk_steps)
         unknown = sorted(set(changes) - set(fields))
         if unknown:
             raise CpptpValueError(f"DPOptions.replace got unknown fields {unknown}; DPOptions has {sorted(fields)}")

@@ -25,6 +25,7 @@ from ..status import Status
 from ..trajectory import Trajectory
 from . import controllable_sets, kernels, value_kernels
 from .checked_options import DEFAULT_GRID, Settings, check_dynamics, checked_settings
+from .jerk import jerk_limited
 from .intervals import MAX_ROUNDS, IntervalCheck, LimitEnforcement, midpoints
 from .options import DPOptions
 from .positions import position_violation
@@ -73,7 +74,13 @@ class CPResult:
         any DP work), ``NUMERICAL_FAILURE``, or ``LIMITS_EXCEEDED``: the
         profile passes a jerk or torque-rate limit of the robot (checked at
         ``options.period``), which the DP does not plan with; its times,
-        cost and trajectory are kept, and it keeps every other limit.
+        cost and trajectory are kept, and it keeps every other limit.  With
+        ``options.jerk_steps``, such a profile is replaced by the
+        jerk-limited one of :mod:`cpptp.cp.jerk`: ``trajectory``,
+        ``duration`` and ``cost`` (its duration) are then that motion's, its
+        status ``OK`` where the audit at ``options.period`` passes (else
+        ``LIMITS_EXCEEDED``, ``NOT_CONVERGED`` or ``NUMERICAL_FAILURE``), and
+        ``s, x, u, t`` stay the DP's warm start.
     message : str
         What happened; for an infeasible problem, where (the ``s``) and why.
     solver_status : str
@@ -349,9 +356,12 @@ def solve(robot: Robot, path: Path, options: DPOptions | None = None, *, start_s
         rounds = _with_interval_check(pd, interval_check, settings)
     result = assemble(robot, path, pd, rounds.profile, settings.energy_weight)
     if result["trajectory"] is not None:
-        refusal = rate_refusal(result["trajectory"], robot, options.period, "cp.solve")
-        if refusal is not None:
-            result.update(status=Status.LIMITS_EXCEEDED, message=refusal)
+        refusal = rate_refusal(result["trajectory"], robot, options.period, "cp.solve's DP")
+        if refusal is not None and options.jerk_steps is not None:
+            result.update(jerk_limited(robot, path, pd, result["trajectory"], result["duration"], options.period,
+                                       options.jerk_steps))
+        elif refusal is not None:
+            result.update(status=Status.LIMITS_EXCEEDED, message=refusal + " (DPOptions.jerk_steps plans with them)")
     t_end = time.perf_counter()
     timing = Timing(build=0.0, setup=t_proj - t_setup, solve=t_end - t_proj, total=t_end - t_start)
     stats = CPStatistics(levels=settings.levels, evaluations=int(rounds.evaluations), grid_points=int(s.size),

@@ -67,3 +67,47 @@ def test_seeded_lines_against_ruckig(case):
     assert res.status is Status.OK, res.message
     assert res.trajectory.audit(robot).ok
     _within_ruckig(res.duration, ruckig_duration(1.0, line_limits(delta, v, a, j)), steps)
+
+
+def test_ptp_motion_on_the_panda_passes_at_one_kilohertz():
+    """Issue 17: PtP motions on the Panda keep its jerk and torque rate (the search runs the NLP per path)."""
+    pytest.importorskip("pinocchio")
+    pytest.importorskip("nlopt")
+    from cpptp import ptp
+
+    robot = load("panda")
+    variables = ptp.JointSpaceVariables(np.linspace(PANDA_START, PANDA_GOAL, 3), lower=-0.1, upper=0.1)
+    res = ptp.solve(robot, variables, options=cp.DPOptions(grid=100, period=1e-3, jerk_steps=40),
+                    max_evaluations=6, final_grid=None)
+    assert res.ok, res.message
+    audit = res.trajectory.audit(robot, period=1e-3)
+    assert audit.ok, str(audit)
+    assert res.duration <= res.initial_duration
+
+
+@pytest.mark.slow
+def test_seeded_robustness_problems_with_jerk_limits():
+    """Seeded problems of the robustness suite (random robots, paths, friction, boundary speeds) given a jerk
+    limit of 20 x their acceleration limit (10 rad/s³ x their speed limit without one): every motion
+    cp.solve calls ok passes the 1 kHz audit, jerk included; the others name their status (at 40 steps,
+    problems 0 and 4 end NOT_CONVERGED after IPOPT's 3000 iterations, 5 INFEASIBLE_POSITION)."""
+    import copy
+    import dataclasses
+
+    from robustness_cases import problem
+
+    solved = 0
+    for k in range(6):
+        case = problem(17, k)
+        robot = copy.copy(case.robot)
+        lim = robot.limits
+        base = lim.max_joint_acceleration if lim.max_joint_acceleration is not None else 10 * lim.max_joint_speed
+        robot.limits = dataclasses.replace(lim, max_joint_jerk=20.0 * base)
+        res = cp.solve(robot, case.path, cp.DPOptions(grid=case.grid, period=1e-3, jerk_steps=40), **case.speeds)
+        if res.ok:
+            solved += 1
+            audit = res.trajectory.audit(robot, period=1e-3)
+            assert audit.ok, f"{case.label}: {audit}"
+        else:
+            assert res.message, case.label
+    assert solved >= 3

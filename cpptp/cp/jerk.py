@@ -26,7 +26,7 @@ from __future__ import annotations
 
 import time
 from dataclasses import dataclass
-from typing import TYPE_CHECKING, Any
+from typing import TYPE_CHECKING, Any, cast
 
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
@@ -37,6 +37,7 @@ from ..trajectory import Samples, Trajectory
 if TYPE_CHECKING:
     from ..paths.base import Path
     from ..robots.base import Robot
+    from .profile import ProfileSampler
     from .projection import PathDynamics
 
 #: Steps of the time grid: the duration's discretisation error falls as ``1/N²``
@@ -113,7 +114,9 @@ def jerk_limited_profile(robot: Robot, path: Path, pd: PathDynamics, guess: Traj
     robot, path, pd
         The robot, the path and its projection on the DP's grid.
     guess : Trajectory
-        The time-optimal DP motion (a :class:`~cpptp.cp.ProfileSampler`), ``guess_duration`` s long.
+        The time-optimal DP motion (its sampler a :class:`~cpptp.cp.ProfileSampler`), ``guess_duration``
+        s long; its boundary speeds are the profile's (rest to rest, or ``cp.solve``'s
+        ``start_speed`` and ``end_speed``).
     period : float or None
         The controller period of the audit that judges the result, s.
     steps : int
@@ -129,12 +132,14 @@ def jerk_limited_profile(robot: Robot, path: Path, pd: PathDynamics, guess: Traj
     import casadi as ca
 
     lim = robot.limits
-    sampler_guess = guess.sampler
+    sampler_guess = cast("ProfileSampler", guess.sampler)     # the DP's motion
     scale = _scales(robot, pd, guess_duration)
-    state0 = _initial_state(sampler_guess, guess_duration * scale, guess_duration, steps)
+    # the DP's boundary speeds (cp.solve's start_speed, end_speed), 1/s
+    _, (v_start, v_end), _ = sampler_guess.path_state(np.array([0.0, guess_duration]))
+    state0 = _initial_state(sampler_guess, guess_duration * scale, guess_duration, steps, v_start, v_end)
     shrink = {key: np.ones(robot.n_dof) for key in ("speed", "acceleration", "torque", "jerk", "torque rate")}
     message, rounds, result, solve_time = "", 0, None, 0.0
-    nlp, unpack, bounds, lbx, ubx = _nlp(ca, pd, lim, steps)
+    nlp, unpack, bounds, lbx, ubx = _nlp(ca, pd, lim, steps, float(v_start), float(v_end))
     solver = ca.nlpsol("jerk", "ipopt", nlp, IPOPT_OPTIONS)
     for rounds in range(1, TIGHTENING_ROUNDS + 2):
         lbg, ubg = bounds(shrink)
@@ -189,22 +194,24 @@ def _scales(robot: Robot, pd: PathDynamics, duration: float) -> float:
     return 1.0 + 2.0 * extra / duration + 0.01
 
 
-def _initial_state(sampler: Any, duration: float, dp_duration: float, steps: int) -> NDArray[np.float64]:
-    """The DP's ``s(t)`` stretched to ``duration``: ``[T, s, v, u, j]`` as the NLP's variables."""
+def _initial_state(sampler: ProfileSampler, duration: float, dp_duration: float, steps: int, v_start: float,
+                   v_end: float) -> NDArray[np.float64]:
+    """The DP's ``s(t)`` stretched to ``duration``, its ends at the boundary speeds: ``[T, s, v, u, j]``."""
     stretch = dp_duration / duration
     t = np.linspace(0.0, duration, steps + 1)
     s, sd, sdd = sampler.path_state(t * stretch)
     v, u = sd * stretch, sdd * stretch ** 2
-    s[0], s[-1], v[0], v[-1], u[0], u[-1] = 0.0, 1.0, 0.0, 0.0, 0.0, 0.0
+    s[0], s[-1], v[0], v[-1], u[0], u[-1] = 0.0, 1.0, v_start, v_end, 0.0, 0.0
     j = np.diff(u) / (duration / steps)
     return np.concatenate([[duration], s, v, u, j])
 
 
-def _nlp(ca: Any, pd: PathDynamics, lim: Any, steps: int, free_steps: bool = False) -> tuple[Any, ...]:
+def _nlp(ca: Any, pd: PathDynamics, lim: Any, steps: int, v_start: float, v_end: float) -> tuple[Any, ...]:
     """The NLP of the module docstring: its CasADi dict, how to unpack a solution, and the bounds.
 
-    ``free_steps``: each step's length is a variable (``[h_0 … h_{N−1}, s, v, u, j]``),
-    else one duration ``T`` with ``h = T / N`` (``[T, s, v, u, j]``).
+    Variables ``[T, s, v, u, j]`` (``h = T / N``); ``v`` starts at ``v_start`` and
+    ends at ``v_end`` (1/s), ``u`` at 0 at both ends (the robot at rest, or
+    cruising, before and after).
     """
     n, N = pd.n_dof, steps
     grid = pd.s
@@ -217,8 +224,8 @@ def _nlp(ca: Any, pd: PathDynamics, lim: Any, steps: int, free_steps: bool = Fal
               "dd": slope(pd.viscous)}
     look = {key: ca.interpolant(key, "linear", [grid.tolist()], np.asarray(val).ravel(order="C").tolist())
             for key, val in tables.items()}
-    head = ca.SX.sym("h", N) if free_steps else ca.SX.sym("T")
-    steps_h = [head[k] for k in range(N)] if free_steps else [head / N] * N
+    head = ca.SX.sym("T")
+    steps_h = [head / N] * N
     S, V, U = (ca.SX.sym(name, N + 1) for name in ("s", "v", "u"))
     J = ca.SX.sym("j", N)
     g: list[Any] = []
@@ -265,23 +272,21 @@ def _nlp(ca: Any, pd: PathDynamics, lim: Any, steps: int, free_steps: bool = Fal
                     + at("a", s) * jk + 2 * at("b", s) * v * u + at("d", s) * u, "torque rate")
     x = ca.vertcat(head, S, V, U, J)
     big = np.inf
-    m = N if free_steps else 1
+    m = 1
     lbx = np.concatenate([np.full(m, SHORTEST_STEP * N / m), np.zeros(N + 1), np.zeros(N + 1),
                           np.full(N + 1, -big), np.full(N, -big)])
     ubx = np.concatenate([np.full(m, big), np.ones(N + 1), np.full(N + 1, big), np.full(N + 1, big),
                           np.full(N, big)])
     s0, v0, u0 = m, m + N + 1, m + 2 * N + 2      # where s, v, u start in x
-    for offset in (s0, v0, u0):                    # s, v, u at the start: 0
-        lbx[offset] = ubx[offset] = 0.0
+    for offset, value in ((s0, 0.0), (v0, v_start), (u0, 0.0)):
+        lbx[offset] = ubx[offset] = value
     lbx[s0 + N] = ubx[s0 + N] = 1.0                # s at the end: 1
-    ubx[v0 + N] = 0.0                              # v at the end
+    lbx[v0 + N] = ubx[v0 + N] = v_end
     lbx[u0 + N] = ubx[u0 + N] = 0.0                # u at the end
 
     def unpack(xv: NDArray[np.float64]) -> tuple[NDArray[np.float64], ...]:
         s_, v_, u_ = xv[s0:s0 + N + 1], xv[v0:v0 + N + 1], xv[u0:u0 + N + 1]
-        t = (np.concatenate([[0.0], np.cumsum(xv[:N])]) if free_steps
-             else np.linspace(0.0, float(xv[0]), N + 1))
-        return t, s_, np.maximum(v_, 0.0), u_, xv[u0 + N + 1:]
+        return np.linspace(0.0, float(xv[0]), N + 1), s_, np.maximum(v_, 0.0), u_, xv[u0 + N + 1:]
 
     kinds, joints = np.array(row_limit), np.array(row_joint)
 

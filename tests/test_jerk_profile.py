@@ -111,3 +111,14 @@ def test_seeded_robustness_problems_with_jerk_limits():
         else:
             assert res.message, case.label
     assert solved >= 3
+
+
+def test_boundary_speeds_carry_over():
+    robot = Planar2DoF(max_joint_jerk=200.0)
+    path = JointPath([[-5.0, -4.0], [np.pi / 2, 0.0]])
+    res = cp.solve(robot, path, cp.DPOptions(period=1e-3, jerk_steps=60), start_speed=0.1, end_speed=0.05)
+    assert res.status is Status.OK, res.message
+    tr = res.trajectory
+    _, dq, _ = path.evaluate(np.array([0.0, 1.0]))
+    np.testing.assert_allclose(tr.qd[[0, -1]], dq * np.array([[0.1], [0.05]]), rtol=1e-9, atol=1e-12)
+    assert tr.audit(robot, period=1e-3).ok

@@ -17,6 +17,7 @@ from numpy.typing import ArrayLike, NDArray
 from . import validation as check
 from .errors import CpptpValueError
 from .keywords import checked_keywords
+from .rate_audit import rate_checks
 from .robots.base import JointLimits, Robot, check_robot
 from .sample_jumps import POSITION_JUMP_TOLERANCE, SPEED_JUMP_TOLERANCE, JumpCheck, jump_checks
 from .tool_audit import TOOL_JOINT, ToolLimits, check_tool_limits, tool_checks
@@ -33,9 +34,10 @@ class LimitCheck:
     Attributes
     ----------
     limit : str
-        ``"torque"``, ``"speed"``, ``"acceleration"``, ``"position"``; with
-        tool limits also ``"tool speed"`` (m/s), ``"tool acceleration"`` (m/s²),
-        ``"tool angular speed"`` (rad/s), norms of the tool frame's motion.
+        ``"torque"``, ``"speed"``, ``"acceleration"``, ``"position"``, ``"jerk"``,
+        ``"torque rate"`` (:mod:`cpptp.rate_audit`); with tool limits also
+        ``"tool speed"`` (m/s), ``"tool acceleration"`` (m/s²), ``"tool angular
+        speed"`` (rad/s), norms of the tool frame's motion.
     joint : int
         Joint index; ``cpptp.tool_audit.TOOL_JOINT`` (-1) for the tool checks.
     ratio : float
@@ -45,7 +47,7 @@ class LimitCheck:
         the side: the breakpoint itself for the right limit (the start of an
         interval), one ulp before it for the left limit (the end of the one before).
     value : float
-        The value there (Nm, rad/s, rad/s² or rad).
+        The value there (Nm, rad/s, rad/s², rad, rad/s³ or Nm/s).
     bound : float
         The limit it is compared with.
     """
@@ -99,6 +101,9 @@ class Audit:
     joint_names : tuple of str
         The robot's joint names, which ``str(audit)`` names the joints by
         (``joint 0 (shoulder_pan_joint)``); empty: by index only.
+    period : float
+        Controller period the jerk and torque rate were checked at, s (``nan``:
+        continuous time, or no such limit).
     """
 
     ok: bool
@@ -112,6 +117,7 @@ class Audit:
     position_jump_tolerance: float = POSITION_JUMP_TOLERANCE
     speed_jump_tolerance: float = SPEED_JUMP_TOLERANCE
     joint_names: tuple[str, ...] = ()
+    period: float = float("nan")
 
     def joint_label(self, k: int) -> str:
         """Joint ``k`` as the messages name it: ``"0 (joint1)"``, or ``"0"`` without names."""
@@ -198,7 +204,7 @@ class _Samples(NamedTuple):
 
 def audit_trajectory(trajectory: Trajectory, robot: Robot, *, dt: float | None, tolerance: float,
                      torque_tolerance: float, position_jump_tolerance: float, speed_jump_tolerance: float,
-                     exact: bool, tool_limits: ToolLimits | None = None) -> Audit:
+                     exact: bool, tool_limits: ToolLimits | None = None, period: float | None = None) -> Audit:
     """The audit of :meth:`cpptp.Trajectory.audit`, which documents what it checks.
 
     Parameters
@@ -231,8 +237,9 @@ def audit_trajectory(trajectory: Trajectory, robot: Robot, *, dt: float | None, 
     Raises
     ------
     cpptp.errors.CpptpValueError
-        A robot with another joint count, a non-positive ``dt``, negative
-        tolerances, or a ``dt`` whose samples cannot fit in memory.
+        A robot with another joint count, a non-positive ``dt`` or
+        ``period``, negative tolerances, or a ``dt`` whose samples cannot fit
+        in memory.
     """
     check_robot("robot", robot)
     if robot.n_dof != trajectory.n_dof:
@@ -243,12 +250,14 @@ def audit_trajectory(trajectory: Trajectory, robot: Robot, *, dt: float | None, 
     position_jump_tolerance = check.nonnegative("position_jump_tolerance", position_jump_tolerance, unit="rad")
     speed_jump_tolerance = check.nonnegative("speed_jump_tolerance", speed_jump_tolerance)
     tool_limits = check_tool_limits("tool_limits", tool_limits)
+    period = check.positive("period", period, allow_none=True, unit="s")
     samples = _audit_samples(trajectory, robot, dt, exact)
     tau, mismatch = _recomputed_torques(robot, samples)
     lim = robot.limits
     checks = _limit_checks(lim, samples.t, samples.q, samples.qd, samples.qdd, tau)
     checks += [LimitCheck(use.limit, TOOL_JOINT, use.ratio, use.time, use.value, use.bound)
                for use in tool_checks(robot, tool_limits, samples.t, samples.q, samples.qd, samples.qdd)]
+    checks += [LimitCheck(*worst) for worst in rate_checks(trajectory, robot, samples.t, period, exact)]
     worst = max(c.ratio for c in checks)
     jumps = _continuity(trajectory, samples, exact, position_jump_tolerance,
                         speed_jump_tolerance * lim.max_joint_speed)
@@ -258,7 +267,8 @@ def audit_trajectory(trajectory: Trajectory, robot: Robot, *, dt: float | None, 
                  dt=float(dt) if dt is not None else float("nan"), tolerance=float(tolerance),
                  torque_mismatch=mismatch, jumps=jumps, continuous=bool(continuous),
                  position_jump_tolerance=float(position_jump_tolerance),
-                 speed_jump_tolerance=float(speed_jump_tolerance), joint_names=tuple(robot.joint_names))
+                 speed_jump_tolerance=float(speed_jump_tolerance), joint_names=tuple(robot.joint_names),
+                 period=float(period) if period is not None else float("nan"))
 
 
 def _audit_samples(trajectory: Trajectory, robot: Robot, dt: float | None, exact: bool) -> _Samples:

@@ -231,7 +231,7 @@ class Trajectory:
               torque_tolerance: float = TORQUE_TOLERANCE,
               position_jump_tolerance: float = POSITION_JUMP_TOLERANCE,
               speed_jump_tolerance: float = SPEED_JUMP_TOLERANCE, *,
-              tool_limits: ToolLimits | None = None) -> Audit:
+              tool_limits: ToolLimits | None = None, period: float | None = None) -> Audit:
         """Check every limit of ``robot`` at a sampling period ``dt`` (``None``: stored samples).
 
         Torques are recomputed with ``robot.rnea`` from ``q, qd, qdd``.  If the
@@ -251,6 +251,20 @@ class Trajectory:
         (:mod:`cpptp.sample_jumps`), up to the jump tolerances.  For a trajectory
         without an exact sampler (a loaded file) that check uses the stored
         samples, since interpolating them adds nothing.
+
+        Where the robot sets ``max_joint_jerk`` or ``max_torque_rate``, the
+        rate of ``q̈`` and of the recomputed torque is checked too (checks
+        ``"jerk"`` and ``"torque rate"``, :mod:`cpptp.rate_audit`).  The robot
+        stands still before and after the motion, so a motion that starts or
+        ends with ``q̈ ≠ 0`` steps there.  With ``period = T``, as a controller
+        that reads the motion every ``T`` sees it: the change over every window
+        of one period, at every phase, so a jump ``Δq̈`` counts as ``Δq̈ / T``
+        (``audit(robot, period=0.001)`` is the check of a 1 kHz controller).
+        With ``period = None``, in continuous time: the derivative inside the
+        intervals between breakpoints, and a jump (of ``q̈``; of the torque
+        also where a Coulomb friction starts, stops or reverses) is an infinite
+        rate, so a motion whose acceleration jumps fails a jerk limit unless a
+        period is given.
 
         Parameters
         ----------
@@ -289,8 +303,9 @@ class Trajectory:
         Raises
         ------
         cpptp.errors.CpptpValueError
-            A robot with another joint count, a non-positive ``dt``, negative
-            tolerances, or a ``dt`` whose samples cannot fit in memory.
+            A robot with another joint count, a non-positive ``dt`` or
+            ``period``, negative tolerances, or a ``dt`` whose samples cannot
+            fit in memory.
         """
         if dt is not None and check.positive("dt", dt, unit="s") > self.duration:
             raise CpptpValueError(f"dt = {dt!r} s is longer than the {self.duration:.6g} s motion: sampling "
@@ -300,7 +315,8 @@ class Trajectory:
         return audit_trajectory(subject, robot, dt=dt, tolerance=tolerance, torque_tolerance=torque_tolerance,
                                 position_jump_tolerance=position_jump_tolerance,
                                 speed_jump_tolerance=speed_jump_tolerance,
-                                exact=not isinstance(self.sampler, LinearSampler), tool_limits=tool_limits)
+                                exact=not isinstance(self.sampler, LinearSampler), tool_limits=tool_limits,
+                                period=period)
 
     # -- export --------------------------------------------------------------------
     def _facts(self) -> Metadata:

@@ -26,6 +26,7 @@ nav:
       - Trajectories, audit and replay: trajectory.md
       - Robots: robots.md
       - Paths: paths.md
+      - The work cell: scene.md
       - Errors: errors.md
   - Explanation:
       - Theory: theory.md

@@ -25,6 +25,7 @@ LAYERS: tuple[tuple[str, ...], ...] = (
     ("cpptp.paths",),
     ("cpptp.sample_jumps", "cpptp.trajectory", "cpptp.trajectory_files", "cpptp.tool_audit",
      "cpptp.audit", "cpptp.simulate"),
+    ("cpptp.scene",),
     ("cpptp.cp",),
     ("cpptp.reference",),
     ("cpptp.ptp", "cpptp.ocp"),

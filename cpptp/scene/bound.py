@@ -1,0 +1,101 @@
+"""The clearance between samples: a Lipschitz bound on each pair's distance, refined by bisection.
+
+Along a curve ``q(x)`` (a path's ``s``, or a motion's time ``t``) each point
+of a geometry object ``g`` moves at most at ``Σ_k C[g, k] |dq_k/dx|``
+(:func:`cpptp.scene.links.speed_bounds`), so a pair's signed distance
+``d(x)`` changes at most at ``L = Σ_k (C[a, k] + C[b, k]) U_k`` over an
+interval where ``|dq_k/dx| ≤ U_k``.  On ``[x_a, x_b]`` (length ``h``)
+``d ≥ max(d_a − L (x − x_a), d_b − L (x_b − x))``, whose smallest value is
+
+    lower = (d_a + d_b − L h) / 2.
+
+:func:`refine` bisects every interval whose lower bound is more than
+``tolerance`` below the smallest sampled distance (or below a floor such as
+a safety distance that the samples keep), until none is: then the true
+minimum lies within ``tolerance`` under the smallest sample, and the bound
+itself is a proved lower bound of every distance along the curve.
+"""
+
+from __future__ import annotations
+
+from collections.abc import Callable
+from dataclasses import dataclass
+
+import numpy as np
+from numpy.typing import NDArray
+
+__all__ = ["Refined", "refine"]
+
+
+@dataclass(frozen=True)
+class Refined:
+    """What :func:`refine` found.
+
+    Attributes
+    ----------
+    x : ndarray, shape (K,)
+        The evaluated points, increasing.
+    distances : ndarray, shape (K, P)
+        Each pair's signed distance at each point, m.
+    lower : float
+        A lower bound of every pair's distance along the whole curve, m.
+    converged : bool
+        Whether every interval's bound is within the tolerance (else the sample budget ran out).
+    """
+
+    x: NDArray[np.float64]
+    distances: NDArray[np.float64]
+    lower: float
+    converged: bool
+
+
+def refine(distances: Callable[[NDArray[np.float64]], NDArray[np.float64]],
+           speeds: Callable[[NDArray[np.float64], NDArray[np.float64]], NDArray[np.float64]],
+           pair_bounds: NDArray[np.float64], x: NDArray[np.float64], tolerance: float,
+           floor: float | None, max_samples: int) -> Refined:
+    """Bisect ``x`` until the interval bound proves the minimum distance within ``tolerance``.
+
+    Parameters
+    ----------
+    distances : callable
+        ``x (K,) -> (K, P)`` signed distances, m.
+    speeds : callable
+        ``(x_a (I,), x_b (I,)) -> (I, n)``: bounds of ``|dq_k/dx|`` over each interval.
+    pair_bounds : ndarray, shape (P, n)
+        ``C[a] + C[b]`` per pair, m per unit joint motion.
+    x : ndarray, shape (K,)
+        The first points, increasing, K >= 2.
+    tolerance : float
+        How far, m, the proved bound may stay under the smallest sample.
+    floor : float or None
+        Also bisect intervals whose bound is under ``floor`` while every sample keeps it.
+    max_samples : int
+        Stop (``converged = False``) before more points than this are evaluated.
+    """
+    x = np.asarray(x, dtype=float)
+    values = distances(x)
+    while True:
+        lower = _interval_bounds(values, speeds(x[:-1], x[1:]), pair_bounds, np.diff(x))
+        smallest = float(values.min())
+        refine_mask = lower < smallest - tolerance
+        if floor is not None and smallest >= floor:
+            refine_mask |= lower < floor
+        refine_mask &= np.diff(x) > 1e-12 * max(1.0, float(abs(x[-1])))     # no splitting of a float's ulp
+        count = int(refine_mask.sum())
+        if count == 0 or x.size + count > max_samples:
+            bound = min(smallest, float(lower.min()) if lower.size else smallest)
+            return Refined(x, values, bound, count == 0)
+        middles = 0.5 * (x[:-1][refine_mask] + x[1:][refine_mask])
+        new_values = distances(middles)
+        order = np.argsort(np.concatenate((x, middles)), kind="stable")
+        x = np.concatenate((x, middles))[order]
+        values = np.concatenate((values, new_values))[order]
+
+
+def _interval_bounds(values: NDArray[np.float64], joint_speeds: NDArray[np.float64],
+                     pair_bounds: NDArray[np.float64], h: NDArray[np.float64]) -> NDArray[np.float64]:
+    """The smallest distance each interval can hold, over all pairs, m: shape (I,)."""
+    rates = joint_speeds @ pair_bounds.T                     # (I, P): m per unit x
+    start, end = values[:-1], values[1:]
+    lower = np.minimum(0.5 * (start + end - rates * h[:, None]), np.minimum(start, end))
+    return lower.min(axis=1)

@@ -1,0 +1,177 @@
+"""A robot's collision geometry as a ``pinocchio.GeometryModel``, and how fast each of its pieces can move.
+
+Two sources:
+
+- the ``<collision>`` elements of a URDF (:func:`urdf_geometry`), read by
+  ``pinocchio.buildGeomFromUrdf`` with coal; ``package://`` mesh names are
+  resolved in ``package_dirs``;
+- capsules along the links (:func:`capsule_geometry`), for models without
+  collision geometry (cpptp's shipped UR5 and Panda carry none): one capsule
+  of a given radius from each joint's origin to the origin of each of its
+  child joints and to each frame fixed on it (a tool flange), all in the
+  joint's frame.  An approximation of the arm's volume, not its real shape.
+
+:func:`speed_bounds` gives, for each geometry object, a bound on the speed of
+any of its points per unit joint speed, valid in every configuration (the
+interval bound of :mod:`cpptp.scene.bound` needs it).
+"""
+
+from __future__ import annotations
+
+import importlib.metadata
+import os
+from collections.abc import Sequence
+from typing import Any
+
+import numpy as np
+from numpy.typing import NDArray
+
+from ..robots.pinocchio_robot import PinocchioRobot
+from .obstacles import SceneError
+
+__all__ = ["urdf_geometry", "capsule_geometry", "speed_bounds", "default_package_dirs", "robot_model"]
+
+#: Pinocchio's joint types that translate (their speed moves every point at that speed).
+_PRISMATIC = ("JointModelPX", "JointModelPY", "JointModelPZ", "JointModelPrismaticUnaligned")
+
+
+def robot_model(robot: object) -> Any:
+    """The ``pinocchio.Model`` of ``robot``; a robot without one is refused (:class:`SceneError`)."""
+    if not isinstance(robot, PinocchioRobot):
+        raise SceneError(f"robot = {getattr(robot, 'name', type(robot).__name__)!r} has no Pinocchio model: "
+                         "a scene checks URDF robots only (from_urdf, load('ur5'), load('panda')), "
+                         "not the planar seed arm")
+    return robot.model
+
+
+def default_package_dirs(urdf: str) -> list[str]:
+    """Where ``package://`` names are looked for: the URDF's folder and its parents, and example-robot-data."""
+    folder = os.path.dirname(os.path.abspath(urdf))
+    dirs = [folder]
+    for _ in range(3):
+        folder = os.path.dirname(folder)
+        dirs.append(folder)
+    try:
+        share = importlib.metadata.distribution("example-robot-data").locate_file("cmeel.prefix/share")
+        if os.path.isdir(str(share)):
+            dirs.append(str(share))
+    except importlib.metadata.PackageNotFoundError:
+        pass
+    return dirs
+
+
+def urdf_geometry(model: Any, urdf: str, package_dirs: Sequence[str] | None) -> Any:
+    """The ``<collision>`` geometry of ``urdf`` on ``model`` (a robot built from the same file).
+
+    Raises
+    ------
+    SceneError
+        The file has no collision geometry, a mesh cannot be found, or the
+        file does not describe ``model``'s links.
+    """
+    import pinocchio
+
+    dirs = list(package_dirs) if package_dirs is not None else default_package_dirs(urdf)
+    try:
+        geometry = pinocchio.buildGeomFromUrdf(model, urdf, pinocchio.GeometryType.COLLISION, package_dirs=dirs)
+    except (ValueError, RuntimeError, IndexError) as exc:
+        raise SceneError(f"urdf = {urdf!r}: Pinocchio cannot read its collision geometry with package_dirs "
+                         f"= {dirs}: {exc}") from exc
+    if geometry.ngeoms == 0:
+        raise SceneError(f"urdf = {urdf!r} has no <collision> elements; leave urdf=None for capsules along "
+                         "the links")
+    return geometry
+
+
+def capsule_geometry(model: Any, radius: float) -> Any:
+    """Capsules of ``radius`` (m) from each joint's origin to its children's origins and fixed frames.
+
+    Each capsule is named ``"<link>_capsule<i>"`` and hangs on the link's own
+    frame (``parentFrame``), so that an SRDF's link names find it.
+    """
+    import coal
+    import pinocchio
+
+    geometry = pinocchio.GeometryModel()
+    for joint in range(model.njoints):
+        ends = [np.array(model.jointPlacements[child].translation) for child in range(1, model.njoints)
+                if model.parents[child] == joint]
+        link_frame = None
+        for frame in model.frames:
+            if frame.parentJoint != joint or frame.type == pinocchio.FrameType.JOINT:
+                continue
+            if link_frame is None and frame.type == pinocchio.FrameType.BODY:
+                link_frame = frame
+            if frame.type in (pinocchio.FrameType.FIXED_JOINT, pinocchio.FrameType.BODY):
+                ends.append(np.array(frame.placement.translation))
+        frame_id = model.getFrameId(link_frame.name) if link_frame is not None else 0
+        link_name = link_frame.name if link_frame is not None else model.names[joint]
+        segments = [end for end in ends if np.linalg.norm(end) > 1e-9]
+        if not segments and joint > 0:
+            segments = [np.zeros(3)]     # a link with no extent: a sphere at its origin
+        for index, end in enumerate(segments):
+            length = float(np.linalg.norm(end))
+            shape = coal.Capsule(radius, length) if length > 0 else coal.Sphere(radius)
+            pose = pinocchio.SE3(_rotation_z_to(end), end / 2.0)
+            obj = pinocchio.GeometryObject(f"{link_name}_capsule{index}", joint, frame_id, pose, shape)
+            geometry.addGeometryObject(obj)
+    return geometry
+
+
+def _rotation_z_to(direction: NDArray[np.float64]) -> NDArray[np.float64]:
+    """A rotation matrix that takes the z axis to ``direction`` (identity for a zero vector)."""
+    norm = float(np.linalg.norm(direction))
+    if norm == 0.0:
+        return np.eye(3)
+    z = direction / norm
+    helper = np.array([1.0, 0.0, 0.0]) if abs(z[0]) < 0.9 else np.array([0.0, 1.0, 0.0])
+    x = np.cross(helper, z)
+    x /= np.linalg.norm(x)
+    return np.column_stack((x, np.cross(z, x), z))
+
+
+def bounding_radius(obj: Any) -> float:
+    """The radius, m, of a sphere about the origin of ``obj``'s joint frame that holds the whole object."""
+    shape = obj.geometry
+    shape.computeLocalAABB()
+    centre = obj.placement.act(np.asarray(shape.aabb_center, dtype=float))
+    return float(np.linalg.norm(centre) + shape.aabb_radius)
+
+
+def speed_bounds(model: Any, geometry: Any, lower: NDArray[np.float64] | None,
+                 upper: NDArray[np.float64] | None, joint_names: Sequence[str]) -> NDArray[np.float64]:
+    """``C[g, k]``: the largest speed (m/s) of any point of object ``g`` per unit speed of joint ``k``.
+
+    A revolute joint ``k`` moves a point ``p`` at ``|q̇_k| · dist(p, axis_k) ≤
+    |q̇_k| · |p − o_k|`` (``o_k`` the joint's origin, on its axis); by the
+    triangle inequality ``|p − o_k|`` is at most the sum of the joint
+    offsets from ``k`` down to the object's joint plus the object's bounding
+    radius, whatever the configuration.  A prismatic joint moves every point
+    below it at ``|q̇_k|`` and lengthens the chain by at most its largest
+    ``|q|``, which needs its position limits.  Joints that do not carry the
+    object contribute 0.  So ``|ṗ| ≤ Σ_k C[g, k] |q̇_k|`` for every point.
+
+    Raises
+    ------
+    SceneError
+        A prismatic joint carries geometry and has no position limits.
+    """
+    n = model.nv
+    bounds = np.zeros((geometry.ngeoms, n))
+    for g, obj in enumerate(geometry.geometryObjects):
+        reach = bounding_radius(obj)
+        joint = obj.parentJoint
+        while joint > 0:                      # from the object's joint up to the root
+            k = joint - 1
+            kind = model.joints[joint].shortname()
+            if kind in _PRISMATIC:
+                bounds[g, k] = 1.0
+                if lower is None or upper is None:
+                    raise SceneError(f"prismatic joint {joint_names[k]!r} has no position limits: the clearance "
+                                     "bound between samples needs them")
+                reach += max(abs(float(lower[k])), abs(float(upper[k])))
+            else:
+                bounds[g, k] = reach
+            reach += float(np.linalg.norm(model.jointPlacements[joint].translation))
+            joint = model.parents[joint]
+    return bounds

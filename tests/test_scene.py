@@ -1,0 +1,231 @@
+"""The work cell (issue 19): obstacles, the links' collision geometry and the clearance between samples.
+
+Known answers are computed here without cpptp.scene: from Pinocchio's joint
+placements (the capsules' segments are joint origins) and the closed-form
+distance of a sphere or a box face to a segment, or from coal's own
+distance queries on meshes read by coal's loader.  The bound between
+samples is checked against 10⁴ samples per interval.
+"""
+
+from __future__ import annotations
+
+import importlib.metadata
+import math
+import os
+import xml.etree.ElementTree as ET
+
+import numpy as np
+import pinocchio as pin
+import pytest
+
+from cpptp import Status, Trajectory
+from cpptp.paths import JointPath
+from cpptp.robots import from_urdf, load
+from cpptp.scene import Box, Scene, Sphere, audit_clearance
+
+RADIUS = 0.05       # the capsules' radius (the default)
+Q_START = np.array([1.2, -1.2, 1.4, -1.57, -1.57, 0.0])
+Q_END = np.array([-1.2, -1.2, 1.4, -1.57, -1.57, 0.0])
+
+
+@pytest.fixture(scope="module")
+def ur5():
+    return load("ur5")
+
+
+def _joint_origins(robot, q):
+    data = robot.model.createData()
+    pin.forwardKinematics(robot.model, data, np.asarray(q, dtype=float))
+    return [np.array(data.oMi[j].translation) for j in range(robot.model.njoints)]
+
+
+def _segment_distance(point, a, b):
+    t = np.clip(np.dot(point - a, b - a) / np.dot(b - a, b - a), 0.0, 1.0)
+    return float(np.linalg.norm(point - (a + t * (b - a))))
+
+
+def test_sphere_beside_the_upper_arm_is_at_the_closed_form_distance(ur5):
+    q = np.array([0.3, -1.0, 1.2, -1.0, -1.57, 0.2])
+    origins = _joint_origins(ur5, q)
+    shoulder, elbow = origins[2], origins[3]            # the upper arm's capsule: joint 2 to joint 3
+    axis = (elbow - shoulder) / np.linalg.norm(elbow - shoulder)
+    normal = np.cross(axis, [0.0, 0.0, 1.0])
+    normal /= np.linalg.norm(normal)
+    centre = 0.5 * (shoulder + elbow) + 0.25 * normal
+    scene = Scene([Sphere(radius=0.07, position=centre, name="ball")], self_collision=False)
+    expected = _segment_distance(centre, shoulder, elbow) - 0.07 - RADIUS
+    assert expected == pytest.approx(0.25 - 0.07 - RADIUS)
+    assert scene.distances(ur5, q)[("upper_arm_link", "ball")] == pytest.approx(expected, abs=1e-9)
+
+
+def test_penetrating_sphere_gives_the_negative_depth(ur5):
+    q = np.zeros(6)
+    origins = _joint_origins(ur5, q)
+    centre = 0.5 * (origins[2] + origins[3])            # on the upper arm's axis
+    scene = Scene([Sphere(radius=0.03, position=centre)], self_collision=False)
+    assert scene.distances(ur5, q)[("upper_arm_link", "sphere0")] == pytest.approx(-(0.03 + RADIUS), abs=1e-9)
+
+
+def test_box_face_below_the_elbow_is_at_the_closed_form_distance(ur5):
+    # arm stretched horizontally (q = 0: the upper arm and forearm along -x at the shoulder's height)
+    q = np.zeros(6)
+    origins = _joint_origins(ur5, q)
+    assert abs(origins[3][2] - origins[2][2]) < 1e-12        # horizontal upper arm
+    elbow = origins[3]
+    top = elbow[2] - 0.2                                      # box top 0.2 m below the elbow, rotated 0.3 rad
+    box = Box(size=(0.1, 0.1, 0.1), position=(elbow[0], elbow[1], top - 0.05), rpy=(0.0, 0.0, 0.3), name="block")
+    scene = Scene([box], self_collision=False)
+    # the nearest points of the upper arm and the forearm are at the elbow, right above the top face
+    distances = scene.distances(ur5, q)
+    assert distances[("upper_arm_link", "block")] == pytest.approx(0.2 - RADIUS, abs=1e-9)
+    assert distances[("forearm_link", "block")] == pytest.approx(0.2 - RADIUS, abs=1e-9)
+
+
+def _erd_share():
+    try:
+        dist = importlib.metadata.distribution("example-robot-data")
+    except importlib.metadata.PackageNotFoundError:
+        pytest.skip("example-robot-data is not installed (pip install -e '.[test]')")
+    share = str(dist.locate_file("cmeel.prefix/share"))
+    urdf = os.path.join(share, "example-robot-data/robots/ur_description/urdf/ur5_robot.urdf")
+    if not os.path.isfile(urdf):
+        pytest.skip(f"example-robot-data has no UR5 at {urdf}")
+    return share, urdf
+
+
+def _collision_elements(urdf, share):
+    """(link, mesh file or None, box size or None, origin SE3) per <collision>, read from the XML here."""
+    out = []
+    for link in ET.parse(urdf).getroot().iter("link"):
+        for collision in link.findall("collision"):
+            origin = collision.find("origin")
+            xyz = [float(v) for v in origin.get("xyz", "0 0 0").split()] if origin is not None else [0, 0, 0]
+            rpy = [float(v) for v in origin.get("rpy", "0 0 0").split()] if origin is not None else [0, 0, 0]
+            pose = pin.SE3(pin.rpy.rpyToMatrix(*rpy), np.array(xyz))
+            mesh, box = collision.find("geometry/mesh"), collision.find("geometry/box")
+            file = os.path.join(share, mesh.get("filename").replace("package://", "")) if mesh is not None else None
+            size = [float(v) for v in box.get("size").split()] if box is not None else None
+            out.append((link.get("name"), file, size, pose))
+    return out
+
+
+def test_link_meshes_match_coals_own_distance_queries():
+    import coal
+
+    share, urdf = _erd_share()
+    robot = from_urdf(urdf, "tool0")
+    obstacles = [Box(size=(0.3, 0.2, 0.4), position=(0.3, 0.3, 0.3), rpy=(0.2, 0.1, 0.4), name="crate"),
+                 Sphere(radius=0.12, position=(-0.3, 0.2, 0.5), name="ball")]
+    scene = Scene(obstacles, urdf=urdf, self_collision=False)
+    elements = _collision_elements(urdf, share)
+    loader = coal.MeshLoader()
+    shapes = [loader.load(file, np.ones(3)) if file else coal.Box(*size) for _, file, size, _ in elements]
+    data = robot.model.createData()
+    request = coal.DistanceRequest()
+    rng = np.random.default_rng(19)
+    for _ in range(5):
+        q = rng.uniform(-math.pi, math.pi, 6)
+        pin.framesForwardKinematics(robot.model, data, q)
+        found = scene.distances(robot, q)
+        for obstacle in obstacles:
+            pose_obstacle = pin.SE3(pin.rpy.rpyToMatrix(*obstacle.rpy), np.array(obstacle.position))
+            expected: dict[str, float] = {}
+            for (link, _, _, origin), shape in zip(elements, shapes):
+                pose = data.oMf[robot.model.getFrameId(link)] * origin
+                result = coal.DistanceResult()
+                value = coal.distance(shape, coal.Transform3s(pose.rotation, pose.translation), obstacle.shape(),
+                                      coal.Transform3s(pose_obstacle.rotation, pose_obstacle.translation),
+                                      request, result)
+                expected[link] = min(value, expected.get(link, math.inf))
+            for link, value in expected.items():
+                assert found[(link, obstacle.name)] == pytest.approx(value, abs=1e-6), (link, obstacle.name, q)
+
+
+def _random_path(seed):
+    rng = np.random.default_rng(seed)
+    points = rng.uniform(-1.5, 1.5, (3, 6))
+    points[:, 1] = rng.uniform(-2.0, -1.0, 3)           # shoulder up: the arm above the floor
+    points[:, 2] = rng.uniform(0.8, 1.8, 3)
+    return JointPath(points)
+
+
+OBSTACLES = [Box(size=(0.3, 0.3, 0.3), position=(-0.35, 0.25, 0.35), name="crate"),
+             Sphere(radius=0.1, position=(0.3, -0.3, 0.45), name="ball")]
+
+
+@pytest.mark.parametrize("seed, tolerance", [(1, 1e-3), (2, 1e-3), (3, 0.02), (4, 0.02)])
+def test_bound_between_samples_holds_against_dense_sampling(ur5, seed, tolerance):
+    # a loose tolerance stops the bisection early, where only the bound keeps the result below the samples
+    path = _random_path(seed)
+    scene = Scene(OBSTACLES)
+    grid = np.linspace(0.0, 1.0, 5)
+    result = scene.clearance(ur5, path, s=grid, tolerance=tolerance)
+    assert result.status in (Status.OK, Status.CONSTRAINT_VIOLATED)
+    cell = scene.cell(ur5)
+    knots = np.unique(np.concatenate((grid, path.interior_knots)))
+    dense_min = math.inf
+    for a, b in zip(knots[:-1], knots[1:]):                   # 10⁴ samples per interval
+        dense = cell.distances(path.q(np.linspace(a, b, 10_000)))
+        dense_min = min(dense_min, float(dense.min()))
+    assert result.distance <= dense_min
+    assert dense_min - result.distance <= tolerance + 1e-6
+    assert result.sampled_distance >= result.distance
+
+
+def test_thin_obstacle_between_samples_is_found(ur5):
+    # a thin plate that the tool flange crosses between two samples of a coarse grid
+    path = JointPath([Q_START, Q_END])
+    origins = _joint_origins(ur5, 0.5 * (Q_START + Q_END))
+    # q1 = 0 in the middle: the flange moves along y there, across the plate
+    plate = Box(size=(0.05, 0.005, 0.05), position=origins[6], name="plate")
+    scene = Scene([plate])
+    coarse = np.array([0.0, 0.4, 0.6, 1.0])
+    cell = scene.cell(ur5)
+    assert cell.distances(path.q(coarse)).min() > 0          # the samples alone miss it
+    result = scene.clearance(ur5, path, s=coarse)
+    assert result.status is Status.CONSTRAINT_VIOLATED
+    assert result.pair[1] == "plate" and result.sampled_distance < 0
+    assert 0.4 < result.s < 0.6
+
+
+def test_ur5_straight_path_through_a_fixture_names_the_pair(ur5):
+    path = JointPath([Q_START, Q_END])
+    origins = _joint_origins(ur5, 0.5 * (Q_START + Q_END))
+    fixture = Box(size=(0.06, 0.06, 0.06), position=0.5 * (origins[2] + origins[3]), name="fixture")
+    scene = Scene([fixture])
+    result = scene.check_path(ur5, path, safety_distance=0.01)
+    assert result.status is Status.CONSTRAINT_VIOLATED and not result.ok
+    assert result.pair == ("upper_arm_link", "fixture")
+    assert result.s == pytest.approx(0.5, abs=0.01)
+    assert result.depth == pytest.approx(0.03 + RADIUS, abs=2e-3)     # the axis through the box's centre
+    assert "upper_arm_link" in result.message and "fixture" in result.message
+    clear = Scene([Box(size=(0.06, 0.06, 0.06), position=(0.0, 0.0, -0.5), name="fixture")])
+    assert clear.check_path(ur5, path, safety_distance=0.01).status is Status.OK
+
+
+def test_audit_of_a_sampled_motion_finds_the_collision_in_time(ur5):
+    duration = 2.0
+    t = np.linspace(0.0, duration, 201)
+    blend = 3 * (t / duration) ** 2 - 2 * (t / duration) ** 3          # rest to rest
+    blend_d = (6 * t / duration**2 - 6 * t**2 / duration**3)
+    blend_dd = 6 / duration**2 - 12 * t / duration**3
+    delta = Q_END - Q_START
+    motion = Trajectory(t=t, q=Q_START + blend[:, None] * delta, qd=blend_d[:, None] * delta,
+                        qdd=blend_dd[:, None] * delta, tau=np.zeros((t.size, 6)))
+    origins = _joint_origins(ur5, 0.5 * (Q_START + Q_END))
+    scene = Scene([Box(size=(0.06, 0.06, 0.06), position=0.5 * (origins[2] + origins[3]), name="fixture")])
+    result = audit_clearance(motion, ur5, scene, dt=0.01)
+    assert result.status is Status.CONSTRAINT_VIOLATED
+    assert result.pair == ("upper_arm_link", "fixture")
+    assert result.s == pytest.approx(1.0, abs=0.02)        # a time, s: the middle of the motion
+
+
+def test_srdf_disables_a_self_collision_pair(ur5, tmp_path):
+    srdf = tmp_path / "ur5.srdf"
+    srdf.write_text('<robot name="ur5"><disable_collisions link1="forearm_link" link2="wrist_3_link" '
+                    'reason="Never"/></robot>')
+    plain = Scene([Sphere(radius=0.1, position=(0, 0, -1))])
+    assert ("forearm_link", "wrist_3_link") in plain.distances(ur5, np.zeros(6))
+    pruned = Scene([Sphere(radius=0.1, position=(0, 0, -1))], srdf=srdf)
+    assert ("forearm_link", "wrist_3_link") not in pruned.distances(ur5, np.zeros(6))
+    assert ("shoulder_link", "wrist_3_link") in pruned.distances(ur5, np.zeros(6))

@@ -25,13 +25,14 @@ import numpy as np
 import pytest
 
 import cpptp
-from cpptp import cp
+from cpptp import cp, scene
 from cpptp.errors import (CpptpValueError, ModelFileError, PathError, TrajectoryFileError,
                           UnknownRobotError)
 from cpptp.paths import JointPath, TaskPath
 from cpptp.ptp import Algorithm, JointSpaceVariables, SphereObstacle, TaskSpaceVariables, multistart, start_points
 from cpptp.ptp import solve as ptp_solve
 from cpptp.robots import Planar2DoF, from_urdf, load
+from cpptp.robots.shipped import model_path
 from cpptp.tasks import TaskFileError
 
 ocp = pytest.importorskip("cpptp.ocp")
@@ -526,6 +527,59 @@ CASES = [
      ["trajectory", "'traj.csv'"]),
     ("simulate robot name", lambda c: cpptp.simulate("planar2dof", c.trajectory), CpptpValueError,
      ["robot", "'planar2dof'"]),
+    # -- issue 19: scene --------------------------------------------------------------------
+    ("box size negative", lambda c: scene.Box(size=(0.1, -0.2, 0.1), position=(0, 0, 0)), scene.SceneError,
+     ["size", "-0.2", "> 0"]),
+    ("box position shape", lambda c: scene.Box(size=(1, 1, 1), position=(0, 0)), scene.SceneError,
+     ["position", "(3,)", "(2,)"]),
+    ("box name empty", lambda c: scene.Box(size=(1, 1, 1), position=(0, 0, 0), name=""), scene.SceneError,
+     ["name", "''"]),
+    ("sphere radius zero", lambda c: scene.Sphere(radius=0, position=(0, 0, 0)), scene.SceneError,
+     ["radius", "0", "> 0"]),
+    ("cylinder length nan", lambda c: scene.Cylinder(radius=0.1, length=float("nan"), position=(0, 0, 0)),
+     scene.SceneError, ["length", "nan"]),
+    ("capsule rpy string", lambda c: scene.Capsule(radius=0.1, length=0.2, position=(0, 0, 0), rpy="x"),
+     scene.SceneError, ["rpy", "'x'"]),
+    ("mesh file missing", lambda c: scene.Mesh(file="missing.stl"), scene.SceneError,
+     ["file", "'missing.stl'", "not found"]),
+    ("mesh file not a mesh", lambda c: scene.Mesh(file=c.files / "good.csv"), scene.SceneError,
+     ["file", "good.csv", "cannot read"]),
+    ("mesh scale zero", lambda c: scene.Mesh(file=c.files / "good.csv", scale=(1, 0, 1)), scene.SceneError,
+     ["scale", "0.0", "> 0"]),
+    ("scene obstacle number", lambda c: scene.Scene([1.0]), scene.SceneError, ["obstacles[0]", "1.0", "Box"]),
+    ("scene obstacles string", lambda c: scene.Scene("box"), scene.SceneError, ["obstacles", "'box'"]),
+    ("scene names twice", lambda c: scene.Scene([scene.Sphere(radius=0.1, position=(0, 0, 0), name="a"),
+                                                 scene.Sphere(radius=0.2, position=(1, 0, 0), name="a")]),
+     scene.SceneError, ["obstacles[1]", "'a'", "twice"]),
+    ("scene srdf missing", lambda c: scene.Scene([], srdf="none.srdf"), scene.SceneError,
+     ["srdf", "'none.srdf'", "not found"]),
+    ("scene link radius negative", lambda c: scene.Scene([], link_radius=-0.1), scene.SceneError,
+     ["link_radius", "-0.1"]),
+    ("scene self collision string", lambda c: scene.Scene([], self_collision="yes"), scene.SceneError,
+     ["self_collision", "'yes'"]),
+    ("scene urdf without collision", lambda c: scene.Scene([], urdf=str(model_path("ur5"))).cell(c.ur5),
+     scene.SceneError, ["urdf", "ur5.urdf", "no <collision>"]),
+    ("scene nothing to check", lambda c: scene.Scene([], self_collision=False).cell(c.ur5), scene.SceneError,
+     ["nothing to check"]),
+    ("clearance planar robot", lambda c: scene.Scene([scene.Sphere(radius=0.1, position=(0, 0, 1))]).clearance(
+        c.arm, c.path), scene.SceneError, ["robot", "'planar2dof'", "Pinocchio"]),
+    ("clearance path joints", lambda c: scene.Scene([scene.Sphere(radius=0.1, position=(0, 0, 1))]).clearance(
+        c.ur5, c.path), CpptpValueError, ["path", "2 joints", "6"]),
+    ("clearance s decreasing", lambda c: scene.Scene([scene.Sphere(radius=0.1, position=(0, 0, 1))]).clearance(
+        c.ur5, JointPath([np.zeros(6), np.ones(6)]), s=[0, 0.5, 0.4, 1]), CpptpValueError,
+     ["s", "increasing", "0.4"]),
+    ("clearance tolerance zero", lambda c: scene.Scene([scene.Sphere(radius=0.1, position=(0, 0, 1))]).clearance(
+        c.ur5, JointPath([np.zeros(6), np.ones(6)]), tolerance=0), CpptpValueError, ["tolerance", "0"]),
+    ("check path safety negative", lambda c: scene.Scene([scene.Sphere(radius=0.1, position=(0, 0, 1))]
+                                                         ).check_path(c.ur5, JointPath([np.zeros(6), np.ones(6)]),
+                                                                      safety_distance=-0.1),
+     CpptpValueError, ["safety_distance", "-0.1"]),
+    ("audit clearance trajectory string", lambda c: scene.audit_clearance(
+        "traj.csv", c.ur5, scene.Scene([scene.Sphere(radius=0.1, position=(0, 0, 1))])), scene.SceneError,
+     ["trajectory", "'traj.csv'"]),
+    ("audit clearance joints differ", lambda c: scene.audit_clearance(
+        c.trajectory, c.ur5, scene.Scene([scene.Sphere(radius=0.1, position=(0, 0, 1))])), scene.SceneError,
+     ["trajectory", "2 joints", "6"]),
     ("simulate joints differ", lambda c: cpptp.simulate(c.ur5, c.trajectory), CpptpValueError,
      ["6", "2", "joints"]),
     # -- issue 16: unknown keywords (every public name: tests/test_keywords.py) ------------

@@ -21,7 +21,7 @@ import pytest
 from cpptp import Status, Trajectory
 from cpptp.paths import JointPath
 from cpptp.robots import from_urdf, load
-from cpptp.scene import Box, Scene, Sphere, audit_clearance
+from cpptp.scene import Box, Mesh, Scene, Sphere, audit_clearance
 
 RADIUS = 0.05       # the capsules' radius (the default)
 Q_START = np.array([1.2, -1.2, 1.4, -1.57, -1.57, 0.0])
@@ -229,3 +229,27 @@ def test_srdf_disables_a_self_collision_pair(ur5, tmp_path):
     pruned = Scene([Sphere(radius=0.1, position=(0, 0, -1))], srdf=srdf)
     assert ("forearm_link", "wrist_3_link") not in pruned.distances(ur5, np.zeros(6))
     assert ("shoulder_link", "wrist_3_link") in pruned.distances(ur5, np.zeros(6))
+
+
+def test_mesh_obstacle_is_at_coals_distance_from_the_upper_arm(ur5):
+    import coal
+
+    share, _ = _erd_share()
+    stl = os.path.join(share, "example-robot-data/robots/ur_description/meshes/ur5/collision/forearm.stl")
+    q = np.array([0.4, -1.1, 1.0, -1.2, -1.57, 0.0])
+    origins = _joint_origins(ur5, q)
+    shoulder, elbow = origins[2], origins[3]
+    mesh = Mesh(file=stl, position=(0.3, -0.4, 0.2), rpy=(0.1, 0.2, 0.3), scale=(1.5, 1.5, 1.5))
+    found = Scene([mesh], self_collision=False).distances(ur5, q)[("upper_arm_link", "mesh0")]
+    # the capsule rebuilt here from the joint origins, the mesh by coal's loader
+    axis = (elbow - shoulder) / np.linalg.norm(elbow - shoulder)
+    z = np.array([0.0, 0.0, 1.0])
+    rotation = pin.Quaternion.FromTwoVectors(z, axis).matrix()
+    capsule = coal.Capsule(RADIUS, float(np.linalg.norm(elbow - shoulder)))
+    triangles = coal.MeshLoader().load(stl, np.full(3, 1.5))
+    result = coal.DistanceResult()
+    expected = coal.distance(capsule, coal.Transform3s(rotation, 0.5 * (shoulder + elbow)), triangles,
+                             coal.Transform3s(pin.rpy.rpyToMatrix(0.1, 0.2, 0.3), np.array([0.3, -0.4, 0.2])),
+                             coal.DistanceRequest(), result)
+    assert expected > 0.05                       # apart: the distance itself, not a depth estimate
+    assert found == pytest.approx(expected, abs=1e-6)

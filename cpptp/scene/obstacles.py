@@ -210,6 +210,7 @@ class Mesh:
         object.__setattr__(self, "position", _vector3("position", self.position))
         object.__setattr__(self, "rpy", _vector3("rpy", self.rpy))
         object.__setattr__(self, "name", _name(self.name))
+        self.shape()           # an unreadable file is refused here, not at the first check
 
     def shape(self) -> Any:
         """The coal mesh (a bounding-volume tree of its triangles)."""
@@ -218,7 +219,10 @@ class Mesh:
         try:
             mesh = coal.MeshLoader().load(str(self.file), np.asarray(self.scale, dtype=float))
         except Exception as exc:   # coal raises its own C++ errors for unreadable files
-            raise SceneError(f"file = {str(self.file)!r}: coal cannot read this mesh: {exc}") from exc
+            lines = [line.strip() for line in str(exc).splitlines() if line.strip()]
+            reason = next((line for line in lines if line.startswith("No suitable reader")), lines[-1] if lines
+                          else type(exc).__name__)
+            raise SceneError(f"file = {str(self.file)!r}: coal cannot read this mesh: {reason}") from exc
         if mesh.num_tris == 0:
             raise SceneError(f"file = {str(self.file)!r}: the mesh has no triangles")
         return mesh

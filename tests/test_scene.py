@@ -218,6 +218,9 @@ def test_audit_of_a_sampled_motion_finds_the_collision_in_time(ur5):
     assert result.status is Status.CONSTRAINT_VIOLATED
     assert result.pair == ("upper_arm_link", "fixture")
     assert result.s == pytest.approx(1.0, abs=0.02)        # a time, s: the middle of the motion
+    assert scene.audit(motion, ur5, dt=0.01) == result
+    clear = Scene([Box(size=(0.06, 0.06, 0.06), position=(0.0, 0.0, -0.5), name="fixture")])
+    assert clear.audit(motion, ur5, dt=0.01, safety_distance=0.01).status is Status.OK
 
 
 def test_srdf_disables_a_self_collision_pair(ur5, tmp_path):

@@ -31,7 +31,8 @@ from ..keywords import checked_keywords
 from ..paths import Path
 from ..paths.base import check_path as check_path_argument
 from ..status import Status
-from ..validation import boolean, describe, file_path, finite_array, integer, nonnegative, positive
+from ..trajectory import Trajectory
+from ..validation import boolean, describe, file_path, finite_array, instance, integer, nonnegative, positive
 from .bound import Refined, refine
 from .cell import Cell, build_cell
 from .obstacles import Box, Capsule, Cylinder, Mesh, Obstacle, SceneError, Sphere
@@ -238,6 +239,38 @@ class Scene:
 
         found = refine(lambda x: cell.distances(path.q(x)), speeds, cell.pair_bounds, grid, tol, safety, budget)
         return clearance_result(found, cell, safety, tol, "s")
+
+    def audit(self, trajectory: Trajectory, robot: object, dt: float = 1e-3, safety_distance: float = 0.0,
+              tolerance: float = DEFAULT_TOLERANCE, max_samples: int = 1_000_000) -> Clearance:
+        """Whether every link keeps ``safety_distance`` (m) from every obstacle (and itself) along a motion.
+
+        :func:`cpptp.scene.audit_clearance` (see it for the bound in time); a
+        method, so that code below this package (``Trajectory.audit``) can
+        check a scene it is handed without importing :mod:`cpptp.scene`.
+        """
+        trajectory = instance("trajectory", trajectory, Trajectory, "a cpptp.Trajectory", error=SceneError)
+        step = positive("dt", dt, unit="s")
+        safety = nonnegative("safety_distance", safety_distance, unit="m")
+        tol = positive("tolerance", tolerance, unit="m")
+        budget = integer("max_samples", max_samples, lower=2)
+        cell = self.cell(robot)
+        if trajectory.n_dof != cell.model.nq:
+            raise SceneError(f"trajectory has {trajectory.n_dof} joints, robot {cell.model.nq}")
+        duration = trajectory.duration
+        times = np.unique(np.concatenate((np.arange(0.0, duration, step), trajectory.t, [duration])))
+        sampler = trajectory.sampler
+        assert sampler is not None
+
+        def speeds(a: NDArray[np.float64], b: NDArray[np.float64]) -> NDArray[np.float64]:
+            qa, qda, qdda, _ = sampler.sample(a)
+            qb, qdb, qddb, _ = sampler.sample(b)
+            h = (b - a)[:, None]
+            bound = np.maximum(np.abs(qda), np.abs(qdb)) + 0.5 * h * np.maximum(np.abs(qdda), np.abs(qddb))
+            return np.maximum(bound, np.abs(qb - qa) / h)
+
+        found = refine(lambda t: cell.distances(sampler.sample(t)[0]), speeds, cell.pair_bounds, times, tol,
+                       safety, budget)
+        return clearance_result(found, cell, safety, tol, "t")
 
 
 def _grid(s: ArrayLike | None, path: Path) -> NDArray[np.float64]:

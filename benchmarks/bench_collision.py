@@ -15,7 +15,9 @@ each:
 - ``cp.solve(robot, path, DPOptions(grid=K - 1))``: the DP on K grid points
   (projection included), what the clearance check guards.
 
-Prints the times, ms, the clearance's samples and the ratio clearance / DP.
+Prints the times, ms, the clearance's samples and the ratio clearance / DP;
+then the same path and obstacles with example-robot-data's UR5 meshes
+(convex hulls, self-collision pairs too), where it is installed.
 """
 
 from __future__ import annotations
@@ -90,6 +92,37 @@ def main() -> None:
           f"{result.status.value}, >= {result.distance:.4f} m, {result.pair})")
     print(f"  DP solve, same grid            {1e3 * t_dp:8.2f} ms  ({dp.status.value}, {dp.duration:.3f} s)")
     print(f"  clearance / DP                 {t_clear / t_dp:8.2f}")
+    _meshes(path, grid, args.repeat)
+
+
+def _meshes(path, grid, repeat):
+    """The same path and obstacles with example-robot-data's UR5 meshes (convex hulls), self-collision on."""
+    import importlib.metadata
+    import os
+
+    from cpptp.robots import from_urdf
+
+    try:
+        share = str(importlib.metadata.distribution("example-robot-data").locate_file("cmeel.prefix/share"))
+    except importlib.metadata.PackageNotFoundError:
+        print("example-robot-data is not installed: no mesh row")
+        return
+    urdf = os.path.join(share, "example-robot-data/robots/ur_description/urdf/ur5_robot.urdf")
+    robot = from_urdf(urdf, "tool0")
+    t_build, scene = _best(lambda: _built(Scene(obstacles(), urdf=urdf), robot), repeat)
+    cell = scene.cell(robot)
+    t_samples, values = _best(lambda: cell.distances(path.q(grid)), repeat)
+    t_clear, result = _best(lambda: scene.clearance(robot, path, s=grid), repeat)
+    print(f"example-robot-data's UR5 meshes as convex hulls, {len(cell.pair_names)} pairs (self-collision too)")
+    print(f"  build the collision model      {1e3 * t_build:8.2f} ms")
+    print(f"  distances at the samples only  {1e3 * t_samples:8.2f} ms  (min {values.min():.4f} m)")
+    print(f"  clearance (bound, 1 mm)        {1e3 * t_clear:8.2f} ms  ({result.n_samples} samples, "
+          f"{result.status.value}, {result.distance:.4f} m, {result.pair})")
+
+
+def _built(scene, robot):
+    scene.cell(robot)
+    return scene
 
 
 if __name__ == "__main__":

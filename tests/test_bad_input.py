@@ -557,6 +557,8 @@ CASES = [
      ["link_radius", "-0.1"]),
     ("scene self collision string", lambda c: scene.Scene([], self_collision="yes"), scene.SceneError,
      ["self_collision", "'yes'"]),
+    ("scene convex hulls string", lambda c: scene.Scene([], convex_hulls="no"), scene.SceneError,
+     ["convex_hulls", "'no'"]),
     ("scene urdf without collision", lambda c: scene.Scene([], urdf=str(model_path("ur5"))).cell(c.ur5),
      scene.SceneError, ["urdf", "ur5.urdf", "no <collision>"]),
     ("scene nothing to check", lambda c: scene.Scene([], self_collision=False).cell(c.ur5), scene.SceneError,

@@ -109,17 +109,24 @@ def _collision_elements(urdf, share):
     return out
 
 
-def test_link_meshes_match_coals_own_distance_queries():
+def _hull(mesh):
+    mesh.buildConvexHull(True, "Qt")
+    return mesh.convex
+
+
+@pytest.mark.parametrize("hulls", [True, False])
+def test_link_meshes_match_coals_own_distance_queries(hulls):
     import coal
 
     share, urdf = _erd_share()
     robot = from_urdf(urdf, "tool0")
     obstacles = [Box(size=(0.3, 0.2, 0.4), position=(0.3, 0.3, 0.3), rpy=(0.2, 0.1, 0.4), name="crate"),
                  Sphere(radius=0.12, position=(-0.3, 0.2, 0.5), name="ball")]
-    scene = Scene(obstacles, urdf=urdf, self_collision=False)
+    scene = Scene(obstacles, urdf=urdf, self_collision=False, convex_hulls=hulls)
     elements = _collision_elements(urdf, share)
     loader = coal.MeshLoader()
-    shapes = [loader.load(file, np.ones(3)) if file else coal.Box(*size) for _, file, size, _ in elements]
+    shapes = [(_hull(loader.load(file, np.ones(3))) if hulls else loader.load(file, np.ones(3))) if file
+              else coal.Box(*size) for _, file, size, _ in elements]
     data = robot.model.createData()
     request = coal.DistanceRequest()
     rng = np.random.default_rng(19)
@@ -153,15 +160,21 @@ OBSTACLES = [Box(size=(0.3, 0.3, 0.3), position=(-0.35, 0.25, 0.35), name="crate
              Sphere(radius=0.1, position=(0.3, -0.3, 0.45), name="ball")]
 
 
-@pytest.mark.parametrize("seed, tolerance", [(1, 1e-3), (2, 1e-3), (3, 0.02), (4, 0.02)])
-def test_bound_between_samples_holds_against_dense_sampling(ur5, seed, tolerance):
-    # a loose tolerance stops the bisection early, where only the bound keeps the result below the samples
+@pytest.mark.parametrize("seed, tolerance, meshes", [(1, 1e-3, False), (2, 1e-3, False), (3, 0.02, False),
+                                                    (4, 0.02, False), (5, 0.02, True), (6, 1e-3, True)])
+def test_bound_between_samples_holds_against_dense_sampling(ur5, seed, tolerance, meshes):
+    # a loose tolerance stops the bisection early, where only the bound keeps the result below the samples;
+    # self-collision pairs too (their bound leaves out the joints that carry both links)
     path = _random_path(seed)
-    scene = Scene(OBSTACLES)
+    if meshes:
+        urdf = _erd_share()[1]
+        robot, scene = from_urdf(urdf, "tool0"), Scene(OBSTACLES, urdf=urdf)
+    else:
+        robot, scene = ur5, Scene(OBSTACLES, self_collision=True)
     grid = np.linspace(0.0, 1.0, 5)
-    result = scene.clearance(ur5, path, s=grid, tolerance=tolerance)
+    result = scene.clearance(robot, path, s=grid, tolerance=tolerance)
     assert result.status in (Status.OK, Status.CONSTRAINT_VIOLATED)
-    cell = scene.cell(ur5)
+    cell = scene.cell(robot)
     knots = np.unique(np.concatenate((grid, path.interior_knots)))
     dense_min = math.inf
     for a, b in zip(knots[:-1], knots[1:]):                   # 10⁴ samples per interval
@@ -227,9 +240,9 @@ def test_srdf_disables_a_self_collision_pair(ur5, tmp_path):
     srdf = tmp_path / "ur5.srdf"
     srdf.write_text('<robot name="ur5"><disable_collisions link1="forearm_link" link2="wrist_3_link" '
                     'reason="Never"/></robot>')
-    plain = Scene([Sphere(radius=0.1, position=(0, 0, -1))])
+    plain = Scene([Sphere(radius=0.1, position=(0, 0, -1))], self_collision=True)
     assert ("forearm_link", "wrist_3_link") in plain.distances(ur5, np.zeros(6))
-    pruned = Scene([Sphere(radius=0.1, position=(0, 0, -1))], srdf=srdf)
+    pruned = Scene([Sphere(radius=0.1, position=(0, 0, -1))], srdf=srdf, self_collision=True)
     assert ("forearm_link", "wrist_3_link") not in pruned.distances(ur5, np.zeros(6))
     assert ("shoulder_link", "wrist_3_link") in pruned.distances(ur5, np.zeros(6))
 
@@ -243,7 +256,8 @@ def test_mesh_obstacle_is_at_coals_distance_from_the_upper_arm(ur5):
     origins = _joint_origins(ur5, q)
     shoulder, elbow = origins[2], origins[3]
     mesh = Mesh(file=stl, position=(0.3, -0.4, 0.2), rpy=(0.1, 0.2, 0.3), scale=(1.5, 1.5, 1.5))
-    found = Scene([mesh], self_collision=False).distances(ur5, q)[("upper_arm_link", "mesh0")]
+    found = Scene([mesh], convex_hulls=False).distances(ur5, q)[("upper_arm_link", "mesh0")]
+    hull = Scene([mesh]).distances(ur5, q)[("upper_arm_link", "mesh0")]
     # the capsule rebuilt here from the joint origins, the mesh by coal's loader
     axis = (elbow - shoulder) / np.linalg.norm(elbow - shoulder)
     z = np.array([0.0, 0.0, 1.0])
@@ -256,3 +270,43 @@ def test_mesh_obstacle_is_at_coals_distance_from_the_upper_arm(ur5):
                              coal.DistanceRequest(), result)
     assert expected > 0.05                       # apart: the distance itself, not a depth estimate
     assert found == pytest.approx(expected, abs=1e-6)
+    hull_expected = coal.distance(capsule, coal.Transform3s(rotation, 0.5 * (shoulder + elbow)), _hull(triangles),
+                                  coal.Transform3s(pin.rpy.rpyToMatrix(0.1, 0.2, 0.3), np.array([0.3, -0.4, 0.2])),
+                                  coal.DistanceRequest(), coal.DistanceResult())
+    assert hull == pytest.approx(hull_expected, abs=1e-6)
+    assert hull <= found + 1e-9                  # the hull holds the mesh: never farther
+
+
+def test_self_collision_is_checked_by_default_with_a_urdf_only(ur5):
+    share, urdf = _erd_share()
+    meshes = from_urdf(urdf, "tool0")
+    ball = Sphere(radius=0.1, position=(0.0, 0.0, -1.0), name="ball")
+    capsule_pairs = Scene([ball]).cell(ur5).pair_names
+    assert all(second == "ball" for _, second in capsule_pairs)
+    mesh_pairs = Scene([ball], urdf=urdf).cell(meshes).pair_names
+    self_pairs = [pair for pair in mesh_pairs if pair[1] != "ball"]
+    assert ("shoulder_link", "forearm_link") in self_pairs
+    assert ("shoulder_link", "upper_arm_link") not in self_pairs            # joined by a joint
+    folded = np.array([0.0, -1.5, 3.0, -1.5, -1.5, 0.0])                    # the forearm back onto the upper arm
+    result = Scene([ball], urdf=urdf).check_path(meshes, JointPath([folded - [0, 0, 0.1, 0, 0, 0], folded]))
+    assert result.status is Status.CONSTRAINT_VIOLATED, result.message
+    assert result.pair == ("upper_arm_link", "wrist_1_link") and result.s == 1.0
+
+
+def test_self_collision_bound_holds_against_dense_sampling():
+    # the elbow folds towards the upper arm and back: only self pairs, closest between the coarse samples
+    urdf = _erd_share()[1]
+    robot = from_urdf(urdf, "tool0")
+    scene = Scene([], urdf=urdf)
+    base = np.array([0.3, -1.5, 2.2, -1.5, -1.5, 0.0])
+    folded = base + [0.0, 0.0, 0.75, 0.0, 0.0, 0.0]
+    path = JointPath([base, folded, base])
+    grid = np.array([0.0, 0.3, 0.7, 1.0])
+    result = scene.clearance(robot, path, s=grid, tolerance=0.02)
+    cell = scene.cell(robot)
+    knots = np.unique(np.concatenate((grid, path.interior_knots)))
+    dense = np.concatenate([cell.distances(path.q(np.linspace(a, b, 10_000))).min(axis=1)
+                            for a, b in zip(knots[:-1], knots[1:])])
+    assert cell.distances(path.q(knots)).min() > dense.min() + 0.02       # the samples alone miss the closest
+    assert result.distance <= dense.min()
+    assert dense.min() - result.distance <= 0.02 + 1e-6

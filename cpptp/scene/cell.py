@@ -1,5 +1,8 @@
 """One robot in one scene: its geometry and the obstacles in a ``pinocchio.GeometryModel``, and the pairs checked.
 
+Meshes (a URDF's, a :class:`~cpptp.scene.Mesh` obstacle's) are replaced by
+their convex hulls unless the scene says otherwise (:func:`convex_hull`).
+
 :class:`Cell` is what :class:`cpptp.scene.Scene` builds once per robot: the
 robot's collision objects (from its URDF, or capsules along its links), the
 obstacles fixed in the base frame, and the collision pairs: every robot
@@ -24,7 +27,7 @@ from ..robots.pinocchio_robot import PinocchioRobot
 from .links import capsule_geometry, robot_model, speed_bounds, urdf_geometry
 from .obstacles import Obstacle, SceneError, placement
 
-__all__ = ["Cell", "build_cell"]
+__all__ = ["Cell", "build_cell", "convex_hull"]
 
 
 @dataclass
@@ -40,7 +43,9 @@ class Cell:
     pair_names : list of (str, str)
         Per pair: (link, obstacle) or (link, link) for a self-collision pair.
     pair_bounds : ndarray, shape (P, n_dof)
-        ``C[a] + C[b]`` of :func:`cpptp.scene.links.speed_bounds` per pair (obstacles: 0).
+        ``C[a] + C[b]`` of :func:`cpptp.scene.links.speed_bounds` per pair
+        (obstacles: 0), without the joints that carry both objects (they
+        move the pair rigidly and leave its distance as it is).
     """
 
     model: Any
@@ -69,7 +74,7 @@ class Cell:
 
 def build_cell(robot: object, obstacles: Sequence[Obstacle], names: Sequence[str], srdf: str | None,
                urdf: str | None, package_dirs: Sequence[str] | None, link_radius: float,
-               self_collision: bool) -> Cell:
+               self_collision: bool, convex_hulls: bool) -> Cell:
     """Build the :class:`Cell` of ``robot`` with ``obstacles`` (see :class:`cpptp.scene.Scene`)."""
     import pinocchio
 
@@ -77,6 +82,9 @@ def build_cell(robot: object, obstacles: Sequence[Obstacle], names: Sequence[str
     assert isinstance(robot, PinocchioRobot)
     geometry = urdf_geometry(model, urdf, package_dirs) if urdf is not None else capsule_geometry(model,
                                                                                                  link_radius)
+    if convex_hulls:
+        for obj in geometry.geometryObjects:
+            obj.geometry = convex_hull(obj.geometry)
     n_robot = geometry.ngeoms
     if self_collision:
         _add_self_pairs(model, geometry, n_robot, 1 if urdf is not None else 2)
@@ -85,7 +93,8 @@ def build_cell(robot: object, obstacles: Sequence[Obstacle], names: Sequence[str
     for obstacle, name in zip(obstacles, names):
         if geometry.existGeometryName(name):
             raise SceneError(f"obstacle name {name!r} is also the name of a link's collision object")
-        obj = pinocchio.GeometryObject(name, 0, 0, placement(obstacle.position, obstacle.rpy), obstacle.shape())
+        shape = convex_hull(obstacle.shape()) if convex_hulls else obstacle.shape()
+        obj = pinocchio.GeometryObject(name, 0, 0, placement(obstacle.position, obstacle.rpy), shape)
         index = geometry.addGeometryObject(obj)
         for link in range(n_robot):
             geometry.addCollisionPair(pinocchio.CollisionPair(link, index))
@@ -95,11 +104,32 @@ def build_cell(robot: object, obstacles: Sequence[Obstacle], names: Sequence[str
     for pair in geometry.collisionPairs:
         first, second = pair.first, pair.second
         pair_names.append((_label(model, geometry, first, n_robot), _label(model, geometry, second, n_robot)))
-        pair_bounds.append(bounds[first] + bounds[second])
+        bound = bounds[first] + bounds[second]
+        # a joint that carries both objects moves them as one rigid body: their distance does not change
+        shared = set(_ancestors(model, geometry.geometryObjects[first].parentJoint)) & set(
+            _ancestors(model, geometry.geometryObjects[second].parentJoint))
+        bound[[joint - 1 for joint in shared if joint > 0]] = 0.0
+        pair_bounds.append(bound)
     if not pair_names:
         raise SceneError("the scene has nothing to check: no obstacles and no self-collision pairs")
     geometry_data = pinocchio.GeometryData(geometry)
     return Cell(model, model.createData(), geometry, geometry_data, pair_names, np.array(pair_bounds))
+
+
+def convex_hull(shape: Any) -> Any:
+    """The convex hull of a triangle mesh (coal's ``buildConvexHull``, qhull); any other shape as it is.
+
+    The hull holds the mesh, so a distance to it is never more than the
+    mesh's: a clearance proved on hulls holds for the meshes.  GJK answers a
+    hull in microseconds and gives a true penetration depth; two meshes'
+    bounding-volume trees take milliseconds and only estimate one.
+    """
+    import coal
+
+    if not isinstance(shape, coal.BVHModelBase):
+        return shape
+    shape.buildConvexHull(True, "Qt")
+    return shape.convex
 
 
 def _label(model: Any, geometry: Any, index: int, n_robot: int) -> str:
@@ -125,16 +155,18 @@ def _add_self_pairs(model: Any, geometry: Any, n_robot: int, skipped: int) -> No
                 geometry.addCollisionPair(pinocchio.CollisionPair(a, b))
 
 
+def _ancestors(model: Any, joint: int) -> list[int]:
+    """``joint`` and the joints above it, up to the root (0)."""
+    chain = [joint]
+    while joint > 0:
+        joint = model.parents[joint]
+        chain.append(joint)
+    return chain
+
+
 def _joints_apart(model: Any, joint_a: int, joint_b: int) -> int:
     """How many joints lie between two joints' links along the tree (0: the same link)."""
-    def ancestors(joint: int) -> list[int]:
-        chain = [joint]
-        while joint > 0:
-            joint = model.parents[joint]
-            chain.append(joint)
-        return chain
-
-    up_a, up_b = ancestors(joint_a), ancestors(joint_b)
+    up_a, up_b = _ancestors(model, joint_a), _ancestors(model, joint_b)
     common = next(j for j in up_a if j in up_b)
     return up_a.index(common) + up_b.index(common)
 

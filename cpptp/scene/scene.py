@@ -123,9 +123,18 @@ class Scene:
         folder where it is installed.
     link_radius : float
         Capsule radius, m (> 0), without ``urdf``.
-    self_collision : bool
+    self_collision : bool, optional
         Also check the links against each other (not on one link, not on
-        two links joined by a joint, not the SRDF's pairs).
+        two links joined by a joint, not the SRDF's pairs).  Default: with
+        ``urdf`` only; capsules are too coarse for it (along a compact
+        wrist they touch in common configurations), ``True`` checks them
+        anyway, skipping links two joints apart as well.
+    convex_hulls : bool
+        Replace every mesh (the URDF's and :class:`Mesh` obstacles) by its
+        convex hull, which holds it: a clearance proved on hulls holds for
+        the meshes, and GJK on hulls is a thousand times faster than on two
+        meshes' triangle trees.  ``False`` for a concave fixture whose hull
+        would close a gap the robot passes through.
 
     Raises
     ------
@@ -135,7 +144,8 @@ class Scene:
 
     def __init__(self, obstacles: Sequence[Obstacle] = (), srdf: str | os.PathLike[str] | None = None, *,
                  urdf: str | os.PathLike[str] | None = None, package_dirs: Sequence[str] | None = None,
-                 link_radius: float = DEFAULT_LINK_RADIUS, self_collision: bool = True) -> None:
+                 link_radius: float = DEFAULT_LINK_RADIUS, self_collision: bool | None = None,
+                 convex_hulls: bool = True) -> None:
         if isinstance(obstacles, _OBSTACLE_TYPES):
             obstacles = [obstacles]
         if isinstance(obstacles, (str, bytes)) or not isinstance(obstacles, Sequence):
@@ -159,7 +169,10 @@ class Scene:
             raise SceneError(f"package_dirs = {describe(package_dirs)} must be a list of folder names")
         self.package_dirs = None if package_dirs is None else list(package_dirs)
         self.link_radius = positive("link_radius", link_radius, unit="m", error=SceneError)
+        if self_collision is None:
+            self_collision = self.urdf is not None
         self.self_collision = boolean("self_collision", self_collision, error=SceneError)
+        self.convex_hulls = boolean("convex_hulls", convex_hulls, error=SceneError)
         self._cells: list[tuple[object, Cell]] = []
 
     def __repr__(self) -> str:
@@ -171,7 +184,7 @@ class Scene:
             if known is robot:
                 return cell
         cell = build_cell(robot, self.obstacles, self.names, self.srdf, self.urdf, self.package_dirs,
-                          self.link_radius, self.self_collision)
+                          self.link_radius, self.self_collision, self.convex_hulls)
         self._cells.append((robot, cell))
         return cell
 

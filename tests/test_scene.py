@@ -103,7 +103,7 @@ def _collision_elements(urdf, share):
             rpy = [float(v) for v in origin.get("rpy", "0 0 0").split()] if origin is not None else [0, 0, 0]
             pose = pin.SE3(pin.rpy.rpyToMatrix(*rpy), np.array(xyz))
             mesh, box = collision.find("geometry/mesh"), collision.find("geometry/box")
-            file = os.path.join(share, mesh.get("filename").replace("package://", "")) if mesh is not None else None
+            file = None if mesh is None else os.path.join(share, mesh.get("filename").replace("package://", ""))
             size = [float(v) for v in box.get("size").split()] if box is not None else None
             out.append((link.get("name"), file, size, pose))
     return out

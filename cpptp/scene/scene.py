@@ -219,10 +219,10 @@ class Scene:
         Notes
         -----
         Between two samples ``|q_k'(s)|`` is bounded by ``max(|q_k'(s_a)|,
-        |q_k'(s_b)|) + h²/8 · max|q_k'''|``, the last taken at both ends and
-        the middle: exact for a spline of degree 4 or less (a JointPath), whose
-        ``q'''`` is linear between its knots, which are always samples; an
-        estimate for other paths.
+        |q_k'(s_b)|) + h²/8 · max|q_k'''|``, the last taken at both ends, just
+        inside them and in the middle: exact for a spline of degree 4 or less
+        (a JointPath), whose ``q'''`` is linear between its knots, which are
+        always samples; an estimate for other paths.
         """
         return self.check_path(robot, path, safety_distance=0.0, s=s, tolerance=tolerance,
                                max_samples=max_samples)
@@ -246,8 +246,12 @@ class Scene:
         def speeds(a: NDArray[np.float64], b: NDArray[np.float64]) -> NDArray[np.float64]:
             h = b - a
             ends = np.maximum(np.abs(path.dq(a)), np.abs(path.dq(b)))
-            third = np.maximum(np.abs(path.dddq(a)), np.abs(path.dddq(b)))
-            third = np.maximum(third, np.abs(path.dddq(0.5 * (a + b))))
+            # the third derivative at the ends, just inside them (at a knot, dddq gives one side's
+            # value; the piece inside the interval has its own limit there) and in the middle
+            inset = 1e-9 * h
+            third = np.abs(path.dddq(0.5 * (a + b)))
+            for x in (a, b, a + inset, b - inset):
+                third = np.maximum(third, np.abs(path.dddq(x)))
             return ends + (h * h / 8.0)[:, None] * third
 
         found = refine(lambda x: cell.distances(path.q(x)), speeds, cell.pair_bounds, grid, tol, safety, budget)

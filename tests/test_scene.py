@@ -310,3 +310,13 @@ def test_self_collision_bound_holds_against_dense_sampling():
     assert cell.distances(path.q(knots)).min() > dense.min() + 0.02       # the samples alone miss the closest
     assert result.distance <= dense.min()
     assert dense.min() - result.distance <= 0.02 + 1e-6
+
+
+def test_a_scene_pickles_for_a_process_pool(ur5):
+    import pickle
+
+    scene = Scene([Box(size=(0.2, 0.2, 0.2), position=(0.4, 0.1, 0.3), name="crate")])
+    q = np.array([0.3, -1.0, 1.2, -1.0, -1.57, 0.2])
+    before = scene.distances(ur5, q)                   # builds the cell, which does not pickle
+    copy = pickle.loads(pickle.dumps(scene))
+    assert copy.distances(ur5, q) == before

@@ -178,6 +178,13 @@ class Scene:
     def __repr__(self) -> str:
         return f"Scene(obstacles={list(self.names)}, srdf={self.srdf!r}, urdf={self.urdf!r})"
 
+    def __getstate__(self) -> dict[str, object]:
+        # the built cells hold Pinocchio and coal objects that do not pickle; a copy (a process
+        # pool's) rebuilds its own on first use
+        state = self.__dict__.copy()
+        state["_cells"] = []
+        return state
+
     def cell(self, robot: object) -> Cell:
         """The robot's collision model in this scene (built on first use, then kept)."""
         for known, cell in self._cells:

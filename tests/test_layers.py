@@ -26,6 +26,7 @@ LAYERS: tuple[tuple[str, ...], ...] = (
     ("cpptp.sample_jumps", "cpptp.samplers", "cpptp.trajectory", "cpptp.trajectory_files",
      "cpptp.trajectory_formats", "cpptp.file_writes", "cpptp.tool_audit", "cpptp.rate_audit", "cpptp.audit",
      "cpptp.simulate"),
+    ("cpptp.scene",),
     ("cpptp.cp",),
     ("cpptp.reference",),
     ("cpptp.ptp", "cpptp.ocp"),

@@ -23,6 +23,7 @@ from .sample_jumps import POSITION_JUMP_TOLERANCE, SPEED_JUMP_TOLERANCE, JumpChe
 from .tool_audit import TOOL_JOINT, ToolLimits, check_tool_limits, tool_checks
 
 if TYPE_CHECKING:
+    from .scene import Clearance
     from .trajectory import Sampler, Trajectory
 
 
@@ -104,6 +105,10 @@ class Audit:
     period : float
         Controller period the jerk and torque rate were checked at, s (``nan``:
         continuous time, or no such limit).
+    clearance : cpptp.scene.Clearance or None
+        With a scene (``Trajectory.audit(..., scene=)``): the motion's
+        clearance from the obstacles (and between the links); ``ok`` needs
+        ``clearance.ok``.  None without a scene.
     """
 
     ok: bool
@@ -118,6 +123,7 @@ class Audit:
     speed_jump_tolerance: float = SPEED_JUMP_TOLERANCE
     joint_names: tuple[str, ...] = ()
     period: float = float("nan")
+    clearance: Clearance | None = None
 
     def joint_label(self, k: int) -> str:
         """Joint ``k`` as the messages name it: ``"0 (joint1)"``, or ``"0"`` without names."""
@@ -142,6 +148,8 @@ class Audit:
         where = "" if w.joint == TOOL_JOINT else f" joint {self.joint_label(w.joint)}"
         text = (f"Audit(ok={self.ok}, worst_ratio={self.worst_ratio:.6f}: {w.limit}{where} "
                 f"at t={w.time:.4f} s, dt={self.dt:g} s")
+        if self.clearance is not None and not self.clearance.ok:
+            text += f"; {self.clearance.message}"
         if not self.continuous:
             j = self.worst_jump()
             unit = "rad" if j.quantity == "position" else "rad/s"

@@ -9,6 +9,7 @@ the same way whatever produced the motion, so methods compare on equal terms.
 
 from __future__ import annotations
 
+import dataclasses
 import os
 from dataclasses import dataclass, field
 from typing import TYPE_CHECKING, Any, cast
@@ -32,6 +33,7 @@ from .samplers import LinearSampler, Sampler
 
 if TYPE_CHECKING:
     from .robots.base import Robot
+    from .scene import Scene
     from .tool_audit import ToolLimits
     from .trajectory_files import FilePath
 
@@ -231,7 +233,8 @@ class Trajectory:
               torque_tolerance: float = TORQUE_TOLERANCE,
               position_jump_tolerance: float = POSITION_JUMP_TOLERANCE,
               speed_jump_tolerance: float = SPEED_JUMP_TOLERANCE, *,
-              tool_limits: ToolLimits | None = None, period: float | None = None) -> Audit:
+              tool_limits: ToolLimits | None = None, period: float | None = None, scene: Scene | None = None,
+              safety_distance: float = 0.0) -> Audit:
         """Check every limit of ``robot`` at a sampling period ``dt`` (``None``: stored samples).
 
         Torques are recomputed with ``robot.rnea`` from ``q, qd, qdd``.  If the
@@ -292,6 +295,14 @@ class Trajectory:
             ``q, qd, qdd`` through the robot's Jacobian and drift:
             :class:`LimitCheck` rows ``"tool speed"``, ``"tool acceleration"``,
             ``"tool angular speed"`` with ``joint = -1``.
+        period : float, optional
+            Controller period of the jerk and torque-rate checks, s (above).
+        scene : cpptp.scene.Scene, optional
+            Also check that every link keeps ``safety_distance`` (m) from the
+            scene's obstacles (and the other links) along the motion, at the
+            same ``dt`` with the bound between samples of
+            :meth:`cpptp.scene.Scene.audit`: ``audit.clearance``, and ``ok``
+            needs it.
 
         Returns
         -------
@@ -312,11 +323,16 @@ class Trajectory:
                                   f"every dt would keep only its two ends; use dt <= {self.duration:.6g} s")
         subject = _WithinMotion(self.t, self.q, self.qd, self.qdd, self.tau, self.source, self.sampler,
                                 self.joint_names, self.robot_name)
-        return audit_trajectory(subject, robot, dt=dt, tolerance=tolerance, torque_tolerance=torque_tolerance,
-                                position_jump_tolerance=position_jump_tolerance,
-                                speed_jump_tolerance=speed_jump_tolerance,
-                                exact=not isinstance(self.sampler, LinearSampler), tool_limits=tool_limits,
-                                period=period)
+        audit = audit_trajectory(subject, robot, dt=dt, tolerance=tolerance, torque_tolerance=torque_tolerance,
+                                 position_jump_tolerance=position_jump_tolerance,
+                                 speed_jump_tolerance=speed_jump_tolerance,
+                                 exact=not isinstance(self.sampler, LinearSampler), tool_limits=tool_limits,
+                                 period=period)
+        if scene is None:
+            return audit
+        # a method of the scene: this layer is below cpptp.scene and does not import it
+        clearance = scene.audit(self, robot, dt=1e-3 if dt is None else dt, safety_distance=safety_distance)
+        return dataclasses.replace(audit, clearance=clearance, ok=audit.ok and clearance.ok)
 
     # -- export --------------------------------------------------------------------
     def _facts(self) -> Metadata:

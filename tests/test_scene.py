@@ -19,6 +19,7 @@ import pinocchio as pin
 import pytest
 
 from cpptp import Status, Trajectory
+from cpptp.errors import CpptpValueError
 from cpptp.paths import JointPath
 from cpptp.robots import from_urdf, load
 from cpptp.scene import Box, Mesh, Scene, Sphere, audit_clearance
@@ -320,3 +321,27 @@ def test_a_scene_pickles_for_a_process_pool(ur5):
     before = scene.distances(ur5, q)                   # builds the cell, which does not pickle
     copy = pickle.loads(pickle.dumps(scene))
     assert copy.distances(ur5, q) == before
+
+
+def test_cp_solve_refuses_a_colliding_path_and_the_audit_sees_the_scene(ur5):
+    """cp.solve(scene=) is a status naming the pair before any DP work; Trajectory.audit(scene=) checks clearance."""
+    from cpptp import cp
+
+    path = JointPath([Q_START, Q_END])
+    origins = _joint_origins(ur5, 0.5 * (Q_START + Q_END))
+    blocked = Scene([Box(size=(0.06, 0.06, 0.06), position=0.5 * (origins[2] + origins[3]), name="fixture")])
+    refused = cp.solve(ur5, path, cp.DPOptions(grid=200), scene=blocked, safety_distance=0.01)
+    assert refused.status is Status.CONSTRAINT_VIOLATED and refused.trajectory is None
+    assert "upper_arm_link" in refused.message and "fixture" in refused.message
+    assert refused.fail_s == pytest.approx(0.5, abs=0.01) and refused.stats.evaluations == 0
+    clear = Scene([Box(size=(0.06, 0.06, 0.06), position=(0.0, 0.0, -0.5), name="fixture")])
+    free = cp.solve(ur5, path, cp.DPOptions(grid=200), scene=clear, safety_distance=0.01)
+    plain = cp.solve(ur5, path, cp.DPOptions(grid=200))
+    assert free.ok and free.duration == plain.duration
+    # the motion the DP made without the scene, audited with it: the clearance fails the audit
+    audit = plain.trajectory.audit(ur5, scene=blocked, safety_distance=0.01)
+    assert not audit.ok and audit.clearance is not None and audit.clearance.pair == ("upper_arm_link", "fixture")
+    assert "fixture" in str(audit)
+    assert plain.trajectory.audit(ur5, scene=clear).ok and plain.trajectory.audit(ur5).clearance is None
+    with pytest.raises(CpptpValueError, match="scene = 'cell' must be a cpptp.scene.Scene"):
+        cp.solve(ur5, path, scene="cell")

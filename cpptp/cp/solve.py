@@ -10,6 +10,7 @@ from __future__ import annotations
 
 import time
 from dataclasses import dataclass, field
+from typing import TYPE_CHECKING
 
 import numpy as np
 from numpy.typing import NDArray
@@ -32,6 +33,9 @@ from .positions import position_violation
 from .profile import assemble, interval_accelerations, interval_times
 from .projection import X_CAP, PathDynamics, project, project_at
 from .tool_limits import ToolLimits, check_tool_limits, with_tool_limits
+
+if TYPE_CHECKING:
+    from ..scene import Scene
 
 #: The kernels' integer status codes (:mod:`cpptp.cp.kernels`) as a :class:`cpptp.Status`.
 _KERNEL_STATUS = {
@@ -302,10 +306,23 @@ def _forward_pass(pd: PathDynamics, rows: NDArray[np.float64], bounds: NDArray[n
     return x, evaluations, None
 
 
+
+def _collision(robot: Robot, path: Path, scene: Scene | None, safety_distance: float) -> tuple[str, float] | None:
+    """Where ``path`` comes closer than ``safety_distance`` to an obstacle of ``scene``: (message, s), else None."""
+    if scene is None:
+        return None
+    from ..scene import Scene
+
+    if not isinstance(scene, Scene):
+        raise CpptpValueError(f"scene = {check.describe(scene)} must be a cpptp.scene.Scene")
+    clearance = scene.check_path(robot, path, safety_distance=safety_distance)
+    return None if clearance.ok else (clearance.message, float(clearance.s))
+
 @checked_keywords
 def solve(robot: Robot, path: Path, options: DPOptions | None = None, *, start_speed: float = 0.0,
           end_speed: float = 0.0, dynamics: PathDynamics | None = None,
-          tool_limits: ToolLimits | None = None) -> CPResult:
+          tool_limits: ToolLimits | None = None, scene: Scene | None = None,
+          safety_distance: float = 0.0) -> CPResult:
     """Time-optimal (``energy_weight = 0``) or time–energy profile along ``path``.
 
     Parameters
@@ -327,6 +344,12 @@ def solve(robot: Robot, path: Path, options: DPOptions | None = None, *, start_s
         Limits on the tool frame's speed, acceleration and angular speed,
         held like the joint limits (between grid points too, with
         ``LimitEnforcement.THROUGHOUT``); see :mod:`cpptp.cp.tool_limits`.
+    scene : cpptp.scene.Scene, optional
+        Obstacles: a path on which a link comes closer than
+        ``safety_distance`` (m) to one (or to another link) is refused with
+        status ``CONSTRAINT_VIOLATED`` naming the pair, ``s`` and the depth,
+        before any DP work (:meth:`cpptp.scene.Scene.check_path`: the
+        clearance proved between its samples).
 
     Returns
     -------
@@ -343,21 +366,25 @@ def solve(robot: Robot, path: Path, options: DPOptions | None = None, *, start_s
                                 start_speed, end_speed, options.relative_tolerance, enforcement)
     tool_limits = check_tool_limits("tool_limits", tool_limits)
     t_setup = time.perf_counter()
+    collision = _collision(robot, path, scene, safety_distance)
     if dynamics is None:
         pd = project(robot, path, DEFAULT_GRID if grid is None else grid)
     else:
         pd = check_dynamics(dynamics, robot, grid, path)
     pd = with_tool_limits(pd, robot, tool_limits)
     s = pd.s
-    position = position_violation(pd, path, robot)
+    # a path the robot cannot follow (its joint range) or that collides is a status, before any DP work
+    refusal, refused = position_violation(pd, path, robot), Status.INFEASIBLE_POSITION
+    if refusal is None and collision is not None:
+        refusal, refused = collision, Status.CONSTRAINT_VIOLATED
     interval_check = None
-    if enforcement is LimitEnforcement.THROUGHOUT and position is None:
+    if enforcement is LimitEnforcement.THROUGHOUT and refusal is None:
         middle = with_tool_limits(project_at(robot, path, midpoints(s)), robot, tool_limits)
         interval_check = IntervalCheck(pd, middle)
     t_proj = time.perf_counter()
-    if position is not None:
+    if refusal is not None:
         nan = np.full(s.size, np.nan)
-        rounds = _Rounds(_Profile(Status.INFEASIBLE_POSITION, position[0], position[1], nan, nan,
+        rounds = _Rounds(_Profile(refused, refusal[0], refusal[1], nan, nan,
                                   np.full(s.size, -1.0), np.full(s.size, -1.0), 0), 0, 0)
     elif interval_check is None:
         rounds = _grid_points_only(pd, settings)
@@ -365,12 +392,12 @@ def solve(robot: Robot, path: Path, options: DPOptions | None = None, *, start_s
         rounds = _with_interval_check(pd, interval_check, settings)
     result = assemble(robot, path, pd, rounds.profile, settings.energy_weight)
     if result["trajectory"] is not None:
-        refusal = rate_refusal(result["trajectory"], robot, options.period, "cp.solve's DP")
-        if refusal is not None and options.jerk_steps is not None:
+        rates = rate_refusal(result["trajectory"], robot, options.period, "cp.solve's DP")
+        if rates is not None and options.jerk_steps is not None:
             result.update(jerk_limited(robot, path, pd, result["trajectory"], result["duration"], options.period,
                                        options.jerk_steps))
-        elif refusal is not None:
-            result.update(status=Status.LIMITS_EXCEEDED, message=refusal + " (DPOptions.jerk_steps plans with them)")
+        elif rates is not None:
+            result.update(status=Status.LIMITS_EXCEEDED, message=rates + " (DPOptions.jerk_steps plans with them)")
     t_end = time.perf_counter()
     timing = Timing(build=0.0, setup=t_proj - t_setup, solve=t_end - t_proj, total=t_end - t_start)
     stats = CPStatistics(levels=settings.levels, evaluations=int(rounds.evaluations), grid_points=int(s.size),

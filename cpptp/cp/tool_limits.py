@@ -38,7 +38,7 @@ import numpy as np
 from numpy.typing import NDArray
 
 from ..robots.base import Robot, ToolKinematics
-from ..tool_audit import ToolLimits, check_tool_limits, tool_kinematics
+from ..tool_audit import ToolLimits, check_tool_limits, tool_kinematics, tool_motion
 
 __all__ = ["ToolLimits", "check_tool_limits", "tool_rows", "with_tool_limits", "POLYGON_SIDES"]
 from .projection import ExtraLimits, PathDynamics
@@ -53,15 +53,14 @@ STILL_RTOL = 1e-9
 def path_derivatives(kinematics: ToolKinematics, q: NDArray[np.float64], dq: NDArray[np.float64],
                      ddq: NDArray[np.float64]) -> tuple[NDArray[np.float64], NDArray[np.float64],
                                                           NDArray[np.float64]]:
-    """``p'``, ``p''`` and ``w'`` of the module docstring at path points ``q, q', q''`` (K, n); each (K, 3)."""
-    count = q.shape[0]
-    p1, p2, w1 = np.empty((count, 3)), np.empty((count, 3)), np.empty((count, 3))
-    for i in range(count):
-        jac = kinematics.jacobian(q[i])
-        p1[i] = jac[:3] @ dq[i]
-        w1[i] = jac[3:] @ dq[i]
-        p2[i] = jac[:3] @ ddq[i] + kinematics.drift(q[i], dq[i])[:3]
-    return p1, p2, w1
+    """``p'``, ``p''`` and ``w'`` of the module docstring at path points ``q, q', q''`` (K, n); each (K, 3).
+
+    The tool's motion with ``q'`` as the joint speed and ``q''`` as the
+    acceleration (:func:`cpptp.tool_audit.tool_motion`, which the audit uses
+    on the sampled motion): ``p'' = J_v q'' + J̇_v(q, q') q'``.
+    """
+    motion = tool_motion(kinematics, q, dq, ddq)
+    return motion.velocity, motion.acceleration, motion.angular_velocity
 
 
 def tool_rows(kinematics: ToolKinematics, pd: PathDynamics, limits: ToolLimits) -> ExtraLimits:

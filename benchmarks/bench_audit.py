@@ -37,6 +37,7 @@ from cpptp.mpc.closed_loop import AUDIT_DT
 from cpptp.ocp import HeldControlSampler
 from cpptp.paths import JointPath
 from cpptp.robots import Planar2DoF
+from _cases import best_of
 
 
 class _OneByOne:
@@ -47,19 +48,11 @@ class _OneByOne:
         self.sample = sampler.sample_one_by_one
 
 
-def _best(fn, repeat):
-    times, out = [], None
-    for _ in range(repeat):
-        t0 = time.perf_counter()
-        out = fn()
-        times.append(time.perf_counter() - t0)
-    return min(times), out
-
 
 def _compare(label, robot, traj, repeat, note=""):
     scalar = Trajectory(traj.t, traj.q, traj.qd, traj.qdd, traj.tau, traj.source, _OneByOne(traj.sampler))
-    t_new, a_new = _best(lambda: traj.audit(robot, dt=1e-3), repeat)
-    t_old, a_old = _best(lambda: scalar.audit(robot, dt=1e-3), repeat)
+    t_new, a_new = best_of(lambda: traj.audit(robot, dt=1e-3), repeat)
+    t_old, a_old = best_of(lambda: scalar.audit(robot, dt=1e-3), repeat)
     print(f"{label:34} {traj.sampler.u.shape[0]:5d} {t_old * 1e3:10.1f} {t_new * 1e3:10.1f} {t_old / t_new:7.1f} "
           f"{abs(a_new.worst_ratio - a_old.worst_ratio):9.1e} {note}", flush=True)
 

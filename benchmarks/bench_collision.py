@@ -24,7 +24,6 @@ from __future__ import annotations
 
 import argparse
 import sys
-import time
 from pathlib import Path
 
 import numpy as np
@@ -32,15 +31,8 @@ import numpy as np
 from cpptp import cp
 from cpptp.paths import JointPath
 from cpptp.scene import Box, Capsule, Cylinder, Scene, Sphere
+from _cases import best_of
 
-
-def _best(fn, repeat):
-    times, out = [], None
-    for _ in range(repeat):
-        t0 = time.perf_counter()
-        out = fn()
-        times.append(time.perf_counter() - t0)
-    return min(times), out
 
 
 def obstacles():
@@ -77,13 +69,13 @@ def main() -> None:
         scene.cell(robot)
         return scene
 
-    t_build, scene = _best(build, args.repeat)
+    t_build, scene = best_of(build, args.repeat)
     cell = scene.cell(robot)
-    t_samples, values = _best(lambda: cell.distances(path.q(grid)), args.repeat)
-    t_clear, result = _best(lambda: scene.clearance(robot, path, s=grid), args.repeat)
+    t_samples, values = best_of(lambda: cell.distances(path.q(grid)), args.repeat)
+    t_clear, result = best_of(lambda: scene.clearance(robot, path, s=grid), args.repeat)
     options = cp.DPOptions(grid=args.samples - 1)
     cp.solve(robot, path, options)                 # compile the kernels first
-    t_dp, dp = _best(lambda: cp.solve(robot, path, options), args.repeat)
+    t_dp, dp = best_of(lambda: cp.solve(robot, path, options), args.repeat)
     print(f"UR5 'large' path, {len(scene.obstacles)} obstacles, {len(cell.pair_names)} pairs, "
           f"{args.samples} samples, best of {args.repeat}")
     print(f"  build the collision model      {1e3 * t_build:8.2f} ms")
@@ -109,10 +101,10 @@ def _meshes(path, grid, repeat):
         return
     urdf = os.path.join(share, "example-robot-data/robots/ur_description/urdf/ur5_robot.urdf")
     robot = from_urdf(urdf, "tool0")
-    t_build, scene = _best(lambda: _built(Scene(obstacles(), urdf=urdf), robot), repeat)
+    t_build, scene = best_of(lambda: _built(Scene(obstacles(), urdf=urdf), robot), repeat)
     cell = scene.cell(robot)
-    t_samples, values = _best(lambda: cell.distances(path.q(grid)), repeat)
-    t_clear, result = _best(lambda: scene.clearance(robot, path, s=grid), repeat)
+    t_samples, values = best_of(lambda: cell.distances(path.q(grid)), repeat)
+    t_clear, result = best_of(lambda: scene.clearance(robot, path, s=grid), repeat)
     print(f"example-robot-data's UR5 meshes as convex hulls, {len(cell.pair_names)} pairs (self-collision too)")
     print(f"  build the collision model      {1e3 * t_build:8.2f} ms")
     print(f"  distances at the samples only  {1e3 * t_samples:8.2f} ms  (min {values.min():.4f} m)")

@@ -18,29 +18,21 @@ the ratio to the free solve.
 from __future__ import annotations
 
 import argparse
-import time
 
 import numpy as np
 
 from cpptp.cp import ToolLimits, solve
 from cpptp.paths import TaskPath
 from cpptp.robots import Planar2DoF, load
+from _cases import best_of
 
-
-def _best(fn, repeat):
-    times, out = [], None
-    for _ in range(repeat):
-        t0 = time.perf_counter()
-        out = fn()
-        times.append(time.perf_counter() - t0)
-    return min(times), out
 
 
 def _case(label, robot, path, variants, repeat, length=None):
-    free_time, free = _best(lambda: solve(robot, path), repeat)
+    free_time, free = best_of(lambda: solve(robot, path), repeat)
     print(f"{label}: free t_e = {free.duration:.6f} s, solve {1e3 * free_time:.1f} ms")
     for name, limits in variants:
-        wall, res = _best(lambda: solve(robot, path, tool_limits=limits), repeat)
+        wall, res = best_of(lambda: solve(robot, path, tool_limits=limits), repeat)
         audit = res.trajectory.audit(robot, dt=1e-3, tool_limits=limits)
         tool = max(c.ratio for c in audit.checks if c.joint == -1)
         bound = f", L/v_max = {length / limits.max_speed:.6f} s" if length and limits.max_speed else ""

@@ -115,13 +115,9 @@ class Sphere:
         return coal.Sphere(self.radius)
 
 
-@checked_keywords
 @dataclass(frozen=True)
-class Cylinder:
-    """A cylinder of ``radius`` and ``length`` (m, > 0) along its z axis, centred on ``position``.
-
-    ``rpy`` (rad) turns its axis; ``name`` as :class:`Box`.
-    """
+class _Axial:
+    """What a cylinder and a capsule share: a ``radius`` and ``length`` (m, > 0) along the z axis."""
 
     radius: float
     length: float
@@ -135,6 +131,15 @@ class Cylinder:
         object.__setattr__(self, "position", _vector3("position", self.position))
         object.__setattr__(self, "rpy", _vector3("rpy", self.rpy))
         object.__setattr__(self, "name", _name(self.name))
+
+
+@checked_keywords
+@dataclass(frozen=True)
+class Cylinder(_Axial):
+    """A cylinder of ``radius`` and ``length`` (m, > 0) along its z axis, centred on ``position``.
+
+    ``rpy`` (rad) turns its axis; ``name`` as :class:`Box`.
+    """
 
     def shape(self) -> Any:
         """The coal shape (in its own frame)."""
@@ -145,25 +150,12 @@ class Cylinder:
 
 @checked_keywords
 @dataclass(frozen=True)
-class Capsule:
+class Capsule(_Axial):
     """A capsule: the points within ``radius`` of a segment of ``length`` (m) along its z axis.
 
     Centred on ``position``; ``rpy`` (rad) turns its axis; ``name`` as :class:`Box`.
     ``length`` is the segment's (the capsule is ``length + 2 radius`` long).
     """
-
-    radius: float
-    length: float
-    position: tuple[float, float, float]
-    rpy: tuple[float, float, float] = (0.0, 0.0, 0.0)
-    name: str | None = None
-
-    def __post_init__(self) -> None:
-        object.__setattr__(self, "radius", positive("radius", self.radius, unit="m", error=SceneError))
-        object.__setattr__(self, "length", positive("length", self.length, unit="m", error=SceneError))
-        object.__setattr__(self, "position", _vector3("position", self.position))
-        object.__setattr__(self, "rpy", _vector3("rpy", self.rpy))
-        object.__setattr__(self, "name", _name(self.name))
 
     def shape(self) -> Any:
         """The coal shape (in its own frame)."""

@@ -127,9 +127,9 @@ class OutputFolder:
         self.path = Path(out).absolute()
         if self.path.exists() and not self.path.is_dir():
             raise CliInputError(f"--out {out!r} is a file, not a folder")
-        if self.path.is_dir() and not overwrite and any(self.path.iterdir()):
-            count = sum(1 for _ in self.path.iterdir())
-            raise CliInputError(f"--out {out!r} already holds {count} files or folders (an earlier run?); "
+        held = list(self.path.iterdir()) if self.path.is_dir() and not overwrite else []
+        if held:
+            raise CliInputError(f"--out {out!r} already holds {len(held)} files or folders (an earlier run?); "
                                 "give --overwrite to replace the folder as a whole, or name another")
         ancestor = self.path.parent
         while not ancestor.exists() and ancestor != ancestor.parent:

@@ -14,6 +14,8 @@ Decision variables, all on the scaled time ``s = t / t_e ∈ [0, 1]``:
 Bounds carry the start and goal states, the speed limits (on every state
 variable, collocation points included) and the joint range; acceleration
 limits are constraints on the forward dynamics at every state variable.
+With a scene, the obstacle rows of :class:`cpptp.ocp.collision.CollisionModel`
+come last.
 """
 
 from __future__ import annotations
@@ -33,6 +35,7 @@ from .problems import Terms
 from .transcription import Method
 
 if TYPE_CHECKING:
+    from .collision import CollisionModel
     from .guess import GuessEvaluator
 
 #: Indices into the decision vector ``x`` or the constraint vector ``g``.
@@ -220,8 +223,9 @@ def _acceleration_limits(robot: Robot, b: Blocks, dv: Decision, tr: Transcribed,
     return g, lbg, ubg, np.concatenate(per, axis=2).transpose(1, 0, 2)
 
 
-def build(robot: Robot, dyn: SymbolicDynamics, terms: Terms, method: Method) -> NLP:
-    """The NLP of ``method`` on ``robot``: scales, variables, dynamics defects, limits, objective."""
+def build(robot: Robot, dyn: SymbolicDynamics, terms: Terms, method: Method,
+          collision: CollisionModel | None = None) -> NLP:
+    """The NLP of ``method`` on ``robot``: scales, variables, dynamics defects, limits, obstacles, objective."""
     sc = _scaling(robot, terms)
     b = _blocks(robot, dyn, terms, sc)
     dv = _decision(terms, method.N, sc)
@@ -235,6 +239,11 @@ def build(robot: Robot, dyn: SymbolicDynamics, terms: Terms, method: Method) -> 
         g += g_a
         lbg += lbg_a
         ubg += ubg_a
+    if collision is not None and collision.active:
+        g_c, lbg_c, ubg_c = collision.rows(dv.X, dv.T, dv.N)
+        g.append(g_c)
+        lbg.append(lbg_c)
+        ubg.append(ubg_c)
     total = tr.running + terms.mayer(dv.X[:, -1], dv.T)
     vec = dv.vars.vector()
     nlp = {"x": vec, "p": b.eps, "f": total / terms.scale, "g": ca.vertcat(*g)}

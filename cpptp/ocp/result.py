@@ -13,6 +13,7 @@ from ..result import Timing
 from ..status import Status
 
 if TYPE_CHECKING:
+    from ..scene import Clearance
     from ..trajectory import Trajectory
     from .options import SolverOptions
     from .problems import Problem
@@ -265,6 +266,11 @@ class OCPResult:
         Whether IPOPT converged (``solver_status`` is one whose verdict is
         ``OK`` or ``ACCEPTABLE``), whether or not the motion holds: the NLP's
         optimum, which :func:`cpptp.ocp.multistart` counts among the optima.
+    clearance : cpptp.scene.Clearance or None
+        With a ``scene``: the exact check of the motion's clearance (coal's
+        distances, proved between 1 ms samples, :meth:`cpptp.scene.Scene.audit`)
+        against ``safety_distance``; where it fails on a converged solve the
+        status is ``CONSTRAINT_VIOLATED``.  None without a scene or a motion.
     """
 
     status: Status
@@ -286,6 +292,7 @@ class OCPResult:
     refinements: int = 0
     limit_excess: float = float("nan")
     solver_status: str = ""
+    clearance: Clearance | None = None
 
     @property
     def ok(self) -> bool:

@@ -33,7 +33,9 @@ from .transcription import Collocation, Method, check_method, interval_bytes
 if TYPE_CHECKING:
     import casadi as ca
 
+    from ..scene import Scene
     from ..trajectory import Trajectory
+    from .collision import CollisionModel
     from .nlp import NLP, Parts
 
 #: IPOPT options of a restart from the previous solution and its multipliers:
@@ -49,7 +51,8 @@ HOMOTOPY_RTOL = 1e-9
 
 @checked_keywords
 def solve(robot: Robot, problem: Problem, method: Method, guess: Guess = None,
-          options: SolverOptions | None = None) -> OCPResult:
+          options: SolverOptions | None = None, *, scene: Scene | None = None,
+          safety_distance: float = 0.0) -> OCPResult:
     """Solve an optimal control problem by a direct transcription with IPOPT.
 
     Parameters
@@ -64,8 +67,23 @@ def solve(robot: Robot, problem: Problem, method: Method, guess: Guess = None,
         states, torques and duration (where free) at the nodes; an
         ``OCPResult``, a ``cpptp.ptp.PtPResult`` or a ``cpptp.cp.CPResult``
         stands for its ``trajectory`` (the hybrid: the OCP starts in the basin
-        the path search found).
+        the path search found).  With a ``scene`` the default straight line
+        usually runs through an obstacle, where IPOPT may not find its way
+        out: pass a collision-free guess, ``LinearGuess(via=[q_clear])``
+        through clear middle points, or the motion of a search that avoided
+        the obstacles (``ptp.solve(..., scene=scene)``, or ``cp.solve`` along
+        a path ``scene.check_path`` passes).
     options : SolverOptions, optional
+    scene : cpptp.scene.Scene, optional
+        Obstacles every link must keep ``safety_distance`` from (URDF robots
+        only).  The NLP keeps spheres that hold the links' collision geometry
+        clear of smooth, conservative versions of the obstacles, with a margin
+        for the motion between nodes (docs/ocp.md, "Obstacles"); the result is
+        then checked with coal's exact distances
+        (:meth:`cpptp.scene.Scene.audit`, ``result.clearance``).  Self-collision
+        pairs are not constrained, only checked.
+    safety_distance : float
+        m, >= 0; only with a ``scene``.
 
     Returns
     -------
@@ -76,14 +94,20 @@ def solve(robot: Robot, problem: Problem, method: Method, guess: Guess = None,
         outside the joint range, a speed above ``max_joint_speed``) gives
         ``cpptp.Status.INFEASIBLE_POSITION`` or ``INFEASIBLE_SPEED`` at once,
         naming the joint, the value and the range, without building the NLP
-        (``duration`` and ``cost`` NaN, ``trajectory`` None).  Bad input
-        (wrong types or shapes, NaN) raises :class:`cpptp.errors.CpptpValueError`.
+        (``duration`` and ``cost`` NaN, ``trajectory`` None).  With a ``scene``,
+        a converged motion that the exact check finds closer than
+        ``safety_distance`` to an obstacle (or colliding) is
+        ``cpptp.Status.CONSTRAINT_VIOLATED``, its message naming the pair, the
+        time and the depth.  Bad input (wrong types or shapes, NaN, a scene for
+        a robot without a Pinocchio model, a negative ``safety_distance``)
+        raises :class:`cpptp.errors.CpptpValueError`.
     """
-    return PreparedOCP(robot, problem, method, options).solve(guess)
+    return PreparedOCP(robot, problem, method, options, scene=scene, safety_distance=safety_distance).solve(guess)
 
 
 @checked_keywords
-def prepare(robot: Robot, problem: Problem, method: Method, options: SolverOptions | None = None) -> PreparedOCP:
+def prepare(robot: Robot, problem: Problem, method: Method, options: SolverOptions | None = None, *,
+            scene: Scene | None = None, safety_distance: float = 0.0) -> PreparedOCP:
     """Build the NLP and IPOPT's solver object once, to solve it from several guesses.
 
     ``prepare(robot, problem, method).solve(guess)`` is ``solve(robot, problem,
@@ -91,9 +115,10 @@ def prepare(robot: Robot, problem: Problem, method: Method, options: SolverOptio
     Each result's ``timing.build`` includes that shared set-up.  Where the
     start or goal cannot be a boundary of any motion (see :func:`solve`)
     nothing is built (``infeasibility`` says why, ``build_time`` is 0) and
-    every ``solve`` returns that status.
+    every ``solve`` returns that status.  ``scene`` and ``safety_distance``
+    as for :func:`solve`.
     """
-    return PreparedOCP(robot, problem, method, options)
+    return PreparedOCP(robot, problem, method, options, scene=scene, safety_distance=safety_distance)
 
 
 @checked_keywords
@@ -108,9 +133,12 @@ class PreparedOCP:
     infeasibility : BoundaryInfeasibility or None
         Why no motion can start or end at the problem's boundaries (then
         the NLP is not built and ``nlp`` and ``solver`` are None), or None.
+    collision : CollisionModel or None
+        The obstacle constraints of ``scene`` (None without one).
     """
 
-    def __init__(self, robot: Robot, problem: Problem, method: Method, options: SolverOptions | None) -> None:
+    def __init__(self, robot: Robot, problem: Problem, method: Method, options: SolverOptions | None, *,
+                 scene: Scene | None = None, safety_distance: float = 0.0) -> None:
         import casadi as ca
 
         from .nlp import build
@@ -129,6 +157,8 @@ class PreparedOCP:
                      f"intervals of {self.method.label} on {robot.n_dof} joints (CasADi's graph, IPOPT's matrices)")
         self.robot = robot
         t0 = time.perf_counter()
+        self.scene, self.safety_distance = scene, _safety_distance(scene, safety_distance)
+        self.collision: CollisionModel | None = _collision_model(robot, scene, self.safety_distance)
         self.terms = self.problem.terms(robot)
         self._warm: ca.Function | None = None
         self._guess_warm: ca.Function | None = None
@@ -142,7 +172,7 @@ class PreparedOCP:
             self.build_time = 0.0
             return
         self.dyn = symbolic_dynamics(robot, self.options.coulomb_epsilon)
-        self.nlp = build(robot, self.dyn, self.terms, self.method)
+        self.nlp = build(robot, self.dyn, self.terms, self.method, self.collision)
         self.solver = ca.nlpsol("ocp", "ipopt", self.nlp.nlp,
                                  with_stop_callback(self.options.casadi_options(robot)))
         self.hessian, self.mu_strategy = self.options.resolved(robot)
@@ -384,6 +414,16 @@ class PreparedOCP:
             status, found = Status.LIMITS_EXCEEDED, refusal
         elif refusal is not None:
             found = "; ".join(filter(None, [found, refusal]))
+        clearance = None
+        if self.scene is not None and trajectory is not None:
+            # the exact check, coal's distances along the replayed motion, not the NLP's spheres
+            clearance = self.scene.audit(trajectory, robot, safety_distance=self.safety_distance)
+            if not clearance.ok:
+                words = f"the exact check of the obstacles finds {clearance.message}"
+                if status in CONVERGED:
+                    status, found = Status.CONSTRAINT_VIOLATED, "; ".join(filter(None, [words, found]))
+                else:
+                    found = "; ".join(filter(None, [found, words]))
         if found:
             message = f"{found}; solver: {message}"
         timing = Timing(build=tally.build_time, setup=tally.guess_time, solve=tally.solve_time,
@@ -393,7 +433,29 @@ class PreparedOCP:
                          problem=self.problem, t_nodes=t_nodes,
                          x_nodes=x_nodes, u=u, constraint_violation=viol, replay_gap=gap,
                          optimum=optimum, guess=guess_kind, refinements=restarts,
-                         limit_excess=chosen.excess)
+                         limit_excess=chosen.excess, clearance=clearance)
+
+
+def _safety_distance(scene: Scene | None, safety_distance: float) -> float:
+    """``safety_distance`` checked: m, >= 0, and > 0 only with a scene."""
+    from ..validation import nonnegative
+
+    value = nonnegative("safety_distance", safety_distance, unit="m")
+    if scene is None and value > 0:
+        raise CpptpValueError(f"safety_distance = {value:g} m needs a scene: pass scene=cpptp.scene.Scene(...)")
+    return value
+
+
+def _collision_model(robot: Robot, scene: Scene | None, safety_distance: float) -> CollisionModel | None:
+    """The obstacle constraints of ``scene`` (None without one); a bad scene or robot raises here."""
+    if scene is None:
+        return None
+    from ..scene import Scene, SceneError
+    from ..validation import instance
+    from .collision import CollisionModel
+
+    instance("scene", scene, Scene, "a cpptp.scene.Scene", error=SceneError)
+    return CollisionModel(robot, scene, safety_distance)
 
 
 @dataclasses.dataclass

@@ -38,7 +38,7 @@ from numpy.typing import NDArray
 
 from ..errors import CpptpValueError
 
-__all__ = ["RigidTerms", "PinocchioModelRobot", "pinocchio_rigid_terms"]
+__all__ = ["RigidTerms", "PinocchioModelRobot", "pinocchio_rigid_terms", "joint_placements"]
 
 #: A CasADi expression: the recursions below run on SX and numeric DM alike.
 Expression = ca.SX | ca.DM
@@ -88,6 +88,23 @@ def pinocchio_rigid_terms(robot: PinocchioModelRobot, q: ca.SX, v: ca.SX) -> Rig
     tree = (_joints_of(model), _gravity_acc(model))
     return RigidTerms(_crba(tree, q), _rnea(tree, q, v, ca.SX.zeros(robot.n_dof)),
                       lambda qq, vv, tt: _aba(tree, qq, vv, tt), "casadi rnea/aba over pinocchio model")
+
+
+def joint_placements(robot: PinocchioModelRobot, q: ca.SX) -> list[tuple[ca.SX, ca.SX]]:
+    """Each joint frame's placement in the base frame at ``q`` (SX): ``[(R (3, 3), p (3,)), ...]``.
+
+    Item ``j - 1`` is Pinocchio's joint ``j`` (``oMi[j]`` of ``forwardKinematics``),
+    built from the same joint placements and axes as the dynamics below.
+    """
+    joints = _joints_of(_checked_model(robot))
+    out: list[tuple[ca.SX, ca.SX]] = []
+    for j in joints:
+        rot, p = _joint_transform(j, q[j.idx_v])
+        if j.parent >= 0:
+            r_parent, p_parent = out[j.parent]
+            rot, p = r_parent @ rot, p_parent + r_parent @ p
+        out.append((ca.SX(rot), ca.SX(p)))
+    return out
 
 
 # -- rigid-body recursions over a pinocchio.Model ------------------------------------------------------

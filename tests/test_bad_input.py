@@ -699,6 +699,24 @@ CASES = [
      ["max_evals = 10", "did you mean 'max_evaluations'"]),
     ("multistart unknown keyword", lambda c: multistart(c.arm, c.variables, jobs=2), CpptpValueError,
      ["multistart", "jobs = 2"]),
+    # -- issue 19, item 5: the OCP around obstacles (scene=, safety_distance=) --
+    ("ocp scene planar robot", lambda c: ocp.solve(c.arm, ocp.MinimumTime(START, GOAL), ocp.Collocation(N=10),
+                                                   scene=scene.Scene([scene.Sphere(radius=0.1, position=(0, 0, 1))])),
+     scene.SceneError, ["robot", "'planar2dof'", "Pinocchio"]),
+    ("ocp safety distance negative", lambda c: ocp.solve(
+        c.ur5, ocp.MinimumTime(np.zeros(6), np.full(6, 0.1)), ocp.Collocation(N=10),
+        scene=scene.Scene([scene.Sphere(radius=0.1, position=(0, 0, 1))]), safety_distance=-0.01),
+     CpptpValueError, ["safety_distance", "-0.01"]),
+    ("ocp prepare safety distance nan", lambda c: ocp.prepare(
+        c.ur5, ocp.MinimumTime(np.zeros(6), np.full(6, 0.1)), ocp.Collocation(N=10),
+        scene=scene.Scene([scene.Sphere(radius=0.1, position=(0, 0, 1))]), safety_distance=NAN),
+     CpptpValueError, ["safety_distance", "nan"]),
+    ("ocp safety distance without scene", lambda c: ocp.solve(c.arm, ocp.MinimumTime(START, GOAL),
+                                                              ocp.Collocation(N=10), safety_distance=0.02),
+     CpptpValueError, ["safety_distance", "0.02", "scene"]),
+    ("ocp scene a list", lambda c: ocp.solve(c.ur5, ocp.MinimumTime(np.zeros(6), np.full(6, 0.1)),
+                                             ocp.Collocation(N=10), scene=[scene.Sphere(radius=0.1, position=(0, 0, 1))]),
+     scene.SceneError, ["scene", "Sphere", "cpptp.scene.Scene"]),
 ]
 
 

@@ -126,7 +126,6 @@ def test_link_spheres_never_report_more_clearance_than_coal(ur5):
     assert near.sum() > 20 and float((exact - model)[near].max()) < 0.02     # and the model is not vacuous
 
 
-@pytest.mark.slow
 def test_link_spheres_hold_a_urdf_collision_meshes(tmp_path):
     """The same on example-robot-data's UR5 with its collision meshes (their convex hulls)."""
     import importlib.metadata

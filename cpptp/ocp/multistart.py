@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import time
+from typing import TYPE_CHECKING
 
 import numpy as np
 
@@ -17,11 +18,15 @@ from .result import OCPResult
 from .solver import PreparedOCP
 from .transcription import Method
 
+if TYPE_CHECKING:
+    from ..scene import Scene
+
 
 @checked_keywords
 def multistart(robot: Robot, problem: Problem, method: Method, starts: int = 8, seed: int = 0, spread: float = 1.0,
                include_default: bool = True, options: SolverOptions | None = None,
-               relative_tolerance: float = 1e-3) -> MultiStartResult:
+               relative_tolerance: float = 1e-3, *, scene: Scene | None = None,
+               safety_distance: float = 0.0) -> MultiStartResult:
     """Solve from several initial guesses and keep the best.
 
     Guesses: the default linear one (if ``include_default``), then ``starts``
@@ -43,6 +48,10 @@ def multistart(robot: Robot, problem: Problem, method: Method, starts: int = 8, 
         Solve from the default linear guess first.
     relative_tolerance : float
         Converged starts whose costs differ by less than this (relative) are one optimum.
+    scene, safety_distance
+        As for :func:`cpptp.ocp.solve`: every start keeps the links clear of the
+        obstacles, and each run's motion is checked exactly (a start whose
+        motion collides is ``CONSTRAINT_VIOLATED``, not ok).
 
     Returns
     -------
@@ -71,7 +80,7 @@ def multistart(robot: Robot, problem: Problem, method: Method, starts: int = 8, 
             raise CpptpValueError(f"{name} = {val!r} must be a finite number >= 0")
     if starts == 0 and not include_default:
         raise CpptpValueError("multistart needs starts >= 1 or include_default=True")
-    prepared = PreparedOCP(robot, problem, method, options)
+    prepared = PreparedOCP(robot, problem, method, options, scene=scene, safety_distance=safety_distance)
     terms = prepared.terms
     n = robot.n_dof
     rng = np.random.default_rng(seed)

@@ -12,7 +12,7 @@ restarts and the exact clearance audit), iterations, status, t_e, the number
 of constraint rows, and the motion's clearance by the scene's exact check
 (coal, every 1 ms, proved between samples) against the safety distance.
 Then the ratios with / without.  ``--energy`` adds minimum energy at a fixed
-1.2 s, N = 40.
+1.2 s at the same N.
 """
 
 from __future__ import annotations
@@ -54,7 +54,7 @@ def main() -> None:
     problems = [("minimum time", ocp.MinimumTime(Q_START, Q_GOAL), ocp.Collocation(N=args.N))]
     if args.energy:
         problems.append(("minimum energy 1.2 s", ocp.MinimumEnergy(Q_START, Q_GOAL, duration=1.2),
-                         ocp.Collocation(N=40)))
+                         ocp.Collocation(N=args.N)))
     print(f"{'problem':22} {'scene':6} {'rows':>6} {'build [s]':>9} {'solve [s]':>9} {'iter':>5} "
           f"{'status':12} {'t_e [s]':>8}  exact clearance")
     for label, problem, method in problems:

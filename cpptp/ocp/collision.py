@@ -205,34 +205,31 @@ class CollisionModel:
         (:func:`_soft_min`, never above the minimum) over the object's spheres
         of ``(D(t_i) + D(t_{i+1}) − L h) / 2``, kept ``≥ d_safe`` (see the
         module).  One row per object rather than per sphere keeps IPOPT's
-        matrices five times smaller.
+        matrices five times smaller; one SX function of an interval, mapped
+        over the N intervals, keeps CasADi's graph small.
         """
         n = self.robot.n_dof
         n_obs = len(self.obstacles)
-        table = self.lower_bounds.map(N + 1)(X[:n, :])          # (S, O (N+1)): node j in columns j*O ...
-        h = duration / N
-        qd = ca.sqrt(X[n:, :] ** 2 + _SPEED_SMOOTHING ** 2)     # (n, N+1), at least |q̇|
-        start, end = qd[:, :-1], qd[:, 1:]
+        q_a, q_b, v_a, v_b = (ca.SX.sym(name, n) for name in ("q_a", "q_b", "v_a", "v_b"))
+        step = ca.SX.sym("h")
+        start, end = ca.sqrt(v_a ** 2 + _SPEED_SMOOTHING ** 2), ca.sqrt(v_b ** 2 + _SPEED_SMOOTHING ** 2)
         amax = self.robot.limits.max_joint_acceleration
         if amax is not None:
-            speed = 0.5 * (start + end + ca.DM(np.asarray(amax, dtype=float)) * h)
+            speed = 0.5 * (start + end + ca.DM(np.asarray(amax, dtype=float)) * step)
         else:
             speed = 0.5 * (start + end) + ca.sqrt((0.5 * (start - end)) ** 2 + _SPEED_SMOOTHING ** 2)
-        rate = ca.DM(self.spheres.speed) @ speed                 # (S, N): m/s per sphere and interval
+        rate = ca.DM(self.spheres.speed) @ speed                 # (S,): m/s per sphere
+        lower = 0.5 * (self.lower_bounds(q_a) + self.lower_bounds(q_b) - ca.repmat(rate * step, 1, n_obs))
         groups = [np.flatnonzero(self.spheres.owner == owner) for owner in np.unique(self.spheres.owner)]
-        g = []
-        for i in range(N):
-            d_a = table[:, i * n_obs:(i + 1) * n_obs]
-            d_b = table[:, (i + 1) * n_obs:(i + 2) * n_obs]
-            lower = 0.5 * (d_a + d_b - ca.repmat(rate[:, i] * h, 1, n_obs))     # (S, O)
-            for o in range(n_obs):
-                for members in groups:
-                    g.append(_soft_min([lower[int(s), o] for s in members]))
-        size = len(g)
-        return ca.vertcat(*g), np.full(size, self.safety_distance), np.full(size, np.inf)
+        rows = [_soft_min([lower[int(i), o] for i in members]) for o in range(n_obs) for members in groups]
+        interval = ca.Function("obstacle_rows", [q_a, q_b, v_a, v_b, step], [ca.vertcat(*rows)])
+        spans = ca.repmat(duration / N, 1, N)
+        g = interval.map(N)(X[:n, :-1], X[:n, 1:], X[n:, :-1], X[n:, 1:], spans)     # (rows, N)
+        size = len(rows) * N
+        return ca.vec(g), np.full(size, self.safety_distance), np.full(size, np.inf)
 
 
-def _soft_min(values: list[ca.MX]) -> ca.MX:
+def _soft_min(values: list[ca.SX]) -> ca.SX:
     """``m − κ log Σ exp(−(v − m) / κ)`` with ``m`` the minimum: smooth, never above the minimum."""
     if len(values) == 1:
         return values[0]

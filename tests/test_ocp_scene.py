@@ -191,3 +191,37 @@ def test_a_collision_the_nlp_does_not_see_is_a_status(ur5, monkeypatch):
     assert res.status is cpptp.Status.CONSTRAINT_VIOLATED and not res.ok
     assert "fixture" in res.message and "collision" in res.message, res.message
     assert res.clearance is not None and res.clearance.distance < 0
+
+
+def test_symbolic_joint_placements_are_pinocchios_and_the_sphere_speed_bound_holds(ur5):
+    """The forward kinematics that places the spheres is Pinocchio's, and no centre moves faster than
+    ``Σ_k C[s, k] |q̇_k|`` (finite differences of Pinocchio's placements at random states)."""
+    import pinocchio
+
+    from cpptp.ocp.link_spheres import link_spheres
+    from cpptp.robots.symbolic import joint_placements
+
+    q_sym = ca.SX.sym("q", 6)
+    frames = ca.Function("frames", [q_sym], [ca.horzcat(*[ca.horzcat(r, p) for r, p in joint_placements(ur5, q_sym)])])
+    spheres = link_spheres(ur5, fixture_scene())
+    model, data = ur5.model, ur5.model.createData()
+
+    def centres(q):
+        pinocchio.forwardKinematics(model, data, q)
+        return np.array([data.oMi[int(j)].act(c) for j, c in zip(spheres.joint, spheres.centre)])
+
+    rng = np.random.default_rng(11)
+    worst = 0.0
+    for _ in range(50):
+        q, qd = rng.uniform(-np.pi, np.pi, 6), rng.uniform(-3, 3, 6)
+        pinocchio.forwardKinematics(model, data, q)
+        mine = np.asarray(frames(q)).reshape(3, 6, 4)           # [row, joint, (R | p)]
+        for j in range(6):
+            np.testing.assert_allclose(mine[:, j, :3], data.oMi[j + 1].rotation, atol=1e-12)
+            np.testing.assert_allclose(mine[:, j, 3], data.oMi[j + 1].translation, atol=1e-12)
+        step = 1e-7
+        speed = np.linalg.norm(centres(q + step * qd) - centres(q), axis=1) / step
+        bound = spheres.speed @ np.abs(qd)
+        assert np.all(speed <= bound * (1 + 1e-6) + 1e-9), float((speed - bound).max())
+        worst = max(worst, float((speed / bound).max()))
+    assert worst > 0.3            # the bound is not vacuous (it is a worst case over configurations)

@@ -714,7 +714,8 @@ CASES = [
     ("ocp safety distance without scene", lambda c: ocp.solve(c.arm, ocp.MinimumTime(START, GOAL),
                                                               ocp.Collocation(N=10), safety_distance=0.02),
      CpptpValueError, ["safety_distance", "0.02", "scene"]),
-    ("ocp scene a list", lambda c: ocp.solve(c.ur5, ocp.MinimumTime(np.zeros(6), np.full(6, 0.1)), ocp.Collocation(N=10),
+    ("ocp scene a list", lambda c: ocp.solve(c.ur5, ocp.MinimumTime(np.zeros(6), np.full(6, 0.1)),
+                                             ocp.Collocation(N=10),
                                              scene=[scene.Sphere(radius=0.1, position=(0, 0, 1))]),
      scene.SceneError, ["scene", "Sphere", "cpptp.scene.Scene"]),
     ("ocp multistart scene planar robot", lambda c: ocp.multistart(

@@ -29,7 +29,7 @@ import cpptp
 from cpptp import batch, cp, scene
 from cpptp.errors import (CpptpValueError, ModelFileError, PathError, TrajectoryFileError,
                           UnknownRobotError)
-from cpptp.paths import JointPath, TaskPath
+from cpptp.paths import JointPath, TaskPath, WaypointPath
 from cpptp.ptp import Algorithm, JointSpaceVariables, SphereObstacle, TaskSpaceVariables, multistart, start_points
 from cpptp.ptp import solve as ptp_solve
 from cpptp.robots import Planar2DoF, from_urdf, load
@@ -699,6 +699,28 @@ CASES = [
      ["max_evals = 10", "did you mean 'max_evaluations'"]),
     ("multistart unknown keyword", lambda c: multistart(c.arm, c.variables, jobs=2), CpptpValueError,
      ["multistart", "jobs = 2"]),
+    # -- issue 20, waypoint paths (WaypointPath) --
+    ("waypoints one row", lambda c: WaypointPath([[0.0, 1.0]], max_deviation=0.1), CpptpValueError,
+     ["waypoints", "at least 2"]),
+    ("waypoints repeated", lambda c: WaypointPath([[0.0, 0.0], [1.0, 0.0], [1.0, 0.0]], max_deviation=0.1),
+     CpptpValueError, ["waypoints[1] and waypoints[2] coincide"]),
+    ("waypoints nan", lambda c: WaypointPath([[0.0, 0.0], [NAN, 1.0]], max_deviation=0.1), CpptpValueError,
+     ["waypoints", "nan"]),
+    ("waypoint max_deviation negative", lambda c: WaypointPath([START, GOAL], max_deviation=-0.01),
+     CpptpValueError, ["max_deviation", "-0.01", ">= 0"]),
+    ("waypoint max_deviation string", lambda c: WaypointPath([START, GOAL], max_deviation="0.1"),
+     CpptpValueError, ["max_deviation", "'0.1'"]),
+    ("waypoint pinned out of range", lambda c: WaypointPath([START, GOAL], max_deviation=0.1, pinned=[2]),
+     PathError, ["pinned[0] = 2", "2 waypoints"]),
+    ("waypoint pinned unknown name", lambda c: WaypointPath([START, GOAL], max_deviation=0.1, pinned=["via"],
+                                                            names=["start", "goal"]),
+     PathError, ["pinned[0] = 'via'", "'start', 'goal'"]),
+    ("waypoint pinned float", lambda c: WaypointPath([START, GOAL], max_deviation=0.1, pinned=[0.5]),
+     PathError, ["pinned[0]", "0.5"]),
+    ("waypoint names count", lambda c: WaypointPath([START, GOAL], max_deviation=0.1, names=["a"]),
+     PathError, ["names", "1", "2"]),
+    ("waypoint path on the ur5", lambda c: cp.solve(c.ur5, WaypointPath([START, GOAL], max_deviation=0.1)),
+     CpptpValueError, ["path has 2 joints"]),
 ]
 
 

@@ -2,6 +2,7 @@
 
 - :class:`Path`: the interface (``q``, ``dq``, ``ddq``, ``dddq``, ``evaluate``).
 - :class:`JointPath`: a B-spline through joint-space points, chordal parameter.
+- :class:`WaypointPath`: straight segments between waypoints, corners blended in a tube.
 - :class:`TaskPath`: a B-spline through tool poses, joint path by IK continuation
   (a :class:`ContinuationScheme`: :class:`StepByStep`, or mostly :class:`Batched`).
 - :func:`inverse_kinematics`: Newton IK on the pose error.
@@ -16,7 +17,8 @@ from .ik import IKResult, inverse_kinematics, newton_ik
 from .joint import JointPath
 from .spline import InterpolatingSpline, chordal_parameters
 from .task import TaskPath
+from .waypoints import WaypointPath
 
-__all__ = ["Path", "JointPath", "TaskPath", "ContinuationScheme", "StepByStep", "Batched",
+__all__ = ["Path", "JointPath", "TaskPath", "WaypointPath", "ContinuationScheme", "StepByStep", "Batched",
            "InterpolatingSpline", "chordal_parameters",
            "inverse_kinematics", "newton_ik", "IKResult"]

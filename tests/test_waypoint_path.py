@@ -1,0 +1,139 @@
+"""WaypointPath: the tube around the polyline, pinned waypoints, derivatives, and the DP's bounds (issue 20)."""
+
+from __future__ import annotations
+
+import numpy as np
+import pytest
+
+from cpptp import cp
+from cpptp.errors import CpptpValueError
+from cpptp.paths import JointPath, WaypointPath
+from cpptp.robots import load
+
+DEVIATIONS = (0.01, 0.05, 0.1)
+SEEDS = (0, 1, 2, 3)
+
+
+def random_waypoints(seed: int, count: int = 6, n_dof: int = 6) -> np.ndarray:
+    """A planner-like list for the UR5: steps of up to 0.8 rad per joint from a mid-range posture."""
+    rng = np.random.default_rng(seed)
+    start = np.array([0.0, -1.2, 1.6, -1.6, -1.57, 0.0])[:n_dof]
+    return start + np.cumsum(np.vstack([np.zeros(n_dof), rng.uniform(-0.8, 0.8, (count - 1, n_dof))]), axis=0)
+
+
+def distance_to_polyline(points: np.ndarray, q: np.ndarray) -> np.ndarray:
+    """Euclidean distance of each row of ``q`` (K, n) to the polyline through ``points`` (brute force)."""
+    best = np.full(len(q), np.inf)
+    for a, b in zip(points[:-1], points[1:]):
+        d = b - a
+        lam = np.clip((q - a) @ d / (d @ d), 0.0, 1.0)
+        best = np.minimum(best, np.linalg.norm(q - (a + lam[:, None] * d), axis=1))
+    return best
+
+
+@pytest.mark.parametrize("seed", SEEDS)
+@pytest.mark.parametrize("max_deviation", DEVIATIONS)
+def test_path_stays_in_the_tube_and_reaches_its_bound(seed, max_deviation):
+    wp = random_waypoints(seed)
+    path = WaypointPath(wp, max_deviation=max_deviation)
+    assert path.continuity_order == 3
+    s = np.linspace(0.0, 1.0, 10_001)
+    dist = distance_to_polyline(wp, path.q(s))
+    assert dist.max() <= max_deviation * (1 + 1e-12)
+    # the analytic bound is reached at each blend's middle, the corner's parameter: the blends do round
+    # the corners (a path that kept the polyline would pass the tube test with distance 0)
+    middle = distance_to_polyline(wp, path.q(path.s_waypoints[1:-1]))
+    np.testing.assert_allclose(middle, path.deviations[1:-1], rtol=1e-9, atol=1e-15)
+    # and the tube is used: each blend touches the tube's wall, or it takes half of a segment
+    seg = np.linalg.norm(np.diff(wp, axis=0), axis=1)
+    touches = np.isclose(middle, max_deviation, rtol=1e-9, atol=0)
+    half = np.isclose(path.blend_lengths[1:-1], 0.5 * np.minimum(seg[:-1], seg[1:]), rtol=1e-12, atol=0)
+    assert np.all(touches | half) and (touches.any() or max_deviation > 0.01)
+
+
+def test_blends_take_at_most_half_of_each_segment():
+    wp = np.array([[0.0, 0.0], [1.0, 0.0], [1.0, 0.1], [2.0, 0.1], [2.0, 2.0]])
+    path = WaypointPath(wp, max_deviation=10.0)           # a tube so wide that the segments limit the blends
+    seg = np.linalg.norm(np.diff(wp, axis=0), axis=1)
+    np.testing.assert_allclose(path.blend_lengths[1:-1], 0.5 * np.minimum(seg[:-1], seg[1:]))
+    # neighbouring blends meet at most at the middle of the short segment between them
+    sigma = path.s_waypoints * path.length
+    assert np.all(sigma[1:-2] + path.blend_lengths[1:-2] <= sigma[2:-1] - path.blend_lengths[2:-1] + 1e-12)
+    dist = distance_to_polyline(wp, path.q(np.linspace(0, 1, 10_001)))
+    assert dist.max() <= path.deviations.max() * (1 + 1e-12)
+
+
+@pytest.mark.parametrize("seed", SEEDS)
+def test_derivatives_match_finite_differences_and_are_continuous(seed):
+    path = WaypointPath(random_waypoints(seed), max_deviation=0.05)
+    s = np.linspace(1e-3, 1 - 1e-3, 4001)
+    h = 1e-6
+    for low, high in ((path.q, path.dq), (path.dq, path.ddq)):
+        fd = (low(s + h) - low(s - h)) / (2 * h)
+        scale = max(1.0, float(np.abs(high(s)).max()))
+        np.testing.assert_allclose(high(s), fd, atol=1e-5 * scale)
+    fd3 = (path.ddq(s + h) - path.ddq(s - h)) / (2 * h)
+    np.testing.assert_allclose(path.dddq(s), fd3, atol=1e-5 * max(1.0, float(np.abs(fd3).max())))
+    # q to q''' continuous across every blend end: C³, as continuity_order says
+    knots = path.interior_knots
+    eps = 1e-11
+    for f in (path.q, path.dq, path.ddq, path.dddq):
+        scale = max(1.0, float(np.abs(f(s)).max()))
+        np.testing.assert_allclose(f(knots - eps), f(knots + eps), atol=1e-6 * scale)
+
+
+def test_pinned_waypoints_are_passed_exactly_and_cut_the_sections():
+    wp = random_waypoints(7, count=7)
+    names = [f"p{j}" for j in range(len(wp))]
+    path = WaypointPath(wp, max_deviation=0.1, pinned=[2, "p4"], names=names)
+    assert path.stops == (2, 4)
+    np.testing.assert_allclose(path.q(path.s_waypoints[[0, 2, 4, 6]]), wp[[0, 2, 4, 6]], rtol=0, atol=1e-12)
+    # the unpinned corners are blended: not passed
+    assert np.all(np.linalg.norm(path.q(path.s_waypoints[[1, 3, 5]]) - wp[[1, 3, 5]], axis=1) > 1e-3)
+    assert path.continuity_order == 0            # the DP refuses it whole ...
+    sections = path.sections                     # ... and times these, rest to rest
+    assert [len(sec.waypoints) for sec in sections] == [3, 3, 3]
+    for sec, (a, b) in zip(sections, ((0, 2), (2, 4), (4, 6))):
+        assert sec.continuity_order == 3
+        np.testing.assert_allclose(sec.q(0.0), wp[a], rtol=0, atol=1e-12)
+        np.testing.assert_allclose(sec.q(1.0), wp[b], rtol=0, atol=1e-12)
+        # the same blends as in the whole path
+        np.testing.assert_array_equal(sec.blend_lengths[1:-1], path.blend_lengths[a + 1:b])
+    with pytest.raises(CpptpValueError, match="C\\^0"):
+        cp.project(load("ur5"), path, 100)
+
+
+def test_zero_deviation_stops_at_every_waypoint():
+    wp = random_waypoints(3, count=5)
+    path = WaypointPath(wp, max_deviation=0.0)
+    assert path.stops == (1, 2, 3)
+    np.testing.assert_allclose(path.q(path.s_waypoints), wp, rtol=0, atol=1e-12)
+    assert distance_to_polyline(wp, path.q(np.linspace(0, 1, 10_001))).max() < 1e-12
+    assert [sec.continuity_order for sec in path.sections] == [np.inf] * 4
+
+
+def _rest_to_rest(robot, paths, options):
+    """Duration of the motion through ``paths``, each rest to rest, each audited (sampled every 1 ms)."""
+    total = 0.0
+    for p in paths:
+        res = cp.solve(robot, p, options)
+        assert res.ok, res.message
+        audit = res.trajectory.audit(robot)
+        assert audit.ok, audit
+        total += res.duration
+    return total
+
+
+@pytest.mark.parametrize("seed", SEEDS)
+def test_dp_duration_lies_between_the_longest_segment_and_stopping_everywhere(seed):
+    robot = load("ur5")
+    options = cp.DPOptions(grid=600)
+    wp = random_waypoints(seed)
+    stop_everywhere = _rest_to_rest(robot, WaypointPath(wp, max_deviation=0.0).sections, options)
+    longest = int(np.argmax(np.linalg.norm(np.diff(wp, axis=0), axis=1)))
+    longest_alone = _rest_to_rest(robot, [JointPath(wp[longest:longest + 2])], options)
+    durations = [_rest_to_rest(robot, [WaypointPath(wp, max_deviation=d)], options) for d in DEVIATIONS]
+    for d, t_e in zip(DEVIATIONS, durations):
+        assert longest_alone <= t_e <= stop_everywhere, (d, longest_alone, t_e, stop_everywhere)
+    # a wider tube is never slower here (the blends of the narrower tubes lie inside it)
+    assert durations[0] >= durations[1] >= durations[2]

@@ -25,7 +25,8 @@ with TOTG's peak speed and acceleration (differences of its 1 ms samples)
 against the limits.
 TOTG's ``maxDeviation`` bounds the circular blend's distance to the waypoint
 itself, cpptp's the distance to the polyline (no larger): the printed largest
-distance to the polyline of each motion says what each used.
+distance to the polyline of each motion says what each used, and the last
+columns time the WaypointPath in the tube TOTG's motion used.
 """
 
 from __future__ import annotations
@@ -170,7 +171,7 @@ def totg_table(source: FsPath, grid: int) -> None:
         print(f"\nseed 0, UR5 speed and acceleration limits only; TOTG (Kunz's code, time step 1 ms) "
               f"against the DP on {grid} intervals")
         print("max_deviation  TOTG t_e  off-polyline  peak |qd|/v  peak |qdd|/a  |  DP t_e   off-polyline  DP/TOTG"
-              "  audit")
+              "  audit  |  DP t_e in TOTG's tube  DP/TOTG")
         for d in (0.0, *DEVIATIONS):
             t_totg, q, qd, _ = run_totg(exe, wp, d, v, a)
             off_totg = distance_to_polyline(wp, q).max()
@@ -181,8 +182,12 @@ def totg_table(source: FsPath, grid: int) -> None:
             t_dp, _, ok = timed(robot, sections, options)
             s = np.linspace(0.0, 1.0, 10_001)
             off_dp = max(distance_to_polyline(wp, sec.q(s)).max() for sec in sections)
+            # the DP in the tube TOTG's motion actually used (its largest distance to the polyline)
+            t_same, _, ok_same = timed(robot, WaypointPath(wp, max_deviation=off_totg if d > 0 else 0.0).sections,
+                                       options)
             print(f"{d:13.2f}  {t_totg:8.4f}  {off_totg:12.4f}  {speed:11.4f}  {accel:12.4f}  |  {t_dp:7.4f}  {off_dp:12.4f}"
-                  f"  {t_dp / t_totg:7.3f}  {'OK' if ok else 'FAILED'}")
+                  f"  {t_dp / t_totg:7.3f}  {'OK' if ok else 'FAILED'}    |  {t_same:18.4f}  {t_same / t_totg:7.3f}"
+                  f"{'' if ok_same else ' audit FAILED'}")
 
 
 def main() -> None:

@@ -185,8 +185,8 @@ def totg_table(source: FsPath, grid: int) -> None:
             # the DP in the tube TOTG's motion actually used (its largest distance to the polyline)
             t_same, _, ok_same = timed(robot, WaypointPath(wp, max_deviation=off_totg if d > 0 else 0.0).sections,
                                        options)
-            print(f"{d:13.2f}  {t_totg:8.4f}  {off_totg:12.4f}  {speed:11.4f}  {accel:12.4f}  |  {t_dp:7.4f}  {off_dp:12.4f}"
-                  f"  {t_dp / t_totg:7.3f}  {'OK' if ok else 'FAILED'}    |  {t_same:18.4f}  {t_same / t_totg:7.3f}"
+            print(f"{d:13.2f}  {t_totg:8.4f}  {off_totg:12.4f}  {speed:11.4f}  {accel:12.4f}  |  {t_dp:7.4f}"
+                  f"  {off_dp:12.4f}  {t_dp / t_totg:7.3f}  {'OK' if ok else 'FAILED'}    |  {t_same:18.4f}  {t_same / t_totg:7.3f}"
                   f"{'' if ok_same else ' audit FAILED'}")
 
 

@@ -721,6 +721,10 @@ CASES = [
      PathError, ["names", "1", "2"]),
     ("waypoint path on the ur5", lambda c: cp.solve(c.ur5, WaypointPath([START, GOAL], max_deviation=0.1)),
      CpptpValueError, ["path has 2 joints"]),
+    ("solve_sections sections apart", lambda c: cp.solve_sections(c.arm, [JointPath([START, GOAL]), JointPath(
+        [START, GOAL])]), CpptpValueError, ["path[1] starts", "rad from where path[0] ends"]),
+    ("solve_sections number", lambda c: cp.solve_sections(c.arm, 3.0), CpptpValueError, ["path", "float"]),
+    ("solve_sections empty", lambda c: cp.solve_sections(c.arm, []), CpptpValueError, ["path", "non-empty"]),
 ]
 
 

@@ -113,15 +113,12 @@ def test_zero_deviation_stops_at_every_waypoint():
 
 
 def _rest_to_rest(robot, paths, options):
-    """Duration of the motion through ``paths``, each rest to rest, each audited (sampled every 1 ms)."""
-    total = 0.0
-    for p in paths:
-        res = cp.solve(robot, p, options)
-        assert res.ok, res.message
-        audit = res.trajectory.audit(robot)
-        assert audit.ok, audit
-        total += res.duration
-    return total
+    """Duration of the motion through ``paths``, each rest to rest, joined and audited (every 1 ms)."""
+    res = cp.solve_sections(robot, paths, options)
+    assert res.ok, res.message
+    audit = res.trajectory.audit(robot)
+    assert audit.ok, audit
+    return res.duration
 
 
 @pytest.mark.parametrize("seed", SEEDS)
@@ -129,11 +126,45 @@ def test_dp_duration_lies_between_the_longest_segment_and_stopping_everywhere(se
     robot = load("ur5")
     options = cp.DPOptions(grid=600)
     wp = random_waypoints(seed)
-    stop_everywhere = _rest_to_rest(robot, WaypointPath(wp, max_deviation=0.0).sections, options)
+    stop_everywhere = _rest_to_rest(robot, WaypointPath(wp, max_deviation=0.0), options)
     longest = int(np.argmax(np.linalg.norm(np.diff(wp, axis=0), axis=1)))
-    longest_alone = _rest_to_rest(robot, [JointPath(wp[longest:longest + 2])], options)
-    durations = [_rest_to_rest(robot, [WaypointPath(wp, max_deviation=d)], options) for d in DEVIATIONS]
+    longest_alone = _rest_to_rest(robot, JointPath(wp[longest:longest + 2]), options)
+    durations = [_rest_to_rest(robot, WaypointPath(wp, max_deviation=d), options) for d in DEVIATIONS]
     for d, t_e in zip(DEVIATIONS, durations):
         assert longest_alone <= t_e <= stop_everywhere, (d, longest_alone, t_e, stop_everywhere)
     # a wider tube is never slower here (the blends of the narrower tubes lie inside it)
     assert durations[0] >= durations[1] >= durations[2]
+
+
+def test_solve_sections_joins_the_rest_to_rest_motions_through_the_pinned_waypoints():
+    robot = load("ur5")
+    wp = random_waypoints(5, count=6)
+    path = WaypointPath(wp, max_deviation=0.05, pinned=[2, 3])
+    res = cp.solve_sections(robot, path, cp.DPOptions(grid=400))
+    assert res.ok, res.message
+    assert len(res.sections) == 3
+    np.testing.assert_allclose(res.duration, sum(r.duration for r in res.sections), rtol=1e-14)
+    tr = res.trajectory
+    assert tr.duration == pytest.approx(res.duration, rel=1e-12)
+    audit = tr.audit(robot)                       # the joined motion, every 1 ms and at every join
+    assert audit.ok, audit
+    # at each join the robot is at rest on the pinned waypoint
+    joins = np.cumsum([r.duration for r in res.sections[:-1]])
+    q, qd, _, _ = tr.sampler.sample(np.concatenate([joins, joins - 1e-9]))
+    np.testing.assert_allclose(q[:2], wp[[2, 3]], rtol=0, atol=1e-12)
+    np.testing.assert_allclose(qd, 0.0, atol=1e-6)
+    # the samples are the sections' own, shifted
+    second = res.sections[1].trajectory
+    k = np.searchsorted(tr.t, joins[0] + second.t[5])
+    np.testing.assert_allclose(tr.q[k], second.q[5], rtol=0, atol=1e-12)
+
+
+def test_solve_sections_names_the_failing_section_and_refuses_sections_that_do_not_meet():
+    robot = load("ur5", max_joint_speed=np.full(6, 0.5))
+    wp = random_waypoints(5, count=4)
+    wp[3] = wp[2] + np.array([0.0, 0.0, 0.0, 0.0, 0.0, 9.0])      # beyond wrist 3's range
+    res = cp.solve_sections(robot, WaypointPath(wp, max_deviation=0.0), cp.DPOptions(grid=100))
+    assert not res.ok and res.trajectory is None and len(res.sections) == 3
+    assert res.message.startswith("section 2 of 3:"), res.message
+    with pytest.raises(CpptpValueError, match="path\\[1\\] starts"):
+        cp.solve_sections(robot, [JointPath(wp[:2]), JointPath(wp[2:])])

@@ -6,8 +6,10 @@ from .intervals import LimitEnforcement
 from .options import DPOptions
 from .projection import PathDynamics, make_grid, project
 from .profile import ProfileSampler
+from .sections import SectionsResult, solve_sections
 from .solve import CPResult, CPStatistics, solve
 from .tool_limits import ToolLimits
 
 __all__ = ["PathDynamics", "project", "make_grid", "solve", "CPResult",
-           "CPStatistics", "ProfileSampler", "LimitEnforcement", "DPOptions", "ToolLimits"]
+           "CPStatistics", "ProfileSampler", "LimitEnforcement", "DPOptions", "ToolLimits",
+           "solve_sections", "SectionsResult"]

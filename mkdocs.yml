@@ -17,6 +17,7 @@ nav:
       - A robot in closed loop (NMPC): how-to/nmpc.md
       - PtP against optimal control: how-to/compare.md
       - Your own robot (URDF): how-to/urdf-robot.md
+      - A planner's waypoint list: how-to/waypoints.md
       - A task file: how-to/task-file.md
   - Reference:
       - API: api.md

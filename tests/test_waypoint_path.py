@@ -99,7 +99,7 @@ def test_pinned_waypoints_are_passed_exactly_and_cut_the_sections():
         np.testing.assert_allclose(sec.q(1.0), wp[b], rtol=0, atol=1e-12)
         # the same blends as in the whole path
         np.testing.assert_array_equal(sec.blend_lengths[1:-1], path.blend_lengths[a + 1:b])
-    with pytest.raises(CpptpValueError, match="C\\^0"):
+    with pytest.raises(CpptpValueError, match="C\\^0.*stops at waypoints \\[2, 4\\].*cpptp.cp.solve_sections"):
         cp.project(load("ur5"), path, 100)
 
 

@@ -24,6 +24,7 @@ from ..memory import grid_guard
 from ..validation import finite_array
 from ..errors import CpptpValueError
 from ..paths.base import Path, check_path
+from ..paths.waypoints import WaypointPath
 from ..robots.base import Robot, check_robot
 
 #: The constraint rows of :meth:`PathDynamics.constraint_rows`: ``A, B, C, D`` (N+1, R) and ``lo, hi`` (R,).
@@ -252,6 +253,8 @@ def check_path_continuity(name: str, path: Path) -> None:
              if knots.size else "")
     remedy = (f"use degree >= {MIN_PATH_CONTINUITY + 1} (e.g. the default 4), or at most degree + 1 points "
               f"(one polynomial piece)" if degree is not None else
+              f"it stops at waypoints {list(path.stops)}: time its sections rest to rest with "
+              f"cpptp.cp.solve_sections" if isinstance(path, WaypointPath) else
               f"use a path whose continuity_order is >= {MIN_PATH_CONTINUITY}")
     raise CpptpValueError(
         f"{name} is {what}{where}: only C^{order} ({jumps}); the DP needs q' and q'' continuous "

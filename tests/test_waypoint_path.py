@@ -168,3 +168,18 @@ def test_solve_sections_names_the_failing_section_and_refuses_sections_that_do_n
     assert res.message.startswith("section 2 of 3:"), res.message
     with pytest.raises(CpptpValueError, match="path\\[1\\] starts"):
         cp.solve_sections(robot, [JointPath(wp[:2]), JointPath(wp[2:])])
+
+
+def test_a_reversal_turns_back_on_the_segment_and_the_dp_times_it():
+    a = np.array([0.0, -1.2, 1.6, -1.6, -1.57, 0.0])
+    wp = np.array([a, a + 0.5, a])                        # out and back: θ = π, q' = 0 where it turns
+    path = WaypointPath(wp, max_deviation=0.05)
+    s = np.linspace(0.0, 1.0, 10_001)
+    assert distance_to_polyline(wp, path.q(s)).max() < 1e-12
+    turn = path.q(path.s_waypoints[1])
+    np.testing.assert_allclose(path.dq(path.s_waypoints[1]), 0.0, atol=1e-12)
+    # it turns back 5 l / 16 short of the waypoint (inside the tube: pin the waypoint to reach it)
+    np.testing.assert_allclose(np.linalg.norm(turn - wp[1]), 5 * path.blend_lengths[1] / 16, rtol=1e-12)
+    res = cp.solve(load("ur5"), path, cp.DPOptions(grid=400))
+    assert res.ok, res.message
+    assert res.trajectory.audit(load("ur5")).ok

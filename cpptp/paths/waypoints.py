@@ -33,7 +33,8 @@ at most ``(5l/32) sin θ``, reached at its middle, and
 keeps it inside the tube; at most half of each adjacent segment, so blends of
 neighbouring corners never overlap.  ``|q'|`` dips to ``cos(θ/2)`` of its
 value on the segments at the middle (0 for a reversal, ``θ = π``: the joints
-turn back there, which the DP handles as any point where ``q' = 0``).
+turn back there, which the DP handles as any point where ``q' = 0``, ``5l/16``
+short of the waypoint and on the segment).
 """
 
 from __future__ import annotations
@@ -150,6 +151,8 @@ class WaypointPath(Path):
     waypoints : ndarray, shape (m+1, n)
     max_deviation : float
     names : tuple of str or None
+    pinned : tuple of int
+        The pinned waypoints' indices (sorted, from 0).
     stops : tuple of int
         Interior waypoints where the path stops (sorted).
     s_waypoints : ndarray, shape (m+1,)

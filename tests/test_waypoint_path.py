@@ -5,10 +5,11 @@ from __future__ import annotations
 import numpy as np
 import pytest
 
-from cpptp import cp
+from cpptp import Status, cp
 from cpptp.errors import CpptpValueError
 from cpptp.paths import JointPath, WaypointPath
 from cpptp.robots import load
+from fixture_cell import Q_GOAL, Q_LIFTED, Q_START, SAFETY_DISTANCE, fixture_scene
 
 DEVIATIONS = (0.01, 0.05, 0.1)
 SEEDS = (0, 1, 2, 3)
@@ -183,3 +184,17 @@ def test_a_reversal_turns_back_on_the_segment_and_the_dp_times_it():
     res = cp.solve(load("ur5"), path, cp.DPOptions(grid=400))
     assert res.ok, res.message
     assert res.trajectory.audit(load("ur5")).ok
+
+
+def test_a_detour_through_the_fixture_cell_clears_it_blended_and_stopping():
+    robot, scene = load("ur5"), fixture_scene()
+    options = cp.DPOptions(grid=400)
+    straight = cp.solve_sections(robot, WaypointPath([Q_START, Q_GOAL], max_deviation=0.05), options,
+                                 scene=scene, safety_distance=SAFETY_DISTANCE)
+    assert straight.status is Status.CONSTRAINT_VIOLATED and "'fixture'" in straight.message
+    for d in (0.0, 0.05):
+        res = cp.solve_sections(robot, WaypointPath([Q_START, Q_LIFTED, Q_GOAL], max_deviation=d), options,
+                                scene=scene, safety_distance=SAFETY_DISTANCE)
+        assert res.ok, res.message
+        audit = res.trajectory.audit(robot, scene=scene, safety_distance=SAFETY_DISTANCE)
+        assert audit.ok and audit.clearance.distance >= SAFETY_DISTANCE, audit

@@ -9,12 +9,15 @@ tests/test_waypoint_path.py).  For each list, the DP (``cp.solve``, N
 intervals, limits held between grid points), every motion audited at 1 ms:
 
 - ``stop``: stopping at every waypoint, ``WaypointPath(max_deviation=0)``'s
-  sections timed rest to rest one after the other;
+  sections timed rest to rest one after the other (``cp.solve_sections``, as
+  every motion here: a WaypointPath on its grid refined in the blends);
 - ``WaypointPath`` at ``max_deviation`` 0.01, 0.05 and 0.1 rad: ``t_e`` and its
   ratio to ``stop``;
 - ``JointPath`` (the interpolating spline through the same waypoints, degree 4),
   for reference, with its largest distance to the polyline (it leaves the tube
   the planner checked).
+- small tubes on seed 0: ``cp.solve`` on the uniform grid against
+  ``cp.solve_sections`` on the refined one.
 
 With ``--totg-source DIR`` (a checkout of Kunz and Stilman's own TOTG code,
 github.com/tobiaskunz/trajectories: Path.cpp, Trajectory.cpp; built here with
@@ -63,24 +66,20 @@ def distance_to_polyline(points: np.ndarray, q: np.ndarray) -> np.ndarray:
     return best
 
 
-def timed(robot, paths, options):
-    """Total t_e of ``paths`` one after the other, each rest to rest; wall time; every audit OK."""
-    t_e, wall, audits = 0.0, 0.0, True
-    for path in paths:
-        t0 = time.perf_counter()
-        res = cp.solve(robot, path, options)
-        wall += time.perf_counter() - t0
-        if not res.ok:
-            return float("nan"), wall, False
-        t_e += res.duration
-        audits &= res.trajectory.audit(robot).ok
-    return t_e, wall, audits
+def timed(robot, path, options):
+    """``cp.solve_sections``: t_e, wall time, and whether the joined motion's audit at 1 ms passes."""
+    t0 = time.perf_counter()
+    res = cp.solve_sections(robot, path, options)
+    wall = time.perf_counter() - t0
+    if not res.ok:
+        return float("nan"), wall, False
+    return res.duration, wall, res.trajectory.audit(robot).ok
 
 
 def dp_table(seeds: int, grid: int) -> None:
     robot = load("ur5")
     options = cp.DPOptions(grid=grid)
-    timed(robot, [JointPath(waypoints(0)[:2])], options)          # compile the kernels outside the figures
+    timed(robot, JointPath(waypoints(0)[:2]), options)          # compile the kernels outside the figures
     head = "".join(f"  d={d:<5} ratio" for d in DEVIATIONS)
     print(f"UR5 (shipped), DP on {grid} intervals; t_e in s, ratio = t_e / stop")
     print(f"seed  stop   {head}   spline ratio  spline off-tube  solve ms (d=0.05)  audits")
@@ -88,18 +87,18 @@ def dp_table(seeds: int, grid: int) -> None:
     spline_ratios = []
     for seed in range(seeds):
         wp = waypoints(seed)
-        stop, _, ok_stop = timed(robot, WaypointPath(wp, max_deviation=0.0).sections, options)
+        stop, _, ok_stop = timed(robot, WaypointPath(wp, max_deviation=0.0), options)
         row, oks = [], [ok_stop]
         wall_mid = float("nan")
         for d in DEVIATIONS:
-            t_e, wall, ok = timed(robot, [WaypointPath(wp, max_deviation=d)], options)
+            t_e, wall, ok = timed(robot, WaypointPath(wp, max_deviation=d), options)
             ratios[d].append(t_e / stop)
             row.append(f"  {t_e:7.4f} {t_e / stop:5.3f}")
             oks.append(ok)
             if d == 0.05:
                 wall_mid = wall
         spline = JointPath(wp)
-        t_sp, _, ok_sp = timed(robot, [spline], options)
+        t_sp, _, ok_sp = timed(robot, spline, options)
         oks.append(ok_sp)
         spline_ratios.append(t_sp / stop)
         off = distance_to_polyline(wp, spline.q(np.linspace(0.0, 1.0, 10_001))).max()
@@ -107,6 +106,16 @@ def dp_table(seeds: int, grid: int) -> None:
               f"        {1e3 * wall_mid:7.1f}        {'all OK' if all(oks) else 'FAILED ' + str(oks)}")
     means = "  ".join(f"d={d}: {np.mean(r):.3f} [{min(r):.3f}, {max(r):.3f}]" for d, r in ratios.items())
     print(f"mean ratio [min, max]: {means}; spline {np.mean(spline_ratios):.3f}")
+    print(f"\nseed 0, small tubes: cp.solve on {grid} uniform intervals against cp.solve_sections "
+          f"(WaypointPath.grid: {grid} and 40 across each blend)")
+    wp = waypoints(0)
+    stop, _, _ = timed(robot, WaypointPath(wp, max_deviation=0.0), options)
+    for d in (1e-4, 1e-3, 1e-2):
+        path = WaypointPath(wp, max_deviation=d)
+        uniform = cp.solve(robot, path, options)
+        refined, _, ok = timed(robot, path, options)
+        text = f"{uniform.duration:.4f} s ({uniform.duration / stop:.3f})" if uniform.ok else uniform.status.value
+        print(f"d={d:g}: uniform {text}; refined {refined:.4f} s ({refined / stop:.3f}, audit {'OK' if ok else 'FAILED'})")
 
 
 DRIVER = r"""
@@ -179,11 +188,11 @@ def totg_table(source: FsPath, grid: int) -> None:
             accel = float(np.max(np.abs(np.diff(qd, axis=0)) / 1e-3 / a))     # its 1 ms samples' differences
             path = WaypointPath(wp, max_deviation=d)
             sections = path.sections
-            t_dp, _, ok = timed(robot, sections, options)
+            t_dp, _, ok = timed(robot, path, options)
             s = np.linspace(0.0, 1.0, 10_001)
             off_dp = max(distance_to_polyline(wp, sec.q(s)).max() for sec in sections)
             # the DP in the tube TOTG's motion actually used (its largest distance to the polyline)
-            t_same, _, ok_same = timed(robot, WaypointPath(wp, max_deviation=off_totg if d > 0 else 0.0).sections,
+            t_same, _, ok_same = timed(robot, WaypointPath(wp, max_deviation=off_totg if d > 0 else 0.0),
                                        options)
             print(f"{d:13.2f}  {t_totg:8.4f}  {off_totg:12.4f}  {speed:11.4f}  {accel:12.4f}  |  {t_dp:7.4f}"
                   f"  {off_dp:12.4f}  {t_dp / t_totg:7.3f}  {'OK' if ok else 'FAILED'}    |  {t_same:18.4f}  {t_same / t_totg:7.3f}"

@@ -725,6 +725,12 @@ CASES = [
         [START, GOAL])]), CpptpValueError, ["path[1] starts", "rad from where path[0] ends"]),
     ("solve_sections number", lambda c: cp.solve_sections(c.arm, 3.0), CpptpValueError, ["path", "float"]),
     ("solve_sections empty", lambda c: cp.solve_sections(c.arm, []), CpptpValueError, ["path", "non-empty"]),
+    ("waypoint grid one interval", lambda c: WaypointPath([START, GOAL], max_deviation=0.1).grid(1), PathError,
+     ["intervals", "1", ">= 2"]),
+    ("waypoint grid per_blend negative", lambda c: WaypointPath([START, GOAL], max_deviation=0.1).grid(
+        100, per_blend=-1), PathError, ["per_blend", "-1"]),
+    ("solve_sections options dict", lambda c: cp.solve_sections(c.arm, c.path, {"grid": 10}), CpptpValueError,
+     ["options", "DPOptions"]),
 ]
 
 

@@ -104,6 +104,20 @@ def test_pinned_waypoints_are_passed_exactly_and_cut_the_sections():
         cp.project(load("ur5"), path, 100)
 
 
+def test_grid_adds_points_across_each_blend():
+    path = WaypointPath(random_waypoints(2), max_deviation=0.01)
+    grid = path.grid(200, per_blend=30)
+    assert grid[0] == 0.0 and grid[-1] == 1.0 and np.all(np.diff(grid) > 0)
+    assert np.all(np.isin(np.linspace(0, 1, 201), grid) | (np.min(np.abs(
+        np.linspace(0, 1, 201)[:, None] - grid[None, :]), axis=1) <= 1e-9))
+    for i in range(1, len(path.waypoints) - 1):
+        half = path.blend_lengths[i] / path.length
+        inside = (grid >= path.s_waypoints[i] - half - 1e-12) & (grid <= path.s_waypoints[i] + half + 1e-12)
+        assert inside.sum() >= 31                     # the blend's ends (its knots) and 29 points between
+    assert np.all(np.min(np.abs(path.interior_knots[:, None] - grid[None, :]), axis=1) < 1e-12)
+    assert WaypointPath(random_waypoints(2), max_deviation=0.0).grid(200).size == 201
+
+
 def test_zero_deviation_stops_at_every_waypoint():
     wp = random_waypoints(3, count=5)
     path = WaypointPath(wp, max_deviation=0.0)
@@ -130,11 +144,14 @@ def test_dp_duration_lies_between_the_longest_segment_and_stopping_everywhere(se
     stop_everywhere = _rest_to_rest(robot, WaypointPath(wp, max_deviation=0.0), options)
     longest = int(np.argmax(np.linalg.norm(np.diff(wp, axis=0), axis=1)))
     longest_alone = _rest_to_rest(robot, JointPath(wp[longest:longest + 2]), options)
-    durations = [_rest_to_rest(robot, WaypointPath(wp, max_deviation=d), options) for d in DEVIATIONS]
-    for d, t_e in zip(DEVIATIONS, durations):
+    # small tubes too: their short blends need the grid refined in them (WaypointPath.grid, which
+    # solve_sections uses); on 600 uniform intervals a 1e-3 rad tube is slower than stopping, or infeasible
+    tubes = (1e-4, 1e-3, *DEVIATIONS)
+    durations = [_rest_to_rest(robot, WaypointPath(wp, max_deviation=d), options) for d in tubes]
+    for d, t_e in zip(tubes, durations):
         assert longest_alone <= t_e <= stop_everywhere, (d, longest_alone, t_e, stop_everywhere)
     # a wider tube is never slower here (the blends of the narrower tubes lie inside it)
-    assert durations[0] >= durations[1] >= durations[2]
+    assert all(a >= b for a, b in zip(durations[:-1], durations[1:])), durations
 
 
 def test_solve_sections_joins_the_rest_to_rest_motions_through_the_pinned_waypoints():

@@ -20,6 +20,7 @@ from typing import TYPE_CHECKING
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
+from .. import validation as check
 from ..errors import CpptpValueError
 from ..keywords import checked_keywords
 from ..paths.base import Path, check_path
@@ -29,6 +30,7 @@ from ..robots.base import Robot
 from ..samplers import Sampler, Samples
 from ..status import Status
 from ..trajectory import Trajectory
+from .checked_options import DEFAULT_GRID
 from .options import DPOptions
 from .solve import CPResult, solve
 from .tool_limits import ToolLimits
@@ -152,6 +154,15 @@ def _joined(results: Sequence[CPResult]) -> Trajectory:
                       sampler=sampler, joint_names=first.joint_names, robot_name=first.robot_name)
 
 
+def _section_options(section: Path, options: DPOptions) -> DPOptions:
+    """``options`` with a WaypointPath's grid refined in its blends, where the grid is a count (or None)."""
+    if not isinstance(section, WaypointPath) or (options.grid is not None and np.ndim(options.grid) != 0):
+        return options
+    intervals = DEFAULT_GRID if options.grid is None else check.integer("options.grid", options.grid, lower=2,
+                                                                        integral_float=True)
+    return options.replace(grid=section.grid(intervals))
+
+
 @checked_keywords
 def solve_sections(robot: Robot, path: Path | Sequence[Path], options: DPOptions | None = None, *,
                    tool_limits: ToolLimits | None = None, scene: Scene | None = None,
@@ -167,7 +178,11 @@ def solve_sections(robot: Robot, path: Path | Sequence[Path], options: DPOptions
         waypoint), any other path (one section), or paths each starting
         where the one before ends (within :data:`JOIN_TOLERANCE`).
     options : DPOptions, optional
-        For every section (its grid is each section's).
+        For every section.  Where ``options.grid`` is a count ``N`` (or
+        None: 1000), a WaypointPath section is solved on
+        :meth:`~cpptp.paths.WaypointPath.grid` ``(N)``: ``N`` uniform
+        intervals and 40 more across each blend, which a uniform grid would
+        step over in a small tube; an explicit grid is used as given.
     tool_limits, scene, safety_distance
         As for :func:`solve`, for every section.
 
@@ -183,9 +198,14 @@ def solve_sections(robot: Robot, path: Path | Sequence[Path], options: DPOptions
     """
     t_start = time.perf_counter()
     paths = _sections(path)
+    if options is None:
+        options = DPOptions()
+    elif not isinstance(options, DPOptions):
+        raise CpptpValueError(f"options = {check.describe(options)} must be a cpptp.cp.DPOptions")
     results: list[CPResult] = []
     for k, section in enumerate(paths):
-        res = solve(robot, section, options, tool_limits=tool_limits, scene=scene, safety_distance=safety_distance)
+        res = solve(robot, section, _section_options(section, options), tool_limits=tool_limits, scene=scene,
+                    safety_distance=safety_distance)
         results.append(res)
         if not res.ok:
             setup = sum(r.timing.setup for r in results)

@@ -51,6 +51,8 @@ from ..keywords import checked_keywords
 from .base import Path
 from .spline import check_points, chordal_parameters
 
+#: Grid points of :meth:`WaypointPath.grid` closer than this (in ``s``) are merged.
+GRID_MERGE = 1e-9
 #: Largest blend deviation per unit half-length and unit ``sin θ``: ``2 h(1/2) = 5/32``.
 DEVIATION_PER_LENGTH = 5.0 / 32.0
 
@@ -226,6 +228,42 @@ class WaypointPath(Path):
         return tuple(WaypointPath(self.waypoints[a:b + 1], self.max_deviation,
                                   names=None if self.names is None else list(self.names[a:b + 1]))
                      for a, b in zip(cuts[:-1], cuts[1:]))
+
+    def grid(self, intervals: int = 1000, per_blend: int = 40) -> NDArray[np.float64]:
+        """A DP grid that resolves the blends: ``intervals`` uniform intervals and ``per_blend`` in each blend.
+
+        A small tube makes short blends of high curvature, which a uniform
+        grid steps over (a blend of 0.02 rad on a 3 rad path spans 6 of
+        1000 intervals), so the DP, holding its limits between grid points,
+        either crawls through them or finds no motion.  This grid adds
+        ``per_blend`` uniform intervals across each blend (its ends, the
+        knots, included); :func:`cpptp.cp.solve_sections` times a
+        WaypointPath on it.
+
+        Parameters
+        ----------
+        intervals : int
+            Uniform intervals over ``[0, 1]`` (>= 2).
+        per_blend : int
+            Intervals across each blend (>= 0).
+
+        Returns
+        -------
+        ndarray, shape (K,)
+            Increasing from 0 to 1; points closer than ``1e-9`` merged.
+        """
+        intervals = check.integer("intervals", intervals, lower=2, error=PathError)
+        per_blend = check.integer("per_blend", per_blend, lower=0, error=PathError)
+        pieces = [np.linspace(0.0, 1.0, intervals + 1)]
+        for i in np.flatnonzero(self.blend_lengths > 0.0):
+            half = self.blend_lengths[i] / self.length
+            pieces.append(np.linspace(self.s_waypoints[i] - half, self.s_waypoints[i] + half, per_blend + 1))
+        points = np.unique(np.clip(np.concatenate(pieces), 0.0, 1.0))
+        keep = np.concatenate([[True], np.diff(points) > GRID_MERGE])
+        points = points[keep]
+        if points[-1] != 1.0:                  # the end merged into a point just before it
+            points[-1] = 1.0
+        return points
 
     @property
     def continuity_order(self) -> float:

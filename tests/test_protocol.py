@@ -85,6 +85,18 @@ def test_cp_result(arm, seed_path):
     assert not infeasible.ok and infeasible.trajectory is None and math.isnan(infeasible.cost)
 
 
+def test_cp_sections_result(arm):
+    from cpptp.paths import WaypointPath
+
+    stops = WaypointPath([START, 0.5 * (START + GOAL) + [0.3, -0.3], GOAL], max_deviation=0.0)
+    res = cp.solve_sections(arm, stops, DPOptions(grid=200))
+    check_protocol(res, arm)
+    assert res.ok and len(res.sections) == 2 and res.solver_status == ""
+    infeasible = cp.solve_sections(Planar2DoF(max_torque=100.0), stops, DPOptions(grid=100))
+    check_protocol(infeasible, arm)
+    assert not infeasible.ok and infeasible.trajectory is None and math.isnan(infeasible.cost)
+
+
 def test_cp_solve_refuses_unknown_keywords_and_options_of_another_type(arm, seed_path):
     with pytest.raises(cpptp.CpptpValueError, match="gird = 80 is not a keyword it takes; it takes robot, path, options"):
         cp.solve(arm, seed_path, gird=80)

@@ -6,7 +6,8 @@ from .intervals import LimitEnforcement
 from .options import DPOptions
 from .projection import PathDynamics, make_grid, project
 from .profile import ProfileSampler
-from .solve import CPResult, CPStatistics, solve
+from .result import CPResult, CPStatistics
+from .solve import solve
 from .tool_limits import ToolLimits
 
 __all__ = ["PathDynamics", "project", "make_grid", "solve", "CPResult",

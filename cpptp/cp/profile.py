@@ -15,7 +15,7 @@ from .projection import PathDynamics, motion_sign
 if TYPE_CHECKING:
     from ..paths.base import Path
     from ..robots.base import Robot
-    from .solve import _Profile
+    from .result import _Profile
 
 
 @checked_keywords

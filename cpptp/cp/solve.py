@@ -9,7 +9,7 @@ whose :class:`~cpptp.Trajectory` is sampled with the exact piecewise-constant
 from __future__ import annotations
 
 import time
-from dataclasses import dataclass, field
+from dataclasses import dataclass
 from typing import TYPE_CHECKING
 
 import numpy as np
@@ -23,13 +23,13 @@ from ..rate_audit import rate_refusal
 from ..robots.base import Robot
 from ..result import Timing
 from ..status import Status
-from ..trajectory import Trajectory
 from . import controllable_sets, kernels, value_kernels
 from .checked_options import DEFAULT_GRID, Settings, check_dynamics, checked_settings
 from .jerk import jerk_limited
 from .intervals import MAX_ROUNDS, IntervalCheck, LimitEnforcement, midpoints
 from .options import DPOptions
 from .positions import position_violation
+from .result import CPResult, CPStatistics, _Profile, _Refusal
 from .profile import assemble, interval_accelerations, interval_times
 from .projection import X_CAP, PathDynamics, project, project_at
 from .tool_limits import ToolLimits, check_tool_limits, with_tool_limits
@@ -47,138 +47,10 @@ _KERNEL_STATUS = {
 }
 
 
-@checked_keywords
-@dataclass(frozen=True)
-class CPStatistics:
-    """Work of one solve (the wall times are in ``CPResult.timing``).
-
-    ``rounds`` is the number of DP runs (more than one where margins were
-    needed to hold the limits between grid points); ``interior_ratio`` the
-    largest ``|value| / limit`` inside the intervals estimated by the last check
-    (``nan`` with ``LimitEnforcement.GRID_POINTS``).
-    """
-
-    levels: int
-    evaluations: int
-    grid_points: int
-    rounds: int = 1
-    interior_ratio: float = float("nan")
-
-
-@checked_keywords
-@dataclass(frozen=True, eq=False)
-class CPResult:
-    """Result of :func:`solve`.
-
-    Attributes
-    ----------
-    status : cpptp.Status
-        ``OK``, or the failure: ``INFEASIBLE`` (no admissible speed at some
-        ``s``, or the profile stops), ``INFEASIBLE_START``, ``INFEASIBLE_END``,
-        ``INFEASIBLE_POSITION`` (the path leaves a joint's range; found before
-        any DP work), ``NUMERICAL_FAILURE``, or ``LIMITS_EXCEEDED``: the
-        profile passes a jerk or torque-rate limit of the robot (checked at
-        ``options.period``), which the DP does not plan with; its times,
-        cost and trajectory are kept, and it keeps every other limit.  With
-        ``options.jerk_steps``, such a profile is replaced by the
-        jerk-limited one of :mod:`cpptp.cp.jerk`: ``trajectory``,
-        ``duration`` and ``cost`` (its duration) are then that motion's, its
-        status ``OK`` where the audit at ``options.period`` passes (else
-        ``LIMITS_EXCEEDED``, ``NOT_CONVERGED`` or ``NUMERICAL_FAILURE``), and
-        ``s, x, u, t`` stay the DP's warm start.
-    message : str
-        What happened; for an infeasible problem, where (the ``s``) and why.
-    solver_status : str
-        ``""``: the DP is cpptp's own algorithm, whose outcome ``status`` says in full.
-    duration : float
-        ``t_e``, s (``nan`` unless ok).
-    cost : float
-        Objective (6): ``Σ Δt (1 + k_E Σ (tau/tau_max)²)``, s (``nan`` unless ok).
-    s : ndarray, shape (N+1,)
-        Grid.
-    x : ndarray, shape (N+1,)
-        ``ṡ²`` at the grid points, 1/s² (``nan`` unless ok).
-    u : ndarray, shape (N,)
-        ``s̈`` on each interval, 1/s².
-    t : ndarray, shape (N+1,)
-        Time at the grid points, s.
-    mvc : ndarray, shape (N+1,)
-        Maximum velocity curve (largest admissible ``x``; −1 where none), 1/s².
-    controllable : ndarray, shape (N+1, 2)
-        Controllable set ``[x_lo, x_hi]`` per grid point (−1 where not computed).
-    fail_s : float or None
-        Path parameter where the problem was found infeasible.
-    trajectory : Trajectory or None
-        The motion (None unless ok).
-    dynamics : PathDynamics
-        The projected dynamics used.
-    stats : CPStatistics
-        Work of the DP (levels, evaluations, rounds).
-    timing : cpptp.Timing
-        ``setup``: projection onto the path (and its interval midpoints);
-        ``solve``: DP rounds and the trajectory; ``build`` is 0.
-    options : DPOptions
-        The options solved with (``levels`` resolved).
-    """
-
-    status: Status
-    message: str
-    solver_status: str
-    duration: float
-    cost: float
-    s: NDArray[np.float64]
-    x: NDArray[np.float64]
-    u: NDArray[np.float64]
-    t: NDArray[np.float64]
-    mvc: NDArray[np.float64]
-    controllable: NDArray[np.float64]
-    fail_s: float | None
-    trajectory: Trajectory | None
-    dynamics: PathDynamics = field(repr=False)
-    stats: CPStatistics
-    timing: Timing
-    options: DPOptions | None = None
-
-    @property
-    def ok(self) -> bool:
-        return self.status.ok
-
-
 #: Relative slack when a boundary speed is compared with the MVC or the
 #: controllable set: those come out of a bisection to 1e-13 (cp/kernels.py),
 #: so a speed requested right at the edge is not refused for round-off.
 BOUNDARY_RTOL = 1e-12
-
-
-@dataclass(frozen=True)
-class _Profile:
-    """The DP's output on one set of bounds (one round of :func:`solve`)."""
-
-    status: Status
-    message: str
-    fail_s: float | None
-    x: NDArray[np.float64]
-    mvc: NDArray[np.float64]
-    k_lo: NDArray[np.float64]
-    k_hi: NDArray[np.float64]
-    evaluations: int
-    #: The row bounds (N+1, R) it was solved on (None where no DP ran).
-    lo: NDArray[np.float64] | None = None
-    hi: NDArray[np.float64] | None = None
-
-
-@dataclass(frozen=True)
-class _Refusal:
-    """Why a DP round ends without a profile: its status, its message and the ``s`` where it failed."""
-
-    status: Status
-    message: str
-    fail_s: float
-
-    def profile(self, x: NDArray[np.float64], mvc: NDArray[np.float64], k_lo: NDArray[np.float64],
-                k_hi: NDArray[np.float64], evaluations: int = 0) -> _Profile:
-        """The failed round's profile, with what it had computed (``x`` all ``nan``)."""
-        return _Profile(self.status, self.message, self.fail_s, x, mvc, k_lo, k_hi, evaluations)
 
 
 def _run_dp(pd: PathDynamics, lo: NDArray[np.float64], hi: NDArray[np.float64], xcap: NDArray[np.float64],

@@ -101,6 +101,11 @@ def _write_damaged_files(folder: FsPath, tr: cpptp.Trajectory) -> None:
             member = io.BytesIO()
             np.save(member, getattr(tr, key))
             archive.writestr(f"{key}.npy", lying.getvalue() + bytes(64) if key == "q" else member.getvalue())
+    # -- issue 19: task scene --
+    with open(folder / "huge.stl", "wb") as f:
+        f.truncate(2 ** 40)
+    (folder / "garbage.stl").write_text("not a mesh at all\n")
+    (folder / "dtd.srdf").write_text('<!DOCTYPE robot [<!ENTITY a "b">]><robot name="r"/>\n')
 
 
 @pytest.fixture(scope="module")
@@ -139,6 +144,24 @@ class _NoneExecutor:
 
     def __repr__(self):
         return "<NoneExecutor>"
+
+
+def _files_task(c, **sections):
+    """:func:`_seed_task` read as ``task.toml`` in the folder of the damaged files (``c.files``)."""
+    from cpptp.tasks import parse_task
+
+    data = tomllib.loads((FsPath(__file__).resolve().parents[1] / "examples" / "tasks" / "seed_arm.toml").read_text())
+    data.update(sections)
+    return parse_task(data, str(c.files / "task.toml"))
+
+
+#: Obstacle tables of a task file: a good sphere, and one with ``changes``.
+def _ball(**changes):
+    return {"type": "sphere", "radius": 0.1, "position": [0.5, 0.0, 0.0], **changes}
+
+
+def _mesh(file):
+    return [{"type": "mesh", "file": file}]
 
 
 def _seed_task(**sections):
@@ -699,6 +722,72 @@ CASES = [
      ["max_evals = 10", "did you mean 'max_evaluations'"]),
     ("multistart unknown keyword", lambda c: multistart(c.arm, c.variables, jobs=2), CpptpValueError,
      ["multistart", "jobs = 2"]),
+    # -- issue 19: task files' [[obstacles]] and [scene] (cpptp/tasks/scene_tables.py) ---------
+    ("task obstacle size negative", lambda c: _seed_task(obstacles=[{"type": "box", "size": [0.1, -0.2, 0.1],
+                                                                     "position": [0, 0, 0]}]), TaskFileError,
+     ["task.toml", "obstacles[0].size", "-0.2", "> 0"]),
+    ("task obstacle third bad", lambda c: _seed_task(obstacles=[_ball(), _ball(name="b"), {
+        "type": "box", "size": [0.1, 0.1], "position": [0, 0, 0]}]), TaskFileError,
+     ["obstacles[2].size", "[0.1, 0.1]", "3 numbers"]),
+    ("task obstacle type unknown", lambda c: _seed_task(obstacles=[_ball(type="cone")]), TaskFileError,
+     ["obstacles[0].type", "'cone'", "'box'"]),
+    ("task obstacle type missing", lambda c: _seed_task(obstacles=[{"radius": 0.1, "position": [0, 0, 0]}]),
+     TaskFileError, ["obstacles[0].type is required", "'sphere'"]),
+    ("task obstacle unknown key", lambda c: _seed_task(obstacles=[_ball(size=[1, 1, 1])]), TaskFileError,
+     ["'obstacles[0].size'", "'sphere'", "'radius'"]),
+    ("task obstacle position missing", lambda c: _seed_task(obstacles=[{"type": "box", "size": [1, 1, 1]}]),
+     TaskFileError, ["obstacles[0].position is required", "'box'"]),
+    ("task obstacle position nan", lambda c: _seed_task(obstacles=[_ball(position=[0, NAN, 0])]), TaskFileError,
+     ["obstacles[0].position", "nan", "3 numbers"]),
+    ("task obstacle radius string", lambda c: _seed_task(obstacles=[_ball(radius="0.1")]), TaskFileError,
+     ["obstacles[0].radius", "'0.1'", "> 0"]),
+    ("task obstacle length zero", lambda c: _seed_task(obstacles=[{"type": "capsule", "radius": 0.1, "length": 0,
+                                                                   "position": [0, 0, 0]}]), TaskFileError,
+     ["obstacles[0].length", "0", "> 0"]),
+    ("task obstacle rpy bool", lambda c: _seed_task(obstacles=[{"type": "cylinder", "radius": 0.1, "length": 1,
+                                                                "position": [0, 0, 0], "rpy": [True, 0, 0]}]),
+     TaskFileError, ["obstacles[0].rpy", "True"]),
+    ("task obstacle name number", lambda c: _seed_task(obstacles=[_ball(name=7)]), TaskFileError,
+     ["obstacles[0].name", "7", "string"]),
+    ("task obstacle not a table", lambda c: _seed_task(obstacles=[3]), TaskFileError, ["obstacles[0]", "3", "table"]),
+    ("task obstacles names twice", lambda c: _seed_task(obstacles=[_ball(name="a"), _ball(name="a")]),
+     TaskFileError, ["task.toml", "obstacles[1]", "'a'", "twice"]),
+    ("task obstacles a table", lambda c: _seed_task(obstacles={"type": "box"}), TaskFileError,
+     ["obstacles", "'box'", "array of tables"]),
+    ("task obstacles too many", lambda c: _seed_task(obstacles=[_ball()] * 1001), TaskFileError,
+     ["task.toml", "1001", "at most 1000"]),
+    ("task mesh scale zero", lambda c: _seed_task(obstacles=[{"type": "mesh", "file": "m.stl", "scale": [1, 0, 1]}]),
+     TaskFileError, ["obstacles[0].scale", "[1, 0, 1]", "> 0"]),
+    ("task mesh absolute", lambda c: _files_task(c, obstacles=_mesh(str(c.files / "garbage.stl"))), TaskFileError,
+     ["obstacles[0].file", "garbage.stl", "relative to the task file's folder"]),
+    ("task mesh escapes", lambda c: _files_task(c, obstacles=_mesh("../outside.stl")), TaskFileError,
+     ["obstacles[0].file", "'../outside.stl'", "leaves the task file's folder"]),
+    ("task mesh suffix", lambda c: _files_task(c, obstacles=_mesh("good.csv")), TaskFileError,
+     ["obstacles[0].file", "'good.csv'", ".stl or .obj or .dae"]),
+    ("task mesh missing", lambda c: _files_task(c, obstacles=_mesh("none.stl")), TaskFileError,
+     ["obstacles[0].file", "'none.stl'", "not a file"]),
+    ("task mesh huge", lambda c: _files_task(c, obstacles=_mesh("huge.stl")), TaskFileError,
+     ["obstacles[0].file", "'huge.stl'", "1099511627776 bytes", "at most 67108864"]),
+    ("task mesh not a mesh", lambda c: _files_task(c, obstacles=_mesh("garbage.stl")), TaskFileError,
+     ["obstacles[0]", "garbage.stl", "cannot read"]),
+    ("task scene a number", lambda c: _seed_task(scene=3), TaskFileError, ["scene = 3", "table"]),
+    ("task scene unknown key", lambda c: _seed_task(scene={"margin": 0.1}, obstacles=[_ball()]), TaskFileError,
+     ["'scene.margin'", "'safety_distance'"]),
+    ("task scene safety negative", lambda c: _seed_task(scene={"safety_distance": -0.1}, obstacles=[_ball()]),
+     TaskFileError, ["scene.safety_distance", "-0.1", ">= 0"]),
+    ("task scene self_collision string", lambda c: _seed_task(scene={"self_collision": "yes"}), TaskFileError,
+     ["scene.self_collision", "'yes'", "true or false"]),
+    ("task scene srdf without self collision", lambda c: _files_task(c, scene={"srdf": "dtd.srdf"},
+                                                                     obstacles=[_ball()]), TaskFileError,
+     ["scene.srdf", "'dtd.srdf'", "self_collision = true"]),
+    ("task scene srdf dtd", lambda c: _files_task(c, scene={"srdf": "dtd.srdf", "self_collision": True}),
+     TaskFileError, ["scene.srdf", "'dtd.srdf'", "DTD"]),
+    ("task scene srdf suffix", lambda c: _files_task(c, scene={"srdf": "good.json", "self_collision": True}),
+     TaskFileError, ["scene.srdf", "'good.json'", ".srdf"]),
+    ("task scene nothing to check", lambda c: _seed_task(scene={"safety_distance": 0.02}), TaskFileError,
+     ["task.toml", "[scene]", "nothing to check"]),
+    ("task scene planar robot", lambda c: __import__("cpptp.tasks").tasks.build_scene(
+        _seed_task(obstacles=[_ball()]), c.arm), TaskFileError, ["task.toml", "[[obstacles]]", "'planar2dof'"]),
 ]
 
 

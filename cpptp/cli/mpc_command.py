@@ -98,6 +98,11 @@ def run_mpc(args: Namespace) -> int:
 
         raise TaskFileError(f"{task.source}: [limits.tool] is set, and the NMPC of cpptp mpc does not know the "
                             f"tool limits; run cpptp solve, ptp or compare on it")
+    if task.scene is not None:
+        from ..tasks import TaskFileError
+
+        raise TaskFileError(f"{task.source}: the task has [[obstacles]] (or [scene]), and the NMPC of cpptp mpc "
+                            f"does not avoid them; run cpptp solve or compare on it")
     folder = None if args.out is None else OutputFolder(args.out, args.overwrite)   # refused before the work
     progress = not (args.quiet or args.json) and sys.stderr.isatty()
     run, plant = _closed_loop(task, progress)

@@ -1,7 +1,7 @@
 """What :func:`cpptp.compare.compare` measures on every motion, by the same code whatever made it.
 
 Energy (docs/theory.md eq. 8) and control energy at :data:`AUDIT_DT`, the
-limit audit at :data:`AUDIT_DT`, and the open-loop replay of the motion's
+limit audit at :data:`AUDIT_DT` (with a scene, the clearance too), and the open-loop replay of the motion's
 torques through the robot (:func:`cpptp.simulate`).
 """
 
@@ -18,6 +18,7 @@ from ..tool_audit import TOOL_JOINT
 if TYPE_CHECKING:
     from ..cp import ToolLimits
     from ..robots import Robot
+    from ..scene import Scene
     from ..simulate import SimulationResult
     from ..trajectory import Trajectory
 
@@ -50,14 +51,20 @@ class Measurements:
         Largest ``|value| / limit`` over every limit at :data:`AUDIT_DT`.
     replay_error : float
         ``max_k |q_sim,k(t_e) − q_k(t_e)|`` of the open-loop replay, rad.
+    clearance : float
+        The smallest signed distance between any link and any obstacle (and
+        the self-collision pairs) along the motion, m, proved between the
+        audit's samples (:meth:`cpptp.scene.Scene.audit`); nan without a scene.
     note : str
-        What did not pass: a jump the audit found, a replay that diverged ("" where both passed).
+        What did not pass: a jump the audit found, a clearance under the
+        safety distance, a replay that diverged ("" where all passed).
     """
 
     energy: float = float("nan")
     control_energy: float = float("nan")
     audit_worst: float = float("nan")
     replay_error: float = float("nan")
+    clearance: float = float("nan")
     note: str = ""
 
 
@@ -81,17 +88,21 @@ def replay(robot: Robot, trajectory: Trajectory, replay_dt: float) -> Simulation
 
 @checked_keywords
 def measure(robot: Robot, trajectory: Trajectory | None, replay_dt: float | None,
-            tool_limits: ToolLimits | None = None) -> Measurements:
+            tool_limits: ToolLimits | None = None, scene: Scene | None = None,
+            safety_distance: float = 0.0) -> Measurements:
     """The :class:`Measurements` of ``trajectory`` on ``robot`` (all nan where it is None).
 
     ``replay_dt`` is the largest RK4 step of the replay, s (None: no replay,
     ``replay_error`` nan; the audit still runs).  ``tool_limits``:
     checked by the audit too (``audit_worst`` covers them), and the note says
-    how close the motion comes to each.
+    how close the motion comes to each.  ``scene``: the audit checks that
+    every link keeps ``safety_distance`` (m) from its obstacles too, and
+    ``clearance`` is what it proved.
     """
     if trajectory is None:
         return Measurements()
-    audit = trajectory.audit(robot, dt=AUDIT_DT, tool_limits=tool_limits)
+    audit = trajectory.audit(robot, dt=AUDIT_DT, tool_limits=tool_limits, scene=scene,
+                             safety_distance=safety_distance)
     sim = None if replay_dt is None else replay(robot, trajectory, replay_dt)
     notes = [f"audit: {c.limit} {c.value:.6g} of {c.bound:.6g} {TOOL_UNITS[c.limit]} (ratio {c.ratio:.6f})"
              for c in audit.checks if c.joint == TOOL_JOINT]
@@ -99,8 +110,11 @@ def measure(robot: Robot, trajectory: Trajectory | None, replay_dt: float | None
         jump = audit.worst_jump()
         notes.append(f"audit: the {jump.quantity} of joint {jump.joint} jumps by {jump.jump:.3g} "
                      f"at t = {jump.time:.6g} s")
+    if audit.clearance is not None and not audit.clearance.ok:
+        notes.append(f"audit: {audit.clearance.message}")
     if sim is not None and not sim.ok:
         notes.append(f"replay: {sim.message}")
     return Measurements(energy=trajectory.energy(dt=AUDIT_DT), control_energy=trajectory.control_energy(dt=AUDIT_DT),
                         audit_worst=float(audit.worst_ratio), replay_error=float("nan") if sim is None else float(sim.final_position_error),
+                        clearance=float("nan") if audit.clearance is None else float(audit.clearance.distance),
                         note="; ".join(notes))

@@ -20,8 +20,8 @@ from ..errors import CpptpError, CpptpValueError
 from ..keywords import checked_keywords
 from ..result import Timing
 from ..status import Status
-from ..tasks import (ComparisonMethod, Task, TaskFileError, build_robot, ocp_solver_options, ocp_transcription,
-                     path_variables, start_q, tool_limits)
+from ..tasks import (ComparisonMethod, Task, TaskFileError, build_robot, build_scene, ocp_solver_options,
+                     ocp_transcription, path_variables, start_q, tool_limits)
 from ..tasks.reader import TOOL_LIMITED_METHODS
 from .measure import REPLAY_DT, measure
 from .path_record import PathRecord, initial_path_record, search_path_record
@@ -34,9 +34,10 @@ if TYPE_CHECKING:
     from ..ptp import JointSpaceVariables, PtPResult, TaskSpaceVariables
     from ..ptp.multistart import RunExecutor
     from ..robots import Robot
+    from ..scene import Scene
     from .table import MethodResult
 
-__all__ = ["compare"]
+__all__ = ["compare", "SCENE_METHODS"]
 
 #: Grid of the warm-up solve: coarse, since it only has to load the DP kernels.
 _WARM_UP_GRID = 20
@@ -45,6 +46,14 @@ _PTP_EXTRA_SOLVES = 1
 #: DP solves of a multi-start beyond its runs' evaluations: its own initial path, the best
 #: path rebuilt, and the re-solve on the final grid.
 _MULTISTART_EXTRA_SOLVES = 3
+
+#: The methods whose rows avoid the obstacles of a task's ``[[obstacles]]``: their solver calls
+#: take ``scene=`` and ``safety_distance=`` (:meth:`_Methods.scene_keywords`).  On a task with a
+#: scene, every other method's row is "not supported" (:func:`_not_supported_row`) instead of a
+#: motion that ignores the obstacles.  Switching a method on is adding it here: its calls already
+#: pass the keywords (``ptp.solve``/``multistart``: PtP, multi-start and time–energy rows;
+#: ``ocp.prepare``: the OCP rows; the hybrid OCP needs both its PtP guess and its OCP).
+SCENE_METHODS = frozenset({ComparisonMethod.DP_STRAIGHT})
 
 
 @dataclass(frozen=True, eq=False)
@@ -68,6 +77,10 @@ class _Setup:
     replay_dt: float | None
     #: The task's ``[limits.tool]``: held by the DP and PtP rows and checked by every row's audit.
     tool_limits: ToolLimits | None = None
+    #: The task's work cell (None without ``[[obstacles]]``): held by :data:`SCENE_METHODS`, audited in every row.
+    scene: Scene | None = None
+    #: How far every link keeps from every obstacle, m.
+    safety_distance: float = 0.0
 
 
 @dataclass(frozen=True, eq=False)
@@ -95,6 +108,8 @@ class _Outcome:
     #: Measure the motion (None: where ``ok``).
     measured: bool | None = None
     path: PathRecord | None = None
+    #: The row's clearance where no motion is measured, m (a refused path's); None: the motion's audit.
+    clearance: float | None = None
 
 
 def _row(setup: _Setup, method: ComparisonMethod, result: MethodResult, outcome: _Outcome,
@@ -108,7 +123,8 @@ def _row(setup: _Setup, method: ComparisonMethod, result: MethodResult, outcome:
     # measured: ok motions, and converged ones whose own check failed (LIMITS_EXCEEDED,
     # INACCURATE), so that the row shows by how much; not the iterate of a failed solve
     measured = outcome.ok if outcome.measured is None else outcome.measured
-    m = measure(setup.robot, result.trajectory if measured else None, setup.replay_dt, setup.tool_limits)
+    m = measure(setup.robot, result.trajectory if measured else None, setup.replay_dt, setup.tool_limits,
+                scene=setup.scene, safety_distance=setup.safety_distance)
     message = outcome.message
     if m.note:
         message = f"{message} ({m.note})" if message else m.note
@@ -120,7 +136,9 @@ def _row(setup: _Setup, method: ComparisonMethod, result: MethodResult, outcome:
                          timing=outcome.timing, guess_time=float(guess),
                          end_to_end_time=float(robot + outcome.timing.total + guess), solves=int(outcome.solves),
                          iterations=int(outcome.iterations), audit_worst=m.audit_worst,
-                         replay_error=m.replay_error, message=message, path=outcome.path, result=result)
+                         replay_error=m.replay_error,
+                         clearance=m.clearance if outcome.clearance is None else outcome.clearance,
+                         message=message, path=outcome.path, result=result)
 
 
 def _failed_row(setup: _Setup, method: ComparisonMethod, exc: Exception) -> ComparisonRow:
@@ -131,6 +149,22 @@ def _failed_row(setup: _Setup, method: ComparisonMethod, exc: Exception) -> Comp
                          robot_time=float(setup.robot_time), timing=None, guess_time=nan, end_to_end_time=nan,
                          solves=0, iterations=0, audit_worst=nan, replay_error=nan,
                          message=f"{type(exc).__name__}: {exc}")
+
+
+def _not_supported_row(setup: _Setup, method: ComparisonMethod) -> ComparisonRow:
+    """The row of a method outside :data:`SCENE_METHODS` on a task with a scene: not run, ``Status.FAILED``.
+
+    Its solver would plan as if the cell were empty; a motion through the
+    fixture with status ok is what this row must never show.
+    """
+    nan = float("nan")
+    return ComparisonRow(task=setup.task.name, method=method, status=Status.FAILED, ok=False, solver_status=None,
+                         duration=nan, search_duration=nan, cost=nan, energy=nan, control_energy=nan,
+                         robot_time=float(setup.robot_time), timing=None, guess_time=nan, end_to_end_time=nan,
+                         solves=0, iterations=0, audit_worst=nan, replay_error=nan,
+                         message=f"not supported: the {method.value} row does not avoid obstacles yet, and the "
+                                 f"task has [[obstacles]]; not run (rows that avoid them: "
+                                 f"{sorted(m.value for m in SCENE_METHODS)})")
 
 
 def _ptp_solves(res: PtPResult) -> int:
@@ -206,6 +240,7 @@ def _prepare(task: Task, robot: Robot | None, replay_dt: float | None, progress:
     initial_path = variables.path(variables.initial)
     tool = tool_limits(task, robot)
     q_start = start_q(task, robot)
+    scene = build_scene(task, robot)      # its collision model too: no row's clock holds the build
     _warm_up(robot, initial_path, methods)
     dp = DPOptions(grid=task.grid, levels=task.levels)
     ptp_options = dict(options=dp, final_grid=task.final_grid, max_evaluations=task.max_evaluations,
@@ -213,7 +248,7 @@ def _prepare(task: Task, robot: Robot | None, replay_dt: float | None, progress:
     q_end = np.asarray(initial_path.q(1.0), dtype=float)
     return _Setup(task=task, robot=robot, robot_time=robot_time, variables=variables, initial_path=initial_path,
                   q_start=q_start, q_end=q_end, dp=dp, ptp_options=ptp_options, replay_dt=replay_dt,
-                  tool_limits=tool)
+                  tool_limits=tool, scene=scene, safety_distance=task.safety_distance)
 
 
 class _Methods:
@@ -235,8 +270,19 @@ class _Methods:
             ComparisonMethod.OCP_HYBRID: self._ocp_hybrid, ComparisonMethod.PTP_TIME_ENERGY: self._ptp_time_energy,
             ComparisonMethod.OCP_TIME_ENERGY: self._ocp_time_energy}
 
+    def scene_keywords(self) -> dict[str, Any]:
+        """``scene=`` and ``safety_distance=`` for a solver call of a row in :data:`SCENE_METHODS` ({} without a scene).
+
+        :meth:`run` runs no other row on a task with a scene, so a solver
+        that does not take them yet never sees them.
+        """
+        s = self.setup
+        return {} if s.scene is None else {"scene": s.scene, "safety_distance": s.safety_distance}
+
     def run(self, method: ComparisonMethod) -> ComparisonRow:
         """The row of ``method``; one that breaks down is a row with status ``error``."""
+        if self.setup.scene is not None and method not in SCENE_METHODS:
+            return _not_supported_row(self.setup, method)
         try:
             return self._handlers[method](method)
         except CpptpValueError:
@@ -250,7 +296,8 @@ class _Methods:
         from ..ptp import solve as ptp_solve
 
         if self.single is None:
-            res = ptp_solve(self.setup.robot, self.setup.variables, **self.setup.ptp_options)
+            res = ptp_solve(self.setup.robot, self.setup.variables, **self.setup.ptp_options,
+                            **self.scene_keywords())
             self.single = _TimedPtP(res, res.timing.total)
         return self.single
 
@@ -259,10 +306,14 @@ class _Methods:
         from ..cp import solve
 
         s = self.setup
-        res = solve(s.robot, s.initial_path, s.dp.replace(grid=s.task.final_grid), tool_limits=s.tool_limits)
+        res = solve(s.robot, s.initial_path, s.dp.replace(grid=s.task.final_grid), tool_limits=s.tool_limits,
+                    **self.scene_keywords())
+        # a path the scene refuses has no motion to audit: the row's clearance is the path's own
+        refused = s.scene is not None and res.status is Status.CONSTRAINT_VIOLATED
+        clearance = s.scene.clearance(s.robot, s.initial_path).distance if refused and s.scene is not None else None
         outcome = _Outcome(status=res.status, ok=res.ok, message=res.message, duration=res.duration,
                            search_duration=res.duration, cost=res.cost, timing=res.timing, solves=1,
-                           path=initial_path_record(s.task.space, s.variables, res))
+                           path=initial_path_record(s.task.space, s.variables, res), clearance=clearance)
         return _row(s, method, res, outcome)
 
     def _ptp(self, method: ComparisonMethod) -> ComparisonRow:
@@ -276,7 +327,7 @@ class _Methods:
 
         s = self.setup
         res = multistart(s.robot, s.variables, starts=s.task.starts, seed=s.task.seed, executor=self.executor,
-                         **s.ptp_options)
+                         **s.ptp_options, **self.scene_keywords())
         assert isinstance(res.best, PtPResult)     # a PtP multi-start's best run
         self.best_multistart = _TimedPtP(res.best, res.timing.total)
         # without runs (the initial path is infeasible) its own initial path was the only DP solve
@@ -293,7 +344,7 @@ class _Methods:
 
         s = self.setup
         time_energy: dict[str, Any] = dict(s.ptp_options, options=s.dp.replace(energy_weight=s.task.energy_weight))
-        res = ptp_solve(s.robot, s.variables, **time_energy)
+        res = ptp_solve(s.robot, s.variables, **time_energy, **self.scene_keywords())
         self.time_energy = _TimedPtP(res, res.timing.total)
         return _row(s, method, res, _ptp_outcome(s, res, _ptp_solves(res)))
 
@@ -302,7 +353,8 @@ class _Methods:
         from .. import ocp
 
         s = self.setup
-        return ocp.prepare(s.robot, problem, ocp_transcription(s.task), options=ocp_solver_options(s.task))
+        return ocp.prepare(s.robot, problem, ocp_transcription(s.task), options=ocp_solver_options(s.task),
+                           **self.scene_keywords())
 
     def _solve_ocp(self, method: ComparisonMethod, prepared: PreparedOCP, guess: _TimedPtP | None) -> ComparisonRow:
         """The prepared OCP from ``guess``'s motion (None: the OCP's default guess).

@@ -96,6 +96,12 @@ class ComparisonRow:
         Largest ``|value| / limit`` over every limit at 1 ms.
     replay_error : float
         ``max_k |q_sim,k(t_e) − q_k(t_e)|`` of the open-loop replay, rad.
+    clearance : float
+        On a task with a scene: the smallest signed distance between any link
+        and any obstacle, m (negative: they overlap by that much), proved
+        along the row's motion by its audit at 1 ms, or along the path the
+        DP refused (``constraint_violated``) where there is no motion; nan
+        without a scene, or without either.
     message : str
         The result's message, and what the audit or the replay found where they did not pass.
     path : PathRecord or None
@@ -125,6 +131,7 @@ class ComparisonRow:
     replay_error: float
     message: str
     path: PathRecord | None = None
+    clearance: float = float("nan")
     result: MethodResult | None = field(default=None, repr=False)
 
     @property
@@ -145,14 +152,16 @@ class ComparisonRow:
                 "timing": None if self.timing is None else {k: getattr(self.timing, k) for k in _TIMING_FIELDS},
                 "guess_time": _number(self.guess_time), "end_to_end_time": _number(self.end_to_end_time),
                 "solves": self.solves, "iterations": self.iterations, "audit_worst": _number(self.audit_worst),
-                "replay_error": _number(self.replay_error), "message": self.message,
+                "replay_error": _number(self.replay_error), "clearance": _number(self.clearance),
+                "message": self.message,
                 "path": None if self.path is None else self.path.to_dict()}
 
     @classmethod
     def from_dict(cls, data: dict[str, Any]) -> ComparisonRow:
         """The row :meth:`to_dict` wrote (None numbers as nan; no :attr:`result`)."""
         floats = ("duration", "search_duration", "cost", "energy", "control_energy", "robot_time", "guess_time",
-                  "end_to_end_time", "audit_worst", "replay_error")
+                  "end_to_end_time", "audit_worst", "replay_error", "clearance")
+        data = {"clearance": None, **data}     # a row written before the clearance column
         timing, path = data["timing"], data["path"]
         return cls(task=data["task"], method=ComparisonMethod(data["method"]), status=Status(data["status"]),
                    ok=bool(data["ok"]), solver_status=data["solver_status"],
@@ -173,11 +182,11 @@ class ComparisonRow:
 #: flattened to ``timing.build`` … ``timing.total`` (the path is in the JSON only).
 COLUMNS = ("task", "method", "status", "ok", "solver_status", "duration", "search_duration", "cost", "energy",
            "control_energy", "robot_time", *(f"timing.{k}" for k in _TIMING_FIELDS), "guess_time",
-           "end_to_end_time", "solves", "iterations", "audit_worst", "replay_error", "message")
+           "end_to_end_time", "solves", "iterations", "audit_worst", "replay_error", "clearance", "message")
 
 _HEADER = ("method", "status", "duration [s]", "search duration [s]", "energy [J]", "control energy [Nm²s]",
            "robot [s]", "build [s]", "setup [s]", "solve [s]", "guess [s]", "end to end [s]", "DP solves",
-           "IPOPT it", "audit 1 ms", "replay end [rad]")
+           "IPOPT it", "audit 1 ms", "replay end [rad]", "clearance [m]")
 
 
 def _number(value: float) -> float | None:
@@ -199,7 +208,7 @@ def _cells(r: ComparisonRow) -> list[str]:
     return [r.method.value, r.status.value, _fmt(r.duration, ".5f"), _fmt(r.search_duration, ".5f"), _fmt(r.energy, ".1f"),
             _fmt(r.control_energy, ".4g"), _fmt(r.robot_time, ".3f"), *(_fmt(p, ".3f") for p in parts),
             _fmt(r.guess_time, ".3f"), _fmt(r.end_to_end_time, ".3f"), str(r.solves), str(r.iterations),
-            _fmt(r.audit_worst, ".6f"), _fmt(r.replay_error, ".1e")]
+            _fmt(r.audit_worst, ".6f"), _fmt(r.replay_error, ".1e"), _fmt(r.clearance, ".4f")]
 
 
 @checked_keywords

@@ -35,13 +35,21 @@ their bounds, the DP grid, the PtP and OCP settings and which methods
     solver = "rti"                 # or "ipopt", "sqp"
     noise_std = 0.0
     plant = { b1 = 180.0, b2 = 45.0 }   # plant model overrides (model error)
+    [scene]                        # optional: the work cell (cpptp.tasks.scene_tables)
+    safety_distance = 0.02         # m, every link from every obstacle
+    [[obstacles]]                  # one table per obstacle, in the robot's base frame
+    type = "box"                   # or "sphere", "cylinder", "capsule", "mesh"
+    size = [0.2, 0.3, 0.4]         # m (radius, length, file, scale for the others)
+    position = [-0.6, -0.1, 0.15]  # m, and rpy = [roll, pitch, yaw] rad
 
 Every key is checked: an unknown key, a wrong type or a bad value raises
 :class:`TaskFileError` naming the key (``path.lower``), the value and the file.
 
-The package has three parts: :mod:`cpptp.tasks.task` (the record
+The package has four parts: :mod:`cpptp.tasks.task` (the record
 :class:`Task` and the enums of its fields), :mod:`cpptp.tasks.reader`
-(:func:`load_task`, :func:`parse_task`) and :mod:`cpptp.tasks.build` (the
+(:func:`load_task`, :func:`parse_task`), :mod:`cpptp.tasks.scene_tables` (the
+``[[obstacles]]`` and ``[scene]`` tables, read into a :class:`cpptp.scene.Scene`)
+and :mod:`cpptp.tasks.build` (the
 robot, plant, end configurations, path variables and OCP pieces a task
 names)::
 
@@ -53,7 +61,7 @@ names)::
 
 from __future__ import annotations
 
-from .build import (build_plant, build_robot, goal_q, ocp_solver_options, ocp_transcription, path_variables,
+from .build import (build_plant, build_robot, build_scene, goal_q, ocp_solver_options, ocp_transcription, path_variables,
                     start_q, tool_limits)
 from .reader import TASK_FILE_IPOPT_OPTIONS, TASK_NAME, load_task, parse_task
 from .task import (DEFAULT_METHODS, MPC_DEFAULTS, ComparisonMethod, MPCSolver, PathSpace, Task, TaskFileError,
@@ -62,4 +70,4 @@ from .task import (DEFAULT_METHODS, MPC_DEFAULTS, ComparisonMethod, MPCSolver, P
 __all__ = ["Task", "TaskFileError", "PathSpace", "ComparisonMethod", "Transcription", "MPCSolver",
            "DEFAULT_METHODS", "MPC_DEFAULTS", "parse_task", "load_task", "build_robot", "build_plant", "start_q",
            "goal_q", "path_variables", "ocp_transcription", "ocp_solver_options", "TASK_NAME",
-           "TASK_FILE_IPOPT_OPTIONS", "tool_limits"]
+           "TASK_FILE_IPOPT_OPTIONS", "tool_limits", "build_scene"]

@@ -24,9 +24,10 @@ if TYPE_CHECKING:
     from ..ocp import Method, SolverOptions
     from ..ptp import JointSpaceVariables, TaskSpaceVariables
     from ..robots import Robot
+    from ..scene import Scene
 
 __all__ = ["NONE_OPTIONS", "build_robot", "build_plant", "start_q", "goal_q", "path_variables", "ocp_transcription",
-           "ocp_solver_options", "tool_limits"]
+           "ocp_solver_options", "tool_limits", "build_scene"]
 
 #: The ``robot.options`` keys whose value ``"none"`` stands for ``None``: the
 #: assumed parts of a shipped model a task file may drop, and the limits it may switch off.
@@ -197,3 +198,22 @@ def tool_limits(task: Task, robot: Robot | None = None) -> ToolLimits | None:
     except CpptpValueError as exc:
         raise TaskFileError(f"{task.source}: [limits.tool] {exc}") from exc
     return limits
+
+
+@checked_keywords
+def build_scene(task: Task, robot: Robot) -> Scene | None:
+    """The task's :class:`cpptp.scene.Scene` with its collision model for ``robot`` built (None without one).
+
+    Built here, before any method runs, so that a cell the robot cannot
+    have (the planar seed arm has no geometry; an obstacle named like a
+    link; an SRDF Pinocchio cannot read) is a :class:`TaskFileError` naming
+    the file, not a failure of the first row, and so that no row's timing
+    holds the build.
+    """
+    if task.scene is None:
+        return None
+    try:
+        task.scene.cell(robot)
+    except CpptpValueError as exc:
+        raise TaskFileError(f"{task.source}: [[obstacles]] / [scene]: {exc}") from exc
+    return task.scene

@@ -20,6 +20,7 @@ from numpy.typing import NDArray
 from ..keywords import checked_keywords
 from ..memory import grid_guard, memory_guard
 from ..trajectory_files import FilePath
+from .scene_tables import scene_fields
 from .task import (DEFAULT_METHODS, MPC_DEFAULTS, ComparisonMethod, MPCSolver, PathSpace, Task, TaskFileError,
                    Transcription)
 
@@ -39,7 +40,8 @@ TOOL_LIMITED_METHODS = frozenset({ComparisonMethod.DP_STRAIGHT, ComparisonMethod
                                   ComparisonMethod.PTP_TIME_ENERGY})
 
 _KEYS = {
-    "": {"name", "description", "robot", "start", "goal", "path", "dp", "ptp", "ocp", "methods", "mpc", "limits"},
+    "": {"name", "description", "robot", "start", "goal", "path", "dp", "ptp", "ocp", "methods", "mpc", "limits",
+         "obstacles", "scene"},
     "robot": {"name", "urdf", "tool_frame", "options", "limits"},
     "start": {"q", "pose", "q_guess"},
     "goal": {"q", "pose", "q_guess"},
@@ -239,7 +241,8 @@ def parse_task(data: dict[str, Any], source: str = "<mapping>") -> Task:
     return Task(name=_task_name(r), description=r.get("", "description", str, ""),
                 source=source, **_robot_fields(r), start=_endpoint(r, "start"), goal=_endpoint(r, "goal"),
                 **_path_fields(r), **_scalar_fields(r),
-                **_method_fields(r), **_ocp_fields(r), mpc=_mpc_settings(r), tool_limits=tool_limits)
+                **_method_fields(r), **_ocp_fields(r), mpc=_mpc_settings(r), tool_limits=tool_limits,
+                **scene_fields(r.data, source))
 
 
 def _robot_fields(r: _Reader) -> dict[str, Any]:

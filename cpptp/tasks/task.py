@@ -10,13 +10,16 @@ from __future__ import annotations
 import enum
 from dataclasses import dataclass, field
 from pathlib import Path as FsPath
-from typing import Any
+from typing import TYPE_CHECKING, Any
 
 import numpy as np
 from numpy.typing import NDArray
 
 from ..errors import CpptpValueError
 from ..keywords import checked_keywords
+
+if TYPE_CHECKING:
+    from ..scene import Scene
 
 
 class TaskFileError(CpptpValueError):
@@ -125,6 +128,13 @@ class Task:
         ``max_acceleration`` (m/s²), ``max_angular_speed`` (rad/s); empty: no
         tool limit (:func:`cpptp.tasks.build.tool_limits` makes the
         :class:`cpptp.cp.ToolLimits`).
+    scene : cpptp.scene.Scene or None
+        The work cell of ``[[obstacles]]`` and ``[scene]`` (None: no obstacle
+        and no self-collision check; :mod:`cpptp.tasks.scene_tables`).  Its
+        mesh and SRDF files are resolved from the task file's folder.
+    safety_distance : float
+        ``scene.safety_distance``, m: how far every link keeps from every
+        obstacle (0 without a scene).
     """
 
     name: str
@@ -156,3 +166,5 @@ class Task:
     energy_weight: float | None = None
     mpc: dict[str, Any] = field(default_factory=lambda: dict(MPC_DEFAULTS))
     tool_limits: dict[str, Any] = field(default_factory=dict)
+    scene: Scene | None = None
+    safety_distance: float = 0.0

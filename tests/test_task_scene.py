@@ -181,3 +181,27 @@ def test_a_task_without_a_cell_has_no_scene():
     task = parse_task({"name": "t", "robot": {"name": "planar2dof"}, "start": {"q": [0.0, 0.0]},
                        "goal": {"q": [1.0, 0.5]}})
     assert task.scene is None and task.safety_distance == 0.0 and math.isfinite(task.safety_distance)
+
+
+@pytest.mark.parametrize("method, target", [(ComparisonMethod.PTP, "cpptp.ptp.solve"),
+                                            (ComparisonMethod.PTP_MULTISTART, "cpptp.ptp.multistart"),
+                                            (ComparisonMethod.OCP, "cpptp.ocp.prepare")])
+def test_switching_a_row_on_hands_its_solver_the_scene(task, monkeypatch, method, target):
+    """The plumbing the PtP and OCP slices switch on: once a method is in SCENE_METHODS, its solver call
+    gets ``scene=`` and ``safety_distance=`` (a stand-in solver records them and stops the row)."""
+    import importlib
+
+    import cpptp.compare.runner as runner
+
+    module, name = target.rsplit(".", 1)
+    seen = {}
+
+    def record(*args, **kwargs):
+        seen.update(kwargs)
+        raise RuntimeError("recorded")
+
+    monkeypatch.setattr(importlib.import_module(module), name, record)
+    monkeypatch.setattr(runner, "SCENE_METHODS", runner.SCENE_METHODS | {method})
+    (row,) = compare(task, methods=[method], replay_dt=None).rows
+    assert row.status is Status.FAILED and "recorded" in row.message
+    assert seen["scene"] is task.scene and seen["safety_distance"] == SAFETY_DISTANCE

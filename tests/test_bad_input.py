@@ -699,6 +699,16 @@ CASES = [
      ["max_evals = 10", "did you mean 'max_evaluations'"]),
     ("multistart unknown keyword", lambda c: multistart(c.arm, c.variables, jobs=2), CpptpValueError,
      ["multistart", "jobs = 2"]),
+    # -- issue 19: ptp in a scene --
+    ("ptp solve scene string", lambda c: ptp_solve(c.arm, c.variables, scene="cell.toml"), CpptpValueError,
+     ["scene", "'cell.toml'", "a cpptp.scene.Scene"]),
+    ("multistart scene list", lambda c: multistart(c.arm, c.variables, scene=[scene.Sphere(
+        radius=0.1, position=(0, 0, 1))]), CpptpValueError, ["scene", "Sphere", "a cpptp.scene.Scene"]),
+    ("ptp solve scene planar robot", lambda c: ptp_solve(c.arm, c.variables, scene=scene.Scene(
+        [scene.Sphere(radius=0.1, position=(0, 0, 1))])), scene.SceneError, ["robot", "'planar2dof'", "Pinocchio"]),
+    ("ptp solve scene safety negative", lambda c: ptp_solve(c.ur5, JointSpaceVariables(
+        [np.zeros(6), np.full(6, 0.5), np.ones(6)]), scene=scene.Scene([scene.Sphere(radius=0.1, position=(0, 0, 2))]),
+        safety_distance=-0.1), CpptpValueError, ["safety_distance", "-0.1", "m"]),
 ]
 
 

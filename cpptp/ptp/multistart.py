@@ -31,7 +31,8 @@ from ..result import MultiStartResult, Optimum, Timing
 from ..status import Status
 from .nlopt_search import Algorithm, SearchSettings, checked_settings, final_grid_guard
 from .problem import Obstacles, PtPProblem, obstacle_tuple, search_options
-from .result import FINAL_GRID, finish, infeasible_initial
+from ..scene import Scene
+from .result import FINAL_GRID, PtPResult, blocked_end, finish, infeasible_initial
 from .solve import solve
 from .variables import PathVariables
 
@@ -194,7 +195,7 @@ def multistart(robot: Robot, variables: PathVariables, starts: int = 8, seed: in
                max_evaluations: int = 200, relative_tolerance: float = 1e-4,
                initial_step: float | None = None, obstacles: Obstacles = (), safety_distance: float = 0.0,
                optimum_relative_tolerance: float = OPTIMUM_RTOL, progress: bool = False,
-               tool_limits: ToolLimits | None = None) -> MultiStartResult:
+               tool_limits: ToolLimits | None = None, scene: Scene | None = None) -> MultiStartResult:
     """BOBYQA from the initial path and from ``starts`` random ``theta``; the best is kept.
 
     Parameters
@@ -213,8 +214,9 @@ def multistart(robot: Robot, variables: PathVariables, starts: int = 8, seed: in
     include_initial : bool
         Also start from the initial path (``theta = 0``), as run 0.
     options, final_grid, algorithm, max_evaluations, relative_tolerance, initial_step, obstacles, \
-safety_distance, tool_limits
-        As in :func:`cpptp.ptp.solve`, for every run; ``final_grid`` applies to the best only.
+safety_distance, tool_limits, scene
+        As in :func:`cpptp.ptp.solve`, for every run; ``final_grid`` applies to the best only.  A
+        ``scene`` travels to the runs pickled without its collision model; each run builds its own.
     optimum_relative_tolerance : float
         Runs whose search costs differ by less than this (relative) are one optimum.
     progress : bool
@@ -245,8 +247,13 @@ safety_distance, tool_limits
     obstacles = obstacle_tuple(obstacles)
     run_options = dict(options=options, algorithm=settings.algorithm, max_evaluations=settings.max_evaluations,
                        relative_tolerance=settings.relative_tolerance, initial_step=settings.initial_step,
-                       obstacles=obstacles, safety_distance=safety_distance, tool_limits=tool_limits)
-    problem = PtPProblem(robot, variables, options, obstacles, safety_distance, tool_limits=tool_limits)
+                       obstacles=obstacles, safety_distance=safety_distance, tool_limits=tool_limits,
+                       scene=scene)
+    problem = PtPProblem(robot, variables, options, obstacles, safety_distance, tool_limits=tool_limits,
+                         scene=scene)
+    blocked = problem.end_collision()
+    if blocked is not None:
+        return _no_runs(t0, blocked_end(robot, problem, blocked, t0, time.perf_counter() - t0))
     if not problem.initial.feasible:
         return _infeasible_initial(robot, problem, t0)
     thetas = start_points(variables, plan.starts, plan.seed, plan.include_initial)
@@ -291,9 +298,13 @@ def _checked_plan(*, variables: PathVariables, starts: int, seed: int, include_i
 
 def _infeasible_initial(robot: Robot, problem: PtPProblem, started: float) -> MultiStartResult:
     """The result when the initial path has no feasible profile: no run is made."""
-    best = infeasible_initial(robot, problem, started, time.perf_counter() - started)
+    return _no_runs(started, infeasible_initial(robot, problem, started, time.perf_counter() - started))
+
+
+def _no_runs(started: float, best: PtPResult) -> MultiStartResult:
+    """The result of a multi-start that makes no run, ``best`` (a result made without a search) its motion."""
     elapsed = time.perf_counter() - started
-    return MultiStartResult(status=Status.INFEASIBLE_INITIAL, message=best.message, best=best,
+    return MultiStartResult(status=best.status, message=best.message, best=best,
                             runs=[], optima=[], timing=Timing(setup=elapsed, total=elapsed),
                             run_timing=MultiStartTiming(setup=elapsed, runs=0.0, final=0.0, total=elapsed,
                                                         run_sum=0.0))

@@ -96,12 +96,16 @@ class Search:
         self.best: Evaluation | None = first if first.clearance >= 0 else None
         #: Its ``theta``, clipped onto the bounds.
         self.best_theta = problem.variables.initial
+        #: The evaluation with the largest clearance so far (what a search that finds none reports).
+        self.clearest: Evaluation = first
         #: The tqdm bar of the DP solves while NLopt runs (None: no progress shown).
         self.bar: Any = None
 
     def evaluate(self, theta: ArrayLike) -> Evaluation:
         """The problem's evaluation of ``theta``; keeps it as the best where it is."""
         out = self.problem.evaluate(theta)
+        if out.clearance > self.clearest.clearance:
+            self.clearest = out
         if out.feasible and out.clearance >= 0 and (self.best is None or out.cost < self.best.cost):
             variables = self.problem.variables
             self.best = out
@@ -128,7 +132,8 @@ def optimizer(problem: PtPProblem, settings: SearchSettings, step: float, search
 
     variables = problem.variables
     algorithm = settings.algorithm
-    if problem.obstacles and algorithm is Algorithm.BOBYQA:
+    constrained = bool(problem.obstacles) or problem.scene is not None
+    if constrained and algorithm is Algorithm.BOBYQA:
         algorithm = Algorithm.AUGLAG_BOBYQA
     if algorithm is Algorithm.AUGLAG_BOBYQA:
         opt = nlopt.opt(nlopt.AUGLAG, variables.size)
@@ -141,7 +146,8 @@ def optimizer(problem: PtPProblem, settings: SearchSettings, step: float, search
     opt.set_lower_bounds(variables.lower)
     opt.set_upper_bounds(variables.upper)
     opt.set_min_objective(search.objective)
-    if problem.obstacles:
+    if constrained:
+        # one constraint, the smaller margin of the tool's spheres and the links' scene clearance
         opt.add_inequality_constraint(search.constraint, CLEARANCE_CONSTRAINT_TOLERANCE)
     opt.set_maxeval(int(settings.max_evaluations))
     opt.set_ftol_rel(settings.relative_tolerance)
@@ -213,6 +219,17 @@ class Verdict:
     theta: NDArray[np.float64]
 
 
+def closest_text(clearest: Evaluation) -> str:
+    """What the clearest evaluated path came to, in words (the closest pair and its depth in a scene)."""
+    if not np.isfinite(clearest.clearance):
+        return ""
+    text = f"; the clearest evaluated path comes {-clearest.clearance:.6g} m short of it"
+    links = clearest.scene
+    if links is not None and not links.ok:
+        text += f" ({links.message})"
+    return text
+
+
 def verdict_of(outcome: NLoptOutcome, search: Search) -> Verdict:
     """The :class:`Verdict` of NLopt's ``outcome``: the initial path if no path kept the safety distance.
 
@@ -224,7 +241,8 @@ def verdict_of(outcome: NLoptOutcome, search: Search) -> Verdict:
 
     if search.best is None:
         return Verdict(status=Status.CONSTRAINT_VIOLATED, solver_status=outcome.solver_status,
-                       message=f"{outcome.message}; no evaluated path kept the safety distance",
+                       message=f"{outcome.message}; no evaluated path kept the safety distance"
+                               f"{closest_text(search.clearest)}",
                        chosen=search.problem.initial, theta=search.problem.variables.initial)
     if outcome.code == nlopt.MAXEVAL_REACHED:
         status, message = Status.MAX_EVALUATIONS, f"{outcome.message} (evaluation budget spent)"

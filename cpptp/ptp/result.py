@@ -18,6 +18,7 @@ from ..status import Status
 if TYPE_CHECKING:
     from ..paths import Path
     from ..robots.base import Robot
+    from ..scene import Clearance
     from ..trajectory import Trajectory
     from .problem import Evaluation, PtPProblem
 
@@ -73,7 +74,9 @@ class PtPResult:
     cost, search_cost, initial_cost : float
         DP objective (eq. 6) of the same three, s.
     min_clearance : float
-        Smallest obstacle clearance ``dist − d_safe`` along the best path, m (``inf`` without obstacles).
+        Smallest clearance ``dist − d_safe`` along the path handed out, m: the
+        tool point's from the sphere obstacles, and in a scene every link's
+        (``clearance.distance − d_safe``); ``inf`` without either.
     evaluations : int
         Objective evaluations on the search grid (DP solves, the initial path included).
     timing : cpptp.Timing
@@ -87,6 +90,10 @@ class PtPResult:
         Objective value of each evaluation after the initial path (penalties included).
     options : cpptp.cp.DPOptions
         The DP options of the search.
+    clearance : cpptp.scene.Clearance or None
+        In a scene: the exact check of ``path`` (:meth:`cpptp.scene.Scene.check_path`
+        at its default 1 mm tolerance against ``safety_distance``, proved
+        between samples), with the closest pair and ``s``; None without a scene.
     """
 
     status: Status
@@ -111,6 +118,7 @@ class PtPResult:
     final_grid: int | None
     history: NDArray[np.float64] = field(repr=False)
     options: DPOptions | None = None
+    clearance: Clearance | None = field(default=None, repr=False)
 
     @property
     def ok(self) -> bool:
@@ -144,6 +152,13 @@ def finish(robot: Robot, problem: PtPProblem, *, status: Status, solver_status: 
         else:
             message = f"{message}; re-solve on the final grid of {final_grid} failed ({fine.message}): " \
                       f"the search-grid motion is returned"
+    min_clearance, links = float(chosen.clearance), None
+    if problem.scene is not None and chosen.path is not None:
+        # the exact check of the path handed out (the search's was coarse, a lower bound too)
+        links = problem.scene.check_path(robot, chosen.path, safety_distance=problem.safety_distance)
+        min_clearance = min(problem.clearance(chosen.path), links.distance - problem.safety_distance)
+        if status.ok and not links.ok:
+            status, message = Status.CONSTRAINT_VIOLATED, f"{message}; the final check: {links.message}"
 
     def number(cp: CPResult | None, attr: str) -> float:
         """``cp.attr`` as a float, nan where ``cp`` is missing or not ok."""
@@ -158,11 +173,11 @@ def finish(robot: Robot, problem: PtPProblem, *, status: Status, solver_status: 
         duration=number(final_cp, "duration"),
         search_duration=number(search_cp, "duration"), initial_duration=number(first.cp, "duration"),
         cost=number(final_cp, "cost"), search_cost=number(search_cp, "cost"),
-        initial_cost=number(first.cp, "cost"), min_clearance=float(chosen.clearance),
+        initial_cost=number(first.cp, "cost"), min_clearance=min_clearance,
         evaluations=int(evaluations), timing=_timing(started, setup),
         final_solve_time=final_solve_time,
         final_grid=final_grid, history=np.asarray(history, dtype=float),
-        options=problem.options)
+        options=problem.options, clearance=links)
 
 
 def infeasible_initial(robot: Robot, problem: PtPProblem, started: float, setup: float) -> PtPResult:
@@ -170,6 +185,13 @@ def infeasible_initial(robot: Robot, problem: PtPProblem, started: float, setup:
     return finish(robot, problem, status=Status.INFEASIBLE_INITIAL, solver_status="",
                   message=f"initial path: {problem.initial.reason}", theta=problem.variables.initial,
                   chosen=problem.initial, final_grid=None, evaluations=1, history=[], started=started, setup=setup)
+
+
+def blocked_end(robot: Robot, problem: PtPProblem, message: str, started: float, setup: float) -> PtPResult:
+    """The ``CONSTRAINT_VIOLATED`` result where the start or the goal collides in the scene (no search)."""
+    return finish(robot, problem, status=Status.CONSTRAINT_VIOLATED, solver_status="", message=message,
+                  theta=problem.variables.initial, chosen=problem.initial, final_grid=None, evaluations=1,
+                  history=[], started=started, setup=setup)
 
 
 def _timing(started: float, setup: float) -> Timing:

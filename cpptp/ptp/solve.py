@@ -3,8 +3,9 @@
 The objective of a decision vector ``theta`` is the DP cost (time-optimal or
 time–energy, :func:`cpptp.cp.solve`) of the path through the moved points.
 NLopt's BOBYQA minimises it within bounds; obstacles add the nonlinear
-constraint ``dist(tool(s), obstacle) >= d_safe``, handled by NLopt's
-augmented Lagrangian around BOBYQA, or by COBYLA.
+constraint ``dist(tool(s), obstacle) >= d_safe``, and a scene the constraint
+that every link keeps ``d_safe`` from its obstacles (and the other links),
+handled by NLopt's augmented Lagrangian around BOBYQA, or by COBYLA.
 """
 
 from __future__ import annotations
@@ -20,7 +21,8 @@ from ..robots.base import Robot, check_robot
 from .nlopt_search import (Algorithm, Search, checked_settings, final_grid_guard, initial_step_of, run_nlopt,
                            verdict_of)
 from .problem import Obstacles, PtPProblem, obstacle_tuple, search_options
-from .result import FINAL_GRID, PtPResult, finish, infeasible_initial
+from ..scene import Scene
+from .result import FINAL_GRID, PtPResult, blocked_end, finish, infeasible_initial
 from .variables import PathVariables
 
 
@@ -30,7 +32,7 @@ def solve(robot: Robot, variables: PathVariables, options: DPOptions | None = No
           relative_tolerance: float = 1e-4, initial_step: float | None = None, obstacles: Obstacles = (),
           safety_distance: float = 0.0, clearance_samples: int = 200, penalty_factor: float = 10.0,
           start: ArrayLike | None = None, final_grid: int | None = FINAL_GRID, progress: bool = False,
-          tool_limits: ToolLimits | None = None) -> PtPResult:
+          tool_limits: ToolLimits | None = None, scene: Scene | None = None) -> PtPResult:
     """Move the intermediate points to minimise the DP cost of the path.
 
     Parameters
@@ -45,7 +47,7 @@ def solve(robot: Robot, variables: PathVariables, options: DPOptions | None = No
         options on ``final_grid``.
     algorithm : Algorithm
         ``BOBYQA`` (bounds only), ``AUGLAG_BOBYQA`` or ``COBYLA`` (bounds and
-        obstacles).  With obstacles and ``BOBYQA``, ``AUGLAG_BOBYQA`` is used.
+        obstacles).  With obstacles or a scene and ``BOBYQA``, ``AUGLAG_BOBYQA`` is used.
     max_evaluations : int
         Budget of DP solves.
     relative_tolerance : float
@@ -55,8 +57,10 @@ def solve(robot: Robot, variables: PathVariables, options: DPOptions | None = No
     obstacles : SphereObstacle or sequence of SphereObstacle
         One obstacle, several, or none (``()`` or None).
     safety_distance : float
-        ``d_safe``, m: the tool keeps ``dist >= d_safe`` from every obstacle,
-        checked at ``clearance_samples`` points of ``s``.
+        ``d_safe``, m (>= 0): the tool keeps ``dist >= d_safe`` from every
+        sphere obstacle, checked at ``clearance_samples`` points of ``s``;
+        with a ``scene``, every link keeps it from every obstacle of the
+        scene (and the self-collision pairs), proved between samples.
     penalty_factor : float
         Infeasible paths cost ``penalty_factor × initial_cost × (1 + grade)``,
         finite, above any feasible cost and graded (see :class:`PtPProblem`).
@@ -74,6 +78,15 @@ def solve(robot: Robot, variables: PathVariables, options: DPOptions | None = No
         Passed to every :func:`cpptp.cp.solve` of the search and to the final
         re-solve: the search sees the tool limits (a path whose tool must move
         slowly costs more) and the motion returned holds them.
+    scene : cpptp.scene.Scene, optional
+        A work cell (a URDF robot only): every evaluated path's links are
+        checked against it, coarsely but proved (a lower bound,
+        :meth:`PtPProblem.scene_clearance`), as the constraint ``clearance >=
+        safety_distance``; the path handed out is checked again at 1 mm
+        (``PtPResult.clearance``).  With ``obstacles`` too, both hold: one
+        constraint, the smaller margin.  The straight initial path may
+        collide; a start or goal that is itself too close is
+        ``CONSTRAINT_VIOLATED`` at once (no search).
 
     Returns
     -------
@@ -81,7 +94,9 @@ def solve(robot: Robot, variables: PathVariables, options: DPOptions | None = No
         ``status`` (a :class:`cpptp.Status`): ``OK`` where NLopt stopped on its
         tolerances, ``MAX_EVALUATIONS`` at its budget (both ok), ``INFEASIBLE_INITIAL``
         if the initial path has no feasible profile (no search), ``CONSTRAINT_VIOLATED``
-        or ``FAILED``; ``solver_status``: NLopt's return code by name.
+        or ``FAILED``; ``solver_status``: NLopt's return code by name.  A
+        ``CONSTRAINT_VIOLATED`` result in a scene names the closest pair and
+        its depth in ``message``.
     """
     t0 = time.perf_counter()
     options = search_options(options)
@@ -92,8 +107,11 @@ def solve(robot: Robot, variables: PathVariables, options: DPOptions | None = No
     final_grid_guard(settings.final_grid, robot.n_dof, options.resolved_levels)
     theta0 = variables.initial if start is None else variables.check(start, "start")
     problem = PtPProblem(robot, variables, options, obstacle_tuple(obstacles), safety_distance,
-                         clearance_samples, penalty_factor, tool_limits)
+                         clearance_samples, penalty_factor, tool_limits, scene)
     setup = time.perf_counter() - t0
+    blocked = problem.end_collision()
+    if blocked is not None:
+        return blocked_end(robot, problem, blocked, t0, setup)
     if not problem.initial.feasible:
         return infeasible_initial(robot, problem, t0, setup)
     step = initial_step_of(variables, settings.initial_step)

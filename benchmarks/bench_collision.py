@@ -1,6 +1,6 @@
 """Clearance of a UR5 path against 10 obstacles, against the DP solve on the same grid (issue 19).
 
-Usage: python benchmarks/bench_collision.py [--repeat R] [--samples K]
+Usage: python benchmarks/bench_collision.py [--repeat R] [--samples K] [--no-ptp]
 
 The UR5 (shipped, capsules of 5 cm along the links) on the ``large`` task's
 joint-space path (benchmarks/_ur5_tasks.py: every joint moves 1.1 to 3.1
@@ -18,6 +18,17 @@ each:
 Prints the times, ms, the clearance's samples and the ratio clearance / DP;
 then the same path and obstacles with example-robot-data's UR5 meshes
 (convex hulls, self-collision pairs too), where it is installed.
+
+Then PtP on the fixture task (tests/fixture_cell.py: the straight path
+drives the wrist 0.15 m into a box fixture): ``ptp.solve`` with one and with
+two free intermediate points (joint space, ±1 rad), with the fixture scene
+and ``safety_distance = 0.02`` m against the same search without obstacles
+(which drives through the fixture), end to end (search at N = 300, re-solve
+at N = 1000, the final 1 mm check included), best of R each: the times,
+DP solves, durations, clearances and the ratio scene / obstacle-free (goal
+<= 5); then, on the path found, the search's coarse clearance, the DP on the
+search grid (what one evaluation costs) and the final check.  ``--no-ptp``
+skips it.
 """
 
 from __future__ import annotations
@@ -55,6 +66,7 @@ def main() -> None:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--repeat", type=int, default=5)
     parser.add_argument("--samples", type=int, default=300)
+    parser.add_argument("--no-ptp", action="store_true", help="skip PtP on the fixture task")
     args = parser.parse_args()
     sys.path.insert(0, str(Path(__file__).resolve().parent))
     import _ur5_tasks as tasks
@@ -85,6 +97,49 @@ def main() -> None:
     print(f"  DP solve, same grid            {1e3 * t_dp:8.2f} ms  ({dp.status.value}, {dp.duration:.3f} s)")
     print(f"  clearance / DP                 {t_clear / t_dp:8.2f}")
     _meshes(path, grid, args.repeat)
+    if not args.no_ptp:
+        _ptp_fixture(args.repeat)
+
+
+def _ptp_fixture(repeat):
+    """PtP on the fixture task, with the fixture scene and without obstacles, end to end."""
+    from cpptp import ptp
+    from cpptp.robots import load
+
+    sys.path.insert(0, str(Path(__file__).resolve().parents[1] / "tests"))
+    import fixture_cell as cell
+
+    robot = load("ur5")
+    cp.solve(robot, JointPath([cell.Q_START, cell.Q_GOAL]), cp.DPOptions(grid=50))     # compile first
+    straight = cell.fixture_scene().clearance(robot, JointPath([cell.Q_START, cell.Q_GOAL]))
+    print(f"PtP on the fixture task (UR5, straight path {straight.distance:.3f} m: {straight.message}), "
+          f"safety distance {cell.SAFETY_DISTANCE} m, best of {repeat}")
+    for points in (3, 4):
+        variables = ptp.JointSpaceVariables(np.linspace(cell.Q_START, cell.Q_GOAL, points), lower=-1.0, upper=1.0)
+        t_free, free = best_of(lambda: ptp.solve(robot, variables, max_evaluations=200), repeat)
+        scene = cell.fixture_scene()
+
+        def in_scene():
+            return ptp.solve(robot, variables, max_evaluations=200, scene=scene,
+                             safety_distance=cell.SAFETY_DISTANCE)
+
+        t_scene, res = best_of(in_scene, repeat)
+        free_clear = scene.clearance(robot, free.path)
+        ratio = t_scene / t_free
+        print(f"  {points - 2} free point(s), {variables.size} variables")
+        print(f"    obstacle-free search     {1e3 * t_free:8.1f} ms  ({free.status.value}, {free.evaluations} DP "
+              f"solves, {1e3 * t_free / free.evaluations:.1f} ms each, t_e {free.duration:.4f} s; its path: clearance {free_clear.distance:.3f} m)")
+        print(f"    in the fixture scene     {1e3 * t_scene:8.1f} ms  ({res.status.value}, {res.evaluations} DP "
+              f"solves, {1e3 * t_scene / res.evaluations:.1f} ms each, t_e {res.duration:.4f} s; clearance >= {res.clearance.distance:.4f} m, "
+              f"{res.clearance.pair})")
+        problem = ptp.PtPProblem(robot, variables, scene=scene, safety_distance=cell.SAFETY_DISTANCE)
+        t_check, coarse = best_of(lambda: problem.scene_clearance(res.path), repeat)
+        t_exact, exact = best_of(lambda: scene.check_path(robot, res.path, safety_distance=cell.SAFETY_DISTANCE),
+                                 repeat)
+        t_dp, _ = best_of(lambda: cp.solve(robot, res.path, problem.options), repeat)
+        print(f"    per evaluation: the search's clearance {1e3 * t_check:.2f} ms ({coarse.n_samples} samples), "
+              f"the DP {1e3 * t_dp:.2f} ms; the final 1 mm check {1e3 * t_exact:.2f} ms ({exact.n_samples} samples)")
+        print(f"    scene / obstacle-free    {ratio:8.2f}  (goal <= 5: {'met' if ratio <= 5 else 'MISSED'})")
 
 
 def _meshes(path, grid, repeat):

@@ -28,10 +28,10 @@ from ..cp import DPOptions, ToolLimits
 from ..errors import CpptpValueError
 from ..robots.base import Robot, check_robot
 from ..result import MultiStartResult, Optimum, Timing
+from ..scene import Scene
 from ..status import Status
 from .nlopt_search import Algorithm, SearchSettings, checked_settings, final_grid_guard
 from .problem import Obstacles, PtPProblem, obstacle_tuple, search_options
-from ..scene import Scene
 from .result import FINAL_GRID, PtPResult, blocked_end, finish, infeasible_initial
 from .solve import solve
 from .variables import PathVariables

@@ -224,7 +224,7 @@ def closest_text(clearest: Evaluation) -> str:
     if not np.isfinite(clearest.clearance):
         return ""
     text = f"; the clearest evaluated path comes {-clearest.clearance:.6g} m short of it"
-    links = clearest.scene
+    links = clearest.link_clearance
     if links is not None and not links.ok:
         text += f" ({links.message})"
     return text

@@ -107,7 +107,7 @@ class Evaluation:
     cp : CPResult or None
     reason : str
         Why an infeasible path was penalised.
-    scene : cpptp.scene.Clearance or None
+    link_clearance : cpptp.scene.Clearance or None
         The search's (coarse) scene clearance of ``path``, with the closest
         pair; None without a scene or a path.
     """
@@ -118,7 +118,7 @@ class Evaluation:
     path: Path | None = field(repr=False)
     cp: CPResult | None = field(repr=False)
     reason: str = ""
-    scene: Clearance | None = field(default=None, repr=False)
+    link_clearance: Clearance | None = field(default=None, repr=False)
 
 
 def infeasibility_grade(res: CPResult) -> float:
@@ -184,7 +184,7 @@ class PtPProblem:
         links0 = self.scene_clearance(path0)
         self.initial = Evaluation(cost=cp0.cost if cp0.ok else np.inf, feasible=cp0.ok,
                                   clearance=self._margin(path0, links0), path=path0, cp=cp0,
-                                  reason="" if cp0.ok else cp0.message, scene=links0)
+                                  reason="" if cp0.ok else cp0.message, link_clearance=links0)
         self.penalty_base = self.penalty_factor * cp0.cost if cp0.ok else np.inf
         self._cache[np.clip(variables.initial, variables.lower, variables.upper).tobytes()] = self.initial
 
@@ -249,11 +249,11 @@ class PtPProblem:
             links = self.scene_clearance(path)
             if res.ok:
                 out = Evaluation(cost=res.cost, feasible=True, clearance=self._margin(path, links), path=path,
-                                 cp=res, scene=links)
+                                 cp=res, link_clearance=links)
             else:
                 out = Evaluation(cost=self.penalty_base * (1.0 + infeasibility_grade(res)), feasible=False,
                                  clearance=self._margin(path, links), path=path, cp=res, reason=res.message,
-                                 scene=links)
+                                 link_clearance=links)
         self._cache[key] = out
         self.history.append(out.cost)
         return out

@@ -18,10 +18,10 @@ from .. import validation as check
 from ..cp import DPOptions, ToolLimits
 from ..keywords import checked_keywords
 from ..robots.base import Robot, check_robot
+from ..scene import Scene
 from .nlopt_search import (Algorithm, Search, checked_settings, final_grid_guard, initial_step_of, run_nlopt,
                            verdict_of)
 from .problem import Obstacles, PtPProblem, obstacle_tuple, search_options
-from ..scene import Scene
 from .result import FINAL_GRID, PtPResult, blocked_end, finish, infeasible_initial
 from .variables import PathVariables
 

@@ -788,6 +788,16 @@ CASES = [
      ["task.toml", "[scene]", "nothing to check"]),
     ("task scene planar robot", lambda c: __import__("cpptp.tasks").tasks.build_scene(
         _seed_task(obstacles=[_ball()]), c.arm), TaskFileError, ["task.toml", "[[obstacles]]", "'planar2dof'"]),
+    # -- issue 19: ptp in a scene --
+    ("ptp solve scene string", lambda c: ptp_solve(c.arm, c.variables, scene="cell.toml"), CpptpValueError,
+     ["scene", "'cell.toml'", "a cpptp.scene.Scene"]),
+    ("multistart scene list", lambda c: multistart(c.arm, c.variables, scene=[scene.Sphere(
+        radius=0.1, position=(0, 0, 1))]), CpptpValueError, ["scene", "Sphere", "a cpptp.scene.Scene"]),
+    ("ptp solve scene planar robot", lambda c: ptp_solve(c.arm, c.variables, scene=scene.Scene(
+        [scene.Sphere(radius=0.1, position=(0, 0, 1))])), scene.SceneError, ["robot", "'planar2dof'", "Pinocchio"]),
+    ("ptp solve scene safety negative", lambda c: ptp_solve(c.ur5, JointSpaceVariables(
+        [np.zeros(6), np.full(6, 0.5), np.ones(6)]), scene=scene.Scene([scene.Sphere(radius=0.1, position=(0, 0, 2))]),
+        safety_distance=-0.1), CpptpValueError, ["safety_distance", "-0.1", "m"]),
 ]
 
 

@@ -63,8 +63,12 @@ def test_the_fixture_task_builds_the_cell_of_the_fixture_module(task, ur5):
 def test_compare_reports_the_straight_paths_collision_with_the_pair(tmp_path):
     done = run("compare", FIXTURE_TASK, "--json", "--out", tmp_path / "out")
     assert done.returncode == 1, done.stderr
-    (row,) = json.loads(done.stdout)["rows"]
-    assert row["method"] == "dp_straight" and row["status"] == "constraint_violated" and not row["ok"]
+    rows = {r["method"]: r for r in json.loads(done.stdout)["rows"]}
+    row = rows["dp_straight"]
+    # the PtP rows go around the fixture (their motions are checked at 1 ms in the test below)
+    for method in ("ptp", "ptp_multistart"):
+        assert rows[method]["ok"] and rows[method]["clearance"] >= SAFETY_DISTANCE, rows[method]
+    assert row["status"] == "constraint_violated" and not row["ok"]
     assert "'wrist_3_link' and 'fixture'" in row["message"] and "depth" in row["message"]
     assert row["duration"] is None                   # no motion through the fixture is handed out
     assert "did not succeed (constraint_violated)" in done.stderr and "'wrist_3_link'" in done.stderr
@@ -78,19 +82,28 @@ def test_compare_reports_the_straight_paths_collision_with_the_pair(tmp_path):
 
 
 def test_rows_that_do_not_avoid_obstacles_are_not_run(task, monkeypatch):
-    import cpptp.ptp
+    import cpptp.ocp
 
     def refuse(*args, **kwargs):
-        raise AssertionError("a PtP search ran on a task with obstacles")
+        raise AssertionError("an OCP ran on a task with obstacles")
 
-    monkeypatch.setattr(cpptp.ptp, "solve", refuse)
-    monkeypatch.setattr(cpptp.ptp, "multistart", refuse)
-    methods = [ComparisonMethod.PTP, ComparisonMethod.PTP_MULTISTART, ComparisonMethod.OCP,
-               ComparisonMethod.OCP_HYBRID]
+    monkeypatch.setattr(cpptp.ocp, "prepare", refuse)
+    methods = [ComparisonMethod.OCP, ComparisonMethod.OCP_HYBRID]
     table = compare(task, methods=methods, replay_dt=None)
     for row in table.rows:
         assert row.status is Status.FAILED and not row.ok and row.result is None, row
         assert row.message.startswith(f"not supported: the {row.method.value} row does not avoid obstacles")
+
+
+def test_the_ptp_row_goes_around_the_fixture(task, ur5):
+    """The straight path collides (test above); the PtP row's motion keeps the safety distance at every 1 ms."""
+    (row,) = compare(task, methods=[ComparisonMethod.PTP], replay_dt=None).rows
+    assert row.status is Status.OK and row.ok, row.message
+    reference, motion = fixture_scene(), row.trajectory
+    times = np.linspace(0.0, motion.duration, int(motion.duration / 1e-3) + 1)
+    dense = min(min(reference.distances(ur5, q).values()) for q in motion.sampler.sample(times)[0])
+    assert dense >= SAFETY_DISTANCE
+    assert dense - 2e-3 <= row.clearance <= dense + 1e-9
 
 
 def test_a_clear_path_is_solved_and_its_clearance_audited(task, ur5):

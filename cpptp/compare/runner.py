@@ -53,7 +53,8 @@ _MULTISTART_EXTRA_SOLVES = 3
 #: motion that ignores the obstacles.  Switching a method on is adding it here: its calls already
 #: pass the keywords (``ptp.solve``/``multistart``: PtP, multi-start and time–energy rows;
 #: ``ocp.prepare``: the OCP rows; the hybrid OCP needs both its PtP guess and its OCP).
-SCENE_METHODS = frozenset({ComparisonMethod.DP_STRAIGHT})
+SCENE_METHODS = frozenset({ComparisonMethod.DP_STRAIGHT, ComparisonMethod.PTP, ComparisonMethod.PTP_MULTISTART,
+                           ComparisonMethod.PTP_TIME_ENERGY})
 
 
 @dataclass(frozen=True, eq=False)

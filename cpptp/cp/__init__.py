@@ -6,8 +6,9 @@ from .intervals import LimitEnforcement
 from .options import DPOptions
 from .projection import PathDynamics, make_grid, project
 from .profile import ProfileSampler
+from .result import CPResult, CPStatistics
+from .solve import solve
 from .sections import SectionsResult, solve_sections
-from .solve import CPResult, CPStatistics, solve
 from .tool_limits import ToolLimits
 
 __all__ = ["PathDynamics", "project", "make_grid", "solve", "CPResult",

@@ -32,7 +32,8 @@ from ..status import Status
 from ..trajectory import Trajectory
 from .checked_options import DEFAULT_GRID
 from .options import DPOptions
-from .solve import CPResult, solve
+from .result import CPResult
+from .solve import solve
 from .tool_limits import ToolLimits
 
 if TYPE_CHECKING:

@@ -33,6 +33,25 @@ def rot_z(a: float) -> NDArray[np.float64]:
     return np.array([[c, -s, 0.0], [s, c, 0.0], [0.0, 0.0, 1.0]])
 
 
+def rotation_z_to(direction: ArrayLike) -> NDArray[np.float64]:
+    """A rotation matrix, shape ``(3, 3)``, that takes the z axis to ``direction`` (3,); identity for a zero vector.
+
+    Which of the rotations about ``direction`` is left open: the one whose x
+    axis is perpendicular to both ``direction`` and the world's x axis (y for
+    a direction near x).  Placing an axially symmetric shape (a cylinder, a
+    capsule) along a segment needs no more.
+    """
+    vector = np.asarray(direction, dtype=float)
+    norm = float(np.linalg.norm(vector))
+    if norm == 0.0:
+        return np.eye(3)
+    z = vector / norm
+    helper = np.array([1.0, 0.0, 0.0]) if abs(z[0]) < 0.9 else np.array([0.0, 1.0, 0.0])
+    x = np.cross(helper, z)
+    x /= np.linalg.norm(x)
+    return np.column_stack((x, np.cross(z, x), z))
+
+
 def matrix_from_cardan(angles: _Vector) -> NDArray[np.float64]:
     """Rotation matrix ``Rx(α) Ry(β) Rz(γ)`` for ``angles = (α, β, γ)`` in rad."""
     a, b, g = (float(v) for v in angles)

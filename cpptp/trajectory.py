@@ -30,8 +30,11 @@ from .robots.base import check_robot
 from .runge_kutta import STEP_COUNT_SLACK
 from .sample_jumps import POSITION_JUMP_TOLERANCE, SPEED_JUMP_TOLERANCE
 from .samplers import LinearSampler, Sampler
+from .viewer import DEFAULT_FPS, DEFAULT_LINK_RADIUS
 
 if TYPE_CHECKING:
+    from collections.abc import Sequence
+
     from .robots.base import Robot
     from .scene import Scene
     from .tool_audit import ToolLimits
@@ -350,6 +353,34 @@ class Trajectory:
         """
         data = np.column_stack([self.t, self.q, self.qd, self.qdd, self.tau])
         files.write_csv(path, self._facts(), data)
+
+    def to_html(self, path: FilePath, robot: Robot, scene: Scene | None = None, *,
+                urdf: FilePath | None = None, package_dirs: Sequence[str] | None = None, fps: float = DEFAULT_FPS,
+                link_radius: float = DEFAULT_LINK_RADIUS, title: str | None = None) -> None:
+        """Write a 3-D view of the motion: one self-contained HTML page that opens offline in a browser.
+
+        The robot moving along the motion, ``scene``'s obstacles, the tool
+        path, and play, pause and scrub controls; the arguments are those of
+        :func:`cpptp.viewer.motion_page`, which makes the page.  The name must
+        end in ``.html``; the file is written whole or not at all.
+
+        Raises
+        ------
+        cpptp.viewer.ViewerError
+            A bad argument (fps, a robot that did not make the motion, a URDF
+            without meshes, ...), before anything is drawn.
+        cpptp.errors.TrajectoryFileError
+            The name does not end in ``.html``, or the file cannot be written.
+        """
+        from .file_writes import atomic_write
+        from .viewer import motion_page    # the layer below: meshcat, Pinocchio and coal only from here on
+
+        name = check.file_path("path", path, error=TrajectoryFileError)
+        if not name.lower().endswith(".html"):
+            raise TrajectoryFileError(f"path {name!r}: to_html writes an HTML page; name it *.html")
+        page = motion_page(self, robot, scene, urdf=urdf, package_dirs=package_dirs, fps=fps,
+                           link_radius=link_radius, title=title)
+        atomic_write(name, lambda f: f.write(page.encode("utf-8")))
 
     def to_joint_trajectory(self) -> dict[str, Any]:
         """The fields of a ROS 2 ``trajectory_msgs/msg/JointTrajectory``, as plain dicts and lists.

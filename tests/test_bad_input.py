@@ -26,13 +26,13 @@ import numpy as np
 import pytest
 
 import cpptp
-from cpptp import batch, cp, scene
+from cpptp import batch, cp, scene, viewer
 from cpptp.errors import (CpptpValueError, ModelFileError, PathError, TrajectoryFileError,
                           UnknownRobotError)
 from cpptp.paths import JointPath, TaskPath
 from cpptp.ptp import Algorithm, JointSpaceVariables, SphereObstacle, TaskSpaceVariables, multistart, start_points
 from cpptp.ptp import solve as ptp_solve
-from cpptp.robots import Planar2DoF, from_urdf, load
+from cpptp.robots import Planar2DoF, Robot, from_urdf, load
 from cpptp.robots.shipped import model_path
 from cpptp.tasks import TaskFileError
 
@@ -148,6 +148,33 @@ def _seed_task(**sections):
     data = tomllib.loads((FsPath(__file__).resolve().parents[1] / "examples" / "tasks" / "seed_arm.toml").read_text())
     data.update(sections)
     return parse_task(data, "task.toml")
+
+
+class _OtherArm:
+    """A robot the viewer cannot draw: a Robot (registered), neither a URDF robot nor the planar arm."""
+
+    name = "other"
+    n_dof = 2
+    joint_names = Planar2DoF().joint_names
+
+    def __repr__(self):
+        return "OtherArm()"
+
+
+Robot.register(_OtherArm)
+
+
+def _ur5_motion() -> cpptp.Trajectory:
+    """A 6-joint motion for the UR5 rows of the viewer (no solver: the rows fail before it matters)."""
+    t = np.array([0.0, 1.0])
+    q = np.array([np.zeros(6), np.full(6, 0.1)])
+    return cpptp.Trajectory(t, q, np.zeros((2, 6)), np.zeros((2, 6)), np.zeros((2, 6)))
+
+
+def _long_motion() -> cpptp.Trajectory:
+    """A 100 s planar motion: at 240 frames/s, more frames than a page holds."""
+    t = np.array([0.0, 100.0])
+    return cpptp.Trajectory(t, np.zeros((2, 2)), np.zeros((2, 2)), np.zeros((2, 2)), np.zeros((2, 2)))
 
 
 # (id, call, error type, texts the message must contain)
@@ -699,6 +726,44 @@ CASES = [
      ["max_evals = 10", "did you mean 'max_evaluations'"]),
     ("multistart unknown keyword", lambda c: multistart(c.arm, c.variables, jobs=2), CpptpValueError,
      ["multistart", "jobs = 2"]),
+    # -- issue 19, item 6: the 3-D viewer (cpptp.viewer, Trajectory.to_html) -----------------
+    ("to_html joints differ", lambda c: c.trajectory.to_html(c.files / "v.html", c.ur5), viewer.ViewerError,
+     ["trajectory has 2 joints", "'ur5' 6"]),
+    ("to_html joint names differ", lambda c: dataclasses.replace(c.trajectory, joint_names=("a", "b")).to_html(
+        c.files / "v.html", c.arm), viewer.ViewerError, ["names its joints ['a', 'b']", "'planar2dof'"]),
+    ("to_html robot name", lambda c: c.trajectory.to_html(c.files / "v.html", "ur5"), viewer.ViewerError,
+     ["robot", "'ur5'", "load('ur5')"]),
+    ("to_html robot of another kind", lambda c: c.trajectory.to_html(c.files / "v.html", _OtherArm()),
+     viewer.ViewerError, ["robot = ", "OtherArm", "Planar2DoF"]),
+    ("to_html fps zero", lambda c: c.trajectory.to_html(c.files / "v.html", c.arm, fps=0), viewer.ViewerError,
+     ["fps = 0", "frames/s"]),
+    ("to_html fps too high", lambda c: c.trajectory.to_html(c.files / "v.html", c.arm, fps=1000),
+     viewer.ViewerError, ["fps = 1000", "240"]),
+    ("to_html fps string", lambda c: c.trajectory.to_html(c.files / "v.html", c.arm, fps="30"),
+     viewer.ViewerError, ["fps", "'30'"]),
+    ("to_html too many frames", lambda c: _long_motion().to_html(c.files / "v.html", c.arm, fps=240),
+     viewer.ViewerError, ["fps = 240", "24001 frames", "20000"]),
+    ("to_html link radius negative", lambda c: c.trajectory.to_html(c.files / "v.html", c.arm, link_radius=-0.1),
+     viewer.ViewerError, ["link_radius", "-0.1"]),
+    ("to_html suffix", lambda c: c.trajectory.to_html(c.files / "v.png", c.arm), TrajectoryFileError,
+     ["v.png", "*.html"]),
+    ("to_html scene string", lambda c: c.trajectory.to_html(c.files / "v.html", c.arm, scene="cell.toml"),
+     viewer.ViewerError, ["scene = 'cell.toml'", "Scene"]),
+    ("to_html urdf for the planar arm", lambda c: c.trajectory.to_html(c.files / "v.html", c.arm,
+                                                                        urdf="arm.urdf"),
+     viewer.ViewerError, ["urdf = 'arm.urdf'", "planar arm"]),
+    ("to_html urdf missing", lambda c: _ur5_motion().to_html(c.files / "v.html", c.ur5, urdf="nowhere.urdf"),
+     viewer.ViewerError, ["urdf = 'nowhere.urdf'", "not found"]),
+    ("to_html urdf of another robot", lambda c: _ur5_motion().to_html(c.files / "v.html", c.ur5,
+                                                                       urdf=str(model_path("panda"))),
+     viewer.ViewerError, ["panda", "has no joint 'shoulder_pan_joint'"]),
+    ("to_html urdf without visuals", lambda c: _ur5_motion().to_html(c.files / "v.html", c.ur5,
+                                                                      urdf=str(model_path("ur5"))),
+     viewer.ViewerError, ["ur5", "no <visual> elements", "urdf=None"]),
+    ("tool paths page empty", lambda c: viewer.tool_paths_page({}, c.arm), viewer.ViewerError,
+     ["trajectories = {}", "non-empty"]),
+    ("tool paths page joints differ", lambda c: viewer.tool_paths_page({"dp": c.trajectory}, c.ur5),
+     viewer.ViewerError, ["trajectories['dp'] has 2 joints", "6"]),
 ]
 
 

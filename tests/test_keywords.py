@@ -21,7 +21,7 @@ pytest.importorskip("cpptp.ocp")
 
 PACKAGES = ("cpptp", "cpptp.robots", "cpptp.paths", "cpptp.cp", "cpptp.reference", "cpptp.ptp", "cpptp.ocp",
             "cpptp.mpc", "cpptp.tasks", "cpptp.compare", "cpptp.batch", "cpptp.plot", "cpptp.audit",
-            "cpptp.simulate", "cpptp.trajectory", "cpptp.scene")
+            "cpptp.simulate", "cpptp.trajectory", "cpptp.scene", "cpptp.viewer")
 #: Public names that cannot be called with keywords at all: abstract bases and protocols.
 NOT_CALLABLE = {"cpptp.Result", "cpptp.robots.Robot", "cpptp.paths.Path", "cpptp.paths.ContinuationScheme",
                 "cpptp.ptp.PathVariables", "cpptp.ocp.Problem", "cpptp.mpc.Controller"}

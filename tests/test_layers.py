@@ -23,6 +23,7 @@ LAYERS: tuple[tuple[str, ...], ...] = (
      "cpptp.result", "cpptp.rotations", "cpptp.runge_kutta"),
     ("cpptp.robots",),
     ("cpptp.paths",),
+    ("cpptp.viewer",),
     ("cpptp.sample_jumps", "cpptp.samplers", "cpptp.trajectory", "cpptp.trajectory_files",
      "cpptp.trajectory_formats", "cpptp.file_writes", "cpptp.tool_audit", "cpptp.rate_audit", "cpptp.audit",
      "cpptp.simulate"),

@@ -18,18 +18,18 @@ interval bound of :mod:`cpptp.scene.bound` needs it).
 
 from __future__ import annotations
 
-import importlib.metadata
-import os
 from collections.abc import Sequence
 from typing import Any
 
 import numpy as np
 from numpy.typing import NDArray
 
+from ..robots.packages import default_package_dirs
 from ..robots.pinocchio_robot import PinocchioRobot
+from ..rotations import rotation_z_to
 from .obstacles import SceneError
 
-__all__ = ["urdf_geometry", "capsule_geometry", "speed_bounds", "default_package_dirs", "robot_model"]
+__all__ = ["urdf_geometry", "capsule_geometry", "speed_bounds", "robot_model"]
 
 #: Pinocchio's joint types that translate (their speed moves every point at that speed).
 _PRISMATIC = ("JointModelPX", "JointModelPY", "JointModelPZ", "JointModelPrismaticUnaligned")
@@ -42,22 +42,6 @@ def robot_model(robot: object) -> Any:
                          "a scene checks URDF robots only (from_urdf, load('ur5'), load('panda')), "
                          "not the planar seed arm")
     return robot.model
-
-
-def default_package_dirs(urdf: str) -> list[str]:
-    """Where ``package://`` names are looked for: the URDF's folder and its parents, and example-robot-data."""
-    folder = os.path.dirname(os.path.abspath(urdf))
-    dirs = [folder]
-    for _ in range(3):
-        folder = os.path.dirname(folder)
-        dirs.append(folder)
-    try:
-        share = importlib.metadata.distribution("example-robot-data").locate_file("cmeel.prefix/share")
-        if os.path.isdir(str(share)):
-            dirs.append(str(share))
-    except importlib.metadata.PackageNotFoundError:
-        pass
-    return dirs
 
 
 def urdf_geometry(model: Any, urdf: str, package_dirs: Sequence[str] | None) -> Any:
@@ -112,22 +96,10 @@ def capsule_geometry(model: Any, radius: float) -> Any:
         for index, end in enumerate(segments):
             length = float(np.linalg.norm(end))
             shape = coal.Capsule(radius, length) if length > 0 else coal.Sphere(radius)
-            pose = pinocchio.SE3(_rotation_z_to(end), end / 2.0)
+            pose = pinocchio.SE3(rotation_z_to(end), end / 2.0)
             obj = pinocchio.GeometryObject(f"{link_name}_capsule{index}", joint, frame_id, pose, shape)
             geometry.addGeometryObject(obj)
     return geometry
-
-
-def _rotation_z_to(direction: NDArray[np.float64]) -> NDArray[np.float64]:
-    """A rotation matrix that takes the z axis to ``direction`` (identity for a zero vector)."""
-    norm = float(np.linalg.norm(direction))
-    if norm == 0.0:
-        return np.eye(3)
-    z = direction / norm
-    helper = np.array([1.0, 0.0, 0.0]) if abs(z[0]) < 0.9 else np.array([0.0, 1.0, 0.0])
-    x = np.cross(helper, z)
-    x /= np.linalg.norm(x)
-    return np.column_stack((x, np.cross(z, x), z))
 
 
 def bounding_radius(obj: Any) -> float:

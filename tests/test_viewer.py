@@ -292,3 +292,61 @@ def test_the_page_draws_the_robot_moving_in_a_real_browser(tmp_path):
     changed = np.abs(middle - start).max(axis=2) > 0.1
     assert np.abs(again - start).max(axis=2).__gt__(0.1).mean() < 1e-3
     assert changed.mean() > 5e-3, changed.mean()
+
+
+def test_a_urdf_without_visual_elements_is_drawn_as_cylinders():
+    from cpptp.robots.shipped import model_path
+
+    page = motion_page(_motion(Q_START, Q_GOAL), load("ur5"), urdf=str(model_path("ur5")))
+    assert "ur5.urdf has no &lt;visual&gt; elements" in page
+    assert "/cell/robot/forearm_link_segment0/0" in _objects(_commands(page))
+
+
+# -- the command -------------------------------------------------------------------------------
+
+
+def test_show_writes_a_page_a_figure_or_both(tmp_path):
+    from cli_run import run
+
+    motion = tmp_path / "motion.csv"
+    _motion([0.0, 0.0], [1.0, 0.5], joint_names=Planar2DoF().joint_names).to_csv(motion)
+    page, figure = tmp_path / "motion.html", tmp_path / "motion.png"
+    done = run("show", motion, "--robot", "planar2dof", "--html", page, "--output", figure, "--fps", "20",
+               "--json")
+    assert done.returncode == 0, done.stderr
+    assert json.loads(done.stdout) == {"figure": str(figure), "page": str(page)}
+    assert figure.read_bytes()[:8] == b"\x89PNG\r\n\x1a\n"
+    (clip, *_) = _clips(_commands(page.read_text(encoding="utf-8"))).values()
+    assert clip["fps"] == 20.0
+    neither = run("show", motion, "--robot", "planar2dof")
+    assert neither.returncode == 2 and "--output" in neither.stderr and "--html" in neither.stderr
+    for flags, needle in ((("--html", tmp_path / "motion.htm"), "--html"),
+                          (("--fps", "20", "--output", figure), "--fps needs --html"),
+                          (("--html", page, "--fps", "500"), "fps = 500")):
+        refused = run("show", motion, "--robot", "planar2dof", *flags)
+        assert refused.returncode == 2 and needle in refused.stderr, refused.stderr
+
+
+@pytest.mark.slow
+def test_compare_plot_writes_a_page_per_method_and_one_of_every_tool_path(tmp_path):
+    from cli_run import SEED_TASK, run
+
+    text = SEED_TASK.read_text()
+    for old, new in (("grid = 300", "grid = 60"), ("final_grid = 1000", "final_grid = 200"),
+                     ("max_evaluations = 150", "max_evaluations = 20"),
+                     ('run = ["dp_straight", "ptp", "ptp_multistart", "ocp", "ocp_hybrid"]',
+                      'run = ["dp_straight", "ptp"]')):
+        assert old in text
+        text = text.replace(old, new)
+    task = tmp_path / "quick.toml"
+    task.write_text(text)
+    out = tmp_path / "out"
+    done = run("compare", task, "--out", out, "--plot", "--json")
+    assert done.returncode == 0, done.stderr
+    manifest = json.loads((out / "summary.json").read_text())["files"]
+    pages = sorted(name for name in manifest if name.endswith(".html"))
+    assert pages == ["seed_arm_dp_straight.html", "seed_arm_ptp.html", "seed_arm_tool_paths.html"]
+    for name in pages:
+        assert manifest[name]["bytes"] == (out / name).stat().st_size < 3_000_000
+    objects = _objects(_commands((out / "seed_arm_tool_paths.html").read_text(encoding="utf-8")))
+    assert {"/cell/tool_paths/0", "/cell/tool_paths/1"} <= set(objects) and "/cell/tool_paths/2" not in objects

@@ -15,10 +15,11 @@ from .output import CliInputError
 
 if TYPE_CHECKING:
     from ..robots import Robot
+    from ..scene import Scene
     from ..tasks import Task
     from ..trajectory import Trajectory
 
-__all__ = ["robot_named", "robot_of", "trajectory_of", "task_of"]
+__all__ = ["robot_named", "robot_of", "trajectory_of", "task_of", "task_scene"]
 
 
 def robot_named(spec: str, tool_frame: str | None) -> Robot:
@@ -77,3 +78,17 @@ def task_of(path: str, final_grid: int | None = None, search_grid: int | None = 
     if search_grid is not None:
         changes["grid"] = search_grid
     return dataclasses.replace(task, **changes) if changes else task
+
+
+def task_scene(path: str) -> Scene | None:
+    """The work cell of the task in file ``path`` (``--task``), or None where the task names no obstacles.
+
+    A task's scene is its ``scene`` field where the task record has one
+    (``[[obstacles]]`` tables, issue 19); a task without it draws no obstacles.
+    """
+    from ..tasks import load_task
+
+    if not Path(path).is_file():
+        raise CliInputError(f"--task {path!r}: no such task file")
+    scene: Scene | None = getattr(load_task(path), "scene", None)
+    return scene

@@ -1,4 +1,4 @@
-"""The files the task subcommands write under ``--out``: the trajectory files and the figures.
+"""The files the task subcommands write under ``--out``: the trajectory files, the figures and the 3-D pages.
 
 Each is a :data:`~cpptp.cli.output_folder.FileWriter`, a name and the
 function that writes it, so that :class:`~cpptp.cli.output_folder.OutputFolder`
@@ -19,9 +19,10 @@ from .output_folder import FileWriter
 
 if TYPE_CHECKING:
     from ..robots import Robot
+    from ..scene import Scene
     from ..trajectory import Trajectory
 
-__all__ = ["DEFAULT_PERIOD", "motion_files", "plot_motions"]
+__all__ = ["DEFAULT_PERIOD", "motion_files", "plot_motions", "motion_pages"]
 
 #: Sampling period of the written trajectories where ``--period`` is not given, s.
 DEFAULT_PERIOD = 1e-3
@@ -67,3 +68,29 @@ def plot_motions(robot: Robot, motions: Mapping[str, Trajectory], task: str) -> 
         return f"{task}_{name}.png", write
 
     return [figure(name, trajectory) for name, trajectory in motions.items()]
+
+
+def motion_pages(robot: Robot, motions: Mapping[str, Trajectory], task: str,
+                 scene: Scene | None = None) -> list[FileWriter]:
+    """One 3-D page per motion, ``<task>_<name>.html``, and ``<task>_tool_paths.html`` with every tool path.
+
+    Each page holds the robot moving, ``scene``'s obstacles (a
+    :class:`cpptp.scene.Scene` or None) and the tool path, with play, pause
+    and scrub controls (:func:`cpptp.viewer.motion_page`); the last shows
+    every motion's tool path in one cell (:func:`cpptp.viewer.tool_paths_page`).
+    """
+
+    def page(name: str, trajectory: Trajectory) -> FileWriter:
+        def write(path: Path) -> None:
+            trajectory.to_html(path, robot, scene, title=f"{task}, {name}: {trajectory.duration:.4f} s")
+
+        return f"{task}_{name}.html", write
+
+    def tool_paths(path: Path) -> None:
+        from ..viewer import tool_paths_page
+
+        path.write_text(tool_paths_page(motions, robot, scene, title=f"{task}: the tool paths of every method"),
+                        encoding="utf-8")
+
+    return [page(name, trajectory) for name, trajectory in motions.items()] + [(f"{task}_tool_paths.html",
+                                                                                tool_paths)]

@@ -92,7 +92,8 @@ def _task_parent(written: str) -> argparse.ArgumentParser:
     task.add_argument("--period", type=_positive_float("--period"), default=None,
                       help="sampling period of the trajectories written under --out, s (a controller's "
                            "period; default 1e-3)")
-    task.add_argument("--plot", action="store_true", help="also write figures under --out")
+    task.add_argument("--plot", action="store_true",
+                      help="also write figures and 3-D pages (HTML, for the browser) under --out")
     task.add_argument("--overwrite", action="store_true",
                       help="replace an --out folder that holds files, as a whole (else it is refused)")
     return task
@@ -155,11 +156,17 @@ def _add_trajectory_commands(sub: argparse._SubParsersAction[argparse.ArgumentPa
     p.set_defaults(run=run_replay, needs=())
 
     p = sub.add_parser("show", parents=[common, robot],
-                       help="plot a saved trajectory: positions, normalised speeds and torques")
+                       help="plot a saved trajectory (positions, normalised speeds and torques) and/or "
+                            "write a 3-D page of it for the browser")
     p.add_argument("trajectory", metavar="TRAJECTORY")
-    p.add_argument("--output", "-o", required=True, help="figure file (.png, .pdf or .svg)")
-    p.add_argument("--dt", type=_positive_float("--dt"), default=1e-3, help="sampling period, s")
-    p.set_defaults(run=run_show, needs=())
+    p.add_argument("--output", "-o", default=None, help="figure file (.png, .pdf or .svg)")
+    p.add_argument("--html", default=None, metavar="PAGE.html",
+                   help="a self-contained 3-D page of the motion (robot, obstacles, tool path, play/pause/scrub)")
+    p.add_argument("--fps", type=_positive_float("--fps"), default=None,
+                   help="frames per second of the --html page's animation (default 30, at most 240)")
+    p.add_argument("--dt", type=_positive_float("--dt"), default=1e-3, help="sampling period of the figure, s")
+    p.set_defaults(run=run_show, needs=(_Needs("fps", "--fps", "html", "--html PAGE.html",
+                                               "it is the frame rate of that page"),))
 
     p = sub.add_parser("export", parents=[common, _robot_parent(required=False)],
                        help="a saved motion at a controller's period, as CSV, JSON, NPZ or ROS JointTrajectory")

@@ -5,7 +5,8 @@ the table (``--json``: the rows in the result protocol's names, each DP and
 PtP row with the path that rebuilds its motion, see
 :meth:`cpptp.compare.ComparisonRow.to_dict`).  With ``--out`` it writes
 ``comparison.csv``, every motion as CSV, JSON and NPZ sampled every
-``--period`` s, with ``--plot`` a figure of each, and ``summary.json`` (the
+``--period`` s, with ``--plot`` a figure and a 3-D page (HTML, for the
+browser) of each and one page of every method's tool path, and ``summary.json`` (the
 same rows and the manifest of the files), all at once
 (:class:`~cpptp.cli.output_folder.OutputFolder`).
 """
@@ -17,13 +18,13 @@ from argparse import Namespace
 from typing import TYPE_CHECKING, Any
 
 from .arguments import task_of
-from .files import DEFAULT_PERIOD, motion_files, plot_motions
+from .files import DEFAULT_PERIOD, motion_files, motion_pages, plot_motions
 from .output import EXIT_FAILED, EXIT_OK, emit
 from .output_folder import FileWriter, OutputFolder
 
 if TYPE_CHECKING:
     from ..compare import Comparison
-    from ..tasks import ComparisonMethod
+    from ..tasks import ComparisonMethod, Task
 
 __all__ = ["run_methods"]
 
@@ -41,8 +42,8 @@ def _methods(args: Namespace) -> tuple[ComparisonMethod, ...] | None:
     return None
 
 
-def _write_outputs(args: Namespace, folder: OutputFolder, comparison: Comparison) -> list[str]:
-    """The rows, the motions and (``--plot``) their figures under ``--out``; returns the files written."""
+def _write_outputs(args: Namespace, folder: OutputFolder, comparison: Comparison, task: Task) -> list[str]:
+    """The rows, the motions and (``--plot``) their figures and pages under ``--out``; returns the files written."""
     period = DEFAULT_PERIOD if args.period is None else args.period
     files: list[FileWriter] = [("comparison.csv", comparison.to_csv)]
     motions = {row.method.value: row.trajectory for row in comparison.rows if row.trajectory is not None}
@@ -51,6 +52,8 @@ def _write_outputs(args: Namespace, folder: OutputFolder, comparison: Comparison
     if args.plot and motions:
         assert comparison.robot is not None        # compare() gives the robot it ran on
         files += plot_motions(comparison.robot, motions, comparison.task)
+        # the task's work cell, where its record has one (the [[obstacles]] of a task file)
+        files += motion_pages(comparison.robot, motions, comparison.task, getattr(task, "scene", None))
     return folder.publish(files, comparison.to_dict())
 
 
@@ -66,7 +69,7 @@ def run_methods(args: Namespace) -> int:
 
     comparison = compare(task, methods=_methods(args), progress=progress,
                          replay_dt=None if args.no_replay else REPLAY_DT)
-    written = _write_outputs(args, folder, comparison) if folder is not None else []
+    written = _write_outputs(args, folder, comparison, task) if folder is not None else []
     failed = [r for r in comparison.rows if not r.ok]
     summary: dict[str, Any] = {"task": comparison.task, "ok": not failed, "files": written,
                                "rows": comparison.to_dict()["rows"]}

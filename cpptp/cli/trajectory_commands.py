@@ -8,7 +8,7 @@ from argparse import Namespace
 from pathlib import Path
 from typing import TYPE_CHECKING, Any
 
-from .arguments import robot_of, trajectory_of
+from .arguments import robot_of, task_scene, trajectory_of
 from ..errors import CpptpValueError
 from .output import EXIT_FAILED, EXIT_OK, CliInputError, emit, joint_label
 
@@ -126,8 +126,21 @@ def run_replay(args: Namespace) -> int:
     return EXIT_OK if sim.ok else EXIT_FAILED
 
 
-def run_show(args: Namespace) -> int:
-    """``cpptp show``: a figure of a saved trajectory (positions; normalised speeds, accelerations, torques)."""
+def _checked_file(flag: str, value: str, suffixes: tuple[str, ...]) -> Path:
+    """The file ``flag`` names, refused before any work where its suffix or folder is wrong."""
+    out = Path(value)
+    if out.suffix.lower() not in suffixes:
+        kinds = suffixes[0] if len(suffixes) == 1 else f"{', '.join(suffixes[:-1])} or {suffixes[-1]}"
+        raise CliInputError(f"{flag} {value!r}: use a {kinds} file")
+    if not out.parent.is_dir():
+        raise CliInputError(f"{flag} {value!r}: folder {str(out.parent)!r} does not exist")
+    if out.is_dir():
+        raise CliInputError(f"{flag} {value!r} is a folder, not a file name")
+    return out
+
+
+def _write_figure(args: Namespace, robot: Robot, trajectory: Trajectory, out: Path) -> None:
+    """The figure of ``cpptp show --output``: positions; normalised speeds, accelerations, torques."""
     # a Figure of its own, not pyplot's: the command runs in a worker thread (cli.main)
     from matplotlib.figure import Figure
 
@@ -135,15 +148,6 @@ def run_show(args: Namespace) -> int:
     from ..plot import joint_labels, motion_panels, normalised_motion
     from ..trajectory_files import atomic_write
 
-    robot = robot_of(args)
-    trajectory = trajectory_of(args.trajectory)
-    out = Path(args.output)
-    if out.suffix.lower() not in (".png", ".pdf", ".svg"):
-        raise CliInputError(f"--output {args.output!r}: use a .png, .pdf or .svg file")
-    if not out.parent.is_dir():
-        raise CliInputError(f"--output {args.output!r}: folder {str(out.parent)!r} does not exist")
-    if out.is_dir():
-        raise CliInputError(f"--output {args.output!r} is a folder, not a file name")
     panels = motion_panels(robot)
     fig = Figure(figsize=(7, 2.3 * (1 + len(panels))))
     axes = fig.subplots(1 + len(panels), 1, sharex=True)
@@ -160,7 +164,39 @@ def run_show(args: Namespace) -> int:
         atomic_write(out, lambda f: fig.savefig(f, format=out.suffix.lower()[1:]))
     except TrajectoryFileError as exc:
         raise CliInputError(f"--output {args.output!r}: {exc}") from None
-    emit(args, {"figure": str(out)}, [f"wrote {out}"])
+
+
+def _write_page(args: Namespace, robot: Robot, trajectory: Trajectory, out: Path) -> None:
+    """The page of ``cpptp show --html``: the meshes of ``--robot URDF``, the obstacles of ``--task``."""
+    from ..errors import TrajectoryFileError
+    from ..viewer import DEFAULT_FPS
+
+    urdf = args.robot if args.robot is not None and args.robot.lower().endswith(".urdf") else None
+    try:
+        trajectory.to_html(out, robot, task_scene(args.task) if args.task is not None else None, urdf=urdf,
+                           fps=DEFAULT_FPS if args.fps is None else args.fps,
+                           title=f"{Path(args.trajectory).name} on {robot.name}")
+    except TrajectoryFileError as exc:
+        raise CliInputError(f"--html {args.html!r}: {exc}") from None
+
+
+def run_show(args: Namespace) -> int:
+    """``cpptp show``: a figure (``--output``) and/or a 3-D page for the browser (``--html``) of a saved trajectory."""
+    if args.output is None and args.html is None:
+        raise CliInputError("give --output FIGURE (.png, .pdf or .svg), --html PAGE.html, or both: "
+                            "show writes nothing else")
+    figure = None if args.output is None else _checked_file("--output", args.output, (".png", ".pdf", ".svg"))
+    page = None if args.html is None else _checked_file("--html", args.html, (".html",))
+    robot = robot_of(args)
+    trajectory = trajectory_of(args.trajectory)
+    written: dict[str, str] = {}
+    if figure is not None:
+        _write_figure(args, robot, trajectory, figure)
+        written["figure"] = str(figure)
+    if page is not None:
+        _write_page(args, robot, trajectory, page)
+        written["page"] = str(page)
+    emit(args, written, [f"wrote {path}" for path in written.values()])
     return EXIT_OK
 
 

@@ -4,7 +4,8 @@
   elements, read by ``pinocchio.buildGeomFromUrdf`` with coal, ``package://``
   names found as the scene finds its collision meshes
   (:func:`cpptp.robots.packages.default_package_dirs`).
-- A URDF robot without it (cpptp's shipped UR5 and Panda carry no meshes):
+- A URDF robot without it, or whose URDF has no ``<visual>`` (cpptp's
+  shipped UR5 and Panda carry no meshes):
   a cylinder of ``link_radius`` from each joint's origin to each child
   joint's origin and each frame fixed on the link (a tool flange), and a
   sphere on each joint and on the base: the kinematic chain, not the arm's real shape.
@@ -62,11 +63,14 @@ class RobotDrawing:
         In the order of :meth:`placements`' first axis.
     base : ndarray, shape (4, 4)
         The robot's base frame in the page's frame (z up).
+    description : str
+        What the bodies are, for the page's caption ("the visual meshes of ur5.urdf", ...).
     """
 
-    def __init__(self, bodies: list[Body], base: NDArray[np.float64]) -> None:
+    def __init__(self, bodies: list[Body], base: NDArray[np.float64], description: str) -> None:
         self.bodies = bodies
         self.base = base
+        self.description = description
 
     def placements(self, q: NDArray[np.float64]) -> NDArray[np.float64]:
         """Each body's frame in the base frame at configurations ``q`` (F, n): shape (B, F, 4, 4), m."""
@@ -74,8 +78,8 @@ class RobotDrawing:
 
 
 class _PinocchioDrawing(RobotDrawing):
-    def __init__(self, model: Any, geometry: Any, bodies: list[Body]) -> None:
-        super().__init__(bodies, np.eye(4))
+    def __init__(self, model: Any, geometry: Any, bodies: list[Body], description: str) -> None:
+        super().__init__(bodies, np.eye(4), description)
         self._model, self._geometry = model, geometry
 
     def placements(self, q: NDArray[np.float64]) -> NDArray[np.float64]:
@@ -101,7 +105,7 @@ class _PlanarDrawing(RobotDrawing):
                   for i, length in enumerate(self._lengths)]
         bodies += [Body("shoulder", joint, JOINT_COLOR), Body("elbow", joint, JOINT_COLOR)]
         # the arm's y axis (gravity acts along -y) up the page's z axis
-        super().__init__(bodies, homogeneous(rot_x(math.pi / 2.0), np.zeros(3)))
+        super().__init__(bodies, homogeneous(rot_x(math.pi / 2.0), np.zeros(3)), "links from its kinematics")
 
     def placements(self, q: NDArray[np.float64]) -> NDArray[np.float64]:
         l1, l2 = self._lengths
@@ -161,9 +165,6 @@ def _visual_geometry(model: Any, urdf: str, package_dirs: Sequence[str] | None) 
     except (ValueError, RuntimeError, IndexError) as exc:
         raise ViewerError(f"urdf = {urdf!r}: Pinocchio cannot read its visual geometry with package_dirs = "
                           f"{dirs}: {exc}") from exc
-    if geometry.ngeoms == 0:
-        raise ViewerError(f"urdf = {urdf!r} has no <visual> elements; leave urdf=None for cylinders along the "
-                          "links")
     return geometry
 
 
@@ -221,7 +222,7 @@ def robot_drawing(robot: object, urdf: str | os.PathLike[str] | None = None,
     ------
     ViewerError
         A robot the viewer cannot draw, ``urdf`` for the planar arm, a
-        missing or unreadable URDF or mesh, a URDF without ``<visual>``.
+        missing or unreadable URDF or mesh, the URDF of another robot.
     """
     radius = positive("link_radius", link_radius, unit="m", error=ViewerError)
     if package_dirs is not None and (isinstance(package_dirs, (str, bytes))
@@ -235,16 +236,18 @@ def robot_drawing(robot: object, urdf: str | os.PathLike[str] | None = None,
         raise ViewerError(f"robot = {describe(robot)}: the viewer draws URDF robots (from_urdf, load('ur5'), "
                           "load('panda')) and the planar arm (Planar2DoF) only")
     model = robot.model
-    if urdf is None:
-        geometry = _stick_geometry(model, radius)
-    else:
-        geometry = _visual_geometry(model, file_path("urdf", urdf, must_exist=True, error=ViewerError),
-                                    package_dirs)
+    meshes, description = None, "cylinders along the links"
+    if urdf is not None:
+        name = file_path("urdf", urdf, must_exist=True, error=ViewerError)
+        meshes = _visual_geometry(model, name, package_dirs)
+        description = (f"the visual meshes of {os.path.basename(name)}" if meshes.ngeoms > 0 else
+                       f"cylinders along the links ({os.path.basename(name)} has no <visual> elements)")
+    geometry = meshes if meshes is not None and meshes.ngeoms > 0 else _stick_geometry(model, radius)
     bodies = []
     for obj in geometry.geometryObjects:
-        if urdf is None:
+        if geometry is not meshes:
             color, opacity = (JOINT_COLOR if obj.name.endswith("_joint") else LINK_COLOR), 1.0
         else:
             color, opacity = _color(obj.meshColor)
         bodies.append(Body(str(obj.name), shape_parts(obj.geometry, f"link {obj.name!r}"), color, opacity))
-    return _PinocchioDrawing(model, geometry, bodies)
+    return _PinocchioDrawing(model, geometry, bodies, description)

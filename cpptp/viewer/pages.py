@@ -140,7 +140,7 @@ def motion_page(trajectory: Trajectory, robot: Robot, scene: object | None = Non
     centres = _obstacles(page, scene)
     _camera(page, [tool, placements[:, 0, :3, 3]] + centres)
     heading = title if title is not None else f"{checked.name}: {trajectory.source} motion"
-    caption = [f"{trajectory.duration:.4g} s, {times.size} frames at {rate:g} frames/s",
+    caption = [f"{trajectory.duration:.4g} s, {times.size} frames at {rate:g} frames/s; links: {drawing.description}",
                "Open Controls, then Animations: play, pause, time"]
     return page.html(heading, caption, [("tool path", PATH_COLORS[0])])
 
@@ -194,5 +194,5 @@ def tool_paths_page(trajectories: Mapping[str, Trajectory], robot: Robot, scene:
     points += _obstacles(page, scene)
     _camera(page, points)
     heading = title if title is not None else f"{checked.name}: tool paths of {len(trajectories)} motions"
-    caption = ["Open Controls, then Animations: play, pause, time"]
+    caption = [f"links: {drawing.description}", "Open Controls, then Animations: play, pause, time"]
     return page.html(heading, caption, legend)

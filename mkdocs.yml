@@ -16,6 +16,7 @@ nav:
       - An optimal control problem: how-to/optimal-control.md
       - A robot in closed loop (NMPC): how-to/nmpc.md
       - PtP against optimal control: how-to/compare.md
+      - A motion in 3-D (browser): how-to/view-motion.md
       - Your own robot (URDF): how-to/urdf-robot.md
       - A task file: how-to/task-file.md
   - Reference:

@@ -290,7 +290,7 @@ def test_the_page_draws_the_robot_moving_in_a_real_browser(tmp_path):
     assert len(colours) > 200 and start.std() > 0.05
     # the same time draws the same picture; another time moves the robot
     changed = np.abs(middle - start).max(axis=2) > 0.1
-    assert np.abs(again - start).max(axis=2).__gt__(0.1).mean() < 1e-3
+    assert (np.abs(again - start).max(axis=2) > 0.1).mean() < 1e-3
     assert changed.mean() > 5e-3, changed.mean()
 
 

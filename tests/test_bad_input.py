@@ -761,6 +761,10 @@ CASES = [
      ["trajectories = {}", "non-empty"]),
     ("tool paths page joints differ", lambda c: viewer.tool_paths_page({"dp": c.trajectory}, c.ur5),
      viewer.ViewerError, ["trajectories['dp'] has 2 joints", "6"]),
+    ("motion page of a file name", lambda c: viewer.motion_page("motion.csv", c.arm), viewer.ViewerError,
+     ["trajectory = 'motion.csv'", "Trajectory"]),
+    ("motion page title number", lambda c: viewer.motion_page(c.trajectory, c.arm, title=3), viewer.ViewerError,
+     ["title = 3", "str"]),
 ]
 
 

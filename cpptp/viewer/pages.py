@@ -10,7 +10,7 @@ from __future__ import annotations
 
 import os
 from collections.abc import Mapping, Sequence
-from typing import TYPE_CHECKING
+from typing import TYPE_CHECKING, Any
 
 import numpy as np
 from numpy.typing import NDArray
@@ -45,13 +45,11 @@ def _tool_path(robot: Robot, trajectory: Trajectory, frames: int) -> NDArray[np.
     return np.array([robot.forward_kinematics(config)[0] for config in q])
 
 
-def _obstacles(page: Page, scene: object | None) -> list[NDArray[np.float64]]:
-    """Draw the scene's obstacles under ``/cell/obstacles``; their centres (m), for the camera."""
-    if scene is None:
-        return []
+def _obstacles(page: Page, obstacles: list[tuple[str, Any, NDArray[np.float64]]]) -> list[NDArray[np.float64]]:
+    """Draw the obstacles (:func:`~cpptp.viewer.shapes.scene_obstacles`) under ``/cell/obstacles``; their centres."""
     centres = []
-    for name, shape, placement in scene_obstacles(scene):
-        path = f"/cell/obstacles/{name}"
+    for name, shape, placement in obstacles:
+        path = f"/cell/obstacles/{name.replace('/', '_')}"     # a "/" would nest meshcat paths
         page.add_parts(path, shape_parts(shape, f"obstacle {name!r}"), OBSTACLE_COLOR, OBSTACLE_OPACITY)
         page.set_transform(path, placement)
         centres.append(placement[:3, 3])
@@ -68,12 +66,15 @@ def _camera(page: Page, points: Sequence[NDArray[np.float64]]) -> None:
 def _drawing(robot: Robot, scene: object | None, urdf: str | os.PathLike[str] | None,
              package_dirs: Sequence[str] | None, link_radius: float) -> RobotDrawing:
     """The robot's drawing: ``urdf`` (else the scene's, where it has one) gives the meshes."""
-    if scene is not None:
-        scene_obstacles(scene)         # not a scene: refused before any mesh is read
-        if urdf is None and getattr(scene, "urdf", None) is not None:
-            urdf = scene.urdf          # type: ignore[attr-defined]
-            package_dirs = package_dirs if package_dirs is not None else getattr(scene, "package_dirs", None)
+    if scene is not None and urdf is None and getattr(scene, "urdf", None) is not None:
+        urdf = scene.urdf          # type: ignore[attr-defined]
+        package_dirs = package_dirs if package_dirs is not None else getattr(scene, "package_dirs", None)
     return robot_drawing(robot, urdf, package_dirs, link_radius)
+
+
+def _check_title(title: object) -> None:
+    if title is not None and not isinstance(title, str):
+        raise ViewerError(f"title = {describe(title)} must be a str or None")
 
 
 def _add_robot(page: Page, drawing: RobotDrawing, placements: NDArray[np.float64]) -> None:
@@ -125,9 +126,9 @@ def motion_page(trajectory: Trajectory, robot: Robot, scene: object | None = Non
     """
     checked = check_motion("trajectory", trajectory, robot)
     rate = check_fps(fps)
-    if title is not None and not isinstance(title, str):
-        raise ViewerError(f"title = {describe(title)} must be a str or None")
+    _check_title(title)
     times = frame_times(trajectory.duration, rate)
+    obstacles = [] if scene is None else scene_obstacles(scene)     # not a scene: refused before any mesh
     drawing = _drawing(checked, scene, urdf, package_dirs, link_radius)
     assert trajectory.sampler is not None
     placements = drawing.placements(trajectory.sampler.sample(times)[0])
@@ -137,7 +138,7 @@ def motion_page(trajectory: Trajectory, robot: Robot, scene: object | None = Non
         page.animate(f"/cell/robot/{body.name}", times * rate, rate, matrices=placement)
     tool = _tool_path(checked, trajectory, times.size)
     page.add_line("/cell/tool_path", tool, PATH_COLORS[0])
-    centres = _obstacles(page, scene)
+    centres = _obstacles(page, obstacles)
     _camera(page, [tool, placements[:, 0, :3, 3]] + centres)
     heading = title if title is not None else f"{checked.name}: {trajectory.source} motion"
     caption = [f"{trajectory.duration:.4g} s, {times.size} frames at {rate:g} frames/s; links: {drawing.description}",
@@ -166,18 +167,18 @@ def tool_paths_page(trajectories: Mapping[str, Trajectory], robot: Robot, scene:
     for name, trajectory in trajectories.items():
         checked = check_motion(f"trajectories[{name!r}]", trajectory, robot)
     rate = check_fps(fps)
-    if title is not None and not isinstance(title, str):
-        raise ViewerError(f"title = {describe(title)} must be a str or None")
+    _check_title(title)
     frames = {name: frame_times(trajectory.duration, rate, f"trajectories[{name!r}]")
               for name, trajectory in trajectories.items()}
+    obstacles = [] if scene is None else scene_obstacles(scene)
     drawing = _drawing(checked, scene, urdf, package_dirs, link_radius)
+    import coal
+
     first = next(iter(trajectories.values()))
     placements = drawing.placements(first.q[:1])
     page = Page()
     _add_robot(page, drawing, placements)
     legend, points = [], [placements[:, 0, :3, 3]]
-    import coal
-
     for index, (name, trajectory) in enumerate(trajectories.items()):
         color = PATH_COLORS[index]
         tool = _tool_path(checked, trajectory, frames[name].size)
@@ -191,7 +192,7 @@ def tool_paths_page(trajectories: Mapping[str, Trajectory], robot: Robot, scene:
         page.animate(marker, frames[name] * rate, rate, positions=positions)
         legend.append((f"{name}: {trajectory.duration:.4g} s", color))
         points.append(tool)
-    points += _obstacles(page, scene)
+    points += _obstacles(page, obstacles)
     _camera(page, points)
     heading = title if title is not None else f"{checked.name}: tool paths of {len(trajectories)} motions"
     caption = [f"links: {drawing.description}", "Open Controls, then Animations: play, pause, time"]

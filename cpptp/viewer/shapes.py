@@ -46,8 +46,7 @@ def meshcat_modules() -> SimpleNamespace:
     one warning is silenced here (the tests turn every warning into an error).
     """
     with warnings.catch_warnings():
-        warnings.filterwarnings("ignore", category=DeprecationWarning, module=r"zmq\..*")
-        warnings.filterwarnings("ignore", category=DeprecationWarning, message=r".*zmq.*")
+        warnings.filterwarnings("ignore", message=r"zmq\.eventloop\.ioloop is deprecated", category=DeprecationWarning)
         import meshcat
         import meshcat.animation
         import meshcat.commands

@@ -30,7 +30,7 @@ class ViewerError(CpptpValueError):
 DEFAULT_FPS = 30.0
 #: The most frames per second a page takes: a screen shows no more, and each frame is stored for every link.
 MAX_FPS = 240.0
-#: The most frames of one page (about 11 minutes at 30 frames/s): each costs about 70 bytes per link.
+#: The most frames of one page (about 11 minutes at 30 frames/s): each costs about 60 bytes per link.
 MAX_FRAMES = 20_000
 
 

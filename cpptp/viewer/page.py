@@ -118,10 +118,10 @@ class Page:
             quaternions = Rotation.from_matrix(matrices[:, :3, :3]).as_quat()   # x, y, z, w: three.js's order
         assert positions is not None
         tracks = {"position": animation.AnimationTrack("position", "vector3", keys,
-                                                       np.round(positions, 6).tolist())}
+                                                       np.asarray(positions, dtype=float).tolist())}
         if matrices is not None:
             tracks["quaternion"] = animation.AnimationTrack("quaternion", "quaternion", keys,
-                                                            np.round(quaternions, 7).tolist())
+                                                            quaternions.tolist())
         self._fps = float(fps)
         self._clips[self._path(path)] = animation.AnimationClip(tracks=tracks, fps=float(fps))
 
@@ -139,7 +139,9 @@ class Page:
         if self._clips:
             animation = self._mc.animation.Animation(clips=self._clips, default_framerate=self._fps)
             commands.append(self._mc.commands.SetAnimation(animation, play=False, repetitions=1))
-        return [base64.b64encode(umsgpack.packb(command.lower())).decode("ascii") for command in commands]
+        # single precision: 0.1 µm over a metre of reach, and half the bytes of every frame
+        return [base64.b64encode(umsgpack.packb(command.lower(), force_float_precision="single")).decode("ascii")
+                for command in commands]
 
     def html(self, title: str, caption: Sequence[str], legend: Sequence[tuple[str, int]] = ()) -> str:
         """The page: ``title``, the ``caption`` lines and a ``legend`` of (name, 0xRRGGBB) over the viewer."""

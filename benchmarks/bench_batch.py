@@ -3,7 +3,7 @@
 Usage: python benchmarks/bench_batch.py [--tasks 200] [--workers 2] [--seed 0]
 
 The tasks are ``cpptp.batch.random_tasks(N, "ur5", seed)`` with the one
-method ``dp_straight`` (the DP along a straight joint path at
+method ``dp_initial`` (the DP along a straight joint path at
 ``dp.final_grid = 1000``, then compare's measurements: the audit at 1 ms and
 the open-loop replay).  Printed, each in tasks per second and with the wall
 time:
@@ -59,7 +59,7 @@ def _load_worker() -> float:
     t0 = time.perf_counter()
     from cpptp.batch import random_tasks, run_task
 
-    warm = random_tasks(1, "ur5", seed=10**6, methods=[ComparisonMethod.DP_STRAIGHT], final_grid=50)[0]
+    warm = random_tasks(1, "ur5", seed=10**6, methods=[ComparisonMethod.DP_INITIAL], final_grid=50)[0]
     assert warm.task is not None
     run_task(warm.task, warm.key)
     return time.perf_counter() - t0
@@ -75,7 +75,7 @@ def main() -> None:
 
     print(f"load average before: {os.getloadavg()}, {os.cpu_count()} CPUs")
     t0 = time.perf_counter()
-    tasks = random_tasks(args.tasks, "ur5", seed=args.seed, methods=[ComparisonMethod.DP_STRAIGHT])
+    tasks = random_tasks(args.tasks, "ur5", seed=args.seed, methods=[ComparisonMethod.DP_INITIAL])
     plan = time.perf_counter() - t0
     print(f"this process: loading cpptp and a first task {_load_worker():.1f} s (not timed below, as on the workers)")
     with tempfile.TemporaryDirectory() as tmp:

@@ -39,7 +39,7 @@ def run(task_file: Path, out: Path) -> None:
     table.to_csv(out / f"{task.name}_comparison.csv")
     table.to_json(out / f"{task.name}_comparison.json")
     results = {row.method: row.result for row in table.rows}
-    dp = results.get(ComparisonMethod.DP_STRAIGHT)
+    dp = results.get(ComparisonMethod.DP_INITIAL)
     multi = results.get(ComparisonMethod.PTP_MULTISTART)
     ptp = multi.best if multi is not None and multi.ok else results.get(ComparisonMethod.PTP)
     hybrid, plain = results.get(ComparisonMethod.OCP_HYBRID), results.get(ComparisonMethod.OCP)

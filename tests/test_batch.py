@@ -50,7 +50,7 @@ def serial(tasks, tmp_path_factory):
 def test_the_table_has_compare_columns_and_one_row_per_task_and_method(serial, tasks):
     assert tuple(TABLE_COLUMNS[:len(COLUMNS)]) == COLUMNS
     assert [(r["task"], r["method"]) for r in sorted(serial.rows, key=lambda r: (r["task"], r["method"]))] == \
-        [(t.name, m) for t in tasks for m in ("dp_straight", "ptp")]
+        [(t.name, m) for t in tasks for m in ("dp_initial", "ptp")]
     assert serial.ok and serial.ran == 2 and serial.skipped == 0
     # the rows are real motions, not error rows: finite durations of the order of a UR5 move
     assert all(0.05 < float(r["duration"]) < 10.0 and r["status"] != "failed" for r in serial.rows)
@@ -98,16 +98,16 @@ def test_random_tasks_are_seeded(tasks):
 def test_a_task_that_raises_is_an_error_row_and_the_others_go_on(tasks, tmp_path):
     bad_robot = BatchTask.from_mapping({"name": "bad_robot", "robot": {"name": "ur5", "options": {"bogus": 1}},
                                         "start": {"q": [0.0] * 6}, "goal": {"q": [0.5] * 6},
-                                        "methods": {"run": ["dp_straight", "ptp"]}}, "<test>")
+                                        "methods": {"run": ["dp_initial", "ptp"]}}, "<test>")
     (tmp_path / "broken.toml").write_text("name = \n")
     result = run([bad_robot, tmp_path / "broken.toml", tasks[0]], out=tmp_path / "out")
     rows = {(r["task"], r["method"]): r for r in result.rows}
-    for method in ("dp_straight", "ptp"):
+    for method in ("dp_initial", "ptp"):
         row = rows["bad_robot", method]
         assert row["status"] == "failed" and row["ok"] == "False" and "bogus" in row["message"]
     broken = rows["broken", ""]
     assert broken["status"] == "failed" and "not a valid TOML file" in broken["message"]
-    assert rows[tasks[0].name, "dp_straight"]["ok"] == "True"
+    assert rows[tasks[0].name, "dp_initial"]["ok"] == "True"
     assert result.failed == 2 and not result.ok and result.ran == 3
 
 
@@ -142,7 +142,7 @@ def test_a_task_its_executor_lost_is_run_again_by_the_next_batch(tasks, serial, 
 def _task_file(folder: Path, name: str, grid: int = 200) -> Path:
     text = SEED_TASK.read_text().replace('name = "seed_arm"', f'name = "{name}"')
     text = text.replace("grid = 300", "grid = 60").replace("final_grid = 1000", f"final_grid = {grid}")
-    text = text.replace('run = ["dp_straight", "ptp", "ptp_multistart", "ocp", "ocp_hybrid"]', 'run = ["dp_straight"]')
+    text = text.replace('run = ["dp_initial", "ptp", "ptp_multistart", "ocp", "ocp_hybrid"]', 'run = ["dp_initial"]')
     path = folder / f"{name}.toml"
     path.write_text(text)
     return path
@@ -170,21 +170,21 @@ def test_a_torn_tail_is_dropped_and_cut_before_the_next_append(tmp_path):
                 "message": "a, b\nc", "batch_key": f"key-{task}", "batch_rows": n}
 
     table = ResultTable.open(tmp_path / TABLE)
-    table.append([row("a", "dp_straight", 2), row("a", "ptp", 2)])
+    table.append([row("a", "dp_initial", 2), row("a", "ptp", 2)])
     whole = (tmp_path / TABLE).read_bytes()
     assert whole.count(b"\n") == 3      # header and two rows: the line break in the message is a space
     # a task cut after its first row, and a last line cut in the middle
     with open(tmp_path / TABLE, "ab") as f:
-        f.write(table_line := ("b,dp_straight," + "x" * 10).encode())
+        f.write(table_line := ("b,dp_initial," + "x" * 10).encode())
     assert read_table(tmp_path / TABLE) == table.rows
     first_of_two = ResultTable(None, [])
-    first_of_two.append([row("c", "dp_straight", 2)])
+    first_of_two.append([row("c", "dp_initial", 2)])
     with open(tmp_path / TABLE, "ab") as f:
         f.write(b"\n" + ",".join(first_of_two.rows[0][c] for c in TABLE_COLUMNS).encode() + b"\n")
     assert [r["task"] for r in read_table(tmp_path / TABLE)] == ["a", "a"]
     reopened = ResultTable.open(tmp_path / TABLE)
     assert (tmp_path / TABLE).read_bytes() == whole and table_line not in (tmp_path / TABLE).read_bytes()
-    reopened.append([row("d", "dp_straight", 1)])
+    reopened.append([row("d", "dp_initial", 1)])
     assert [r["task"] for r in read_table(tmp_path / TABLE)] == ["a", "a", "d"]
     assert read_table(tmp_path / TABLE)[0]["message"] == "a, b c"
 

@@ -60,7 +60,7 @@ def test_robots_with_stdout_closed_exits_1_saying_so():
 def saved_motion(tmp_path_factory) -> Path:
     out = tmp_path_factory.mktemp("motion") / "out"
     assert run("solve", SEED_TASK, "--grid", "200", "--out", out).returncode == 0
-    return out / "seed_arm_dp_straight.npz"
+    return out / "seed_arm_dp_initial.npz"
 
 
 def test_show_into_a_folder_exits_2_naming_output(tmp_path, saved_motion):

@@ -22,7 +22,7 @@ def test_solve_task_writes_trajectories_and_summary(tmp_path):
     out = run("solve", SEED_TASK, "--out", tmp_path, "--json", "--period", "4e-3", "--grid", "500")
     assert out.returncode == 0, out.stderr
     summary = json.loads(out.stdout)
-    assert summary["ok"] and [r["method"] for r in summary["rows"]] == ["dp_straight"]
+    assert summary["ok"] and [r["method"] for r in summary["rows"]] == ["dp_initial"]
     row = summary["rows"][0]
     # the same task solved by the library on the same grid
     from cpptp.tasks import build_robot, load_task, path_variables
@@ -35,7 +35,7 @@ def test_solve_task_writes_trajectories_and_summary(tmp_path):
     assert row["audit_worst"] <= 1 + 1e-6
     from cpptp import Trajectory
 
-    saved = Trajectory.load(tmp_path / "seed_arm_dp_straight.npz")
+    saved = Trajectory.load(tmp_path / "seed_arm_dp_initial.npz")
     assert saved.period == 4e-3 and saved.t.tolist() == [k * 4e-3 for k in range(saved.t.size)]
     assert expected.duration <= saved.duration < expected.duration + 4e-3      # rounded up, held at rest
     assert saved.joint_names == robot.joint_names and np.all(saved.qd[-1] == 0.0)
@@ -60,7 +60,7 @@ def test_compare_task_has_every_row_and_figures(tmp_path):
     assert out.returncode == 0, out.stderr
     summary = json.loads(out.stdout)
     methods = [r["method"] for r in summary["rows"]]
-    assert methods == ["dp_straight", "ptp", "ptp_multistart", "ocp", "ocp_hybrid"]
+    assert methods == ["dp_initial", "ptp", "ptp_multistart", "ocp", "ocp_hybrid"]
     rows = {r["method"]: r for r in summary["rows"]}
     # the free-path OCP bounds every path-constrained motion from below (0.1 %: see test_compare)
     assert rows["ocp_hybrid"]["duration"] <= rows["ptp_multistart"]["duration"] * (1 + 1e-3)
@@ -95,7 +95,7 @@ def _narrow_range_task(tmp_path, methods):
     text = SEED_TASK.read_text().replace(
         'name = "planar2dof"\n',
         'name = "planar2dof"\noptions = { lower_position = [-6.0, -6.0], upper_position = [1.0, 1.0] }\n')
-    text = text.replace('run = ["dp_straight", "ptp", "ptp_multistart", "ocp", "ocp_hybrid"]',
+    text = text.replace('run = ["dp_initial", "ptp", "ptp_multistart", "ocp", "ocp_hybrid"]',
                         f"run = {methods!r}".replace("'", '"'))
     assert "upper_position" in text and f"run = {methods!r}".replace("'", '"') in text
     path = tmp_path / "narrow.toml"
@@ -118,10 +118,10 @@ def test_ocp_with_a_goal_outside_the_range_exits_1_with_the_message(tmp_path):
 
 def test_compare_with_a_goal_outside_the_range_prints_every_row_and_exits_1(tmp_path):
     """Each method says so by its status; the table is printed (it used to exit 2 without one)."""
-    out = run("compare", _narrow_range_task(tmp_path, ["dp_straight", "ptp", "ocp"]))
+    out = run("compare", _narrow_range_task(tmp_path, ["dp_initial", "ptp", "ocp"]))
     assert out.returncode == 1, (out.stdout, out.stderr)
     rows = [line.split(" | ")[:2] for line in out.stdout.splitlines() if line.startswith("| ")][1:]
-    assert rows == [["| dp_straight", "infeasible_position"], ["| ptp", "infeasible_initial"],
+    assert rows == [["| dp_initial", "infeasible_position"], ["| ptp", "infeasible_initial"],
                     ["| ocp", "infeasible_position"]]
     assert "joint 0 (joint1)" in out.stderr and GOAL_OUTSIDE in out.stderr
 
@@ -217,7 +217,7 @@ def _assert_reloads_as_the_result(data: dict, result, robot) -> None:
         assert solve(robot, row.path.path(robot), row.path.dp_options()).duration == row.duration
 
 
-@pytest.mark.parametrize("command, method", [("solve", ComparisonMethod.DP_STRAIGHT), ("ptp", ComparisonMethod.PTP)])
+@pytest.mark.parametrize("command, method", [("solve", ComparisonMethod.DP_INITIAL), ("ptp", ComparisonMethod.PTP)])
 def test_json_rows_reload_into_the_results_fields(command, method):
     out = run(command, SEED_TASK, "--json")
     assert out.returncode == 0, out.stderr
@@ -297,12 +297,12 @@ def test_csv_table_has_the_protocols_columns(tmp_path):
     header, line = (tmp_path / "comparison.csv").read_text().splitlines()[:2]
     assert header.split(",")[:6] == ["task", "method", "status", "ok", "solver_status", "duration"]
     assert {"timing.build", "timing.setup", "timing.solve", "timing.total", "end_to_end_time"} <= set(header.split(","))
-    assert "t_e" not in header.split(",") and line.startswith("seed_arm,dp_straight,ok,True,,2.2358")
+    assert "t_e" not in header.split(",") and line.startswith("seed_arm,dp_initial,ok,True,,2.2358")
 
 
 def test_a_period_longer_than_the_motion_names_the_flag_and_writes_nothing(tmp_path):
     # issue 16: it was reported as the resampler's `dt`
     out = run("solve", SEED_TASK, "--out", tmp_path, "--period", "100", "--grid", "200")
     assert out.returncode == 2
-    assert "--period 100 s is longer than the" in out.stderr and "seed_arm_dp_straight" in out.stderr
+    assert "--period 100 s is longer than the" in out.stderr and "seed_arm_dp_initial" in out.stderr
     assert list(tmp_path.iterdir()) == []

@@ -41,13 +41,13 @@ def table(quick_task):
 @pytest.fixture(scope="module")
 def small_table(quick_task):
     """DP and PtP rows only: quick enough for the quick suite."""
-    return compare(quick_task, methods=(ComparisonMethod.DP_STRAIGHT, ComparisonMethod.PTP))
+    return compare(quick_task, methods=(ComparisonMethod.DP_INITIAL, ComparisonMethod.PTP))
 
 
 @pytest.mark.slow
 def test_every_row_and_column(table, quick_task):
     assert [r.method for r in table.rows] == list(quick_task.methods)
-    assert set(quick_task.methods) == {ComparisonMethod.DP_STRAIGHT, ComparisonMethod.PTP,
+    assert set(quick_task.methods) == {ComparisonMethod.DP_INITIAL, ComparisonMethod.PTP,
                                        ComparisonMethod.PTP_MULTISTART, ComparisonMethod.OCP,
                                        ComparisonMethod.OCP_HYBRID}
     for r in table.rows:
@@ -63,7 +63,7 @@ def test_every_row_and_column(table, quick_task):
     md = table.to_markdown().splitlines()
     assert len(md) == 2 + len(table.rows)
     assert all(line.count("|") == md[0].count("|") for line in md)
-    dp, ptp, multi = (table.row(m) for m in (ComparisonMethod.DP_STRAIGHT, ComparisonMethod.PTP,
+    dp, ptp, multi = (table.row(m) for m in (ComparisonMethod.DP_INITIAL, ComparisonMethod.PTP,
                                              ComparisonMethod.PTP_MULTISTART))
     plain, hybrid = table.row(ComparisonMethod.OCP), table.row(ComparisonMethod.OCP_HYBRID)
     assert dp.solves == 1 and dp.iterations == 0
@@ -114,7 +114,7 @@ def test_times_are_those_of_each_methods_timing(small_table):
 
 def test_rows_are_measured_on_the_motion_not_taken_from_the_solver(small_table, quick_task):
     table = small_table
-    dp = table.row(ComparisonMethod.DP_STRAIGHT)
+    dp = table.row(ComparisonMethod.DP_INITIAL)
     assert dp.energy == pytest.approx(dp.result.trajectory.energy(dt=1e-3), rel=1e-12)
     robot = build_robot(quick_task)
     again = solve(robot, JointPath(path_variables(quick_task, robot).base),
@@ -125,7 +125,7 @@ def test_rows_are_measured_on_the_motion_not_taken_from_the_solver(small_table, 
 def test_the_path_of_a_row_rebuilds_its_motion(small_table, quick_task):
     """The recorded intermediate points and options give the row's duration again, bit for bit."""
     robot = build_robot(quick_task)
-    dp, ptp = small_table.row(ComparisonMethod.DP_STRAIGHT), small_table.row(ComparisonMethod.PTP)
+    dp, ptp = small_table.row(ComparisonMethod.DP_INITIAL), small_table.row(ComparisonMethod.PTP)
     np.testing.assert_array_equal(dp.path.theta, 0.0)
     np.testing.assert_array_equal(ptp.path.points, ptp.result.points)
     assert ptp.path.dp["grid"] == quick_task.final_grid and not ptp.path.options
@@ -139,8 +139,8 @@ def test_a_task_space_path_rebuilds_as_the_search_built_it():
     task = parse_task({"name": "planar_task", "robot": {"name": "planar2dof"}, "start": {"q": [0.1, 1.0]},
                        "goal": {"q": [0.6, 0.8]}, "path": {"space": "task", "points": 4, "normal": [-0.05, 0.05]},
                        "dp": {"grid": 60, "final_grid": 100}, "ptp": {"max_evaluations": 12}})
-    out = compare(task, methods=(ComparisonMethod.DP_STRAIGHT, ComparisonMethod.PTP))
-    dp, ptp = out.row(ComparisonMethod.DP_STRAIGHT), out.row(ComparisonMethod.PTP)
+    out = compare(task, methods=(ComparisonMethod.DP_INITIAL, ComparisonMethod.PTP))
+    dp, ptp = out.row(ComparisonMethod.DP_INITIAL), out.row(ComparisonMethod.PTP)
     assert ptp.ok and np.any(ptp.path.theta != 0.0)
     assert not dp.path.options and ptp.path.options["grid_points"] == 61
     assert ptp.path.to_dict()["options"]["continuation"] == {"scheme": "batched", "coarse_stride": 8}
@@ -170,13 +170,13 @@ def test_json_and_csv_reload(which, request, tmp_path):
 
 def test_a_failing_method_is_a_row_with_its_status(quick_task):
     # an OCP that cannot converge in 3 iterations: a row that says so, the table goes on
-    task = dataclasses.replace(quick_task, methods=(ComparisonMethod.OCP, ComparisonMethod.DP_STRAIGHT),
+    task = dataclasses.replace(quick_task, methods=(ComparisonMethod.OCP, ComparisonMethod.DP_INITIAL),
                                ocp_options={"max_iter": 3})
     out = compare(task)
     bad = out.row(ComparisonMethod.OCP)
     assert not bad.ok and bad.status is not cpptp.Status.OK and bad.message
     assert math.isnan(bad.energy) and math.isnan(bad.audit_worst)
-    assert out.row(ComparisonMethod.DP_STRAIGHT).ok
+    assert out.row(ComparisonMethod.DP_INITIAL).ok
     assert isinstance(bad.result, ocp.OCPResult)
     # a failed solve still says where its time went, as its result does
     _assert_times_are_the_protocols(bad)
@@ -233,7 +233,7 @@ def test_progress_must_be_a_bool():
 
     task = load_task(__import__("pathlib").Path(__file__).resolve().parents[1] / "examples/tasks/seed_arm.toml")
     with pytest.raises(CpptpValueError, match="progress"):
-        compare(task, methods=[ComparisonMethod.DP_STRAIGHT], progress="yes")
+        compare(task, methods=[ComparisonMethod.DP_INITIAL], progress="yes")
 
 
 def test_a_diverging_replay_is_retried_at_the_suggested_step(tmp_path):
@@ -275,7 +275,7 @@ def test_one_nlp_and_one_initial_path_per_comparison(quick_task, monkeypatch):
 
     monkeypatch.setattr(PreparedOCP, "__init__", counting_init)
     monkeypatch.setattr(JointSpaceVariables, "path", counting_path)
-    table = compare(quick_task, methods=[ComparisonMethod.DP_STRAIGHT, ComparisonMethod.OCP])
+    table = compare(quick_task, methods=[ComparisonMethod.DP_INITIAL, ComparisonMethod.OCP])
     assert built == ["MinimumTime"] and len(initial_paths) == 1
     assert [r.ok for r in table.rows] == [True, True]
     built.clear()
@@ -288,8 +288,8 @@ def test_one_nlp_and_one_initial_path_per_comparison(quick_task, monkeypatch):
 
 
 def test_no_replay_leaves_the_replay_column_empty_and_keeps_the_audit(quick_task):
-    with_replay = compare(quick_task, methods=[ComparisonMethod.DP_STRAIGHT]).rows[0]
-    row = compare(quick_task, methods=[ComparisonMethod.DP_STRAIGHT], replay_dt=None).rows[0]
+    with_replay = compare(quick_task, methods=[ComparisonMethod.DP_INITIAL]).rows[0]
+    row = compare(quick_task, methods=[ComparisonMethod.DP_INITIAL], replay_dt=None).rows[0]
     assert math.isnan(row.replay_error) and not math.isnan(with_replay.replay_error)
     assert row.audit_worst == with_replay.audit_worst and row.duration == with_replay.duration
     with pytest.raises(cpptp.CpptpValueError, match="replay_dt = True"):

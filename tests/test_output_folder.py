@@ -34,7 +34,7 @@ def _quick_task(tmp_path: Path, methods: list[str]) -> Path:
     text = SEED_TASK.read_text()
     for old, new in (("grid = 300", "grid = 60"), ("final_grid = 1000", "final_grid = 200"),
                      ("max_evaluations = 150", "max_evaluations = 20"),
-                     ('run = ["dp_straight", "ptp", "ptp_multistart", "ocp", "ocp_hybrid"]', f"run = {methods!r}")):
+                     ('run = ["dp_initial", "ptp", "ptp_multistart", "ocp", "ocp_hybrid"]', f"run = {methods!r}")):
         assert old in text
         text = text.replace(old, new)
     path = tmp_path / f"quick_{len(methods)}.toml"
@@ -70,7 +70,7 @@ def test_a_run_writes_the_files_its_manifest_lists(tmp_path):
     res = run("solve", SEED_TASK, "--out", out, "--grid", "200", "--plot", "--json")
     assert res.returncode == 0, res.stderr
     summary = assert_described_by_manifest(out)
-    assert {"comparison.csv", "seed_arm_dp_straight.npz", "seed_arm_dp_straight.png"} <= set(summary["files"])
+    assert {"comparison.csv", "seed_arm_dp_initial.npz", "seed_arm_dp_initial.png"} <= set(summary["files"])
     assert sorted(json.loads(res.stdout)["files"]) == sorted(str(out / n) for n in [*summary["files"], MANIFEST])
 
 
@@ -85,13 +85,13 @@ def test_an_out_that_holds_files_is_refused_before_the_work(tmp_path):
 
 def test_overwrite_with_fewer_methods_leaves_no_stale_files(tmp_path):
     out = tmp_path / "out"
-    res = run("compare", _quick_task(tmp_path, ["dp_straight", "ptp"]), "--out", out)
+    res = run("compare", _quick_task(tmp_path, ["dp_initial", "ptp"]), "--out", out)
     assert res.returncode == 0, res.stderr
     assert "seed_arm_ptp.npz" in _snapshot(out)             # the task's name is the stem: seed_arm
     res = run("solve", SEED_TASK, "--out", out, "--grid", "200", "--overwrite")
     assert res.returncode == 0, res.stderr
     summary = assert_described_by_manifest(out)
-    assert [r["method"] for r in summary["rows"]] == ["dp_straight"]
+    assert [r["method"] for r in summary["rows"]] == ["dp_initial"]
     assert not any("ptp" in name for name in _snapshot(out))
 
 

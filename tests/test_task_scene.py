@@ -64,7 +64,7 @@ def test_compare_reports_the_straight_paths_collision_with_the_pair(tmp_path):
     done = run("compare", FIXTURE_TASK, "--json", "--out", tmp_path / "out")
     assert done.returncode == 1, done.stderr
     rows = {r["method"]: r for r in json.loads(done.stdout)["rows"]}
-    row = rows["dp_straight"]
+    row = rows["dp_initial"]
     # the PtP rows go around the fixture (their motions are checked at 1 ms in the test below)
     for method in ("ptp", "ptp_multistart"):
         assert rows[method]["ok"] and rows[method]["clearance"] >= SAFETY_DISTANCE, rows[method]
@@ -108,7 +108,7 @@ def test_the_ptp_row_goes_around_the_fixture(task, ur5):
 
 def test_a_clear_path_is_solved_and_its_clearance_audited(task, ur5):
     clear = dataclasses.replace(task, via=np.array([Q_LIFTED]))
-    (row,) = compare(clear, methods=[ComparisonMethod.DP_STRAIGHT], replay_dt=None).rows
+    (row,) = compare(clear, methods=[ComparisonMethod.DP_INITIAL], replay_dt=None).rows
     assert row.status is Status.OK, row.message
     # the audit's clearance against the motion sampled every 1 ms, in the fixture module's scene
     reference, motion = fixture_scene(), row.trajectory
@@ -123,7 +123,7 @@ def test_a_scene_the_robot_cannot_have_is_refused_before_any_method(task):
                          "goal": {"q": [1.0, 0.5]}, "obstacles": [{"type": "sphere", "radius": 0.1,
                                                                     "position": [0.5, 0.0, 0.0]}]})
     with pytest.raises(TaskFileError, match=r"<mapping>: \[\[obstacles\]\] / \[scene\]: .*planar2dof"):
-        compare(planar, methods=[ComparisonMethod.DP_STRAIGHT])
+        compare(planar, methods=[ComparisonMethod.DP_INITIAL])
 
 
 def test_mpc_refuses_a_task_with_obstacles():

@@ -64,7 +64,7 @@ def test_seed_task_reads_what_the_file_says():
     task = load_task(TASKS / "seed_arm.toml")
     assert task.space is PathSpace.JOINT and task.grid == 300 and task.final_grid == 1000
     assert task.transcription is Transcription.HERMITE_SIMPSON and task.ocp_intervals == 100
-    assert task.methods[0] is ComparisonMethod.DP_STRAIGHT
+    assert task.methods[0] is ComparisonMethod.DP_INITIAL
     v = path_variables(task, build_robot(task))
     assert isinstance(v, JointSpaceVariables) and v.size == 4
     np.testing.assert_array_equal(v.lower, -1.0)

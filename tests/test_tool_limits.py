@@ -217,7 +217,7 @@ def test_a_task_file_with_tool_limits_runs_in_cpptp_solve():
     out = run("solve", TASKS / "ur5_tool_speed.toml", "--json")
     assert out.returncode == 0, out.stderr
     row = json.loads(out.stdout)["rows"][0]
-    assert row["method"] == "dp_straight" and row["ok"]
+    assert row["method"] == "dp_initial" and row["ok"]
     assert "tool speed" in row["message"] and "of 0.25 m/s" in row["message"]
     assert 0.999 < row["audit_worst"] <= 1 + 1e-6          # the cap binds and holds
     assert row["duration"] >= 0.33 / CAP
@@ -230,9 +230,9 @@ TOOL_TASK = {"name": "t", "robot": {"name": "planar2dof"}, "start": {"q": [-1.0,
 def test_task_files_read_limits_tool_and_refuse_the_ocp():
     task = parse_task(TOOL_TASK)
     assert task.tool_limits == {"max_speed": 0.6}
-    assert ComparisonMethod.OCP not in task.methods and ComparisonMethod.DP_STRAIGHT in task.methods
+    assert ComparisonMethod.OCP not in task.methods and ComparisonMethod.DP_INITIAL in task.methods
     with pytest.raises(TaskFileError, match=r"methods.run .*'ocp'.*limits.tool"):
-        parse_task({**TOOL_TASK, "methods": {"run": ["dp_straight", "ocp"]}})
+        parse_task({**TOOL_TASK, "methods": {"run": ["dp_initial", "ocp"]}})
     for tool, words in [({"max_speed": -2}, "limits.tool.max_speed = -2"),
                         ({"max_speed": True}, "limits.tool.max_speed = True"),
                         ({"max_sped": 1.0}, "limits.tool.max_sped"),

@@ -334,8 +334,8 @@ def test_compare_plot_writes_a_page_per_method_and_one_of_every_tool_path(tmp_pa
     text = SEED_TASK.read_text()
     for old, new in (("grid = 300", "grid = 60"), ("final_grid = 1000", "final_grid = 200"),
                      ("max_evaluations = 150", "max_evaluations = 20"),
-                     ('run = ["dp_straight", "ptp", "ptp_multistart", "ocp", "ocp_hybrid"]',
-                      'run = ["dp_straight", "ptp"]')):
+                     ('run = ["dp_initial", "ptp", "ptp_multistart", "ocp", "ocp_hybrid"]',
+                      'run = ["dp_initial", "ptp"]')):
         assert old in text
         text = text.replace(old, new)
     task = tmp_path / "quick.toml"
@@ -345,7 +345,7 @@ def test_compare_plot_writes_a_page_per_method_and_one_of_every_tool_path(tmp_pa
     assert done.returncode == 0, done.stderr
     manifest = json.loads((out / "summary.json").read_text())["files"]
     pages = sorted(name for name in manifest if name.endswith(".html"))
-    assert pages == ["seed_arm_dp_straight.html", "seed_arm_ptp.html", "seed_arm_tool_paths.html"]
+    assert pages == ["seed_arm_dp_initial.html", "seed_arm_ptp.html", "seed_arm_tool_paths.html"]
     for name in pages:
         assert manifest[name]["bytes"] == (out / name).stat().st_size < 3_000_000
     objects = _objects(_commands((out / "seed_arm_tool_paths.html").read_text(encoding="utf-8")))

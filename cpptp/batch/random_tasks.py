@@ -23,7 +23,7 @@ from .items import MAX_GRID, BatchTask
 __all__ = ["random_tasks", "RANDOM_METHODS"]
 
 #: The methods of a random task where none are named: the straight path's DP and a single PtP search.
-RANDOM_METHODS = (ComparisonMethod.DP_STRAIGHT, ComparisonMethod.PTP)
+RANDOM_METHODS = (ComparisonMethod.DP_INITIAL, ComparisonMethod.PTP)
 #: Draws per configuration before giving up on one the robot can hold at rest.
 _DRAWS = 100
 

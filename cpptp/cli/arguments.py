@@ -83,12 +83,10 @@ def task_of(path: str, final_grid: int | None = None, search_grid: int | None = 
 def task_scene(path: str) -> Scene | None:
     """The work cell of the task in file ``path`` (``--task``), or None where the task names no obstacles.
 
-    A task's scene is its ``scene`` field where the task record has one
-    (``[[obstacles]]`` tables, issue 19); a task without it draws no obstacles.
+    A task's scene comes from its ``[[obstacles]]`` tables (``Task.scene``).
     """
     from ..tasks import load_task
 
     if not Path(path).is_file():
         raise CliInputError(f"--task {path!r}: no such task file")
-    scene: Scene | None = getattr(load_task(path), "scene", None)
-    return scene
+    return load_task(path).scene

@@ -55,7 +55,7 @@ def add_batch_command(sub: argparse._SubParsersAction[argparse.ArgumentParser],
     where.add_argument("--workers", type=_bounded_int("--workers", 1, _MOST_WORKERS), default=None, metavar="N",
                        help="a local Dask cluster of N worker processes (default: serial in this process)")
     p.add_argument("--random", type=_bounded_int("--random", 1, _MOST_RANDOM), default=None, metavar="N",
-                   help="also N seeded random tasks: straight joint paths, methods dp_straight and ptp")
+                   help="also N seeded random tasks: straight joint paths, methods dp_initial and ptp")
     p.add_argument("--robot", default=None, metavar="NAME", help="the shipped robot of --random (default ur5)")
     p.add_argument("--seed", type=_bounded_int("--seed", 0, 2**63 - 1), default=None, metavar="S",
                    help="seed of --random (default 0)")

@@ -34,7 +34,7 @@ def _methods(args: Namespace) -> tuple[ComparisonMethod, ...] | None:
     from ..tasks import ComparisonMethod
 
     if args.command == "solve":
-        return (ComparisonMethod.DP_STRAIGHT,)
+        return (ComparisonMethod.DP_INITIAL,)
     if args.command == "ptp":
         return (ComparisonMethod.PTP_MULTISTART,) if args.multistart else (ComparisonMethod.PTP,)
     if args.command == "ocp":
@@ -52,8 +52,7 @@ def _write_outputs(args: Namespace, folder: OutputFolder, comparison: Comparison
     if args.plot and motions:
         assert comparison.robot is not None        # compare() gives the robot it ran on
         files += plot_motions(comparison.robot, motions, comparison.task)
-        # the task's work cell, where its record has one (the [[obstacles]] of a task file)
-        files += motion_pages(comparison.robot, motions, comparison.task, getattr(task, "scene", None))
+        files += motion_pages(comparison.robot, motions, comparison.task, task.scene)
     return folder.publish(files, comparison.to_dict())
 
 

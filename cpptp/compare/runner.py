@@ -53,7 +53,7 @@ _MULTISTART_EXTRA_SOLVES = 3
 #: motion that ignores the obstacles.  Switching a method on is adding it here: its calls already
 #: pass the keywords (``ptp.solve``/``multistart``: PtP, multi-start and time–energy rows;
 #: ``ocp.prepare``: the OCP rows; the hybrid OCP needs both its PtP guess and its OCP).
-SCENE_METHODS = frozenset({ComparisonMethod.DP_STRAIGHT, ComparisonMethod.PTP, ComparisonMethod.PTP_MULTISTART,
+SCENE_METHODS = frozenset({ComparisonMethod.DP_INITIAL, ComparisonMethod.PTP, ComparisonMethod.PTP_MULTISTART,
                            ComparisonMethod.PTP_TIME_ENERGY})
 
 
@@ -266,7 +266,7 @@ class _Methods:
         #: The minimum-time NLP, built once for the plain and the hybrid OCP rows.
         self._minimum_time_ocp: PreparedOCP | None = None
         self._handlers: dict[ComparisonMethod, Callable[[ComparisonMethod], ComparisonRow]] = {
-            ComparisonMethod.DP_STRAIGHT: self._dp_straight, ComparisonMethod.PTP: self._ptp,
+            ComparisonMethod.DP_INITIAL: self._dp_initial, ComparisonMethod.PTP: self._ptp,
             ComparisonMethod.PTP_MULTISTART: self._ptp_multistart, ComparisonMethod.OCP: self._ocp,
             ComparisonMethod.OCP_HYBRID: self._ocp_hybrid, ComparisonMethod.PTP_TIME_ENERGY: self._ptp_time_energy,
             ComparisonMethod.OCP_TIME_ENERGY: self._ocp_time_energy}
@@ -302,8 +302,8 @@ class _Methods:
             self.single = _TimedPtP(res, res.timing.total)
         return self.single
 
-    def _dp_straight(self, method: ComparisonMethod) -> ComparisonRow:
-        """The DP on the initial (straight) path, on the final grid."""
+    def _dp_initial(self, method: ComparisonMethod) -> ComparisonRow:
+        """The DP on the initial path (straight, or through the via points), on the final grid."""
         from ..cp import solve
 
         s = self.setup

@@ -28,7 +28,7 @@ their bounds, the DP grid, the PtP and OCP settings and which methods
     transcription = "collocation"  # or "hermite_simpson", "multiple_shooting"
     N = 100
     [methods]
-    run = ["dp_straight", "ptp", "ptp_multistart", "ocp", "ocp_hybrid"]
+    run = ["dp_initial", "ptp", "ptp_multistart", "ocp", "ocp_hybrid"]
     energy_weight = 1.0            # k_E of the rows "ptp_time_energy", "ocp_time_energy" (needed if run names them)
     [mpc]                          # optional: the closed loop of `cpptp mpc`
     horizon = 1.0                  # s, with intervals = 50, period = 0.02, duration = 5.0

@@ -36,7 +36,7 @@ _E = TypeVar("_E", bound=enum.Enum)
 #: The limits of ``[limits.tool]`` and their units (the fields of :class:`cpptp.cp.ToolLimits`).
 TOOL_LIMIT_UNITS = {"max_speed": "m/s", "max_acceleration": "m/s²", "max_angular_speed": "rad/s"}
 #: The methods a task with ``[limits.tool]`` runs: the OCP does not know the tool limits.
-TOOL_LIMITED_METHODS = frozenset({ComparisonMethod.DP_STRAIGHT, ComparisonMethod.PTP, ComparisonMethod.PTP_MULTISTART,
+TOOL_LIMITED_METHODS = frozenset({ComparisonMethod.DP_INITIAL, ComparisonMethod.PTP, ComparisonMethod.PTP_MULTISTART,
                                   ComparisonMethod.PTP_TIME_ENERGY})
 
 _KEYS = {

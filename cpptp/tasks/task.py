@@ -36,7 +36,7 @@ class PathSpace(enum.Enum):
 class ComparisonMethod(enum.Enum):
     """The methods :func:`cpptp.compare.compare` runs on a task, one table row each (``methods.run``)."""
 
-    DP_STRAIGHT = "dp_straight"            # DP on the initial (straight) path
+    DP_INITIAL = "dp_initial"              # DP on the initial path (straight, or through path.via)
     PTP = "ptp"                            # PtP from the initial path
     PTP_MULTISTART = "ptp_multistart"      # PtP from the initial path and random starts
     OCP = "ocp"                            # OCP minimum time from its default guess
@@ -55,7 +55,7 @@ class Transcription(enum.Enum):
 
 #: The methods a task file without ``methods.run`` names.
 DEFAULT_METHODS: tuple[ComparisonMethod, ...] = (
-    ComparisonMethod.DP_STRAIGHT, ComparisonMethod.PTP, ComparisonMethod.PTP_MULTISTART, ComparisonMethod.OCP,
+    ComparisonMethod.DP_INITIAL, ComparisonMethod.PTP, ComparisonMethod.PTP_MULTISTART, ComparisonMethod.OCP,
     ComparisonMethod.OCP_HYBRID)
 
 

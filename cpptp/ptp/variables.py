@@ -106,33 +106,44 @@ class PathVariables(ABC):
 
 @checked_keywords
 class JointSpaceVariables(PathVariables):
-    """Intermediate joint-space points move in every joint.
+    """Intermediate joint-space points move in every joint (but the pinned ones).
 
     Parameters
     ----------
     points : array, shape (m+1, n)
-        Initial interpolation points, rad; rows ``1 … m−1`` are free.
-    lower, upper : float or array broadcastable to (m−1, n)
+        Initial interpolation points, rad; rows ``1 … m−1`` are free unless pinned.
+    lower, upper : float or array broadcastable to (f, n)
         Bounds of the displacement of each free point, rad (``lower <= 0 <= upper``):
-        a number, one per joint ``(n,)`` or one per free point and joint ``(m−1, n)``.
+        a number, one per joint ``(n,)`` or one per free point and joint ``(f, n)``,
+        ``f`` the number of free rows (``m − 1`` less the pinned ones).
     degree : int
         Spline degree of the path.
+    pinned : sequence of int
+        Rows of ``points`` (``1 … m−1``) the path passes as given: the search
+        does not move them (via points a path must go through).
     """
 
-    def __init__(self, points: ArrayLike, lower: ArrayLike = -0.5, upper: ArrayLike = 0.5, degree: int = 4) -> None:
+    def __init__(self, points: ArrayLike, lower: ArrayLike = -0.5, upper: ArrayLike = 0.5, degree: int = 4,
+                 pinned: Sequence[int] = ()) -> None:
         self.base = finite_array("points", points, (None, None))
         if self.base.shape[0] < 3:
             raise CpptpValueError(f"points needs at least 3 rows (one intermediate point), got "
                                   f"{self.base.shape[0]}")
         self.degree = degree
         JointPath(self.base, degree)  # validates the initial path now, not at the first evaluation
-        shape = (self.base.shape[0] - 2, self.base.shape[1])
-        rows = "row 1" if shape[0] == 1 else f"rows 1 to {shape[0]}"
+        self.pinned = _pinned_rows(pinned, self.base.shape[0])
+        #: The rows of ``points`` that ``theta`` moves, in order.
+        self.free_rows = np.array([i for i in range(1, self.base.shape[0] - 1) if i not in self.pinned], dtype=int)
+        if self.free_rows.size == 0:
+            raise CpptpValueError(f"pinned = {list(self.pinned)} pins every intermediate point (rows 1 to "
+                                  f"{self.base.shape[0] - 2}): the search would have nothing to move")
+        shape = (self.free_rows.size, self.base.shape[1])
+        rows = f"row {self.free_rows[0]}" if shape[0] == 1 else f"rows {self.free_rows.tolist()}"
         accepted = (f"a number, one per joint (shape ({shape[1]},)) or one per free point and joint "
                     f"(shape {shape}: {rows} of points)")
 
         def label(idx: tuple[int, ...]) -> str:
-            return f"points row {idx[0] + 1}, joint {idx[1]}"
+            return f"points row {self.free_rows[idx[0]]}, joint {idx[1]}"
 
         self.lower = _bounds("lower", lower, shape, -1, accepted, label).ravel()
         self.upper = _bounds("upper", upper, shape, +1, accepted, label).ravel()
@@ -140,11 +151,26 @@ class JointSpaceVariables(PathVariables):
     def points(self, theta: ArrayLike) -> NDArray[np.float64]:
         theta = self.check(theta)
         pts = self.base.copy()
-        pts[1:-1] += theta.reshape(pts.shape[0] - 2, pts.shape[1])
+        pts[self.free_rows] += theta.reshape(self.free_rows.size, pts.shape[1])
         return pts
 
     def path(self, theta: ArrayLike) -> JointPath:
         return JointPath(self.points(theta), self.degree)
+
+
+def _pinned_rows(pinned: object, n_rows: int) -> tuple[int, ...]:
+    """``pinned`` as sorted row indices, each an intermediate row ``1 … n_rows − 2`` once."""
+    if isinstance(pinned, (str, bytes)) or not isinstance(pinned, Iterable):
+        raise CpptpValueError(f"pinned = {describe(pinned)} must be a sequence of row indices of points")
+    rows = []
+    for k, row in enumerate(pinned):
+        if isinstance(row, bool) or not isinstance(row, (int, np.integer)) or not 1 <= row <= n_rows - 2:
+            raise CpptpValueError(f"pinned[{k}] = {describe(row)} must be the index of an intermediate row of "
+                                  f"points, an integer 1 to {n_rows - 2} (rows 0 and {n_rows - 1} are the ends)")
+        if int(row) in rows:
+            raise CpptpValueError(f"pinned[{k}] = {int(row)} is given twice")
+        rows.append(int(row))
+    return tuple(sorted(rows))
 
 
 @checked_keywords

@@ -61,13 +61,13 @@ names)::
 
 from __future__ import annotations
 
-from .build import (build_plant, build_robot, build_scene, goal_q, ocp_solver_options, ocp_transcription, path_variables,
-                    start_q, tool_limits)
+from .build import (build_plant, build_robot, build_scene, goal_q, initial_path, ocp_solver_options, ocp_transcription,
+                    path_variables, start_q, tool_limits)
 from .reader import TASK_FILE_IPOPT_OPTIONS, TASK_NAME, load_task, parse_task
 from .task import (DEFAULT_METHODS, MPC_DEFAULTS, ComparisonMethod, MPCSolver, PathSpace, Task, TaskFileError,
                    Transcription)
 
 __all__ = ["Task", "TaskFileError", "PathSpace", "ComparisonMethod", "Transcription", "MPCSolver",
            "DEFAULT_METHODS", "MPC_DEFAULTS", "parse_task", "load_task", "build_robot", "build_plant", "start_q",
-           "goal_q", "path_variables", "ocp_transcription", "ocp_solver_options", "TASK_NAME",
+           "goal_q", "path_variables", "initial_path", "ocp_transcription", "ocp_solver_options", "TASK_NAME",
            "TASK_FILE_IPOPT_OPTIONS", "tool_limits", "build_scene"]

@@ -22,12 +22,13 @@ from .task import PathSpace, Task, TaskFileError, Transcription
 if TYPE_CHECKING:
     from ..cp import ToolLimits
     from ..ocp import Method, SolverOptions
+    from ..paths import Path
     from ..ptp import JointSpaceVariables, TaskSpaceVariables
     from ..robots import Robot
     from ..scene import Scene
 
-__all__ = ["NONE_OPTIONS", "build_robot", "build_plant", "start_q", "goal_q", "path_variables", "ocp_transcription",
-           "ocp_solver_options", "tool_limits", "build_scene"]
+__all__ = ["NONE_OPTIONS", "build_robot", "build_plant", "start_q", "goal_q", "path_variables", "initial_path",
+           "ocp_transcription", "ocp_solver_options", "tool_limits", "build_scene"]
 
 #: The ``robot.options`` keys whose value ``"none"`` stands for ``None``: the
 #: assumed parts of a shipped model a task file may drop, and the limits it may switch off.
@@ -118,21 +119,55 @@ def path_variables(task: Task, robot: Robot) -> JointSpaceVariables | TaskSpaceV
     Joint space: :class:`cpptp.ptp.JointSpaceVariables` through the start,
     the points between and the goal; task space:
     :class:`cpptp.ptp.TaskSpaceVariables` through the poses, with the task's
-    path options.
+    path options.  The ``pinned`` via points stay where they are.  A
+    waypoint task has none (:class:`TaskFileError`): nothing moves its
+    waypoints (:func:`initial_path`).
     """
+    from ..paths import Path
     from ..ptp import JointSpaceVariables, TaskSpaceVariables
 
+    if task.space is PathSpace.WAYPOINTS:
+        raise TaskFileError(f"{task.source}: path.space = 'waypoints' has no PtP variables: its waypoints are "
+                            "timed as given")
+    pinned = [i + 1 for i in task.pinned]       # rows of the points, the start being row 0
     try:
         if task.space is PathSpace.JOINT:
             points = _line(start_q(task, robot), goal_q(task, robot), task.points, task.via, task)
             # bounds the file leaves out take JointSpaceVariables' own defaults
             bounds = {k: v for k, v in task.bounds.items() if k in ("lower", "upper")}
-            return JointSpaceVariables(points, **bounds)
+            return JointSpaceVariables(points, **bounds, pinned=pinned)
+        if pinned:
+            raise TaskFileError(f"{task.source}: path.pinned = {list(task.pinned)}: pinned via poses of a task-space "
+                                "path are not supported yet (pin joint-space via points, or give the poses as "
+                                "the ends of separate tasks)")
         poses = _line(_pose(task, robot, "start"), _pose(task, robot, "goal"), task.points, task.via, task)
         kwargs: dict[str, Any] = {k: tuple(v) for k, v in task.bounds.items() if k in ("normal", "binormal", "angles")}
         return TaskSpaceVariables(poses, robot, start_q(task, robot), path_options=task.path_options, **kwargs)
     except TaskFileError:
         raise
+    except CpptpValueError as exc:
+        raise TaskFileError(f"{task.source}: [path] {exc}") from exc
+
+
+@checked_keywords
+def initial_path(task: Task, robot: Robot, variables: JointSpaceVariables | TaskSpaceVariables | None = None
+                 ) -> Path:
+    """The task's initial path on ``robot``: the PtP variables' path at ``theta = 0``, or the waypoint path.
+
+    A waypoint task's path is :class:`cpptp.paths.WaypointPath` through the
+    start, ``via`` and the goal, its corners blended within
+    ``max_deviation``, its pinned via points stops.  ``variables``: those
+    of :func:`path_variables` where already built.
+    """
+    from ..paths import WaypointPath
+
+    if task.space is not PathSpace.WAYPOINTS:
+        v = path_variables(task, robot) if variables is None else variables
+        return v.path(v.initial)
+    assert task.max_deviation is not None          # the reader requires it for waypoints
+    points = _line(start_q(task, robot), goal_q(task, robot), 2, task.via, task)
+    try:
+        return WaypointPath(points, max_deviation=task.max_deviation, pinned=[i + 1 for i in task.pinned])
     except CpptpValueError as exc:
         raise TaskFileError(f"{task.source}: [path] {exc}") from exc
 
@@ -172,7 +207,7 @@ def _line(a: NDArray[np.float64], b: NDArray[np.float64], points: int,
     """The initial path's points from ``a`` to ``b``: through ``via``, or ``points`` evenly on the line."""
     if via is not None:
         if via.shape[1] != a.shape[0]:
-            what = "joint angles" if task.space is PathSpace.JOINT else "pose coordinates"
+            what = "pose coordinates" if task.space is PathSpace.TASK else "joint angles"
             raise TaskFileError(f"{task.source}: path.via has rows of {via.shape[1]} numbers, but the path's "
                                 f"points are {a.shape[0]} {what} (as start and goal)")
         return np.vstack([a, via, b])

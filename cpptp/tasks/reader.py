@@ -20,6 +20,7 @@ from numpy.typing import NDArray
 from ..keywords import checked_keywords
 from ..memory import grid_guard, memory_guard
 from ..trajectory_files import FilePath
+from .path_table import PATH_KEYS, check_path_methods, path_fields
 from .scene_tables import scene_fields
 from .task import (DEFAULT_METHODS, MPC_DEFAULTS, ComparisonMethod, MPCSolver, PathSpace, Task, TaskFileError,
                    Transcription)
@@ -45,7 +46,7 @@ _KEYS = {
     "robot": {"name", "urdf", "tool_frame", "options", "limits"},
     "start": {"q", "pose", "q_guess"},
     "goal": {"q", "pose", "q_guess"},
-    "path": {"space", "points", "via", "lower", "upper", "normal", "binormal", "angles", "options"},
+    "path": set(PATH_KEYS),
     "dp": {"grid", "final_grid", "levels"},
     "ptp": {"max_evaluations", "relative_tolerance", "starts", "seed"},
     "ocp": {"transcription", "N", "degree", "scheme", "integrator", "effort", "options"},
@@ -238,11 +239,14 @@ def parse_task(data: dict[str, Any], source: str = "<mapping>") -> Task:
     r = _Reader(data, source)
     r.table("")
     tool_limits = _tool_limits(r)     # before methods.run, which it restricts
+    path = path_fields(r)
+    methods = _method_fields(r)
+    methods["methods"] = check_path_methods(source, path["space"], methods["methods"],
+                                            given="run" in r.table("methods"))
     return Task(name=_task_name(r), description=r.get("", "description", str, ""),
                 source=source, **_robot_fields(r), start=_endpoint(r, "start"), goal=_endpoint(r, "goal"),
-                **_path_fields(r), **_scalar_fields(r),
-                **_method_fields(r), **_ocp_fields(r), mpc=_mpc_settings(r), tool_limits=tool_limits,
-                **scene_fields(r.data, source))
+                **path, **_scalar_fields(r), **methods, **_ocp_fields(r), mpc=_mpc_settings(r),
+                tool_limits=tool_limits, **scene_fields(r.data, source))
 
 
 def _robot_fields(r: _Reader) -> dict[str, Any]:
@@ -285,26 +289,6 @@ def _robot_options(r: _Reader) -> dict[str, Any]:
             r.fail(full, value, 'must be a number, a list of numbers (one per joint) or "none" (no limit)')
         options[key] = value
     return options
-
-
-def _path_fields(r: _Reader) -> dict[str, Any]:
-    """The Task fields of ``[path]`` but ``points``: its space, explicit points, bounds and TaskPath options."""
-    space = r.enum("path", "space", PathSpace, PathSpace.JOINT)
-    path = r.table("path")
-    joint_keys, task_keys = {"lower", "upper"}, {"normal", "binormal", "angles", "options"}
-    wrong = sorted(set(path) & (task_keys if space is PathSpace.JOINT else joint_keys))
-    if wrong:
-        raise TaskFileError(f"{r.source}: path.{wrong[0]} = {path[wrong[0]]!r} does not apply to "
-                            f"path.space = {space.value!r}")
-    bounds = {}
-    for key in ("lower", "upper", "normal", "binormal", "angles"):
-        value = r.get("path", key, "bound")
-        if value is not None:
-            if key in task_keys and np.size(value) != 2:
-                r.fail(f"path.{key}", path[key], "must be [low, high]")
-            bounds[key] = value if np.ndim(value) == 0 else np.asarray(value).tolist()
-    via = r.vector("path.via", path["via"], rows=True) if "via" in path else None
-    return dict(space=space, via=via, bounds=bounds, path_options=dict(r.get("path", "options", dict, {})))
 
 
 def _method_fields(r: _Reader) -> dict[str, Any]:

@@ -27,10 +27,12 @@ class TaskFileError(CpptpValueError):
 
 
 class PathSpace(enum.Enum):
-    """Where the initial path's points live: joint angles, or tool poses through IK (``path.space``)."""
+    """Where the initial path's points live (``path.space``): joint angles, tool poses through IK, or a waypoint list."""
 
     JOINT = "joint"
     TASK = "task"
+    #: A planner's waypoint list timed as given (:class:`cpptp.paths.WaypointPath`).
+    WAYPOINTS = "waypoints"
 
 
 class ComparisonMethod(enum.Enum):
@@ -99,7 +101,14 @@ class Task:
     points : int
         Points of the straight initial path, ends included (if ``via`` is not given).
     via : ndarray or None
-        Explicit intermediate points (joint vectors or poses), shape (m−1, dim).
+        Explicit intermediate points (joint vectors or poses), shape (m−1, dim);
+        with ``space`` WAYPOINTS the waypoints between start and goal.
+    pinned : tuple of int
+        Rows of ``via`` (0-based) that the path passes as given: the PtP
+        search does not move them; a waypoint path stops there.
+    max_deviation : float or None
+        With ``space`` WAYPOINTS: the tube around the polyline the corner
+        blends keep in, rad (0: stop at every waypoint).
     bounds : dict
         ``lower``/``upper`` (joint, rad) or ``normal``/``binormal``/``angles`` (task, m and rad).
     path_options : dict
@@ -168,3 +177,5 @@ class Task:
     tool_limits: dict[str, Any] = field(default_factory=dict)
     scene: Scene | None = None
     safety_distance: float = 0.0
+    pinned: tuple[int, ...] = ()
+    max_deviation: float | None = None

@@ -699,7 +699,37 @@ CASES = [
      ["max_evals = 10", "did you mean 'max_evaluations'"]),
     ("multistart unknown keyword", lambda c: multistart(c.arm, c.variables, jobs=2), CpptpValueError,
      ["multistart", "jobs = 2"]),
+    # -- issue 20: redundancy resolution of task paths (redundancy slice) --
+    ("task path redundancy on a six-joint arm", lambda c: _panda_line(robot=c.ur5, redundancy=_red().NullSpace()),
+     CpptpValueError, ["redundancy = NullSpace(", "n_dof 6 = task_dim 6"]),
+    ("task path redundancy string", lambda c: _panda_line(redundancy="null"), CpptpValueError,
+     ["redundancy", "'null'", "NullSpace()"]),
+    ("held joint unknown name", lambda c: _panda_line(redundancy=_red().HeldJoint("elbow", 0.0)), CpptpValueError,
+     ["HeldJoint.joint = 'elbow'", "'panda_joint1'"]),
+    ("held joint values length", lambda c: _panda_line(redundancy=_red().HeldJoint("panda_joint3", [0.0, 0.1, 0.2])),
+     CpptpValueError, ["HeldJoint.values", "(3,)", "(2,)"]),
+    ("held joint values nan", lambda c: _panda_line(redundancy=_red().HeldJoint("panda_joint3", NAN)),
+     CpptpValueError, ["HeldJoint.values", "nan"]),
+    ("null space objective string", lambda c: _red().NullSpace("limits"), CpptpValueError, ["objective", "'limits'"]),
+    ("reference posture shape", lambda c: _panda_line(redundancy=_red().NullSpace(_red().ReferencePosture([0.0] * 6))),
+     CpptpValueError, ["ReferencePosture.posture", "shape"]),
 ]
+
+
+def _red():
+    import cpptp.paths.redundancy
+
+    return cpptp.paths.redundancy
+
+
+_PANDA_Q = np.array([0.0, -0.3, 0.0, -2.2, 0.0, 2.0, 0.8])
+
+
+def _panda_line(robot=None, **kwargs):
+    """A 10 cm tool line on the Panda (or on ``robot``, from its pose at its own first joints)."""
+    robot = load("panda") if robot is None else robot
+    q = _PANDA_Q[:robot.n_dof]
+    return TaskPath(robot.pose(q) + np.array([np.zeros(6), [0.1, 0, 0, 0, 0, 0]]), robot, q, **kwargs)
 
 
 def test_table_is_large_and_ids_unique():

@@ -25,6 +25,7 @@ PACKAGES = ("cpptp", "cpptp.robots", "cpptp.paths", "cpptp.cp", "cpptp.reference
 #: Public names that cannot be called with keywords at all: abstract bases and protocols.
 NOT_CALLABLE = {"cpptp.Result", "cpptp.robots.Robot", "cpptp.paths.Path", "cpptp.paths.ContinuationScheme",
                 "cpptp.ptp.PathVariables", "cpptp.ocp.Problem", "cpptp.mpc.Controller"}
+NOT_CALLABLE |= {"cpptp.paths.Redundancy"}      # issue 20: the base of NullSpace and HeldJoint
 #: The positionals that come before the keywords where the call needs them first: the lazy
 #: wrappers of cpptp.robots pass their keywords on (``**kwargs``) to the function that checks them.
 POSITIONALS = {"cpptp.robots.from_urdf": ("robot.urdf", "tool0"), "cpptp.robots.load": ("ur5",)}

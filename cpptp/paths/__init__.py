@@ -5,6 +5,8 @@
 - :class:`TaskPath`: a B-spline through tool poses, joint path by IK continuation
   (a :class:`ContinuationScheme`: :class:`StepByStep`, or mostly :class:`Batched`).
 - :func:`inverse_kinematics`: Newton IK on the pose error.
+- :class:`Redundancy` (:class:`NullSpace`, :class:`HeldJoint`): ``q(s)`` on an arm with one joint more than
+  task dimensions.
 """
 
 from __future__ import annotations
@@ -14,9 +16,11 @@ from .batched_continuation import Batched
 from .continuation import ContinuationScheme, StepByStep
 from .ik import IKResult, inverse_kinematics, newton_ik
 from .joint import JointPath
+from .redundancy import HeldJoint, JointLimitDistance, NullSpace, Redundancy, ReferencePosture
 from .spline import InterpolatingSpline, chordal_parameters
 from .task import TaskPath
 
 __all__ = ["Path", "JointPath", "TaskPath", "ContinuationScheme", "StepByStep", "Batched",
            "InterpolatingSpline", "chordal_parameters",
            "inverse_kinematics", "newton_ik", "IKResult"]
+__all__ += ["Redundancy", "NullSpace", "HeldJoint", "JointLimitDistance", "ReferencePosture"]

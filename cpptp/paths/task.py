@@ -28,8 +28,9 @@ from .base import Path
 from ..robots.base import ToolKinematics
 from .continuation import (STEP_NEWTON_ITERATIONS, ContinuationScheme, IKContinuation, PathArrays, PathPoint,
                            StepByStep)
-from .ik import IK_TOL, kinematics, task_rows
+from .ik import IK_TOL, IKResult, kinematics, task_rows
 from .ik_batch import newton_ik_batch
+from .redundancy import AugmentedKinematics, NullSpace, Redundancy, RedundancyCoordinate, start_on_self_motion
 from .spline import InterpolatingSpline, check_degree, check_points, chordal_parameters
 
 #: Smallest ``max_joint_step``, rad (the continuation would need millions of IK points).
@@ -85,9 +86,9 @@ class TaskPath(IKContinuation, Path):
         not 6.2; the adjusted
         poses (same rotations) are kept in :attr:`poses`.
     robot : Robot
-        ``n_dof`` must equal ``task_dim`` (6 for the UR5, 2 for Planar2DoF):
-        for a redundant robot IK continuation does not define ``q(s)`` uniquely
-        and ``q'`` from eq. (2) would not be its derivative, so it is refused.
+        ``n_dof`` equal to ``task_dim`` (6 for the UR5, 2 for Planar2DoF), or
+        one more (7 for the Panda): then ``redundancy`` picks ``q(s)`` among
+        the configurations reaching each pose.
     q_start : array, shape (n_dof,)
         Joint angles at (or near) the first pose; picks the IK branch.
         ``q(0)`` is the Newton solution from ``q_start``.
@@ -120,6 +121,15 @@ class TaskPath(IKContinuation, Path):
         at once, with the nodes of ``StepByStep()`` to within 1e-12 rad
         (1.4e-13 measured) and its refinements and errors (docs/paths.md);
         the PtP search builds its paths so.
+    redundancy : Redundancy, optional
+        For a robot with ``n_dof = task_dim + 1`` only (default there:
+        :class:`~cpptp.paths.NullSpace`, the self-motion keeping the distance
+        from the joint limits best): :class:`~cpptp.paths.NullSpace` or
+        :class:`~cpptp.paths.HeldJoint` (:mod:`cpptp.paths.redundancy`).  The
+        continuation, the evaluation and eqs. (2)–(3) then run on the
+        augmented task ``[pose; r(q)]`` with its square Jacobian.  At ``s = 0``
+        the first pose is solved from ``q_start`` (``start_tolerance`` bounds
+        that step), then the redundancy is resolved from there.
 
     Raises
     ------
@@ -139,7 +149,7 @@ class TaskPath(IKContinuation, Path):
     def __init__(self, poses: ArrayLike, robot: ToolKinematics, q_start: ArrayLike, degree: int = 4,
                  length_scale: float = 0.1, *, grid_points: int = 201, max_joint_step: float = 0.1,
                  singular_tolerance: float = 1e-6, ik_tolerance: float = IK_TOL, start_tolerance: float = 0.5,
-                 continuation: ContinuationScheme = StepByStep()) -> None:
+                 continuation: ContinuationScheme = StepByStep(), redundancy: Redundancy | None = None) -> None:
         for attr in ("task_dim", "n_dof", "jacobian", "drift", "forward_kinematics"):
             if not hasattr(robot, attr):
                 raise CpptpValueError(f"robot must be a cpptp Robot, got {robot!r} (no {attr})")
@@ -147,10 +157,14 @@ class TaskPath(IKContinuation, Path):
         self._rows = task_rows(robot)
         self._kin = kinematics(robot)
         dim = robot.task_dim
-        if robot.n_dof != dim:
+        if robot.n_dof not in (dim, dim + 1):
             raise CpptpValueError(
-                f"TaskPath needs robot.n_dof == robot.task_dim, got n_dof {robot.n_dof} and "
-                f"task_dim {dim}: redundant or deficient robots are not supported")
+                f"TaskPath needs robot.n_dof == robot.task_dim or task_dim + 1 (one redundant joint), got "
+                f"n_dof {robot.n_dof} and task_dim {dim}")
+        if robot.n_dof == dim and redundancy is not None:
+            raise CpptpValueError(
+                f"redundancy = {redundancy!r} is for a robot with one joint more than task dimensions; "
+                f"{robot!r} has n_dof {robot.n_dof} = task_dim {dim}: leave redundancy out")
         self.degree = check_degree(degree)
         self.length_scale = _positive("length_scale", length_scale, allow_zero=True)
         self.singular_tolerance = _positive("singular_tolerance", singular_tolerance)
@@ -176,6 +190,15 @@ class TaskPath(IKContinuation, Path):
         self.continuation: ContinuationScheme = check.instance(
             "continuation", continuation, ContinuationScheme,
             "a ContinuationScheme (cpptp.paths.StepByStep() or cpptp.paths.Batched())")
+        #: The redundancy's extra equation ``r(q) = r*(s)`` (None for ``n_dof == task_dim``).
+        self.redundancy: Redundancy | None = None
+        self._coordinate: RedundancyCoordinate | None = None
+        self._task_kin = self._kin
+        if robot.n_dof == dim + 1:
+            self.redundancy = check.instance("redundancy", NullSpace() if redundancy is None else redundancy,
+                                             Redundancy, "a Redundancy (cpptp.paths.NullSpace() or HeldJoint(joint, values))")
+            self._coordinate = self.redundancy.bind(robot, self.q_start, self.s_points, self.degree)
+            self._kin = AugmentedKinematics(self._task_kin, self._coordinate)
         self._continue(int(grid_points), self.continuation)
 
     # -- task-space spline ---------------------------------------------------------
@@ -194,9 +217,11 @@ class TaskPath(IKContinuation, Path):
     def _targets(self, s: NDArray[np.float64]) -> tuple[NDArray[np.float64], NDArray[np.float64] | None]:
         """Target positions ``(K, 3|2)`` and rotations ``(K, 3, 3)`` (or None)."""
         z = self.spline(s, 0)
-        if self.robot.task_dim == 6:
-            return z[:, :3], matrices_from_cardan(z[:, 3:])
-        return z, None
+        dim = 3 if self.robot.task_dim == 6 else 2
+        position = z[:, :dim]
+        if self._coordinate is not None:     # the redundancy's target r*(s) rides as a last column
+            position = np.concatenate([position, self._coordinate.targets(s, 0)[:, None]], axis=1)
+        return position, (matrices_from_cardan(z[:, 3:]) if dim == 3 else None)
 
     @overload
     def _twists(self, s: NDArray[np.float64], need_second: Literal[True]
@@ -206,7 +231,20 @@ class TaskPath(IKContinuation, Path):
                 ) -> tuple[NDArray[np.float64], NDArray[np.float64] | None]: ...
     def _twists(self, s: NDArray[np.float64], need_second: bool
                 ) -> tuple[NDArray[np.float64], NDArray[np.float64] | None]:
-        """``w`` and (if asked) ``w'``, each ``(K, task_dim)``: docs/theory.md eq. (2)-(3) right sides."""
+        """``w`` and (if asked) ``w'``, each ``(K, n_dof)``: docs/theory.md eq. (2)-(3) right sides,
+        with ``r*'`` and ``r*''`` last on a redundant robot."""
+        w, wp = self._task_twists(s, need_second)
+        coordinate = self._coordinate
+        if coordinate is None:
+            return w, wp
+        w = np.concatenate([w, coordinate.targets(s, 1)[:, None]], axis=1)
+        if wp is not None:
+            wp = np.concatenate([wp, coordinate.targets(s, 2)[:, None]], axis=1)
+        return w, wp
+
+    def _task_twists(self, s: NDArray[np.float64], need_second: bool
+                     ) -> tuple[NDArray[np.float64], NDArray[np.float64] | None]:
+        """The tool's ``w`` and (if asked) ``w'``, each ``(K, task_dim)``."""
         z1 = self.spline(s, 1)
         z2 = self.spline(s, 2) if need_second else None
         if self.robot.task_dim != 6:
@@ -222,6 +260,12 @@ class TaskPath(IKContinuation, Path):
         wp[:, 3:] = (np.einsum("kij,kj->ki", cardan_rate_matrix_derivatives(ang, rate), rate)
                      + np.einsum("kij,kj->ki", e_mat, z2[:, 3:]))
         return w, wp
+
+    def _start_solution(self, data: PathPoint) -> IKResult:
+        if self._coordinate is None:
+            return super()._start_solution(data)
+        return start_on_self_motion(self.robot, self._task_kin, cast("AugmentedKinematics", self._kin), data,
+                                    self.q_start, self.ik_tolerance, self.start_tolerance)
 
     # -- joint derivatives at a solved point -------------------------------------------
     @overload

@@ -157,3 +157,22 @@ def test_redundancy_is_refused_on_a_six_joint_arm():
     q = np.array([0.1, -1.2, 1.5, -1.9, -1.5, 0.3])
     with pytest.raises(CpptpValueError, match="redundancy"):
         TaskPath(ur5.pose(q) + np.array([np.zeros(6), [0.1, 0, 0, 0, 0, 0]]), ur5, q, redundancy=NullSpace())
+
+
+def test_closed_form_jacobian_derivatives_match_finite_differences(panda):
+    from cpptp.paths.chain_derivatives import jacobian_rates, null_gradient_matrix, second_rate_times
+
+    rng = np.random.default_rng(3)
+    q = Q0 + rng.uniform(-0.5, 0.5, 7)
+    v, u = rng.normal(size=7), rng.normal(size=7)
+    jac = panda.jacobian(q)[None]
+    lin, ang = jacobian_rates(jac, v[None])[:2]
+    rate = np.concatenate([lin, ang], axis=1)[0]
+    h = 1e-6
+    np.testing.assert_allclose(rate, (panda.jacobian(q + h * v) - panda.jacobian(q - h * v)) / (2 * h),
+                               rtol=0, atol=1e-8)
+    np.testing.assert_allclose(rate @ v, panda.drift(q, v), rtol=0, atol=1e-12)
+    np.testing.assert_allclose(null_gradient_matrix(jac, u[None])[0] @ v, rate @ u, rtol=0, atol=1e-12)
+    h = 1e-4
+    second = (panda.jacobian(q + h * v) - 2 * panda.jacobian(q) + panda.jacobian(q - h * v)) / h ** 2
+    np.testing.assert_allclose(second_rate_times(jac, v[None], u[None])[0], second @ u, rtol=0, atol=1e-6)

@@ -39,10 +39,12 @@ from .. import validation as check
 from ..errors import CpptpValueError, PathError
 from ..keywords import checked_keywords
 from .ik import IKResult, Kinematics, newton_ik
+from .chain_derivatives import (jacobian_rates, null_gradient_matrix, pinv_times, second_rate_times,
+                                unit_null_vectors)
 from .spline import InterpolatingSpline
 
 __all__ = ["Redundancy", "NullSpace", "HeldJoint", "JointLimitDistance", "ReferencePosture",
-           "RedundancyCoordinate", "AugmentedKinematics", "unit_null_vectors", "start_on_self_motion"]
+           "RedundancyCoordinate", "AugmentedKinematics", "start_on_self_motion"]
 
 #: Step, rad (along the unit null vector), of the walk along the self-motion of the first pose
 #: that finds the minimum of a :class:`NullSpace` objective at ``s = 0``.
@@ -52,101 +54,6 @@ START_WALK_STEPS = 400
 #: Largest relative mismatch between the closed-form ``J̇ v`` of a serial revolute chain and the
 #: robot's own drift before :class:`NullSpace` refuses the robot (round-off is ~1e-15).
 CHAIN_CHECK_RTOL = 1e-8
-
-
-# -- the closed-form derivatives of a serial revolute chain's Jacobian -----------------------------------
-
-def _cross(a: NDArray[np.float64], b: NDArray[np.float64]) -> NDArray[np.float64]:
-    """Cross products along axis 1 of two stacks ``(K, 3, n)``."""
-    return np.cross(a, b, axis=1)
-
-
-def _before(x: NDArray[np.float64]) -> NDArray[np.float64]:
-    """``Σ_{k<i} x_k`` along the last axis (exclusive running sum)."""
-    return np.cumsum(x, axis=-1) - x
-
-
-def _after(x: NDArray[np.float64]) -> NDArray[np.float64]:
-    """``Σ_{k>i} x_k`` along the last axis."""
-    return np.flip(np.cumsum(np.flip(x, -1), axis=-1), -1) - x
-
-
-def jacobian_rates(jac: NDArray[np.float64], v: NDArray[np.float64]
-                   ) -> tuple[NDArray[np.float64], NDArray[np.float64], NDArray[np.float64], NDArray[np.float64]]:
-    """``J̇_v = Σ_k v_k ∂J/∂q_k`` of a serial revolute chain, with the sums it is built of.
-
-    Column ``i`` of the world-aligned tool Jacobian is ``[ω_i × (p − o_i); ω_i]``.
-    Moving joint ``k ≤ i`` turns it about ``ω_k``; moving ``k > i`` moves the
-    tool point by ``J^v_k``.  So ``J̇_v[:, i] = [Ω_i × J^v_i + ω_i × P_i; Ω_i × ω_i]``
-    with ``Ω_i = Σ_{k≤i} v_k ω_k`` and ``P_i = Σ_{k>i} v_k J^v_k``.
-
-    Parameters
-    ----------
-    jac : ndarray, shape (K, 6, n)
-    v : ndarray, shape (K, n)
-
-    Returns
-    -------
-    lin_rate, ang_rate : ndarray, shape (K, 3, n)
-        The linear and angular rows of ``J̇_v``.
-    omega, shift : ndarray, shape (K, 3, n)
-        ``Ω_i`` and ``P_i``.
-    """
-    lin, ang = jac[:, :3, :], jac[:, 3:, :]
-    vv = v[:, None, :]
-    omega = np.cumsum(ang * vv, axis=2)
-    shift = _after(lin * vv)
-    return _cross(omega, lin) + _cross(ang, shift), _cross(omega, ang), omega, shift
-
-
-def second_rate_times(jac: NDArray[np.float64], v: NDArray[np.float64], u: NDArray[np.float64]) -> NDArray[np.float64]:
-    """``J̈_v u = Σ_kl v_k v_l ∂²J/∂q_k∂q_l u`` of a serial revolute chain, shape (K, 6).
-
-    The derivative along ``v`` of each factor of :func:`jacobian_rates`
-    (``ω̇_i``, ``J̇^v_i`` its own rows; ``Ω̇_i = Σ_{k≤i} v_k ω̇_k``, ``Ṗ_i = Σ_{k>i} v_k J̇^v_k``).
-    """
-    lin, ang = jac[:, :3, :], jac[:, 3:, :]
-    lin_rate, ang_rate, omega, shift = jacobian_rates(jac, v)
-    vv = v[:, None, :]
-    omega_rate = np.cumsum(ang_rate * vv, axis=2)
-    shift_rate = _after(lin_rate * vv)
-    lin2 = (_cross(omega_rate, lin) + _cross(omega, lin_rate) + _cross(ang_rate, shift) + _cross(ang, shift_rate))
-    ang2 = _cross(omega_rate, ang) + _cross(omega, ang_rate)
-    uu = u[:, None, :]
-    return np.concatenate([(lin2 * uu).sum(axis=2), (ang2 * uu).sum(axis=2)], axis=1)
-
-
-def null_gradient_matrix(jac: NDArray[np.float64], u: NDArray[np.float64]) -> NDArray[np.float64]:
-    """``∂(J u)/∂q`` at fixed ``u`` of a serial revolute chain: column ``k`` is ``(∂J/∂q_k) u``, (K, 6, n).
-
-    ``(∂J_i/∂q_k) = [ω_k × J^v_i; ω_k × ω_i]`` for ``i ≥ k`` and ``[ω_i × J^v_k; 0]`` for ``i < k``.
-    """
-    lin, ang = jac[:, :3, :], jac[:, 3:, :]
-    uu = u[:, None, :]
-    lin_from = np.flip(np.cumsum(np.flip(lin * uu, -1), axis=-1), -1)     # Σ_{i≥k} u_i J^v_i
-    ang_from = np.flip(np.cumsum(np.flip(ang * uu, -1), axis=-1), -1)     # Σ_{i≥k} u_i ω_i
-    ang_before = _before(ang * uu)                                          # Σ_{i<k} u_i ω_i
-    return np.concatenate([_cross(ang, lin_from) + _cross(ang_before, lin), _cross(ang, ang_from)], axis=1)
-
-
-def unit_null_vectors(jac: NDArray[np.float64]) -> tuple[NDArray[np.float64], NDArray[np.float64]]:
-    """The unit null vectors ``n̂`` of task Jacobians ``(K, m, m+1)``, and ``|n|``.
-
-    ``n_i = (−1)^i det(J without column i)`` (the cofactors of a last row, so
-    ``det [J; uᵀ] = u · n`` for every ``u``): a polynomial in ``J``, hence
-    smooth with a fixed sign, and ``n̂ = n / |n|``.  Shapes ``(K, m+1)`` and ``(K,)``.
-    """
-    cols = jac.shape[2]
-    minors = np.stack([np.delete(jac, i, axis=2) for i in range(cols)], axis=1)
-    cof = np.linalg.det(minors) * (-1.0) ** np.arange(cols)
-    size = np.linalg.norm(cof, axis=1)
-    return cof / size[:, None], size
-
-
-def _pinv_times(jac: NDArray[np.float64], x: NDArray[np.float64]) -> NDArray[np.float64]:
-    """``J⁺ x = Jᵀ (J Jᵀ)⁻¹ x`` for full-row-rank ``jac`` (K, m, n), ``x`` (K, m)."""
-    gram = jac @ jac.transpose(0, 2, 1)
-    return cast("NDArray[np.float64]", np.einsum("kji,kj->ki", jac, np.linalg.solve(gram, x[..., None])[..., 0]))
 
 
 # -- the strategies ---------------------------------------------------------------------------------------
@@ -353,8 +260,8 @@ class NullSpaceCoordinate(RedundancyCoordinate):
         lin_rate, ang_rate = jacobian_rates(jac, v)[:2]
         rate = np.concatenate([lin_rate, ang_rate], axis=1)                      # J̇_v (K, 6, n)
         # J n̂ = 0 and |n̂| = 1 along q + εv, differentiated once and twice
-        null_rate = -_pinv_times(jac, np.einsum("kij,kj->ki", rate, null))
-        null_acc = (-_pinv_times(jac, 2.0 * np.einsum("kij,kj->ki", rate, null_rate)
+        null_rate = -pinv_times(jac, np.einsum("kij,kj->ki", rate, null))
+        null_acc = (-pinv_times(jac, 2.0 * np.einsum("kij,kj->ki", rate, null_rate)
                                  + second_rate_times(jac, v, null))
                     - np.einsum("ki,ki->k", null_rate, null_rate)[:, None] * null)
         grad_h = self._gradient_h(q)

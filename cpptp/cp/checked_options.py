@@ -123,7 +123,7 @@ def checked_settings(robot: Robot, path: Path, grid: ArrayLike | None, levels: i
                       enforcement: LimitEnforcement) -> Settings:
     """Validate :func:`solve`'s arguments (naming each bad one) and resolve the default ``levels``."""
     check_robot("robot", robot)
-    check_path("path", path, robot.n_dof)
+    check_path("path", path, robot=robot)
     check_path_continuity("path", path)     # also when solve re-uses a projection (dynamics=)
     start_speed, end_speed = _real("start_speed", start_speed), _real("end_speed", end_speed)
     energy_weight = _real("energy_weight", energy_weight)

@@ -24,7 +24,7 @@ from ..memory import grid_guard
 from ..validation import finite_array
 from ..errors import CpptpValueError
 from ..paths.base import Path, check_path
-from ..robots.base import Robot, check_robot
+from ..robots.base import Robot, check_robot, joint_count_hint
 
 #: The constraint rows of :meth:`PathDynamics.constraint_rows`: ``A, B, C, D`` (N+1, R) and ``lo, hi`` (R,).
 ConstraintRows = tuple[NDArray[np.float64], NDArray[np.float64], NDArray[np.float64], NDArray[np.float64],
@@ -284,7 +284,8 @@ def project(robot: Robot, path: Path, grid: ArrayLike = 1000) -> PathDynamics:
     check_path("path", path)
     check_path_continuity("path", path)
     if path.n_dof != robot.n_dof:
-        raise CpptpValueError(f"path has {path.n_dof} joints, robot {robot.name!r} has {robot.n_dof}")
+        raise CpptpValueError(f"path has {path.n_dof} joints, robot {robot.name!r} has {robot.n_dof}"
+                              f"{joint_count_hint(robot, path.n_dof)}")
     grid_guard(grid, robot.n_dof)
     return project_at(robot, path, make_grid(grid))
 

@@ -11,6 +11,7 @@ from numpy.typing import ArrayLike, NDArray
 
 from ..validation import ErrorType, describe, numeric_array
 from ..errors import CpptpValueError
+from ..robots.base import joint_count_hint
 
 #: Parameters this far outside ``[0, 1]`` are clipped onto it; further out raise.
 S_TOLERANCE = 1e-12
@@ -121,7 +122,8 @@ class Path(ABC):
         return f"{type(self).__name__}(n_dof={self.n_dof})"
 
 
-def check_path(name: str, value: object, n_dof: int | None = None, error: ErrorType = CpptpValueError) -> Path:
+def check_path(name: str, value: object, n_dof: int | None = None, error: ErrorType = CpptpValueError,
+               robot: object | None = None) -> Path:
     """``value`` if it is a :class:`Path`, with ``n_dof`` joints if given.
 
     Parameters
@@ -134,6 +136,10 @@ def check_path(name: str, value: object, n_dof: int | None = None, error: ErrorT
         The robot's number of joints, which the path must have.
     error : type
         A subclass of :class:`~cpptp.errors.CpptpValueError` to raise.
+    robot : Robot, optional
+        The robot whose ``n_dof`` the path must have (instead of ``n_dof``);
+        a path with fewer joints then gets the hint to lock the joints that
+        look like a gripper's (:func:`cpptp.robots.base.joint_count_hint`).
 
     Raises
     ------
@@ -144,6 +150,10 @@ def check_path(name: str, value: object, n_dof: int | None = None, error: ErrorT
     if not isinstance(value, Path):
         hint = " (build one: cpptp.paths.JointPath(points))" if isinstance(value, (list, tuple, np.ndarray)) else ""
         raise error(f"{name} must be a cpptp Path, got {describe(value)} (a {type(value).__name__}){hint}")
+    hint = ""
+    if robot is not None:
+        n_dof = getattr(robot, "n_dof", n_dof)
+        hint = joint_count_hint(robot, value.n_dof)
     if n_dof is not None and value.n_dof != n_dof:
-        raise error(f"{name} has {value.n_dof} joints, the robot has {n_dof}")
+        raise error(f"{name} has {value.n_dof} joints, the robot has {n_dof}{hint}")
     return value

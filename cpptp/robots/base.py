@@ -309,6 +309,12 @@ class Robot(ABC):
         """Validate a joint vector of shape ``(n_dof,)``."""
         return state(name, q, self.n_dof, self.joint_names)
 
+    def gripper_joints(self) -> tuple[str, ...]:
+        """The joints at the end of the chain that look like a gripper's: prismatic, or named
+        ``finger`` or ``gripper`` (none here; :class:`~cpptp.robots.pinocchio_robot.PinocchioRobot`
+        reads its model).  :func:`joint_count_hint` suggests locking them."""
+        return ()
+
     def __repr__(self) -> str:
         return f"{type(self).__name__}(name={self.name!r}, n_dof={self.n_dof})"
 
@@ -373,6 +379,34 @@ def forward_dynamics_rows(robot: ForwardDynamics, q: NDArray[np.float64], v: NDA
         # the class defines forward_dynamics_batch (batch_owner is one of its bases)
         return cast("_BatchForwardDynamics", robot).forward_dynamics_batch(q, v, tau)
     return np.array([robot.forward_dynamics(qi, vi, ti) for qi, vi, ti in zip(q, v, tau)]).reshape(np.shape(q))
+
+
+def joint_count_hint(robot: object, count: int) -> str:
+    """A hint for a path or motion of ``count`` joints given to ``robot`` with more: lock its gripper.
+
+    Returns ``""`` unless the robot has more joints than ``count`` and some of
+    them look like a gripper's (:meth:`Robot.gripper_joints`); else a clause
+    starting with ``"; "`` naming them and the ``locked_joints`` to load with
+    (each locked at 0, or at the nearest end of its range).
+    """
+    n_dof = getattr(robot, "n_dof", None)
+    finder = getattr(robot, "gripper_joints", None)
+    if not isinstance(n_dof, int) or count >= n_dof or finder is None:
+        return ""
+    gripper = tuple(finder())
+    if not gripper:
+        return ""
+    names = list(getattr(robot, "joint_names", ()))
+    limits = getattr(robot, "limits", None)
+    lower, upper = getattr(limits, "lower_position", None), getattr(limits, "upper_position", None)
+    extra = gripper[-(n_dof - count):]
+    values = {}
+    for joint in extra:
+        k = names.index(joint)
+        values[joint] = 0.0 if lower is None or upper is None else float(min(max(0.0, lower[k]), upper[k]))
+    listed = ", ".join(f"{j!r}: {v!r}" for j, v in values.items())
+    return (f"; its joints {', '.join(map(repr, extra))} look like a gripper's (at the end of the chain): "
+            f"load the robot with locked_joints={{{listed}}}")
 
 
 def check_robot(name: str, value: object, error: ErrorType = CpptpValueError) -> Robot:

@@ -24,6 +24,9 @@ from ..errors import CpptpValueError, ModelFileError
 from .base import Friction, JointLimits, Robot
 from .urdf_limits import limits_from_model
 
+#: Words in a joint's name that mark it as a gripper's (:meth:`PinocchioRobot.gripper_joints`).
+GRIPPER_WORDS = ("finger", "gripper")
+
 if TYPE_CHECKING:
     import casadi as ca
 
@@ -187,6 +190,21 @@ class PinocchioRobot(Robot):
         pin.forwardKinematics(self.model, self.data, self._vec("q", q), self._vec("v", v), self._zero)
         acc = pin.getFrameClassicalAcceleration(self.model, self.data, self.tool_frame_id, self._lwa)
         return np.array(acc.vector)
+
+    def gripper_joints(self) -> tuple[str, ...]:
+        """The trailing joints of the model (none of them a parent of an arm joint) that are
+        prismatic or named ``finger``/``gripper``: what a URDF's gripper usually is."""
+        model = self.model
+        found: list[str] = []
+        for j in range(model.njoints - 1, 0, -1):
+            name = str(model.names[j])
+            looks = model.joints[j].shortname().startswith("JointModelP") or any(
+                word in name.lower() for word in GRIPPER_WORDS)
+            if not looks or any(int(model.parents[c]) == j and str(model.names[c]) not in found
+                                for c in range(j + 1, model.njoints)):
+                break
+            found.append(name)
+        return tuple(reversed(found))
 
 
 def _rebuild(cls: type[PinocchioRobot], model: Any, tool_frame: str, limits: JointLimits, friction: Friction,

@@ -713,6 +713,15 @@ CASES = [
     ("null space objective string", lambda c: _red().NullSpace("limits"), CpptpValueError, ["objective", "'limits'"]),
     ("reference posture shape", lambda c: _panda_line(redundancy=_red().NullSpace(_red().ReferencePosture([0.0] * 6))),
      CpptpValueError, ["ReferencePosture.posture", "shape"]),
+    ("task variables held joint on a six-joint arm", lambda c: _panda_variables(robot=c.ur5, held_joint="shoulder"),
+     CpptpValueError, ["held_joint = 'shoulder'", "one redundant joint", "n_dof 6"]),
+    ("task variables held joint unknown", lambda c: _panda_variables(held_joint="elbow"), CpptpValueError,
+     ["held_joint = 'elbow'", "'panda_joint7'"]),
+    ("task variables held joint and redundancy", lambda c: _panda_variables(
+        held_joint="panda_joint3", path_options={"redundancy": _red().NullSpace()}), CpptpValueError,
+     ["held_joint = 'panda_joint3'", "path_options['redundancy']"]),
+    ("task variables held bounds positive lower", lambda c: _panda_variables(
+        held_joint="panda_joint3", held_bounds=(0.1, 0.5)), CpptpValueError, ["held_bounds[0]", "0.1", "<= 0"]),
 ]
 
 
@@ -782,3 +791,11 @@ def test_boundary_state_as_a_pair_is_the_flat_state(ctx):
 def test_final_solve_time_is_the_re_solve_wall_time(ctx):
     res = ptp_solve(ctx.arm, ctx.variables, cp.DPOptions(grid=50), max_evaluations=3, final_grid=100)
     assert res.final_solve_time > 0.0
+
+
+def _panda_variables(robot=None, **kwargs):
+    """TaskSpaceVariables on a 10 cm Panda tool line through three poses (or on ``robot``)."""
+    robot = load("panda") if robot is None else robot
+    q = _PANDA_Q[:robot.n_dof]
+    poses = robot.pose(q) + np.outer([0.0, 0.5, 1.0], [0.1, 0, 0, 0, 0, 0])
+    return TaskSpaceVariables(poses, robot, q, **kwargs)

@@ -23,7 +23,7 @@ from .. import validation as check
 from ..keywords import checked_keywords
 from ..validation import describe, finite_array
 from ..errors import CpptpValueError
-from ..paths import Batched, JointPath, Path, TaskPath
+from ..paths import Batched, HeldJoint, JointPath, Path, TaskPath
 from ..robots.base import Robot, check_robot
 
 
@@ -31,6 +31,8 @@ from ..robots.base import Robot, check_robot
 BOUND_ATOL = 1e-12
 #: Bounds of the displacement along the normal and the binormal where none is given, m.
 DEFAULT_OFFSET_BOUNDS = (-0.2, 0.2)
+#: Bounds of the change of a held joint's value at each intermediate pose where none is given, rad.
+DEFAULT_HELD_BOUNDS = (-0.5, 0.5)
 
 
 def _bounds(name: str, value: ArrayLike, shape: tuple[int, ...], sign: int, accepted: str,
@@ -237,6 +239,21 @@ def _task_space_bounds(m1: int, normal: tuple[Any, Any], binormal: tuple[Any, An
     return np.concatenate(lows), np.concatenate(highs)
 
 
+def _check_held_joint(robot: Robot, joint: object, path_options: Mapping[str, Any]) -> None:
+    """A ``held_joint`` of :class:`TaskSpaceVariables`: one of the robot's, on a robot with one redundant
+    joint, and not given beside a ``redundancy`` in ``path_options`` (checked before any path is built)."""
+    if robot.n_dof != robot.task_dim + 1:
+        raise CpptpValueError(f"held_joint = {describe(joint)} needs a robot with one redundant joint "
+                              f"(n_dof = task_dim + 1); {robot!r} has n_dof {robot.n_dof}, task_dim "
+                              f"{robot.task_dim}")
+    if "redundancy" in path_options:
+        raise CpptpValueError(f"held_joint = {describe(joint)} and path_options['redundancy'] are both "
+                              "given: the held joint is the redundancy; give one of them")
+    if not isinstance(joint, str) or joint not in robot.joint_names:
+        raise CpptpValueError(f"held_joint = {describe(joint)} is not a joint of {robot!r}; its joints are "
+                              f"{', '.join(map(repr, robot.joint_names))}")
+
+
 @checked_keywords
 class TaskSpaceVariables(PathVariables):
     """Intermediate poses move along the initial path's normal and binormal, and in two angles.
@@ -265,13 +282,25 @@ class TaskSpaceVariables(PathVariables):
         Extra keyword arguments for :class:`TaskPath`.  The paths the search
         evaluates (:meth:`path_for_grid`) take ``grid_points = N + 1`` and
         ``continuation = Batched()`` unless these say otherwise.
+    held_joint : str, optional
+        On a robot with one redundant joint (``n_dof = task_dim + 1``, the
+        Panda): the redundancy becomes ``HeldJoint(held_joint, values)``, whose
+        value at each intermediate pose moves too (the last ``m − 1`` entries
+        of ``theta``).  ``theta = 0`` holds the joint on the values the initial
+        path (``path_options``' redundancy, by default ``NullSpace()``) has
+        at the poses; the first and last values stay.
+    held_bounds : (float, float)
+        Bounds ``(lower, upper)`` of the change of the held joint's value at
+        each intermediate pose, rad (a number or one per intermediate pose;
+        ``lower <= 0 <= upper``).
     """
 
     def __init__(self, poses: ArrayLike, robot: Robot, q_start: ArrayLike,
                  normal: tuple[ArrayLike, ArrayLike] = DEFAULT_OFFSET_BOUNDS,
                  binormal: tuple[ArrayLike, ArrayLike] | None = None,
                  angles: tuple[ArrayLike, ArrayLike] | None = None, angle_indices: Sequence[int] = (0, 1),
-                 degree: int = 4, path_options: Mapping[str, Any] | None = None) -> None:
+                 degree: int = 4, path_options: Mapping[str, Any] | None = None, held_joint: str | None = None,
+                 held_bounds: tuple[ArrayLike, ArrayLike] = DEFAULT_HELD_BOUNDS) -> None:
         robot = check_robot("robot", robot)
         planar = robot.task_dim == 2
         if planar:
@@ -296,6 +325,8 @@ class TaskSpaceVariables(PathVariables):
         self.q_start = check.state("q_start", q_start, robot.n_dof)
         self.degree = degree
         self.path_options = dict(path_options or {})
+        if held_joint is not None:
+            _check_held_joint(robot, held_joint, self.path_options)
         initial = TaskPath(poses, robot, self.q_start, degree, **self.path_options)
         self.base = initial.poses.copy()
         m1 = self.base.shape[0] - 2
@@ -307,6 +338,34 @@ class TaskSpaceVariables(PathVariables):
         self.angle_indices = angle_indices if angles is not None else None
         self.moves_angles = angles is not None
         self.lower, self.upper = _task_space_bounds(m1, normal, binormal, angles, angle_indices)
+        self.held_joint = held_joint
+        self.held_values: NDArray[np.float64] | None = None
+        if held_joint is not None:
+            self._hold(initial, held_joint, _pair("held_bounds", held_bounds, "rad"))
+
+    def _hold(self, initial: TaskPath, joint: object, bounds: tuple[Any, Any]) -> None:
+        """Append the held joint's intermediate values to ``theta`` and take its values at the poses."""
+        robot = self.robot
+        m1 = self.base.shape[0] - 2
+        accepted = f"a number or one per intermediate pose (shape ({m1},))"
+        lows, highs = [self.lower], [self.upper]
+        for k, (bound, sign, out) in enumerate(zip(bounds, (-1, +1), (lows, highs))):
+            side = ("lower", "upper")[k]
+
+            def label(idx: tuple[int, ...], side: str = side) -> str:
+                return f"{side} bound, poses row {idx[0] + 1}"
+
+            out.append(_bounds(f"held_bounds[{k}]", bound, (m1,), sign, accepted, label))
+        self.lower, self.upper = np.concatenate(lows), np.concatenate(highs)
+        self.held_values = initial.q(initial.s_points)[:, robot.joint_names.index(joint)]
+
+    def _options(self, theta: NDArray[np.float64], options: dict[str, Any]) -> dict[str, Any]:
+        """``options`` with the held joint's redundancy for ``theta`` (checked) where there is one."""
+        if self.held_values is None:
+            return options
+        values = self.held_values.copy()
+        values[1:-1] += theta[-(len(values) - 2):]
+        return dict(options, redundancy=HeldJoint(cast("str", self.held_joint), values))
 
     def points(self, theta: ArrayLike) -> NDArray[np.float64]:
         theta = self.check(theta)
@@ -316,13 +375,15 @@ class TaskSpaceVariables(PathVariables):
         if not self.planar:
             pts[1:-1, :3] += theta[m1:2 * m1, None] * self.binormals
             if self.moves_angles:
-                d = theta[2 * m1:].reshape(m1, 2)
+                d = theta[2 * m1:4 * m1].reshape(m1, 2)
                 for c, idx in enumerate(cast("Sequence[int]", self.angle_indices)):   # set with moves_angles
                     pts[1:-1, 3 + idx] += d[:, c]
         return pts
 
     def path(self, theta: ArrayLike) -> TaskPath:
-        return TaskPath(self.points(theta), self.robot, self.q_start, self.degree, **self.path_options)
+        theta = self.check(theta)
+        return TaskPath(self.points(theta), self.robot, self.q_start, self.degree,
+                        **self._options(theta, self.path_options))
 
     def path_for_grid(self, theta: ArrayLike, grid: object) -> TaskPath:
         """The IK continuation runs on the DP's uniform grid of ``N`` intervals (unless
@@ -331,7 +392,8 @@ class TaskSpaceVariables(PathVariables):
         ``Batched()`` (unless ``path_options`` sets ``continuation``):
         the nodes of the step-by-step continuation to within 1e-12 rad (1.4e-13 measured), in about
         half the time."""
-        options = dict(self.path_options)
+        theta = self.check(theta)
+        options = self._options(theta, dict(self.path_options))
         options.setdefault("continuation", Batched())
         if isinstance(grid, (int, np.integer)) and not isinstance(grid, bool) and grid >= 1 \
                 and "grid_points" not in options:

@@ -141,7 +141,7 @@ def test_null_space_keeps_the_joints_off_a_limit_a_held_joint_runs_into(panda):
 def test_reference_posture_pulls_towards_the_posture(panda):
     near = _path(panda, STRAIGHT, redundancy=NullSpace(ReferencePosture(Q0)))
     far = _path(panda, STRAIGHT, redundancy=NullSpace(ReferencePosture(Q0 + [0, 0, 0.6, 0, 0, 0, 0])))
-    assert np.linalg.norm(near.q(0.0) - Q0) < 0.05
+    np.testing.assert_allclose(near.q(0.0), Q0, rtol=0, atol=1e-12)     # Q0 reaches the first pose: h = 0 there
     assert far.q(0.0)[2] > near.q(0.0)[2] + 0.2
 
 

@@ -722,6 +722,12 @@ CASES = [
      ["held_joint = 'panda_joint3'", "path_options['redundancy']"]),
     ("task variables held bounds positive lower", lambda c: _panda_variables(
         held_joint="panda_joint3", held_bounds=(0.1, 0.5)), CpptpValueError, ["held_bounds[0]", "0.1", "<= 0"]),
+    ("arm angle unknown elbow", lambda c: _panda_line(redundancy=_arm()(0.0, elbow="elbow")), CpptpValueError,
+     ["ArmAngle.elbow = 'elbow'", "'panda_joint4'"]),
+    ("arm angle zero reference", lambda c: _panda_line(redundancy=_arm()(0.0, reference=(0.0, 0.0, 0.0))),
+     CpptpValueError, ["ArmAngle.reference", "nonzero"]),
+    ("arm angle values length", lambda c: _panda_line(redundancy=_arm()([0.0, 0.1, 0.2])), CpptpValueError,
+     ["ArmAngle.values", "(3,)", "(2,)"]),
 ]
 
 
@@ -799,3 +805,9 @@ def _panda_variables(robot=None, **kwargs):
     q = _PANDA_Q[:robot.n_dof]
     poses = robot.pose(q) + np.outer([0.0, 0.5, 1.0], [0.1, 0, 0, 0, 0, 0])
     return TaskSpaceVariables(poses, robot, q, **kwargs)
+
+
+def _arm():
+    from cpptp.paths import ArmAngle
+
+    return ArmAngle

@@ -176,3 +176,38 @@ def test_closed_form_jacobian_derivatives_match_finite_differences(panda):
     h = 1e-4
     second = (panda.jacobian(q + h * v) - 2 * panda.jacobian(q) + panda.jacobian(q - h * v)) / h ** 2
     np.testing.assert_allclose(second_rate_times(jac, v[None], u[None])[0], second @ u, rtol=0, atol=1e-6)
+
+
+def _arm_angle(panda, q):
+    """ψ of the Panda at ``q``, from the joint origins of Pinocchio's forward kinematics, in NumPy."""
+    import pinocchio as pin
+
+    data = panda.model.createData()
+    pin.forwardKinematics(panda.model, data, q)
+    s, e, w = (data.oMi[panda.model.getJointId(f"panda_joint{k}")].translation for k in (2, 4, 6))
+    u = (w - s) / np.linalg.norm(w - s)
+    e_perp = (e - s) - ((e - s) @ u) * u
+    z_perp = np.array([0.0, 0.0, 1.0]) - u[2] * u
+    return np.arctan2(u @ np.cross(z_perp, e_perp), z_perp @ e_perp)
+
+
+def test_arm_angle_follows_its_spline_with_the_tool_pose_exact(panda):
+    from cpptp.paths import ArmAngle
+
+    values = [0.0, 0.25, 0.4, 0.3]
+    path = _path(panda, CURVED, redundancy=ArmAngle(values))
+    assert abs(_arm_angle(panda, Q0)) < 1e-12           # q3 = 0: the elbow in the vertical plane
+    np.testing.assert_allclose(path.q(0.0), Q0, rtol=0, atol=1e-12)
+    np.testing.assert_allclose([_arm_angle(panda, q) for q in path.q(path.s_points)], values, rtol=0, atol=1e-11)
+    s = np.linspace(0.0, 1.0, 2001)
+    q = path.q(s)
+    target = path.pose(s)
+    for k in range(0, len(s), 20):
+        p, _ = panda.forward_kinematics(q[k])
+        np.testing.assert_allclose(p, target[k, :3], rtol=0, atol=1e-9)
+    inner = np.linspace(0.02, 0.98, 25)
+    h = 1e-5
+    fd1 = (path.q(inner + h) - path.q(inner - h)) / (2 * h)
+    fd2 = (path.dq(inner + h) - path.dq(inner - h)) / (2 * h)
+    assert np.abs(fd1 - path.dq(inner)).max() <= 1e-7 * np.abs(path.dq(inner)).max()
+    assert np.abs(fd2 - path.ddq(inner)).max() <= 1e-6 * np.abs(path.ddq(inner)).max()

@@ -5,12 +5,13 @@
 - :class:`TaskPath`: a B-spline through tool poses, joint path by IK continuation
   (a :class:`ContinuationScheme`: :class:`StepByStep`, or mostly :class:`Batched`).
 - :func:`inverse_kinematics`: Newton IK on the pose error.
-- :class:`Redundancy` (:class:`NullSpace`, :class:`HeldJoint`): ``q(s)`` on an arm with one joint more than
+- :class:`Redundancy` (:class:`NullSpace`, :class:`HeldJoint`, :class:`ArmAngle`): ``q(s)`` on an arm with one joint more than
   task dimensions.
 """
 
 from __future__ import annotations
 
+from .arm_angle import ArmAngle
 from .base import Path
 from .batched_continuation import Batched
 from .continuation import ContinuationScheme, StepByStep
@@ -23,4 +24,4 @@ from .task import TaskPath
 __all__ = ["Path", "JointPath", "TaskPath", "ContinuationScheme", "StepByStep", "Batched",
            "InterpolatingSpline", "chordal_parameters",
            "inverse_kinematics", "newton_ik", "IKResult"]
-__all__ += ["Redundancy", "NullSpace", "HeldJoint", "JointLimitDistance", "ReferencePosture"]
+__all__ += ["Redundancy", "NullSpace", "HeldJoint", "ArmAngle", "JointLimitDistance", "ReferencePosture"]

@@ -175,16 +175,20 @@ class HeldJoint(Redundancy):
         if not isinstance(self.joint, str) or self.joint not in names:
             raise CpptpValueError(f"HeldJoint.joint = {self.joint!r} is not a joint of {robot!r}; its joints "
                                   f"are {', '.join(map(repr, names))}")
-        raw = np.asarray(self.values, dtype=object)
-        if raw.ndim == 0:
-            values = np.full(len(s_points), check.real("HeldJoint.values", self.values))
-        else:
-            values = check.finite_array("HeldJoint.values", self.values)
-            if values.shape != (len(s_points),):
-                raise CpptpValueError(f"HeldJoint.values has shape {values.shape}: give one value, or one per "
-                                      f"pose, shape ({len(s_points)},)")
-        spline = InterpolatingSpline(s_points, values[:, None], degree, name="HeldJoint.values")
-        return HeldJointCoordinate(names.index(self.joint), spline)
+        return HeldJointCoordinate(names.index(self.joint), values_spline("HeldJoint.values", self.values,
+                                                                          s_points, degree))
+
+
+def values_spline(name: str, values: object, s_points: NDArray[np.float64], degree: int) -> InterpolatingSpline:
+    """The spline of a held value: one number all along, or one per pose at the poses' ``s``."""
+    if np.asarray(values, dtype=object).ndim == 0:
+        points = np.full(len(s_points), check.real(name, values))
+    else:
+        points = check.finite_array(name, values)
+        if points.shape != (len(s_points),):
+            raise CpptpValueError(f"{name} has shape {points.shape}: give one value, or one per pose, shape "
+                                  f"({len(s_points)},)")
+    return InterpolatingSpline(s_points, points[:, None], degree, name=name)
 
 
 # -- the bound coordinates --------------------------------------------------------------------------------
@@ -208,6 +212,10 @@ class RedundancyCoordinate(ABC):
     @abstractmethod
     def targets(self, s: NDArray[np.float64], nu: int) -> NDArray[np.float64]:
         """``d^ν r*/ds^ν`` at ``s`` (K,), shape (K,)."""
+
+    def residuals(self, target: NDArray[np.float64], value: NDArray[np.float64]) -> NDArray[np.float64]:
+        """``r* − r`` (an angle's wrapped onto ``(−π, π]``), any shape."""
+        return target - value
 
     def start_guess(self, q: NDArray[np.float64], jacobian: Callable[[NDArray[np.float64]], NDArray[np.float64]],
                     project: Callable[[NDArray[np.float64]], NDArray[np.float64]]) -> NDArray[np.float64]:
@@ -334,13 +342,13 @@ class AugmentedKinematics(Kinematics):
     def error(self, p: NDArray[np.float64], rot: NDArray[np.float64], position: NDArray[np.float64],
               rotation: NDArray[np.float64] | None) -> NDArray[np.float64]:
         err = self.base.error(p[:3], rot, position[:-1], rotation)
-        return np.concatenate([err, position[-1:] - p[3:]])
+        return np.concatenate([err, self.coordinate.residuals(position[-1:], p[3:])])
 
     def errors_jacobians(self, q: NDArray[np.float64], positions: NDArray[np.float64],
                          rotations: NDArray[np.float64] | None) -> tuple[NDArray[np.float64], NDArray[np.float64]]:
         err, jac = self.base.errors_jacobians(q, positions[:, :-1], rotations)
         r, grad = self.coordinate.values_gradients(q, jac)
-        return (np.concatenate([err, (positions[:, -1] - r)[:, None]], axis=1),
+        return (np.concatenate([err, self.coordinate.residuals(positions[:, -1], r)[:, None]], axis=1),
                 np.concatenate([jac, grad[:, None, :]], axis=1))
 
     def drift(self, q: NDArray[np.float64], v: NDArray[np.float64]) -> NDArray[np.float64]:

@@ -26,7 +26,7 @@ def poses(panda):
 
 def _variables(panda, poses, held_bounds):
     return TaskSpaceVariables(poses, panda, Q0, normal=(-0.05, 0.05), binormal=(-0.05, 0.05),
-                              held_joint="panda_joint3", held_bounds=held_bounds)
+                              held="panda_joint3", held_bounds=held_bounds)
 
 
 def test_theta_moves_the_held_joint_at_the_intermediate_poses(panda, poses):
@@ -55,3 +55,21 @@ def test_moving_the_held_joint_buys_time_over_holding_it_fixed(panda, poses):
     assert moved.duration < 0.99 * fixed.duration
     audit = moved.trajectory.audit(panda, dt=1e-3)
     assert audit.ok, audit
+
+
+def test_theta_moves_the_arm_angle_at_the_intermediate_poses(panda):
+    from cpptp.paths import ArmAngle
+    from test_redundant_task_path import _arm_angle
+
+    poses = np.array([panda.pose(Q0) + f * np.array([-0.2, 0.1, 0.2, 0.0, 0.0, 0.0])
+                      for f in np.linspace(0.0, 1.0, 4)])
+    variables = TaskSpaceVariables(poses, panda, Q0, held=ArmAngle(0.0), held_bounds=(-0.3, 0.3))
+    initial = TaskPath(poses, panda, Q0)
+    np.testing.assert_allclose(variables.held_values, [_arm_angle(panda, q) for q in initial.q(initial.s_points)],
+                               rtol=0, atol=1e-12)
+    theta = np.zeros(variables.size)
+    theta[-2:] = [0.15, -0.1]
+    path = variables.path(theta)
+    assert isinstance(path.redundancy, ArmAngle)
+    np.testing.assert_allclose([_arm_angle(panda, q) for q in path.q(path.s_points)],
+                               variables.held_values + [0.0, 0.15, -0.1, 0.0], rtol=0, atol=1e-11)

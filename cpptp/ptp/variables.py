@@ -12,6 +12,7 @@ Every parameterisation maps a vector ``theta`` (shape ``(size,)``, within
 
 from __future__ import annotations
 
+import dataclasses
 from abc import ABC, abstractmethod
 from collections.abc import Callable, Iterable, Mapping, Sequence
 from typing import Any, cast
@@ -23,7 +24,7 @@ from .. import validation as check
 from ..keywords import checked_keywords
 from ..validation import describe, finite_array
 from ..errors import CpptpValueError
-from ..paths import Batched, HeldJoint, JointPath, Path, TaskPath
+from ..paths import ArmAngle, Batched, HeldJoint, JointPath, Path, TaskPath
 from ..robots.base import Robot, check_robot
 
 
@@ -239,19 +240,21 @@ def _task_space_bounds(m1: int, normal: tuple[Any, Any], binormal: tuple[Any, An
     return np.concatenate(lows), np.concatenate(highs)
 
 
-def _check_held_joint(robot: Robot, joint: object, path_options: Mapping[str, Any]) -> None:
-    """A ``held_joint`` of :class:`TaskSpaceVariables`: one of the robot's, on a robot with one redundant
-    joint, and not given beside a ``redundancy`` in ``path_options`` (checked before any path is built)."""
+def _check_held(robot: Robot, held: object, path_options: Mapping[str, Any]) -> None:
+    """``held`` of :class:`TaskSpaceVariables`: one of the robot's joints or an ArmAngle, on a robot with one
+    redundant joint, not given beside a ``redundancy`` in ``path_options`` (checked before any path is built)."""
     if robot.n_dof != robot.task_dim + 1:
-        raise CpptpValueError(f"held_joint = {describe(joint)} needs a robot with one redundant joint "
+        raise CpptpValueError(f"held = {describe(held)} needs a robot with one redundant joint "
                               f"(n_dof = task_dim + 1); {robot!r} has n_dof {robot.n_dof}, task_dim "
                               f"{robot.task_dim}")
     if "redundancy" in path_options:
-        raise CpptpValueError(f"held_joint = {describe(joint)} and path_options['redundancy'] are both "
-                              "given: the held joint is the redundancy; give one of them")
-    if not isinstance(joint, str) or joint not in robot.joint_names:
-        raise CpptpValueError(f"held_joint = {describe(joint)} is not a joint of {robot!r}; its joints are "
-                              f"{', '.join(map(repr, robot.joint_names))}")
+        raise CpptpValueError(f"held = {describe(held)} and path_options['redundancy'] are both "
+                              "given: what is held is the redundancy; give one of them")
+    if isinstance(held, ArmAngle):
+        return
+    if not isinstance(held, str) or held not in robot.joint_names:
+        raise CpptpValueError(f"held = {describe(held)} is neither an ArmAngle nor a joint of {robot!r}; its "
+                              f"joints are {', '.join(map(repr, robot.joint_names))}")
 
 
 @checked_keywords
@@ -282,16 +285,17 @@ class TaskSpaceVariables(PathVariables):
         Extra keyword arguments for :class:`TaskPath`.  The paths the search
         evaluates (:meth:`path_for_grid`) take ``grid_points = N + 1`` and
         ``continuation = Batched()`` unless these say otherwise.
-    held_joint : str, optional
+    held : str or ArmAngle, optional
         On a robot with one redundant joint (``n_dof = task_dim + 1``, the
-        Panda): the redundancy becomes ``HeldJoint(held_joint, values)``, whose
+        Panda): the redundancy becomes ``HeldJoint(held, values)`` (a joint's
+        name) or the ``ArmAngle`` given with its ``values`` replaced, and its
         value at each intermediate pose moves too (the last ``m − 1`` entries
-        of ``theta``).  ``theta = 0`` holds the joint on the values the initial
+        of ``theta``).  ``theta = 0`` holds it on the values the initial
         path (``path_options``' redundancy, by default ``NullSpace()``) has
         at the poses; the first and last values stay.
     held_bounds : (float, float)
-        Bounds ``(lower, upper)`` of the change of the held joint's value at
-        each intermediate pose, rad (a number or one per intermediate pose;
+        Bounds ``(lower, upper)`` of the change of the held value at each
+        intermediate pose, rad (a number or one per intermediate pose;
         ``lower <= 0 <= upper``).
     """
 
@@ -299,7 +303,7 @@ class TaskSpaceVariables(PathVariables):
                  normal: tuple[ArrayLike, ArrayLike] = DEFAULT_OFFSET_BOUNDS,
                  binormal: tuple[ArrayLike, ArrayLike] | None = None,
                  angles: tuple[ArrayLike, ArrayLike] | None = None, angle_indices: Sequence[int] = (0, 1),
-                 degree: int = 4, path_options: Mapping[str, Any] | None = None, held_joint: str | None = None,
+                 degree: int = 4, path_options: Mapping[str, Any] | None = None, held: str | ArmAngle | None = None,
                  held_bounds: tuple[ArrayLike, ArrayLike] = DEFAULT_HELD_BOUNDS) -> None:
         robot = check_robot("robot", robot)
         planar = robot.task_dim == 2
@@ -325,8 +329,8 @@ class TaskSpaceVariables(PathVariables):
         self.q_start = check.state("q_start", q_start, robot.n_dof)
         self.degree = degree
         self.path_options = dict(path_options or {})
-        if held_joint is not None:
-            _check_held_joint(robot, held_joint, self.path_options)
+        if held is not None:
+            _check_held(robot, held, self.path_options)
         initial = TaskPath(poses, robot, self.q_start, degree, **self.path_options)
         self.base = initial.poses.copy()
         m1 = self.base.shape[0] - 2
@@ -338,13 +342,13 @@ class TaskSpaceVariables(PathVariables):
         self.angle_indices = angle_indices if angles is not None else None
         self.moves_angles = angles is not None
         self.lower, self.upper = _task_space_bounds(m1, normal, binormal, angles, angle_indices)
-        self.held_joint = held_joint
+        self.held = held
         self.held_values: NDArray[np.float64] | None = None
-        if held_joint is not None:
-            self._hold(initial, held_joint, _pair("held_bounds", held_bounds, "rad"))
+        if held is not None:
+            self._hold(initial, held, _pair("held_bounds", held_bounds, "rad"))
 
-    def _hold(self, initial: TaskPath, joint: object, bounds: tuple[Any, Any]) -> None:
-        """Append the held joint's intermediate values to ``theta`` and take its values at the poses."""
+    def _hold(self, initial: TaskPath, held: str | ArmAngle, bounds: tuple[Any, Any]) -> None:
+        """Append the held value's intermediate changes to ``theta``; take its values at the poses."""
         robot = self.robot
         m1 = self.base.shape[0] - 2
         accepted = f"a number or one per intermediate pose (shape ({m1},))"
@@ -357,7 +361,12 @@ class TaskSpaceVariables(PathVariables):
 
             out.append(_bounds(f"held_bounds[{k}]", bound, (m1,), sign, accepted, label))
         self.lower, self.upper = np.concatenate(lows), np.concatenate(highs)
-        self.held_values = initial.q(initial.s_points)[:, robot.joint_names.index(joint)]
+        q = initial.q(initial.s_points)
+        if isinstance(held, ArmAngle):
+            angle = dataclasses.replace(held, values=0.0).bind(robot, self.q_start, initial.s_points, self.degree)
+            self.held_values = angle.values_gradients(q, np.stack([robot.jacobian(qk) for qk in q]))[0]
+        else:
+            self.held_values = q[:, robot.joint_names.index(held)]
 
     def _options(self, theta: NDArray[np.float64], options: dict[str, Any]) -> dict[str, Any]:
         """``options`` with the held joint's redundancy for ``theta`` (checked) where there is one."""
@@ -365,7 +374,9 @@ class TaskSpaceVariables(PathVariables):
             return options
         values = self.held_values.copy()
         values[1:-1] += theta[-(len(values) - 2):]
-        return dict(options, redundancy=HeldJoint(cast("str", self.held_joint), values))
+        if isinstance(self.held, ArmAngle):
+            return dict(options, redundancy=dataclasses.replace(self.held, values=values))
+        return dict(options, redundancy=HeldJoint(cast("str", self.held), values))
 
     def points(self, theta: ArrayLike) -> NDArray[np.float64]:
         theta = self.check(theta)

@@ -66,14 +66,16 @@ def jacobian_rates(jac: NDArray[np.float64], v: NDArray[np.float64]
     return _cross(omega, lin) + _cross(ang, shift), _cross(omega, ang), omega, shift
 
 
-def second_rate_times(jac: NDArray[np.float64], v: NDArray[np.float64], u: NDArray[np.float64]) -> NDArray[np.float64]:
+def second_rate_times(jac: NDArray[np.float64], v: NDArray[np.float64], u: NDArray[np.float64],
+                      rates: tuple[NDArray[np.float64], ...] | None = None) -> NDArray[np.float64]:
     """``J̈_v u = Σ_kl v_k v_l ∂²J/∂q_k∂q_l u`` of a serial revolute chain, shape (K, 6).
 
     The derivative along ``v`` of each factor of :func:`jacobian_rates`
     (``ω̇_i``, ``J̇^v_i`` its own rows; ``Ω̇_i = Σ_{k≤i} v_k ω̇_k``, ``Ṗ_i = Σ_{k>i} v_k J̇^v_k``).
+    ``rates``: what :func:`jacobian_rates` returns for ``jac, v``, if known already.
     """
     lin, ang = jac[:, :3, :], jac[:, 3:, :]
-    lin_rate, ang_rate, omega, shift = jacobian_rates(jac, v)
+    lin_rate, ang_rate, omega, shift = jacobian_rates(jac, v) if rates is None else rates
     vv = v[:, None, :]
     omega_rate = np.cumsum(ang_rate * vv, axis=2)
     shift_rate = _after(lin_rate * vv)

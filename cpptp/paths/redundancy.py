@@ -265,12 +265,12 @@ class NullSpaceCoordinate(RedundancyCoordinate):
     def curvatures(self, q: NDArray[np.float64], jac: NDArray[np.float64], v: NDArray[np.float64]
                    ) -> NDArray[np.float64]:
         null, _ = unit_null_vectors(jac)
-        lin_rate, ang_rate = jacobian_rates(jac, v)[:2]
-        rate = np.concatenate([lin_rate, ang_rate], axis=1)                      # J̇_v (K, 6, n)
+        rates = jacobian_rates(jac, v)
+        rate = np.concatenate(rates[:2], axis=1)                                  # J̇_v (K, 6, n)
         # J n̂ = 0 and |n̂| = 1 along q + εv, differentiated once and twice
         null_rate = -pinv_times(jac, np.einsum("kij,kj->ki", rate, null))
         null_acc = (-pinv_times(jac, 2.0 * np.einsum("kij,kj->ki", rate, null_rate)
-                                 + second_rate_times(jac, v, null))
+                                 + second_rate_times(jac, v, null, rates))
                     - np.einsum("ki,ki->k", null_rate, null_rate)[:, None] * null)
         grad_h = self._gradient_h(q)
         return cast("NDArray[np.float64]", np.einsum("ki,ki->k", null_acc, grad_h)

@@ -36,7 +36,7 @@ __all__ = ["ArmAngle", "ArmAngleCoordinate"]
 
 
 @checked_keywords
-@dataclass(frozen=True)
+@dataclass(frozen=True, eq=False)   # its values may be an array: compared by identity
 class ArmAngle(Redundancy):
     """The elbow's swivel about the shoulder–wrist line held on given values: ``ψ(s) = c(s)``.
 

@@ -92,7 +92,7 @@ class JointLimitDistance(Objective):
 
 
 @checked_keywords
-@dataclass(frozen=True)
+@dataclass(frozen=True, eq=False)   # its values may be an array: compared by identity
 class ReferencePosture(Objective):
     """Closeness to a posture ``q_ref`` (rad, shape (n,)), with weights (default 1 for every joint)."""
 
@@ -153,7 +153,7 @@ class NullSpace(Redundancy):
 
 
 @checked_keywords
-@dataclass(frozen=True)
+@dataclass(frozen=True, eq=False)   # its values may be an array: compared by identity
 class HeldJoint(Redundancy):
     """One joint held on given values: ``q_k(s) = c(s)``.
 

@@ -211,3 +211,44 @@ def test_arm_angle_follows_its_spline_with_the_tool_pose_exact(panda):
     fd2 = (path.dq(inner + h) - path.dq(inner - h)) / (2 * h)
     assert np.abs(fd1 - path.dq(inner)).max() <= 1e-7 * np.abs(path.dq(inner)).max()
     assert np.abs(fd2 - path.ddq(inner)).max() <= 1e-6 * np.abs(path.ddq(inner)).max()
+
+
+def test_a_fold_of_the_null_space_solution_is_a_path_error_naming_s(panda):
+    """On this line the minimum of the objective meets a singular augmented Jacobian near s = 0.93."""
+    from cpptp.errors import PathError
+
+    with pytest.raises(PathError, match=r"singular Jacobian at s = 0\.9"):
+        _path(panda, np.array([np.zeros(6), [0.0, 0.3, 0.3, 0.0, 0.0, 0.0]]))
+
+
+def test_null_space_on_a_chain_with_a_prismatic_joint(tmp_path):
+    """The closed-form Jacobian derivatives hold for prismatic joints too (their columns [z; 0])."""
+    import sys
+    from pathlib import Path
+
+    sys.path.insert(0, str(Path(__file__).parent))
+    from urdf_texts import inertial, joint, link, robot, write
+    from cpptp.paths.chain_derivatives import jacobian_rates, second_rate_times
+    from cpptp.robots import from_urdf
+
+    parts = [link("l0")]
+    for k in range(1, 8):
+        kind = "prismatic" if k == 4 else "revolute"
+        parts += [joint(f"j{k}", f"l{k - 1}", f"l{k}", axis=("0 0 1", "0 1 0", "1 0 0")[k % 3], kind=kind),
+                  link(f"l{k}", inertial("0.5"))]
+    arm = from_urdf(write(tmp_path, "arm7.urdf", robot(*parts)), "l7")
+    q = np.array([0.1, 0.4, -0.3, 0.2, 0.5, -0.4, 0.3])
+    v, u = np.linspace(0.5, -0.3, 7), np.cos(np.arange(7.0))
+    rate = np.concatenate(jacobian_rates(arm.jacobian(q)[None], v[None])[:2], axis=1)[0]
+    h = 1e-6
+    np.testing.assert_allclose(rate, (arm.jacobian(q + h * v) - arm.jacobian(q - h * v)) / (2 * h), rtol=0, atol=1e-8)
+    h = 1e-4
+    second = (arm.jacobian(q + h * v) - 2 * arm.jacobian(q) + arm.jacobian(q - h * v)) / h ** 2
+    np.testing.assert_allclose(second_rate_times(arm.jacobian(q)[None], v[None], u[None])[0], second @ u,
+                               rtol=0, atol=1e-6)
+    poses = arm.pose(q) + np.array([np.zeros(6), [0.05, 0.02, -0.03, 0.0, 0.0, 0.1]])
+    path = TaskPath(poses, arm, q)
+    inner = np.linspace(0.05, 0.95, 11)
+    h = 1e-5
+    fd = (path.dq(inner + h) - path.dq(inner - h)) / (2 * h)
+    assert np.abs(fd - path.ddq(inner)).max() <= 1e-6 * np.abs(path.ddq(inner)).max()

@@ -1,12 +1,14 @@
-"""Closed-form derivatives of the tool Jacobian of a serial chain of revolute joints.
+"""Closed-form derivatives of the tool Jacobian of a serial chain of revolute and prismatic joints.
 
 Used by :class:`cpptp.paths.NullSpace`, whose extra equation holds the unit
 null vector ``n̂`` of ``J``: its gradient needs ``∂J/∂q`` and the second
 derivative of a path ``q'ᵀ ∇²r q'`` needs ``J̈`` along ``q'``.  Column ``i``
 of the world-aligned tool Jacobian is ``[ω_i × (p − o_i); ω_i]``; moving
 joint ``k ≤ i`` turns it about ``ω_k``, moving ``k > i`` moves the tool point
-by ``J^v_k``, and everything below follows from these two facts.  Arrays of
-``K`` points at once.
+by ``J^v_k``, and everything below follows from these two facts.  A
+prismatic joint's column ``[z_i; 0]`` fits the same formulas (``ω_i = 0``:
+it turns nothing and its direction does not depend on the joints after it;
+tested against finite differences).  Arrays of ``K`` points at once.
 """
 
 from __future__ import annotations
@@ -40,7 +42,7 @@ def _after(x: NDArray[np.float64]) -> NDArray[np.float64]:
 
 def jacobian_rates(jac: NDArray[np.float64], v: NDArray[np.float64]
                    ) -> tuple[NDArray[np.float64], NDArray[np.float64], NDArray[np.float64], NDArray[np.float64]]:
-    """``J̇_v = Σ_k v_k ∂J/∂q_k`` of a serial revolute chain, with the sums it is built of.
+    """``J̇_v = Σ_k v_k ∂J/∂q_k`` of a serial chain, with the sums it is built of.
 
     Column ``i`` of the world-aligned tool Jacobian is ``[ω_i × (p − o_i); ω_i]``.
     Moving joint ``k ≤ i`` turns it about ``ω_k``; moving ``k > i`` moves the
@@ -68,7 +70,7 @@ def jacobian_rates(jac: NDArray[np.float64], v: NDArray[np.float64]
 
 def second_rate_times(jac: NDArray[np.float64], v: NDArray[np.float64], u: NDArray[np.float64],
                       rates: tuple[NDArray[np.float64], ...] | None = None) -> NDArray[np.float64]:
-    """``J̈_v u = Σ_kl v_k v_l ∂²J/∂q_k∂q_l u`` of a serial revolute chain, shape (K, 6).
+    """``J̈_v u = Σ_kl v_k v_l ∂²J/∂q_k∂q_l u`` of a serial chain, shape (K, 6).
 
     The derivative along ``v`` of each factor of :func:`jacobian_rates`
     (``ω̇_i``, ``J̇^v_i`` its own rows; ``Ω̇_i = Σ_{k≤i} v_k ω̇_k``, ``Ṗ_i = Σ_{k>i} v_k J̇^v_k``).
@@ -86,7 +88,7 @@ def second_rate_times(jac: NDArray[np.float64], v: NDArray[np.float64], u: NDArr
 
 
 def null_gradient_matrix(jac: NDArray[np.float64], u: NDArray[np.float64]) -> NDArray[np.float64]:
-    """``∂(J u)/∂q`` at fixed ``u`` of a serial revolute chain: column ``k`` is ``(∂J/∂q_k) u``, (K, 6, n).
+    """``∂(J u)/∂q`` at fixed ``u`` of a serial chain: column ``k`` is ``(∂J/∂q_k) u``, (K, 6, n).
 
     ``(∂J_i/∂q_k) = [ω_k × J^v_i; ω_k × ω_i]`` for ``i ≥ k`` and ``[ω_i × J^v_k; 0]`` for ``i < k``.
     """

@@ -21,7 +21,7 @@ augmented task, the extended Jacobian of Baillieul 1985):
 - :class:`HeldJoint`: ``r = q_k``, ``r*(s)`` a spline through given values.
 
 The derivatives of ``n̂`` (for ``∇r`` and ``q'ᵀ ∇²r q'``) come in closed form
-from the columns of ``J`` for a serial chain of revolute joints (checked
+from the columns of ``J`` for a serial chain of revolute and prismatic joints (checked
 against the robot's own drift ``J̇ v`` when the path is built).
 """
 
@@ -51,7 +51,7 @@ __all__ = ["Redundancy", "NullSpace", "HeldJoint", "JointLimitDistance", "Refere
 START_WALK_STEP = 0.05
 #: Most steps of that walk (about 3 turns of a 2π self-motion loop).
 START_WALK_STEPS = 400
-#: Largest relative mismatch between the closed-form ``J̇ v`` of a serial revolute chain and the
+#: Largest relative mismatch between the closed-form ``J̇ v`` of a serial chain and the
 #: robot's own drift before :class:`NullSpace` refuses the robot (round-off is ~1e-15).
 CHAIN_CHECK_RTOL = 1e-8
 
@@ -127,7 +127,7 @@ class NullSpace(Redundancy):
     ``q(s)`` minimises ``h`` over the configurations reaching the pose ``w(s)``
     (locally: on the branch followed).  At ``s = 0`` the minimum is found by
     walking the self-motion of the first pose downhill from the IK solution
-    nearest ``q_start``.  Needs a 6-D task and a serial chain of revolute joints.
+    nearest ``q_start``.  Needs a 6-D task and a serial chain of revolute and prismatic joints.
 
     Parameters
     ----------
@@ -237,15 +237,15 @@ class NullSpaceCoordinate(RedundancyCoordinate):
         self.weights = weights
 
     def check_chain(self, robot: Any, q: NDArray[np.float64]) -> None:
-        """Refuse a robot whose drift is not the closed form of a serial revolute chain (prismatic joints,
-        branches): the derivatives of ``n̂`` would be wrong."""
+        """Refuse a robot whose drift is not the closed form's (a joint of another kind, a tool whose
+        Jacobian is not that of a chain): the derivatives of ``n̂`` would be wrong."""
         v = np.linspace(0.3, -0.4, robot.n_dof) + 0.1 * np.cos(np.arange(robot.n_dof))
         jac = np.asarray(robot.jacobian(q), dtype=float)[:6][None]
         lin, ang = jacobian_rates(jac, v[None])[:2]
         mine = np.concatenate([lin[0] @ v, ang[0] @ v])
         theirs = np.asarray(robot.drift(q, v), dtype=float)[:6]
         if not np.abs(mine - theirs).max() <= CHAIN_CHECK_RTOL * max(1.0, float(np.abs(theirs).max())):
-            raise CpptpValueError(f"NullSpace needs a serial chain of revolute joints; robot {robot!r} is not "
+            raise CpptpValueError(f"NullSpace needs a serial chain of revolute and prismatic joints; robot {robot!r} is not "
                                   "one (its drift is not that of such a chain): use HeldJoint")
 
     def _gradient_h(self, q: NDArray[np.float64]) -> NDArray[np.float64]:

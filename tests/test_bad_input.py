@@ -925,6 +925,46 @@ CASES = [
      CpptpValueError, ["ArmAngle.reference", "nonzero"]),
     ("arm angle values length", lambda c: _panda_line(redundancy=_arm()([0.0, 0.1, 0.2])), CpptpValueError,
      ["ArmAngle.values", "(3,)", "(2,)"]),
+    # -- issue 20: [path] via, pinned and space = "waypoints" (cpptp/tasks/path_table.py) ---------
+    ("task path points and via", lambda c: _seed_task(path={"points": 4, "via": [[0.0, 0.0]]}), TaskFileError,
+     ["task.toml", "path.points = 4", "path.via", "give one"]),
+    ("task path pinned without via", lambda c: _seed_task(path={"pinned": [0]}), TaskFileError,
+     ["path.pinned = [0]", "needs path.via"]),
+    ("task path pinned out of range", lambda c: _seed_task(path={"via": [[0.0, 0.0]], "pinned": [1]}),
+     TaskFileError, ["path.pinned[0] = 1", "not a row of path.via", "0 to 0"]),
+    ("task path pinned twice", lambda c: _seed_task(path={"via": [[0.0, 0.0], [1.0, 0.0]], "pinned": [1, 1]}),
+     TaskFileError, ["path.pinned[1] = 1", "twice"]),
+    ("task path pinned string", lambda c: _seed_task(path={"via": [[0.0, 0.0]], "pinned": "all"}), TaskFileError,
+     ["path.pinned = 'all'", "list of integers"]),
+    ("task path pinned every via", lambda c: __import__("cpptp.tasks").tasks.path_variables(
+        _seed_task(path={"via": [[0.0, 0.0]], "pinned": [0]}), c.arm), TaskFileError,
+     ["task.toml", "pinned = [1]", "nothing to move"]),
+    ("task waypoints without max_deviation", lambda c: _seed_task(path={"space": "waypoints", "via": [[0.0, 0.0]]}),
+     TaskFileError, ["task.toml", "path.max_deviation is required"]),
+    ("task waypoints max_deviation negative", lambda c: _seed_task(
+        path={"space": "waypoints", "max_deviation": -0.1}), TaskFileError, ["path.max_deviation = -0.1", ">= 0"]),
+    ("task waypoints with bounds", lambda c: _seed_task(path={"space": "waypoints", "max_deviation": 0.1,
+                                                              "lower": -1.0}), TaskFileError,
+     ["path.lower = -1.0", "does not apply to path.space = 'waypoints'"]),
+    ("task waypoints with points", lambda c: _seed_task(path={"space": "waypoints", "max_deviation": 0.1,
+                                                              "points": 4}), TaskFileError,
+     ["path.points = 4", "does not apply to path.space = 'waypoints'"]),
+    ("task waypoints ptp row", lambda c: _seed_task(path={"space": "waypoints", "max_deviation": 0.1},
+                                                    methods={"run": ["dp_initial", "ptp"]}), TaskFileError,
+     ["methods.run", "['ptp']", "'waypoints'", "['dp_initial', 'ocp']"]),
+    ("task waypoints repeated waypoint", lambda c: __import__("cpptp.tasks").tasks.initial_path(_seed_task(
+        path={"space": "waypoints", "max_deviation": 0.1, "via": [[-5.0, -4.0]]}, methods={"run": ["dp_initial"]}),
+        c.arm), TaskFileError,
+     ["task.toml", "[path]", "waypoints"]),
+    ("joint variables pinned end row", lambda c: JointSpaceVariables([START, [-1.0, -2.0], [0.0, -1.0], GOAL],
+                                                                     pinned=[3]), CpptpValueError,
+     ["pinned[0] = 3", "1 to 2"]),
+    ("joint variables pinned float", lambda c: JointSpaceVariables([START, [-1.0, -2.0], [0.0, -1.0], GOAL],
+                                                                   pinned=[1.0]), CpptpValueError,
+     ["pinned[0] = 1.0", "intermediate row"]),
+    ("joint variables pinned bounds shape", lambda c: JointSpaceVariables(
+        [START, [-1.0, -2.0], [0.0, -1.0], GOAL], lower=-np.ones((2, 2)), pinned=[1]), CpptpValueError,
+     ["lower", "shape (1, 2)", "row 2 of points", "got shape (2, 2)"]),
 ]
 
 

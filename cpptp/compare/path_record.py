@@ -22,11 +22,11 @@ from ..tasks import PathSpace
 
 if TYPE_CHECKING:
     from ..cp import CPResult, DPOptions
-    from ..paths import ContinuationScheme, Path
+    from ..paths import ContinuationScheme, Path, WaypointPath
     from ..ptp import JointSpaceVariables, PtPResult, TaskSpaceVariables
     from ..robots import Robot
 
-__all__ = ["PathRecord", "initial_path_record", "search_path_record"]
+__all__ = ["PathRecord", "initial_path_record", "search_path_record", "waypoint_path_record"]
 
 
 @checked_keywords
@@ -39,7 +39,9 @@ class PathRecord:
     space : PathSpace
         ``JOINT``: :class:`cpptp.paths.JointPath` through ``points``;
         ``TASK``: :class:`cpptp.paths.TaskPath` through the poses ``points``,
-        followed by IK continuation from ``q_start``.
+        followed by IK continuation from ``q_start``; ``WAYPOINTS``:
+        :class:`cpptp.paths.WaypointPath` through ``points`` with ``options``
+        (``max_deviation``, ``pinned``), timed by ``cp.solve_sections``.
     points : ndarray, shape (m+1, dim)
         Interpolation points, ends included: joint angles, rad, or tool poses
         ``(x, y, z, α, β, γ)`` (or planar ``(x, y)``), m and rad.  Rows ``1 …
@@ -69,11 +71,13 @@ class PathRecord:
     dp: dict[str, Any] = field(default_factory=dict)
 
     def path(self, robot: Robot) -> Path:
-        """The path, on ``robot`` (a task path's IK runs on it; a joint path only takes its joints)."""
-        from ..paths import JointPath, TaskPath
+        """The path, on ``robot`` (a task path's IK runs on it; a joint or waypoint path only takes its joints)."""
+        from ..paths import JointPath, TaskPath, WaypointPath
 
         if self.space is PathSpace.JOINT:
             return JointPath(self.points, self.degree)
+        if self.space is PathSpace.WAYPOINTS:
+            return WaypointPath(self.points, **self.options)
         # a task path's record has its q_start (one read without it: TaskPath names it)
         return TaskPath(self.points, robot, cast("NDArray[np.float64]", self.q_start), self.degree, **self.options)
 
@@ -155,6 +159,13 @@ def initial_path_record(space: PathSpace, variables: JointSpaceVariables | TaskS
     theta = variables.initial
     options = {} if space is PathSpace.JOINT else dict(cast("TaskSpaceVariables", variables).path_options)
     return _record(space, variables, theta, variables.points(theta), options, cp)
+
+
+def waypoint_path_record(path: WaypointPath, options: DPOptions) -> PathRecord:
+    """The record of a waypoint task's path, timed by ``cp.solve_sections(robot, path, options)``."""
+    return PathRecord(space=PathSpace.WAYPOINTS, points=np.array(path.waypoints, dtype=float), theta=np.zeros(0),
+                      degree=0, options={"max_deviation": float(path.max_deviation), "pinned": list(path.pinned)},
+                      dp=_dp_fields(options))
 
 
 def search_path_record(space: PathSpace, variables: JointSpaceVariables | TaskSpaceVariables,

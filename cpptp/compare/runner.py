@@ -20,15 +20,16 @@ from ..errors import CpptpError, CpptpValueError
 from ..keywords import checked_keywords
 from ..result import Timing
 from ..status import Status
-from ..tasks import (ComparisonMethod, Task, TaskFileError, build_robot, build_scene, ocp_solver_options,
-                     ocp_transcription, path_variables, start_q, tool_limits)
+from ..tasks import (ComparisonMethod, PathSpace, Task, TaskFileError, build_robot, build_scene, initial_path,
+                     ocp_solver_options, ocp_transcription, path_variables, start_q, tool_limits)
+from ..tasks.path_table import check_path_methods
 from ..tasks.reader import TOOL_LIMITED_METHODS
 from .measure import REPLAY_DT, measure
-from .path_record import PathRecord, initial_path_record, search_path_record
+from .path_record import PathRecord, initial_path_record, search_path_record, waypoint_path_record
 from .table import Comparison, ComparisonRow
 
 if TYPE_CHECKING:
-    from ..cp import DPOptions, ToolLimits
+    from ..cp import CPResult, DPOptions, SectionsResult, ToolLimits
     from ..ocp import OCPResult, PreparedOCP, Problem
     from ..paths import Path
     from ..ptp import JointSpaceVariables, PtPResult, TaskSpaceVariables
@@ -65,8 +66,9 @@ class _Setup:
     robot: Robot
     #: Building the task's robot model, s (0 where the caller gave the robot).
     robot_time: float
-    variables: JointSpaceVariables | TaskSpaceVariables
-    #: The path of ``variables.initial``, built once (a task-space path is an IK continuation).
+    #: The PtP search's variables (None for a waypoint task: nothing moves its waypoints).
+    variables: JointSpaceVariables | TaskSpaceVariables | None
+    #: The path of ``variables.initial`` (or the WaypointPath), built once (a task-space path is an IK continuation).
     initial_path: Path
     q_start: NDArray[np.float64]
     #: Where the straight path ends: the OCP rows' goal (for a task-space path, on the start's IK branch).
@@ -175,9 +177,11 @@ def _ptp_solves(res: PtPResult) -> int:
 
 def _ptp_outcome(setup: _Setup, res: PtPResult, solves: int) -> _Outcome:
     """The outcome of a PtP result ``res`` found with ``solves`` DP solves."""
+    assert setup.variables is not None       # a PtP row runs on a task with PtP variables
     return _Outcome(status=res.status, ok=res.ok and res.cp.ok, message=res.message,
-                    solver_status=res.solver_status, duration=res.duration, search_duration=res.search_duration, cost=res.cost, timing=res.timing,
-                    solves=solves, path=search_path_record(setup.task.space, setup.variables, res))
+                    solver_status=res.solver_status, duration=res.duration, search_duration=res.search_duration,
+                    cost=res.cost, timing=res.timing, solves=solves,
+                    path=search_path_record(setup.task.space, setup.variables, res))
 
 
 def _ocp_row(setup: _Setup, method: ComparisonMethod, res: OCPResult, guess_time: float) -> ComparisonRow:
@@ -200,7 +204,9 @@ def _warm_up(robot: Robot, initial_path: Path, methods: tuple[ComparisonMethod, 
     if _OCP_METHODS.intersection(methods):
         from .. import ocp  # noqa: F401  (imports CasADi)
 
-    solve(robot, initial_path, DPOptions(grid=_WARM_UP_GRID))
+    # a waypoint path with stops is timed section by section: its first section loads the same kernels
+    sections = getattr(initial_path, "sections", None)
+    solve(robot, initial_path if not sections else sections[0], DPOptions(grid=_WARM_UP_GRID))
 
 
 class _MethodFailed(CpptpError):
@@ -223,6 +229,9 @@ def _checked_methods(task: Task, methods: Iterable[ComparisonMethod] | None,
     if refused:
         raise TaskFileError(f"{task.source}: [limits.tool] is set and methods {refused} do not hold it (the OCP "
                             f"does not know the tool limits); run {sorted(m.value for m in TOOL_LIMITED_METHODS)}")
+    if task.space is PathSpace.WAYPOINTS:
+        # methods given here, not in the file: the reader's check of methods.run, again
+        check_path_methods(task.source, task.space, methods, given=True)
     return methods
 
 
@@ -237,17 +246,17 @@ def _prepare(task: Task, robot: Robot | None, replay_dt: float | None, progress:
         robot_time = time.perf_counter() - t0
     else:
         robot_time = 0.0
-    variables = path_variables(task, robot)
-    initial_path = variables.path(variables.initial)
+    variables = None if task.space is PathSpace.WAYPOINTS else path_variables(task, robot)
+    path = initial_path(task, robot, variables)
     tool = tool_limits(task, robot)
     q_start = start_q(task, robot)
     scene = build_scene(task, robot)      # its collision model too: no row's clock holds the build
-    _warm_up(robot, initial_path, methods)
+    _warm_up(robot, path, methods)
     dp = DPOptions(grid=task.grid, levels=task.levels)
     ptp_options = dict(options=dp, final_grid=task.final_grid, max_evaluations=task.max_evaluations,
                        relative_tolerance=task.relative_tolerance, progress=progress, tool_limits=tool)
-    q_end = np.asarray(initial_path.q(1.0), dtype=float)
-    return _Setup(task=task, robot=robot, robot_time=robot_time, variables=variables, initial_path=initial_path,
+    q_end = np.asarray(path.q(1.0), dtype=float)
+    return _Setup(task=task, robot=robot, robot_time=robot_time, variables=variables, initial_path=path,
                   q_start=q_start, q_end=q_end, dp=dp, ptp_options=ptp_options, replay_dt=replay_dt,
                   tool_limits=tool, scene=scene, safety_distance=task.safety_distance)
 
@@ -270,6 +279,12 @@ class _Methods:
             ComparisonMethod.PTP_MULTISTART: self._ptp_multistart, ComparisonMethod.OCP: self._ocp,
             ComparisonMethod.OCP_HYBRID: self._ocp_hybrid, ComparisonMethod.PTP_TIME_ENERGY: self._ptp_time_energy,
             ComparisonMethod.OCP_TIME_ENERGY: self._ocp_time_energy}
+
+    @property
+    def variables(self) -> JointSpaceVariables | TaskSpaceVariables:
+        """The PtP search's variables (a waypoint task has none, and :func:`_checked_methods` runs no PtP row on it)."""
+        assert self.setup.variables is not None
+        return self.setup.variables
 
     def scene_keywords(self) -> dict[str, Any]:
         """``scene=`` and ``safety_distance=`` for a solver call of a row in :data:`SCENE_METHODS` ({} without a scene).
@@ -297,24 +312,37 @@ class _Methods:
         from ..ptp import solve as ptp_solve
 
         if self.single is None:
-            res = ptp_solve(self.setup.robot, self.setup.variables, **self.setup.ptp_options,
+            res = ptp_solve(self.setup.robot, self.variables, **self.setup.ptp_options,
                             **self.scene_keywords())
             self.single = _TimedPtP(res, res.timing.total)
         return self.single
 
     def _dp_initial(self, method: ComparisonMethod) -> ComparisonRow:
-        """The DP on the initial path (straight, or through the via points), on the final grid."""
-        from ..cp import solve
+        """The DP on the initial path (straight, through the via points, or the waypoint path), on the final grid.
+
+        A waypoint path is timed by ``cp.solve_sections``: rest to rest
+        between its stops, with grid points in every blend.
+        """
+        from ..cp import solve, solve_sections
+        from ..paths import WaypointPath
 
         s = self.setup
-        res = solve(s.robot, s.initial_path, s.dp.replace(grid=s.task.final_grid), tool_limits=s.tool_limits,
-                    **self.scene_keywords())
+        options = s.dp.replace(grid=s.task.final_grid)
+        res: CPResult | SectionsResult
+        if isinstance(s.initial_path, WaypointPath):
+            res = solve_sections(s.robot, s.initial_path, options, tool_limits=s.tool_limits,
+                                 **self.scene_keywords())
+            record = waypoint_path_record(s.initial_path, options)
+        else:
+            assert s.variables is not None           # every task but a waypoint task has them
+            res = solve(s.robot, s.initial_path, options, tool_limits=s.tool_limits, **self.scene_keywords())
+            record = initial_path_record(s.task.space, s.variables, res)
         # a path the scene refuses has no motion to audit: the row's clearance is the path's own
         refused = s.scene is not None and res.status is Status.CONSTRAINT_VIOLATED
         clearance = s.scene.clearance(s.robot, s.initial_path).distance if refused and s.scene is not None else None
         outcome = _Outcome(status=res.status, ok=res.ok, message=res.message, duration=res.duration,
                            search_duration=res.duration, cost=res.cost, timing=res.timing, solves=1,
-                           path=initial_path_record(s.task.space, s.variables, res), clearance=clearance)
+                           path=record, clearance=clearance)
         return _row(s, method, res, outcome)
 
     def _ptp(self, method: ComparisonMethod) -> ComparisonRow:
@@ -327,7 +355,7 @@ class _Methods:
         from ..ptp import PtPResult, multistart
 
         s = self.setup
-        res = multistart(s.robot, s.variables, starts=s.task.starts, seed=s.task.seed, executor=self.executor,
+        res = multistart(s.robot, self.variables, starts=s.task.starts, seed=s.task.seed, executor=self.executor,
                          **s.ptp_options, **self.scene_keywords())
         assert isinstance(res.best, PtPResult)     # a PtP multi-start's best run
         self.best_multistart = _TimedPtP(res.best, res.timing.total)
@@ -345,7 +373,7 @@ class _Methods:
 
         s = self.setup
         time_energy: dict[str, Any] = dict(s.ptp_options, options=s.dp.replace(energy_weight=s.task.energy_weight))
-        res = ptp_solve(s.robot, s.variables, **time_energy, **self.scene_keywords())
+        res = ptp_solve(s.robot, self.variables, **time_energy, **self.scene_keywords())
         self.time_energy = _TimedPtP(res, res.timing.total)
         return _row(s, method, res, _ptp_outcome(s, res, _ptp_solves(res)))
 

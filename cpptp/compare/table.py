@@ -24,7 +24,7 @@ from ..trajectory_files import FilePath, atomic_write
 from .path_record import PathRecord
 
 if TYPE_CHECKING:
-    from ..cp import CPResult
+    from ..cp import CPResult, SectionsResult
     from ..ocp import OCPResult
     from ..ptp import PtPResult
     from ..result import MultiStartResult
@@ -32,7 +32,7 @@ if TYPE_CHECKING:
     from ..trajectory import Trajectory
 
     #: What one method of a comparison returns.
-    MethodResult = Union[CPResult, PtPResult, MultiStartResult, OCPResult]
+    MethodResult = Union[CPResult, SectionsResult, PtPResult, MultiStartResult, OCPResult]
 
 __all__ = ["ComparisonRow", "Comparison", "COLUMNS"]
 
@@ -107,7 +107,7 @@ class ComparisonRow:
     path : PathRecord or None
         The path of a DP or PtP row's motion (its optimised intermediate points), enough to
         rebuild it; None for the OCP's free motion.
-    result : CPResult, PtPResult, MultiStartResult, OCPResult or None
+    result : CPResult, SectionsResult, PtPResult, MultiStartResult, OCPResult or None
         The solver's own result (None where the method raised, or in a table read from a file).
     """
 

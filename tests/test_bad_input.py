@@ -26,13 +26,13 @@ import numpy as np
 import pytest
 
 import cpptp
-from cpptp import batch, cp, scene
+from cpptp import batch, cp, scene, viewer
 from cpptp.errors import (CpptpValueError, ModelFileError, PathError, TrajectoryFileError,
                           UnknownRobotError)
-from cpptp.paths import JointPath, TaskPath
+from cpptp.paths import JointPath, TaskPath, WaypointPath
 from cpptp.ptp import Algorithm, JointSpaceVariables, SphereObstacle, TaskSpaceVariables, multistart, start_points
 from cpptp.ptp import solve as ptp_solve
-from cpptp.robots import Planar2DoF, from_urdf, load
+from cpptp.robots import Planar2DoF, Robot, from_urdf, load
 from cpptp.robots.shipped import model_path
 from cpptp.tasks import TaskFileError
 
@@ -101,6 +101,11 @@ def _write_damaged_files(folder: FsPath, tr: cpptp.Trajectory) -> None:
             member = io.BytesIO()
             np.save(member, getattr(tr, key))
             archive.writestr(f"{key}.npy", lying.getvalue() + bytes(64) if key == "q" else member.getvalue())
+    # -- issue 19: task scene --
+    with open(folder / "huge.stl", "wb") as f:
+        f.truncate(2 ** 40)
+    (folder / "garbage.stl").write_text("not a mesh at all\n")
+    (folder / "dtd.srdf").write_text('<!DOCTYPE robot [<!ENTITY a "b">]><robot name="r"/>\n')
 
 
 @pytest.fixture(scope="module")
@@ -141,6 +146,24 @@ class _NoneExecutor:
         return "<NoneExecutor>"
 
 
+def _files_task(c, **sections):
+    """:func:`_seed_task` read as ``task.toml`` in the folder of the damaged files (``c.files``)."""
+    from cpptp.tasks import parse_task
+
+    data = tomllib.loads((FsPath(__file__).resolve().parents[1] / "examples" / "tasks" / "seed_arm.toml").read_text())
+    data.update(sections)
+    return parse_task(data, str(c.files / "task.toml"))
+
+
+#: Obstacle tables of a task file: a good sphere, and one with ``changes``.
+def _ball(**changes):
+    return {"type": "sphere", "radius": 0.1, "position": [0.5, 0.0, 0.0], **changes}
+
+
+def _mesh(file):
+    return [{"type": "mesh", "file": file}]
+
+
 def _seed_task(**sections):
     """The seed task file's mapping with ``sections`` replaced, parsed as ``task.toml``."""
     from cpptp.tasks import parse_task
@@ -148,6 +171,33 @@ def _seed_task(**sections):
     data = tomllib.loads((FsPath(__file__).resolve().parents[1] / "examples" / "tasks" / "seed_arm.toml").read_text())
     data.update(sections)
     return parse_task(data, "task.toml")
+
+
+class _OtherArm:
+    """A robot the viewer cannot draw: a Robot (registered), neither a URDF robot nor the planar arm."""
+
+    name = "other"
+    n_dof = 2
+    joint_names = Planar2DoF().joint_names
+
+    def __repr__(self):
+        return "OtherArm()"
+
+
+Robot.register(_OtherArm)
+
+
+def _ur5_motion() -> cpptp.Trajectory:
+    """A 6-joint motion for the UR5 rows of the viewer (no solver: the rows fail before it matters)."""
+    t = np.array([0.0, 1.0])
+    q = np.array([np.zeros(6), np.full(6, 0.1)])
+    return cpptp.Trajectory(t, q, np.zeros((2, 6)), np.zeros((2, 6)), np.zeros((2, 6)))
+
+
+def _long_motion() -> cpptp.Trajectory:
+    """A 100 s planar motion: at 240 frames/s, more frames than a page holds."""
+    t = np.array([0.0, 100.0])
+    return cpptp.Trajectory(t, np.zeros((2, 2)), np.zeros((2, 2)), np.zeros((2, 2)), np.zeros((2, 2)))
 
 
 # (id, call, error type, texts the message must contain)
@@ -699,6 +749,222 @@ CASES = [
      ["max_evals = 10", "did you mean 'max_evaluations'"]),
     ("multistart unknown keyword", lambda c: multistart(c.arm, c.variables, jobs=2), CpptpValueError,
      ["multistart", "jobs = 2"]),
+    # -- issue 19: task files' [[obstacles]] and [scene] (cpptp/tasks/scene_tables.py) ---------
+    ("task obstacle size negative", lambda c: _seed_task(obstacles=[{"type": "box", "size": [0.1, -0.2, 0.1],
+                                                                     "position": [0, 0, 0]}]), TaskFileError,
+     ["task.toml", "obstacles[0].size", "-0.2", "> 0"]),
+    ("task obstacle third bad", lambda c: _seed_task(obstacles=[_ball(), _ball(name="b"), {
+        "type": "box", "size": [0.1, 0.1], "position": [0, 0, 0]}]), TaskFileError,
+     ["obstacles[2].size", "[0.1, 0.1]", "3 numbers"]),
+    ("task obstacle type unknown", lambda c: _seed_task(obstacles=[_ball(type="cone")]), TaskFileError,
+     ["obstacles[0].type", "'cone'", "'box'"]),
+    ("task obstacle type missing", lambda c: _seed_task(obstacles=[{"radius": 0.1, "position": [0, 0, 0]}]),
+     TaskFileError, ["obstacles[0].type is required", "'sphere'"]),
+    ("task obstacle unknown key", lambda c: _seed_task(obstacles=[_ball(size=[1, 1, 1])]), TaskFileError,
+     ["'obstacles[0].size'", "'sphere'", "'radius'"]),
+    ("task obstacle position missing", lambda c: _seed_task(obstacles=[{"type": "box", "size": [1, 1, 1]}]),
+     TaskFileError, ["obstacles[0].position is required", "'box'"]),
+    ("task obstacle position nan", lambda c: _seed_task(obstacles=[_ball(position=[0, NAN, 0])]), TaskFileError,
+     ["obstacles[0].position", "nan", "3 numbers"]),
+    ("task obstacle radius string", lambda c: _seed_task(obstacles=[_ball(radius="0.1")]), TaskFileError,
+     ["obstacles[0].radius", "'0.1'", "> 0"]),
+    ("task obstacle length zero", lambda c: _seed_task(obstacles=[{"type": "capsule", "radius": 0.1, "length": 0,
+                                                                   "position": [0, 0, 0]}]), TaskFileError,
+     ["obstacles[0].length", "0", "> 0"]),
+    ("task obstacle rpy bool", lambda c: _seed_task(obstacles=[{"type": "cylinder", "radius": 0.1, "length": 1,
+                                                                "position": [0, 0, 0], "rpy": [True, 0, 0]}]),
+     TaskFileError, ["obstacles[0].rpy", "True"]),
+    ("task obstacle name number", lambda c: _seed_task(obstacles=[_ball(name=7)]), TaskFileError,
+     ["obstacles[0].name", "7", "string"]),
+    ("task obstacle not a table", lambda c: _seed_task(obstacles=[3]), TaskFileError, ["obstacles[0]", "3", "table"]),
+    ("task obstacles names twice", lambda c: _seed_task(obstacles=[_ball(name="a"), _ball(name="a")]),
+     TaskFileError, ["task.toml", "obstacles[1]", "'a'", "twice"]),
+    ("task obstacles a table", lambda c: _seed_task(obstacles={"type": "box"}), TaskFileError,
+     ["obstacles", "'box'", "array of tables"]),
+    ("task obstacles too many", lambda c: _seed_task(obstacles=[_ball()] * 1001), TaskFileError,
+     ["task.toml", "1001", "at most 1000"]),
+    ("task mesh scale zero", lambda c: _seed_task(obstacles=[{"type": "mesh", "file": "m.stl", "scale": [1, 0, 1]}]),
+     TaskFileError, ["obstacles[0].scale", "[1, 0, 1]", "> 0"]),
+    ("task mesh absolute", lambda c: _files_task(c, obstacles=_mesh(str(c.files / "garbage.stl"))), TaskFileError,
+     ["obstacles[0].file", "garbage.stl", "relative to the task file's folder"]),
+    ("task mesh escapes", lambda c: _files_task(c, obstacles=_mesh("../outside.stl")), TaskFileError,
+     ["obstacles[0].file", "'../outside.stl'", "leaves the task file's folder"]),
+    ("task mesh suffix", lambda c: _files_task(c, obstacles=_mesh("good.csv")), TaskFileError,
+     ["obstacles[0].file", "'good.csv'", ".stl or .obj or .dae"]),
+    ("task mesh missing", lambda c: _files_task(c, obstacles=_mesh("none.stl")), TaskFileError,
+     ["obstacles[0].file", "'none.stl'", "not a file"]),
+    ("task mesh huge", lambda c: _files_task(c, obstacles=_mesh("huge.stl")), TaskFileError,
+     ["obstacles[0].file", "'huge.stl'", "1099511627776 bytes", "at most 67108864"]),
+    ("task mesh not a mesh", lambda c: _files_task(c, obstacles=_mesh("garbage.stl")), TaskFileError,
+     ["obstacles[0]", "garbage.stl", "cannot read"]),
+    ("task scene a number", lambda c: _seed_task(scene=3), TaskFileError, ["scene = 3", "table"]),
+    ("task scene unknown key", lambda c: _seed_task(scene={"margin": 0.1}, obstacles=[_ball()]), TaskFileError,
+     ["'scene.margin'", "'safety_distance'"]),
+    ("task scene safety negative", lambda c: _seed_task(scene={"safety_distance": -0.1}, obstacles=[_ball()]),
+     TaskFileError, ["scene.safety_distance", "-0.1", ">= 0"]),
+    ("task scene self_collision string", lambda c: _seed_task(scene={"self_collision": "yes"}), TaskFileError,
+     ["scene.self_collision", "'yes'", "true or false"]),
+    ("task scene srdf without self collision", lambda c: _files_task(c, scene={"srdf": "dtd.srdf"},
+                                                                     obstacles=[_ball()]), TaskFileError,
+     ["scene.srdf", "'dtd.srdf'", "self_collision = true"]),
+    ("task scene srdf dtd", lambda c: _files_task(c, scene={"srdf": "dtd.srdf", "self_collision": True}),
+     TaskFileError, ["scene.srdf", "'dtd.srdf'", "DTD"]),
+    ("task scene srdf suffix", lambda c: _files_task(c, scene={"srdf": "good.json", "self_collision": True}),
+     TaskFileError, ["scene.srdf", "'good.json'", ".srdf"]),
+    ("task scene nothing to check", lambda c: _seed_task(scene={"safety_distance": 0.02}), TaskFileError,
+     ["task.toml", "[scene]", "nothing to check"]),
+    ("task scene planar robot", lambda c: __import__("cpptp.tasks").tasks.build_scene(
+        _seed_task(obstacles=[_ball()]), c.arm), TaskFileError, ["task.toml", "[[obstacles]]", "'planar2dof'"]),
+    # -- issue 19: ptp in a scene --
+    ("ptp solve scene string", lambda c: ptp_solve(c.arm, c.variables, scene="cell.toml"), CpptpValueError,
+     ["scene", "'cell.toml'", "a cpptp.scene.Scene"]),
+    ("multistart scene list", lambda c: multistart(c.arm, c.variables, scene=[scene.Sphere(
+        radius=0.1, position=(0, 0, 1))]), CpptpValueError, ["scene", "Sphere", "a cpptp.scene.Scene"]),
+    ("ptp solve scene planar robot", lambda c: ptp_solve(c.arm, c.variables, scene=scene.Scene(
+        [scene.Sphere(radius=0.1, position=(0, 0, 1))])), scene.SceneError, ["robot", "'planar2dof'", "Pinocchio"]),
+    ("ptp solve scene safety negative", lambda c: ptp_solve(c.ur5, JointSpaceVariables(
+        [np.zeros(6), np.full(6, 0.5), np.ones(6)]), scene=scene.Scene([scene.Sphere(radius=0.1, position=(0, 0, 2))]),
+        safety_distance=-0.1), CpptpValueError, ["safety_distance", "-0.1", "m"]),
+    # -- issue 20, waypoint paths (WaypointPath) --
+    ("waypoints one row", lambda c: WaypointPath([[0.0, 1.0]], max_deviation=0.1), CpptpValueError,
+     ["waypoints", "at least 2"]),
+    ("waypoints repeated", lambda c: WaypointPath([[0.0, 0.0], [1.0, 0.0], [1.0, 0.0]], max_deviation=0.1),
+     CpptpValueError, ["waypoints[1] and waypoints[2] coincide"]),
+    ("waypoints nan", lambda c: WaypointPath([[0.0, 0.0], [NAN, 1.0]], max_deviation=0.1), CpptpValueError,
+     ["waypoints", "nan"]),
+    ("waypoint max_deviation negative", lambda c: WaypointPath([START, GOAL], max_deviation=-0.01),
+     CpptpValueError, ["max_deviation", "-0.01", ">= 0"]),
+    ("waypoint max_deviation string", lambda c: WaypointPath([START, GOAL], max_deviation="0.1"),
+     CpptpValueError, ["max_deviation", "'0.1'"]),
+    ("waypoint pinned out of range", lambda c: WaypointPath([START, GOAL], max_deviation=0.1, pinned=[2]),
+     PathError, ["pinned[0] = 2", "2 waypoints"]),
+    ("waypoint pinned unknown name", lambda c: WaypointPath([START, GOAL], max_deviation=0.1, pinned=["via"],
+                                                            names=["start", "goal"]),
+     PathError, ["pinned[0] = 'via'", "'start', 'goal'"]),
+    ("waypoint pinned float", lambda c: WaypointPath([START, GOAL], max_deviation=0.1, pinned=[0.5]),
+     PathError, ["pinned[0]", "0.5"]),
+    ("waypoint names count", lambda c: WaypointPath([START, GOAL], max_deviation=0.1, names=["a"]),
+     PathError, ["names", "1", "2"]),
+    ("waypoint path on the ur5", lambda c: cp.solve(c.ur5, WaypointPath([START, GOAL], max_deviation=0.1)),
+     CpptpValueError, ["path has 2 joints"]),
+    ("solve_sections sections apart", lambda c: cp.solve_sections(c.arm, [JointPath([START, GOAL]), JointPath(
+        [START, GOAL])]), CpptpValueError, ["path[1] starts", "rad from where path[0] ends"]),
+    ("solve_sections number", lambda c: cp.solve_sections(c.arm, 3.0), CpptpValueError, ["path", "float"]),
+    ("solve_sections empty", lambda c: cp.solve_sections(c.arm, []), CpptpValueError, ["path", "non-empty"]),
+    ("waypoint grid one interval", lambda c: WaypointPath([START, GOAL], max_deviation=0.1).grid(1), PathError,
+     ["intervals", "1", ">= 2"]),
+    ("waypoint grid per_blend negative", lambda c: WaypointPath([START, GOAL], max_deviation=0.1).grid(
+        100, per_blend=-1), PathError, ["per_blend", "-1"]),
+    ("solve_sections options dict", lambda c: cp.solve_sections(c.arm, c.path, {"grid": 10}), CpptpValueError,
+     ["options", "DPOptions"]),
+    # -- issue 19, item 6: the 3-D viewer (cpptp.viewer, Trajectory.to_html) -----------------
+    ("to_html joints differ", lambda c: c.trajectory.to_html(c.files / "v.html", c.ur5), viewer.ViewerError,
+     ["trajectory has 2 joints", "'ur5' 6"]),
+    ("to_html joint names differ", lambda c: dataclasses.replace(c.trajectory, joint_names=("a", "b")).to_html(
+        c.files / "v.html", c.arm), viewer.ViewerError, ["names its joints ['a', 'b']", "'planar2dof'"]),
+    ("to_html robot name", lambda c: c.trajectory.to_html(c.files / "v.html", "ur5"), viewer.ViewerError,
+     ["robot", "'ur5'", "load('ur5')"]),
+    ("to_html robot of another kind", lambda c: c.trajectory.to_html(c.files / "v.html", _OtherArm()),
+     viewer.ViewerError, ["robot = ", "OtherArm", "Planar2DoF"]),
+    ("to_html fps zero", lambda c: c.trajectory.to_html(c.files / "v.html", c.arm, fps=0), viewer.ViewerError,
+     ["fps = 0", "frames/s"]),
+    ("to_html fps too high", lambda c: c.trajectory.to_html(c.files / "v.html", c.arm, fps=1000),
+     viewer.ViewerError, ["fps = 1000", "240"]),
+    ("to_html fps string", lambda c: c.trajectory.to_html(c.files / "v.html", c.arm, fps="30"),
+     viewer.ViewerError, ["fps", "'30'"]),
+    ("to_html too many frames", lambda c: _long_motion().to_html(c.files / "v.html", c.arm, fps=240),
+     viewer.ViewerError, ["fps = 240", "24001 frames", "20000"]),
+    ("to_html link radius negative", lambda c: c.trajectory.to_html(c.files / "v.html", c.arm, link_radius=-0.1),
+     viewer.ViewerError, ["link_radius", "-0.1"]),
+    ("to_html suffix", lambda c: c.trajectory.to_html(c.files / "v.png", c.arm), TrajectoryFileError,
+     ["v.png", "*.html"]),
+    ("to_html scene string", lambda c: c.trajectory.to_html(c.files / "v.html", c.arm, scene="cell.toml"),
+     viewer.ViewerError, ["scene = 'cell.toml'", "Scene"]),
+    ("to_html urdf for the planar arm", lambda c: c.trajectory.to_html(c.files / "v.html", c.arm,
+                                                                        urdf="arm.urdf"),
+     viewer.ViewerError, ["urdf = 'arm.urdf'", "planar arm"]),
+    ("to_html urdf missing", lambda c: _ur5_motion().to_html(c.files / "v.html", c.ur5, urdf="nowhere.urdf"),
+     viewer.ViewerError, ["urdf = 'nowhere.urdf'", "not found"]),
+    ("to_html urdf of another robot", lambda c: _ur5_motion().to_html(c.files / "v.html", c.ur5,
+                                                                       urdf=str(model_path("panda"))),
+     viewer.ViewerError, ["panda", "has no joint 'shoulder_pan_joint'"]),
+    ("tool paths page empty", lambda c: viewer.tool_paths_page({}, c.arm), viewer.ViewerError,
+     ["trajectories = {}", "non-empty"]),
+    ("tool paths page joints differ", lambda c: viewer.tool_paths_page({"dp": c.trajectory}, c.ur5),
+     viewer.ViewerError, ["trajectories['dp'] has 2 joints", "6"]),
+    ("motion page of a file name", lambda c: viewer.motion_page("motion.csv", c.arm), viewer.ViewerError,
+     ["trajectory = 'motion.csv'", "Trajectory"]),
+    ("motion page title number", lambda c: viewer.motion_page(c.trajectory, c.arm, title=3), viewer.ViewerError,
+     ["title = 3", "str"]),
+    # -- issue 20: redundancy resolution of task paths (redundancy slice) --
+    ("task path redundancy on a six-joint arm", lambda c: _panda_line(robot=c.ur5, redundancy=_red().NullSpace()),
+     CpptpValueError, ["redundancy = NullSpace(", "n_dof 6 = task_dim 6"]),
+    ("task path redundancy string", lambda c: _panda_line(redundancy="null"), CpptpValueError,
+     ["redundancy", "'null'", "NullSpace()"]),
+    ("held joint unknown name", lambda c: _panda_line(redundancy=_red().HeldJoint("elbow", 0.0)), CpptpValueError,
+     ["HeldJoint.joint = 'elbow'", "'panda_joint1'"]),
+    ("held joint values length", lambda c: _panda_line(redundancy=_red().HeldJoint("panda_joint3", [0.0, 0.1, 0.2])),
+     CpptpValueError, ["HeldJoint.values", "(3,)", "(2,)"]),
+    ("held joint values nan", lambda c: _panda_line(redundancy=_red().HeldJoint("panda_joint3", NAN)),
+     CpptpValueError, ["HeldJoint.values", "nan"]),
+    ("null space objective string", lambda c: _red().NullSpace("limits"), CpptpValueError, ["objective", "'limits'"]),
+    ("reference posture shape", lambda c: _panda_line(redundancy=_red().NullSpace(_red().ReferencePosture([0.0] * 6))),
+     CpptpValueError, ["ReferencePosture.posture", "shape"]),
+    ("task variables held joint on a six-joint arm", lambda c: _panda_variables(robot=c.ur5, held="shoulder"),
+     CpptpValueError, ["held = 'shoulder'", "one redundant joint", "n_dof 6"]),
+    ("task variables held joint unknown", lambda c: _panda_variables(held="elbow"), CpptpValueError,
+     ["held = 'elbow'", "ArmAngle", "'panda_joint7'"]),
+    ("task variables held joint and redundancy", lambda c: _panda_variables(
+        held="panda_joint3", path_options={"redundancy": _red().NullSpace()}), CpptpValueError,
+     ["held = 'panda_joint3'", "path_options['redundancy']"]),
+    ("task variables held bounds positive lower", lambda c: _panda_variables(
+        held="panda_joint3", held_bounds=(0.1, 0.5)), CpptpValueError, ["held_bounds[0]", "0.1", "<= 0"]),
+    ("arm angle unknown elbow", lambda c: _panda_line(redundancy=_arm()(0.0, elbow="elbow")), CpptpValueError,
+     ["ArmAngle.elbow = 'elbow'", "'panda_joint4'"]),
+    ("arm angle zero reference", lambda c: _panda_line(redundancy=_arm()(0.0, reference=(0.0, 0.0, 0.0))),
+     CpptpValueError, ["ArmAngle.reference", "nonzero"]),
+    ("arm angle values length", lambda c: _panda_line(redundancy=_arm()([0.0, 0.1, 0.2])), CpptpValueError,
+     ["ArmAngle.values", "(3,)", "(2,)"]),
+    # -- issue 20: [path] via, pinned and space = "waypoints" (cpptp/tasks/path_table.py) ---------
+    ("task path points and via", lambda c: _seed_task(path={"points": 4, "via": [[0.0, 0.0]]}), TaskFileError,
+     ["task.toml", "path.points = 4", "path.via", "give one"]),
+    ("task path pinned without via", lambda c: _seed_task(path={"pinned": [0]}), TaskFileError,
+     ["path.pinned = [0]", "needs path.via"]),
+    ("task path pinned out of range", lambda c: _seed_task(path={"via": [[0.0, 0.0]], "pinned": [1]}),
+     TaskFileError, ["path.pinned[0] = 1", "not a row of path.via", "0 to 0"]),
+    ("task path pinned twice", lambda c: _seed_task(path={"via": [[0.0, 0.0], [1.0, 0.0]], "pinned": [1, 1]}),
+     TaskFileError, ["path.pinned[1] = 1", "twice"]),
+    ("task path pinned string", lambda c: _seed_task(path={"via": [[0.0, 0.0]], "pinned": "all"}), TaskFileError,
+     ["path.pinned = 'all'", "list of integers"]),
+    ("task path pinned every via", lambda c: __import__("cpptp.tasks").tasks.path_variables(
+        _seed_task(path={"via": [[0.0, 0.0]], "pinned": [0]}), c.arm), TaskFileError,
+     ["task.toml", "pinned = [1]", "nothing to move"]),
+    ("task waypoints without max_deviation", lambda c: _seed_task(path={"space": "waypoints", "via": [[0.0, 0.0]]}),
+     TaskFileError, ["task.toml", "path.max_deviation is required"]),
+    ("task waypoints max_deviation negative", lambda c: _seed_task(
+        path={"space": "waypoints", "max_deviation": -0.1}), TaskFileError, ["path.max_deviation = -0.1", ">= 0"]),
+    ("task waypoints with bounds", lambda c: _seed_task(path={"space": "waypoints", "max_deviation": 0.1,
+                                                              "lower": -1.0}), TaskFileError,
+     ["path.lower = -1.0", "does not apply to path.space = 'waypoints'"]),
+    ("task waypoints with points", lambda c: _seed_task(path={"space": "waypoints", "max_deviation": 0.1,
+                                                              "points": 4}), TaskFileError,
+     ["path.points = 4", "does not apply to path.space = 'waypoints'"]),
+    ("task waypoints ptp row", lambda c: _seed_task(path={"space": "waypoints", "max_deviation": 0.1},
+                                                    methods={"run": ["dp_initial", "ptp"]}), TaskFileError,
+     ["methods.run", "['ptp']", "'waypoints'", "['dp_initial', 'ocp']"]),
+    ("task waypoints repeated waypoint", lambda c: __import__("cpptp.tasks").tasks.initial_path(_seed_task(
+        path={"space": "waypoints", "max_deviation": 0.1, "via": [[-5.0, -4.0]]}, methods={"run": ["dp_initial"]}),
+        c.arm), TaskFileError,
+     ["task.toml", "[path]", "waypoints"]),
+    ("joint variables pinned end row", lambda c: JointSpaceVariables([START, [-1.0, -2.0], [0.0, -1.0], GOAL],
+                                                                     pinned=[3]), CpptpValueError,
+     ["pinned[0] = 3", "1 to 2"]),
+    ("joint variables pinned float", lambda c: JointSpaceVariables([START, [-1.0, -2.0], [0.0, -1.0], GOAL],
+                                                                   pinned=[1.0]), CpptpValueError,
+     ["pinned[0] = 1.0", "intermediate row"]),
+    ("joint variables pinned bounds shape", lambda c: JointSpaceVariables(
+        [START, [-1.0, -2.0], [0.0, -1.0], GOAL], lower=-np.ones((2, 2)), pinned=[1]), CpptpValueError,
+     ["lower", "shape (1, 2)", "row 2 of points", "got shape (2, 2)"]),
     # -- issue 19, item 5: the OCP around obstacles (scene=, safety_distance=) --
     ("ocp scene planar robot", lambda c: ocp.solve(c.arm, ocp.MinimumTime(START, GOAL), ocp.Collocation(N=10),
                                                    scene=scene.Scene([scene.Sphere(radius=0.1, position=(0, 0, 1))])),
@@ -723,6 +989,22 @@ CASES = [
         scene=scene.Scene([scene.Sphere(radius=0.1, position=(0, 0, 1))])),
      scene.SceneError, ["robot", "'planar2dof'", "Pinocchio"]),
 ]
+
+
+def _red():
+    import cpptp.paths.redundancy
+
+    return cpptp.paths.redundancy
+
+
+_PANDA_Q = np.array([0.0, -0.3, 0.0, -2.2, 0.0, 2.0, 0.8])
+
+
+def _panda_line(robot=None, **kwargs):
+    """A 10 cm tool line on the Panda (or on ``robot``, from its pose at its own first joints)."""
+    robot = load("panda") if robot is None else robot
+    q = _PANDA_Q[:robot.n_dof]
+    return TaskPath(robot.pose(q) + np.array([np.zeros(6), [0.1, 0, 0, 0, 0, 0]]), robot, q, **kwargs)
 
 
 def test_table_is_large_and_ids_unique():
@@ -775,3 +1057,17 @@ def test_boundary_state_as_a_pair_is_the_flat_state(ctx):
 def test_final_solve_time_is_the_re_solve_wall_time(ctx):
     res = ptp_solve(ctx.arm, ctx.variables, cp.DPOptions(grid=50), max_evaluations=3, final_grid=100)
     assert res.final_solve_time > 0.0
+
+
+def _panda_variables(robot=None, **kwargs):
+    """TaskSpaceVariables on a 10 cm Panda tool line through three poses (or on ``robot``)."""
+    robot = load("panda") if robot is None else robot
+    q = _PANDA_Q[:robot.n_dof]
+    poses = robot.pose(q) + np.outer([0.0, 0.5, 1.0], [0.1, 0, 0, 0, 0, 0])
+    return TaskSpaceVariables(poses, robot, q, **kwargs)
+
+
+def _arm():
+    from cpptp.paths import ArmAngle
+
+    return ArmAngle

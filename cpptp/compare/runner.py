@@ -20,23 +20,25 @@ from ..errors import CpptpError, CpptpValueError
 from ..keywords import checked_keywords
 from ..result import Timing
 from ..status import Status
-from ..tasks import (ComparisonMethod, Task, TaskFileError, build_robot, ocp_solver_options, ocp_transcription,
-                     path_variables, start_q, tool_limits)
+from ..tasks import (ComparisonMethod, PathSpace, Task, TaskFileError, build_robot, build_scene, initial_path,
+                     ocp_solver_options, ocp_transcription, path_variables, start_q, tool_limits)
+from ..tasks.path_table import check_path_methods
 from ..tasks.reader import TOOL_LIMITED_METHODS
 from .measure import REPLAY_DT, measure
-from .path_record import PathRecord, initial_path_record, search_path_record
+from .path_record import PathRecord, initial_path_record, search_path_record, waypoint_path_record
 from .table import Comparison, ComparisonRow
 
 if TYPE_CHECKING:
-    from ..cp import DPOptions, ToolLimits
+    from ..cp import CPResult, DPOptions, SectionsResult, ToolLimits
     from ..ocp import OCPResult, PreparedOCP, Problem
     from ..paths import Path
     from ..ptp import JointSpaceVariables, PtPResult, TaskSpaceVariables
     from ..ptp.multistart import RunExecutor
     from ..robots import Robot
+    from ..scene import Scene
     from .table import MethodResult
 
-__all__ = ["compare"]
+__all__ = ["compare", "SCENE_METHODS"]
 
 #: Grid of the warm-up solve: coarse, since it only has to load the DP kernels.
 _WARM_UP_GRID = 20
@@ -45,6 +47,15 @@ _PTP_EXTRA_SOLVES = 1
 #: DP solves of a multi-start beyond its runs' evaluations: its own initial path, the best
 #: path rebuilt, and the re-solve on the final grid.
 _MULTISTART_EXTRA_SOLVES = 3
+
+#: The methods whose rows avoid the obstacles of a task's ``[[obstacles]]``: their solver calls
+#: take ``scene=`` and ``safety_distance=`` (:meth:`_Methods.scene_keywords`).  On a task with a
+#: scene, every other method's row is "not supported" (:func:`_not_supported_row`) instead of a
+#: motion that ignores the obstacles.  Switching a method on is adding it here: its calls already
+#: pass the keywords (``ptp.solve``/``multistart``: PtP, multi-start and time–energy rows;
+#: ``ocp.prepare``: the OCP rows; the hybrid OCP needs both its PtP guess and its OCP).
+SCENE_METHODS = frozenset({ComparisonMethod.DP_INITIAL, ComparisonMethod.PTP, ComparisonMethod.PTP_MULTISTART,
+                           ComparisonMethod.PTP_TIME_ENERGY})
 
 
 @dataclass(frozen=True, eq=False)
@@ -55,8 +66,9 @@ class _Setup:
     robot: Robot
     #: Building the task's robot model, s (0 where the caller gave the robot).
     robot_time: float
-    variables: JointSpaceVariables | TaskSpaceVariables
-    #: The path of ``variables.initial``, built once (a task-space path is an IK continuation).
+    #: The PtP search's variables (None for a waypoint task: nothing moves its waypoints).
+    variables: JointSpaceVariables | TaskSpaceVariables | None
+    #: The path of ``variables.initial`` (or the WaypointPath), built once (a task-space path is an IK continuation).
     initial_path: Path
     q_start: NDArray[np.float64]
     #: Where the straight path ends: the OCP rows' goal (for a task-space path, on the start's IK branch).
@@ -68,6 +80,10 @@ class _Setup:
     replay_dt: float | None
     #: The task's ``[limits.tool]``: held by the DP and PtP rows and checked by every row's audit.
     tool_limits: ToolLimits | None = None
+    #: The task's work cell (None without ``[[obstacles]]``): held by :data:`SCENE_METHODS`, audited in every row.
+    scene: Scene | None = None
+    #: How far every link keeps from every obstacle, m.
+    safety_distance: float = 0.0
 
 
 @dataclass(frozen=True, eq=False)
@@ -95,6 +111,8 @@ class _Outcome:
     #: Measure the motion (None: where ``ok``).
     measured: bool | None = None
     path: PathRecord | None = None
+    #: The row's clearance where no motion is measured, m (a refused path's); None: the motion's audit.
+    clearance: float | None = None
 
 
 def _row(setup: _Setup, method: ComparisonMethod, result: MethodResult, outcome: _Outcome,
@@ -108,7 +126,8 @@ def _row(setup: _Setup, method: ComparisonMethod, result: MethodResult, outcome:
     # measured: ok motions, and converged ones whose own check failed (LIMITS_EXCEEDED,
     # INACCURATE), so that the row shows by how much; not the iterate of a failed solve
     measured = outcome.ok if outcome.measured is None else outcome.measured
-    m = measure(setup.robot, result.trajectory if measured else None, setup.replay_dt, setup.tool_limits)
+    m = measure(setup.robot, result.trajectory if measured else None, setup.replay_dt, setup.tool_limits,
+                scene=setup.scene, safety_distance=setup.safety_distance)
     message = outcome.message
     if m.note:
         message = f"{message} ({m.note})" if message else m.note
@@ -120,7 +139,9 @@ def _row(setup: _Setup, method: ComparisonMethod, result: MethodResult, outcome:
                          timing=outcome.timing, guess_time=float(guess),
                          end_to_end_time=float(robot + outcome.timing.total + guess), solves=int(outcome.solves),
                          iterations=int(outcome.iterations), audit_worst=m.audit_worst,
-                         replay_error=m.replay_error, message=message, path=outcome.path, result=result)
+                         replay_error=m.replay_error,
+                         clearance=m.clearance if outcome.clearance is None else outcome.clearance,
+                         message=message, path=outcome.path, result=result)
 
 
 def _failed_row(setup: _Setup, method: ComparisonMethod, exc: Exception) -> ComparisonRow:
@@ -133,6 +154,22 @@ def _failed_row(setup: _Setup, method: ComparisonMethod, exc: Exception) -> Comp
                          message=f"{type(exc).__name__}: {exc}")
 
 
+def _not_supported_row(setup: _Setup, method: ComparisonMethod) -> ComparisonRow:
+    """The row of a method outside :data:`SCENE_METHODS` on a task with a scene: not run, ``Status.FAILED``.
+
+    Its solver would plan as if the cell were empty; a motion through the
+    fixture with status ok is what this row must never show.
+    """
+    nan = float("nan")
+    return ComparisonRow(task=setup.task.name, method=method, status=Status.FAILED, ok=False, solver_status=None,
+                         duration=nan, search_duration=nan, cost=nan, energy=nan, control_energy=nan,
+                         robot_time=float(setup.robot_time), timing=None, guess_time=nan, end_to_end_time=nan,
+                         solves=0, iterations=0, audit_worst=nan, replay_error=nan,
+                         message=f"not supported: the {method.value} row does not avoid obstacles yet, and the "
+                                 f"task has [[obstacles]]; not run (rows that avoid them: "
+                                 f"{sorted(m.value for m in SCENE_METHODS)})")
+
+
 def _ptp_solves(res: PtPResult) -> int:
     """DP solves of a PtP search: its evaluations and, where it ran, the re-solve on the final grid."""
     return res.evaluations + (_PTP_EXTRA_SOLVES if res.final_solve_time > 0 else 0)
@@ -140,9 +177,11 @@ def _ptp_solves(res: PtPResult) -> int:
 
 def _ptp_outcome(setup: _Setup, res: PtPResult, solves: int) -> _Outcome:
     """The outcome of a PtP result ``res`` found with ``solves`` DP solves."""
+    assert setup.variables is not None       # a PtP row runs on a task with PtP variables
     return _Outcome(status=res.status, ok=res.ok and res.cp.ok, message=res.message,
-                    solver_status=res.solver_status, duration=res.duration, search_duration=res.search_duration, cost=res.cost, timing=res.timing,
-                    solves=solves, path=search_path_record(setup.task.space, setup.variables, res))
+                    solver_status=res.solver_status, duration=res.duration, search_duration=res.search_duration,
+                    cost=res.cost, timing=res.timing, solves=solves,
+                    path=search_path_record(setup.task.space, setup.variables, res))
 
 
 def _ocp_row(setup: _Setup, method: ComparisonMethod, res: OCPResult, guess_time: float) -> ComparisonRow:
@@ -165,7 +204,9 @@ def _warm_up(robot: Robot, initial_path: Path, methods: tuple[ComparisonMethod, 
     if _OCP_METHODS.intersection(methods):
         from .. import ocp  # noqa: F401  (imports CasADi)
 
-    solve(robot, initial_path, DPOptions(grid=_WARM_UP_GRID))
+    # a waypoint path with stops is timed section by section: its first section loads the same kernels
+    sections = getattr(initial_path, "sections", None)
+    solve(robot, initial_path if not sections else sections[0], DPOptions(grid=_WARM_UP_GRID))
 
 
 class _MethodFailed(CpptpError):
@@ -188,6 +229,9 @@ def _checked_methods(task: Task, methods: Iterable[ComparisonMethod] | None,
     if refused:
         raise TaskFileError(f"{task.source}: [limits.tool] is set and methods {refused} do not hold it (the OCP "
                             f"does not know the tool limits); run {sorted(m.value for m in TOOL_LIMITED_METHODS)}")
+    if task.space is PathSpace.WAYPOINTS:
+        # methods given here, not in the file: the reader's check of methods.run, again
+        check_path_methods(task.source, task.space, methods, given=True)
     return methods
 
 
@@ -202,18 +246,19 @@ def _prepare(task: Task, robot: Robot | None, replay_dt: float | None, progress:
         robot_time = time.perf_counter() - t0
     else:
         robot_time = 0.0
-    variables = path_variables(task, robot)
-    initial_path = variables.path(variables.initial)
+    variables = None if task.space is PathSpace.WAYPOINTS else path_variables(task, robot)
+    path = initial_path(task, robot, variables)
     tool = tool_limits(task, robot)
     q_start = start_q(task, robot)
-    _warm_up(robot, initial_path, methods)
+    scene = build_scene(task, robot)      # its collision model too: no row's clock holds the build
+    _warm_up(robot, path, methods)
     dp = DPOptions(grid=task.grid, levels=task.levels)
     ptp_options = dict(options=dp, final_grid=task.final_grid, max_evaluations=task.max_evaluations,
                        relative_tolerance=task.relative_tolerance, progress=progress, tool_limits=tool)
-    q_end = np.asarray(initial_path.q(1.0), dtype=float)
-    return _Setup(task=task, robot=robot, robot_time=robot_time, variables=variables, initial_path=initial_path,
+    q_end = np.asarray(path.q(1.0), dtype=float)
+    return _Setup(task=task, robot=robot, robot_time=robot_time, variables=variables, initial_path=path,
                   q_start=q_start, q_end=q_end, dp=dp, ptp_options=ptp_options, replay_dt=replay_dt,
-                  tool_limits=tool)
+                  tool_limits=tool, scene=scene, safety_distance=task.safety_distance)
 
 
 class _Methods:
@@ -230,13 +275,30 @@ class _Methods:
         #: The minimum-time NLP, built once for the plain and the hybrid OCP rows.
         self._minimum_time_ocp: PreparedOCP | None = None
         self._handlers: dict[ComparisonMethod, Callable[[ComparisonMethod], ComparisonRow]] = {
-            ComparisonMethod.DP_STRAIGHT: self._dp_straight, ComparisonMethod.PTP: self._ptp,
+            ComparisonMethod.DP_INITIAL: self._dp_initial, ComparisonMethod.PTP: self._ptp,
             ComparisonMethod.PTP_MULTISTART: self._ptp_multistart, ComparisonMethod.OCP: self._ocp,
             ComparisonMethod.OCP_HYBRID: self._ocp_hybrid, ComparisonMethod.PTP_TIME_ENERGY: self._ptp_time_energy,
             ComparisonMethod.OCP_TIME_ENERGY: self._ocp_time_energy}
 
+    @property
+    def variables(self) -> JointSpaceVariables | TaskSpaceVariables:
+        """The PtP search's variables (a waypoint task has none, and :func:`_checked_methods` runs no PtP row on it)."""
+        assert self.setup.variables is not None
+        return self.setup.variables
+
+    def scene_keywords(self) -> dict[str, Any]:
+        """``scene=`` and ``safety_distance=`` for a solver call of a row in :data:`SCENE_METHODS` ({} without a scene).
+
+        :meth:`run` runs no other row on a task with a scene, so a solver
+        that does not take them yet never sees them.
+        """
+        s = self.setup
+        return {} if s.scene is None else {"scene": s.scene, "safety_distance": s.safety_distance}
+
     def run(self, method: ComparisonMethod) -> ComparisonRow:
         """The row of ``method``; one that breaks down is a row with status ``error``."""
+        if self.setup.scene is not None and method not in SCENE_METHODS:
+            return _not_supported_row(self.setup, method)
         try:
             return self._handlers[method](method)
         except CpptpValueError:
@@ -250,19 +312,37 @@ class _Methods:
         from ..ptp import solve as ptp_solve
 
         if self.single is None:
-            res = ptp_solve(self.setup.robot, self.setup.variables, **self.setup.ptp_options)
+            res = ptp_solve(self.setup.robot, self.variables, **self.setup.ptp_options,
+                            **self.scene_keywords())
             self.single = _TimedPtP(res, res.timing.total)
         return self.single
 
-    def _dp_straight(self, method: ComparisonMethod) -> ComparisonRow:
-        """The DP on the initial (straight) path, on the final grid."""
-        from ..cp import solve
+    def _dp_initial(self, method: ComparisonMethod) -> ComparisonRow:
+        """The DP on the initial path (straight, through the via points, or the waypoint path), on the final grid.
+
+        A waypoint path is timed by ``cp.solve_sections``: rest to rest
+        between its stops, with grid points in every blend.
+        """
+        from ..cp import solve, solve_sections
+        from ..paths import WaypointPath
 
         s = self.setup
-        res = solve(s.robot, s.initial_path, s.dp.replace(grid=s.task.final_grid), tool_limits=s.tool_limits)
+        options = s.dp.replace(grid=s.task.final_grid)
+        res: CPResult | SectionsResult
+        if isinstance(s.initial_path, WaypointPath):
+            res = solve_sections(s.robot, s.initial_path, options, tool_limits=s.tool_limits,
+                                 **self.scene_keywords())
+            record = waypoint_path_record(s.initial_path, options)
+        else:
+            assert s.variables is not None           # every task but a waypoint task has them
+            res = solve(s.robot, s.initial_path, options, tool_limits=s.tool_limits, **self.scene_keywords())
+            record = initial_path_record(s.task.space, s.variables, res)
+        # a path the scene refuses has no motion to audit: the row's clearance is the path's own
+        refused = s.scene is not None and res.status is Status.CONSTRAINT_VIOLATED
+        clearance = s.scene.clearance(s.robot, s.initial_path).distance if refused and s.scene is not None else None
         outcome = _Outcome(status=res.status, ok=res.ok, message=res.message, duration=res.duration,
                            search_duration=res.duration, cost=res.cost, timing=res.timing, solves=1,
-                           path=initial_path_record(s.task.space, s.variables, res))
+                           path=record, clearance=clearance)
         return _row(s, method, res, outcome)
 
     def _ptp(self, method: ComparisonMethod) -> ComparisonRow:
@@ -275,8 +355,8 @@ class _Methods:
         from ..ptp import PtPResult, multistart
 
         s = self.setup
-        res = multistart(s.robot, s.variables, starts=s.task.starts, seed=s.task.seed, executor=self.executor,
-                         **s.ptp_options)
+        res = multistart(s.robot, self.variables, starts=s.task.starts, seed=s.task.seed, executor=self.executor,
+                         **s.ptp_options, **self.scene_keywords())
         assert isinstance(res.best, PtPResult)     # a PtP multi-start's best run
         self.best_multistart = _TimedPtP(res.best, res.timing.total)
         # without runs (the initial path is infeasible) its own initial path was the only DP solve
@@ -293,7 +373,7 @@ class _Methods:
 
         s = self.setup
         time_energy: dict[str, Any] = dict(s.ptp_options, options=s.dp.replace(energy_weight=s.task.energy_weight))
-        res = ptp_solve(s.robot, s.variables, **time_energy)
+        res = ptp_solve(s.robot, self.variables, **time_energy, **self.scene_keywords())
         self.time_energy = _TimedPtP(res, res.timing.total)
         return _row(s, method, res, _ptp_outcome(s, res, _ptp_solves(res)))
 
@@ -302,7 +382,8 @@ class _Methods:
         from .. import ocp
 
         s = self.setup
-        return ocp.prepare(s.robot, problem, ocp_transcription(s.task), options=ocp_solver_options(s.task))
+        return ocp.prepare(s.robot, problem, ocp_transcription(s.task), options=ocp_solver_options(s.task),
+                           **self.scene_keywords())
 
     def _solve_ocp(self, method: ComparisonMethod, prepared: PreparedOCP, guess: _TimedPtP | None) -> ComparisonRow:
         """The prepared OCP from ``guess``'s motion (None: the OCP's default guess).

@@ -6,8 +6,11 @@ from .intervals import LimitEnforcement
 from .options import DPOptions
 from .projection import PathDynamics, make_grid, project
 from .profile import ProfileSampler
-from .solve import CPResult, CPStatistics, solve
+from .result import CPResult, CPStatistics
+from .solve import solve
+from .sections import SectionsResult, solve_sections
 from .tool_limits import ToolLimits
 
 __all__ = ["PathDynamics", "project", "make_grid", "solve", "CPResult",
-           "CPStatistics", "ProfileSampler", "LimitEnforcement", "DPOptions", "ToolLimits"]
+           "CPStatistics", "ProfileSampler", "LimitEnforcement", "DPOptions", "ToolLimits",
+           "solve_sections", "SectionsResult"]

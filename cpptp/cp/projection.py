@@ -24,7 +24,8 @@ from ..memory import grid_guard
 from ..validation import finite_array
 from ..errors import CpptpValueError
 from ..paths.base import Path, check_path
-from ..robots.base import Robot, check_robot
+from ..paths.waypoints import WaypointPath
+from ..robots.base import Robot, check_robot, joint_count_hint
 
 #: The constraint rows of :meth:`PathDynamics.constraint_rows`: ``A, B, C, D`` (N+1, R) and ``lo, hi`` (R,).
 ConstraintRows = tuple[NDArray[np.float64], NDArray[np.float64], NDArray[np.float64], NDArray[np.float64],
@@ -252,6 +253,8 @@ def check_path_continuity(name: str, path: Path) -> None:
              if knots.size else "")
     remedy = (f"use degree >= {MIN_PATH_CONTINUITY + 1} (e.g. the default 4), or at most degree + 1 points "
               f"(one polynomial piece)" if degree is not None else
+              f"it stops at waypoints {list(path.stops)}: time its sections rest to rest with "
+              f"cpptp.cp.solve_sections" if isinstance(path, WaypointPath) else
               f"use a path whose continuity_order is >= {MIN_PATH_CONTINUITY}")
     raise CpptpValueError(
         f"{name} is {what}{where}: only C^{order} ({jumps}); the DP needs q' and q'' continuous "
@@ -284,7 +287,8 @@ def project(robot: Robot, path: Path, grid: ArrayLike = 1000) -> PathDynamics:
     check_path("path", path)
     check_path_continuity("path", path)
     if path.n_dof != robot.n_dof:
-        raise CpptpValueError(f"path has {path.n_dof} joints, robot {robot.name!r} has {robot.n_dof}")
+        raise CpptpValueError(f"path has {path.n_dof} joints, robot {robot.name!r} has {robot.n_dof}"
+                              f"{joint_count_hint(robot, path.n_dof)}")
     grid_guard(grid, robot.n_dof)
     return project_at(robot, path, make_grid(grid))
 

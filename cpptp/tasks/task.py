@@ -10,7 +10,7 @@ from __future__ import annotations
 import enum
 from dataclasses import dataclass, field
 from pathlib import Path as FsPath
-from typing import Any
+from typing import TYPE_CHECKING, Any
 
 import numpy as np
 from numpy.typing import NDArray
@@ -18,22 +18,27 @@ from numpy.typing import NDArray
 from ..errors import CpptpValueError
 from ..keywords import checked_keywords
 
+if TYPE_CHECKING:
+    from ..scene import Scene
+
 
 class TaskFileError(CpptpValueError):
     """A task file (or mapping) has an unknown key, a wrong type or a bad value."""
 
 
 class PathSpace(enum.Enum):
-    """Where the initial path's points live: joint angles, or tool poses through IK (``path.space``)."""
+    """Where the initial path's points live (``path.space``): joint angles, tool poses through IK, or a waypoint list."""
 
     JOINT = "joint"
     TASK = "task"
+    #: A planner's waypoint list timed as given (:class:`cpptp.paths.WaypointPath`).
+    WAYPOINTS = "waypoints"
 
 
 class ComparisonMethod(enum.Enum):
     """The methods :func:`cpptp.compare.compare` runs on a task, one table row each (``methods.run``)."""
 
-    DP_STRAIGHT = "dp_straight"            # DP on the initial (straight) path
+    DP_INITIAL = "dp_initial"              # DP on the initial path (straight, or through path.via)
     PTP = "ptp"                            # PtP from the initial path
     PTP_MULTISTART = "ptp_multistart"      # PtP from the initial path and random starts
     OCP = "ocp"                            # OCP minimum time from its default guess
@@ -52,7 +57,7 @@ class Transcription(enum.Enum):
 
 #: The methods a task file without ``methods.run`` names.
 DEFAULT_METHODS: tuple[ComparisonMethod, ...] = (
-    ComparisonMethod.DP_STRAIGHT, ComparisonMethod.PTP, ComparisonMethod.PTP_MULTISTART, ComparisonMethod.OCP,
+    ComparisonMethod.DP_INITIAL, ComparisonMethod.PTP, ComparisonMethod.PTP_MULTISTART, ComparisonMethod.OCP,
     ComparisonMethod.OCP_HYBRID)
 
 
@@ -96,7 +101,14 @@ class Task:
     points : int
         Points of the straight initial path, ends included (if ``via`` is not given).
     via : ndarray or None
-        Explicit intermediate points (joint vectors or poses), shape (m−1, dim).
+        Explicit intermediate points (joint vectors or poses), shape (m−1, dim);
+        with ``space`` WAYPOINTS the waypoints between start and goal.
+    pinned : tuple of int
+        Rows of ``via`` (0-based) that the path passes as given: the PtP
+        search does not move them; a waypoint path stops there.
+    max_deviation : float or None
+        With ``space`` WAYPOINTS: the tube around the polyline the corner
+        blends keep in, rad (0: stop at every waypoint).
     bounds : dict
         ``lower``/``upper`` (joint, rad) or ``normal``/``binormal``/``angles`` (task, m and rad).
     path_options : dict
@@ -125,6 +137,13 @@ class Task:
         ``max_acceleration`` (m/s²), ``max_angular_speed`` (rad/s); empty: no
         tool limit (:func:`cpptp.tasks.build.tool_limits` makes the
         :class:`cpptp.cp.ToolLimits`).
+    scene : cpptp.scene.Scene or None
+        The work cell of ``[[obstacles]]`` and ``[scene]`` (None: no obstacle
+        and no self-collision check; :mod:`cpptp.tasks.scene_tables`).  Its
+        mesh and SRDF files are resolved from the task file's folder.
+    safety_distance : float
+        ``scene.safety_distance``, m: how far every link keeps from every
+        obstacle (0 without a scene).
     """
 
     name: str
@@ -156,3 +175,7 @@ class Task:
     energy_weight: float | None = None
     mpc: dict[str, Any] = field(default_factory=lambda: dict(MPC_DEFAULTS))
     tool_limits: dict[str, Any] = field(default_factory=dict)
+    scene: Scene | None = None
+    safety_distance: float = 0.0
+    pinned: tuple[int, ...] = ()
+    max_deviation: float | None = None

@@ -225,3 +225,30 @@ def test_symbolic_joint_placements_are_pinocchios_and_the_sphere_speed_bound_hol
         assert np.all(speed <= bound * (1 + 1e-6) + 1e-9), float((speed - bound).max())
         worst = max(worst, float((speed / bound).max()))
     assert worst > 0.3            # the bound is not vacuous (it is a worst case over configurations)
+
+
+@pytest.mark.slow
+def test_the_ocp_row_of_the_fixture_task_is_collision_free_by_the_exact_check(ur5):
+    """Issue 19's test: ``compare`` on examples/tasks/ur5_fixture.toml, the hybrid OCP row (minimum
+    time from the PtP motion around the fixture), audited here against the fixture cell built in
+    Python at every 1 ms sample."""
+    from cli_run import TASKS
+
+    from cpptp.compare import compare
+    from cpptp.tasks import ComparisonMethod, load_task
+
+    task = load_task(TASKS / "ur5_fixture.toml")
+    rows = compare(task, methods=[ComparisonMethod.PTP, ComparisonMethod.OCP_HYBRID], replay_dt=None).rows
+    ptp_row, row = rows
+    assert ptp_row.ok, ptp_row.message
+    assert row.status is cpptp.Status.OK and row.ok, row.message
+    reference = fixture_scene()
+    motion = row.trajectory
+    clearance = reference.audit(motion, ur5, dt=1e-3, safety_distance=SAFETY_DISTANCE)
+    assert clearance.ok and clearance.distance >= SAFETY_DISTANCE, clearance.message
+    times = np.linspace(0.0, motion.duration, int(motion.duration / 1e-3) + 1)
+    dense = min(min(reference.distances(ur5, q).values()) for q in motion.sampler.sample(times)[0])
+    assert dense >= SAFETY_DISTANCE
+    assert motion.audit(ur5, dt=1e-3).ok
+    # no claim that the OCP beats the PtP here: its spheres and margin between nodes keep it 0.058 m
+    # from the fixture where the PtP path keeps 0.040 m, and it ended 1 % slower (docs/ocp.md)

@@ -82,6 +82,9 @@ def test_compare_reports_the_straight_paths_collision_with_the_pair(tmp_path):
 
 
 def test_rows_that_do_not_avoid_obstacles_are_not_run(task, monkeypatch):
+    """A method outside SCENE_METHODS is not run on a task with obstacles (every row avoids them now, so
+    the OCP rows are taken out of the set here to check the mechanism)."""
+    import cpptp.compare.runner as runner
     import cpptp.ocp
 
     def refuse(*args, **kwargs):
@@ -89,6 +92,7 @@ def test_rows_that_do_not_avoid_obstacles_are_not_run(task, monkeypatch):
 
     monkeypatch.setattr(cpptp.ocp, "prepare", refuse)
     methods = [ComparisonMethod.OCP, ComparisonMethod.OCP_HYBRID]
+    monkeypatch.setattr(runner, "SCENE_METHODS", runner.SCENE_METHODS - set(methods))
     table = compare(task, methods=methods, replay_dt=None)
     for row in table.rows:
         assert row.status is Status.FAILED and not row.ok and row.result is None, row

@@ -55,7 +55,8 @@ _MULTISTART_EXTRA_SOLVES = 3
 #: pass the keywords (``ptp.solve``/``multistart``: PtP, multi-start and time–energy rows;
 #: ``ocp.prepare``: the OCP rows; the hybrid OCP needs both its PtP guess and its OCP).
 SCENE_METHODS = frozenset({ComparisonMethod.DP_INITIAL, ComparisonMethod.PTP, ComparisonMethod.PTP_MULTISTART,
-                           ComparisonMethod.PTP_TIME_ENERGY})
+                           ComparisonMethod.PTP_TIME_ENERGY, ComparisonMethod.OCP, ComparisonMethod.OCP_HYBRID,
+                           ComparisonMethod.OCP_TIME_ENERGY})
 
 
 @dataclass(frozen=True, eq=False)

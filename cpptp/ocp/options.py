@@ -140,8 +140,10 @@ class SolverOptions:
         the guess away; from the DP guess the UR5 tasks then take 75, 48 and
         174 iterations instead of 208, 98 and 337.  With the exact Hessian and
         the adaptive barrier it sent Hermite–Simpson from a PtP path on the
-        seed arm into the worse optimum (docs/ocp.md).  Costs a second IPOPT
-        object (built on first use, counted in ``OCPResult.timing.build``).
+        seed arm into the worse optimum (docs/ocp.md).  Nor with a ``scene``
+        (obstacle constraints), where it stalled IPOPT (docs/ocp.md,
+        "Obstacles").  Costs a second IPOPT object (built on first use,
+        counted in ``OCPResult.timing.build``).
     ipopt : dict
         Further raw IPOPT options (``{"bound_push": 1e-6}``), applied last.
         Each is checked here against IPOPT's own registry of options: an

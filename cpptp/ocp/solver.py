@@ -194,7 +194,12 @@ class PreparedOCP:
         from .stop_callback import with_stop_callback
 
         _, nlp, solver = self._built()
-        if kind != "trajectory" or not self.options.resolved_warm_start_guess(self.robot):
+        warm = self.options.resolved_warm_start_guess(self.robot)
+        if self.options.warm_start_guess is None and self.collision is not None and self.collision.active:
+            # near the obstacles a small first barrier parameter stalls IPOPT: from the DP motion on
+            # the fixture cell 1000 iterations without convergence, re-centred 350 (docs/ocp.md)
+            warm = False
+        if kind != "trajectory" or not warm:
             return solver, 0.0
         if self._guess_warm is not None:
             return self._guess_warm, 0.0

@@ -31,8 +31,8 @@ fixture.
    degree-4 spline (``JointPath``), which does not keep to the checked
    segments: its clearance is whatever it is, and is reported as such.
 
-Prints the waypoints and a table (t_e, clearance, largest distance from the
-polyline); writes waypoints.csv, one CSV and one 3-D HTML page per motion
+Prints the waypoints, a table (t_e, clearance, largest distance from the
+polyline, audit) and the lower bound of any motion's t_e; writes waypoints.csv, one CSV and one 3-D HTML page per motion
 (``motion_<name>.csv``, ``motion_<name>.html``).
 """
 
@@ -52,7 +52,7 @@ from cpptp.tasks import build_robot, build_scene, goal_q, load_task, start_q
 
 TASK_FILE = Path(__file__).resolve().parent / "tasks" / "ur5_fixture.toml"
 #: OMPL's random seed (the planner and its path simplifier draw from it).
-SEED = 7
+SEED = 3
 #: Tube left around the planner's segments for the blends, rad (joint space, Euclidean).
 TUBE = 0.04
 #: The planner's box in joint space: the start's and goal's range widened by this, rad.
@@ -144,6 +144,19 @@ def distance_from_polyline(q, waypoints):
     return float(np.linalg.norm(q[:, None, :] - feet, axis=2).min(axis=1).max())
 
 
+def fastest_rest_to_rest(robot, q_start, q_goal):
+    """A lower bound of any motion's t_e, s: the slowest joint alone, rest to rest, at its speed and acceleration limits.
+
+    Joint ``j`` must cover at least ``d = |q_goal - q_start|``: at best
+    accelerating at ``a``, coasting at ``v`` and braking, ``d/v + v/a`` (or
+    ``2 sqrt(d/a)`` where it never reaches ``v``).  Torques and the path only
+    add to it.
+    """
+    d = np.abs(q_goal - q_start)
+    v, a = robot.limits.max_joint_speed, robot.limits.max_joint_acceleration
+    return float(np.max(np.where(d >= v * v / a, d / v + v / a, 2.0 * np.sqrt(d / a))))
+
+
 def timed(name, robot, scene, safety, path, waypoints, solver):
     result = solver(path)
     if not result.ok:
@@ -220,6 +233,8 @@ def main(argv):
               f"{motion.deviation:>20.4f}  {verdict}")
     print("(clearance: the smallest link-obstacle distance along the timed motion, proved between 1 ms samples;"
           f" safety distance {safety} m)")
+    print(f"no motion from the start to the goal takes less than {fastest_rest_to_rest(robot, q_start, q_goal):.4f} s "
+          "(the slowest joint alone, rest to rest at its speed and acceleration limits)")
     for name, motion in motions.items():
         motion.result.trajectory.to_csv(out / f"motion_{name}.csv")
         motion.result.trajectory.to_html(out / f"motion_{name}.html", robot, scene, title=f"UR5: {label[name]}")

@@ -99,11 +99,16 @@ def test_the_written_motion_passes_its_audit_and_keeps_the_safety_distance(run, 
     assert dense_distances(cell, loaded.q).min() >= SAFETY_DISTANCE
 
 
-def test_the_blended_path_stays_in_its_tube_and_is_faster_than_stopping(run):
+def test_the_blended_path_stays_in_its_tube_and_is_faster_than_stopping(run, ur5):
     out, result = run
     blended = Trajectory.load(out / "motion_blended.csv")
     stops = Trajectory.load(out / "motion_stops.csv")
     assert blended.duration <= stops.duration
+    # and not faster than physics allows: each joint alone, rest to rest at its speed and acceleration limits
+    d = np.abs(Q_GOAL - Q_START)
+    v, a = ur5.limits.max_joint_speed, ur5.limits.max_joint_acceleration
+    fastest = np.max(np.where(d >= v * v / a, d / v + v / a, 2.0 * np.sqrt(d / a)))
+    assert blended.duration >= fastest - 1e-9
     # the blended motion never leaves the tube around the planner's segments
     waypoints = result.waypoints
     a, b = waypoints[:-1], waypoints[1:]
@@ -121,4 +126,6 @@ def test_reported_clearance_is_a_lower_bound_of_the_sampled_one(run, cell, name)
     tr = motion.result.trajectory
     sampled = dense_distances(cell, tr.sampler.sample(np.arange(0.0, tr.duration, 1e-3))[0]).min()
     assert motion.audit.clearance.distance <= sampled + 1e-9
+    if sampled < SAFETY_DISTANCE:                  # too close somewhere (the spline may be): the audit says so
+        assert not motion.audit.ok and not motion.audit.clearance.ok
     assert (out / f"motion_{name}.csv").is_file() and (out / f"motion_{name}.html").stat().st_size > 10_000

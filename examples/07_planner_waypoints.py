@@ -86,6 +86,7 @@ class PlannerRun:
     blended_clearance: object     # ... of the blended path
     max_deviation: float          # rad, the blended path's tube
     motions: dict
+    planning_time: float          # s, OMPL's solve and simplification of the plan kept
 
 
 def plan(cell, q_start, q_goal, margin, seed):
@@ -240,7 +241,8 @@ def main(argv):
         motion.result.trajectory.to_html(out / f"motion_{name}.html", robot, scene, title=f"UR5: {label[name]}")
     print(f"\nwaypoints, CSVs and 3-D pages written to {out.resolve()}")
     return PlannerRun(waypoints=waypoints, margin=margin, polyline_clearance=polyline_clearance,
-                      blended_clearance=blended_clearance, max_deviation=max_deviation, motions=motions)
+                      blended_clearance=blended_clearance, max_deviation=max_deviation, motions=motions,
+                      planning_time=planning_time)
 
 
 if __name__ == "__main__":

@@ -10,9 +10,8 @@ the same way whatever produced the motion, so methods compare on equal terms.
 from __future__ import annotations
 
 import dataclasses
-import os
 from dataclasses import dataclass, field
-from typing import TYPE_CHECKING, Any, cast
+from typing import TYPE_CHECKING, cast
 
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
@@ -21,24 +20,20 @@ from . import validation as check
 from .keywords import checked_keywords
 from .memory import memory_guard
 from . import trajectory_files as files
-from .trajectory_formats import (KEYS, UNITS, Metadata, TrajectoryFormat, check_joint_names, joint_trajectory,
-                                 uniform_period)
+from .trajectory_formats import check_joint_names, uniform_period
 from .validation import finite_array
 from .audit import Audit, audit_trajectory
-from .errors import CpptpValueError, TrajectoryFileError
+from .errors import CpptpValueError
 from .robots.base import check_robot
 from .runge_kutta import STEP_COUNT_SLACK
 from .sample_jumps import POSITION_JUMP_TOLERANCE, SPEED_JUMP_TOLERANCE
 from .samplers import LinearSampler, Sampler
-from .viewer import DEFAULT_FPS, DEFAULT_LINK_RADIUS
+from .trajectory_export import TrajectoryFiles
 
 if TYPE_CHECKING:
-    from collections.abc import Sequence
-
     from .robots.base import Robot
     from .scene import Scene
     from .tool_audit import ToolLimits
-    from .trajectory_files import FilePath
 
 #: ``Trajectory.audit``'s default ``torque_tolerance``: the largest gap between a
 #: trajectory's own torques and its robot's inverse dynamics, relative to ``max_torque``.
@@ -55,7 +50,7 @@ SAMPLE_BYTES = 8 * 8
 
 @checked_keywords
 @dataclass(frozen=True, eq=False)
-class Trajectory:
+class Trajectory(TrajectoryFiles):
     """A robot motion sampled in time.
 
     Attributes
@@ -336,154 +331,6 @@ class Trajectory:
         # a method of the scene: this layer is below cpptp.scene and does not import it
         clearance = scene.audit(self, robot, dt=1e-3 if dt is None else dt, safety_distance=safety_distance)
         return dataclasses.replace(audit, clearance=clearance, ok=audit.ok and clearance.ok)
-
-    # -- export --------------------------------------------------------------------
-    def _facts(self) -> Metadata:
-        return Metadata(self.source, self.joint_names, self.robot_name, self.period)
-
-    def to_csv(self, path: FilePath) -> None:
-        """Write the samples as CSV, exact round trip (source, names and period included).
-
-        Line 1 is the header ``t[s],q_<joint>[rad]..,qd_<joint>[rad/s]..,qdd_<joint>[rad/s^2]..,
-        tau_<joint>[Nm]..`` (``q0[rad]`` .. without joint names), then one row per
-        sample with 17 digits, then comment lines ``# source = "<source>"``,
-        ``# robot = "<name>"`` and ``# period = <s>`` (JSON values, the last two
-        where known; pass ``comment="#"`` to pandas or NumPy readers).
-        The name must end in ``.csv`` (what :meth:`load` reads as CSV).
-        """
-        data = np.column_stack([self.t, self.q, self.qd, self.qdd, self.tau])
-        files.write_csv(path, self._facts(), data)
-
-    def to_html(self, path: FilePath, robot: Robot, scene: Scene | None = None, *,
-                urdf: FilePath | None = None, package_dirs: Sequence[str] | None = None, fps: float = DEFAULT_FPS,
-                link_radius: float = DEFAULT_LINK_RADIUS, title: str | None = None) -> None:
-        """Write a 3-D view of the motion: one self-contained HTML page that opens offline in a browser.
-
-        The robot moving along the motion, ``scene``'s obstacles, the tool
-        path, and play, pause and scrub controls; the arguments are those of
-        :func:`cpptp.viewer.motion_page`, which makes the page.  The name must
-        end in ``.html``; the file is written whole or not at all.
-
-        Raises
-        ------
-        cpptp.viewer.ViewerError
-            A bad argument (fps, a robot that did not make the motion, a URDF
-            without meshes, ...), before anything is drawn.
-        cpptp.errors.TrajectoryFileError
-            The name does not end in ``.html``, or the file cannot be written.
-        """
-        from .file_writes import atomic_write
-        from .viewer import motion_page    # the layer below: meshcat, Pinocchio and coal only from here on
-
-        name = check.file_path("path", path, error=TrajectoryFileError)
-        if not name.lower().endswith(".html"):
-            raise TrajectoryFileError(f"path {name!r}: to_html writes an HTML page; name it *.html")
-        page = motion_page(self, robot, scene, urdf=urdf, package_dirs=package_dirs, fps=fps,
-                           link_radius=link_radius, title=title)
-        atomic_write(name, lambda f: f.write(page.encode("utf-8")))
-
-    def to_joint_trajectory(self) -> dict[str, Any]:
-        """The fields of a ROS 2 ``trajectory_msgs/msg/JointTrajectory``, as plain dicts and lists.
-
-        ``{"header": {"stamp": {"sec": 0, "nanosec": 0}, "frame_id": ""},
-        "joint_names": [...], "points": [{"positions", "velocities",
-        "accelerations", "effort", "time_from_start": {"sec", "nanosec"}}, ...]}``,
-        one point per sample (rad, rad/s, rad/s², Nm; times to the nearest
-        nanosecond).  The header is left to the user (a stamp of 0: start at
-        once).  ``rosidl_runtime_py.set_message_fields(msg, fields)`` fills a
-        message from it; sample a controller's period first (:meth:`resample`).
-
-        Raises
-        ------
-        cpptp.errors.CpptpValueError
-            A trajectory without joint names (a ROS controller matches joints
-            by name): ``dataclasses.replace(tr, joint_names=robot.joint_names)``.
-        """
-        if self.joint_names is None:
-            raise CpptpValueError("joint_names is None: a ROS JointTrajectory names its joints; set them with "
-                                  "dataclasses.replace(trajectory, joint_names=robot.joint_names)")
-        return joint_trajectory(self.joint_names, self.t, self.q, self.qd, self.qdd, self.tau)
-
-    def to_json(self, path: FilePath, format: TrajectoryFormat | str = TrajectoryFormat.JSON) -> None:
-        """Write the samples as JSON (lists of floats, full precision); the name must end in ``.json``.
-
-        ``format``: ``TrajectoryFormat.JSON`` (``"json"``) writes cpptp's layout
-        (``t, q, qd, qdd, tau``, ``source``, ``joint_names``, ``robot``,
-        ``period``, ``units``); ``TrajectoryFormat.ROS`` (``"ros"``) the
-        fields of :meth:`to_joint_trajectory`.  :meth:`load` reads both.
-        """
-        layout = check.member("format", format, TrajectoryFormat, by_value=True)
-        if layout is TrajectoryFormat.ROS:
-            files.write_json(path, self.to_joint_trajectory())
-            return
-        if layout is not TrajectoryFormat.JSON:
-            raise CpptpValueError(f"format = {layout} is not a JSON layout: use TrajectoryFormat.JSON or "
-                                  f"TrajectoryFormat.ROS (to_{layout.value} writes {layout.value.upper()})")
-        files.write_json(path, {"source": self.source, "robot": self.robot_name,
-                                "joint_names": None if self.joint_names is None else list(self.joint_names),
-                                "period": self.period, "units": dict(UNITS), "t": self.t.tolist(),
-                                "q": self.q.tolist(), "qd": self.qd.tolist(), "qdd": self.qdd.tolist(),
-                                "tau": self.tau.tolist()})
-
-    def to_npz(self, path: FilePath) -> None:
-        """Write the samples as a NumPy ``.npz`` archive; the name must end in ``.npz``.
-
-        Arrays ``t, q, qd, qdd, tau``, and ``source``, ``units`` (one per array,
-        in that order), ``joint_names``, ``robot`` and ``period`` (the last three
-        where known).
-        """
-        arrays: dict[str, Any] = {"t": self.t, "q": self.q, "qd": self.qd, "qdd": self.qdd, "tau": self.tau,
-                                  "source": np.array(self.source), "units": np.array([UNITS[k] for k in KEYS])}
-        if self.joint_names is not None:
-            arrays["joint_names"] = np.array(self.joint_names)
-        if self.robot_name is not None:
-            arrays["robot"] = np.array(self.robot_name)
-        if self.period is not None:
-            arrays["period"] = np.array(self.period)
-        files.write_npz(path, arrays)
-
-    def write(self, path: FilePath, format: TrajectoryFormat | str) -> None:
-        """Write the samples in ``format`` (a :class:`TrajectoryFormat` or its value, ``"csv"`` ...)."""
-        layout = check.member("format", format, TrajectoryFormat, by_value=True)
-        if layout is TrajectoryFormat.CSV:
-            self.to_csv(path)
-        elif layout is TrajectoryFormat.NPZ:
-            self.to_npz(path)
-        else:
-            self.to_json(path, layout)
-
-    @classmethod
-    def load(cls, path: FilePath) -> Trajectory:
-        """Read a trajectory written by ``to_csv``, ``to_json`` (either layout) or ``to_npz`` (by suffix).
-
-        Joint names, robot name and source come back as written; files
-        written before cpptp wrote them (header ``t,q0,...``) load without.
-        A ROS JointTrajectory loads with source ``"ros"``; it must give
-        positions, velocities, accelerations and effort at every point.
-
-        Raises
-        ------
-        cpptp.errors.TrajectoryFileError
-            The file is missing, truncated, corrupted or not in the layout
-            written by cpptp; the message names the file and what is wrong.
-        """
-        name = check.file_path("path", path, error=TrajectoryFileError)
-        read = files.reader(name)
-        if not os.path.isfile(name):
-            raise TrajectoryFileError(f"trajectory file {name!r} not found")
-        try:
-            arrays, facts = read(name)
-            t, q, qd, qdd, tau = arrays
-            return cls(t, q, qd, qdd, tau, source=facts.source, joint_names=facts.joint_names,
-                       robot_name=facts.robot_name)
-        except TrajectoryFileError:
-            raise
-        except CpptpValueError as exc:
-            raise TrajectoryFileError(f"trajectory file {name!r}: {exc}") from None
-        except files.READ_ERRORS as exc:
-            raise TrajectoryFileError(
-                f"trajectory file {name!r} is truncated or corrupted: {type(exc).__name__}: {exc}") from None
-
 
 class _WithinMotion(Trajectory):
     """The audit's view of a trajectory: :meth:`resample` samples within the motion, its end included.

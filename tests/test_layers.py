@@ -24,7 +24,7 @@ LAYERS: tuple[tuple[str, ...], ...] = (
     ("cpptp.robots",),
     ("cpptp.paths",),
     ("cpptp.viewer",),
-    ("cpptp.sample_jumps", "cpptp.samplers", "cpptp.trajectory", "cpptp.trajectory_files",
+    ("cpptp.sample_jumps", "cpptp.samplers", "cpptp.trajectory", "cpptp.trajectory_export", "cpptp.trajectory_files",
      "cpptp.trajectory_formats", "cpptp.file_writes", "cpptp.tool_audit", "cpptp.rate_audit", "cpptp.audit",
      "cpptp.simulate"),
     ("cpptp.scene",),

@@ -896,7 +896,92 @@ CASES = [
      ["trajectory = 'motion.csv'", "Trajectory"]),
     ("motion page title number", lambda c: viewer.motion_page(c.trajectory, c.arm, title=3), viewer.ViewerError,
      ["title = 3", "str"]),
+    # -- issue 20: redundancy resolution of task paths (redundancy slice) --
+    ("task path redundancy on a six-joint arm", lambda c: _panda_line(robot=c.ur5, redundancy=_red().NullSpace()),
+     CpptpValueError, ["redundancy = NullSpace(", "n_dof 6 = task_dim 6"]),
+    ("task path redundancy string", lambda c: _panda_line(redundancy="null"), CpptpValueError,
+     ["redundancy", "'null'", "NullSpace()"]),
+    ("held joint unknown name", lambda c: _panda_line(redundancy=_red().HeldJoint("elbow", 0.0)), CpptpValueError,
+     ["HeldJoint.joint = 'elbow'", "'panda_joint1'"]),
+    ("held joint values length", lambda c: _panda_line(redundancy=_red().HeldJoint("panda_joint3", [0.0, 0.1, 0.2])),
+     CpptpValueError, ["HeldJoint.values", "(3,)", "(2,)"]),
+    ("held joint values nan", lambda c: _panda_line(redundancy=_red().HeldJoint("panda_joint3", NAN)),
+     CpptpValueError, ["HeldJoint.values", "nan"]),
+    ("null space objective string", lambda c: _red().NullSpace("limits"), CpptpValueError, ["objective", "'limits'"]),
+    ("reference posture shape", lambda c: _panda_line(redundancy=_red().NullSpace(_red().ReferencePosture([0.0] * 6))),
+     CpptpValueError, ["ReferencePosture.posture", "shape"]),
+    ("task variables held joint on a six-joint arm", lambda c: _panda_variables(robot=c.ur5, held="shoulder"),
+     CpptpValueError, ["held = 'shoulder'", "one redundant joint", "n_dof 6"]),
+    ("task variables held joint unknown", lambda c: _panda_variables(held="elbow"), CpptpValueError,
+     ["held = 'elbow'", "ArmAngle", "'panda_joint7'"]),
+    ("task variables held joint and redundancy", lambda c: _panda_variables(
+        held="panda_joint3", path_options={"redundancy": _red().NullSpace()}), CpptpValueError,
+     ["held = 'panda_joint3'", "path_options['redundancy']"]),
+    ("task variables held bounds positive lower", lambda c: _panda_variables(
+        held="panda_joint3", held_bounds=(0.1, 0.5)), CpptpValueError, ["held_bounds[0]", "0.1", "<= 0"]),
+    ("arm angle unknown elbow", lambda c: _panda_line(redundancy=_arm()(0.0, elbow="elbow")), CpptpValueError,
+     ["ArmAngle.elbow = 'elbow'", "'panda_joint4'"]),
+    ("arm angle zero reference", lambda c: _panda_line(redundancy=_arm()(0.0, reference=(0.0, 0.0, 0.0))),
+     CpptpValueError, ["ArmAngle.reference", "nonzero"]),
+    ("arm angle values length", lambda c: _panda_line(redundancy=_arm()([0.0, 0.1, 0.2])), CpptpValueError,
+     ["ArmAngle.values", "(3,)", "(2,)"]),
+    # -- issue 20: [path] via, pinned and space = "waypoints" (cpptp/tasks/path_table.py) ---------
+    ("task path points and via", lambda c: _seed_task(path={"points": 4, "via": [[0.0, 0.0]]}), TaskFileError,
+     ["task.toml", "path.points = 4", "path.via", "give one"]),
+    ("task path pinned without via", lambda c: _seed_task(path={"pinned": [0]}), TaskFileError,
+     ["path.pinned = [0]", "needs path.via"]),
+    ("task path pinned out of range", lambda c: _seed_task(path={"via": [[0.0, 0.0]], "pinned": [1]}),
+     TaskFileError, ["path.pinned[0] = 1", "not a row of path.via", "0 to 0"]),
+    ("task path pinned twice", lambda c: _seed_task(path={"via": [[0.0, 0.0], [1.0, 0.0]], "pinned": [1, 1]}),
+     TaskFileError, ["path.pinned[1] = 1", "twice"]),
+    ("task path pinned string", lambda c: _seed_task(path={"via": [[0.0, 0.0]], "pinned": "all"}), TaskFileError,
+     ["path.pinned = 'all'", "list of integers"]),
+    ("task path pinned every via", lambda c: __import__("cpptp.tasks").tasks.path_variables(
+        _seed_task(path={"via": [[0.0, 0.0]], "pinned": [0]}), c.arm), TaskFileError,
+     ["task.toml", "pinned = [1]", "nothing to move"]),
+    ("task waypoints without max_deviation", lambda c: _seed_task(path={"space": "waypoints", "via": [[0.0, 0.0]]}),
+     TaskFileError, ["task.toml", "path.max_deviation is required"]),
+    ("task waypoints max_deviation negative", lambda c: _seed_task(
+        path={"space": "waypoints", "max_deviation": -0.1}), TaskFileError, ["path.max_deviation = -0.1", ">= 0"]),
+    ("task waypoints with bounds", lambda c: _seed_task(path={"space": "waypoints", "max_deviation": 0.1,
+                                                              "lower": -1.0}), TaskFileError,
+     ["path.lower = -1.0", "does not apply to path.space = 'waypoints'"]),
+    ("task waypoints with points", lambda c: _seed_task(path={"space": "waypoints", "max_deviation": 0.1,
+                                                              "points": 4}), TaskFileError,
+     ["path.points = 4", "does not apply to path.space = 'waypoints'"]),
+    ("task waypoints ptp row", lambda c: _seed_task(path={"space": "waypoints", "max_deviation": 0.1},
+                                                    methods={"run": ["dp_initial", "ptp"]}), TaskFileError,
+     ["methods.run", "['ptp']", "'waypoints'", "['dp_initial', 'ocp']"]),
+    ("task waypoints repeated waypoint", lambda c: __import__("cpptp.tasks").tasks.initial_path(_seed_task(
+        path={"space": "waypoints", "max_deviation": 0.1, "via": [[-5.0, -4.0]]}, methods={"run": ["dp_initial"]}),
+        c.arm), TaskFileError,
+     ["task.toml", "[path]", "waypoints"]),
+    ("joint variables pinned end row", lambda c: JointSpaceVariables([START, [-1.0, -2.0], [0.0, -1.0], GOAL],
+                                                                     pinned=[3]), CpptpValueError,
+     ["pinned[0] = 3", "1 to 2"]),
+    ("joint variables pinned float", lambda c: JointSpaceVariables([START, [-1.0, -2.0], [0.0, -1.0], GOAL],
+                                                                   pinned=[1.0]), CpptpValueError,
+     ["pinned[0] = 1.0", "intermediate row"]),
+    ("joint variables pinned bounds shape", lambda c: JointSpaceVariables(
+        [START, [-1.0, -2.0], [0.0, -1.0], GOAL], lower=-np.ones((2, 2)), pinned=[1]), CpptpValueError,
+     ["lower", "shape (1, 2)", "row 2 of points", "got shape (2, 2)"]),
 ]
+
+
+def _red():
+    import cpptp.paths.redundancy
+
+    return cpptp.paths.redundancy
+
+
+_PANDA_Q = np.array([0.0, -0.3, 0.0, -2.2, 0.0, 2.0, 0.8])
+
+
+def _panda_line(robot=None, **kwargs):
+    """A 10 cm tool line on the Panda (or on ``robot``, from its pose at its own first joints)."""
+    robot = load("panda") if robot is None else robot
+    q = _PANDA_Q[:robot.n_dof]
+    return TaskPath(robot.pose(q) + np.array([np.zeros(6), [0.1, 0, 0, 0, 0, 0]]), robot, q, **kwargs)
 
 
 def test_table_is_large_and_ids_unique():
@@ -949,3 +1034,17 @@ def test_boundary_state_as_a_pair_is_the_flat_state(ctx):
 def test_final_solve_time_is_the_re_solve_wall_time(ctx):
     res = ptp_solve(ctx.arm, ctx.variables, cp.DPOptions(grid=50), max_evaluations=3, final_grid=100)
     assert res.final_solve_time > 0.0
+
+
+def _panda_variables(robot=None, **kwargs):
+    """TaskSpaceVariables on a 10 cm Panda tool line through three poses (or on ``robot``)."""
+    robot = load("panda") if robot is None else robot
+    q = _PANDA_Q[:robot.n_dof]
+    poses = robot.pose(q) + np.outer([0.0, 0.5, 1.0], [0.1, 0, 0, 0, 0, 0])
+    return TaskSpaceVariables(poses, robot, q, **kwargs)
+
+
+def _arm():
+    from cpptp.paths import ArmAngle
+
+    return ArmAngle

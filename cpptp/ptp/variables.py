@@ -12,6 +12,7 @@ Every parameterisation maps a vector ``theta`` (shape ``(size,)``, within
 
 from __future__ import annotations
 
+import dataclasses
 from abc import ABC, abstractmethod
 from collections.abc import Callable, Iterable, Mapping, Sequence
 from typing import Any, cast
@@ -23,7 +24,7 @@ from .. import validation as check
 from ..keywords import checked_keywords
 from ..validation import describe, finite_array
 from ..errors import CpptpValueError
-from ..paths import Batched, JointPath, Path, TaskPath
+from ..paths import ArmAngle, Batched, HeldJoint, JointPath, Path, TaskPath
 from ..robots.base import Robot, check_robot
 
 
@@ -31,6 +32,8 @@ from ..robots.base import Robot, check_robot
 BOUND_ATOL = 1e-12
 #: Bounds of the displacement along the normal and the binormal where none is given, m.
 DEFAULT_OFFSET_BOUNDS = (-0.2, 0.2)
+#: Bounds of the change of a held joint's value at each intermediate pose where none is given, rad.
+DEFAULT_HELD_BOUNDS = (-0.5, 0.5)
 
 
 def _bounds(name: str, value: ArrayLike, shape: tuple[int, ...], sign: int, accepted: str,
@@ -106,33 +109,44 @@ class PathVariables(ABC):
 
 @checked_keywords
 class JointSpaceVariables(PathVariables):
-    """Intermediate joint-space points move in every joint.
+    """Intermediate joint-space points move in every joint (but the pinned ones).
 
     Parameters
     ----------
     points : array, shape (m+1, n)
-        Initial interpolation points, rad; rows ``1 … m−1`` are free.
-    lower, upper : float or array broadcastable to (m−1, n)
+        Initial interpolation points, rad; rows ``1 … m−1`` are free unless pinned.
+    lower, upper : float or array broadcastable to (f, n)
         Bounds of the displacement of each free point, rad (``lower <= 0 <= upper``):
-        a number, one per joint ``(n,)`` or one per free point and joint ``(m−1, n)``.
+        a number, one per joint ``(n,)`` or one per free point and joint ``(f, n)``,
+        ``f`` the number of free rows (``m − 1`` less the pinned ones).
     degree : int
         Spline degree of the path.
+    pinned : sequence of int
+        Rows of ``points`` (``1 … m−1``) the path passes as given: the search
+        does not move them (via points a path must go through).
     """
 
-    def __init__(self, points: ArrayLike, lower: ArrayLike = -0.5, upper: ArrayLike = 0.5, degree: int = 4) -> None:
+    def __init__(self, points: ArrayLike, lower: ArrayLike = -0.5, upper: ArrayLike = 0.5, degree: int = 4,
+                 pinned: Sequence[int] = ()) -> None:
         self.base = finite_array("points", points, (None, None))
         if self.base.shape[0] < 3:
             raise CpptpValueError(f"points needs at least 3 rows (one intermediate point), got "
                                   f"{self.base.shape[0]}")
         self.degree = degree
         JointPath(self.base, degree)  # validates the initial path now, not at the first evaluation
-        shape = (self.base.shape[0] - 2, self.base.shape[1])
-        rows = "row 1" if shape[0] == 1 else f"rows 1 to {shape[0]}"
+        self.pinned = _pinned_rows(pinned, self.base.shape[0])
+        #: The rows of ``points`` that ``theta`` moves, in order.
+        self.free_rows = np.array([i for i in range(1, self.base.shape[0] - 1) if i not in self.pinned], dtype=int)
+        if self.free_rows.size == 0:
+            raise CpptpValueError(f"pinned = {list(self.pinned)} pins every intermediate point (rows 1 to "
+                                  f"{self.base.shape[0] - 2}): the search would have nothing to move")
+        shape = (self.free_rows.size, self.base.shape[1])
+        rows = f"row {self.free_rows[0]}" if shape[0] == 1 else f"rows {self.free_rows.tolist()}"
         accepted = (f"a number, one per joint (shape ({shape[1]},)) or one per free point and joint "
                     f"(shape {shape}: {rows} of points)")
 
         def label(idx: tuple[int, ...]) -> str:
-            return f"points row {idx[0] + 1}, joint {idx[1]}"
+            return f"points row {self.free_rows[idx[0]]}, joint {idx[1]}"
 
         self.lower = _bounds("lower", lower, shape, -1, accepted, label).ravel()
         self.upper = _bounds("upper", upper, shape, +1, accepted, label).ravel()
@@ -140,11 +154,26 @@ class JointSpaceVariables(PathVariables):
     def points(self, theta: ArrayLike) -> NDArray[np.float64]:
         theta = self.check(theta)
         pts = self.base.copy()
-        pts[1:-1] += theta.reshape(pts.shape[0] - 2, pts.shape[1])
+        pts[self.free_rows] += theta.reshape(self.free_rows.size, pts.shape[1])
         return pts
 
     def path(self, theta: ArrayLike) -> JointPath:
         return JointPath(self.points(theta), self.degree)
+
+
+def _pinned_rows(pinned: object, n_rows: int) -> tuple[int, ...]:
+    """``pinned`` as sorted row indices, each an intermediate row ``1 … n_rows − 2`` once."""
+    if isinstance(pinned, (str, bytes)) or not isinstance(pinned, Iterable):
+        raise CpptpValueError(f"pinned = {describe(pinned)} must be a sequence of row indices of points")
+    rows = []
+    for k, row in enumerate(pinned):
+        if isinstance(row, bool) or not isinstance(row, (int, np.integer)) or not 1 <= row <= n_rows - 2:
+            raise CpptpValueError(f"pinned[{k}] = {describe(row)} must be the index of an intermediate row of "
+                                  f"points, an integer 1 to {n_rows - 2} (rows 0 and {n_rows - 1} are the ends)")
+        if int(row) in rows:
+            raise CpptpValueError(f"pinned[{k}] = {int(row)} is given twice")
+        rows.append(int(row))
+    return tuple(sorted(rows))
 
 
 @checked_keywords
@@ -237,6 +266,23 @@ def _task_space_bounds(m1: int, normal: tuple[Any, Any], binormal: tuple[Any, An
     return np.concatenate(lows), np.concatenate(highs)
 
 
+def _check_held(robot: Robot, held: object, path_options: Mapping[str, Any]) -> None:
+    """``held`` of :class:`TaskSpaceVariables`: one of the robot's joints or an ArmAngle, on a robot with one
+    redundant joint, not given beside a ``redundancy`` in ``path_options`` (checked before any path is built)."""
+    if robot.n_dof != robot.task_dim + 1:
+        raise CpptpValueError(f"held = {describe(held)} needs a robot with one redundant joint "
+                              f"(n_dof = task_dim + 1); {robot!r} has n_dof {robot.n_dof}, task_dim "
+                              f"{robot.task_dim}")
+    if "redundancy" in path_options:
+        raise CpptpValueError(f"held = {describe(held)} and path_options['redundancy'] are both "
+                              "given: what is held is the redundancy; give one of them")
+    if isinstance(held, ArmAngle):
+        return
+    if not isinstance(held, str) or held not in robot.joint_names:
+        raise CpptpValueError(f"held = {describe(held)} is neither an ArmAngle nor a joint of {robot!r}; its "
+                              f"joints are {', '.join(map(repr, robot.joint_names))}")
+
+
 @checked_keywords
 class TaskSpaceVariables(PathVariables):
     """Intermediate poses move along the initial path's normal and binormal, and in two angles.
@@ -265,13 +311,26 @@ class TaskSpaceVariables(PathVariables):
         Extra keyword arguments for :class:`TaskPath`.  The paths the search
         evaluates (:meth:`path_for_grid`) take ``grid_points = N + 1`` and
         ``continuation = Batched()`` unless these say otherwise.
+    held : str or ArmAngle, optional
+        On a robot with one redundant joint (``n_dof = task_dim + 1``, the
+        Panda): the redundancy becomes ``HeldJoint(held, values)`` (a joint's
+        name) or the ``ArmAngle`` given with its ``values`` replaced, and its
+        value at each intermediate pose moves too (the last ``m − 1`` entries
+        of ``theta``).  ``theta = 0`` holds it on the values the initial
+        path (``path_options``' redundancy, by default ``NullSpace()``) has
+        at the poses; the first and last values stay.
+    held_bounds : (float, float)
+        Bounds ``(lower, upper)`` of the change of the held value at each
+        intermediate pose, rad (a number or one per intermediate pose;
+        ``lower <= 0 <= upper``).
     """
 
     def __init__(self, poses: ArrayLike, robot: Robot, q_start: ArrayLike,
                  normal: tuple[ArrayLike, ArrayLike] = DEFAULT_OFFSET_BOUNDS,
                  binormal: tuple[ArrayLike, ArrayLike] | None = None,
                  angles: tuple[ArrayLike, ArrayLike] | None = None, angle_indices: Sequence[int] = (0, 1),
-                 degree: int = 4, path_options: Mapping[str, Any] | None = None) -> None:
+                 degree: int = 4, path_options: Mapping[str, Any] | None = None, held: str | ArmAngle | None = None,
+                 held_bounds: tuple[ArrayLike, ArrayLike] = DEFAULT_HELD_BOUNDS) -> None:
         robot = check_robot("robot", robot)
         planar = robot.task_dim == 2
         if planar:
@@ -296,6 +355,8 @@ class TaskSpaceVariables(PathVariables):
         self.q_start = check.state("q_start", q_start, robot.n_dof)
         self.degree = degree
         self.path_options = dict(path_options or {})
+        if held is not None:
+            _check_held(robot, held, self.path_options)
         initial = TaskPath(poses, robot, self.q_start, degree, **self.path_options)
         self.base = initial.poses.copy()
         m1 = self.base.shape[0] - 2
@@ -307,6 +368,41 @@ class TaskSpaceVariables(PathVariables):
         self.angle_indices = angle_indices if angles is not None else None
         self.moves_angles = angles is not None
         self.lower, self.upper = _task_space_bounds(m1, normal, binormal, angles, angle_indices)
+        self.held = held
+        self.held_values: NDArray[np.float64] | None = None
+        if held is not None:
+            self._hold(initial, held, _pair("held_bounds", held_bounds, "rad"))
+
+    def _hold(self, initial: TaskPath, held: str | ArmAngle, bounds: tuple[Any, Any]) -> None:
+        """Append the held value's intermediate changes to ``theta``; take its values at the poses."""
+        robot = self.robot
+        m1 = self.base.shape[0] - 2
+        accepted = f"a number or one per intermediate pose (shape ({m1},))"
+        lows, highs = [self.lower], [self.upper]
+        for k, (bound, sign, out) in enumerate(zip(bounds, (-1, +1), (lows, highs))):
+            side = ("lower", "upper")[k]
+
+            def label(idx: tuple[int, ...], side: str = side) -> str:
+                return f"{side} bound, poses row {idx[0] + 1}"
+
+            out.append(_bounds(f"held_bounds[{k}]", bound, (m1,), sign, accepted, label))
+        self.lower, self.upper = np.concatenate(lows), np.concatenate(highs)
+        q = initial.q(initial.s_points)
+        if isinstance(held, ArmAngle):
+            angle = dataclasses.replace(held, values=0.0).bind(robot, self.q_start, initial.s_points, self.degree)
+            self.held_values = angle.values_gradients(q, np.stack([robot.jacobian(qk) for qk in q]))[0]
+        else:
+            self.held_values = q[:, robot.joint_names.index(held)]
+
+    def _options(self, theta: NDArray[np.float64], options: dict[str, Any]) -> dict[str, Any]:
+        """``options`` with the held joint's redundancy for ``theta`` (checked) where there is one."""
+        if self.held_values is None:
+            return options
+        values = self.held_values.copy()
+        values[1:-1] += theta[-(len(values) - 2):]
+        if isinstance(self.held, ArmAngle):
+            return dict(options, redundancy=dataclasses.replace(self.held, values=values))
+        return dict(options, redundancy=HeldJoint(cast("str", self.held), values))
 
     def points(self, theta: ArrayLike) -> NDArray[np.float64]:
         theta = self.check(theta)
@@ -316,13 +412,15 @@ class TaskSpaceVariables(PathVariables):
         if not self.planar:
             pts[1:-1, :3] += theta[m1:2 * m1, None] * self.binormals
             if self.moves_angles:
-                d = theta[2 * m1:].reshape(m1, 2)
+                d = theta[2 * m1:4 * m1].reshape(m1, 2)
                 for c, idx in enumerate(cast("Sequence[int]", self.angle_indices)):   # set with moves_angles
                     pts[1:-1, 3 + idx] += d[:, c]
         return pts
 
     def path(self, theta: ArrayLike) -> TaskPath:
-        return TaskPath(self.points(theta), self.robot, self.q_start, self.degree, **self.path_options)
+        theta = self.check(theta)
+        return TaskPath(self.points(theta), self.robot, self.q_start, self.degree,
+                        **self._options(theta, self.path_options))
 
     def path_for_grid(self, theta: ArrayLike, grid: object) -> TaskPath:
         """The IK continuation runs on the DP's uniform grid of ``N`` intervals (unless
@@ -331,7 +429,8 @@ class TaskSpaceVariables(PathVariables):
         ``Batched()`` (unless ``path_options`` sets ``continuation``):
         the nodes of the step-by-step continuation to within 1e-12 rad (1.4e-13 measured), in about
         half the time."""
-        options = dict(self.path_options)
+        theta = self.check(theta)
+        options = self._options(theta, dict(self.path_options))
         options.setdefault("continuation", Batched())
         if isinstance(grid, (int, np.integer)) and not isinstance(grid, bool) and grid >= 1 \
                 and "grid_points" not in options:

@@ -962,6 +962,10 @@ CASES = [
     ("joint variables pinned float", lambda c: JointSpaceVariables([START, [-1.0, -2.0], [0.0, -1.0], GOAL],
                                                                    pinned=[1.0]), CpptpValueError,
      ["pinned[0] = 1.0", "intermediate row"]),
+    ("task variables pinned every pose", lambda c: TaskSpaceVariables(POSES, c.arm, Q_POSE,
+                                                                      pinned=list(range(1, len(POSES) - 1))),
+     CpptpValueError,
+     ["pinned = [1]", "every intermediate pose", "nothing to move"]),
     ("joint variables pinned bounds shape", lambda c: JointSpaceVariables(
         [START, [-1.0, -2.0], [0.0, -1.0], GOAL], lower=-np.ones((2, 2)), pinned=[1]), CpptpValueError,
      ["lower", "shape (1, 2)", "row 2 of points", "got shape (2, 2)"]),

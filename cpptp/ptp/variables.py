@@ -323,6 +323,10 @@ class TaskSpaceVariables(PathVariables):
         Bounds ``(lower, upper)`` of the change of the held value at each
         intermediate pose, rad (a number or one per intermediate pose;
         ``lower <= 0 <= upper``).
+    pinned : sequence of int
+        Rows of ``poses`` (``1 … m−1``) the path passes as given: none of
+        their entries is in ``theta`` (nor their held value), which then
+        holds the free poses' entries only, in the order above.
     """
 
     def __init__(self, poses: ArrayLike, robot: Robot, q_start: ArrayLike,
@@ -330,7 +334,7 @@ class TaskSpaceVariables(PathVariables):
                  binormal: tuple[ArrayLike, ArrayLike] | None = None,
                  angles: tuple[ArrayLike, ArrayLike] | None = None, angle_indices: Sequence[int] = (0, 1),
                  degree: int = 4, path_options: Mapping[str, Any] | None = None, held: str | ArmAngle | None = None,
-                 held_bounds: tuple[ArrayLike, ArrayLike] = DEFAULT_HELD_BOUNDS) -> None:
+                 held_bounds: tuple[ArrayLike, ArrayLike] = DEFAULT_HELD_BOUNDS, pinned: Sequence[int] = ()) -> None:
         robot = check_robot("robot", robot)
         planar = robot.task_dim == 2
         if planar:
@@ -372,6 +376,25 @@ class TaskSpaceVariables(PathVariables):
         self.held_values: NDArray[np.float64] | None = None
         if held is not None:
             self._hold(initial, held, _pair("held_bounds", held_bounds, "rad"))
+        self.pinned = _pinned_rows(pinned, self.base.shape[0])
+        if len(self.pinned) == m1:
+            raise CpptpValueError(f"pinned = {list(self.pinned)} pins every intermediate pose (rows 1 to {m1}): "
+                                  "the search would have nothing to move")
+        # theta holds the free poses' entries: the pose of each entry of the full layout (normal
+        # offsets, binormal ones, two angles per pose, held values), the pinned poses' dropped
+        poses_rows = np.arange(1, m1 + 1)
+        rows = np.concatenate([poses_rows, [] if planar else poses_rows,
+                               np.repeat(poses_rows, 2) if self.moves_angles else [],
+                               poses_rows if held is not None else []])
+        assert rows.size == self.lower.size
+        self._free = ~np.isin(rows, self.pinned)
+        self.lower, self.upper = self.lower[self._free], self.upper[self._free]
+
+    def _full(self, theta: NDArray[np.float64]) -> NDArray[np.float64]:
+        """The entries of every intermediate pose for a checked ``theta`` (zeros at the pinned ones)."""
+        full = np.zeros(self._free.size)
+        full[self._free] = theta
+        return full
 
     def _hold(self, initial: TaskPath, held: str | ArmAngle, bounds: tuple[Any, Any]) -> None:
         """Append the held value's intermediate changes to ``theta``; take its values at the poses."""
@@ -399,13 +422,13 @@ class TaskSpaceVariables(PathVariables):
         if self.held_values is None:
             return options
         values = self.held_values.copy()
-        values[1:-1] += theta[-(len(values) - 2):]
+        values[1:-1] += self._full(theta)[-(len(values) - 2):]
         if isinstance(self.held, ArmAngle):
             return dict(options, redundancy=dataclasses.replace(self.held, values=values))
         return dict(options, redundancy=HeldJoint(cast("str", self.held), values))
 
     def points(self, theta: ArrayLike) -> NDArray[np.float64]:
-        theta = self.check(theta)
+        theta = self._full(self.check(theta))
         m1 = self.base.shape[0] - 2
         pts = self.base.copy()
         pts[1:-1, :self.normals.shape[1]] += theta[:m1, None] * self.normals

@@ -136,13 +136,10 @@ def path_variables(task: Task, robot: Robot) -> JointSpaceVariables | TaskSpaceV
             # bounds the file leaves out take JointSpaceVariables' own defaults
             bounds = {k: v for k, v in task.bounds.items() if k in ("lower", "upper")}
             return JointSpaceVariables(points, **bounds, pinned=pinned)
-        if pinned:
-            raise TaskFileError(f"{task.source}: path.pinned = {list(task.pinned)}: pinned via poses of a task-space "
-                                "path are not supported yet (pin joint-space via points, or give the poses as "
-                                "the ends of separate tasks)")
         poses = _line(_pose(task, robot, "start"), _pose(task, robot, "goal"), task.points, task.via, task)
         kwargs: dict[str, Any] = {k: tuple(v) for k, v in task.bounds.items() if k in ("normal", "binormal", "angles")}
-        return TaskSpaceVariables(poses, robot, start_q(task, robot), path_options=task.path_options, **kwargs)
+        return TaskSpaceVariables(poses, robot, start_q(task, robot), path_options=task.path_options, pinned=pinned,
+                                  **kwargs)
     except TaskFileError:
         raise
     except CpptpValueError as exc:

@@ -5,7 +5,7 @@ Usage: python examples/06_ur5_pick_over_fixture.py [output_folder]   (default: o
 Runs ``examples/tasks/ur5_fixture.toml``: the DP on the straight joint path
 (refused: the wrist passes 0.15 m into the fixture, and the row says which
 link, where and how deep), PtP moving the one free middle point (single and
-multi-start), and the OCP with the links' bounding spheres kept clear of
+multi-start), and the hybrid OCP (from the multi-start's motion) with the links' bounding spheres kept clear of
 the fixture.  Every motion handed out is audited against the cell at 1 ms
 (coal's exact distances, proved between samples).  Writes the comparison
 table (CSV), the clearance along each motion (``fixture_clearance.png``),

@@ -31,7 +31,7 @@ def test_the_fixture_example_goes_around_the_fixture(tmp_path):
         return min(min(scene.distances(ur5, q).values()) for q in motion.sampler.sample(times)[0])
 
     assert dense_clearance(done["straight"].trajectory) < -0.1      # what the DP row refused: not vacuous
-    assert {"ptp", "ptp_multistart"} <= set(done["motions"])
+    assert {"ptp", "ptp_multistart", "ocp_hybrid"} <= set(done["motions"])     # the OCP avoids it too
     for name, motion in done["motions"].items():
         assert motion.audit(ur5).ok, name
         assert dense_clearance(motion) >= SAFETY_DISTANCE, name

@@ -61,7 +61,12 @@ def test_the_fixture_task_builds_the_cell_of_the_fixture_module(task, ur5):
 
 
 def test_compare_reports_the_straight_paths_collision_with_the_pair(tmp_path):
-    done = run("compare", FIXTURE_TASK, "--json", "--out", tmp_path / "out")
+    # the file's rows but the hybrid OCP (a minute of IPOPT: its own slow test in test_ocp_scene.py)
+    text = FIXTURE_TASK.read_text()
+    assert '"ocp_hybrid"]' in text
+    quick = tmp_path / "ur5_fixture.toml"
+    quick.write_text(text.replace(', "ocp_hybrid"]', "]"))
+    done = run("compare", quick, "--json", "--out", tmp_path / "out")
     assert done.returncode == 1, done.stderr
     rows = {r["method"]: r for r in json.loads(done.stdout)["rows"]}
     row = rows["dp_initial"]

@@ -7,7 +7,7 @@ import pytest
 
 from cpptp import CpptpValueError
 from cpptp.ptp import JointSpaceVariables, TaskSpaceVariables
-from cpptp.tasks import (ComparisonMethod, PathSpace, TaskFileError, Transcription, build_robot, load_task,
+from cpptp.tasks import (ComparisonMethod, PathSpace, TaskFileError, Transcription, build_robot, initial_path, load_task,
                          ocp_transcription, parse_task, path_variables, start_q)
 
 TASKS = Path(__file__).resolve().parents[1] / "examples" / "tasks"
@@ -32,6 +32,10 @@ def test_shipped_tasks_load_and_build(path):
     task = load_task(path)
     assert task.name and task.methods
     robot = build_robot(task)
+    if task.space is PathSpace.WAYPOINTS:
+        # no PtP variables: the list is timed as given; its path starts at the start
+        np.testing.assert_allclose(initial_path(task, robot).q(0.0), start_q(task, robot), atol=1e-12)
+        return
     variables = path_variables(task, robot)
     assert variables.size >= 1
     np.testing.assert_allclose(variables.points(variables.initial)[0] if task.space is PathSpace.JOINT

@@ -19,6 +19,7 @@ from ..runge_kutta import rk4_step
 from ..result import Timing
 from ..robots.base import Robot, check_robot
 from ..status import Status
+from .attempts import Attempt, Chosen, Tally, node_trajectory
 from .boundaries import BoundaryInfeasibility
 from .dynamics import SymbolicDynamics, symbolic_dynamics
 from .guess import Guess, GuessEvaluator
@@ -26,17 +27,16 @@ from .options import (EXACT_HESSIAN_TOL, GUESS_WARM_START, LIMITED_MEMORY_TOL, H
                       MuStrategy, SolverOptions)
 from .problems import Problem, check_problem
 from .result import CONVERGED, MotionCheck, OCPResult, OptimumSignature, classify, judge_motion
+from .scene_arguments import checked_safety_distance, collision_model
 from .refine import Bounds, interval_extremes, limit_rows, tighten, worst_excess
-from .sampler import HeldControlSampler
 from .transcription import Collocation, Method, check_method, interval_bytes
 
 if TYPE_CHECKING:
     import casadi as ca
 
     from ..scene import Scene
-    from ..trajectory import Trajectory
     from .collision import CollisionModel
-    from .nlp import NLP, Parts
+    from .nlp import NLP
 
 #: IPOPT options of a restart from the previous solution and its multipliers:
 #: a small barrier parameter and bound pushes, so the iterate stays where it is.
@@ -157,8 +157,8 @@ class PreparedOCP:
                      f"intervals of {self.method.label} on {robot.n_dof} joints (CasADi's graph, IPOPT's matrices)")
         self.robot = robot
         t0 = time.perf_counter()
-        self.scene, self.safety_distance = scene, _safety_distance(scene, safety_distance)
-        self.collision: CollisionModel | None = _collision_model(robot, scene, self.safety_distance)
+        self.scene, self.safety_distance = scene, checked_safety_distance(scene, safety_distance)
+        self.collision: CollisionModel | None = collision_model(robot, scene, self.safety_distance)
         self.terms = self.problem.terms(robot)
         self._warm: ca.Function | None = None
         self._guess_warm: ca.Function | None = None
@@ -265,7 +265,7 @@ class PreparedOCP:
         x0 = nlp.initial(guess_eval)
         bounds = dict(lbx=nlp.lbx.copy(), ubx=nlp.ubx.copy(), lbg=nlp.lbg.copy(), ubg=nlp.ubg.copy())
         # the solver objects built on demand later count as build time, like the shared set-up
-        tally = _Tally(build_time=self.build_time, guess_time=time.perf_counter() - t0, started=t0)
+        tally = Tally(build_time=self.build_time, guess_time=time.perf_counter() - t0, started=t0)
         notes: list[str] = []
         x0 = self._coulomb_homotopy(x0, bounds, tally, notes)
         chosen, restarts = self._solve_and_refine(x0, bounds, guess_eval.kind, tally, notes)
@@ -282,7 +282,7 @@ class PreparedOCP:
                          method=self.method, problem=self.problem, t_nodes=np.empty(0),
                          x_nodes=np.empty((0, 2 * n)), u=np.empty((0, n)), guess=guess_kind)
 
-    def _ipopt(self, solver: ca.Function, tally: _Tally, x0: NDArray[np.float64], eps: float, bounds: Bounds,
+    def _ipopt(self, solver: ca.Function, tally: Tally, x0: NDArray[np.float64], eps: float, bounds: Bounds,
                lam: tuple[NDArray[np.float64], NDArray[np.float64]] | None = None
                ) -> tuple[dict[str, ca.DM], Status, str, NDArray[np.float64], str]:
         """One IPOPT call, its time and iterations added to ``tally``: (sol, verdict, message, x, return status).
@@ -300,7 +300,7 @@ class PreparedOCP:
         verdict, message = classify(return_status)
         return sol, verdict, message, np.asarray(sol["x"], dtype=float).ravel(), return_status
 
-    def _coulomb_homotopy(self, x0: NDArray[np.float64], bounds: Bounds, tally: _Tally,
+    def _coulomb_homotopy(self, x0: NDArray[np.float64], bounds: Bounds, tally: Tally,
                           notes: list[str]) -> NDArray[np.float64]:
         """Solve at each width of :meth:`homotopy` in turn; the start point of the target solve."""
         solver = self._built()[2]
@@ -314,8 +314,8 @@ class PreparedOCP:
         return x0
 
     def _attempt(self, x0: NDArray[np.float64], bounds: Bounds,
-                 lam: tuple[NDArray[np.float64], NDArray[np.float64]] | None, guess_kind: str, tally: _Tally,
-                 restart: int) -> _Attempt:
+                 lam: tuple[NDArray[np.float64], NDArray[np.float64]] | None, guess_kind: str, tally: Tally,
+                 restart: int) -> Attempt:
         """One solve at the target width: cold (or guess-warm) first, multiplier-warm on restarts."""
         if lam is None:
             solver, build_time = self.guess_solver(guess_kind)
@@ -326,10 +326,10 @@ class PreparedOCP:
                                                                bounds, lam)
         parts = self._built()[1].unpack(xv)
         finite = bool(np.all(np.isfinite(xv))) and parts["T"] > 0
-        return _Attempt(sol, xv, parts, verdict, return_status, message, finite, restart)
+        return Attempt(sol, xv, parts, verdict, return_status, message, finite, restart)
 
-    def _solve_and_refine(self, x0: NDArray[np.float64], bounds: Bounds, guess_kind: str, tally: _Tally,
-                          notes: list[str]) -> tuple[_Chosen, int]:
+    def _solve_and_refine(self, x0: NDArray[np.float64], bounds: Bounds, guess_kind: str, tally: Tally,
+                          notes: list[str]) -> tuple[Chosen, int]:
         """Solve, check the limits between nodes on the replay, tighten and re-solve while they are exceeded.
 
         Returns the chosen attempt (the converged one with the smallest excess) and the restart count.
@@ -345,7 +345,7 @@ class PreparedOCP:
                     notes.append(f"restart {restarts} after tightening limits between nodes ended with "
                                  f"{attempt.message}; returned the solution of restart {best.attempt.restart}")
                 else:
-                    best = _Chosen(attempt)
+                    best = Chosen(attempt)
                 break
             t1 = time.perf_counter()
             t_nodes = np.linspace(0.0, attempt.parts["T"], self.method.N + 1)
@@ -357,11 +357,11 @@ class PreparedOCP:
                                  f"solution of restart {best.attempt.restart}")
                 else:
                     notes.append("the replay of the held torques between nodes diverged; limits there not checked")
-                    best = _Chosen(attempt)
+                    best = Chosen(attempt)
                 break
             excess, where = worst_excess(rows, extremes)
             if best is None or not excess >= best.excess:
-                best = _Chosen(attempt, excess, where)
+                best = Chosen(attempt, excess, where)
             done = excess <= 1.0 + tol or restarts >= self.options.limit_refinements
             values = {"lbx": attempt.x, "lbg": np.asarray(attempt.sol["g"], dtype=float).ravel()}
             tightened = False if done else tighten(rows, bounds, extremes, tol, values)
@@ -375,7 +375,7 @@ class PreparedOCP:
                 lam = (np.asarray(attempt.sol["lam_x"]).ravel(), np.asarray(attempt.sol["lam_g"]).ravel())
         return best, restarts
 
-    def _result(self, chosen: _Chosen, restarts: int, notes: list[str], tally: _Tally, guess_kind: str) -> OCPResult:
+    def _result(self, chosen: Chosen, restarts: int, notes: list[str], tally: Tally, guess_kind: str) -> OCPResult:
         """The OCPResult of the chosen attempt: nodes, objective, violation, trajectory and replay gap."""
         robot, opts = self.robot, self.options
         dyn, nlp, _ = self._built()
@@ -406,7 +406,7 @@ class PreparedOCP:
                    float(np.max(np.maximum(nlp.lbx - xv, xv - nlp.ubx), initial=0.0)))
         trajectory, gaps, optimum = None, None, None
         if attempt.finite:
-            trajectory, gaps = _trajectory(robot, t_nodes, x_nodes, u, opts)
+            trajectory, gaps = node_trajectory(robot, t_nodes, x_nodes, u, opts)
             optimum = OptimumSignature.from_solution(u, x_nodes[:, robot.n_dof:], robot.limits.max_torque,
                                                      robot.limits.max_joint_speed)
         gap = float(gaps.max()) if gaps is not None else float("nan")
@@ -439,93 +439,3 @@ class PreparedOCP:
                          x_nodes=x_nodes, u=u, constraint_violation=viol, replay_gap=gap,
                          optimum=optimum, guess=guess_kind, refinements=restarts,
                          limit_excess=chosen.excess, clearance=clearance)
-
-
-def _safety_distance(scene: Scene | None, safety_distance: float) -> float:
-    """``safety_distance`` checked: m, >= 0, and > 0 only with a scene."""
-    from ..validation import nonnegative
-
-    value = nonnegative("safety_distance", safety_distance, unit="m")
-    if scene is None and value > 0:
-        raise CpptpValueError(f"safety_distance = {value:g} m needs a scene: pass scene=cpptp.scene.Scene(...)")
-    return value
-
-
-def _collision_model(robot: Robot, scene: Scene | None, safety_distance: float) -> CollisionModel | None:
-    """The obstacle constraints of ``scene`` (None without one); a bad scene or robot raises here."""
-    if scene is None:
-        return None
-    from ..scene import Scene, SceneError
-    from ..validation import instance
-    from .collision import CollisionModel
-
-    instance("scene", scene, Scene, "a cpptp.scene.Scene", error=SceneError)
-    return CollisionModel(robot, scene, safety_distance)
-
-
-@dataclasses.dataclass
-class _Tally:
-    """Wall times (s) and IPOPT iterations of one solve, summed over its IPOPT calls."""
-
-    #: The shared NLP set-up and the IPOPT objects this solve built on demand.
-    build_time: float
-    solve_time: float = 0.0
-    iterations: int = 0
-    #: Evaluating the initial guess onto the nodes, s.
-    guess_time: float = 0.0
-    #: ``time.perf_counter()`` when the solve began.
-    started: float = 0.0
-
-
-@dataclasses.dataclass(frozen=True)
-class _Attempt:
-    """One IPOPT solve at the target smoothing width: its raw output and unpacked variables."""
-
-    sol: dict[str, ca.DM]
-    x: NDArray[np.float64]
-    parts: Parts
-    #: IPOPT's return status as a :class:`cpptp.Status` (:func:`classify`).
-    verdict: Status
-    #: IPOPT's own return status, ``"Solve_Succeeded"``, ...
-    return_status: str
-    message: str
-    finite: bool       # all variables finite and t_e > 0
-    restart: int       # 0 for the first solve, k for the k-th tightening restart
-
-    @property
-    def converged(self) -> bool:
-        return self.verdict in CONVERGED and self.finite
-
-
-@dataclasses.dataclass(frozen=True)
-class _Chosen:
-    """The attempt a solve returns, with its largest limit excess between nodes (NaN: not checked)."""
-
-    attempt: _Attempt
-    excess: float = float("nan")
-    where: str = ""
-
-
-def _trajectory(robot: Robot, t_nodes: NDArray[np.float64], x_nodes: NDArray[np.float64], u: NDArray[np.float64],
-                options: SolverOptions) -> tuple[Trajectory | None, NDArray[np.float64] | None]:
-    """The result's Trajectory and per-interval ``|q|`` replay gaps ``(N, n)``, rad (both None if not finite)."""
-    from ..trajectory import Trajectory
-
-    sampler = HeldControlSampler(robot, t_nodes, x_nodes, u, max_step=options.replay_step)
-    k = options.samples_per_interval
-    if k:
-        frac = np.arange(k + 1) / (k + 1)
-        t = np.append((t_nodes[:-1, None] + frac[None, :] * np.diff(t_nodes)[:, None]).ravel(), t_nodes[-1])
-    else:
-        t = t_nodes
-    n = robot.n_dof
-    try:
-        with np.errstate(all="ignore"):
-            gaps = sampler.node_gaps()[:, :n]
-            q, qd, qdd, tau = sampler.sample(t)
-        return Trajectory(t, q, qd, qdd, tau, source="ocp", sampler=sampler, joint_names=robot.joint_names,
-                          robot_name=robot.name), gaps
-    except (CpptpValueError, FloatingPointError, np.linalg.LinAlgError, OverflowError):
-        # the robot's dynamics diverged under these controls (e.g. a stiff model and a
-        # replay step too long for RK4: lower SolverOptions.replay_step)
-        return None, None

@@ -25,10 +25,12 @@ def _task(tmp_path: Path, source: Path, old: str, new: str) -> Path:
 
 
 TASK_CASES = [
-    ("ragged via", SEED_TASK, "points = 4 ", "via = [[-5.0, -4.0], [0.0], [1.0, 0.0]]\npoints = 4 ",
+    ("ragged via", SEED_TASK, "points = 4 ", "via = [[-5.0, -4.0], [0.0], [1.0, 0.0]]\n# ",
      ["path.via", "must have rows of equal length"]),
-    ("via rows of another length", SEED_TASK, "points = 4 ", "via = [[-5.0, -4.0, 1.0], [1.0, 0.0, 2.0]]\n"
-     "points = 4 ", ["path.via has rows of 3 numbers", "2 joint angles"]),
+    ("via rows of another length", SEED_TASK, "points = 4 ", "via = [[-5.0, -4.0, 1.0], [1.0, 0.0, 2.0]]\n# ",
+     ["path.via has rows of 3 numbers", "2 joint angles"]),
+    ("via beside points", SEED_TASK, "points = 4 ", "via = [[-1.0, -2.0]]\npoints = 4 ",
+     ["path.points = 4 and path.via are both given", "give one"]),
     ("path option unknown", TASKS / "ur5_near_singularity.toml", "[path]\n", "[path]\noptions = { bogus = 1 }\n",
      ["[path]", "bogus = 1 is not a keyword", "grid_points"]),
     ("robot option unknown", SEED_TASK, 'name = "planar2dof"', 'name = "planar2dof"\noptions = { name = "x" }',

@@ -261,7 +261,8 @@ class Scene:
                 third = np.maximum(third, np.abs(path.dddq(x)))
             return ends + (h * h / 8.0)[:, None] * third
 
-        found = refine(lambda x: cell.distances(path.q(x)), speeds, cell.pair_bounds, grid, tol, safety, budget)
+        found = refine(lambda x, pairs: cell.distances(path.q(x), pairs), speeds, cell.pair_bounds, grid, tol,
+                       safety, budget, lambda x: cell.sphere_bounds(path.q(x)))
         return clearance_result(found, cell, safety, tol, "s")
 
     def audit(self, trajectory: Trajectory, robot: object, dt: float = 1e-3, safety_distance: float = 0.0,
@@ -292,8 +293,8 @@ class Scene:
             bound = np.maximum(np.abs(qda), np.abs(qdb)) + 0.5 * h * np.maximum(np.abs(qdda), np.abs(qddb))
             return np.maximum(bound, np.abs(qb - qa) / h)
 
-        found = refine(lambda t: cell.distances(sampler.sample(t)[0]), speeds, cell.pair_bounds, times, tol,
-                       safety, budget)
+        found = refine(lambda t, pairs: cell.distances(sampler.sample(t)[0], pairs), speeds, cell.pair_bounds,
+                       times, tol, safety, budget, lambda t: cell.sphere_bounds(sampler.sample(t)[0]))
         return clearance_result(found, cell, safety, tol, "t")
 
 
@@ -314,7 +315,7 @@ def clearance_result(found: Refined, cell: Cell, safety: float, tolerance: float
     row, column = np.unravel_index(int(np.argmin(found.distances)), found.distances.shape)
     sampled = float(found.distances[row, column])
     where = float(found.x[row])
-    pair = cell.pair_names[int(column)]
+    pair = cell.pair_names[int(found.pairs[column])]
     unit = " s" if axis == "t" else ""
     at = f"{pair[0]!r} and {pair[1]!r} at {axis} = {where:.6g}{unit}"
     bound_text = f"clearance >= {found.lower:.6g} m proved between samples"

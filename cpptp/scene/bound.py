@@ -93,11 +93,12 @@ def refine(distances: Callable[[NDArray[np.float64], NDArray[np.intp]], NDArray[
         (see the module).  Default: every pair evaluated.
     """
     x = np.asarray(x, dtype=float)
-    pairs, far = _near_pairs(distances, speeds, pair_bounds, x, sphere_bounds)
+    joint_speeds = speeds(x[:-1], x[1:])                     # (I, n), kept for the intervals not split
+    pairs, far = _near_pairs(distances, joint_speeds, pair_bounds, x, sphere_bounds)
     pair_bounds = pair_bounds[pairs]
     values = distances(x, pairs)
     while True:
-        lower = _interval_bounds(values, speeds(x[:-1], x[1:]), pair_bounds, np.diff(x)).min(axis=1)
+        lower = _interval_bounds(values, joint_speeds, pair_bounds, np.diff(x)).min(axis=1)
         smallest = float(values.min())
         refine_mask = lower < smallest - tolerance
         if floor is not None and smallest >= floor:
@@ -107,16 +108,23 @@ def refine(distances: Callable[[NDArray[np.float64], NDArray[np.intp]], NDArray[
         if count == 0 or x.size + count > max_samples:
             bound = min(smallest, float(lower.min()) if lower.size else smallest, far)
             return Refined(x, values, bound, count == 0, pairs)
-        middles = 0.5 * (x[:-1][refine_mask] + x[1:][refine_mask])
+        starts, ends = x[:-1][refine_mask], x[1:][refine_mask]
+        middles = 0.5 * (starts + ends)
         new_values = distances(middles, pairs)
+        # a split interval's halves in its place: the first at its old index shifted by the splits before it
+        at = np.arange(refine_mask.size) + np.cumsum(refine_mask) - refine_mask
+        split_speeds = np.empty((joint_speeds.shape[0] + count, joint_speeds.shape[1]))
+        split_speeds[at[~refine_mask]] = joint_speeds[~refine_mask]
+        split_speeds[at[refine_mask]] = speeds(starts, middles)
+        split_speeds[at[refine_mask] + 1] = speeds(middles, ends)
+        joint_speeds = split_speeds
         order = np.argsort(np.concatenate((x, middles)), kind="stable")
         x = np.concatenate((x, middles))[order]
         values = np.concatenate((values, new_values))[order]
 
 
 def _near_pairs(distances: Callable[[NDArray[np.float64], NDArray[np.intp]], NDArray[np.float64]],
-                speeds: Callable[[NDArray[np.float64], NDArray[np.float64]], NDArray[np.float64]],
-                pair_bounds: NDArray[np.float64], x: NDArray[np.float64],
+                joint_speeds: NDArray[np.float64], pair_bounds: NDArray[np.float64], x: NDArray[np.float64],
                 sphere_bounds: Callable[[NDArray[np.float64]], NDArray[np.float64] | None] | None,
                 ) -> tuple[NDArray[np.intp], float]:
     """The pairs the broad phase cannot prove far (see the module), and the smallest bound of the others, m."""
@@ -127,7 +135,7 @@ def _near_pairs(distances: Callable[[NDArray[np.float64], NDArray[np.intp]], NDA
     row, column = np.unravel_index(int(np.argmin(spheres)), spheres.shape)
     # an upper bound of the minimum along the curve: one pair's exact distance at one point
     upper = max(0.0, float(distances(x[[row]], every[[column]])[0, 0]))
-    proved = _interval_bounds(spheres, speeds(x[:-1], x[1:]), pair_bounds, np.diff(x)).min(axis=0)
+    proved = _interval_bounds(spheres, joint_speeds, pair_bounds, np.diff(x)).min(axis=0)
     far = proved > upper
     return every[~far], float(proved[far].min()) if far.any() else np.inf
 

@@ -177,20 +177,25 @@ class Spheres:
         out = np.empty((k, self.first.size))
         robot = np.flatnonzero(~self.is_self)
         if robot.size:
-            # every centre in every box's frame at once: p^T R_o for all o in one product
+            # every centre in every box's frame at once: p^T R_o for all o in one product, columns by axis
+            # then box (numpy sums over a short last axis slowly: the three axes are added by hand)
             o = self.box_halves.shape[0]
-            turned = centres.reshape(k * g, 3) @ self.box_rotations.transpose(1, 0, 2).reshape(3, 3 * o)
-            local = turned.reshape(k, g, o, 3) - np.einsum("oba,ob->oa", self.box_rotations, self.box_centres)
-            outside = np.maximum(np.abs(local) - self.box_halves, 0.0)
-            outside *= outside
-            gaps = np.sqrt(outside.sum(axis=3)) - self.radii[:, None]
+            turned = centres.reshape(k * g, 3) @ self.box_rotations.transpose(1, 2, 0).reshape(3, 3 * o)
+            local = turned.reshape(k, g, 3, o)
+            offsets = np.einsum("oba,ob->ao", self.box_rotations, self.box_centres)
+            squared = np.zeros((k, g, o))
+            for axis in range(3):
+                outside = np.abs(local[:, :, axis] - offsets[axis]) - self.box_halves[:, axis]
+                np.maximum(outside, 0.0, out=outside)
+                squared += outside * outside
+            gaps = np.sqrt(squared) - self.radii[:, None]
             out[:, robot] = gaps[:, self.first[robot], self.second[robot]]
         own = np.flatnonzero(self.is_self)
         if own.size:
             a, b = self.first[own], self.second[own]
             step = centres[:, a] - centres[:, b]
-            step *= step
-            out[:, own] = np.sqrt(step.sum(axis=2)) - self.radii[a] - self.radii[b]
+            length = np.sqrt(step[:, :, 0] ** 2 + step[:, :, 1] ** 2 + step[:, :, 2] ** 2)
+            out[:, own] = length - self.radii[a] - self.radii[b]
         return out
 
 

@@ -20,7 +20,7 @@ Examples
 from __future__ import annotations
 
 import os
-from collections.abc import Sequence
+from collections.abc import Callable, Sequence
 from dataclasses import dataclass
 
 import numpy as np
@@ -261,8 +261,9 @@ class Scene:
                 third = np.maximum(third, np.abs(path.dddq(x)))
             return ends + (h * h / 8.0)[:, None] * third
 
-        found = refine(lambda x, pairs: cell.distances(path.q(x), pairs), speeds, cell.pair_bounds, grid, tol,
-                       safety, budget, lambda x: cell.sphere_bounds(path.q(x)))
+        q = _remembered(path.q)
+        found = refine(lambda x, pairs: cell.distances(q(x), pairs), speeds, cell.pair_bounds, grid, tol,
+                       safety, budget, lambda x: cell.sphere_bounds(q(x)))
         return clearance_result(found, cell, safety, tol, "s")
 
     def audit(self, trajectory: Trajectory, robot: object, dt: float = 1e-3, safety_distance: float = 0.0,
@@ -293,9 +294,22 @@ class Scene:
             bound = np.maximum(np.abs(qda), np.abs(qdb)) + 0.5 * h * np.maximum(np.abs(qdda), np.abs(qddb))
             return np.maximum(bound, np.abs(qb - qa) / h)
 
-        found = refine(lambda t, pairs: cell.distances(sampler.sample(t)[0], pairs), speeds, cell.pair_bounds,
-                       times, tol, safety, budget, lambda t: cell.sphere_bounds(sampler.sample(t)[0]))
+        q = _remembered(lambda t: sampler.sample(t)[0])
+        found = refine(lambda t, pairs: cell.distances(q(t), pairs), speeds, cell.pair_bounds, times, tol,
+                       safety, budget, lambda t: cell.sphere_bounds(q(t)))
         return clearance_result(found, cell, safety, tol, "t")
+
+
+def _remembered(configurations: Callable[[NDArray[np.float64]], NDArray[np.float64]],
+                ) -> Callable[[NDArray[np.float64]], NDArray[np.float64]]:
+    """``configurations`` that answers the same array object (the broad phase's, then coal's) once."""
+    last: list[tuple[NDArray[np.float64], NDArray[np.float64]]] = []
+
+    def q(x: NDArray[np.float64]) -> NDArray[np.float64]:
+        if not last or last[0][0] is not x:
+            last[:] = [(x, configurations(x))]
+        return last[0][1]
+    return q
 
 
 def _grid(s: ArrayLike | None, path: Path) -> NDArray[np.float64]:

@@ -115,8 +115,9 @@ def refine(distances: Callable[[NDArray[np.float64], NDArray[np.intp]], NDArray[
         at = np.arange(refine_mask.size) + np.cumsum(refine_mask) - refine_mask
         split_speeds = np.empty((joint_speeds.shape[0] + count, joint_speeds.shape[1]))
         split_speeds[at[~refine_mask]] = joint_speeds[~refine_mask]
-        split_speeds[at[refine_mask]] = speeds(starts, middles)
-        split_speeds[at[refine_mask] + 1] = speeds(middles, ends)
+        halves = speeds(np.concatenate((starts, middles)), np.concatenate((middles, ends)))   # one call
+        split_speeds[at[refine_mask]] = halves[:count]
+        split_speeds[at[refine_mask] + 1] = halves[count:]
         joint_speeds = split_speeds
         order = np.argsort(np.concatenate((x, middles)), kind="stable")
         x = np.concatenate((x, middles))[order]

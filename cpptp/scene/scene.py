@@ -252,13 +252,14 @@ class Scene:
 
         def speeds(a: NDArray[np.float64], b: NDArray[np.float64]) -> NDArray[np.float64]:
             h = b - a
-            ends = np.maximum(np.abs(path.dq(a)), np.abs(path.dq(b)))
+            count = a.size
+            # each derivative in one call over all the points (a spline call's overhead dominates)
+            ends = np.abs(path.dq(np.concatenate((a, b)))).reshape(2, count, -1).max(axis=0)
             # the third derivative at the ends, just inside them (at a knot, dddq gives one side's
             # value; the piece inside the interval has its own limit there) and in the middle
             inset = 1e-9 * h
-            third = np.abs(path.dddq(0.5 * (a + b)))
-            for x in (a, b, a + inset, b - inset):
-                third = np.maximum(third, np.abs(path.dddq(x)))
+            points = np.concatenate((0.5 * (a + b), a, b, a + inset, b - inset))
+            third = np.abs(path.dddq(points)).reshape(5, count, -1).max(axis=0)
             return ends + (h * h / 8.0)[:, None] * third
 
         q = _remembered(path.q)

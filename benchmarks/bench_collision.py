@@ -11,11 +11,18 @@ each:
 - the scene's collision model built (``Scene.cell``: once per robot);
 - the distances at the K samples only (every pair, no bound between samples);
 - ``scene.clearance(robot, path, s=grid)``: the same samples, then bisection
-  until the bound between samples is within 1 mm (the proved clearance);
+  until the bound between samples is within 1 mm (the proved clearance):
+  the broad phase (bounding spheres, one numpy forward-kinematics pass)
+  leaves to coal only the pairs it cannot prove far;
+- the same clearance with the broad phase off (``cell.spheres = None``:
+  every pair through coal, as before it), the peer of the row above;
+- the same clearance from 31 first samples (bisection where the bound
+  needs it): not the same grid, for comparison only;
 - ``cp.solve(robot, path, DPOptions(grid=K - 1))``: the DP on K grid points
   (projection included), what the clearance check guards.
 
-Prints the times, ms, the clearance's samples and the ratio clearance / DP;
+Prints the times, ms, the clearance's samples and the ratio clearance / DP
+(goal < 1) on the same grid;
 then the same path and obstacles with example-robot-data's UR5 meshes
 (convex hulls, self-collision pairs too), where it is installed.
 
@@ -85,6 +92,10 @@ def main() -> None:
     cell = scene.cell(robot)
     t_samples, values = best_of(lambda: cell.distances(path.q(grid)), args.repeat)
     t_clear, result = best_of(lambda: scene.clearance(robot, path, s=grid), args.repeat)
+    t_all, every = best_of(lambda: _all_pairs(obstacles(), None, robot).clearance(robot, path, s=grid),
+                           args.repeat)
+    coarse = np.linspace(0.0, 1.0, 31)
+    t_coarse, adaptive = best_of(lambda: scene.clearance(robot, path, s=coarse), args.repeat)
     options = cp.DPOptions(grid=args.samples - 1)
     cp.solve(robot, path, options)                 # compile the kernels first
     t_dp, dp = best_of(lambda: cp.solve(robot, path, options), args.repeat)
@@ -94,8 +105,14 @@ def main() -> None:
     print(f"  distances at the samples only  {1e3 * t_samples:8.2f} ms  (min {values.min():.4f} m)")
     print(f"  clearance (bound, 1 mm)        {1e3 * t_clear:8.2f} ms  ({result.n_samples} samples, "
           f"{result.status.value}, >= {result.distance:.4f} m, {result.pair})")
+    print(f"  clearance, every pair by coal  {1e3 * t_all:8.2f} ms  ({every.n_samples} samples, "
+          f"{every.status.value}, >= {every.distance:.4f} m, {every.pair})")
+    print(f"  clearance from 31 samples      {1e3 * t_coarse:8.2f} ms  ({adaptive.n_samples} samples, "
+          f"{adaptive.status.value}, >= {adaptive.distance:.4f} m, {adaptive.pair})")
     print(f"  DP solve, same grid            {1e3 * t_dp:8.2f} ms  ({dp.status.value}, {dp.duration:.3f} s)")
-    print(f"  clearance / DP                 {t_clear / t_dp:8.2f}")
+    ratio = t_clear / t_dp
+    print(f"  clearance / DP, same grid      {ratio:8.2f}  (goal < 1: {'met' if ratio < 1 else 'MISSED'}; "
+          f"every pair by coal / DP {t_all / t_dp:.2f})")
     _meshes(path, grid, args.repeat)
     if not args.no_ptp:
         _ptp_fixture(args.repeat)
@@ -160,11 +177,26 @@ def _meshes(path, grid, repeat):
     cell = scene.cell(robot)
     t_samples, values = best_of(lambda: cell.distances(path.q(grid)), repeat)
     t_clear, result = best_of(lambda: scene.clearance(robot, path, s=grid), repeat)
+    t_all, every = best_of(lambda: _all_pairs(obstacles(), urdf, robot).clearance(robot, path, s=grid), repeat)
     print(f"example-robot-data's UR5 meshes as convex hulls, {len(cell.pair_names)} pairs (self-collision too)")
     print(f"  build the collision model      {1e3 * t_build:8.2f} ms")
     print(f"  distances at the samples only  {1e3 * t_samples:8.2f} ms  (min {values.min():.4f} m)")
     print(f"  clearance (bound, 1 mm)        {1e3 * t_clear:8.2f} ms  ({result.n_samples} samples, "
           f"{result.status.value}, {result.distance:.4f} m, {result.pair})")
+    print(f"  clearance, every pair by coal  {1e3 * t_all:8.2f} ms  ({every.n_samples} samples, "
+          f"{every.status.value}, {every.distance:.4f} m, {every.pair})")
+
+
+_ALL_PAIRS = {}
+
+
+def _all_pairs(obstacle_list, urdf, robot):
+    """A scene whose broad phase is off (every pair through coal), built once per URDF."""
+    if urdf not in _ALL_PAIRS:
+        scene = Scene(obstacle_list, urdf=urdf)
+        scene.cell(robot).spheres = None
+        _ALL_PAIRS[urdf] = scene
+    return _ALL_PAIRS[urdf]
 
 
 def _built(scene, robot):

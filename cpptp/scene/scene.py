@@ -289,8 +289,8 @@ class Scene:
         assert sampler is not None
 
         def speeds(a: NDArray[np.float64], b: NDArray[np.float64]) -> NDArray[np.float64]:
-            qa, qda, qdda, _ = sampler.sample(a)
-            qb, qdb, qddb, _ = sampler.sample(b)
+            q_ab, qd_ab, qdd_ab, _ = sampler.sample(np.concatenate((a, b)))         # one call for both ends
+            (qa, qb), (qda, qdb), (qdda, qddb) = (np.split(v, 2) for v in (q_ab, qd_ab, qdd_ab))
             h = (b - a)[:, None]
             bound = np.maximum(np.abs(qda), np.abs(qdb)) + 0.5 * h * np.maximum(np.abs(qdda), np.abs(qddb))
             return np.maximum(bound, np.abs(qb - qa) / h)

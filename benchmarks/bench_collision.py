@@ -19,7 +19,9 @@ each:
 - the same clearance from 31 first samples (bisection where the bound
   needs it): not the same grid, for comparison only;
 - ``cp.solve(robot, path, DPOptions(grid=K - 1))``: the DP on K grid points
-  (projection included), what the clearance check guards.
+  (projection included), what the clearance check guards;
+- ``scene.audit(motion, robot)``: the DP's motion checked at 1 ms, with the
+  broad phase and with every pair through coal.
 
 Prints the times, ms, the clearance's samples and the ratio clearance / DP
 (goal < 1) on the same grid;
@@ -110,6 +112,10 @@ def main() -> None:
     print(f"  clearance from 31 samples      {1e3 * t_coarse:8.2f} ms  ({adaptive.n_samples} samples, "
           f"{adaptive.status.value}, >= {adaptive.distance:.4f} m, {adaptive.pair})")
     print(f"  DP solve, same grid            {1e3 * t_dp:8.2f} ms  ({dp.status.value}, {dp.duration:.3f} s)")
+    t_audit, audit = best_of(lambda: scene.audit(dp.trajectory, robot), args.repeat)
+    t_audit_all, _ = best_of(lambda: _all_pairs(obstacles(), None, robot).audit(dp.trajectory, robot), args.repeat)
+    print(f"  audit of its motion at 1 ms    {1e3 * t_audit:8.2f} ms  ({audit.n_samples} samples, "
+          f"{audit.status.value}; every pair by coal {1e3 * t_audit_all:.2f} ms)")
     ratio = t_clear / t_dp
     print(f"  clearance / DP, same grid      {ratio:8.2f}  (goal < 1: {'met' if ratio < 1 else 'MISSED'}; "
           f"every pair by coal / DP {t_all / t_dp:.2f})")

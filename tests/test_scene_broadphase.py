@@ -106,8 +106,9 @@ def test_fast_clearance_is_the_all_pairs_clearance_and_holds_against_dense_coal(
     grid = np.linspace(0.0, 1.0, 300)
     scene = Scene(OBSTACLES)
     fast = scene.check_path(ur5, path, safety_distance=0.05, s=grid)
-    active = np.asarray(scene.cell(ur5).geometry_data.activeCollisionPairs)
+    active = np.asarray(scene.cell(ur5).near_data.activeCollisionPairs)
     assert 0 < active.sum() < active.size / 2                   # coal saw only the near pairs
+    assert all(scene.cell(ur5).geometry_data.activeCollisionPairs)      # the cell's own data keeps them all
     reference = _all_pairs(Scene(OBSTACLES), ur5).check_path(ur5, path, safety_distance=0.05, s=grid)
     _same(fast, reference, scene, ur5, path)
     s, dense = _dense(scene, ur5, path)

@@ -48,13 +48,19 @@ class Cell:
     model, data : pinocchio.Model, pinocchio.Data
         The robot's kinematics (its own copy of the workspace).
     geometry, geometry_data : pinocchio.GeometryModel, pinocchio.GeometryData
-        Robot objects first, then one object per obstacle; the pairs checked.
+        Robot objects first, then one object per obstacle; the pairs checked
+        (every pair stays active in ``geometry_data``).
     pair_names : list of (str, str)
         Per pair: (link, obstacle) or (link, link) for a self-collision pair.
     pair_bounds : ndarray, shape (P, n_dof)
         ``C[a] + C[b]`` of :func:`cpptp.scene.links.speed_bounds` per pair
         (obstacles: 0), without the joints that carry both objects (they
         move the pair rigidly and leave its distance as it is).
+    spheres : Spheres or None
+        The broad phase (``None``: every pair goes through coal).
+    near_data : pinocchio.GeometryData or None
+        A second ``GeometryData`` (built on first use) whose active pairs
+        are the subset :meth:`distances` was last asked for.
     """
 
     model: Any
@@ -64,37 +70,44 @@ class Cell:
     pair_names: list[tuple[str, str]]
     pair_bounds: NDArray[np.float64]
     spheres: Spheres | None = None
+    near_data: Any = field(default=None, repr=False)
     _active: NDArray[np.bool_] | None = field(default=None, repr=False)
 
     def distances(self, q: NDArray[np.float64], pairs: NDArray[np.intp] | None = None) -> NDArray[np.float64]:
         """Signed distance, m, at configurations ``q`` (K, n) of ``pairs`` (indices; default all): (K, len(pairs)).
 
-        Only those pairs are active in the ``GeometryData``, so coal's GJK
-        runs on them alone.
+        A subset is evaluated in :attr:`near_data`, where only those pairs
+        are active, so coal's GJK runs on them alone.
         """
         import pinocchio
 
         q = np.atleast_2d(np.asarray(q, dtype=float))
         count = len(self.pair_names)
         chosen = np.arange(count) if pairs is None else np.asarray(pairs, dtype=np.intp)
-        active = np.zeros(count, dtype=bool)
-        active[chosen] = True
-        if self._active is None or not np.array_equal(active, self._active):
-            for index in range(count):
-                if active[index]:
-                    self.geometry_data.activateCollisionPair(index)
-                else:
-                    self.geometry_data.deactivateCollisionPair(index)
-            self._active = active
+        geometry_data = self.geometry_data
+        if chosen.size < count:
+            # a subset in the second GeometryData: the first keeps every pair for any other caller
+            if self.near_data is None:
+                self.near_data = pinocchio.GeometryData(self.geometry)
+            geometry_data = self.near_data
+            active = np.zeros(count, dtype=bool)
+            active[chosen] = True
+            if self._active is None or not np.array_equal(active, self._active):
+                for index in range(count):
+                    if active[index]:
+                        geometry_data.activateCollisionPair(index)
+                    else:
+                        geometry_data.deactivateCollisionPair(index)
+                self._active = active
         out = np.empty((q.shape[0], chosen.size))
         # a Python list of the results once: each item stays a reference into GeometryData's vector,
         # and reading through the list is 8x faster than indexing the bound vector per sample
-        every = list(self.geometry_data.distanceResults)
+        every = list(geometry_data.distanceResults)
         results = [every[index] for index in chosen]
         size = len(results)
         distance = operator.attrgetter("min_distance")
         for row, config in enumerate(q):
-            pinocchio.computeDistances(self.model, self.data, self.geometry, self.geometry_data, config)
+            pinocchio.computeDistances(self.model, self.data, self.geometry, geometry_data, config)
             out[row] = np.fromiter(map(distance, results), float, size)
         return out
 

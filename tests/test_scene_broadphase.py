@@ -154,11 +154,13 @@ def test_self_collision_pairs_are_still_checked(ur5):
     scene = Scene(OBSTACLES, self_collision=True)
     coarse = np.array([0.0, 0.3, 0.7, 1.0])
     result = scene.clearance(ur5, path, s=coarse, tolerance=1e-3)
+    cell = scene.cell(ur5)
+    kept = [cell.pair_names[p] for p in np.flatnonzero(np.asarray(cell.near_data.activeCollisionPairs))]
+    assert result.pair in kept and len(kept) < len(cell.pair_names) / 2       # the far obstacles left out
     reference = _all_pairs(Scene(OBSTACLES, self_collision=True), ur5).clearance(ur5, path, s=coarse,
                                                                                  tolerance=1e-3)
     _same(result, reference, scene, ur5, path)
     s, dense = _dense(scene, ur5, path)
-    cell = scene.cell(ur5)
     closest = cell.pair_names[int(np.argmin(dense.min(axis=0)))]
     assert closest[1] not in {o.name for o in OBSTACLES}                 # a link against a link
     assert result.pair == closest

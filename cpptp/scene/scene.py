@@ -20,7 +20,7 @@ Examples
 from __future__ import annotations
 
 import os
-from collections.abc import Sequence
+from collections.abc import Callable, Sequence
 from dataclasses import dataclass
 
 import numpy as np
@@ -252,16 +252,19 @@ class Scene:
 
         def speeds(a: NDArray[np.float64], b: NDArray[np.float64]) -> NDArray[np.float64]:
             h = b - a
-            ends = np.maximum(np.abs(path.dq(a)), np.abs(path.dq(b)))
+            count = a.size
+            # each derivative in one call over all the points (a spline call's overhead dominates)
+            ends = np.abs(path.dq(np.concatenate((a, b)))).reshape(2, count, -1).max(axis=0)
             # the third derivative at the ends, just inside them (at a knot, dddq gives one side's
             # value; the piece inside the interval has its own limit there) and in the middle
             inset = 1e-9 * h
-            third = np.abs(path.dddq(0.5 * (a + b)))
-            for x in (a, b, a + inset, b - inset):
-                third = np.maximum(third, np.abs(path.dddq(x)))
+            points = np.concatenate((0.5 * (a + b), a, b, a + inset, b - inset))
+            third = np.abs(path.dddq(points)).reshape(5, count, -1).max(axis=0)
             return ends + (h * h / 8.0)[:, None] * third
 
-        found = refine(lambda x: cell.distances(path.q(x)), speeds, cell.pair_bounds, grid, tol, safety, budget)
+        q = _remembered(path.q)
+        found = refine(lambda x, pairs: cell.distances(q(x), pairs), speeds, cell.pair_bounds, grid, tol,
+                       safety, budget, lambda x: cell.sphere_bounds(q(x)))
         return clearance_result(found, cell, safety, tol, "s")
 
     def audit(self, trajectory: Trajectory, robot: object, dt: float = 1e-3, safety_distance: float = 0.0,
@@ -286,15 +289,28 @@ class Scene:
         assert sampler is not None
 
         def speeds(a: NDArray[np.float64], b: NDArray[np.float64]) -> NDArray[np.float64]:
-            qa, qda, qdda, _ = sampler.sample(a)
-            qb, qdb, qddb, _ = sampler.sample(b)
+            q_ab, qd_ab, qdd_ab, _ = sampler.sample(np.concatenate((a, b)))         # one call for both ends
+            (qa, qb), (qda, qdb), (qdda, qddb) = (np.split(v, 2) for v in (q_ab, qd_ab, qdd_ab))
             h = (b - a)[:, None]
             bound = np.maximum(np.abs(qda), np.abs(qdb)) + 0.5 * h * np.maximum(np.abs(qdda), np.abs(qddb))
             return np.maximum(bound, np.abs(qb - qa) / h)
 
-        found = refine(lambda t: cell.distances(sampler.sample(t)[0]), speeds, cell.pair_bounds, times, tol,
-                       safety, budget)
+        q = _remembered(lambda t: sampler.sample(t)[0])
+        found = refine(lambda t, pairs: cell.distances(q(t), pairs), speeds, cell.pair_bounds, times, tol,
+                       safety, budget, lambda t: cell.sphere_bounds(q(t)))
         return clearance_result(found, cell, safety, tol, "t")
+
+
+def _remembered(configurations: Callable[[NDArray[np.float64]], NDArray[np.float64]],
+                ) -> Callable[[NDArray[np.float64]], NDArray[np.float64]]:
+    """``configurations`` that answers the same array object (the broad phase's, then coal's) once."""
+    last: list[tuple[NDArray[np.float64], NDArray[np.float64]]] = []
+
+    def q(x: NDArray[np.float64]) -> NDArray[np.float64]:
+        if not last or last[0][0] is not x:
+            last[:] = [(x, configurations(x))]
+        return last[0][1]
+    return q
 
 
 def _grid(s: ArrayLike | None, path: Path) -> NDArray[np.float64]:
@@ -314,7 +330,7 @@ def clearance_result(found: Refined, cell: Cell, safety: float, tolerance: float
     row, column = np.unravel_index(int(np.argmin(found.distances)), found.distances.shape)
     sampled = float(found.distances[row, column])
     where = float(found.x[row])
-    pair = cell.pair_names[int(column)]
+    pair = cell.pair_names[int(found.pairs[column])]
     unit = " s" if axis == "t" else ""
     at = f"{pair[0]!r} and {pair[1]!r} at {axis} = {where:.6g}{unit}"
     bound_text = f"clearance >= {found.lower:.6g} m proved between samples"

@@ -24,6 +24,7 @@ from typing import Any
 import numpy as np
 from numpy.typing import NDArray
 
+from ..robots.link_segments import link_segments
 from ..robots.packages import default_package_dirs
 from ..robots.pinocchio_robot import PinocchioRobot
 from ..rotations import rotation_z_to
@@ -77,20 +78,9 @@ def capsule_geometry(model: Any, radius: float) -> Any:
     import pinocchio
 
     geometry = pinocchio.GeometryModel()
-    for joint in range(model.njoints):
-        ends = [np.array(model.jointPlacements[child].translation) for child in range(1, model.njoints)
-                if model.parents[child] == joint]
-        link_frame = None
-        for frame in model.frames:
-            if frame.parentJoint != joint or frame.type == pinocchio.FrameType.JOINT:
-                continue
-            if link_frame is None and frame.type == pinocchio.FrameType.BODY:
-                link_frame = frame
-            if frame.type in (pinocchio.FrameType.FIXED_JOINT, pinocchio.FrameType.BODY):
-                ends.append(np.array(frame.placement.translation))
-        frame_id = model.getFrameId(link_frame.name) if link_frame is not None else 0
-        link_name = link_frame.name if link_frame is not None else model.names[joint]
-        segments = [end for end in ends if np.linalg.norm(end) > 1e-9]
+    for link in link_segments(model):
+        joint, frame_id, link_name = link.joint, link.frame, link.name
+        segments = link.ends
         if not segments and joint > 0:
             segments = [np.zeros(3)]     # a link with no extent: a sphere at its origin
         for index, end in enumerate(segments):

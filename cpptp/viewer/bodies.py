@@ -28,6 +28,7 @@ from typing import Any
 import numpy as np
 from numpy.typing import NDArray
 
+from ..robots.link_segments import link_segments
 from ..robots.packages import default_package_dirs
 from ..robots.pinocchio_robot import PinocchioRobot
 from ..robots.planar import Planar2DoF
@@ -174,22 +175,11 @@ def _stick_geometry(model: Any, radius: float) -> Any:
     import pinocchio
 
     geometry = pinocchio.GeometryModel()
-    for joint in range(model.njoints):
-        ends = [np.array(model.jointPlacements[child].translation) for child in range(1, model.njoints)
-                if model.parents[child] == joint]
-        link = None
-        for frame in model.frames:
-            if frame.parentJoint != joint or frame.type == pinocchio.FrameType.JOINT:
-                continue
-            if link is None and frame.type == pinocchio.FrameType.BODY:
-                link = frame
-            if frame.type in (pinocchio.FrameType.FIXED_JOINT, pinocchio.FrameType.BODY):
-                ends.append(np.array(frame.placement.translation))
-        frame_id = model.getFrameId(link.name) if link is not None else 0
-        name = link.name if link is not None else model.names[joint]
+    for link in link_segments(model):
+        joint, frame_id, name = link.joint, link.frame, link.name
         unique: list[NDArray[np.float64]] = []
-        for end in ends:
-            if np.linalg.norm(end) > 1e-9 and all(np.linalg.norm(end - seen) > 1e-9 for seen in unique):
+        for end in link.ends:
+            if all(np.linalg.norm(end - seen) > 1e-9 for seen in unique):
                 unique.append(end)
         for index, end in enumerate(unique):
             pose = pinocchio.SE3(rotation_z_to(end), end / 2.0)

@@ -62,3 +62,13 @@ def test_no_hint_without_gripper_like_joints(tmp_path):
         cp.solve(arm, JointPath([np.zeros(6), np.full(6, 0.3)]))
     assert "locked_joints" not in str(exc.value)
     assert load("ur5").gripper_joints() == ()
+
+
+def test_a_gripper_short_of_the_missing_joints_says_locking_it_is_not_enough(gripper_arm):
+    """Five joints on the 8-joint arm: locking the two fingers leaves six, and the message says so."""
+    path = JointPath([np.zeros(5), np.full(5, 0.3)])
+    with pytest.raises(CpptpValueError) as exc:
+        cp.solve(gripper_arm, path)
+    message = str(exc.value)
+    assert "'hand_left', 'hand_right'" in message
+    assert "that leaves 6 joints, the path has 5: other joints must be locked too" in message

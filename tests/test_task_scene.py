@@ -86,24 +86,6 @@ def test_compare_reports_the_straight_paths_collision_with_the_pair(tmp_path):
     assert "clearance" in table[0].split(",") and "constraint_violated" in table[1]
 
 
-def test_rows_that_do_not_avoid_obstacles_are_not_run(task, monkeypatch):
-    """A method outside SCENE_METHODS is not run on a task with obstacles (every row avoids them now, so
-    the OCP rows are taken out of the set here to check the mechanism)."""
-    import cpptp.compare.runner as runner
-    import cpptp.ocp
-
-    def refuse(*args, **kwargs):
-        raise AssertionError("an OCP ran on a task with obstacles")
-
-    monkeypatch.setattr(cpptp.ocp, "prepare", refuse)
-    methods = [ComparisonMethod.OCP, ComparisonMethod.OCP_HYBRID]
-    monkeypatch.setattr(runner, "SCENE_METHODS", runner.SCENE_METHODS - set(methods))
-    table = compare(task, methods=methods, replay_dt=None)
-    for row in table.rows:
-        assert row.status is Status.FAILED and not row.ok and row.result is None, row
-        assert row.message.startswith(f"not supported: the {row.method.value} row does not avoid obstacles")
-
-
 def test_the_ptp_row_goes_around_the_fixture(task, ur5):
     """The straight path collides (test above); the PtP row's motion keeps the safety distance at every 1 ms."""
     (row,) = compare(task, methods=[ComparisonMethod.PTP], replay_dt=None).rows
@@ -208,12 +190,10 @@ def test_a_task_without_a_cell_has_no_scene():
 @pytest.mark.parametrize("method, target", [(ComparisonMethod.PTP, "cpptp.ptp.solve"),
                                             (ComparisonMethod.PTP_MULTISTART, "cpptp.ptp.multistart"),
                                             (ComparisonMethod.OCP, "cpptp.ocp.prepare")])
-def test_switching_a_row_on_hands_its_solver_the_scene(task, monkeypatch, method, target):
-    """The plumbing the PtP and OCP slices switch on: once a method is in SCENE_METHODS, its solver call
-    gets ``scene=`` and ``safety_distance=`` (a stand-in solver records them and stops the row)."""
+def test_each_row_hands_its_solver_the_scene(task, monkeypatch, method, target):
+    """Every row's solver call gets the task's ``scene=`` and ``safety_distance=`` (a stand-in solver
+    records them and stops the row)."""
     import importlib
-
-    import cpptp.compare.runner as runner
 
     module, name = target.rsplit(".", 1)
     seen = {}
@@ -223,7 +203,6 @@ def test_switching_a_row_on_hands_its_solver_the_scene(task, monkeypatch, method
         raise RuntimeError("recorded")
 
     monkeypatch.setattr(importlib.import_module(module), name, record)
-    monkeypatch.setattr(runner, "SCENE_METHODS", runner.SCENE_METHODS | {method})
     (row,) = compare(task, methods=[method], replay_dt=None).rows
     assert row.status is Status.FAILED and "recorded" in row.message
     assert seen["scene"] is task.scene and seen["safety_distance"] == SAFETY_DISTANCE

@@ -62,7 +62,7 @@ def test_a_waypoint_task_times_the_list_inside_its_tube_and_clear_of_the_fixture
         assert motion.audit(ur5).ok
         _, (q, qd, _, _) = _sampled(motion)
         assert _distance_to_polyline(q, waypoints).max() <= d + 1e-9
-        clearance = min(min(scene.distances(ur5, x).values()) for x in q[::5])
+        clearance = min(min(scene.distances(ur5, x).values()) for x in q)      # every 1 ms sample
         assert clearance >= SAFETY_DISTANCE
         assert row.clearance >= SAFETY_DISTANCE
     # the stops: at rest on every waypoint; the blends are faster, never slower

@@ -215,3 +215,40 @@ def test_a_detour_through_the_fixture_cell_clears_it_blended_and_stopping():
         assert res.ok, res.message
         audit = res.trajectory.audit(robot, scene=scene, safety_distance=SAFETY_DISTANCE)
         assert audit.ok and audit.clearance.distance >= SAFETY_DISTANCE, audit
+
+
+def test_a_join_that_breaks_the_jerk_limit_is_limits_exceeded():
+    """Each section ends at rest, but its acceleration does not: at a join it jumps from one section's
+    last value to the next one's first, which only the joined motion shows (review of issue 20)."""
+    from cpptp.cp import DPOptions, solve_sections
+
+    robot = load("ur5", max_joint_jerk=4e4)
+    path = WaypointPath([[0.0, -1.2, 1.6, -1.6, -1.57, 0.0], [0.6, -1.0, 1.4, -1.6, -1.57, 0.0],
+                         [1.2, -1.2, 1.6, -1.6, -1.57, 0.0]], max_deviation=0.0)
+    res = solve_sections(robot, path, DPOptions(grid=200, period=1e-3))
+    assert all(section.ok for section in res.sections)        # each section alone keeps the limit
+    audit = res.trajectory.audit(robot, period=1e-3)
+    assert not audit.ok                                        # the joined motion does not
+    assert res.status is Status.LIMITS_EXCEEDED and not res.ok, res.message
+    assert "jerk limit of joint 0" in res.message
+
+
+def test_a_pinned_waypoint_on_a_straight_line_is_still_a_stop():
+    """The path runs straight through it, but a pinned waypoint is passed at rest: cp.solve refuses the
+    path (it would pass at speed) and solve_sections stops there (review of issue 20)."""
+    from cpptp.cp import DPOptions, solve_sections
+
+    ur5 = load("ur5")
+    # exactly collinear (a float midpoint turns by round-off, which already made it a stop)
+    a, b = np.array([0.0, -1.5, 1.5, -1.5, -1.5, 0.0]), np.array([1.0, -1.0, 1.0, -1.0, -1.0, 0.5])
+    path = WaypointPath([a, 0.5 * (a + b), b], max_deviation=0.05, pinned=[1])
+    assert not path._turns[1]
+    assert path.stops == (1,) and path.continuity_order == 0
+    with pytest.raises(CpptpValueError, match="solve_sections"):
+        cp.solve(ur5, path)
+    res = solve_sections(ur5, path, DPOptions(grid=300))
+    assert res.ok, res.message
+    t = np.linspace(0.0, res.trajectory.duration, 20001)
+    q, qd = res.trajectory.sampler.sample(t)[:2]
+    k = np.argmin(np.linalg.norm(q - 0.5 * (a + b), axis=1))
+    assert np.linalg.norm(q[k] - 0.5 * (a + b)) < 1e-6 and np.linalg.norm(qd[k]) < 1e-2

@@ -24,8 +24,8 @@ from __future__ import annotations
 
 from .measure import AUDIT_DT, REPLAY_DT, REPLAY_DT_FLOOR, Measurements, measure, replay
 from .path_record import PathRecord
-from .runner import SCENE_METHODS, compare
+from .runner import compare
 from .table import COLUMNS, Comparison, ComparisonRow
 
-__all__ = ["compare", "SCENE_METHODS", "Comparison", "ComparisonRow", "COLUMNS", "PathRecord", "Measurements", "measure", "replay",
+__all__ = ["compare", "Comparison", "ComparisonRow", "COLUMNS", "PathRecord", "Measurements", "measure", "replay",
            "AUDIT_DT", "REPLAY_DT", "REPLAY_DT_FLOOR"]

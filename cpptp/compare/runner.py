@@ -38,7 +38,7 @@ if TYPE_CHECKING:
     from ..scene import Scene
     from .table import MethodResult
 
-__all__ = ["compare", "SCENE_METHODS"]
+__all__ = ["compare"]
 
 #: Grid of the warm-up solve: coarse, since it only has to load the DP kernels.
 _WARM_UP_GRID = 20
@@ -47,16 +47,6 @@ _PTP_EXTRA_SOLVES = 1
 #: DP solves of a multi-start beyond its runs' evaluations: its own initial path, the best
 #: path rebuilt, and the re-solve on the final grid.
 _MULTISTART_EXTRA_SOLVES = 3
-
-#: The methods whose rows avoid the obstacles of a task's ``[[obstacles]]``: their solver calls
-#: take ``scene=`` and ``safety_distance=`` (:meth:`_Methods.scene_keywords`).  On a task with a
-#: scene, every other method's row is "not supported" (:func:`_not_supported_row`) instead of a
-#: motion that ignores the obstacles.  Switching a method on is adding it here: its calls already
-#: pass the keywords (``ptp.solve``/``multistart``: PtP, multi-start and time–energy rows;
-#: ``ocp.prepare``: the OCP rows; the hybrid OCP needs both its PtP guess and its OCP).
-SCENE_METHODS = frozenset({ComparisonMethod.DP_INITIAL, ComparisonMethod.PTP, ComparisonMethod.PTP_MULTISTART,
-                           ComparisonMethod.PTP_TIME_ENERGY, ComparisonMethod.OCP, ComparisonMethod.OCP_HYBRID,
-                           ComparisonMethod.OCP_TIME_ENERGY})
 
 
 @dataclass(frozen=True, eq=False)
@@ -81,7 +71,7 @@ class _Setup:
     replay_dt: float | None
     #: The task's ``[limits.tool]``: held by the DP and PtP rows and checked by every row's audit.
     tool_limits: ToolLimits | None = None
-    #: The task's work cell (None without ``[[obstacles]]``): held by :data:`SCENE_METHODS`, audited in every row.
+    #: The task's work cell (None without ``[[obstacles]]``): every row avoids it and is audited against it.
     scene: Scene | None = None
     #: How far every link keeps from every obstacle, m.
     safety_distance: float = 0.0
@@ -153,22 +143,6 @@ def _failed_row(setup: _Setup, method: ComparisonMethod, exc: Exception) -> Comp
                          robot_time=float(setup.robot_time), timing=None, guess_time=nan, end_to_end_time=nan,
                          solves=0, iterations=0, audit_worst=nan, replay_error=nan,
                          message=f"{type(exc).__name__}: {exc}")
-
-
-def _not_supported_row(setup: _Setup, method: ComparisonMethod) -> ComparisonRow:
-    """The row of a method outside :data:`SCENE_METHODS` on a task with a scene: not run, ``Status.FAILED``.
-
-    Its solver would plan as if the cell were empty; a motion through the
-    fixture with status ok is what this row must never show.
-    """
-    nan = float("nan")
-    return ComparisonRow(task=setup.task.name, method=method, status=Status.FAILED, ok=False, solver_status=None,
-                         duration=nan, search_duration=nan, cost=nan, energy=nan, control_energy=nan,
-                         robot_time=float(setup.robot_time), timing=None, guess_time=nan, end_to_end_time=nan,
-                         solves=0, iterations=0, audit_worst=nan, replay_error=nan,
-                         message=f"not supported: the {method.value} row does not avoid obstacles yet, and the "
-                                 f"task has [[obstacles]]; not run (rows that avoid them: "
-                                 f"{sorted(m.value for m in SCENE_METHODS)})")
 
 
 def _ptp_solves(res: PtPResult) -> int:
@@ -288,18 +262,12 @@ class _Methods:
         return self.setup.variables
 
     def scene_keywords(self) -> dict[str, Any]:
-        """``scene=`` and ``safety_distance=`` for a solver call of a row in :data:`SCENE_METHODS` ({} without a scene).
-
-        :meth:`run` runs no other row on a task with a scene, so a solver
-        that does not take them yet never sees them.
-        """
+        """``scene=`` and ``safety_distance=`` for a row's solver call ({} without a scene)."""
         s = self.setup
         return {} if s.scene is None else {"scene": s.scene, "safety_distance": s.safety_distance}
 
     def run(self, method: ComparisonMethod) -> ComparisonRow:
         """The row of ``method``; one that breaks down is a row with status ``error``."""
-        if self.setup.scene is not None and method not in SCENE_METHODS:
-            return _not_supported_row(self.setup, method)
         try:
             return self._handlers[method](method)
         except CpptpValueError:

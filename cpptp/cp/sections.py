@@ -25,6 +25,7 @@ from ..errors import CpptpValueError
 from ..keywords import checked_keywords
 from ..paths.base import Path, check_path
 from ..paths.waypoints import WaypointPath
+from ..rate_audit import rate_refusal
 from ..result import Timing
 from ..robots.base import Robot
 from ..samplers import Sampler, Samples
@@ -51,13 +52,17 @@ class SectionsResult:
     Attributes
     ----------
     status : cpptp.Status
-        ``OK`` where every section is; else the first failing section's status.
+        ``OK`` where every section is and the joined motion keeps the robot's
+        jerk and torque-rate limits; ``LIMITS_EXCEEDED`` where it does not (at
+        a join the acceleration jumps from one section's end to the next one's
+        start: ``trajectory`` and ``duration`` are kept, ``message`` says
+        where); else the first failing section's status.
     message : str
         What happened; a failure names the section (its index and its ``s``).
     solver_status : str
         ``""`` (cpptp's own DP).
     duration : float
-        ``t_e``, the sum of the sections' durations, s (``nan`` unless ok).
+        ``t_e``, the sum of the sections' durations, s (``nan`` where a section failed).
     cost : float
         The sum of the sections' costs, s (``nan`` unless ok).
     trajectory : Trajectory or None
@@ -216,10 +221,15 @@ def solve_sections(robot: Robot, path: Path | Sequence[Path], options: DPOptions
                                   message=f"section {k} of {len(paths)}: {res.message}", trajectory=None,
                                   timing=timing, sections=tuple(results))
     trajectory = _joined(results)
+    status, message = Status.OK, f"{len(paths)} section{'s' if len(paths) != 1 else ''} timed rest to rest"
+    # each section's rates were checked against rest at its ends; at a join the acceleration jumps
+    # from one section's last value to the next one's first, which only the joined motion shows
+    rates = rate_refusal(trajectory, robot, options.period, "cp.solve_sections' DP")
+    if rates is not None:
+        status, message = Status.LIMITS_EXCEEDED, f"{message}, but {rates} (DPOptions.jerk_steps plans with them)"
     setup = sum(r.timing.setup for r in results)
     total = time.perf_counter() - t_start
     timing = Timing(build=0.0, setup=setup, solve=total - setup, total=total)
-    return SectionsResult(status=Status.OK, solver_status="", duration=float(sum(r.duration for r in results)),
+    return SectionsResult(status=status, solver_status="", duration=float(sum(r.duration for r in results)),
                           cost=float(sum(r.cost for r in results)), trajectory=trajectory, timing=timing,
-                          message=f"{len(paths)} section{'s' if len(paths) != 1 else ''} timed rest to rest",
-                          sections=tuple(results))
+                          message=message, sections=tuple(results))

@@ -267,8 +267,8 @@ class WaypointPath(Path):
 
     @property
     def continuity_order(self) -> float:
-        """3 with a blended corner (``q''''`` jumps at the blend ends), 0 with a stop at a corner."""
-        if any(self._turns[i] for i in self.stops):
+        """3 with a blended corner (``q''''`` jumps at the blend ends), 0 with a stop (a corner or not)."""
+        if self.stops:     # at rest there, even where the path runs straight on: cp.solve_sections
             return 0
         return 3 if bool(np.any(self._turns & (self.blend_lengths > 0.0))) else math.inf
 

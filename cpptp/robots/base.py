@@ -405,8 +405,11 @@ def joint_count_hint(robot: object, count: int) -> str:
         k = names.index(joint)
         values[joint] = 0.0 if lower is None or upper is None else float(min(max(0.0, lower[k]), upper[k]))
     listed = ", ".join(f"{j!r}: {v!r}" for j, v in values.items())
+    # fewer gripper-like joints than the path lacks: locking them is not the whole fix, say so
+    short = ("" if len(extra) == n_dof - count else
+             f" (that leaves {n_dof - len(extra)} joints, the path has {count}: other joints must be locked too)")
     return (f"; its joints {', '.join(map(repr, extra))} look like a gripper's (at the end of the chain): "
-            f"load the robot with locked_joints={{{listed}}}")
+            f"load the robot with locked_joints={{{listed}}}{short}")
 
 
 def check_robot(name: str, value: object, error: ErrorType = CpptpValueError) -> Robot:

@@ -992,6 +992,9 @@ CASES = [
         c.arm, ocp.MinimumTime(START, GOAL), ocp.Collocation(N=10), starts=1,
         scene=scene.Scene([scene.Sphere(radius=0.1, position=(0, 0, 1))])),
      scene.SceneError, ["robot", "'planar2dof'", "Pinocchio"]),
+    # -- issue 18 leftovers: a batch without the replay, the Parquet copy --
+    ("batch replay_dt text", lambda c: batch.run([], replay_dt="fast"), CpptpValueError, ["replay_dt", "'fast'"]),
+    ("batch replay_dt nan", lambda c: batch.run([], replay_dt=NAN), CpptpValueError, ["replay_dt", "nan"]),
 ]
 
 

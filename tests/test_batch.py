@@ -8,6 +8,7 @@ written, so exactly), the wall-time columns aside.
 
 from __future__ import annotations
 
+import importlib.util
 import json
 import os
 import signal
@@ -20,8 +21,8 @@ from pathlib import Path
 import pytest
 
 from cli_run import SEED_TASK, run as cli
-from cpptp.batch import (TABLE, TABLE_COLUMNS, BatchTableError, BatchTask, ResultTable, random_tasks, read_table,
-                         run, task_files)
+from cpptp.batch import (PARQUET, TABLE, TABLE_COLUMNS, BatchTableError, BatchTask, ResultTable, random_tasks,
+                         read_table, run, task_files, task_key)
 from cpptp.batch import runner as batch_runner
 from cpptp.compare import COLUMNS
 
@@ -164,6 +165,29 @@ def test_a_resumed_batch_runs_only_the_missing_tasks(tmp_path, monkeypatch):
     assert ran == ["arm2", "arm0"] and third.ran == 1 and len(third.rows) == 4
 
 
+def test_a_batch_without_replay_keys_its_rows_apart_from_one_with_replay(tmp_path):
+    files = [_task_file(tmp_path, f"arm{k}") for k in range(2)]
+    out = tmp_path / "out"
+    replayed = run(files, out=out)
+    # the default setting's keys are those of the tables written before the replay was part of the key
+    assert [r["batch_key"] for r in replayed.rows] == [task_key(f.read_bytes()) for f in files]
+    assert all(float(r["replay_error"]) < 1e-6 for r in replayed.rows)
+    bare = run(files, out=out, replay_dt=None)
+    # the other setting is another task: run again, not skipped as done, and its rows have no replay
+    assert bare.ran == 2 and bare.skipped == 0 and len(bare.rows) == 4
+    new = bare.rows[2:]
+    assert all(r["replay_error"] == "" and float(r["audit_worst"]) <= 1.0 + 1e-9 and r["ok"] == "True"
+               for r in new)
+    assert not {r["batch_key"] for r in new} & {r["batch_key"] for r in replayed.rows}
+    assert [r["duration"] for r in new] == [r["duration"] for r in replayed.rows]      # the same motions
+    # and each setting resumes its own rows
+    assert run(files, out=out, replay_dt=None).skipped == 2 and run(files, out=out).skipped == 2
+    # another step is another setting too (a key apart from both), without running a replay at 0.1 ms
+    [item] = task_files(files[:1])
+    assert item.for_replay(1e-4).key not in {item.key, item.for_replay(None).key, item.for_replay(2e-4).key}
+    assert read_table(out / TABLE)[:4] == bare.rows
+
+
 def test_a_torn_tail_is_dropped_and_cut_before_the_next_append(tmp_path):
     def row(task, method, n):
         return {**{c: "" for c in COLUMNS}, "task": task, "method": method, "status": "ok", "ok": True,
@@ -202,15 +226,6 @@ def test_out_holds_only_the_table(tmp_path):
     assert (tmp_path / "elsewhere.csv").read_text() == "x"
 
 
-def test_without_pyarrow_the_parquet_copy_is_skipped_with_a_message(serial):
-    try:
-        import pyarrow.parquet as pq
-    except ImportError:
-        assert serial.parquet is None and "pyarrow is not installed" in serial.message
-    else:
-        assert pq.read_table(serial.parquet).num_rows == len(serial.rows)
-
-
 def test_the_command_end_to_end(tmp_path):
     folder = tmp_path / "tasks"
     folder.mkdir()
@@ -221,7 +236,22 @@ def test_the_command_end_to_end(tmp_path):
     summary = json.loads(res.stdout)
     assert summary["ok"] and summary["ran"] == 2 and summary["rows"] == 2
     assert sorted(r["task"] for r in read_table(tmp_path / "out" / TABLE)) == ["arm0", "single"]
-    assert sorted(p.name for p in (tmp_path / "out").iterdir()) == [TABLE]
+    # the table and, where pyarrow is installed (the test extra has it), its Parquet copy; nothing else
+    copy = [PARQUET] if importlib.util.find_spec("pyarrow") is not None else []
+    assert sorted(p.name for p in (tmp_path / "out").iterdir()) == sorted([TABLE, *copy])
+
+
+def test_the_command_without_replay_and_then_with_it(tmp_path):
+    single = _task_file(tmp_path, "single")
+    bare = cli("batch", single, "--no-replay", "--out", tmp_path / "out", "--json")
+    assert bare.returncode == 0, bare.stderr
+    assert json.loads(bare.stdout)["ran"] == 1
+    [row] = read_table(tmp_path / "out" / TABLE)
+    assert row["replay_error"] == "" and row["audit_worst"] != "" and row["ok"] == "True"
+    replayed = cli("batch", single, "--out", tmp_path / "out", "--json")
+    assert replayed.returncode == 0, replayed.stderr
+    assert json.loads(replayed.stdout)["ran"] == 1 and json.loads(replayed.stdout)["skipped"] == 0
+    assert [r["replay_error"] != "" for r in read_table(tmp_path / "out" / TABLE)] == [False, True]
 
 
 def test_the_command_refuses_random_flags_without_random(tmp_path):

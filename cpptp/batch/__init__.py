@@ -4,9 +4,11 @@
 :func:`cpptp.compare.compare`, each task on a ``concurrent.futures.Executor``
 (a ``ProcessPoolExecutor``, a Dask ``distributed.Client``), and appends each
 task's rows (the columns of :data:`cpptp.compare.COLUMNS`, one row per task
-and method, and the task's key) to ``results.csv`` as it finishes.  A task
+and method, and the task's key) to ``results.csv`` as it finishes, and at the
+end writes the whole table as ``results.parquet`` (typed columns) where
+pyarrow is installed (``pip install 'cpptp[parquet]'``).  A task
 that raises is an error row; a task the table already holds (the same
-content, cpptp version and grid overrides) is skipped, so a batch that was
+content, cpptp version, grid overrides and replay setting) is skipped, so a batch that was
 interrupted resumes::
 
     from cpptp.batch import random_tasks, run
@@ -22,10 +24,10 @@ from __future__ import annotations
 
 from .items import BatchTask, cpptp_version, task_files, task_key
 from .random_tasks import RANDOM_METHODS, random_tasks
-from .runner import PARQUET, BatchResult, run, run_task
-from .table import (BATCH_COLUMNS, NOT_RUN, TABLE, TABLE_COLUMNS, BatchTableError, ResultTable, not_run,
-                    read_table)
+from .runner import BatchResult, run, run_task
+from .table import (BATCH_COLUMNS, NOT_RUN, PARQUET, TABLE, TABLE_COLUMNS, BatchTableError, ResultTable, not_run,
+                    parquet_types, read_table, write_parquet)
 
 __all__ = ["run", "run_task", "BatchResult", "BatchTask", "task_files", "task_key", "cpptp_version",
            "random_tasks", "RANDOM_METHODS", "read_table", "not_run", "NOT_RUN", "ResultTable", "BatchTableError",
-           "TABLE", "PARQUET", "BATCH_COLUMNS", "TABLE_COLUMNS"]
+           "TABLE", "PARQUET", "BATCH_COLUMNS", "TABLE_COLUMNS", "parquet_types", "write_parquet"]

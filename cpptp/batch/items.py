@@ -5,7 +5,12 @@ process that plans the batch), and a file that cannot be read or checked
 is a task that fails, an error row, not the end of the batch.  The key is
 the SHA-256 of the task file's bytes, the cpptp version and any grid
 overrides, so that an edited file, another cpptp or another grid runs
-again and an unchanged one is skipped.
+again and an unchanged one is skipped.  A batch run with another replay
+step than :data:`cpptp.compare.REPLAY_DT`, or none (``--no-replay``), keys
+each task by the key and that setting (:meth:`BatchTask.for_replay`): its
+rows are other rows (``replay_error`` empty without a replay), so a table
+never takes them for the default run's, and the default keys stay those of
+tables written before the setting was part of the key.
 """
 
 from __future__ import annotations
@@ -21,6 +26,7 @@ from pathlib import Path
 from typing import Any
 
 from .. import validation as check
+from ..compare import REPLAY_DT
 from ..errors import CpptpValueError
 from ..keywords import checked_keywords
 from ..tasks import Task, TaskFileError, parse_task
@@ -77,6 +83,19 @@ class BatchTask:
     source: str
     task: Task | None
     error: str = ""
+
+    def for_replay(self, replay_dt: float | None) -> BatchTask:
+        """This task keyed for a batch whose replay step is ``replay_dt`` s (None: no replay).
+
+        At the default step (:data:`cpptp.compare.REPLAY_DT`) it is this task, its key unchanged;
+        else the key is the SHA-256 of this key and ``replay_dt``, so that rows made with another
+        replay setting are another task's, run again rather than skipped or mixed in.
+        """
+        if replay_dt is not None and not isinstance(replay_dt, bool) and replay_dt == REPLAY_DT:
+            return self
+        h = hashlib.sha256(self.key.encode())
+        h.update(b"\0replay_dt " + json.dumps(replay_dt).encode())
+        return dataclasses.replace(self, key=h.hexdigest())
 
     @classmethod
     def from_mapping(cls, data: Mapping[str, Any], source: str) -> BatchTask:

@@ -24,21 +24,15 @@ from ..errors import CpptpValueError
 from ..interrupts import raise_if_interrupted
 from ..keywords import checked_keywords
 from ..status import Status
-from ..trajectory_files import FilePath, atomic_write
+from ..trajectory_files import FilePath
 from .items import BatchTask, task_files
-from .table import NOT_RUN, TABLE, TABLE_COLUMNS, ResultTable
+from .table import NOT_RUN, PARQUET, TABLE, BatchTableError, ResultTable, write_parquet
 
 if TYPE_CHECKING:
     from ..ptp.multistart import RunExecutor
     from ..tasks import Task
 
-__all__ = ["run", "run_task", "BatchResult", "PARQUET"]
-
-#: The Parquet copy of the table under ``out`` (written at the end of a batch where pyarrow is installed).
-PARQUET = "results.parquet"
-#: Columns of the table that are numbers (the Parquet copy's float columns).
-_FLOAT_COLUMNS = frozenset(COLUMNS) - {"task", "method", "status", "ok", "solver_status", "solves", "iterations",
-                                       "message"}
+__all__ = ["run", "run_task", "BatchResult"]
 
 
 @checked_keywords
@@ -119,12 +113,14 @@ def _item_error_rows(item: BatchTask, message: str) -> list[dict[str, Any]]:
 
 
 @checked_keywords
-def run_task(task: Task, key: str, replay_dt: float = REPLAY_DT, run_executor: RunExecutor | None = None,
+def run_task(task: Task, key: str, replay_dt: float | None = REPLAY_DT, run_executor: RunExecutor | None = None,
              runs_on_cluster: bool = False) -> list[dict[str, Any]]:
     """The rows of one task (what a worker runs): :func:`cpptp.compare.compare`, or error rows where it raises.
 
     Each row is ``ComparisonRow.columns()`` with the task's ``batch_key`` and
-    ``batch_rows``.  ``run_executor`` runs the task's multi-start runs; with
+    ``batch_rows``.  ``replay_dt``: the largest RK4 step of each motion's open-loop
+    replay, s (None: no replay, ``replay_error`` empty; the audit runs all the same).
+    ``run_executor`` runs the task's multi-start runs; with
     ``runs_on_cluster``, inside a Dask worker, they are units of work on the
     worker's cluster instead.
     """
@@ -178,6 +174,10 @@ def _out_folder(out: FilePath | None) -> Path | None:
     folder = Path(check.file_path("out", out))
     if folder.exists() and not folder.is_dir():
         raise CpptpValueError(f"out = {str(folder)!r} is a file, not a folder")
+    parquet = folder / PARQUET
+    if parquet.is_symlink() or (parquet.exists() and not parquet.is_file()):
+        raise BatchTableError(f"{str(parquet)!r} is a link or a folder, not a batch's Parquet copy: a batch writes "
+                              "only plain files under its --out")
     if folder.is_dir():
         others = sorted(p.name for p in folder.iterdir() if p.name not in (TABLE, PARQUET) and not p.name.startswith("."))
         if others:
@@ -191,35 +191,9 @@ def _out_folder(out: FilePath | None) -> Path | None:
     return folder
 
 
-def _write_parquet(folder: Path, rows: list[dict[str, str]]) -> tuple[Path | None, str]:
-    """The table's Parquet copy (typed columns, atomically), or None and why not (pyarrow missing)."""
-    try:
-        import pyarrow as pa
-        import pyarrow.parquet as pq
-    except ImportError:
-        return None, f"{PARQUET} not written: pyarrow is not installed (pip install pyarrow); {TABLE} holds the rows"
-
-    def cell(column: str, text: str) -> Any:
-        if text == "":
-            return None
-        if column in _FLOAT_COLUMNS:
-            return float(text)
-        if column in ("solves", "iterations", "batch_rows"):
-            return int(text)
-        if column == "ok":
-            return text == "True"
-        return text
-
-    columns = {c: [cell(c, r[c]) for r in rows] for c in TABLE_COLUMNS}
-    table = pa.table(columns)
-    path = folder / PARQUET
-    atomic_write(path, lambda f: pq.write_table(table, f))
-    return path, ""
-
-
 @checked_keywords
 def run(tasks: Iterable[BatchTask | FilePath], executor: cf.Executor | Any = None, *, out: FilePath | None = None,
-        progress: bool = False, replay_dt: float = REPLAY_DT, run_executor: RunExecutor | None = None,
+        progress: bool = False, replay_dt: float | None = REPLAY_DT, run_executor: RunExecutor | None = None,
         runs_on_cluster: bool = True) -> BatchResult:
     """Run every task of ``tasks`` through its methods, each on ``executor``, the rows streamed to one table.
 
@@ -232,13 +206,16 @@ def run(tasks: Iterable[BatchTask | FilePath], executor: cf.Executor | Any = Non
         Runs each task (:func:`run_task`); default serial in this process.  A Dask ``Client`` stands
         for its ``get_executor()``.  The workers must import cpptp (and read a task's URDF file, if any).
     out : str or os.PathLike, optional
-        Folder of the table ``results.csv`` (and ``results.parquet`` where pyarrow is installed).
-        A task the table holds (same key) is skipped: a batch into the same ``out`` resumes.  Without
-        ``out`` the rows are only returned.
+        Folder of the table ``results.csv`` (and its copy ``results.parquet`` where pyarrow is
+        installed: ``pip install 'cpptp[parquet]'``).  A task the table holds (same key) is skipped:
+        a batch into the same ``out`` resumes.  Without ``out`` the rows are only returned.
     progress : bool
         A tqdm bar (stderr) over the tasks to run.
-    replay_dt : float
-        Largest RK4 step of each motion's open-loop replay, s (:func:`cpptp.compare.compare`).
+    replay_dt : float or None
+        Largest RK4 step of each motion's open-loop replay, s (:func:`cpptp.compare.compare`);
+        None: no replay (each row's ``replay_error`` empty; the audit at 1 ms still runs).  A
+        setting other than the default is part of each task's key (:meth:`BatchTask.for_replay`):
+        a batch into the same ``out`` with another setting runs the tasks again.
     run_executor : RunExecutor, optional
         Runs the multi-start runs inside each task, where the tasks run serially here
         (``executor`` None).
@@ -256,19 +233,23 @@ def run(tasks: Iterable[BatchTask | FilePath], executor: cf.Executor | Any = Non
     progress = check.boolean("progress", progress)
     runs_on_cluster = check.boolean("runs_on_cluster", runs_on_cluster)
     # checked here, not by each task's compare: a bad value is bad input, not a table of error rows
-    replay_dt = check.real("replay_dt", replay_dt, lower=0.0, lower_open=True, unit="s")
+    replay_dt = check.real("replay_dt", replay_dt, lower=0.0, lower_open=True, unit="s", allow_none=True)
     pool = _executor(executor)
     if pool is not None and run_executor is not None:
         raise CpptpValueError("run_executor is for a batch that runs its tasks here (executor=None); on an "
                               "executor a task's multi-start runs go to the Dask cluster (runs_on_cluster) or "
                               "run in the task's worker")
-    items = _items(tasks)
+    items = [item.for_replay(replay_dt) for item in _items(tasks)]
     folder = _out_folder(out)
     table = ResultTable.open(folder / TABLE) if folder is not None else ResultTable(None, [])
     done = table.done
     todo = [item for item in items if item.key not in done]
     skipped = len(items) - len(todo)
     failed = 0
+    if folder is not None and todo:
+        # a copy that is not the whole table is never left behind: an interrupted batch leaves none,
+        # and the next batch to finish writes it again, whole
+        (folder / PARQUET).unlink(missing_ok=True)
 
     def record(rows: list[dict[str, Any]]) -> None:
         nonlocal failed
@@ -307,7 +288,7 @@ def run(tasks: Iterable[BatchTask | FilePath], executor: cf.Executor | Any = Non
     notes: list[str] = []
     parquet = None
     if folder is not None:
-        parquet, why = _write_parquet(folder, table.rows)
+        parquet, why = write_parquet(folder, table.rows)
         notes += [why] if why else []
     all_ok = all(r["ok"] == "True" for r in table.rows)
     message = (f"{len(todo)} tasks run, {skipped} already in the table, {failed} with a row that is not ok; "

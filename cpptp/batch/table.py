@@ -18,6 +18,13 @@ task for a finished one:
   merges with a new row.
 
 The columns are :data:`cpptp.compare.COLUMNS` and :data:`BATCH_COLUMNS`.
+
+The Parquet copy (:data:`PARQUET`, :func:`write_parquet`) is the whole
+table, rewritten at the end of a batch and renamed into place.  Its
+columns have one type whatever the rows hold (:func:`parquet_types`): a
+column that no row fills (``clearance`` without a scene, ``replay_error``
+without a replay) is still a column of floats, all null, so the copies of
+two batches have one schema.
 """
 
 from __future__ import annotations
@@ -30,15 +37,17 @@ from pathlib import Path
 from typing import Any
 
 from ..compare import COLUMNS
-from ..errors import CpptpValueError
+from ..errors import CpptpValueError, TrajectoryFileError
 from ..keywords import checked_keywords
 from ..trajectory_files import atomic_write
 
-__all__ = ["TABLE", "BATCH_COLUMNS", "TABLE_COLUMNS", "NOT_RUN", "ResultTable", "read_table", "not_run",
-           "BatchTableError"]
+__all__ = ["TABLE", "PARQUET", "BATCH_COLUMNS", "TABLE_COLUMNS", "NOT_RUN", "ResultTable", "read_table", "not_run",
+           "BatchTableError", "parquet_types", "write_parquet"]
 
 #: The table's file name under a batch's ``--out``.
 TABLE = "results.csv"
+#: The table's Parquet copy under a batch's ``--out`` (written at the end of a batch where pyarrow is installed).
+PARQUET = "results.parquet"
 #: The columns a batch adds to :data:`cpptp.compare.COLUMNS`: the task's key and its number of rows.
 BATCH_COLUMNS = ("batch_key", "batch_rows")
 #: How the message of each row of a task that its executor lost begins (the worker died, the
@@ -179,3 +188,60 @@ class ResultTable:
             os.fsync(fd)
         finally:
             os.close(fd)
+
+
+#: The columns of the table that hold text: verbatim in the Parquet copy, ``""`` included.
+_TEXT_COLUMNS = ("task", "method", "status", "solver_status", "message", "batch_key")
+#: The columns of the table that hold counts (integers in the Parquet copy); ``ok`` is its one boolean.
+_COUNT_COLUMNS = ("solves", "iterations", "batch_rows")
+
+
+@checked_keywords
+def parquet_types() -> dict[str, str]:
+    """The type of each column of the Parquet copy, by :data:`TABLE_COLUMNS`: its pyarrow type's name.
+
+    ``"string"`` for the text columns (``task``, ``method``, ``status``, ...), ``"bool"`` for ``ok``,
+    ``"int64"`` for the counts, ``"double"`` for every other column (durations in s, energies, errors,
+    times); an empty number cell (nan, or a row without that measure) is null.
+    """
+    return {c: "string" if c in _TEXT_COLUMNS else "int64" if c in _COUNT_COLUMNS else "bool" if c == "ok"
+            else "double" for c in TABLE_COLUMNS}
+
+
+def _cell(kind: str, text: str) -> Any:
+    """The CSV cell ``text`` as a value of the Parquet type ``kind`` (an empty number: None, null)."""
+    if kind == "string":
+        return text
+    if text == "":
+        return None
+    if kind == "double":
+        return float(text)
+    if kind == "int64":
+        return int(text)
+    return text == "True"
+
+
+@checked_keywords
+def write_parquet(folder: str | os.PathLike[str], rows: Sequence[Mapping[str, str]]) -> tuple[Path | None, str]:
+    """Write ``rows`` (the table's strings) as ``folder/results.parquet``, renamed into place.
+
+    Returns the file, or None and why it was not written: pyarrow is not installed
+    (``pip install 'cpptp[parquet]'``), or the file could not be written (the folder full,
+    not writable); the earlier copy, if any, is then left as it was.
+    """
+    try:
+        import pyarrow as pa
+        import pyarrow.parquet as pq
+    except ImportError:
+        return None, (f"{PARQUET} not written: pyarrow is not installed (pip install 'cpptp[parquet]'); "
+                      f"{TABLE} holds the rows")
+    types = parquet_types()
+    schema = pa.schema([(c, pa.type_for_alias(t)) for c, t in types.items()])
+    table = pa.Table.from_arrays([pa.array([_cell(t, r[c]) for r in rows], type=pa.type_for_alias(t))
+                                  for c, t in types.items()], schema=schema)
+    path = Path(folder) / PARQUET
+    try:
+        atomic_write(path, lambda f: pq.write_table(table, f))
+    except TrajectoryFileError as exc:      # an OSError while writing: the rows are in the CSV all the same
+        return None, f"{PARQUET} not written: {exc}; {TABLE} holds the rows"
+    return path, ""

@@ -63,6 +63,9 @@ def add_batch_command(sub: argparse._SubParsersAction[argparse.ArgumentParser],
                    help="DP grid intervals of each motion handed out (each task's dp.final_grid)")
     p.add_argument("--search-grid", type=_bounded_int("--search-grid", 2, 10**6), default=None, metavar="N",
                    help="DP grid intervals of each PtP search (each task's dp.grid)")
+    p.add_argument("--no-replay", action="store_true",
+                   help="skip the open-loop replay of each motion (its column is empty; the audit stays); "
+                        "part of each task's key, so a batch into the same --out without it runs the tasks again")
     # Ctrl-C keeps the finished tasks' rows: main() says so instead of "nothing was written"
     p.set_defaults(run=run_batch, needs=(), resumable_out=True)
 
@@ -115,11 +118,13 @@ def _tasks(args: argparse.Namespace) -> list[Any]:
 def run_batch(args: argparse.Namespace) -> int:
     """``cpptp batch``: exit 1 where a row of the table did not succeed."""
     from ..batch import run
+    from ..compare import REPLAY_DT
 
     tasks = _tasks(args)
     progress = not (args.quiet or args.json) and sys.stderr.isatty()
     with _executor(args) as executor:
-        result = run(tasks, executor, out=args.out, progress=progress)
+        result = run(tasks, executor, out=args.out, progress=progress,
+                     replay_dt=None if args.no_replay else REPLAY_DT)
     bad = [{k: r[k] for k in ("task", "method", "status", "message")} for r in result.rows if r["ok"] != "True"]
     summary: dict[str, Any] = {"ok": result.ok, "out": args.out, "table": str(result.table),
                                "parquet": None if result.parquet is None else str(result.parquet),

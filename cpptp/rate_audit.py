@@ -64,6 +64,70 @@ class WorstRate(NamedTuple):
 _Quantity = Callable[[NDArray[np.float64], NDArray[np.float64], NDArray[np.float64]], NDArray[np.float64]]
 
 
+class RateSamples(NamedTuple):
+    """The rate of one quantity at the audit's windows or differences, before the worst is taken.
+
+    Attributes
+    ----------
+    limit : str
+        ``"jerk"`` (rad/s³) or ``"torque rate"`` (Nm/s).
+    bound : ndarray, shape (n,)
+        The limit per joint.
+    t : ndarray, shape (M,)
+        The start of each window ``[t, t + T]`` (may be below 0 or beyond
+        ``t_e``: the robot at rest there), of each finite difference, or the
+        time of each jump, s; in no particular order.
+    rate : ndarray, shape (M, n)
+        The signed rate there.
+    jump : ndarray of bool, shape (M,)
+        The rows that check a jump (continuous time: at a breakpoint, at the
+        start and end, at a Coulomb reversal) rather than give a rate: ``±inf``
+        where it jumps, 0 where it does not (not a rate of 0 there).
+    """
+
+    limit: str
+    bound: NDArray[np.float64]
+    t: NDArray[np.float64]
+    rate: NDArray[np.float64]
+    jump: NDArray[np.bool_]
+
+
+def rate_samples(trajectory: Trajectory, robot: Robot, times: NDArray[np.float64], period: float | None,
+                 exact: bool) -> list[RateSamples]:
+    """The jerk and torque-rate samples that :func:`rate_checks` takes the worst of (a figure draws them).
+
+    Parameters as :func:`rate_checks`.  Returns one :class:`RateSamples` per
+    rate limit the robot sets, ``"jerk"`` first; empty where neither is set.
+    """
+    lim = robot.limits
+    wanted: list[tuple[str, NDArray[np.float64], _Quantity]] = []
+    if lim.max_joint_jerk is not None:
+        wanted.append((JERK, lim.max_joint_jerk, lambda q, qd, qdd: qdd))
+    if lim.max_torque_rate is not None:
+        wanted.append((TORQUE_RATE, lim.max_torque_rate, robot.rnea_batch))
+    if not wanted:
+        return []
+    sampler = cast("Sampler", trajectory.sampler)     # set by Trajectory.__post_init__
+    t_end = float(trajectory.t[-1])
+    times = np.unique(np.clip(np.asarray(times, dtype=float), 0.0, t_end))
+    q_start, q_end = trajectory.q[0], trajectory.q[-1]
+    out = []
+    for name, bound, quantity in wanted:
+        if period is not None:
+            t, rate = _windowed_rates(sampler, quantity, times, float(period), t_end, q_start, q_end)
+            jumps = 0
+        elif exact:
+            t, rate, jumps = _derivatives(trajectory, sampler, quantity, name == TORQUE_RATE, robot, times,
+                                          t_end, q_start, q_end)
+        else:
+            t, rate = _stored_differences(trajectory, quantity, q_start, q_end)
+            jumps = 2
+        jump = np.zeros(t.size, dtype=bool)
+        jump[t.size - jumps:] = True
+        out.append(RateSamples(name, bound, t, rate, jump))
+    return out
+
+
 def rate_checks(trajectory: Trajectory, robot: Robot, times: NDArray[np.float64], period: float | None,
                 exact: bool) -> list[WorstRate]:
     """One :class:`WorstRate` per joint for each rate limit the robot sets (the audit's ``LimitCheck``).
@@ -91,33 +155,16 @@ def rate_checks(trajectory: Trajectory, robot: Robot, times: NDArray[np.float64]
         window ``[time, time + T]`` (clipped to 0 for the step into the
         motion), or of the finite difference, or the jump's time.
     """
-    lim = robot.limits
-    wanted: list[tuple[str, NDArray[np.float64], _Quantity]] = []
-    if lim.max_joint_jerk is not None:
-        wanted.append((JERK, lim.max_joint_jerk, lambda q, qd, qdd: qdd))
-    if lim.max_torque_rate is not None:
-        wanted.append((TORQUE_RATE, lim.max_torque_rate, robot.rnea_batch))
-    if not wanted:
-        return []
-    sampler = cast("Sampler", trajectory.sampler)     # set by Trajectory.__post_init__
     t_end = float(trajectory.t[-1])
-    times = np.unique(np.clip(np.asarray(times, dtype=float), 0.0, t_end))
-    q_start, q_end = trajectory.q[0], trajectory.q[-1]
     checks = []
-    for name, bound, quantity in wanted:
-        if period is not None:
-            t, rate = _windowed_rates(sampler, quantity, times, float(period), t_end, q_start, q_end)
-        elif exact:
-            t, rate = _derivatives(trajectory, sampler, quantity, name == TORQUE_RATE, robot, times, t_end,
-                                   q_start, q_end)
-        else:
-            t, rate = _stored_differences(trajectory, quantity, q_start, q_end)
-        ratios = np.abs(rate) / bound
+    for samples in rate_samples(trajectory, robot, times, period, exact):
+        ratios = np.abs(samples.rate) / samples.bound
         ratios = np.where(np.isnan(ratios), np.inf, ratios)
-        for k in range(rate.shape[1]):
+        for k in range(samples.rate.shape[1]):
             i = int(np.argmax(ratios[:, k]))
-            checks.append(WorstRate(name, k, float(ratios[i, k]), float(min(max(t[i], 0.0), t_end)),
-                                     float(rate[i, k]), float(bound[k])))
+            checks.append(WorstRate(samples.limit, k, float(ratios[i, k]),
+                                    float(min(max(samples.t[i], 0.0), t_end)), float(samples.rate[i, k]),
+                                    float(samples.bound[k])))
     return checks
 
 
@@ -154,8 +201,9 @@ def _windowed_rates(sampler: Sampler, quantity: _Quantity, times: NDArray[np.flo
 
 def _derivatives(trajectory: Trajectory, sampler: Sampler, quantity: _Quantity, coulomb_steps: bool,
                  robot: Robot, times: NDArray[np.float64], t_end: float, q_start: NDArray[np.float64],
-                 q_end: NDArray[np.float64]) -> tuple[NDArray[np.float64], NDArray[np.float64]]:
-    """The derivative at ``times`` inside the sampler's intervals, and ±inf at every jump (continuous time).
+                 q_end: NDArray[np.float64]) -> tuple[NDArray[np.float64], NDArray[np.float64], int]:
+    """The derivative at ``times`` inside the sampler's intervals, and ±inf at every jump (continuous time):
+    times (M,), rates (M, n) and the count of jump rows, which come last.
 
     One-sided differences (forward where the interval leaves room, else
     backward) over a step of at most :data:`DERIVATIVE_STEP` and a quarter of
@@ -188,7 +236,7 @@ def _derivatives(trajectory: Trajectory, sampler: Sampler, quantity: _Quantity, 
     f0, f1 = (_values(sampler, smooth, t0 + j * hs, t_end, q_start, q_end) for j in range(2))
     rate = (f1 - f0) / hs[:, None]
     jump_t, jump_rate = _jumps(sampler, quantity, b, t_end, q_start, q_end, coulomb, times)
-    return np.concatenate([t0, jump_t]), np.vstack([rate, jump_rate])
+    return np.concatenate([t0, jump_t]), np.vstack([rate, jump_rate]), jump_t.size
 
 
 def _jumps(sampler: Sampler, quantity: _Quantity, b: NDArray[np.float64], t_end: float,
@@ -216,7 +264,7 @@ def _jumps(sampler: Sampler, quantity: _Quantity, b: NDArray[np.float64], t_end:
 def _stored_differences(trajectory: Trajectory, quantity: _Quantity, q_start: NDArray[np.float64],
                         q_end: NDArray[np.float64]) -> tuple[NDArray[np.float64], NDArray[np.float64]]:
     """The rate between stored samples (the derivative of their linear interpolation), and ±inf
-    for a step from or to rest at the ends: times (K+1,) and rates (K+1, n)."""
+    for a step from or to rest at the ends: times (K+1,) and rates (K+1, n), the two end checks last."""
     t = trajectory.t
     f = quantity(trajectory.q, trajectory.qd, trajectory.qdd)
     zero = np.zeros((1, q_start.size))

@@ -48,7 +48,7 @@ def report(name, robot, path, out, options):
     plot.phase_plane(res, ax=ax, title=name)
     fig.tight_layout()
     fig.savefig(out / f"{name}_phase_plane.png", dpi=120)
-    panels = plot.motion_panels(robot)        # speed, acceleration where limited, torque
+    panels = plot.motion_panels(robot)        # speed, acceleration, torque; jerk, torque rate where limited
     fig, axes = plt.subplots(len(panels), 1, sharex=True, figsize=(7, 2.3 * len(panels)))
     plot.normalised_motion(tr, robot, axes=axes)
     axes[0].set_title(name)

@@ -992,7 +992,24 @@ CASES = [
         c.arm, ocp.MinimumTime(START, GOAL), ocp.Collocation(N=10), starts=1,
         scene=scene.Scene([scene.Sphere(radius=0.1, position=(0, 0, 1))])),
      scene.SceneError, ["robot", "'planar2dof'", "Pinocchio"]),
+    # -- figpanels: the motion figure's jerk, torque-rate and tool panels (issue 17, item 5) --
+    ("motion_panels tool_limits a dict", lambda c: _plot().motion_panels(c.ur5, tool_limits={"max_speed": 1.0}),
+     CpptpValueError, ["tool_limits", "cpptp.cp.ToolLimits"]),
+    ("normalised_motion tool_limits a number", lambda c: _plot().normalised_motion(c.trajectory, c.arm,
+                                                                                   tool_limits=0.5),
+     CpptpValueError, ["tool_limits", "0.5", "cpptp.cp.ToolLimits"]),
+    ("normalised_motion period zero", lambda c: _plot().normalised_motion(c.trajectory, c.arm, period=0.0),
+     CpptpValueError, ["period", "0"]),
 ]
+
+
+def _plot():
+    import matplotlib
+
+    matplotlib.use("Agg")
+    import cpptp.plot
+
+    return cpptp.plot
 
 
 def _red():

@@ -20,6 +20,7 @@ from .output_folder import FileWriter
 if TYPE_CHECKING:
     from ..robots import Robot
     from ..scene import Scene
+    from ..tool_audit import ToolLimits
     from ..trajectory import Trajectory
 
 __all__ = ["DEFAULT_PERIOD", "motion_files", "plot_motions", "motion_pages"]
@@ -46,9 +47,12 @@ def motion_files(trajectory: Trajectory, stem: str, period: float) -> list[FileW
     return [(f"{stem}.csv", sampled.to_csv), (f"{stem}.json", sampled.to_json), (f"{stem}.npz", sampled.to_npz)]
 
 
-def plot_motions(robot: Robot, motions: Mapping[str, Trajectory], task: str) -> list[FileWriter]:
-    """One figure per motion (``{name: Trajectory}``): normalised speeds, accelerations and torques,
-    ``<task>_<name>.png``."""
+def plot_motions(robot: Robot, motions: Mapping[str, Trajectory], task: str,
+                 tool_limits: ToolLimits | None = None, period: float | None = None) -> list[FileWriter]:
+    """One figure per motion (``{name: Trajectory}``), ``<task>_<name>.png``: normalised speeds,
+    accelerations and torques, jerks and torque rates where the robot limits them (at controller
+    ``period`` s; None: continuous time) and the tool's motion where ``tool_limits`` sets a limit
+    (:func:`cpptp.plot.normalised_motion`)."""
 
     def figure(name: str, trajectory: Trajectory) -> FileWriter:
         def write(path: Path) -> None:
@@ -57,10 +61,10 @@ def plot_motions(robot: Robot, motions: Mapping[str, Trajectory], task: str) -> 
 
             from ..plot import motion_panels, normalised_motion
 
-            panels = motion_panels(robot)
+            panels = motion_panels(robot, tool_limits, period)
             fig = Figure(figsize=(7, 2.5 * len(panels)))
             axes = fig.subplots(len(panels), 1, sharex=True)
-            normalised_motion(trajectory, robot, axes=axes)
+            normalised_motion(trajectory, robot, axes=axes, tool_limits=tool_limits, period=period)
             fig.suptitle(f"{task}, {name}: duration {trajectory.duration:.4f} s")
             fig.tight_layout()
             fig.savefig(path, format="png")

@@ -51,7 +51,11 @@ def _write_outputs(args: Namespace, folder: OutputFolder, comparison: Comparison
         files += motion_files(trajectory, f"{comparison.task}_{name}", period)
     if args.plot and motions:
         assert comparison.robot is not None        # compare() gives the robot it ran on
-        files += plot_motions(comparison.robot, motions, comparison.task)
+        from ..tasks import tool_limits
+
+        # the figure shows the task's tool limits, and the jerk as the controller reading the files sees it
+        files += plot_motions(comparison.robot, motions, comparison.task, tool_limits(task, comparison.robot),
+                              period)
         files += motion_pages(comparison.robot, motions, comparison.task, task.scene)
     return folder.publish(files, comparison.to_dict())
 

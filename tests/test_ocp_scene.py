@@ -11,6 +11,7 @@ from __future__ import annotations
 
 import numpy as np
 import pytest
+from erd import erd_ur5
 
 pytest.importorskip("casadi")
 pytest.importorskip("pinocchio")
@@ -128,18 +129,9 @@ def test_link_spheres_never_report_more_clearance_than_coal(ur5):
 
 def test_link_spheres_hold_a_urdf_collision_meshes(tmp_path):
     """The same on example-robot-data's UR5 with its collision meshes (their convex hulls)."""
-    import importlib.metadata
-    import os
-
     from cpptp.robots import from_urdf
 
-    try:
-        share = str(importlib.metadata.distribution("example-robot-data").locate_file("cmeel.prefix/share"))
-    except importlib.metadata.PackageNotFoundError:
-        pytest.skip("example-robot-data is not installed (pip install -e '.[test]')")
-    urdf = os.path.join(share, "example-robot-data/robots/ur_description/urdf/ur5_robot.urdf")
-    if not os.path.isfile(urdf):
-        pytest.skip(f"example-robot-data has no UR5 at {urdf}")
+    _, urdf = erd_ur5()
     robot = from_urdf(urdf, "tool0")
     scene = Scene([Box(size=(0.2, 0.3, 0.4), position=(-0.6, -0.1, 0.15), name="fixture"),
                    Sphere(radius=0.1, position=(0.3, 0.3, 0.4), name="ball")], urdf=urdf, self_collision=False)

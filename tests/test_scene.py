@@ -9,7 +9,6 @@ samples is checked against 10⁴ samples per interval.
 
 from __future__ import annotations
 
-import importlib.metadata
 import math
 import os
 import xml.etree.ElementTree as ET
@@ -17,6 +16,7 @@ import xml.etree.ElementTree as ET
 import numpy as np
 import pinocchio as pin
 import pytest
+from erd import erd_ur5
 
 from cpptp import Status, Trajectory
 from cpptp.errors import CpptpValueError
@@ -82,18 +82,6 @@ def test_box_face_below_the_elbow_is_at_the_closed_form_distance(ur5):
     assert distances[("forearm_link", "block")] == pytest.approx(0.2 - RADIUS, abs=1e-9)
 
 
-def _erd_share():
-    try:
-        dist = importlib.metadata.distribution("example-robot-data")
-    except importlib.metadata.PackageNotFoundError:
-        pytest.skip("example-robot-data is not installed (pip install -e '.[test]')")
-    share = str(dist.locate_file("cmeel.prefix/share"))
-    urdf = os.path.join(share, "example-robot-data/robots/ur_description/urdf/ur5_robot.urdf")
-    if not os.path.isfile(urdf):
-        pytest.skip(f"example-robot-data has no UR5 at {urdf}")
-    return share, urdf
-
-
 def _collision_elements(urdf, share):
     """(link, mesh file or None, box size or None, origin SE3) per <collision>, read from the XML here."""
     out = []
@@ -119,7 +107,7 @@ def _hull(mesh):
 def test_link_meshes_match_coals_own_distance_queries(hulls):
     import coal
 
-    share, urdf = _erd_share()
+    share, urdf = erd_ur5()
     robot = from_urdf(urdf, "tool0")
     obstacles = [Box(size=(0.3, 0.2, 0.4), position=(0.3, 0.3, 0.3), rpy=(0.2, 0.1, 0.4), name="crate"),
                  Sphere(radius=0.12, position=(-0.3, 0.2, 0.5), name="ball")]
@@ -168,7 +156,7 @@ def test_bound_between_samples_holds_against_dense_sampling(ur5, seed, tolerance
     # self-collision pairs too (their bound leaves out the joints that carry both links)
     path = _random_path(seed)
     if meshes:
-        urdf = _erd_share()[1]
+        urdf = erd_ur5()[1]
         robot, scene = from_urdf(urdf, "tool0"), Scene(OBSTACLES, urdf=urdf)
     else:
         robot, scene = ur5, Scene(OBSTACLES, self_collision=True)
@@ -251,7 +239,7 @@ def test_srdf_disables_a_self_collision_pair(ur5, tmp_path):
 def test_mesh_obstacle_is_at_coals_distance_from_the_upper_arm(ur5):
     import coal
 
-    share, _ = _erd_share()
+    share, _ = erd_ur5()
     stl = os.path.join(share, "example-robot-data/robots/ur_description/meshes/ur5/collision/forearm.stl")
     q = np.array([0.4, -1.1, 1.0, -1.2, -1.57, 0.0])
     origins = _joint_origins(ur5, q)
@@ -279,7 +267,7 @@ def test_mesh_obstacle_is_at_coals_distance_from_the_upper_arm(ur5):
 
 
 def test_self_collision_is_checked_by_default_with_a_urdf_only(ur5):
-    share, urdf = _erd_share()
+    share, urdf = erd_ur5()
     meshes = from_urdf(urdf, "tool0")
     ball = Sphere(radius=0.1, position=(0.0, 0.0, -1.0), name="ball")
     capsule_pairs = Scene([ball]).cell(ur5).pair_names
@@ -296,7 +284,7 @@ def test_self_collision_is_checked_by_default_with_a_urdf_only(ur5):
 
 def test_self_collision_bound_holds_against_dense_sampling():
     # the elbow folds towards the upper arm and back: only self pairs, closest between the coarse samples
-    urdf = _erd_share()[1]
+    urdf = erd_ur5()[1]
     robot = from_urdf(urdf, "tool0")
     scene = Scene([], urdf=urdf)
     base = np.array([0.3, -1.5, 2.2, -1.5, -1.5, 0.0])

@@ -10,7 +10,6 @@ of the motion and compares the screenshots.
 from __future__ import annotations
 
 import base64
-import importlib.metadata
 import json
 import math
 import os
@@ -21,6 +20,7 @@ import xml.etree.ElementTree as ET
 
 import numpy as np
 import pytest
+from erd import erd_ur5
 
 pin = pytest.importorskip("pinocchio")
 umsgpack = pytest.importorskip("umsgpack")
@@ -80,17 +80,6 @@ def _expected_frames(duration, fps=FPS):
 
 def _q_at(trajectory, times):
     return np.column_stack([np.interp(times, trajectory.t, trajectory.q[:, k]) for k in range(trajectory.n_dof)])
-
-
-def _erd():
-    try:
-        share = str(importlib.metadata.distribution("example-robot-data").locate_file("cmeel.prefix/share"))
-    except importlib.metadata.PackageNotFoundError:
-        pytest.skip("example-robot-data is not installed (pip install -e '.[test]')")
-    urdf = os.path.join(share, "example-robot-data/robots/ur_description/urdf/ur5_robot.urdf")
-    if not os.path.isfile(urdf):
-        pytest.skip(f"example-robot-data has no UR5 at {urdf}")
-    return share, urdf
 
 
 # -- the page itself ---------------------------------------------------------------------------
@@ -202,7 +191,7 @@ def test_every_kind_of_obstacle_is_drawn_as_its_shape(tmp_path):
 
 
 def test_a_urdf_robot_is_drawn_with_its_visual_meshes():
-    share, urdf = _erd()
+    share, urdf = erd_ur5()
     robot = from_urdf(urdf, "tool0")
     commands = _commands(motion_page(_motion(Q_START, Q_LIFTED), robot, urdf=urdf))
     objects = _objects(commands)
@@ -244,7 +233,7 @@ def test_to_html_writes_the_page_and_refuses_another_suffix(tmp_path):
 
 
 def test_a_urdf_of_another_robot_is_refused():
-    _, urdf = _erd()
+    _, urdf = erd_ur5()
     # cpptp's shipped UR5 and example-robot-data's name the same joints but place them otherwise
     with pytest.raises(ViewerError, match="shoulder_pan_joint"):
         motion_page(_motion(Q_START, Q_GOAL), load("ur5"), urdf=urdf)

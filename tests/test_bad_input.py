@@ -1003,6 +1003,16 @@ CASES = [
      CpptpValueError, ["tool_limits", "0.5", "cpptp.cp.ToolLimits"]),
     ("normalised_motion period zero", lambda c: _plot().normalised_motion(c.trajectory, c.arm, period=0.0),
      CpptpValueError, ["period", "0"]),
+    # ocpjerk: the OCP with the torque as a state (SolverOptions.torque_state, period)
+    ("solver torque_state not a bool", lambda c: ocp.SolverOptions(torque_state=1), CpptpValueError,
+     ["SolverOptions.torque_state", "1", "True or False"]),
+    ("solver period zero", lambda c: ocp.SolverOptions(period=0.0), CpptpValueError,
+     ["SolverOptions.period", "0"]),
+    ("solver period None", lambda c: ocp.SolverOptions(period=None), CpptpValueError,
+     ["SolverOptions.period", "None"]),
+    ("sampler torque_rates shape", lambda c: ocp.HeldControlSampler(c.arm, [0.0, 1.0], np.zeros((2, 4)),
+                                                                   np.zeros((1, 2)), torque_rates=np.zeros(2)),
+     CpptpValueError, ["torque_rates", "(1, 2)", "(2,)"]),
 ]
 
 

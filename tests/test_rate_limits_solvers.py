@@ -1,6 +1,7 @@
 """Solvers on robots with jerk and torque-rate limits (issue 17, item 1): no motion claims ok that passes one.
 
-cp.solve, cpptp.ptp and cpptp.ocp do not plan with these limits yet; what they return on a
+cp.solve and cpptp.ptp do not plan with these limits by default (nor cpptp.ocp with held
+torques, ``SolverOptions(torque_state=False)``; tests/test_ocp_rates.py has its default); what they return on a
 robot that sets them is judged by the audit's rate checks (recomputed here by
 ``Trajectory.audit``), and a motion that passes one is ``LIMITS_EXCEEDED`` with the
 limit, joint and time named.  Where the limits are loose enough the motion stays ok.
@@ -73,10 +74,11 @@ def test_ptp_search_sees_the_rate_limits_as_infeasible(panda):
     assert "jerk limit" in res.initial_cp.message
 
 
-def test_ocp_motion_on_a_jerk_limited_arm_is_limits_exceeded():
+def test_ocp_motion_with_held_torques_on_a_jerk_limited_arm_is_limits_exceeded():
     ocp = pytest.importorskip("cpptp.ocp")
-    arm = Planar2DoF(max_joint_jerk=1e6)
-    res = ocp.solve(arm, ocp.MinimumTime([-5.0, -4.0], [math.pi / 2, 0.0]), ocp.MultipleShooting(40, "rk4"))
+    arm = Planar2DoF(max_joint_jerk=1e4)
+    res = ocp.solve(arm, ocp.MinimumTime([-5.0, -4.0], [math.pi / 2, 0.0]), ocp.MultipleShooting(40, "rk4"),
+                    options=ocp.SolverOptions(torque_state=False))
     assert res.status is Status.LIMITS_EXCEEDED, res.message
-    assert "jerk limit" in res.message and "cpptp.ocp does not plan" in res.message
-    assert not res.trajectory.audit(arm).ok
+    assert "jerk limit" in res.message and "held torques (SolverOptions.torque_state=False) does not plan" in res.message
+    assert not res.trajectory.audit(arm, period=1e-3).ok

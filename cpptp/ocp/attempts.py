@@ -68,11 +68,16 @@ class Chosen:
 
 
 def node_trajectory(robot: Robot, t_nodes: NDArray[np.float64], x_nodes: NDArray[np.float64], u: NDArray[np.float64],
-                options: SolverOptions) -> tuple[Trajectory | None, NDArray[np.float64] | None]:
-    """The result's Trajectory and per-interval ``|q|`` replay gaps ``(N, n)``, rad (both None if not finite)."""
+                    options: SolverOptions, torque_rates: NDArray[np.float64] | None = None
+                    ) -> tuple[Trajectory | None, NDArray[np.float64] | None]:
+    """The result's Trajectory and per-interval ``|q|`` replay gaps ``(N, n)``, rad (both None if not finite).
+
+    ``torque_rates (N, n)``: the torque rate held on each interval, ``u`` then the torque at its start.
+    """
     from ..trajectory import Trajectory
 
-    sampler = HeldControlSampler(robot, t_nodes, x_nodes, u, max_step=options.replay_step)
+    sampler = HeldControlSampler(robot, t_nodes, x_nodes, u, max_step=options.replay_step,
+                                 torque_rates=torque_rates)
     k = options.samples_per_interval
     if k:
         frac = np.arange(k + 1) / (k + 1)

@@ -48,6 +48,10 @@ class Transcribed:
         Inner state points per interval.
     acc_in_x : ndarray or None
         ``(N, n, m)`` x-indices of acceleration variables (implicit collocation).
+    node_acc : (casadi.MX, casadi.MX) or None
+        ``q̈`` at each interval's start and end node, each ``(n, N)`` rad/s²,
+        where the transcription has them as variables (implicit collocation);
+        None: the forward dynamics at the nodes give them.
     """
 
     defects: list[ca.MX]
@@ -57,6 +61,7 @@ class Transcribed:
     z_idx: Index | None = None
     z_per: int = 0
     acc_in_x: Index | None = field(default=None, repr=False)
+    node_acc: tuple[ca.MX, ca.MX] | None = field(default=None, repr=False)
 
 
 def integrator_step(integrator: Integrator, f: Callable[[Value, Value], Value], x: Value, u: Value,
@@ -84,24 +89,24 @@ def transcribe(method: Method, robot: Robot, b: Blocks, dv: Decision, sc: Scalin
 
 
 def _shooting(method: MultipleShooting, robot: Robot, b: Blocks, dv: Decision, sc: Scaling) -> Transcribed:
-    n = robot.n_dof
+    nx = b.nx
     z = ca.vertcat(b.xs, 0)
     for _ in range(method.steps):
         z = integrator_step(method.integrator, b.f_aug, z, b.ws, b.hs / method.steps)
     step = ca.Function("F", [b.xs, b.ws, b.hs, b.es], [z])
     out = step.map(dv.N)(dv.X[:, :-1], dv.W, dv.hvec, b.eps)
-    return Transcribed([ca.vec(dv.X[:, 1:] - out[:2 * n, :])], ca.sum2(out[2 * n, :]),
+    return Transcribed([ca.vec(dv.X[:, 1:] - out[:nx, :])], ca.sum2(out[nx, :]),
                        [(dv.X[:, :-1], dv.W), (dv.X[:, 1:], dv.W)])
 
 
 def _collocation(method: Collocation, robot: Robot, b: Blocks, dv: Decision, sc: Scaling) -> Transcribed:
-    n, big_n, d = robot.n_dof, dv.N, method.degree
+    n, big_n, d, nx = robot.n_dof, dv.N, method.degree, b.nx
     xs, ws, hs, es = b.xs, b.ws, b.hs, b.es
     X, W = dv.X, dv.W
     lim = robot.limits
     tau, cmat, dvec, bvec = method.coefficients()
     z_times = (dv.s_nodes[:-1, None] + tau[None, 1:] / big_n).ravel()
-    Z, z_idx = dv.vars.add("Z", 2 * n, big_n * d, np.tile(sc.state_lower[:, None], (1, big_n * d)),
+    Z, z_idx = dv.vars.add("Z", nx, big_n * d, np.tile(sc.state_lower[:, None], (1, big_n * d)),
                            np.tile(sc.state_upper[:, None], (1, big_n * d)))
     implicit = method.implicit if method.implicit is not None else robot.n_dof > 2
     ascale, uscale = sc.acceleration, sc.torque
@@ -117,24 +122,26 @@ def _collocation(method: Collocation, robot: Robot, b: Blocks, dv: Decision, sc:
         As, as_idx = dv.vars.add("As", n, big_n, a_lo[:, :big_n], -a_lo[:, :big_n])
         Ae, ae_idx = dv.vars.add("Ae", n, big_n, a_lo[:, :big_n], -a_lo[:, :big_n])
     # interval k owns the columns k d … k d + d − 1 of Z, flattened into one column here
-    zc = ca.SX.sym("zc", 2 * n * d)
+    zc = ca.SX.sym("zc", nx * d)
     ac = ca.SX.sym("ac", n * d)
-    pts = [xs] + [zc[j * 2 * n:(j + 1) * 2 * n] for j in range(d)]
+    pts = [xs] + [zc[j * nx:(j + 1) * nx] for j in range(d)]
     defects, quad = [], 0
     for j in range(1, d + 1):
         xp = sum(cmat[r, j] * pts[r] for r in range(d + 1))
         if implicit:
             aj = ca.DM(ascale) * ac[(j - 1) * n:j * n]
-            qj, vj = pts[j][:n], pts[j][n:]
-            defects.append(hs * ca.vertcat(vj, aj) - xp)
-            defects.append((b.dyn.inverse_dynamics_eps(qj, vj, aj, es) - b.u_of_w) / ca.DM(uscale))
+            qj, vj = pts[j][:n], pts[j][n:2 * n]
+            xdot = ca.vertcat(vj, aj, b.rate_of(ws)) if b.torque_state else ca.vertcat(vj, aj)
+            defects.append(hs * xdot - xp)
+            defects.append((b.dyn.inverse_dynamics_eps(qj, vj, aj, es) - b.torque_of(pts[j], ws))
+                           / ca.DM(uscale))
         else:
-            defects.append(hs * b.ode(pts[j], b.u_of_w) - xp)
+            defects.append(hs * b.rhs(pts[j], ws) - xp)
         quad = quad + bvec[j] * hs * b.lag(pts[j], ws)
     x_end = sum(dvec[r] * pts[r] for r in range(d + 1))
     ins = ([xs, zc, ac, ws, hs] if implicit else [xs, zc, ws, hs]) + [es]
     colf = ca.Function("C", ins, [ca.vertcat(*defects), x_end, quad])
-    args = [X[:, :-1], ca.reshape(Z, 2 * n * d, big_n)]
+    args = [X[:, :-1], ca.reshape(Z, nx * d, big_n)]
     if implicit:
         args.append(ca.reshape(A, n * d, big_n))
     dfc, xend, qd = colf.map(big_n)(*args, W, dv.hvec, b.eps)
@@ -143,9 +150,11 @@ def _collocation(method: Collocation, robot: Robot, b: Blocks, dv: Decision, sc:
     if implicit:
         aa = ca.SX.sym("a", n)
         resf = ca.Function("R", [xs, aa, ws, es], [(b.dyn.inverse_dynamics_eps(
-            xs[:n], xs[n:], ca.DM(ascale) * aa, es) - b.u_of_w) / ca.DM(uscale)])
+            xs[:n], xs[n:2 * n], ca.DM(ascale) * aa, es) - b.torque_of(xs, ws)) / ca.DM(uscale)])
         g.append(ca.vec(resf.map(big_n)(X[:, :-1], As, W, b.eps)))
         g.append(ca.vec(resf.map(big_n)(X[:, 1:], Ae, W, b.eps)))
+        scale_n = ca.repmat(ca.DM(ascale), 1, big_n)
+        out.node_acc = (scale_n * As, scale_n * Ae)
         out.acc_in_x = np.concatenate([as_idx[:, :, None], ae_idx[:, :, None],
                                        a_idx.reshape(n, big_n, d)], axis=2).transpose(1, 0, 2)
     else:
@@ -155,13 +164,12 @@ def _collocation(method: Collocation, robot: Robot, b: Blocks, dv: Decision, sc:
 
 
 def _hermite_simpson(method: HermiteSimpson, robot: Robot, b: Blocks, dv: Decision, sc: Scaling) -> Transcribed:
-    n, big_n = robot.n_dof, dv.N
+    big_n, nx = dv.N, b.nx
     xs, ws, hs = b.xs, b.ws, b.hs
-    Z, z_idx = dv.vars.add("Z", 2 * n, big_n, np.tile(sc.state_lower[:, None], (1, big_n)),
+    Z, z_idx = dv.vars.add("Z", nx, big_n, np.tile(sc.state_lower[:, None], (1, big_n)),
                            np.tile(sc.state_upper[:, None], (1, big_n)))
-    x1, xm = ca.SX.sym("x1", 2 * n), ca.SX.sym("xm", 2 * n)
-    u = b.u_of_w
-    f0, f1, fm = b.ode(xs, u), b.ode(x1, u), b.ode(xm, u)
+    x1, xm = ca.SX.sym("x1", nx), ca.SX.sym("xm", nx)
+    f0, f1, fm = b.rhs(xs, ws), b.rhs(x1, ws), b.rhs(xm, ws)
     mid = xm - (0.5 * (xs + x1) + hs / 8.0 * (f0 - f1))
     end = x1 - xs - hs / 6.0 * (f0 + 4 * fm + f1)
     quad = hs / 6.0 * (b.lag(xs, ws) + 4 * b.lag(xm, ws) + b.lag(x1, ws))

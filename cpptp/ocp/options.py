@@ -32,6 +32,8 @@ LIMIT_PROMISE_TOL = 1e-6
 #: the jumps of the exact ``sign(v)``: on the UR5 task ``large`` from the DP guess it finds
 #: 1.0000014 where ``Trajectory.audit`` at 0.1 ms finds 0.99999 (docs/ocp.md, "Statuses").
 COULOMB_LIMIT_PROMISE_TOL = 1e-5
+#: Default ``SolverOptions.period``, s: the jerk and torque-rate check of a 1 kHz controller.
+DEFAULT_PERIOD = 1e-3
 
 
 #: IPOPT options that keep its first iterate near a trajectory guess (see
@@ -144,6 +146,23 @@ class SolverOptions:
         (obstacle constraints), where it stalled IPOPT (docs/ocp.md,
         "Obstacles").  Costs a second IPOPT object (built on first use,
         counted in ``OCPResult.timing.build``).
+    torque_state : bool or None
+        Take the torque as a state and its rate as the control (held on each
+        interval): the torque is then piecewise linear and continuous, the
+        acceleration continuous, ``|τ̇| <= max_torque_rate`` a bound on the
+        control and the jerk bounded by the change of ``q̈`` across each
+        interval (docs/ocp.md, "Jerk and torque-rate limits").  The torque
+        starts and ends at the boundary's static torque, so the acceleration
+        starts and ends at 0.  False: the torque held on each interval (it
+        jumps at every node).  None (default): True where the robot sets
+        ``max_joint_jerk`` or ``max_torque_rate``.
+    period : float
+        Controller period ``T``, s, at which the motion's jerk and torque rate
+        are checked (``Trajectory.audit(robot, period=T)``: a jump of ``q̈``
+        or of the torque counts as ``Δ / T``); default 1 ms, a 1 kHz
+        controller.  The replayed motion is continuous only up to its replay
+        gap at the nodes, which continuous time would count as an infinite
+        jerk.
     ipopt : dict
         Further raw IPOPT options (``{"bound_push": 1e-6}``), applied last.
         Each is checked here against IPOPT's own registry of options: an
@@ -168,6 +187,8 @@ class SolverOptions:
     limit_tolerance: float = 1e-7
     replay_tolerance: float = REPLAY_TOL
     warm_start_guess: bool | None = None
+    torque_state: bool | None = None
+    period: float = DEFAULT_PERIOD
     ipopt: dict[str, Any] = field(default_factory=dict)
 
     def __post_init__(self) -> None:
@@ -187,7 +208,16 @@ class SolverOptions:
                                                         by_value=True))
         if self.warm_start_guess is not None:
             check.boolean("SolverOptions.warm_start_guess", self.warm_start_guess)
+        if self.torque_state is not None:
+            check.boolean("SolverOptions.torque_state", self.torque_state)
+        check.positive("SolverOptions.period", self.period, unit="s")
         check_ipopt_options("SolverOptions.ipopt", self.ipopt)
+
+    def resolved_torque_state(self, robot: Robot) -> bool:
+        """Whether the torque is a state (its rate the control) for ``robot`` (None: where it sets a rate limit)."""
+        if self.torque_state is not None:
+            return self.torque_state
+        return robot.limits.max_joint_jerk is not None or robot.limits.max_torque_rate is not None
 
     def limit_status_tolerance(self, coulomb: bool = False) -> float:
         """Relative excess between nodes above which the status is ``LIMITS_EXCEEDED``.

@@ -64,6 +64,9 @@ def limit_rows(robot: Robot, nlp: NLP) -> list[LimitRows]:
             rows.append(LimitRows("acceleration", zeros, amax, nlp.acc_index, "lbg", "ubg", ones))
         elif nlp.acc_in_x is not None:
             rows.append(LimitRows("acceleration", zeros, amax, nlp.acc_in_x, "lbx", "ubx", nlp.acc_scale))
+    if nlp.jerk_index is not None and nlp.jerk_scale is not None:
+        rows.append(LimitRows(JERK, zeros, np.asarray(lim.max_joint_jerk, dtype=float), nlp.jerk_index,
+                              "lbg", "ubg", nlp.jerk_scale))
     if lim.lower_position is not None:
         lo, hi = np.asarray(lim.lower_position, dtype=float), np.asarray(lim.upper_position, dtype=float)
         rows.append(LimitRows("position", 0.5 * (lo + hi), 0.5 * (hi - lo), nlp.position_index,
@@ -72,8 +75,16 @@ def limit_rows(robot: Robot, nlp: NLP) -> list[LimitRows]:
 
 
 def interval_extremes(prep: PreparedOCP, t_nodes: NDArray[np.float64], x_nodes: NDArray[np.float64],
-                      u: NDArray[np.float64]) -> Extremes | None:
+                      u: NDArray[np.float64], torque_rates: NDArray[np.float64] | None = None) -> Extremes | None:
     """Per interval and joint, the largest and smallest ``q``, ``q̇`` and ``q̈`` of the held-control replay.
+
+    With ``torque_rates (N, n)`` (the torque a state, ``u`` its value at each
+    interval's start) the replay carries the torque along, and the extremes
+    include ``"jerk"``: the change of ``q̈`` over each replay step divided by
+    the step (the mean jerk over at most ``replay_step``), its peak refined
+    by the parabola as the others, and at each interval's end the jerk there
+    plus the step of ``q̈`` to the next node (or to rest after ``t_e``) over
+    ``SolverOptions.period``, as a controller of that period sees it.
 
     Each interval is replayed from its start node under its held torque with
     ``m = max(8, h / replay_step)`` RK4 steps and (without Coulomb friction)
@@ -88,7 +99,7 @@ def interval_extremes(prep: PreparedOCP, t_nodes: NDArray[np.float64], x_nodes: 
     Returns
     -------
     dict or None
-        ``{"position" | "speed" | "acceleration": (top, bottom)}``, each
+        ``{"position" | "speed" | "acceleration" (| "jerk"): (top, bottom)}``, each
         ``(N, n)``, and ``ENDS: (start, end)``, each ``(N, n)``: the replay's
         ``q̈`` at each interval's start (the node state under the held torque,
         the sampler's right limit there) and end (its left limit at the next
@@ -108,7 +119,8 @@ def interval_extremes(prep: PreparedOCP, t_nodes: NDArray[np.float64], x_nodes: 
                 frac = np.arange(m + 1) / m
                 t = (t_nodes[:-1, None] + h * frac[None, :])
                 t[:, -1] = np.nextafter(t_nodes[1:], -np.inf)
-                sampler = HeldControlSampler(prep.robot, t_nodes, x_nodes, u, max_step=h / m)
+                sampler = HeldControlSampler(prep.robot, t_nodes, x_nodes, u, max_step=h / m,
+                                             torque_rates=torque_rates)
                 q, qd, qdd, _ = sampler.sample(t.ravel())
                 for k, z in enumerate((q, qd, qdd)):
                     y[k] = z.reshape(big_n, m + 1, n)
@@ -116,8 +128,11 @@ def interval_extremes(prep: PreparedOCP, t_nodes: NDArray[np.float64], x_nodes: 
                 step, acc = prep.replay_functions(big_n)
                 x = x_nodes[:-1].T
                 ut = u.T
+                if torque_rates is not None:
+                    # the torque rides along as a state under its held rate
+                    x, ut = np.vstack([x, ut]), torque_rates.T
                 for j in range(m + 1):
-                    y[0, :, j, :], y[1, :, j, :] = x[:n].T, x[n:].T
+                    y[0, :, j, :], y[1, :, j, :] = x[:n].T, x[n:2 * n].T
                     y[2, :, j, :] = np.asarray(acc(x, ut)).T
                     if j < m:
                         x = np.asarray(step(x, ut, h / m))
@@ -128,6 +143,14 @@ def interval_extremes(prep: PreparedOCP, t_nodes: NDArray[np.float64], x_nodes: 
     # the exact sign(v) puts kinks and jumps into q̈, where a parabola overshoots: raw maxima there
     peak = (lambda z: z.max(axis=1)) if dyn.has_coulomb else _peak
     out = {name: (peak(y[k]), -peak(-y[k])) for k, name in enumerate(("position", "speed", "acceleration"))}
+    if torque_rates is not None:
+        jerk = np.diff(y[2], axis=1) / (h / m)                      # (N, m, n)
+        top, bottom = peak(jerk), -peak(-jerk)
+        # the replay of interval i ends a replay gap away from node i+1, so q̈ steps there (and at t_e,
+        # to rest): a controller of period T sees the step over T on top of the jerk beside it
+        after = np.concatenate([y[2, 1:, 0, :], np.zeros((1, n))])   # q̈ right of each interval's end
+        seen = jerk[:, -1, :] + (after - y[2, :, -1, :]) / prep.options.period
+        out[JERK] = (np.maximum(top, seen), np.minimum(bottom, seen))
     if dyn.has_coulomb:
         _add_reversals(out, sampler, t, y, prep.robot.friction.coulomb)
     out[ENDS] = (y[2, :, 0, :], y[2, :, -1, :])
@@ -159,6 +182,8 @@ def _add_reversals(out: Extremes, sampler: HeldControlSampler, t: NDArray[np.flo
 
 #: Key of :func:`interval_extremes`'s replayed accelerations at both ends of each interval.
 ENDS = "acceleration at interval ends"
+#: Key and limit name of the jerk (torque as a state only).
+JERK = "jerk"
 
 
 def _peak(y: NDArray[np.float64]) -> NDArray[np.float64]:

@@ -114,7 +114,7 @@ def judge_motion(verdict: Status, check: MotionCheck, options: SolverOptions, in
         if not gap <= options.replay_tolerance:
             status = Status.LIMITS_EXCEEDED if status is Status.LIMITS_EXCEEDED else Status.INACCURATE
             fix = "a smaller coulomb_epsilon, " if check.coulomb else ""
-            found.append(f"inaccurate: the held torque of interval {i} replayed through the robot's dynamics "
+            found.append(f"inaccurate: the control of interval {i} replayed through the robot's dynamics "
                          f"ends {gap:.3g} rad from node {i + 1} at joint {k} (replay_tolerance "
                          f"{options.replay_tolerance:g} rad), so the motion jumps there; use more intervals "
                          f"(N = {intervals} now), {fix}a higher-order integrator (RK4) or collocation")
@@ -197,11 +197,14 @@ class OCPResult:
         ``INFEASIBLE_POSITION`` or ``INFEASIBLE_SPEED``.  ``ok`` only for
         ``OK`` and ``ACCEPTABLE``: then the motion meets every limit between
         the nodes too and its replay stays within
-        ``SolverOptions.replay_tolerance`` of every node.  The OCP does not
-        plan with a robot's ``max_joint_jerk`` or ``max_torque_rate``: its
-        held torques jump at every node, so a converged solve on a robot
-        that sets either is ``LIMITS_EXCEEDED`` (checked in continuous time,
-        :mod:`cpptp.rate_audit`).
+        ``SolverOptions.replay_tolerance`` of every node.  On a robot that
+        sets ``max_joint_jerk`` or ``max_torque_rate`` the torque is a state
+        and its rate the control (``SolverOptions.torque_state``), and ``ok``
+        also says that the motion passes both at ``SolverOptions.period``
+        (``Trajectory.audit(robot, period=...)``, :mod:`cpptp.rate_audit`),
+        from and to rest included; with held torques
+        (``torque_state=False``) they jump at every node, so a converged
+        solve on such a robot is ``LIMITS_EXCEEDED``.
     message : str
         For ``LIMITS_EXCEEDED`` and ``INACCURATE``, what failed (limit, joint and
         interval, or gap, joint and interval) and what to change, then
@@ -231,7 +234,8 @@ class OCPResult:
     x_nodes : ndarray (N+1, 2n)
         The NLP's node states ``(q, q̇)``.
     u : ndarray (N, n)
-        Torque held on each interval, Nm.
+        Torque held on each interval, Nm; with the torque as a state, the
+        torque at each interval's start (it then changes at ``torque_rate``).
     constraint_violation : float
         Largest violation of the NLP's constraints and bounds at the iterate.
     replay_gap : float
@@ -271,6 +275,10 @@ class OCPResult:
         distances, proved between 1 ms samples, :meth:`cpptp.scene.Scene.audit`)
         against ``safety_distance``; where it fails on a converged solve the
         status is ``CONSTRAINT_VIOLATED``.  None without a scene or a motion.
+    torque_rate : ndarray (N, n) or None
+        With the torque as a state: the torque rate held on each interval,
+        Nm/s (the change of the node torques over the interval, so that the
+        sampled torque is continuous); None with held torques.
     """
 
     status: Status
@@ -293,6 +301,7 @@ class OCPResult:
     limit_excess: float = float("nan")
     solver_status: str = ""
     clearance: Clearance | None = None
+    torque_rate: NDArray[np.float64] | None = field(default=None, repr=False)
 
     @property
     def ok(self) -> bool:

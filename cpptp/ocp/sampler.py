@@ -17,6 +17,11 @@ interval).  Where a transcription is inaccurate (explicit Euler at coarse
 sampled motion then jumps at the node, by :meth:`HeldControlSampler.node_gaps`.
 ``t = t_e`` belongs to the last interval (the state its control really
 reaches).
+
+With ``torque_rates`` (the OCP with the torque as a state,
+``SolverOptions.torque_state``) the control held on each interval is the
+torque rate: the torque is ``u_i + ṙ_i (t − t_i)``, linear in time, and the
+replay integrates ``(q, q̇, τ)`` (RK4 is exact on the linear torque).
 """
 
 from __future__ import annotations
@@ -48,9 +53,12 @@ class HeldControlSampler:
     x_nodes : ndarray, shape (N+1, 2n)
         Node states ``(q, q̇)``.
     u : ndarray, shape (N, n)
-        Joint torque held on each interval, Nm (friction included).
+        Joint torque held on each interval, Nm (friction included); with
+        ``torque_rates``, the torque at each interval's start.
     max_step : float
         Largest RK4 substep, s (default 1 ms).
+    torque_rates : ndarray, shape (N, n), optional
+        Torque rate held on each interval, Nm/s (None: the torque itself held).
 
     Attributes
     ----------
@@ -62,7 +70,7 @@ class HeldControlSampler:
     """
 
     def __init__(self, robot: Robot, t_nodes: ArrayLike, x_nodes: ArrayLike, u: ArrayLike,
-                 max_step: float = 1e-3) -> None:
+                 max_step: float = 1e-3, torque_rates: ArrayLike | None = None) -> None:
         t_nodes = np.asarray(t_nodes, dtype=float)
         x_nodes = np.asarray(x_nodes, dtype=float)
         u = np.asarray(u, dtype=float)
@@ -75,16 +83,30 @@ class HeldControlSampler:
                                   f"got {x_nodes.shape} and {u.shape}")
         if not (np.isfinite(max_step) and max_step > 0):
             raise CpptpValueError(f"max_step = {max_step!r} must be > 0")
+        rates = None if torque_rates is None else np.asarray(torque_rates, dtype=float)
+        if rates is not None and rates.shape != u.shape:
+            raise CpptpValueError(f"torque_rates must have the shape of u, {u.shape}, got {rates.shape}")
         self.robot, self.t_nodes, self.x_nodes, self.u = robot, t_nodes, x_nodes, u
+        self.torque_rates = rates
         self.max_step = float(max_step)
         self.duration = float(t_nodes[-1] - t_nodes[0])
         self.breakpoints = t_nodes
         self._n = n
 
     def _f(self, x: NDArray[np.float64], u: NDArray[np.float64]) -> NDArray[np.float64]:
-        """``ẋ = (q̇, q̈)`` of stacked states ``x (L, 2n)`` under torques ``u (L, n)``."""
+        """``ẋ = (q̇, q̈)`` of stacked states ``x (L, 2n)`` under torques ``u (L, n)``; with torque rates,
+        ``ẋ = (q̇, q̈, τ̇)`` of ``x = (q, q̇, τ) (L, 3n)`` under rates ``u (L, n)``."""
         n = self._n
-        return np.concatenate([x[:, n:], forward_dynamics_rows(self.robot, x[:, :n], x[:, n:], u)], axis=1)
+        if self.torque_rates is None:
+            return np.concatenate([x[:, n:], forward_dynamics_rows(self.robot, x[:, :n], x[:, n:], u)], axis=1)
+        acc = forward_dynamics_rows(self.robot, x[:, :n], x[:, n:2 * n], x[:, 2 * n:])
+        return np.concatenate([x[:, n:2 * n], acc, u], axis=1)
+
+    def torque(self, t: NDArray[np.float64], idx: NDArray[np.intp]) -> NDArray[np.float64]:
+        """The torque at times ``t (K,)`` of intervals ``idx (K,)``, ``(K, n)``, Nm."""
+        if self.torque_rates is None:
+            return self.u[idx]
+        return self.u[idx] + self.torque_rates[idx] * (t - self.t_nodes[idx])[:, None]
 
     def _replay(self, lane: NDArray[np.intp], times: NDArray[np.float64]) -> NDArray[np.float64]:
         """States at ``times`` (K,), each replayed in interval ``lane[j]`` from that interval's node.
@@ -96,7 +118,8 @@ class HeldControlSampler:
         Returns ``(K, 2n)``.
         """
         count = times.size
-        out = np.empty((count, 2 * self._n))
+        n2 = 2 * self._n
+        out = np.empty((count, n2))
         if count == 0:
             return out
         first = np.r_[True, lane[1:] != lane[:-1]]
@@ -108,11 +131,15 @@ class HeldControlSampler:
         at, left = heads.copy(), steps[heads]      # per interval: the sample it steps toward, steps to go
         x = self.x_nodes[lane[heads]].copy()
         u = self.u[lane[heads]]
+        if self.torque_rates is not None:
+            # the torque rides along as a state, the rate is the held control
+            x = np.hstack([x, u])
+            u = self.torque_rates[lane[heads]]
         live = np.arange(heads.size)
         while live.size:
             arrived = live[left[live] == 0]
             while arrived.size:                    # record the samples reached, aim at the next
-                out[at[arrived]] = x[arrived]
+                out[at[arrived]] = x[arrived, :n2]
                 at[arrived] += 1
                 arrived = arrived[at[arrived] < ends[arrived]]
                 left[arrived] = steps[at[arrived]]
@@ -141,7 +168,7 @@ class HeldControlSampler:
         x_out = np.empty_like(x_sorted)
         x_out[order] = x_sorted
         tau = np.empty((t.size, n))
-        tau[order] = self.u[idx]
+        tau[order] = self.torque(ts, idx)
         a_out = forward_dynamics_rows(self.robot, x_out[:, :n], x_out[:, n:], tau) if t.size else tau.copy()
         return x_out[:, :n], x_out[:, n:], a_out, tau
 
@@ -163,8 +190,12 @@ class HeldControlSampler:
         ts = np.clip(t[order], self.t_nodes[0], self.t_nodes[-1])
         idx = self.interval(ts)
 
+        rates = self.torque_rates
+
         def f(x: NDArray[np.float64], u: NDArray[np.float64]) -> NDArray[np.float64]:
-            return np.concatenate([x[n:], self.robot.forward_dynamics(x[:n], x[n:], u)])
+            if rates is None:
+                return np.concatenate([x[n:], self.robot.forward_dynamics(x[:n], x[n:], u)])
+            return np.concatenate([x[n:2 * n], self.robot.forward_dynamics(x[:n], x[n:2 * n], x[2 * n:]), u])
 
         x_out = np.empty((t.size, 2 * n))
         a_out = np.empty((t.size, n))
@@ -173,15 +204,20 @@ class HeldControlSampler:
         for j, (tt, i) in enumerate(zip(ts, idx)):
             if i != current:
                 current, x, tc = i, self.x_nodes[i].copy(), self.t_nodes[i]
+                if rates is not None:
+                    x = np.concatenate([x, self.u[i]])
             span = tt - tc
+            control = self.u[i] if rates is None else rates[i]
             if span > 0.0:
                 m = max(1, math.ceil(span / self.max_step - STEP_COUNT_SLACK))
                 for _ in range(m):
-                    x = rk4_step(f, x, span / m, self.u[i])
+                    x = rk4_step(f, x, span / m, control)
             tc = tt
-            x_out[order[j]] = x
-            a_out[order[j]] = self.robot.forward_dynamics(x[:n], x[n:], self.u[i])
-        tau = self.u[self.interval(np.clip(t, self.t_nodes[0], self.t_nodes[-1]))]
+            x_out[order[j]] = x[:2 * n]
+            torque = self.torque(np.array([tt]), np.array([i]))[0]
+            a_out[order[j]] = self.robot.forward_dynamics(x[:n], x[n:2 * n], torque)
+        clipped = np.clip(t, self.t_nodes[0], self.t_nodes[-1])
+        tau = self.torque(clipped, self.interval(clipped))
         return x_out[:, :n], x_out[:, n:], a_out, tau
 
     def node_gaps(self) -> NDArray[np.float64]:

@@ -14,7 +14,7 @@ from ..errors import CpptpValueError
 from ..interrupts import raise_if_interrupted, stop_on_interrupt
 from ..keywords import checked_keywords
 from ..memory import memory_guard
-from ..rate_audit import rate_refusal
+from ..rate_audit import JERK, RATE_TOLERANCE, rate_refusal, worst_rate
 from ..runge_kutta import rk4_step
 from ..result import Timing
 from ..robots.base import Robot, check_robot
@@ -35,6 +35,7 @@ if TYPE_CHECKING:
     import casadi as ca
 
     from ..scene import Scene
+    from ..trajectory import Trajectory
     from .collision import CollisionModel
     from .nlp import NLP
 
@@ -146,13 +147,15 @@ class PreparedOCP:
 
         self.problem = check_problem(problem)
         self.method = check_method(method)
-        if isinstance(self.method, Collocation) and self.method.implicit is None and hasattr(robot, "n_dof"):
-            # resolve the default here so that the result names the form actually solved
-            self.method = dataclasses.replace(self.method, implicit=robot.n_dof > 2)
         self.options = SolverOptions() if options is None else options
         if not isinstance(self.options, SolverOptions):
             raise CpptpValueError(f"options = {options!r} must be a SolverOptions")
         check_robot("robot", robot)
+        #: Whether the torque is a state and its rate the control (SolverOptions.torque_state resolved).
+        self.torque_state = self.options.resolved_torque_state(robot)
+        if isinstance(self.method, Collocation) and self.method.implicit is None and hasattr(robot, "n_dof"):
+            # resolve the default here so that the result names the form actually solved
+            self.method = dataclasses.replace(self.method, implicit=robot.n_dof > 2)
         memory_guard("N", self.method.N, self.method.N, interval_bytes(self.method, robot.n_dof),
                      f"intervals of {self.method.label} on {robot.n_dof} joints (CasADi's graph, IPOPT's matrices)")
         self.robot = robot
@@ -172,7 +175,7 @@ class PreparedOCP:
             self.build_time = 0.0
             return
         self.dyn = symbolic_dynamics(robot, self.options.coulomb_epsilon)
-        self.nlp = build(robot, self.dyn, self.terms, self.method, self.collision)
+        self.nlp = build(robot, self.dyn, self.terms, self.method, self.collision, self.torque_state)
         self.solver = ca.nlpsol("ocp", "ipopt", self.nlp.nlp,
                                  with_stop_callback(self.options.casadi_options(robot)))
         self.hessian, self.mu_strategy = self.options.resolved(robot)
@@ -239,15 +242,27 @@ class PreparedOCP:
         return out
 
     def replay_functions(self, columns: int) -> tuple[ca.Function, ca.Function]:
-        """CasADi RK4 step and forward dynamics of the planning model, mapped over ``columns``."""
+        """CasADi RK4 step and forward dynamics of the planning model, mapped over ``columns``.
+
+        With the torque as a state the step's state is ``(q, q̇, τ)`` and its
+        control the torque rate (the acceleration then takes the state alone
+        and ignores its second input).
+        """
         import casadi as ca
 
         if getattr(self, "_replay", (None,))[0] != columns:
             dyn = self._built()[0]
             n = self.robot.n_dof
-            x, u, h = ca.SX.sym("x", 2 * n), ca.SX.sym("u", n), ca.SX.sym("h")
-            step = ca.Function("rk4", [x, u, h], [rk4_step(dyn.ode, x, h, u)])
-            acc = ca.Function("acc", [x, u], [dyn.forward_dynamics(x[:n], x[n:], u)])
+            x, u, h = ca.SX.sym("x", (3 if self.torque_state else 2) * n), ca.SX.sym("u", n), ca.SX.sym("h")
+            if self.torque_state:
+                def ode(xx: ca.SX, rate: ca.SX) -> ca.SX:
+                    return ca.vertcat(dyn.ode(xx[:2 * n], xx[2 * n:]), rate)
+
+                step = ca.Function("rk4", [x, u, h], [rk4_step(ode, x, h, u)])
+                acc = ca.Function("acc", [x, u], [dyn.forward_dynamics(x[:n], x[n:2 * n], x[2 * n:])])
+            else:
+                step = ca.Function("rk4", [x, u, h], [rk4_step(dyn.ode, x, h, u)])
+                acc = ca.Function("acc", [x, u], [dyn.forward_dynamics(x[:n], x[n:], u)])
             self._replay = (columns, step.map(columns), acc.map(columns))
         return self._replay[1:]
 
@@ -349,7 +364,8 @@ class PreparedOCP:
                 break
             t1 = time.perf_counter()
             t_nodes = np.linspace(0.0, attempt.parts["T"], self.method.N + 1)
-            extremes = interval_extremes(self, t_nodes, attempt.parts["X"].T, attempt.parts["U"].T)
+            rates = attempt.parts["Rate"].T if self.torque_state else None
+            extremes = interval_extremes(self, t_nodes, attempt.parts["X"].T, attempt.parts["U"].T, rates)
             if extremes is None:
                 tally.solve_time += time.perf_counter() - t1
                 if best is not None:
@@ -399,6 +415,7 @@ class PreparedOCP:
         t_nodes = np.linspace(0.0, duration, self.method.N + 1)
         x_nodes = parts["X"].T.copy()
         u = parts["U"].T.copy()
+        torque_rate = parts["Rate"].T.copy() if self.torque_state else None
         cost = float(nlp.objective(xv, opts.coulomb_epsilon))
         gv = np.asarray(attempt.sol["g"], dtype=float).ravel()
         # violation of the original NLP (not the tightened bounds)
@@ -406,15 +423,15 @@ class PreparedOCP:
                    float(np.max(np.maximum(nlp.lbx - xv, xv - nlp.ubx), initial=0.0)))
         trajectory, gaps, optimum = None, None, None
         if attempt.finite:
-            trajectory, gaps = node_trajectory(robot, t_nodes, x_nodes, u, opts)
+            trajectory, gaps = node_trajectory(robot, t_nodes, x_nodes, u, opts, torque_rate)
             optimum = OptimumSignature.from_solution(u, x_nodes[:, robot.n_dof:], robot.limits.max_torque,
                                                      robot.limits.max_joint_speed)
         gap = float(gaps.max()) if gaps is not None else float("nan")
         check = MotionCheck(limit_excess=chosen.excess, limit_where=chosen.where, gaps=gaps,
                             refinements=restarts, coulomb=dyn.has_coulomb)
         status, found = judge_motion(attempt.verdict, check, opts, self.method.N)
-        # held torques jump at every node: a robot's jerk or torque-rate limit fails in continuous time
-        refusal = rate_refusal(trajectory, robot, None, "cpptp.ocp") if trajectory is not None else None
+        # the audit's jerk and torque-rate checks at the controller period (held torques jump at every node)
+        refusal = self._rate_check(trajectory) if trajectory is not None else None
         if refusal is not None and status in CONVERGED:
             status, found = Status.LIMITS_EXCEEDED, refusal
         elif refusal is not None:
@@ -438,4 +455,20 @@ class PreparedOCP:
                          problem=self.problem, t_nodes=t_nodes,
                          x_nodes=x_nodes, u=u, constraint_violation=viol, replay_gap=gap,
                          optimum=optimum, guess=guess_kind, refinements=restarts,
-                         limit_excess=chosen.excess, clearance=clearance)
+                         limit_excess=chosen.excess, clearance=clearance, torque_rate=torque_rate)
+
+    def _rate_check(self, trajectory: Trajectory) -> str | None:
+        """Why ``trajectory`` fails the robot's jerk or torque-rate limit at ``SolverOptions.period``, or None."""
+        period = self.options.period
+        if not self.torque_state:
+            return rate_refusal(trajectory, self.robot, period, "cpptp.ocp with held torques "
+                                "(SolverOptions.torque_state=False)")
+        worst = worst_rate(trajectory, self.robot, period)
+        if worst is None or worst.ratio <= 1.0 + RATE_TOLERANCE:
+            return None
+        unit, key = ("rad/s³", "max_joint_jerk") if worst.limit == JERK else ("Nm/s", "max_torque_rate")
+        return (f"the motion passes the {worst.limit} limit of joint {worst.joint} "
+                f"({self.robot.joint_names[worst.joint]!r}): {worst.ratio:.4g} x the limit ({worst.value:.6g} "
+                f"{unit} against {key} = {worst.bound:g}) at t = {worst.time:.6g} s, at a controller period of "
+                f"{period:g} s; raise SolverOptions.limit_refinements (now {self.options.limit_refinements}) "
+                f"or use more intervals (N = {self.method.N} now)")

@@ -210,3 +210,22 @@ def test_panda_short_move_with_held_torques_is_limits_exceeded(panda):
     assert res.converged and res.status is Status.LIMITS_EXCEEDED, res.message
     audit = res.trajectory.audit(panda, period=1e-3)
     assert not audit.ok and _largest_ratio(audit, "torque rate") > 10
+
+
+def test_compare_ocp_rows_take_the_rate_limits():
+    from cpptp.compare import compare
+    from cpptp.tasks import parse_task
+
+    task = parse_task({
+        "name": "seed_arm_rates",
+        "robot": {"name": "planar2dof", "limits": {"max_torque_rate": 1000.0, "max_joint_jerk": 100.0}},
+        "start": {"q": START}, "goal": {"q": GOAL}, "path": {"space": "joint", "points": 3},
+        "dp": {"grid": 100, "final_grid": 200}, "ocp": {"transcription": "collocation", "N": 30},
+        "methods": {"run": ["ocp"]}})
+    table = compare(task, replay_dt=None)
+    (row,) = table.rows
+    assert row.status is Status.OK and row.ok, row.message
+    # the row's audit (compare's own) checks the rates at the OCP's 1 ms: in continuous time the
+    # replay gap at each node would be a step of q̈, an infinite jerk
+    assert row.audit_worst <= 1 + 1e-6
+    assert row.result.trajectory.audit(table.robot, period=1e-3).ok

@@ -89,7 +89,7 @@ def replay(robot: Robot, trajectory: Trajectory, replay_dt: float) -> Simulation
 @checked_keywords
 def measure(robot: Robot, trajectory: Trajectory | None, replay_dt: float | None,
             tool_limits: ToolLimits | None = None, scene: Scene | None = None,
-            safety_distance: float = 0.0) -> Measurements:
+            safety_distance: float = 0.0, period: float | None = None) -> Measurements:
     """The :class:`Measurements` of ``trajectory`` on ``robot`` (all nan where it is None).
 
     ``replay_dt`` is the largest RK4 step of the replay, s (None: no replay,
@@ -97,12 +97,14 @@ def measure(robot: Robot, trajectory: Trajectory | None, replay_dt: float | None
     checked by the audit too (``audit_worst`` covers them), and the note says
     how close the motion comes to each.  ``scene``: the audit checks that
     every link keeps ``safety_distance`` (m) from its obstacles too, and
-    ``clearance`` is what it proved.
+    ``clearance`` is what it proved.  ``period``: the controller period, s,
+    at which the robot's jerk and torque-rate limits are audited (the one
+    the method's own status checks; None: continuous time).
     """
     if trajectory is None:
         return Measurements()
     audit = trajectory.audit(robot, dt=AUDIT_DT, tool_limits=tool_limits, scene=scene,
-                             safety_distance=safety_distance)
+                             safety_distance=safety_distance, period=period)
     sim = None if replay_dt is None else replay(robot, trajectory, replay_dt)
     notes = [f"audit: {c.limit} {c.value:.6g} of {c.bound:.6g} {TOOL_UNITS[c.limit]} (ratio {c.ratio:.6f})"
              for c in audit.checks if c.joint == TOOL_JOINT]

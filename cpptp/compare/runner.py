@@ -107,18 +107,21 @@ class _Outcome:
 
 
 def _row(setup: _Setup, method: ComparisonMethod, result: MethodResult, outcome: _Outcome,
-         guess: float = 0.0) -> ComparisonRow:
+         guess: float = 0.0, period: float | None = None) -> ComparisonRow:
     """The :class:`ComparisonRow` of ``result``, its motion measured where ``outcome`` says so.
 
     The row's ``timing`` is the method's own :class:`cpptp.Timing`, and its
     end-to-end time ``robot_time + timing.total + guess`` (``guess``: the
-    total of the method whose motion started this one).
+    total of the method whose motion started this one).  ``period``: the
+    controller period at which the method's status checks the jerk and
+    torque rate, s, which the row's audit takes too (None: the DP's, ``setup.dp.period``).
     """
     # measured: ok motions, and converged ones whose own check failed (LIMITS_EXCEEDED,
     # INACCURATE), so that the row shows by how much; not the iterate of a failed solve
     measured = outcome.ok if outcome.measured is None else outcome.measured
     m = measure(setup.robot, result.trajectory if measured else None, setup.replay_dt, setup.tool_limits,
-                scene=setup.scene, safety_distance=setup.safety_distance)
+                scene=setup.scene, safety_distance=setup.safety_distance,
+                period=setup.dp.period if period is None else period)
     message = outcome.message
     if m.note:
         message = f"{message} ({m.note})" if message else m.note
@@ -159,13 +162,15 @@ def _ptp_outcome(setup: _Setup, res: PtPResult, solves: int) -> _Outcome:
                     path=search_path_record(setup.task.space, setup.variables, res))
 
 
-def _ocp_row(setup: _Setup, method: ComparisonMethod, res: OCPResult, guess_time: float) -> ComparisonRow:
-    """The row of an OCP result ``res`` started from a guess whose own call took ``guess_time`` s."""
+def _ocp_row(setup: _Setup, method: ComparisonMethod, res: OCPResult, guess_time: float,
+             period: float) -> ComparisonRow:
+    """The row of an OCP result ``res`` started from a guess whose own call took ``guess_time`` s,
+    its motion audited at the ``period`` its status checks the jerk and torque rate at, s."""
     outcome = _Outcome(status=res.status, ok=res.ok and res.trajectory is not None,
                        message=res.message, duration=res.duration, cost=res.cost, timing=res.timing,
                        solver_status=res.solver_status, iterations=res.iterations,
                        measured=res.trajectory is not None and res.converged)
-    return _row(setup, method, res, outcome, guess=guess_time)
+    return _row(setup, method, res, outcome, guess=guess_time, period=period)
 
 
 #: The methods that solve an OCP (and so need CasADi).
@@ -347,11 +352,22 @@ class _Methods:
         return _row(s, method, res, _ptp_outcome(s, res, _ptp_solves(res)))
 
     def _prepared(self, problem: Problem) -> PreparedOCP:
-        """The NLP of ``problem`` with the task's transcription and options, ready to solve."""
+        """The NLP of ``problem`` with the task's transcription and options, ready to solve.
+
+        On a robot with jerk or torque-rate limits the OCP takes them as the
+        DP does (the torque a state, ``SolverOptions.torque_state``), checked
+        at the DP's controller period where the DP has one (``DPOptions.period``)
+        and the task's ``ocp.options`` name none.
+        """
+        import dataclasses
+
         from .. import ocp
 
         s = self.setup
-        return ocp.prepare(s.robot, problem, ocp_transcription(s.task), options=ocp_solver_options(s.task),
+        options = ocp_solver_options(s.task)
+        if s.dp.period is not None and "period" not in s.task.ocp_options:
+            options = dataclasses.replace(options, period=s.dp.period)
+        return ocp.prepare(s.robot, problem, ocp_transcription(s.task), options=options,
                            **self.scene_keywords())
 
     def _solve_ocp(self, method: ComparisonMethod, prepared: PreparedOCP, guess: _TimedPtP | None) -> ComparisonRow:
@@ -362,7 +378,8 @@ class _Methods:
         alone costs.
         """
         res = prepared.solve(None if guess is None else guess.result.trajectory)
-        return _ocp_row(self.setup, method, res, 0.0 if guess is None else guess.total_time)
+        return _ocp_row(self.setup, method, res, 0.0 if guess is None else guess.total_time,
+                        prepared.options.period)
 
     def _minimum_time(self) -> PreparedOCP:
         """The OCP minimum-time problem of the task (its ``ocp.effort`` where given), built once."""

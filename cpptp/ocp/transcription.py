@@ -13,7 +13,10 @@ control held constant on each interval (zero-order hold, as a digital drive
 applies it).  For collocation this means the state polynomial of each
 interval approximates the exact solution under a constant torque, so the
 replay of the controls through the robot's dynamics is as accurate as the
-collocation order allows.
+collocation order allows.  On a robot with jerk or torque-rate limits
+(``SolverOptions.torque_state``) the torque is a state and its rate is the
+control held on each interval, with every method alike (docs/ocp.md, "Jerk
+and torque-rate limits").
 """
 
 from __future__ import annotations

@@ -36,6 +36,7 @@ from numpy.typing import ArrayLike, NDArray
 
 from ..robots.base import Robot
 from .defects import Transcribed, transcribe
+from .torque_state import jerk_rows, rest_torque, soft_goal_rest
 from .dynamics import SymbolicDynamics
 from .problems import Terms
 from .transcription import Method
@@ -156,12 +157,12 @@ class Blocks:
     """Symbolic (SX) building blocks of one interval: symbols, the ODE, the running cost."""
 
     n: int
-    xs: ca.SX             # state (2n,)
+    xs: ca.SX             # state (nx,)
     ws: ca.SX             # scaled control (n,)
     hs: ca.SX             # interval length in scaled time
     es: ca.SX             # Coulomb smoothing width (SX)
     eps: ca.MX            # the NLP's parameter (MX) that es stands for
-    u_of_w: ca.SX         # torque of ws, Nm
+    u_of_w: ca.SX         # torque at the symbols xs, ws, Nm (torque_of(xs, ws))
     torque_scale: NDArray[np.float64]
     dyn: SymbolicDynamics
     lag: ca.Function      # L(x, w)
@@ -230,12 +231,6 @@ class Decision:
         return ca.repmat(self.T / self.N, 1, self.N)
 
 
-def rest_torque(robot: Robot, state: NDArray[np.float64]) -> NDArray[np.float64]:
-    """The torque that holds ``state = (q, q̇)`` at zero acceleration, ``rnea(q, q̇, 0)``, Nm (the robot's own)."""
-    n = robot.n_dof
-    return np.asarray(robot.rnea_batch(state[None, :n], state[None, n:], np.zeros((1, n)))[0], dtype=float)
-
-
 def _decision(robot: Robot, terms: Terms, big_n: int, sc: Scaling) -> Decision:
     v = _Vars()
     s_nodes = np.linspace(0.0, 1.0, big_n + 1)
@@ -286,39 +281,6 @@ def _acceleration_limits(robot: Robot, b: Blocks, dv: Decision, tr: Transcribed,
     return g, lbg, ubg, np.concatenate(per, axis=2).transpose(1, 0, 2)
 
 
-def _node_accelerations(b: Blocks, dv: Decision, tr: Transcribed) -> tuple[ca.MX, ca.MX]:
-    """``q̈`` at the start and the end node of every interval, each ``(n, N)``, rad/s² (torque as a state:
-    one value per node, the torque being continuous there)."""
-    if tr.node_acc is not None:
-        return tr.node_acc
-    a = b.acc.map(dv.N + 1)(dv.X, ca.DM.zeros(b.n, dv.N + 1), b.eps)
-    return a[:, :-1], a[:, 1:]
-
-
-def _jerk_rows(robot: Robot, b: Blocks, dv: Decision, tr: Transcribed, row: int
-               ) -> tuple[ca.MX, NDArray[np.float64], Index]:
-    """The jerk rows ``(q̈_{i+1} − q̈_i) / (h j_max)`` in ``[−1, 1]``: (g, bound, index ``(N, n, 1)``).
-
-    The change of ``q̈`` across an interval is its mean jerk there; the largest
-    jerk inside it is checked on the replay and tightened (:mod:`cpptp.ocp.refine`).
-    """
-    n, big_n = robot.n_dof, dv.N
-    jmax = np.asarray(robot.limits.max_joint_jerk, dtype=float)
-    a_s, a_e = _node_accelerations(b, dv, tr)
-    jerk = (a_e - a_s) * (big_n / dv.T)
-    g = ca.vec(jerk / ca.repmat(ca.DM(jmax), 1, big_n))
-    index = row + np.arange(n * big_n).reshape((n, big_n), order="F")
-    return g, np.ones(n * big_n), index.T[:, :, None]
-
-
-def _soft_goal_rest(b: Blocks, dv: Decision) -> ca.MX:
-    """``(τ − rnea(q, q̇, 0)) / u_s = 0`` at the last node: a soft goal ends at zero acceleration too."""
-    n = b.n
-    x_end = dv.X[:, -1]
-    static = b.dyn.inverse_dynamics_eps(x_end[:n], x_end[n:2 * n], ca.DM.zeros(n), b.eps)
-    return (ca.DM(b.torque_scale) * x_end[2 * n:] - static) / ca.DM(b.torque_scale)
-
-
 def build(robot: Robot, dyn: SymbolicDynamics, terms: Terms, method: Method,
           collision: CollisionModel | None = None, torque_state: bool = False) -> NLP:
     """The NLP of ``method`` on ``robot``: scales, variables, dynamics defects, limits, obstacles, objective.
@@ -338,7 +300,7 @@ def build(robot: Robot, dyn: SymbolicDynamics, terms: Terms, method: Method,
         return sum(e.numel() for e in g)
 
     if torque_state and not terms.hard_goal:
-        g.append(_soft_goal_rest(b, dv))
+        g.append(soft_goal_rest(b, dv))
         lbg.append(np.zeros(n))
         ubg.append(np.zeros(n))
     acc_index = None
@@ -349,7 +311,7 @@ def build(robot: Robot, dyn: SymbolicDynamics, terms: Terms, method: Method,
         ubg += ubg_a
     jerk_index = jerk_scale = None
     if torque_state and robot.limits.max_joint_jerk is not None:
-        g_j, bound_j, jerk_index = _jerk_rows(robot, b, dv, tr, rows())
+        g_j, bound_j, jerk_index = jerk_rows(robot, b, dv, tr, rows())
         g.append(g_j)
         lbg.append(-bound_j)
         ubg.append(bound_j)

@@ -9,10 +9,12 @@ import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
 from ..keywords import checked_keywords
+from ..rate_audit import JERK, RATE_TOLERANCE, rate_refusal, worst_rate
 from ..result import Timing
 from ..status import Status
 
 if TYPE_CHECKING:
+    from ..robots.base import Robot
     from ..scene import Clearance
     from ..trajectory import Trajectory
     from .options import SolverOptions
@@ -119,6 +121,30 @@ def judge_motion(verdict: Status, check: MotionCheck, options: SolverOptions, in
                          f"{options.replay_tolerance:g} rad), so the motion jumps there; use more intervals "
                          f"(N = {intervals} now), {fix}a higher-order integrator (RK4) or collocation")
     return status, "; ".join(found)
+
+
+def rate_status(trajectory: Trajectory, robot: Robot, options: SolverOptions, torque_state: bool,
+                intervals: int) -> str | None:
+    """Why ``trajectory`` fails the robot's jerk or torque-rate limit at ``options.period``, or None.
+
+    The audit's own check (:func:`cpptp.rate_audit.worst_rate`, the period's
+    windows, steps from and to rest included).  With held torques
+    (``torque_state`` False) the sentence says that they do not plan with
+    these limits; with the torque as a state, what to change.
+    """
+    period = options.period
+    if not torque_state:
+        return rate_refusal(trajectory, robot, period,
+                            "cpptp.ocp with held torques (SolverOptions.torque_state=False)")
+    worst = worst_rate(trajectory, robot, period)
+    if worst is None or worst.ratio <= 1.0 + RATE_TOLERANCE:
+        return None
+    unit, key = ("rad/s³", "max_joint_jerk") if worst.limit == JERK else ("Nm/s", "max_torque_rate")
+    return (f"the motion passes the {worst.limit} limit of joint {worst.joint} "
+            f"({robot.joint_names[worst.joint]!r}): {worst.ratio:.4g} x the limit ({worst.value:.6g} "
+            f"{unit} against {key} = {worst.bound:g}) at t = {worst.time:.6g} s, at a controller period of "
+            f"{period:g} s; raise SolverOptions.limit_refinements (now {options.limit_refinements}) "
+            f"or use more intervals (N = {intervals} now)")
 
 
 @checked_keywords

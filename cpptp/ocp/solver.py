@@ -14,7 +14,6 @@ from ..errors import CpptpValueError
 from ..interrupts import raise_if_interrupted, stop_on_interrupt
 from ..keywords import checked_keywords
 from ..memory import memory_guard
-from ..rate_audit import JERK, RATE_TOLERANCE, rate_refusal, worst_rate
 from ..runge_kutta import rk4_step
 from ..result import Timing
 from ..robots.base import Robot, check_robot
@@ -26,7 +25,7 @@ from .guess import Guess, GuessEvaluator
 from .options import (EXACT_HESSIAN_TOL, GUESS_WARM_START, LIMITED_MEMORY_TOL, Hessian,  # noqa: F401
                       MuStrategy, SolverOptions)
 from .problems import Problem, check_problem
-from .result import CONVERGED, MotionCheck, OCPResult, OptimumSignature, classify, judge_motion
+from .result import CONVERGED, MotionCheck, OCPResult, OptimumSignature, classify, judge_motion, rate_status
 from .scene_arguments import checked_safety_distance, collision_model
 from .refine import Bounds, interval_extremes, limit_rows, tighten, worst_excess
 from .transcription import Collocation, Method, check_method, interval_bytes
@@ -35,7 +34,6 @@ if TYPE_CHECKING:
     import casadi as ca
 
     from ..scene import Scene
-    from ..trajectory import Trajectory
     from .collision import CollisionModel
     from .nlp import NLP
 
@@ -431,7 +429,8 @@ class PreparedOCP:
                             refinements=restarts, coulomb=dyn.has_coulomb)
         status, found = judge_motion(attempt.verdict, check, opts, self.method.N)
         # the audit's jerk and torque-rate checks at the controller period (held torques jump at every node)
-        refusal = self._rate_check(trajectory) if trajectory is not None else None
+        refusal = (None if trajectory is None else
+                   rate_status(trajectory, robot, opts, self.torque_state, self.method.N))
         if refusal is not None and status in CONVERGED:
             status, found = Status.LIMITS_EXCEEDED, refusal
         elif refusal is not None:
@@ -456,19 +455,3 @@ class PreparedOCP:
                          x_nodes=x_nodes, u=u, constraint_violation=viol, replay_gap=gap,
                          optimum=optimum, guess=guess_kind, refinements=restarts,
                          limit_excess=chosen.excess, clearance=clearance, torque_rate=torque_rate)
-
-    def _rate_check(self, trajectory: Trajectory) -> str | None:
-        """Why ``trajectory`` fails the robot's jerk or torque-rate limit at ``SolverOptions.period``, or None."""
-        period = self.options.period
-        if not self.torque_state:
-            return rate_refusal(trajectory, self.robot, period, "cpptp.ocp with held torques "
-                                "(SolverOptions.torque_state=False)")
-        worst = worst_rate(trajectory, self.robot, period)
-        if worst is None or worst.ratio <= 1.0 + RATE_TOLERANCE:
-            return None
-        unit, key = ("rad/s³", "max_joint_jerk") if worst.limit == JERK else ("Nm/s", "max_torque_rate")
-        return (f"the motion passes the {worst.limit} limit of joint {worst.joint} "
-                f"({self.robot.joint_names[worst.joint]!r}): {worst.ratio:.4g} x the limit ({worst.value:.6g} "
-                f"{unit} against {key} = {worst.bound:g}) at t = {worst.time:.6g} s, at a controller period of "
-                f"{period:g} s; raise SolverOptions.limit_refinements (now {self.options.limit_refinements}) "
-                f"or use more intervals (N = {self.method.N} now)")

@@ -229,3 +229,16 @@ def test_compare_ocp_rows_take_the_rate_limits():
     # replay gap at each node would be a step of q̈, an infinite jerk
     assert row.audit_worst <= 1 + 1e-6
     assert row.result.trajectory.audit(table.robot, period=1e-3).ok
+
+
+def test_coulomb_friction_steps_the_acceleration_and_the_status_says_so():
+    # under a continuous drive torque the exact sign(v) steps q̈ by M⁻¹ r where a joint stops: at the
+    # goal the motion cannot come back to rest without a jerk step, so the status is not ok, and the
+    # audit agrees
+    arm = Planar2DoF(coulomb=[20.0, 10.0], **JERK_ARM)
+    res = ocp.solve(arm, ocp.MinimumTime(START, GOAL), ocp.Collocation(30))
+    assert res.torque_rate is not None                  # solved with the torque as a state
+    assert res.status is Status.LIMITS_EXCEEDED and "jerk" in res.message, res.message
+    audit = res.trajectory.audit(arm, period=1e-3)
+    jerk = max((c for c in audit.checks if c.limit == "jerk"), key=lambda c: c.ratio)
+    assert jerk.ratio > 1 and f"jerk limit of joint {jerk.joint}" in res.message

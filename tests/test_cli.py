@@ -96,6 +96,8 @@ def test_show_writes_a_figure(saved, tmp_path):
     (("audit", "{csv}", "--robot", "arm.urdf"), "arm.urdf"),
     (("audit", "{csv}", "--robot", "planar2dof", "--dt", "-1"), "--dt"),
     (("audit", "{csv}", "--robot", "planar2dof", "--dt", "fast"), "--dt"),
+    (("audit", "{csv}", "--robot", "planar2dof", "--period", "0"), "--period"),
+    (("show", "{csv}", "--robot", "planar2dof", "-o", "fig.png", "--period", "-1e-3"), "--period"),
     (("replay", "{csv}", "--robot", "ur5"), "joints"),
     (("show", "{csv}", "--robot", "planar2dof", "-o", "fig.txt"), "--output"),
     (("robots", "--colour"), "--colour"),
@@ -205,3 +207,59 @@ def test_replay_that_diverges_exits_1_with_its_message(tmp_path):
     assert "diverged" in out.stderr.lower() or "non-finite" in out.stderr.lower()
     fine = run("replay", path, "--task", task, "--dt", "2e-4", "--json")
     assert fine.returncode == 0, fine.stderr
+
+
+def _seed_task(tmp_path, extra):
+    """The seed task with ``extra`` TOML appended (limits its robot or tool), written under ``tmp_path``.
+
+    Its methods are the DP's only: a task with ``[limits.tool]`` refuses the OCP rows.
+    """
+    text = SEED_TASK.read_text()
+    methods = 'run = ["dp_initial", "ptp", "ptp_multistart", "ocp", "ocp_hybrid"]'
+    assert methods in text
+    task = tmp_path / "seed_limits.toml"
+    task.write_text(text.replace(methods, 'run = ["dp_initial"]') + "\n" + extra)
+    return task
+
+
+def test_audit_period_checks_jerk_as_the_controller_sees_it(saved, tmp_path):
+    # The jerk-free DP motion steps its acceleration: 500 rad/s³ fails at 1 ms, 1e9 holds.
+    _, files = saved
+    for limit, code in ((500.0, 1), (1e9, 0)):
+        task = _seed_task(tmp_path, f"[robot.limits]\nmax_joint_jerk = [{limit}, {limit}]\n")
+        out = run("audit", files["npz"], "--task", task, "--period", "1e-3", "--json")
+        assert out.returncode == code, out.stdout + out.stderr
+        summary = json.loads(out.stdout)
+        assert summary["period"] == 1e-3
+        jerk = [c for c in summary["checks"] if c["limit"] == "jerk"]
+        assert len(jerk) == 2 and {c["joint_name"] for c in jerk} == {"joint1", "joint2"}
+        assert (max(c["ratio"] for c in jerk) > 1.0) == (code == 1)
+
+
+def test_audit_task_checks_its_tool_limits(saved, tmp_path):
+    _, files = saved
+    task = _seed_task(tmp_path, "[limits.tool]\nmax_speed = 0.5\n")
+    out = run("audit", files["npz"], "--task", task, "--json")
+    assert out.returncode == 1, out.stdout + out.stderr
+    tool = [c for c in json.loads(out.stdout)["checks"] if c["limit"] == "tool speed"]
+    assert len(tool) == 1 and tool[0]["joint_name"] is None and tool[0]["ratio"] > 1.0
+    text = run("audit", files["npz"], "--task", task)
+    assert "tool speed, the tool" in text.stdout
+
+
+def _png_height(path):
+    """Pixel height from a PNG's IHDR chunk."""
+    return int.from_bytes(path.read_bytes()[20:24], "big")
+
+
+def test_show_figure_has_the_task_tool_and_jerk_panels(saved, tmp_path):
+    # One more panel per limit the task sets: the figure grows by one panel's height each.
+    _, files = saved
+    heights = {}
+    for name, extra in (("plain", ""), ("tool", "[limits.tool]\nmax_speed = 0.5\n"),
+                        ("both", "[limits.tool]\nmax_speed = 0.5\n[robot.limits]\nmax_joint_jerk = [500.0, 500.0]\n")):
+        figure = tmp_path / f"{name}.png"
+        out = run("show", files["npz"], "--task", _seed_task(tmp_path, extra), "--period", "1e-3", "-o", figure)
+        assert out.returncode == 0, out.stderr
+        heights[name] = _png_height(figure)
+    assert heights["plain"] < heights["tool"] < heights["both"]

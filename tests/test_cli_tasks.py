@@ -143,9 +143,10 @@ def test_bad_task_flags_exit_2(args, needle):
 
 @pytest.mark.slow
 def test_mpc_task_reaches_the_goal_on_the_mismatched_plant(tmp_path):
-    out = run("mpc", SEED_TASK, "--out", tmp_path, "--json")
+    out = run("mpc", SEED_TASK, "--out", tmp_path, "--json", "--plot")
     assert out.returncode == 0, out.stderr
     summary = json.loads(out.stdout)
+    assert (tmp_path / "seed_arm_mpc.png").read_bytes()[:4] == b"\x89PNG"
     assert summary["ok"] and summary["solver"] == "rti" and summary["steps"] == 250
     # seed 001's closed-loop claim on the plant with b1, b2 = 180, 45 (see tests/test_mpc.py)
     assert summary["final_error"] < 1e-2

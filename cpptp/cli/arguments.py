@@ -16,10 +16,11 @@ from .output import CliInputError
 if TYPE_CHECKING:
     from ..robots import Robot
     from ..scene import Scene
+    from ..tool_audit import ToolLimits
     from ..tasks import Task
     from ..trajectory import Trajectory
 
-__all__ = ["robot_named", "robot_of", "trajectory_of", "task_of", "task_scene"]
+__all__ = ["robot_named", "robot_of", "trajectory_of", "task_of", "task_scene", "task_tool_limits"]
 
 
 def robot_named(spec: str, tool_frame: str | None) -> Robot:
@@ -90,3 +91,12 @@ def task_scene(path: str) -> Scene | None:
     if not Path(path).is_file():
         raise CliInputError(f"--task {path!r}: no such task file")
     return load_task(path).scene
+
+
+def task_tool_limits(args: Namespace, robot: Robot) -> ToolLimits | None:
+    """The ``[limits.tool]`` of ``--task`` (its frame checked against ``robot``), or None without a task or limits."""
+    if args.task is None:
+        return None
+    from ..tasks import load_task, tool_limits
+
+    return tool_limits(load_task(args.task), robot)

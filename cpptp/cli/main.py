@@ -130,6 +130,12 @@ def _add_task_commands(sub: argparse._SubParsersAction[argparse.ArgumentParser],
     p.set_defaults(run=run_mpc, needs=_NEED_OUT)
 
 
+#: ``--period`` of ``cpptp audit`` and ``show``.
+_RATE_PERIOD_HELP = ("controller period, s, at which a robot's jerk and torque-rate limits are checked: a jump "
+                     "of the acceleration or torque counts as jump / period (default: continuous time, where "
+                     "every jump fails); with --task, the task's [limits.tool] are checked too")
+
+
 def _add_trajectory_commands(sub: argparse._SubParsersAction[argparse.ArgumentParser],
                              common: argparse.ArgumentParser) -> None:
     """``robots``, ``audit``, ``replay``, ``show`` and ``export``."""
@@ -146,6 +152,8 @@ def _add_trajectory_commands(sub: argparse._SubParsersAction[argparse.ArgumentPa
                         "file is interpolated linearly, which is not the motion the solver made)")
     p.add_argument("--tolerance", type=_positive_float("--tolerance"), default=1e-6,
                    help="relative tolerance on each limit")
+    p.add_argument("--period", type=_positive_float("--period"), default=None,
+                   help=_RATE_PERIOD_HELP)
     p.set_defaults(run=run_audit, needs=())
 
     p = sub.add_parser("replay", parents=[common, robot],
@@ -165,6 +173,8 @@ def _add_trajectory_commands(sub: argparse._SubParsersAction[argparse.ArgumentPa
     p.add_argument("--fps", type=_positive_float("--fps"), default=None,
                    help="frames per second of the --html page's animation (default 30, at most 240)")
     p.add_argument("--dt", type=_positive_float("--dt"), default=1e-3, help="sampling period of the figure, s")
+    p.add_argument("--period", type=_positive_float("--period"), default=None,
+                   help=_RATE_PERIOD_HELP + " (the figure's jerk and torque-rate panels)")
     p.set_defaults(run=run_show, needs=(_Needs("fps", "--fps", "html", "--html PAGE.html",
                                                "it is the frame rate of that page"),))
 

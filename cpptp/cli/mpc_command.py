@@ -70,7 +70,8 @@ def _write_outputs(args: Namespace, folder: OutputFolder, task: Task, run: Close
     assert trajectory is not None                  # run_mpc writes a run with a motion
     files = motion_files(trajectory, f"{task.name}_mpc", period)
     if args.plot:
-        files += plot_motions(plant, {"mpc": trajectory}, task.name)
+        # no tool limits: cpptp mpc refuses a task that sets them (run_mpc)
+        files += plot_motions(plant, {"mpc": trajectory}, task.name, None, period)
     summary["files"] = folder.publish(files, {k: v for k, v in summary.items() if k != "files"})
 
 

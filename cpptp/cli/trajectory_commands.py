@@ -8,9 +8,10 @@ from argparse import Namespace
 from pathlib import Path
 from typing import TYPE_CHECKING, Any
 
-from .arguments import robot_of, task_scene, trajectory_of
+from .arguments import robot_of, task_scene, task_tool_limits, trajectory_of
 from ..errors import CpptpValueError
 from .output import EXIT_FAILED, EXIT_OK, CliInputError, emit, joint_label
+from ..tool_audit import TOOL_JOINT
 
 if TYPE_CHECKING:
     from numpy.typing import NDArray
@@ -67,8 +68,11 @@ def _audit_lines(args: Namespace, robot: Robot, trajectory: Trajectory, audit: A
     verdict = "every limit holds" if audit.ok else "LIMIT EXCEEDED"
     where = (f"at the file's {trajectory.t.size} samples" if args.dt is None
              else f"dt = {audit.dt:g} s, linear interpolation between the file's samples")
+    if args.period is not None:
+        where += f"; jerk and torque rate as a controller at {args.period:g} s sees them"
+    on = "the tool" if worst.joint == TOOL_JOINT else f"joint {joint_label(robot, worst.joint)}"
     lines = [f"{args.trajectory}: {verdict} ({where}, tolerance {audit.tolerance:g})",
-             f"  worst ratio {audit.worst_ratio:.6f}: {worst.limit}, joint {joint_label(robot, worst.joint)}, "
+             f"  worst ratio {audit.worst_ratio:.6f}: {worst.limit}, {on}, "
              f"t = {worst.time:.4f} s, value {worst.value:.6g} against {worst.bound:.6g}",
              f"  torque mismatch {audit.torque_mismatch:.3g} (relative to max torque)"]
     if not audit.continuous:
@@ -85,16 +89,24 @@ def _audit_lines(args: Namespace, robot: Robot, trajectory: Trajectory, audit: A
 
 
 def run_audit(args: Namespace) -> int:
-    """``cpptp audit``: a saved trajectory against a robot's limits; exit 1 where one is exceeded."""
+    """``cpptp audit``: a saved trajectory against a robot's limits; exit 1 where one is exceeded.
+
+    With ``--task``, the task's ``[limits.tool]`` are checked too; ``--period``
+    counts the jumps of ``q̈`` and of the torque as a controller at that
+    period sees them (:meth:`cpptp.Trajectory.audit`).
+    """
     robot = robot_of(args)
     trajectory = trajectory_of(args.trajectory)
-    audit = trajectory.audit(robot, dt=args.dt, tolerance=args.tolerance)
+    audit = trajectory.audit(robot, dt=args.dt, tolerance=args.tolerance, period=args.period,
+                             tool_limits=task_tool_limits(args, robot))
     summary = {
         "ok": audit.ok, "worst_ratio": audit.worst_ratio, "dt": None if args.dt is None else audit.dt,
-        "samples": int(trajectory.t.size), "continuous": audit.continuous,
+        "period": args.period, "samples": int(trajectory.t.size), "continuous": audit.continuous,
         "tolerance": audit.tolerance, "torque_mismatch": audit.torque_mismatch,
         "duration": trajectory.duration,
-        "checks": [{"limit": c.limit, "joint": c.joint, "joint_name": robot.joint_names[c.joint], "ratio": c.ratio,
+        # a tool check has no joint (TOOL_JOINT): its joint_name is None, not the last joint's
+        "checks": [{"limit": c.limit, "joint": c.joint,
+                    "joint_name": None if c.joint == TOOL_JOINT else robot.joint_names[c.joint], "ratio": c.ratio,
                     "time": c.time, "value": c.value, "bound": c.bound} for c in audit.checks],
     }
     emit(args, summary, _audit_lines(args, robot, trajectory, audit))
@@ -148,7 +160,8 @@ def _write_figure(args: Namespace, robot: Robot, trajectory: Trajectory, out: Pa
     from ..plot import joint_labels, motion_panels, normalised_motion
     from ..trajectory_files import atomic_write
 
-    panels = motion_panels(robot)
+    tool_limits, period = task_tool_limits(args, robot), args.period
+    panels = motion_panels(robot, tool_limits, period)
     fig = Figure(figsize=(7, 2.3 * (1 + len(panels))))
     axes = fig.subplots(1 + len(panels), 1, sharex=True)
     fine = trajectory.resample(args.dt)
@@ -157,7 +170,7 @@ def _write_figure(args: Namespace, robot: Robot, trajectory: Trajectory, out: Pa
         axes[0].plot(fine.t, fine.q[:, k], label=names[k])
     axes[0].set_ylabel("q [rad]")
     axes[0].legend(fontsize=7, ncol=3)
-    normalised_motion(trajectory, robot, dt=args.dt, axes=axes[1:])
+    normalised_motion(trajectory, robot, dt=args.dt, axes=axes[1:], tool_limits=tool_limits, period=period)
     fig.suptitle(f"{Path(args.trajectory).name}: duration {trajectory.duration:.4f} s")
     fig.tight_layout()
     try:     # whole or not at all: a read-only folder or a full disk leaves no half a figure

@@ -3,6 +3,7 @@
 Usage: python benchmarks/bench_ocp.py [--no-ur5]
        python benchmarks/bench_ocp.py --ur5 [--effort] [--stiff]
        python benchmarks/bench_ocp.py --hybrid
+       python benchmarks/bench_ocp.py --build [--no-solve]
 
 For every transcription at N = 50 and 100 (seed task: start (-5, -4), goal
 (pi/2, 0), at rest, linear initial guess) prints the set-up time (CasADi
@@ -29,6 +30,12 @@ given without ``--ur5``).
 ``--hybrid``: the seed task, minimum time, from the default guess, the
 straight-line DP, example 03's single-start PtP and a 12-start PtP (the
 stand-in of tests/test_ocp_hybrid.py), for several transcriptions.
+
+``--build``: where an OCP build spends its time on the UR5 and the Panda
+(collocation, N = 50): the robot's CasADi functions, the NLP graph, each IPOPT
+solver object as before issue 18 and as now, a disk cache of the functions
+tried, ``prepare`` and one solve (``--no-solve`` skips it); see
+``benchmarks/_ocp_build.py``.
 """
 
 from __future__ import annotations
@@ -172,7 +179,14 @@ def main():
     ap.add_argument("--effort", action="store_true", help="with --ur5: also effort = 0")
     ap.add_argument("--stiff", action="store_true", help="load('ur5', rotor_inertia=None) (with --ur5: also the tasks)")
     ap.add_argument("--hybrid", action="store_true", help="only the seed-arm hybrid table (under a minute)")
+    ap.add_argument("--build", action="store_true", help="only the UR5 and Panda build times (minutes)")
+    ap.add_argument("--no-solve", action="store_true", help="with --build: no solve after the build")
     args = ap.parse_args()
+    if args.build:
+        from _ocp_build import build_times
+
+        build_times(solve=not args.no_solve)
+        return
     if args.hybrid:
         hybrid()
         return

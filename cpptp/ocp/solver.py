@@ -139,8 +139,7 @@ class PreparedOCP:
 
     def __init__(self, robot: Robot, problem: Problem, method: Method, options: SolverOptions | None, *,
                  scene: Scene | None = None, safety_distance: float = 0.0) -> None:
-        import casadi as ca
-
+        from .ipopt_objects import IpoptObjects
         from .nlp import build
         from .stop_callback import with_stop_callback
 
@@ -162,6 +161,7 @@ class PreparedOCP:
         self.terms = self.problem.terms(robot)
         self._warm: ca.Function | None = None
         self._guess_warm: ca.Function | None = None
+        self._objects: IpoptObjects | None = None     # the solver objects' shared functions
         self.infeasibility: BoundaryInfeasibility | None = self.problem.infeasibility(robot)
         self.dyn: SymbolicDynamics | None
         self.nlp: NLP | None
@@ -173,8 +173,8 @@ class PreparedOCP:
             return
         self.dyn = symbolic_dynamics(robot, self.options.coulomb_epsilon)
         self.nlp = build(robot, self.dyn, self.terms, self.method, self.collision)
-        self.solver = ca.nlpsol("ocp", "ipopt", self.nlp.nlp,
-                                 with_stop_callback(self.options.casadi_options(robot)))
+        self._objects = IpoptObjects(self.nlp.nlp)
+        self.solver = self._objects.solver("ocp", with_stop_callback(self.options.casadi_options(robot)))
         self.hessian, self.mu_strategy = self.options.resolved(robot)
         self.build_time = time.perf_counter() - t0
 
@@ -189,11 +189,9 @@ class PreparedOCP:
         A trajectory guess gets one with :data:`GUESS_WARM_START` where
         ``SolverOptions.warm_start_guess`` resolves to True (built once, on demand).
         """
-        import casadi as ca
-
         from .stop_callback import with_stop_callback
 
-        _, nlp, solver = self._built()
+        _, _, solver = self._built()
         warm = self.options.resolved_warm_start_guess(self.robot)
         if self.options.warm_start_guess is None and self.collision is not None and self.collision.active:
             # near the obstacles a small first barrier parameter stalls IPOPT: from the DP motion on
@@ -207,7 +205,8 @@ class PreparedOCP:
         opts = with_stop_callback(self.options.casadi_options(self.robot))
         # raw IPOPT options the user set (SolverOptions.ipopt) win
         opts.update({k: v for k, v in GUESS_WARM_START.items() if k not in opts})
-        self._guess_warm = ca.nlpsol("ocp_guess", "ipopt", nlp.nlp, opts)
+        assert self._objects is not None, self.infeasibility      # built with the solver
+        self._guess_warm = self._objects.solver("ocp_guess", opts)
         return self._guess_warm, time.perf_counter() - t0
 
     def warm_solver(self) -> tuple[ca.Function, float]:
@@ -215,8 +214,6 @@ class PreparedOCP:
 
         Returns the solver and the time spent building it now (0 after the first call).
         """
-        import casadi as ca
-
         from .stop_callback import with_stop_callback
 
         if self._warm is not None:
@@ -224,7 +221,8 @@ class PreparedOCP:
         t0 = time.perf_counter()
         opts = with_stop_callback(self.options.casadi_options(self.robot))
         opts.update(MULTIPLIER_WARM_START)
-        self._warm = ca.nlpsol("ocp_warm", "ipopt", self._built()[1].nlp, opts)
+        assert self._objects is not None, self.infeasibility      # built with the solver
+        self._warm = self._objects.solver("ocp_warm", opts)
         return self._warm, time.perf_counter() - t0
 
     def homotopy(self) -> list[float]:

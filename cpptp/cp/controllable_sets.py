@@ -17,6 +17,10 @@ from .kernels import (_BISECTION_RTOL, _BISECTION_STEPS, _HALVING_STEPS, _TINY_X
 if TYPE_CHECKING:
     from numpy.typing import NDArray
 
+#: Relative step inside a controllable set's top found by bisection (far above the
+#: bisection's own 1e-13 and the ulp, far below any duration the tests resolve).
+_PINCH_RTOL = 1e-12
+
 
 @_entry
 def maximum_velocity_curve(rows: NDArray[np.float64], bounds: NDArray[np.float64], xcap: NDArray[np.float64],
@@ -195,6 +199,13 @@ def controllable_sets(rows: NDArray[np.float64], bounds: NDArray[np.float64], s:
                 if found < 0.0:
                     return i
             top = _bisect(rows, bounds, s, i, found, upper, n_lo, n_hi, work)
+            # The edge found is where the reachable interval shrinks to one point: a
+            # forward pass that lands an ulp off it finds no step.  A top a little inside,
+            # where that interval has width, keeps the sets robust to round-off.
+            inside = top * (1.0 - _PINCH_RTOL)
+            y0, y1 = transition_interval(rows, bounds, s, i, inside, n_lo, n_hi, work)
+            if y0 <= y1:
+                top = inside
         k_hi[i] = top
         y0, y1 = transition_interval(rows, bounds, s, i, 0.0, n_lo, n_hi, work)
         k_lo[i] = 0.0 if y0 <= y1 else _bisect(rows, bounds, s, i, top, 0.0, n_lo, n_hi, work)

@@ -27,6 +27,7 @@ from dataclasses import dataclass
 import numpy as np
 from numpy.typing import NDArray
 
+from ..paths.base import Path
 from .interval_kernels import check_intervals
 from .projection import PathDynamics
 
@@ -53,11 +54,94 @@ TIGHTEN_SAFETY = 1.5
 CHECK_RTOL = 1e-9
 #: Rounds of check-and-tighten before giving up (most profiles pass after one or two).
 MAX_ROUNDS = 8
+#: An interval is resolved when ``q'`` and ``q''`` at its quarter points lie within this
+#: fraction of their size on the interval (plus :data:`RESOLUTION_FLOOR` of their size on the
+#: whole grid) of the parabola through its ends and midpoint; else it is halved.
+RESOLUTION_RTOL = 0.05
+#: Fraction of a joint's largest ``|q'|`` (``|q''|``) over the grid below which a deviation
+#: never splits an interval (a joint whose ``q''`` is nearly zero has no feature worth a point).
+RESOLUTION_FLOOR = 0.01
+#: Halvings of one interval of the given grid at most (``Δs / 2¹⁶``).
+MAX_SPLIT_DEPTH = 16
 
 
 def midpoints(s: NDArray[np.float64]) -> NDArray[np.float64]:
     """Midpoints of the intervals of grid ``s``, shape (N,)."""
     return 0.5 * (s[:-1] + s[1:])
+
+
+def _unresolved(ends: tuple[NDArray[np.float64], NDArray[np.float64], NDArray[np.float64]],
+                quarters: tuple[NDArray[np.float64], NDArray[np.float64]],
+                floor: NDArray[np.float64]) -> NDArray[np.bool_]:
+    """Which intervals a parabola through their ends and midpoint does not model, shape (K,).
+
+    ``ends``: a quantity at the left ends, midpoints and right ends, each (K, n);
+    ``quarters``: at the quarter and three-quarter points; ``floor`` (n,): the
+    deviation always accepted.  The parabola's values at θ = ¼ and ¾ are
+    ``(3 v0 + 6 vm − v1) / 8`` and ``(−v0 + 6 vm + 3 v1) / 8``.
+    """
+    v0, vm, v1 = ends
+    q1, q3 = quarters
+    size = np.maximum.reduce([np.abs(v0), np.abs(vm), np.abs(v1), np.abs(q1), np.abs(q3)])
+    deviation = np.maximum(np.abs(q1 - (3.0 * v0 + 6.0 * vm - v1) / 8.0),
+                           np.abs(q3 - (-v0 + 6.0 * vm + 3.0 * v1) / 8.0))
+    return np.any(deviation > RESOLUTION_RTOL * size + floor, axis=1)
+
+
+def resolved_grid(path: Path, grid: PathDynamics, middle: PathDynamics) -> NDArray[np.float64] | None:
+    """The grid ``grid.s`` with every interval that the path varies inside faster than it resolves halved.
+
+    The check between grid points models each limit's use along an interval
+    as a parabola through three samples; that holds, and its margins fall as
+    ``Δs²``, only where the path itself is smooth on the scale of ``Δs``.  A
+    path through dense samples (a motion resampled at 1 ms, whose ``q''``
+    jumps where its solver's input did) can turn within a small part of one
+    interval: there the three samples miss the peak, and the margins they ask
+    for neither vanish with ``N`` nor are sound.  Each interval whose ``q'`` or
+    ``q''`` at its quarter points is off the parabola through its ends and
+    midpoint (:data:`RESOLUTION_RTOL`, :data:`RESOLUTION_FLOOR`) is halved,
+    and the halves are tested the same way, at most :data:`MAX_SPLIT_DEPTH`
+    times.
+
+    Parameters
+    ----------
+    path : cpptp.paths.Path
+    grid, middle : PathDynamics
+        The projection at the grid points and at their midpoints (for ``q', q''``).
+
+    Returns
+    -------
+    ndarray, shape (N' + 1,), or None
+        The refined grid (the given points and the new ones, increasing);
+        None where every interval is resolved.
+    """
+    s = grid.s
+    lo, hi = s[:-1], s[1:]
+    floor_dq = RESOLUTION_FLOOR * np.abs(grid.dq).max(axis=0)
+    floor_ddq = RESOLUTION_FLOOR * np.abs(grid.ddq).max(axis=0)
+    _, dq_q, ddq_q = path.evaluate(np.concatenate([0.75 * lo + 0.25 * hi, 0.25 * lo + 0.75 * hi]))
+    n = lo.size
+    flagged = (_unresolved((grid.dq[:-1], middle.dq, grid.dq[1:]), (dq_q[:n], dq_q[n:]), floor_dq)
+               | _unresolved((grid.ddq[:-1], middle.ddq, grid.ddq[1:]), (ddq_q[:n], ddq_q[n:]), floor_ddq))
+    if not flagged.any():
+        return None
+    added = []
+    lo, hi = lo[flagged], hi[flagged]
+    for _ in range(MAX_SPLIT_DEPTH):
+        mid = 0.5 * (lo + hi)
+        added.append(mid)
+        # the two halves of every flagged interval, each tested on its own five points
+        lo, hi = np.concatenate([lo, mid]), np.concatenate([mid, hi])
+        k = lo.size
+        theta = np.array([0.0, 0.25, 0.5, 0.75, 1.0])
+        _, dq5, ddq5 = path.evaluate((lo[None, :] + theta[:, None] * (hi - lo)[None, :]).ravel())
+        dq5, ddq5 = dq5.reshape(5, k, -1), ddq5.reshape(5, k, -1)
+        flagged = (_unresolved((dq5[0], dq5[2], dq5[4]), (dq5[1], dq5[3]), floor_dq)
+                   | _unresolved((ddq5[0], ddq5[2], ddq5[4]), (ddq5[1], ddq5[3]), floor_ddq))
+        if not flagged.any():
+            break
+        lo, hi = lo[flagged], hi[flagged]
+    return np.unique(np.concatenate([s, *added]))
 
 
 @dataclass(frozen=True)

@@ -26,7 +26,7 @@ from ..status import Status
 from . import controllable_sets, kernels, value_kernels
 from .checked_options import DEFAULT_GRID, Settings, check_dynamics, checked_settings
 from .jerk import jerk_limited
-from .intervals import MAX_ROUNDS, IntervalCheck, LimitEnforcement, midpoints
+from .intervals import MAX_ROUNDS, IntervalCheck, LimitEnforcement, midpoints, resolved_grid
 from .options import DPOptions
 from .positions import position_violation
 from .result import CPResult, CPStatistics, _Profile, _Refusal
@@ -251,8 +251,8 @@ def solve(robot: Robot, path: Path, options: DPOptions | None = None, *, start_s
         refusal, refused = collision, Status.CONSTRAINT_VIOLATED
     interval_check = None
     if enforcement is LimitEnforcement.THROUGHOUT and refusal is None:
-        middle = with_tool_limits(project_at(robot, path, midpoints(s)), robot, tool_limits)
-        interval_check = IntervalCheck(pd, middle)
+        pd, interval_check = _interval_check(robot, path, pd, tool_limits)
+        s = pd.s
     t_proj = time.perf_counter()
     if refusal is not None:
         nan = np.full(s.size, np.nan)
@@ -296,6 +296,18 @@ def _grid_points_only(pd: PathDynamics, settings: Settings) -> _Rounds:
                       np.ascontiguousarray(np.broadcast_to(hi, (n_grid, hi.size))),
                       pd.speed_bound(), *settings.dp_args)
     return _Rounds(profile, profile.evaluations, 1)
+
+
+def _interval_check(robot: Robot, path: Path, pd: PathDynamics, tool_limits: ToolLimits | None
+                    ) -> tuple[PathDynamics, IntervalCheck]:
+    """The check between grid points, on ``pd``'s grid or, where the path varies faster than that
+    grid resolves (:func:`~cpptp.cp.intervals.resolved_grid`), on a grid refined there."""
+    middle = with_tool_limits(project_at(robot, path, midpoints(pd.s)), robot, tool_limits)
+    refined = resolved_grid(path, pd, middle)
+    if refined is not None:
+        pd = with_tool_limits(project_at(robot, path, refined), robot, tool_limits)
+        middle = with_tool_limits(project_at(robot, path, midpoints(refined)), robot, tool_limits)
+    return pd, IntervalCheck(pd, middle)
 
 
 def _with_interval_check(pd: PathDynamics, check: IntervalCheck, settings: Settings) -> _Rounds:

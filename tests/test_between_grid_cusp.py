@@ -1,0 +1,109 @@
+"""The check between grid points on a path that turns inside one interval (issue 18, item 2).
+
+A motion from rest resampled at 1 ms and interpolated by arc length turns
+within the first 0.1 % of its path, where the maximum velocity curve almost
+touches zero: three samples per interval miss that turn.  The grid is refined
+there (``cpptp.cp.intervals.resolved_grid``), and the controllable sets keep
+their tops off the pinch where a forward pass found no step.
+"""
+
+import math
+
+import numpy as np
+import pytest
+
+from cpptp import Status
+from cpptp.cp import DPOptions, LimitEnforcement, solve
+from cpptp.cp.intervals import midpoints, resolved_grid
+from cpptp.cp.projection import project, project_at
+from cpptp.paths import JointPath
+from cpptp.robots import load
+
+GRID_ONLY = LimitEnforcement.GRID_POINTS
+START, GOAL = np.array([-5.0, -4.0]), np.array([math.pi / 2, 0.0])
+
+
+@pytest.fixture(scope="module")
+def arm():
+    return load("planar2dof")
+
+
+def turning_path(samples: int = 400, dt: float = 1e-3, switch: float = 0.02) -> JointPath:
+    """1 ms samples of a motion from rest whose acceleration turns by 90° at ``t = switch``,
+    through a quintic spline on their chord length: a near-cusp in the first 0.1 % of ``s``."""
+    t = dt * np.arange(samples)
+    a1, a2 = np.array([60.0, -60.0]), np.array([60.0, 60.0])
+    before, after = np.minimum(t, switch), np.maximum(t - switch, 0.0)
+    q = START + 0.5 * np.outer(before ** 2, a1) + np.outer(after * switch, a1) + 0.5 * np.outer(after ** 2, a2)
+    return JointPath(q, degree=5)
+
+
+@pytest.mark.parametrize("grid", [100])
+def test_a_path_solvable_on_its_grid_points_is_solved_throughout(arm, grid):
+    """Old code: INFEASIBLE_START at N = 100 (margins from the turn's bulge made s = 0 unusable)."""
+    path = turning_path()
+    at_points = solve(arm, path, DPOptions(grid=grid, enforcement=GRID_ONLY))
+    assert at_points.ok, at_points.message
+    throughout = solve(arm, path, DPOptions(grid=grid))
+    assert throughout.status is Status.OK, throughout.message
+
+
+def test_the_grid_is_refined_where_the_path_turns_and_nowhere_else(arm):
+    path = turning_path()
+    pd = project(arm, path, 100)
+    refined = resolved_grid(path, pd, project_at(arm, path, midpoints(pd.s)))
+    assert refined is not None
+    added = np.setdiff1d(refined, pd.s)
+    assert added.size > 0 and np.all(np.isin(pd.s, refined))
+    # where the path turns: q'' there is far from the parabola through three samples
+    _, _, ddq = path.evaluate(np.linspace(0.0, 1.0, 200001))
+    turn_s = np.linspace(0.0, 1.0, 200001)[np.argmax(np.abs(ddq).max(axis=1))]
+    assert np.all(np.abs(added - turn_s) < 2 * (pd.s[1] - pd.s[0])), (turn_s, added)
+    smooth = JointPath(np.random.default_rng(5).uniform(-2.0, 2.0, size=(5, 2)))
+    pd_smooth = project(arm, smooth, 100)
+    assert resolved_grid(smooth, pd_smooth, project_at(arm, smooth, midpoints(pd_smooth.s))) is None
+
+
+@pytest.fixture(scope="module")
+def ocp_paths(arm):
+    """The seed arm's minimum-time OCP motions (Hermite–Simpson, N = 100), from the default guess
+    and the best of a multi-start, resampled at 1 ms, through a quintic spline by chord length."""
+    from cpptp import ocp
+
+    problem, method = ocp.MinimumTime(START, GOAL), ocp.HermiteSimpson(100)
+    default = ocp.solve(arm, problem, method)
+    best = ocp.multistart(arm, problem, method, starts=8, seed=0).best
+    paths = {}
+    for name, res in (("default", default), ("best", best)):
+        assert res.ok, res.message
+        q = res.trajectory.resample(1e-3).q
+        paths[name] = JointPath(q[np.r_[True, np.any(np.diff(q, axis=0) != 0.0, axis=1)]], degree=5)
+    return paths
+
+
+@pytest.mark.slow
+@pytest.mark.parametrize("grid", [100, 10000])
+def test_no_numerical_failure_on_the_resampled_ocp_path(arm, ocp_paths, grid):
+    """Old code: INFEASIBLE at N = 100, NUMERICAL_FAILURE at N = 10 000 (a forward pass an ulp
+    off a pinched controllable set), where GRID_POINTS solves."""
+    path = ocp_paths["default"]
+    assert solve(arm, path, DPOptions(grid=grid, enforcement=GRID_ONLY)).ok
+    res = solve(arm, path, DPOptions(grid=grid))
+    assert res.status is Status.OK, res.message
+
+
+@pytest.mark.slow
+def test_the_margin_vanishes_as_the_grid_is_refined(arm, ocp_paths):
+    """THROUGHOUT against GRID_POINTS on THROUGHOUT's own grid: measured 2.3e-3, 5.8e-4, 2.7e-4 at
+    N = 5000, 10 000, 20 000 (about N^-1.3); old code 1.8e-2, 1.26e-2, 4.5e-4 (the issue's 1.26 %)."""
+    path = ocp_paths["best"]
+    gaps = []
+    for grid in (5000, 10000, 20000):
+        res = solve(arm, path, DPOptions(grid=grid))
+        assert res.ok, res.message
+        same_grid = solve(arm, path, DPOptions(grid=res.s, enforcement=GRID_ONLY))
+        assert same_grid.ok, same_grid.message
+        gaps.append(res.duration / same_grid.duration - 1.0)
+    assert all(g >= -1e-9 for g in gaps), gaps
+    assert gaps[1] < gaps[0] and gaps[2] < gaps[1], gaps
+    assert gaps[1] < 1e-3 and gaps[2] < gaps[0] / 4, gaps

@@ -38,14 +38,17 @@ def turning_path(samples: int = 400, dt: float = 1e-3, switch: float = 0.02) -> 
     return JointPath(q, degree=5)
 
 
-@pytest.mark.parametrize("grid", [100])
+@pytest.mark.parametrize("grid", [100, 1000])
 def test_a_path_solvable_on_its_grid_points_is_solved_throughout(arm, grid):
-    """Old code: INFEASIBLE_START at N = 100 (margins from the turn's bulge made s = 0 unusable)."""
+    """Old code: INFEASIBLE_START at N = 100 (margins from the turn's bulge made s = 0 unusable);
+    at N = 1000 a motion 2.2 % over a torque limit inside the turn."""
     path = turning_path()
     at_points = solve(arm, path, DPOptions(grid=grid, enforcement=GRID_ONLY))
     assert at_points.ok, at_points.message
     throughout = solve(arm, path, DPOptions(grid=grid))
     assert throughout.status is Status.OK, throughout.message
+    audit = throughout.trajectory.audit(arm, dt=1e-4)
+    assert audit.ok, str(audit)
 
 
 def test_the_grid_is_refined_where_the_path_turns_and_nowhere_else(arm):
@@ -90,17 +93,24 @@ def test_no_numerical_failure_on_the_resampled_ocp_path(arm, ocp_paths, grid):
     assert solve(arm, path, DPOptions(grid=grid, enforcement=GRID_ONLY)).ok
     res = solve(arm, path, DPOptions(grid=grid))
     assert res.status is Status.OK, res.message
+    if grid >= 10000:       # where the grid resolves the path's features (docs/cp.md)
+        audit = res.trajectory.audit(arm, dt=1e-4)
+        assert audit.ok, str(audit)
 
 
 @pytest.mark.slow
 def test_the_margin_vanishes_as_the_grid_is_refined(arm, ocp_paths):
-    """THROUGHOUT against GRID_POINTS on THROUGHOUT's own grid: measured 2.3e-3, 5.8e-4, 2.7e-4 at
-    N = 5000, 10 000, 20 000 (about N^-1.3); old code 1.8e-2, 1.26e-2, 4.5e-4 (the issue's 1.26 %)."""
+    """THROUGHOUT against GRID_POINTS on THROUGHOUT's own grid: measured 2.6e-3, 5.1e-4, 1.9e-4 at
+    N = 5000, 10 000, 20 000 (9.7e-5 at 40 000: about N^-1.2 from 10 000 on); old code 1.8e-2,
+    1.26e-2, 4.5e-4 (the issue's 1.26 %), and a motion 0.025 % over a torque limit at 10 000."""
     path = ocp_paths["best"]
     gaps = []
     for grid in (5000, 10000, 20000):
         res = solve(arm, path, DPOptions(grid=grid))
         assert res.ok, res.message
+        if grid >= 10000:
+            audit = res.trajectory.audit(arm, dt=1e-4)
+            assert audit.ok, str(audit)
         same_grid = solve(arm, path, DPOptions(grid=res.s, enforcement=GRID_ONLY))
         assert same_grid.ok, same_grid.message
         gaps.append(res.duration / same_grid.duration - 1.0)

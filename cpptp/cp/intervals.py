@@ -54,15 +54,27 @@ TIGHTEN_SAFETY = 1.5
 CHECK_RTOL = 1e-9
 #: Rounds of check-and-tighten before giving up (most profiles pass after one or two).
 MAX_ROUNDS = 8
-#: An interval is resolved when ``q'`` and ``q''`` at its quarter points lie within this
-#: fraction of their size on the interval (plus :data:`RESOLUTION_FLOOR` of their size on the
-#: whole grid) of the parabola through its ends and midpoint; else it is halved.
-RESOLUTION_RTOL = 0.05
+#: An interval is resolved when ``q'`` and ``q''`` at its quarter points lie within a
+#: fraction ``RESOLUTION_RTOL · RESOLUTION_GRID / N`` (at most :data:`RESOLUTION_RTOL_MAX`) of
+#: their size on the interval (plus :data:`RESOLUTION_FLOOR` of their size on the whole grid)
+#: of the parabola through its ends and midpoint; else it is halved.  The tolerance falls with
+#: the grid's ``N`` so that the refined intervals, and their margins, shrink as ``N`` grows.
+RESOLUTION_RTOL = 0.01
+#: The ``N`` at which the tolerance is :data:`RESOLUTION_RTOL`.
+RESOLUTION_GRID = 1000
+#: The tolerance on coarse grids at most.
+RESOLUTION_RTOL_MAX = 0.05
 #: Fraction of a joint's largest ``|q'|`` (``|q''|``) over the grid below which a deviation
 #: never splits an interval (a joint whose ``q''`` is nearly zero has no feature worth a point).
-RESOLUTION_FLOOR = 0.01
+RESOLUTION_FLOOR = 1e-6
 #: Halvings of one interval of the given grid at most (``Δs / 2¹⁶``).
 MAX_SPLIT_DEPTH = 16
+#: The refinement adds at most this fraction of the grid's ``N`` points.
+MAX_ADDED_FRACTION = 1.0
+#: Sub-intervals of each refined interval in the dense check (its parabolas through
+#: ``2 DENSE_SUBINTERVALS + 1`` projected points): where the path turns, a parabola through
+#: three samples misses peaks of third order that the margins' safety does not cover.
+DENSE_SUBINTERVALS = 4
 
 
 def midpoints(s: NDArray[np.float64]) -> NDArray[np.float64]:
@@ -72,12 +84,12 @@ def midpoints(s: NDArray[np.float64]) -> NDArray[np.float64]:
 
 def _unresolved(ends: tuple[NDArray[np.float64], NDArray[np.float64], NDArray[np.float64]],
                 quarters: tuple[NDArray[np.float64], NDArray[np.float64]],
-                floor: NDArray[np.float64]) -> NDArray[np.bool_]:
+                floor: NDArray[np.float64], rtol: float) -> NDArray[np.bool_]:
     """Which intervals a parabola through their ends and midpoint does not model, shape (K,).
 
     ``ends``: a quantity at the left ends, midpoints and right ends, each (K, n);
     ``quarters``: at the quarter and three-quarter points; ``floor`` (n,): the
-    deviation always accepted.  The parabola's values at θ = ¼ and ¾ are
+    deviation always accepted, ``rtol`` the one relative to the interval's size.  The parabola's values at θ = ¼ and ¾ are
     ``(3 v0 + 6 vm − v1) / 8`` and ``(−v0 + 6 vm + 3 v1) / 8``.
     """
     v0, vm, v1 = ends
@@ -85,7 +97,7 @@ def _unresolved(ends: tuple[NDArray[np.float64], NDArray[np.float64], NDArray[np
     size = np.maximum.reduce([np.abs(v0), np.abs(vm), np.abs(v1), np.abs(q1), np.abs(q3)])
     deviation = np.maximum(np.abs(q1 - (3.0 * v0 + 6.0 * vm - v1) / 8.0),
                            np.abs(q3 - (-v0 + 6.0 * vm + 3.0 * v1) / 8.0))
-    return np.any(deviation > RESOLUTION_RTOL * size + floor, axis=1)
+    return np.any(deviation > rtol * size + floor, axis=1)
 
 
 def resolved_grid(path: Path, grid: PathDynamics, middle: PathDynamics) -> NDArray[np.float64] | None:
@@ -101,7 +113,7 @@ def resolved_grid(path: Path, grid: PathDynamics, middle: PathDynamics) -> NDArr
     ``q''`` at its quarter points is off the parabola through its ends and
     midpoint (:data:`RESOLUTION_RTOL`, :data:`RESOLUTION_FLOOR`) is halved,
     and the halves are tested the same way, at most :data:`MAX_SPLIT_DEPTH`
-    times.
+    times and :data:`MAX_ADDED_FRACTION` ``N`` points in all.
 
     Parameters
     ----------
@@ -117,17 +129,22 @@ def resolved_grid(path: Path, grid: PathDynamics, middle: PathDynamics) -> NDArr
     """
     s = grid.s
     lo, hi = s[:-1], s[1:]
+    rtol = min(RESOLUTION_RTOL * RESOLUTION_GRID / lo.size, RESOLUTION_RTOL_MAX)
     floor_dq = RESOLUTION_FLOOR * np.abs(grid.dq).max(axis=0)
     floor_ddq = RESOLUTION_FLOOR * np.abs(grid.ddq).max(axis=0)
     _, dq_q, ddq_q = path.evaluate(np.concatenate([0.75 * lo + 0.25 * hi, 0.25 * lo + 0.75 * hi]))
     n = lo.size
-    flagged = (_unresolved((grid.dq[:-1], middle.dq, grid.dq[1:]), (dq_q[:n], dq_q[n:]), floor_dq)
-               | _unresolved((grid.ddq[:-1], middle.ddq, grid.ddq[1:]), (ddq_q[:n], ddq_q[n:]), floor_ddq))
+    flagged = (_unresolved((grid.dq[:-1], middle.dq, grid.dq[1:]), (dq_q[:n], dq_q[n:]), floor_dq, rtol)
+               | _unresolved((grid.ddq[:-1], middle.ddq, grid.ddq[1:]), (ddq_q[:n], ddq_q[n:]), floor_ddq, rtol))
     if not flagged.any():
         return None
-    added = []
+    added: list[NDArray[np.float64]] = []
+    budget = int(MAX_ADDED_FRACTION * n)
     lo, hi = lo[flagged], hi[flagged]
     for _ in range(MAX_SPLIT_DEPTH):
+        budget -= lo.size
+        if budget < 0:      # a path unresolved almost everywhere: the margins of the grid as it is
+            break
         mid = 0.5 * (lo + hi)
         added.append(mid)
         # the two halves of every flagged interval, each tested on its own five points
@@ -136,12 +153,12 @@ def resolved_grid(path: Path, grid: PathDynamics, middle: PathDynamics) -> NDArr
         theta = np.array([0.0, 0.25, 0.5, 0.75, 1.0])
         _, dq5, ddq5 = path.evaluate((lo[None, :] + theta[:, None] * (hi - lo)[None, :]).ravel())
         dq5, ddq5 = dq5.reshape(5, k, -1), ddq5.reshape(5, k, -1)
-        flagged = (_unresolved((dq5[0], dq5[2], dq5[4]), (dq5[1], dq5[3]), floor_dq)
-                   | _unresolved((ddq5[0], ddq5[2], ddq5[4]), (ddq5[1], ddq5[3]), floor_ddq))
+        flagged = (_unresolved((dq5[0], dq5[2], dq5[4]), (dq5[1], dq5[3]), floor_dq, rtol)
+                   | _unresolved((ddq5[0], ddq5[2], ddq5[4]), (ddq5[1], ddq5[3]), floor_ddq, rtol))
         if not flagged.any():
             break
         lo, hi = lo[flagged], hi[flagged]
-    return np.unique(np.concatenate([s, *added]))
+    return np.unique(np.concatenate([s, *added])) if added else None
 
 
 @dataclass(frozen=True)
@@ -169,6 +186,11 @@ class IntervalCheck:
         The projection at the grid points ``s_0 … s_N``.
     middle : PathDynamics
         The projection at the midpoints of the intervals (:func:`midpoints`).
+    dense : tuple of (ndarray, PathDynamics), optional
+        Intervals ``i`` (K,) checked at :data:`DENSE_SUBINTERVALS` sub-intervals
+        as well, and the projection at their ``2 DENSE_SUBINTERVALS + 1`` points
+        ``s_i + θ_j Δs_i`` (interval after interval, ``θ_j = j / (2 DENSE_SUBINTERVALS)``):
+        the intervals of a grid refined by :func:`resolved_grid`.
 
     Attributes
     ----------
@@ -179,8 +201,10 @@ class IntervalCheck:
         speeds, then the ``m`` speed-type rows of ``PathDynamics.extra``).
     """
 
-    def __init__(self, grid: PathDynamics, middle: PathDynamics) -> None:
+    def __init__(self, grid: PathDynamics, middle: PathDynamics,
+                 dense: tuple[NDArray[np.intp], PathDynamics] | None = None) -> None:
         self.grid, self.middle = grid, middle
+        self._dense = dense
         A, B, C, D, lo, hi = grid.constraint_rows()
         self._rows = (A, B, C - grid.coulomb_rows(), D)
         self._coulomb = grid.coulomb_rows()
@@ -225,4 +249,52 @@ class IntervalCheck:
             self._scale, self._speed, self._speed_mid, self._max_speed ** 2,
             np.ascontiguousarray(x, dtype=float), np.ascontiguousarray(u, dtype=float),
             CHECK_SAFETY, TIGHTEN_SAFETY, CHECK_RTOL, self.margin_lo, self.margin_hi, self.margin_speed)
+        if self._dense is not None:
+            more, dense_worst = self._check_dense(np.asarray(x, dtype=float), np.asarray(u, dtype=float))
+            failed, worst = failed + more, max(worst, dense_worst)
         return CheckOutcome(int(failed), float(worst))
+
+    def _check_dense(self, x: NDArray[np.float64], u: NDArray[np.float64]) -> tuple[int, float]:
+        """The dense check of the refined intervals: the largest (smallest) inflated parabola
+        through consecutive triples of their ``2 M + 1`` points against the limits; where
+        it passes one by ``e``, both ends' margins grow by ``TIGHTEN_SAFETY e``."""
+        assert self._dense is not None
+        index, sub = self._dense
+        points = 2 * DENSE_SUBINTERVALS + 1
+        theta = np.linspace(0.0, 1.0, points)
+        xs = x[index, None] + theta[None, :] * (x[index + 1] - x[index])[:, None]          # (K, P)
+        A, B, C, D, _, _ = sub.constraint_rows()
+        shape = (index.size, points, -1)
+        values = (A.reshape(shape) * u[index, None, None] + B.reshape(shape) * xs[..., None]
+                  + C.reshape(shape) + D.reshape(shape) * np.sqrt(np.maximum(xs, 0.0))[..., None])
+        top, bottom = _parabola_extremes(values)                                          # (K, R)
+        speed, max_speed = sub.speed_rows()
+        speed_top, _ = _parabola_extremes(xs[..., None] * speed.reshape(shape) ** 2)
+        failed = 0
+        for excess, scale, margin in ((top - self.hi, self._scale, self.margin_hi),
+                                      (self.lo - bottom, self._scale, self.margin_lo),
+                                      (speed_top - max_speed ** 2, max_speed ** 2, self.margin_speed)):
+            bad = excess > CHECK_RTOL * scale
+            failed += int(bad.sum())
+            raise_by = np.where(bad, TIGHTEN_SAFETY * excess, 0.0)
+            for end in (index, index + 1):
+                np.maximum.at(margin, end, margin[end] + raise_by)
+        worst = max(float((np.maximum(top, -bottom) / self._scale).max()),
+                    float(np.sqrt(np.maximum(speed_top, 0.0) / max_speed ** 2).max()))
+        return failed, worst
+
+
+def _parabola_extremes(values: NDArray[np.float64]) -> tuple[NDArray[np.float64], NDArray[np.float64]]:
+    """Largest and smallest value, over ``θ``, of the parabolas through consecutive triples of
+    ``values`` (K, 2M+1, R) (points ``2j, 2j+1, 2j+2``), their bulges inflated by ``CHECK_SAFETY``."""
+    v0, vm, v1 = values[:, 0:-2:2], values[:, 1:-1:2], values[:, 2::2]
+
+    def highest(a: NDArray[np.float64], m: NDArray[np.float64], b: NDArray[np.float64]) -> NDArray[np.float64]:
+        curv = 4.0 * CHECK_SAFETY * (m - 0.5 * (a + b))
+        slope = (b - a) + curv
+        with np.errstate(divide="ignore", invalid="ignore"):
+            inside = (curv > 0.0) & (slope > 0.0) & (slope < 2.0 * curv)
+            peak = np.where(inside, a + slope * slope / np.where(inside, 4.0 * curv, 1.0), -np.inf)
+        return np.maximum(np.maximum(a, b), peak)
+
+    return highest(v0, vm, v1).max(axis=1), -highest(-v0, -vm, -v1).max(axis=1)

@@ -26,7 +26,7 @@ from ..status import Status
 from . import controllable_sets, kernels, value_kernels
 from .checked_options import DEFAULT_GRID, Settings, check_dynamics, checked_settings
 from .jerk import jerk_limited
-from .intervals import MAX_ROUNDS, IntervalCheck, LimitEnforcement, midpoints, resolved_grid
+from .intervals import DENSE_SUBINTERVALS, MAX_ROUNDS, IntervalCheck, LimitEnforcement, midpoints, resolved_grid
 from .options import DPOptions
 from .positions import position_violation
 from .result import CPResult, CPStatistics, _Profile, _Refusal
@@ -304,10 +304,17 @@ def _interval_check(robot: Robot, path: Path, pd: PathDynamics, tool_limits: Too
     grid resolves (:func:`~cpptp.cp.intervals.resolved_grid`), on a grid refined there."""
     middle = with_tool_limits(project_at(robot, path, midpoints(pd.s)), robot, tool_limits)
     refined = resolved_grid(path, pd, middle)
-    if refined is not None:
-        pd = with_tool_limits(project_at(robot, path, refined), robot, tool_limits)
-        middle = with_tool_limits(project_at(robot, path, midpoints(refined)), robot, tool_limits)
-    return pd, IntervalCheck(pd, middle)
+    if refined is None:
+        return pd, IntervalCheck(pd, middle)
+    given = np.isin(refined, pd.s)
+    # the intervals of the refined part of the grid (an end is a new point) get the dense check
+    dense = np.flatnonzero(~(given[:-1] & given[1:]))
+    theta = np.linspace(0.0, 1.0, 2 * DENSE_SUBINTERVALS + 1)
+    sub_s = (refined[dense, None] + theta[None, :] * np.diff(refined)[dense, None]).ravel()
+    pd = with_tool_limits(project_at(robot, path, refined), robot, tool_limits)
+    middle = with_tool_limits(project_at(robot, path, midpoints(refined)), robot, tool_limits)
+    sub = with_tool_limits(project_at(robot, path, sub_s), robot, tool_limits)
+    return pd, IntervalCheck(pd, middle, (dense, sub))
 
 
 def _with_interval_check(pd: PathDynamics, check: IntervalCheck, settings: Settings) -> _Rounds:

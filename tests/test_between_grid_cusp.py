@@ -51,17 +51,19 @@ def test_a_path_solvable_on_its_grid_points_is_solved_throughout(arm, grid):
     assert audit.ok, str(audit)
 
 
-def test_the_grid_is_refined_where_the_path_turns_and_nowhere_else(arm):
+def test_the_grid_is_refined_most_where_the_path_turns_and_not_on_a_smooth_path(arm):
     path = turning_path()
     pd = project(arm, path, 100)
     refined = resolved_grid(path, pd, project_at(arm, path, midpoints(pd.s)))
-    assert refined is not None
-    added = np.setdiff1d(refined, pd.s)
-    assert added.size > 0 and np.all(np.isin(pd.s, refined))
-    # where the path turns: q'' there is far from the parabola through three samples
-    _, _, ddq = path.evaluate(np.linspace(0.0, 1.0, 200001))
-    turn_s = np.linspace(0.0, 1.0, 200001)[np.argmax(np.abs(ddq).max(axis=1))]
-    assert np.all(np.abs(added - turn_s) < 2 * (pd.s[1] - pd.s[0])), (turn_s, added)
+    assert refined is not None and np.all(np.isin(pd.s, refined)) and refined.size > pd.s.size
+    # the finest intervals sit where q'' peaks (the turn), found here on a fine sampling
+    fine = np.linspace(0.0, 1.0, 200001)
+    turn_s = fine[np.argmax(np.abs(path.evaluate(fine)[2]).max(axis=1))]
+    widths = np.diff(refined)
+    finest = refined[:-1][widths <= 2 * widths.min()]
+    assert widths.min() < (pd.s[1] - pd.s[0]) / 64
+    assert np.all(np.abs(finest - turn_s) < pd.s[1] - pd.s[0]), (turn_s, finest)
+    # a spline through 5 points: pieces far longer than an interval, nothing to refine
     smooth = JointPath(np.random.default_rng(5).uniform(-2.0, 2.0, size=(5, 2)))
     pd_smooth = project(arm, smooth, 100)
     assert resolved_grid(smooth, pd_smooth, project_at(arm, smooth, midpoints(pd_smooth.s))) is None

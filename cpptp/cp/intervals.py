@@ -69,8 +69,18 @@ RESOLUTION_RTOL_MAX = 0.05
 RESOLUTION_FLOOR = 1e-6
 #: Halvings of one interval of the given grid at most (``Δs / 2¹⁶``).
 MAX_SPLIT_DEPTH = 16
-#: The refinement adds at most this fraction of the grid's ``N`` points.
+#: A path's pieces (between its knots) are smooth: it can turn faster than the grid
+#: resolves only where a piece is shorter than this many grid intervals, and only the
+#: intervals that overlap such a piece are tested.
+SHORT_PIECE = 4
+#: An interval with more of the path's knots than this inside it is halved whatever its samples
+#: say: its pieces are too short for five samples to see each.
+MAX_KNOTS_INSIDE = 1
+#: The refinement adds at most ``MAX_ADDED_FRACTION · N + MAX_ADDED_POINTS`` points.
 MAX_ADDED_FRACTION = 1.0
+#: (the part of that budget that does not scale with ``N``: a coarse grid on a path that
+#: turns often needs more points than it has).
+MAX_ADDED_POINTS = 4096
 #: Sub-intervals of each refined interval in the dense check (its parabolas through
 #: ``2 DENSE_SUBINTERVALS + 1`` projected points): where the path turns, a parabola through
 #: three samples misses peaks of third order that the margins' safety does not cover.
@@ -100,6 +110,29 @@ def _unresolved(ends: tuple[NDArray[np.float64], NDArray[np.float64], NDArray[np
     return np.any(deviation > rtol * size + floor, axis=1)
 
 
+def _near_short_pieces(path: Path, s: NDArray[np.float64]) -> NDArray[np.intp]:
+    """The intervals of grid ``s`` that overlap a piece of ``path`` (between consecutive knots,
+    :attr:`~cpptp.paths.Path.interior_knots`) shorter than :data:`SHORT_PIECE` intervals."""
+    knots = np.concatenate([[0.0], np.asarray(path.interior_knots, dtype=float), [1.0]])
+    short = np.flatnonzero(np.diff(knots) < SHORT_PIECE * np.diff(s).max())
+    if short.size == 0:
+        return np.zeros(0, dtype=np.intp)
+    n = s.size - 1
+    first = np.clip(np.searchsorted(s, knots[short], side="right") - 1, 0, n - 1)
+    last = np.clip(np.searchsorted(s, knots[short + 1], side="left") - 1, 0, n - 1)
+    cover = np.zeros(n + 1, dtype=np.intp)
+    np.add.at(cover, first, 1)
+    np.add.at(cover, last + 1, -1)
+    return np.flatnonzero(np.cumsum(cover[:-1]) > 0)
+
+
+def _many_pieces(knots: NDArray[np.float64], lo: NDArray[np.float64], hi: NDArray[np.float64]) -> NDArray[np.bool_]:
+    """Which intervals ``[lo, hi]`` (K,) hold more than :data:`MAX_KNOTS_INSIDE` of ``knots``
+    strictly inside: a turn there can fall between any five samples."""
+    inside = np.searchsorted(knots, hi, side="left") - np.searchsorted(knots, lo, side="right")
+    return inside > MAX_KNOTS_INSIDE
+
+
 def resolved_grid(path: Path, grid: PathDynamics, middle: PathDynamics) -> NDArray[np.float64] | None:
     """The grid ``grid.s`` with every interval that the path varies inside faster than it resolves halved.
 
@@ -109,11 +142,15 @@ def resolved_grid(path: Path, grid: PathDynamics, middle: PathDynamics) -> NDArr
     path through dense samples (a motion resampled at 1 ms, whose ``q''``
     jumps where its solver's input did) can turn within a small part of one
     interval: there the three samples miss the peak, and the margins they ask
-    for neither vanish with ``N`` nor are sound.  Each interval whose ``q'`` or
-    ``q''`` at its quarter points is off the parabola through its ends and
-    midpoint (:data:`RESOLUTION_RTOL`, :data:`RESOLUTION_FLOOR`) is halved,
+    for neither vanish with ``N`` nor are sound.  Such a turn needs pieces of
+    the path (between its knots) shorter than the grid resolves
+    (:data:`SHORT_PIECE`); each interval overlapping one that holds more
+    than :data:`MAX_KNOTS_INSIDE` knots, or whose ``q'`` or ``q''`` at its
+    quarter points is off the parabola through its ends and midpoint
+    (:data:`RESOLUTION_RTOL`, :data:`RESOLUTION_FLOOR`), is halved,
     and the halves are tested the same way, at most :data:`MAX_SPLIT_DEPTH`
-    times and :data:`MAX_ADDED_FRACTION` ``N`` points in all.
+    times and within a budget of points (:data:`MAX_ADDED_FRACTION`,
+    :data:`MAX_ADDED_POINTS`).
 
     Parameters
     ----------
@@ -128,18 +165,26 @@ def resolved_grid(path: Path, grid: PathDynamics, middle: PathDynamics) -> NDArr
         None where every interval is resolved.
     """
     s = grid.s
-    lo, hi = s[:-1], s[1:]
-    rtol = min(RESOLUTION_RTOL * RESOLUTION_GRID / lo.size, RESOLUTION_RTOL_MAX)
+    n = s.size - 1
+    near = _near_short_pieces(path, s)
+    if near.size == 0:
+        return None
+    lo, hi = s[near], s[near + 1]
+    rtol = min(RESOLUTION_RTOL * RESOLUTION_GRID / n, RESOLUTION_RTOL_MAX)
     floor_dq = RESOLUTION_FLOOR * np.abs(grid.dq).max(axis=0)
     floor_ddq = RESOLUTION_FLOOR * np.abs(grid.ddq).max(axis=0)
     _, dq_q, ddq_q = path.evaluate(np.concatenate([0.75 * lo + 0.25 * hi, 0.25 * lo + 0.75 * hi]))
-    n = lo.size
-    flagged = (_unresolved((grid.dq[:-1], middle.dq, grid.dq[1:]), (dq_q[:n], dq_q[n:]), floor_dq, rtol)
-               | _unresolved((grid.ddq[:-1], middle.ddq, grid.ddq[1:]), (ddq_q[:n], ddq_q[n:]), floor_ddq, rtol))
+    k = near.size
+    knots = np.asarray(path.interior_knots, dtype=float)
+    flagged = (_unresolved((grid.dq[near], middle.dq[near], grid.dq[near + 1]), (dq_q[:k], dq_q[k:]),
+                           floor_dq, rtol)
+               | _unresolved((grid.ddq[near], middle.ddq[near], grid.ddq[near + 1]), (ddq_q[:k], ddq_q[k:]),
+                             floor_ddq, rtol)
+               | _many_pieces(knots, lo, hi))
     if not flagged.any():
         return None
     added: list[NDArray[np.float64]] = []
-    budget = int(MAX_ADDED_FRACTION * n)
+    budget = int(MAX_ADDED_FRACTION * n) + MAX_ADDED_POINTS
     lo, hi = lo[flagged], hi[flagged]
     for _ in range(MAX_SPLIT_DEPTH):
         budget -= lo.size
@@ -154,7 +199,8 @@ def resolved_grid(path: Path, grid: PathDynamics, middle: PathDynamics) -> NDArr
         _, dq5, ddq5 = path.evaluate((lo[None, :] + theta[:, None] * (hi - lo)[None, :]).ravel())
         dq5, ddq5 = dq5.reshape(5, k, -1), ddq5.reshape(5, k, -1)
         flagged = (_unresolved((dq5[0], dq5[2], dq5[4]), (dq5[1], dq5[3]), floor_dq, rtol)
-                   | _unresolved((ddq5[0], ddq5[2], ddq5[4]), (ddq5[1], ddq5[3]), floor_ddq, rtol))
+                   | _unresolved((ddq5[0], ddq5[2], ddq5[4]), (ddq5[1], ddq5[3]), floor_ddq, rtol)
+                   | _many_pieces(knots, lo, hi))
         if not flagged.any():
             break
         lo, hi = lo[flagged], hi[flagged]

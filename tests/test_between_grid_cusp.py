@@ -69,6 +69,22 @@ def test_the_grid_is_refined_most_where_the_path_turns_and_not_on_a_smooth_path(
     assert resolved_grid(smooth, pd_smooth, project_at(arm, smooth, midpoints(pd_smooth.s))) is None
 
 
+def test_margins_that_make_the_end_unreachable_refine_the_grid_instead():
+    """Robustness problem 9/31 (seed arm, friction, acceleration limit, N = 100): the margins near
+    s = 0.97 left no way to the end (old code: INFEASIBLE_END; GRID_POINTS solves it, and
+    THROUGHOUT does from N = 150 on).  Halving the intervals with a margin there solves it."""
+    from robustness_cases import QUICK_GRIDS, problem
+
+    case = problem(9, 31, QUICK_GRIDS)
+    assert case.grid == 100
+    assert solve(case.robot, case.path, DPOptions(grid=case.grid, enforcement=GRID_ONLY)).ok
+    res = solve(case.robot, case.path, DPOptions(grid=case.grid))
+    assert res.status is Status.OK, res.message
+    assert res.s.size > case.grid + 1
+    audit = res.trajectory.audit(case.robot, dt=1e-4)
+    assert audit.ok, str(audit)
+
+
 @pytest.fixture(scope="module")
 def ocp_paths(arm):
     """The seed arm's minimum-time OCP motions (Hermite–Simpson, N = 100), from the default guess

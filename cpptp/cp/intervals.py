@@ -81,6 +81,8 @@ MAX_ADDED_FRACTION = 1.0
 #: (the part of that budget that does not scale with ``N``: a coarse grid on a path that
 #: turns often needs more points than it has).
 MAX_ADDED_POINTS = 4096
+#: Times the intervals with a margin are halved where the margins made a problem infeasible.
+MAX_MARGIN_REFINEMENTS = 3
 #: Sub-intervals of each refined interval in the dense check (its parabolas through
 #: ``2 DENSE_SUBINTERVALS + 1`` projected points): where the path turns, a parabola through
 #: three samples misses peaks of third order that the margins' safety does not cover.
@@ -299,6 +301,25 @@ class IntervalCheck:
             more, dense_worst = self._check_dense(np.asarray(x, dtype=float), np.asarray(u, dtype=float))
             failed, worst = failed + more, max(worst, dense_worst)
         return CheckOutcome(int(failed), float(worst))
+
+    def halved_where_tightened(self, after: float | None = None) -> NDArray[np.float64] | None:
+        """The grid with every interval that has a margin at either end halved, shape (N' + 1,).
+
+        ``after``: only the intervals that end after this ``s`` (where the rest of
+        the path could not be completed from it).  None where no interval qualifies,
+        or where the halving would add more than ``MAX_ADDED_FRACTION · N +
+        MAX_ADDED_POINTS`` points.
+        """
+        s = self.grid.s
+        tight: NDArray[np.bool_] = np.asarray((self.margin_lo > 0.0).any(axis=1) | (self.margin_hi > 0.0).any(axis=1)
+                                              | (self.margin_speed > 0.0).any(axis=1), dtype=bool)
+        halve: NDArray[np.bool_] = tight[:-1] | tight[1:]
+        if after is not None:
+            halve &= s[1:] > after
+        count = int(halve.sum())
+        if count == 0 or count > MAX_ADDED_FRACTION * (s.size - 1) + MAX_ADDED_POINTS:
+            return None
+        return np.unique(np.concatenate([s, midpoints(s)[halve]]))
 
     def _check_dense(self, x: NDArray[np.float64], u: NDArray[np.float64]) -> tuple[int, float]:
         """The dense check of the refined intervals: the largest (smallest) inflated parabola

@@ -26,7 +26,8 @@ from ..status import Status
 from . import controllable_sets, kernels, value_kernels
 from .checked_options import DEFAULT_GRID, Settings, check_dynamics, checked_settings
 from .jerk import jerk_limited
-from .intervals import DENSE_SUBINTERVALS, MAX_ROUNDS, IntervalCheck, LimitEnforcement, midpoints, resolved_grid
+from .intervals import (DENSE_SUBINTERVALS, MAX_MARGIN_REFINEMENTS, MAX_ROUNDS, IntervalCheck, LimitEnforcement,
+                        midpoints, resolved_grid)
 from .options import DPOptions
 from .positions import position_violation
 from .result import CPResult, CPStatistics, _Profile, _Refusal
@@ -261,7 +262,9 @@ def solve(robot: Robot, path: Path, options: DPOptions | None = None, *, start_s
     elif interval_check is None:
         rounds = _grid_points_only(pd, settings)
     else:
-        rounds = _with_interval_check(pd, interval_check, settings)
+        rounds = _with_interval_check(robot, path, pd, interval_check, settings, tool_limits)
+        if rounds.dynamics is not None:     # a grid refined where the margins made it infeasible
+            pd, s = rounds.dynamics, rounds.dynamics.s
     result = assemble(robot, path, pd, rounds.profile, settings.energy_weight)
     if result["trajectory"] is not None:
         rates = rate_refusal(result["trajectory"], robot, options.period, "cp.solve's DP")
@@ -286,6 +289,8 @@ class _Rounds:
     evaluations: int
     rounds: int
     interior_ratio: float = float("nan")
+    #: the projection of the profile where its grid is not the one it was given (None: it is)
+    dynamics: PathDynamics | None = None
 
 
 def _grid_points_only(pd: PathDynamics, settings: Settings) -> _Rounds:
@@ -317,7 +322,32 @@ def _interval_check(robot: Robot, path: Path, pd: PathDynamics, tool_limits: Too
     return pd, IntervalCheck(pd, middle, (dense, sub))
 
 
-def _with_interval_check(pd: PathDynamics, check: IntervalCheck, settings: Settings) -> _Rounds:
+def _with_interval_check(robot: Robot, path: Path, pd: PathDynamics, check: IntervalCheck, settings: Settings,
+                         tool_limits: ToolLimits | None) -> _Rounds:
+    """DP rounds with margins until the limits also hold between grid points, on grids refined where needed.
+
+    Where the margins make the problem infeasible (a failure from round 2 on:
+    round 1 has none), the intervals with a margin are halved
+    (:meth:`~cpptp.cp.intervals.IntervalCheck.halved_where_tightened`), since
+    a margin shrinks as ``Δs²``, and the rounds start again on the finer grid,
+    at most :data:`~cpptp.cp.intervals.MAX_MARGIN_REFINEMENTS` times.
+    """
+    evaluations = 0
+    for attempt in range(MAX_MARGIN_REFINEMENTS + 1):
+        rounds = _margin_rounds(pd, check, settings)
+        evaluations += rounds.evaluations
+        profile = rounds.profile
+        if profile.status.ok or rounds.rounds == 1 or attempt == MAX_MARGIN_REFINEMENTS:
+            break
+        grid = check.halved_where_tightened(profile.fail_s if profile.status is Status.INFEASIBLE_END else None)
+        if grid is None:
+            break
+        refined = with_tool_limits(project_at(robot, path, grid), robot, tool_limits)
+        pd, check = _interval_check(robot, path, refined, tool_limits)
+    return _Rounds(rounds.profile, evaluations, rounds.rounds, rounds.interior_ratio, pd)
+
+
+def _margin_rounds(pd: PathDynamics, check: IntervalCheck, settings: Settings) -> _Rounds:
     """DP rounds with margins on the limits until they also hold between grid points (at most MAX_ROUNDS)."""
     s = pd.s
     profile: _Profile | None = None

@@ -17,6 +17,19 @@ the Coulomb term, piecewise constant, is kept out of the parabola and a joint
 that reverses inside an interval gets the full jump ``2 r`` as margin there;
 the viscous term ``d sqrt(x)``, which behaves as ``sqrt(θ)`` in an interval
 that starts from rest, is bounded by linear bounds on ``sqrt(x)`` first.
+
+Three samples model an interval only where the path is smooth on the scale
+of ``Δs``.  A path through dense samples (a motion resampled at 1 ms) can turn
+inside one interval; there the margins neither vanish with ``N`` nor hold.
+:func:`resolved_grid` halves such intervals first (near the path's pieces
+shorter than :data:`SHORT_PIECE` intervals: more than :data:`MAX_KNOTS_INSIDE`
+knots inside, or ``q', q''`` at the quarter points off the parabola by more
+than a tolerance that falls as ``1/N``), and the intervals it made are also
+checked at :data:`DENSE_SUBINTERVALS` sub-intervals each.  Where the margins
+make a problem infeasible that is feasible at the grid points,
+:meth:`IntervalCheck.halved_where_tightened` gives the grid with the
+intervals that have a margin halved, on which :func:`cpptp.cp.solve` runs
+again (:data:`MAX_MARGIN_REFINEMENTS`).
 """
 
 from __future__ import annotations

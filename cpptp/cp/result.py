@@ -65,7 +65,10 @@ class CPResult:
     cost : float
         Objective (6): ``Σ Δt (1 + k_E Σ (tau/tau_max)²)``, s (``nan`` unless ok).
     s : ndarray, shape (N+1,)
-        Grid.
+        Grid.  With ``LimitEnforcement.THROUGHOUT`` it can hold more points
+        than the ``N + 1`` asked for: intervals in which the path turns are
+        halved (``stats.grid_points`` says how many); every array below then
+        has that length (``u`` one less).
     x : ndarray, shape (N+1,)
         ``ṡ²`` at the grid points, 1/s² (``nan`` unless ok).
     u : ndarray, shape (N,)

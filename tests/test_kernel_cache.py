@@ -17,7 +17,7 @@ from pathlib import Path
 
 import pytest
 
-from cpptp.cp import jit
+from cpptp import jit
 
 ROOT = Path(__file__).resolve().parents[1]
 
@@ -37,7 +37,8 @@ def ensure_cache_path(self):
 caching._CacheLocator.ensure_cache_path = ensure_cache_path
 with warnings.catch_warnings(record=True) as caught:
     warnings.simplefilter("always")
-    from cpptp.cp import DPOptions, jit, solve
+    from cpptp import jit
+    from cpptp.cp import DPOptions, solve
     from cpptp.paths import JointPath
     from cpptp.robots import Planar2DoF
     res = solve(Planar2DoF(), JointPath([[-5.0, -4.0], [math.pi / 2, 0.0]]), DPOptions(grid=50))

@@ -20,7 +20,7 @@ PACKAGE = Path(__file__).resolve().parents[1] / "cpptp"
 # Each entry is a module or a package (which covers its submodules).
 LAYERS: tuple[tuple[str, ...], ...] = (
     ("cpptp.status", "cpptp.errors", "cpptp.validation", "cpptp.memory", "cpptp.interrupts", "cpptp.keywords",
-     "cpptp.result", "cpptp.rotations", "cpptp.runge_kutta"),
+     "cpptp.result", "cpptp.rotations", "cpptp.runge_kutta", "cpptp.jit"),
     ("cpptp.robots",),
     ("cpptp.paths",),
     ("cpptp.viewer",),

@@ -10,18 +10,18 @@ from __future__ import annotations
 import math
 from typing import TYPE_CHECKING
 
-from .jit import kernel
+from ..jit import kernel
 from .kernels import _larger, _smaller
 
 if TYPE_CHECKING:
     import numpy as np
     from numpy.typing import NDArray
 
-    from .jit import _Jit
+    from ..jit import _Jit
 
 #: As in :mod:`cpptp.cp.kernels`: no CPython or C wrapper where only Numba calls, NumPy's
 #: error model (no zero-division checks: the divisors are validated positive limits or guarded).
-#: (:func:`cpptp.cp.jit.kernel`: ``njit(cache=True)`` that falls back to another cache folder, or none.)
+#: (:func:`cpptp.jit.kernel`: ``njit(cache=True)`` that falls back to another cache folder, or none.)
 _helper: _Jit = kernel(no_cpython_wrapper=True, no_cfunc_wrapper=True, error_model="numpy")
 _entry: _Jit = kernel(no_cfunc_wrapper=True, error_model="numpy", nogil=True)
 

@@ -34,12 +34,12 @@ from typing import TYPE_CHECKING
 
 import numpy as np
 
-from .jit import kernel
+from ..jit import kernel
 
 if TYPE_CHECKING:
     from numpy.typing import NDArray
 
-    from .jit import _Jit
+    from ..jit import _Jit
 
 # Status codes shared with the Python layer (mapped to cpptp.Status in cpptp.cp.solve).
 OK = 0
@@ -76,7 +76,7 @@ _BISECTION_STEPS = 200
 #: NumPy's error model: no zero-division checks (and the code raising from
 #: them) around every division; every division here is guarded or by a
 #: validated positive limit, so the results are the same, with less to compile.
-#: (:func:`cpptp.cp.jit.kernel`: ``njit(cache=True)`` that falls back to another cache folder, or none.)
+#: (:func:`cpptp.jit.kernel`: ``njit(cache=True)`` that falls back to another cache folder, or none.)
 _helper: _Jit = kernel(no_cpython_wrapper=True, no_cfunc_wrapper=True, error_model="numpy")
 #: The kernels that Python calls.  They write into arrays the caller allocates
 #: (``mvc``, ``k_lo``, ``work``, ...): ``np.empty`` inside a kernel compiles an

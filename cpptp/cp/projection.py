@@ -4,8 +4,10 @@ Per joint ``k`` and grid point ``i``::
 
     tau_k = a_k u + b_k x + c_k + d_k sqrt(x) + r_k,     x = ṡ², u = s̈,
 
-with ``c = rnea(q, 0, 0)``, ``a = rnea(q, 0, q') − c``, ``b = rnea(q, q', q'') − c``
-(rigid body only), the viscous term ``d_k = viscous_k q'_k`` and the Coulomb
+with ``a = M q'``, ``b = M q'' + C(q, q') q'`` and ``c = g`` (rigid body only: the
+robot's :meth:`~cpptp.robots.Robot.rigid_path_terms`, by default ``c = rnea(q, 0, 0)``,
+``a = rnea(q, 0, q') − c``, ``b = rnea(q, q', q'') − c``; a URDF robot's in one
+compiled pass over the points), the viscous term ``d_k = viscous_k q'_k`` and the Coulomb
 term ``r_k = coulomb_k sign(q'_k)`` (valid for ``ṡ > 0``).  Everything
 downstream (the DP, the plots) works on these arrays and never sees the robot.
 """
@@ -300,12 +302,7 @@ def project_at(robot: Robot, path: Path, s: NDArray[np.float64]) -> PathDynamics
     between grid points; :func:`project` is the checked entry point.
     """
     q, dq, ddq = path.evaluate(s)
-    zero = np.zeros_like(q)
-    # rnea_batch adds friction; the friction of (v = 0) is zero and that of v = q'
-    # is removed below, so only rigid-body terms enter a, b, c.
-    c = robot.rnea_batch(q, zero, zero)
-    a = robot.rnea_batch(q, zero, dq) - c
-    b = robot.rnea_batch(q, dq, ddq) - c - robot.friction.torque(dq)
+    a, b, c = robot.rigid_path_terms(q, dq, ddq)
     fr = robot.friction
     lim = robot.limits
     return PathDynamics(

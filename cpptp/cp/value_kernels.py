@@ -13,16 +13,16 @@ import math
 from typing import TYPE_CHECKING
 
 import numpy as np
-from .jit import kernel
+from ..jit import kernel
 from .kernels import (_BISECTION_RTOL, _BISECTION_STEPS, _INF, _MAX_PIECES, NUMERICAL_FAILURE, OK, ROW_A,
                       ROW_B, ROW_C, ROW_D, _entry, _larger, _smaller, _step, transition_interval)
 
 if TYPE_CHECKING:
     from numpy.typing import NDArray
 
-    from .jit import _Jit
+    from ..jit import _Jit
 
-#: Numba's defaults (Python's error model), cached (:func:`cpptp.cp.jit.kernel`).
+#: Numba's defaults (Python's error model), cached (:func:`cpptp.jit.kernel`).
 _kernel: _Jit = kernel()
 _SIXTH = 1.0 / 6.0
 #: Floor of ``w = sqrt(y)`` in the golden-section stop test: a bracket at w -> 0

@@ -240,6 +240,34 @@ class Robot(ABC):
         q, v, a = (np.asarray(x, dtype=float) for x in (q, v, a))
         return np.array([self.rnea(qi, vi, ai) for qi, vi, ai in zip(q, v, a)]).reshape(q.shape)
 
+    def rigid_path_terms(self, q: NDArray[np.float64], dq: NDArray[np.float64],
+                         ddq: NDArray[np.float64]) -> tuple[NDArray[np.float64], NDArray[np.float64], NDArray[np.float64]]:
+        """The rigid-body coefficients of the path projection (docs/theory.md eq. 4) at ``K`` points.
+
+        Parameters
+        ----------
+        q, dq, ddq : ndarray, shape (K, n_dof)
+            ``q(s)``, ``q'(s)``, ``q''(s)`` of a path at ``K`` parameters (rad, rad, rad).
+
+        Returns
+        -------
+        a, b, c : ndarray, shape (K, n_dof)
+            ``a = M(q) q'``, ``b = M(q) q'' + C(q, q') q'``, ``c = g(q)``, Nm; no friction.
+
+        Notes
+        -----
+        Here from three :meth:`rnea_batch` calls, ``c = rnea(q, 0, 0)``,
+        ``a = rnea(q, 0, q') − c`` and ``b = rnea(q, q', q'') − c`` less the
+        friction at ``q'`` (friction is zero at rest).  ``PinocchioRobot``
+        computes them in one compiled pass over the points, ``Planar2DoF``
+        in closed form.
+        """
+        zero = np.zeros_like(q)
+        c = self.rnea_batch(q, zero, zero)
+        a = self.rnea_batch(q, zero, dq) - c
+        b = self.rnea_batch(q, dq, ddq) - c - self.friction.torque(dq)
+        return a, b, c
+
     def nonlinear_effects(self, q: ArrayLike, v: ArrayLike) -> NDArray[np.float64]:
         """``C(q, v) v + g(q) + tau_f(v)``, shape ``(n_dof,)``, Nm."""
         return self.rnea(q, v, np.zeros(self.n_dof))

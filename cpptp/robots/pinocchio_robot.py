@@ -13,6 +13,7 @@ shape ``(n_dof,)``.  Gravity is the model's, Pinocchio's default
 from __future__ import annotations
 
 from collections.abc import Sequence
+from functools import cached_property
 from types import ModuleType
 from typing import TYPE_CHECKING, Any
 
@@ -22,6 +23,7 @@ from numpy.typing import ArrayLike, NDArray
 from ..validation import state
 from ..errors import CpptpValueError, ModelFileError
 from .base import Friction, JointLimits, Robot
+from .rigid_tree import RigidTree
 from .urdf_limits import limits_from_model
 
 #: Words in a joint's name that mark it as a gripper's (:meth:`PinocchioRobot.gripper_joints`).
@@ -133,6 +135,22 @@ class PinocchioRobot(Robot):
         for k in range(q.shape[0]):
             out[k] = rnea(model, data, q[k], v[k], a[k])
         return out + self.friction.torque(v)
+
+    @cached_property
+    def rigid_tree(self) -> RigidTree:
+        """The model's kinematic tree and inertias as arrays, read from ``model`` on first use."""
+        return RigidTree.from_model(self.model)
+
+    def rigid_path_terms(self, q: NDArray[np.float64], dq: NDArray[np.float64],
+                         ddq: NDArray[np.float64]) -> tuple[NDArray[np.float64], NDArray[np.float64], NDArray[np.float64]]:
+        """``a = M q'``, ``b = M q'' + C(q, q') q'``, ``c = g`` at ``K`` points, shapes ``(K, n_dof)``, Nm.
+
+        One compiled RNEA pass over all the points (:meth:`RigidTree.path_terms`),
+        armature included, friction not; equal to Pinocchio's ``rnea`` to
+        round-off (``tests/test_compiled_projection.py``).  The tree is read
+        from ``model`` once: change the model, build a new robot.
+        """
+        return self.rigid_tree.path_terms(q, dq, ddq)
 
     def forward_dynamics_batch(self, q: ArrayLike, v: ArrayLike, tau: ArrayLike) -> NDArray[np.float64]:
         """``forward_dynamics`` for stacked states of shape ``(K, n_dof)`` by Pinocchio's ABA; returns ``(K, n_dof)``.

@@ -1,7 +1,9 @@
 """Numba's ``njit`` with an on-disk cache that never stops an import.
 
 ``njit(cache=True)`` asks Numba for a folder to cache the compiled kernels in
-when a kernel is decorated, that is when :mod:`cpptp.cp` is imported: the
+when a kernel is decorated, that is when the module defining it is imported
+(:mod:`cpptp.cp`; :mod:`cpptp.robots.tree_kernels` on a URDF robot's first
+projection): the
 folder of ``NUMBA_CACHE_DIR``, else the ``__pycache__`` beside the source
 file, else Numba's user-wide cache folder.  Where none of them is writable (a
 system install, a container with a read-only root and home) Numba raises
@@ -31,7 +33,7 @@ from typing import TYPE_CHECKING, Any
 from numba.core import config as numba_config
 from numba import njit
 
-from ..errors import KernelCacheWarning
+from .errors import KernelCacheWarning
 
 if TYPE_CHECKING:
     from collections.abc import Callable

@@ -1,0 +1,110 @@
+"""A Pinocchio model's kinematic tree as arrays, and the projection's rigid-body terms over many points.
+
+:class:`RigidTree` holds what the recursive Newton–Euler algorithm needs of a
+fixed-base ``pinocchio.Model`` with one-dof revolute and prismatic joints
+(any axis; :func:`cpptp.robots.pinocchio_robot.check_supported_joints` refuses
+the rest, and locked joints are already reduced away by the model cpptp
+builds): each joint's parent, placement and motion subspace, each body's
+inertia (links fixed to a joint merged into its body, as Pinocchio does), the
+armature and gravity.  :meth:`RigidTree.path_terms` evaluates
+``a = M q'``, ``b = M q'' + C(q, q') q'`` and ``c = g`` at all the points of a
+path in one compiled call (:mod:`cpptp.robots.tree_kernels`), where
+Pinocchio's Python binding costs a call per point and quantity.  Pinocchio
+stays the reference it is tested against (``tests/test_compiled_projection.py``).
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+from typing import Any
+
+import numpy as np
+from numpy.typing import NDArray
+
+__all__ = ["RigidTree"]
+
+
+@dataclass(frozen=True, eq=False)
+class RigidTree:
+    """A fixed-base kinematic tree of ``n`` one-dof joints, as arrays (layout of :mod:`cpptp.robots.tree_kernels`).
+
+    Attributes
+    ----------
+    parents : ndarray of int64, shape (n,)
+        Each joint's parent joint, < its own index; −1 for the base.
+    placements : ndarray, shape (n, 12)
+        Each joint's frame in its parent's at ``q = 0``: rotation row by row, then translation (m).
+    motion : ndarray, shape (n, 6)
+        Each joint's motion subspace ``S`` (linear, angular) in its frame: the unit axis.
+    inertias : ndarray, shape (n, 13)
+        Each body's mass (kg), centre of mass (m) and rotational inertia about it (kg m², row by row).
+    armature : ndarray, shape (n,)
+        Reflected rotor inertia, kg m².
+    gravity : ndarray, shape (3,)
+        Gravity's acceleration in the base frame, m/s².
+    """
+
+    parents: NDArray[np.int64]
+    placements: NDArray[np.float64]
+    motion: NDArray[np.float64]
+    inertias: NDArray[np.float64]
+    armature: NDArray[np.float64]
+    gravity: NDArray[np.float64]
+
+    @property
+    def n_dof(self) -> int:
+        """Number of joints ``n``."""
+        return int(self.parents.size)
+
+    @classmethod
+    def from_model(cls, model: Any) -> RigidTree:
+        """The tree of a ``pinocchio.Model`` that passed ``check_supported_joints`` (one-dof joints, ``nq = nv``).
+
+        Joint ``j`` of the model (1 … n) is entry ``j − 1``, as its ``idx_v`` says.
+        """
+        import pinocchio as pin  # the model is Pinocchio's, so is its module
+
+        n = model.njoints - 1
+        data = model.createData()
+        pin.forwardKinematics(model, data, np.zeros(model.nq))   # the joints' data hold S (constant here)
+        parents = np.empty(n, dtype=np.int64)
+        placements, motion = np.empty((n, 12)), np.empty((n, 6))
+        inertias = np.empty((n, 13))
+        for j in range(1, model.njoints):
+            i = j - 1
+            if model.joints[j].idx_v != i or model.joints[j].nv != 1:
+                raise ValueError(f"joint {model.names[j]!r}: idx_v {model.joints[j].idx_v} != {i}")  # checked upstream
+            parents[i] = int(model.parents[j]) - 1
+            place = model.jointPlacements[j]
+            placements[i, :9] = np.asarray(place.rotation).ravel()
+            placements[i, 9:] = np.asarray(place.translation)
+            motion[i] = np.asarray(data.joints[j].S).ravel()
+            body = model.inertias[j]
+            inertias[i, 0] = body.mass
+            inertias[i, 1:4] = np.asarray(body.lever)
+            inertias[i, 4:] = np.asarray(body.inertia).ravel()
+        return cls(parents=parents, placements=placements, motion=motion, inertias=inertias,
+                   armature=np.array(model.armature, dtype=float), gravity=np.array(model.gravity.linear, dtype=float))
+
+    def path_terms(self, q: NDArray[np.float64], dq: NDArray[np.float64],
+                   ddq: NDArray[np.float64]) -> tuple[NDArray[np.float64], NDArray[np.float64], NDArray[np.float64]]:
+        """``a = M q'``, ``b = M q'' + C(q, q') q'``, ``c = g(q)`` at ``K`` points (rigid body, armature included).
+
+        Parameters
+        ----------
+        q, dq, ddq : ndarray, shape (K, n)
+            ``q(s)``, ``q'(s)``, ``q''(s)`` (not checked: the projection builds them).
+
+        Returns
+        -------
+        a, b, c : ndarray, shape (K, n)
+            Nm (N for a prismatic joint).
+        """
+        from .tree_kernels import path_terms   # Numba: imported (and compiled) on a first projection
+
+        q, dq, ddq = (np.ascontiguousarray(x, dtype=float) for x in (q, dq, ddq))
+        n = self.n_dof
+        terms = np.empty((3, q.shape[0], n))
+        path_terms(q, dq, ddq, self.parents, self.placements, self.motion, self.inertias, self.armature,
+                   self.gravity, np.empty((n, 12)), np.empty((4, n, 6)), np.empty((4, n, 6)), terms)
+        return terms[0], terms[1], terms[2]

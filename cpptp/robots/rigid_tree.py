@@ -106,5 +106,5 @@ class RigidTree:
         n = self.n_dof
         terms = np.empty((3, q.shape[0], n))
         path_terms(q, dq, ddq, self.parents, self.placements, self.motion, self.inertias, self.armature,
-                   self.gravity, np.empty((n, 12)), np.empty((4, n, 6)), np.empty((4, n, 6)), terms)
+                   self.gravity, np.empty((n, 12)), np.empty((3, n, 6)), np.empty((3, n, 6)), terms)
         return terms[0], terms[1], terms[2]

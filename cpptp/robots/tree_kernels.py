@@ -37,9 +37,9 @@ ROTATION, TRANSLATION = 0, 9
 #: Columns of ``inertias`` (n, 13): mass (kg), centre of mass (m, in the joint's frame), the
 #: rotational inertia about the centre of mass row by row (kg m²).
 MASS, CENTRE, INERTIA = 0, 1, 4
-#: Planes of ``terms`` (3, K, n), and of ``moving`` (4, n, 6) and ``force`` (4, n, 6): the
-#: accelerations of the bodies for a, b and c and their forces, then the bodies' speeds and momenta.
-TERM_A, TERM_B, TERM_C, SPEED = 0, 1, 2, 3
+#: Planes of ``terms`` (3, K, n), and of ``moving`` and ``force`` (3, n, 6): the bodies'
+#: accelerations for a, b and c (a's are b's speeds) and their forces (a's are b's momenta).
+TERM_A, TERM_B, TERM_C = 0, 1, 2
 
 #: Steps of the kernel, inlined into it (no dispatcher of their own to compile on a first run).
 _step: _Jit = kernel(inline="always", no_cpython_wrapper=True, no_cfunc_wrapper=True, error_model="numpy")
@@ -153,10 +153,16 @@ def path_terms(q: NDArray[np.float64], dq: NDArray[np.float64], ddq: NDArray[np.
         Gravity's acceleration in the base frame, m/s².
     frame : ndarray, shape (n, 12)
         Work: each joint's frame in its parent's at the point.
-    moving, force : ndarray, shape (4, n, 6)
-        Work: the bodies' accelerations and speeds, their forces and momenta (planes ``TERM_*``, ``SPEED``).
+    moving, force : ndarray, shape (3, n, 6)
+        Work: the bodies' accelerations for a, b and c and their forces (planes ``TERM_*``).
     terms : ndarray, shape (3, K, n)
         Output, planes ``TERM_A``, ``TERM_B``, ``TERM_C``, Nm (N for a prismatic joint).
+
+    Notes
+    -----
+    a's RNEA (at rest, acceleration ``q'``) has the recursion of b's speeds (``q'``):
+    its accelerations are b's speeds, its forces b's momenta ``I v``; so plane
+    ``TERM_A`` of ``moving`` holds both.
     """
     points, n = q.shape
     for k in range(points):
@@ -164,21 +170,20 @@ def path_terms(q: NDArray[np.float64], dq: NDArray[np.float64], ddq: NDArray[np.
             _joint_frame(placements, motion, i, q[k, i], frame)
             parent = parents[i]
             if parent < 0:
-                for plane in range(4):
+                for plane in range(3):
                     for r in range(6):
                         moving[plane, i, r] = 0.0
                 for r in range(3):                       # the base accelerates upwards: gravity's forces
                     moving[TERM_C, i, r] = -(frame[i, r] * gravity[0] + frame[i, 3 + r] * gravity[1]
                                              + frame[i, 6 + r] * gravity[2])
             else:
-                for plane in range(4):
+                for plane in range(3):
                     _to_child(frame, i, moving[plane, parent], moving[plane, i])
-            # the joint's own motion: S q' (speed; a's acceleration) and S q'' (b's acceleration)
+            # the joint's own motion: S q' (b's speed, a's acceleration) and S q'' (b's acceleration)
             speed, rate = dq[k, i], ddq[k, i]
-            v = moving[SPEED, i]
+            v, ab = moving[TERM_A, i], moving[TERM_B, i]
             s0, s1, s2 = motion[i, 0] * speed, motion[i, 1] * speed, motion[i, 2] * speed
             s3, s4, s5 = motion[i, 3] * speed, motion[i, 4] * speed, motion[i, 5] * speed
-            ab = moving[TERM_B, i]
             # b's acceleration gains v × (S q') (v the parent's speed here: S q' × S q' = 0)
             ab[0] += v[4] * s2 - v[5] * s1 + v[1] * s5 - v[2] * s4
             ab[1] += v[5] * s0 - v[3] * s2 + v[2] * s3 - v[0] * s5
@@ -187,13 +192,12 @@ def path_terms(q: NDArray[np.float64], dq: NDArray[np.float64], ddq: NDArray[np.
             ab[4] += v[5] * s3 - v[3] * s5
             ab[5] += v[3] * s4 - v[4] * s3
             for r in range(6):
-                moving[TERM_A, i, r] += motion[i, r] * speed
-                ab[r] += motion[i, r] * rate
                 v[r] += motion[i, r] * speed
-            for plane in range(4):                       # forces I a of a, b, c; momentum I v
+                ab[r] += motion[i, r] * rate
+            for plane in range(3):                       # a's force (b's momentum) I v, b's I a, c's I a
                 _inertia_times(inertias, i, moving[plane, i], force[plane, i])
             # b's force: I a + v ×* (I v)
-            h, fb = force[SPEED, i], force[TERM_B, i]
+            h, fb = force[TERM_A, i], force[TERM_B, i]
             fb[0] += v[4] * h[2] - v[5] * h[1]
             fb[1] += v[5] * h[0] - v[3] * h[2]
             fb[2] += v[3] * h[1] - v[4] * h[0]

@@ -25,12 +25,16 @@ try:
 except ImportError:     # pragma: no cover - not a POSIX system
     resource = None     # type: ignore[assignment]
 
-__all__ = ["MEMORY_SHARE", "MemoryLimit", "available_memory", "memory_limit", "format_bytes", "memory_guard", "GRID_BYTES_PER_JOINT",
+__all__ = ["MEMORY_SHARE", "SMALL_NEED", "MemoryLimit", "available_memory", "memory_limit", "format_bytes", "memory_guard", "GRID_BYTES_PER_JOINT",
            "GRID_BYTES_PER_LEVEL", "grid_guard"]
 
 #: Largest share of the available memory one allocation may take: the rest is
 #: left to the temporaries around it and to everything else on the machine.
 MEMORY_SHARE = 0.5
+#: A need up to this many bytes is never refused, and no limit is read for it: the guards
+#: are for absurd sizes, and reading the limits (a dozen /proc and cgroup files, 0.1–0.3 ms)
+#: cost as much as a DP's projection on a UR5 path of 1000 intervals (which needs 3.6 MB).
+SMALL_NEED = 16 * 2 ** 20
 
 
 #: Where the limits are read (module attributes, so that the tests can point them at fake files).
@@ -182,8 +186,12 @@ def memory_guard(name: str, value: object, items: float, bytes_per_item: float, 
         Estimated memory per item at the work's peak, bytes.
     what : str
         What an item is, for the message ("grid points", "time samples").
+
+    A need of at most :data:`SMALL_NEED` bytes passes without reading any limit.
     """
     need = float(items) * float(bytes_per_item)
+    if need <= SMALL_NEED:
+        return
     limit = memory_limit()
     if limit is not None and need > MEMORY_SHARE * limit.available:
         raise error(f"{name} = {describe(value)} needs {float(items):.4g} {what}, about "

@@ -126,3 +126,17 @@ def test_a_grid_under_an_address_space_cap_is_refused_not_a_memory_error():
     assert out.stdout.startswith("CpptpValueError "), out.stdout
     for text in ("grid = 3000000", "GiB of memory", "is available (limited by the process's RLIMIT_AS, ulimit -v"):
         assert text in out.stdout, out.stdout
+
+
+def test_a_small_need_reads_no_limit(monkeypatch):
+    # a DP on 1000 intervals needs a few MB: the guard answers without the dozen /proc and
+    # cgroup reads (0.1-0.3 ms each time, as much as the projection); a large need still reads them
+    def unread():
+        raise AssertionError("memory_limit was read")
+
+    monkeypatch.setattr(memory, "memory_limit", unread)
+    memory.memory_guard("grid", 1000, 1001, 6 * memory.GRID_BYTES_PER_JOINT, "grid points")
+    memory.grid_guard(1000, 6)
+    memory.memory_guard("grid", 10 ** 6, 1.0, memory.SMALL_NEED, "grid points")
+    with pytest.raises(AssertionError, match="was read"):
+        memory.memory_guard("grid", 10 ** 6, 2.0, memory.SMALL_NEED, "grid points")

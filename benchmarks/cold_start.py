@@ -12,9 +12,10 @@ exit (0.1-0.3 s once Numba has compiled), which come before and after the
 solve.  The last lines summarise the repeats.  With ``--baseline DIR`` (a checkout of other code, e.g. ``git
 worktree add /tmp/old HEAD~3``) each repeat runs that code's cold start right
 after this one's and prints the ratio, the way to compare on a loaded machine.
-Run:
+``--robot ur5`` solves issue 18's UR5 case instead (a URDF robot's first solve
+also compiles its projection kernel, :mod:`cpptp.robots.tree_kernels`).  Run:
 
-    python benchmarks/cold_start.py [--repeat 3] [--baseline DIR]
+    python benchmarks/cold_start.py [--repeat 3] [--baseline DIR] [--robot seed|ur5]
 """
 
 from __future__ import annotations
@@ -41,23 +42,34 @@ try:
     options = dict(options=DPOptions(grid=1000))
 except ImportError:   # a baseline from before DPOptions
     options = dict(grid=1000)
+ROBOT_AND_PATH
 t1, c1 = time.perf_counter(), time.process_time()
-res = solve(Planar2DoF(), JointPath([[-5.0, -4.0], [math.pi / 2, 0.0]]), **options)
+res = solve(robot, path, **options)
 t2, c2 = time.perf_counter(), time.process_time()
-res = solve(Planar2DoF(), JointPath([[-5.0, -4.0], [math.pi / 2, 0.0]]), **options)
+res = solve(robot, path, **options)
 t3 = time.perf_counter()
 print(json.dumps({"import": t1 - t0, "first_solve": t2 - t1, "second_solve": t3 - t2,
                   "import_cpu": c1 - c0, "first_solve_cpu": c2 - c1,
                   "status": res.status.name, "duration": res.duration}))
 """
 
+#: The problem the child solves (built after the imports, before the clock of the first solve):
+#: the seed task, or with ``--robot ur5`` issue 18's UR5 case (benchmarks/_cases.py, issue18_case),
+#: whose first solve also compiles the URDF robot's projection kernel.
+PROBLEMS = {
+    "seed": "robot, path = Planar2DoF(), JointPath([[-5.0, -4.0], [math.pi / 2, 0.0]])",
+    "ur5": ("import numpy as np\nfrom cpptp.robots import load\nrobot = load('ur5', friction=None)\n"
+            "path = JointPath(np.random.default_rng(0).uniform(-1.2, 1.2, size=(5, 6)))"),
+}
 
-def run_child(cache_dir: str, code_dir: Path) -> dict:
+
+def run_child(cache_dir: str, code_dir: Path, problem: str = "seed") -> dict:
     """One fresh interpreter importing cpptp from ``code_dir`` with ``NUMBA_CACHE_DIR=cache_dir``."""
     env = dict(os.environ, NUMBA_CACHE_DIR=cache_dir, PYTHONPATH=str(code_dir))
     start = time.perf_counter()
     before = os.times()
-    out = subprocess.run([sys.executable, "-c", CHILD], env=env, capture_output=True, text=True,
+    child = CHILD.replace("ROBOT_AND_PATH", PROBLEMS[problem])
+    out = subprocess.run([sys.executable, "-c", child], env=env, capture_output=True, text=True,
                          check=True, cwd=code_dir)
     after = os.times()
     doc = json.loads(out.stdout.strip().splitlines()[-1])
@@ -67,9 +79,9 @@ def run_child(cache_dir: str, code_dir: Path) -> dict:
     return doc
 
 
-def cold_and_warm(code_dir: Path) -> tuple[dict, dict]:
+def cold_and_warm(code_dir: Path, problem: str = "seed") -> tuple[dict, dict]:
     with tempfile.TemporaryDirectory() as cache:
-        return run_child(cache, code_dir), run_child(cache, code_dir)
+        return run_child(cache, code_dir, problem), run_child(cache, code_dir, problem)
 
 
 #: Issue 10's goal for the cold first solve including imports, s (printed against, not asserted).
@@ -102,6 +114,8 @@ def main() -> None:
     parser.add_argument("--repeat", type=int, default=1)
     parser.add_argument("--baseline", type=Path, default=None,
                         help="directory of other cpptp code to run side by side (its repository root)")
+    parser.add_argument("--robot", choices=sorted(PROBLEMS), default="seed",
+                        help="the seed task (issue 10's figure) or issue 18's UR5 case")
     args = parser.parse_args()
     here = Path(__file__).resolve().parents[1]
     print(f"load average {os.getloadavg()[0]:.2f} on {os.cpu_count()} cores")
@@ -110,12 +124,12 @@ def main() -> None:
     ratios_wall, ratios_cpu = [], []
     colds, base_colds = [], []
     for _ in range(args.repeat):
-        cold, warm = cold_and_warm(here)
+        cold, warm = cold_and_warm(here, args.robot)
         colds.append(cold)
         print(line("cold", cold))
         print(line("warm", warm))
         if args.baseline is not None:
-            base_cold, base_warm = cold_and_warm(args.baseline.resolve())
+            base_cold, base_warm = cold_and_warm(args.baseline.resolve(), args.robot)
             base_colds.append(base_cold)
             print(line("baseline cold", base_cold))
             print(line("baseline warm", base_warm))

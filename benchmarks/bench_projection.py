@@ -4,7 +4,11 @@ Usage: python benchmarks/bench_projection.py [--repeat R] [--grid N]
 
 Times `cpptp.cp.project` on N+1 grid points (default 1000 intervals) against
 toppra's `JointTorqueConstraint.compute_constraint_params` for the same path
-and grid, and prints both and the ratio.  Best of R runs after a warm-up.
+and grid, and prints both and the ratio.  Where the robot has
+`rigid_path_terms` (the compiled projection), it also times the projection
+through the base class's three `rnea_batch` calls (Pinocchio point by point,
+the projection before it) and the rigid-body terms alone both ways.  Best of R
+runs after a warm-up, the candidates alternating.
 """
 
 from __future__ import annotations
@@ -17,6 +21,7 @@ from _cases import best_of, ur5_case
 from cpptp.cp import project
 from cpptp.reference import Scheme, toppra_constraints
 from cpptp.reference.toppra import _toppra_path
+from cpptp.robots import Robot
 
 
 def main():
@@ -28,14 +33,29 @@ def main():
     grid = np.linspace(0.0, 1.0, args.grid + 1)
     torque = toppra_constraints(robot, Scheme.COLLOCATION)[0]
     tpath = _toppra_path(path)
-    project(robot, path, grid)
-    torque.compute_constraint_params(tpath, grid)
-    t_cp, pd = best_of(lambda: project(robot, path, grid), args.repeat)
-    t_tp, _ = best_of(lambda: torque.compute_constraint_params(tpath, grid), args.repeat)
+    runs = {"cpptp.cp.project": lambda: project(robot, path, grid),
+            "toppra compute_constraint_params": lambda: torque.compute_constraint_params(tpath, grid)}
+    compiled = hasattr(Robot, "rigid_path_terms")
+    if compiled:
+        reference = type("RneaProjection", (type(robot),), {"rigid_path_terms": Robot.rigid_path_terms})(
+            robot.model, robot.tool_frame, limits=robot.limits, friction=robot.friction, name=robot.name)
+        q, dq, ddq = path.evaluate(grid)
+        runs.update({"project, Pinocchio point by point": lambda: project(reference, path, grid),
+                     "rigid_path_terms, compiled": lambda: robot.rigid_path_terms(q, dq, ddq),
+                     "rigid_path_terms, Pinocchio point by point": lambda: Robot.rigid_path_terms(robot, q, dq, ddq)})
+    best = {label: float("inf") for label in runs}
+    for run in runs.values():
+        run()
+    for _ in range(args.repeat):
+        for label, run in runs.items():
+            best[label] = min(best[label], best_of(run, 1)[0])
     print(f"{name} projection on {grid.size} grid points (best of {args.repeat}):")
-    print(f"  cpptp.cp.project                      {1e3 * t_cp:8.2f} ms")
-    print(f"  toppra compute_constraint_params      {1e3 * t_tp:8.2f} ms")
-    print(f"  ratio cpptp/toppra                    {t_cp / t_tp:8.3f}")
+    for label, t in best.items():
+        print(f"  {label:44} {1e3 * t:8.2f} ms")
+    print(f"  ratio cpptp/toppra{'':26} {best['cpptp.cp.project'] / best['toppra compute_constraint_params']:8.3f}")
+    if compiled:
+        print(f"  ratio compiled/point by point, project{'':6} "
+              f"{best['cpptp.cp.project'] / best['project, Pinocchio point by point']:8.3f}")
 
 
 if __name__ == "__main__":

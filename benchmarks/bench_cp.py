@@ -1,6 +1,6 @@
 """DP versus toppra, side by side, on the seed arm and a UR5 path, issue 18's UR5 case and a seeded suite.
 
-Usage: python benchmarks/bench_cp.py [--repeat R] [--part table issue suite]
+Usage: python benchmarks/bench_cp.py [--repeat R] [--part table issue suite stages]
 
 ``table``: for N = 200, 1000, 5000 prints each solver's duration t_e, its wall
 time (projection of the dynamics included for both: cpptp's `solve` projects,
@@ -15,6 +15,11 @@ joint points in ±1.2 rad, N = 1000): the same columns, and the default's wall
 time split into set-up (projection at the grid points and the midpoints,
 checks) and solve (DP rounds, interval checks, the trajectory), from
 ``CPResult.timing`` of its best run.
+
+``stages``: where the default's time goes on issue 18's case: the path's
+evaluation, the rigid-body terms, the projections at the grid points and the
+midpoints, the interval check's set-up, and the rest (best of R each; needs
+this code's ``Robot.rigid_path_terms``).
 
 ``suite``: the 40 seeded problems of ``_cases.seeded_suite`` (20 seed arm,
 20 UR5, N = 1000): the median ratio DP/toppra over the problems both solve,
@@ -75,6 +80,39 @@ def issue(repeat):
     print(f"  DP/toppra {t_dp / t_tp:.3f}, grid-only/toppra {t_grid / t_tp:.3f}")
 
 
+def stages(repeat):
+    from cpptp.cp import project
+    from cpptp.cp.intervals import IntervalCheck, midpoints
+    from cpptp.cp.projection import make_grid, project_at
+
+    name, robot, path = issue18_case()
+    s = make_grid(1000)
+    middle_s = midpoints(s)
+    q, dq, ddq = path.evaluate(s)
+    grid_pd, middle_pd = project(robot, path, 1000), project_at(robot, path, middle_s)
+    steps = {
+        "solve (default), all of it": lambda: solve(robot, path, options=DPOptions(grid=1000)),
+        "path.evaluate, grid points": lambda: path.evaluate(s),
+        "path.evaluate, midpoints": lambda: path.evaluate(middle_s),
+        "rigid_path_terms, grid points": lambda: robot.rigid_path_terms(q, dq, ddq),
+        "project, grid points (all)": lambda: project(robot, path, 1000),
+        "project_at, midpoints (all)": lambda: project_at(robot, path, middle_s),
+        "IntervalCheck set-up": lambda: IntervalCheck(grid_pd, middle_pd),
+        "PathDynamics.constraint_rows": grid_pd.constraint_rows,
+    }
+    best = {label: float("inf") for label in steps}
+    for step in steps.values():
+        step()
+    for _ in range(repeat):
+        for label, step in steps.items():
+            best[label] = min(best[label], best_of(step, 1)[0])
+    timing = solve(robot, path, options=DPOptions(grid=1000)).timing
+    print(f"{name}, N = 1000, where the default's time goes (best of {repeat}, ms):")
+    for label, seconds in best.items():
+        print(f"  {label:32} {1e3 * seconds:7.3f}")
+    print(f"  (one more solve's timing: set-up {1e3 * timing.setup:.3f}, solve {1e3 * timing.solve:.3f})")
+
+
 def suite(repeat):
     ratios = {"seed arm": ([], []), "UR5": ([], [])}
     skipped = 0
@@ -97,10 +135,11 @@ def suite(repeat):
 def main():
     ap = argparse.ArgumentParser()
     ap.add_argument("--repeat", type=int, default=5)
-    ap.add_argument("--part", nargs="+", choices=("table", "issue", "suite"), default=["table", "issue", "suite"])
+    ap.add_argument("--part", nargs="+", choices=("table", "issue", "suite", "stages"),
+                    default=["table", "issue", "suite"])
     args = ap.parse_args()
     for part in args.part:
-        {"table": table, "issue": issue, "suite": suite}[part](args.repeat)
+        {"table": table, "issue": issue, "suite": suite, "stages": stages}[part](args.repeat)
 
 
 if __name__ == "__main__":

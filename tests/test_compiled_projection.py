@@ -296,3 +296,34 @@ def test_a_copy_and_a_pickle_project_alike():
     for other in (copy.copy(robot), copy.deepcopy(robot), pickle.loads(pickle.dumps(robot))):
         for x, y in zip(other.rigid_path_terms(q, dq, ddq), first):
             np.testing.assert_array_equal(x, y)
+
+
+class _Payload(PinocchioRobot):
+    """A UR5 whose inverse dynamics it declares itself: 5 N m more on joint 1, in rnea_batch alone."""
+
+    def rnea_batch(self, q, v, a):
+        out = super().rnea_batch(q, v, a)
+        out[:, 1] += 5.0
+        return out
+
+
+def test_a_subclass_with_its_own_inverse_dynamics_is_projected_from_it():
+    from cpptp.robots.base import rigid_path_terms_rows
+
+    base = load("ur5")
+    robot = _Payload(base.model, base.tool_frame, limits=base.limits, friction=base.friction)
+    q, dq, ddq = _random_points(6, 12, count=10)
+    a, b, c = rigid_path_terms_rows(robot, q, dq, ddq)
+    ta, tb, tc = robot.rigid_path_terms(q, dq, ddq)          # the class's compiled terms: the model only
+    np.testing.assert_allclose(c[:, 1] - tc[:, 1], 5.0, rtol=1e-12)
+    _assert_close(a, ta, "payload: a")
+    # the DP's torque rows are the robot's rnea_batch, which the audit checks
+    path = JointPath(np.random.default_rng(8).uniform(-1.2, 1.2, size=(4, 6)))
+    pd = project(robot, path, 50)
+    x, u = np.full(51, 0.3), np.full(51, 0.1)
+    sd = np.sqrt(x)[:, None]
+    tau = robot.rnea_batch(pd.q, pd.dq * sd, pd.dq * u[:, None] + pd.ddq * x[:, None])
+    np.testing.assert_allclose(pd.torque(np.arange(51), x, u), tau, rtol=1e-9, atol=1e-9)
+    # the rest of the tree: the compiled terms where the class declares no dynamics of its own
+    for x_, y_ in zip(rigid_path_terms_rows(base, q, dq, ddq), base.rigid_path_terms(q, dq, ddq)):
+        np.testing.assert_array_equal(x_, y_)

@@ -5,7 +5,8 @@ Per joint ``k`` and grid point ``i``::
     tau_k = a_k u + b_k x + c_k + d_k sqrt(x) + r_k,     x = ṡ², u = s̈,
 
 with ``a = M q'``, ``b = M q'' + C(q, q') q'`` and ``c = g`` (rigid body only: the
-robot's :meth:`~cpptp.robots.Robot.rigid_path_terms`, by default ``c = rnea(q, 0, 0)``,
+robot's :meth:`~cpptp.robots.Robot.rigid_path_terms` (:func:`~cpptp.robots.base.rigid_path_terms_rows`),
+by default ``c = rnea(q, 0, 0)``,
 ``a = rnea(q, 0, q') − c``, ``b = rnea(q, q', q'') − c``; a URDF robot's in one
 compiled pass over the points), the viscous term ``d_k = viscous_k q'_k`` and the Coulomb
 term ``r_k = coulomb_k sign(q'_k)`` (valid for ``ṡ > 0``).  Everything
@@ -27,7 +28,7 @@ from ..validation import finite_array
 from ..errors import CpptpValueError
 from ..paths.base import Path, check_path
 from ..paths.waypoints import WaypointPath
-from ..robots.base import Robot, check_robot, joint_count_hint
+from ..robots.base import Robot, check_robot, joint_count_hint, rigid_path_terms_rows
 
 #: The constraint rows of :meth:`PathDynamics.constraint_rows`: ``A, B, C, D`` (N+1, R) and ``lo, hi`` (R,).
 ConstraintRows = tuple[NDArray[np.float64], NDArray[np.float64], NDArray[np.float64], NDArray[np.float64],
@@ -302,7 +303,7 @@ def project_at(robot: Robot, path: Path, s: NDArray[np.float64]) -> PathDynamics
     between grid points; :func:`project` is the checked entry point.
     """
     q, dq, ddq = path.evaluate(s)
-    a, b, c = robot.rigid_path_terms(q, dq, ddq)
+    a, b, c = rigid_path_terms_rows(robot, q, dq, ddq)
     fr = robot.friction
     lim = robot.limits
     return PathDynamics(

@@ -409,6 +409,27 @@ def forward_dynamics_rows(robot: ForwardDynamics, q: NDArray[np.float64], v: NDA
     return np.array([robot.forward_dynamics(qi, vi, ti) for qi, vi, ti in zip(q, v, tau)]).reshape(np.shape(q))
 
 
+def rigid_path_terms_rows(robot: Robot, q: NDArray[np.float64], dq: NDArray[np.float64],
+                          ddq: NDArray[np.float64]) -> tuple[NDArray[np.float64], NDArray[np.float64],
+                                                             NDArray[np.float64]]:
+    """``a = M q'``, ``b = M q'' + C q'``, ``c = g`` at ``K`` points, from the dynamics ``robot`` declares.
+
+    Through ``robot.rigid_path_terms`` (compiled, closed form) where it is the
+    projection of the robot's own inverse dynamics: defined by the class that
+    defines ``rnea_batch``, ``rnea`` and ``rnea_rigid`` or by one derived from
+    it.  A subclass that overrides one of those alone (a payload, a model of
+    its own) is projected from three ``rnea_batch`` calls
+    (:meth:`Robot.rigid_path_terms` of the base class), so that the DP's limits
+    hold for the torques its ``rnea_batch``, and the audit, compute.
+    """
+    cls = type(robot)
+    terms_owner = _defining_class(cls, "rigid_path_terms")
+    owners = [_defining_class(cls, name) for name in ("rnea_batch", "rnea", "rnea_rigid")]
+    if terms_owner is not None and all(owner is not None and issubclass(terms_owner, owner) for owner in owners):
+        return robot.rigid_path_terms(q, dq, ddq)
+    return Robot.rigid_path_terms(robot, q, dq, ddq)
+
+
 def joint_count_hint(robot: object, count: int) -> str:
     """A hint for a path or motion of ``count`` joints given to ``robot`` with more: lock its gripper.
 

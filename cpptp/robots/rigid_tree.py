@@ -21,9 +21,13 @@ from typing import Any
 import numpy as np
 from numpy.typing import NDArray
 
+from ..errors import CpptpValueError
+from ..keywords import checked_keywords
+
 __all__ = ["RigidTree"]
 
 
+@checked_keywords
 @dataclass(frozen=True, eq=False)
 class RigidTree:
     """A fixed-base kinematic tree of ``n`` one-dof joints, as arrays (layout of :mod:`cpptp.robots.tree_kernels`).
@@ -72,9 +76,12 @@ class RigidTree:
         inertias = np.empty((n, 13))
         for j in range(1, model.njoints):
             i = j - 1
-            if model.joints[j].idx_v != i or model.joints[j].nv != 1:
-                raise ValueError(f"joint {model.names[j]!r}: idx_v {model.joints[j].idx_v} != {i}")  # checked upstream
             parents[i] = int(model.parents[j]) - 1
+            if model.joints[j].idx_v != i or model.joints[j].nv != 1 or parents[i] >= i:
+                # Pinocchio numbers one-dof joints depth first; the kernel relies on it
+                raise CpptpValueError(
+                    f"joint {j - 1} {model.names[j]!r} of model {model.name!r}: velocity index "
+                    f"{model.joints[j].idx_v} and parent {parents[i]}, expected index {i} and a parent before it")
             place = model.jointPlacements[j]
             placements[i, :9] = np.asarray(place.rotation).ravel()
             placements[i, 9:] = np.asarray(place.translation)

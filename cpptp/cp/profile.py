@@ -105,7 +105,11 @@ def assemble(robot: Robot, path: Path, pd: PathDynamics, profile: _Profile, ener
     dt = interval_times(s, x)
     t = np.concatenate([[0.0], np.cumsum(dt)])
     duration = float(t[-1])
-    e = interval_energy(pd, x, u)
+    # the energy only where it is weighed (two torque evaluations over the grid): a
+    # time-optimal cost is sum(dt), which sum(dt (1 + 0 e)) is to the last bit
+    cost = float(np.sum(dt))
+    if energy_weight:
+        cost = float(np.sum(dt * (1.0 + energy_weight * interval_energy(pd, x, u))))
     sampler = ProfileSampler(robot, path, s, x, u, t)
     # Grid samples straight from the projection (u of the interval that starts
     # there); eq. (4) equals rnea with friction for ṡ > 0.
@@ -116,7 +120,7 @@ def assemble(robot: Robot, path: Path, pd: PathDynamics, profile: _Profile, ener
     trajectory = Trajectory(t, pd.q, dq * sd, qdd, pd.torque(np.arange(s.size), x, u_at),
                             source="dp", sampler=sampler, joint_names=robot.joint_names, robot_name=robot.name)
     out.update(message=f"optimal profile found: t_e = {duration:.6g} s", duration=duration,
-               cost=float(np.sum(dt * (1.0 + energy_weight * e))), u=u, t=t, trajectory=trajectory)
+               cost=cost, u=u, t=t, trajectory=trajectory)
     return out
 
 

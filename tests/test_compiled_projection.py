@@ -1,8 +1,7 @@
 """The compiled projection (``Robot.rigid_path_terms``) against Pinocchio, and the DP on it.
 
 ``PinocchioRobot.rigid_path_terms`` runs one Numba RNEA over all the points of a
-path (:mod:`cpptp.robots.tree_kernels`); ``Planar2DoF``'s is its closed form on all
-rows at once.  The references are Pinocchio's own algorithms called point by
+path (:mod:`cpptp.robots.tree_kernels`).  The references are Pinocchio's own algorithms called point by
 point: ``rnea`` (without gravity for ``a`` and ``b``) and, as a second
 algorithm, ``crba`` and ``computeCoriolisMatrix`` (``a = M q'``,
 ``b = M q'' + C q'``) with ``computeGeneralizedGravity``; and, for the DP, the
@@ -11,7 +10,6 @@ rnea-based projection the base class ``Robot`` computes.
 
 from __future__ import annotations
 
-import math
 import xml.etree.ElementTree as ET
 from pathlib import Path
 
@@ -22,7 +20,7 @@ pin = pytest.importorskip("pinocchio")
 
 from cpptp.cp import DPOptions, LimitEnforcement, project, solve  # noqa: E402
 from cpptp.paths import JointPath  # noqa: E402
-from cpptp.robots import Planar2DoF, Robot, available, from_urdf, load  # noqa: E402
+from cpptp.robots import Robot, available, from_urdf, load  # noqa: E402
 from cpptp.robots.pinocchio_robot import PinocchioRobot  # noqa: E402
 from cpptp.robots.rigid_tree import RigidTree  # noqa: E402
 
@@ -38,21 +36,16 @@ class RneaProjection(PinocchioRobot):
     rigid_path_terms = Robot.rigid_path_terms
 
 
-class RneaPlanar(Planar2DoF):
-    """The seed arm projected by the base class's three ``rnea_batch`` calls."""
-
-    rigid_path_terms = Robot.rigid_path_terms
-
-
 def _reference_robot(robot: Robot) -> Robot:
-    """``robot`` with the projection of the base class (the code before the compiled one)."""
+    """``robot`` with the projection of the base class (the code before the compiled one).
+
+    The seed arm keeps it (its ``rnea_batch`` is its closed form): it is its own reference.
+    """
     if isinstance(robot, PinocchioRobot):
         return RneaProjection(robot.model, robot.tool_frame, limits=robot.limits, friction=robot.friction,
                               name=robot.name)
-    assert type(robot) is Planar2DoF
-    reference = RneaPlanar()
-    reference.__dict__.update(robot.__dict__)
-    return reference
+    assert type(robot).rigid_path_terms is Robot.rigid_path_terms
+    return robot
 
 
 def _pinocchio_terms(model, q, dq, ddq):
@@ -105,21 +98,6 @@ def test_shipped_urdf_robots_equal_pinocchio(name, seed):
     if name == "ur5":
         assert np.all(robot.armature > 0)           # the shipped UR5's rotor inertia is in M
     _check_against_pinocchio(robot, seed, name)
-
-
-def test_seed_arm_closed_form_equals_its_rnea():
-    robot = Planar2DoF(b2=60.0, b4=20.0, viscous=[7.0, 3.0], coulomb=[5.0, 2.0])
-    q, dq, ddq = _random_points(2, 4)
-    got = robot.rigid_path_terms(q, dq, ddq)
-    want = Robot.rigid_path_terms(robot, q, dq, ddq)      # three rnea_batch calls, friction removed
-    mass = np.array([robot.mass_matrix(qk) for qk in q])
-    coriolis = np.array([robot.coriolis_matrix(qk, dqk) for qk, dqk in zip(q, dq)])
-    by_matrices = (np.einsum("kij,kj->ki", mass, dq),
-                   np.einsum("kij,kj->ki", mass, ddq) + np.einsum("kij,kj->ki", coriolis, dq),
-                   np.array([robot.gravity(qk) for qk in q]))
-    for name, x, y, z in zip("abc", got, want, by_matrices):
-        _assert_close(x, y, f"seed arm: {name} against rnea")
-        _assert_close(x, z, f"seed arm: {name} against M, C and g")
 
 
 def _unaligned_tree_model():
@@ -239,20 +217,19 @@ def test_projection_arrays_equal_the_rnea_projection():
         assert np.all(np.abs(x - y) <= RTOL * scale), name
 
 
-#: The seeded problems: 20 seed-arm and 20 UR5 problems of the robustness suite's generator.
+#: The seeded problems: the first 30 UR5 problems of the robustness suite's generator (random limits,
+#: friction or none, acceleration limits or none, boundary speeds); its seed-arm problems project as before.
 SUITE_SEED = 77
 
 
 def _suite():
-    arm, ur5 = [], []
-    k = 0
-    while len(arm) < 20 or len(ur5) < 20:
+    problems, k = [], 0
+    while len(problems) < 30:
         p = problem(SUITE_SEED, k, grids=(100, 200))
         k += 1
-        group = arm if isinstance(p.robot, Planar2DoF) else ur5
-        if len(group) < 20:
-            group.append(p)
-    return arm + ur5
+        if isinstance(p.robot, PinocchioRobot):
+            problems.append(p)
+    return problems
 
 
 @pytest.mark.parametrize("enforcement", [LimitEnforcement.THROUGHOUT, LimitEnforcement.GRID_POINTS])
@@ -267,7 +244,7 @@ def test_dp_durations_are_unchanged_on_a_seeded_suite(enforcement):
             solved += 1
             assert abs(got.duration - want.duration) <= 1e-12 * want.duration, (
                 f"{p.label}: {got.duration!r} against {want.duration!r}")
-    assert solved >= 20
+    assert solved >= 15
 
 
 def test_dp_durations_are_unchanged_on_the_issue_case():
@@ -280,10 +257,6 @@ def test_dp_durations_are_unchanged_on_the_issue_case():
         got, want = solve(robot, path, options=options), solve(reference, path, options=options)
         assert got.status.ok and want.status.ok
         assert abs(got.duration - want.duration) <= 1e-12 * want.duration, enforcement
-    arm = Planar2DoF()
-    line = JointPath([[-5.0, -4.0], [math.pi / 2, 0.0]])
-    got, want = solve(arm, line), solve(_reference_robot(arm), line)
-    assert got.status.ok and abs(got.duration - want.duration) <= 1e-12 * want.duration
 
 
 def test_a_copy_and_a_pickle_project_alike():

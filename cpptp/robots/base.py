@@ -258,9 +258,9 @@ class Robot(ABC):
         -----
         Here from three :meth:`rnea_batch` calls, ``c = rnea(q, 0, 0)``,
         ``a = rnea(q, 0, q') − c`` and ``b = rnea(q, q', q'') − c`` less the
-        friction at ``q'`` (friction is zero at rest).  ``PinocchioRobot``
-        computes them in one compiled pass over the points, ``Planar2DoF``
-        in closed form.
+        friction at ``q'`` (friction is zero at rest; ``Planar2DoF``'s
+        ``rnea_batch`` is its closed form on all rows).  ``PinocchioRobot``
+        computes them in one compiled pass over the points.
         """
         zero = np.zeros_like(q)
         c = self.rnea_batch(q, zero, zero)

@@ -164,17 +164,6 @@ class Planar2DoF(Robot):
         out[:, 1] = m12 * a[:, 0] + m22 * a[:, 1] + c21 * v1 + g2
         return out + self.friction.torque(v)
 
-    def rigid_path_terms(self, q: NDArray[np.float64], dq: NDArray[np.float64],
-                         ddq: NDArray[np.float64]) -> tuple[NDArray[np.float64], NDArray[np.float64], NDArray[np.float64]]:
-        """``a = M q'``, ``b = M q'' + C(q, q') q'``, ``c = g`` in closed form on all ``K`` rows, shapes ``(K, 2)``, Nm."""
-        d1, d2, dd1, dd2 = dq[:, 0], dq[:, 1], ddq[:, 0], ddq[:, 1]
-        m11, m12, m22 = mass_entries(self, q[:, 1], np)
-        c11, c12, c21 = coriolis_entries(self, q[:, 1], d1, d2, np)
-        g1, g2 = gravity_entries(self, q[:, 0], q[:, 1], np)
-        a = np.column_stack([m11 * d1 + m12 * d2, m12 * d1 + m22 * d2])
-        b = np.column_stack([m11 * dd1 + m12 * dd2 + c11 * d1 + c12 * d2, m12 * dd1 + m22 * dd2 + c21 * d1])
-        return a, b, np.column_stack([g1, g2])
-
     def forward_dynamics_batch(self, q: ArrayLike, v: ArrayLike, tau: ArrayLike) -> NDArray[np.float64]:
         """Vectorised ``forward_dynamics`` for states of shape ``(K, 2)``: ``M`` inverted in closed form, rad/s²."""
         q, v, tau = (np.asarray(x, dtype=float) for x in (q, v, tau))

@@ -240,6 +240,34 @@ class Robot(ABC):
         q, v, a = (np.asarray(x, dtype=float) for x in (q, v, a))
         return np.array([self.rnea(qi, vi, ai) for qi, vi, ai in zip(q, v, a)]).reshape(q.shape)
 
+    def rigid_path_terms(self, q: NDArray[np.float64], dq: NDArray[np.float64],
+                         ddq: NDArray[np.float64]) -> tuple[NDArray[np.float64], NDArray[np.float64], NDArray[np.float64]]:
+        """The rigid-body coefficients of the path projection (docs/theory.md eq. 4) at ``K`` points.
+
+        Parameters
+        ----------
+        q, dq, ddq : ndarray, shape (K, n_dof)
+            ``q(s)``, ``q'(s)``, ``q''(s)`` of a path at ``K`` parameters (rad, rad, rad).
+
+        Returns
+        -------
+        a, b, c : ndarray, shape (K, n_dof)
+            ``a = M(q) q'``, ``b = M(q) q'' + C(q, q') q'``, ``c = g(q)``, Nm; no friction.
+
+        Notes
+        -----
+        Here from three :meth:`rnea_batch` calls, ``c = rnea(q, 0, 0)``,
+        ``a = rnea(q, 0, q') − c`` and ``b = rnea(q, q', q'') − c`` less the
+        friction at ``q'`` (friction is zero at rest; ``Planar2DoF``'s
+        ``rnea_batch`` is its closed form on all rows).  ``PinocchioRobot``
+        computes them in one compiled pass over the points.
+        """
+        zero = np.zeros_like(q)
+        c = self.rnea_batch(q, zero, zero)
+        a = self.rnea_batch(q, zero, dq) - c
+        b = self.rnea_batch(q, dq, ddq) - c - self.friction.torque(dq)
+        return a, b, c
+
     def nonlinear_effects(self, q: ArrayLike, v: ArrayLike) -> NDArray[np.float64]:
         """``C(q, v) v + g(q) + tau_f(v)``, shape ``(n_dof,)``, Nm."""
         return self.rnea(q, v, np.zeros(self.n_dof))
@@ -379,6 +407,27 @@ def forward_dynamics_rows(robot: ForwardDynamics, q: NDArray[np.float64], v: NDA
         # the class defines forward_dynamics_batch (batch_owner is one of its bases)
         return cast("_BatchForwardDynamics", robot).forward_dynamics_batch(q, v, tau)
     return np.array([robot.forward_dynamics(qi, vi, ti) for qi, vi, ti in zip(q, v, tau)]).reshape(np.shape(q))
+
+
+def rigid_path_terms_rows(robot: Robot, q: NDArray[np.float64], dq: NDArray[np.float64],
+                          ddq: NDArray[np.float64]) -> tuple[NDArray[np.float64], NDArray[np.float64],
+                                                             NDArray[np.float64]]:
+    """``a = M q'``, ``b = M q'' + C q'``, ``c = g`` at ``K`` points, from the dynamics ``robot`` declares.
+
+    Through ``robot.rigid_path_terms`` (compiled, closed form) where it is the
+    projection of the robot's own inverse dynamics: defined by the class that
+    defines ``rnea_batch``, ``rnea`` and ``rnea_rigid`` or by one derived from
+    it.  A subclass that overrides one of those alone (a payload, a model of
+    its own) is projected from three ``rnea_batch`` calls
+    (:meth:`Robot.rigid_path_terms` of the base class), so that the DP's limits
+    hold for the torques its ``rnea_batch``, and the audit, compute.
+    """
+    cls = type(robot)
+    terms_owner = _defining_class(cls, "rigid_path_terms")
+    owners = [_defining_class(cls, name) for name in ("rnea_batch", "rnea", "rnea_rigid")]
+    if terms_owner is not None and all(owner is not None and issubclass(terms_owner, owner) for owner in owners):
+        return robot.rigid_path_terms(q, dq, ddq)
+    return Robot.rigid_path_terms(robot, q, dq, ddq)
 
 
 def joint_count_hint(robot: object, count: int) -> str:

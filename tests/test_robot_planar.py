@@ -91,6 +91,20 @@ def test_rnea_batch_matches_rnea(rng):
     np.testing.assert_allclose(r.rnea_batch(q, v, a), expect, rtol=1e-13, atol=1e-10)
 
 
+
+def test_forward_dynamics_of_one_row_matches_the_scalar_and_the_stack(rng):
+    # A replay's RK4 stage asks for one row, which the closed form answers with floats.
+    arm = Planar2DoF(viscous=[3.0, 2.0], coulomb=[1.0, 0.5])
+    q, v, tau = rng.normal(size=(3, 20, 2)) * [1.0, 3.0]
+    stack = arm.forward_dynamics_batch(q, v, tau)
+    for k in range(20):
+        one = arm.forward_dynamics_batch(q[k:k + 1], v[k:k + 1], tau[k:k + 1])
+        assert one.shape == (1, 2)
+        np.testing.assert_allclose(one[0], stack[k], rtol=1e-13, atol=1e-12)
+        np.testing.assert_allclose(one[0], arm.forward_dynamics(q[k], v[k], tau[k]), rtol=1e-13, atol=1e-12)
+        # and it is the dynamics: rnea of the answer gives the torque back
+        np.testing.assert_allclose(arm.rnea(q[k], v[k], one[0]), tau[k], rtol=1e-12, atol=1e-10)
+
 @pytest.mark.parametrize("call, match", [
     (lambda r: r.rnea([0.1, 0.2, 9.0], [0, 0], [0, 0]), r"q must have shape \(2,\)"),
     (lambda r: r.mass_matrix([0.1]), r"shape \(2,\)"),

@@ -167,11 +167,25 @@ class Planar2DoF(Robot):
     def forward_dynamics_batch(self, q: ArrayLike, v: ArrayLike, tau: ArrayLike) -> NDArray[np.float64]:
         """Vectorised ``forward_dynamics`` for states of shape ``(K, 2)``: ``M`` inverted in closed form, rad/s²."""
         q, v, tau = (np.asarray(x, dtype=float) for x in (q, v, tau))
+        if q.shape[0] == 1:      # one state, as each RK4 stage of a replay asks: floats, not arrays of one
+            return self._forward_dynamics_one(q[0], v[0], tau[0] - self.friction.torque(v[0]))[None]
         rhs = tau - self.rnea_batch(q, v, np.zeros_like(q))
         m11, m12, m22 = mass_entries(self, q[:, 1], np)
         det = m11 * m22 - m12 * m12
         return np.column_stack([(m22 * rhs[:, 0] - m12 * rhs[:, 1]) / det,
                                 (m11 * rhs[:, 1] - m12 * rhs[:, 0]) / det])
+
+    def _forward_dynamics_one(self, q: NDArray[np.float64], v: NDArray[np.float64],
+                              rigid_torque: NDArray[np.float64]) -> NDArray[np.float64]:
+        """``M⁻¹ (rigid_torque − C v − g)`` at one state (2,) each, by ``math`` on floats, rad/s²."""
+        q1, q2, v1, v2 = float(q[0]), float(q[1]), float(v[0]), float(v[1])
+        m11, m12, m22 = mass_entries(self, q2, math)
+        c11, c12, c21 = coriolis_entries(self, q2, v1, v2, math)
+        g1, g2 = gravity_entries(self, q1, q2, math)
+        r1 = float(rigid_torque[0]) - (c11 * v1 + c12 * v2 + g1)
+        r2 = float(rigid_torque[1]) - (c21 * v1 + g2)
+        det = m11 * m22 - m12 * m12
+        return np.array([(m22 * r1 - m12 * r2) / det, (m11 * r2 - m12 * r1) / det])
 
     def symbolic_rigid_terms(self, q: ca.SX, v: ca.SX) -> RigidTerms:
         """The closed form above as CasADi expressions (see :meth:`Robot.symbolic_rigid_terms`)."""

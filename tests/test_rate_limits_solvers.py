@@ -1,9 +1,10 @@
 """Solvers on robots with jerk and torque-rate limits (issue 17, item 1): no motion claims ok that passes one.
 
-cp.solve, cpptp.ptp and cpptp.ocp do not plan with these limits yet; what they return on a
-robot that sets them is judged by the audit's rate checks (recomputed here by
-``Trajectory.audit``), and a motion that passes one is ``LIMITS_EXCEEDED`` with the
-limit, joint and time named.  Where the limits are loose enough the motion stays ok.
+cp.solve (and so cpptp.ptp) smooths the DP's motion where it passes one (cpptp.cp.fir), cpptp.ocp
+does not plan with these limits; what they return on a robot that sets them is judged by the
+audit's rate checks (recomputed here by ``Trajectory.audit``), and a motion that passes one is
+``LIMITS_EXCEEDED`` with the limit, joint and time named.  Where the limits are loose enough
+the DP's motion stays as it is.
 """
 
 from __future__ import annotations
@@ -27,23 +28,20 @@ def panda():
     return load("panda")
 
 
-def test_cp_solve_on_the_panda_names_the_rate_limit(panda):
-    path = JointPath([PANDA_START, PANDA_GOAL])
-    res = cp.solve(panda, path)
+def test_cp_solve_names_a_rate_limit_no_smoothing_meets():
+    """A UR5 given a torque-rate limit below its Coulomb friction's step from rest at 1 kHz (7.5 Nm in 1 ms):
+    no timing along the path meets it, and the result says which limit, joint and time."""
+    pytest.importorskip("pinocchio")
+    ur5 = load("ur5", max_torque_rate=2000.0)
+    path = JointPath([[0.0, -1.2, 1.0, -1.4, -1.57, 0.0], [0.5, -1.0, 0.8, -1.2, -1.2, 0.4]])
+    res = cp.solve(ur5, path, cp.DPOptions(grid=200, period=1e-3))
     assert res.status is Status.LIMITS_EXCEEDED and not res.ok
-    assert "jerk limit of joint 0 ('panda_joint1')" in res.message and "continuous time" in res.message
-    assert res.trajectory is not None and res.duration == pytest.approx(0.7898, abs=5e-4)
-    assert not res.trajectory.audit(panda).ok
-    at_1khz = cp.solve(panda, path, cp.DPOptions(period=1e-3))
-    assert at_1khz.status is Status.LIMITS_EXCEEDED
-    audit = at_1khz.trajectory.audit(panda, period=1e-3)
-    worst = max((c for c in audit.checks if c.limit in ("jerk", "torque rate")), key=lambda c: c.ratio)
-    assert f"{worst.limit} limit of joint {worst.joint}" in at_1khz.message
-    assert f"{worst.ratio:.4g} x the limit" in at_1khz.message and "0.001 s" in at_1khz.message
-    # every other limit holds: the audit's only failures are the rate checks
-    assert all(c.ratio <= 1 + 1e-6 for c in audit.checks if c.limit not in ("jerk", "torque rate"))
-    plain = cp.solve(load("panda", max_joint_jerk=None, max_torque_rate=None), path)
-    assert plain.ok and plain.duration == at_1khz.duration
+    audit = res.trajectory.audit(ur5, period=1e-3)
+    worst = audit.worst("torque rate")
+    assert not audit.ok and worst.ratio > 1
+    assert "torque rate limit of joint" in res.message and "at t = " in res.message
+    plain = cp.solve(load("ur5"), path, cp.DPOptions(grid=200))
+    assert plain.ok
 
 
 def test_loose_rate_limits_keep_the_dp_motion_ok():
@@ -60,17 +58,22 @@ def test_loose_rate_limits_keep_the_dp_motion_ok():
     assert res.ok, res.message
     assert res.trajectory.audit(loose, period=1e-3).ok
     tight = Planar2DoF(max_joint_jerk=0.99 * jerk, max_torque_rate=1.01 * rate)
+    assert not free.trajectory.audit(tight, period=1e-3).ok
     res = cp.solve(tight, path, cp.DPOptions(grid=200, period=1e-3))
-    assert res.status is Status.LIMITS_EXCEEDED and "jerk limit" in res.message
+    assert res.ok and "moving average" in res.message      # the DP's motion fails: the filtered one is returned
+    assert res.trajectory.audit(tight, period=1e-3).ok and res.duration > free.duration
 
 
-def test_ptp_search_sees_the_rate_limits_as_infeasible(panda):
+def test_ptp_search_runs_on_jerk_limited_motions(panda):
+    """Every evaluation of the search is cp.solve's filtered motion: the search sees the limits, and the motion
+    it returns keeps them at 1 kHz (before issue 17's filter, the initial path was INFEASIBLE_INITIAL)."""
     from cpptp import ptp
 
     variables = ptp.JointSpaceVariables(np.linspace(PANDA_START, PANDA_GOAL, 3), lower=-0.1, upper=0.1)
-    res = ptp.solve(panda, variables, options=cp.DPOptions(grid=100), max_evaluations=3)
-    assert not res.ok and res.status is Status.INFEASIBLE_INITIAL
-    assert "jerk limit" in res.initial_cp.message
+    res = ptp.solve(panda, variables, options=cp.DPOptions(grid=100, period=1e-3), max_evaluations=3)
+    assert res.ok, res.message
+    assert "moving average" in res.initial_cp.message
+    assert res.trajectory.audit(panda, period=1e-3).ok
 
 
 def test_ocp_motion_on_a_jerk_limited_arm_is_limits_exceeded():

@@ -8,9 +8,10 @@ whose :class:`~cpptp.Trajectory` is sampled with the exact piecewise-constant
 
 from __future__ import annotations
 
+import dataclasses
 import time
 from dataclasses import dataclass
-from typing import TYPE_CHECKING
+from typing import TYPE_CHECKING, Any, cast
 
 import numpy as np
 from numpy.typing import NDArray
@@ -23,9 +24,11 @@ from ..rate_audit import rate_refusal
 from ..robots.base import Robot
 from ..result import Timing
 from ..status import Status
+from ..trajectory import Trajectory
 from . import controllable_sets, kernels, value_kernels
 from .checked_options import DEFAULT_GRID, Settings, check_dynamics, checked_settings
-from .jerk import jerk_limited
+from .fir import filtered, surely_fails
+from .jerk import DEFAULT_STEPS, jerk_limited
 from .intervals import MAX_ROUNDS, IntervalCheck, LimitEnforcement, midpoints
 from .options import DPOptions
 from .positions import position_violation
@@ -240,18 +243,19 @@ def solve(robot: Robot, path: Path, options: DPOptions | None = None, *, start_s
     t_setup = time.perf_counter()
     collision = _collision(robot, path, scene, safety_distance)
     if dynamics is None:
-        pd = project(robot, path, DEFAULT_GRID if grid is None else grid)
+        joint_pd = project(robot, path, DEFAULT_GRID if grid is None else grid)
     else:
-        pd = check_dynamics(dynamics, robot, grid, path)
-    pd = with_tool_limits(pd, robot, tool_limits)
+        joint_pd = check_dynamics(dynamics, robot, grid, path)
+    pd = with_tool_limits(joint_pd, robot, tool_limits)
     s = pd.s
     # a path the robot cannot follow (its joint range) or that collides is a status, before any DP work
     refusal, refused = position_violation(pd, path, robot), Status.INFEASIBLE_POSITION
     if refusal is None and collision is not None:
         refusal, refused = collision, Status.CONSTRAINT_VIOLATED
-    interval_check = None
+    interval_check, joint_middle = None, None
     if enforcement is LimitEnforcement.THROUGHOUT and refusal is None:
-        middle = with_tool_limits(project_at(robot, path, midpoints(s)), robot, tool_limits)
+        joint_middle = project_at(robot, path, midpoints(s))
+        middle = with_tool_limits(joint_middle, robot, tool_limits)
         interval_check = IntervalCheck(pd, middle)
     t_proj = time.perf_counter()
     if refusal is not None:
@@ -264,12 +268,8 @@ def solve(robot: Robot, path: Path, options: DPOptions | None = None, *, start_s
         rounds = _with_interval_check(pd, interval_check, settings)
     result = assemble(robot, path, pd, rounds.profile, settings.energy_weight)
     if result["trajectory"] is not None:
-        rates = rate_refusal(result["trajectory"], robot, options.period, "cp.solve's DP")
-        if rates is not None and options.jerk_steps is not None:
-            result.update(jerk_limited(robot, path, pd, result["trajectory"], result["duration"], options.period,
-                                       options.jerk_steps))
-        elif rates is not None:
-            result.update(status=Status.LIMITS_EXCEEDED, message=rates + " (DPOptions.jerk_steps plans with them)")
+        result.update(_rate_limited(robot, path, pd, result, options, settings, start_speed, end_speed,
+                                    _Resolver(robot, path, joint_pd, joint_middle, settings, tool_limits)))
     t_end = time.perf_counter()
     timing = Timing(build=0.0, setup=t_proj - t_setup, solve=t_end - t_proj, total=t_end - t_start)
     stats = CPStatistics(levels=settings.levels, evaluations=int(rounds.evaluations), grid_points=int(s.size),
@@ -328,4 +328,66 @@ _TIGHTENED_NOTE = (" (with margins on the limits so that they hold between grid 
                    "finer grid needs smaller margins, and LimitEnforcement.GRID_POINTS meets the "
                    "limits at the grid points only)")
 
+
+def _rate_limited(robot: Robot, path: Path, pd: PathDynamics, result: dict[str, Any], options: DPOptions,
+                  settings: Settings, start_speed: float, end_speed: float, resolve: _Resolver) -> dict[str, Any]:
+    """The fields of ``result`` (the DP's) that a robot's jerk and torque-rate limits change (docs/cp.md).
+
+    None set, or the DP's motion keeps them at ``options.period``: none.  Else
+    the moving average of :mod:`cpptp.cp.fir` (rest to rest, ``jerk_steps``
+    None), or the NLP of :mod:`cpptp.cp.jerk` (``jerk_steps``, or boundary
+    speeds); a time–energy profile with boundary speeds keeps the DP's motion,
+    ``LIMITS_EXCEEDED``.
+    """
+    lim = robot.limits
+    if lim.max_joint_jerk is None and lim.max_torque_rate is None:
+        return {}
+    dp = result["trajectory"]
+    if not surely_fails(dp, robot, options.period):
+        rates = rate_refusal(dp, robot, options.period, "cp.solve's DP")
+        if rates is None:
+            return {}
+    rest = start_speed == 0.0 and end_speed == 0.0
+    if options.jerk_steps is None and rest:
+        return filtered(robot, path, pd, dp, options.period, resolve, settings.energy_weight, resolve.tool_limits)
+    if settings.energy_weight == 0.0:
+        steps = DEFAULT_STEPS if options.jerk_steps is None else options.jerk_steps
+        return jerk_limited(robot, path, pd, dp, result["duration"], options.period, steps)
+    rates = rate_refusal(dp, robot, options.period, "cp.solve's DP")
+    return dict(status=Status.LIMITS_EXCEEDED, message=f"{rates}; a time–energy profile is smoothed from rest "
+                f"to rest only (start_speed = end_speed = 0)")
+
+
+class _Resolver:
+    """The DP of :func:`solve` again with its limits tightened, for :mod:`cpptp.cp.fir` (its ``Resolve``)."""
+
+    def __init__(self, robot: Robot, path: Path, pd: PathDynamics, middle: PathDynamics | None,
+                 settings: Settings, tool_limits: ToolLimits | None) -> None:
+        self.robot, self.path, self.pd, self.middle = robot, path, pd, middle
+        self.settings, self.tool_limits = settings, tool_limits
+
+    def _tightened(self, pd: PathDynamics, scale: dict[str, NDArray[np.float64]]) -> PathDynamics:
+        acceleration = pd.max_joint_acceleration
+        joints = dataclasses.replace(pd, max_torque=pd.max_torque * scale["torque"],
+                                     max_joint_speed=pd.max_joint_speed * scale["speed"],
+                                     max_joint_acceleration=None if acceleration is None
+                                     else acceleration * scale["acceleration"])
+        tool = self.tool_limits
+        if tool is not None:
+            tool = dataclasses.replace(tool, **{
+                key: None if getattr(tool, key) is None else getattr(tool, key) * float(scale[name][0])
+                for key, name in (("max_speed", "tool speed"), ("max_acceleration", "tool acceleration"),
+                                  ("max_angular_speed", "tool angular speed"))})
+        return with_tool_limits(joints, self.robot, tool)
+
+    def __call__(self, scale: dict[str, NDArray[np.float64]]) -> Trajectory | tuple[Status, str]:
+        pd = self._tightened(self.pd, scale)
+        if self.middle is None:
+            rounds = _grid_points_only(pd, self.settings)
+        else:
+            rounds = _with_interval_check(pd, IntervalCheck(pd, self._tightened(self.middle, scale)), self.settings)
+        again = assemble(self.robot, self.path, pd, rounds.profile, self.settings.energy_weight)
+        if again["trajectory"] is None:
+            return again["status"], again["message"]
+        return cast(Trajectory, again["trajectory"])
 

@@ -1,0 +1,464 @@
+"""The jerk- and torque-rate-limited motion of :func:`cpptp.cp.solve`: a moving average of the DP's profile in time.
+
+With ``s(t)`` the DP's exact profile on ``[0, T]`` (piecewise-constant ``s̈``,
+:class:`~cpptp.cp.ProfileSampler`), at rest before and after it (``s = 0`` for
+``t < 0``, ``s = 1`` for ``t > T``), the motion is its moving average over a
+window of ``w`` seconds, for ``t ∈ [0, T + w]``::
+
+    s_w(t) = (1/w) ∫_{t−w}^{t} s(τ) dτ,          ṡ_w = (s(t) − s(t − w)) / w,
+    s̈_w = (ṡ(t) − ṡ(t − w)) / w,                s⃛_w = (s̈(t) − s̈(t − w)) / w,
+
+all exact (the integral of the DP's piecewise-quadratic ``s`` is piecewise
+cubic).  ``s_w`` rises from 0 to 1, ``ṡ_w >= 0``, ``s̈_w`` is continuous (so is
+``q̈ = q' s̈ + q'' ṡ²`` and the torque) and zero at both ends, and ``s⃛_w`` is
+piecewise constant, switching at the DP's breakpoints and ``w`` after them.
+The duration is ``T + w``.  On a straight line whose profile saturates the
+acceleration and cruises for at least ``w`` between the two ramps, the window
+``w = a_max / j_max`` gives the time-optimal jerk-limited S-curve exactly.
+
+:func:`filtered_profile` chooses ``w`` from the rates of eq. (9) of
+docs/theory.md (interpolated on the DP's grid, :func:`rate_ratio`), then lets
+:meth:`cpptp.Trajectory.audit` judge the motion at the controller period: a
+rate limit that still fails widens the window by its ratio; a speed,
+acceleration, torque or tool limit that the averaging pushes over tightens
+that limit of the DP by its ratio and solves it again.  A motion that still
+fails after :data:`ROUNDS` is ``LIMITS_EXCEEDED`` with the limit, joint and
+time named.  Rest to rest only (the padding is rest): other boundary speeds
+take the NLP of :mod:`cpptp.cp.jerk`.
+"""
+
+from __future__ import annotations
+
+import time
+from collections.abc import Callable
+from dataclasses import dataclass
+from typing import TYPE_CHECKING, Any
+
+import numpy as np
+from numpy.typing import ArrayLike, NDArray
+
+from ..samplers import Samples
+from ..status import Status
+from ..trajectory import Trajectory
+from .projection import PathDynamics, motion_sign
+
+if TYPE_CHECKING:
+    from ..paths.base import Path
+    from ..robots.base import JointLimits, Robot
+    from ..tool_audit import ToolLimits
+    from .profile import ProfileSampler
+
+#: Audits (and DP re-solves where a limit of the DP is tightened) before a motion is given up.
+ROUNDS = 6
+#: Fixed-point steps of the window on the estimated rates per round.
+WINDOW_STEPS = 30
+#: The estimated worst rate ratio the window aims at: a little below 1, for the
+#: linear interpolation of eq. (9) on the DP's grid (an ``O(Δs²)`` error).
+TARGET_RATIO = 1.0 - 1e-3
+#: Relative margin put under a limit that the audit saw passed, per round.
+TIGHTENING_MARGIN = 1e-4
+#: A change of the DP's ``s̈`` below this fraction of its largest ``|s̈|`` is round-off of
+#: a constant ``s̈`` (an acceleration-limited phase of a straight line), not a breakpoint.
+BREAK_RTOL = 1e-9
+#: The limits of the DP that the averaging can push over, as the audit names them.
+TIGHTENED = ("speed", "acceleration", "torque", "tool speed", "tool acceleration", "tool angular speed")
+#: The rate limits the window answers to.
+RATES = ("jerk", "torque rate")
+
+#: Re-solves the DP with its limits times the factors given (the keys of
+#: :data:`TIGHTENED`; per joint, or one for a tool limit): the DP's trajectory, or
+#: ``(status, message)`` where the tightened DP found none.
+Resolve = Callable[[dict[str, NDArray[np.float64]]], "Trajectory | tuple[Status, str]"]
+
+
+class FilteredProfileSampler:
+    """Exact motion of the moving average of a DP profile over a window ``w`` (module docstring).
+
+    Parameters
+    ----------
+    robot, path
+        The robot (torques by its ``rnea``) and the path ``q(s)``.
+    profile : ProfileSampler
+        The DP's motion, ``T`` s long, rest to rest.
+    window : float
+        ``w > 0``, s.
+
+    Attributes
+    ----------
+    duration : float
+        ``T + w``, s.
+    breakpoints : ndarray
+        The times where ``s⃛`` switches, s: the DP's breakpoints where its ``s̈``
+        changes (beyond :data:`BREAK_RTOL`), and ``w`` after them, with 0 and ``T + w``.
+    """
+
+    def __init__(self, robot: Robot, path: Path, profile: ProfileSampler, window: float) -> None:
+        self.robot, self.path, self.profile, self.window = robot, path, profile, float(window)
+        t, s, u = profile.t, profile.s, profile.u
+        self._t, self._s, self._v, self._u = t, s, np.sqrt(profile.x), u
+        self._T = float(t[-1])
+        h = np.diff(t)
+        # ∫_0^{t_i} s dτ at the DP's breakpoints
+        pieces = s[:-1] * h + self._v[:-1] * h ** 2 / 2 + u * h ** 3 / 6
+        self._integral = np.concatenate([[0.0], np.cumsum(pieces)])
+        self.duration = self._T + self.window
+        padded = np.concatenate([[0.0], u, [0.0]])
+        steps = np.abs(np.diff(padded)) > BREAK_RTOL * max(float(np.max(np.abs(u))), 1e-300)
+        jumps = t[steps]
+        self.breakpoints = np.unique(np.concatenate([[0.0, self.duration], jumps, jumps + self.window]))
+
+    def _dp(self, tau: NDArray[np.float64]) -> tuple[NDArray[np.float64], ...]:
+        """The DP's ``∫_0^τ s, s, ṡ, s̈`` at ``tau`` (K,), at rest before 0 and after ``T``."""
+        t, T = self._t, self._T
+        i = np.clip(np.searchsorted(t, tau, side="right") - 1, 0, self._u.size - 1)
+        d = np.clip(tau, 0.0, T) - t[i]
+        s0, v0, u0 = self._s[i], self._v[i], self._u[i]
+        inside = (tau >= 0.0) & (tau < T)
+        s = np.where(tau < 0.0, 0.0, np.where(tau >= T, 1.0, s0 + v0 * d + u0 * d * d / 2))
+        sd = np.where(inside, np.maximum(v0 + u0 * d, 0.0), 0.0)
+        sdd = np.where(inside, u0, 0.0)
+        integral = np.where(tau <= 0.0, 0.0, self._integral[i] + s0 * d + v0 * d * d / 2 + u0 * d ** 3 / 6)
+        integral = np.where(tau > T, self._integral[-1] + (tau - T), integral)
+        return integral, s, sd, sdd
+
+    def path_state(self, times: ArrayLike) -> tuple[NDArray[np.float64], NDArray[np.float64], NDArray[np.float64]]:
+        """``s, ṡ, s̈`` at ``times`` (K,), each (K,)."""
+        t = np.clip(np.asarray(times, dtype=float), 0.0, self.duration)
+        w = self.window
+        i1, s1, v1, _ = self._dp(t)
+        i0, s0, v0, _ = self._dp(t - w)
+        return np.clip((i1 - i0) / w, 0.0, 1.0), np.maximum((s1 - s0) / w, 0.0), (v1 - v0) / w
+
+    def path_jerk(self, times: ArrayLike) -> NDArray[np.float64]:
+        """``s⃛`` at ``times`` (K,), 1/s³: the right limit at a breakpoint."""
+        t = np.clip(np.asarray(times, dtype=float), 0.0, self.duration)
+        return (self._dp(t)[3] - self._dp(t - self.window)[3]) / self.window
+
+    def sample(self, times: ArrayLike) -> Samples:
+        s, sd, sdd = self.path_state(times)
+        q, dq, ddq = self.path.evaluate(s)
+        dq = dq * np.abs(motion_sign(dq))   # joints standing still get exactly zero speed
+        qd = dq * sd[:, None]
+        qdd = dq * sdd[:, None] + ddq * (sd * sd)[:, None]
+        return q, qd, qdd, self.robot.rnea_batch(q, qd, qdd)
+
+
+def _lerp(pd: PathDynamics, table: NDArray[np.float64], s: NDArray[np.float64]) -> NDArray[np.float64]:
+    """``table`` (N+1, n) on the DP's grid, linearly interpolated at ``s`` (K,): (K, n)."""
+    i = np.clip(np.searchsorted(pd.s, s, side="right") - 1, 0, pd.s.size - 2)
+    f = ((s - pd.s[i]) / (pd.s[i + 1] - pd.s[i]))[:, None]
+    return table[i] * (1.0 - f) + table[i + 1] * f
+
+
+def rate_ratio(pd: PathDynamics, limits: JointLimits, sampler: FilteredProfileSampler) -> float:
+    """The largest ``|rate| / limit`` of the jerk and torque rate of eq. (9), estimated on the DP's grid.
+
+    ``q', q'', a, b, c, d`` interpolated linearly between the grid points,
+    ``q''', a', b', c', d'`` their slopes along ``s``; evaluated at both ends of
+    every piece between the sampler's breakpoints (``s⃛`` is constant on each).
+    The Coulomb friction is constant between its reversals and left out.
+    """
+    b = sampler.breakpoints
+    mid = 0.5 * (b[:-1] + b[1:])
+    jerk = np.repeat(sampler.path_jerk(mid), 2)
+    times = np.column_stack([b[:-1], b[1:]]).ravel()
+    s, sd, sdd = sampler.path_state(times)
+    sd, sdd, jerk = sd[:, None], sdd[:, None], jerk[:, None]
+    worst = 0.0
+    if limits.max_joint_jerk is not None:
+        dq, ddq = _lerp(pd, pd.dq, s), _lerp(pd, pd.ddq, s)
+        dddq = _lerp(pd, np.gradient(pd.ddq, pd.s, axis=0), s)
+        rate = dq * jerk + 3.0 * ddq * sd * sdd + dddq * sd ** 3
+        worst = max(worst, float(np.max(np.abs(rate) / limits.max_joint_jerk)))
+    if limits.max_torque_rate is not None:
+        slope = {key: _lerp(pd, np.gradient(getattr(pd, key), pd.s, axis=0), s) for key in ("a", "b", "c", "viscous")}
+        a, bb, d = _lerp(pd, pd.a, s), _lerp(pd, pd.b, s), _lerp(pd, pd.viscous, s)
+        rate = ((slope["a"] * sdd + slope["b"] * sd ** 2 + slope["c"] + slope["viscous"] * sd) * sd
+                + a * jerk + 2.0 * bb * sd * sdd + d * sdd)
+        worst = max(worst, float(np.max(np.abs(rate) / limits.max_torque_rate)))
+    return worst
+
+
+def initial_window(pd: PathDynamics, limits: JointLimits, profile: ProfileSampler) -> float:
+    """A first window, s: the time the largest step of the DP's ``q̈`` (and torque) takes at the rate limits."""
+    u = np.concatenate([[0.0], profile.u, [0.0]])
+    du = np.abs(np.diff(u))[:, None]
+    window = 1e-6
+    if limits.max_joint_jerk is not None:
+        window = max(window, float(np.max(np.abs(pd.dq) * du / limits.max_joint_jerk)))
+    if limits.max_torque_rate is not None:
+        window = max(window, float(np.max(np.abs(pd.a) * du / limits.max_torque_rate)))
+    return window
+
+
+#: A step of the DP's ``s̈`` at least this fraction of its largest step starts a phase (:func:`short_phase`).
+PHASE_STEP = 0.1
+
+
+def short_phase(profile: ProfileSampler, window: float) -> bool:
+    """Whether the DP holds an ``s̈`` for less than ``window``: two of its large steps of ``s̈`` (from rest and
+    back to it included) of opposite signs closer than that (steps of one sign in a row are one change of
+    phase spread over grid intervals)."""
+    u = np.concatenate([[0.0], profile.u, [0.0]])
+    du = np.diff(u)
+    large = np.abs(du) >= PHASE_STEP * np.abs(du).max()
+    starts, signs = profile.t[large], np.sign(du[large])
+    turns = signs[1:] != signs[:-1]
+    return bool(np.any(np.diff(starts)[turns] < window))
+
+
+def ramp_window(pd: PathDynamics, limits: JointLimits, profile: ProfileSampler) -> float:
+    """The window a ramp of the DP's largest ``q̈ = q' s̈`` (and ``a s̈``) from zero takes at the rate limits, s:
+    the window a profile whose phases each last longer than it needs."""
+    u = np.abs(np.append(profile.u, profile.u[-1]))[:, None]
+    window = 1e-6
+    if limits.max_joint_jerk is not None:
+        window = max(window, float(np.max(np.abs(pd.dq) * u / limits.max_joint_jerk)))
+    if limits.max_torque_rate is not None:
+        window = max(window, float(np.max(np.abs(pd.a) * u / limits.max_torque_rate)))
+    return window
+
+
+def choose_window(robot: Robot, path: Path, pd: PathDynamics, profile: ProfileSampler, window: float
+                  ) -> tuple[FilteredProfileSampler, float]:
+    """The shortest window from ``window`` on whose estimated rate ratio ``ρ(w)`` (:func:`rate_ratio`) is at most
+    :data:`TARGET_RATIO`.
+
+    Steps ``w ← w ρ(w) / TARGET_RATIO`` first (exact in one step where the
+    rates fall as ``1/w``), then bisects between the longest window found
+    too short and the shortest found long enough (ramps that overlap inside
+    one window do not fall as ``1/w``).  Returns the sampler of the window
+    chosen and its estimated ratio (above the target where no window up to
+    the motion's duration is long enough: the path's curvature alone passes a
+    rate limit at the DP's speed).
+    """
+    def ratio_at(w: float) -> tuple[FilteredProfileSampler, float]:
+        sampler = FilteredProfileSampler(robot, path, profile, w)
+        return sampler, rate_ratio(pd, robot.limits, sampler)
+
+    short, long_enough = 0.0, None
+    sampler, ratio = ratio_at(window)
+    for _ in range(WINDOW_STEPS):
+        if ratio <= TARGET_RATIO:
+            long_enough = sampler if long_enough is None or window < long_enough.window else long_enough
+            if ratio >= TARGET_RATIO * (1.0 - 1e-4):
+                break
+        else:
+            short = max(short, window)
+        step = window * ratio / TARGET_RATIO
+        if long_enough is not None and not (short < step < long_enough.window):
+            step = 0.5 * (short + long_enough.window)
+        elif long_enough is None and step <= short:
+            step = 2.0 * short
+        if long_enough is not None and long_enough.window - short <= 1e-6 * long_enough.window:
+            break
+        if step > 10.0 * profile.duration + 1.0:
+            break
+        window = step
+        sampler, ratio = ratio_at(window)
+    if long_enough is None:
+        return sampler, ratio
+    return long_enough, rate_ratio(pd, robot.limits, long_enough)
+
+
+#: Golden-section steps per scale factor of :func:`slower_phases`.
+SCALE_STEPS = 12
+#: Sweeps over the two factors (coordinate descent: the optimum of a short move lowers both).
+SWEEPS = 2
+#: Smallest scale factor it tries.
+SMALLEST_SCALE = 0.02
+#: A window this much longer than the one a single step of ``q̈`` needs means ramps overlap.
+OVERLAP = 1.01
+
+
+def slower_phases(robot: Robot, path: Path, pd: PathDynamics, resolve: Resolve,
+                  scale: dict[str, NDArray[np.float64]], sampler: FilteredProfileSampler
+                  ) -> tuple[FilteredProfileSampler, dict[str, NDArray[np.float64]]]:
+    """Where the DP's phases are shorter than the window, a DP with lower acceleration, then speed, limits
+    whose average is shorter: ``T_DP(σ) + w(σ)`` minimised by golden sections in ``σ``.
+
+    The moving average is the time-optimal S-curve of a straight line where
+    each phase of the DP's profile lasts at least ``w``; a short move's
+    optimum ramps its acceleration up and down without holding it (or never
+    cruises), which is the average of a DP whose acceleration (or speed)
+    limit is lowered until its phases last ``w``.  The factor ``σ`` scales the
+    acceleration and torque limits together (first), then the speed limits;
+    the estimate of :func:`rate_ratio` picks each window, the audit of
+    :func:`filtered_profile` judges the one chosen.
+    """
+    best, best_scale = sampler, scale
+
+    def duration(trial: dict[str, NDArray[np.float64]]) -> tuple[float, FilteredProfileSampler | None]:
+        again = resolve(trial)
+        if not isinstance(again, Trajectory):
+            return np.inf, None
+        found, ratio = choose_window(robot, path, pd, again.sampler, initial_window(   # type: ignore[arg-type]
+            pd, robot.limits, again.sampler))           # type: ignore[arg-type]
+        return (found.duration, found) if ratio <= 1.0 else (np.inf, None)
+
+    for keys in (("acceleration", "torque"), ("speed",)) * SWEEPS:
+        def trial(sigma: float) -> dict[str, NDArray[np.float64]]:
+            out = dict(best_scale)
+            for key in keys:
+                out[key] = best_scale[key] * sigma
+            return out
+
+        lo, hi = np.log(SMALLEST_SCALE), 0.0
+        golden = (np.sqrt(5.0) - 1.0) / 2.0
+        a, b = hi - golden * (hi - lo), lo + golden * (hi - lo)
+        fa, sa = duration(trial(float(np.exp(a))))
+        fb, sb = duration(trial(float(np.exp(b))))
+        for _ in range(SCALE_STEPS):
+            if fa <= fb:
+                hi, b, fb, sb = b, a, fa, sa
+                a = hi - golden * (hi - lo)
+                fa, sa = duration(trial(float(np.exp(a))))
+            else:
+                lo, a, fa, sa = a, b, fb, sb
+                b = lo + golden * (hi - lo)
+                fb, sb = duration(trial(float(np.exp(b))))
+        for f, s, x in ((fa, sa, a), (fb, sb, b)):
+            if s is not None and f < best.duration:
+                best, best_scale = s, trial(float(np.exp(x)))
+    return best, best_scale
+
+
+@dataclass(frozen=True)
+class FilteredProfile:
+    """What :func:`filtered_profile` found: a status, a sentence and the motion (None where the DP found none)."""
+
+    status: Status
+    message: str
+    trajectory: Trajectory | None
+    duration: float
+    window: float
+    rounds: int
+    solve_time: float = 0.0
+
+
+def filtered_profile(robot: Robot, path: Path, pd: PathDynamics, dp: Trajectory, period: float | None,
+                     resolve: Resolve, tool_limits: ToolLimits | None = None) -> FilteredProfile:
+    """The moving average of the DP's motion that keeps the robot's jerk and torque-rate limits (module docstring).
+
+    Parameters
+    ----------
+    robot, path, pd
+        The robot, the path and its projection on the DP's grid.
+    dp : Trajectory
+        The DP's motion (its sampler a :class:`~cpptp.cp.ProfileSampler`), rest to rest.
+    period : float or None
+        The controller period of the audit that judges the result, s (None: continuous time).
+    resolve : callable
+        The DP again with some of its limits tightened (:data:`Resolve`).
+    tool_limits : ToolLimits, optional
+        Tool limits the audit checks as well.
+
+    Returns
+    -------
+    FilteredProfile
+        ``OK`` where the audit at ``period`` passes; else ``LIMITS_EXCEEDED``
+        with the motion kept and the failing limit named, or the status of a
+        tightened DP that found no motion.
+    """
+    started = time.perf_counter()
+    scale = {key: np.ones(1 if key.startswith("tool") else robot.n_dof) for key in TIGHTENED}
+    profile: ProfileSampler = dp.sampler       # type: ignore[assignment]
+    window = initial_window(pd, robot.limits, profile)
+    message, result = "", None
+    sampler, estimate = choose_window(robot, path, pd, profile, window)
+    if sampler.window > OVERLAP * ramp_window(pd, robot.limits, profile) or short_phase(profile, sampler.window):
+        sampler, scale = slower_phases(robot, path, pd, resolve, scale, sampler)
+        profile, estimate = sampler.profile, rate_ratio(pd, robot.limits, sampler)
+    window = sampler.window
+    for rounds in range(1, ROUNDS + 1):
+        if rounds > 1:
+            sampler, estimate = choose_window(robot, path, pd, profile, window)
+            window = sampler.window
+        times = np.linspace(0.0, sampler.duration, 2 * (profile.t.size - 1) + 1)
+        trajectory = Trajectory(times, *sampler.sample(times), source="dp_filtered", sampler=sampler,
+                                joint_names=robot.joint_names, robot_name=robot.name)
+        audit = trajectory.audit(robot, period=period, tool_limits=tool_limits)
+        result = FilteredProfile(Status.OK, f"jerk-limited profile found: t_e = {sampler.duration:.6g} s "
+                                 f"(the DP's {profile.duration:.6g} s averaged over {1e3 * window:.4g} ms)",
+                                 trajectory, sampler.duration, window, rounds, time.perf_counter() - started)
+        if audit.ok:
+            return result
+        failing = [c for c in audit.checks if c.ratio > 1.0 + audit.tolerance]
+        worst = max(failing, key=lambda c: c.ratio) if failing else audit.worst()
+        where = "the tool" if worst.joint < 0 else f"joint {worst.joint} ({robot.joint_names[worst.joint]!r})"
+        message = (f"the jerk-limited profile (the DP averaged over {1e3 * window:.4g} ms) passes the "
+                   f"{worst.limit} limit of {where}: {worst.ratio:.7g} x ({worst.value:.6g} against "
+                   f"{worst.bound:g}) at t = {worst.time:.6g} s after {rounds} round{'s' if rounds > 1 else ''}")
+        if not audit.continuous or not failing or not np.all(np.isfinite([c.ratio for c in failing])):
+            break
+        if estimate > 1.0:
+            message += "; the path's curvature alone passes a rate limit at the DP's speed"
+            break
+        rates = [c.ratio for c in failing if c.limit in RATES]
+        if rates:
+            window *= max(rates) / TARGET_RATIO
+        tightened = [c for c in failing if c.limit in TIGHTENED]
+        for c in tightened:
+            scale[c.limit][max(c.joint, 0)] *= (1.0 - TIGHTENING_MARGIN) / c.ratio
+        if tightened:
+            again = resolve(scale)
+            if not isinstance(again, Trajectory):
+                status, why = again
+                return FilteredProfile(status, f"{message}; with those limits tightened the DP found no motion: "
+                                       f"{why}", None, float("nan"), window, rounds, time.perf_counter() - started)
+            profile = again.sampler      # type: ignore[assignment]
+    assert result is not None
+    return FilteredProfile(Status.LIMITS_EXCEEDED, message, result.trajectory, result.duration, result.window,
+                           result.rounds, time.perf_counter() - started)
+
+
+def filtered_cost(trajectory: Trajectory, robot: Robot, energy_weight: float) -> float:
+    """``∫ (1 + k_E Σ (τ_k / τ_max,k)²) dt`` of eq. (6) along the motion, by Simpson's rule on each piece
+    between breakpoints (the duration where ``energy_weight = 0``)."""
+    duration = float(trajectory.t[-1])
+    if energy_weight == 0.0:
+        return duration
+    b = trajectory.sampler.breakpoints       # type: ignore[union-attr]
+    nodes = np.concatenate([b, 0.5 * (b[:-1] + b[1:])])
+    tau = trajectory.sampler.sample(nodes)[3]       # type: ignore[union-attr]
+    e = np.sum((tau / robot.limits.max_torque) ** 2, axis=1)
+    m = b.size
+    ends, middle = e[:m], e[m:]
+    h = np.diff(b)
+    return duration + energy_weight * float(np.sum(h * (ends[:-1] + 4.0 * middle + ends[1:]) / 6.0))
+
+
+def filtered(robot: Robot, path: Path, pd: PathDynamics, dp: Trajectory, period: float | None, resolve: Resolve,
+             energy_weight: float, tool_limits: ToolLimits | None = None) -> dict[str, Any]:
+    """:func:`filtered_profile` as the ``CPResult`` fields it replaces (status, message, duration, cost, trajectory)."""
+    found = filtered_profile(robot, path, pd, dp, period, resolve, tool_limits)
+    cost = float("nan") if found.trajectory is None else filtered_cost(found.trajectory, robot, energy_weight)
+    return dict(status=found.status, message=found.message + f" (moving average, {found.rounds} "
+                f"round{'s' if found.rounds != 1 else ''})", duration=found.duration, cost=cost,
+                trajectory=found.trajectory)
+
+
+def surely_fails(dp: Trajectory, robot: Robot, period: float | None) -> bool:
+    """Whether the DP's motion passes a rate limit for certain, from its steps out of and back to rest alone.
+
+    The audit's window ``[−T, 0]`` sees the step ``q̈(0⁺) − 0`` as ``q̈(0⁺) / T``
+    (and the torque's from ``rnea(q_0, 0, 0)``), the window ``[t_e, t_e + T]``
+    the step back; in continuous time (``period`` None) any such step is an
+    infinite rate.  False means: the whole check decides
+    (:func:`cpptp.rate_audit.rate_refusal`).
+    """
+    lim = robot.limits
+    zero = np.zeros((2, dp.n_dof))
+    rest_q = dp.q[[0, -1]]
+    steps = [(dp.qdd[[0, -1]], lim.max_joint_jerk)]
+    if lim.max_torque_rate is not None:
+        steps.append((dp.tau[[0, -1]] - robot.rnea_batch(rest_q, zero, zero), lim.max_torque_rate))
+    for step, bound in steps:
+        if bound is None:
+            continue
+        if period is None:
+            if np.any(np.abs(step) > 1e-6 * bound):
+                return True
+        elif np.any(np.abs(step) / period > (1.0 + 1e-3) * bound):
+            return True
+    return False

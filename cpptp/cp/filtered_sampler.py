@@ -1,0 +1,133 @@
+"""The exact motion of a DP profile averaged over a time window, and its rates estimated on the DP's grid.
+
+The motion of :mod:`cpptp.cp.fir` (its docstring has the formulas): with ``s(t)``
+the DP's profile, at rest before 0 and after ``T``, ``s_w(t) = (1/w) ∫_{t−w}^{t}
+s(τ) dτ`` and its derivatives, sampled exactly.
+"""
+
+from __future__ import annotations
+
+from typing import TYPE_CHECKING
+
+import numpy as np
+from numpy.typing import ArrayLike, NDArray
+
+from ..samplers import Samples
+from .projection import PathDynamics, motion_sign
+
+if TYPE_CHECKING:
+    from ..paths.base import Path
+    from ..robots.base import JointLimits, Robot
+    from .profile import ProfileSampler
+
+#: A change of the DP's ``s̈`` below this fraction of its largest ``|s̈|`` is round-off of
+#: a constant ``s̈`` (an acceleration-limited phase of a straight line), not a breakpoint.
+BREAK_RTOL = 1e-9
+
+
+class FilteredProfileSampler:
+    """Exact motion of the moving average of a DP profile over a window ``w`` (module docstring).
+
+    Parameters
+    ----------
+    robot, path
+        The robot (torques by its ``rnea``) and the path ``q(s)``.
+    profile : ProfileSampler
+        The DP's motion, ``T`` s long, rest to rest.
+    window : float
+        ``w > 0``, s.
+
+    Attributes
+    ----------
+    duration : float
+        ``T + w``, s.
+    breakpoints : ndarray
+        The times where ``s⃛`` switches, s: the DP's breakpoints where its ``s̈``
+        changes (beyond :data:`BREAK_RTOL`), and ``w`` after them, with 0 and ``T + w``.
+    """
+
+    def __init__(self, robot: Robot, path: Path, profile: ProfileSampler, window: float) -> None:
+        self.robot, self.path, self.profile, self.window = robot, path, profile, float(window)
+        t, s, u = profile.t, profile.s, profile.u
+        self._t, self._s, self._v, self._u = t, s, np.sqrt(profile.x), u
+        self._T = float(t[-1])
+        h = np.diff(t)
+        # ∫_0^{t_i} s dτ at the DP's breakpoints
+        pieces = s[:-1] * h + self._v[:-1] * h ** 2 / 2 + u * h ** 3 / 6
+        self._integral = np.concatenate([[0.0], np.cumsum(pieces)])
+        self.duration = self._T + self.window
+        padded = np.concatenate([[0.0], u, [0.0]])
+        steps = np.abs(np.diff(padded)) > BREAK_RTOL * max(float(np.max(np.abs(u))), 1e-300)
+        jumps = t[steps]
+        self.breakpoints = np.unique(np.concatenate([[0.0, self.duration], jumps, jumps + self.window]))
+
+    def _dp(self, tau: NDArray[np.float64]) -> tuple[NDArray[np.float64], ...]:
+        """The DP's ``∫_0^τ s, s, ṡ, s̈`` at ``tau`` (K,), at rest before 0 and after ``T``."""
+        t, T = self._t, self._T
+        i = np.clip(np.searchsorted(t, tau, side="right") - 1, 0, self._u.size - 1)
+        d = np.clip(tau, 0.0, T) - t[i]
+        s0, v0, u0 = self._s[i], self._v[i], self._u[i]
+        inside = (tau >= 0.0) & (tau < T)
+        s = np.where(tau < 0.0, 0.0, np.where(tau >= T, 1.0, s0 + v0 * d + u0 * d * d / 2))
+        sd = np.where(inside, np.maximum(v0 + u0 * d, 0.0), 0.0)
+        sdd = np.where(inside, u0, 0.0)
+        integral = np.where(tau <= 0.0, 0.0, self._integral[i] + s0 * d + v0 * d * d / 2 + u0 * d ** 3 / 6)
+        integral = np.where(tau > T, self._integral[-1] + (tau - T), integral)
+        return integral, s, sd, sdd
+
+    def path_state(self, times: ArrayLike) -> tuple[NDArray[np.float64], NDArray[np.float64], NDArray[np.float64]]:
+        """``s, ṡ, s̈`` at ``times`` (K,), each (K,)."""
+        t = np.clip(np.asarray(times, dtype=float), 0.0, self.duration)
+        w = self.window
+        i1, s1, v1, _ = self._dp(t)
+        i0, s0, v0, _ = self._dp(t - w)
+        return np.clip((i1 - i0) / w, 0.0, 1.0), np.maximum((s1 - s0) / w, 0.0), (v1 - v0) / w
+
+    def path_jerk(self, times: ArrayLike) -> NDArray[np.float64]:
+        """``s⃛`` at ``times`` (K,), 1/s³: the right limit at a breakpoint."""
+        t = np.clip(np.asarray(times, dtype=float), 0.0, self.duration)
+        return (self._dp(t)[3] - self._dp(t - self.window)[3]) / self.window
+
+    def sample(self, times: ArrayLike) -> Samples:
+        s, sd, sdd = self.path_state(times)
+        q, dq, ddq = self.path.evaluate(s)
+        dq = dq * np.abs(motion_sign(dq))   # joints standing still get exactly zero speed
+        qd = dq * sd[:, None]
+        qdd = dq * sdd[:, None] + ddq * (sd * sd)[:, None]
+        return q, qd, qdd, self.robot.rnea_batch(q, qd, qdd)
+
+
+def _lerp(pd: PathDynamics, table: NDArray[np.float64], s: NDArray[np.float64]) -> NDArray[np.float64]:
+    """``table`` (N+1, n) on the DP's grid, linearly interpolated at ``s`` (K,): (K, n)."""
+    i = np.clip(np.searchsorted(pd.s, s, side="right") - 1, 0, pd.s.size - 2)
+    f = ((s - pd.s[i]) / (pd.s[i + 1] - pd.s[i]))[:, None]
+    return table[i] * (1.0 - f) + table[i + 1] * f
+
+
+def rate_ratio(pd: PathDynamics, limits: JointLimits, sampler: FilteredProfileSampler) -> float:
+    """The largest ``|rate| / limit`` of the jerk and torque rate of eq. (9), estimated on the DP's grid.
+
+    ``q', q'', a, b, c, d`` interpolated linearly between the grid points,
+    ``q''', a', b', c', d'`` their slopes along ``s``; evaluated at both ends of
+    every piece between the sampler's breakpoints (``s⃛`` is constant on each).
+    The Coulomb friction is constant between its reversals and left out.
+    """
+    b = sampler.breakpoints
+    mid = 0.5 * (b[:-1] + b[1:])
+    jerk = np.repeat(sampler.path_jerk(mid), 2)
+    times = np.column_stack([b[:-1], b[1:]]).ravel()
+    s, sd, sdd = sampler.path_state(times)
+    sd, sdd, jerk = sd[:, None], sdd[:, None], jerk[:, None]
+    worst = 0.0
+    if limits.max_joint_jerk is not None:
+        dq, ddq = _lerp(pd, pd.dq, s), _lerp(pd, pd.ddq, s)
+        dddq = _lerp(pd, np.gradient(pd.ddq, pd.s, axis=0), s)
+        rate = dq * jerk + 3.0 * ddq * sd * sdd + dddq * sd ** 3
+        worst = max(worst, float(np.max(np.abs(rate) / limits.max_joint_jerk)))
+    if limits.max_torque_rate is not None:
+        slope = {key: _lerp(pd, np.gradient(getattr(pd, key), pd.s, axis=0), s) for key in ("a", "b", "c", "viscous")}
+        a, bb, d = _lerp(pd, pd.a, s), _lerp(pd, pd.b, s), _lerp(pd, pd.viscous, s)
+        rate = ((slope["a"] * sdd + slope["b"] * sd ** 2 + slope["c"] + slope["viscous"] * sd) * sd
+                + a * jerk + 2.0 * bb * sd * sdd + d * sdd)
+        worst = max(worst, float(np.max(np.abs(rate) / limits.max_torque_rate)))
+    return worst

@@ -1,0 +1,208 @@
+"""cp.solve's default jerk- and torque-rate-limited motion: the DP's profile averaged over a window (cpptp.cp.fir).
+
+Judged by what does not come from the solver: the audit (continuous time and a 1 kHz
+controller), Ruckig's exact 1-D optimum on straight joint lines with the torques far away
+(tests/jerk_reference.py), and a quadrature of the DP's own profile for the sampler.
+
+Stated tolerances against Ruckig:
+
+- Where the DP's profile holds its acceleration and then its speed each for at least
+  ``w = a/j`` (the jerk-limited optimum reaches both limits), the average is the optimum
+  exactly; what is left is the DP's grid error on a line (the jerk-free DP matches Ruckig with
+  the jerk far away to ~1e-6) and the window's aim ``TARGET_RATIO`` (``w`` up to 0.1 % long,
+  microseconds): within 1e-4 relative (measured: at most +0.0006 %).
+- Short moves, whose optimum never holds the acceleration or never cruises: the average of a DP
+  with lowered acceleration and speed limits, found by golden sections; not the optimum.
+  Measured on 48 seeded sets and lengths (seeds 11 and 17, 8 sets each, lengths 1, 0.3, 0.05):
+  the median +0.02 %, the worst +19.8 %; the test holds every case within +25 %.
+- Never below Ruckig (less 1e-9 of round-off): it is the exact optimum.
+"""
+
+from __future__ import annotations
+
+import copy
+import dataclasses
+
+import numpy as np
+import pytest
+
+from cpptp import Status, cp
+from cpptp.cp.fir import FilteredProfileSampler
+from cpptp.paths import JointPath
+from cpptp.robots import Planar2DoF, load
+
+from jerk_reference import line_limits, ruckig_duration, seeded_cases
+
+PANDA_START = np.array([0.0, -0.785, 0.0, -2.356, 0.0, 1.571, 0.785])
+PANDA_GOAL = np.array([1.2, 0.2, -0.5, -1.2, 0.6, 2.4, -0.4])
+#: Relative tolerance against Ruckig where the average is the optimum (module docstring).
+EXACT_RTOL = 1e-4
+#: Largest relative gap accepted on short moves (module docstring: measured +19.8 %).
+SHORT_MOVE_GAP = 0.25
+
+
+def _panda_reference(robot):
+    lim = robot.limits
+    return ruckig_duration(1.0, line_limits(PANDA_GOAL - PANDA_START, lim.max_joint_speed,
+                                            lim.max_joint_acceleration, lim.max_joint_jerk))
+
+
+def test_panda_line_keeps_jerk_and_torque_rate_by_default():
+    """The issue's line with the shipped Panda and no options: ok, both audits pass (before: LIMITS_EXCEEDED)."""
+    pytest.importorskip("pinocchio")
+    pytest.importorskip("ruckig")
+    robot = load("panda")
+    res = cp.solve(robot, JointPath([PANDA_START, PANDA_GOAL]))
+    assert res.status is Status.OK, res.message
+    assert res.trajectory.audit(robot).ok                        # continuous time: no jump, rates held
+    audit = res.trajectory.audit(robot, period=1e-3)
+    assert audit.ok, str(audit)
+    assert res.duration >= _panda_reference(robot) * (1 - 1e-9)  # a further limit cannot make it shorter
+    jerk_only = load("panda", max_torque_rate=None)
+    res = cp.solve(jerk_only, JointPath([PANDA_START, PANDA_GOAL]))
+    assert res.status is Status.OK, res.message
+    assert res.trajectory.audit(jerk_only, period=1e-3).ok
+    assert res.duration == pytest.approx(_panda_reference(jerk_only), rel=EXACT_RTOL)
+
+
+def _saturating(length, lim, margin=1.05):
+    """Whether the DP's bang-coast-bang holds its acceleration and its speed each for ``margin x a/j`` or more."""
+    w = lim.acceleration / lim.jerk
+    accel_time = lim.speed / lim.acceleration
+    cruise = length / lim.speed - accel_time
+    return accel_time >= margin * w and cruise >= margin * w
+
+
+def _line_case(delta, v, a, j):
+    robot = Planar2DoF(max_torque=1e9, max_joint_speed=v, max_joint_acceleration=a, max_joint_jerk=j)
+    qa = np.array([0.3, -0.2])
+    res = cp.solve(robot, JointPath([qa, qa + delta]), cp.DPOptions(grid=1000))
+    assert res.status is Status.OK, res.message
+    assert res.trajectory.audit(robot).ok
+    return res.duration, ruckig_duration(1.0, line_limits(delta, v, a, j))
+
+
+def test_seeded_long_lines_are_ruckigs_optimum():
+    pytest.importorskip("ruckig")
+    checked = 0
+    for delta, v, a, j in seeded_cases(seed=11, count=8):
+        delta, v, a, j = delta[:2], v[:2], a[:2], j[:2]
+        for length in (1.0, 0.3):
+            lim = line_limits(delta * length, v, a, j)
+            if not _saturating(1.0, lim):
+                continue
+            duration, reference = _line_case(delta * length, v, a, j)
+            assert duration == pytest.approx(reference, rel=EXACT_RTOL)
+            assert duration >= reference * (1 - 1e-9)
+            checked += 1
+    assert checked >= 4
+
+
+@pytest.mark.slow
+def test_seeded_short_moves_against_ruckig():
+    pytest.importorskip("ruckig")
+    gaps = []
+    for seed in (11, 17):
+        for delta, v, a, j in seeded_cases(seed=seed, count=8):
+            delta, v, a, j = delta[:2], v[:2], a[:2], j[:2]
+            for length in (1.0, 0.3, 0.05):
+                duration, reference = _line_case(delta * length, v, a, j)
+                assert reference * (1 - 1e-9) <= duration <= reference * (1 + SHORT_MOVE_GAP)
+                gaps.append(duration / reference - 1)
+    assert np.median(gaps) < 1e-3
+
+
+def test_sampler_is_the_moving_average_of_the_dp_profile():
+    """s, ṡ, s̈ of the filtered sampler against a quadrature of the DP's own s(t) and its differences."""
+    robot = Planar2DoF()
+    path = JointPath([[-1.0, -0.5], [0.8, 0.6], [1.2, 0.2]])
+    dp = cp.solve(robot, path, cp.DPOptions(grid=200))
+    assert dp.ok
+    w = 0.05
+    sampler = FilteredProfileSampler(robot, path, dp.trajectory.sampler, w)
+    assert sampler.duration == pytest.approx(dp.duration + w)
+    t = np.array([0.0, 0.013, 0.3 * dp.duration, 0.71 * dp.duration, dp.duration + 0.4 * w, dp.duration + w])
+
+    def dp_s(tau):
+        s = dp.trajectory.sampler.path_state(np.clip(tau, 0.0, dp.duration))[0]
+        return np.where(tau < 0.0, 0.0, np.where(tau > dp.duration, 1.0, s))
+
+    def mean(ti):
+        tau = np.linspace(ti - w, ti, 200_001)
+        return np.trapezoid(dp_s(tau), tau) / w
+
+    s, sd, sdd = sampler.path_state(t)
+    np.testing.assert_allclose(s, [mean(ti) for ti in t], atol=1e-9)
+    np.testing.assert_allclose(sd, (dp_s(t) - dp_s(t - w)) / w, atol=1e-9)
+    h = 1e-6
+    inner = t[1:-1]
+    finite = (sampler.path_state(inner + h)[1] - sampler.path_state(inner - h)[1]) / (2 * h)
+    np.testing.assert_allclose(sdd[1:-1], finite, rtol=1e-5, atol=1e-6)
+    assert s[0] == 0.0 and sd[0] == 0.0 and sdd[0] == 0.0 and s[-1] == pytest.approx(1.0) and sd[-1] == 0.0
+
+
+def test_time_energy_profile_is_smoothed_and_its_cost_is_the_motions():
+    """energy_weight > 0: the time–energy DP's profile is averaged; the cost is eq. (6) along the returned motion
+    (checked by a trapezoid of the robot's own torques at 0.1 ms)."""
+    robot = Planar2DoF(max_joint_jerk=200.0)
+    path = JointPath([[-5.0, -4.0], [np.pi / 2, 0.0]])
+    weight = 0.5
+    res = cp.solve(robot, path, cp.DPOptions(grid=200, energy_weight=weight, period=1e-3))
+    assert res.status is Status.OK, res.message
+    assert res.trajectory.audit(robot, period=1e-3).ok
+    fine = res.trajectory.resample(1e-4)
+    tau = robot.rnea_batch(fine.q, fine.qd, fine.qdd)
+    cost = np.trapezoid(1.0 + weight * np.sum((tau / robot.limits.max_torque) ** 2, axis=1), fine.t)
+    assert res.cost == pytest.approx(cost, rel=1e-4)
+
+
+def test_seed_arm_tightens_a_limit_the_average_passes():
+    """The torque-limited seed arm: averaging pushes a torque over its limit, the DP is solved again with it
+    tightened, and the motion returned passes the audit at 1 kHz and in continuous time."""
+    robot = Planar2DoF(max_joint_jerk=200.0)
+    path = JointPath([[-5.0, -4.0], [np.pi / 2, 0.0]])
+    free = cp.solve(Planar2DoF(), path)
+    res = cp.solve(robot, path, cp.DPOptions(period=1e-3))
+    assert res.status is Status.OK, res.message
+    assert res.trajectory.audit(robot, period=1e-3).ok and res.trajectory.audit(robot).ok
+    assert res.duration > free.duration
+    assert "2 rounds" in res.message or "3 rounds" in res.message or "4 rounds" in res.message
+
+
+def test_ptp_on_the_panda_keeps_the_limits_by_default():
+    """ptp.solve and ptp.multistart on the shipped Panda, default DP options: the motions pass at 1 kHz."""
+    pytest.importorskip("pinocchio")
+    pytest.importorskip("nlopt")
+    from cpptp import ptp
+
+    robot = load("panda")
+    variables = ptp.JointSpaceVariables(np.linspace(PANDA_START, PANDA_GOAL, 3), lower=-0.1, upper=0.1)
+    res = ptp.solve(robot, variables, max_evaluations=6)
+    assert res.ok, res.message
+    assert res.trajectory.audit(robot, period=1e-3).ok and res.trajectory.audit(robot).ok
+    many = ptp.multistart(robot, variables, starts=1, max_evaluations=4, final_grid=300)
+    assert many.ok, many.best.message
+    assert many.best.trajectory.audit(robot, period=1e-3).ok
+
+
+@pytest.mark.slow
+def test_seeded_robustness_problems_with_jerk_limits_by_default():
+    """The robustness suite's seeded problems given a jerk limit of 20 x their acceleration limit (10 rad/s³ x
+    their speed limit without one), default options at period 1 ms: every ok motion passes the 1 kHz audit."""
+    from robustness_cases import problem
+
+    solved = 0
+    for k in range(12):
+        case = problem(17, k)
+        robot = copy.copy(case.robot)
+        lim = robot.limits
+        base = lim.max_joint_acceleration if lim.max_joint_acceleration is not None else 10 * lim.max_joint_speed
+        robot.limits = dataclasses.replace(lim, max_joint_jerk=20.0 * base)
+        res = cp.solve(robot, case.path, cp.DPOptions(grid=case.grid, period=1e-3), **case.speeds)
+        if res.ok:
+            solved += 1
+            audit = res.trajectory.audit(robot, period=1e-3)
+            assert audit.ok, f"{case.label}: {audit}"
+        else:
+            assert res.message, case.label
+    assert solved >= 6

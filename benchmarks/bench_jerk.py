@@ -1,6 +1,6 @@
-"""What jerk and torque-rate limits cost (issue 17): the DP's check, Ruckig's 1-D optimum, the jerk-limited NLP.
+"""What jerk and torque-rate limits cost (issue 17): the DP's check, Ruckig's 1-D optimum, the moving average, the NLP.
 
-Usage: python benchmarks/bench_jerk.py [--repeat R] [--steps N]
+Usage: python benchmarks/bench_jerk.py [--repeat R] [--steps N] [--no-nlp]
 
 The issue's straight joint line of the Panda (``load("panda")``, Franka's FCI
 limits), from ``(0, −0.785, 0, −2.356, 0, 1.571, 0.785)`` to ``(1.2, 0.2, −0.5,
@@ -17,23 +17,31 @@ limits), from ``(0, −0.785, 0, −2.356, 0, 1.571, 0.785)`` to ``(1.2, 0.2, �
   this line (exact where the torques stay inside their limits; the torque rate
   is not in it), and its cost over the jerk-free ``t_e``;
 - Ruckig with the jerk limit far away against the DP: the mapping's check;
-- the wall time of ``cp.solve`` on the robot with the limits (the DP plus the
-  rate check that makes it ``LIMITS_EXCEEDED``: in continuous time, where the
-  step from rest settles it, and at ``DPOptions(period=1e-3)``, the whole
-  check at every phase) against the jerk-free solve, side by side, best of R each.
+- the wall time of ``cp.solve`` on the robot with the limits, defaults (the
+  DP and its moving average, cpptp.cp.fir, audited in continuous time) and
+  at ``DPOptions(period=1e-3)`` (audited at 1 kHz), against the jerk-free
+  solve, side by side, best of R each.
 
-Then the jerk-limited profile of ``DPOptions(jerk_steps=N)`` (cpptp.cp.jerk,
-N = 100 by default) against the jerk-free DP at N = 1000, side by side (one
-solve each; the NLP takes seconds): ``t_e``, its cost over the jerk-free
-``t_e``, the audit at 1 kHz, and the wall-time ratio, on
+Then the two jerk-limited methods against the jerk-free DP at N = 1000, side
+by side in one run: the default moving average of the DP's profile
+(``cp.solve`` with ``DPOptions(grid=1000, period=1e-3)``, cpptp.cp.fir; best
+of R) and the NLP of ``DPOptions(jerk_steps=N)`` (cpptp.cp.jerk, N = 100 by
+default; one solve, it takes seconds; ``--no-nlp`` leaves it out): ``t_e``,
+its cost over the jerk-free ``t_e``, the gap to Ruckig where the line is a 1-D
+problem (torque rate off), the audit at 1 kHz, and the wall-time ratio, on
 
 - the Panda line: Franka's jerk only, Franka's jerk and torque rate, the
-  jerk 10 x and 100 x tighter (torque rate off);
+  jerk 10 x and 100 x tighter (torque rate off), and 10 x tighter with the
+  torque rate;
 - a UR5 straight joint line (``load("ur5")``: assumed acceleration limits,
   friction) with an assumed jerk limit of 50 x its acceleration limit (20 ms
   ramps; UR publishes none);
 - the seed arm's start-to-goal joint line (``Planar2DoF``, torque-limited)
   with an assumed jerk limit of 200 rad/s³.
+
+Last, ``ptp.solve`` on the Panda (three points, the middle one free within
+±0.1 rad, 30 evaluations, default options) with and without the rate
+limits: every evaluation of the search is then a filtered DP.
 
 Needs ``ruckig`` (the test extra) and CasADi.
 """
@@ -71,6 +79,7 @@ def main() -> None:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--repeat", type=int, default=3)
     parser.add_argument("--steps", type=int, default=100)
+    parser.add_argument("--no-nlp", dest="nlp", action="store_false", help="leave the NLP rows out")
     args = parser.parse_args()
     panda = load("panda")
     plain = load("panda", max_joint_jerk=None, max_torque_rate=None)
@@ -95,33 +104,64 @@ def main() -> None:
     without = best_time(lambda: cp.solve(plain, path, options), args.repeat)
     continuous = best_time(lambda: cp.solve(panda, path, options), args.repeat)
     at_1khz = best_time(lambda: cp.solve(panda, path, options.replace(period=1e-3)), args.repeat)
-    print(f"cp.solve N = 1000, best of {args.repeat}: jerk-free {without:.4f} s; with the limits (DP + rate "
-          f"check) in continuous time {continuous:.4f} s (ratio {continuous / without:.2f}), at period 1 ms "
+    print(f"cp.solve N = 1000, best of {args.repeat}: jerk-free {without:.4f} s; with the limits (the DP "
+          f"and its moving average) in continuous time {continuous:.4f} s (ratio {continuous / without:.2f}), at period 1 ms "
           f"{at_1khz:.4f} s (ratio {at_1khz / without:.2f})")
-    print(f"jerk-limited profile, jerk_steps = {args.steps}:")
-    cases = [("panda, Franka's jerk", load("panda", max_torque_rate=None), path),
-             ("panda, Franka's jerk and torque rate", panda, path),
-             ("panda, jerk / 10", load("panda", max_joint_jerk=lim.max_joint_jerk / 10, max_torque_rate=None), path),
+    print(f"jerk-limited motions against the jerk-free DP, N = 1000, period 1 ms (moving average: best of "
+          f"{args.repeat}; NLP: jerk_steps = {args.steps}, one solve):")
+    cases = [("panda, Franka's jerk", load("panda", max_torque_rate=None), path, True),
+             ("panda, Franka's jerk and torque rate", panda, path, False),
+             ("panda, jerk / 10", load("panda", max_joint_jerk=lim.max_joint_jerk / 10, max_torque_rate=None), path,
+              True),
              ("panda, jerk / 100", load("panda", max_joint_jerk=lim.max_joint_jerk / 100, max_torque_rate=None),
-              path)]
+              path, True),
+             ("panda, jerk / 10 and torque rate", load("panda", max_joint_jerk=lim.max_joint_jerk / 10), path, False)]
     ur5 = load("ur5")
     cases.append(("ur5, jerk 50 x acceleration", load("ur5", max_joint_jerk=50 * ur5.limits.max_joint_acceleration),
-                  JointPath([[0.0, -1.2, 1.0, -1.4, -1.57, 0.0], [1.5, -0.6, 0.4, -1.0, -0.8, 1.0]])))
+                  JointPath([[0.0, -1.2, 1.0, -1.4, -1.57, 0.0], [1.5, -0.6, 0.4, -1.0, -0.8, 1.0]]), False))
     cases.append(("seed arm, jerk 200", Planar2DoF(max_joint_jerk=200.0),
-                  JointPath([[-5.0, -4.0], [np.pi / 2, 0.0]])))
-    for name, robot, case_path in cases:
+                  JointPath([[-5.0, -4.0], [np.pi / 2, 0.0]]), False))
+    filtered_options = cp.DPOptions(grid=1000, period=1e-3)
+    for name, robot, case_path, one_d in cases:
         free_robot = _without_rates(robot)
-        t0 = time.perf_counter()
         free_case = cp.solve(free_robot, case_path, options)
-        t_free = time.perf_counter() - t0
+        t_free = best_time(lambda: cp.solve(free_robot, case_path, options), args.repeat)
+        res = cp.solve(robot, case_path, filtered_options)
+        t_fir = best_time(lambda: cp.solve(robot, case_path, filtered_options), args.repeat)
+        rows = [("moving average", res, t_fir)]
+        if args.nlp:
+            t0 = time.perf_counter()
+            nlp = cp.solve(robot, case_path, filtered_options.replace(jerk_steps=args.steps))
+            rows.append((f"NLP N = {args.steps}", nlp, time.perf_counter() - t0))
+        reference = None
+        if one_d:
+            rl = robot.limits
+            q = case_path.evaluate(np.array([0.0, 1.0]))[0]
+            reference = ruckig_duration(1.0, line_limits(q[1] - q[0], rl.max_joint_speed, rl.max_joint_acceleration,
+                                                         rl.max_joint_jerk))
+        print(f"  {name}: jerk-free t_e = {free_case.duration:.6f} s ({t_free * 1e3:.1f} ms)"
+              + ("" if reference is None else f", Ruckig {reference:.6f} s"))
+        for label, found, wall in rows:
+            ok = found.trajectory is not None and found.trajectory.audit(robot, period=1e-3).ok
+            gap = "" if reference is None else f", {100 * (found.duration / reference - 1):+.4f} % over Ruckig"
+            print(f"    {label}: {found.status.name} t_e = {found.duration:.6f} s "
+                  f"({100 * (found.duration / free_case.duration - 1):+.2f} %{gap}), audit at 1 kHz ok: {ok}; "
+                  f"wall {wall * 1e3:.1f} ms (ratio {wall / t_free:.2f})")
+    _ptp_rows(panda)
+
+
+def _ptp_rows(panda) -> None:
+    """ptp.solve on the Panda with and without its rate limits: what filtering every evaluation costs."""
+    from cpptp import ptp
+
+    variables = ptp.JointSpaceVariables(np.linspace(START, GOAL, 3), lower=-0.1, upper=0.1)
+    for label, robot in (("jerk-free", _without_rates(panda)), ("jerk and torque rate", panda)):
         t0 = time.perf_counter()
-        res = cp.solve(robot, case_path, cp.DPOptions(grid=1000, period=1e-3, jerk_steps=args.steps))
-        t_jerk = time.perf_counter() - t0
-        ok = res.trajectory is not None and res.trajectory.audit(robot, period=1e-3).ok
-        print(f"  {name}: jerk-free t_e = {free_case.duration:.6f} s; jerk-limited {res.status.name} "
-              f"t_e = {res.duration:.6f} s ({100 * (res.duration / free_case.duration - 1):+.2f} %), audit at "
-              f"1 kHz ok: {ok}; wall {t_jerk:.2f} s against {t_free:.3f} s (ratio {t_jerk / t_free:.0f})"
-)
+        res = ptp.solve(robot, variables, max_evaluations=30)
+        wall = time.perf_counter() - t0
+        ok = res.trajectory is not None and res.trajectory.audit(panda, period=1e-3).ok
+        print(f"ptp.solve, Panda, {label}: {res.status.name} t_e = {res.duration:.6f} s, {res.evaluations} "
+              f"evaluations, {wall:.2f} s, passes the Panda's limits at 1 kHz: {ok}")
 
 
 def _without_rates(robot):

@@ -97,37 +97,61 @@ class FilteredProfileSampler:
         return q, qd, qdd, self.robot.rnea_batch(q, qd, qdd)
 
 
-def _lerp(pd: PathDynamics, table: NDArray[np.float64], s: NDArray[np.float64]) -> NDArray[np.float64]:
-    """``table`` (N+1, n) on the DP's grid, linearly interpolated at ``s`` (K,): (K, n)."""
-    i = np.clip(np.searchsorted(pd.s, s, side="right") - 1, 0, pd.s.size - 2)
-    f = ((s - pd.s[i]) / (pd.s[i + 1] - pd.s[i]))[:, None]
-    return table[i] * (1.0 - f) + table[i + 1] * f
+class RateTables:
+    """The tables of eq. (9) on the DP's grid, stacked for one interpolation, and the rate estimate they give.
 
-
-def rate_ratio(pd: PathDynamics, limits: JointLimits, sampler: FilteredProfileSampler) -> float:
-    """The largest ``|rate| / limit`` of the jerk and torque rate of eq. (9), estimated on the DP's grid.
-
-    ``q', q'', a, b, c, d`` interpolated linearly between the grid points,
-    ``q''', a', b', c', d'`` their slopes along ``s``; evaluated at both ends of
-    every piece between the sampler's breakpoints (``s⃛`` is constant on each).
-    The Coulomb friction is constant between its reversals and left out.
+    Parameters
+    ----------
+    pd : PathDynamics
+        The projection: ``q', q'', a, b, c, d`` interpolated linearly between
+        its grid points, ``q''', a', b', c', d'`` their slopes along ``s``
+        (``numpy.gradient``).
+    limits : JointLimits
+        The robot's jerk and torque-rate limits (either may be None).
     """
-    b = sampler.breakpoints
-    mid = 0.5 * (b[:-1] + b[1:])
-    jerk = np.repeat(sampler.path_jerk(mid), 2)
-    times = np.column_stack([b[:-1], b[1:]]).ravel()
-    s, sd, sdd = sampler.path_state(times)
-    sd, sdd, jerk = sd[:, None], sdd[:, None], jerk[:, None]
-    worst = 0.0
-    if limits.max_joint_jerk is not None:
-        dq, ddq = _lerp(pd, pd.dq, s), _lerp(pd, pd.ddq, s)
-        dddq = _lerp(pd, np.gradient(pd.ddq, pd.s, axis=0), s)
-        rate = dq * jerk + 3.0 * ddq * sd * sdd + dddq * sd ** 3
-        worst = max(worst, float(np.max(np.abs(rate) / limits.max_joint_jerk)))
-    if limits.max_torque_rate is not None:
-        slope = {key: _lerp(pd, np.gradient(getattr(pd, key), pd.s, axis=0), s) for key in ("a", "b", "c", "viscous")}
-        a, bb, d = _lerp(pd, pd.a, s), _lerp(pd, pd.b, s), _lerp(pd, pd.viscous, s)
-        rate = ((slope["a"] * sdd + slope["b"] * sd ** 2 + slope["c"] + slope["viscous"] * sd) * sd
-                + a * jerk + 2.0 * bb * sd * sdd + d * sdd)
-        worst = max(worst, float(np.max(np.abs(rate) / limits.max_torque_rate)))
-    return worst
+
+    def __init__(self, pd: PathDynamics, limits: JointLimits) -> None:
+        self.s, self.limits, self._n = pd.s, limits, pd.n_dof
+
+        def slope(y: NDArray[np.float64]) -> NDArray[np.float64]:
+            return np.gradient(y, pd.s, axis=0)
+
+        parts: list[NDArray[np.float64]] = []
+        if limits.max_joint_jerk is not None:
+            parts += [pd.dq, pd.ddq, slope(pd.ddq)]
+        if limits.max_torque_rate is not None:
+            parts += [pd.a, pd.b, pd.viscous, slope(pd.a), slope(pd.b), slope(pd.c), slope(pd.viscous)]
+        self._table = np.hstack(parts) if parts else np.zeros((pd.s.size, 0))
+
+    def _at(self, s: NDArray[np.float64]) -> list[NDArray[np.float64]]:
+        """The stacked tables at ``s`` (K,), split back into (K, n) blocks."""
+        grid = self.s
+        i = np.clip(np.searchsorted(grid, s, side="right") - 1, 0, grid.size - 2)
+        f = ((s - grid[i]) / (grid[i + 1] - grid[i]))[:, None]
+        values = self._table[i] * (1.0 - f) + self._table[i + 1] * f
+        return np.split(values, values.shape[1] // self._n, axis=1) if values.shape[1] else []
+
+    def ratio(self, sampler: FilteredProfileSampler) -> float:
+        """The largest ``|rate| / limit`` of the jerk and torque rate of eq. (9) along ``sampler``'s motion.
+
+        Evaluated at both ends of every piece between the sampler's
+        breakpoints (``s⃛`` is constant on each).  The Coulomb friction is
+        constant between its reversals and left out.
+        """
+        b = sampler.breakpoints
+        mid = 0.5 * (b[:-1] + b[1:])
+        jerk = np.repeat(sampler.path_jerk(mid), 2)[:, None]
+        s, sd, sdd = sampler.path_state(np.column_stack([b[:-1], b[1:]]).ravel())
+        sd, sdd = sd[:, None], sdd[:, None]
+        blocks = self._at(s)
+        limits, worst = self.limits, 0.0
+        if limits.max_joint_jerk is not None:
+            dq, ddq, dddq = blocks[:3]
+            blocks = blocks[3:]
+            rate = dq * jerk + 3.0 * ddq * sd * sdd + dddq * sd ** 3
+            worst = max(worst, float(np.max(np.abs(rate) / limits.max_joint_jerk)))
+        if limits.max_torque_rate is not None:
+            a, bb, d, da, db, dc, dd = blocks
+            rate = (da * sdd + db * sd ** 2 + dc + dd * sd) * sd + a * jerk + 2.0 * bb * sd * sdd + d * sdd
+            worst = max(worst, float(np.max(np.abs(rate) / limits.max_torque_rate)))
+        return worst

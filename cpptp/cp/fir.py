@@ -17,7 +17,7 @@ acceleration and cruises for at least ``w`` between the two ramps, the window
 ``w = a_max / j_max`` gives the time-optimal jerk-limited S-curve exactly.
 
 :func:`filtered_profile` chooses ``w`` from the rates of eq. (9) of
-docs/theory.md (interpolated on the DP's grid, :func:`rate_ratio`), then lets
+docs/theory.md (interpolated on the DP's grid, :meth:`~cpptp.cp.filtered_sampler.RateTables.ratio`), then lets
 :meth:`cpptp.Trajectory.audit` judge the motion at the controller period: a
 rate limit that still fails widens the window by its ratio; a speed,
 acceleration, torque or tool limit that the averaging pushes over tightens
@@ -39,7 +39,7 @@ from numpy.typing import NDArray
 
 from ..status import Status
 from ..trajectory import Trajectory
-from .filtered_sampler import FilteredProfileSampler, rate_ratio
+from .filtered_sampler import FilteredProfileSampler, RateTables
 from .projection import PathDynamics
 
 if TYPE_CHECKING:
@@ -50,6 +50,9 @@ if TYPE_CHECKING:
 
 #: Audits (and DP re-solves where a limit of the DP is tightened) before a motion is given up.
 ROUNDS = 6
+#: Relative precision of the window: the estimated ratio within this fraction under the target (or the
+#: bracket this narrow); a window up to 0.1 % long costs microseconds.
+WINDOW_RTOL = 1e-3
 #: Fixed-point steps of the window on the estimated rates per round.
 WINDOW_STEPS = 30
 #: The estimated worst rate ratio the window aims at: a little below 1, for the
@@ -108,9 +111,9 @@ def ramp_window(pd: PathDynamics, limits: JointLimits, profile: ProfileSampler) 
     return window
 
 
-def choose_window(robot: Robot, path: Path, pd: PathDynamics, profile: ProfileSampler, window: float
+def choose_window(robot: Robot, path: Path, tables: RateTables, profile: ProfileSampler, window: float
                   ) -> tuple[FilteredProfileSampler, float]:
-    """The shortest window from ``window`` on whose estimated rate ratio ``ρ(w)`` (:func:`rate_ratio`) is at most
+    """The shortest window from ``window`` on whose estimated rate ratio ``ρ(w)`` (:meth:`~cpptp.cp.filtered_sampler.RateTables.ratio`) is at most
     :data:`TARGET_RATIO`.
 
     Steps ``w ← w ρ(w) / TARGET_RATIO`` first (exact in one step where the
@@ -123,14 +126,14 @@ def choose_window(robot: Robot, path: Path, pd: PathDynamics, profile: ProfileSa
     """
     def ratio_at(w: float) -> tuple[FilteredProfileSampler, float]:
         sampler = FilteredProfileSampler(robot, path, profile, w)
-        return sampler, rate_ratio(pd, robot.limits, sampler)
+        return sampler, tables.ratio(sampler)
 
     short, long_enough = 0.0, None
     sampler, ratio = ratio_at(window)
     for _ in range(WINDOW_STEPS):
         if ratio <= TARGET_RATIO:
             long_enough = sampler if long_enough is None or window < long_enough.window else long_enough
-            if ratio >= TARGET_RATIO * (1.0 - 1e-4):
+            if ratio >= TARGET_RATIO * (1.0 - WINDOW_RTOL):
                 break
         else:
             short = max(short, window)
@@ -139,7 +142,7 @@ def choose_window(robot: Robot, path: Path, pd: PathDynamics, profile: ProfileSa
             step = 0.5 * (short + long_enough.window)
         elif long_enough is None and step <= short:
             step = 2.0 * short
-        if long_enough is not None and long_enough.window - short <= 1e-6 * long_enough.window:
+        if long_enough is not None and long_enough.window - short <= WINDOW_RTOL * long_enough.window:
             break
         if step > 10.0 * profile.duration + 1.0:
             break
@@ -147,20 +150,23 @@ def choose_window(robot: Robot, path: Path, pd: PathDynamics, profile: ProfileSa
         sampler, ratio = ratio_at(window)
     if long_enough is None:
         return sampler, ratio
-    return long_enough, rate_ratio(pd, robot.limits, long_enough)
+    return long_enough, tables.ratio(long_enough)
 
 
 #: Golden-section steps per scale factor of :func:`slower_phases`.
-SCALE_STEPS = 12
+SCALE_STEPS = 10
 #: Sweeps over the two factors (coordinate descent: the optimum of a short move lowers both).
 SWEEPS = 2
 #: Smallest scale factor it tries.
 SMALLEST_SCALE = 0.02
+#: :func:`slower_phases` runs only where the window is longer than this fraction of the DP's duration:
+#: the DP's ``T`` is at most the jerk-limited optimum, so ``T + w`` is then within this fraction of it anyway.
+SEARCH_FRACTION = 0.03
 #: A window this much longer than the one a single step of ``q̈`` needs means ramps overlap.
 OVERLAP = 1.01
 
 
-def slower_phases(robot: Robot, path: Path, pd: PathDynamics, resolve: Resolve,
+def slower_phases(robot: Robot, path: Path, pd: PathDynamics, tables: RateTables, resolve: Resolve,
                   scale: dict[str, NDArray[np.float64]], sampler: FilteredProfileSampler
                   ) -> tuple[FilteredProfileSampler, dict[str, NDArray[np.float64]]]:
     """Where the DP's phases are shorter than the window, a DP with lower acceleration, then speed, limits
@@ -172,7 +178,7 @@ def slower_phases(robot: Robot, path: Path, pd: PathDynamics, resolve: Resolve,
     cruises), which is the average of a DP whose acceleration (or speed)
     limit is lowered until its phases last ``w``.  The factor ``σ`` scales the
     acceleration and torque limits together (first), then the speed limits;
-    the estimate of :func:`rate_ratio` picks each window, the audit of
+    the estimate of :meth:`~cpptp.cp.filtered_sampler.RateTables.ratio` picks each window, the audit of
     :func:`filtered_profile` judges the one chosen.
     """
     best, best_scale = sampler, scale
@@ -181,7 +187,7 @@ def slower_phases(robot: Robot, path: Path, pd: PathDynamics, resolve: Resolve,
         again = resolve(trial)
         if not isinstance(again, Trajectory):
             return np.inf, None
-        found, ratio = choose_window(robot, path, pd, again.sampler, initial_window(   # type: ignore[arg-type]
+        found, ratio = choose_window(robot, path, tables, again.sampler, initial_window(   # type: ignore[arg-type]
             pd, robot.limits, again.sampler))           # type: ignore[arg-type]
         return (found.duration, found) if ratio <= 1.0 else (np.inf, None)
 
@@ -254,14 +260,17 @@ def filtered_profile(robot: Robot, path: Path, pd: PathDynamics, dp: Trajectory,
     profile: ProfileSampler = dp.sampler       # type: ignore[assignment]
     window = initial_window(pd, robot.limits, profile)
     message, result = "", None
-    sampler, estimate = choose_window(robot, path, pd, profile, window)
-    if sampler.window > OVERLAP * ramp_window(pd, robot.limits, profile) or short_phase(profile, sampler.window):
-        sampler, scale = slower_phases(robot, path, pd, resolve, scale, sampler)
-        profile, estimate = sampler.profile, rate_ratio(pd, robot.limits, sampler)
+    tables = RateTables(pd, robot.limits)
+    sampler, estimate = choose_window(robot, path, tables, profile, window)
+    phases_short = sampler.window > OVERLAP * ramp_window(pd, robot.limits, profile) \
+        or short_phase(profile, sampler.window)
+    if phases_short and sampler.window > SEARCH_FRACTION * profile.duration:
+        sampler, scale = slower_phases(robot, path, pd, tables, resolve, scale, sampler)
+        profile, estimate = sampler.profile, tables.ratio(sampler)
     window = sampler.window
     for rounds in range(1, ROUNDS + 1):
         if rounds > 1:
-            sampler, estimate = choose_window(robot, path, pd, profile, window)
+            sampler, estimate = choose_window(robot, path, tables, profile, window)
             window = sampler.window
         times = np.linspace(0.0, sampler.duration, 2 * (profile.t.size - 1) + 1)
         trajectory = Trajectory(times, *sampler.sample(times), source="dp_filtered", sampler=sampler,

@@ -211,9 +211,39 @@ def _initial_state(sampler: ProfileSampler, duration: float, dp_duration: float,
 def _nlp(ca: Any, pd: PathDynamics, lim: Any, steps: int, v_start: float, v_end: float) -> tuple[Any, ...]:
     """The NLP of the module docstring: its CasADi dict, how to unpack a solution, and the bounds.
 
-    Variables ``[T, s, v, u, j]`` (``h = T / N``); ``v`` starts at ``v_start`` and
-    ends at ``v_end`` (1/s), ``u`` at 0 at both ends (the robot at rest, or
-    cruising, before and after).
+    Parameters
+    ----------
+    ca : module
+        ``casadi`` (imported by the caller, which needs it only here).
+    pd : PathDynamics
+        The projection on the DP's grid (``N_s + 1`` points): ``q', q'', a, b,
+        c, d, r`` interpolated linearly in ``s``, their slopes by
+        ``numpy.gradient``.
+    lim : JointLimits
+        The robot's limits; a jerk, torque-rate or acceleration limit of None
+        has no rows.
+    steps : int
+        ``N``, the equal time steps.
+    v_start, v_end : float
+        ``ṡ`` at both ends, 1/s.
+
+    Returns
+    -------
+    nlp : dict
+        ``{"x", "f", "g"}`` for ``casadi.nlpsol``: variables ``x = [T, s (N+1),
+        v (N+1), u (N+1), j (N)]`` (``h = T / N``), cost ``T``, rows ``g``: the
+        step equations (equalities), then per node the speed (also mid-step),
+        acceleration, torque and, at both ends of each step, jerk and torque
+        rate (one row per joint).
+    unpack : callable
+        ``x`` (as returned) to ``t, s, v, u, j`` (node times, s; ``v`` clipped at 0).
+    bounds : callable
+        Per-limit, per-joint factors (``shrink``, keyed ``"speed"``, ``"acceleration"``,
+        ``"torque"``, ``"jerk"``, ``"torque rate"``) to ``lbg, ubg``.
+    lbx, ubx : ndarray
+        The variables' bounds: ``s`` in [0, 1] from 0 to 1, ``v >= 0`` from
+        ``v_start`` to ``v_end``, ``u`` 0 at both ends (the robot at rest, or
+        cruising, before and after), ``T >= N`` :data:`SHORTEST_STEP`.
     """
     n, N = pd.n_dof, steps
     grid = pd.s

@@ -55,18 +55,23 @@ class DPOptions:
         (``max_joint_jerk``, ``max_torque_rate``) are checked, as
         :meth:`cpptp.Trajectory.audit`'s ``period`` (a jump of ``q̈`` counts as
         ``Δq̈ / period``); None: in continuous time, where every jump of the
-        DP's ``q̈`` is an infinite jerk.  The DP does not plan with these
-        limits: a profile that passes one is ``LIMITS_EXCEEDED``, unless
-        ``jerk_steps`` is set.
+        DP's ``q̈`` is an infinite jerk.  Where the robot sets either limit and
+        the DP's motion passes it, ``cp.solve`` returns a jerk-limited motion
+        instead (``jerk_steps``), judged by the audit at this period.
     jerk_steps : int or None
-        None (default): the DP's profile only.  An integer ``N >= 10``: where
-        the robot sets a jerk or torque-rate limit that the DP's motion
-        passes, :mod:`cpptp.cp.jerk` replaces it by a minimum-time profile
-        with piecewise-constant path jerk on ``N`` equal time steps (CasADi
-        and IPOPT, warm-started from the DP), judged by the audit at
-        ``period``; time-optimal only (``energy_weight = 0``).  Its duration
-        lies within ``2 t_e / N`` of the jerk-limited optimum on a straight
-        line (docs/theory.md).
+        How the jerk-limited motion is made where the robot sets a jerk or
+        torque-rate limit that the DP's motion passes.  None (default): the
+        DP's profile averaged over a time window (:mod:`cpptp.cp.fir`; tens of
+        milliseconds, the time-optimal S-curve on a straight line whose
+        profile reaches its acceleration and speed limits, within 20 % on
+        short moves), rest to rest (other boundary speeds take the NLP with
+        :data:`cpptp.cp.jerk.DEFAULT_STEPS` steps), time-optimal or
+        time–energy.  An integer ``N >= 10``: :mod:`cpptp.cp.jerk`'s
+        minimum-time profile with piecewise-constant path jerk on ``N`` equal
+        time steps (CasADi and IPOPT, warm-started from the DP; seconds),
+        within ``2 t_e / N`` of the jerk-limited optimum on a straight line
+        (docs/theory.md), time-optimal only (``energy_weight = 0``): for
+        short moves, and where the torque rate binds.
     """
 
     grid: ArrayLike | None = None

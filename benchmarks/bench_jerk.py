@@ -1,6 +1,6 @@
 """What jerk and torque-rate limits cost (issue 17): the DP's check, Ruckig's 1-D optimum, the moving average, the NLP.
 
-Usage: python benchmarks/bench_jerk.py [--repeat R] [--steps N] [--no-nlp]
+Usage: python benchmarks/bench_jerk.py [--repeat R] [--steps N] [--no-nlp] [--robustness COUNT] [--only-robustness]
 
 The issue's straight joint line of the Panda (``load("panda")``, Franka's FCI
 limits), from ``(0, −0.785, 0, −2.356, 0, 1.571, 0.785)`` to ``(1.2, 0.2, −0.5,
@@ -43,6 +43,13 @@ Last, ``ptp.solve`` on the Panda (three points, the middle one free within
 ±0.1 rad, 30 evaluations, default options) with and without the rate
 limits: every evaluation of the search is then a filtered DP.
 
+With ``--robustness COUNT`` (``--only-robustness``: nothing else), the
+first COUNT problems of the quick robustness suite (tests/robustness_cases.py,
+seed 9) given a jerk limit of 20 x their acceleration limit (10 rad/s³ x
+their speed limit without one), default options at ``period=1e-3``: the
+outcomes, the ok motions that fail the 1 kHz audit (none may), the ``t_e``
+cost over the jerk-free DP and the wall times.
+
 Needs ``ruckig`` (the test extra) and CasADi.
 """
 
@@ -80,7 +87,13 @@ def main() -> None:
     parser.add_argument("--repeat", type=int, default=3)
     parser.add_argument("--steps", type=int, default=100)
     parser.add_argument("--no-nlp", dest="nlp", action="store_false", help="leave the NLP rows out")
+    parser.add_argument("--robustness", type=int, default=0, metavar="COUNT",
+                        help="also the first COUNT problems of the quick robustness suite given jerk limits")
+    parser.add_argument("--only-robustness", action="store_true", help="the robustness rows only")
     args = parser.parse_args()
+    if args.only_robustness:
+        _robustness_rows(args.robustness or 100)
+        return
     panda = load("panda")
     plain = load("panda", max_joint_jerk=None, max_torque_rate=None)
     path = JointPath([START, GOAL])
@@ -148,6 +161,8 @@ def main() -> None:
                   f"({100 * (found.duration / free_case.duration - 1):+.2f} %{gap}), audit at 1 kHz ok: {ok}; "
                   f"wall {wall * 1e3:.1f} ms (ratio {wall / t_free:.2f})")
     _ptp_rows(panda)
+    if args.robustness:
+        _robustness_rows(args.robustness)
 
 
 def _ptp_rows(panda) -> None:
@@ -162,6 +177,44 @@ def _ptp_rows(panda) -> None:
         ok = res.trajectory is not None and res.trajectory.audit(panda, period=1e-3).ok
         print(f"ptp.solve, Panda, {label}: {res.status.name} t_e = {res.duration:.6f} s, {res.evaluations} "
               f"evaluations, {wall:.2f} s, passes the Panda's limits at 1 kHz: {ok}")
+
+
+def _robustness_rows(count: int) -> None:
+    """The quick robustness suite (tests/robustness_cases.py, seed 9) given jerk limits, default options at 1 ms:
+    outcomes, how many ok motions fail the 1 kHz audit (none may), the t_e cost over the jerk-free DP, wall times."""
+    import collections
+    import copy
+    import dataclasses
+
+    from robustness_cases import QUICK_GRIDS, problem
+
+    outcomes: collections.Counter[str] = collections.Counter()
+    fails, costs, wall = 0, [], {"free": 0.0, "jerk": 0.0}
+    for k in range(count):
+        case = problem(9, k, QUICK_GRIDS)
+        robot = copy.copy(case.robot)
+        lim = robot.limits
+        base = lim.max_joint_acceleration if lim.max_joint_acceleration is not None else 10 * lim.max_joint_speed
+        robot.limits = dataclasses.replace(lim, max_joint_jerk=20.0 * base)
+        options = cp.DPOptions(grid=case.grid, period=1e-3)
+        t0 = time.perf_counter()
+        free = cp.solve(case.robot, case.path, options, **case.speeds)
+        t1 = time.perf_counter()
+        res = cp.solve(robot, case.path, options, **case.speeds)
+        t2 = time.perf_counter()
+        outcomes[res.status.name] += 1
+        if res.ok:
+            fails += not res.trajectory.audit(robot, period=1e-3).ok
+            if free.ok:
+                costs.append(res.duration / free.duration - 1.0)
+                wall["free"] += t1 - t0
+                wall["jerk"] += t2 - t1
+    c = np.asarray(costs)
+    print(f"robustness (quick suite, seed 9, {count} problems, jerk 20 x acceleration): "
+          + ", ".join(f"{k} {v}" for k, v in sorted(outcomes.items()))
+          + f"; ok motions failing the 1 kHz audit: {fails}; t_e over jerk-free: median {100 * np.median(c):.2f} %, "
+          f"p90 {100 * np.quantile(c, 0.9):.2f} %, max {100 * c.max():.2f} %; wall on the ok ones "
+          f"{wall['jerk']:.2f} s against {wall['free']:.2f} s (ratio {wall['jerk'] / wall['free']:.2f})")
 
 
 def _without_rates(robot):

@@ -14,7 +14,7 @@ Stated tolerances against Ruckig:
 - Short moves, whose optimum never holds the acceleration or never cruises: the average of a DP
   with lowered acceleration and speed limits, found by golden sections; not the optimum.
   Measured on 48 seeded sets and lengths (seeds 11 and 17, 8 sets each, lengths 1, 0.3, 0.05):
-  the median +0.02 %, the worst +19.8 %; the test holds every case within +25 %.
+  the median +0.02 %, the worst +20.0 %; the test holds every case within +25 %.
 - Never below Ruckig (less 1e-9 of round-off): it is the exact optimum.
 """
 
@@ -37,7 +37,7 @@ PANDA_START = np.array([0.0, -0.785, 0.0, -2.356, 0.0, 1.571, 0.785])
 PANDA_GOAL = np.array([1.2, 0.2, -0.5, -1.2, 0.6, 2.4, -0.4])
 #: Relative tolerance against Ruckig where the average is the optimum (module docstring).
 EXACT_RTOL = 1e-4
-#: Largest relative gap accepted on short moves (module docstring: measured +19.8 %).
+#: Largest relative gap accepted on short moves (module docstring: measured +20.0 %).
 SHORT_MOVE_GAP = 0.25
 
 

@@ -206,3 +206,30 @@ def test_seeded_robustness_problems_with_jerk_limits_by_default():
         else:
             assert res.message, case.label
     assert solved >= 6
+
+
+def test_a_time_energy_profile_with_boundary_speeds_is_limits_exceeded():
+    """The average starts and ends at rest; a time–energy profile that does not (the NLP is time-optimal only)
+    keeps the DP's motion and says why (before: the same status, with no word on the boundary speeds)."""
+    robot = Planar2DoF(max_joint_jerk=200.0)
+    path = JointPath([[-5.0, -4.0], [np.pi / 2, 0.0]])
+    res = cp.solve(robot, path, cp.DPOptions(grid=200, period=1e-3, energy_weight=0.3), start_speed=0.1)
+    assert res.status is Status.LIMITS_EXCEEDED and "start_speed = end_speed = 0" in res.message
+    assert "jerk limit of joint" in res.message
+    assert not res.trajectory.audit(robot, period=1e-3).ok
+
+
+@pytest.mark.slow
+def test_boundary_speeds_take_the_nlp_by_default():
+    """Non-zero start and end speeds with default options: the NLP with its default steps (about 10 s)."""
+    pytest.importorskip("casadi")
+    from cpptp.cp.jerk import DEFAULT_STEPS
+
+    robot = Planar2DoF(max_joint_jerk=200.0)
+    path = JointPath([[-5.0, -4.0], [np.pi / 2, 0.0]])
+    res = cp.solve(robot, path, cp.DPOptions(grid=200, period=1e-3), start_speed=0.1, end_speed=0.05)
+    assert res.status is Status.OK, res.message
+    assert f"jerk-limited NLP, {DEFAULT_STEPS} steps" in res.message
+    _, dq, _ = path.evaluate(np.array([0.0, 1.0]))
+    np.testing.assert_allclose(res.trajectory.qd[[0, -1]], dq * np.array([[0.1], [0.05]]), rtol=1e-9, atol=1e-12)
+    assert res.trajectory.audit(robot, period=1e-3).ok

@@ -187,25 +187,30 @@ def test_ptp_on_the_panda_keeps_the_limits_by_default():
 
 @pytest.mark.slow
 def test_seeded_robustness_problems_with_jerk_limits_by_default():
-    """The robustness suite's seeded problems given a jerk limit of 20 x their acceleration limit (10 rad/s³ x
-    their speed limit without one), default options at period 1 ms: every ok motion passes the 1 kHz audit."""
-    from robustness_cases import problem
+    """The quick robustness suite's first 40 problems (seed 9) given a jerk limit of 20 x their acceleration limit
+    (10 rad/s³ x their speed limit without one), default options at period 1 ms: every ok motion passes the
+    1 kHz audit, and every rest-to-rest problem the jerk-free DP solves is ok (problem 34 needed the estimate's
+    aim lowered after the audit: it ended LIMITS_EXCEEDED at 1.0035 x before)."""
+    from robustness_cases import QUICK_GRIDS, problem
 
     solved = 0
-    for k in range(12):
-        case = problem(17, k)
+    for k in range(40):
+        case = problem(9, k, QUICK_GRIDS)
         robot = copy.copy(case.robot)
         lim = robot.limits
         base = lim.max_joint_acceleration if lim.max_joint_acceleration is not None else 10 * lim.max_joint_speed
         robot.limits = dataclasses.replace(lim, max_joint_jerk=20.0 * base)
-        res = cp.solve(robot, case.path, cp.DPOptions(grid=case.grid, period=1e-3), **case.speeds)
+        options = cp.DPOptions(grid=case.grid, period=1e-3)
+        res = cp.solve(robot, case.path, options, **case.speeds)
         if res.ok:
             solved += 1
             audit = res.trajectory.audit(robot, period=1e-3)
             assert audit.ok, f"{case.label}: {audit}"
         else:
             assert res.message, case.label
-    assert solved >= 6
+        if not any(case.speeds.values()) and cp.solve(case.robot, case.path, options).ok:
+            assert res.ok, f"{case.label}: {res.message}"
+    assert solved >= 25
 
 
 def test_a_time_energy_profile_with_boundary_speeds_is_limits_exceeded():

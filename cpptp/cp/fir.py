@@ -111,12 +111,12 @@ def ramp_window(pd: PathDynamics, limits: JointLimits, profile: ProfileSampler) 
     return window
 
 
-def choose_window(robot: Robot, path: Path, tables: RateTables, profile: ProfileSampler, window: float
-                  ) -> tuple[FilteredProfileSampler, float]:
+def choose_window(robot: Robot, path: Path, tables: RateTables, profile: ProfileSampler, window: float,
+                  target: float = TARGET_RATIO) -> tuple[FilteredProfileSampler, float]:
     """The shortest window from ``window`` on whose estimated rate ratio ``ρ(w)`` (:meth:`~cpptp.cp.filtered_sampler.RateTables.ratio`) is at most
-    :data:`TARGET_RATIO`.
+    ``target`` (:data:`TARGET_RATIO`; lower where the audit found the estimate short).
 
-    Steps ``w ← w ρ(w) / TARGET_RATIO`` first (exact in one step where the
+    Steps ``w ← w ρ(w) / target`` first (exact in one step where the
     rates fall as ``1/w``), then bisects between the longest window found
     too short and the shortest found long enough (ramps that overlap inside
     one window do not fall as ``1/w``).  Returns the sampler of the window
@@ -131,13 +131,13 @@ def choose_window(robot: Robot, path: Path, tables: RateTables, profile: Profile
     short, long_enough = 0.0, None
     sampler, ratio = ratio_at(window)
     for _ in range(WINDOW_STEPS):
-        if ratio <= TARGET_RATIO:
+        if ratio <= target:
             long_enough = sampler if long_enough is None or window < long_enough.window else long_enough
-            if ratio >= TARGET_RATIO * (1.0 - WINDOW_RTOL):
+            if ratio >= target * (1.0 - WINDOW_RTOL):
                 break
         else:
             short = max(short, window)
-        step = window * ratio / TARGET_RATIO
+        step = window * ratio / target
         if long_enough is not None and not (short < step < long_enough.window):
             step = 0.5 * (short + long_enough.window)
         elif long_enough is None and step <= short:
@@ -261,6 +261,7 @@ def filtered_profile(robot: Robot, path: Path, pd: PathDynamics, dp: Trajectory,
     window = initial_window(pd, robot.limits, profile)
     message, result = "", None
     tables = RateTables(pd, robot.limits)
+    aim = TARGET_RATIO
     sampler, estimate = choose_window(robot, path, tables, profile, window)
     phases_short = sampler.window > OVERLAP * ramp_window(pd, robot.limits, profile) \
         or short_phase(profile, sampler.window)
@@ -270,7 +271,7 @@ def filtered_profile(robot: Robot, path: Path, pd: PathDynamics, dp: Trajectory,
     window = sampler.window
     for rounds in range(1, ROUNDS + 1):
         if rounds > 1:
-            sampler, estimate = choose_window(robot, path, tables, profile, window)
+            sampler, estimate = choose_window(robot, path, tables, profile, window, aim)
             window = sampler.window
         times = np.linspace(0.0, sampler.duration, 2 * (profile.t.size - 1) + 1)
         trajectory = Trajectory(times, *sampler.sample(times), source="dp_filtered", sampler=sampler,
@@ -294,6 +295,8 @@ def filtered_profile(robot: Robot, path: Path, pd: PathDynamics, dp: Trajectory,
             break
         rates = [c.ratio for c in failing if c.limit in RATES]
         if rates:
+            # the estimate fell short of the audit by this much: aim lower from now on
+            aim /= max(rates) * (1.0 + WINDOW_RTOL)
             window *= max(rates) / TARGET_RATIO
         tightened = [c for c in failing if c.limit in TIGHTENED]
         for c in tightened:

@@ -189,7 +189,8 @@ def _robustness_rows(count: int) -> None:
     from robustness_cases import QUICK_GRIDS, problem
 
     outcomes: collections.Counter[str] = collections.Counter()
-    fails, costs, wall = 0, [], {"free": 0.0, "jerk": 0.0}
+    fails, costs = 0, []
+    wall = {kind: {"free": 0.0, "jerk": 0.0, "count": 0} for kind in ("rest to rest", "boundary speeds (NLP)")}
     for k in range(count):
         case = problem(9, k, QUICK_GRIDS)
         robot = copy.copy(case.robot)
@@ -207,14 +208,17 @@ def _robustness_rows(count: int) -> None:
             fails += not res.trajectory.audit(robot, period=1e-3).ok
             if free.ok:
                 costs.append(res.duration / free.duration - 1.0)
-                wall["free"] += t1 - t0
-                wall["jerk"] += t2 - t1
+                kind = wall["boundary speeds (NLP)" if any(case.speeds.values()) else "rest to rest"]
+                kind["free"] += t1 - t0
+                kind["jerk"] += t2 - t1
+                kind["count"] += 1
     c = np.asarray(costs)
     print(f"robustness (quick suite, seed 9, {count} problems, jerk 20 x acceleration): "
           + ", ".join(f"{k} {v}" for k, v in sorted(outcomes.items()))
           + f"; ok motions failing the 1 kHz audit: {fails}; t_e over jerk-free: median {100 * np.median(c):.2f} %, "
-          f"p90 {100 * np.quantile(c, 0.9):.2f} %, max {100 * c.max():.2f} %; wall on the ok ones "
-          f"{wall['jerk']:.2f} s against {wall['free']:.2f} s (ratio {wall['jerk'] / wall['free']:.2f})")
+          f"p90 {100 * np.quantile(c, 0.9):.2f} %, max {100 * c.max():.2f} %; wall on the ok ones: "
+          + "; ".join(f"{name} ({w['count']}) {w['jerk']:.2f} s against {w['free']:.2f} s (ratio "
+                      f"{w['jerk'] / max(w['free'], 1e-12):.1f})" for name, w in wall.items()))
 
 
 def _without_rates(robot):

@@ -353,7 +353,10 @@ def surely_fails(dp: Trajectory, robot: Robot, period: float | None) -> bool:
     rest_q = dp.q[[0, -1]]
     steps = [(dp.qdd[[0, -1]], lim.max_joint_jerk)]
     if lim.max_torque_rate is not None:
-        steps.append((dp.tau[[0, -1]] - robot.rnea_batch(rest_q, zero, zero), lim.max_torque_rate))
+        # the robot's own torques at both ends, as the audit takes them (not the projection's, whose Coulomb
+        # term assumes ṡ > 0)
+        ends = robot.rnea_batch(rest_q, dp.qd[[0, -1]], dp.qdd[[0, -1]])
+        steps.append((ends - robot.rnea_batch(rest_q, zero, zero), lim.max_torque_rate))
     for step, bound in steps:
         if bound is None:
             continue

@@ -27,7 +27,7 @@ import numpy as np
 import pytest
 
 from cpptp import Status, cp
-from cpptp.cp.fir import FilteredProfileSampler
+from cpptp.cp import FilteredProfileSampler
 from cpptp.paths import JointPath
 from cpptp.robots import Planar2DoF, load
 

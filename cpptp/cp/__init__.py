@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+from .filtered_sampler import FilteredProfileSampler
 from .intervals import LimitEnforcement
 from .options import DPOptions
 from .projection import PathDynamics, make_grid, project
@@ -12,5 +13,5 @@ from .sections import SectionsResult, solve_sections
 from .tool_limits import ToolLimits
 
 __all__ = ["PathDynamics", "project", "make_grid", "solve", "CPResult",
-           "CPStatistics", "ProfileSampler", "LimitEnforcement", "DPOptions", "ToolLimits",
+           "CPStatistics", "ProfileSampler", "FilteredProfileSampler", "LimitEnforcement", "DPOptions", "ToolLimits",
            "solve_sections", "SectionsResult"]

@@ -12,6 +12,7 @@ from typing import TYPE_CHECKING
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
+from ..keywords import checked_keywords
 from ..samplers import Samples
 from .projection import PathDynamics, motion_sign
 
@@ -25,6 +26,7 @@ if TYPE_CHECKING:
 BREAK_RTOL = 1e-9
 
 
+@checked_keywords
 class FilteredProfileSampler:
     """Exact motion of the moving average of a DP profile over a window ``w`` (module docstring).
 

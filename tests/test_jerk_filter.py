@@ -238,3 +238,31 @@ def test_boundary_speeds_take_the_nlp_by_default():
     _, dq, _ = path.evaluate(np.array([0.0, 1.0]))
     np.testing.assert_allclose(res.trajectory.qd[[0, -1]], dq * np.array([[0.1], [0.05]]), rtol=1e-9, atol=1e-12)
     assert res.trajectory.audit(robot, period=1e-3).ok
+
+
+def test_panda_with_torque_rate_joins_two_windows_in_its_cruise():
+    """With Franka's torque rate the braking half needs the longer window: the two halves are averaged apart and
+    joined mid-cruise, where both are the DP's motion delayed by half their window; shorter than one window for
+    both, and audited (before: one window of 15.3 ms, t_e = 0.805058 s)."""
+    pytest.importorskip("pinocchio")
+    from cpptp.cp.filtered_sampler import SplicedProfileSampler
+
+    robot = load("panda")
+    path = JointPath([PANDA_START, PANDA_GOAL])
+    res = cp.solve(robot, path)
+    assert res.status is Status.OK, res.message
+    assert res.trajectory.audit(robot).ok and res.trajectory.audit(robot, period=1e-3).ok
+    joined = res.trajectory.sampler
+    assert isinstance(joined, SplicedProfileSampler)
+    first, second = joined.first, joined.second
+    assert first.window < second.window
+    assert res.duration == pytest.approx(joined.profile.duration + 0.5 * (first.window + second.window), rel=1e-12)
+    assert res.duration < joined.profile.duration + second.window
+    # at the join both sides are the DP's cruise, delayed by half of the first window
+    t = joined.join + np.array([-1e-7, 0.0, 1e-7])
+    s, sd, sdd = joined.path_state(t)
+    dp_s, dp_sd, dp_sdd = joined.profile.path_state(t - first.window / 2)
+    np.testing.assert_allclose(s, dp_s, atol=1e-12)
+    np.testing.assert_allclose(sd, dp_sd, rtol=1e-9)
+    np.testing.assert_allclose(sdd, 0.0, atol=1e-9)
+    np.testing.assert_allclose(joined.path_jerk(t), 0.0, atol=1e-6)

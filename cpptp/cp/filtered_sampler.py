@@ -133,14 +133,17 @@ class RateTables:
         values = self._table[i] * (1.0 - f) + self._table[i + 1] * f
         return np.split(values, values.shape[1] // self._n, axis=1) if values.shape[1] else []
 
-    def ratio(self, sampler: FilteredProfileSampler) -> float:
+    def ratio(self, sampler: FilteredProfileSampler, span: tuple[float, float] | None = None) -> float:
         """The largest ``|rate| / limit`` of the jerk and torque rate of eq. (9) along ``sampler``'s motion.
 
         Evaluated at both ends of every piece between the sampler's
-        breakpoints (``s⃛`` is constant on each).  The Coulomb friction is
-        constant between its reversals and left out.
+        breakpoints (``s⃛`` is constant on each), those inside ``span``
+        (times, s) only where given.  The Coulomb friction is constant
+        between its reversals and left out.
         """
         b = sampler.breakpoints
+        if span is not None:
+            b = np.unique(np.concatenate([b[(b > span[0]) & (b < span[1])], np.clip(span, 0.0, sampler.duration)]))
         mid = 0.5 * (b[:-1] + b[1:])
         jerk = np.repeat(sampler.path_jerk(mid), 2)[:, None]
         s, sd, sdd = sampler.path_state(np.column_stack([b[:-1], b[1:]]).ravel())
@@ -157,3 +160,57 @@ class RateTables:
             rate = (da * sdd + db * sd ** 2 + dc + dd * sd) * sd + a * jerk + 2.0 * bb * sd * sdd + d * sdd
             worst = max(worst, float(np.max(np.abs(rate) / limits.max_torque_rate)))
         return worst
+
+
+class SplicedProfileSampler:
+    """Two moving averages of one DP profile, joined inside a stretch where the DP cruises (``s̈ = 0``).
+
+    Where the window ``[t − w, t]`` lies in a cruise at speed ``v``, the average
+    is the DP's motion delayed by ``w / 2`` (``s_w(t) = s(t − w/2)``), whatever
+    ``w``: so the average with ``w₁`` up to the join and that with ``w₂`` after
+    it, shifted by ``(w₂ − w₁) / 2`` in time, meet with every derivative
+    equal.  The motion lasts ``T + (w₁ + w₂) / 2``: each half ramps its own
+    steps of ``s̈``.
+
+    Parameters
+    ----------
+    first, second : FilteredProfileSampler
+        The averages of the same profile with ``w₁`` and ``w₂``.
+    join : float
+        The time of the join in ``first``'s time, s (``second``'s is ``join + (w₂ − w₁) / 2``).
+    """
+
+    def __init__(self, first: FilteredProfileSampler, second: FilteredProfileSampler, join: float) -> None:
+        self.first, self.second, self.join = first, second, float(join)
+        self.robot, self.path, self.profile = first.robot, first.path, first.profile
+        self.shift = 0.5 * (second.window - first.window)
+        #: The mean of the two windows: how much longer than the DP's the motion is, s.
+        self.window = 0.5 * (first.window + second.window)
+        self.duration = second.duration - self.shift
+        b1 = first.breakpoints[first.breakpoints < self.join]
+        b2 = second.breakpoints[second.breakpoints > self.join + self.shift] - self.shift
+        self.breakpoints = np.unique(np.concatenate([b1, [self.join], b2, [self.duration]]))
+
+    def _split(self, times: ArrayLike) -> tuple[NDArray[np.float64], NDArray[np.bool_]]:
+        t = np.clip(np.asarray(times, dtype=float), 0.0, self.duration)
+        return t, t <= self.join
+
+    def path_state(self, times: ArrayLike) -> tuple[NDArray[np.float64], NDArray[np.float64], NDArray[np.float64]]:
+        """``s, ṡ, s̈`` at ``times`` (K,), each (K,)."""
+        t, early = self._split(times)
+        one, two = self.first.path_state(t), self.second.path_state(t + self.shift)
+        s, sd, sdd = (np.where(early, a, b) for a, b in zip(one, two))
+        return s, sd, sdd
+
+    def path_jerk(self, times: ArrayLike) -> NDArray[np.float64]:
+        """``s⃛`` at ``times`` (K,), 1/s³."""
+        t, early = self._split(times)
+        return np.where(early, self.first.path_jerk(t), self.second.path_jerk(t + self.shift))
+
+    def sample(self, times: ArrayLike) -> Samples:
+        s, sd, sdd = self.path_state(times)
+        q, dq, ddq = self.path.evaluate(s)
+        dq = dq * np.abs(motion_sign(dq))   # joints standing still get exactly zero speed
+        qd = dq * sd[:, None]
+        qdd = dq * sdd[:, None] + ddq * (sd * sd)[:, None]
+        return q, qd, qdd, self.robot.rnea_batch(q, qd, qdd)

@@ -39,7 +39,7 @@ from numpy.typing import NDArray
 
 from ..status import Status
 from ..trajectory import Trajectory
-from .filtered_sampler import FilteredProfileSampler, RateTables
+from .filtered_sampler import BREAK_RTOL, FilteredProfileSampler, RateTables, SplicedProfileSampler
 from .projection import PathDynamics
 
 if TYPE_CHECKING:
@@ -64,6 +64,11 @@ TIGHTENING_MARGIN = 1e-4
 TIGHTENED = ("speed", "acceleration", "torque", "tool speed", "tool acceleration", "tool angular speed")
 #: The rate limits the window answers to.
 RATES = ("jerk", "torque rate")
+
+#: The times (s) of a motion with window ``w`` that a window's estimate looks at.
+Span = Callable[[float], tuple[float, float]]
+#: A join of two windows (:func:`splice`) is tried where it saves at least this fraction of the duration.
+SPLICE_GAIN = 1e-4
 
 #: Re-solves the DP with its limits times the factors given (the keys of
 #: :data:`TIGHTENED`; per joint, or one for a tool limit): the DP's trajectory, or
@@ -112,9 +117,10 @@ def ramp_window(pd: PathDynamics, limits: JointLimits, profile: ProfileSampler) 
 
 
 def choose_window(robot: Robot, path: Path, tables: RateTables, profile: ProfileSampler, window: float,
-                  target: float = TARGET_RATIO) -> tuple[FilteredProfileSampler, float]:
+                  target: float = TARGET_RATIO, span: Span | None = None) -> tuple[FilteredProfileSampler, float]:
     """The shortest window from ``window`` on whose estimated rate ratio ``ρ(w)`` (:meth:`~cpptp.cp.filtered_sampler.RateTables.ratio`) is at most
-    ``target`` (:data:`TARGET_RATIO`; lower where the audit found the estimate short).
+    ``target`` (:data:`TARGET_RATIO`; lower where the audit found the estimate short), on the times
+    ``span(w)`` of the motion only where given.
 
     Steps ``w ← w ρ(w) / target`` first (exact in one step where the
     rates fall as ``1/w``), then bisects between the longest window found
@@ -126,7 +132,7 @@ def choose_window(robot: Robot, path: Path, tables: RateTables, profile: Profile
     """
     def ratio_at(w: float) -> tuple[FilteredProfileSampler, float]:
         sampler = FilteredProfileSampler(robot, path, profile, w)
-        return sampler, tables.ratio(sampler)
+        return sampler, tables.ratio(sampler, None if span is None else span(w))
 
     short, long_enough = 0.0, None
     sampler, ratio = ratio_at(window)
@@ -150,7 +156,7 @@ def choose_window(robot: Robot, path: Path, tables: RateTables, profile: Profile
         sampler, ratio = ratio_at(window)
     if long_enough is None:
         return sampler, ratio
-    return long_enough, tables.ratio(long_enough)
+    return long_enough, tables.ratio(long_enough, None if span is None else span(long_enough.window))
 
 
 #: Golden-section steps per scale factor of :func:`slower_phases`.
@@ -218,6 +224,42 @@ def slower_phases(robot: Robot, path: Path, pd: PathDynamics, tables: RateTables
     return best, best_scale
 
 
+def splice(robot: Robot, path: Path, tables: RateTables, found: FilteredProfileSampler, aim: float,
+           period: float | None, tool_limits: ToolLimits | None) -> tuple[SplicedProfileSampler, Trajectory] | None:
+    """The average ``found`` with a shorter window before or after the DP's longest cruise, where that saves time.
+
+    One window serves every step of ``s̈``, so the largest step (a torque step
+    where the torque rate binds, often in the braking half) sets it for all.
+    Where the DP cruises (``s̈ = 0``) for longer than both windows, the two
+    halves are averaged apart, each with the shortest window its own steps
+    allow (:class:`~cpptp.cp.filtered_sampler.SplicedProfileSampler`), and
+    joined in the middle of the cruise.  Returned with its trajectory where
+    it saves :data:`SPLICE_GAIN` of the duration and passes the audit; else None.
+    """
+    profile = found.profile
+    u = np.abs(profile.u)
+    cruising = np.flatnonzero(u <= BREAK_RTOL * max(float(u.max()), 1e-300))
+    if cruising.size == 0:
+        return None
+    runs = np.split(cruising, np.flatnonzero(np.diff(cruising) > 1) + 1)
+    run = max(runs, key=lambda r: profile.t[r[-1] + 1] - profile.t[r[0]])
+    c0, c1 = float(profile.t[run[0]]), float(profile.t[run[-1] + 1])
+    middle = 0.5 * (c0 + c1)
+    w = found.window
+    first, _ = choose_window(robot, path, tables, profile, w, aim, lambda v: (0.0, middle + v / 2))
+    second, _ = choose_window(robot, path, tables, profile, w, aim, lambda v: (middle + v / 2, np.inf))
+    if max(first.window, second.window) >= c1 - c0 or \
+            w - 0.5 * (first.window + second.window) < SPLICE_GAIN * found.duration:
+        return None
+    spliced = SplicedProfileSampler(first, second, middle + first.window / 2)
+    times = np.linspace(0.0, spliced.duration, 2 * (profile.t.size - 1) + 1)
+    trajectory = Trajectory(times, *spliced.sample(times), source="dp_filtered", sampler=spliced,
+                            joint_names=robot.joint_names, robot_name=robot.name)
+    if not trajectory.audit(robot, period=period, tool_limits=tool_limits).ok:
+        return None
+    return spliced, trajectory
+
+
 @dataclass(frozen=True)
 class FilteredProfile:
     """What :func:`filtered_profile` found: a status, a sentence and the motion (None where the DP found none)."""
@@ -281,6 +323,15 @@ def filtered_profile(robot: Robot, path: Path, pd: PathDynamics, dp: Trajectory,
                                  f"(the DP's {profile.duration:.6g} s averaged over {1e3 * window:.4g} ms)",
                                  trajectory, sampler.duration, window, rounds, time.perf_counter() - started)
         if audit.ok:
+            spliced = splice(robot, path, tables, sampler, aim, period, tool_limits) \
+                if isinstance(sampler, FilteredProfileSampler) else None
+            if spliced is not None:
+                joined, trajectory = spliced
+                return FilteredProfile(Status.OK, f"jerk-limited profile found: t_e = {joined.duration:.6g} s (the "
+                                       f"DP's {profile.duration:.6g} s averaged over {1e3 * joined.first.window:.4g} "
+                                       f"ms up to the middle of its cruise, {1e3 * joined.second.window:.4g} ms "
+                                       f"after it)", trajectory, joined.duration, joined.window, rounds,
+                                       time.perf_counter() - started)
             return result
         failing = [c for c in audit.checks if c.ratio > 1.0 + audit.tolerance]
         worst = max(failing, key=lambda c: c.ratio) if failing else audit.worst()

@@ -66,8 +66,8 @@ SPLICE_GAIN = 1e-4
 
 
 
-def splice(robot: Robot, path: Path, tables: RateTables, found: FilteredProfileSampler, aim: float,
-           period: float | None, tool_limits: ToolLimits | None) -> tuple[SplicedProfileSampler, Trajectory] | None:
+def splice(robot: Robot, path: Path, tables: RateTables, found: FilteredProfileSampler, aim: float
+           ) -> tuple[SplicedProfileSampler, Trajectory] | None:
     """The average ``found`` with a shorter window before or after the DP's longest cruise, where that saves time.
 
     One window serves every step of ``s̈``, so the largest step (a torque step
@@ -75,8 +75,8 @@ def splice(robot: Robot, path: Path, tables: RateTables, found: FilteredProfileS
     Where the DP cruises (``s̈ = 0``) for longer than both windows, the two
     halves are averaged apart, each with the shortest window its own steps
     allow (:class:`~cpptp.cp.filtered_sampler.SplicedProfileSampler`), and
-    joined in the middle of the cruise.  Returned with its trajectory where
-    it saves :data:`SPLICE_GAIN` of the duration and passes the audit; else None.
+    joined in the middle of the cruise.  Returned with its trajectory (for
+    the audit to judge) where it saves :data:`SPLICE_GAIN` of the duration; else None.
     """
     profile = found.profile
     u = np.abs(profile.u)
@@ -97,8 +97,6 @@ def splice(robot: Robot, path: Path, tables: RateTables, found: FilteredProfileS
     times = np.linspace(0.0, spliced.duration, 2 * (profile.t.size - 1) + 1)
     trajectory = Trajectory(times, *spliced.sample(times), source="dp_filtered", sampler=spliced,
                             joint_names=robot.joint_names, robot_name=robot.name)
-    if not trajectory.audit(robot, period=period, tool_limits=tool_limits).ok:
-        return None
     return spliced, trajectory
 
 
@@ -145,7 +143,7 @@ def filtered_profile(robot: Robot, path: Path, pd: PathDynamics, dp: Trajectory,
     window = initial_window(pd, robot.limits, profile)
     message, result = "", None
     tables = RateTables(pd, robot.limits)
-    aim = TARGET_RATIO
+    aim, splicing = TARGET_RATIO, True
     sampler, estimate = choose_window(robot, path, tables, profile, window)
     phases_short = sampler.window > OVERLAP * ramp_window(pd, robot.limits, profile) \
         or short_phase(profile, sampler.window)
@@ -157,6 +155,17 @@ def filtered_profile(robot: Robot, path: Path, pd: PathDynamics, dp: Trajectory,
         if rounds > 1:
             sampler, estimate = choose_window(robot, path, tables, profile, window, aim)
             window = sampler.window
+        # the join of two windows first: where its audit passes, the single window's is not needed
+        spliced = splice(robot, path, tables, sampler, aim) if splicing else None
+        if spliced is not None:
+            joined, trajectory = spliced
+            if trajectory.audit(robot, period=period, tool_limits=tool_limits).ok:
+                return FilteredProfile(Status.OK, f"jerk-limited profile found: t_e = {joined.duration:.6g} s (the "
+                                       f"DP's {profile.duration:.6g} s averaged over {1e3 * joined.first.window:.4g} "
+                                       f"ms up to the middle of its cruise, {1e3 * joined.second.window:.4g} ms "
+                                       f"after it)", trajectory, joined.duration, joined.window, rounds,
+                                       time.perf_counter() - started)
+            splicing = False
         times = np.linspace(0.0, sampler.duration, 2 * (profile.t.size - 1) + 1)
         trajectory = Trajectory(times, *sampler.sample(times), source="dp_filtered", sampler=sampler,
                                 joint_names=robot.joint_names, robot_name=robot.name)
@@ -165,15 +174,6 @@ def filtered_profile(robot: Robot, path: Path, pd: PathDynamics, dp: Trajectory,
                                  f"(the DP's {profile.duration:.6g} s averaged over {1e3 * window:.4g} ms)",
                                  trajectory, sampler.duration, window, rounds, time.perf_counter() - started)
         if audit.ok:
-            spliced = splice(robot, path, tables, sampler, aim, period, tool_limits) \
-                if isinstance(sampler, FilteredProfileSampler) else None
-            if spliced is not None:
-                joined, trajectory = spliced
-                return FilteredProfile(Status.OK, f"jerk-limited profile found: t_e = {joined.duration:.6g} s (the "
-                                       f"DP's {profile.duration:.6g} s averaged over {1e3 * joined.first.window:.4g} "
-                                       f"ms up to the middle of its cruise, {1e3 * joined.second.window:.4g} ms "
-                                       f"after it)", trajectory, joined.duration, joined.window, rounds,
-                                       time.perf_counter() - started)
             return result
         failing = [c for c in audit.checks if c.ratio > 1.0 + audit.tolerance]
         worst = max(failing, key=lambda c: c.ratio) if failing else audit.worst()

@@ -143,7 +143,7 @@ def filtered_profile(robot: Robot, path: Path, pd: PathDynamics, dp: Trajectory,
     window = initial_window(pd, robot.limits, profile)
     message, result = "", None
     tables = RateTables(pd, robot.limits)
-    aim, splicing = TARGET_RATIO, True
+    aim, spliced_from = TARGET_RATIO, None
     sampler, estimate = choose_window(robot, path, tables, profile, window)
     phases_short = sampler.window > OVERLAP * ramp_window(pd, robot.limits, profile) \
         or short_phase(profile, sampler.window)
@@ -155,8 +155,10 @@ def filtered_profile(robot: Robot, path: Path, pd: PathDynamics, dp: Trajectory,
         if rounds > 1:
             sampler, estimate = choose_window(robot, path, tables, profile, window, aim)
             window = sampler.window
-        # the join of two windows first: where its audit passes, the single window's is not needed
-        spliced = splice(robot, path, tables, sampler, aim) if splicing else None
+        # the join of two windows first (once per DP profile): where its audit passes, the single window's
+        # is not needed
+        spliced = splice(robot, path, tables, sampler, aim) if profile is not spliced_from else None
+        spliced_from = profile
         if spliced is not None:
             joined, trajectory = spliced
             if trajectory.audit(robot, period=period, tool_limits=tool_limits).ok:
@@ -165,7 +167,6 @@ def filtered_profile(robot: Robot, path: Path, pd: PathDynamics, dp: Trajectory,
                                        f"ms up to the middle of its cruise, {1e3 * joined.second.window:.4g} ms "
                                        f"after it)", trajectory, joined.duration, joined.window, rounds,
                                        time.perf_counter() - started)
-            splicing = False
         times = np.linspace(0.0, sampler.duration, 2 * (profile.t.size - 1) + 1)
         trajectory = Trajectory(times, *sampler.sample(times), source="dp_filtered", sampler=sampler,
                                 joint_names=robot.joint_names, robot_name=robot.name)

@@ -71,7 +71,7 @@ class DPOptions:
         time steps (CasADi and IPOPT, warm-started from the DP; seconds),
         within ``2 t_e / N`` of the jerk-limited optimum on a straight line
         (docs/theory.md), time-optimal only (``energy_weight = 0``): for
-        short moves, and where the torque rate binds.
+        short moves, and where the torque rate binds on a path without a cruise.
     """
 
     grid: ArrayLike | None = None

@@ -8,9 +8,10 @@ whose :class:`~cpptp.Trajectory` is sampled with the exact piecewise-constant
 
 from __future__ import annotations
 
+import dataclasses
 import time
 from dataclasses import dataclass
-from typing import TYPE_CHECKING
+from typing import TYPE_CHECKING, Any, cast
 
 import numpy as np
 from numpy.typing import NDArray
@@ -23,9 +24,11 @@ from ..rate_audit import rate_refusal
 from ..robots.base import Robot
 from ..result import Timing
 from ..status import Status
+from ..trajectory import Trajectory
 from . import controllable_sets, kernels, value_kernels
 from .checked_options import DEFAULT_GRID, Settings, check_dynamics, checked_settings
-from .jerk import jerk_limited
+from .fir import filtered, surely_fails
+from .jerk import DEFAULT_STEPS, jerk_limited
 from .intervals import (DENSE_SUBINTERVALS, MAX_MARGIN_REFINEMENTS, MAX_ROUNDS, IntervalCheck, LimitEnforcement,
                         midpoints, resolved_grid)
 from .options import DPOptions
@@ -36,6 +39,8 @@ from .projection import X_CAP, PathDynamics, project, project_at
 from .tool_limits import ToolLimits, check_tool_limits, with_tool_limits
 
 if TYPE_CHECKING:
+    from collections.abc import Callable
+
     from ..scene import Scene
 
 #: The kernels' integer status codes (:mod:`cpptp.cp.kernels`) as a :class:`cpptp.Status`.
@@ -241,10 +246,10 @@ def solve(robot: Robot, path: Path, options: DPOptions | None = None, *, start_s
     t_setup = time.perf_counter()
     collision = _collision(robot, path, scene, safety_distance)
     if dynamics is None:
-        pd = project(robot, path, DEFAULT_GRID if grid is None else grid)
+        joint_pd = project(robot, path, DEFAULT_GRID if grid is None else grid)
     else:
-        pd = check_dynamics(dynamics, robot, grid, path)
-    pd = with_tool_limits(pd, robot, tool_limits)
+        joint_pd = check_dynamics(dynamics, robot, grid, path)
+    pd = with_tool_limits(joint_pd, robot, tool_limits)
     s = pd.s
     # a path the robot cannot follow (its joint range) or that collides is a status, before any DP work
     refusal, refused = position_violation(pd, path, robot), Status.INFEASIBLE_POSITION
@@ -252,7 +257,7 @@ def solve(robot: Robot, path: Path, options: DPOptions | None = None, *, start_s
         refusal, refused = collision, Status.CONSTRAINT_VIOLATED
     interval_check = None
     if enforcement is LimitEnforcement.THROUGHOUT and refusal is None:
-        pd, interval_check = _interval_check(robot, path, pd, tool_limits)
+        pd, interval_check = _interval_check(_Projector(robot, path, tool_limits), path, pd)
         s = pd.s
     t_proj = time.perf_counter()
     if refusal is not None:
@@ -262,17 +267,13 @@ def solve(robot: Robot, path: Path, options: DPOptions | None = None, *, start_s
     elif interval_check is None:
         rounds = _grid_points_only(pd, settings)
     else:
-        rounds = _with_interval_check(robot, path, pd, interval_check, settings, tool_limits)
+        rounds = _with_interval_check(_Projector(robot, path, tool_limits), path, pd, interval_check, settings)
         if rounds.dynamics is not None:     # a grid refined where the margins made it infeasible
             pd, s = rounds.dynamics, rounds.dynamics.s
     result = assemble(robot, path, pd, rounds.profile, settings.energy_weight)
     if result["trajectory"] is not None:
-        rates = rate_refusal(result["trajectory"], robot, options.period, "cp.solve's DP")
-        if rates is not None and options.jerk_steps is not None:
-            result.update(jerk_limited(robot, path, pd, result["trajectory"], result["duration"], options.period,
-                                       options.jerk_steps))
-        elif rates is not None:
-            result.update(status=Status.LIMITS_EXCEEDED, message=rates + " (DPOptions.jerk_steps plans with them)")
+        result.update(_rate_limited(robot, path, pd, result, options, settings, start_speed, end_speed,
+                                    _Resolver(robot, path, joint_pd, interval_check is not None, settings, tool_limits)))
     t_end = time.perf_counter()
     timing = Timing(build=0.0, setup=t_proj - t_setup, solve=t_end - t_proj, total=t_end - t_start)
     stats = CPStatistics(levels=settings.levels, evaluations=int(rounds.evaluations), grid_points=int(s.size),
@@ -303,11 +304,23 @@ def _grid_points_only(pd: PathDynamics, settings: Settings) -> _Rounds:
     return _Rounds(profile, profile.evaluations, 1)
 
 
-def _interval_check(robot: Robot, path: Path, pd: PathDynamics, tool_limits: ToolLimits | None
-                    ) -> tuple[PathDynamics, IntervalCheck]:
+class _Projector:
+    """The path dynamics at any ``s`` with the tool's rows, the joints' limits optionally tightened first."""
+
+    def __init__(self, robot: Robot, path: Path, tool_limits: ToolLimits | None,
+                 tighten: Callable[[PathDynamics], PathDynamics] | None = None) -> None:
+        self.robot, self.path, self.tool_limits, self.tighten = robot, path, tool_limits, tighten
+
+    def __call__(self, s: NDArray[np.float64]) -> PathDynamics:
+        joints = project_at(self.robot, self.path, s)
+        return with_tool_limits(joints if self.tighten is None else self.tighten(joints), self.robot,
+                                self.tool_limits)
+
+
+def _interval_check(project_s: _Projector, path: Path, pd: PathDynamics) -> tuple[PathDynamics, IntervalCheck]:
     """The check between grid points, on ``pd``'s grid or, where the path varies faster than that
     grid resolves (:func:`~cpptp.cp.intervals.resolved_grid`), on a grid refined there."""
-    middle = with_tool_limits(project_at(robot, path, midpoints(pd.s)), robot, tool_limits)
+    middle = project_s(midpoints(pd.s))
     refined = resolved_grid(path, pd, middle)
     if refined is None:
         return pd, IntervalCheck(pd, middle)
@@ -316,14 +329,12 @@ def _interval_check(robot: Robot, path: Path, pd: PathDynamics, tool_limits: Too
     dense = np.flatnonzero(~(given[:-1] & given[1:]))
     theta = np.linspace(0.0, 1.0, 2 * DENSE_SUBINTERVALS + 1)
     sub_s = (refined[dense, None] + theta[None, :] * np.diff(refined)[dense, None]).ravel()
-    pd = with_tool_limits(project_at(robot, path, refined), robot, tool_limits)
-    middle = with_tool_limits(project_at(robot, path, midpoints(refined)), robot, tool_limits)
-    sub = with_tool_limits(project_at(robot, path, sub_s), robot, tool_limits)
-    return pd, IntervalCheck(pd, middle, (dense, sub))
+    pd = project_s(refined)
+    return pd, IntervalCheck(pd, project_s(midpoints(refined)), (dense, project_s(sub_s)))
 
 
-def _with_interval_check(robot: Robot, path: Path, pd: PathDynamics, check: IntervalCheck, settings: Settings,
-                         tool_limits: ToolLimits | None) -> _Rounds:
+def _with_interval_check(project_s: _Projector, path: Path, pd: PathDynamics, check: IntervalCheck,
+                         settings: Settings) -> _Rounds:
     """DP rounds with margins until the limits also hold between grid points, on grids refined where needed.
 
     Where the margins make the problem infeasible (a failure from round 2 on:
@@ -342,8 +353,7 @@ def _with_interval_check(robot: Robot, path: Path, pd: PathDynamics, check: Inte
         grid = check.halved_where_tightened(profile.fail_s if profile.status is Status.INFEASIBLE_END else None)
         if grid is None:
             break
-        refined = with_tool_limits(project_at(robot, path, grid), robot, tool_limits)
-        pd, check = _interval_check(robot, path, refined, tool_limits)
+        pd, check = _interval_check(project_s, path, project_s(grid))
     return _Rounds(rounds.profile, evaluations, rounds.rounds, rounds.interior_ratio, pd)
 
 
@@ -378,3 +388,77 @@ _TIGHTENED_NOTE = (" (with margins on the limits so that they hold between grid 
                    "limits at the grid points only)")
 
 
+def _rate_limited(robot: Robot, path: Path, pd: PathDynamics, result: dict[str, Any], options: DPOptions,
+                  settings: Settings, start_speed: float, end_speed: float, resolve: _Resolver) -> dict[str, Any]:
+    """The fields of ``result`` (the DP's) that a robot's jerk and torque-rate limits change (docs/cp.md).
+
+    None set, or the DP's motion keeps them at ``options.period``: none.  Else
+    the moving average of :mod:`cpptp.cp.fir` (rest to rest, ``jerk_steps``
+    None), or the NLP of :mod:`cpptp.cp.jerk` (``jerk_steps``, or boundary
+    speeds); a time–energy profile with boundary speeds keeps the DP's motion,
+    ``LIMITS_EXCEEDED``.
+    """
+    lim = robot.limits
+    if lim.max_joint_jerk is None and lim.max_torque_rate is None:
+        return {}
+    dp = result["trajectory"]
+    if not surely_fails(dp, robot, options.period):
+        rates = rate_refusal(dp, robot, options.period, "cp.solve's DP")
+        if rates is None:
+            return {}
+    rest = start_speed == 0.0 and end_speed == 0.0
+    if options.jerk_steps is None and rest:
+        return filtered(robot, path, pd, dp, options.period, resolve, settings.energy_weight, resolve.tool_limits)
+    if settings.energy_weight == 0.0:
+        steps = DEFAULT_STEPS if options.jerk_steps is None else options.jerk_steps
+        return jerk_limited(robot, path, pd, dp, result["duration"], options.period, steps)
+    rates = rate_refusal(dp, robot, options.period, "cp.solve's DP")
+    return dict(status=Status.LIMITS_EXCEEDED, message=f"{rates}; a time–energy profile is smoothed from rest "
+                f"to rest only (start_speed = end_speed = 0)")
+
+
+class _Resolver:
+    """The DP of :func:`solve` again with its limits tightened, for :mod:`cpptp.cp.fir` (its ``Resolve``).
+
+    ``pd`` is the joints' dynamics on the grid asked for (no tool rows);
+    ``between`` whether the limits are held between grid points, which then
+    refines the grid where the path needs it, as the first solve did.
+    """
+
+    def __init__(self, robot: Robot, path: Path, pd: PathDynamics, between: bool,
+                 settings: Settings, tool_limits: ToolLimits | None) -> None:
+        self.robot, self.path, self.pd, self.between = robot, path, pd, between
+        self.settings, self.tool_limits = settings, tool_limits
+
+    @staticmethod
+    def _joints(pd: PathDynamics, scale: dict[str, NDArray[np.float64]]) -> PathDynamics:
+        acceleration = pd.max_joint_acceleration
+        return dataclasses.replace(pd, max_torque=pd.max_torque * scale["torque"],
+                                   max_joint_speed=pd.max_joint_speed * scale["speed"],
+                                   max_joint_acceleration=None if acceleration is None
+                                   else acceleration * scale["acceleration"])
+
+    def _tool(self, scale: dict[str, NDArray[np.float64]]) -> ToolLimits | None:
+        tool = self.tool_limits
+        if tool is None:
+            return None
+        return dataclasses.replace(tool, **{
+            key: None if getattr(tool, key) is None else getattr(tool, key) * float(scale[name][0])
+            for key, name in (("max_speed", "tool speed"), ("max_acceleration", "tool acceleration"),
+                              ("max_angular_speed", "tool angular speed"))})
+
+    def __call__(self, scale: dict[str, NDArray[np.float64]]) -> Trajectory | tuple[Status, str]:
+        tool = self._tool(scale)
+        pd = with_tool_limits(self._joints(self.pd, scale), self.robot, tool)
+        if not self.between:
+            rounds = _grid_points_only(pd, self.settings)
+        else:
+            project_s = _Projector(self.robot, self.path, tool, lambda joints: self._joints(joints, scale))
+            pd, check = _interval_check(project_s, self.path, pd)
+            rounds = _with_interval_check(project_s, self.path, pd, check, self.settings)
+            if rounds.dynamics is not None:
+                pd = rounds.dynamics
+        again = assemble(self.robot, self.path, pd, rounds.profile, self.settings.energy_weight)
+        if again["trajectory"] is None:
+            return again["status"], again["message"]
+        return cast(Trajectory, again["trajectory"])

@@ -173,10 +173,10 @@ def test_multistart_and_a_dp_guess_hold_the_rate_limits():
     runs = ocp.multistart(arm, problem, method, starts=2, seed=1)
     best = runs.best
     assert best.ok and best.trajectory.audit(arm, period=1e-3).ok, best.message
-    # the hybrid's way in: the DP's motion along the straight line (which itself passes the rate
-    # limit: its torque jumps at every grid point) as the OCP's guess
+    # the hybrid's way in: the DP's motion along the straight line as the OCP's guess (cp.solve's
+    # moving average keeps the rate limits; the OCP then leaves the line)
     dp = cp.solve(arm, JointPath([START, GOAL]), cp.DPOptions(grid=100))
-    assert dp.status is Status.LIMITS_EXCEEDED
+    assert dp.ok and dp.trajectory.audit(arm, period=1e-3).ok, dp.message
     hybrid = ocp.prepare(arm, problem, method).solve(dp)
     assert hybrid.ok and hybrid.guess == "trajectory", hybrid.message
     assert hybrid.trajectory.audit(arm, period=1e-3).ok

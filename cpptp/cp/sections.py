@@ -226,7 +226,9 @@ def solve_sections(robot: Robot, path: Path | Sequence[Path], options: DPOptions
     # from one section's last value to the next one's first, which only the joined motion shows
     rates = rate_refusal(trajectory, robot, options.period, "cp.solve_sections' DP")
     if rates is not None:
-        status, message = Status.LIMITS_EXCEEDED, f"{message}, but {rates} (DPOptions.jerk_steps plans with them)"
+        status, message = Status.LIMITS_EXCEEDED, (f"{message}, but {rates}: at a join "
+                                              f"the acceleration steps from one section's end to the next one's start "
+                                              f"(each section keeps the limits against rest)")
     setup = sum(r.timing.setup for r in results)
     total = time.perf_counter() - t_start
     timing = Timing(build=0.0, setup=setup, solve=total - setup, total=total)

@@ -10,7 +10,7 @@ import re
 
 import numpy as np
 import pytest
-from cli_run import SEED_TASK, run
+from cli_run import SEED_TASK, TASKS, run
 
 from cpptp import Status
 from cpptp.compare import ComparisonRow, compare
@@ -307,3 +307,16 @@ def test_a_period_longer_than_the_motion_names_the_flag_and_writes_nothing(tmp_p
     assert out.returncode == 2
     assert "--period 100 s is longer than the" in out.stderr and "seed_arm_dp_initial" in out.stderr
     assert list(tmp_path.iterdir()) == []
+
+
+def test_panda_task_motion_keeps_franka_rate_limits_at_1_khz(tmp_path):
+    # The shipped Panda sets Franka's jerk and torque-rate limits: the DP row meets them by default,
+    # and its written motion passes the audit of a 1 kHz controller (cpptp audit --period).
+    task = TASKS / "panda_line.toml"
+    out = run("solve", task, "--out", tmp_path / "out", "--json")
+    assert out.returncode == 0, out.stdout + out.stderr
+    motion = tmp_path / "out" / "panda_line_dp_initial.npz"
+    audit = run("audit", motion, "--task", task, "--period", "1e-3", "--json")
+    assert audit.returncode == 0, audit.stdout + audit.stderr
+    checks = {c["limit"] for c in json.loads(audit.stdout)["checks"]}
+    assert {"jerk", "torque rate"} <= checks

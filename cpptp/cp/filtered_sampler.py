@@ -14,7 +14,7 @@ from numpy.typing import ArrayLike, NDArray
 
 from ..keywords import checked_keywords
 from ..samplers import Samples
-from .projection import PathDynamics, motion_sign
+from .projection import PathDynamics, path_motion
 
 if TYPE_CHECKING:
     from ..paths.base import Path
@@ -91,12 +91,7 @@ class FilteredProfileSampler:
         return (self._dp(t)[3] - self._dp(t - self.window)[3]) / self.window
 
     def sample(self, times: ArrayLike) -> Samples:
-        s, sd, sdd = self.path_state(times)
-        q, dq, ddq = self.path.evaluate(s)
-        dq = dq * np.abs(motion_sign(dq))   # joints standing still get exactly zero speed
-        qd = dq * sd[:, None]
-        qdd = dq * sdd[:, None] + ddq * (sd * sd)[:, None]
-        return q, qd, qdd, self.robot.rnea_batch(q, qd, qdd)
+        return path_motion(self.robot, self.path, *self.path_state(times))
 
 
 class RateTables:
@@ -208,9 +203,4 @@ class SplicedProfileSampler:
         return np.where(early, self.first.path_jerk(t), self.second.path_jerk(t + self.shift))
 
     def sample(self, times: ArrayLike) -> Samples:
-        s, sd, sdd = self.path_state(times)
-        q, dq, ddq = self.path.evaluate(s)
-        dq = dq * np.abs(motion_sign(dq))   # joints standing still get exactly zero speed
-        qd = dq * sd[:, None]
-        qdd = dq * sdd[:, None] + ddq * (sd * sd)[:, None]
-        return q, qd, qdd, self.robot.rnea_batch(q, qd, qdd)
+        return path_motion(self.robot, self.path, *self.path_state(times))

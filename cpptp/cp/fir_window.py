@@ -38,16 +38,23 @@ Span = Callable[[float], tuple[float, float]]
 #: :data:`TIGHTENED`; per joint, or one for a tool limit): the DP's trajectory, or
 #: ``(status, message)`` where the tightened DP found none.
 Resolve = Callable[[dict[str, NDArray[np.float64]]], "Trajectory | tuple[Status, str]"]
+
+
+def _rate_window(pd: PathDynamics, limits: JointLimits, step: NDArray[np.float64]) -> float:
+    """The time, s, that steps ``step`` (K, 1) of ``s̈`` take as ``q' Δs̈`` at the jerk limit and
+    ``a Δs̈`` at the torque-rate limit (at least 1 µs)."""
+    window = 1e-6
+    if limits.max_joint_jerk is not None:
+        window = max(window, float(np.max(np.abs(pd.dq) * step / limits.max_joint_jerk)))
+    if limits.max_torque_rate is not None:
+        window = max(window, float(np.max(np.abs(pd.a) * step / limits.max_torque_rate)))
+    return window
+
+
 def initial_window(pd: PathDynamics, limits: JointLimits, profile: ProfileSampler) -> float:
     """A first window, s: the time the largest step of the DP's ``q̈`` (and torque) takes at the rate limits."""
     u = np.concatenate([[0.0], profile.u, [0.0]])
-    du = np.abs(np.diff(u))[:, None]
-    window = 1e-6
-    if limits.max_joint_jerk is not None:
-        window = max(window, float(np.max(np.abs(pd.dq) * du / limits.max_joint_jerk)))
-    if limits.max_torque_rate is not None:
-        window = max(window, float(np.max(np.abs(pd.a) * du / limits.max_torque_rate)))
-    return window
+    return _rate_window(pd, limits, np.abs(np.diff(u))[:, None])
 
 
 #: A step of the DP's ``s̈`` at least this fraction of its largest step starts a phase (:func:`short_phase`).
@@ -69,13 +76,7 @@ def short_phase(profile: ProfileSampler, window: float) -> bool:
 def ramp_window(pd: PathDynamics, limits: JointLimits, profile: ProfileSampler) -> float:
     """The window a ramp of the DP's largest ``q̈ = q' s̈`` (and ``a s̈``) from zero takes at the rate limits, s:
     the window a profile whose phases each last longer than it needs."""
-    u = np.abs(np.append(profile.u, profile.u[-1]))[:, None]
-    window = 1e-6
-    if limits.max_joint_jerk is not None:
-        window = max(window, float(np.max(np.abs(pd.dq) * u / limits.max_joint_jerk)))
-    if limits.max_torque_rate is not None:
-        window = max(window, float(np.max(np.abs(pd.a) * u / limits.max_torque_rate)))
-    return window
+    return _rate_window(pd, limits, np.abs(np.append(profile.u, profile.u[-1]))[:, None])
 
 
 def choose_window(robot: Robot, path: Path, tables: RateTables, profile: ProfileSampler, window: float,

@@ -29,6 +29,7 @@ from ..errors import CpptpValueError
 from ..paths.base import Path, check_path
 from ..paths.waypoints import WaypointPath
 from ..robots.base import Robot, check_robot, joint_count_hint, rigid_path_terms_rows
+from ..samplers import Samples
 
 #: The constraint rows of :meth:`PathDynamics.constraint_rows`: ``A, B, C, D`` (N+1, R) and ``lo, hi`` (R,).
 ConstraintRows = tuple[NDArray[np.float64], NDArray[np.float64], NDArray[np.float64], NDArray[np.float64],
@@ -198,6 +199,20 @@ def motion_sign(dq: ArrayLike) -> NDArray[np.float64]:
     dq = np.asarray(dq, dtype=float)
     scale = np.abs(dq).max(axis=-1, keepdims=True)
     return np.where(np.abs(dq) > STILL_RTOL * scale, np.sign(dq), 0.0)
+
+
+def path_motion(robot: Robot, path: Path, s: NDArray[np.float64], sd: NDArray[np.float64],
+                sdd: NDArray[np.float64]) -> Samples:
+    """The joint motion ``q, q̇, q̈, τ`` (each (K, n)) of the path state ``s, ṡ, s̈`` (each (K,)) along ``path``.
+
+    ``q̇ = q' ṡ``, ``q̈ = q' s̈ + q'' ṡ²`` and ``τ`` by ``robot.rnea_batch``;
+    the samplers of every path-parameter profile share it (no checks).
+    """
+    q, dq, ddq = path.evaluate(s)
+    dq = dq * np.abs(motion_sign(dq))   # joints standing still get exactly zero speed
+    qd = dq * sd[:, None]
+    qdd = dq * sdd[:, None] + ddq * (sd * sd)[:, None]
+    return q, qd, qdd, robot.rnea_batch(q, qd, qdd)
 
 
 @checked_keywords

@@ -69,6 +69,27 @@ def test_the_grid_is_refined_most_where_the_path_turns_and_not_on_a_smooth_path(
     assert resolved_grid(smooth, pd_smooth, project_at(arm, smooth, midpoints(pd_smooth.s))) is None
 
 
+def test_a_halved_grid_keeps_the_dense_check_where_the_grid_was_refined(arm):
+    # Halving the intervals with a margin (cp.solve's answer to margins that make the problem
+    # infeasible) puts new points inside the refined part; resolved_grid then finds nothing left to
+    # refine, and the dense check of those intervals must stay (cpptp.cp.solve._interval_check).
+    from cpptp.cp.solve import _interval_check, _Projector
+
+    path = turning_path()
+    project_s = _Projector(arm, path, None)
+    pd, check = _interval_check(project_s, path, project(arm, path, 100))
+    spans = check.dense_spans()
+    assert spans is not None and spans.shape[1] == 2
+    halved = np.unique(np.concatenate([pd.s, midpoints(pd.s)]))
+    again, check_again = _interval_check(project_s, path, project_s(halved), spans)
+    again_spans = check_again.dense_spans()
+    assert again_spans is not None
+    # every old dense interval is covered by new dense ones: twice as many, over the same total span
+    assert again_spans.shape[0] == 2 * spans.shape[0]
+    assert np.sum(np.diff(again_spans, axis=1)) == pytest.approx(np.sum(np.diff(spans, axis=1)), rel=1e-12)
+    assert np.array_equal(again.s, halved)
+
+
 def test_margins_that_make_the_end_unreachable_refine_the_grid_instead():
     """Robustness problem 9/31 (seed arm, friction, acceleration limit, N = 100): the margins near
     s = 0.97 left no way to the end (old code: INFEASIBLE_END; GRID_POINTS solves it, and

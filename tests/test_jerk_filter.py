@@ -266,3 +266,61 @@ def test_panda_with_torque_rate_joins_two_windows_in_its_cruise():
     np.testing.assert_allclose(sd, dp_sd, rtol=1e-9)
     np.testing.assert_allclose(sdd, 0.0, atol=1e-9)
     np.testing.assert_allclose(joined.path_jerk(t), 0.0, atol=1e-6)
+
+
+@pytest.mark.parametrize("seed, k", [(9, 1), (9, 11), (3, 33)])
+@pytest.mark.parametrize("factor", [3.0, 0.3])
+def test_tight_jerk_limits_end_in_a_motion_or_a_named_limit(seed, k, factor):
+    """Jerk limits of 3 x and 0.3 x the acceleration limit (10 x the speed limit without one): the DP is solved again with tightened limits
+    (on a grid refined where the path turns) and with lower ones for short phases. That used to raise
+    (a window estimated from the first grid against a re-solved profile's) or end INFEASIBLE_END
+    without a motion where the tightened DP found none; now a motion passes the 1 kHz audit, or the
+    status names the limit it passes and the motion is kept."""
+    from robustness_cases import QUICK_GRIDS, problem
+
+    case = problem(seed, k, QUICK_GRIDS)
+    robot = copy.copy(case.robot)
+    lim = robot.limits
+    base = lim.max_joint_acceleration if lim.max_joint_acceleration is not None else 10 * lim.max_joint_speed
+    robot.limits = dataclasses.replace(lim, max_joint_jerk=factor * base)
+    assert cp.solve(case.robot, case.path, cp.DPOptions(grid=case.grid)).ok
+    res = cp.solve(robot, case.path, cp.DPOptions(grid=case.grid, period=1e-3))
+    assert res.trajectory is not None, res.message
+    audit = res.trajectory.audit(robot, period=1e-3)
+    if res.ok:
+        assert audit.ok, f"{case.label}: {audit}"
+    else:
+        assert res.status is Status.LIMITS_EXCEEDED and not audit.ok
+        assert "limit of joint" in res.message or "limit of the tool" in res.message
+
+
+@pytest.mark.parametrize("optimum", [0.08, 0.3, 0.5, 0.9])
+def test_slower_phases_returns_the_scale_of_the_motion_it_returns(monkeypatch, optimum):
+    """The short-move search over lower acceleration and speed limits, on a stand-in DP whose averaged
+    duration is least at acceleration x ``optimum`` and speed x 0.6: the scale it returns is the one
+    its motion was solved at (the tightening rounds after it start from that scale)."""
+    import types
+
+    from cpptp.cp import fir_window
+    from cpptp.trajectory import Trajectory
+
+    def resolve(scale):
+        solved = object.__new__(Trajectory)     # only its sampler is read: the limits it was solved at
+        object.__setattr__(solved, "sampler", types.SimpleNamespace(
+            acceleration=float(scale["acceleration"][0]), speed=float(scale["speed"][0])))
+        return solved
+
+    def choose_window(robot, path, tables, profile, window, *args, **kwargs):
+        duration = (10.0 + np.log(profile.acceleration / optimum) ** 2 + np.log(profile.speed / 0.6) ** 2)
+        return types.SimpleNamespace(duration=duration, window=0.1, profile=profile), 0.5
+
+    monkeypatch.setattr(fir_window, "choose_window", choose_window)
+    monkeypatch.setattr(fir_window, "initial_window", lambda pd, limits, profile: 0.1)
+    start = types.SimpleNamespace(duration=1e9, window=0.1, profile=None)
+    scale = {key: np.ones(2) for key in ("speed", "acceleration", "torque")}
+    best, best_scale = fir_window.slower_phases(types.SimpleNamespace(limits=None), None, None, None, resolve,
+                                                scale, start)
+    assert best_scale["acceleration"][0] == pytest.approx(best.profile.acceleration, rel=1e-12)
+    assert best_scale["torque"][0] == pytest.approx(best.profile.acceleration, rel=1e-12)
+    assert best_scale["speed"][0] == pytest.approx(best.profile.speed, rel=1e-12)
+    assert best.profile.acceleration == pytest.approx(optimum, rel=0.05)

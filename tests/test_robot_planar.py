@@ -105,6 +105,22 @@ def test_forward_dynamics_of_one_row_matches_the_scalar_and_the_stack(rng):
         # and it is the dynamics: rnea of the answer gives the torque back
         np.testing.assert_allclose(arm.rnea(q[k], v[k], one[0]), tau[k], rtol=1e-12, atol=1e-10)
 
+
+def test_forward_dynamics_of_one_row_keeps_a_subclass_bias():
+    # A subclass that adds to rnea_batch (a payload) gets the same answer for one row as for a stack.
+    class Heavy(Planar2DoF):
+        def rnea_batch(self, q, v, a):
+            return super().rnea_batch(q, v, a) + 100.0
+
+    arm = Heavy()
+    q, v, tau = np.array([[0.3, 0.5]]), np.array([[1.0, -2.0]]), np.array([[200.0, 50.0]])
+    stack = arm.forward_dynamics_batch(np.vstack([q, q]), np.vstack([v, v]), np.vstack([tau, tau]))
+    np.testing.assert_allclose(arm.forward_dynamics_batch(q, v, tau)[0], stack[0], rtol=1e-13)
+    # and a state gone to infinity gives non-finite accelerations (a replay's divergence, which
+    # simulate detects under np.errstate), not math's ValueError
+    with np.errstate(all="ignore"):
+        assert not np.isfinite(Planar2DoF().forward_dynamics_batch(np.array([[np.inf, 0.0]]), v, tau)).all()
+
 @pytest.mark.parametrize("call, match", [
     (lambda r: r.rnea([0.1, 0.2, 9.0], [0, 0], [0, 0]), r"q must have shape \(2,\)"),
     (lambda r: r.mass_matrix([0.1]), r"shape \(2,\)"),

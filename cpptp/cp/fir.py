@@ -198,9 +198,12 @@ def filtered_profile(robot: Robot, path: Path, pd: PathDynamics, dp: Trajectory,
         if tightened:
             again = resolve(scale)
             if not isinstance(again, Trajectory):
-                status, why = again
-                return FilteredProfile(status, f"{message}; with those limits tightened the DP found no motion: "
-                                       f"{why}", None, float("nan"), window, rounds, time.perf_counter() - started)
+                # the problem has a motion (the DP's, and this averaged one that passes a limit): say which
+                # limit it passes, with that motion to look at, rather than the tightened DP's infeasibility
+                _, why = again
+                return FilteredProfile(Status.LIMITS_EXCEEDED, f"{message}; with those limits tightened the DP "
+                                       f"found no motion ({why})", result.trajectory, result.duration, window,
+                                       rounds, time.perf_counter() - started)
             profile = again.sampler      # type: ignore[assignment]
     assert result is not None
     return FilteredProfile(Status.LIMITS_EXCEEDED, message, result.trajectory, result.duration, result.window,

@@ -40,21 +40,32 @@ Span = Callable[[float], tuple[float, float]]
 Resolve = Callable[[dict[str, NDArray[np.float64]]], "Trajectory | tuple[Status, str]"]
 
 
-def _rate_window(pd: PathDynamics, limits: JointLimits, step: NDArray[np.float64]) -> float:
-    """The time, s, that steps ``step`` (K, 1) of ``s̈`` take as ``q' Δs̈`` at the jerk limit and
-    ``a Δs̈`` at the torque-rate limit (at least 1 µs)."""
+def _on_grid(pd: PathDynamics, s: NDArray[np.float64]) -> tuple[NDArray[np.float64], NDArray[np.float64]]:
+    """``q'`` and ``a`` (each (K, n)) at the grid ``s`` (K,) of a profile: ``pd``'s own where the grids are one,
+    else interpolated linearly (a DP solved again with tightened limits may have refined its grid)."""
+    if pd.s.shape == s.shape and np.array_equal(pd.s, s):
+        return pd.dq, pd.a
+    i = np.clip(np.searchsorted(pd.s, s, side="right") - 1, 0, pd.s.size - 2)
+    f = ((s - pd.s[i]) / (pd.s[i + 1] - pd.s[i]))[:, None]
+    return pd.dq[i] * (1.0 - f) + pd.dq[i + 1] * f, pd.a[i] * (1.0 - f) + pd.a[i + 1] * f
+
+
+def _rate_window(pd: PathDynamics, limits: JointLimits, profile: ProfileSampler, step: NDArray[np.float64]) -> float:
+    """The time, s, that steps ``step`` (K, 1) of ``s̈`` at ``profile``'s grid points take as ``q' Δs̈`` at the
+    jerk limit and ``a Δs̈`` at the torque-rate limit (at least 1 µs)."""
+    dq, a = _on_grid(pd, profile.s)
     window = 1e-6
     if limits.max_joint_jerk is not None:
-        window = max(window, float(np.max(np.abs(pd.dq) * step / limits.max_joint_jerk)))
+        window = max(window, float(np.max(np.abs(dq) * step / limits.max_joint_jerk)))
     if limits.max_torque_rate is not None:
-        window = max(window, float(np.max(np.abs(pd.a) * step / limits.max_torque_rate)))
+        window = max(window, float(np.max(np.abs(a) * step / limits.max_torque_rate)))
     return window
 
 
 def initial_window(pd: PathDynamics, limits: JointLimits, profile: ProfileSampler) -> float:
     """A first window, s: the time the largest step of the DP's ``q̈`` (and torque) takes at the rate limits."""
     u = np.concatenate([[0.0], profile.u, [0.0]])
-    return _rate_window(pd, limits, np.abs(np.diff(u))[:, None])
+    return _rate_window(pd, limits, profile, np.abs(np.diff(u))[:, None])
 
 
 #: A step of the DP's ``s̈`` at least this fraction of its largest step starts a phase (:func:`short_phase`).
@@ -76,7 +87,7 @@ def short_phase(profile: ProfileSampler, window: float) -> bool:
 def ramp_window(pd: PathDynamics, limits: JointLimits, profile: ProfileSampler) -> float:
     """The window a ramp of the DP's largest ``q̈ = q' s̈`` (and ``a s̈``) from zero takes at the rate limits, s:
     the window a profile whose phases each last longer than it needs."""
-    return _rate_window(pd, limits, np.abs(np.append(profile.u, profile.u[-1]))[:, None])
+    return _rate_window(pd, limits, profile, np.abs(np.append(profile.u, profile.u[-1]))[:, None])
 
 
 def choose_window(robot: Robot, path: Path, tables: RateTables, profile: ProfileSampler, window: float,
@@ -161,10 +172,13 @@ def slower_phases(robot: Robot, path: Path, pd: PathDynamics, tables: RateTables
         return (found.duration, found) if ratio <= 1.0 else (np.inf, None)
 
     for keys in (("acceleration", "torque"), ("speed",)) * SWEEPS:
-        def trial(sigma: float) -> dict[str, NDArray[np.float64]]:
-            out = dict(best_scale)
+        base = dict(best_scale)    # the sweep's own: best_scale changes at its end, the trials must not
+
+        def trial(sigma: float, keys: tuple[str, ...] = keys, base: dict[str, NDArray[np.float64]] = base
+                  ) -> dict[str, NDArray[np.float64]]:
+            out = dict(base)
             for key in keys:
-                out[key] = best_scale[key] * sigma
+                out[key] = base[key] * sigma
             return out
 
         lo, hi = np.log(SMALLEST_SCALE), 0.0
@@ -173,7 +187,8 @@ def slower_phases(robot: Robot, path: Path, pd: PathDynamics, tables: RateTables
         fa, sa = duration(trial(float(np.exp(a))))
         fb, sb = duration(trial(float(np.exp(b))))
         for _ in range(SCALE_STEPS):
-            if fa <= fb:
+            # both infeasible says nothing of the side: go up, towards σ = 1, which the DP solved
+            if fa < fb or (fa == fb and np.isfinite(fa)):
                 hi, b, fb, sb = b, a, fa, sa
                 a = hi - golden * (hi - lo)
                 fa, sa = duration(trial(float(np.exp(a))))

@@ -281,6 +281,13 @@ class IntervalCheck:
         self._speed_mid = middle.speed_rows()[0]
         self.margin_speed = np.zeros((n_grid, self._speed.shape[1]))
 
+
+    def dense_spans(self) -> NDArray[np.float64] | None:
+        """The spans ``[s_i, s_i+1]`` (m, 2) of the intervals with the dense check, None where none has it."""
+        if self._dense is None or self._dense[0].size == 0:
+            return None
+        s, dense = self.grid.s, self._dense[0]
+        return np.column_stack([s[dense], s[dense + 1]])
     def bounds(self) -> tuple[NDArray[np.float64], NDArray[np.float64], NDArray[np.float64]]:
         """Row bounds and speed cap with the margins: ``lo, hi`` (N+1, R) and ``xcap`` (N+1,)."""
         lo = np.ascontiguousarray(self.lo[None, :] + self.margin_lo)

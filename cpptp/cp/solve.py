@@ -317,20 +317,36 @@ class _Projector:
                                 self.tool_limits)
 
 
-def _interval_check(project_s: _Projector, path: Path, pd: PathDynamics) -> tuple[PathDynamics, IntervalCheck]:
+def _interval_check(project_s: _Projector, path: Path, pd: PathDynamics,
+                    dense_spans: NDArray[np.float64] | None = None) -> tuple[PathDynamics, IntervalCheck]:
     """The check between grid points, on ``pd``'s grid or, where the path varies faster than that
-    grid resolves (:func:`~cpptp.cp.intervals.resolved_grid`), on a grid refined there."""
+    grid resolves (:func:`~cpptp.cp.intervals.resolved_grid`), on a grid refined there.
+
+    ``dense_spans`` (m, 2): spans of ``s`` that an earlier grid refined, whose
+    intervals keep the dense check on this (halved) grid, where
+    :func:`~cpptp.cp.intervals.resolved_grid` finds nothing left to refine.
+    """
     middle = project_s(midpoints(pd.s))
     refined = resolved_grid(path, pd, middle)
-    if refined is None:
+    if refined is None and dense_spans is None:
         return pd, IntervalCheck(pd, middle)
+    if refined is None:
+        refined = pd.s
     given = np.isin(refined, pd.s)
     # the intervals of the refined part of the grid (an end is a new point) get the dense check
-    dense = np.flatnonzero(~(given[:-1] & given[1:]))
+    inside = np.zeros(refined.size - 1, dtype=bool)
+    if dense_spans is not None:
+        centre = midpoints(refined)
+        inside = np.any((centre[:, None] > dense_spans[None, :, 0]) & (centre[:, None] < dense_spans[None, :, 1]),
+                        axis=1)
+    dense = np.flatnonzero(~(given[:-1] & given[1:]) | inside)
+    if dense.size == 0:
+        return pd, IntervalCheck(pd, middle)
     theta = np.linspace(0.0, 1.0, 2 * DENSE_SUBINTERVALS + 1)
     sub_s = (refined[dense, None] + theta[None, :] * np.diff(refined)[dense, None]).ravel()
-    pd = project_s(refined)
-    return pd, IntervalCheck(pd, project_s(midpoints(refined)), (dense, project_s(sub_s)))
+    if refined is not pd.s:       # new points: the grid and its midpoints projected again
+        pd, middle = project_s(refined), project_s(midpoints(refined))
+    return pd, IntervalCheck(pd, middle, (dense, project_s(sub_s)))
 
 
 def _with_interval_check(project_s: _Projector, path: Path, pd: PathDynamics, check: IntervalCheck,
@@ -353,7 +369,7 @@ def _with_interval_check(project_s: _Projector, path: Path, pd: PathDynamics, ch
         grid = check.halved_where_tightened(profile.fail_s if profile.status is Status.INFEASIBLE_END else None)
         if grid is None:
             break
-        pd, check = _interval_check(project_s, path, project_s(grid))
+        pd, check = _interval_check(project_s, path, project_s(grid), check.dense_spans())
     return _Rounds(rounds.profile, evaluations, rounds.rounds, rounds.interior_ratio, pd)
 
 

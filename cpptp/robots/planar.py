@@ -167,7 +167,11 @@ class Planar2DoF(Robot):
     def forward_dynamics_batch(self, q: ArrayLike, v: ArrayLike, tau: ArrayLike) -> NDArray[np.float64]:
         """Vectorised ``forward_dynamics`` for states of shape ``(K, 2)``: ``M`` inverted in closed form, rad/s²."""
         q, v, tau = (np.asarray(x, dtype=float) for x in (q, v, tau))
-        if q.shape[0] == 1:      # one state, as each RK4 stage of a replay asks: floats, not arrays of one
+        # one state, as each RK4 stage of a replay asks: floats, not arrays of one; only where the
+        # bias below is this class's own (a subclass that adds to rnea_batch, a payload, keeps it)
+        # and finite (math.cos of inf raises where the arrays give nan, which a replay detects)
+        if (q.shape[0] == 1 and type(self).rnea_batch is Planar2DoF.rnea_batch
+                and np.isfinite(q).all() and np.isfinite(v).all()):
             return self._forward_dynamics_one(q[0], v[0], tau[0] - self.friction.torque(v[0]))[None]
         rhs = tau - self.rnea_batch(q, v, np.zeros_like(q))
         m11, m12, m22 = mass_entries(self, q[:, 1], np)

@@ -36,7 +36,8 @@ def load_kernels(root: Path, alias: str):
     try:   # the MVC and the backward sweep have had a module of their own since issue 15
         sweeps = importlib.import_module(alias + ".cp.controllable_sets")
         kernels = types.SimpleNamespace(**{**vars(kernels), "maximum_velocity_curve": sweeps.maximum_velocity_curve,
-                                           "controllable_sets": sweeps.controllable_sets})
+                                           "controllable_sets": sweeps.controllable_sets,
+                                           "rest_intervals": getattr(sweeps, "rest_intervals", None)})
     except ModuleNotFoundError:
         pass
     try:
@@ -66,15 +67,20 @@ def time_optimal(modules, A, B, C, D, lo, hi, s, xcap):
         mvc = k.maximum_velocity_curve(A, B, C, D, lo, hi, xcap)
     t1 = time.perf_counter()
     none = (np.zeros(0), np.zeros(0), np.zeros(0, dtype=np.bool_))
+    # since the sweep hands the forward pass the intervals its tops reach (top_next), both take one more array
+    # and the intervals on which holding still is admissible (rest_intervals) to the sweep
+    new = k.controllable_sets.py_func.__code__.co_argcount == 13
+    top = (np.empty((2, s.size)),) if new else ()
     if writes:
         k_lo, k_hi, work = np.empty(s.size), np.empty(s.size), np.empty(k.WORK_SHAPE)
-        k.controllable_sets(*rows, s, mvc, 0.0, *none, k_lo, k_hi, work)
+        rests = (k.rest_intervals(*rows),) if new else ()
+        k.controllable_sets(*rows, s, mvc, 0.0, *none, k_lo, k_hi, *top, *rests, work)
     else:
         k_lo, k_hi, _ = k.controllable_sets(A, B, C, D, lo, hi, s, mvc, 0.0, *none)
     t2 = time.perf_counter()
     if writes:
         x = np.empty(s.size)
-        v.forward_pass(*rows, np.ones(1), 0, s, k_lo, k_hi, None, 0, 0.0, 0.0, 1e-8, x, work)
+        v.forward_pass(*rows, np.ones(1), 0, s, k_lo, k_hi, *top, None, 0, 0.0, 0.0, 1e-8, x, work)
     elif hasattr(k, "time_optimal_forward_pass"):
         x = k.time_optimal_forward_pass(A, B, C, D, lo, hi, s, k_lo, k_hi, 0.0)[0]
     else:

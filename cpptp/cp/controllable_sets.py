@@ -11,8 +11,8 @@ from typing import TYPE_CHECKING
 
 import numpy as np
 
-from .kernels import (_BISECTION_RTOL, _BISECTION_STEPS, _HALVING_STEPS, _TINY_X, _ZERO_X_RTOL, _entry,
-                      _larger, _left_u_interval, _smaller, _step, transition_interval)
+from .kernels import (_BISECTION_RTOL, _BISECTION_STEPS, _HALVING_STEPS, _TINY_X, _ZERO_X_RTOL, LOWER, ROW_C,
+                      ROW_D, UPPER, _entry, _larger, _left_u_interval, _smaller, _step, transition_interval)
 
 if TYPE_CHECKING:
     from numpy.typing import NDArray
@@ -20,6 +20,22 @@ if TYPE_CHECKING:
 #: Relative step inside a controllable set's top found by bisection (far above the
 #: bisection's own 1e-13 and the ulp, far below any duration the tests resolve).
 _PINCH_RTOL = 1e-12
+
+
+def rest_intervals(rows: NDArray[np.float64], bounds: NDArray[np.float64]) -> NDArray[np.bool_]:
+    """Intervals on which holding still is admissible, shape (N+1,) (the last entry False).
+
+    ``i`` is flagged where every row's ``C`` (its value at ``x = 0, u = 0``: gravity
+    and the Coulomb term) lies within its bounds at ``s_i`` and ``s_{i+1}`` and no
+    row at ``s_{i+1}`` has a viscous term (``D``): :func:`controllable_sets` then
+    knows that ``x_i = 0`` can enter a ``K_{i+1}`` that holds 0.
+    """
+    c = rows[ROW_C]
+    still = np.all((bounds[LOWER] <= c) & (c <= bounds[UPPER]), axis=1)
+    inviscid = ~np.any(rows[ROW_D] != 0.0, axis=1)
+    out = np.zeros(c.shape[0], dtype=np.bool_)
+    out[:-1] = still[:-1] & still[1:] & inviscid[1:]
+    return out
 
 
 @_entry
@@ -150,16 +166,22 @@ def _halving_scan(rows: NDArray[np.float64], bounds: NDArray[np.float64], s: NDA
 def controllable_sets(rows: NDArray[np.float64], bounds: NDArray[np.float64], s: NDArray[np.float64],
                       mvc: NDArray[np.float64], x_end: float, prev_lo: NDArray[np.float64],
                       prev_hi: NDArray[np.float64], unchanged: NDArray[np.bool_], k_lo: NDArray[np.float64],
-                      k_hi: NDArray[np.float64], work: NDArray[np.float64]) -> int:
+                      k_hi: NDArray[np.float64], top_next: NDArray[np.float64], rests: NDArray[np.bool_],
+                      work: NDArray[np.float64]) -> int:
     """Backward sweep into ``k_lo, k_hi`` (N+1,): ``K_i = [k_lo[i], k_hi[i]]``, the x that can reach ``x_end``.
 
     ``prev_lo, prev_hi`` (N+1,) are the sets of an earlier sweep on the same rows
     and ``unchanged`` (N+1,) flags the grid points whose bounds and MVC are the
     same as then: ``K_i`` depends only on those at ``i, i+1`` and on ``K_{i+1}``,
     so where all of them are unchanged the earlier ``K_i`` is reused exactly.
-    Pass empty arrays for a sweep from scratch.  ``work``: scratch of
-    :data:`WORK_SHAPE`.  Returns ``fail = -1`` on success, else the first
-    (largest) index whose set is empty (-1 in ``k_lo, k_hi`` from there down).
+    Pass empty arrays for a sweep from scratch.  ``top_next`` (2, N+1) receives
+    ``transition_interval(i, k_hi[i], k_lo[i+1], k_hi[i+1])`` where the sweep
+    evaluated it (the interval the top of ``K_i`` reaches in ``K_{i+1}``), else
+    the empty ``(1, 0)``: the forward pass, which rides the top of the sets on
+    most of a path, takes it from there (:func:`cpptp.cp.value_kernels.forward_pass`).
+    ``work``: scratch of :data:`WORK_SHAPE`.  Returns ``fail = -1`` on success,
+    else the first (largest) index whose set is empty (-1 in ``k_lo, k_hi`` from
+    there down).
 
     The top of ``K_i``: the MVC if it can enter ``K_{i+1}``; else the highest
     backward candidate (:func:`_backward_candidate`), else the first point of
@@ -168,12 +190,25 @@ def controllable_sets(rows: NDArray[np.float64], bounds: NDArray[np.float64], s:
     enter, else a bisection between 0 and the top.  The steps are inlined at
     Numba's IR level (``_step``); a step that itself called another step
     would cost the first run more compilation.
+
+    ``rests`` (N+1,) flags the intervals ``i`` on which holding still is
+    admissible (:func:`rest_intervals`): there ``x_i = 0`` enters ``K_{i+1}``
+    where ``0 ∈ K_{i+1}``, and the sweep sets ``k_lo[i] = 0`` without
+    evaluating the transition.  ``u = 0, x_{i+1} = 0`` is admissible, and
+    :func:`~cpptp.cp.kernels.transition_interval` finds it too, in floating
+    point: at ``x = 0`` the left end's ``u`` interval holds 0 exactly (each
+    bound minus ``C`` keeps its sign), and each right-end row is ``α w² + C``
+    on ``[0, w1]`` (no viscous term), whose piece starts at ``w = 0`` (its
+    value there is ``C``, inside the bounds; rounding keeps ``α w² + C`` on
+    the side of ``C`` that the sign of ``α`` says), so the set is never empty.
     """
     n_grid = rows.shape[1]
     for i in range(n_grid):
         # not np.full: that would compile an implementation of its own on a first run
         k_lo[i] = -1.0
         k_hi[i] = -1.0
+        top_next[0, i] = 1.0
+        top_next[1, i] = 0.0
     k_lo[n_grid - 1] = x_end
     k_hi[n_grid - 1] = x_end
     reuse = prev_lo.size == n_grid
@@ -191,6 +226,8 @@ def controllable_sets(rows: NDArray[np.float64], bounds: NDArray[np.float64], s:
         y0, y1 = transition_interval(rows, bounds, s, i, x_cap, n_lo, n_hi, work)
         if y0 <= y1:
             top = x_cap
+            top_next[0, i] = y0
+            top_next[1, i] = y1
         else:
             upper = x_cap
             found = _backward_candidate(rows, bounds, s, i, x_cap, n_lo, n_hi, work)
@@ -206,7 +243,12 @@ def controllable_sets(rows: NDArray[np.float64], bounds: NDArray[np.float64], s:
             y0, y1 = transition_interval(rows, bounds, s, i, inside, n_lo, n_hi, work)
             if y0 <= y1:
                 top = inside
+                top_next[0, i] = y0
+                top_next[1, i] = y1
         k_hi[i] = top
+        if rests[i] and n_lo == 0.0 and n_hi >= 0.0:
+            k_lo[i] = 0.0
+            continue
         y0, y1 = transition_interval(rows, bounds, s, i, 0.0, n_lo, n_hi, work)
         k_lo[i] = 0.0 if y0 <= y1 else _bisect(rows, bounds, s, i, top, 0.0, n_lo, n_hi, work)
     return -1

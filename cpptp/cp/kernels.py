@@ -185,12 +185,15 @@ def _root_in(alpha: float, beta: float, gamma: float, level: float, w0: float, w
 
 
 @_helper
-def _monotone_piece(alpha: float, beta: float, gamma: float, lo: float, hi: float, w0: float, w1: float,
-                    work: NDArray[np.float64], count: int | np.int64) -> int | np.int64:
-    """Append ``{w in [w0, w1] : lo <= p(w) <= hi}`` (p monotone there) to the row's pieces in ``work``.
+def _monotone_piece(alpha: float, beta: float, gamma: float, lo: float, hi: float, w0: float,
+                    w1: float) -> tuple[bool, float, float]:
+    """``{w in [w0, w1] : lo <= p(w) <= hi}`` (p monotone there): returns ``(found, a, b)``, the piece ``[a, b]``.
 
     ``p(w) = (α w + β) w + γ``, written out rather than called: every call is
-    compiled code of its own.
+    compiled code of its own.  Scalars only, in and out: an array argument
+    (the caller's ``work``) costs a helper that is not inlined an atomic
+    reference-count increment and decrement per call, which took half of a
+    UR5 transition's time (benchmarks/RESULTS.md, "The DP's solve step").
     """
     p0 = (alpha * w0 + beta) * w0 + gamma
     p1 = (alpha * w1 + beta) * w1 + gamma
@@ -198,7 +201,7 @@ def _monotone_piece(alpha: float, beta: float, gamma: float, lo: float, hi: floa
     pmin = p0 if increasing else p1
     pmax = p1 if increasing else p0
     if pmax < lo or pmin > hi:
-        return count
+        return False, w0, w1
     # the bound that the left (right) end can be beyond: lo (hi) where p increases, else hi (lo)
     level_a = lo if increasing else hi
     level_b = hi if increasing else lo
@@ -222,12 +225,8 @@ def _monotone_piece(alpha: float, beta: float, gamma: float, lo: float, hi: floa
     pa = (alpha * a + beta) * a + gamma
     pb = (alpha * b + beta) * b + gamma
     if a > b or pa < lo or pa > hi or pb < lo or pb > hi:
-        return count
-    if count < _MAX_PIECES:
-        work[_ROW_LO, count] = a
-        work[_ROW_HI, count] = b
-        count += 1
-    return count
+        return False, a, b
+    return True, a, b
 
 
 @_helper
@@ -249,11 +248,12 @@ def transition_interval(rows: NDArray[np.float64], bounds: NDArray[np.float64], 
     y_hi = _smaller(x + 2.0 * ds * uhi, y_max)
     if y_lo > y_hi:
         return 1.0, 0.0
-    # rows of work indexed in place, not taken as views: a view is an array (with its reference
-    # counting) for Numba to type, lower and optimise
+    # The admissible set so far: one piece [c_lo, c_hi] in scalars (the common case), or
+    # n_cur > 1 pieces in work.  Rows of work are indexed in place, not taken as views: a view
+    # is an array (with its reference counting) for Numba to type, lower and optimise.
     n_cur = 1
-    work[_CUR_LO, 0] = math.sqrt(y_lo)
-    work[_CUR_HI, 0] = math.sqrt(y_hi)
+    c_lo = math.sqrt(y_lo)
+    c_hi = math.sqrt(y_hi)
     j = i + 1
     k = 1.0 / (2.0 * ds)
     for r in range(rows.shape[2]):
@@ -264,25 +264,64 @@ def transition_interval(rows: NDArray[np.float64], bounds: NDArray[np.float64], 
         gamma = rows[ROW_C, j, r] - rows[ROW_A, j, r] * k * x
         r_lo = bounds[LOWER, j, r]
         r_hi = bounds[UPPER, j, r]
-        w0 = work[_CUR_LO, 0]
-        w1 = work[_CUR_HI, n_cur - 1]
-        n_row: int | np.int64 = np.int64(0)   # not a literal 0, which would compile _monotone_piece twice
+        if n_cur == 1:
+            w0 = c_lo
+            w1 = c_hi
+        else:
+            w0 = work[_CUR_LO, 0]
+            w1 = work[_CUR_HI, n_cur - 1]
+        # the row's pieces [a0, b0] and [a1, b1] (n_row of them)
+        n_row = 0
+        a0 = b0 = a1 = b1 = 0.0
         if alpha == 0.0 and beta == 0.0:
             if r_lo <= gamma <= r_hi:
-                work[_ROW_LO, 0] = w0
-                work[_ROW_HI, 0] = w1
+                a0 = w0
+                b0 = w1
                 n_row = 1
         else:
             wv = -beta / (2.0 * alpha) if alpha != 0.0 else w0
             if alpha != 0.0 and w0 < wv < w1:
-                n_row = _monotone_piece(alpha, beta, gamma, r_lo, r_hi, w0, wv, work, n_row)
-                n_row = _monotone_piece(alpha, beta, gamma, r_lo, r_hi, wv, w1, work, n_row)
-                if n_row == 2 and work[_ROW_HI, 0] >= work[_ROW_LO, 1]:
-                    work[_ROW_HI, 0] = work[_ROW_HI, 1]
+                found, a, b = _monotone_piece(alpha, beta, gamma, r_lo, r_hi, w0, wv)
+                if found:
+                    a0 = a
+                    b0 = b
                     n_row = 1
+                found, a, b = _monotone_piece(alpha, beta, gamma, r_lo, r_hi, wv, w1)
+                if found:
+                    if n_row == 0:
+                        a0 = a
+                        b0 = b
+                        n_row = 1
+                    elif b0 >= a:
+                        b0 = b          # the two pieces touch at the vertex: one
+                    else:
+                        a1 = a
+                        b1 = b
+                        n_row = 2
             else:
-                n_row = _monotone_piece(alpha, beta, gamma, r_lo, r_hi, w0, w1, work, n_row)
+                found, a, b = _monotone_piece(alpha, beta, gamma, r_lo, r_hi, w0, w1)
+                if found:
+                    a0 = a
+                    b0 = b
+                    n_row = 1
+        if n_row == 0:
+            return 1.0, 0.0
+        if n_cur == 1 and n_row == 1:
+            a = _larger(c_lo, a0)
+            b = _smaller(c_hi, b0)
+            if not a <= b:
+                return 1.0, 0.0
+            c_lo = a
+            c_hi = b
+            continue
         # intersect the current pieces with the row's pieces
+        if n_cur == 1:
+            work[_CUR_LO, 0] = c_lo
+            work[_CUR_HI, 0] = c_hi
+        work[_ROW_LO, 0] = a0
+        work[_ROW_HI, 0] = b0
+        work[_ROW_LO, 1] = a1
+        work[_ROW_HI, 1] = b1
         n_new = 0
         for p in range(n_cur):
             for q in range(n_row):
@@ -298,9 +337,15 @@ def transition_interval(rows: NDArray[np.float64], bounds: NDArray[np.float64], 
             work[_CUR_LO, p] = work[_TMP_LO, p]
             work[_CUR_HI, p] = work[_TMP_HI, p]
         n_cur = n_new
+        c_lo = work[_CUR_LO, 0]
+        c_hi = work[_CUR_HI, 0]
     # pieces stay sorted; keep the top one
-    w_lo = work[_CUR_LO, n_cur - 1]
-    w_hi = work[_CUR_HI, n_cur - 1]
+    if n_cur == 1:
+        w_lo = c_lo
+        w_hi = c_hi
+    else:
+        w_lo = work[_CUR_LO, n_cur - 1]
+        w_hi = work[_CUR_HI, n_cur - 1]
     y_a = _larger(w_lo * w_lo, y_lo)
     y_b = _smaller(w_hi * w_hi, y_hi)
     if y_a > y_b:

@@ -74,12 +74,12 @@ def _run_dp(pd: PathDynamics, lo: NDArray[np.float64], hi: NDArray[np.float64], 
     if refusal is not None:
         return refusal.profile(np.full(n_grid, np.nan), mvc, np.full(n_grid, -1.0), np.full(n_grid, -1.0))
     x_end = min(x_end, mvc[-1])
-    k_lo, k_hi, work, fail_i = _controllable_sets(rows, bounds, pd.s, mvc, x_end, lo, hi, earlier)
+    k_lo, k_hi, top_next, work, fail_i = _controllable_sets(rows, bounds, pd.s, mvc, x_end, lo, hi, earlier)
     refusal = _controllable_refusal(pd.s, k_lo, k_hi, fail_i, x_start, start_speed, end_speed)
     if refusal is not None:
         return refusal.profile(np.full(n_grid, np.nan), mvc, k_lo, k_hi)
     x_start = min(max(x_start, k_lo[0]), k_hi[0])
-    x, evaluations, refusal = _forward_pass(pd, rows, bounds, k_lo, k_hi, work, levels, energy_weight,
+    x, evaluations, refusal = _forward_pass(pd, rows, bounds, k_lo, k_hi, top_next, work, levels, energy_weight,
                                             x_start, tolerance)
     if refusal is not None:
         return refusal.profile(np.full(n_grid, np.nan), mvc, k_lo, k_hi, evaluations)
@@ -113,8 +113,10 @@ def _mvc_refusal(pd: PathDynamics, mvc: NDArray[np.float64], x_start: float, x_e
 def _controllable_sets(rows: NDArray[np.float64], bounds: NDArray[np.float64], s: NDArray[np.float64],
                        mvc: NDArray[np.float64], x_end: float, lo: NDArray[np.float64], hi: NDArray[np.float64],
                        earlier: _Profile | None
-                       ) -> tuple[NDArray[np.float64], NDArray[np.float64], NDArray[np.float64], int]:
-    """The backward sweep: ``k_lo, k_hi`` (N+1,), the kernels' scratch and the failing grid point (-1: none).
+                       ) -> tuple[NDArray[np.float64], NDArray[np.float64], NDArray[np.float64], NDArray[np.float64],
+                                  int]:
+    """The backward sweep: ``k_lo, k_hi`` (N+1,), the intervals the sets' tops reach (2, N+1),
+    the kernels' scratch and the failing grid point (-1: none).
 
     Grid points whose rows' bounds and MVC equal those of ``earlier`` keep its sets.
     """
@@ -125,10 +127,12 @@ def _controllable_sets(rows: NDArray[np.float64], bounds: NDArray[np.float64], s
     else:
         unchanged = np.zeros(0, dtype=np.bool_)
         prev_lo = prev_hi = np.zeros(0)
-    k_lo, k_hi, work = np.empty(s.size), np.empty(s.size), np.empty(kernels.WORK_SHAPE)
+    k_lo, k_hi, top_next = np.empty(s.size), np.empty(s.size), np.empty((2, s.size))
+    work = np.empty(kernels.WORK_SHAPE)
+    rests = controllable_sets.rest_intervals(rows, bounds)
     fail_i = controllable_sets.controllable_sets(rows, bounds, s, mvc, x_end, prev_lo, prev_hi, unchanged,
-                                       k_lo, k_hi, work)
-    return k_lo, k_hi, work, fail_i
+                                                 k_lo, k_hi, top_next, rests, work)
+    return k_lo, k_hi, top_next, work, fail_i
 
 
 def _controllable_refusal(s: NDArray[np.float64], k_lo: NDArray[np.float64], k_hi: NDArray[np.float64], fail_i: int,
@@ -148,10 +152,12 @@ def _controllable_refusal(s: NDArray[np.float64], k_lo: NDArray[np.float64], k_h
 
 
 def _forward_pass(pd: PathDynamics, rows: NDArray[np.float64], bounds: NDArray[np.float64],
-                  k_lo: NDArray[np.float64], k_hi: NDArray[np.float64], work: NDArray[np.float64], levels: int,
-                  energy_weight: float, x_start: float, tolerance: float
+                  k_lo: NDArray[np.float64], k_hi: NDArray[np.float64], top_next: NDArray[np.float64],
+                  work: NDArray[np.float64], levels: int, energy_weight: float, x_start: float, tolerance: float
                   ) -> tuple[NDArray[np.float64], int, _Refusal | None]:
     """Value function (``levels > 0``) and forward pass inside the controllable sets.
+
+    ``top_next`` (2, N+1): the intervals the sets' tops reach, from the backward sweep.
 
     Returns ``x`` (N+1,), 1/s², the value-function evaluations, and the
     refusal where no step was admissible or the profile stops (None: a motion).
@@ -164,7 +170,7 @@ def _forward_pass(pd: PathDynamics, rows: NDArray[np.float64], bounds: NDArray[n
         # value=None: the time-optimal specialisation, which does not compile the value-function code
         value, evaluations = None, 0
     x = np.empty(s.size)
-    code, fail_i, ev = value_kernels.forward_pass(rows, bounds, pd.max_torque, n_torque, s, k_lo, k_hi,
+    code, fail_i, ev = value_kernels.forward_pass(rows, bounds, pd.max_torque, n_torque, s, k_lo, k_hi, top_next,
                                                   value, levels, energy_weight, x_start, tolerance, x, work)
     evaluations = int(evaluations + ev)
     if code != kernels.OK:

@@ -288,8 +288,9 @@ def _lowered(rows: NDArray[np.float64], bounds: NDArray[np.float64], s: NDArray[
 @_entry
 def forward_pass(rows: NDArray[np.float64], bounds: NDArray[np.float64], tau_max: NDArray[np.float64],
                  n_torque: int, s: NDArray[np.float64], k_lo: NDArray[np.float64], k_hi: NDArray[np.float64],
-                 value: NDArray[np.float64] | None, n_levels: int, energy_weight: float, x_start: float, tol: float,
-                 xs: NDArray[np.float64], work: NDArray[np.float64]) -> tuple[int, int, int]:
+                 top_next: NDArray[np.float64], value: NDArray[np.float64] | None, n_levels: int,
+                 energy_weight: float, x_start: float, tol: float, xs: NDArray[np.float64],
+                 work: NDArray[np.float64]) -> tuple[int, int, int]:
     """Forward pass from ``x_start`` repeating the minimisation at the actual x (docs/theory.md §4).
 
     ``value=None`` is the time-optimal pass (``energy_weight == 0``): stage
@@ -306,9 +307,12 @@ def forward_pass(rows: NDArray[np.float64], bounds: NDArray[np.float64], tau_max
     the highest one in ``[y0, y]`` that can (:func:`_lowered`, inlined at
     Numba's IR level: a helper of its own that calls
     :func:`transition_interval` would be one more module for LLVM to optimise
-    with all of it linked in).  The profile goes into ``xs`` (N+1,);
-    ``work``: scratch of :data:`~cpptp.cp.kernels.WORK_SHAPE`.  Returns
-    ``(status, fail_index, evaluations)``.
+    with all of it linked in).  ``top_next`` (2, N+1): the intervals that the
+    tops of the sets reach, as :func:`~cpptp.cp.controllable_sets.controllable_sets`
+    left them; a step to ``x_{i+1} = k_hi[i+1]`` takes the interval from there
+    where it is not empty (the same call, so the same numbers) rather than
+    evaluating it again.  The profile goes into ``xs`` (N+1,); ``work``: scratch of
+    :data:`~cpptp.cp.kernels.WORK_SHAPE`.  Returns ``(status, fail_index, evaluations)``.
     """
     n_grid = rows.shape[1]
     xs[0] = x_start
@@ -335,6 +339,11 @@ def forward_pass(rows: NDArray[np.float64], bounds: NDArray[np.float64], tau_max
         n_lo = k_lo[i + 2]
         n_hi = k_hi[i + 2]
         lowest = y0
+        if y == k_hi[i + 1]:
+            y0 = top_next[0, i + 1]
+            y1 = top_next[1, i + 1]
+            if y0 <= y1:
+                continue
         y0, y1 = transition_interval(rows, bounds, s, i + 1, y, n_lo, n_hi, work)
         if y0 <= y1:
             continue

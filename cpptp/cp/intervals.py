@@ -280,14 +280,16 @@ class IntervalCheck:
         self._speed, self._max_speed = grid.speed_rows()
         self._speed_mid = middle.speed_rows()[0]
         self.margin_speed = np.zeros((n_grid, self._speed.shape[1]))
+        # squared once for every round's bounds
+        self._speed2, self._max_speed2 = self._speed ** 2, self._max_speed ** 2
 
     def bounds(self) -> tuple[NDArray[np.float64], NDArray[np.float64], NDArray[np.float64]]:
         """Row bounds and speed cap with the margins: ``lo, hi`` (N+1, R) and ``xcap`` (N+1,)."""
         lo = np.ascontiguousarray(self.lo[None, :] + self.margin_lo)
         hi = np.ascontiguousarray(self.hi[None, :] - self.margin_hi)
-        vmax2 = np.maximum(self._max_speed ** 2 - self.margin_speed, 0.0)
+        vmax2 = np.maximum(self._max_speed2 - self.margin_speed, 0.0)
         with np.errstate(divide="ignore"):
-            cap = (vmax2 / self._speed ** 2).min(axis=1)
+            cap = (vmax2 / self._speed2).min(axis=1)
         return lo, hi, cap
 
     def check(self, x: NDArray[np.float64], u: NDArray[np.float64]) -> CheckOutcome:
@@ -307,7 +309,7 @@ class IntervalCheck:
         mA, mB, mCs, mD = self._rows_mid
         failed, worst = check_intervals(
             A, B, Cs, D, self._coulomb, mA, mB, mCs, mD, self._coulomb_mid, self.lo, self.hi,
-            self._scale, self._speed, self._speed_mid, self._max_speed ** 2,
+            self._scale, self._speed, self._speed_mid, self._max_speed2,
             np.ascontiguousarray(x, dtype=float), np.ascontiguousarray(u, dtype=float),
             CHECK_SAFETY, TIGHTEN_SAFETY, CHECK_RTOL, self.margin_lo, self.margin_hi, self.margin_speed)
         if self._dense is not None:

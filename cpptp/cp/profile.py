@@ -117,7 +117,9 @@ def assemble(robot: Robot, path: Path, pd: PathDynamics, profile: _Profile, ener
     sd = np.sqrt(x)[:, None]
     dq = pd.dq * np.abs(motion_sign(pd.dq))
     qdd = dq * u_at[:, None] + pd.ddq * x[:, None]
-    trajectory = Trajectory(t, pd.q, dq * sd, qdd, pd.torque(np.arange(s.size), x, u_at),
+    # PathDynamics.torque at every grid point, without its gather of every array by index
+    tau = pd.a * u_at[:, None] + pd.b * x[:, None] + pd.c + pd.viscous * sd + pd.coulomb
+    trajectory = Trajectory(t, pd.q, dq * sd, qdd, tau,
                             source="dp", sampler=sampler, joint_names=robot.joint_names, robot_name=robot.name)
     out.update(message=f"optimal profile found: t_e = {duration:.6g} s", duration=duration,
                cost=cost, u=u, t=t, trajectory=trajectory)

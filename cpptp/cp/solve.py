@@ -56,18 +56,20 @@ BOUNDARY_RTOL = 1e-12
 
 def _run_dp(pd: PathDynamics, lo: NDArray[np.float64], hi: NDArray[np.float64], xcap: NDArray[np.float64],
             levels: int, energy_weight: float, x_start: float, x_end: float, start_speed: float, end_speed: float,
-            tolerance: float, earlier: _Profile | None = None) -> _Profile:
+            tolerance: float, earlier: _Profile | None = None,
+            stacked: NDArray[np.float64] | None = None) -> _Profile:
     """MVC, controllable sets, value function and forward pass on the bounds ``lo, hi`` (N+1, R).
 
     ``xcap`` (N+1,): the path-speed bound ``ṡ²`` of the joint speeds, 1/s²;
     ``x_start, x_end``: the boundary ``ṡ²``, 1/s² (``start_speed, end_speed``
     as given, 1/s, for the messages).  ``earlier``: the profile of a previous
     round on the same rows, whose controllable sets are reused where neither
-    the bounds nor the MVC changed.
+    the bounds nor the MVC changed.  ``stacked``: ``pd``'s rows as
+    :func:`_stacked_rows` gives them, where the caller runs several rounds on them.
     """
     n_grid = pd.s.size
-    A, B, C, D, _, _ = pd.constraint_rows()
-    rows, bounds = kernels.stack_rows(A, B, C, D, lo, hi)
+    rows = _stacked_rows(pd) if stacked is None else stacked
+    bounds = np.ascontiguousarray(np.stack([lo, hi]))
     mvc = np.empty(n_grid)
     controllable_sets.maximum_velocity_curve(rows, bounds, np.minimum(xcap, X_CAP), mvc)
     refusal = _mvc_refusal(pd, mvc, x_start, x_end, start_speed, end_speed)
@@ -84,6 +86,12 @@ def _run_dp(pd: PathDynamics, lo: NDArray[np.float64], hi: NDArray[np.float64], 
     if refusal is not None:
         return refusal.profile(np.full(n_grid, np.nan), mvc, k_lo, k_hi, evaluations)
     return _Profile(Status.OK, "", None, x, mvc, k_lo, k_hi, evaluations, lo, hi)
+
+
+def _stacked_rows(pd: PathDynamics) -> NDArray[np.float64]:
+    """``pd``'s constraint rows stacked for the kernels, (4, N+1, R) (:func:`cpptp.cp.kernels.stack_rows`)."""
+    A, B, C, D, _, _ = pd.constraint_rows()
+    return np.ascontiguousarray(np.stack([A, B, C, D]))
 
 
 def _mvc_refusal(pd: PathDynamics, mvc: NDArray[np.float64], x_start: float, x_end: float, start_speed: float,
@@ -358,9 +366,10 @@ def _margin_rounds(pd: PathDynamics, check: IntervalCheck, settings: Settings) -
     s = pd.s
     profile: _Profile | None = None
     evaluations, interior_ratio = 0, float("nan")
+    stacked = _stacked_rows(pd)       # the rows stay; the rounds tighten their bounds
     for rounds in range(1, MAX_ROUNDS + 1):
         lo, hi, xcap = check.bounds()
-        profile = _run_dp(pd, lo, hi, xcap, *settings.dp_args, earlier=profile)
+        profile = _run_dp(pd, lo, hi, xcap, *settings.dp_args, earlier=profile, stacked=stacked)
         evaluations += profile.evaluations
         if not profile.status.ok:
             if rounds > 1:

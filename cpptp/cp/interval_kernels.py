@@ -50,26 +50,34 @@ def _viscous_sides(p: float, d: float, w_high: float, w_low: float) -> tuple[flo
     return p + d * w_low, p + d * w_high
 
 
+#: Planes of the stacked rows of :func:`check_intervals`: ``A, B, C`` without the Coulomb part,
+#: ``D``, and the Coulomb part.
+_A, _B, _CS, _D, _COULOMB = range(5)
+#: Planes of its stacked limits: each row's lower and upper bound and its scale.
+_LO, _HI, _SCALE = range(3)
+
+
 @_entry
-def check_intervals(A: NDArray[np.float64], B: NDArray[np.float64], Cs: NDArray[np.float64], D: NDArray[np.float64],
-                    coul: NDArray[np.float64], mA: NDArray[np.float64], mB: NDArray[np.float64],
-                    mCs: NDArray[np.float64], mD: NDArray[np.float64], mcoul: NDArray[np.float64],
-                    lo: NDArray[np.float64], hi: NDArray[np.float64], scale: NDArray[np.float64],
+def check_intervals(rows: NDArray[np.float64], rows_mid: NDArray[np.float64], limits: NDArray[np.float64],
                     dq: NDArray[np.float64], dqm: NDArray[np.float64], vmax2: NDArray[np.float64],
                     x: NDArray[np.float64], u: NDArray[np.float64], check_safety: float, tighten_safety: float,
-                    rtol: float, margin_lo: NDArray[np.float64], margin_hi: NDArray[np.float64],
-                    margin_speed: NDArray[np.float64]) -> tuple[int, float]:
+                    rtol: float, margins: NDArray[np.float64], margin_speed: NDArray[np.float64]) -> tuple[int, float]:
     """Check a profile inside every interval and raise the margins where it fails.
 
-    Rows ``A u + B x + Cs + D sqrt(x) + coul`` at the grid points (shape (N+1, R))
-    and at the midpoints (``m*``, shape (N, R)); ``Cs`` without the Coulomb part
-    ``coul``.  Speeds ``x q'²`` against ``vmax2`` (n,) with ``dq`` (N+1, n) and
-    ``dqm`` (N, n).  ``x`` (N+1,), ``u`` (N,) the profile.  Margins (N+1, R) and
-    (N+1, n) are raised in place, never lowered.  Returns ``(failed, worst)``: the
-    number of failing (interval, limit) pairs and the largest estimated ratio.
+    Rows ``A u + B x + Cs + D sqrt(x) + coul`` at the grid points (``rows``,
+    shape (5, N+1, R), planes ``A, B, Cs, D, coul``) and at the midpoints
+    (``rows_mid``, (5, N, R)); ``Cs`` is ``C`` without the Coulomb part
+    ``coul``.  ``limits`` (3, R): each row's lower and upper bound and its scale.
+    Speeds ``x q'²`` against ``vmax2`` (n,) with ``dq`` (N+1, n) and ``dqm``
+    (N, n).  ``x`` (N+1,), ``u`` (N,) the profile.  ``margins`` (2, N+1, R):
+    the lower and upper bounds' margins, and ``margin_speed`` (N+1, n), raised
+    in place, never lowered.  Returns ``(failed, worst)``: the number of
+    failing (interval, limit) pairs and the largest estimated ratio.  (The
+    arrays come stacked: a kernel's CPython wrapper unboxes each array
+    argument, compiled code of its own on a first run.)
     """
     n_int = u.size
-    n_rows = A.shape[1]
+    n_rows = rows.shape[2]
     n_dof = dq.shape[1]
     failed = 0
     worst = 0.0
@@ -87,38 +95,38 @@ def check_intervals(A: NDArray[np.float64], B: NDArray[np.float64], Cs: NDArray[
         tan1 = wm + (x1 - xm) * slope
         chord_m = 0.5 * (w0 + w1)
         for r in range(n_rows):
-            p0 = A[i, r] * uu + B[i, r] * x0 + Cs[i, r]
-            p1 = A[i + 1, r] * uu + B[i + 1, r] * x1 + Cs[i + 1, r]
-            pm = mA[i, r] * uu + mB[i, r] * xm + mCs[i, r]
-            d0 = D[i, r]
-            d1 = D[i + 1, r]
-            dm = mD[i, r]
+            p0 = rows[_A, i, r] * uu + rows[_B, i, r] * x0 + rows[_CS, i, r]
+            p1 = rows[_A, i + 1, r] * uu + rows[_B, i + 1, r] * x1 + rows[_CS, i + 1, r]
+            pm = rows_mid[_A, i, r] * uu + rows_mid[_B, i, r] * xm + rows_mid[_CS, i, r]
+            d0 = rows[_D, i, r]
+            d1 = rows[_D, i + 1, r]
+            dm = rows_mid[_D, i, r]
             true0 = p0 + d0 * w0
             true1 = p1 + d1 * w1
             up0, dn0 = _viscous_sides(p0, d0, tan0, w0)
             up1, dn1 = _viscous_sides(p1, d1, tan1, w1)
             upm, dnm = _viscous_sides(pm, dm, wm, chord_m)
-            r0 = coul[i, r]
-            r1 = coul[i + 1, r]
-            rm = mcoul[i, r]
+            r0 = rows[_COULOMB, i, r]
+            r1 = rows[_COULOMB, i + 1, r]
+            rm = rows_mid[_COULOMB, i, r]
             r_top = _larger(_larger(r0, r1), rm)
             r_bottom = _smaller(_smaller(r0, r1), rm)
             top, bulge_up = _parabola_max(up0, upm, up1, check_safety)
             neg_bottom, bulge_dn = _parabola_max(-dn0, -dnm, -dn1, check_safety)
             high = top + r_top
             low = -neg_bottom + r_bottom
-            worst = _larger(_larger(worst, high / scale[r]), -low / scale[r])
-            slack = rtol * scale[r]
-            if high > hi[r] + slack:
+            worst = _larger(_larger(worst, high / limits[_SCALE, r]), -low / limits[_SCALE, r])
+            slack = rtol * limits[_SCALE, r]
+            if high > limits[_HI, r] + slack:
                 failed += 1
                 extra = tighten_safety * _larger(bulge_up, 0.0)
-                margin_hi[i, r] = _larger(margin_hi[i, r], extra + (up0 - true0) + (r_top - r0))
-                margin_hi[i + 1, r] = _larger(margin_hi[i + 1, r], extra + (up1 - true1) + (r_top - r1))
-            if low < lo[r] - slack:
+                margins[1, i, r] = _larger(margins[1, i, r], extra + (up0 - true0) + (r_top - r0))
+                margins[1, i + 1, r] = _larger(margins[1, i + 1, r], extra + (up1 - true1) + (r_top - r1))
+            if low < limits[_LO, r] - slack:
                 failed += 1
                 extra = tighten_safety * _larger(bulge_dn, 0.0)
-                margin_lo[i, r] = _larger(margin_lo[i, r], extra + (true0 - dn0) + (r0 - r_bottom))
-                margin_lo[i + 1, r] = _larger(margin_lo[i + 1, r], extra + (true1 - dn1) + (r1 - r_bottom))
+                margins[0, i, r] = _larger(margins[0, i, r], extra + (true0 - dn0) + (r0 - r_bottom))
+                margins[0, i + 1, r] = _larger(margins[0, i + 1, r], extra + (true1 - dn1) + (r1 - r_bottom))
         for k in range(n_dof):
             f_top, f_bulge = _parabola_max(x0 * (dq[i, k] * dq[i, k]), xm * (dqm[i, k] * dqm[i, k]),
                                            x1 * (dq[i + 1, k] * dq[i + 1, k]), check_safety)

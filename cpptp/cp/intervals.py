@@ -267,16 +267,19 @@ class IntervalCheck:
         self.grid, self.middle = grid, middle
         self._dense = dense
         A, B, C, D, lo, hi = grid.constraint_rows()
-        self._rows = (A, B, C - grid.coulomb_rows(), D)
-        self._coulomb = grid.coulomb_rows()
+        coulomb = grid.coulomb_rows()
         mA, mB, mC, mD, _, _ = middle.constraint_rows()
-        self._coulomb_mid = middle.coulomb_rows()
-        self._rows_mid = (mA, mB, mC - self._coulomb_mid, mD)
+        coulomb_mid = middle.coulomb_rows()
+        # stacked as check_intervals takes them: A, B, C without the Coulomb part, D, the Coulomb part
+        self._stacked = np.ascontiguousarray(np.stack([A, B, C - coulomb, D, coulomb]))
+        self._stacked_mid = np.ascontiguousarray(np.stack([mA, mB, mC - coulomb_mid, mD, coulomb_mid]))
         self.lo, self.hi = lo, hi
         self._scale = np.maximum(np.abs(lo), np.abs(hi))
+        self._limits = np.ascontiguousarray(np.stack([lo, hi, self._scale]))
         n_grid, n_rows = A.shape
-        self.margin_lo = np.zeros((n_grid, n_rows))
-        self.margin_hi = np.zeros((n_grid, n_rows))
+        # the lower and upper bounds' margins in one array (check_intervals raises both)
+        self._margins = np.zeros((2, n_grid, n_rows))
+        self.margin_lo, self.margin_hi = self._margins[0], self._margins[1]
         self._speed, self._max_speed = grid.speed_rows()
         self._speed_mid = middle.speed_rows()[0]
         self.margin_speed = np.zeros((n_grid, self._speed.shape[1]))
@@ -305,13 +308,10 @@ class IntervalCheck:
         true value at that end plus the Coulomb jump.  Joint speeds: the same
         with ``x q'²`` against ``v_max²``.
         """
-        A, B, Cs, D = self._rows
-        mA, mB, mCs, mD = self._rows_mid
         failed, worst = check_intervals(
-            A, B, Cs, D, self._coulomb, mA, mB, mCs, mD, self._coulomb_mid, self.lo, self.hi,
-            self._scale, self._speed, self._speed_mid, self._max_speed2,
+            self._stacked, self._stacked_mid, self._limits, self._speed, self._speed_mid, self._max_speed2,
             np.ascontiguousarray(x, dtype=float), np.ascontiguousarray(u, dtype=float),
-            CHECK_SAFETY, TIGHTEN_SAFETY, CHECK_RTOL, self.margin_lo, self.margin_hi, self.margin_speed)
+            CHECK_SAFETY, TIGHTEN_SAFETY, CHECK_RTOL, self._margins, self.margin_speed)
         if self._dense is not None:
             more, dense_worst = self._check_dense(np.asarray(x, dtype=float), np.asarray(u, dtype=float))
             failed, worst = failed + more, max(worst, dense_worst)

@@ -61,34 +61,42 @@ BOUNDARY_RTOL = 1e-12
 
 def _run_dp(pd: PathDynamics, lo: NDArray[np.float64], hi: NDArray[np.float64], xcap: NDArray[np.float64],
             levels: int, energy_weight: float, x_start: float, x_end: float, start_speed: float, end_speed: float,
-            tolerance: float, earlier: _Profile | None = None) -> _Profile:
+            tolerance: float, earlier: _Profile | None = None,
+            stacked: NDArray[np.float64] | None = None) -> _Profile:
     """MVC, controllable sets, value function and forward pass on the bounds ``lo, hi`` (N+1, R).
 
     ``xcap`` (N+1,): the path-speed bound ``ṡ²`` of the joint speeds, 1/s²;
     ``x_start, x_end``: the boundary ``ṡ²``, 1/s² (``start_speed, end_speed``
     as given, 1/s, for the messages).  ``earlier``: the profile of a previous
     round on the same rows, whose controllable sets are reused where neither
-    the bounds nor the MVC changed.
+    the bounds nor the MVC changed.  ``stacked``: ``pd``'s rows as
+    :func:`_stacked_rows` gives them, where the caller runs several rounds on them.
     """
     n_grid = pd.s.size
-    A, B, C, D, _, _ = pd.constraint_rows()
-    rows, bounds = kernels.stack_rows(A, B, C, D, lo, hi)
+    rows = _stacked_rows(pd) if stacked is None else stacked
+    bounds = np.ascontiguousarray(np.stack([lo, hi]))
     mvc = np.empty(n_grid)
     controllable_sets.maximum_velocity_curve(rows, bounds, np.minimum(xcap, X_CAP), mvc)
     refusal = _mvc_refusal(pd, mvc, x_start, x_end, start_speed, end_speed)
     if refusal is not None:
         return refusal.profile(np.full(n_grid, np.nan), mvc, np.full(n_grid, -1.0), np.full(n_grid, -1.0))
     x_end = min(x_end, mvc[-1])
-    k_lo, k_hi, work, fail_i = _controllable_sets(rows, bounds, pd.s, mvc, x_end, lo, hi, earlier)
+    k_lo, k_hi, top_next, work, fail_i = _controllable_sets(rows, bounds, pd.s, mvc, x_end, lo, hi, earlier)
     refusal = _controllable_refusal(pd.s, k_lo, k_hi, fail_i, x_start, start_speed, end_speed)
     if refusal is not None:
         return refusal.profile(np.full(n_grid, np.nan), mvc, k_lo, k_hi)
     x_start = min(max(x_start, k_lo[0]), k_hi[0])
-    x, evaluations, refusal = _forward_pass(pd, rows, bounds, k_lo, k_hi, work, levels, energy_weight,
+    x, evaluations, refusal = _forward_pass(pd, rows, bounds, k_lo, k_hi, top_next, work, levels, energy_weight,
                                             x_start, tolerance)
     if refusal is not None:
         return refusal.profile(np.full(n_grid, np.nan), mvc, k_lo, k_hi, evaluations)
     return _Profile(Status.OK, "", None, x, mvc, k_lo, k_hi, evaluations, lo, hi)
+
+
+def _stacked_rows(pd: PathDynamics) -> NDArray[np.float64]:
+    """``pd``'s constraint rows stacked for the kernels, (4, N+1, R) (:func:`cpptp.cp.kernels.stack_rows`)."""
+    A, B, C, D, _, _ = pd.constraint_rows()
+    return np.ascontiguousarray(np.stack([A, B, C, D]))
 
 
 def _mvc_refusal(pd: PathDynamics, mvc: NDArray[np.float64], x_start: float, x_end: float, start_speed: float,
@@ -118,8 +126,10 @@ def _mvc_refusal(pd: PathDynamics, mvc: NDArray[np.float64], x_start: float, x_e
 def _controllable_sets(rows: NDArray[np.float64], bounds: NDArray[np.float64], s: NDArray[np.float64],
                        mvc: NDArray[np.float64], x_end: float, lo: NDArray[np.float64], hi: NDArray[np.float64],
                        earlier: _Profile | None
-                       ) -> tuple[NDArray[np.float64], NDArray[np.float64], NDArray[np.float64], int]:
-    """The backward sweep: ``k_lo, k_hi`` (N+1,), the kernels' scratch and the failing grid point (-1: none).
+                       ) -> tuple[NDArray[np.float64], NDArray[np.float64], NDArray[np.float64], NDArray[np.float64],
+                                  int]:
+    """The backward sweep: ``k_lo, k_hi`` (N+1,), the intervals the sets' tops reach (2, N+1),
+    the kernels' scratch and the failing grid point (-1: none).
 
     Grid points whose rows' bounds and MVC equal those of ``earlier`` keep its sets.
     """
@@ -130,10 +140,12 @@ def _controllable_sets(rows: NDArray[np.float64], bounds: NDArray[np.float64], s
     else:
         unchanged = np.zeros(0, dtype=np.bool_)
         prev_lo = prev_hi = np.zeros(0)
-    k_lo, k_hi, work = np.empty(s.size), np.empty(s.size), np.empty(kernels.WORK_SHAPE)
+    k_lo, k_hi, top_next = np.empty(s.size), np.empty(s.size), np.empty((2, s.size))
+    work = np.empty(kernels.WORK_SHAPE)
+    rests = controllable_sets.rest_intervals(rows, bounds)
     fail_i = controllable_sets.controllable_sets(rows, bounds, s, mvc, x_end, prev_lo, prev_hi, unchanged,
-                                       k_lo, k_hi, work)
-    return k_lo, k_hi, work, fail_i
+                                                 k_lo, k_hi, top_next, rests, work)
+    return k_lo, k_hi, top_next, work, fail_i
 
 
 def _controllable_refusal(s: NDArray[np.float64], k_lo: NDArray[np.float64], k_hi: NDArray[np.float64], fail_i: int,
@@ -153,10 +165,12 @@ def _controllable_refusal(s: NDArray[np.float64], k_lo: NDArray[np.float64], k_h
 
 
 def _forward_pass(pd: PathDynamics, rows: NDArray[np.float64], bounds: NDArray[np.float64],
-                  k_lo: NDArray[np.float64], k_hi: NDArray[np.float64], work: NDArray[np.float64], levels: int,
-                  energy_weight: float, x_start: float, tolerance: float
+                  k_lo: NDArray[np.float64], k_hi: NDArray[np.float64], top_next: NDArray[np.float64],
+                  work: NDArray[np.float64], levels: int, energy_weight: float, x_start: float, tolerance: float
                   ) -> tuple[NDArray[np.float64], int, _Refusal | None]:
     """Value function (``levels > 0``) and forward pass inside the controllable sets.
+
+    ``top_next`` (2, N+1): the intervals the sets' tops reach, from the backward sweep.
 
     Returns ``x`` (N+1,), 1/s², the value-function evaluations, and the
     refusal where no step was admissible or the profile stops (None: a motion).
@@ -169,7 +183,7 @@ def _forward_pass(pd: PathDynamics, rows: NDArray[np.float64], bounds: NDArray[n
         # value=None: the time-optimal specialisation, which does not compile the value-function code
         value, evaluations = None, 0
     x = np.empty(s.size)
-    code, fail_i, ev = value_kernels.forward_pass(rows, bounds, pd.max_torque, n_torque, s, k_lo, k_hi,
+    code, fail_i, ev = value_kernels.forward_pass(rows, bounds, pd.max_torque, n_torque, s, k_lo, k_hi, top_next,
                                                   value, levels, energy_weight, x_start, tolerance, x, work)
     evaluations = int(evaluations + ev)
     if code != kernels.OK:
@@ -378,9 +392,10 @@ def _margin_rounds(pd: PathDynamics, check: IntervalCheck, settings: Settings) -
     s = pd.s
     profile: _Profile | None = None
     evaluations, interior_ratio = 0, float("nan")
+    stacked = _stacked_rows(pd)       # the rows stay; the rounds tighten their bounds
     for rounds in range(1, MAX_ROUNDS + 1):
         lo, hi, xcap = check.bounds()
-        profile = _run_dp(pd, lo, hi, xcap, *settings.dp_args, earlier=profile)
+        profile = _run_dp(pd, lo, hi, xcap, *settings.dp_args, earlier=profile, stacked=stacked)
         evaluations += profile.evaluations
         if not profile.status.ok:
             if rounds > 1:

@@ -300,3 +300,15 @@ def test_a_subclass_with_its_own_inverse_dynamics_is_projected_from_it():
     # the rest of the tree: the compiled terms where the class declares no dynamics of its own
     for x_, y_ in zip(rigid_path_terms_rows(base, q, dq, ddq), base.rigid_path_terms(q, dq, ddq)):
         np.testing.assert_array_equal(x_, y_)
+
+
+@pytest.mark.parametrize("shapes, name", [(((5, 6), (5, 6), (4, 6)), "ddq"), (((5, 6), (5, 7), (5, 6)), "dq"),
+                                          (((6,), (6,), (6,)), "q")])
+def test_rigid_path_terms_refuses_arrays_of_other_shapes(shapes, name):
+    # The compiled pass reads rows and columns without bounds checks: a wrong shape is refused first.
+    from cpptp.errors import CpptpValueError
+
+    robot = load("ur5")
+    q, dq, ddq = (np.zeros(shape) for shape in shapes)
+    with pytest.raises(CpptpValueError, match=rf"^{name} must have shape"):
+        robot.rigid_path_terms(q, dq, ddq)

@@ -125,11 +125,7 @@ class PinocchioRobot(Robot):
 
         One Pinocchio call per row with the shape checks done once for the stack.
         """
-        q, v, a = (np.ascontiguousarray(x, dtype=float) for x in (q, v, a))
-        n = self.model.nv
-        for name, arr in (("q", q), ("v", v), ("a", a)):
-            if arr.ndim != 2 or arr.shape[1] != n or arr.shape[0] != q.shape[0]:
-                raise CpptpValueError(f"{name} must have shape ({q.shape[0]}, {n}), got shape {arr.shape}")
+        q, v, a = self._stacked(("q", q), ("v", v), ("a", a))
         rnea, model, data = self._pin_mod.rnea, self.model, self.data
         out = np.empty_like(q)
         for k in range(q.shape[0]):
@@ -150,7 +146,17 @@ class PinocchioRobot(Robot):
         round-off (``tests/test_compiled_projection.py``).  The tree is read
         from ``model`` once: change the model, build a new robot.
         """
-        return self.rigid_tree.path_terms(q, dq, ddq)
+        # checked here: the compiled pass reads rows and columns without bounds checks
+        return self.rigid_tree.path_terms(*self._stacked(("q", q), ("dq", dq), ("ddq", ddq)))
+
+    def _stacked(self, *arrays: tuple[str, ArrayLike]) -> list[NDArray[np.float64]]:
+        """The named arrays as contiguous floats, each of the first one's shape ``(K, n_dof)`` or refused."""
+        out = [np.ascontiguousarray(x, dtype=float) for _, x in arrays]
+        n, rows = self.model.nv, out[0].shape[0] if out[0].ndim else 0
+        for (name, _), arr in zip(arrays, out):
+            if arr.ndim != 2 or arr.shape[1] != n or arr.shape[0] != rows:
+                raise CpptpValueError(f"{name} must have shape ({rows}, {n}), got shape {arr.shape}")
+        return out
 
     def forward_dynamics_batch(self, q: ArrayLike, v: ArrayLike, tau: ArrayLike) -> NDArray[np.float64]:
         """``forward_dynamics`` for stacked states of shape ``(K, n_dof)`` by Pinocchio's ABA; returns ``(K, n_dof)``.

@@ -13,7 +13,7 @@ from . import validation as check
 from .keywords import checked_keywords
 from .memory import memory_guard
 from .errors import CpptpValueError
-from .robots.base import check_robot, forward_dynamics_rows
+from .robots.base import check_robot, forward_dynamics_of
 from .runge_kutta import STEP_COUNT_SLACK, rk4_step
 from .status import Status
 
@@ -260,12 +260,13 @@ def _integrate(robot: Robot, x0: NDArray[np.float64], times: NDArray[np.float64]
     states from that step on are not set.
     """
     n = robot.n_dof
+    accelerations = forward_dynamics_of(robot)
 
     def f(x: NDArray[np.float64], torque: NDArray[np.float64]) -> NDArray[np.float64]:
         # one row through the robot's batch, which skips the per-call input checks
         # of forward_dynamics (a third of a replay's time on the seed arm)
         q, v = x[None, :n], x[None, n:]
-        return np.concatenate([x[n:], forward_dynamics_rows(robot, q, v, torque[None])[0]])
+        return np.concatenate([x[n:], accelerations(q, v, torque[None])[0]])
 
     x = x0
     out = np.empty((times.size, 2 * n))

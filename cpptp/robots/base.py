@@ -13,7 +13,7 @@ Dynamics (docs/theory.md eq. 1)::
 from __future__ import annotations
 
 from abc import ABC, abstractmethod
-from collections.abc import Iterable
+from collections.abc import Callable, Iterable
 from dataclasses import dataclass, field
 from typing import TYPE_CHECKING, Protocol, cast
 
@@ -400,13 +400,23 @@ def forward_dynamics_rows(robot: ForwardDynamics, q: NDArray[np.float64], v: NDA
     ``forward_dynamics``, so that every replay follows the dynamics the robot
     declares, as :func:`cpptp.simulate` does.
     """
+    return forward_dynamics_of(robot)(q, v, tau)
+
+
+def forward_dynamics_of(robot: ForwardDynamics) -> Callable[[NDArray[np.float64], NDArray[np.float64],
+                                                          NDArray[np.float64]], NDArray[np.float64]]:
+    """The function :func:`forward_dynamics_rows` calls for ``robot``, chosen once (a replay calls it per stage)."""
     cls = type(robot)
     scalar_owner = _defining_class(cls, "forward_dynamics")
     batch_owner = _defining_class(cls, "forward_dynamics_batch")
     if batch_owner is not None and scalar_owner is not None and issubclass(batch_owner, scalar_owner):
         # the class defines forward_dynamics_batch (batch_owner is one of its bases)
-        return cast("_BatchForwardDynamics", robot).forward_dynamics_batch(q, v, tau)
-    return np.array([robot.forward_dynamics(qi, vi, ti) for qi, vi, ti in zip(q, v, tau)]).reshape(np.shape(q))
+        return cast("_BatchForwardDynamics", robot).forward_dynamics_batch
+
+    def row_by_row(q: NDArray[np.float64], v: NDArray[np.float64], tau: NDArray[np.float64]) -> NDArray[np.float64]:
+        return np.array([robot.forward_dynamics(qi, vi, ti) for qi, vi, ti in zip(q, v, tau)]).reshape(np.shape(q))
+
+    return row_by_row
 
 
 def rigid_path_terms_rows(robot: Robot, q: NDArray[np.float64], dq: NDArray[np.float64],

@@ -10,7 +10,7 @@ from numpy.typing import ArrayLike, NDArray
 from ..keywords import checked_keywords
 from ..samplers import Samples
 from ..trajectory import Trajectory
-from .projection import PathDynamics, motion_sign
+from .projection import PathDynamics, motion_sign, path_motion
 
 if TYPE_CHECKING:
     from ..paths.base import Path
@@ -57,13 +57,7 @@ class ProfileSampler:
         return s, sd, acc
 
     def sample(self, times: ArrayLike) -> Samples:
-        s, sd, sdd = self.path_state(times)
-        q, dq, ddq = self.path.evaluate(s)
-        dq = dq * np.abs(motion_sign(dq))   # joints standing still get exactly zero speed
-        qd = dq * sd[:, None]
-        qdd = dq * sdd[:, None] + ddq * (sd * sd)[:, None]
-        tau = self.robot.rnea_batch(q, qd, qdd)
-        return q, qd, qdd, tau
+        return path_motion(self.robot, self.path, *self.path_state(times))
 
 
 def interval_accelerations(s: NDArray[np.float64], x: NDArray[np.float64]) -> NDArray[np.float64]:

@@ -1013,6 +1013,14 @@ CASES = [
     ("sampler torque_rates shape", lambda c: ocp.HeldControlSampler(c.arm, [0.0, 1.0], np.zeros((2, 4)),
                                                                    np.zeros((1, 2)), torque_rates=np.zeros(2)),
      CpptpValueError, ["torque_rates", "(1, 2)", "(2,)"]),
+    # -- review: the moving average's sampler (cpptp.cp.FilteredProfileSampler) --
+    ("filtered sampler window zero", lambda c: cp.FilteredProfileSampler(
+        c.arm, c.trajectory.sampler.path, c.trajectory.sampler, 0.0), CpptpValueError, ["window", "0"]),
+    ("filtered sampler window nan", lambda c: cp.FilteredProfileSampler(
+        c.arm, c.trajectory.sampler.path, c.trajectory.sampler, NAN), CpptpValueError, ["window", "nan"]),
+    ("filtered sampler profile a trajectory", lambda c: cp.FilteredProfileSampler(
+        c.arm, c.trajectory.sampler.path, c.trajectory, 0.01), CpptpValueError,
+     ["profile", "cpptp.cp.ProfileSampler"]),
 ]
 
 

@@ -12,6 +12,8 @@ from typing import TYPE_CHECKING
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
+from .. import validation as check
+from ..errors import CpptpValueError
 from ..keywords import checked_keywords
 from ..samplers import Samples
 from .projection import PathDynamics, path_motion
@@ -49,7 +51,13 @@ class FilteredProfileSampler:
     """
 
     def __init__(self, robot: Robot, path: Path, profile: ProfileSampler, window: float) -> None:
-        self.robot, self.path, self.profile, self.window = robot, path, profile, float(window)
+        from .profile import ProfileSampler
+
+        if not isinstance(profile, ProfileSampler):
+            raise CpptpValueError(f"profile = {check.describe(profile)} must be a cpptp.cp.ProfileSampler "
+                                  f"(a DP result's trajectory.sampler)")
+        self.robot, self.path, self.profile = robot, path, profile
+        self.window = check.positive("window", window, unit="s")
         t, s, u = profile.t, profile.s, profile.u
         self._t, self._s, self._v, self._u = t, s, np.sqrt(profile.x), u
         self._T = float(t[-1])

@@ -132,24 +132,35 @@ def test_no_numerical_failure_on_the_resampled_ocp_path(arm, ocp_paths, grid):
     assert solve(arm, path, DPOptions(grid=grid, enforcement=GRID_ONLY)).ok
     res = solve(arm, path, DPOptions(grid=grid))
     assert res.status is Status.OK, res.message
-    if grid >= 10000:       # where the grid resolves the path's features (docs/cp.md)
-        audit = res.trajectory.audit(arm, dt=1e-4)
-        assert audit.ok, str(audit)
+    audit = res.trajectory.audit(arm, dt=1e-4)
+    assert audit.ok, str(audit)
+
+
+@pytest.mark.slow
+@pytest.mark.parametrize("name", ["default", "best"])
+@pytest.mark.parametrize("grid", [1000, 2500])
+def test_motions_on_paths_of_pieces_shorter_than_an_interval_keep_the_limits(arm, ocp_paths, name, grid):
+    """Pieces of the path (1 ms samples) about half an interval long: the check with three samples
+    per interval missed third-order peaks inside them.  Old code: a torque limit exceeded by
+    3.1e-4 (default path) and 5.4e-4 (best path) at N = 1000, 1.8e-4 and 2.1e-4 at N = 2500."""
+    res = solve(arm, ocp_paths[name], DPOptions(grid=grid))
+    assert res.status is Status.OK, res.message
+    audit = res.trajectory.audit(arm, dt=1e-4)
+    assert audit.ok, str(audit)
 
 
 @pytest.mark.slow
 def test_the_margin_vanishes_as_the_grid_is_refined(arm, ocp_paths):
-    """THROUGHOUT against GRID_POINTS on THROUGHOUT's own grid: measured 2.6e-3, 5.1e-4, 1.9e-4 at
-    N = 5000, 10 000, 20 000 (9.7e-5 at 40 000: about N^-1.2 from 10 000 on); old code 1.8e-2,
-    1.26e-2, 4.5e-4 (the issue's 1.26 %), and a motion 0.025 % over a torque limit at 10 000."""
+    """THROUGHOUT against GRID_POINTS on THROUGHOUT's own grid: measured 3.0e-3, 9.4e-4, 1.9e-4 at
+    N = 5000, 10 000, 20 000 (9.7e-5 at 40 000); old code 1.8e-2, 1.26e-2, 4.5e-4 (the issue's
+    1.26 %), and a motion 0.025 % over a torque limit at 10 000."""
     path = ocp_paths["best"]
     gaps = []
     for grid in (5000, 10000, 20000):
         res = solve(arm, path, DPOptions(grid=grid))
         assert res.ok, res.message
-        if grid >= 10000:
-            audit = res.trajectory.audit(arm, dt=1e-4)
-            assert audit.ok, str(audit)
+        audit = res.trajectory.audit(arm, dt=1e-4)
+        assert audit.ok, str(audit)
         same_grid = solve(arm, path, DPOptions(grid=res.s, enforcement=GRID_ONLY))
         assert same_grid.ok, same_grid.message
         gaps.append(res.duration / same_grid.duration - 1.0)

@@ -24,8 +24,9 @@ inside one interval; there the margins neither vanish with ``N`` nor hold.
 :func:`resolved_grid` halves such intervals first (near the path's pieces
 shorter than :data:`SHORT_PIECE` intervals: more than :data:`MAX_KNOTS_INSIDE`
 knots inside, or ``q', q''`` at the quarter points off the parabola by more
-than a tolerance that falls as ``1/N``), and the intervals it made are also
-checked at :data:`DENSE_SUBINTERVALS` sub-intervals each.  Where the margins
+than a tolerance that falls as ``1/N``), and every interval that overlaps
+such a piece (those it made among them) is also checked at
+:data:`DENSE_SUBINTERVALS` sub-intervals.  Where the margins
 make a problem infeasible that is feasible at the grid points,
 :meth:`IntervalCheck.halved_where_tightened` gives the grid with the
 intervals that have a margin halved, on which :func:`cpptp.cp.solve` runs
@@ -96,7 +97,7 @@ MAX_ADDED_FRACTION = 1.0
 MAX_ADDED_POINTS = 4096
 #: Times the intervals with a margin are halved where the margins made a problem infeasible.
 MAX_MARGIN_REFINEMENTS = 3
-#: Sub-intervals of each refined interval in the dense check (its parabolas through
+#: Sub-intervals of each interval near a short piece in the dense check (its parabolas through
 #: ``2 DENSE_SUBINTERVALS + 1`` projected points): where the path turns, a parabola through
 #: three samples misses peaks of third order that the margins' safety does not cover.
 DENSE_SUBINTERVALS = 4
@@ -125,7 +126,7 @@ def _unresolved(ends: tuple[NDArray[np.float64], NDArray[np.float64], NDArray[np
     return np.any(deviation > rtol * size + floor, axis=1)
 
 
-def _near_short_pieces(path: Path, s: NDArray[np.float64]) -> NDArray[np.intp]:
+def near_short_pieces(path: Path, s: NDArray[np.float64]) -> NDArray[np.intp]:
     """The intervals of grid ``s`` that overlap a piece of ``path`` (between consecutive knots,
     :attr:`~cpptp.paths.Path.interior_knots`) shorter than :data:`SHORT_PIECE` intervals."""
     knots = np.concatenate([[0.0], np.asarray(path.interior_knots, dtype=float), [1.0]])
@@ -181,7 +182,7 @@ def resolved_grid(path: Path, grid: PathDynamics, middle: PathDynamics) -> NDArr
     """
     s = grid.s
     n = s.size - 1
-    near = _near_short_pieces(path, s)
+    near = near_short_pieces(path, s)
     if near.size == 0:
         return None
     lo, hi = s[near], s[near + 1]
@@ -251,7 +252,8 @@ class IntervalCheck:
         Intervals ``i`` (K,) checked at :data:`DENSE_SUBINTERVALS` sub-intervals
         as well, and the projection at their ``2 DENSE_SUBINTERVALS + 1`` points
         ``s_i + θ_j Δs_i`` (interval after interval, ``θ_j = j / (2 DENSE_SUBINTERVALS)``):
-        the intervals of a grid refined by :func:`resolved_grid`.
+        the intervals that overlap a short piece of the path (:func:`near_short_pieces`),
+        those of a grid refined by :func:`resolved_grid` among them.
 
     Attributes
     ----------

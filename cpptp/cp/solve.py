@@ -30,7 +30,7 @@ from .checked_options import DEFAULT_GRID, Settings, check_dynamics, checked_set
 from .fir import filtered, surely_fails
 from .jerk import DEFAULT_STEPS, jerk_limited
 from .intervals import (DENSE_SUBINTERVALS, MAX_MARGIN_REFINEMENTS, MAX_ROUNDS, IntervalCheck, LimitEnforcement,
-                        midpoints, resolved_grid)
+                        midpoints, near_short_pieces, resolved_grid)
 from .options import DPOptions
 from .positions import position_violation
 from .result import CPResult, CPStatistics, _Profile, _Refusal
@@ -336,30 +336,32 @@ def _interval_check(project_s: _Projector, path: Path, pd: PathDynamics,
     """The check between grid points, on ``pd``'s grid or, where the path varies faster than that
     grid resolves (:func:`~cpptp.cp.intervals.resolved_grid`), on a grid refined there.
 
-    ``dense_spans`` (m, 2): spans of ``s`` that an earlier grid refined, whose
-    intervals keep the dense check on this (halved) grid, where
-    :func:`~cpptp.cp.intervals.resolved_grid` finds nothing left to refine.
+    The intervals that overlap a short piece of the path
+    (:func:`~cpptp.cp.intervals.near_short_pieces`), those with a new end
+    point and those inside ``dense_spans`` (m, 2: spans of ``s`` that an
+    earlier grid checked densely) get the dense check.
     """
     middle = project_s(midpoints(pd.s))
     refined = resolved_grid(path, pd, middle)
-    if refined is None and dense_spans is None:
-        return pd, IntervalCheck(pd, middle)
     if refined is None:
         refined = pd.s
-    given = np.isin(refined, pd.s)
-    # the intervals of the refined part of the grid (an end is a new point) get the dense check
-    inside = np.zeros(refined.size - 1, dtype=bool)
+    if refined is pd.s:
+        dense_mask = np.zeros(refined.size - 1, dtype=bool)
+    else:
+        given = np.isin(refined, pd.s)
+        dense_mask = ~(given[:-1] & given[1:])
+    dense_mask[near_short_pieces(path, refined)] = True
     if dense_spans is not None:
         centre = midpoints(refined)
-        inside = np.any((centre[:, None] > dense_spans[None, :, 0]) & (centre[:, None] < dense_spans[None, :, 1]),
-                        axis=1)
-    dense = np.flatnonzero(~(given[:-1] & given[1:]) | inside)
+        dense_mask |= np.any((centre[:, None] > dense_spans[None, :, 0]) & (centre[:, None] < dense_spans[None, :, 1]),
+                             axis=1)
+    dense = np.flatnonzero(dense_mask)
+    if refined is not pd.s:       # new points: the grid and its midpoints projected again
+        pd, middle = project_s(refined), project_s(midpoints(refined))
     if dense.size == 0:
         return pd, IntervalCheck(pd, middle)
     theta = np.linspace(0.0, 1.0, 2 * DENSE_SUBINTERVALS + 1)
     sub_s = (refined[dense, None] + theta[None, :] * np.diff(refined)[dense, None]).ravel()
-    if refined is not pd.s:       # new points: the grid and its midpoints projected again
-        pd, middle = project_s(refined), project_s(midpoints(refined))
     return pd, IntervalCheck(pd, middle, (dense, project_s(sub_s)))
 
 

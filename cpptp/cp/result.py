@@ -47,15 +47,20 @@ class CPResult:
         ``s``, or the profile stops), ``INFEASIBLE_START``, ``INFEASIBLE_END``,
         ``INFEASIBLE_POSITION`` (the path leaves a joint's range; found before
         any DP work), ``NUMERICAL_FAILURE``, or ``LIMITS_EXCEEDED``: the
-        profile passes a jerk or torque-rate limit of the robot (checked at
-        ``options.period``), which the DP does not plan with; its times,
-        cost and trajectory are kept, and it keeps every other limit.  With
-        ``options.jerk_steps``, such a profile is replaced by the
-        jerk-limited one of :mod:`cpptp.cp.jerk`: ``trajectory``,
-        ``duration`` and ``cost`` (its duration) are then that motion's, its
-        status ``OK`` where the audit at ``options.period`` passes (else
-        ``LIMITS_EXCEEDED``, ``NOT_CONVERGED`` or ``NUMERICAL_FAILURE``), and
-        ``s, x, u, t`` stay the DP's warm start.
+        motion passes a limit of the robot that the audit at
+        ``options.period`` finds (a jerk or torque-rate limit the smoothing
+        below could not meet; the message names the limit, joint and time);
+        its times, cost and trajectory are kept.  Where the robot sets
+        ``max_joint_jerk`` or ``max_torque_rate`` and the DP's motion passes
+        one, the motion is replaced: by default (rest to rest) by the DP's
+        profile averaged over a time window (:mod:`cpptp.cp.fir`), with
+        ``options.jerk_steps`` (or boundary speeds) by the NLP of
+        :mod:`cpptp.cp.jerk`.  ``trajectory``, ``duration`` and ``cost`` are
+        then the replacement's, its status ``OK`` where the audit at
+        ``options.period`` passes, while ``s, x, u, t, mvc, controllable``
+        stay those of the first DP (the moving average's profile, possibly
+        of a DP solved again on tightened limits, is
+        ``trajectory.sampler.profile``; its window ``trajectory.sampler.window``).
     message : str
         What happened; for an infeasible problem, where (the ``s``) and why.
     solver_status : str
@@ -74,7 +79,8 @@ class CPResult:
     u : ndarray, shape (N,)
         ``s̈`` on each interval, 1/s².
     t : ndarray, shape (N+1,)
-        Time at the grid points, s.
+        Time at the grid points, s (of the DP's profile: ``t[-1]`` is ``duration``
+        unless the motion was replaced for its jerk or torque rate, see ``status``).
     mvc : ndarray, shape (N+1,)
         Maximum velocity curve (largest admissible ``x``; −1 where none), 1/s².
     controllable : ndarray, shape (N+1, 2)

@@ -13,7 +13,8 @@ from .nlopt_search import Algorithm
 from .problem import Evaluation, PtPProblem, SphereObstacle
 from .result import FINAL_GRID, SEARCH_GRID, PtPResult
 from .solve import solve
-from .variables import JointSpaceVariables, PathVariables, TaskSpaceVariables, path_frames
+from .task_variables import TaskSpaceVariables, path_frames
+from .variables import JointSpaceVariables, PathVariables
 
 __all__ = ["solve", "multistart", "MultiStartTiming", "StartRun", "start_points", "PtPProblem", "Evaluation",
            "PtPResult", "Algorithm", "SphereObstacle", "PathVariables", "JointSpaceVariables", "TaskSpaceVariables",

@@ -18,7 +18,8 @@ from . import validation as check
 from .errors import CpptpValueError
 from .keywords import checked_keywords
 from .rate_audit import rate_checks
-from .robots.base import JointLimits, Robot, check_robot
+from .robots.base import Robot, check_robot
+from .robots.limits import JointLimits
 from .sample_jumps import POSITION_JUMP_TOLERANCE, SPEED_JUMP_TOLERANCE, JumpCheck, jump_checks
 from .tool_audit import TOOL_JOINT, ToolLimits, check_tool_limits, tool_checks
 

@@ -23,7 +23,8 @@ from numpy.typing import NDArray
 from . import validation as check
 from .errors import CpptpValueError
 from .keywords import checked_keywords
-from .robots.base import MAX_LIMIT, Robot, ToolKinematics
+from .robots.base import Robot, ToolKinematics
+from .robots.limits import MAX_LIMIT
 from .robots.pinocchio_robot import PinocchioRobot, frame_id
 
 __all__ = ["ToolLimits", "TOOL_JOINT", "TOOL_CHECKS", "check_tool_limits", "tool_kinematics", "tool_motion",

@@ -66,7 +66,7 @@ def _ur5_model(friction: bool, acceleration: bool):
 
 
 def _ur5(rng, friction: bool, acceleration: bool):
-    from cpptp.robots.base import JointLimits
+    from cpptp.robots.limits import JointLimits
 
     base = _ur5_model(friction, acceleration)
     n = base.n_dof

@@ -87,7 +87,7 @@ def test_multistart_returns_the_status_of_every_start(narrow):
 @pytest.mark.parametrize("past", [0.0, 1e-10])
 def test_a_goal_inside_the_range_still_solves(narrow, past):
     """The check refuses only what is outside: the seed goal moved to the range's end solves, and so
-    does one a round-off past it, within the DP's allowance (robots.base.POSITION_ATOL)."""
+    does one a round-off past it, within the DP's allowance (robots.limits.POSITION_ATOL)."""
     goal = [1.0 + past, 0.0]
     res = ocp.solve(narrow, ocp.MinimumTime(START, goal), ocp.MultipleShooting(N=20))
     assert res.ok and res.trajectory is not None and res.timing.build > 0.0

@@ -14,7 +14,7 @@ pin = pytest.importorskip("pinocchio")
 
 from cpptp.ocp import symbolic_dynamics  # noqa: E402
 from cpptp.robots import Planar2DoF  # noqa: E402
-from cpptp.robots.base import Friction  # noqa: E402
+from cpptp.robots.limits import Friction  # noqa: E402
 
 TOL = 1e-9
 

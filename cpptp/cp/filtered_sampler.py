@@ -20,7 +20,8 @@ from .projection import PathDynamics, path_motion
 
 if TYPE_CHECKING:
     from ..paths.base import Path
-    from ..robots.base import JointLimits, Robot
+    from ..robots.base import Robot
+    from ..robots.limits import JointLimits
     from .profile import ProfileSampler
 
 #: A change of the DP's ``s̈`` below this fraction of its largest ``|s̈|`` is round-off of

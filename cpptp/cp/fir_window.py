@@ -21,7 +21,8 @@ from .projection import PathDynamics
 
 if TYPE_CHECKING:
     from ..paths.base import Path
-    from ..robots.base import JointLimits, Robot
+    from ..robots.base import Robot
+    from ..robots.limits import JointLimits
     from .profile import ProfileSampler
 
 #: Relative precision of the window: the estimated ratio within this fraction under the target (or the

@@ -8,7 +8,8 @@ import numpy as np
 from numpy.typing import NDArray
 
 from ..paths.base import Path
-from ..robots.base import POSITION_ATOL, Robot
+from ..robots.base import Robot
+from ..robots.limits import POSITION_ATOL
 from .projection import PathDynamics
 
 

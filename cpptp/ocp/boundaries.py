@@ -19,7 +19,8 @@ from numpy.typing import NDArray
 from .. import validation as check
 from ..validation import describe, finite_array
 from ..errors import CpptpValueError
-from ..robots.base import POSITION_ATOL, Robot, check_boundary_state
+from ..robots.base import Robot, check_boundary_state
+from ..robots.limits import POSITION_ATOL
 from ..status import Status
 
 

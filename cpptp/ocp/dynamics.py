@@ -24,7 +24,8 @@ import numpy as np
 
 from ..errors import CpptpValueError
 from ..keywords import checked_keywords
-from ..robots.base import Friction, Robot
+from ..robots.base import Robot
+from ..robots.limits import Friction
 from ..robots.symbolic import PinocchioModelRobot, RigidTerms, pinocchio_rigid_terms
 
 #: Default Coulomb smoothing width ``eps`` in ``tanh(v / eps)``, rad/s.

@@ -10,7 +10,8 @@ import os
 from typing import TYPE_CHECKING, Any
 
 from ..keywords import checked_keywords
-from .base import Friction, JointLimits, Robot
+from .base import Robot
+from .limits import Friction, JointLimits
 from .planar import Planar2DoF
 
 if TYPE_CHECKING:

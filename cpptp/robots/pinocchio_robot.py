@@ -22,7 +22,8 @@ from numpy.typing import ArrayLike, NDArray
 
 from ..validation import state
 from ..errors import CpptpValueError, ModelFileError
-from .base import Friction, JointLimits, Robot
+from .base import Robot
+from .limits import Friction, JointLimits
 from .rigid_tree import RigidTree
 from .urdf_limits import limits_from_model
 

@@ -21,7 +21,8 @@ from numpy.typing import ArrayLike, NDArray
 from ..keywords import checked_keywords
 from ..validation import boolean, finite_array, positive, real, state
 from ..errors import CpptpValueError, PathError
-from .base import Friction, JointLimits, Robot
+from .base import Robot
+from .limits import Friction, JointLimits
 
 if TYPE_CHECKING:
     import casadi as ca

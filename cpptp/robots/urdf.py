@@ -29,7 +29,7 @@ from numpy.typing import ArrayLike
 
 from ..errors import ModelFileError
 from ..keywords import checked_keywords
-from .base import Friction
+from .limits import Friction
 from .pinocchio_robot import PinocchioRobot, check_supported_joints, frame_id
 from .urdf_limits import apply_drive, friction_from, limits_from_model
 from .urdf_model import build_model

@@ -19,7 +19,7 @@ from numpy.typing import ArrayLike, NDArray
 
 from ..validation import per_joint
 from ..errors import CpptpValueError
-from .base import Friction, JointLimits
+from .limits import Friction, JointLimits
 
 __all__ = ["limits_from_model", "friction_from", "apply_drive"]
 

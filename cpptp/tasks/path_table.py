@@ -22,7 +22,7 @@ import numpy as np
 from .task import ComparisonMethod, PathSpace, TaskFileError
 
 if TYPE_CHECKING:
-    from .reader import _Reader
+    from .reads import TaskReader
 
 __all__ = ["PATH_KEYS", "WAYPOINT_METHODS", "path_fields", "check_path_methods"]
 
@@ -40,7 +40,7 @@ _SPACE_KEYS = {
 WAYPOINT_METHODS = (ComparisonMethod.DP_INITIAL, ComparisonMethod.OCP)
 
 
-def path_fields(r: _Reader) -> dict[str, Any]:
+def path_fields(r: TaskReader) -> dict[str, Any]:
     """The Task fields of ``[path]`` but ``points``: space, via, pinned, max_deviation, bounds, TaskPath options."""
     space = r.enum("path", "space", PathSpace, PathSpace.JOINT)
     path = r.table("path")
@@ -66,7 +66,7 @@ def path_fields(r: _Reader) -> dict[str, Any]:
                 bounds=bounds, path_options=dict(r.get("path", "options", dict, {})))
 
 
-def _pinned(r: _Reader, value: object, via: np.ndarray | None) -> tuple[int, ...]:
+def _pinned(r: TaskReader, value: object, via: np.ndarray | None) -> tuple[int, ...]:
     """``path.pinned``: distinct 0-based indices of ``via`` rows (none where absent)."""
     if value is None:
         return ()

@@ -7,22 +7,19 @@ value and the file.  :mod:`cpptp.tasks` describes the format.
 
 from __future__ import annotations
 
-import enum
 import math
 import re
 import sys
 from pathlib import Path as FsPath
-from typing import Any, NamedTuple, NoReturn, TypeVar, cast
-
-import numpy as np
-from numpy.typing import NDArray
+from typing import Any
 
 from ..keywords import checked_keywords
 from ..memory import grid_guard, memory_guard
 from ..trajectory_files import FilePath
-from .path_table import PATH_KEYS, check_path_methods, path_fields
+from .path_table import check_path_methods, path_fields
+from .reads import TASK_KEYS, TOOL_LIMIT_UNITS, ScalarKey, TaskReader, is_number
 from .scene_tables import scene_fields
-from .task import (DEFAULT_METHODS, MPC_DEFAULTS, ComparisonMethod, MPCSolver, PathSpace, Task, TaskFileError,
+from .task import (DEFAULT_METHODS, MPC_DEFAULTS, ComparisonMethod, MPCSolver, Task, TaskFileError,
                    Transcription)
 
 if sys.version_info >= (3, 11):
@@ -32,29 +29,9 @@ else:   # pragma: no cover - the conditional dependency of pyproject.toml
 
 __all__ = ["parse_task", "load_task", "TASK_NAME", "TASK_FILE_IPOPT_OPTIONS"]
 
-_E = TypeVar("_E", bound=enum.Enum)
-
-#: The limits of ``[limits.tool]`` and their units (the fields of :class:`cpptp.cp.ToolLimits`).
-TOOL_LIMIT_UNITS = {"max_speed": "m/s", "max_acceleration": "m/s²", "max_angular_speed": "rad/s"}
 #: The methods a task with ``[limits.tool]`` runs: the OCP does not know the tool limits.
 TOOL_LIMITED_METHODS = frozenset({ComparisonMethod.DP_INITIAL, ComparisonMethod.PTP, ComparisonMethod.PTP_MULTISTART,
                                   ComparisonMethod.PTP_TIME_ENERGY})
-
-_KEYS = {
-    "": {"name", "description", "robot", "start", "goal", "path", "dp", "ptp", "ocp", "methods", "mpc", "limits",
-         "obstacles", "scene"},
-    "robot": {"name", "urdf", "tool_frame", "options", "limits"},
-    "start": {"q", "pose", "q_guess"},
-    "goal": {"q", "pose", "q_guess"},
-    "path": set(PATH_KEYS),
-    "dp": {"grid", "final_grid", "levels"},
-    "ptp": {"max_evaluations", "relative_tolerance", "starts", "seed"},
-    "ocp": {"transcription", "N", "degree", "scheme", "integrator", "effort", "options"},
-    "methods": {"run", "energy_weight"},
-    "limits": {"tool"},
-    "limits.tool": {"frame", *TOOL_LIMIT_UNITS},
-    "mpc": {"horizon", "intervals", "period", "duration", "noise_std", "seed", "solver", "plant", "speed_margin"},
-}
 
 #: The keys of ``[robot.limits]``: keywords of ``load`` / ``from_urdf`` (``"none"``: off).
 ROBOT_LIMIT_KEYS = ("max_joint_jerk", "max_torque_rate")
@@ -84,31 +61,21 @@ TASK_FILE_IPOPT_OPTIONS = frozenset({
 })
 
 
-class _Scalar(NamedTuple):
-    """One scalar key of a task file: where it is, its type, its default and its smallest value."""
-
-    section: str
-    key: str
-    kind: type
-    default: int | float | None
-    minimum: int | float
-
-
 #: Task fields that are one scalar key each, with the file's defaults.  The grids are
 #: ``ptp.SEARCH_GRID`` and ``ptp.FINAL_GRID``, written out so that reading a task loads no solver;
 #: the budget of 150 DP solves is the one of docs/ptp.md's example.
 _SCALAR_FIELDS = {
     # the ends and at least one point between them to move
-    "points": _Scalar("path", "points", int, 4, 3),
-    "grid": _Scalar("dp", "grid", int, 300, 2),
-    "final_grid": _Scalar("dp", "final_grid", int, 1000, 2),
-    "levels": _Scalar("dp", "levels", int, None, 2),
-    "max_evaluations": _Scalar("ptp", "max_evaluations", int, 150, 1),
+    "points": ScalarKey("path", "points", int, 4, 3),
+    "grid": ScalarKey("dp", "grid", int, 300, 2),
+    "final_grid": ScalarKey("dp", "final_grid", int, 1000, 2),
+    "levels": ScalarKey("dp", "levels", int, None, 2),
+    "max_evaluations": ScalarKey("ptp", "max_evaluations", int, 150, 1),
     # a relative tolerance must be > 0; 1e-12 is a floor far below what NLopt can resolve in a DP cost
-    "relative_tolerance": _Scalar("ptp", "relative_tolerance", float, 1e-4, 1e-12),
-    "starts": _Scalar("ptp", "starts", int, 8, 0),
-    "seed": _Scalar("ptp", "seed", int, 0, 0),
-    "ocp_intervals": _Scalar("ocp", "N", int, 100, 1),
+    "relative_tolerance": ScalarKey("ptp", "relative_tolerance", float, 1e-4, 1e-12),
+    "starts": ScalarKey("ptp", "starts", int, 8, 0),
+    "seed": ScalarKey("ptp", "seed", int, 0, 0),
+    "ocp_intervals": ScalarKey("ocp", "N", int, 100, 1),
 }
 #: The least memory any transcription takes per OCP interval, bytes: one joint, collocation of
 #: degree 1 (``cpptp.ocp.transcription.COLLOCATION_BYTES_PER_POINT``, written out so that reading
@@ -125,102 +92,7 @@ _MPC_SCALARS = (("horizon", float, _SHORTEST_TIME), ("period", float, _SHORTEST_
                 ("seed", int, 0), ("speed_margin", float, 0.0))
 
 
-# -- parsing ------------------------------------------------------------------------------
-
-class _Reader:
-    """Checked reads from the mapping of a task file; every failure names the file, the key and the value."""
-
-    def __init__(self, data: dict[str, Any], source: str) -> None:
-        self.data, self.source = data, source
-
-    def fail(self, key: str, value: object, why: str) -> NoReturn:
-        """Raise the :class:`TaskFileError` of ``key = value``, saying ``why`` it is refused."""
-        raise TaskFileError(f"{self.source}: {key} = {value!r} {why}")
-
-    def table(self, key: str) -> dict[str, Any]:
-        """The table ``[key]`` (``""``: the top level), empty where absent, after refusing unknown keys."""
-        value = self.data.get(key, {}) if key else self.data
-        if not isinstance(value, dict):
-            self.fail(key, value, "must be a table")
-        unknown = sorted(set(value) - _KEYS[key])
-        if unknown:
-            where = f"[{key}]" if key else "the top level"
-            raise TaskFileError(f"{self.source}: unknown key {(key + '.' if key else '') + unknown[0]!r} "
-                                f"in {where}; allowed: {sorted(_KEYS[key])}")
-        return value
-
-    def get(self, section: str, key: str, kind: type | str, default: Any = None, required: bool = False,
-            minimum: float | None = None) -> Any:
-        """``section.key`` checked as ``kind`` (int, float, str, dict, "vector", "bound"), else ``default``."""
-        table = self.table(section)
-        full = f"{section}.{key}" if section else key
-        if key not in table:
-            if required:
-                raise TaskFileError(f"{self.source}: {full} is required")
-            return default
-        value = table[key]
-        if kind is int:
-            if isinstance(value, bool) or not isinstance(value, int):
-                self.fail(full, value, "must be an integer")
-        elif kind is float:
-            if isinstance(value, bool) or not isinstance(value, (int, float)) or not math.isfinite(value):
-                self.fail(full, value, "must be a finite number")
-            value = float(value)
-        elif kind is str:
-            if not isinstance(value, str):
-                self.fail(full, value, "must be a string")
-        elif kind == "vector":
-            value = self.vector(full, value)
-        elif kind == "bound":
-            if isinstance(value, (int, float)) and not isinstance(value, bool):
-                value = self.vector(full, [value])[0]
-            else:
-                value = self.vector(full, value)
-        elif kind is dict and not isinstance(value, dict):
-            self.fail(full, value, "must be a table")
-        if minimum is not None and value < minimum:
-            self.fail(full, value, f"must be >= {minimum}")
-        return value
-
-    def scalar(self, spec: _Scalar) -> Any:
-        """The value of the scalar key ``spec`` describes, its default where absent."""
-        return self.get(spec.section, spec.key, spec.kind, spec.default, minimum=spec.minimum)
-
-    def vector(self, key: str, value: object, rows: bool = False) -> NDArray[np.float64]:
-        """``value`` as a finite float array: a list of numbers, or with ``rows`` a list of equal rows."""
-        ok = isinstance(value, list) and value and all(
-            (isinstance(v, list) and v and all(_is_number(x) for x in v)) if rows else _is_number(v)
-            for v in value)
-        if not ok:
-            self.fail(key, value, "must be a list of lists of numbers" if rows else "must be a list of numbers")
-        if rows and len({len(row) for row in cast("list[list[Any]]", value)}) > 1:
-            self.fail(key, value, "must have rows of equal length")
-        arr = np.array(value, dtype=float)
-        if not np.isfinite(arr).all():
-            self.fail(key, value, "must be finite")
-        if rows and arr.ndim != 2:
-            self.fail(key, value, "must have rows of equal length")
-        return arr
-
-    def enum(self, section: str, key: str, cls: type[_E], default: _E) -> _E:
-        """The member of ``cls`` that ``section.key`` names, else ``default``."""
-        raw = self.get(section, key, str, None)
-        return default if raw is None else self.member(f"{section}.{key}", raw, cls)
-
-    def member(self, key: str, raw: object, cls: type[_E]) -> _E:
-        """The member of ``cls`` whose value is ``raw``; ``key`` names it in the message."""
-        try:
-            return cls(raw)
-        except ValueError:
-            self.fail(key, raw, f"is not one of {[m.value for m in cls]}")
-
-
-def _is_number(x: object) -> bool:
-    """A TOML integer or float (not a bool)."""
-    return isinstance(x, (int, float)) and not isinstance(x, bool)
-
-
-def _endpoint(r: _Reader, which: str) -> dict[str, list[float]]:
+def _endpoint(r: TaskReader, which: str) -> dict[str, list[float]]:
     """``[start]`` or ``[goal]`` (``which``): ``{"q": ...}`` or ``{"pose": ..., "q_guess": ...}``, as lists."""
     table = r.table(which)
     if "q" in table:
@@ -236,7 +108,7 @@ def _endpoint(r: _Reader, which: str) -> dict[str, list[float]]:
 @checked_keywords
 def parse_task(data: dict[str, Any], source: str = "<mapping>") -> Task:
     """A :class:`Task` from the mapping a TOML file parses to (``source``: the file, for the messages)."""
-    r = _Reader(data, source)
+    r = TaskReader(data, source)
     r.table("")
     tool_limits = _tool_limits(r)     # before methods.run, which it restricts
     path = path_fields(r)
@@ -249,7 +121,7 @@ def parse_task(data: dict[str, Any], source: str = "<mapping>") -> Task:
                 tool_limits=tool_limits, **scene_fields(r.data, source))
 
 
-def _robot_fields(r: _Reader) -> dict[str, Any]:
+def _robot_fields(r: TaskReader) -> dict[str, Any]:
     """The Task fields of ``[robot]``: a shipped name or a URDF (relative to the task file) with its tool frame."""
     robot = r.table("robot")
     name = r.get("robot", "name", str)
@@ -267,7 +139,7 @@ def _robot_fields(r: _Reader) -> dict[str, Any]:
     return dict(robot_name=name, urdf=urdf_path, tool_frame=tool_frame, robot_options=_robot_options(r))
 
 
-def _robot_options(r: _Reader) -> dict[str, Any]:
+def _robot_options(r: TaskReader) -> dict[str, Any]:
     """``robot.options`` with the keys of ``[robot.limits]`` (:data:`ROBOT_LIMIT_KEYS`) added.
 
     A limit is a number, a list of numbers (one per joint) or ``"none"`` (off);
@@ -291,7 +163,7 @@ def _robot_options(r: _Reader) -> dict[str, Any]:
     return options
 
 
-def _method_fields(r: _Reader) -> dict[str, Any]:
+def _method_fields(r: TaskReader) -> dict[str, Any]:
     """The Task fields of ``[methods]``: the methods to run and ``k_E`` (required by the time–energy rows)."""
     names = r.table("methods").get("run")
     if names is None:
@@ -314,7 +186,7 @@ def _method_fields(r: _Reader) -> dict[str, Any]:
     return dict(methods=methods, energy_weight=energy_weight)
 
 
-def _scalar_fields(r: _Reader) -> dict[str, Any]:
+def _scalar_fields(r: TaskReader) -> dict[str, Any]:
     """The scalar keys of :data:`_SCALAR_FIELDS`; a DP grid no machine could hold is refused here, naming its key."""
     values = {name: r.scalar(spec) for name, spec in _SCALAR_FIELDS.items()}
     for name in ("grid", "final_grid"):
@@ -325,7 +197,7 @@ def _scalar_fields(r: _Reader) -> dict[str, Any]:
     return values
 
 
-def _task_name(r: _Reader) -> str:
+def _task_name(r: TaskReader) -> str:
     """``name``, a plain file-name stem (:data:`TASK_NAME`): no folder, no dot, no absolute path."""
     name: str = r.get("", "name", str, required=True)
     if not TASK_NAME.fullmatch(name):
@@ -334,7 +206,7 @@ def _task_name(r: _Reader) -> str:
     return name
 
 
-def _checked_ipopt(r: _Reader, options: dict[str, Any]) -> dict[str, Any]:
+def _checked_ipopt(r: TaskReader, options: dict[str, Any]) -> dict[str, Any]:
     """``[ocp] options`` with its ``ipopt`` table limited to :data:`TASK_FILE_IPOPT_OPTIONS`."""
     ipopt = options.get("ipopt")
     if ipopt is None:
@@ -360,7 +232,7 @@ def _checked_ipopt(r: _Reader, options: dict[str, Any]) -> dict[str, Any]:
     return options
 
 
-def _ocp_fields(r: _Reader) -> dict[str, Any]:
+def _ocp_fields(r: TaskReader) -> dict[str, Any]:
     """The Task fields of ``[ocp]`` but ``N``: the transcription, its settings and IPOPT's options."""
     settings = {}
     for key, kind in (("degree", int), ("scheme", str), ("integrator", str), ("effort", float)):
@@ -371,15 +243,15 @@ def _ocp_fields(r: _Reader) -> dict[str, Any]:
                 ocp_settings=settings, ocp_options=_checked_ipopt(r, dict(r.get("ocp", "options", dict, {}))))
 
 
-def _tool_limits(r: _Reader) -> dict[str, Any]:
+def _tool_limits(r: TaskReader) -> dict[str, Any]:
     """``[limits.tool]``: ``frame`` (a string) and the limits of :data:`TOOL_LIMIT_UNITS` (numbers > 0)."""
     tool = r.table("limits").get("tool", {})
     if not isinstance(tool, dict):
         r.fail("limits.tool", tool, "must be a table")
-    unknown = sorted(set(tool) - _KEYS["limits.tool"])
+    unknown = sorted(set(tool) - TASK_KEYS["limits.tool"])
     if unknown:
         raise TaskFileError(f"{r.source}: unknown key 'limits.tool.{unknown[0]}' in [limits.tool]; "
-                            f"allowed: {sorted(_KEYS['limits.tool'])}")
+                            f"allowed: {sorted(TASK_KEYS['limits.tool'])}")
     values: dict[str, Any] = {}
     if "frame" in tool:
         if not isinstance(tool["frame"], str) or not tool["frame"]:
@@ -388,7 +260,7 @@ def _tool_limits(r: _Reader) -> dict[str, Any]:
     for key, unit in TOOL_LIMIT_UNITS.items():
         if key in tool:
             value = tool[key]
-            if not _is_number(value) or not math.isfinite(value) or value <= 0 or value > 1e100:
+            if not is_number(value) or not math.isfinite(value) or value <= 0 or value > 1e100:
                 r.fail(f"limits.tool.{key}", value, f"must be a finite number > 0 ({unit})")
             values[key] = float(value)
     if "tool" in r.table("limits") and not set(values) & set(TOOL_LIMIT_UNITS):
@@ -396,7 +268,7 @@ def _tool_limits(r: _Reader) -> dict[str, Any]:
     return values
 
 
-def _mpc_settings(r: _Reader) -> dict[str, Any]:
+def _mpc_settings(r: TaskReader) -> dict[str, Any]:
     """The ``[mpc]`` settings, :data:`MPC_DEFAULTS` where the file gives none."""
     mpc = dict(MPC_DEFAULTS)
     for key, kind, minimum in _MPC_SCALARS:

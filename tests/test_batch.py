@@ -165,6 +165,29 @@ def test_a_resumed_batch_runs_only_the_missing_tasks(tmp_path, monkeypatch):
     assert ran == ["arm2", "arm0"] and third.ran == 1 and len(third.rows) == 4
 
 
+def test_a_task_whose_urdf_changed_runs_again(tmp_path, monkeypatch):
+    """The key holds the bytes of the files a task names (old code: the task file's only, so a batch
+    kept the rows of a robot whose limits had changed since)."""
+    urdf = Path(__file__).resolve().parents[1] / "cpptp" / "robots" / "models" / "ur5.urdf"
+    (tmp_path / "arm.urdf").write_text(urdf.read_text())
+    text = (Path(__file__).resolve().parents[1] / "examples" / "tasks" / "ur5_short.toml").read_text()
+    text = text.replace('name = "ur5"      #', 'urdf = "arm.urdf"\ntool_frame = "tool0"  #')
+    text = text.replace('run = ["dp_initial", "ptp", "ptp_multistart", "ocp", "ocp_hybrid"]', 'run = ["dp_initial"]')
+    task = tmp_path / "arm.toml"
+    task.write_text(text.replace("grid = 300", "grid = 60").replace("final_grid = 1000", "final_grid = 100"))
+    ran = []
+    real = batch_runner.run_task
+    monkeypatch.setattr(batch_runner, "run_task", lambda t, *a: ran.append(t.name) or real(t, *a))
+    first = run([task], out=tmp_path / "out")
+    assert first.ran == 1 and first.rows[0]["status"] == "ok", first.rows
+    assert run([task], out=tmp_path / "out").skipped == 1       # nothing changed: skipped
+    # slower joints in the robot file, the task file untouched: another task
+    (tmp_path / "arm.urdf").write_text(urdf.read_text().replace('velocity="3.141592653589793"', 'velocity="1.0"'))
+    third = run([task], out=tmp_path / "out")
+    assert third.ran == 1 and len(ran) == 2 and len(third.rows) == 2
+    assert float(third.rows[1]["duration"]) > float(third.rows[0]["duration"])
+
+
 def test_a_batch_without_replay_keys_its_rows_apart_from_one_with_replay(tmp_path):
     files = [_task_file(tmp_path, f"arm{k}") for k in range(2)]
     out = tmp_path / "out"

@@ -3,9 +3,11 @@
 A task file from anyone is data: it is read and checked here (in the
 process that plans the batch), and a file that cannot be read or checked
 is a task that fails, an error row, not the end of the batch.  The key is
-the SHA-256 of the task file's bytes, the cpptp version and any grid
-overrides, so that an edited file, another cpptp or another grid runs
-again and an unchanged one is skipped.  A batch run with another replay
+the SHA-256 of the task file's bytes, of the files it names (its URDF, the
+cell's SRDF and mesh files: :func:`named_files`), the cpptp version and any
+grid overrides, so that an edited file, another cpptp or another grid runs
+again and an unchanged one is skipped.  The files a URDF names in turn (its
+own meshes) are not in the key.  A batch run with another replay
 step than :data:`cpptp.compare.REPLAY_DT`, or none (``--no-replay``), keys
 each task by the key and that setting (:meth:`BatchTask.for_replay`): its
 rows are other rows (``replay_error`` empty without a replay), so a table
@@ -49,9 +51,34 @@ def cpptp_version() -> str:
         return "unknown"
 
 
+def named_files(task: Task) -> list[Path]:
+    """The files ``task`` names beyond itself, in a fixed order: its URDF, the scene's SRDF and URDF,
+    and its mesh obstacles' files (each path as the task resolved it)."""
+    files: list[Path] = [] if task.urdf is None else [Path(task.urdf)]
+    scene = task.scene
+    if scene is not None:
+        files += [Path(f) for f in (scene.srdf, scene.urdf) if f is not None]
+        files += [Path(f) for f in (getattr(o, "file", None) for o in scene.obstacles) if f is not None]
+    return files
+
+
+def _files_digest(files: Iterable[Path]) -> bytes:
+    """What the key takes of ``files``: the SHA-256 of each one's bytes (or that it is unreadable), in
+    order; not their paths, so that a folder of tasks and their files keeps its keys where it moves."""
+    parts = []
+    for path in files:
+        try:
+            digest = hashlib.sha256(path.read_bytes()).hexdigest()
+        except OSError as exc:
+            digest = f"unreadable: {type(exc).__name__}"
+        parts.append(f"\0file {digest}".encode())
+    return b"".join(parts)
+
+
 @checked_keywords
 def task_key(content: bytes, overrides: Mapping[str, Any] | None = None) -> str:
-    """The hex SHA-256 of a task's ``content``, the cpptp version and the grid ``overrides``."""
+    """The hex SHA-256 of a task's ``content`` (with its named files', :func:`named_files`), the cpptp
+    version and the grid ``overrides``."""
     h = hashlib.sha256()
     h.update(content)
     h.update(b"\0cpptp " + cpptp_version().encode())
@@ -124,13 +151,15 @@ class BatchTask:
     @classmethod
     def _checked(cls, content: bytes, fallback_name: str, source: str, read: Callable[[], Task],
                  overrides: Mapping[str, Any] | None = None) -> BatchTask:
-        """The task ``read()`` gives, keyed by ``content``; where it raises bad input, a task that failed."""
-        key = task_key(content, overrides)
+        """The task ``read()`` gives, keyed by ``content`` and the files it names; where it raises bad
+        input, a task that failed (keyed by ``content``)."""
         try:
             task = read()
         except (TaskFileError, CpptpValueError, OSError) as exc:
-            return cls(name=fallback_name, key=key, source=source, task=None, error=f"{type(exc).__name__}: {exc}")
-        return cls(name=task.name, key=key, source=source, task=task)
+            return cls(name=fallback_name, key=task_key(content, overrides), source=source, task=None,
+                       error=f"{type(exc).__name__}: {exc}")
+        return cls(name=task.name, key=task_key(content + _files_digest(named_files(task)), overrides),
+                   source=source, task=task)
 
 
 @checked_keywords

@@ -90,6 +90,41 @@ def test_a_halved_grid_keeps_the_dense_check_where_the_grid_was_refined(arm):
     assert np.array_equal(again.s, halved)
 
 
+def test_the_dense_check_kernel_is_the_numpy_check_bit_for_bit(arm):
+    """cpptp.cp.interval_kernels.check_dense against the NumPy code it replaced
+    (tests/dense_check_reference.py): the same failures, worst ratio and margins, bit for bit, on
+    profiles that pass and fail, with the left and right ends of neighbouring intervals summed."""
+    from dense_check_reference import check_dense as numpy_check_dense
+
+    from cpptp.cp.profile import interval_accelerations
+    from cpptp.cp.solve import _interval_check, _Projector
+
+    path = turning_path()
+    project_s = _Projector(arm, path, None)
+    kernel_pd, kernel_check = _interval_check(project_s, path, project(arm, path, 100))
+    _, numpy_check = _interval_check(project_s, path, project(arm, path, 100))
+    dense = kernel_check._dense[0]
+    assert dense.size > 10 and np.any(np.diff(dense) == 1)      # neighbours share an end
+    at_points = solve(arm, path, DPOptions(grid=kernel_pd.s, enforcement=GRID_ONLY))
+    assert at_points.ok
+    rng = np.random.default_rng(3)
+    failed_any = passed_any = False
+    for scale, noise in ((1.0, 0.0), (1.02, 0.0), (0.5, 0.0), (0.25, 0.0), (0.9, 0.02)):
+        x = at_points.x * scale * rng.uniform(1.0 - noise, 1.0, at_points.x.size)
+        x[0] = x[-1] = 0.0
+        u = interval_accelerations(kernel_pd.s, x)
+        got = kernel_check._check_dense(x, u)
+        want = numpy_check_dense(numpy_check, x, u)
+        assert got == want, (scale, got, want)
+        failed_any |= got[0] > 0
+        passed_any |= got[0] == 0
+        for mine, theirs in ((kernel_check.margin_lo, numpy_check.margin_lo),
+                             (kernel_check.margin_hi, numpy_check.margin_hi),
+                             (kernel_check.margin_speed, numpy_check.margin_speed)):
+            assert np.array_equal(mine.view(np.int64), theirs.view(np.int64))
+    assert failed_any and passed_any and np.any(kernel_check.margin_hi > 0)
+
+
 def test_margins_that_make_the_end_unreachable_refine_the_grid_instead():
     """Robustness problem 9/31 (seed arm, friction, acceleration limit, N = 100): the margins near
     s = 0.97 left no way to the end (old code: INFEASIBLE_END; GRID_POINTS solves it, and

@@ -10,11 +10,12 @@ from __future__ import annotations
 import math
 from typing import TYPE_CHECKING
 
+import numpy as np
+
 from ..jit import kernel
 from .kernels import _larger, _smaller
 
 if TYPE_CHECKING:
-    import numpy as np
     from numpy.typing import NDArray
 
     from ..jit import _Jit
@@ -136,4 +137,95 @@ def check_intervals(rows: NDArray[np.float64], rows_mid: NDArray[np.float64], li
                 extra = tighten_safety * _larger(f_bulge, 0.0)
                 margin_speed[i, k] = _larger(margin_speed[i, k], extra)
                 margin_speed[i + 1, k] = _larger(margin_speed[i + 1, k], extra)
+    return failed, worst
+
+
+@_helper
+def _triple_max(v0: float, vm: float, v1: float, inflate: float) -> float:
+    """Largest value on [0, 1] of the parabola through (0, v0), (½, vm), (1, v1), its bulge
+    multiplied by ``inflate`` (the dense check's test: its peak counts where ``0 < slope < 2 curv``)."""
+    curv = 4.0 * inflate * (vm - 0.5 * (v0 + v1))
+    slope = (v1 - v0) + curv
+    top = _larger(v0, v1)
+    if curv > 0.0 and slope > 0.0 and slope < 2.0 * curv:
+        top = _larger(top, v0 + slope * slope / (4.0 * curv))
+    return top
+
+
+@_entry
+def check_dense(index: NDArray[np.intp], theta: NDArray[np.float64], rows: NDArray[np.float64],
+                limits: NDArray[np.float64], speed: NDArray[np.float64], vmax2: NDArray[np.float64],
+                x: NDArray[np.float64], u: NDArray[np.float64], check_safety: float, tighten_safety: float,
+                rtol: float, margins: NDArray[np.float64], margin_speed: NDArray[np.float64]) -> tuple[int, float]:
+    """The dense check of the intervals ``index`` (K,): each at ``P = theta.size`` points ``θ_j``.
+
+    ``rows`` (4, K P, R): ``A, B, C, D`` of the rows at the points (interval
+    after interval), ``limits`` (3, R) each row's lower and upper bound and
+    scale, ``speed`` (K P, S) the speed rows' ``c`` and ``vmax2`` (S,) their
+    limits squared.  On the profile ``x`` (N+1,), ``u`` (N,): the largest
+    (smallest) value of the parabolas through the triples ``2j, 2j+1, 2j+2``
+    of each row, bulges inflated by ``check_safety``, against the bounds;
+    where one passes by ``e``, both ends of the interval get
+    ``tighten_safety e`` more margin (``margins`` (2, N+1, R): lower and upper;
+    ``margin_speed`` (N+1, S)), the left ends of all intervals first, then
+    the right ends, as sums.  Returns ``(failed, worst)``: the failing
+    (interval, limit) pairs and the largest estimated ratio.
+    """
+    n_points = theta.size
+    n_intervals = index.size
+    n_rows = rows.shape[2]
+    n_speed = speed.shape[1]
+    raise_hi = np.zeros((n_intervals, n_rows))
+    raise_lo = np.zeros((n_intervals, n_rows))
+    raise_speed = np.zeros((n_intervals, n_speed))
+    xs = np.empty(n_points)
+    values = np.empty(n_points)
+    failed = 0
+    worst = -np.inf
+    for k in range(n_intervals):
+        i = index[k]
+        for j in range(n_points):
+            xs[j] = x[i] + theta[j] * (x[i + 1] - x[i])
+        base = k * n_points
+        for r in range(n_rows):
+            for j in range(n_points):
+                p = base + j
+                values[j] = (rows[0, p, r] * u[i] + rows[1, p, r] * xs[j] + rows[2, p, r]
+                             + rows[3, p, r] * math.sqrt(_larger(xs[j], 0.0)))
+            top = -np.inf
+            neg_bottom = -np.inf
+            for t in range(0, n_points - 2, 2):
+                top = _larger(top, _triple_max(values[t], values[t + 1], values[t + 2], check_safety))
+                neg_bottom = _larger(neg_bottom, _triple_max(-values[t], -values[t + 1], -values[t + 2],
+                                                             check_safety))
+            scale = limits[2, r]
+            worst = _larger(worst, _larger(top, neg_bottom) / scale)
+            excess = top - limits[1, r]
+            if excess > rtol * scale:
+                failed += 1
+                raise_hi[k, r] = tighten_safety * excess
+            excess = limits[0, r] + neg_bottom
+            if excess > rtol * scale:
+                failed += 1
+                raise_lo[k, r] = tighten_safety * excess
+        for c in range(n_speed):
+            for j in range(n_points):
+                v = speed[base + j, c]
+                values[j] = xs[j] * (v * v)
+            top = -np.inf
+            for t in range(0, n_points - 2, 2):
+                top = _larger(top, _triple_max(values[t], values[t + 1], values[t + 2], check_safety))
+            worst = _larger(worst, math.sqrt(_larger(top, 0.0) / vmax2[c]))
+            excess = top - vmax2[c]
+            if excess > rtol * vmax2[c]:
+                failed += 1
+                raise_speed[k, c] = tighten_safety * excess
+    for end in range(2):
+        for k in range(n_intervals):
+            i = index[k] + end
+            for r in range(n_rows):
+                margins[1, i, r] = margins[1, i, r] + raise_hi[k, r]
+                margins[0, i, r] = margins[0, i, r] + raise_lo[k, r]
+            for c in range(n_speed):
+                margin_speed[i, c] = margin_speed[i, c] + raise_speed[k, c]
     return failed, worst

@@ -36,13 +36,14 @@ again (:data:`MAX_MARGIN_REFINEMENTS`).
 from __future__ import annotations
 
 import enum
+import functools
 from dataclasses import dataclass
 
 import numpy as np
 from numpy.typing import NDArray
 
 from ..paths.base import Path
-from .interval_kernels import check_intervals
+from .interval_kernels import check_dense, check_intervals
 from .projection import PathDynamics
 
 
@@ -345,47 +346,27 @@ class IntervalCheck:
             return None
         return np.unique(np.concatenate([s, midpoints(s)[halve]]))
 
-    def _check_dense(self, x: NDArray[np.float64], u: NDArray[np.float64]) -> tuple[int, float]:
-        """The dense check of the refined intervals: the largest (smallest) inflated parabola
-        through consecutive triples of their ``2 M + 1`` points against the limits; where
-        it passes one by ``e``, both ends' margins grow by ``TIGHTEN_SAFETY e``."""
+    @functools.cached_property
+    def _dense_arrays(self) -> tuple[NDArray[np.intp], NDArray[np.float64], NDArray[np.float64],
+                                     NDArray[np.float64], NDArray[np.float64], NDArray[np.float64]]:
+        """What :func:`~cpptp.cp.interval_kernels.check_dense` takes of the dense intervals, stacked once
+        for every round: ``index`` (K,), ``theta`` (P,), rows (4, K P, R), limits (3, R), speed rows
+        (K P, S) and their limits squared (S,)."""
         assert self._dense is not None
         index, sub = self._dense
-        points = 2 * DENSE_SUBINTERVALS + 1
-        theta = np.linspace(0.0, 1.0, points)
-        xs = x[index, None] + theta[None, :] * (x[index + 1] - x[index])[:, None]          # (K, P)
         A, B, C, D, _, _ = sub.constraint_rows()
-        shape = (index.size, points, -1)
-        values = (A.reshape(shape) * u[index, None, None] + B.reshape(shape) * xs[..., None]
-                  + C.reshape(shape) + D.reshape(shape) * np.sqrt(np.maximum(xs, 0.0))[..., None])
-        top, bottom = _parabola_extremes(values)                                          # (K, R)
         speed, max_speed = sub.speed_rows()
-        speed_top, _ = _parabola_extremes(xs[..., None] * speed.reshape(shape) ** 2)
-        failed = 0
-        for excess, scale, margin in ((top - self.hi, self._scale, self.margin_hi),
-                                      (self.lo - bottom, self._scale, self.margin_lo),
-                                      (speed_top - max_speed ** 2, max_speed ** 2, self.margin_speed)):
-            bad = excess > CHECK_RTOL * scale
-            failed += int(bad.sum())
-            raise_by = np.where(bad, TIGHTEN_SAFETY * excess, 0.0)
-            for end in (index, index + 1):
-                np.maximum.at(margin, end, margin[end] + raise_by)
-        worst = max(float((np.maximum(top, -bottom) / self._scale).max()),
-                    float(np.sqrt(np.maximum(speed_top, 0.0) / max_speed ** 2).max()))
-        return failed, worst
+        return (np.ascontiguousarray(index, dtype=np.intp), np.linspace(0.0, 1.0, 2 * DENSE_SUBINTERVALS + 1),
+                np.ascontiguousarray(np.stack([A, B, C, D])), self._limits, np.ascontiguousarray(speed, dtype=float),
+                np.ascontiguousarray(max_speed ** 2, dtype=float))
 
-
-def _parabola_extremes(values: NDArray[np.float64]) -> tuple[NDArray[np.float64], NDArray[np.float64]]:
-    """Largest and smallest value, over ``θ``, of the parabolas through consecutive triples of
-    ``values`` (K, 2M+1, R) (points ``2j, 2j+1, 2j+2``), their bulges inflated by ``CHECK_SAFETY``."""
-    v0, vm, v1 = values[:, 0:-2:2], values[:, 1:-1:2], values[:, 2::2]
-
-    def highest(a: NDArray[np.float64], m: NDArray[np.float64], b: NDArray[np.float64]) -> NDArray[np.float64]:
-        curv = 4.0 * CHECK_SAFETY * (m - 0.5 * (a + b))
-        slope = (b - a) + curv
-        with np.errstate(divide="ignore", invalid="ignore"):
-            inside = (curv > 0.0) & (slope > 0.0) & (slope < 2.0 * curv)
-            peak = np.where(inside, a + slope * slope / np.where(inside, 4.0 * curv, 1.0), -np.inf)
-        return np.maximum(np.maximum(a, b), peak)
-
-    return highest(v0, vm, v1).max(axis=1), -highest(-v0, -vm, -v1).max(axis=1)
+    def _check_dense(self, x: NDArray[np.float64], u: NDArray[np.float64]) -> tuple[int, float]:
+        """The dense check of the intervals near the path's short pieces: the largest (smallest)
+        inflated parabola through consecutive triples of their ``2 M + 1`` points against the
+        limits; where it passes one by ``e``, both ends' margins grow by ``TIGHTEN_SAFETY e``
+        (:func:`~cpptp.cp.interval_kernels.check_dense`)."""
+        index, theta, rows, limits, speed, vmax2 = self._dense_arrays
+        failed, worst = check_dense(index, theta, rows, limits, speed, vmax2, np.ascontiguousarray(x, dtype=float),
+                                    np.ascontiguousarray(u, dtype=float), CHECK_SAFETY, TIGHTEN_SAFETY, CHECK_RTOL,
+                                    self._margins, self.margin_speed)
+        return int(failed), float(worst)

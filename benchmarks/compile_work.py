@@ -11,9 +11,11 @@ seconds printed are an estimate, ``CALL_SECONDS`` per call plus
 ``ASM_LINE_SECONDS`` per line, fitted to one profile of the kernels of main
 (commit 3bf452d) on the idle machine (numba's compile events, llvm_lock
 times); use them for comparisons, and ``cold_start.py`` for the real time.
-With ``--baseline DIR`` the same is counted for another checkout.  Run:
+With ``--baseline DIR`` the same is counted for another checkout.  ``--robot ur5``
+solves issue 18's UR5 case instead (``cold_start.py``'s): a URDF robot's first
+solve also compiles its projection kernel, ``robots/tree_kernels.py``.  Run:
 
-    python benchmarks/compile_work.py [--baseline DIR] [--verbose]
+    python benchmarks/compile_work.py [--baseline DIR] [--verbose] [--robot seed|ur5]
 """
 
 from __future__ import annotations
@@ -59,9 +61,9 @@ try:
     options = dict(options=DPOptions(grid=1000))
 except ImportError:   # a baseline from before DPOptions
     options = dict(grid=1000)
-arm, path = Planar2DoF(), JointPath([[-5.0, -4.0], [math.pi / 2, 0.0]])
+ROBOT_AND_PATH
 sys.setprofile(count)
-res = solve(arm, path, **options)
+res = solve(robot, path, **options)
 sys.setprofile(None)
 asm = collections.Counter()
 for d in set(dispatchers):
@@ -72,11 +74,20 @@ print(json.dumps({"calls": calls, "asm": asm, "duration": res.duration}))
 """
 
 
-def count_tree(code_dir: Path) -> dict:
+#: The problem solved, as in cold_start.py: the seed task, or issue 18's UR5 case.
+PROBLEMS = {
+    "seed": "robot, path = Planar2DoF(), JointPath([[-5.0, -4.0], [math.pi / 2, 0.0]])",
+    "ur5": ("import numpy as np\nfrom cpptp.robots import load\nrobot = load('ur5', friction=None)\n"
+            "path = JointPath(np.random.default_rng(0).uniform(-1.2, 1.2, size=(5, 6)))"),
+}
+
+
+def count_tree(code_dir: Path, problem: str = "seed") -> dict:
     """Calls and machine-code lines per dispatcher of one cold solve of the code in ``code_dir``."""
     with tempfile.TemporaryDirectory() as cache:
         env = dict(os.environ, NUMBA_CACHE_DIR=cache, PYTHONPATH=str(code_dir))
-        out = subprocess.run([sys.executable, "-c", CHILD], env=env, capture_output=True, text=True,
+        child = CHILD.replace("ROBOT_AND_PATH", PROBLEMS[problem])
+        out = subprocess.run([sys.executable, "-c", child], env=env, capture_output=True, text=True,
                              cwd=code_dir)
     if out.returncode != 0:
         raise RuntimeError(f"the cold solve of {code_dir} failed:\n{out.stderr[-3000:]}")
@@ -106,11 +117,13 @@ def main() -> None:
     parser.add_argument("--baseline", type=Path, default=None,
                         help="directory of other cpptp code to count as well (its repository root)")
     parser.add_argument("--verbose", action="store_true", help="one line per dispatcher")
+    parser.add_argument("--robot", choices=sorted(PROBLEMS), default="seed",
+                        help="the seed task (issue 10's figure) or issue 18's UR5 case")
     args = parser.parse_args()
     here = Path(__file__).resolve().parents[1]
-    mine = report("this", count_tree(here), args.verbose)
+    mine = report("this", count_tree(here, args.robot), args.verbose)
     if args.baseline is not None:
-        base = report("baseline", count_tree(args.baseline.resolve()), args.verbose)
+        base = report("baseline", count_tree(args.baseline.resolve(), args.robot), args.verbose)
         print(f"estimated compile time / baseline's: {mine / base:.3f}")
 
 

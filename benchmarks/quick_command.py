@@ -7,6 +7,11 @@ with and without ``--no-replay``, and ``cpptp robots`` (no solver), best and
 median of ``--repeat``.  Then one child process times where the time goes:
 the imports of numpy, Numba, ``scipy.interpolate`` and cpptp, the first
 solve (which loads Numba's cached kernels) and the second (the job itself).
+A last child splits the first solve's kernel loading: Numba's own set-up on its
+first use of any kernel (``target_context.refresh()``: the imports and
+registrations of its typing and lowering modules, which a cache load runs
+first), then each dispatcher that the solve loads from the cache, with its
+time, and whether anything compiles (a second signature would).
 Run:
 
     python benchmarks/quick_command.py [--repeat 5]
@@ -51,6 +56,45 @@ print(json.dumps([(name, t - marks[0][1]) for name, t in marks]))
 """
 
 
+LOADS = r"""
+import json, time
+from numba.core import caching, event
+from numba.core.registry import cpu_target
+loads, compiles = [], []
+load_overload = caching.Cache.load_overload
+
+
+def timed_load(self, sig, target_context):
+    t = time.perf_counter()
+    data = load_overload(self, sig, target_context)
+    loads.append((self._name.split(" at ")[0].removeprefix("<function "), time.perf_counter() - t, data is not None))
+    return data
+
+
+class Compiles(event.Listener):
+    def on_start(self, e):
+        compiles.append(e.data["dispatcher"].py_func.__qualname__)
+
+    def on_end(self, e):
+        pass
+
+
+caching.Cache.load_overload = timed_load
+event.register("numba:compile", Compiles())
+import cpptp.cli, cpptp.cp, cpptp.compare
+from cpptp.cp import DPOptions, solve
+from cpptp.paths import JointPath
+from cpptp.robots import Planar2DoF
+arm, path = Planar2DoF(), JointPath([[-5.0, -4.0], [1.5707963267948966, 0.0]])
+t = time.perf_counter()
+cpu_target.target_context.refresh()
+refresh = time.perf_counter() - t
+t = time.perf_counter()
+solve(arm, path, options=DPOptions(grid=1000))
+print(json.dumps({"refresh": refresh, "solve": time.perf_counter() - t, "loads": loads, "compiles": compiles}))
+"""
+
+
 def _wall(args: list[str], out: Path | None) -> tuple[float, float]:
     """Wall and CPU seconds (user + system) of one ``cpptp`` process (its ``--out`` folder removed first)."""
     if out is not None and out.exists():
@@ -85,6 +129,14 @@ def main() -> None:
     for name, t in marks[1:]:
         print(f"  {name:<42} {t - last:7.3f}   (at {t:6.3f})")
         last = t
+    res = subprocess.run([sys.executable, "-c", LOADS], check=True, capture_output=True, text=True, cwd=ROOT)
+    doc = json.loads(res.stdout)
+    print("\nthe first solve's kernel loading, in another process:")
+    print(f"  Numba's set-up on its first use (target_context.refresh) {doc['refresh']:7.3f}")
+    for name, seconds, hit in doc["loads"]:
+        print(f"  load {name:<50} {seconds:7.4f}{'' if hit else '   (not in the cache)'}")
+    print(f"  the first solve after the set-up, loads included        {doc['solve']:7.3f}")
+    print(f"  dispatchers loaded: {len(doc['loads'])}; compiled: {len(doc['compiles'])} {doc['compiles'] or ''}")
 
 
 if __name__ == "__main__":

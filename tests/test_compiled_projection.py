@@ -312,3 +312,35 @@ def test_rigid_path_terms_refuses_arrays_of_other_shapes(shapes, name):
     q, dq, ddq = (np.zeros(shape) for shape in shapes)
     with pytest.raises(CpptpValueError, match=rf"^{name} must have shape"):
         robot.rigid_path_terms(q, dq, ddq)
+
+
+def test_the_kernel_compiles_one_signature_for_every_robot_and_input_layout():
+    # A second signature is a second compilation (about a second on a first run): the solves of the
+    # shipped URDF robots and inputs of other layouts (read-only, Fortran-ordered, float32, int32
+    # parents in a tree built by hand) all reach the kernel as the same array types.
+    from cpptp.robots import tree_kernels
+
+    for name in available():
+        robot = load(name)
+        if not isinstance(robot, PinocchioRobot):
+            continue
+        low, high = robot.limits.lower_position, robot.limits.upper_position
+        path = JointPath(low + (high - low) * np.random.default_rng(4).uniform(0.3, 0.7, size=(3, robot.n_dof)))
+        assert solve(robot, path, options=DPOptions(grid=50)).status.ok, name
+    robot = load("ur5")
+    q, dq, ddq = _random_points(6, 13, count=7)
+    want = robot.rigid_path_terms(q, dq, ddq)
+    frozen = [x.copy() for x in (q, dq, ddq)]
+    for x in frozen:
+        x.flags.writeable = False
+    tree = robot.rigid_tree
+    by_hand = RigidTree(parents=tree.parents.astype(np.int32), placements=np.asfortranarray(tree.placements),
+                        motion=tree.motion.astype(np.float32).astype(np.float64), inertias=tree.inertias,
+                        armature=tree.armature, gravity=tree.gravity)
+    for got in (robot.rigid_path_terms(*frozen), robot.rigid_path_terms(*(np.asfortranarray(x) for x in (q, dq, ddq))),
+                robot.rigid_tree.path_terms(*(x.astype(np.float32) for x in (q, dq, ddq))),
+                by_hand.path_terms(q, dq, ddq)):
+        assert all(np.all(np.isfinite(x)) for x in got)
+    for x, y in zip(robot.rigid_path_terms(*frozen), want):
+        np.testing.assert_array_equal(x, y)
+    assert len(tree_kernels.path_terms.signatures) == 1, tree_kernels.path_terms.signatures

@@ -46,6 +46,10 @@ class RigidTree:
         Reflected rotor inertia, kg m².
     gravity : ndarray, shape (3,)
         Gravity's acceleration in the base frame, m/s².
+
+    The arrays are kept as C-ordered, writeable int64 and float copies where
+    they are not: the compiled kernel has one signature, so an array of another
+    layout would compile it again (a second on a first run).
     """
 
     parents: NDArray[np.int64]
@@ -54,6 +58,11 @@ class RigidTree:
     inertias: NDArray[np.float64]
     armature: NDArray[np.float64]
     gravity: NDArray[np.float64]
+
+    def __post_init__(self) -> None:
+        for name in ("parents", "placements", "motion", "inertias", "armature", "gravity"):
+            kind = np.int64 if name == "parents" else np.float64
+            object.__setattr__(self, name, np.require(getattr(self, name), kind, ("C", "W")))
 
     @property
     def n_dof(self) -> int:
@@ -109,7 +118,8 @@ class RigidTree:
         """
         from .tree_kernels import path_terms   # Numba: imported (and compiled) on a first projection
 
-        q, dq, ddq = (np.ascontiguousarray(x, dtype=float) for x in (q, dq, ddq))
+        # C-ordered, writeable floats: one compiled signature (a read-only array would be another)
+        q, dq, ddq = (np.require(x, np.float64, ("C", "W")) for x in (q, dq, ddq))
         n = self.n_dof
         terms = np.empty((3, q.shape[0], n))
         path_terms(q, dq, ddq, self.parents, self.placements, self.motion, self.inertias, self.armature,

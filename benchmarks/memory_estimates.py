@@ -176,6 +176,7 @@ def main() -> None:
             guard = memory.GRID_BYTES_PER_JOINT + memory.GRID_BYTES_PER_LEVEL * (levels or 0) / n
             print(f"{label:10s} {'cp.solve levels=' + str(levels):26s} {grid + 1:9d} "
                   f"{top / (grid + 1) / n:17.1f} {guard:7.0f}")
+        _short_pieces(label, robot, path)
         tr = solve(robot, path, options=DPOptions(grid=1000)).trajectory
         dt = tr.duration / 20000
         top = peak(lambda: tr.audit(robot, dt=dt))
@@ -192,6 +193,24 @@ def main() -> None:
               f"{simulate_module.STEP_BYTES_PER_JOINT:7.0f}")
         _task_path(label, robot)
         _closed_loop(label, robot, tr)
+
+
+def _short_pieces(label, robot, path) -> None:
+    """cp.solve on a path of short pieces (through the 1 ms samples of a DP motion, as
+    benchmarks/cusp_path.py's paths are), per point the guard of its check between grid points
+    counts (the refined grid and the dense check's 2 M + 1 points an interval) and joint."""
+    from cpptp import memory
+    from cpptp.cp.intervals import DENSE_SUBINTERVALS
+
+    q = solve(robot, path, options=DPOptions(grid=300)).trajectory.resample(1e-3).q
+    dense_path = JointPath(q[np.r_[True, np.any(np.diff(q, axis=0) != 0.0, axis=1)]], degree=5)
+    grid = 5000
+    res = solve(robot, dense_path, DPOptions(grid=grid))
+    top = peak(lambda: solve(robot, dense_path, DPOptions(grid=grid)))
+    # every interval of this grid overlaps a short piece: all have the dense check
+    counted = res.s.size + (2 * DENSE_SUBINTERVALS + 1) * (res.s.size - 1)
+    print(f"{label:10s} {'cp.solve, short pieces':26s} {counted:9d} {top / counted / robot.n_dof:17.1f} "
+          f"{memory.GRID_BYTES_PER_JOINT:7.0f}")
 
 
 def _task_path(label, robot) -> None:

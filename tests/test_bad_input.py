@@ -1021,6 +1021,16 @@ CASES = [
     ("filtered sampler profile a trajectory", lambda c: cp.FilteredProfileSampler(
         c.arm, c.trajectory.sampler.path, c.trajectory, 0.01), CpptpValueError,
      ["profile", "cpptp.cp.ProfileSampler"]),
+    # -- issue 18, review: a kinematic tree built by hand (cpptp.robots.rigid_tree.RigidTree) --
+    ("rigid tree parent after its joint", lambda c: _tree(parents=[-1, 1]), CpptpValueError,
+     ["parents[1]", "1", "before joint 1"]),
+    ("rigid tree parent out of range", lambda c: _tree(parents=[-1, -2]), CpptpValueError, ["parents[1]", "-2"]),
+    ("rigid tree parents not integers", lambda c: _tree(parents=[-1, 0.5]), CpptpValueError,
+     ["parents", "integers", "0.5"]),
+    ("rigid tree placements shape", lambda c: _tree(placements=np.zeros((2, 5))), CpptpValueError,
+     ["placements", "(2, 12)", "(2, 5)"]),
+    ("rigid tree inertias nan", lambda c: _tree(inertias=np.full((2, 13), NAN)), CpptpValueError,
+     ["inertias", "finite", "nan"]),
 ]
 
 
@@ -1113,3 +1123,14 @@ def _arm():
     from cpptp.paths import ArmAngle
 
     return ArmAngle
+
+
+def _tree(**changes):
+    """A 2-joint RigidTree (a chain, unit z axes) with ``changes`` to its arrays."""
+    from cpptp.robots.rigid_tree import RigidTree
+
+    placement = np.r_[np.eye(3).ravel(), 0.0, 0.0, 0.1]
+    fields = dict(parents=[-1, 0], placements=np.array([placement, placement]),
+                  motion=np.array([[0, 0, 0, 0, 0, 1.0]] * 2), inertias=np.array([[1.0] + [0.0] * 12] * 2),
+                  armature=np.zeros(2), gravity=np.array([0.0, 0.0, -9.81]))
+    return RigidTree(**{**fields, **changes})

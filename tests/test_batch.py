@@ -188,6 +188,22 @@ def test_a_task_whose_urdf_changed_runs_again(tmp_path, monkeypatch):
     assert float(third.rows[1]["duration"]) > float(third.rows[0]["duration"])
 
 
+@pytest.mark.skipif(not os.path.exists("/dev/zero"), reason="needs /dev/zero")
+def test_a_task_naming_a_device_is_keyed_without_reading_it_and_fails_as_a_row(tmp_path):
+    """A task file may name any path as its URDF: planning the batch stats it and reads only regular
+    files (here an endless device, which a plain read would exhaust memory on), and the task fails
+    when its robot is built, as an error row."""
+    text = (Path(__file__).resolve().parents[1] / "examples" / "tasks" / "ur5_short.toml").read_text()
+    text = text.replace('name = "ur5"      #', 'urdf = "/dev/zero"\ntool_frame = "tool0"  #')
+    task = tmp_path / "zero.toml"
+    task.write_text(text)
+    (planned,) = task_files([task])
+    assert planned.task is not None and planned.error == ""
+    result = run([planned], out=tmp_path / "out")
+    assert result.rows and {row["status"] for row in result.rows} == {"failed"}, result.rows
+    assert all("/dev/zero" in row["message"] for row in result.rows)
+
+
 def test_a_batch_without_replay_keys_its_rows_apart_from_one_with_replay(tmp_path):
     files = [_task_file(tmp_path, f"arm{k}") for k in range(2)]
     out = tmp_path / "out"

@@ -125,6 +125,24 @@ def test_the_dense_check_kernel_is_the_numpy_check_bit_for_bit(arm):
     assert failed_any and passed_any and np.any(kernel_check.margin_hi > 0)
 
 
+def test_the_points_the_check_adds_on_short_pieces_are_guarded_for_memory(arm, monkeypatch):
+    """The grid's own guard counts N + 1 points; on a path of short pieces the refined grid and the
+    dense check's 9 points an interval are counted too, before they are allocated (old code: the
+    solve went on and allocated them, several times what the guard had counted)."""
+    from cpptp import memory
+    from cpptp.errors import CpptpValueError
+
+    path = turning_path(samples=2000)
+    grid = 2000
+    # a limit that the grid's own estimate passes and the dense points' does not
+    per_point = memory.GRID_BYTES_PER_JOINT * arm.n_dof
+    limit = int(4 * (grid + 1) * per_point / memory.MEMORY_SHARE)
+    monkeypatch.setattr(memory, "memory_limit", lambda: memory.MemoryLimit(limit, "a test's limit"))
+    with pytest.raises(CpptpValueError, match=r"^grid = '<2001 points>' needs .* points \(the grid, refined"):
+        solve(arm, path, DPOptions(grid=grid))
+    assert solve(arm, path, DPOptions(grid=grid, enforcement=GRID_ONLY)).ok      # no check, no extra points
+
+
 def test_margins_that_make_the_end_unreachable_refine_the_grid_instead():
     """Robustness problem 9/31 (seed arm, friction, acceleration limit, N = 100): the margins near
     s = 0.97 left no way to the end (old code: INFEASIBLE_END; GRID_POINTS solves it, and

@@ -21,6 +21,7 @@ import dataclasses
 import hashlib
 import json
 import os
+import stat
 from collections.abc import Callable, Iterable, Mapping
 from dataclasses import dataclass
 from importlib import metadata
@@ -62,13 +63,35 @@ def named_files(task: Task) -> list[Path]:
     return files
 
 
+#: The largest named file whose bytes a key holds (the largest mesh a task file may name); a larger
+#: one enters the key by its size alone.
+MAX_HASHED_BYTES = 64 * 2**20
+#: Bytes read at a time while hashing a named file.
+_HASH_CHUNK = 2**20
+
+
 def _files_digest(files: Iterable[Path]) -> bytes:
-    """What the key takes of ``files``: the SHA-256 of each one's bytes (or that it is unreadable), in
-    order; not their paths, so that a folder of tasks and their files keeps its keys where it moves."""
+    """What the key takes of ``files``: the SHA-256 of each one's bytes, in order; not their paths, so
+    that a folder of tasks and their files keeps its keys where it moves.  Only a regular file of at
+    most :data:`MAX_HASHED_BYTES` is read (a task file may name ``/dev/zero`` or a FIFO: its task
+    fails later, as an error row, and planning the batch must not hang on it); anything else enters
+    the key as what it is."""
     parts = []
     for path in files:
         try:
-            digest = hashlib.sha256(path.read_bytes()).hexdigest()
+            info = os.stat(path)
+            if not stat.S_ISREG(info.st_mode):
+                digest = "not a regular file"
+            elif info.st_size > MAX_HASHED_BYTES:
+                digest = f"{info.st_size} bytes, not hashed"
+            else:
+                h = hashlib.sha256()
+                with open(path, "rb") as f:
+                    for chunk in iter(lambda: f.read(_HASH_CHUNK), b""):
+                        h.update(chunk)
+                        if f.tell() > MAX_HASHED_BYTES:      # grown since the stat
+                            break
+                digest = h.hexdigest()
         except OSError as exc:
             digest = f"unreadable: {type(exc).__name__}"
         parts.append(f"\0file {digest}".encode())
@@ -77,8 +100,10 @@ def _files_digest(files: Iterable[Path]) -> bytes:
 
 @checked_keywords
 def task_key(content: bytes, overrides: Mapping[str, Any] | None = None) -> str:
-    """The hex SHA-256 of a task's ``content`` (with its named files', :func:`named_files`), the cpptp
-    version and the grid ``overrides``."""
+    """The hex SHA-256 of ``content``, the cpptp version and the grid ``overrides``.
+
+    ``content`` is what identifies the task: :class:`BatchTask` passes the task file's bytes
+    followed by the digests of the files it names (:func:`named_files`)."""
     h = hashlib.sha256()
     h.update(content)
     h.update(b"\0cpptp " + cpptp_version().encode())
@@ -96,7 +121,8 @@ class BatchTask:
     name : str
         The task's ``name`` (:data:`cpptp.tasks.TASK_NAME`); the file's stem where the file could not be read.
     key : str
-        :func:`task_key` of its content: a table row with this key is this task, done.
+        :func:`task_key` of its content and the files it names: a table row with this key is this
+        task, done.
     source : str
         The file, or a description of a task made in memory.
     task : Task or None

@@ -153,14 +153,15 @@ def _triple_max(v0: float, vm: float, v1: float, inflate: float) -> float:
 
 
 @_entry
-def check_dense(index: NDArray[np.intp], theta: NDArray[np.float64], rows: NDArray[np.float64],
+def check_dense(index: NDArray[np.intp], theta: NDArray[np.float64], rows_a: NDArray[np.float64],
+                rows_b: NDArray[np.float64], rows_c: NDArray[np.float64], rows_d: NDArray[np.float64],
                 limits: NDArray[np.float64], speed: NDArray[np.float64], vmax2: NDArray[np.float64],
                 x: NDArray[np.float64], u: NDArray[np.float64], check_safety: float, tighten_safety: float,
                 rtol: float, margins: NDArray[np.float64], margin_speed: NDArray[np.float64]) -> tuple[int, float]:
     """The dense check of the intervals ``index`` (K,): each at ``P = theta.size`` points ``θ_j``.
 
-    ``rows`` (4, K P, R): ``A, B, C, D`` of the rows at the points (interval
-    after interval), ``limits`` (3, R) each row's lower and upper bound and
+    ``rows_a, rows_b, rows_c, rows_d`` (K P, R): ``A, B, C, D`` of the rows at
+    the points (interval after interval), ``limits`` (3, R) each row's lower and upper bound and
     scale, ``speed`` (K P, S) the speed rows' ``c`` and ``vmax2`` (S,) their
     limits squared.  On the profile ``x`` (N+1,), ``u`` (N,): the largest
     (smallest) value of the parabolas through the triples ``2j, 2j+1, 2j+2``
@@ -173,7 +174,7 @@ def check_dense(index: NDArray[np.intp], theta: NDArray[np.float64], rows: NDArr
     """
     n_points = theta.size
     n_intervals = index.size
-    n_rows = rows.shape[2]
+    n_rows = rows_a.shape[1]
     n_speed = speed.shape[1]
     raise_hi = np.zeros((n_intervals, n_rows))
     raise_lo = np.zeros((n_intervals, n_rows))
@@ -190,8 +191,8 @@ def check_dense(index: NDArray[np.intp], theta: NDArray[np.float64], rows: NDArr
         for r in range(n_rows):
             for j in range(n_points):
                 p = base + j
-                values[j] = (rows[0, p, r] * u[i] + rows[1, p, r] * xs[j] + rows[2, p, r]
-                             + rows[3, p, r] * math.sqrt(_larger(xs[j], 0.0)))
+                values[j] = (rows_a[p, r] * u[i] + rows_b[p, r] * xs[j] + rows_c[p, r]
+                             + rows_d[p, r] * math.sqrt(_larger(xs[j], 0.0)))
             top = -np.inf
             neg_bottom = -np.inf
             for t in range(0, n_points - 2, 2):

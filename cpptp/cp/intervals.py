@@ -347,26 +347,26 @@ class IntervalCheck:
         return np.unique(np.concatenate([s, midpoints(s)[halve]]))
 
     @functools.cached_property
-    def _dense_arrays(self) -> tuple[NDArray[np.intp], NDArray[np.float64], NDArray[np.float64],
-                                     NDArray[np.float64], NDArray[np.float64], NDArray[np.float64]]:
-        """What :func:`~cpptp.cp.interval_kernels.check_dense` takes of the dense intervals, stacked once
-        for every round: ``index`` (K,), ``theta`` (P,), rows (4, K P, R), limits (3, R), speed rows
-        (K P, S) and their limits squared (S,)."""
+    def _dense_arrays(self) -> tuple[NDArray[np.intp], NDArray[np.float64], tuple[NDArray[np.float64], ...],
+                                     NDArray[np.float64], NDArray[np.float64]]:
+        """What :func:`~cpptp.cp.interval_kernels.check_dense` takes of the dense intervals, made once
+        for every round: ``index`` (K,), ``theta`` (P,), the rows ``A, B, C, D`` (K P, R) each,
+        the speed rows (K P, S) and their limits squared (S,)."""
         assert self._dense is not None
         index, sub = self._dense
         A, B, C, D, _, _ = sub.constraint_rows()
         speed, max_speed = sub.speed_rows()
+        rows = tuple(np.ascontiguousarray(r, dtype=float) for r in (A, B, C, D))
         return (np.ascontiguousarray(index, dtype=np.intp), np.linspace(0.0, 1.0, 2 * DENSE_SUBINTERVALS + 1),
-                np.ascontiguousarray(np.stack([A, B, C, D])), self._limits, np.ascontiguousarray(speed, dtype=float),
-                np.ascontiguousarray(max_speed ** 2, dtype=float))
+                rows, np.ascontiguousarray(speed, dtype=float), np.ascontiguousarray(max_speed ** 2, dtype=float))
 
     def _check_dense(self, x: NDArray[np.float64], u: NDArray[np.float64]) -> tuple[int, float]:
         """The dense check of the intervals near the path's short pieces: the largest (smallest)
         inflated parabola through consecutive triples of their ``2 M + 1`` points against the
         limits; where it passes one by ``e``, both ends' margins grow by ``TIGHTEN_SAFETY e``
         (:func:`~cpptp.cp.interval_kernels.check_dense`)."""
-        index, theta, rows, limits, speed, vmax2 = self._dense_arrays
-        failed, worst = check_dense(index, theta, rows, limits, speed, vmax2, np.ascontiguousarray(x, dtype=float),
-                                    np.ascontiguousarray(u, dtype=float), CHECK_SAFETY, TIGHTEN_SAFETY, CHECK_RTOL,
-                                    self._margins, self.margin_speed)
+        index, theta, (A, B, C, D), speed, vmax2 = self._dense_arrays
+        failed, worst = check_dense(index, theta, A, B, C, D, self._limits, speed, vmax2,
+                                    np.ascontiguousarray(x, dtype=float), np.ascontiguousarray(u, dtype=float),
+                                    CHECK_SAFETY, TIGHTEN_SAFETY, CHECK_RTOL, self._margins, self.margin_speed)
         return int(failed), float(worst)

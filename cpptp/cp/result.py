@@ -55,7 +55,9 @@ class CPResult:
         one, the motion is replaced: by default (rest to rest) by the DP's
         profile averaged over a time window (:mod:`cpptp.cp.fir`), with
         ``options.jerk_steps`` (or boundary speeds) by the NLP of
-        :mod:`cpptp.cp.jerk`.  ``trajectory``, ``duration`` and ``cost`` are
+        :mod:`cpptp.cp.jerk`, except a time–energy profile
+        (``energy_weight > 0``) with boundary speeds or ``jerk_steps``,
+        which keeps the DP's motion as ``LIMITS_EXCEEDED``.  ``trajectory``, ``duration`` and ``cost`` are
         then the replacement's, its status ``OK`` where the audit at
         ``options.period`` passes, while ``s, x, u, t, mvc, controllable``
         stay those of the first DP (the moving average's profile, possibly

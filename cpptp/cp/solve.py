@@ -19,6 +19,7 @@ from numpy.typing import NDArray
 from .. import validation as check
 from ..errors import CpptpValueError
 from ..keywords import checked_keywords
+from ..memory import GRID_BYTES_PER_JOINT, memory_guard
 from ..paths.base import Path
 from ..rate_audit import rate_refusal
 from ..robots.base import Robot
@@ -356,6 +357,10 @@ def _interval_check(project_s: _Projector, path: Path, pd: PathDynamics,
         dense_mask |= np.any((centre[:, None] > dense_spans[None, :, 0]) & (centre[:, None] < dense_spans[None, :, 1]),
                              axis=1)
     dense = np.flatnonzero(dense_mask)
+    # the refined grid and the dense check's points are allocated here, after the grid's own guard
+    memory_guard("grid", f"<{pd.s.size} points>", refined.size + (2 * DENSE_SUBINTERVALS + 1) * dense.size,
+                 GRID_BYTES_PER_JOINT * pd.n_dof, "points (the grid, refined where the path's pieces are short, "
+                 "and the points of the check between grid points there)")
     if refined is not pd.s:       # new points: the grid and its midpoints projected again
         pd, middle = project_s(refined), project_s(midpoints(refined))
     if dense.size == 0:

@@ -107,3 +107,49 @@ def test_import_is_light():
             "print(','.join(bad))")
     out = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, check=True)
     assert out.stdout.strip() == ""
+
+
+def _bits(arr):
+    return np.ascontiguousarray(arr, dtype=np.float64).view(np.int64)
+
+
+@pytest.mark.parametrize("case", ["planar, friction, acceleration limits", "ur5, friction, tool limits"])
+def test_interval_rows_are_the_constraint_rows_with_the_coulomb_part_apart(case):
+    """IntervalCheck's rows, stacked in one pass, against constraint_rows' C less the Coulomb part, to the bit."""
+    from cpptp.cp import ToolLimits
+    from cpptp.cp.tool_limits import with_tool_limits
+
+    if case.startswith("planar"):
+        robot = Planar2DoF(viscous=[7.0, 3.0], coulomb=[5.0, 2.0], max_joint_acceleration=[30.0, 40.0])
+        path = CASES["planar"]()[1]
+        pd = project(robot, path, grid=60)
+    else:
+        robot, path = CASES["ur5"]()
+        pd = with_tool_limits(project(robot, path, grid=60), robot,
+                              ToolLimits(max_speed=0.5, max_acceleration=2.0, max_angular_speed=2.0))
+        assert pd.extra is not None
+    A, B, C, D, lo, hi = pd.constraint_rows()
+    coulomb = np.zeros_like(C)
+    coulomb[:, :pd.n_dof] = pd.coulomb
+    assert np.any(coulomb != 0.0) and pd.n_rows == A.shape[1] > pd.n_dof
+    rows = pd.interval_rows()
+    assert rows.shape == (5,) + A.shape and rows.flags.c_contiguous
+    for plane, expect in enumerate((A, B, C - coulomb, D, coulomb)):
+        assert np.array_equal(_bits(rows[plane]), _bits(expect)), plane
+    bounds = pd.row_bounds()
+    assert np.array_equal(bounds[0], lo) and np.array_equal(bounds[1], hi)
+
+
+def test_motion_sign_and_row_max_against_numpy():
+    from cpptp.cp.projection import STILL_RTOL, motion_sign, row_max
+
+    rng = np.random.default_rng(4)
+    dq = rng.normal(size=(300, 6)) * 10.0 ** rng.integers(-14, 2, size=(300, 6))
+    dq[0, 0], dq[1, :], dq[2, 1], dq[3, 2], dq[4, :3] = -0.0, 0.0, np.nan, -np.inf, 1e-300
+    size = np.abs(dq)
+    with np.errstate(invalid="ignore"):
+        assert np.array_equal(_bits(row_max(size)), _bits(size.max(axis=-1)))
+        assert np.array_equal(_bits(row_max(size[5])), _bits(size[5].max(axis=-1)))
+        # a joint below STILL_RTOL of the row's largest |q'| stands still: +0.0, not sign(q') nor -0.0
+        expect = np.where(size > STILL_RTOL * size.max(axis=-1, keepdims=True), np.sign(dq), 0.0)
+        assert np.array_equal(_bits(motion_sign(dq)), _bits(expect))

@@ -269,17 +269,14 @@ class IntervalCheck:
                  dense: tuple[NDArray[np.intp], PathDynamics] | None = None) -> None:
         self.grid, self.middle = grid, middle
         self._dense = dense
-        A, B, C, D, lo, hi = grid.constraint_rows()
-        coulomb = grid.coulomb_rows()
-        mA, mB, mC, mD, _, _ = middle.constraint_rows()
-        coulomb_mid = middle.coulomb_rows()
         # stacked as check_intervals takes them: A, B, C without the Coulomb part, D, the Coulomb part
-        self._stacked = np.ascontiguousarray(np.stack([A, B, C - coulomb, D, coulomb]))
-        self._stacked_mid = np.ascontiguousarray(np.stack([mA, mB, mC - coulomb_mid, mD, coulomb_mid]))
+        self._stacked = grid.interval_rows()
+        self._stacked_mid = middle.interval_rows()
+        lo, hi = grid.row_bounds()
         self.lo, self.hi = lo, hi
         self._scale = np.maximum(np.abs(lo), np.abs(hi))
         self._limits = np.ascontiguousarray(np.stack([lo, hi, self._scale]))
-        n_grid, n_rows = A.shape
+        _, n_grid, n_rows = self._stacked.shape
         # the lower and upper bounds' margins in one array (check_intervals raises both)
         self._margins = np.zeros((2, n_grid, n_rows))
         self.margin_lo, self.margin_hi = self._margins[0], self._margins[1]

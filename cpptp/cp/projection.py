@@ -140,18 +140,53 @@ class PathDynamics:
         return (np.ascontiguousarray(np.concatenate([self.dq, self.extra.speed], axis=1)),
                 np.concatenate([self.max_joint_speed, self.extra.max_speed]))
 
-    def coulomb_rows(self) -> NDArray[np.float64]:
-        """The Coulomb part of ``C`` in :meth:`constraint_rows`, shape (N+1, R).
+    @property
+    def n_rows(self) -> int:
+        """Number ``R`` of rows of :meth:`constraint_rows`: the torques, the accelerations (if limited), ``extra``'s."""
+        return (self.n_dof * (1 if self.max_joint_acceleration is None else 2)
+                + (0 if self.extra is None else self.extra.A.shape[1]))
 
-        Piecewise constant in ``s`` (it switches where a joint reverses), so the
-        check between grid points treats it apart from the smooth rest.
-        """
-        parts = [self.coulomb]
+    def row_bounds(self) -> tuple[NDArray[np.float64], NDArray[np.float64]]:
+        """The bounds ``lo, hi`` (R,) of :meth:`constraint_rows`' rows."""
+        lo, hi = [-self.max_torque], [self.max_torque]
         if self.max_joint_acceleration is not None:
-            parts.append(np.zeros_like(self.dq))
+            lo.append(-self.max_joint_acceleration)
+            hi.append(self.max_joint_acceleration)
         if self.extra is not None:
-            parts.append(np.zeros_like(self.extra.A))
-        return np.concatenate(parts, axis=1)
+            lo.append(self.extra.lo)
+            hi.append(self.extra.hi)
+        return np.concatenate(lo), np.concatenate(hi)
+
+    def interval_rows(self) -> NDArray[np.float64]:
+        """The rows of :meth:`constraint_rows` with the Coulomb part of ``C`` apart, shape (5, N+1, R).
+
+        Planes ``A``, ``B``, ``C`` less the Coulomb part, ``D``, and the Coulomb
+        part (zero outside the torque rows): the check between grid points
+        (:class:`cpptp.cp.intervals.IntervalCheck`) treats the Coulomb part,
+        piecewise constant in ``s`` (it switches where a joint reverses), apart
+        from the smooth rest.  ``C`` less it is ``(c + coulomb) − coulomb``, to
+        the bit what :meth:`constraint_rows`' ``C`` less the Coulomb part is.
+        """
+        n = self.n_dof
+        # empty, then zeros where due: np.zeros (calloc) of a large block faults in fresh pages at the first write
+        rows = np.empty((5, self.n_grid, self.n_rows))
+        rows[2:, :, n:] = 0.0
+        rows[0, :, :n] = self.a
+        rows[1, :, :n] = self.b
+        smooth_c = rows[2, :, :n]
+        np.add(self.c, self.coulomb, out=smooth_c)
+        smooth_c -= self.coulomb
+        rows[3, :, :n] = self.viscous
+        rows[4, :, :n] = self.coulomb
+        end = n
+        if self.max_joint_acceleration is not None:
+            rows[0, :, n:2 * n] = self.dq
+            rows[1, :, n:2 * n] = self.ddq
+            end = 2 * n
+        if self.extra is not None:
+            rows[0, :, end:] = self.extra.A
+            rows[1, :, end:] = self.extra.B
+        return rows
 
     def constraint_rows(self) -> ConstraintRows:
         """Stack torque and acceleration limits as rows ``lo <= A u + B x + C + D sqrt(x) <= hi``.
@@ -166,23 +201,18 @@ class PathDynamics:
         """
         A, B = [self.a], [self.b]
         C, D = [self.c + self.coulomb], [self.viscous]
-        lo, hi = [-self.max_torque], [self.max_torque]
         if self.max_joint_acceleration is not None:
             A.append(self.dq)
             B.append(self.ddq)
             C.append(np.zeros_like(self.dq))
             D.append(np.zeros_like(self.dq))
-            lo.append(-self.max_joint_acceleration)
-            hi.append(self.max_joint_acceleration)
         if self.extra is not None:
             A.append(self.extra.A)
             B.append(self.extra.B)
             C.append(np.zeros_like(self.extra.A))
             D.append(np.zeros_like(self.extra.A))
-            lo.append(self.extra.lo)
-            hi.append(self.extra.hi)
         a, b, c, d = (np.ascontiguousarray(np.concatenate(m, axis=1)) for m in (A, B, C, D))
-        lower, upper = (np.ascontiguousarray(np.concatenate(v)) for v in (lo, hi))
+        lower, upper = self.row_bounds()
         return a, b, c, d, lower, upper
 
 
@@ -194,11 +224,26 @@ STILL_RTOL = 1e-9
 X_CAP = 1e12
 
 
+def row_max(values: NDArray[np.float64]) -> NDArray[np.float64]:
+    """The largest entry of each row of ``values`` (..., n), shape (...,); NaN where a row has one.
+
+    ``values.max(axis=-1)`` exactly, by a running maximum of the ``n`` columns:
+    NumPy reduces along a short last axis element by element (about 40 µs for
+    1001 rows of 6, against 6 µs for the columns).
+    """
+    if values.shape[-1] == 0:
+        return values.max(axis=-1)          # NumPy's error for an empty row
+    largest = values[..., 0].copy()
+    for column in range(1, values.shape[-1]):
+        np.maximum(largest, values[..., column], out=largest)
+    return largest
+
+
 def motion_sign(dq: ArrayLike) -> NDArray[np.float64]:
     """``sign(q')`` per row of shape ``(K, n)``, 0 for joints standing still (see STILL_RTOL)."""
     dq = np.asarray(dq, dtype=float)
-    scale = np.abs(dq).max(axis=-1, keepdims=True)
-    return np.where(np.abs(dq) > STILL_RTOL * scale, np.sign(dq), 0.0)
+    size = np.abs(dq)
+    return np.where(size > STILL_RTOL * row_max(size)[..., None], np.sign(dq), 0.0)
 
 
 def path_motion(robot: Robot, path: Path, s: NDArray[np.float64], sd: NDArray[np.float64],

@@ -35,7 +35,7 @@ from .options import DPOptions
 from .positions import position_violation
 from .result import CPResult, CPStatistics, _Profile, _Refusal
 from .profile import assemble, interval_accelerations, interval_times
-from .projection import X_CAP, PathDynamics, project, project_at
+from .projection import X_CAP, PathDynamics, make_grid, project_at
 from .tool_limits import ToolLimits, check_tool_limits, with_tool_limits
 
 if TYPE_CHECKING:
@@ -260,7 +260,8 @@ def solve(robot: Robot, path: Path, options: DPOptions | None = None, *, start_s
     t_setup = time.perf_counter()
     collision = _collision(robot, path, scene, safety_distance)
     if dynamics is None:
-        joint_pd = project(robot, path, DEFAULT_GRID if grid is None else grid)
+        # project_at, not project: checked_settings has checked the robot, the path and the grid's size
+        joint_pd = project_at(robot, path, make_grid(DEFAULT_GRID if grid is None else grid))
     else:
         joint_pd = check_dynamics(dynamics, robot, grid, path)
     pd = with_tool_limits(joint_pd, robot, tool_limits)

@@ -153,3 +153,44 @@ def test_motion_sign_and_row_max_against_numpy():
         # a joint below STILL_RTOL of the row's largest |q'| stands still: +0.0, not sign(q') nor -0.0
         expect = np.where(size > STILL_RTOL * size.max(axis=-1, keepdims=True), np.sign(dq), 0.0)
         assert np.array_equal(_bits(motion_sign(dq)), _bits(expect))
+
+
+@pytest.mark.parametrize("case", ["planar, friction, acceleration limits", "ur5"])
+def test_the_grid_and_its_midpoints_in_one_pass_are_the_separate_projections(case):
+    """project_at_pair (cp.solve's grid and midpoints) against two project_at calls, every array to the bit."""
+    from cpptp.cp.projection import project_at, project_at_pair
+
+    if case.startswith("planar"):
+        robot = Planar2DoF(viscous=[7.0, 3.0], coulomb=[5.0, 2.0], max_joint_acceleration=[30.0, 40.0])
+        path = CASES["planar"]()[1]
+    else:
+        robot, path = CASES["ur5"]()
+    s = make_grid(np.concatenate([[0.0], np.sort(np.random.default_rng(2).uniform(0, 1, 80)), [1.0]]))
+    t = 0.5 * (s[:-1] + s[1:])
+    pair = project_at_pair(robot, path, s, t)
+    for one, alone in zip(pair, (project_at(robot, path, s), project_at(robot, path, t))):
+        for name in ("s", "q", "dq", "ddq", "a", "b", "c", "viscous", "coulomb", "max_torque", "max_joint_speed",
+                     "max_joint_acceleration"):
+            have, want = getattr(one, name), getattr(alone, name)
+            if want is None:
+                assert have is None, name
+                continue
+            assert have.shape == want.shape and np.array_equal(_bits(have), _bits(want)), name
+    grid, middle = pair
+    assert not np.shares_memory(grid.max_torque, middle.max_torque)
+    assert not np.shares_memory(grid.a, middle.a)
+
+
+def test_solve_with_its_own_projection_is_solve_with_a_given_one():
+    """cp.solve projects the grid and its midpoints in one pass; with dynamics= given it projects the
+    midpoints apart: the same motion to the bit (UR5 with friction, limits held throughout)."""
+    from cpptp.cp import DPOptions, solve
+
+    robot, path = CASES["ur5"]()
+    own = solve(robot, path, DPOptions(grid=150))
+    given = solve(robot, path, DPOptions(grid=150), dynamics=project(robot, path, 150))
+    assert own.status is given.status and own.ok, own.message
+    assert own.stats.rounds == given.stats.rounds > 1
+    for name in ("s", "x", "u", "t", "mvc", "controllable"):
+        assert np.array_equal(_bits(getattr(own, name)), _bits(getattr(given, name))), name
+    assert own.duration == given.duration

@@ -372,3 +372,25 @@ def project_at(robot: Robot, path: Path, s: NDArray[np.float64]) -> PathDynamics
         max_torque=lim.max_torque.copy(), max_joint_speed=lim.max_joint_speed.copy(),
         max_joint_acceleration=None if lim.max_joint_acceleration is None else lim.max_joint_acceleration.copy(),
     )
+
+
+def project_at_pair(robot: Robot, path: Path, s: NDArray[np.float64],
+                    t: NDArray[np.float64]) -> tuple[PathDynamics, PathDynamics]:
+    """:func:`project_at` at ``s`` (K,) and at ``t`` (L,), to the bit, in one pass over the ``K + L`` points.
+
+    One path evaluation and one compiled pass of the robot's terms instead of
+    two of each (every point's projection depends on that point alone); the
+    grid and its midpoints of :func:`cpptp.cp.solve`'s check between grid
+    points.  The two share no array.
+    """
+    both = project_at(robot, path, np.concatenate([s, t]))
+    k = s.size
+
+    def part(rows: slice, points: NDArray[np.float64]) -> PathDynamics:
+        acceleration = both.max_joint_acceleration
+        return PathDynamics(s=points, q=both.q[rows], dq=both.dq[rows], ddq=both.ddq[rows], a=both.a[rows],
+                            b=both.b[rows], c=both.c[rows], viscous=both.viscous[rows], coulomb=both.coulomb[rows],
+                            max_torque=both.max_torque.copy(), max_joint_speed=both.max_joint_speed.copy(),
+                            max_joint_acceleration=None if acceleration is None else acceleration.copy())
+
+    return part(slice(0, k), s), part(slice(k, None), t)

@@ -35,7 +35,7 @@ from .options import DPOptions
 from .positions import position_violation
 from .result import CPResult, CPStatistics, _Profile, _Refusal
 from .profile import assemble, interval_accelerations, interval_times
-from .projection import X_CAP, PathDynamics, make_grid, project_at
+from .projection import X_CAP, PathDynamics, make_grid, project_at, project_at_pair
 from .tool_limits import ToolLimits, check_tool_limits, with_tool_limits
 
 if TYPE_CHECKING:
@@ -259,9 +259,14 @@ def solve(robot: Robot, path: Path, options: DPOptions | None = None, *, start_s
     tool_limits = check_tool_limits("tool_limits", tool_limits)
     t_setup = time.perf_counter()
     collision = _collision(robot, path, scene, safety_distance)
+    joint_middle = None     # the projection at the grid's midpoints, for the check between grid points
     if dynamics is None:
         # project_at, not project: checked_settings has checked the robot, the path and the grid's size
-        joint_pd = project_at(robot, path, make_grid(DEFAULT_GRID if grid is None else grid))
+        grid_s = make_grid(DEFAULT_GRID if grid is None else grid)
+        if enforcement is LimitEnforcement.THROUGHOUT:
+            joint_pd, joint_middle = project_at_pair(robot, path, grid_s, midpoints(grid_s))
+        else:
+            joint_pd = project_at(robot, path, grid_s)
     else:
         joint_pd = check_dynamics(dynamics, robot, grid, path)
     pd = with_tool_limits(joint_pd, robot, tool_limits)
@@ -272,7 +277,8 @@ def solve(robot: Robot, path: Path, options: DPOptions | None = None, *, start_s
         refusal, refused = collision, Status.CONSTRAINT_VIOLATED
     interval_check = None
     if enforcement is LimitEnforcement.THROUGHOUT and refusal is None:
-        pd, interval_check = _interval_check(_Projector(robot, path, tool_limits), path, pd)
+        middle = None if joint_middle is None else with_tool_limits(joint_middle, robot, tool_limits)
+        pd, interval_check = _interval_check(_Projector(robot, path, tool_limits), path, pd, middle=middle)
         s = pd.s
     t_proj = time.perf_counter()
     if refusal is not None:
@@ -333,16 +339,19 @@ class _Projector:
 
 
 def _interval_check(project_s: _Projector, path: Path, pd: PathDynamics,
-                    dense_spans: NDArray[np.float64] | None = None) -> tuple[PathDynamics, IntervalCheck]:
+                    dense_spans: NDArray[np.float64] | None = None,
+                    middle: PathDynamics | None = None) -> tuple[PathDynamics, IntervalCheck]:
     """The check between grid points, on ``pd``'s grid or, where the path varies faster than that
     grid resolves (:func:`~cpptp.cp.intervals.resolved_grid`), on a grid refined there.
 
     The intervals that overlap a short piece of the path
     (:func:`~cpptp.cp.intervals.near_short_pieces`), those with a new end
     point and those inside ``dense_spans`` (m, 2: spans of ``s`` that an
-    earlier grid checked densely) get the dense check.
+    earlier grid checked densely) get the dense check.  ``middle``:
+    ``project_s`` at ``pd``'s midpoints, where the caller has it.
     """
-    middle = project_s(midpoints(pd.s))
+    if middle is None:
+        middle = project_s(midpoints(pd.s))
     refined = resolved_grid(path, pd, middle)
     if refined is None:
         refined = pd.s

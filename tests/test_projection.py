@@ -140,8 +140,8 @@ def test_interval_rows_are_the_constraint_rows_with_the_coulomb_part_apart(case)
     assert np.array_equal(bounds[0], lo) and np.array_equal(bounds[1], hi)
 
 
-def test_motion_sign_and_row_max_against_numpy():
-    from cpptp.cp.projection import STILL_RTOL, motion_sign, row_max
+def test_motion_sign_row_max_and_row_min_against_numpy():
+    from cpptp.cp.projection import STILL_RTOL, motion_sign, row_max, row_min
 
     rng = np.random.default_rng(4)
     dq = rng.normal(size=(300, 6)) * 10.0 ** rng.integers(-14, 2, size=(300, 6))
@@ -150,6 +150,9 @@ def test_motion_sign_and_row_max_against_numpy():
     with np.errstate(invalid="ignore"):
         assert np.array_equal(_bits(row_max(size)), _bits(size.max(axis=-1)))
         assert np.array_equal(_bits(row_max(size[5])), _bits(size[5].max(axis=-1)))
+        assert np.array_equal(_bits(row_min(dq)), _bits(dq.min(axis=-1)))
+        with pytest.raises(ValueError):
+            row_min(np.zeros((3, 0)))
         # a joint below STILL_RTOL of the row's largest |q'| stands still: +0.0, not sign(q') nor -0.0
         expect = np.where(size > STILL_RTOL * size.max(axis=-1, keepdims=True), np.sign(dq), 0.0)
         assert np.array_equal(_bits(motion_sign(dq)), _bits(expect))

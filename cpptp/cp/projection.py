@@ -128,7 +128,7 @@ class PathDynamics:
         coefficient, limit = self.speed_rows()
         with np.errstate(divide="ignore", over="ignore"):     # inf: no bound from that joint
             bound = (limit / np.abs(coefficient)) ** 2
-        return bound.min(axis=1)
+        return row_min(bound)
 
     def speed_rows(self) -> tuple[NDArray[np.float64], NDArray[np.float64]]:
         """Speed-type limits ``|c| sqrt(x) <= limit``: ``c`` (N+1, n+m) and ``limit`` (n+m,).
@@ -231,12 +231,23 @@ def row_max(values: NDArray[np.float64]) -> NDArray[np.float64]:
     NumPy reduces along a short last axis element by element (about 40 µs for
     1001 rows of 6, against 6 µs for the columns).
     """
+    return _by_columns(np.maximum, values)
+
+
+def row_min(values: NDArray[np.float64]) -> NDArray[np.float64]:
+    """The smallest entry of each row of ``values`` (..., n), shape (...,): ``values.min(axis=-1)`` exactly
+    (see :func:`row_max`)."""
+    return _by_columns(np.minimum, values)
+
+
+def _by_columns(running: np.ufunc, values: NDArray[np.float64]) -> NDArray[np.float64]:
+    """``running.reduce(values, axis=-1)`` as ``n − 1`` calls of ``running`` on whole columns."""
     if values.shape[-1] == 0:
-        return values.max(axis=-1)          # NumPy's error for an empty row
-    largest = values[..., 0].copy()
+        return cast("NDArray[np.float64]", running.reduce(values, axis=-1))     # NumPy's error for an empty row
+    out = values[..., 0].copy()
     for column in range(1, values.shape[-1]):
-        np.maximum(largest, values[..., column], out=largest)
-    return largest
+        running(out, values[..., column], out=out)
+    return out
 
 
 def motion_sign(dq: ArrayLike) -> NDArray[np.float64]:

@@ -18,8 +18,9 @@ checks) and solve (DP rounds, interval checks, the trajectory), from
 
 ``stages``: where the default's time goes on issue 18's case: the path's
 evaluation, the rigid-body terms, the projections at the grid points and the
-midpoints, the interval check's set-up, and the rest (best of R each; needs
-this code's ``Robot.rigid_path_terms``).
+midpoints (apart, and in the one pass ``solve`` makes where the tree has
+``project_at_pair``), the interval check's set-up, and the rest (best of R
+each; needs this code's ``Robot.rigid_path_terms``).
 
 ``suite``: the 40 seeded problems of ``_cases.seeded_suite`` (20 seed arm,
 20 UR5, N = 1000): the median ratio DP/toppra over the problems both solve,
@@ -83,6 +84,7 @@ def issue(repeat):
 def stages(repeat):
     from cpptp.cp import project
     from cpptp.cp.intervals import IntervalCheck, midpoints
+    from cpptp.cp import projection
     from cpptp.cp.projection import make_grid, project_at
 
     name, robot, path = issue18_case()
@@ -97,6 +99,9 @@ def stages(repeat):
         "rigid_path_terms, grid points": lambda: robot.rigid_path_terms(q, dq, ddq),
         "project, grid points (all)": lambda: project(robot, path, 1000),
         "project_at, midpoints (all)": lambda: project_at(robot, path, middle_s),
+        # solve's own: the grid and its midpoints in one pass (a tree before it has none)
+        **({"project_at_pair, both (all)": lambda: projection.project_at_pair(robot, path, s, middle_s)}
+           if hasattr(projection, "project_at_pair") else {}),
         "IntervalCheck set-up": lambda: IntervalCheck(grid_pd, middle_pd),
         "PathDynamics.constraint_rows": grid_pd.constraint_rows,
     }

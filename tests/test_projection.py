@@ -107,3 +107,93 @@ def test_import_is_light():
             "print(','.join(bad))")
     out = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, check=True)
     assert out.stdout.strip() == ""
+
+
+def _bits(arr):
+    return np.ascontiguousarray(arr, dtype=np.float64).view(np.int64)
+
+
+@pytest.mark.parametrize("case", ["planar, friction, acceleration limits", "ur5, friction, tool limits"])
+def test_interval_rows_are_the_constraint_rows_with_the_coulomb_part_apart(case):
+    """IntervalCheck's rows, stacked in one pass, against constraint_rows' C less the Coulomb part, to the bit."""
+    from cpptp.cp import ToolLimits
+    from cpptp.cp.tool_limits import with_tool_limits
+
+    if case.startswith("planar"):
+        robot = Planar2DoF(viscous=[7.0, 3.0], coulomb=[5.0, 2.0], max_joint_acceleration=[30.0, 40.0])
+        path = CASES["planar"]()[1]
+        pd = project(robot, path, grid=60)
+    else:
+        robot, path = CASES["ur5"]()
+        pd = with_tool_limits(project(robot, path, grid=60), robot,
+                              ToolLimits(max_speed=0.5, max_acceleration=2.0, max_angular_speed=2.0))
+        assert pd.extra is not None
+    A, B, C, D, lo, hi = pd.constraint_rows()
+    coulomb = np.zeros_like(C)
+    coulomb[:, :pd.n_dof] = pd.coulomb
+    assert np.any(coulomb != 0.0) and pd.n_rows == A.shape[1] > pd.n_dof
+    rows = pd.interval_rows()
+    assert rows.shape == (5,) + A.shape and rows.flags.c_contiguous
+    for plane, expect in enumerate((A, B, C - coulomb, D, coulomb)):
+        assert np.array_equal(_bits(rows[plane]), _bits(expect)), plane
+    bounds = pd.row_bounds()
+    assert np.array_equal(bounds[0], lo) and np.array_equal(bounds[1], hi)
+
+
+def test_motion_sign_row_max_and_row_min_against_numpy():
+    from cpptp.cp.projection import STILL_RTOL, motion_sign, row_max, row_min
+
+    rng = np.random.default_rng(4)
+    dq = rng.normal(size=(300, 6)) * 10.0 ** rng.integers(-14, 2, size=(300, 6))
+    dq[0, 0], dq[1, :], dq[2, 1], dq[3, 2], dq[4, :3] = -0.0, 0.0, np.nan, -np.inf, 1e-300
+    size = np.abs(dq)
+    with np.errstate(invalid="ignore"):
+        assert np.array_equal(_bits(row_max(size)), _bits(size.max(axis=-1)))
+        assert np.array_equal(_bits(row_max(size[5])), _bits(size[5].max(axis=-1)))
+        assert np.array_equal(_bits(row_min(dq)), _bits(dq.min(axis=-1)))
+        with pytest.raises(ValueError):
+            row_min(np.zeros((3, 0)))
+        # a joint below STILL_RTOL of the row's largest |q'| stands still: +0.0, not sign(q') nor -0.0
+        expect = np.where(size > STILL_RTOL * size.max(axis=-1, keepdims=True), np.sign(dq), 0.0)
+        assert np.array_equal(_bits(motion_sign(dq)), _bits(expect))
+
+
+@pytest.mark.parametrize("case", ["planar, friction, acceleration limits", "ur5"])
+def test_the_grid_and_its_midpoints_in_one_pass_are_the_separate_projections(case):
+    """project_at_pair (cp.solve's grid and midpoints) against two project_at calls, every array to the bit."""
+    from cpptp.cp.projection import project_at, project_at_pair
+
+    if case.startswith("planar"):
+        robot = Planar2DoF(viscous=[7.0, 3.0], coulomb=[5.0, 2.0], max_joint_acceleration=[30.0, 40.0])
+        path = CASES["planar"]()[1]
+    else:
+        robot, path = CASES["ur5"]()
+    s = make_grid(np.concatenate([[0.0], np.sort(np.random.default_rng(2).uniform(0, 1, 80)), [1.0]]))
+    t = 0.5 * (s[:-1] + s[1:])
+    pair = project_at_pair(robot, path, s, t)
+    for one, alone in zip(pair, (project_at(robot, path, s), project_at(robot, path, t))):
+        for name in ("s", "q", "dq", "ddq", "a", "b", "c", "viscous", "coulomb", "max_torque", "max_joint_speed",
+                     "max_joint_acceleration"):
+            have, want = getattr(one, name), getattr(alone, name)
+            if want is None:
+                assert have is None, name
+                continue
+            assert have.shape == want.shape and np.array_equal(_bits(have), _bits(want)), name
+    grid, middle = pair
+    assert not np.shares_memory(grid.max_torque, middle.max_torque)
+    assert not np.shares_memory(grid.a, middle.a)
+
+
+def test_solve_with_its_own_projection_is_solve_with_a_given_one():
+    """cp.solve projects the grid and its midpoints in one pass; with dynamics= given it projects the
+    midpoints apart: the same motion to the bit (UR5 with friction, limits held throughout)."""
+    from cpptp.cp import DPOptions, solve
+
+    robot, path = CASES["ur5"]()
+    own = solve(robot, path, DPOptions(grid=150))
+    given = solve(robot, path, DPOptions(grid=150), dynamics=project(robot, path, 150))
+    assert own.status is given.status and own.ok, own.message
+    assert own.stats.rounds == given.stats.rounds > 1
+    for name in ("s", "x", "u", "t", "mvc", "controllable"):
+        assert np.array_equal(_bits(getattr(own, name)), _bits(getattr(given, name))), name
+    assert own.duration == given.duration

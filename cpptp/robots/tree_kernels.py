@@ -83,7 +83,10 @@ def path_terms(q: NDArray[np.float64], dq: NDArray[np.float64], ddq: NDArray[np.
     its accelerations are b's speeds, its forces b's momenta ``I v``; so plane
     ``TERM_A`` of ``moving`` holds both.  One function without helpers: Numba's
     compile time (a first run's) is mostly the typing of calls, a helper's
-    included (``benchmarks/RESULTS.md``, the compiled projection).
+    included (``benchmarks/RESULTS.md``, the compiled projection), and grows with
+    the variables live across its loops: the rotations ``Rᵀ l`` and ``Rᵀ w`` loop over
+    ``R``'s columns rather than hold its nine entries, which keeps the compile work at
+    that of the kernel before plane ``c`` was split off (the terms are the same to the bit).
     """
     points, n = q.shape
     for k in range(points):
@@ -93,10 +96,12 @@ def path_terms(q: NDArray[np.float64], dq: NDArray[np.float64], ddq: NDArray[np.
             lx, ly, lz = motion[i, 0], motion[i, 1], motion[i, 2]
             ax, ay, az = motion[i, 3], motion[i, 4], motion[i, 5]
             s, t = math.sin(angle), 1.0 - math.cos(angle)
-            r = ax * ax + ay * ay + az * az
-            j00, j01, j02 = 1.0 + t * (ax * ax - r), t * ax * ay - s * az, t * ax * az + s * ay
-            j10, j11, j12 = t * ay * ax + s * az, 1.0 + t * (ay * ay - r), t * ay * az - s * ax
-            j20, j21, j22 = t * az * ax - s * ay, t * az * ay + s * ax, 1.0 + t * (az * az - r)
+            xx, yy, zz = ax * ax, ay * ay, az * az        # each product once: fewer statements to compile
+            tx, ty, tz, sx, sy, sz = t * ax, t * ay, t * az, s * ax, s * ay, s * az
+            r = xx + yy + zz
+            j00, j01, j02 = 1.0 + t * (xx - r), tx * ay - sz, tx * az + sy
+            j10, j11, j12 = ty * ax + sz, 1.0 + t * (yy - r), ty * az - sx
+            j20, j21, j22 = tz * ax - sy, tz * ay + sx, 1.0 + t * (zz - r)
             for row in range(3):
                 p0, p1, p2 = placements[i, 3 * row], placements[i, 3 * row + 1], placements[i, 3 * row + 2]
                 frame[i, 3 * row] = p0 * j00 + p1 * j10 + p2 * j20
@@ -104,25 +109,31 @@ def path_terms(q: NDArray[np.float64], dq: NDArray[np.float64], ddq: NDArray[np.
                 frame[i, 3 * row + 2] = p0 * j02 + p1 * j12 + p2 * j22
                 frame[i, TRANSLATION + row] = (placements[i, TRANSLATION + row]
                                                + angle * (p0 * lx + p1 * ly + p2 * lz))
-            r00, r01, r02 = frame[i, 0], frame[i, 1], frame[i, 2]
-            r10, r11, r12 = frame[i, 3], frame[i, 4], frame[i, 5]
-            r20, r21, r22 = frame[i, 6], frame[i, 7], frame[i, 8]
             px, py, pz = frame[i, 9], frame[i, 10], frame[i, 11]
             parent = parents[i]
-            for plane in range(3):                       # the parent's motion in this frame (actInv)
+            # c's plane (at rest, the base accelerating by −g) has no angular part: only its linear
+            # acceleration goes down the tree, and its force is m a with its moment (6 % of the time)
+            c = moving[TERM_C, i]
+            if parent < 0:
+                l0, l1, l2 = -gravity[0], -gravity[1], -gravity[2]
+            else:
+                m = moving[TERM_C, parent]
+                l0, l1, l2 = m[0], m[1], m[2]
+            for col in range(3):                         # Rᵀ l by R's columns (see Notes)
+                c[col] = frame[i, col] * l0 + frame[i, 3 + col] * l1 + frame[i, 6 + col] * l2
+                c[3 + col] = 0.0
+            for plane in range(TERM_C):                  # a's and b's: the parent's motion in this frame (actInv)
                 if parent < 0:
                     l0 = l1 = l2 = w0 = w1 = w2 = 0.0
-                    if plane == TERM_C:                  # the base accelerates upwards: gravity's forces
-                        l0, l1, l2 = -gravity[0], -gravity[1], -gravity[2]
                 else:
                     m = moving[plane, parent]
                     w0, w1, w2 = m[3], m[4], m[5]
                     l0, l1, l2 = m[0] - (py * w2 - pz * w1), m[1] - (pz * w0 - px * w2), m[2] - (px * w1 - py * w0)
                 d = moving[plane, i]
-                d[0], d[1], d[2] = (r00 * l0 + r10 * l1 + r20 * l2, r01 * l0 + r11 * l1 + r21 * l2,
-                                    r02 * l0 + r12 * l1 + r22 * l2)
-                d[3], d[4], d[5] = (r00 * w0 + r10 * w1 + r20 * w2, r01 * w0 + r11 * w1 + r21 * w2,
-                                    r02 * w0 + r12 * w1 + r22 * w2)
+                for col in range(3):
+                    r0, r1, r2 = frame[i, col], frame[i, 3 + col], frame[i, 6 + col]
+                    d[col] = r0 * l0 + r1 * l1 + r2 * l2
+                    d[3 + col] = r0 * w0 + r1 * w1 + r2 * w2
             # the joint's own motion: S q' (b's speed, a's acceleration) and S q'' (b's acceleration)
             speed, rate = dq[k, i], ddq[k, i]
             v, ab = moving[TERM_A, i], moving[TERM_B, i]
@@ -138,7 +149,12 @@ def path_terms(q: NDArray[np.float64], dq: NDArray[np.float64], ddq: NDArray[np.
             v0, v1, v2, v3, v4, v5 = v0 + s0, v1 + s1, v2 + s2, v3 + s3, v4 + s4, v5 + s5
             v[0], v[1], v[2], v[3], v[4], v[5] = v0, v1, v2, v3, v4, v5
             mass, cx, cy, cz = inertias[i, MASS], inertias[i, CENTRE], inertias[i, CENTRE + 1], inertias[i, CENTRE + 2]
-            for plane in range(3):                       # a's force (b's momentum) I v, b's I a, c's I a
+            # c's force I a, a linear: m a and its moment about the centre of mass
+            m, f = moving[TERM_C, i], force[TERM_C, i]
+            f0, f1, f2 = mass * m[0], mass * m[1], mass * m[2]
+            f[0], f[1], f[2] = f0, f1, f2
+            f[3], f[4], f[5] = cy * f2 - cz * f1, cz * f0 - cx * f2, cx * f1 - cy * f0
+            for plane in range(TERM_C):                  # a's force (b's momentum) I v, b's I a
                 m, f = moving[plane, i], force[plane, i]
                 w0, w1, w2 = m[3], m[4], m[5]
                 f0 = mass * (m[0] - (cy * w2 - cz * w1))

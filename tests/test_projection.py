@@ -140,6 +140,42 @@ def test_interval_rows_are_the_constraint_rows_with_the_coulomb_part_apart(case)
     assert np.array_equal(bounds[0], lo) and np.array_equal(bounds[1], hi)
 
 
+@pytest.mark.parametrize("case", ["planar, friction, acceleration limits", "ur5, friction, tool limits", "ur5"])
+def test_dp_rows_are_the_stacked_constraint_rows(case):
+    """The DP's rows filled in place (cp.solve's) against kernels.stack_rows of constraint_rows, to the bit."""
+    from cpptp.cp import ToolLimits
+    from cpptp.cp.kernels import stack_rows
+    from cpptp.cp.tool_limits import with_tool_limits
+
+    if case.startswith("planar"):
+        robot = Planar2DoF(viscous=[7.0, 3.0], coulomb=[5.0, 2.0], max_joint_acceleration=[30.0, 40.0])
+        pd = project(robot, CASES["planar"]()[1], grid=60)
+    else:
+        robot, path = CASES["ur5"]()
+        pd = project(robot, path, grid=60)
+        if "tool" in case:
+            pd = with_tool_limits(pd, robot, ToolLimits(max_speed=0.5, max_acceleration=2.0, max_angular_speed=2.0))
+            assert pd.extra is not None
+    A, B, C, D, lo, hi = pd.constraint_rows()
+    want, _ = stack_rows(A, B, C, D, lo, hi)
+    rows = pd.dp_rows()
+    assert rows.shape == want.shape == (4, pd.n_grid, pd.n_rows) and rows.flags.c_contiguous
+    assert np.array_equal(_bits(rows), _bits(want))
+
+
+def test_row_all_against_numpy():
+    from cpptp.cp.projection import row_all
+
+    rng = np.random.default_rng(5)
+    values = rng.uniform(size=(400, 12)) > 0.02
+    values[:3] = True
+    for shape in ((400, 12), (400, 1), (7, 5, 3), (12,), (4, 0)):
+        v = values.ravel()[:int(np.prod(shape))].reshape(shape)
+        got = row_all(v)
+        assert got.dtype == np.bool_ and np.array_equal(got, np.all(v, axis=-1)), shape
+    assert not np.shares_memory(row_all(values[:, :1]), values)
+
+
 def test_motion_sign_row_max_and_row_min_against_numpy():
     from cpptp.cp.projection import STILL_RTOL, motion_sign, row_max, row_min
 

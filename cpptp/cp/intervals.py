@@ -44,7 +44,7 @@ from numpy.typing import NDArray
 
 from ..paths.base import Path
 from .interval_kernels import check_dense, check_intervals
-from .projection import PathDynamics
+from .projection import PathDynamics, row_min
 
 
 class LimitEnforcement(enum.Enum):
@@ -150,7 +150,8 @@ def _many_pieces(knots: NDArray[np.float64], lo: NDArray[np.float64], hi: NDArra
     return inside > MAX_KNOTS_INSIDE
 
 
-def resolved_grid(path: Path, grid: PathDynamics, middle: PathDynamics) -> NDArray[np.float64] | None:
+def resolved_grid(path: Path, grid: PathDynamics, middle: PathDynamics,
+                  near: NDArray[np.intp] | None = None) -> NDArray[np.float64] | None:
     """The grid ``grid.s`` with every interval that the path varies inside faster than it resolves halved.
 
     The check between grid points models each limit's use along an interval
@@ -174,6 +175,8 @@ def resolved_grid(path: Path, grid: PathDynamics, middle: PathDynamics) -> NDArr
     path : cpptp.paths.Path
     grid, middle : PathDynamics
         The projection at the grid points and at their midpoints (for ``q', q''``).
+    near : ndarray of intp, optional
+        :func:`near_short_pieces` of ``path`` on ``grid.s``, where the caller has it.
 
     Returns
     -------
@@ -183,7 +186,8 @@ def resolved_grid(path: Path, grid: PathDynamics, middle: PathDynamics) -> NDArr
     """
     s = grid.s
     n = s.size - 1
-    near = near_short_pieces(path, s)
+    if near is None:
+        near = near_short_pieces(path, s)
     if near.size == 0:
         return None
     lo, hi = s[near], s[near + 1]
@@ -299,7 +303,7 @@ class IntervalCheck:
         hi = np.ascontiguousarray(self.hi[None, :] - self.margin_hi)
         vmax2 = np.maximum(self._max_speed2 - self.margin_speed, 0.0)
         with np.errstate(divide="ignore"):
-            cap = (vmax2 / self._speed2).min(axis=1)
+            cap = row_min(vmax2 / self._speed2)
         return lo, hi, cap
 
     def check(self, x: NDArray[np.float64], u: NDArray[np.float64]) -> CheckOutcome:

@@ -16,7 +16,7 @@ downstream (the DP, the plots) works on these arrays and never sees the robot.
 from __future__ import annotations
 
 from dataclasses import dataclass
-from typing import cast
+from typing import TypeVar, cast
 
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
@@ -188,6 +188,30 @@ class PathDynamics:
             rows[1, :, end:] = self.extra.B
         return rows
 
+    def dp_rows(self) -> NDArray[np.float64]:
+        """The rows ``A, B, C, D`` of :meth:`constraint_rows` stacked as the DP's kernels take them, shape (4, N+1, R).
+
+        To the bit :func:`cpptp.cp.kernels.stack_rows` of :meth:`constraint_rows`' rows, filled
+        in place: without the four arrays in between, which (like this one on a UR5 grid of 1000
+        intervals with acceleration limits) are written into fresh pages.
+        """
+        n = self.n_dof
+        rows = np.empty((4, self.n_grid, self.n_rows))
+        rows[2:, :, n:] = 0.0
+        rows[0, :, :n] = self.a
+        rows[1, :, :n] = self.b
+        np.add(self.c, self.coulomb, out=rows[2, :, :n])
+        rows[3, :, :n] = self.viscous
+        end = n
+        if self.max_joint_acceleration is not None:
+            rows[0, :, n:2 * n] = self.dq
+            rows[1, :, n:2 * n] = self.ddq
+            end = 2 * n
+        if self.extra is not None:
+            rows[0, :, end:] = self.extra.A
+            rows[1, :, end:] = self.extra.B
+        return rows
+
     def constraint_rows(self) -> ConstraintRows:
         """Stack torque and acceleration limits as rows ``lo <= A u + B x + C + D sqrt(x) <= hi``.
 
@@ -240,10 +264,21 @@ def row_min(values: NDArray[np.float64]) -> NDArray[np.float64]:
     return _by_columns(np.minimum, values)
 
 
-def _by_columns(running: np.ufunc, values: NDArray[np.float64]) -> NDArray[np.float64]:
+def row_all(values: NDArray[np.bool_]) -> NDArray[np.bool_]:
+    """Whether every entry of each row of ``values`` (..., n) is true, shape (...,): ``np.all(values, axis=-1)``
+    exactly (see :func:`row_max`; True for an empty row)."""
+    if values.shape[-1] == 0:
+        return np.ones(values.shape[:-1], dtype=np.bool_)
+    return _by_columns(np.logical_and, values)
+
+
+_Rows = TypeVar("_Rows", NDArray[np.float64], NDArray[np.bool_])
+
+
+def _by_columns(running: np.ufunc, values: _Rows) -> _Rows:
     """``running.reduce(values, axis=-1)`` as ``n − 1`` calls of ``running`` on whole columns."""
     if values.shape[-1] == 0:
-        return cast("NDArray[np.float64]", running.reduce(values, axis=-1))     # NumPy's error for an empty row
+        return cast("_Rows", running.reduce(values, axis=-1))     # NumPy's error for an empty row
     out = values[..., 0].copy()
     for column in range(1, values.shape[-1]):
         running(out, values[..., column], out=out)

@@ -36,7 +36,7 @@ from .options import DPOptions
 from .positions import position_violation
 from .result import CPResult, CPStatistics, _Profile, _Refusal
 from .profile import assemble, interval_accelerations, interval_times
-from .projection import X_CAP, PathDynamics, make_grid, project_at, project_at_pair
+from .projection import X_CAP, PathDynamics, make_grid, project_at, project_at_pair, row_all
 from .tool_limits import ToolLimits, check_tool_limits, with_tool_limits
 
 if TYPE_CHECKING:
@@ -71,10 +71,10 @@ def _run_dp(pd: PathDynamics, lo: NDArray[np.float64], hi: NDArray[np.float64], 
     as given, 1/s, for the messages).  ``earlier``: the profile of a previous
     round on the same rows, whose controllable sets are reused where neither
     the bounds nor the MVC changed.  ``stacked``: ``pd``'s rows as
-    :func:`_stacked_rows` gives them, where the caller runs several rounds on them.
+    :meth:`~cpptp.cp.projection.PathDynamics.dp_rows` gives them, where the caller runs several rounds on them.
     """
     n_grid = pd.s.size
-    rows = _stacked_rows(pd) if stacked is None else stacked
+    rows = pd.dp_rows() if stacked is None else stacked
     bounds = np.ascontiguousarray(np.stack([lo, hi]))
     mvc = np.empty(n_grid)
     controllable_sets.maximum_velocity_curve(rows, bounds, np.minimum(xcap, X_CAP), mvc)
@@ -92,12 +92,6 @@ def _run_dp(pd: PathDynamics, lo: NDArray[np.float64], hi: NDArray[np.float64], 
     if refusal is not None:
         return refusal.profile(np.full(n_grid, np.nan), mvc, k_lo, k_hi, evaluations)
     return _Profile(Status.OK, "", None, x, mvc, k_lo, k_hi, evaluations, lo, hi)
-
-
-def _stacked_rows(pd: PathDynamics) -> NDArray[np.float64]:
-    """``pd``'s constraint rows stacked for the kernels, (4, N+1, R) (:func:`cpptp.cp.kernels.stack_rows`)."""
-    A, B, C, D, _, _ = pd.constraint_rows()
-    return np.ascontiguousarray(np.stack([A, B, C, D]))
 
 
 def _mvc_refusal(pd: PathDynamics, mvc: NDArray[np.float64], x_start: float, x_end: float, start_speed: float,
@@ -135,8 +129,8 @@ def _controllable_sets(rows: NDArray[np.float64], bounds: NDArray[np.float64], s
     Grid points whose rows' bounds and MVC equal those of ``earlier`` keep its sets.
     """
     if earlier is not None and earlier.lo is not None:
-        unchanged = (np.all(lo == earlier.lo, axis=1) & np.all(hi == earlier.hi, axis=1)
-                     & (mvc == earlier.mvc))
+        # row_all, not np.all(axis=1): NumPy reduces along a short last axis element by element
+        unchanged = row_all(lo == earlier.lo) & row_all(hi == earlier.hi) & (mvc == earlier.mvc)
         prev_lo, prev_hi = earlier.k_lo, earlier.k_hi
     else:
         unchanged = np.zeros(0, dtype=np.bool_)
@@ -353,15 +347,17 @@ def _interval_check(project_s: _Projector, path: Path, pd: PathDynamics,
     """
     if middle is None:
         middle = project_s(midpoints(pd.s))
-    refined = resolved_grid(path, pd, middle)
+    near = near_short_pieces(path, pd.s)
+    refined = resolved_grid(path, pd, middle, near)
     if refined is None:
         refined = pd.s
     if refined is pd.s:
         dense_mask = np.zeros(refined.size - 1, dtype=bool)
-    else:
+    else:       # the short pieces on the new grid
         given = np.isin(refined, pd.s)
         dense_mask = ~(given[:-1] & given[1:])
-    dense_mask[near_short_pieces(path, refined)] = True
+        near = near_short_pieces(path, refined)
+    dense_mask[near] = True
     if dense_spans is not None:
         centre = midpoints(refined)
         dense_mask |= np.any((centre[:, None] > dense_spans[None, :, 0]) & (centre[:, None] < dense_spans[None, :, 1]),
@@ -409,7 +405,7 @@ def _margin_rounds(pd: PathDynamics, check: IntervalCheck, settings: Settings) -
     s = pd.s
     profile: _Profile | None = None
     evaluations, interior_ratio = 0, float("nan")
-    stacked = _stacked_rows(pd)       # the rows stay; the rounds tighten their bounds
+    stacked = pd.dp_rows()       # the rows stay; the rounds tighten their bounds
     for rounds in range(1, MAX_ROUNDS + 1):
         lo, hi, xcap = check.bounds()
         profile = _run_dp(pd, lo, hi, xcap, *settings.dp_args, earlier=profile, stacked=stacked)

@@ -297,14 +297,16 @@ class IntervalCheck:
             return None
         s, dense = self.grid.s, self._dense[0]
         return np.column_stack([s[dense], s[dense + 1]])
-    def bounds(self) -> tuple[NDArray[np.float64], NDArray[np.float64], NDArray[np.float64]]:
-        """Row bounds and speed cap with the margins: ``lo, hi`` (N+1, R) and ``xcap`` (N+1,)."""
-        lo = np.ascontiguousarray(self.lo[None, :] + self.margin_lo)
-        hi = np.ascontiguousarray(self.hi[None, :] - self.margin_hi)
+    def bounds(self) -> tuple[NDArray[np.float64], NDArray[np.float64]]:
+        """Row bounds and speed cap with the margins: ``bounds`` (2, N+1, R), ``lo`` and ``hi`` stacked
+        as the DP's kernels take them (:func:`cpptp.cp.kernels.stack_rows`), and ``xcap`` (N+1,)."""
+        bounds = np.empty((2,) + self.margin_lo.shape)      # filled in place: no stacking of lo and hi after
+        np.add(self.lo, self.margin_lo, out=bounds[0])
+        np.subtract(self.hi, self.margin_hi, out=bounds[1])
         vmax2 = np.maximum(self._max_speed2 - self.margin_speed, 0.0)
         with np.errstate(divide="ignore"):
             cap = row_min(vmax2 / self._speed2)
-        return lo, hi, cap
+        return bounds, cap
 
     def check(self, x: NDArray[np.float64], u: NDArray[np.float64]) -> CheckOutcome:
         """Check the profile ``x`` (N+1,), ``u`` (N,) inside every interval; tighten where it fails.

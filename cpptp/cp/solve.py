@@ -63,7 +63,7 @@ BOUNDARY_RTOL = 1e-12
 def _run_dp(pd: PathDynamics, lo: NDArray[np.float64], hi: NDArray[np.float64], xcap: NDArray[np.float64],
             levels: int, energy_weight: float, x_start: float, x_end: float, start_speed: float, end_speed: float,
             tolerance: float, earlier: _Profile | None = None,
-            stacked: NDArray[np.float64] | None = None) -> _Profile:
+            stacked: NDArray[np.float64] | None = None, stacked_bounds: NDArray[np.float64] | None = None) -> _Profile:
     """MVC, controllable sets, value function and forward pass on the bounds ``lo, hi`` (N+1, R).
 
     ``xcap`` (N+1,): the path-speed bound ``ṡ²`` of the joint speeds, 1/s²;
@@ -71,11 +71,12 @@ def _run_dp(pd: PathDynamics, lo: NDArray[np.float64], hi: NDArray[np.float64], 
     as given, 1/s, for the messages).  ``earlier``: the profile of a previous
     round on the same rows, whose controllable sets are reused where neither
     the bounds nor the MVC changed.  ``stacked``: ``pd``'s rows as
-    :meth:`~cpptp.cp.projection.PathDynamics.dp_rows` gives them, where the caller runs several rounds on them.
+    :meth:`~cpptp.cp.projection.PathDynamics.dp_rows` gives them, where the caller runs several rounds on them;
+    ``stacked_bounds``: ``lo, hi`` stacked (2, N+1, R), where the caller has them so.
     """
     n_grid = pd.s.size
     rows = pd.dp_rows() if stacked is None else stacked
-    bounds = np.ascontiguousarray(np.stack([lo, hi]))
+    bounds = np.ascontiguousarray(np.stack([lo, hi])) if stacked_bounds is None else stacked_bounds
     mvc = np.empty(n_grid)
     controllable_sets.maximum_velocity_curve(rows, bounds, np.minimum(xcap, X_CAP), mvc)
     refusal = _mvc_refusal(pd, mvc, x_start, x_end, start_speed, end_speed)
@@ -407,8 +408,9 @@ def _margin_rounds(pd: PathDynamics, check: IntervalCheck, settings: Settings) -
     evaluations, interior_ratio = 0, float("nan")
     stacked = pd.dp_rows()       # the rows stay; the rounds tighten their bounds
     for rounds in range(1, MAX_ROUNDS + 1):
-        lo, hi, xcap = check.bounds()
-        profile = _run_dp(pd, lo, hi, xcap, *settings.dp_args, earlier=profile, stacked=stacked)
+        bounds, xcap = check.bounds()
+        profile = _run_dp(pd, bounds[0], bounds[1], xcap, *settings.dp_args, earlier=profile, stacked=stacked,
+                          stacked_bounds=bounds)
         evaluations += profile.evaluations
         if not profile.status.ok:
             if rounds > 1:

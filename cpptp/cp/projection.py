@@ -251,7 +251,8 @@ X_CAP = 1e12
 def row_max(values: NDArray[np.float64]) -> NDArray[np.float64]:
     """The largest entry of each row of ``values`` (..., n), shape (...,); NaN where a row has one.
 
-    ``values.max(axis=-1)`` exactly, by a running maximum of the ``n`` columns:
+    ``values.max(axis=-1)`` exactly (signed zeros and infinities included; which NaN,
+    where a row holds several, may differ), by a running maximum of the ``n`` columns:
     NumPy reduces along a short last axis element by element (about 40 µs for
     1001 rows of 6, against 6 µs for the columns).
     """
@@ -427,7 +428,10 @@ def project_at_pair(robot: Robot, path: Path, s: NDArray[np.float64],
     One path evaluation and one compiled pass of the robot's terms instead of
     two of each (every point's projection depends on that point alone); the
     grid and its midpoints of :func:`cpptp.cp.solve`'s check between grid
-    points.  The two share no array.
+    points.  The two share no memory, but each one's arrays are row slices of
+    the ``K + L`` rows the pass made: the first keeps the second's alive (a
+    ``CPResult.dynamics`` holds its midpoints' rows too, about 0.4 MB more on
+    the UR5 at N = 1000).
     """
     both = project_at(robot, path, np.concatenate([s, t]))
     k = s.size

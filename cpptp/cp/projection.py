@@ -168,24 +168,9 @@ class PathDynamics:
         the bit what :meth:`constraint_rows`' ``C`` less the Coulomb part is.
         """
         n = self.n_dof
-        # empty, then zeros where due: np.zeros (calloc) of a large block faults in fresh pages at the first write
-        rows = np.empty((5, self.n_grid, self.n_rows))
-        rows[2:, :, n:] = 0.0
-        rows[0, :, :n] = self.a
-        rows[1, :, :n] = self.b
-        smooth_c = rows[2, :, :n]
-        np.add(self.c, self.coulomb, out=smooth_c)
-        smooth_c -= self.coulomb
-        rows[3, :, :n] = self.viscous
+        rows = self._filled_rows(5)
+        rows[2, :, :n] -= self.coulomb
         rows[4, :, :n] = self.coulomb
-        end = n
-        if self.max_joint_acceleration is not None:
-            rows[0, :, n:2 * n] = self.dq
-            rows[1, :, n:2 * n] = self.ddq
-            end = 2 * n
-        if self.extra is not None:
-            rows[0, :, end:] = self.extra.A
-            rows[1, :, end:] = self.extra.B
         return rows
 
     def dp_rows(self) -> NDArray[np.float64]:
@@ -195,8 +180,15 @@ class PathDynamics:
         in place: without the four arrays in between, which (like this one on a UR5 grid of 1000
         intervals with acceleration limits) are written into fresh pages.
         """
+        return self._filled_rows(4)
+
+    def _filled_rows(self, planes: int) -> NDArray[np.float64]:
+        """``A, B, C, D`` of :meth:`constraint_rows` in planes 0–3 of a new (planes, N+1, R) array,
+        planes from 2 on zero outside the torque rows (plane 4, where asked for, left to the caller
+        in the torque rows)."""
         n = self.n_dof
-        rows = np.empty((4, self.n_grid, self.n_rows))
+        # empty, then zeros where due: np.zeros (calloc) of a large block faults in fresh pages at the first write
+        rows = np.empty((planes, self.n_grid, self.n_rows))
         rows[2:, :, n:] = 0.0
         rows[0, :, :n] = self.a
         rows[1, :, :n] = self.b

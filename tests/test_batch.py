@@ -308,8 +308,10 @@ def test_an_interrupted_batch_keeps_only_its_finished_rows_and_resumes(tmp_path)
     names = [f"arm{k:02d}" for k in range(8)]
     keys = {t.key for t in task_files([_task_file(folder, name) for name in names])}
     out = tmp_path / "out"
+    # SIGINT as a terminal gives it, also where the suite runs in the background (SIGINT ignored)
     proc = subprocess.Popen([sys.executable, "-m", "cpptp", "batch", str(folder), "--out", str(out)],
-                            stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
+                            stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True,
+                            preexec_fn=lambda: signal.signal(signal.SIGINT, signal.SIG_DFL))
     deadline = time.monotonic() + 120
     while time.monotonic() < deadline and proc.poll() is None:
         if (out / TABLE).exists() and (out / TABLE).read_text().count("\n") >= 2:     # the header and a row

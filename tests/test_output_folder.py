@@ -135,8 +135,11 @@ def test_a_full_tmpfs_leaves_nothing_half_written(tmp_path):
 def _interrupted(tmp_path: Path, hook: str, args: list[str]) -> tuple[subprocess.CompletedProcess, float]:
     """Run ``cpptp ARGS`` with ``hook``, SIGINT once the hook is reached; the process and its exit time, s."""
     marker = tmp_path / f"{hook}.reached"
+    # SIGINT as a terminal gives it: a suite started in the background (``&``) hands its children
+    # SIGINT ignored, which the command keeps (as nohup asks)
     proc = subprocess.Popen([sys.executable, str(HOOKS), hook, str(marker), "--", *args],
-                            stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
+                            stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True,
+                            preexec_fn=lambda: signal.signal(signal.SIGINT, signal.SIG_DFL))
     deadline = time.monotonic() + 240
     while not marker.exists():
         assert proc.poll() is None, proc.communicate()

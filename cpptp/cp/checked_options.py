@@ -113,7 +113,7 @@ class Settings:
 
     @property
     def dp_args(self) -> tuple[int, float, float, float, float, float, float]:
-        """The trailing arguments of :func:`_run_dp`."""
+        """The trailing arguments of :func:`cpptp.cp.dp_run.run_dp`."""
         return (self.levels, self.energy_weight, self.x_start, self.x_end, self.start_speed,
                 self.end_speed, self.tolerance)
 

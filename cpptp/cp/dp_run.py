@@ -30,9 +30,9 @@ BOUNDARY_RTOL = 1e-12
 
 
 def run_dp(pd: PathDynamics, lo: NDArray[np.float64], hi: NDArray[np.float64], xcap: NDArray[np.float64],
-            levels: int, energy_weight: float, x_start: float, x_end: float, start_speed: float, end_speed: float,
-            tolerance: float, earlier: _Profile | None = None,
-            stacked: NDArray[np.float64] | None = None, stacked_bounds: NDArray[np.float64] | None = None) -> _Profile:
+           levels: int, energy_weight: float, x_start: float, x_end: float, start_speed: float, end_speed: float,
+           tolerance: float, earlier: _Profile | None = None,
+           stacked: NDArray[np.float64] | None = None, stacked_bounds: NDArray[np.float64] | None = None) -> _Profile:
     """MVC, controllable sets, value function and forward pass on the bounds ``lo, hi`` (N+1, R).
 
     ``xcap`` (N+1,): the path-speed bound ``ṡ²`` of the joint speeds, 1/s²;

@@ -167,8 +167,8 @@ def _grid_points_only(pd: PathDynamics, settings: Settings) -> _Rounds:
     _, _, _, _, lo, hi = pd.constraint_rows()
     n_grid = pd.s.size
     profile = run_dp(pd, np.ascontiguousarray(np.broadcast_to(lo, (n_grid, lo.size))),
-                      np.ascontiguousarray(np.broadcast_to(hi, (n_grid, hi.size))),
-                      pd.speed_bound(), *settings.dp_args)
+                     np.ascontiguousarray(np.broadcast_to(hi, (n_grid, hi.size))),
+                     pd.speed_bound(), *settings.dp_args)
     return _Rounds(profile, profile.evaluations, 1)
 
 
@@ -261,7 +261,7 @@ def _margin_rounds(pd: PathDynamics, check: IntervalCheck, settings: Settings) -
     for rounds in range(1, MAX_ROUNDS + 1):
         bounds, xcap = check.bounds()
         profile = run_dp(pd, bounds[0], bounds[1], xcap, *settings.dp_args, earlier=profile, stacked=stacked,
-                          stacked_bounds=bounds)
+                         stacked_bounds=bounds)
         evaluations += profile.evaluations
         if not profile.status.ok:
             if rounds > 1:

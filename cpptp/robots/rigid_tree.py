@@ -23,6 +23,7 @@ from numpy.typing import NDArray
 
 from ..errors import CpptpValueError
 from ..keywords import checked_keywords
+from ..validation import finite_array
 
 __all__ = ["RigidTree"]
 
@@ -62,26 +63,19 @@ class RigidTree:
     def __post_init__(self) -> None:
         # the kernel reads these without bounds checks: shapes, finite values and a parent before
         # each joint are checked here, once
-        raw = np.asarray(self.parents)
-        if raw.ndim != 1 or raw.size == 0:
-            raise CpptpValueError(f"parents must have shape (n,) with n >= 1, got shape {raw.shape}")
-        n = raw.size
-        if not (np.issubdtype(raw.dtype, np.integer) or (np.issubdtype(raw.dtype, np.floating)
-                                                         and np.all(np.isfinite(raw)) and np.all(raw == np.round(raw)))):
-            raise CpptpValueError(f"parents must hold integers, got {raw!r}")
-        for i, parent in enumerate(raw.astype(np.int64)):
+        parents = finite_array("parents", self.parents, (None,))
+        n = parents.size
+        if n == 0 or np.any(parents != np.round(parents)):
+            raise CpptpValueError(f"parents must hold integers, one per joint (n >= 1), got {parents!r}")
+        for i, parent in enumerate(parents.astype(np.int64)):
             if not -1 <= parent < i:
                 raise CpptpValueError(f"parents[{i}] = {int(parent)} must be −1 (the base) or a joint before "
                                       f"joint {i} (0 … {i - 1})")
-        object.__setattr__(self, "parents", np.require(raw, np.int64, ("C", "W")))
+        object.__setattr__(self, "parents", np.require(parents, np.int64, ("C", "W")))
         for name, shape in (("placements", (n, 12)), ("motion", (n, 6)), ("inertias", (n, 13)), ("armature", (n,)),
                             ("gravity", (3,))):
-            value = np.require(getattr(self, name), np.float64, ("C", "W"))
-            if value.shape != shape:
-                raise CpptpValueError(f"{name} must have shape {shape} for {n} joints, got {value.shape}")
-            if not np.all(np.isfinite(value)):
-                raise CpptpValueError(f"{name} must be finite, got {value!r}")
-            object.__setattr__(self, name, value)
+            value = finite_array(name, getattr(self, name), shape)
+            object.__setattr__(self, name, np.require(value, np.float64, ("C", "W")))
 
     @property
     def n_dof(self) -> int:

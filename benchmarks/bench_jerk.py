@@ -183,20 +183,15 @@ def _robustness_rows(count: int) -> None:
     """The quick robustness suite (tests/robustness_cases.py, seed 9) given jerk limits, default options at 1 ms:
     outcomes, how many ok motions fail the 1 kHz audit (none may), the t_e cost over the jerk-free DP, wall times."""
     import collections
-    import copy
-    import dataclasses
 
-    from robustness_cases import QUICK_GRIDS, problem
+    from robustness_cases import QUICK_GRIDS, problem, with_jerk_limit
 
     outcomes: collections.Counter[str] = collections.Counter()
     fails, costs = 0, []
     wall = {kind: {"free": 0.0, "jerk": 0.0, "count": 0} for kind in ("rest to rest", "boundary speeds (NLP)")}
     for k in range(count):
         case = problem(9, k, QUICK_GRIDS)
-        robot = copy.copy(case.robot)
-        lim = robot.limits
-        base = lim.max_joint_acceleration if lim.max_joint_acceleration is not None else 10 * lim.max_joint_speed
-        robot.limits = dataclasses.replace(lim, max_joint_jerk=20.0 * base)
+        robot = with_jerk_limit(case.robot)
         options = cp.DPOptions(grid=case.grid, period=1e-3)
         t0 = time.perf_counter()
         free = cp.solve(case.robot, case.path, options, **case.speeds)

@@ -9,6 +9,8 @@ and Coulomb), and sometimes a joint range that the path may leave.
 
 from __future__ import annotations
 
+import copy
+import dataclasses
 from dataclasses import dataclass
 from functools import lru_cache
 
@@ -152,3 +154,13 @@ def toppra_profile_admissible(problem: Problem, ref) -> bool:
     sampler = ProfileSampler(problem.robot, problem.path, s, x, u, t)
     tr = Trajectory(t, *sampler.sample(t), source="toppra", sampler=sampler)
     return tr.audit(problem.robot, dt=None, tolerance=TOPPRA_AUDIT_TOLERANCE).ok
+
+
+def with_jerk_limit(robot, factor: float = 20.0):
+    """A copy of ``robot`` whose joints' jerk limit is ``factor`` times their acceleration limit
+    (10 times their speed limit where they have none), rad/s³: the jerk-limited suites' robots."""
+    limited = copy.copy(robot)
+    lim = robot.limits
+    base = lim.max_joint_acceleration if lim.max_joint_acceleration is not None else 10 * lim.max_joint_speed
+    limited.limits = dataclasses.replace(lim, max_joint_jerk=factor * base)
+    return limited

@@ -20,9 +20,6 @@ Stated tolerances against Ruckig:
 
 from __future__ import annotations
 
-import copy
-import dataclasses
-
 import numpy as np
 import pytest
 
@@ -191,15 +188,12 @@ def test_seeded_robustness_problems_with_jerk_limits_by_default():
     (10 rad/s³ x their speed limit without one), default options at period 1 ms: every ok motion passes the
     1 kHz audit, and every rest-to-rest problem the jerk-free DP solves is ok (problem 34 needed the estimate's
     aim lowered after the audit: it ended LIMITS_EXCEEDED at 1.0035 x before)."""
-    from robustness_cases import QUICK_GRIDS, problem
+    from robustness_cases import QUICK_GRIDS, problem, with_jerk_limit
 
     solved = 0
     for k in range(40):
         case = problem(9, k, QUICK_GRIDS)
-        robot = copy.copy(case.robot)
-        lim = robot.limits
-        base = lim.max_joint_acceleration if lim.max_joint_acceleration is not None else 10 * lim.max_joint_speed
-        robot.limits = dataclasses.replace(lim, max_joint_jerk=20.0 * base)
+        robot = with_jerk_limit(case.robot)
         options = cp.DPOptions(grid=case.grid, period=1e-3)
         res = cp.solve(robot, case.path, options, **case.speeds)
         if res.ok:
@@ -276,13 +270,10 @@ def test_tight_jerk_limits_end_in_a_motion_or_a_named_limit(seed, k, factor):
     (a window estimated from the first grid against a re-solved profile's) or end INFEASIBLE_END
     without a motion where the tightened DP found none; now a motion passes the 1 kHz audit, or the
     status names the limit it passes and the motion is kept."""
-    from robustness_cases import QUICK_GRIDS, problem
+    from robustness_cases import QUICK_GRIDS, problem, with_jerk_limit
 
     case = problem(seed, k, QUICK_GRIDS)
-    robot = copy.copy(case.robot)
-    lim = robot.limits
-    base = lim.max_joint_acceleration if lim.max_joint_acceleration is not None else 10 * lim.max_joint_speed
-    robot.limits = dataclasses.replace(lim, max_joint_jerk=factor * base)
+    robot = with_jerk_limit(case.robot, factor)
     assert cp.solve(case.robot, case.path, cp.DPOptions(grid=case.grid)).ok
     res = cp.solve(robot, case.path, cp.DPOptions(grid=case.grid, period=1e-3))
     assert res.trajectory is not None, res.message

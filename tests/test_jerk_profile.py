@@ -91,18 +91,13 @@ def test_seeded_robustness_problems_with_jerk_limits():
     limit of 20 x their acceleration limit (10 rad/s³ x their speed limit without one): every motion
     cp.solve calls ok passes the 1 kHz audit, jerk included; the others name their status (at 40 steps,
     problems 0 and 4 end NOT_CONVERGED after IPOPT's 3000 iterations, 5 INFEASIBLE_POSITION)."""
-    import copy
-    import dataclasses
 
-    from robustness_cases import problem
+    from robustness_cases import problem, with_jerk_limit
 
     solved = 0
     for k in range(6):
         case = problem(17, k)
-        robot = copy.copy(case.robot)
-        lim = robot.limits
-        base = lim.max_joint_acceleration if lim.max_joint_acceleration is not None else 10 * lim.max_joint_speed
-        robot.limits = dataclasses.replace(lim, max_joint_jerk=20.0 * base)
+        robot = with_jerk_limit(case.robot)
         res = cp.solve(robot, case.path, cp.DPOptions(grid=case.grid, period=1e-3, jerk_steps=40), **case.speeds)
         if res.ok:
             solved += 1
